@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.22)
+project(depthcue VERSION 0.1.0 LANGUAGES C CXX)
+
+# ---------------------------------------------------------------------------
+# Options. Optional components are detected, not required: a component whose
+# dependencies are missing is skipped with a message, never a configure error,
+# unless its option is set to ON explicitly (then it is required).
+# ---------------------------------------------------------------------------
+set(DEPTHCUE_CUDA "AUTO" CACHE STRING "Build the CUDA backend: AUTO (if nvcc is found), ON, OFF")
+set(DEPTHCUE_OPENCV "AUTO" CACHE STRING "Build the OpenCV-based parts (image I/O, SGBM, tools): AUTO, ON, OFF")
+option(DEPTHCUE_TESTS "Build the tests" ON)
+option(DEPTHCUE_BENCHMARKS "Build the benchmarks" ON)
+option(DEPTHCUE_WERROR "Treat warnings as errors" OFF)
+set(DEPTHCUE_CUDA_ARCHITECTURES "87;90" CACHE STRING "CUDA architectures (Jetson Orin = 87, H100 = 90)")
+set(DEPTHCUE_GTEST_SOURCE_DIR "" CACHE PATH "GoogleTest source tree to build when no installed GTest is found (the GPU machine)")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+
+include(DepthcueOptions)   # warnings, helpers (depthcue_add_subdirectories)
+include(DepthcueDeps)      # finds OpenCV, protobuf, Aravis, ... and CUDA
+
+if(DEPTHCUE_TESTS)
+  enable_testing()
+endif()
+
+add_subdirectory(sdk)
+if(DEPTHCUE_HAVE_CUDA)
+  add_subdirectory(cuda)
+endif()
+add_subdirectory(proto)
+add_subdirectory(device)
+add_subdirectory(host)
+add_subdirectory(tools)
+if(DEPTHCUE_TESTS)
+  add_subdirectory(tests)
+endif()
+
+message(STATUS "depthcue: CUDA=${DEPTHCUE_HAVE_CUDA} OpenCV=${DEPTHCUE_HAVE_OPENCV} "
+               "protobuf=${DEPTHCUE_HAVE_PROTOBUF} Aravis=${DEPTHCUE_HAVE_ARAVIS} "
+               "libusb=${DEPTHCUE_HAVE_LIBUSB} GTest=${DEPTHCUE_HAVE_GTEST} "
+               "benchmark=${DEPTHCUE_HAVE_BENCHMARK}")

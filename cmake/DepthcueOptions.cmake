@@ -1,0 +1,45 @@
+# Warnings and small helpers shared by every folder.
+add_library(depthcue_warnings INTERFACE)
+target_compile_options(depthcue_warnings INTERFACE
+  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter>)
+if(DEPTHCUE_WERROR)
+  target_compile_options(depthcue_warnings INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-Werror>)
+endif()
+
+# Portable optimisation only: no -march=native (the device is aarch64, the VM
+# tests run on a baseline x86-64 CPU).
+add_library(depthcue_opt INTERFACE)
+target_compile_options(depthcue_opt INTERFACE
+  $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CONFIG:Release,RelWithDebInfo>>:-O3 -fno-math-errno>)
+
+# Adds every direct child folder of the current source dir that holds a
+# CMakeLists.txt, in name order. Lets components own their own folders.
+function(depthcue_add_subdirectories)
+  file(GLOB children RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+  list(SORT children)
+  foreach(child ${children})
+    if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${child}
+       AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt)
+      add_subdirectory(${child})
+    endif()
+  endforeach()
+endfunction()
+
+# depthcue_add_gtest(NAME SOURCES... LIBS ... [LABELS ...])
+# A GoogleTest executable registered with CTest (one CTest test per gtest case).
+function(depthcue_add_gtest name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  if(NOT DEPTHCUE_HAVE_GTEST)
+    return()
+  endif()
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main depthcue_warnings)
+  target_compile_definitions(${name} PRIVATE
+    DEPTHCUE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    DEPTHCUE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+  set(props "")
+  if(T_LABELS)
+    set(props PROPERTIES LABELS "${T_LABELS}")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 ${props})
+endfunction()

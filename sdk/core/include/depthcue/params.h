@@ -1,0 +1,107 @@
+// depthcue: the parameters of the depth-cue pipeline (ALGORITHM.md, "Parameters").
+//
+// One versioned, trivially copyable struct shared by the CPU reference, the CUDA
+// backend (copied to constant memory as it is), the control protocol and the CLI.
+// Every value is range-checked in one place, validate(); a bad value is an error
+// that names the field, the value and the allowed range, never a clamp.
+//
+// Thread-safety: plain value type.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "depthcue/status.h"
+
+namespace depthcue {
+
+constexpr int kMaxLevels = 8;
+
+/// How the focus plane is given.
+enum class FocusMode : int {
+  kDistance = 0,   ///< focus_distance_m (needs the camera model: focal length and baseline)
+  kDisparity = 1,  ///< focus_disparity_px, in the input disparity map's units (px)
+};
+
+/// Per-effect switches (ALGORITHM.md: "each effect switches on and off on its own").
+struct EffectSwitches {
+  bool dof = true;             ///< depth of field (eq. 19) with blur-discontinuity removal
+  bool local_contrast = true;  ///< depth-dependent local contrast (eq. 23), tanh-blended (eq. 24-25)
+  bool depth_usm = true;       ///< unsharp masking of the depth buffer on L (eq. 26)
+  bool desaturation = true;    ///< depth-based desaturation of a, b behind the focus (eq. 27)
+};
+
+/// Converts disparity to distance: Z = focal_length_px * baseline_m / d.
+/// Without a calibration the documented default pair below is used (and the
+/// tools say so): a 1000 px focal length and a 0.12 m baseline.
+struct CameraModel {
+  float focal_length_px = 1000.0f;  ///< (0, 1e6] px
+  float baseline_m = 0.12f;         ///< (0, 100] m
+  bool calibrated = false;          ///< false: the default pair above is in use
+};
+
+struct Params {
+  static constexpr int kVersion = 1;
+
+  /// Number of à trous levels N: [1, 8]. The reach of the transform is
+  /// 2 * (2^N - 1) px on each side. A reconfiguration setting.
+  int levels = 5;
+
+  /// Range-weight scale of the image decomposition at level 0, in (ΔE)^2 (CIELAB
+  /// units squared): w = exp(-||Lab(p) - Lab(q)||^2 / sigma_i), sigma_{i+1} = 2 sigma_i.
+  /// (0, 1e6].
+  float sigma_image = 40.0f;
+  /// Range-weight scale of the disparity decomposition at level 0, in px^2 of
+  /// disparity; doubles per level like sigma_image. (0, 1e6].
+  float sigma_disparity = 2.0f;
+  /// Outline-refinement threshold on k' = sum h (1 - w_D) w_I (eq. 15); a border-
+  /// bleeding pixel is one with k' > epsilon. Unitless, [0, 1]; 1 disables the refinement.
+  float epsilon = 0.25f;
+
+  FocusMode focus_mode = FocusMode::kDistance;
+  /// Focus distance z0 in metres, (0, 1e4]. Used when focus_mode == kDistance.
+  float focus_distance_m = 5.0f;
+  /// Focus disparity d0 in px, (0, 1e4]. Used when focus_mode == kDisparity.
+  float focus_disparity_px = 20.0f;
+
+  /// Thin-lens aperture A in mm, [0, 1000]. Eye: 4.6; the paper's study: 11.5.
+  float aperture_mm = 11.5f;
+  /// Lens-to-image distance v0 in mm, (0, 1000]. Eye: 24; the paper's study: 60.
+  float lens_image_distance_mm = 60.0f;
+  /// Image-plane scale s in px per mm, [0, 1e5]. 0 = automatic: s = focal_length_px /
+  /// lens_image_distance_mm, i.e. the virtual lens sees the camera's field of view, and
+  /// the blur radius becomes r = (A / B) |d0 - d| (A in m, B the baseline).
+  float image_scale_px_per_mm = 0.0f;
+
+  /// Per-level local-contrast gains gamma_i (eq. 23), [0, 16]; only the first `levels`
+  /// are used. gamma_0 = 0 removes the finest level (noise). Defaults fall towards 1 at
+  /// the coarse levels so that defocused backgrounds lose their detail.
+  float gamma[kMaxLevels] = {1.6f, 1.8f, 1.6f, 1.3f, 1.1f, 1.0f, 1.0f, 1.0f};
+  /// Depth-buffer unsharp-mask strength rho (eq. 26) in L units per px of disparity,
+  /// [-100, 100]. Positive lightens the near side of a depth edge, darkens the far side.
+  float rho = 1.5f;
+  /// Desaturation scale xi (eq. 27), (0, 1000]: a, b are divided by 1 + b(p)/xi where
+  /// b(p) = max(log2 r(p), 0) behind the focus plane. Larger xi = weaker.
+  float xi = 2.0f;
+
+  EffectSwitches effects;
+  CameraModel camera;
+};
+
+/// Checks every field against its documented range. The first bad field is
+/// reported as kInvalidArgument, e.g. "levels = 0 is out of range [1, 8]".
+Status validate(const Params& p);
+
+/// All problems, one message each (for tools that report everything at once).
+std::vector<std::string> validation_errors(const Params& p);
+
+/// Precomputed per-frame constants of the thin-lens model (eq. 22, with s):
+/// r(d) = k_px * |inv_z0 - d * inv_fb|.
+struct DofModel {
+  float k_px = 0.0f;    ///< s * A * v0 * 1e-3 (px * m): A, v0 in mm, 1/z in 1/m
+  float inv_z0 = 0.0f;  ///< 1 / z0 in 1/m
+  float inv_fb = 0.0f;  ///< 1 / (f_px * B) in 1/(px m): 1/Z = d * inv_fb
+};
+DofModel make_dof_model(const Params& p);
+
+}  // namespace depthcue

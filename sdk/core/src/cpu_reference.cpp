@@ -1,0 +1,428 @@
+// The CPU reference of the depth-cue pipeline. See cpu_reference.h and
+// ALGORITHM.md. Loops are arranged tap-outer, pixel-inner over one row, so that
+// the compiler vectorises the pixel loop; the arithmetic is pixel_formulas.h's.
+#include "depthcue/cpu_reference.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+#include "depthcue/pixel_formulas.h"
+
+namespace depthcue::cpu {
+namespace {
+
+// A 256-entry table of srgb_to_linear over the 8-bit codes (the same function,
+// evaluated once).
+struct SrgbTable {
+  float v[256];
+  SrgbTable() {
+    for (int i = 0; i < 256; ++i) v[i] = px::srgb_to_linear(static_cast<float>(i) * (1.0f / 255.0f));
+  }
+};
+const SrgbTable& srgb_table() {
+  static const SrgbTable t;
+  return t;
+}
+
+// Per-thread row accumulators for the joint pass (allocated once per thread and
+// grown to the widest row seen; never freed while the thread lives).
+struct JointRowScratch {
+  std::vector<float> kI, nL, na, nb, kD, nD, kP, nP;
+  void resize(int w) {
+    if (static_cast<int>(kI.size()) >= w) return;
+    for (auto* v : {&kI, &nL, &na, &nb, &kD, &nD, &kP, &nP}) v->assign(static_cast<std::size_t>(w), 0.0f);
+  }
+};
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+void srgb8_to_lab(ImageView<const std::uint8_t> rgb, LabPlanes& lab) {
+  lab.resize(rgb.width, rgb.height);
+  const float* lut = srgb_table().v;
+  const int w = rgb.width;
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < rgb.height; ++y) {
+    const std::uint8_t* s = rgb.row(y);
+    float* L = lab.L.row(y);
+    float* A = lab.a.row(y);
+    float* B = lab.b.row(y);
+    for (int x = 0; x < w; ++x) {
+      const px::Lab c = px::linear_rgb_to_lab(lut[s[3 * x]], lut[s[3 * x + 1]], lut[s[3 * x + 2]]);
+      L[x] = c.L;
+      A[x] = c.a;
+      B[x] = c.b;
+    }
+  }
+}
+
+void lab_to_srgb8(const LabPlanes& lab, ImageView<std::uint8_t> rgb) {
+  const int w = lab.width();
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < lab.height(); ++y) {
+    const float* L = lab.L.row(y);
+    const float* A = lab.a.row(y);
+    const float* B = lab.b.row(y);
+    std::uint8_t* d = rgb.row(y);
+    for (int x = 0; x < w; ++x) px::lab_to_srgb8({L[x], A[x], B[x]}, d[3 * x], d[3 * x + 1], d[3 * x + 2]);
+  }
+}
+
+long long sanitize_disparity(ImageView<const float> in, ImageF& out) {
+  out.resize(in.width, in.height);
+  long long valid = 0;
+#pragma omp parallel for schedule(static) reduction(+ : valid)
+  for (int y = 0; y < in.height; ++y) {
+    const float* s = in.row(y);
+    float* d = out.row(y);
+    for (int x = 0; x < in.width; ++x) {
+      const bool ok = px::is_valid_disparity(s[static_cast<std::ptrdiff_t>(x) * in.channels]);
+      d[x] = ok ? s[static_cast<std::ptrdiff_t>(x) * in.channels] : px::kMissing;
+      valid += ok;
+    }
+  }
+  return valid;
+}
+
+void joint_level(const LabPlanes& img, const ImageF& disp, int level, float sigma_image,
+                 float sigma_disparity, float epsilon, LabPlanes& img_next, ImageF& disp_next) {
+  const int w = img.width();
+  const int h = img.height();
+  img_next.resize(w, h);
+  disp_next.resize(w, h);
+  const int s = px::tap_spacing(level);
+  const float inv_si = 1.0f / px::level_sigma(sigma_image, level);
+  const float inv_sd = 1.0f / px::level_sigma(sigma_disparity, level);
+
+#pragma omp parallel
+  {
+    static thread_local JointRowScratch acc;
+    acc.resize(w);
+#pragma omp for schedule(dynamic, 4)
+    for (int y = 0; y < h; ++y) {
+      float* kI = acc.kI.data();
+      float* nL = acc.nL.data();
+      float* na = acc.na.data();
+      float* nb = acc.nb.data();
+      float* kD = acc.kD.data();
+      float* nD = acc.nD.data();
+      float* kP = acc.kP.data();
+      float* nP = acc.nP.data();
+      std::fill_n(kI, w, 0.0f);
+      std::fill_n(nL, w, 0.0f);
+      std::fill_n(na, w, 0.0f);
+      std::fill_n(nb, w, 0.0f);
+      std::fill_n(kD, w, 0.0f);
+      std::fill_n(nD, w, 0.0f);
+      std::fill_n(kP, w, 0.0f);
+      std::fill_n(nP, w, 0.0f);
+      const float* pL = img.L.row(y);
+      const float* pa = img.a.row(y);
+      const float* pb = img.b.row(y);
+      const float* pd = disp.row(y);
+      for (int ty = -2; ty <= 2; ++ty) {
+        const int qy = y + ty * s;
+        if (qy < 0 || qy >= h) continue;  // tap outside the image: weight 0
+        const float* qL = img.L.row(qy);
+        const float* qa = img.a.row(qy);
+        const float* qb = img.b.row(qy);
+        const float* qd = disp.row(qy);
+        for (int tx = -2; tx <= 2; ++tx) {
+          const float hw = px::bspline_tap(tx) * px::bspline_tap(ty);
+          const int off = tx * s;
+          const int x0 = std::max(0, -off);
+          const int x1 = std::min(w, w - off);
+          for (int x = x0; x < x1; ++x) {
+            const int q = x + off;
+            const float dL = pL[x] - qL[q], da = pa[x] - qa[q], db = pb[x] - qb[q];
+            const float wI = px::range_weight(dL * dL + da * da + db * db, inv_si);
+            const float hwI = hw * wI;
+            kI[x] += hwI;
+            nL[x] += hwI * qL[q];
+            na[x] += hwI * qa[q];
+            nb[x] += hwI * qb[q];
+            // Disparity, valid-centre rule; missing taps have h' = 0 (eq. 13).
+            const float dq = qd[q];
+            const float hv = dq >= 0.0f ? hw : 0.0f;
+            const float dd = pd[x] - dq;
+            const float wD = px::range_weight(dd * dd, inv_sd);
+            const float wP = (1.0f - wD) * wI;  // eq. 14
+            kD[x] += hv * wD;
+            nD[x] += hv * wD * dq;
+            kP[x] += hv * wP;  // eq. 15
+            nP[x] += hv * wP * dq;
+          }
+        }
+      }
+      float* oL = img_next.L.row(y);
+      float* oa = img_next.a.row(y);
+      float* ob = img_next.b.row(y);
+      float* od = disp_next.row(y);
+      for (int x = 0; x < w; ++x) {
+        const float inv = 1.0f / kI[x];  // >= the centre tap's h > 0
+        oL[x] = nL[x] * inv;
+        oa[x] = na[x] * inv;
+        ob[x] = nb[x] * inv;
+        if (pd[x] >= 0.0f) {
+          // eq. 16 where a border-bleeding artefact is detected, else the
+          // ordinary edge-avoiding average (kD >= the centre's h > 0).
+          od[x] = kP[x] > epsilon ? nP[x] / kP[x] : nD[x] / kD[x];
+        } else {
+          // Missing centre (eq. 12): c'(p) = 0, gap-filling rule alone, with the
+          // largest exponent subtracted before exp (ALGORITHM.md, Numerics).
+          float emax = -INFINITY;
+          for (int ty = -2; ty <= 2; ++ty) {
+            const int qy = y + ty * s;
+            if (qy < 0 || qy >= h) continue;
+            const float* qd = disp.row(qy);
+            for (int tx = -2; tx <= 2; ++tx) {
+              const int q = x + tx * s;
+              if (q < 0 || q >= w || !(qd[q] >= 0.0f)) continue;
+              emax = std::max(emax, -qd[q] * qd[q] * inv_sd);
+            }
+          }
+          if (emax == -INFINITY) {
+            od[x] = px::kMissing;  // every tap missing: stays missing
+            continue;
+          }
+          float k = 0.0f, n = 0.0f;
+          for (int ty = -2; ty <= 2; ++ty) {
+            const int qy = y + ty * s;
+            if (qy < 0 || qy >= h) continue;
+            const float* qd = disp.row(qy);
+            for (int tx = -2; tx <= 2; ++tx) {
+              const int q = x + tx * s;
+              if (q < 0 || q >= w || !(qd[q] >= 0.0f)) continue;
+              const float hwD = px::bspline_tap(tx) * px::bspline_tap(ty) *
+                                px::exp_neg(-qd[q] * qd[q] * inv_sd - emax);
+              k += hwD;
+              n += hwD * qd[q];
+            }
+          }
+          od[x] = n / k;
+        }
+      }
+    }
+  }
+}
+
+void unweighted_level(const ImageF& in, int level, ImageF& out, ImageF& tmp) {
+  const int w = in.width();
+  const int h = in.height();
+  out.resize(w, h);
+  tmp.resize(w, h);
+  const int s = px::tap_spacing(level);
+  // Horizontal pass into tmp, normalised by the taps inside the row.
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < h; ++y) {
+    const float* src = in.row(y);
+    float* dst = tmp.row(y);
+    for (int x = 0; x < w; ++x) {
+      float n = 0.0f, k = 0.0f;
+      for (int t = -2; t <= 2; ++t) {
+        const int q = x + t * s;
+        if (q < 0 || q >= w) continue;
+        const float hw = px::bspline_tap(t);
+        k += hw;
+        n += hw * src[q];
+      }
+      dst[x] = n / k;
+    }
+  }
+  // Vertical pass into out (the in-bounds set is a product, so the separable
+  // normalisation equals the 2-D one).
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < h; ++y) {
+    float* dst = out.row(y);
+    float k = 0.0f;
+    for (int t = -2; t <= 2; ++t) {
+      const int qy = y + t * s;
+      if (qy >= 0 && qy < h) k += px::bspline_tap(t);
+    }
+    const float inv = 1.0f / k;
+    std::fill_n(dst, w, 0.0f);
+    for (int t = -2; t <= 2; ++t) {
+      const int qy = y + t * s;
+      if (qy < 0 || qy >= h) continue;
+      const float hw = px::bspline_tap(t) * inv;
+      const float* src = tmp.row(qy);
+      for (int x = 0; x < w; ++x) dst[x] += hw * src[x];
+    }
+  }
+}
+
+void unweighted_level_masked(const ImageF& in, int level, ImageF& out) {
+  const int w = in.width();
+  const int h = in.height();
+  out.resize(w, h);
+  const int s = px::tap_spacing(level);
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < h; ++y) {
+    float* dst = out.row(y);
+    for (int x = 0; x < w; ++x) {
+      float n = 0.0f, k = 0.0f;
+      for (int ty = -2; ty <= 2; ++ty) {
+        const int qy = y + ty * s;
+        if (qy < 0 || qy >= h) continue;
+        const float* src = in.row(qy);
+        for (int tx = -2; tx <= 2; ++tx) {
+          const int q = x + tx * s;
+          if (q < 0 || q >= w || !(src[q] >= 0.0f)) continue;
+          const float hw = px::bspline_tap(tx) * px::bspline_tap(ty);
+          k += hw;
+          n += hw * src[q];
+        }
+      }
+      dst[x] = k > 0.0f ? n / k : px::kMissing;
+    }
+  }
+}
+
+namespace {
+
+// d = c - c_next into `detail`, for each plane.
+void store_detail(const ImageF& c, const ImageF& next, ImageF& detail) {
+  detail.resize(c.width(), c.height());
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < c.height(); ++y) {
+    const float* a = c.row(y);
+    const float* b = next.row(y);
+    float* d = detail.row(y);
+    for (int x = 0; x < c.width(); ++x) d[x] = a[x] - b[x];
+  }
+}
+// The same for a disparity plane: 0 where either value is missing.
+void store_disparity_detail(const ImageF& c, const ImageF& next, ImageF& detail) {
+  detail.resize(c.width(), c.height());
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < c.height(); ++y) {
+    const float* a = c.row(y);
+    const float* b = next.row(y);
+    float* d = detail.row(y);
+    for (int x = 0; x < c.width(); ++x) d[x] = (a[x] >= 0.0f && b[x] >= 0.0f) ? a[x] - b[x] : 0.0f;
+  }
+}
+void copy_plane(const ImageF& src, ImageF& dst) {
+  dst.resize(src.width(), src.height());
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < src.height(); ++y) std::copy_n(src.row(y), src.width(), dst.row(y));
+}
+void copy_lab(const LabPlanes& src, LabPlanes& dst) {
+  for (int c = 0; c < 3; ++c) copy_plane(src.plane(c), dst.plane(c));
+}
+
+}  // namespace
+
+void decompose(const LabPlanes& lab, const ImageF& disparity, const Params& p, Decomposition& dec,
+               FrameTimings* timings) {
+  const int w = lab.width();
+  const int h = lab.height();
+  const int n = p.levels;
+  dec.levels = n;
+  auto t0 = std::chrono::steady_clock::now();
+
+  // Joint pass: image EAAW + disparity (sharing w_I), level by level.
+  const LabPlanes* img = &lab;
+  const ImageF* disp = &disparity;
+  for (int i = 0; i < n; ++i) {
+    LabPlanes& img_next = dec.img_work[i & 1];
+    ImageF& disp_next = dec.disp_work[i & 1];
+    joint_level(*img, *disp, i, p.sigma_image, p.sigma_disparity, p.epsilon, img_next, disp_next);
+    for (int c = 0; c < 3; ++c) store_detail(img->plane(c), img_next.plane(c), dec.B_d[i].plane(c));
+    img = &img_next;
+    disp = &disp_next;
+  }
+  copy_lab(*img, dec.B_c);
+  copy_plane(*disp, dec.D_c);
+  if (timings) timings->add("eaaw_decompose", ms_since(t0));
+
+  // Unweighted image decomposition.
+  t0 = std::chrono::steady_clock::now();
+  const LabPlanes* g = &lab;
+  for (int i = 0; i < n; ++i) {
+    LabPlanes& next = dec.gauss_work[i & 1];
+    next.resize(w, h);
+    for (int c = 0; c < 3; ++c) {
+      unweighted_level(g->plane(c), i, next.plane(c), dec.tmp);
+      store_detail(g->plane(c), next.plane(c), dec.G_d[i].plane(c));
+    }
+    g = &next;
+  }
+  copy_lab(*g, dec.G_c);
+  if (timings) timings->add("unweighted_image", ms_since(t0));
+
+  // Unweighted disparity decomposition of D_c (missing taps skipped).
+  t0 = std::chrono::steady_clock::now();
+  const ImageF* u = &dec.D_c;
+  for (int i = 0; i < n; ++i) {
+    ImageF& next = dec.disp_work[i & 1];
+    unweighted_level_masked(*u, i, next);
+    store_disparity_detail(*u, next, dec.U_d[i]);
+    u = &next;
+  }
+  copy_plane(*u, dec.U_c);
+  if (timings) timings->add("unweighted_disparity", ms_since(t0));
+}
+
+void recompose(const LabPlanes& lab, const Decomposition& dec, const Params& p, LabPlanes& out) {
+  const int w = lab.width();
+  const int h = lab.height();
+  const int n = dec.levels;
+  out.resize(w, h);
+  const DofModel m = make_dof_model(p);
+  const EffectSwitches e = p.effects;
+
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < h; ++y) {
+    const float* dc = dec.D_c.row(y);
+    const float* uc = dec.U_c.row(y);
+    for (int x = 0; x < w; ++x) {
+      const float d = dc[x];
+      const bool valid = d >= 0.0f;
+      // Blur-discontinuity removal: in front of the focus use the blurred U_c.
+      float dr = d;
+      if (valid && px::in_front_of_focus(d, m) && uc[x] >= 0.0f) dr = uc[x];
+      const float r = valid ? px::blur_radius(dr, m) : 0.0f;  // missing: in focus
+      const float eta = px::defocus_level(r);
+
+      px::Lab o{lab.L.at(x, y), lab.a.at(x, y), lab.b.at(x, y)};
+      if (e.dof || e.local_contrast) {
+        px::Lab dof{dec.G_c.L.at(x, y), dec.G_c.a.at(x, y), dec.G_c.b.at(x, y)};
+        px::Lab lc{dec.B_c.L.at(x, y), dec.B_c.a.at(x, y), dec.B_c.b.at(x, y)};
+        for (int i = n - 1; i >= 0; --i) {
+          const float beta = px::level_beta(i, eta);
+          dof.L += beta * dec.G_d[i].L.at(x, y);
+          dof.a += beta * dec.G_d[i].a.at(x, y);
+          dof.b += beta * dec.G_d[i].b.at(x, y);
+          const float g = p.gamma[i] * beta;
+          lc.L += g * dec.B_d[i].L.at(x, y);
+          lc.a += g * dec.B_d[i].a.at(x, y);
+          lc.b += g * dec.B_d[i].b.at(x, y);
+        }
+        if (e.dof && e.local_contrast) {
+          const float th = px::contrast_blend_theta(px::level_beta(0, eta));
+          o = {th * lc.L + (1.0f - th) * dof.L, th * lc.a + (1.0f - th) * dof.a,
+               th * lc.b + (1.0f - th) * dof.b};
+        } else {
+          o = e.dof ? dof : lc;
+        }
+      }
+      if (e.depth_usm && valid && uc[x] >= 0.0f) o.L += p.rho * (d - uc[x]);  // = rho * sum U_d
+      if (e.desaturation && valid && !px::in_front_of_focus(d, m)) {
+        const float f = px::desaturation_factor(eta, p.xi);
+        o.a *= f;
+        o.b *= f;
+      }
+      out.L.at(x, y) = o.L;
+      out.a.at(x, y) = o.a;
+      out.b.at(x, y) = o.b;
+    }
+  }
+}
+
+}  // namespace depthcue::cpu

@@ -1,0 +1,2 @@
+# Each component owns a child folder with its own CMakeLists.txt.
+depthcue_add_subdirectories()

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Installs every Debian package depthcue needs to build, test and run (idempotent).
+# Usage: tools/setup.sh            (as root, or with sudo available)
+# Set DEPTHCUE_SKIP_SETUP=1 to skip (e.g. on a machine that is already set up).
+set -euo pipefail
+[ "${DEPTHCUE_SKIP_SETUP:-0}" = 1 ] && exit 0
+
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config git
+  libopencv-dev                     # image I/O, calibration, rectification, StereoSGBM
+  protobuf-compiler libprotobuf-dev # control protocol, JSON config
+  libaravis-dev aravis-tools        # GigE Vision capture, fake camera in tests
+  libusb-1.0-0-dev                  # USB transport (host side)
+  libturbojpeg0-dev libjpeg-dev     # JPEG encode/decode
+  libcli11-dev libspdlog-dev nlohmann-json3-dev libssl-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  iproute2                          # network namespaces for multi-camera tests
+)
+
+SUDO=""
+if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [ "${#missing[@]}" -eq 0 ]; then
+  echo "setup: all ${#PACKAGES[@]} packages already installed"
+  exit 0
+fi
+echo "setup: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "setup: done"
