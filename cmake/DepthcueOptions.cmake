@@ -10,7 +10,7 @@ endif()
 # tests run on a baseline x86-64 CPU).
 add_library(depthcue_opt INTERFACE)
 target_compile_options(depthcue_opt INTERFACE
-  $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CONFIG:Release,RelWithDebInfo>>:-O3 -fno-math-errno>)
+  $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CONFIG:Release,RelWithDebInfo>>:-O3 -fno-math-errno -fno-trapping-math>)
 
 # Adds every direct child folder of the current source dir that holds a
 # CMakeLists.txt, in name order. Lets components own their own folders.

@@ -10,6 +10,15 @@
 
 #include "depthcue/pixel_formulas.h"
 
+// On x86-64 the hottest loops are also compiled for x86-64-v3 (AVX2 + FMA) and
+// chosen at load time (GNU ifunc); every other CPU (aarch64, the VM tests'
+// baseline x86-64) runs the portable build of the same source.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
+#define DEPTHCUE_HOT_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define DEPTHCUE_HOT_CLONES
+#endif
+
 namespace depthcue::cpu {
 namespace {
 
@@ -35,6 +44,48 @@ struct JointRowScratch {
     for (auto* v : {&kI, &nL, &na, &nb, &kD, &nD, &kP, &nP}) v->assign(static_cast<std::size_t>(w), 0.0f);
   }
 };
+
+// One tap of the joint pass over a run of n pixels: p[] are the centres, q[] the
+// tap's pixels (already offset). Accumulates the image EAAW sums and the
+// disparity sums of the valid-centre rule. Kept free of branches and with
+// restrict pointers so that it vectorises.
+DEPTHCUE_HOT_CLONES
+void joint_taps(const float* __restrict pL, const float* __restrict pa, const float* __restrict pb,
+                const float* __restrict pd, const float* __restrict qL, const float* __restrict qa,
+                const float* __restrict qb, const float* __restrict qd, int n, float hw, float inv_si,
+                float inv_sd, float* __restrict kI, float* __restrict nL, float* __restrict na,
+                float* __restrict nb, float* __restrict kD, float* __restrict nD,
+                float* __restrict kP, float* __restrict nP) {
+  for (int x = 0; x < n; ++x) {
+    const float dL = pL[x] - qL[x], da = pa[x] - qa[x], db = pb[x] - qb[x];
+    const float wI = px::range_weight(dL * dL + da * da + db * db, inv_si);
+    const float hwI = hw * wI;
+    kI[x] += hwI;
+    nL[x] += hwI * qL[x];
+    na[x] += hwI * qa[x];
+    nb[x] += hwI * qb[x];
+    // Disparity, valid-centre rule; missing taps have h' = 0 (eq. 13).
+    const float dq = qd[x];
+    const float hv = hw * static_cast<float>(dq >= 0.0f);
+    const float dd = pd[x] - dq;
+    const float wD = px::range_weight(dd * dd, inv_sd);
+    const float wP = (1.0f - wD) * wI;  // eq. 14
+    kD[x] += hv * wD;
+    nD[x] += hv * wD * dq;
+    kP[x] += hv * wP;  // eq. 15
+    nP[x] += hv * wP * dq;
+  }
+}
+
+// One tap of the masked unweighted pass: missing values (< 0) get weight 0.
+DEPTHCUE_HOT_CLONES
+void masked_taps(const float* __restrict q, int n, float hw, float* __restrict k, float* __restrict acc) {
+  for (int x = 0; x < n; ++x) {
+    const float v = static_cast<float>(q[x] >= 0.0f);
+    k[x] += hw * v;
+    acc[x] += hw * v * q[x];
+  }
+}
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -105,14 +156,14 @@ void joint_level(const LabPlanes& img, const ImageF& disp, int level, float sigm
     acc.resize(w);
 #pragma omp for schedule(dynamic, 4)
     for (int y = 0; y < h; ++y) {
-      float* kI = acc.kI.data();
-      float* nL = acc.nL.data();
-      float* na = acc.na.data();
-      float* nb = acc.nb.data();
-      float* kD = acc.kD.data();
-      float* nD = acc.nD.data();
-      float* kP = acc.kP.data();
-      float* nP = acc.nP.data();
+      float* __restrict kI = acc.kI.data();
+      float* __restrict nL = acc.nL.data();
+      float* __restrict na = acc.na.data();
+      float* __restrict nb = acc.nb.data();
+      float* __restrict kD = acc.kD.data();
+      float* __restrict nD = acc.nD.data();
+      float* __restrict kP = acc.kP.data();
+      float* __restrict nP = acc.nP.data();
       std::fill_n(kI, w, 0.0f);
       std::fill_n(nL, w, 0.0f);
       std::fill_n(na, w, 0.0f);
@@ -121,42 +172,25 @@ void joint_level(const LabPlanes& img, const ImageF& disp, int level, float sigm
       std::fill_n(nD, w, 0.0f);
       std::fill_n(kP, w, 0.0f);
       std::fill_n(nP, w, 0.0f);
-      const float* pL = img.L.row(y);
-      const float* pa = img.a.row(y);
-      const float* pb = img.b.row(y);
-      const float* pd = disp.row(y);
+      const float* __restrict pL = img.L.row(y);
+      const float* __restrict pa = img.a.row(y);
+      const float* __restrict pb = img.b.row(y);
+      const float* __restrict pd = disp.row(y);
       for (int ty = -2; ty <= 2; ++ty) {
         const int qy = y + ty * s;
         if (qy < 0 || qy >= h) continue;  // tap outside the image: weight 0
-        const float* qL = img.L.row(qy);
-        const float* qa = img.a.row(qy);
-        const float* qb = img.b.row(qy);
-        const float* qd = disp.row(qy);
+        const float* __restrict qL = img.L.row(qy);
+        const float* __restrict qa = img.a.row(qy);
+        const float* __restrict qb = img.b.row(qy);
+        const float* __restrict qd = disp.row(qy);
         for (int tx = -2; tx <= 2; ++tx) {
           const float hw = px::bspline_tap(tx) * px::bspline_tap(ty);
           const int off = tx * s;
           const int x0 = std::max(0, -off);
           const int x1 = std::min(w, w - off);
-          for (int x = x0; x < x1; ++x) {
-            const int q = x + off;
-            const float dL = pL[x] - qL[q], da = pa[x] - qa[q], db = pb[x] - qb[q];
-            const float wI = px::range_weight(dL * dL + da * da + db * db, inv_si);
-            const float hwI = hw * wI;
-            kI[x] += hwI;
-            nL[x] += hwI * qL[q];
-            na[x] += hwI * qa[q];
-            nb[x] += hwI * qb[q];
-            // Disparity, valid-centre rule; missing taps have h' = 0 (eq. 13).
-            const float dq = qd[q];
-            const float hv = dq >= 0.0f ? hw : 0.0f;
-            const float dd = pd[x] - dq;
-            const float wD = px::range_weight(dd * dd, inv_sd);
-            const float wP = (1.0f - wD) * wI;  // eq. 14
-            kD[x] += hv * wD;
-            nD[x] += hv * wD * dq;
-            kP[x] += hv * wP;  // eq. 15
-            nP[x] += hv * wP * dq;
-          }
+          joint_taps(pL + x0, pa + x0, pb + x0, pd + x0, qL + x0 + off, qa + x0 + off, qb + x0 + off,
+                     qd + x0 + off, x1 - x0, hw, inv_si, inv_sd, kI + x0, nL + x0, na + x0, nb + x0,
+                     kD + x0, nD + x0, kP + x0, nP + x0);
         }
       }
       float* oL = img_next.L.row(y);
@@ -261,24 +295,33 @@ void unweighted_level_masked(const ImageF& in, int level, ImageF& out) {
   const int h = in.height();
   out.resize(w, h);
   const int s = px::tap_spacing(level);
-#pragma omp parallel for schedule(static)
-  for (int y = 0; y < h; ++y) {
-    float* dst = out.row(y);
-    for (int x = 0; x < w; ++x) {
-      float n = 0.0f, k = 0.0f;
+#pragma omp parallel
+  {
+    static thread_local std::vector<float> kbuf, nbuf;
+    if (static_cast<int>(kbuf.size()) < w) {
+      kbuf.assign(static_cast<std::size_t>(w), 0.0f);
+      nbuf.assign(static_cast<std::size_t>(w), 0.0f);
+    }
+#pragma omp for schedule(static)
+    for (int y = 0; y < h; ++y) {
+      float* __restrict k = kbuf.data();
+      float* __restrict n = nbuf.data();
+      std::fill_n(k, w, 0.0f);
+      std::fill_n(n, w, 0.0f);
       for (int ty = -2; ty <= 2; ++ty) {
         const int qy = y + ty * s;
         if (qy < 0 || qy >= h) continue;
-        const float* src = in.row(qy);
+        const float* __restrict src = in.row(qy);
         for (int tx = -2; tx <= 2; ++tx) {
-          const int q = x + tx * s;
-          if (q < 0 || q >= w || !(src[q] >= 0.0f)) continue;
+          const int off = tx * s;
+          const int x0 = std::max(0, -off);
+          const int x1 = std::min(w, w - off);
           const float hw = px::bspline_tap(tx) * px::bspline_tap(ty);
-          k += hw;
-          n += hw * src[q];
+          masked_taps(src + x0 + off, x1 - x0, hw, k + x0, n + x0);
         }
       }
-      dst[x] = k > 0.0f ? n / k : px::kMissing;
+      float* dst = out.row(y);
+      for (int x = 0; x < w; ++x) dst[x] = k[x] > 0.0f ? n[x] / k[x] : px::kMissing;
     }
   }
 }
@@ -377,50 +420,84 @@ void recompose(const LabPlanes& lab, const Decomposition& dec, const Params& p, 
   const DofModel m = make_dof_model(p);
   const EffectSwitches e = p.effects;
 
-#pragma omp parallel for schedule(static)
-  for (int y = 0; y < h; ++y) {
-    const float* dc = dec.D_c.row(y);
-    const float* uc = dec.U_c.row(y);
-    for (int x = 0; x < w; ++x) {
-      const float d = dc[x];
-      const bool valid = d >= 0.0f;
-      // Blur-discontinuity removal: in front of the focus use the blurred U_c.
-      float dr = d;
-      if (valid && px::in_front_of_focus(d, m) && uc[x] >= 0.0f) dr = uc[x];
-      const float r = valid ? px::blur_radius(dr, m) : 0.0f;  // missing: in focus
-      const float eta = px::defocus_level(r);
-
-      px::Lab o{lab.L.at(x, y), lab.a.at(x, y), lab.b.at(x, y)};
+#pragma omp parallel
+  {
+    // Row scratch: the defocus level and the DOF and local-contrast sums.
+    static thread_local std::vector<float> scratch;
+    if (scratch.size() < static_cast<std::size_t>(w) * 7) scratch.assign(static_cast<std::size_t>(w) * 7, 0.0f);
+#pragma omp for schedule(static)
+    for (int y = 0; y < h; ++y) {
+      float* __restrict eta = scratch.data();
+      float* __restrict dL = eta + w;
+      float* __restrict da = dL + w;
+      float* __restrict db = da + w;
+      float* __restrict cL = db + w;
+      float* __restrict ca = cL + w;
+      float* __restrict cb = ca + w;
+      const float* dc = dec.D_c.row(y);
+      const float* uc = dec.U_c.row(y);
+      for (int x = 0; x < w; ++x) {
+        const float d = dc[x];
+        // Blur-discontinuity removal: in front of the focus use the blurred U_c.
+        const float r = d >= 0.0f ? px::blur_radius(px::blur_disparity(d, uc[x], m), m) : 0.0f;  // missing: in focus
+        eta[x] = px::defocus_level(r);
+      }
       if (e.dof || e.local_contrast) {
-        px::Lab dof{dec.G_c.L.at(x, y), dec.G_c.a.at(x, y), dec.G_c.b.at(x, y)};
-        px::Lab lc{dec.B_c.L.at(x, y), dec.B_c.a.at(x, y), dec.B_c.b.at(x, y)};
+        std::copy_n(dec.G_c.L.row(y), w, dL);
+        std::copy_n(dec.G_c.a.row(y), w, da);
+        std::copy_n(dec.G_c.b.row(y), w, db);
+        std::copy_n(dec.B_c.L.row(y), w, cL);
+        std::copy_n(dec.B_c.a.row(y), w, ca);
+        std::copy_n(dec.B_c.b.row(y), w, cb);
         for (int i = n - 1; i >= 0; --i) {
-          const float beta = px::level_beta(i, eta);
-          dof.L += beta * dec.G_d[i].L.at(x, y);
-          dof.a += beta * dec.G_d[i].a.at(x, y);
-          dof.b += beta * dec.G_d[i].b.at(x, y);
-          const float g = p.gamma[i] * beta;
-          lc.L += g * dec.B_d[i].L.at(x, y);
-          lc.a += g * dec.B_d[i].a.at(x, y);
-          lc.b += g * dec.B_d[i].b.at(x, y);
+          const float* gL = dec.G_d[i].L.row(y);
+          const float* ga = dec.G_d[i].a.row(y);
+          const float* gb = dec.G_d[i].b.row(y);
+          const float* bL = dec.B_d[i].L.row(y);
+          const float* ba = dec.B_d[i].a.row(y);
+          const float* bb = dec.B_d[i].b.row(y);
+          const float gamma = p.gamma[i];
+          for (int x = 0; x < w; ++x) {
+            const float beta = px::level_beta(i, eta[x]);
+            dL[x] += beta * gL[x];  // eq. 19
+            da[x] += beta * ga[x];
+            db[x] += beta * gb[x];
+            const float g = gamma * beta;  // eq. 23 (erratum: gain and beta inside the sum)
+            cL[x] += g * bL[x];
+            ca[x] += g * ba[x];
+            cb[x] += g * bb[x];
+          }
         }
+      }
+      const float* iL = lab.L.row(y);
+      const float* ia = lab.a.row(y);
+      const float* ib = lab.b.row(y);
+      float* oL = out.L.row(y);
+      float* oa = out.a.row(y);
+      float* ob = out.b.row(y);
+      for (int x = 0; x < w; ++x) {
+        px::Lab o{iL[x], ia[x], ib[x]};
         if (e.dof && e.local_contrast) {
-          const float th = px::contrast_blend_theta(px::level_beta(0, eta));
-          o = {th * lc.L + (1.0f - th) * dof.L, th * lc.a + (1.0f - th) * dof.a,
-               th * lc.b + (1.0f - th) * dof.b};
-        } else {
-          o = e.dof ? dof : lc;
+          const float th = px::contrast_blend_theta(px::level_beta(0, eta[x]));  // eq. 24-25
+          o = {th * cL[x] + (1.0f - th) * dL[x], th * ca[x] + (1.0f - th) * da[x],
+               th * cb[x] + (1.0f - th) * db[x]};
+        } else if (e.dof) {
+          o = {dL[x], da[x], db[x]};
+        } else if (e.local_contrast) {
+          o = {cL[x], ca[x], cb[x]};
         }
+        const float d = dc[x];
+        const bool valid = d >= 0.0f;
+        if (e.depth_usm && valid && uc[x] >= 0.0f) o.L += p.rho * (d - uc[x]);  // eq. 26: rho sum U_d
+        if (e.desaturation && valid && !px::in_front_of_focus(d, m)) {       // eq. 27, Z > z0
+          const float f = px::desaturation_factor(eta[x], p.xi);
+          o.a *= f;
+          o.b *= f;
+        }
+        oL[x] = o.L;
+        oa[x] = o.a;
+        ob[x] = o.b;
       }
-      if (e.depth_usm && valid && uc[x] >= 0.0f) o.L += p.rho * (d - uc[x]);  // = rho * sum U_d
-      if (e.desaturation && valid && !px::in_front_of_focus(d, m)) {
-        const float f = px::desaturation_factor(eta, p.xi);
-        o.a *= f;
-        o.b *= f;
-      }
-      out.L.at(x, y) = o.L;
-      out.a.at(x, y) = o.a;
-      out.b.at(x, y) = o.b;
     }
   }
 }

@@ -13,11 +13,15 @@ std::string fmt(double v) {
 }
 
 // Range checks. `open_lo` means the lower bound itself is not allowed.
-void check(std::vector<std::string>& errs, const std::string& field, double v, double lo, double hi,
-           bool open_lo = false) {
+// Field names are built only on failure, so validating good parameters in the
+// per-frame path never allocates. `index` >= 0 appends "[index]".
+void check(std::vector<std::string>& errs, const char* field, double v, double lo, double hi,
+           bool open_lo = false, int index = -1) {
   const bool ok = std::isfinite(v) && (open_lo ? v > lo : v >= lo) && v <= hi;
   if (!ok) {
-    errs.push_back(field + " = " + fmt(v) + " is out of range " + (open_lo ? "(" : "[") + fmt(lo) +
+    std::string name = field;
+    if (index >= 0) name += "[" + std::to_string(index) + "]";
+    errs.push_back(name + " = " + fmt(v) + " is out of range " + (open_lo ? "(" : "[") + fmt(lo) +
                    ", " + fmt(hi) + "]");
   }
 }
@@ -40,7 +44,7 @@ std::vector<std::string> validation_errors(const Params& p) {
   check(e, "aperture_mm", p.aperture_mm, 0, 1000);
   check(e, "lens_image_distance_mm", p.lens_image_distance_mm, 0, 1000, true);
   check(e, "image_scale_px_per_mm", p.image_scale_px_per_mm, 0, 1e5);
-  for (int i = 0; i < kMaxLevels; ++i) check(e, "gamma[" + std::to_string(i) + "]", p.gamma[i], 0, 16);
+  for (int i = 0; i < kMaxLevels; ++i) check(e, "gamma", p.gamma[i], 0, 16, false, i);
   check(e, "rho", p.rho, -100, 100);
   check(e, "xi", p.xi, 0, 1000, true);
   check(e, "camera.focal_length_px", p.camera.focal_length_px, 0, 1e6, true);

@@ -41,10 +41,10 @@ DC_HD float bspline_tap(int k) {
 DC_HD int tap_spacing(int level) { return 1 << level; }
 
 // ---------------------------------------------------------------------------
-// exp(x) for x <= 0, the same bits on CPU and GPU: 2^(x log2 e) split into an
-// integer power (exponent bits) and 2^f, f in [-0.5, 0.5], by a degree-6 Taylor
-// polynomial (relative error < 2e-7). Results below the smallest normal float
-// (x < -87.33) are 0, as with flush-to-zero.
+// exp(x) for x <= 0, the same arithmetic on CPU and GPU: e^x = 2^n e^r with the
+// power of two built from exponent bits and e^r, |r| <= ln2/2, by a degree-6
+// Taylor polynomial (relative error < 3e-7). Results below the smallest normal
+// float (x < -87.33) are 0, as with flush-to-zero.
 // ---------------------------------------------------------------------------
 DC_HD float bits_to_float(std::int32_t i) {
 #if defined(__CUDA_ARCH__)
@@ -56,20 +56,23 @@ DC_HD float bits_to_float(std::int32_t i) {
 #endif
 }
 DC_HD float exp_neg(float x) {
-  if (!(x > -87.33f)) return 0.0f;  // also NaN -> 0
-  if (x > 0.0f) x = 0.0f;
-  const float t = x * 1.44269504088896341f;
-  const int n = static_cast<int>(t - 0.5f);  // round to nearest (t <= 0)
-  const float f = t - static_cast<float>(n);  // (-0.5, 0.5]
-  const float l = 0.693147180559945309f;
-  float p = 1.5403530393381609e-4f;  // ln2^6 / 720
-  p = p * f + 1.3333558146428443e-3f;  // ln2^5 / 120
-  p = p * f + 9.6181291076284772e-3f;  // ln2^4 / 24
-  p = p * f + 5.5504108664821580e-2f;  // ln2^3 / 6
-  p = p * f + 2.4022650695910071e-1f;  // ln2^2 / 2
-  p = p * f + l;
-  p = p * f + 1.0f;
-  return p * bits_to_float((n + 127) << 23);
+  // Branch-free (selects only), so that the CPU loops vectorise.
+  const float keep = static_cast<float>(x > -87.33f);  // 0 below the normal range, also NaN
+  x = x > -87.33f ? x : -87.33f;
+  x = x < 0.0f ? x : 0.0f;
+  // x = n ln2 + r, |r| <= ln2 / 2, with ln2 split in two (Cody-Waite) so that r is
+  // exact to float rounding for every n.
+  const int n = static_cast<int>(x * 1.44269504088896341f - 0.5f);  // round to nearest (x <= 0)
+  const float fn = static_cast<float>(n);
+  const float r = (x - fn * 0.693145751953125f) - fn * 1.428606765330187e-6f;
+  float p = 1.3888889e-3f;        // 1/720
+  p = p * r + 8.3333333e-3f;      // 1/120
+  p = p * r + 4.1666667e-2f;      // 1/24
+  p = p * r + 1.6666667e-1f;      // 1/6
+  p = p * r + 0.5f;
+  p = p * r + 1.0f;
+  p = p * r + 1.0f;
+  return keep * p * bits_to_float((n + 127) << 23);
 }
 
 /// Range weight (eq. 3): w = exp(-dist2 / sigma); inv_sigma = 1 / sigma_i.
@@ -153,6 +156,14 @@ DC_HD float blur_radius(float disparity, const DofModel& m) {
 /// True where Z(p) <= z0 (the pixel is at or in front of the focus plane).
 DC_HD bool in_front_of_focus(float disparity, const DofModel& m) {
   return disparity * m.inv_fb >= m.inv_z0;
+}
+/// The disparity that sets the blur radius (sec. 4, "removing blur discontinuities";
+/// choice): the blurred U_c where U_c lies at or in front of the focus plane, else the
+/// sharp D_c. Deciding with U_c lets a defocused foreground's blur spread over the
+/// focused background beside it (no hard silhouette) while the background away from
+/// the edge, and everything behind the focus, keeps D_c's sharp edges.
+DC_HD float blur_disparity(float dc, float uc, const DofModel& m) {
+  return (uc >= 0.0f && in_front_of_focus(uc, m)) ? uc : dc;
 }
 /// The defocus level eta' = max(log2 r, 0): 0 for r <= 1 (sharp), N or more = every
 /// detail level removed. It is also the desaturation measure b(p) (eq. 27 erratum).

@@ -1,0 +1,15 @@
+# Tests of the core SDK: parameters, per-pixel formulas, and the CPU reference held
+# to the properties listed in ALGORITHM.md. Synthetic inputs with known answers run
+# everywhere; the real-scene tests need OpenCV to read the PNGs in tests/data.
+depthcue_add_gtest(depthcue_sdk_tests
+  SOURCES test_params.cpp test_pixel_formulas.cpp test_atrous.cpp test_disparity_refinement.cpp
+          test_recompose.cpp test_pipeline.cpp
+  LIBS depthcue_sdk depthcue_backends)
+if(DEPTHCUE_HAVE_OPENCV)
+  depthcue_add_gtest(depthcue_sdk_real_scene_tests
+    SOURCES test_real_scenes.cpp
+    LIBS depthcue_sdk ${OpenCV_LIBS})
+  if(TARGET depthcue_sdk_real_scene_tests)
+    target_include_directories(depthcue_sdk_real_scene_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
+  endif()
+endif()
