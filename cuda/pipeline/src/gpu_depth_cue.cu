@@ -1,0 +1,345 @@
+// GpuDepthCue: buffers, the per-frame sequence and its CUDA graph.
+// See depthcue/cuda/gpu_depth_cue.h.
+#include "depthcue/cuda/gpu_depth_cue.h"
+
+#include <cuda_runtime.h>
+
+#include <cstring>
+#include <string>
+
+#include "cuda_check.h"
+#include "depthcue/pixel_formulas.h"
+#include "stage_common.h"
+
+#ifndef DEPTHCUE_CUDA_ARCHS
+#define DEPTHCUE_CUDA_ARCHS "?"
+#endif
+
+namespace depthcue::cuda {
+
+namespace detail {
+cudaError_t probe_kernel_image();  // joint_level.cu
+}  // namespace detail
+
+// Everything a captured graph bakes in: buffers, sizes and the values the kernels
+// take as arguments. Built in zeroed memory and compared bytewise.
+struct GpuDepthCue::GraphKey {
+  const void* in_rgb;
+  const void* in_disp;
+  void* out_rgb;
+  void* out_disp;
+  std::ptrdiff_t in_rgb_stride, in_disp_stride, out_rgb_stride, out_disp_stride;
+  int width, height;
+  int levels;
+  unsigned effects;
+  float sigma_image, sigma_disparity, epsilon;
+  DofModel dof;
+  float gamma[kMaxLevels];
+  float rho, xi;
+};
+
+std::unique_ptr<GpuDepthCue> GpuDepthCue::create(Status* why) {
+  *why = Status::ok();
+  int count = 0;
+  cudaError_t e = cudaGetDeviceCount(&count);
+  if (e != cudaSuccess || count == 0) {
+    const std::string reason = e != cudaSuccess ? std::string(cudaGetErrorName(e)) + ": " + cudaGetErrorString(e)
+                                                : std::string("the driver reports no device");
+    (void)cudaGetLastError();  // clear the error so later CUDA calls start clean
+    *why = {StatusCode::kUnavailable, "no usable CUDA device (" + reason + ")"};
+    return nullptr;
+  }
+  std::unique_ptr<GpuDepthCue> g(new GpuDepthCue);
+  int dev = 0;
+  cudaDeviceProp prop{};
+  e = cudaGetDevice(&dev);
+  if (e == cudaSuccess) e = cudaGetDeviceProperties(&prop, dev);
+  if (e != cudaSuccess) {
+    (void)cudaGetLastError();
+    *why = {StatusCode::kUnavailable,
+            std::string("cannot query the CUDA device: ") + cudaGetErrorName(e) + ": " + cudaGetErrorString(e)};
+    return nullptr;
+  }
+  g->device_.ordinal = dev;
+  g->device_.name = prop.name;
+  g->device_.sm_major = prop.major;
+  g->device_.sm_minor = prop.minor;
+  g->device_.multiprocessors = prop.multiProcessorCount;
+  g->device_.global_memory_bytes = prop.totalGlobalMem;
+  g->device_.l2_bytes = prop.l2CacheSize;
+  e = detail::probe_kernel_image();
+  if (e != cudaSuccess) {
+    (void)cudaGetLastError();
+    *why = {StatusCode::kUnavailable, "CUDA device " + std::to_string(dev) + " (" + prop.name + ", sm_" +
+                                          std::to_string(prop.major) + std::to_string(prop.minor) +
+                                          ") cannot run this build's kernels (built for sm " DEPTHCUE_CUDA_ARCHS
+                                          "): " + cudaGetErrorName(e)};
+    return nullptr;
+  }
+  auto fail = [&](const Status& s) {
+    *why = {StatusCode::kUnavailable, "CUDA device " + std::to_string(dev) + " (" + prop.name +
+                                          ") is not usable: " + s.message()};
+    return nullptr;
+  };
+  if (Status s = upload_srgb_table(); !s) return fail(s);
+  if (cudaStreamCreateWithFlags(&g->capture_stream_, cudaStreamNonBlocking) != cudaSuccess) {
+    (void)cudaGetLastError();
+    return fail({StatusCode::kInternal, "cudaStreamCreateWithFlags failed"});
+  }
+  for (auto& ev : g->events_) {
+    if (cudaEventCreate(&ev) != cudaSuccess) {
+      (void)cudaGetLastError();
+      return fail({StatusCode::kInternal, "cudaEventCreate failed"});
+    }
+  }
+  return g;
+}
+
+GpuDepthCue::~GpuDepthCue() {
+  release();
+  // Destruction cannot report errors; the calls below fail only on a broken context.
+  for (auto& ev : events_)
+    if (ev) (void)cudaEventDestroy(ev);
+  if (capture_stream_) (void)cudaStreamDestroy(capture_stream_);
+}
+
+void GpuDepthCue::release() {
+  if (graph_exec_) (void)cudaGraphExecDestroy(graph_exec_);
+  graph_exec_ = nullptr;
+  graph_key_.reset();
+  if (arena_) (void)cudaFree(arena_);
+  arena_ = nullptr;
+  arena_bytes_ = 0;
+  std::memset(lab_, 0, sizeof lab_);
+  std::memset(gauss_, 0, sizeof gauss_);
+  std::memset(disp_, 0, sizeof disp_);
+  std::memset(udisp_, 0, sizeof udisp_);
+  geom_ = {};
+  events_valid_ = false;
+}
+
+Status GpuDepthCue::configure(int width, int height) {
+  if (width <= 0 || height <= 0)
+    return {StatusCode::kInvalidArgument, "configure: frame size " + std::to_string(width) + "x" +
+                                              std::to_string(height) + " must be positive"};
+  if (arena_ && width == geom_.width && height == geom_.height) return Status::ok();
+  // The previous frame's graph may still be running on some stream.
+  DC_CUDA_TRY(cudaDeviceSynchronize());
+  release();
+  const std::ptrdiff_t pitch = frame_pitch(width);
+  const std::size_t plane = static_cast<std::size_t>(pitch) * static_cast<std::size_t>(height);
+  constexpr int kPlanes = 3 * (kMaxLevels + 1) + 3 * kMaxLevels + 3 + 2;
+  const std::size_t bytes = plane * kPlanes * sizeof(float);
+  const cudaError_t e = cudaMalloc(&arena_, bytes);
+  if (e != cudaSuccess) {
+    (void)cudaGetLastError();
+    arena_ = nullptr;
+    return {StatusCode::kInternal, "configure: cannot allocate " + std::to_string(bytes >> 20) +
+                                       " MiB of device memory for " + std::to_string(width) + "x" +
+                                       std::to_string(height) + " frames: " + cudaGetErrorString(e)};
+  }
+  arena_bytes_ = bytes;
+  float* p = static_cast<float*>(arena_);
+  auto take = [&]() {
+    float* q = p;
+    p += plane;
+    return q;
+  };
+  for (auto& lv : lab_)
+    for (auto& c : lv) c = take();
+  for (int l = 1; l <= kMaxLevels; ++l)
+    for (auto& c : gauss_[l]) c = take();
+  for (auto& d : disp_) d = take();
+  for (auto& u : udisp_) u = take();
+  geom_ = {width, height, pitch};
+  return Status::ok();
+}
+
+LabDevice GpuDepthCue::image_level(int i) const {
+  if (i < 0 || i > kMaxLevels) return {};
+  return {lab_[i][0], lab_[i][1], lab_[i][2]};
+}
+
+LabDevice GpuDepthCue::gauss_level(int i) const {
+  if (i == 0) return image_level(0);
+  if (i < 0 || i > kMaxLevels) return {};
+  return {gauss_[i][0], gauss_[i][1], gauss_[i][2]};
+}
+
+const float* GpuDepthCue::refined_disparity(int levels) const {
+  if (levels < 1 || levels > kMaxLevels) return nullptr;
+  return disp_[1 + ((levels - 1) & 1)];
+}
+
+const float* GpuDepthCue::unweighted_disparity_coarse(int levels) const {
+  if (levels < 1 || levels > kMaxLevels) return nullptr;
+  return udisp_[(levels - 1) & 1];
+}
+
+Status GpuDepthCue::enqueue_to_lab(const FrameInput& in, cudaStream_t stream) {
+  if (!arena_) return {StatusCode::kFailedPrecondition, "to_lab: configure() was not called"};
+  return launch_srgb8_to_lab(in.rgb, in.disparity, geom_, image_level(0), disp_[0], stream);
+}
+
+Status GpuDepthCue::enqueue_decompose(const Params& p, bool with_unweighted_image, cudaStream_t stream) {
+  if (!arena_) return {StatusCode::kFailedPrecondition, "decompose: configure() was not called"};
+  if (p.levels < 1 || p.levels > kMaxLevels)
+    return {StatusCode::kInvalidArgument, "decompose: levels = " + std::to_string(p.levels) +
+                                              " is out of range [1, " + std::to_string(kMaxLevels) + "]"};
+  for (int i = 0; i < p.levels; ++i) {
+    const float* d_in = i == 0 ? disp_[0] : disp_[1 + ((i - 1) & 1)];
+    float* d_out = disp_[1 + (i & 1)];
+    const ConstLabDevice gin = with_unweighted_image ? ConstLabDevice(gauss_level(i)) : ConstLabDevice();
+    const LabDevice gout = with_unweighted_image ? gauss_level(i + 1) : LabDevice();
+    if (Status s = launch_joint_level(geom_, i, p.sigma_image, p.sigma_disparity, p.epsilon,
+                                      image_level(i), d_in, image_level(i + 1), d_out, gin, gout, stream);
+        !s)
+      return s;
+  }
+  return Status::ok();
+}
+
+Status GpuDepthCue::enqueue_unweighted_disparity(const Params& p, cudaStream_t stream) {
+  if (!arena_) return {StatusCode::kFailedPrecondition, "unweighted_disparity: configure() was not called"};
+  if (p.levels < 1 || p.levels > kMaxLevels)
+    return {StatusCode::kInvalidArgument, "unweighted_disparity: levels out of range"};
+  for (int i = 0; i < p.levels; ++i) {
+    const float* u_in = i == 0 ? refined_disparity(p.levels) : udisp_[(i - 1) & 1];
+    if (Status s = launch_unweighted_masked_level(geom_, i, u_in, udisp_[i & 1], stream); !s) return s;
+  }
+  return Status::ok();
+}
+
+Status GpuDepthCue::enqueue_recompose(const Params& p, const FrameOutput& out, cudaStream_t stream,
+                                      LabDevice lab_out) {
+  if (!arena_) return {StatusCode::kFailedPrecondition, "recompose: configure() was not called"};
+  if (p.levels < 1 || p.levels > kMaxLevels)
+    return {StatusCode::kInvalidArgument, "recompose: levels out of range"};
+  RecomposeLevels lv;
+  lv.levels = p.levels;
+  for (int l = 0; l <= p.levels; ++l) {
+    lv.c[l] = image_level(l);
+    lv.g[l] = gauss_level(l);
+  }
+  lv.D_c = refined_disparity(p.levels);
+  lv.U_c = unweighted_disparity_coarse(p.levels);
+  return launch_recompose(geom_, lv, p, out.rgb, out.refined_disparity, lab_out, stream);
+}
+
+Status GpuDepthCue::enqueue_frame(const FrameInput& in, const Params& p, const FrameOutput& out,
+                                  cudaStream_t stream, bool capturing) {
+  auto mark = [&](int k) -> Status {
+    if (capturing) {
+      DC_CUDA_TRY(cudaEventRecordWithFlags(events_[k], stream, cudaEventRecordExternal));
+    } else {
+      DC_CUDA_TRY(cudaEventRecord(events_[k], stream));
+    }
+    return Status::ok();
+  };
+  const EffectSwitches& e = p.effects;
+  // The unweighted image levels are needed by the DOF only.
+  const bool gauss = e.dof;
+  if (Status s = mark(0); !s) return s;
+  if (Status s = enqueue_to_lab(in, stream); !s) return s;
+  if (Status s = mark(1); !s) return s;
+  if (Status s = enqueue_decompose(p, gauss, stream); !s) return s;
+  if (Status s = mark(2); !s) return s;
+  if (Status s = enqueue_unweighted_disparity(p, stream); !s) return s;
+  if (Status s = mark(3); !s) return s;
+  if (Status s = enqueue_recompose(p, out, stream); !s) return s;
+  return mark(4);
+}
+
+Status GpuDepthCue::run(const FrameInput& in, const Params& params, const FrameOutput& out,
+                        cudaStream_t stream) {
+  if (Status s = validate(params); !s) return s;
+  if (Status s = check_frame(in, out); !s) return s;
+  if (!arena_) return {StatusCode::kFailedPrecondition, "run: configure() was not called"};
+  if (!in.rgb.same_size(geom_.width, geom_.height))
+    return {StatusCode::kInvalidArgument, "run: frame is " + std::to_string(in.rgb.width) + "x" +
+                                              std::to_string(in.rgb.height) + ", configured for " +
+                                              std::to_string(geom_.width) + "x" +
+                                              std::to_string(geom_.height)};
+  events_valid_ = false;
+  if (!use_graph_) {
+    if (Status s = enqueue_frame(in, params, out, stream, false); !s) return s;
+    events_valid_ = true;
+    return Status::ok();
+  }
+
+  GraphKey key;
+  std::memset(static_cast<void*>(&key), 0, sizeof key);
+  key.in_rgb = in.rgb.data;
+  key.in_disp = in.disparity.data;
+  key.out_rgb = out.rgb.data;
+  key.out_disp = out.refined_disparity.empty() ? nullptr : out.refined_disparity.data;
+  key.in_rgb_stride = in.rgb.stride;
+  key.in_disp_stride = in.disparity.stride;
+  key.out_rgb_stride = out.rgb.stride;
+  key.out_disp_stride = out.refined_disparity.empty() ? 0 : out.refined_disparity.stride;
+  key.width = geom_.width;
+  key.height = geom_.height;
+  key.levels = params.levels;
+  key.effects = (params.effects.dof ? 1u : 0u) | (params.effects.local_contrast ? 2u : 0u) |
+                (params.effects.depth_usm ? 4u : 0u) | (params.effects.desaturation ? 8u : 0u);
+  key.sigma_image = params.sigma_image;
+  key.sigma_disparity = params.sigma_disparity;
+  key.epsilon = params.epsilon;
+  key.dof = make_dof_model(params);
+  for (int l = 0; l < kMaxLevels; ++l) key.gamma[l] = params.gamma[l];
+  key.rho = params.rho;
+  key.xi = params.xi;
+
+  if (!graph_exec_ || !graph_key_ || std::memcmp(&key, graph_key_.get(), sizeof key) != 0) {
+    // (Re)capture. Nothing runs while capturing; the launches become graph nodes.
+    DC_CUDA_TRY(cudaStreamBeginCapture(capture_stream_, cudaStreamCaptureModeThreadLocal));
+    const Status st = enqueue_frame(in, params, out, capture_stream_, true);
+    cudaGraph_t graph = nullptr;
+    const cudaError_t end = cudaStreamEndCapture(capture_stream_, &graph);
+    if (!st) {
+      if (graph) (void)cudaGraphDestroy(graph);
+      (void)cudaGetLastError();
+      return st;
+    }
+    DC_CUDA_TRY(end);
+    bool updated = false;
+    if (graph_exec_) {
+      cudaGraphExecUpdateResultInfo info{};
+      if (cudaGraphExecUpdate(graph_exec_, graph, &info) == cudaSuccess) {
+        updated = true;
+      } else {
+        (void)cudaGetLastError();  // topology changed (e.g. levels): instantiate anew
+        (void)cudaGraphExecDestroy(graph_exec_);
+        graph_exec_ = nullptr;
+      }
+    }
+    if (!updated) {
+      const cudaError_t ie = cudaGraphInstantiate(&graph_exec_, graph, 0);
+      if (ie != cudaSuccess) {
+        graph_exec_ = nullptr;
+        (void)cudaGraphDestroy(graph);
+        return detail::cuda_status(ie, "cudaGraphInstantiate", __FILE__, __LINE__);
+      }
+    }
+    DC_CUDA_TRY(cudaGraphDestroy(graph));
+    if (!graph_key_) graph_key_.reset(new GraphKey);
+    std::memcpy(static_cast<void*>(graph_key_.get()), &key, sizeof key);
+  }
+  DC_CUDA_TRY(cudaGraphLaunch(graph_exec_, stream));
+  events_valid_ = true;
+  return Status::ok();
+}
+
+Status GpuDepthCue::stage_times(StageTimes* out) const {
+  if (!events_valid_) return {StatusCode::kFailedPrecondition, "stage_times: no frame has run"};
+  float t[4];
+  for (int k = 0; k < 4; ++k) DC_CUDA_TRY(cudaEventElapsedTime(&t[k], events_[k], events_[k + 1]));
+  out->to_lab_ms = t[0];
+  out->decompose_ms = t[1];
+  out->unweighted_disparity_ms = t[2];
+  out->recompose_ms = t[3];
+  DC_CUDA_TRY(cudaEventElapsedTime(&out->total_ms, events_[0], events_[4]));
+  return Status::ok();
+}
+
+}  // namespace depthcue::cuda
