@@ -77,6 +77,12 @@ void joint_taps(const float* __restrict pL, const float* __restrict pa, const fl
   }
 }
 
+// acc += a * x over n values.
+DEPTHCUE_HOT_CLONES
+void axpy(const float* __restrict x, int n, float a, float* __restrict acc) {
+  for (int i = 0; i < n; ++i) acc[i] += a * x[i];
+}
+
 // One tap of the masked unweighted pass: missing values (< 0) get weight 0.
 DEPTHCUE_HOT_CLONES
 void masked_taps(const float* __restrict q, int n, float hw, float* __restrict k, float* __restrict acc) {
@@ -251,12 +257,16 @@ void unweighted_level(const ImageF& in, int level, ImageF& out, ImageF& tmp) {
   out.resize(w, h);
   tmp.resize(w, h);
   const int s = px::tap_spacing(level);
-  // Horizontal pass into tmp, normalised by the taps inside the row.
+  // Horizontal pass into tmp, normalised by the taps inside the row. Interior
+  // pixels (all five taps inside) take the vectorised tap-outer loop; the border
+  // pixels the normalised scalar one.
+  const int lo = std::min(w, 2 * s);
+  const int hi = std::max(lo, w - 2 * s);
 #pragma omp parallel for schedule(static)
   for (int y = 0; y < h; ++y) {
     const float* src = in.row(y);
     float* dst = tmp.row(y);
-    for (int x = 0; x < w; ++x) {
+    auto border = [&](int x) {
       float n = 0.0f, k = 0.0f;
       for (int t = -2; t <= 2; ++t) {
         const int q = x + t * s;
@@ -266,6 +276,12 @@ void unweighted_level(const ImageF& in, int level, ImageF& out, ImageF& tmp) {
         n += hw * src[q];
       }
       dst[x] = n / k;
+    };
+    for (int x = 0; x < lo; ++x) border(x);
+    for (int x = hi; x < w; ++x) border(x);
+    if (hi > lo) {
+      std::fill(dst + lo, dst + hi, 0.0f);
+      for (int t = -2; t <= 2; ++t) axpy(src + lo + t * s, hi - lo, px::bspline_tap(t), dst + lo);
     }
   }
   // Vertical pass into out (the in-bounds set is a product, so the separable
@@ -283,9 +299,7 @@ void unweighted_level(const ImageF& in, int level, ImageF& out, ImageF& tmp) {
     for (int t = -2; t <= 2; ++t) {
       const int qy = y + t * s;
       if (qy < 0 || qy >= h) continue;
-      const float hw = px::bspline_tap(t) * inv;
-      const float* src = tmp.row(qy);
-      for (int x = 0; x < w; ++x) dst[x] += hw * src[x];
+      axpy(tmp.row(qy), w, px::bspline_tap(t) * inv, dst);
     }
   }
 }
