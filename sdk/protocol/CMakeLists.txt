@@ -1,0 +1,26 @@
+# depthcue_protocol: the control protocol both sides link: framing with hard size
+# limits (transport-agnostic), the TCP transport, UDP discovery, the domain types
+# of the protocol and the one adapter between them and the generated depthcue.v1
+# types. Needs protobuf (depthcue_proto); skipped with it.
+# (proto/ is configured after sdk/: the target depthcue_proto is linked by name,
+# which CMake resolves at generate time.)
+if(NOT DEPTHCUE_HAVE_PROTOBUF)
+  message(STATUS "depthcue: skipping sdk/protocol (protobuf not found)")
+  return()
+endif()
+if(NOT nlohmann_json_FOUND)
+  message(STATUS "depthcue: skipping sdk/protocol (nlohmann_json not found)")
+  return()
+endif()
+add_library(depthcue_protocol STATIC
+  src/adapter.cpp
+  src/discovery.cpp
+  src/framing.cpp
+  src/tcp.cpp
+  src/types.cpp
+  src/version.cpp)
+target_include_directories(depthcue_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(depthcue_protocol
+  PUBLIC depthcue_sdk depthcue_proto Threads::Threads
+  PRIVATE nlohmann_json::nlohmann_json depthcue_warnings)
+add_library(depthcue::protocol ALIAS depthcue_protocol)

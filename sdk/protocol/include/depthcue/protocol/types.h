@@ -1,0 +1,250 @@
+// depthcue: the domain types of the control protocol, shared by the device
+// service and the host SDK. They hold no protobuf type: generated types meet these
+// in one place only, depthcue/protocol/adapter.h.
+//
+// Thread-safety: plain value types.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "depthcue/params.h"
+#include "depthcue/status.h"
+
+namespace depthcue::protocol {
+
+enum class StreamKind : int { kEnhanced = 1, kDisparity = 2, kRawLeft = 3 };
+enum class Codec : int { kRaw = 1, kJpeg = 2 };
+enum class PixelFormat : int { kRgb8 = 1, kGray8 = 2, kDisparityF32 = 3 };
+/// Where the disparity that drives the depth cues comes from.
+enum class DisparitySource : int {
+  kAuto = 1,         ///< the stereo matcher where built, else the source's ground truth
+  kGroundTruth = 2,  ///< the simulated camera's exact disparity
+  kMatcher = 3,      ///< SGM on the stereo pair (depthcue_stereo)
+  kNone = 4,         ///< reported only: no disparity at all (the frame renders in focus)
+};
+
+const char* to_string(StreamKind s);   ///< "enhanced", "disparity", "raw"
+const char* to_string(Codec c);        ///< "raw", "jpeg"
+const char* to_string(PixelFormat f);  ///< "rgb8", "gray8", "disparity_f32"
+const char* to_string(DisparitySource s);  ///< "auto", "ground_truth", "matcher", "none"
+/// Parses the names above (and "raw_left" for StreamKind::kRawLeft); the error names `what`.
+Status parse_stream_kind(const std::string& text, StreamKind* out);
+Status parse_codec(const std::string& text, Codec* out);
+/// Bytes per pixel of a raw frame of this format.
+int bytes_per_pixel(PixelFormat f);
+
+/// Stereo settings of the device.
+struct StereoSettings {
+  DisparitySource source = DisparitySource::kAuto;  ///< kAuto, kGroundTruth or kMatcher
+  int max_disparity_px = 128;                       ///< [16, 512], multiple of 16
+};
+
+/// Everything a client can configure: the depth-cue parameters and the device's
+/// own settings. The protocol's Configuration message maps onto it one to one.
+struct DeviceConfig {
+  Params params;
+  StereoSettings stereo;
+};
+
+/// Checks every field (depthcue::validate for the parameters); the message names
+/// the protocol path of the first bad field ("dof.aperture_mm = -1 is out of range
+/// [0, 1000]") and *field is set to that path.
+Status validate(const DeviceConfig& c, std::string* field = nullptr);
+
+/// A partial update: the values of `values` at the dotted `paths` (the protocol's
+/// field paths, e.g. "focus.distance_m") replace the device's. Optionally
+/// conditional on the device's generation.
+struct ConfigUpdate {
+  DeviceConfig values;
+  std::vector<std::string> paths;
+  std::optional<std::uint64_t> if_generation;
+
+  ConfigUpdate& focus_distance_m(float m);
+  ConfigUpdate& focus_disparity_px(float px);
+  ConfigUpdate& aperture_mm(float mm);
+  ConfigUpdate& effect(const std::string& name, bool on);  ///< "dof", "contrast", "usm", "desat" (not checked here)
+  ConfigUpdate& levels(int n);
+  ConfigUpdate& contrast_gains(const std::vector<float>& gamma);
+  ConfigUpdate& usm_strength(float rho_l_per_px);
+  ConfigUpdate& desaturation_xi(float xi);
+  /// Every field (a full replacement).
+  ConfigUpdate& all(const DeviceConfig& c);
+};
+
+/// The effects a client may switch, by their protocol names.
+const std::vector<std::string>& effect_names();  ///< {"dof", "contrast", "usm", "desat"}
+
+struct DeviceIdentity {
+  std::string model;
+  std::string serial;
+  std::string firmware_version;
+  std::string name;
+};
+
+struct Capabilities {
+  std::vector<StreamKind> streams;
+  std::vector<Codec> codecs;
+  std::vector<std::string> backends;
+  std::vector<DisparitySource> disparity_sources;
+  std::uint32_t max_message_bytes = 0;
+  std::uint32_t max_chunk_bytes = 0;
+  std::uint64_t max_frame_bytes = 0;
+  std::uint32_t max_subscriptions = 0;
+  bool has_codec(Codec c) const;
+};
+
+struct DeviceInfo {
+  DeviceIdentity identity;
+  Capabilities capabilities;
+  std::string source;
+  bool source_is_test = false;
+  std::string backend;
+  CameraModel camera;
+  bool camera_from_source = false;
+  int width_px = 0;
+  int height_px = 0;
+  double nominal_fps = 0;
+  std::string config_origin;
+  std::uint32_t protocol_major = 0;
+  std::uint32_t protocol_minor = 0;
+};
+
+struct StageTiming {
+  std::string name;
+  std::uint32_t duration_us = 0;
+};
+
+/// Describes one frame exactly (the protocol's FrameHeader).
+struct FrameMeta {
+  std::uint32_t subscription_id = 0;
+  StreamKind stream = StreamKind::kEnhanced;
+  std::uint64_t capture_sequence = 0;
+  std::uint64_t output_sequence = 0;
+  std::int64_t capture_time_unix_ns = 0;
+  std::int64_t send_time_unix_ns = 0;
+  int width_px = 0;
+  int height_px = 0;
+  PixelFormat pixel_format = PixelFormat::kRgb8;
+  Codec codec = Codec::kRaw;
+  std::uint32_t row_stride_bytes = 0;
+  std::uint32_t payload_bytes = 0;
+  std::uint64_t config_generation = 0;
+  DisparitySource disparity_source = DisparitySource::kNone;
+  std::vector<StageTiming> stages;
+  std::uint64_t subscription_dropped_frames = 0;
+};
+
+/// Checks that a header is self-consistent (sizes, stride, payload size of a raw
+/// frame); a receiver calls it before allocating anything.
+Status check_frame_meta(const FrameMeta& m, std::uint64_t max_frame_bytes);
+
+struct SubscribeOptions {
+  StreamKind stream = StreamKind::kEnhanced;
+  Codec codec = Codec::kRaw;
+  int jpeg_quality = 0;       ///< [1, 100]; 0 = 85
+  float max_rate_fps = 0;     ///< [0, 1000]; 0 = every processed frame
+  int queue_depth = 0;        ///< [1, 16]; 0 = 2
+  std::uint32_t max_frames = 0;  ///< 0 = unlimited
+};
+constexpr int kDefaultJpegQuality = 85;
+constexpr int kDefaultQueueDepth = 2;
+constexpr int kMaxQueueDepth = 16;
+/// Checks the ranges above and the stream/codec pair; resolves the zeros to the
+/// defaults. The message names the field ("subscribe.queue_depth = 99 ...").
+Status normalise(SubscribeOptions* o, std::string* field = nullptr);
+
+struct StageStatistics {
+  std::string name;
+  double last_ms = 0, mean_ms = 0, max_ms = 0;
+};
+
+struct SubscriptionStatistics {
+  std::uint32_t subscription_id = 0;
+  StreamKind stream = StreamKind::kEnhanced;
+  Codec codec = Codec::kRaw;
+  std::uint64_t frames_sent = 0;
+  std::uint64_t frames_dropped = 0;
+  std::uint64_t bytes_sent = 0;
+  std::uint32_t queued_frames = 0;
+  std::uint32_t queue_depth = 0;
+};
+
+struct ConnectionStatistics {
+  std::string peer;
+  std::string client_name;
+  double connected_s = 0;
+  std::vector<SubscriptionStatistics> subscriptions;
+  std::uint64_t queued_bytes = 0;
+};
+
+struct Statistics {
+  double uptime_s = 0;
+  double capture_fps = 0;
+  double processed_fps = 0;
+  std::uint64_t frames_captured = 0;
+  std::uint64_t frames_processed = 0;
+  std::uint64_t frames_dropped_before_processing = 0;
+  std::uint64_t frames_failed = 0;
+  std::vector<StageStatistics> stages;
+  double device_latency_mean_ms = 0;
+  std::uint64_t config_generation = 0;
+  DisparitySource disparity_source = DisparitySource::kNone;
+  bool camera_connected = false;
+  std::vector<ConnectionStatistics> connections;
+  std::uint64_t frame_queue_bytes = 0;
+  std::uint64_t frame_queue_bytes_max = 0;
+  std::uint64_t frames_dropped_subscribers = 0;
+  std::string backend;
+};
+
+enum class StreamStateKind : int { kStarted = 1, kStopped = 2, kEnded = 3, kStalled = 4, kResumed = 5 };
+const char* to_string(StreamStateKind k);
+
+/// An asynchronous event from the device.
+struct Event {
+  enum class Kind { kCameraLost, kCameraBack, kConfigChanged, kStreamState };
+  Kind kind = Kind::kConfigChanged;
+  std::uint64_t event_sequence = 0;
+  std::int64_t time_unix_ns = 0;
+  std::string text;                  ///< camera_lost: reason; camera_back: source; config_changed: changed_by; stream_state: reason
+  std::uint64_t generation = 0;      ///< config_changed
+  std::vector<std::string> paths;    ///< config_changed
+  std::uint32_t subscription_id = 0; ///< stream_state
+  StreamKind stream = StreamKind::kEnhanced;          ///< stream_state
+  StreamStateKind state = StreamStateKind::kStarted;  ///< stream_state
+  std::string describe() const;      ///< one line for logs and the CLI
+};
+
+/// A result as the protocol carries it: a code (the protocol has a few more than
+/// StatusCode: generation and version mismatch), a message and the field at fault.
+enum class ResultCode : int {
+  kOk = 1,
+  kInvalidArgument = 2,
+  kNotFound = 3,
+  kUnavailable = 4,
+  kIoError = 5,
+  kBadFormat = 6,
+  kFailedPrecondition = 7,
+  kInternal = 8,
+  kTimeout = 9,
+  kGenerationMismatch = 10,
+  kVersionMismatch = 11,
+  kResourceExhausted = 12,
+};
+struct Result {
+  ResultCode code = ResultCode::kOk;
+  std::string message;
+  std::string field;
+  bool ok() const { return code == ResultCode::kOk; }
+};
+/// StatusCode <-> ResultCode, one place. kAborted <-> kGenerationMismatch;
+/// kVersionMismatch and kResourceExhausted read back as kFailedPrecondition and
+/// kUnavailable.
+Result to_result(const Status& s, std::string field = {});
+Status to_status(const Result& r);
+const char* to_string(ResultCode c);  ///< "invalid_argument", ...
+
+}  // namespace depthcue::protocol

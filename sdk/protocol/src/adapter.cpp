@@ -1,0 +1,825 @@
+#include "depthcue/protocol/adapter.h"
+
+#include <google/protobuf/util/field_mask_util.h>
+#include <google/protobuf/util/json_util.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+
+#include "depthcue/protocol/version.h"
+
+namespace depthcue::protocol {
+
+namespace pb = google::protobuf;
+using pb::util::FieldMaskUtil;
+
+// --- enums -----------------------------------------------------------------
+v1::StreamKind to_proto(StreamKind s) { return static_cast<v1::StreamKind>(static_cast<int>(s)); }
+v1::Codec to_proto(Codec c) { return static_cast<v1::Codec>(static_cast<int>(c)); }
+v1::DisparitySource to_proto(DisparitySource s) {
+  return static_cast<v1::DisparitySource>(static_cast<int>(s));
+}
+bool from_proto(v1::StreamKind in, StreamKind* out) {
+  if (in != v1::STREAM_KIND_ENHANCED && in != v1::STREAM_KIND_DISPARITY && in != v1::STREAM_KIND_RAW_LEFT)
+    return false;
+  *out = static_cast<StreamKind>(static_cast<int>(in));
+  return true;
+}
+bool from_proto(v1::Codec in, Codec* out) {
+  if (in != v1::CODEC_RAW && in != v1::CODEC_JPEG) return false;
+  *out = static_cast<Codec>(static_cast<int>(in));
+  return true;
+}
+bool from_proto(v1::DisparitySource in, DisparitySource* out) {
+  if (in < v1::DISPARITY_SOURCE_AUTO || in > v1::DISPARITY_SOURCE_NONE) return false;
+  *out = static_cast<DisparitySource>(static_cast<int>(in));
+  return true;
+}
+namespace {
+bool from_proto(v1::PixelFormat in, PixelFormat* out) {
+  if (in < v1::PIXEL_FORMAT_RGB8 || in > v1::PIXEL_FORMAT_DISPARITY_F32) return false;
+  *out = static_cast<PixelFormat>(static_cast<int>(in));
+  return true;
+}
+
+Status bad_field(std::string* field, const std::string& path, const std::string& msg) {
+  if (field) *field = path;
+  return {StatusCode::kInvalidArgument, msg};
+}
+
+std::string format_float(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[64];
+  for (int prec = 6; prec <= 9; ++prec) {
+    std::snprintf(buf, sizeof buf, "%.*g", prec, v);
+    if (static_cast<float>(std::strtod(buf, nullptr)) == static_cast<float>(v)) break;
+  }
+  return buf;
+}
+}  // namespace
+
+// --- configuration ------------------------------------------------------------
+void to_proto(const DeviceConfig& c, v1::Configuration* out) {
+  const Params& p = c.params;
+  out->Clear();
+  auto* d = out->mutable_decomposition();
+  d->set_levels(static_cast<std::uint32_t>(std::max(p.levels, 0)));
+  d->set_sigma_image_delta_e2(p.sigma_image);
+  d->set_sigma_disparity_px2(p.sigma_disparity);
+  d->set_refinement_epsilon(p.epsilon);
+  auto* f = out->mutable_focus();
+  f->set_mode(p.focus_mode == FocusMode::kDisparity ? v1::FOCUS_MODE_DISPARITY : v1::FOCUS_MODE_DISTANCE);
+  f->set_distance_m(p.focus_distance_m);
+  f->set_disparity_px(p.focus_disparity_px);
+  auto* dof = out->mutable_dof();
+  dof->set_enabled(p.effects.dof);
+  dof->set_aperture_mm(p.aperture_mm);
+  dof->set_lens_image_distance_mm(p.lens_image_distance_mm);
+  dof->set_image_scale_px_per_mm(p.image_scale_px_per_mm);
+  auto* lc = out->mutable_contrast();
+  lc->set_enabled(p.effects.local_contrast);
+  for (float g : p.gamma) lc->add_gamma(g);
+  auto* usm = out->mutable_usm();
+  usm->set_enabled(p.effects.depth_usm);
+  usm->set_rho_l_per_px(p.rho);
+  auto* ds = out->mutable_desat();
+  ds->set_enabled(p.effects.desaturation);
+  ds->set_xi(p.xi);
+  auto* cam = out->mutable_camera();
+  cam->set_focal_length_px(p.camera.focal_length_px);
+  cam->set_baseline_m(p.camera.baseline_m);
+  cam->set_calibrated(p.camera.calibrated);
+  auto* st = out->mutable_stereo();
+  st->set_source(to_proto(c.stereo.source));
+  st->set_max_disparity_px(static_cast<std::uint32_t>(std::max(c.stereo.max_disparity_px, 0)));
+}
+
+Status from_proto(const v1::Configuration& in, DeviceConfig* out, std::string* field) {
+  DeviceConfig c;
+  Params& p = c.params;
+  // uint32 values beyond int range would wrap: keep them out of range instead.
+  p.levels = static_cast<int>(std::min<std::uint32_t>(in.decomposition().levels(), 1u << 30));
+  p.sigma_image = in.decomposition().sigma_image_delta_e2();
+  p.sigma_disparity = in.decomposition().sigma_disparity_px2();
+  p.epsilon = in.decomposition().refinement_epsilon();
+  switch (in.focus().mode()) {
+    case v1::FOCUS_MODE_DISTANCE: p.focus_mode = FocusMode::kDistance; break;
+    case v1::FOCUS_MODE_DISPARITY: p.focus_mode = FocusMode::kDisparity; break;
+    default:
+      return bad_field(field, "focus.mode",
+                       "focus.mode = " + std::to_string(in.focus().mode()) +
+                           " is not one of distance, disparity");
+  }
+  p.focus_distance_m = in.focus().distance_m();
+  p.focus_disparity_px = in.focus().disparity_px();
+  p.effects.dof = in.dof().enabled();
+  p.aperture_mm = in.dof().aperture_mm();
+  p.lens_image_distance_mm = in.dof().lens_image_distance_mm();
+  p.image_scale_px_per_mm = in.dof().image_scale_px_per_mm();
+  p.effects.local_contrast = in.contrast().enabled();
+  if (in.contrast().gamma_size() > kMaxLevels)
+    return bad_field(field, "contrast.gamma",
+                     "contrast.gamma has " + std::to_string(in.contrast().gamma_size()) +
+                         " values, at most " + std::to_string(kMaxLevels));
+  for (int i = 0; i < kMaxLevels; ++i) p.gamma[i] = i < in.contrast().gamma_size() ? in.contrast().gamma(i) : 1.0f;
+  p.effects.depth_usm = in.usm().enabled();
+  p.rho = in.usm().rho_l_per_px();
+  p.effects.desaturation = in.desat().enabled();
+  p.xi = in.desat().xi();
+  p.camera.focal_length_px = in.camera().focal_length_px();
+  p.camera.baseline_m = in.camera().baseline_m();
+  p.camera.calibrated = in.camera().calibrated();
+  if (!from_proto(in.stereo().source(), &c.stereo.source) || c.stereo.source == DisparitySource::kNone)
+    return bad_field(field, "stereo.source",
+                     "stereo.source = " + std::to_string(in.stereo().source()) +
+                         " is not one of auto, ground_truth, matcher");
+  c.stereo.max_disparity_px =
+      static_cast<int>(std::min<std::uint32_t>(in.stereo().max_disparity_px(), 1u << 30));
+  *out = c;
+  if (field) field->clear();
+  return Status::ok();
+}
+
+void to_proto(const ConfigUpdate& u, v1::SetConfigRequest* out) {
+  out->Clear();
+  to_proto(u.values, out->mutable_config());
+  for (const auto& p : u.paths) out->mutable_update_mask()->add_paths(p);
+  if (u.if_generation) out->set_if_generation(*u.if_generation);
+}
+
+namespace {
+
+// Walks a dotted path; null if it names no field.
+bool resolve_path(const std::string& path, std::vector<const pb::FieldDescriptor*>* fds) {
+  fds->clear();
+  if (path.empty()) return false;
+  return FieldMaskUtil::GetFieldDescriptors(v1::Configuration::descriptor(), path, fds);
+}
+
+void collect_leaves(const pb::Descriptor* d, const std::string& prefix, std::vector<std::string>* out) {
+  for (int i = 0; i < d->field_count(); ++i) {
+    const auto* f = d->field(i);
+    const std::string p = prefix.empty() ? f->name() : prefix + "." + f->name();
+    if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE && !f->is_repeated())
+      collect_leaves(f->message_type(), p, out);
+    else
+      out->push_back(p);
+  }
+}
+
+std::string group_names() {
+  std::string s;
+  const auto* d = v1::Configuration::descriptor();
+  for (int i = 0; i < d->field_count(); ++i) s += (i ? ", " : "") + d->field(i)->name();
+  return s;
+}
+
+std::string lower(std::string s) {
+  for (auto& ch : s) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return s;
+}
+
+std::string enum_short_name(const pb::EnumValueDescriptor* v) {
+  // FOCUS_MODE_DISTANCE -> distance: strip the type's prefix (its name in UPPER_SNAKE).
+  std::string type;
+  for (char ch : v->type()->name()) {
+    if (std::isupper(static_cast<unsigned char>(ch)) && !type.empty()) type += '_';
+    type += static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  }
+  std::string n = v->name();
+  if (n.compare(0, type.size() + 1, type + "_") == 0) n = n.substr(type.size() + 1);
+  return lower(n);
+}
+
+std::string enum_choices(const pb::EnumDescriptor* e) {
+  std::string s;
+  for (int i = 1; i < e->value_count(); ++i) s += (i > 1 ? ", " : "") + enum_short_name(e->value(i));
+  return s;
+}
+
+bool parse_float_text(const std::string& t, float* out) {
+  if (t.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  const float v = std::strtof(t.c_str(), &end);
+  if (end == t.c_str() || *end != '\0') return false;
+  *out = v;  // out-of-range values become +-inf: the device's validation names them
+  return true;
+}
+
+bool parse_bool_text(const std::string& t, bool* out) {
+  const std::string l = lower(t);
+  if (l == "on" || l == "true" || l == "1" || l == "yes") *out = true;
+  else if (l == "off" || l == "false" || l == "0" || l == "no") *out = false;
+  else return false;
+  return true;
+}
+
+pb::Message* walk_mutable(pb::Message* m, const std::vector<const pb::FieldDescriptor*>& fds) {
+  for (std::size_t i = 0; i + 1 < fds.size(); ++i) m = m->GetReflection()->MutableMessage(m, fds[i]);
+  return m;
+}
+const pb::Message* walk(const pb::Message* m, const std::vector<const pb::FieldDescriptor*>& fds) {
+  for (std::size_t i = 0; i + 1 < fds.size(); ++i) m = &m->GetReflection()->GetMessage(*m, fds[i]);
+  return m;
+}
+
+std::string leaf_text(const pb::Message& m, const pb::FieldDescriptor* f) {
+  const auto* r = m.GetReflection();
+  if (f->is_repeated()) {
+    std::string s;
+    for (int i = 0; i < r->FieldSize(m, f); ++i) {
+      if (i) s += ",";
+      if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_FLOAT) s += format_float(r->GetRepeatedFloat(m, f, i));
+    }
+    return s;
+  }
+  switch (f->cpp_type()) {
+    case pb::FieldDescriptor::CPPTYPE_FLOAT: return format_float(r->GetFloat(m, f));
+    case pb::FieldDescriptor::CPPTYPE_DOUBLE: return format_float(r->GetDouble(m, f));
+    case pb::FieldDescriptor::CPPTYPE_UINT32: return std::to_string(r->GetUInt32(m, f));
+    case pb::FieldDescriptor::CPPTYPE_INT32: return std::to_string(r->GetInt32(m, f));
+    case pb::FieldDescriptor::CPPTYPE_UINT64: return std::to_string(r->GetUInt64(m, f));
+    case pb::FieldDescriptor::CPPTYPE_BOOL: return r->GetBool(m, f) ? "on" : "off";
+    case pb::FieldDescriptor::CPPTYPE_ENUM: {
+      const auto* v = r->GetEnum(m, f);
+      return v ? enum_short_name(v) : std::to_string(r->GetEnumValue(m, f));
+    }
+    case pb::FieldDescriptor::CPPTYPE_STRING: return r->GetString(m, f);
+    default: return "?";
+  }
+}
+
+pb::util::JsonPrintOptions print_options(bool pretty) {
+  pb::util::JsonPrintOptions o;
+  o.add_whitespace = pretty;
+  o.always_print_primitive_fields = true;
+  o.preserve_proto_field_names = true;
+  return o;
+}
+
+}  // namespace
+
+std::string message_to_json(const pb::Message& m, bool pretty) {
+  std::string s;
+  (void)pb::util::MessageToJsonString(m, &s, print_options(pretty));
+  return s;
+}
+
+std::vector<std::string> config_leaf_paths() {
+  std::vector<std::string> out;
+  collect_leaves(v1::Configuration::descriptor(), "", &out);
+  return out;
+}
+
+bool is_config_path(const std::string& path) {
+  std::vector<const pb::FieldDescriptor*> fds;
+  return resolve_path(path, &fds);
+}
+
+std::vector<std::string> changed_paths(const DeviceConfig& a, const DeviceConfig& b) {
+  v1::Configuration pa, pb_;
+  to_proto(a, &pa);
+  to_proto(b, &pb_);
+  std::vector<std::string> out;
+  for (const auto& path : config_leaf_paths()) {
+    std::vector<const pb::FieldDescriptor*> fds;
+    resolve_path(path, &fds);
+    const std::string ta = leaf_text(*walk(&pa, fds), fds.back());
+    const std::string tb = leaf_text(*walk(&pb_, fds), fds.back());
+    if (ta != tb) out.push_back(path);
+  }
+  return out;
+}
+
+Status apply_update(const DeviceConfig& current, const v1::SetConfigRequest& req, DeviceConfig* next,
+                    std::vector<std::string>* changed, std::string* field) {
+  if (req.update_mask().paths_size() == 0)
+    return bad_field(field, "set_config.update_mask",
+                     "set_config.update_mask is empty: name the configuration fields to change");
+  for (const auto& path : req.update_mask().paths()) {
+    if (!FieldMaskUtil::IsValidPath<v1::Configuration>(path))
+      return bad_field(field, path,
+                       "'" + path + "' is not a configuration field (groups: " + group_names() + ")");
+  }
+  v1::Configuration merged;
+  to_proto(current, &merged);
+  FieldMaskUtil::MergeOptions opt;
+  opt.set_replace_message_fields(true);
+  opt.set_replace_repeated_fields(true);
+  FieldMaskUtil::MergeMessageTo(req.config(), req.update_mask(), opt, &merged);
+  DeviceConfig n;
+  Status s = from_proto(merged, &n, field);
+  if (!s.is_ok()) return s;
+  s = validate(n, field);
+  if (!s.is_ok()) return s;
+  if (changed) *changed = changed_paths(current, n);
+  *next = n;
+  return Status::ok();
+}
+
+Status parse_assignment(const std::string& assignment, ConfigUpdate* update) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    return {StatusCode::kInvalidArgument, "'" + assignment + "' is not KEY=VALUE (e.g. focus.distance_m=3)"};
+  const std::string path = assignment.substr(0, eq);
+  const std::string value = assignment.substr(eq + 1);
+  std::vector<const pb::FieldDescriptor*> fds;
+  if (!resolve_path(path, &fds))
+    return {StatusCode::kInvalidArgument,
+            "'" + path + "' is not a configuration field (groups: " + group_names() + ")"};
+  const pb::FieldDescriptor* leaf = fds.back();
+  if (leaf->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+    std::vector<std::string> leaves;
+    collect_leaves(leaf->message_type(), path, &leaves);
+    std::string list;
+    for (const auto& l : leaves) list += (list.empty() ? "" : ", ") + l;
+    return {StatusCode::kInvalidArgument, "'" + path + "' is a group; set its fields: " + list};
+  }
+  v1::Configuration proto;
+  to_proto(update->values, &proto);
+  pb::Message* m = walk_mutable(&proto, fds);
+  const auto* r = m->GetReflection();
+  auto bad = [&](const std::string& what) {
+    return Status{StatusCode::kInvalidArgument, path + " = '" + value + "' is not " + what};
+  };
+  if (leaf->is_repeated()) {
+    if (leaf->cpp_type() != pb::FieldDescriptor::CPPTYPE_FLOAT) return bad("settable as text");
+    r->ClearField(m, leaf);
+    std::size_t start = 0;
+    while (start <= value.size()) {
+      const auto comma = value.find(',', start);
+      const std::string item = value.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+      float v = 0;
+      if (!parse_float_text(item, &v)) return bad("a comma-separated list of numbers");
+      r->AddFloat(m, leaf, v);
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+  } else {
+    switch (leaf->cpp_type()) {
+      case pb::FieldDescriptor::CPPTYPE_FLOAT: {
+        float v = 0;
+        if (!parse_float_text(value, &v)) return bad("a number");
+        r->SetFloat(m, leaf, v);
+        break;
+      }
+      case pb::FieldDescriptor::CPPTYPE_UINT32: {
+        if (value.empty() || value.size() > 10 || value.find_first_not_of("0123456789") != std::string::npos)
+          return bad("a non-negative integer");
+        const unsigned long long v = std::strtoull(value.c_str(), nullptr, 10);
+        if (v > 0xffffffffull) return bad("a 32-bit non-negative integer");
+        r->SetUInt32(m, leaf, static_cast<std::uint32_t>(v));
+        break;
+      }
+      case pb::FieldDescriptor::CPPTYPE_BOOL: {
+        bool v = false;
+        if (!parse_bool_text(value, &v)) return bad("on or off");
+        r->SetBool(m, leaf, v);
+        break;
+      }
+      case pb::FieldDescriptor::CPPTYPE_ENUM: {
+        const auto* e = leaf->enum_type();
+        const pb::EnumValueDescriptor* found = nullptr;
+        for (int i = 1; i < e->value_count(); ++i) {
+          const auto* v = e->value(i);
+          if (lower(value) == enum_short_name(v) || value == v->name()) found = v;
+        }
+        if (!found) return bad("one of " + enum_choices(e));
+        r->SetEnumValue(m, leaf, found->number());
+        break;
+      }
+      default:
+        return bad("settable as text");
+    }
+  }
+  DeviceConfig values;
+  std::string field;
+  Status s = from_proto(proto, &values, &field);
+  if (!s.is_ok()) return s;
+  update->values = values;
+  if (std::find(update->paths.begin(), update->paths.end(), path) == update->paths.end())
+    update->paths.push_back(path);
+  return Status::ok();
+}
+
+Status get_value_text(const DeviceConfig& c, const std::string& path, std::string* text) {
+  v1::Configuration proto;
+  to_proto(c, &proto);
+  if (path.empty()) {
+    *text = message_to_json(proto, true);
+    return Status::ok();
+  }
+  std::vector<const pb::FieldDescriptor*> fds;
+  if (!resolve_path(path, &fds))
+    return {StatusCode::kNotFound, "'" + path + "' is not a configuration field (groups: " + group_names() + ")"};
+  const pb::Message* m = walk(&proto, fds);
+  const auto* leaf = fds.back();
+  if (leaf->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE && !leaf->is_repeated()) {
+    *text = message_to_json(m->GetReflection()->GetMessage(*m, leaf), false);
+    return Status::ok();
+  }
+  *text = leaf_text(*m, leaf);
+  return Status::ok();
+}
+
+std::string to_json(const DeviceConfig& c, bool pretty) {
+  v1::Configuration proto;
+  to_proto(c, &proto);
+  return message_to_json(proto, pretty);
+}
+
+std::string persisted_config_to_json(const DeviceConfig& c, const std::string& saved_at_utc) {
+  v1::PersistedConfig pc;
+  pc.set_format_version(1);
+  to_proto(c, pc.mutable_config());
+  pc.set_saved_at_utc(saved_at_utc);
+  pc.set_firmware_version(kSoftwareVersion);
+  return message_to_json(pc, true) + "\n";
+}
+
+Status persisted_config_from_json(const std::string& json, DeviceConfig* out) {
+  nlohmann::json file;
+  try {
+    file = nlohmann::json::parse(json);
+  } catch (const std::exception& e) {
+    return {StatusCode::kBadFormat, std::string("not valid JSON: ") + e.what()};
+  }
+  if (!file.is_object()) return {StatusCode::kBadFormat, "the file is not a JSON object"};
+  // Missing keys take the defaults: merge the file onto the defaults' JSON.
+  nlohmann::json merged = nlohmann::json::parse(persisted_config_to_json(DeviceConfig{}, ""));
+  merged.merge_patch(file);
+  v1::PersistedConfig pc;
+  pb::util::JsonParseOptions opt;
+  opt.ignore_unknown_fields = false;
+  const auto st = pb::util::JsonStringToMessage(merged.dump(), &pc, opt);
+  if (!st.ok()) return {StatusCode::kBadFormat, "not a depthcue configuration: " + st.ToString()};
+  if (pc.format_version() != 1)
+    return {StatusCode::kBadFormat,
+            "format_version " + std::to_string(pc.format_version()) + " is not supported (expected 1)"};
+  DeviceConfig c;
+  std::string field;
+  Status s = from_proto(pc.config(), &c, &field);
+  if (!s.is_ok()) return s;
+  s = validate(c, &field);
+  if (!s.is_ok()) return s;
+  *out = c;
+  return Status::ok();
+}
+
+// --- results --------------------------------------------------------------------
+void to_proto(const Result& r, v1::Result* out) {
+  out->set_code(static_cast<v1::ResultCode>(static_cast<int>(r.code)));
+  out->set_message(r.message);
+  out->set_field(r.field);
+}
+
+Result from_proto(const v1::Result& in) {
+  Result r;
+  r.message = in.message();
+  r.field = in.field();
+  const int c = in.code();
+  if (c >= static_cast<int>(ResultCode::kOk) && c <= static_cast<int>(ResultCode::kResourceExhausted)) {
+    r.code = static_cast<ResultCode>(c);
+  } else {
+    r.code = ResultCode::kInternal;
+    r.message = "the device sent result code " + std::to_string(c) + " (unspecified or unknown)" +
+                (in.message().empty() ? std::string() : ": " + in.message());
+  }
+  return r;
+}
+
+// --- device description --------------------------------------------------------
+void to_proto(const DeviceIdentity& d, v1::DeviceIdentity* out) {
+  out->set_model(d.model);
+  out->set_serial(d.serial);
+  out->set_firmware_version(d.firmware_version);
+  out->set_name(d.name);
+}
+void from_proto(const v1::DeviceIdentity& in, DeviceIdentity* out) {
+  out->model = in.model();
+  out->serial = in.serial();
+  out->firmware_version = in.firmware_version();
+  out->name = in.name();
+}
+void to_proto(const Capabilities& c, v1::Capabilities* out) {
+  out->Clear();
+  for (auto s : c.streams) out->add_streams(to_proto(s));
+  for (auto k : c.codecs) out->add_codecs(to_proto(k));
+  for (const auto& b : c.backends) out->add_backends(b);
+  for (auto d : c.disparity_sources) out->add_disparity_sources(to_proto(d));
+  out->set_max_message_bytes(c.max_message_bytes);
+  out->set_max_chunk_bytes(c.max_chunk_bytes);
+  out->set_max_frame_bytes(c.max_frame_bytes);
+  out->set_max_subscriptions(c.max_subscriptions);
+}
+void from_proto(const v1::Capabilities& in, Capabilities* out) {
+  *out = Capabilities{};
+  for (int v : in.streams()) {
+    StreamKind s;
+    if (from_proto(static_cast<v1::StreamKind>(v), &s)) out->streams.push_back(s);
+  }
+  for (int v : in.codecs()) {
+    Codec c;
+    if (from_proto(static_cast<v1::Codec>(v), &c)) out->codecs.push_back(c);
+  }
+  for (const auto& b : in.backends()) out->backends.push_back(b);
+  for (int v : in.disparity_sources()) {
+    DisparitySource d;
+    if (from_proto(static_cast<v1::DisparitySource>(v), &d)) out->disparity_sources.push_back(d);
+  }
+  out->max_message_bytes = in.max_message_bytes();
+  out->max_chunk_bytes = in.max_chunk_bytes();
+  out->max_frame_bytes = in.max_frame_bytes();
+  out->max_subscriptions = in.max_subscriptions();
+}
+void to_proto(const DeviceInfo& d, v1::GetInfoResponse* out) {
+  to_proto(d.identity, out->mutable_identity());
+  to_proto(d.capabilities, out->mutable_capabilities());
+  out->set_source(d.source);
+  out->set_source_is_test(d.source_is_test);
+  out->set_backend(d.backend);
+  out->mutable_camera()->set_focal_length_px(d.camera.focal_length_px);
+  out->mutable_camera()->set_baseline_m(d.camera.baseline_m);
+  out->mutable_camera()->set_calibrated(d.camera.calibrated);
+  out->set_camera_from_source(d.camera_from_source);
+  out->set_width_px(static_cast<std::uint32_t>(d.width_px));
+  out->set_height_px(static_cast<std::uint32_t>(d.height_px));
+  out->set_nominal_fps(d.nominal_fps);
+  out->set_config_origin(d.config_origin);
+  out->set_protocol_major(d.protocol_major);
+  out->set_protocol_minor(d.protocol_minor);
+}
+void from_proto(const v1::GetInfoResponse& in, DeviceInfo* out) {
+  from_proto(in.identity(), &out->identity);
+  from_proto(in.capabilities(), &out->capabilities);
+  out->source = in.source();
+  out->source_is_test = in.source_is_test();
+  out->backend = in.backend();
+  out->camera.focal_length_px = in.camera().focal_length_px();
+  out->camera.baseline_m = in.camera().baseline_m();
+  out->camera.calibrated = in.camera().calibrated();
+  out->camera_from_source = in.camera_from_source();
+  out->width_px = static_cast<int>(in.width_px());
+  out->height_px = static_cast<int>(in.height_px());
+  out->nominal_fps = in.nominal_fps();
+  out->config_origin = in.config_origin();
+  out->protocol_major = in.protocol_major();
+  out->protocol_minor = in.protocol_minor();
+}
+
+// --- streams ------------------------------------------------------------------
+void to_proto(const SubscribeOptions& o, v1::SubscribeRequest* out) {
+  out->set_stream(to_proto(o.stream));
+  out->set_codec(to_proto(o.codec));
+  out->set_jpeg_quality(static_cast<std::uint32_t>(std::max(o.jpeg_quality, 0)));
+  out->set_max_rate_fps(o.max_rate_fps);
+  out->set_queue_depth(static_cast<std::uint32_t>(std::max(o.queue_depth, 0)));
+  out->set_max_frames(o.max_frames);
+}
+
+Status from_proto(const v1::SubscribeRequest& in, SubscribeOptions* out, std::string* field) {
+  SubscribeOptions o;
+  if (!from_proto(in.stream(), &o.stream))
+    return bad_field(field, "subscribe.stream",
+                     "subscribe.stream = " + std::to_string(in.stream()) + " is not one of enhanced, disparity, raw");
+  if (!from_proto(in.codec(), &o.codec))
+    return bad_field(field, "subscribe.codec",
+                     "subscribe.codec = " + std::to_string(in.codec()) + " is not one of raw, jpeg");
+  o.jpeg_quality = static_cast<int>(std::min<std::uint32_t>(in.jpeg_quality(), 1000));
+  o.max_rate_fps = in.max_rate_fps();
+  o.queue_depth = static_cast<int>(std::min<std::uint32_t>(in.queue_depth(), 1000));
+  o.max_frames = in.max_frames();
+  Status s = normalise(&o, field);
+  if (!s.is_ok()) return s;
+  *out = o;
+  return Status::ok();
+}
+
+void to_proto(const FrameMeta& m, v1::FrameHeader* out) {
+  out->set_subscription_id(m.subscription_id);
+  out->set_stream(to_proto(m.stream));
+  out->set_capture_sequence(m.capture_sequence);
+  out->set_output_sequence(m.output_sequence);
+  out->set_capture_time_unix_ns(m.capture_time_unix_ns);
+  out->set_send_time_unix_ns(m.send_time_unix_ns);
+  out->set_width_px(static_cast<std::uint32_t>(m.width_px));
+  out->set_height_px(static_cast<std::uint32_t>(m.height_px));
+  out->set_pixel_format(static_cast<v1::PixelFormat>(static_cast<int>(m.pixel_format)));
+  out->set_codec(to_proto(m.codec));
+  out->set_row_stride_bytes(m.row_stride_bytes);
+  out->set_payload_bytes(m.payload_bytes);
+  out->set_config_generation(m.config_generation);
+  out->set_disparity_source(to_proto(m.disparity_source));
+  out->clear_stages();
+  for (const auto& s : m.stages) {
+    auto* t = out->add_stages();
+    t->set_name(s.name);
+    t->set_duration_us(s.duration_us);
+  }
+  out->set_subscription_dropped_frames(m.subscription_dropped_frames);
+}
+
+Status from_proto(const v1::FrameHeader& in, FrameMeta* out, std::uint64_t max_frame_bytes) {
+  FrameMeta m;
+  if (!from_proto(in.stream(), &m.stream))
+    return {StatusCode::kBadFormat, "frame with unknown stream kind " + std::to_string(in.stream())};
+  if (!from_proto(in.codec(), &m.codec))
+    return {StatusCode::kBadFormat, "frame with unknown codec " + std::to_string(in.codec())};
+  if (!from_proto(in.pixel_format(), &m.pixel_format))
+    return {StatusCode::kBadFormat, "frame with unknown pixel format " + std::to_string(in.pixel_format())};
+  if (!from_proto(in.disparity_source(), &m.disparity_source)) m.disparity_source = DisparitySource::kNone;
+  m.subscription_id = in.subscription_id();
+  m.capture_sequence = in.capture_sequence();
+  m.output_sequence = in.output_sequence();
+  m.capture_time_unix_ns = in.capture_time_unix_ns();
+  m.send_time_unix_ns = in.send_time_unix_ns();
+  m.width_px = static_cast<int>(std::min<std::uint32_t>(in.width_px(), 1u << 30));
+  m.height_px = static_cast<int>(std::min<std::uint32_t>(in.height_px(), 1u << 30));
+  m.row_stride_bytes = in.row_stride_bytes();
+  m.payload_bytes = in.payload_bytes();
+  m.config_generation = in.config_generation();
+  for (const auto& s : in.stages()) m.stages.push_back({s.name(), s.duration_us()});
+  m.subscription_dropped_frames = in.subscription_dropped_frames();
+  Status s = check_frame_meta(m, max_frame_bytes);
+  if (!s.is_ok()) return s;
+  *out = std::move(m);
+  return Status::ok();
+}
+
+// --- statistics and events -------------------------------------------------------
+void to_proto(const Statistics& s, v1::Statistics* out) {
+  out->Clear();
+  out->set_uptime_s(s.uptime_s);
+  out->set_capture_fps(s.capture_fps);
+  out->set_processed_fps(s.processed_fps);
+  out->set_frames_captured(s.frames_captured);
+  out->set_frames_processed(s.frames_processed);
+  out->set_frames_dropped_before_processing(s.frames_dropped_before_processing);
+  out->set_frames_failed(s.frames_failed);
+  for (const auto& st : s.stages) {
+    auto* t = out->add_stages();
+    t->set_name(st.name);
+    t->set_last_ms(st.last_ms);
+    t->set_mean_ms(st.mean_ms);
+    t->set_max_ms(st.max_ms);
+  }
+  out->set_device_latency_mean_ms(s.device_latency_mean_ms);
+  out->set_config_generation(s.config_generation);
+  out->set_disparity_source(to_proto(s.disparity_source));
+  out->set_camera_connected(s.camera_connected);
+  for (const auto& c : s.connections) {
+    auto* pc = out->add_connections();
+    pc->set_peer(c.peer);
+    pc->set_client_name(c.client_name);
+    pc->set_connected_s(c.connected_s);
+    pc->set_queued_bytes(c.queued_bytes);
+    for (const auto& sub : c.subscriptions) {
+      auto* ps = pc->add_subscriptions();
+      ps->set_subscription_id(sub.subscription_id);
+      ps->set_stream(to_proto(sub.stream));
+      ps->set_codec(to_proto(sub.codec));
+      ps->set_frames_sent(sub.frames_sent);
+      ps->set_frames_dropped(sub.frames_dropped);
+      ps->set_bytes_sent(sub.bytes_sent);
+      ps->set_queued_frames(sub.queued_frames);
+      ps->set_queue_depth(sub.queue_depth);
+    }
+  }
+  out->set_frame_queue_bytes(s.frame_queue_bytes);
+  out->set_frame_queue_bytes_max(s.frame_queue_bytes_max);
+  out->set_frames_dropped_subscribers(s.frames_dropped_subscribers);
+  out->set_backend(s.backend);
+}
+
+void from_proto(const v1::Statistics& in, Statistics* out) {
+  Statistics s;
+  s.uptime_s = in.uptime_s();
+  s.capture_fps = in.capture_fps();
+  s.processed_fps = in.processed_fps();
+  s.frames_captured = in.frames_captured();
+  s.frames_processed = in.frames_processed();
+  s.frames_dropped_before_processing = in.frames_dropped_before_processing();
+  s.frames_failed = in.frames_failed();
+  for (const auto& t : in.stages()) s.stages.push_back({t.name(), t.last_ms(), t.mean_ms(), t.max_ms()});
+  s.device_latency_mean_ms = in.device_latency_mean_ms();
+  s.config_generation = in.config_generation();
+  if (!from_proto(in.disparity_source(), &s.disparity_source)) s.disparity_source = DisparitySource::kNone;
+  s.camera_connected = in.camera_connected();
+  for (const auto& pc : in.connections()) {
+    ConnectionStatistics c;
+    c.peer = pc.peer();
+    c.client_name = pc.client_name();
+    c.connected_s = pc.connected_s();
+    c.queued_bytes = pc.queued_bytes();
+    for (const auto& ps : pc.subscriptions()) {
+      SubscriptionStatistics sub;
+      sub.subscription_id = ps.subscription_id();
+      from_proto(ps.stream(), &sub.stream);
+      from_proto(ps.codec(), &sub.codec);
+      sub.frames_sent = ps.frames_sent();
+      sub.frames_dropped = ps.frames_dropped();
+      sub.bytes_sent = ps.bytes_sent();
+      sub.queued_frames = ps.queued_frames();
+      sub.queue_depth = ps.queue_depth();
+      c.subscriptions.push_back(sub);
+    }
+    s.connections.push_back(std::move(c));
+  }
+  s.frame_queue_bytes = in.frame_queue_bytes();
+  s.frame_queue_bytes_max = in.frame_queue_bytes_max();
+  s.frames_dropped_subscribers = in.frames_dropped_subscribers();
+  s.backend = in.backend();
+  *out = std::move(s);
+}
+
+void to_proto(const Event& e, v1::Event* out) {
+  out->Clear();
+  out->set_event_sequence(e.event_sequence);
+  out->set_time_unix_ns(e.time_unix_ns);
+  switch (e.kind) {
+    case Event::Kind::kCameraLost: out->mutable_camera_lost()->set_reason(e.text); break;
+    case Event::Kind::kCameraBack: out->mutable_camera_back()->set_source(e.text); break;
+    case Event::Kind::kConfigChanged: {
+      auto* c = out->mutable_config_changed();
+      c->set_generation(e.generation);
+      for (const auto& p : e.paths) c->add_paths(p);
+      c->set_changed_by(e.text);
+      break;
+    }
+    case Event::Kind::kStreamState: {
+      auto* s = out->mutable_stream_state();
+      s->set_subscription_id(e.subscription_id);
+      s->set_stream(to_proto(e.stream));
+      s->set_state(static_cast<v1::StreamStateKind>(static_cast<int>(e.state)));
+      s->set_reason(e.text);
+      break;
+    }
+  }
+}
+
+Status from_proto(const v1::Event& in, Event* out) {
+  Event e;
+  e.event_sequence = in.event_sequence();
+  e.time_unix_ns = in.time_unix_ns();
+  switch (in.kind_case()) {
+    case v1::Event::kCameraLost:
+      e.kind = Event::Kind::kCameraLost;
+      e.text = in.camera_lost().reason();
+      break;
+    case v1::Event::kCameraBack:
+      e.kind = Event::Kind::kCameraBack;
+      e.text = in.camera_back().source();
+      break;
+    case v1::Event::kConfigChanged:
+      e.kind = Event::Kind::kConfigChanged;
+      e.generation = in.config_changed().generation();
+      for (const auto& p : in.config_changed().paths()) e.paths.push_back(p);
+      e.text = in.config_changed().changed_by();
+      break;
+    case v1::Event::kStreamState: {
+      e.kind = Event::Kind::kStreamState;
+      e.subscription_id = in.stream_state().subscription_id();
+      if (!from_proto(in.stream_state().stream(), &e.stream))
+        return {StatusCode::kBadFormat, "stream-state event with unknown stream"};
+      const int st = in.stream_state().state();
+      if (st < 1 || st > 5) return {StatusCode::kBadFormat, "stream-state event with unknown state " + std::to_string(st)};
+      e.state = static_cast<StreamStateKind>(st);
+      e.text = in.stream_state().reason();
+      break;
+    }
+    default:
+      return {StatusCode::kBadFormat, "event of a kind this side does not know"};
+  }
+  *out = std::move(e);
+  return Status::ok();
+}
+
+std::string to_json(const Statistics& s) {
+  v1::Statistics p;
+  to_proto(s, &p);
+  return message_to_json(p);
+}
+std::string to_json(const DeviceInfo& d) {
+  v1::GetInfoResponse p;
+  to_proto(d, &p);
+  return message_to_json(p);
+}
+std::string to_json(const FrameMeta& m) {
+  v1::FrameHeader p;
+  to_proto(m, &p);
+  return message_to_json(p);
+}
+std::string to_json(const Event& e) {
+  v1::Event p;
+  to_proto(e, &p);
+  return message_to_json(p);
+}
+
+}  // namespace depthcue::protocol

@@ -1,0 +1,345 @@
+#include "depthcue/protocol/types.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace depthcue::protocol {
+
+const char* to_string(StreamKind s) {
+  switch (s) {
+    case StreamKind::kEnhanced: return "enhanced";
+    case StreamKind::kDisparity: return "disparity";
+    case StreamKind::kRawLeft: return "raw";
+  }
+  return "?";
+}
+const char* to_string(Codec c) {
+  switch (c) {
+    case Codec::kRaw: return "raw";
+    case Codec::kJpeg: return "jpeg";
+  }
+  return "?";
+}
+const char* to_string(PixelFormat f) {
+  switch (f) {
+    case PixelFormat::kRgb8: return "rgb8";
+    case PixelFormat::kGray8: return "gray8";
+    case PixelFormat::kDisparityF32: return "disparity_f32";
+  }
+  return "?";
+}
+const char* to_string(DisparitySource s) {
+  switch (s) {
+    case DisparitySource::kAuto: return "auto";
+    case DisparitySource::kGroundTruth: return "ground_truth";
+    case DisparitySource::kMatcher: return "matcher";
+    case DisparitySource::kNone: return "none";
+  }
+  return "?";
+}
+const char* to_string(StreamStateKind k) {
+  switch (k) {
+    case StreamStateKind::kStarted: return "started";
+    case StreamStateKind::kStopped: return "stopped";
+    case StreamStateKind::kEnded: return "ended";
+    case StreamStateKind::kStalled: return "stalled";
+    case StreamStateKind::kResumed: return "resumed";
+  }
+  return "?";
+}
+const char* to_string(ResultCode c) {
+  switch (c) {
+    case ResultCode::kOk: return "ok";
+    case ResultCode::kInvalidArgument: return "invalid_argument";
+    case ResultCode::kNotFound: return "not_found";
+    case ResultCode::kUnavailable: return "unavailable";
+    case ResultCode::kIoError: return "io_error";
+    case ResultCode::kBadFormat: return "bad_format";
+    case ResultCode::kFailedPrecondition: return "failed_precondition";
+    case ResultCode::kInternal: return "internal";
+    case ResultCode::kTimeout: return "timeout";
+    case ResultCode::kGenerationMismatch: return "generation_mismatch";
+    case ResultCode::kVersionMismatch: return "version_mismatch";
+    case ResultCode::kResourceExhausted: return "resource_exhausted";
+  }
+  return "unspecified";
+}
+
+Status parse_stream_kind(const std::string& t, StreamKind* out) {
+  if (t == "enhanced") *out = StreamKind::kEnhanced;
+  else if (t == "disparity") *out = StreamKind::kDisparity;
+  else if (t == "raw" || t == "raw_left") *out = StreamKind::kRawLeft;
+  else
+    return {StatusCode::kInvalidArgument, "stream '" + t + "' is not one of enhanced, disparity, raw"};
+  return Status::ok();
+}
+
+Status parse_codec(const std::string& t, Codec* out) {
+  if (t == "raw") *out = Codec::kRaw;
+  else if (t == "jpeg" || t == "jpg") *out = Codec::kJpeg;
+  else return {StatusCode::kInvalidArgument, "codec '" + t + "' is not one of raw, jpeg"};
+  return Status::ok();
+}
+
+int bytes_per_pixel(PixelFormat f) {
+  switch (f) {
+    case PixelFormat::kRgb8: return 3;
+    case PixelFormat::kGray8: return 1;
+    case PixelFormat::kDisparityF32: return 4;
+  }
+  return 0;
+}
+
+const std::vector<std::string>& effect_names() {
+  static const std::vector<std::string> names = {"dof", "contrast", "usm", "desat"};
+  return names;
+}
+
+bool Capabilities::has_codec(Codec c) const {
+  for (Codec x : codecs)
+    if (x == c) return true;
+  return false;
+}
+
+namespace {
+void add_path(std::vector<std::string>& paths, const std::string& p) {
+  for (const auto& q : paths)
+    if (q == p) return;
+  paths.push_back(p);
+}
+}  // namespace
+
+ConfigUpdate& ConfigUpdate::focus_distance_m(float m) {
+  values.params.focus_mode = FocusMode::kDistance;
+  values.params.focus_distance_m = m;
+  add_path(paths, "focus.mode");
+  add_path(paths, "focus.distance_m");
+  return *this;
+}
+ConfigUpdate& ConfigUpdate::focus_disparity_px(float px) {
+  values.params.focus_mode = FocusMode::kDisparity;
+  values.params.focus_disparity_px = px;
+  add_path(paths, "focus.mode");
+  add_path(paths, "focus.disparity_px");
+  return *this;
+}
+ConfigUpdate& ConfigUpdate::aperture_mm(float mm) {
+  values.params.aperture_mm = mm;
+  add_path(paths, "dof.aperture_mm");
+  return *this;
+}
+ConfigUpdate& ConfigUpdate::effect(const std::string& name, bool on) {
+  if (name == "dof") values.params.effects.dof = on;
+  else if (name == "contrast") values.params.effects.local_contrast = on;
+  else if (name == "usm") values.params.effects.depth_usm = on;
+  else if (name == "desat") values.params.effects.desaturation = on;
+  // An unknown name still goes out as a path: the device refuses it, naming it.
+  add_path(paths, name + ".enabled");
+  return *this;
+}
+ConfigUpdate& ConfigUpdate::levels(int n) {
+  values.params.levels = n;
+  add_path(paths, "decomposition.levels");
+  return *this;
+}
+ConfigUpdate& ConfigUpdate::contrast_gains(const std::vector<float>& gamma) {
+  for (int i = 0; i < kMaxLevels; ++i)
+    values.params.gamma[i] = i < static_cast<int>(gamma.size()) ? gamma[static_cast<std::size_t>(i)] : 1.0f;
+  add_path(paths, "contrast.gamma");
+  return *this;
+}
+ConfigUpdate& ConfigUpdate::usm_strength(float rho) {
+  values.params.rho = rho;
+  add_path(paths, "usm.rho_l_per_px");
+  return *this;
+}
+ConfigUpdate& ConfigUpdate::desaturation_xi(float xi) {
+  values.params.xi = xi;
+  add_path(paths, "desat.xi");
+  return *this;
+}
+ConfigUpdate& ConfigUpdate::all(const DeviceConfig& c) {
+  values = c;
+  for (const char* p : {"decomposition", "focus", "dof", "contrast", "usm", "desat", "camera", "stereo"})
+    add_path(paths, p);
+  return *this;
+}
+
+namespace {
+// depthcue::validate() names Params fields ("aperture_mm = -1 ..."); the protocol
+// names them by their dotted path. One table, used for every message.
+struct FieldName {
+  const char* params;
+  const char* path;
+};
+constexpr FieldName kFieldNames[] = {
+    {"levels", "decomposition.levels"},
+    {"sigma_image", "decomposition.sigma_image_delta_e2"},
+    {"sigma_disparity", "decomposition.sigma_disparity_px2"},
+    {"epsilon", "decomposition.refinement_epsilon"},
+    {"focus_mode", "focus.mode"},
+    {"focus_distance_m", "focus.distance_m"},
+    {"focus_disparity_px", "focus.disparity_px"},
+    {"aperture_mm", "dof.aperture_mm"},
+    {"lens_image_distance_mm", "dof.lens_image_distance_mm"},
+    {"image_scale_px_per_mm", "dof.image_scale_px_per_mm"},
+    {"gamma", "contrast.gamma"},
+    {"rho", "usm.rho_l_per_px"},
+    {"xi", "desat.xi"},
+    {"camera.focal_length_px", "camera.focal_length_px"},
+    {"camera.baseline_m", "camera.baseline_m"},
+};
+}  // namespace
+
+Status validate(const DeviceConfig& c, std::string* field) {
+  const auto errs = validation_errors(c.params);
+  if (!errs.empty()) {
+    const std::string& e = errs.front();
+    const auto eq = e.find(" = ");
+    std::string name = eq == std::string::npos ? std::string() : e.substr(0, eq);
+    std::string index;
+    const auto br = name.find('[');
+    if (br != std::string::npos) {
+      index = name.substr(br);
+      name = name.substr(0, br);
+    }
+    for (const auto& f : kFieldNames) {
+      if (name == f.params) {
+        const std::string path = std::string(f.path) + index;
+        if (field) *field = f.path;
+        return {StatusCode::kInvalidArgument, path + e.substr(eq)};
+      }
+    }
+    if (field) field->clear();
+    return {StatusCode::kInvalidArgument, e};
+  }
+  const auto& s = c.stereo;
+  if (s.source != DisparitySource::kAuto && s.source != DisparitySource::kGroundTruth &&
+      s.source != DisparitySource::kMatcher) {
+    if (field) *field = "stereo.source";
+    return {StatusCode::kInvalidArgument,
+            std::string("stereo.source = ") + to_string(s.source) + " is not one of auto, ground_truth, matcher"};
+  }
+  if (s.max_disparity_px < 16 || s.max_disparity_px > 512 || s.max_disparity_px % 16 != 0) {
+    if (field) *field = "stereo.max_disparity_px";
+    return {StatusCode::kInvalidArgument, "stereo.max_disparity_px = " + std::to_string(s.max_disparity_px) +
+                                              " is out of range [16, 512] or not a multiple of 16"};
+  }
+  if (field) field->clear();
+  return Status::ok();
+}
+
+Status check_frame_meta(const FrameMeta& m, std::uint64_t max_frame_bytes) {
+  if (m.width_px < 1 || m.width_px > 8192 || m.height_px < 1 || m.height_px > 8192)
+    return {StatusCode::kBadFormat, "frame size " + std::to_string(m.width_px) + "x" +
+                                        std::to_string(m.height_px) + " is out of range [1, 8192]"};
+  if (m.payload_bytes > max_frame_bytes)
+    return {StatusCode::kBadFormat, "frame payload of " + std::to_string(m.payload_bytes) +
+                                        " bytes exceeds the limit of " + std::to_string(max_frame_bytes)};
+  if (m.codec == Codec::kRaw) {
+    const std::uint64_t row = static_cast<std::uint64_t>(m.width_px) * bytes_per_pixel(m.pixel_format);
+    if (row == 0) return {StatusCode::kBadFormat, "raw frame with an unknown pixel format"};
+    if (m.row_stride_bytes != row)
+      return {StatusCode::kBadFormat, "raw frame row stride " + std::to_string(m.row_stride_bytes) +
+                                          " != width * bytes per pixel " + std::to_string(row)};
+    if (static_cast<std::uint64_t>(m.payload_bytes) != row * static_cast<std::uint64_t>(m.height_px))
+      return {StatusCode::kBadFormat, "raw frame payload " + std::to_string(m.payload_bytes) +
+                                          " bytes != stride * height " + std::to_string(row * m.height_px)};
+  } else if (m.payload_bytes == 0) {
+    return {StatusCode::kBadFormat, "JPEG frame with an empty payload"};
+  }
+  return Status::ok();
+}
+
+Status normalise(SubscribeOptions* o, std::string* field) {
+  auto bad = [&](const char* f, const std::string& msg) {
+    if (field) *field = f;
+    return Status{StatusCode::kInvalidArgument, msg};
+  };
+  if (o->stream != StreamKind::kEnhanced && o->stream != StreamKind::kDisparity &&
+      o->stream != StreamKind::kRawLeft)
+    return bad("subscribe.stream", "subscribe.stream is not one of enhanced, disparity, raw");
+  if (o->codec != Codec::kRaw && o->codec != Codec::kJpeg)
+    return bad("subscribe.codec", "subscribe.codec is not one of raw, jpeg");
+  if (o->stream == StreamKind::kDisparity && o->codec == Codec::kJpeg)
+    return bad("subscribe.codec",
+               "subscribe.codec = jpeg is not offered for the disparity stream (float px; use raw)");
+  if (o->jpeg_quality == 0) o->jpeg_quality = kDefaultJpegQuality;
+  if (o->jpeg_quality < 1 || o->jpeg_quality > 100)
+    return bad("subscribe.jpeg_quality",
+               "subscribe.jpeg_quality = " + std::to_string(o->jpeg_quality) + " is out of range [1, 100]");
+  if (!std::isfinite(o->max_rate_fps) || o->max_rate_fps < 0 || o->max_rate_fps > 1000) {
+    std::ostringstream s;
+    s << "subscribe.max_rate_fps = " << o->max_rate_fps << " is out of range [0, 1000]";
+    return bad("subscribe.max_rate_fps", s.str());
+  }
+  if (o->queue_depth == 0) o->queue_depth = kDefaultQueueDepth;
+  if (o->queue_depth < 1 || o->queue_depth > kMaxQueueDepth)
+    return bad("subscribe.queue_depth", "subscribe.queue_depth = " + std::to_string(o->queue_depth) +
+                                            " is out of range [1, " + std::to_string(kMaxQueueDepth) + "]");
+  if (field) field->clear();
+  return Status::ok();
+}
+
+std::string Event::describe() const {
+  std::ostringstream s;
+  switch (kind) {
+    case Kind::kCameraLost: s << "camera lost: " << text; break;
+    case Kind::kCameraBack: s << "camera back: " << text; break;
+    case Kind::kConfigChanged: {
+      s << "configuration changed to generation " << generation << " by " << text;
+      if (!paths.empty()) {
+        s << " (";
+        for (std::size_t i = 0; i < paths.size(); ++i) s << (i ? ", " : "") << paths[i];
+        s << ")";
+      }
+      break;
+    }
+    case Kind::kStreamState:
+      s << "stream " << to_string(stream) << " (subscription " << subscription_id << ") "
+        << to_string(state);
+      if (!text.empty()) s << ": " << text;
+      break;
+  }
+  return s.str();
+}
+
+Result to_result(const Status& st, std::string field) {
+  Result r;
+  r.message = st.message();
+  r.field = std::move(field);
+  switch (st.code()) {
+    case StatusCode::kOk: r.code = ResultCode::kOk; break;
+    case StatusCode::kInvalidArgument: r.code = ResultCode::kInvalidArgument; break;
+    case StatusCode::kNotFound: r.code = ResultCode::kNotFound; break;
+    case StatusCode::kUnavailable: r.code = ResultCode::kUnavailable; break;
+    case StatusCode::kIoError: r.code = ResultCode::kIoError; break;
+    case StatusCode::kBadFormat: r.code = ResultCode::kBadFormat; break;
+    case StatusCode::kFailedPrecondition: r.code = ResultCode::kFailedPrecondition; break;
+    case StatusCode::kInternal: r.code = ResultCode::kInternal; break;
+    case StatusCode::kTimeout: r.code = ResultCode::kTimeout; break;
+    case StatusCode::kAborted: r.code = ResultCode::kGenerationMismatch; break;
+  }
+  return r;
+}
+
+Status to_status(const Result& r) {
+  switch (r.code) {
+    case ResultCode::kOk: return Status::ok();
+    case ResultCode::kInvalidArgument: return {StatusCode::kInvalidArgument, r.message};
+    case ResultCode::kNotFound: return {StatusCode::kNotFound, r.message};
+    case ResultCode::kUnavailable: return {StatusCode::kUnavailable, r.message};
+    case ResultCode::kIoError: return {StatusCode::kIoError, r.message};
+    case ResultCode::kBadFormat: return {StatusCode::kBadFormat, r.message};
+    case ResultCode::kFailedPrecondition: return {StatusCode::kFailedPrecondition, r.message};
+    case ResultCode::kInternal: return {StatusCode::kInternal, r.message};
+    case ResultCode::kTimeout: return {StatusCode::kTimeout, r.message};
+    case ResultCode::kGenerationMismatch: return {StatusCode::kAborted, r.message};
+    case ResultCode::kVersionMismatch: return {StatusCode::kFailedPrecondition, r.message};
+    case ResultCode::kResourceExhausted: return {StatusCode::kUnavailable, r.message};
+  }
+  return {StatusCode::kInternal, "the peer sent an unspecified result code" +
+                                     (r.message.empty() ? std::string() : ": " + r.message)};
+}
+
+}  // namespace depthcue::protocol

@@ -1,0 +1,8 @@
+# Tests of sdk/protocol: framing, adapter, TCP transport and discovery on loopback.
+if(NOT TARGET depthcue_protocol)
+  return()
+endif()
+depthcue_add_gtest(depthcue_protocol_tests
+  SOURCES framing_test.cpp adapter_test.cpp bounded_queue_test.cpp tcp_test.cpp discovery_test.cpp
+  LIBS depthcue_protocol
+  LABELS protocol)

@@ -1,0 +1,322 @@
+#include "depthcue/protocol/adapter.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace depthcue::protocol {
+namespace {
+
+Status apply(const DeviceConfig& cur, const ConfigUpdate& u, DeviceConfig* next, std::string* field,
+             std::vector<std::string>* changed = nullptr) {
+  v1::SetConfigRequest req;
+  to_proto(u, &req);
+  std::vector<std::string> ch;
+  return apply_update(cur, req, next, changed ? changed : &ch, field);
+}
+
+TEST(Adapter, DefaultConfigurationRoundTripsExactly) {
+  DeviceConfig c;
+  v1::Configuration p;
+  to_proto(c, &p);
+  DeviceConfig back;
+  ASSERT_TRUE(from_proto(p, &back).is_ok());
+  EXPECT_TRUE(changed_paths(c, back).empty());
+  EXPECT_TRUE(validate(back).is_ok());
+}
+
+TEST(Adapter, EveryParamsFieldHasItsOwnPath) {
+  // Setting any one leaf to another valid value changes exactly that leaf: the
+  // mapping loses no field and maps no two fields onto one.
+  const DeviceConfig base;
+  const std::vector<std::string> leaves = config_leaf_paths();
+  EXPECT_GE(leaves.size(), 22u);
+  for (const auto& path : leaves) {
+    std::string value;
+    if (path == "focus.mode") value = "disparity";
+    else if (path == "stereo.source") value = "ground_truth";
+    else if (path == "stereo.max_disparity_px") value = "64";
+    else if (path == "decomposition.levels") value = "3";
+    else if (path == "contrast.gamma") value = "0.5,0.25";
+    else if (path.size() > 8 && path.substr(path.size() - 8) == ".enabled") value = "off";
+    else if (path == "camera.calibrated") value = "on";
+    else value = "0.75";
+    ConfigUpdate u;
+    ASSERT_TRUE(parse_assignment(path + "=" + value, &u).is_ok()) << path;
+    EXPECT_EQ(std::vector<std::string>{path}, changed_paths(base, u.values)) << path;
+  }
+}
+
+TEST(Adapter, PartialUpdateChangesOnlyTheNamedFields) {
+  DeviceConfig cur;
+  ConfigUpdate u;
+  u.focus_distance_m(3.0f);
+  u.values.params.aperture_mm = 99.0f;  // not named: must not change
+  DeviceConfig next;
+  std::string field;
+  std::vector<std::string> changed;
+  ASSERT_TRUE(apply(cur, u, &next, &field, &changed).is_ok());
+  EXPECT_FLOAT_EQ(3.0f, next.params.focus_distance_m);
+  EXPECT_FLOAT_EQ(cur.params.aperture_mm, next.params.aperture_mm);
+  EXPECT_EQ(std::vector<std::string>{"focus.distance_m"}, changed);  // mode was distance already
+}
+
+TEST(Adapter, InvalidValuesAreRefusedNamingTheField) {
+  const DeviceConfig cur;
+  struct Case {
+    std::string assignment;
+    std::string field;
+  } cases[] = {
+      {"focus.distance_m=nan", "focus.distance_m"},
+      {"focus.distance_m=-2", "focus.distance_m"},
+      {"dof.aperture_mm=-1", "dof.aperture_mm"},
+      {"decomposition.levels=0", "decomposition.levels"},
+      {"decomposition.levels=99", "decomposition.levels"},
+      {"contrast.gamma=1,2,17", "contrast.gamma"},
+      {"desat.xi=0", "desat.xi"},
+      {"usm.rho_l_per_px=inf", "usm.rho_l_per_px"},
+      {"stereo.max_disparity_px=100", "stereo.max_disparity_px"},
+      {"camera.baseline_m=0", "camera.baseline_m"},
+  };
+  for (const auto& c : cases) {
+    ConfigUpdate u;
+    ASSERT_TRUE(parse_assignment(c.assignment, &u).is_ok()) << c.assignment;
+    DeviceConfig next;
+    next.params.levels = 7;  // sentinel: must stay untouched on failure
+    std::string field;
+    Status s = apply(cur, u, &next, &field);
+    EXPECT_EQ(StatusCode::kInvalidArgument, s.code()) << c.assignment;
+    EXPECT_EQ(c.field, field) << c.assignment;
+    EXPECT_EQ(0u, s.message().find(c.field)) << s.message();
+    EXPECT_EQ(7, next.params.levels) << "a refused update wrote its result";
+  }
+}
+
+TEST(Adapter, UnknownPathsAndEmptyMasksAreRefused) {
+  const DeviceConfig cur;
+  DeviceConfig next;
+  std::string field;
+  ConfigUpdate u;
+  u.effect("sparkle", true);  // no such effect
+  Status s = apply(cur, u, &next, &field);
+  EXPECT_EQ(StatusCode::kInvalidArgument, s.code());
+  EXPECT_EQ("sparkle.enabled", field);
+  EXPECT_NE(std::string::npos, s.message().find("not a configuration field")) << s.message();
+
+  ConfigUpdate empty;
+  s = apply(cur, empty, &next, &field);
+  EXPECT_EQ(StatusCode::kInvalidArgument, s.code());
+  EXPECT_EQ("set_config.update_mask", field);
+}
+
+TEST(Adapter, UnknownEnumNumbersAndTooManyGainsAreRefused) {
+  v1::Configuration p;
+  to_proto(DeviceConfig{}, &p);
+  p.mutable_focus()->set_mode(static_cast<v1::FocusMode>(7));
+  DeviceConfig c;
+  std::string field;
+  EXPECT_EQ(StatusCode::kInvalidArgument, from_proto(p, &c, &field).code());
+  EXPECT_EQ("focus.mode", field);
+  to_proto(DeviceConfig{}, &p);
+  for (int i = 0; i < 9; ++i) p.mutable_contrast()->add_gamma(1.0f);
+  EXPECT_EQ(StatusCode::kInvalidArgument, from_proto(p, &c, &field).code());
+  EXPECT_EQ("contrast.gamma", field);
+  to_proto(DeviceConfig{}, &p);
+  p.mutable_stereo()->set_source(v1::DISPARITY_SOURCE_NONE);  // reported, never settable
+  EXPECT_EQ(StatusCode::kInvalidArgument, from_proto(p, &c, &field).code());
+}
+
+TEST(Adapter, FewerGainsLeaveTheRestNeutral) {
+  ConfigUpdate u;
+  ASSERT_TRUE(parse_assignment("contrast.gamma=2,3", &u).is_ok());
+  EXPECT_FLOAT_EQ(2.0f, u.values.params.gamma[0]);
+  EXPECT_FLOAT_EQ(3.0f, u.values.params.gamma[1]);
+  for (int i = 2; i < kMaxLevels; ++i) EXPECT_FLOAT_EQ(1.0f, u.values.params.gamma[i]);
+}
+
+TEST(Adapter, ParseAssignmentReadsEveryFieldType) {
+  ConfigUpdate u;
+  ASSERT_TRUE(parse_assignment("focus.mode=disparity", &u).is_ok());
+  ASSERT_TRUE(parse_assignment("focus.disparity_px=12.5", &u).is_ok());
+  ASSERT_TRUE(parse_assignment("dof.enabled=off", &u).is_ok());
+  ASSERT_TRUE(parse_assignment("decomposition.levels=4", &u).is_ok());
+  ASSERT_TRUE(parse_assignment("stereo.source=GROUND_TRUTH", &u).is_ok());
+  EXPECT_EQ(FocusMode::kDisparity, u.values.params.focus_mode);
+  EXPECT_FLOAT_EQ(12.5f, u.values.params.focus_disparity_px);
+  EXPECT_FALSE(u.values.params.effects.dof);
+  EXPECT_EQ(4, u.values.params.levels);
+  EXPECT_EQ(DisparitySource::kGroundTruth, u.values.stereo.source);
+  EXPECT_EQ(5u, u.paths.size());
+  ASSERT_TRUE(parse_assignment("focus.distance_m=nan", &u).is_ok());  // the device judges it
+  EXPECT_TRUE(std::isnan(u.values.params.focus_distance_m));
+}
+
+TEST(Adapter, ParseAssignmentErrorsNameThePathAndText) {
+  ConfigUpdate u;
+  Status s = parse_assignment("focus.distance_m=three", &u);
+  EXPECT_EQ(StatusCode::kInvalidArgument, s.code());
+  EXPECT_NE(std::string::npos, s.message().find("focus.distance_m = 'three' is not a number")) << s.message();
+  s = parse_assignment("decomposition.levels=-1", &u);
+  EXPECT_NE(std::string::npos, s.message().find("non-negative integer")) << s.message();
+  s = parse_assignment("dof.enabled=maybe", &u);
+  EXPECT_NE(std::string::npos, s.message().find("on or off")) << s.message();
+  s = parse_assignment("focus.mode=sideways", &u);
+  EXPECT_NE(std::string::npos, s.message().find("distance, disparity")) << s.message();
+  s = parse_assignment("focus=3", &u);
+  EXPECT_NE(std::string::npos, s.message().find("is a group")) << s.message();
+  s = parse_assignment("nothing.here=3", &u);
+  EXPECT_NE(std::string::npos, s.message().find("not a configuration field")) << s.message();
+  s = parse_assignment("no_equals_sign", &u);
+  EXPECT_NE(std::string::npos, s.message().find("KEY=VALUE")) << s.message();
+  EXPECT_TRUE(u.paths.empty());
+}
+
+TEST(Adapter, GetValueTextOfLeavesGroupsAndAll) {
+  DeviceConfig c;
+  c.params.focus_distance_m = 2.5f;
+  std::string t;
+  ASSERT_TRUE(get_value_text(c, "focus.distance_m", &t).is_ok());
+  EXPECT_EQ("2.5", t);
+  ASSERT_TRUE(get_value_text(c, "dof.enabled", &t).is_ok());
+  EXPECT_EQ("on", t);
+  ASSERT_TRUE(get_value_text(c, "focus.mode", &t).is_ok());
+  EXPECT_EQ("distance", t);
+  ASSERT_TRUE(get_value_text(c, "contrast.gamma", &t).is_ok());
+  EXPECT_EQ("1.6,1.8,1.6,1.3,1.1,1,1,1", t);
+  ASSERT_TRUE(get_value_text(c, "focus", &t).is_ok());
+  EXPECT_NE(std::string::npos, t.find("\"distance_m\":2.5")) << t;
+  ASSERT_TRUE(get_value_text(c, "", &t).is_ok());
+  EXPECT_NE(std::string::npos, t.find("\"decomposition\"")) << t;
+  EXPECT_EQ(StatusCode::kNotFound, get_value_text(c, "focus.nope", &t).code());
+}
+
+TEST(Adapter, PersistedConfigRoundTripsAndMissingKeysTakeDefaults) {
+  DeviceConfig c;
+  c.params.focus_distance_m = 7.25f;
+  c.params.effects.desaturation = false;
+  const std::string json = persisted_config_to_json(c, "2024-01-01T00:00:00Z");
+  DeviceConfig back;
+  ASSERT_TRUE(persisted_config_from_json(json, &back).is_ok());
+  EXPECT_TRUE(changed_paths(c, back).empty());
+
+  ASSERT_TRUE(persisted_config_from_json(R"({"format_version":1,"config":{"focus":{"distance_m":9}}})", &back).is_ok());
+  EXPECT_FLOAT_EQ(9.0f, back.params.focus_distance_m);
+  EXPECT_EQ(DeviceConfig{}.params.levels, back.params.levels);
+  EXPECT_TRUE(back.params.effects.dof);
+}
+
+TEST(Adapter, PersistedConfigErrors) {
+  DeviceConfig out;
+  EXPECT_EQ(StatusCode::kBadFormat, persisted_config_from_json("{\"format_version\":1,", &out).code());
+  EXPECT_EQ(StatusCode::kBadFormat, persisted_config_from_json("[]", &out).code());
+  EXPECT_EQ(StatusCode::kBadFormat, persisted_config_from_json("", &out).code());
+  Status s = persisted_config_from_json(R"({"config":{"focus":{"colour":1}}})", &out);
+  EXPECT_EQ(StatusCode::kBadFormat, s.code());
+  EXPECT_NE(std::string::npos, s.message().find("colour")) << s.message();
+  s = persisted_config_from_json(R"({"config":{"dof":{"aperture_mm":-5}}})", &out);
+  EXPECT_EQ(StatusCode::kInvalidArgument, s.code());
+  EXPECT_NE(std::string::npos, s.message().find("dof.aperture_mm")) << s.message();
+  s = persisted_config_from_json(R"({"format_version":2})", &out);
+  EXPECT_NE(std::string::npos, s.message().find("format_version 2")) << s.message();
+}
+
+TEST(Adapter, FrameMetaRoundTripAndChecks) {
+  FrameMeta m;
+  m.subscription_id = 3;
+  m.stream = StreamKind::kDisparity;
+  m.capture_sequence = 77;
+  m.output_sequence = 70;
+  m.width_px = 32;
+  m.height_px = 8;
+  m.pixel_format = PixelFormat::kDisparityF32;
+  m.codec = Codec::kRaw;
+  m.row_stride_bytes = 128;
+  m.payload_bytes = 1024;
+  m.config_generation = 5;
+  m.disparity_source = DisparitySource::kGroundTruth;
+  m.stages = {{"capture", 1200}, {"stereo", 3}};
+  v1::FrameHeader p;
+  to_proto(m, &p);
+  FrameMeta back;
+  ASSERT_TRUE(from_proto(p, &back, 1 << 20).is_ok());
+  EXPECT_EQ(m.capture_sequence, back.capture_sequence);
+  EXPECT_EQ(m.config_generation, back.config_generation);
+  ASSERT_EQ(2u, back.stages.size());
+  EXPECT_EQ("stereo", back.stages[1].name);
+  EXPECT_EQ(DisparitySource::kGroundTruth, back.disparity_source);
+
+  p.set_payload_bytes(1000);  // does not match stride * height
+  EXPECT_EQ(StatusCode::kBadFormat, from_proto(p, &back, 1 << 20).code());
+  p.set_payload_bytes(1024);
+  EXPECT_EQ(StatusCode::kBadFormat, from_proto(p, &back, 1000).code());  // over the limit
+  p.set_width_px(0);
+  EXPECT_EQ(StatusCode::kBadFormat, from_proto(p, &back, 1 << 20).code());
+  to_proto(m, &p);
+  p.set_codec(static_cast<v1::Codec>(9));
+  EXPECT_EQ(StatusCode::kBadFormat, from_proto(p, &back, 1 << 20).code());
+}
+
+TEST(Adapter, SubscribeOptionsDefaultsAndRanges) {
+  v1::SubscribeRequest r;
+  r.set_stream(v1::STREAM_KIND_ENHANCED);
+  r.set_codec(v1::CODEC_JPEG);
+  SubscribeOptions o;
+  std::string field;
+  ASSERT_TRUE(from_proto(r, &o, &field).is_ok());
+  EXPECT_EQ(kDefaultJpegQuality, o.jpeg_quality);
+  EXPECT_EQ(kDefaultQueueDepth, o.queue_depth);
+  r.set_queue_depth(99);
+  EXPECT_EQ(StatusCode::kInvalidArgument, from_proto(r, &o, &field).code());
+  EXPECT_EQ("subscribe.queue_depth", field);
+  r.set_queue_depth(0);
+  r.set_stream(v1::STREAM_KIND_DISPARITY);
+  EXPECT_EQ(StatusCode::kInvalidArgument, from_proto(r, &o, &field).code());
+  EXPECT_EQ("subscribe.codec", field);
+  r.set_stream(v1::STREAM_KIND_UNSPECIFIED);
+  EXPECT_EQ(StatusCode::kInvalidArgument, from_proto(r, &o, &field).code());
+  EXPECT_EQ("subscribe.stream", field);
+  r.set_stream(v1::STREAM_KIND_RAW_LEFT);
+  r.set_max_rate_fps(std::numeric_limits<float>::quiet_NaN());
+  EXPECT_EQ(StatusCode::kInvalidArgument, from_proto(r, &o, &field).code());
+  EXPECT_EQ("subscribe.max_rate_fps", field);
+}
+
+TEST(Adapter, ResultsMapOneToOneAndUnspecifiedIsAnError) {
+  for (StatusCode c : {StatusCode::kOk, StatusCode::kInvalidArgument, StatusCode::kNotFound,
+                       StatusCode::kUnavailable, StatusCode::kIoError, StatusCode::kBadFormat,
+                       StatusCode::kFailedPrecondition, StatusCode::kInternal, StatusCode::kTimeout,
+                       StatusCode::kAborted}) {
+    const Result r = to_result(Status(c, "m"));
+    v1::Result p;
+    to_proto(r, &p);
+    EXPECT_NE(v1::RESULT_CODE_UNSPECIFIED, p.code());
+    EXPECT_EQ(c, to_status(from_proto(p)).code());
+  }
+  v1::Result unspecified;
+  const Result r = from_proto(unspecified);
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(std::string::npos, r.message.find("unspecified")) << r.message;
+}
+
+TEST(Adapter, EventsRoundTrip) {
+  Event e;
+  e.kind = Event::Kind::kConfigChanged;
+  e.event_sequence = 4;
+  e.generation = 9;
+  e.paths = {"focus.distance_m"};
+  e.text = "127.0.0.1:5000";
+  v1::Event p;
+  to_proto(e, &p);
+  Event back;
+  ASSERT_TRUE(from_proto(p, &back).is_ok());
+  EXPECT_EQ(Event::Kind::kConfigChanged, back.kind);
+  EXPECT_EQ(9u, back.generation);
+  EXPECT_EQ(e.paths, back.paths);
+  EXPECT_NE(std::string::npos, back.describe().find("generation 9"));
+  v1::Event none;
+  EXPECT_EQ(StatusCode::kBadFormat, from_proto(none, &back).code());
+}
+
+}  // namespace
+}  // namespace depthcue::protocol
