@@ -77,6 +77,24 @@ void joint_taps(const float* __restrict pL, const float* __restrict pa, const fl
   }
 }
 
+// The centre tap of the joint pass (q = p): both range weights are 1 and the
+// refinement weight (1 - w_D) w_I is 0; a missing centre adds nothing to the
+// disparity sums (h' = 0).
+DEPTHCUE_HOT_CLONES
+void centre_tap(const float* __restrict pL, const float* __restrict pa, const float* __restrict pb,
+                const float* __restrict pd, int n, float hw, float* __restrict kI, float* __restrict nL,
+                float* __restrict na, float* __restrict nb, float* __restrict kD, float* __restrict nD) {
+  for (int x = 0; x < n; ++x) {
+    kI[x] += hw;
+    nL[x] += hw * pL[x];
+    na[x] += hw * pa[x];
+    nb[x] += hw * pb[x];
+    const float hv = hw * static_cast<float>(pd[x] >= 0.0f);
+    kD[x] += hv;
+    nD[x] += hv * pd[x];
+  }
+}
+
 // acc += a * x over n values.
 DEPTHCUE_HOT_CLONES
 void axpy(const float* __restrict x, int n, float a, float* __restrict acc) {
@@ -194,6 +212,10 @@ void joint_level(const LabPlanes& img, const ImageF& disp, int level, float sigm
           const int off = tx * s;
           const int x0 = std::max(0, -off);
           const int x1 = std::min(w, w - off);
+          if (tx == 0 && ty == 0) {  // the centre: w_I = w_D = 1, w'_D = 0, no exp needed
+            centre_tap(pL, pa, pb, pd, w, hw, kI, nL, na, nb, kD, nD);
+            continue;
+          }
           joint_taps(pL + x0, pa + x0, pb + x0, pd + x0, qL + x0 + off, qa + x0 + off, qb + x0 + off,
                      qd + x0 + off, x1 - x0, hw, inv_si, inv_sd, kI + x0, nL + x0, na + x0, nb + x0,
                      kD + x0, nD + x0, kP + x0, nP + x0);
