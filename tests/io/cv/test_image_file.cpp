@@ -218,6 +218,10 @@ TEST(ImageFile, WriteErrorsNameTheFile) {
   EXPECT_EQ(s.code(), StatusCode::kNotFound);
   EXPECT_NE(s.message().find("a/b.png"), std::string::npos);
   EXPECT_EQ(write_image(dir.file("q.jpg"), img.cview(), 0).code(), StatusCode::kInvalidArgument);
+  EXPECT_TRUE(can_write_image("a/b.PNG"));
+  EXPECT_TRUE(can_write_image("b.jpg"));
+  EXPECT_FALSE(can_write_image("b.nosuchformat"));
+  EXPECT_FALSE(can_write_image("noext"));
   EXPECT_TRUE(dir.files().empty());
 }
 

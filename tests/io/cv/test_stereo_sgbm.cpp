@@ -68,11 +68,21 @@ TEST(StereoSgbm, RecoversKnownDisparitiesAndMarksRejectsMissing) {
   EXPECT_EQ(other, 0);
   EXPECT_GT(valid, 104 * 112 * 8 / 10);
   EXPECT_GT(good, valid * 95 / 100);
-  // The left margin (x < num_disparities) cannot be matched over the full range.
-  long long margin_missing = 0;
+  // No match can lie left of the right view: x < d is always missing.
   for (int y = 0; y < 120; ++y)
-    for (int x = 0; x < 16; ++x) margin_missing += d.at(x, y) == px::kMissing;
-  EXPECT_GT(margin_missing, 120 * 16 * 9 / 10);
+    for (int x = 0; x < 160; ++x)
+      if (d.at(x, y) != px::kMissing) {
+        ASSERT_LE(d.at(x, y), static_cast<float>(x)) << x << "," << y;
+      }
+  // The left margin (x < num_disparities), which StereoSGBM alone leaves
+  // unmatched, is matched too where the match lies inside the right view.
+  long long margin = 0, margin_good = 0;
+  for (int y = 8; y < 112; ++y)
+    for (int x = 8; x < 32; ++x) {
+      ++margin;
+      margin_good += std::fabs(d.at(x, y) - truth.at(x, y)) <= 0.5f;
+    }
+  EXPECT_GT(margin_good, margin * 8 / 10);
 }
 
 TEST(StereoSgbm, OnConesMostPixelsMatchTheGroundTruth) {

@@ -114,6 +114,16 @@ Status encode_image16(const std::string& path, ImageView<const std::uint16_t> im
   return encode_mat(path, detail::as_mat(image), {}, bytes);
 }
 
+bool can_write_image(const std::string& path) {
+  const std::string ext = lower_extension(path);
+  if (ext.empty()) return false;
+  try {
+    return cv::haveImageWriter("x" + ext);
+  } catch (const cv::Exception&) {
+    return false;
+  }
+}
+
 Status write_image(const std::string& path, ImageView<const std::uint8_t> image, int jpeg_quality) {
   std::vector<std::uint8_t> bytes;
   if (Status s = encode_image(path, image, &bytes, jpeg_quality); !s) return s;

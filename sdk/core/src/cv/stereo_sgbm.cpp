@@ -2,6 +2,7 @@
 #include "depthcue/io/cv/stereo_sgbm.h"
 
 #include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
 
 #include "depthcue/pixel_formulas.h"
 #include "mat_view.h"
@@ -36,7 +37,16 @@ Status compute_sgbm_disparity(ImageView<const std::uint8_t> left, ImageView<cons
         /*minDisparity=*/0, nd, bs, /*P1=*/8 * cn * bs * bs, /*P2=*/32 * cn * bs * bs,
         /*disp12MaxDiff=*/1, /*preFilterCap=*/63, /*uniquenessRatio=*/10,
         /*speckleWindowSize=*/100, /*speckleRange=*/2, cv::StereoSGBM::MODE_SGBM);
-    sgbm->compute(detail::as_mat(left), detail::as_mat(right), disp16);
+    // StereoSGBM leaves the first num_disparities columns unmatched. Padding both
+    // views on the left by that many (replicated) columns lets those pixels be
+    // matched too; a result whose match x - d falls left of the right view is
+    // dropped below.
+    cv::Mat l, r;
+    cv::copyMakeBorder(detail::as_mat(left), l, 0, 0, nd, 0, cv::BORDER_REPLICATE);
+    cv::copyMakeBorder(detail::as_mat(right), r, 0, 0, nd, 0, cv::BORDER_REPLICATE);
+    cv::Mat padded;
+    sgbm->compute(l, r, padded);
+    disp16 = padded(cv::Rect(nd, 0, left.width, left.height));
   } catch (const cv::Exception& e) {
     return {StatusCode::kInternal, std::string("SGBM: OpenCV failed: ") + e.what()};
   }
@@ -47,8 +57,10 @@ Status compute_sgbm_disparity(ImageView<const std::uint8_t> left, ImageView<cons
   for (int y = 0; y < left.height; ++y) {
     const std::int16_t* s = disp16.ptr<std::int16_t>(y);
     float* d = disparity_px->row(y);
-    for (int x = 0; x < left.width; ++x)
-      d[x] = s[x] < 0 ? px::kMissing : static_cast<float>(s[x]) * (1.0f / cv::StereoMatcher::DISP_SCALE);
+    for (int x = 0; x < left.width; ++x) {
+      const float v = static_cast<float>(s[x]) * (1.0f / cv::StereoMatcher::DISP_SCALE);
+      d[x] = (s[x] < 0 || v > static_cast<float>(x)) ? px::kMissing : v;
+    }
   }
   return Status::ok();
 }

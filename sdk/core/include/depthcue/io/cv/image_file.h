@@ -42,6 +42,8 @@ Status encode_image(const std::string& path, ImageView<const std::uint8_t> image
 /// 16-bit grey (1 channel) as PNG (or another format that stores 16 bits).
 Status encode_image16(const std::string& path, ImageView<const std::uint16_t> image,
                       std::vector<std::uint8_t>* bytes);
+/// True if this OpenCV can write images of `path`'s type (by its extension).
+bool can_write_image(const std::string& path);
 /// encode_image + write_file_atomically.
 Status write_image(const std::string& path, ImageView<const std::uint8_t> image, int jpeg_quality = 95);
 

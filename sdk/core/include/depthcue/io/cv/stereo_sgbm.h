@@ -6,8 +6,11 @@
 // uniqueness ratio 10 (docs: 5..15), speckle window 100 (docs: 50..200) with a
 // speckle range of 2 px (docs: 1 or 2), disp12MaxDiff 1 (left-right check),
 // preFilterCap 63, full-colour matching (3 channels), mode MODE_SGBM.
+// StereoSGBM alone leaves the first num_disparities columns unmatched; both
+// views are therefore padded on the left by num_disparities replicated columns,
+// and a result whose match x - d would fall left of the right view is dropped.
 // Output: float px for the left view; every pixel SGBM rejects (uniqueness,
-// left-right check, speckle filter, the left margin it cannot match) is -1
+// left-right check, speckle filter, matches outside the right view) is -1
 // (px::kMissing).
 //
 // Thread-safety: reentrant (OpenCV parallelises internally).
