@@ -27,6 +27,7 @@
 #include <cmath>
 
 #include "cuda_check.h"
+#include "depthcue/cuda/host_emulation.h"
 #include "depthcue/cuda/stages.h"
 #include "depthcue/pixel_formulas.h"
 #include "level_map.cuh"
@@ -56,16 +57,14 @@ struct JointArgs {
   float inv_si, inv_sd, epsilon;
 };
 
+// The per-pixel body, shared by the kernel and the host emulation.
 template <bool kGauss>
-__global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows)
-    joint_level_kernel(const JointArgs a) {
-  int x, y;
-  if (!detail::level_pixel(a.width, a.height, a.spacing, a.per_class, &x, &y)) return;
+__host__ __device__ __forceinline__ void joint_pixel(const JointArgs& a, int x, int y) {
   const int s = a.spacing;
   const std::ptrdiff_t P = a.pitch;
   const std::ptrdiff_t pi = static_cast<std::ptrdiff_t>(y) * P + x;
-  const float pL = __ldg(a.inL + pi), pa = __ldg(a.inA + pi), pb = __ldg(a.inB + pi);
-  const float pd = __ldg(a.inD + pi);
+  const float pL = DC_LDG(a.inL + pi), pa = DC_LDG(a.inA + pi), pb = DC_LDG(a.inB + pi);
+  const float pd = DC_LDG(a.inD + pi);
   const bool pvalid = pd >= 0.0f;
   const bool gsame = a.gL == a.inL && a.gA == a.inA && a.gB == a.inB;
 
@@ -75,7 +74,7 @@ __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows)
   float inv_kv = 1.0f;
   if (kGauss) {
     float kv = 0.0f;
-#pragma unroll
+DC_UNROLL
     for (int t = -2; t <= 2; ++t) {
       const int qy = y + t * s;
       if (qy >= 0 && qy < a.height) kv += px::bspline_tap(t);
@@ -83,19 +82,38 @@ __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows)
     inv_kv = 1.0f / kv;
   }
 
-#pragma unroll
+DC_UNROLL
   for (int ty = -2; ty <= 2; ++ty) {
     const int qy = y + ty * s;
     if (qy < 0 || qy >= a.height) continue;  // tap outside the image: weight 0
     const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(qy) * P;
     float hL = 0.0f, ha = 0.0f, hb = 0.0f, hk = 0.0f;  // unweighted: row sums
-#pragma unroll
+DC_UNROLL
     for (int tx = -2; tx <= 2; ++tx) {
       const int qx = x + tx * s;
       if (qx < 0 || qx >= a.width) continue;
       const std::ptrdiff_t q = row + qx;
       const float hw = px::bspline_tap(tx) * px::bspline_tap(ty);
-      const float qL = __ldg(a.inL + q), qa = __ldg(a.inA + q), qb = __ldg(a.inB + q);
+      if (tx == 0 && ty == 0) {
+        // The centre: w_I = w_D = 1 and w'_D = 0, no exp needed (as the CPU does).
+        kI += hw;
+        nL += hw * pL;
+        na += hw * pa;
+        nb += hw * pb;
+        if (pvalid) {
+          kD += hw;
+          nD += hw * pd;
+        }
+        if (kGauss) {
+          const float ht = px::bspline_tap(tx);
+          hk += ht;
+          hL += ht * (gsame ? pL : DC_LDG(a.gL + q));
+          ha += ht * (gsame ? pa : DC_LDG(a.gA + q));
+          hb += ht * (gsame ? pb : DC_LDG(a.gB + q));
+        }
+        continue;
+      }
+      const float qL = DC_LDG(a.inL + q), qa = DC_LDG(a.inA + q), qb = DC_LDG(a.inB + q);
       const float dL = pL - qL, da = pa - qa, db = pb - qb;
       const float wI = px::range_weight(dL * dL + da * da + db * db, a.inv_si);
       const float hwI = hw * wI;
@@ -105,7 +123,7 @@ __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows)
       nb += hwI * qb;
       if (pvalid) {
         // Valid centre; a missing tap adds nothing (h' = 0, eq. 13).
-        const float dq = __ldg(a.inD + q);
+        const float dq = DC_LDG(a.inD + q);
         if (dq >= 0.0f) {
           const float dd = pd - dq;
           const float wD = px::range_weight(dd * dd, a.inv_sd);
@@ -126,9 +144,9 @@ __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows)
           ga = qa;
           gb = qb;
         } else {
-          gl = __ldg(a.gL + q);
-          ga = __ldg(a.gA + q);
-          gb = __ldg(a.gB + q);
+          gl = DC_LDG(a.gL + q);
+          ga = DC_LDG(a.gA + q);
+          gb = DC_LDG(a.gB + q);
         }
         hk += ht;
         hL += ht * gl;
@@ -166,37 +184,37 @@ __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows)
   } else {
     // Missing centre (eq. 12): gap filling alone, largest exponent subtracted.
     float emax = -INFINITY;
-#pragma unroll
+DC_UNROLL
     for (int ty = -2; ty <= 2; ++ty) {
       const int qy = y + ty * s;
       if (qy < 0 || qy >= a.height) continue;
       const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(qy) * P;
-#pragma unroll
+DC_UNROLL
       for (int tx = -2; tx <= 2; ++tx) {
         const int qx = x + tx * s;
         if (qx < 0 || qx >= a.width) continue;
-        const float dq = __ldg(a.inD + row + qx);
+        const float dq = DC_LDG(a.inD + row + qx);
         if (!(dq >= 0.0f)) continue;
-        emax = fmaxf(emax, __fmul_rn(__fmul_rn(-dq, dq), a.inv_sd));
+        emax = fmaxf(emax, DC_FMUL_RN(DC_FMUL_RN(-dq, dq), a.inv_sd));
       }
     }
     if (emax == -INFINITY) {
       od = px::kMissing;  // every tap missing: stays missing
     } else {
       float k = 0.0f, n = 0.0f;
-#pragma unroll
+DC_UNROLL
       for (int ty = -2; ty <= 2; ++ty) {
         const int qy = y + ty * s;
         if (qy < 0 || qy >= a.height) continue;
         const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(qy) * P;
-#pragma unroll
+DC_UNROLL
         for (int tx = -2; tx <= 2; ++tx) {
           const int qx = x + tx * s;
           if (qx < 0 || qx >= a.width) continue;
-          const float dq = __ldg(a.inD + row + qx);
+          const float dq = DC_LDG(a.inD + row + qx);
           if (!(dq >= 0.0f)) continue;
           // The same rounded exponent as in the max, so the largest tap gets exp(0) = 1.
-          const float e = __fsub_rn(__fmul_rn(__fmul_rn(-dq, dq), a.inv_sd), emax);
+          const float e = DC_FSUB_RN(DC_FMUL_RN(DC_FMUL_RN(-dq, dq), a.inv_sd), emax);
           const float hwD = px::bspline_tap(tx) * px::bspline_tap(ty) * px::exp_neg(e);
           k += hwD;
           n += hwD * dq;
@@ -208,12 +226,17 @@ __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows)
   a.outD[pi] = od;
 }
 
-}  // namespace
+template <bool kGauss>
+__global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows)
+    joint_level_kernel(const JointArgs a) {
+  int x, y;
+  if (detail::level_pixel(a.width, a.height, a.spacing, a.per_class, &x, &y)) joint_pixel<kGauss>(a, x, y);
+}
 
-Status launch_joint_level(PlaneGeometry g, int level, float sigma_image, float sigma_disparity,
-                          float epsilon, ConstLabDevice img, const float* disp, LabDevice img_next,
-                          float* disp_next, ConstLabDevice gauss, LabDevice gauss_next,
-                          cudaStream_t stream) {
+// Checks the arguments and fills the kernel's (shared by launch and emulation).
+Status make_joint_args(PlaneGeometry g, int level, float sigma_image, float sigma_disparity, float epsilon,
+                       ConstLabDevice img, const float* disp, LabDevice img_next, float* disp_next,
+                       ConstLabDevice gauss, LabDevice gauss_next, JointArgs* out) {
   constexpr const char* kStage = "joint_level";
   if (Status s = detail::check_geometry(g, kStage); !s) return s;
   if (Status s = detail::check_level(level, kStage); !s) return s;
@@ -221,11 +244,9 @@ Status launch_joint_level(PlaneGeometry g, int level, float sigma_image, float s
   if (disp == nullptr) return detail::null_plane(kStage, "the disparity input");
   if (img_next.empty()) return detail::null_plane(kStage, "an image output plane");
   if (disp_next == nullptr) return detail::null_plane(kStage, "the disparity output");
-  const bool with_gauss = !gauss.empty();
-  if (with_gauss && gauss_next.empty()) return detail::null_plane(kStage, "an unweighted output plane");
+  if (!gauss.empty() && gauss_next.empty()) return detail::null_plane(kStage, "an unweighted output plane");
   if (!(sigma_image > 0.0f) || !(sigma_disparity > 0.0f))
     return {StatusCode::kInvalidArgument, "joint_level: sigma_image and sigma_disparity must be > 0"};
-
   const detail::LevelRows rows = detail::level_rows(g.height, level);
   JointArgs a{};
   a.inL = img.L;
@@ -251,16 +272,46 @@ Status launch_joint_level(PlaneGeometry g, int level, float sigma_image, float s
   a.inv_si = 1.0f / px::level_sigma(sigma_image, level);
   a.inv_sd = 1.0f / px::level_sigma(sigma_disparity, level);
   a.epsilon = epsilon;
+  *out = a;
+  return Status::ok();
+}
 
+}  // namespace
+
+Status launch_joint_level(PlaneGeometry g, int level, float sigma_image, float sigma_disparity,
+                          float epsilon, ConstLabDevice img, const float* disp, LabDevice img_next,
+                          float* disp_next, ConstLabDevice gauss, LabDevice gauss_next,
+                          cudaStream_t stream) {
+  JointArgs a;
+  if (Status s = make_joint_args(g, level, sigma_image, sigma_disparity, epsilon, img, disp, img_next, disp_next,
+                                 gauss, gauss_next, &a);
+      !s)
+    return s;
   const dim3 block(detail::kLevelCols, detail::kLevelRows);
-  const dim3 grid = detail::level_grid(g.width, rows);
-  if (with_gauss) {
+  const dim3 grid = detail::level_grid(g.width, detail::level_rows(g.height, level));
+  if (!gauss.empty()) {
     joint_level_kernel<true><<<grid, block, 0, stream>>>(a);
     DC_CUDA_LAUNCHED("joint_level_kernel<unweighted>", stream);
   } else {
     joint_level_kernel<false><<<grid, block, 0, stream>>>(a);
     DC_CUDA_LAUNCHED("joint_level_kernel", stream);
   }
+  return Status::ok();
+}
+
+Status emulation::joint_level(PlaneGeometry g, int level, float sigma_image, float sigma_disparity, float epsilon,
+                              ConstLabDevice img, const float* disp, LabDevice img_next, float* disp_next,
+                              ConstLabDevice gauss, LabDevice gauss_next) {
+  JointArgs a;
+  if (Status s = make_joint_args(g, level, sigma_image, sigma_disparity, epsilon, img, disp, img_next, disp_next,
+                                 gauss, gauss_next, &a);
+      !s)
+    return s;
+  const bool with_gauss = !gauss.empty();
+  detail::emulate_level_grid(g.width, g.height, detail::level_rows(g.height, level), [&](int x, int y) {
+    if (with_gauss) joint_pixel<true>(a, x, y);
+    else joint_pixel<false>(a, x, y);
+  });
   return Status::ok();
 }
 

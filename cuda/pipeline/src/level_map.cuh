@@ -1,23 +1,63 @@
 // Private: the pixel a thread of a level kernel owns (see LevelRows in
-// stage_common.h): x from blockIdx.x, the row from the residue-class order.
+// stage_common.h): x from the block column, the row from the residue-class order.
+// Host-callable too, so the host emulation walks the very same grid.
 #pragma once
+
+#include <cuda_runtime.h>
 
 #include "stage_common.h"
 
+#if defined(__CUDA_ARCH__)
+#define DC_UNROLL _Pragma("unroll")
+#define DC_LDG(p) __ldg(p)
+#define DC_FMUL_RN(a, b) __fmul_rn((a), (b))
+#define DC_FSUB_RN(a, b) __fsub_rn((a), (b))
+#else
+// Host emulation: plain loads; a lone product or difference is never contracted.
+#define DC_UNROLL
+#define DC_LDG(p) (*(p))
+#define DC_FMUL_RN(a, b) ((a) * (b))
+#define DC_FSUB_RN(a, b) ((a) - (b))
+#endif
+
 namespace depthcue::cuda::detail {
 
-__device__ __forceinline__ bool level_pixel(int width, int height, int spacing, int per_class,
-                                            int* x, int* y) {
-  *x = blockIdx.x * kLevelCols + threadIdx.x;
-  const int j = blockIdx.y * kLevelRows + threadIdx.y;
+__host__ __device__ __forceinline__ bool level_pixel_at(int bx, int by, int tx, int ty, int width,
+                                                        int height, int spacing, int per_class,
+                                                        int* x, int* y) {
+  *x = bx * kLevelCols + tx;
+  const int j = by * kLevelRows + ty;
   const int cls = j / per_class;
   *y = cls + (j - cls * per_class) * spacing;
   return *x < width && cls < spacing && *y < height;
 }
 
+#if defined(__CUDACC__)
+__device__ __forceinline__ bool level_pixel(int width, int height, int spacing, int per_class,
+                                            int* x, int* y) {
+  return level_pixel_at(blockIdx.x, blockIdx.y, threadIdx.x, threadIdx.y, width, height, spacing,
+                        per_class, x, y);
+}
+#endif
+
 inline dim3 level_grid(int width, const LevelRows& r) {
   return dim3(static_cast<unsigned>((width + kLevelCols - 1) / kLevelCols),
               static_cast<unsigned>((r.slots + kLevelRows - 1) / kLevelRows));
+}
+
+// Runs body(x, y) for every thread of a level grid, in launch order (emulation).
+template <typename Body>
+void emulate_level_grid(int width, int height, const LevelRows& r, Body body) {
+  const dim3 g = level_grid(width, r);
+  for (unsigned by = 0; by < g.y; ++by)
+    for (unsigned bx = 0; bx < g.x; ++bx)
+      for (int ty = 0; ty < kLevelRows; ++ty)
+        for (int tx = 0; tx < kLevelCols; ++tx) {
+          int x, y;
+          if (level_pixel_at(static_cast<int>(bx), static_cast<int>(by), tx, ty, width, height, r.spacing,
+                             r.per_class, &x, &y))
+            body(x, y);
+        }
 }
 
 }  // namespace depthcue::cuda::detail

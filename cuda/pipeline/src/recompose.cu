@@ -2,8 +2,8 @@
 // 8-bit sRGB conversion in one kernel, one thread per pixel. The GPU twin of
 // cpu::recompose + cpu::lab_to_srgb8 (and the copy of D_c to the caller).
 //
-// Per pixel: the blur radius from D_c (U_c in front of the focus: blur-
-// discontinuity removal), eta = max(log2 r, 0); then from the coarsest level down
+// Per pixel: the blur radius from D_c (U_c where U_c is in front of the focus:
+// blur-discontinuity removal, px::blur_disparity), eta = max(log2 r, 0); then from the coarsest level down
 // O_DOF += beta_i (g_i - g_{i+1}) (eq. 19) and O_LC += gamma_i beta_i (c_i - c_{i+1})
 // (eq. 23), the tanh blend (eq. 24-25), the depth unsharp mask rho (D_c - U_c) on L
 // (eq. 26), the desaturation of a, b behind the focus (eq. 27), sRGB out.
@@ -18,7 +18,9 @@
 #include <cuda_runtime.h>
 
 #include "cuda_check.h"
+#include "depthcue/cuda/host_emulation.h"
 #include "depthcue/cuda/stages.h"
+#include "level_map.cuh"
 #include "depthcue/pixel_formulas.h"
 #include "stage_common.h"
 
@@ -50,25 +52,22 @@ struct Lab3 {
   float L, a, b;
 };
 
-__device__ __forceinline__ Lab3 load3(const ConstLabDevice& p, std::ptrdiff_t i) {
-  return {__ldg(p.L + i), __ldg(p.a + i), __ldg(p.b + i)};
+__host__ __device__ __forceinline__ Lab3 load3(const ConstLabDevice& p, std::ptrdiff_t i) {
+  return {DC_LDG(p.L + i), DC_LDG(p.a + i), DC_LDG(p.b + i)};
 }
 
-__global__ void __launch_bounds__(kRecCols * kRecRows) recompose_kernel(const RecomposeArgs a) {
-  const int x = blockIdx.x * kRecCols + threadIdx.x;
-  const int y = blockIdx.y * kRecRows + threadIdx.y;
-  if (x >= a.width || y >= a.height) return;
+// The per-pixel body, shared by the kernel and the host emulation.
+__host__ __device__ __forceinline__ void recompose_pixel(const RecomposeArgs& a, int x, int y) {
   const std::ptrdiff_t i = static_cast<std::ptrdiff_t>(y) * a.pitch + x;
   const DofModel& m = a.dof;
   const unsigned e = a.effects;
   const int n = a.lv.levels;
 
-  const float d = __ldg(a.lv.D_c + i);
-  const float uc = __ldg(a.lv.U_c + i);
+  const float d = DC_LDG(a.lv.D_c + i);
+  const float uc = DC_LDG(a.lv.U_c + i);
   const bool valid = d >= 0.0f;
-  // Blur-discontinuity removal: in front of the focus use the blurred U_c.
-  const float dr = (px::in_front_of_focus(d, m) && uc >= 0.0f) ? uc : d;
-  const float r = valid ? px::blur_radius(dr, m) : 0.0f;  // missing: in focus
+  // Blur-discontinuity removal: U_c where it lies at or in front of the focus.
+  const float r = valid ? px::blur_radius(px::blur_disparity(d, uc, m), m) : 0.0f;  // missing: in focus
   const float eta = px::defocus_level(r);
 
   Lab3 o;
@@ -79,7 +78,7 @@ __global__ void __launch_bounds__(kRecCols * kRecRows) recompose_kernel(const Re
     // Unrolled over every possible level so that the level tables are indexed by
     // constants (a run-time index into the kernel's parameters would copy them to
     // local memory).
-#pragma unroll
+DC_UNROLL
     for (int l = kMaxLevels - 1; l >= 0; --l) {
       if (l >= n) continue;
       if (l == n - 1) {
@@ -134,11 +133,15 @@ __global__ void __launch_bounds__(kRecCols * kRecRows) recompose_kernel(const Re
   if (a.refined != nullptr) a.refined[static_cast<std::ptrdiff_t>(y) * a.refined_stride + x] = d;
 }
 
-}  // namespace
+__global__ void __launch_bounds__(kRecCols * kRecRows) recompose_kernel(const RecomposeArgs a) {
+  const int x = blockIdx.x * kRecCols + threadIdx.x;
+  const int y = blockIdx.y * kRecRows + threadIdx.y;
+  if (x < a.width && y < a.height) recompose_pixel(a, x, y);
+}
 
-Status launch_recompose(PlaneGeometry g, const RecomposeLevels& levels, const Params& p,
-                        ImageView<std::uint8_t> rgb_out, ImageView<float> refined_out,
-                        LabDevice lab_out, cudaStream_t stream) {
+Status make_recompose_args(PlaneGeometry g, const RecomposeLevels& levels, const Params& p,
+                           ImageView<std::uint8_t> rgb_out, ImageView<float> refined_out, LabDevice lab_out,
+                           RecomposeArgs* out) {
   constexpr const char* kStage = "recompose";
   if (Status s = detail::check_geometry(g, kStage); !s) return s;
   const int n = levels.levels;
@@ -174,7 +177,8 @@ Status launch_recompose(PlaneGeometry g, const RecomposeLevels& levels, const Pa
                                               std::to_string(g.width) + "x" +
                                               std::to_string(g.height) + "x1"};
 
-  RecomposeArgs a{};
+  RecomposeArgs& a = *out;
+  a = RecomposeArgs{};
   a.lv = levels;
   a.width = g.width;
   a.height = g.height;
@@ -193,10 +197,29 @@ Status launch_recompose(PlaneGeometry g, const RecomposeLevels& levels, const Pa
     a.labA = lab_out.a;
     a.labB = lab_out.b;
   }
+  return Status::ok();
+}
+
+}  // namespace
+
+Status launch_recompose(PlaneGeometry g, const RecomposeLevels& levels, const Params& p,
+                        ImageView<std::uint8_t> rgb_out, ImageView<float> refined_out,
+                        LabDevice lab_out, cudaStream_t stream) {
+  RecomposeArgs a;
+  if (Status s = make_recompose_args(g, levels, p, rgb_out, refined_out, lab_out, &a); !s) return s;
   const dim3 block(kRecCols, kRecRows);
   const dim3 grid((g.width + kRecCols - 1) / kRecCols, (g.height + kRecRows - 1) / kRecRows);
   recompose_kernel<<<grid, block, 0, stream>>>(a);
   DC_CUDA_LAUNCHED("recompose_kernel", stream);
+  return Status::ok();
+}
+
+Status emulation::recompose(PlaneGeometry g, const RecomposeLevels& levels, const Params& p,
+                            ImageView<std::uint8_t> rgb_out, ImageView<float> refined_out, LabDevice lab_out) {
+  RecomposeArgs a;
+  if (Status s = make_recompose_args(g, levels, p, rgb_out, refined_out, lab_out, &a); !s) return s;
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) recompose_pixel(a, x, y);
   return Status::ok();
 }
 
