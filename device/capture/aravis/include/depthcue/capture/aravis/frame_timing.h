@@ -1,0 +1,71 @@
+// depthcue: frame ids and timestamps of GigE Vision / USB3 Vision cameras.
+//
+// FrameIdUnwrapper turns the camera's frame (block) ids into a 64-bit count
+// that never wraps. GigE Vision 1.x block ids are 16 bits, 0 is reserved and
+// they go 65534, 65535, 1, 2, ... (Aravis's fake camera starts at 65401, so
+// they wrap within seconds). Ids wider than 16 bits (GigE Vision 2 extended
+// ids, USB3 Vision) are taken as they are.
+//
+// DeviceClockMapper puts a camera's timestamps (its own clock, ns, any epoch)
+// on the host's CLOCK_MONOTONIC: offset = the smallest (host arrival - device
+// time) over a sliding window of frames, so the mapped time of a frame is never
+// later than its arrival and a camera clock that drifts against the host's is
+// followed within one window. A device clock that jumps (a camera reset) restarts
+// the estimate; a camera without a clock (timestamps 0 or not advancing) falls
+// back to the arrival time.
+//
+// Thread-safety: value types, not thread-safe (one per camera, one thread).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <utility>
+
+namespace depthcue::capture {
+
+class FrameIdUnwrapper {
+ public:
+  struct Result {
+    std::uint64_t id = 0;       ///< the unwrapped id (the first id seen is kept as it is)
+    std::uint64_t missing = 0;  ///< ids skipped since the previous one (frames never received)
+    bool stale = false;         ///< a repeated or older id than the last one: ignore the frame
+  };
+  Result next(std::uint64_t raw_id);
+  void reset() { started_ = false; }
+  bool started() const { return started_; }
+
+ private:
+  bool started_ = false;
+  bool wide_ = false;           ///< ids above 16 bits were seen: no wrapping
+  std::uint64_t last_raw_ = 0;
+  std::uint64_t last_id_ = 0;
+};
+
+class DeviceClockMapper {
+ public:
+  /// `window`: frames over which the minimum is taken, >= 1. `jump_ns`: a sample
+  /// whose (host - device) exceeds the current offset by more than this restarts
+  /// the estimate (the device clock went backwards or the host stalled that long).
+  explicit DeviceClockMapper(std::size_t window = 64, std::int64_t jump_ns = 1'000'000'000);
+
+  /// The capture time of a frame on the host clock. `device_ns`: the camera's
+  /// timestamp; `host_ns`: when the host received the frame (CLOCK_MONOTONIC).
+  std::int64_t map(std::uint64_t device_ns, std::int64_t host_ns);
+
+  void reset();
+  bool has_device_clock() const { return device_clock_; }
+  std::uint64_t restarts() const { return restarts_; }  ///< estimate restarts after a jump
+
+ private:
+  std::size_t window_;
+  std::int64_t jump_ns_;
+  std::uint64_t index_ = 0;
+  std::deque<std::pair<std::uint64_t, std::int64_t>> mins_;  ///< (sample index, host - device), increasing
+  bool have_last_ = false;
+  std::uint64_t last_device_ = 0;
+  bool device_clock_ = true;
+  std::uint64_t restarts_ = 0;
+};
+
+}  // namespace depthcue::capture

@@ -1,0 +1,158 @@
+// depthcue: the capture interface of the device service (docs/DEVICE.md,
+// "Capture backends").
+//
+// A FrameSource delivers rectified stereo captures: the left image, the right
+// image and, for simulated sources, the exact disparity of the left view. The
+// service's capture thread is its only caller (plus interrupt() from any thread).
+// Backends: "synthetic" (the street scene), "replay:DIR" (stereo pairs from disk),
+// "test-pattern" (a tiny moving pattern, for tests); the next ones are Aravis
+// (GigE Vision) and V4L2, which implement this same interface.
+//
+// State machine (every call checks it and answers kFailedPrecondition when made
+// in the wrong state):
+//
+//      construct            start()              next() ... next()
+//   Created ------> Stopped --------> Streaming ---------------------+
+//                      ^                  |  next() == kUnavailable   |
+//                      |   stop()         v  (camera lost)            |
+//                      +----------------- Lost                       |
+//                      +------------------------------ stop() -------+
+//
+//   * start() opens the device and begins streaming. It may fail with
+//     kUnavailable (device absent or busy); the service then retries with backoff.
+//   * next() waits at most `timeout` for the next frame and fills `frame`,
+//     reusing its buffers (a backend never allocates per frame once the sizes are
+//     known). kTimeout: no frame in time (the service counts it towards "lost").
+//     kUnavailable: the camera went away; the service calls stop(), says
+//     "camera lost", and calls start() again until it works ("camera back").
+//     kAborted: interrupt() was called.
+//   * interrupt() wakes a next() blocked in another thread. Thread-safe.
+//   * stop() ends streaming and releases the device (a GigE camera's control
+//     privilege, a V4L2 device's buffers) so that another process can take it.
+//
+// Ownership: the caller owns CapturedFrame and its buffers; a backend writes into
+// them. Zero-copy delivery (a backend lending its DMA buffers) is a later
+// extension that keeps this interface: it would add a lend/return pair.
+//
+// Thread-safety: thread-bound (the capture thread), except interrupt() and info().
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "depthcue/image.h"
+#include "depthcue/params.h"
+#include "depthcue/status.h"
+
+namespace depthcue::device {
+
+/// One stereo capture.
+struct CapturedFrame {
+  ImageU8 left;          ///< 8-bit sRGB, 3 channels (always present)
+  ImageU8 right;         ///< 8-bit sRGB, 3 channels, same size; empty (0 x 0) for a mono source
+  ImageF ground_truth;   ///< left-view disparity in px, < 0 = missing; empty when the source has none
+  /// The source's frame number, from 0 at start(); a gap means frames the source
+  /// itself lost (e.g. the camera dropped them).
+  std::uint64_t sequence = 0;
+  std::int64_t capture_time_unix_ns = 0;   ///< system clock at exposure (or arrival, if the camera has no clock)
+  std::int64_t capture_steady_ns = 0;      ///< the same instant on the steady clock (for latencies)
+  double source_ms = 0;  ///< time the backend spent producing it (render, transfer, conversion)
+};
+
+/// What a source is; constant between start() and stop().
+struct SourceInfo {
+  std::string kind;          ///< "synthetic", "replay", "test-pattern", later "aravis", "v4l2"
+  std::string description;   ///< one line, e.g. "synthetic street scene 1280x720 @ 30 fps, seed 1"
+  int width = 0;             ///< px of the frames it delivers
+  int height = 0;
+  double nominal_fps = 0;    ///< its pace; 0 = unknown
+  bool stereo = true;        ///< delivers right images
+  bool ground_truth = false; ///< delivers ground-truth disparity
+  bool is_test = false;      ///< a test pattern, not a camera or a scene
+  /// The rectified focal length and baseline, when the source knows them (the
+  /// simulated scene does; a camera does after calibration).
+  std::optional<CameraModel> calibration;
+};
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  virtual SourceInfo info() const = 0;
+  virtual Status start() = 0;
+  virtual Status next(CapturedFrame& frame, std::chrono::milliseconds timeout) = 0;
+  virtual void interrupt() = 0;
+  virtual void stop() = 0;
+};
+
+/// The options every backend reads from the service's command line; each uses
+/// the ones that apply to it (docs/DEVICE.md lists which).
+struct SourceOptions {
+  int width = 1280;          ///< px (synthetic, test-pattern)
+  int height = 720;
+  double fps = 30.0;         ///< pace (synthetic, test-pattern, replay)
+  std::uint64_t seed = 1;    ///< scene seed (synthetic)
+  bool loop = true;          ///< replay: start again after the last pair
+  bool still = false;        ///< synthetic, test-pattern: freeze the motion (every frame identical)
+};
+
+/// "KIND" or "KIND:ARGUMENT" (e.g. "replay:/data/kitti2015/training").
+struct SourceSpec {
+  std::string kind;
+  std::string argument;
+};
+Status parse_source_spec(const std::string& text, SourceSpec* out);
+
+using FrameSourceFactory = std::function<std::unique_ptr<FrameSource>(
+    const std::string& argument, const SourceOptions& options, Status* status)>;
+
+/// The backends this build has. A backend registers itself once, at static
+/// initialisation (DEPTHCUE_REGISTER_FRAME_SOURCE), so the service picks one by
+/// name at run time and a build without it simply does not list it.
+///
+/// Thread-safety: thread-safe.
+class FrameSourceRegistry {
+ public:
+  static FrameSourceRegistry& instance();
+  /// `usage` is one line for --help, e.g. "replay:DIR  stereo pairs from a folder".
+  void add(const std::string& kind, const std::string& usage, FrameSourceFactory factory);
+  /// Creates the source a spec names. Unknown kinds are kNotFound listing the known ones.
+  std::unique_ptr<FrameSource> create(const std::string& spec, const SourceOptions& options,
+                                      Status* status) const;
+  std::vector<std::string> kinds() const;
+  std::vector<std::string> usages() const;
+
+ private:
+  FrameSourceRegistry();
+  struct Entry {
+    std::string kind, usage;
+    FrameSourceFactory factory;
+  };
+  mutable std::mutex mu_;
+  std::vector<Entry> entries_;
+};
+
+struct FrameSourceRegistrar {
+  FrameSourceRegistrar(const char* kind, const char* usage, FrameSourceFactory factory) {
+    FrameSourceRegistry::instance().add(kind, usage, std::move(factory));
+  }
+};
+
+#define DEPTHCUE_FRAME_SOURCE_CAT2(a, b) a##b
+#define DEPTHCUE_FRAME_SOURCE_CAT(a, b) DEPTHCUE_FRAME_SOURCE_CAT2(a, b)
+/// Registers a backend from its own .cpp file (linked as an object library, so the
+/// registration is never dropped by the linker).
+#define DEPTHCUE_REGISTER_FRAME_SOURCE(kind, usage, factory)                                  \
+  static const ::depthcue::device::FrameSourceRegistrar DEPTHCUE_FRAME_SOURCE_CAT(            \
+      depthcue_frame_source_registrar_, __LINE__)(kind, usage, factory)
+
+/// Helpers for backends: the clocks the frame's timestamps use.
+std::int64_t unix_now_ns();
+std::int64_t steady_now_ns();
+
+}  // namespace depthcue::device

@@ -1,0 +1,52 @@
+// depthcue: the test-pattern source ("test-pattern"): a tiny moving pattern with
+// exact disparity, for tests and for builds without the simulated street scene.
+// It says that it is a test source (SourceInfo::is_test, and in its description).
+//
+// The picture: a textured background plane at 6 px of disparity and a textured
+// box at 24 px that moves left and right (unless `still`); the right view is the
+// left one shifted by the disparity, so the ground truth is exact (the box's
+// occlusion shadow in the right view is filled with background).
+//
+// Thread-safety: as FrameSource (thread-bound; interrupt() from any thread).
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+
+#include "depthcue/device/frame_source.h"
+
+namespace depthcue::device {
+
+struct TestPatternConfig {
+  int width = 320;          ///< [16, 8192] px
+  int height = 240;         ///< [16, 8192] px
+  double fps = 30.0;        ///< (0, 1000]; pacing of next()
+  bool still = false;       ///< every frame identical
+  float focal_length_px = 500.0f;
+  float baseline_m = 0.1f;
+};
+
+class TestPatternSource final : public FrameSource {
+ public:
+  /// Throws Error(kInvalidArgument) naming the bad field.
+  explicit TestPatternSource(const TestPatternConfig& config);
+  SourceInfo info() const override;
+  Status start() override;
+  Status next(CapturedFrame& frame, std::chrono::milliseconds timeout) override;
+  void interrupt() override;
+  void stop() override;
+
+ private:
+  void render(std::uint64_t index, CapturedFrame& f) const;
+  TestPatternConfig cfg_;
+  bool started_ = false;
+  std::uint64_t index_ = 0;
+  std::chrono::steady_clock::time_point t0_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool interrupted_ = false;
+};
+
+}  // namespace depthcue::device

@@ -1,0 +1,111 @@
+#include "depthcue/device/frame_source.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "depthcue/device/test_pattern_source.h"
+
+namespace depthcue::device {
+
+std::int64_t unix_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::int64_t steady_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+Status parse_source_spec(const std::string& text, SourceSpec* out) {
+  if (text.empty()) return {StatusCode::kInvalidArgument, "source is empty (expected e.g. synthetic, replay:DIR)"};
+  const auto colon = text.find(':');
+  SourceSpec s;
+  s.kind = text.substr(0, colon);
+  if (colon != std::string::npos) s.argument = text.substr(colon + 1);
+  if (s.kind.empty()) return {StatusCode::kInvalidArgument, "source '" + text + "' has no kind before ':'"};
+  *out = s;
+  return Status::ok();
+}
+
+FrameSourceRegistry& FrameSourceRegistry::instance() {
+  static FrameSourceRegistry registry;
+  return registry;
+}
+
+FrameSourceRegistry::FrameSourceRegistry() {
+  // The test pattern lives in this library, so it is always there.
+  entries_.push_back(
+      {"test-pattern", "test-pattern        a tiny moving pattern with exact disparity (a test source)",
+       [](const std::string& arg, const SourceOptions& o, Status* st) -> std::unique_ptr<FrameSource> {
+         if (!arg.empty()) {
+           *st = {StatusCode::kInvalidArgument, "test-pattern takes no argument (got '" + arg + "')"};
+           return nullptr;
+         }
+         TestPatternConfig c;
+         c.width = o.width;
+         c.height = o.height;
+         c.fps = o.fps;
+         c.still = o.still;
+         try {
+           auto s = std::make_unique<TestPatternSource>(c);
+           *st = Status::ok();
+           return s;
+         } catch (const Error& e) {
+           *st = e.status();
+           return nullptr;
+         }
+       }});
+}
+
+void FrameSourceRegistry::add(const std::string& kind, const std::string& usage, FrameSourceFactory factory) {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (auto& e : entries_) {
+    if (e.kind == kind) {
+      e.usage = usage;
+      e.factory = std::move(factory);
+      return;
+    }
+  }
+  entries_.push_back({kind, usage, std::move(factory)});
+}
+
+std::unique_ptr<FrameSource> FrameSourceRegistry::create(const std::string& text, const SourceOptions& options,
+                                                         Status* status) const {
+  SourceSpec spec;
+  *status = parse_source_spec(text, &spec);
+  if (!status->is_ok()) return nullptr;
+  FrameSourceFactory factory;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (const auto& e : entries_)
+      if (e.kind == spec.kind) factory = e.factory;
+  }
+  if (!factory) {
+    std::string known;
+    for (const auto& k : kinds()) known += (known.empty() ? "" : ", ") + k;
+    *status = {StatusCode::kNotFound, "source '" + spec.kind + "' is not in this build (known: " + known + ")"};
+    return nullptr;
+  }
+  return factory(spec.argument, options, status);
+}
+
+std::vector<std::string> FrameSourceRegistry::kinds() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<std::string> k;
+  for (const auto& e : entries_) k.push_back(e.kind);
+  std::sort(k.begin(), k.end());
+  return k;
+}
+
+std::vector<std::string> FrameSourceRegistry::usages() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<std::string> u;
+  for (const auto& e : entries_) u.push_back(e.usage);
+  std::sort(u.begin(), u.end());
+  return u;
+}
+
+}  // namespace depthcue::device

@@ -1,0 +1,180 @@
+// depthcued: the depthcue device service (docs/DEVICE.md).
+//
+//   depthcued [--source synthetic|replay:DIR|test-pattern] [--listen tcp://HOST:PORT]
+//             [--config-dir DIR] [--backend cpu|cuda|auto] [--size WxH] [--fps N] ...
+//
+// Runs until SIGTERM or SIGINT, then stops cleanly (every client gets a GOODBYE).
+// Exit status: 0 after a clean stop, 2 for a bad command line, 1 when the service
+// cannot start (the reason is logged in one line).
+#include <signal.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "depthcue/device/config_store.h"
+#include "depthcue/device/frame_source.h"
+#include "depthcue/device/service.h"
+#include "depthcue/protocol/tcp.h"
+#include "depthcue/protocol/version.h"
+
+namespace {
+
+using namespace depthcue;
+
+// mkdir -p
+bool make_dirs(const std::string& path, std::string* why) {
+  std::string cur;
+  for (std::size_t i = 0; i <= path.size(); ++i) {
+    if (i == path.size() || path[i] == '/') {
+      if (!cur.empty() && ::mkdir(cur.c_str(), 0755) != 0 && errno != EEXIST) {
+        *why = cur + ": " + std::strerror(errno);
+        return false;
+      }
+    }
+    if (i < path.size()) cur += path[i];
+  }
+  return true;
+}
+
+std::string default_config_dir() {
+  if (const char* x = std::getenv("XDG_STATE_HOME"); x && *x) return std::string(x) + "/depthcue";
+  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.local/state/depthcue";
+  return "/var/lib/depthcue";
+}
+
+int fail(const std::string& what) {
+  spdlog::error("{}", what);
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Signals are taken by sigwait() in main; every thread started below inherits the mask.
+  sigset_t sigs;
+  sigemptyset(&sigs);
+  sigaddset(&sigs, SIGTERM);
+  sigaddset(&sigs, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  device::ServiceOptions o;
+  std::string size = "1280x720";
+  std::string backend = "auto";
+  std::string discovery = "7531";
+  std::string ready_file;
+  std::string log_level = "info";
+  int heartbeat_ms = 1000, idle_ms = 10000;
+  o.config_dir = default_config_dir();
+  bool no_config = false;
+
+  CLI::App app{"depthcued " + std::string(protocol::kSoftwareVersion) +
+               ": the depthcue device service (capture, stereo, depth cues, streaming, control)"};
+  std::string sources_help = "capture source:";
+  for (const auto& u : device::FrameSourceRegistry::instance().usages()) sources_help += "\n  " + u;
+  app.add_option("--source", o.source, sources_help)->capture_default_str();
+  app.add_option("--listen", o.listen, "control and stream address, tcp://HOST:PORT (port 0: any free port)")
+      ->capture_default_str();
+  app.add_option("--config-dir", o.config_dir, "folder of config.json and its last-good copy (created if missing)")
+      ->capture_default_str();
+  app.add_flag("--no-config", no_config, "do not load or save a configuration (defaults only)");
+  app.add_option("--backend", backend, "depth-cue backend: cpu, cuda or auto")->capture_default_str();
+  app.add_option("--size", size, "frame size WxH of the synthetic and test-pattern sources")->capture_default_str();
+  app.add_option("--fps", o.source_options.fps, "frame rate of the source, (0, 1000]")->capture_default_str();
+  app.add_option("--seed", o.source_options.seed, "scene seed of the synthetic source")->capture_default_str();
+  app.add_flag("--still", o.source_options.still, "freeze the scene's motion (every frame identical)");
+  app.add_option("--discovery-port", discovery, "UDP discovery port, 0 = any free port, off = no discovery")
+      ->capture_default_str();
+  app.add_option("--heartbeat-ms", heartbeat_ms, "heartbeat interval, [100, 60000] ms")->capture_default_str();
+  app.add_option("--idle-timeout-ms", idle_ms, "close a connection after this long without a byte, [500, 600000] ms")
+      ->capture_default_str();
+  app.add_option("--name", o.identity.name, "device name in the identity (default: the host name)");
+  app.add_option("--serial", o.identity.serial, "serial number in the identity (default: derived from the host name)");
+  app.add_option("--ready-file", ready_file,
+                 "when listening, write {\"control_uri\": ..., \"discovery_port\": ..., \"pid\": ...} here");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  spdlog::set_default_logger(spdlog::stderr_color_mt("depthcued"));
+  spdlog::set_pattern("%Y-%m-%d %H:%M:%S.%e %^%l%$ %v");
+  spdlog::set_level(spdlog::level::from_str(log_level));
+
+  auto usage = [&](const std::string& msg) {
+    std::fprintf(stderr, "depthcued: %s\n", msg.c_str());
+    return 2;
+  };
+  if (Status s = parse_backend(backend, &o.backend); !s.is_ok()) return usage("--backend: " + s.message());
+  {
+    int w = 0, h = 0;
+    char x = 0;
+    if (std::sscanf(size.c_str(), "%d%c%d", &w, &x, &h) != 3 || (x != 'x' && x != 'X') || w <= 0 || h <= 0)
+      return usage("--size '" + size + "' is not WIDTHxHEIGHT");
+    o.source_options.width = w;
+    o.source_options.height = h;
+  }
+  if (discovery == "off") {
+    o.discovery_port = -1;
+  } else {
+    char* end = nullptr;
+    const long p = std::strtol(discovery.c_str(), &end, 10);
+    if (*end || p < 0 || p > 65535) return usage("--discovery-port '" + discovery + "' is not a port or off");
+    o.discovery_port = static_cast<int>(p);
+  }
+  if (heartbeat_ms < 100 || heartbeat_ms > 60000) return usage("--heartbeat-ms is out of range [100, 60000]");
+  if (idle_ms < 500 || idle_ms > 600000) return usage("--idle-timeout-ms is out of range [500, 600000]");
+  if (idle_ms <= heartbeat_ms) return usage("--idle-timeout-ms must be longer than --heartbeat-ms");
+  o.server.heartbeat_interval = std::chrono::milliseconds(heartbeat_ms);
+  o.server.idle_timeout = std::chrono::milliseconds(idle_ms);
+  o.server.send_stall_timeout = std::chrono::milliseconds(idle_ms);
+  {
+    protocol::TcpEndpoint ep;
+    if (Status s = protocol::parse_tcp_uri(o.listen, &ep, true); !s.is_ok()) return usage("--listen: " + s.message());
+  }
+  if (no_config) {
+    o.config_dir.clear();
+  } else {
+    std::string why;
+    if (!make_dirs(o.config_dir, &why)) return fail("--config-dir: cannot create " + why);
+  }
+
+  spdlog::info("depthcued {} (protocol {}), source {}, backend {}", protocol::kSoftwareVersion,
+               protocol::version_string(protocol::kProtocolMajor, protocol::kProtocolMinor), o.source, backend);
+  Status s;
+  auto svc = device::Service::create(o, nullptr, &s);
+  if (!svc) return fail("cannot create the service: " + s.message());
+  for (const auto& n : svc->notes()) spdlog::info("{}", n);
+  if (o.config_dir.empty()) spdlog::info("no config folder: the configuration is not saved");
+  s = svc->start();
+  if (!s.is_ok()) return fail("cannot start: " + s.message());
+  const auto info = svc->info();
+  spdlog::info("serving {} ({} {}, serial {}); discovery {}", svc->endpoint().uri(), info.identity.model,
+               info.source, info.identity.serial,
+               o.discovery_port < 0 ? std::string("off") : "udp port " + std::to_string(svc->discovery_port()));
+  if (!ready_file.empty()) {
+    protocol::TcpEndpoint ep = svc->endpoint();
+    if (ep.host == "0.0.0.0" || ep.host == "::") ep.host = ep.host == "::" ? "::1" : "127.0.0.1";
+    const std::string json = "{\"control_uri\": \"" + ep.uri() + "\", \"discovery_port\": " +
+                             std::to_string(svc->discovery_port()) + ", \"pid\": " + std::to_string(::getpid()) +
+                             "}\n";
+    if (Status w = device::write_file_durably(ready_file, json); !w.is_ok())
+      spdlog::warn("--ready-file: {}", w.message());
+  }
+
+  int sig = 0;
+  sigwait(&sigs, &sig);
+  spdlog::info("{}: stopping", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+  svc->stop();
+  spdlog::info("stopped");
+  return 0;
+}

@@ -1,0 +1,30 @@
+# depthcue_device: the device service as a library (configuration, frame loop,
+# stream hub, control server, statistics, Service), shared by the daemon
+# depthcued and the tests. Needs the protocol (protobuf) and spdlog.
+if(NOT TARGET depthcue_protocol)
+  message(STATUS "depthcue: skipping device/service (no depthcue_protocol)")
+  return()
+endif()
+if(NOT TARGET spdlog::spdlog)
+  message(STATUS "depthcue: skipping device/service (spdlog not found)")
+  return()
+endif()
+add_library(depthcue_device STATIC
+  src/config_store.cpp
+  src/control_server.cpp
+  src/frame_loop.cpp
+  src/service.cpp
+  src/statistics.cpp
+  src/stereo_step.cpp
+  src/stream_hub.cpp)
+target_include_directories(depthcue_device PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(depthcue_device
+  PUBLIC depthcue_protocol depthcue_capture depthcue_backends depthcue_sdk spdlog::spdlog
+  PRIVATE depthcue_warnings depthcue_opt)
+if(TARGET depthcue_codec)
+  target_link_libraries(depthcue_device PRIVATE depthcue_codec)
+  target_compile_definitions(depthcue_device PRIVATE DEPTHCUE_WITH_CODEC=1)
+else()
+  message(STATUS "depthcue: depthcued without JPEG (no depthcue_codec): raw streams only")
+endif()
+add_library(depthcue::device ALIAS depthcue_device)

@@ -1,0 +1,172 @@
+// depthcue: the device's control and stream server over TCP (docs/PROTOCOL.md).
+//
+// One accept thread; per client connection two threads:
+//   reader  reads records, enforces the framing limits and the idle timeout,
+//           answers requests (through the RequestHandler) and handles heartbeats.
+//           Any framing or parse error, an unknown message type, a record a client
+//           must not send, or silence longer than the idle timeout ends that one
+//           connection: a GOODBYE naming the reason, then close. Nothing a client
+//           sends can stop the service or another connection.
+//   writer  sends control records (responses, events, heartbeats, goodbye) before
+//           frame data, at every opportunity: frames go out in chunks of at most
+//           128 KiB (FRAME, then FRAME_DATA records), and the socket keeps at most
+//           about 128 KiB unsent (TCP_NOTSENT_LOWAT), so a control reply waits for
+//           at most about one chunk, never for a whole frame. Subscriptions with
+//           waiting frames are served round-robin.
+// Bounded per connection: the control queue (1024 records; a client that lets it
+// fill up is disconnected), each subscription's frame queue (latest frame wins),
+// and a peer that accepts no bytes for the send-stall timeout is disconnected.
+//
+// Thread-safety: thread-safe.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "depthcue/device/stream_hub.h"
+#include "depthcue/protocol/framing.h"
+#include "depthcue/protocol/tcp.h"
+#include "depthcue/protocol/types.h"
+#include "depthcue/status.h"
+
+namespace depthcue::v1 {
+class Request;
+class Response;
+class Event;
+}  // namespace depthcue::v1
+
+namespace depthcue::device {
+
+class Connection;
+
+/// Answers requests; implemented by the Service. Called on a connection's reader
+/// thread (several connections at once).
+class RequestHandler {
+ public:
+  virtual ~RequestHandler() = default;
+  virtual void handle(const v1::Request& request, Connection& connection, v1::Response* response) = 0;
+};
+
+struct ServerOptions {
+  protocol::FramingLimits limits;
+  std::chrono::milliseconds heartbeat_interval{1000};
+  std::chrono::milliseconds idle_timeout{10000};      ///< nothing received for this long: close
+  std::chrono::milliseconds send_stall_timeout{10000};  ///< peer accepts no bytes for this long: close
+  int max_connections = 16;
+  int max_subscriptions = 8;   ///< per connection
+  std::size_t control_queue_records = 1024;
+  std::uint32_t frame_chunk_bytes = 128 * 1024;
+};
+
+/// What a connection needs to answer the handshake.
+struct HandshakeInfo {
+  protocol::DeviceIdentity identity;
+  protocol::Capabilities capabilities;
+};
+
+class ControlServer {
+ public:
+  ControlServer(ServerOptions options, StreamHub& hub, RequestHandler& handler, HandshakeInfo handshake);
+  ~ControlServer();
+  /// Binds and starts accepting. Port 0 picks a free port (see endpoint()).
+  Status start(const protocol::TcpEndpoint& listen);
+  /// Says GOODBYE ("device shutting down") to every client, closes, joins.
+  void stop();
+  protocol::TcpEndpoint endpoint() const { return endpoint_; }
+  /// Sends an event to every connection that finished its handshake.
+  void broadcast(const protocol::Event& event);
+  std::vector<protocol::ConnectionStatistics> statistics() const;
+  std::size_t connection_count() const;
+  const ServerOptions& options() const { return options_; }
+
+ private:
+  void accept_main();
+  void reap(bool all);
+  ServerOptions options_;
+  StreamHub& hub_;
+  RequestHandler& handler_;
+  HandshakeInfo handshake_;
+  std::unique_ptr<protocol::TcpListener> listener_;
+  protocol::TcpEndpoint endpoint_;
+  std::thread accept_thread_;
+  std::atomic<bool> stop_{false};
+  mutable std::mutex mu_;
+  std::vector<std::shared_ptr<Connection>> connections_;
+  std::atomic<std::uint64_t> next_session_{1};
+  std::atomic<std::uint64_t> event_sequence_{0};
+};
+
+/// One client connection (see ControlServer). Its public methods are for the
+/// RequestHandler.
+class Connection : public std::enable_shared_from_this<Connection> {
+ public:
+  Connection(std::unique_ptr<protocol::TcpStream> stream, const ServerOptions& options, StreamHub& hub,
+             RequestHandler& handler, const HandshakeInfo& handshake, std::uint64_t session_id);
+  ~Connection();
+  void start();
+  /// Ends the connection: GOODBYE with `reason`, then close. Idempotent, non-blocking.
+  void close(const protocol::Result& reason);
+  /// Shuts the socket down now (a peer that does not read during close).
+  void abort();
+  bool finished() const { return reader_done_.load() && writer_done_.load(); }
+  void join();
+
+  /// Adds a subscription (kResourceExhausted beyond max_subscriptions). *id > 0.
+  Status subscribe(const protocol::SubscribeOptions& options, std::uint32_t* id);
+  Status unsubscribe(std::uint32_t id);
+  /// Queues an event (dropped if the connection is closing). Thread-safe.
+  void send_event(const protocol::Event& event);
+  bool ready() const { return ready_.load(); }
+
+  const std::string& peer() const { return peer_; }
+  std::string client_name() const;
+  protocol::ConnectionStatistics statistics() const;
+
+ private:
+  struct ControlRecord {
+    protocol::MessageType type;
+    std::string message;
+  };
+  void reader_main();
+  void writer_main();
+  bool read_handshake(protocol::RecordReader& reader);
+  bool enqueue_control(protocol::MessageType type, std::string message);
+  void fail(protocol::ResultCode code, const std::string& message);
+  void mark_closing_locked(const protocol::Result& reason);
+  void read_failed(const Status& s);
+  void drop_subscriptions();
+  void stream_state_event(std::uint32_t id, protocol::StreamKind stream, protocol::StreamStateKind state,
+                          const std::string& reason);
+
+  std::unique_ptr<protocol::TcpStream> stream_;
+  const ServerOptions& options_;
+  StreamHub& hub_;
+  RequestHandler& handler_;
+  const HandshakeInfo& handshake_;
+  const std::uint64_t session_id_;
+  const std::string peer_;
+  const std::chrono::steady_clock::time_point connected_at_ = std::chrono::steady_clock::now();
+
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<ControlRecord> control_;
+  std::vector<std::shared_ptr<Subscription>> subs_;
+  std::uint32_t next_sub_id_ = 1;
+  bool frames_waiting_ = false;
+  bool closing_ = false;
+  std::string client_name_;
+  std::atomic<bool> ready_{false};
+  std::atomic<bool> reader_done_{false}, writer_done_{false};
+  std::thread reader_, writer_;
+};
+
+}  // namespace depthcue::device

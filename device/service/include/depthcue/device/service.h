@@ -1,0 +1,86 @@
+// depthcue: the device service (`depthcued`, docs/DEVICE.md): the frame loop, the
+// configuration, the control and stream server, discovery and statistics, as one
+// object that the daemon's main() and the tests start and stop.
+//
+// States: Created -> start() -> Running -> stop() -> Stopped. stop() is prompt
+// (every thread wakes at once; a client that does not read is cut off after one
+// second) and idempotent.
+//
+// Thread-safety: start()/stop() from one thread; the accessors are thread-safe.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "depthcue/device/config_store.h"
+#include "depthcue/device/control_server.h"
+#include "depthcue/device/frame_loop.h"
+#include "depthcue/device/frame_source.h"
+#include "depthcue/device/statistics.h"
+#include "depthcue/device/stream_hub.h"
+#include "depthcue/pipeline.h"
+#include "depthcue/protocol/discovery.h"
+#include "depthcue/protocol/types.h"
+
+namespace depthcue::device {
+
+struct ServiceOptions {
+  std::string listen = "tcp://0.0.0.0:7530";  ///< tcp://HOST:PORT; port 0 = any free port
+  std::string config_dir;                     ///< empty: no persistence
+  std::string source = "synthetic";           ///< a FrameSourceRegistry spec
+  SourceOptions source_options;
+  Backend backend = Backend::kAuto;
+  int discovery_port = 7531;                  ///< UDP; 0 = any free port; -1 = no discovery
+  ServerOptions server;
+  FrameLoopOptions frame_loop;
+  protocol::DeviceIdentity identity;          ///< empty fields get defaults (model from the source, serial from the host)
+};
+
+class Service : public RequestHandler {
+ public:
+  /// Builds the source (unless `source` is given: tests inject their own), the
+  /// pipeline and the stereo step; loads the configuration. Null with *status
+  /// on failure (unknown source, CUDA asked for and missing, ...).
+  static std::unique_ptr<Service> create(const ServiceOptions& options, std::unique_ptr<FrameSource> source,
+                                         Status* status);
+  ~Service() override;
+
+  /// Listens, starts discovery and the frame loop. A source that does not start
+  /// is not an error here (it is retried; clients see camera_lost).
+  Status start();
+  void stop();
+
+  protocol::TcpEndpoint endpoint() const;
+  std::uint16_t discovery_port() const;
+  protocol::DeviceInfo info() const;
+  protocol::Statistics statistics() const;
+  ConfigStore& config() { return config_; }
+  /// One line per notable fact of the start-up (backend fallback, config origin), for the log.
+  const std::vector<std::string>& notes() const { return notes_; }
+
+  void handle(const v1::Request& request, Connection& connection, v1::Response* response) override;
+
+ private:
+  Service(const ServiceOptions& options);
+  ServiceOptions options_;
+  ConfigStore config_;
+  StreamHub hub_;
+  StatisticsCollector stats_;
+  std::unique_ptr<FrameLoop> loop_;
+  std::unique_ptr<ControlServer> server_;
+  std::unique_ptr<protocol::DiscoveryResponder> discovery_;
+  HandshakeInfo handshake_;
+  SourceInfo source_info_;
+  std::string backend_name_;
+  std::vector<std::string> notes_;
+  bool started_ = false;
+  bool stopped_ = false;
+};
+
+/// The identity defaults: model "depthcue-sim" for simulated and test sources,
+/// serial "SIM-" + 8 hex digits derived from the host name, name = host name.
+protocol::DeviceIdentity default_identity(const SourceInfo& source);
+
+}  // namespace depthcue::device

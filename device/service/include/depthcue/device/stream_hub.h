@@ -1,0 +1,132 @@
+// depthcue: the hand-over from the frame loop to the clients' connections.
+//
+// The frame loop encodes each processed frame once per (stream, codec, quality)
+// that some subscription wants, and offers the shared, immutable result to every
+// matching subscription. Each subscription has its own bounded queue (depth 1-16,
+// default 2) with the latest-frame-wins policy: a client that reads too slowly
+// loses its oldest waiting frames, counted in its statistics and in the next frame
+// header it receives; it never makes the device hold more memory, and it never
+// delays another client, whose queue is its own.
+//
+// Memory bound: every queued entry is a reference to a frame shared by all
+// subscribers; the device holds at most, per subscription, queue_depth frames
+// plus the one its connection is sending. frame_queue_bytes() sums the payload
+// bytes referenced by all queues (an upper bound on what the queues keep alive).
+//
+// Thread-safety: thread-safe. Lock order: hub, then a subscription's callbacks
+// (which take their connection's lock); a connection never calls the hub while
+// holding its own lock.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "depthcue/protocol/bounded_queue.h"
+#include "depthcue/protocol/types.h"
+
+namespace depthcue::device {
+
+/// An encoded frame, shared by every subscriber of its stream and codec. The
+/// per-subscription fields of its meta (subscription id, drops, send time) are
+/// filled by each connection when it sends.
+struct OutputFrame {
+  protocol::FrameMeta meta;
+  std::vector<std::uint8_t> payload;
+};
+using OutputFramePtr = std::shared_ptr<const OutputFrame>;
+
+/// What the frame loop produces for a set of subscriptions.
+struct OutputKey {
+  protocol::StreamKind stream = protocol::StreamKind::kEnhanced;
+  protocol::Codec codec = protocol::Codec::kRaw;
+  int jpeg_quality = 0;  ///< 0 for raw
+  bool operator==(const OutputKey& o) const {
+    return stream == o.stream && codec == o.codec && jpeg_quality == o.jpeg_quality;
+  }
+};
+
+struct QueueAccounting {
+  std::atomic<std::uint64_t> bytes{0};
+  std::atomic<std::uint64_t> max_bytes{0};
+  std::atomic<std::uint64_t> dropped{0};
+  void add(std::uint64_t n);
+  void sub(std::uint64_t n) { bytes.fetch_sub(n); }
+};
+
+class Subscription {
+ public:
+  using Clock = std::chrono::steady_clock;
+  /// `wake`: called (from the frame loop) when a frame was queued. `on_state`:
+  /// called when the stream stalls or resumes (camera lost / back).
+  Subscription(std::uint32_t id, const protocol::SubscribeOptions& options, std::function<void()> wake,
+               std::function<void(protocol::StreamStateKind, const std::string&)> on_state,
+               std::shared_ptr<QueueAccounting> accounting);
+  ~Subscription();
+
+  std::uint32_t id() const { return id_; }
+  const protocol::SubscribeOptions& options() const { return options_; }
+  OutputKey key() const;
+
+  // --- frame-loop side ---
+  /// Whether the next processed frame should be offered (rate limit, max_frames).
+  bool due(Clock::time_point now) const;
+  void offer(const OutputFramePtr& frame, Clock::time_point now);
+  void state_changed(protocol::StreamStateKind state, const std::string& reason);
+
+  // --- connection side ---
+  /// Takes the oldest waiting frame, if any.
+  bool take(OutputFramePtr* frame);
+  void sent(std::uint64_t bytes);
+  /// max_frames were offered and none waits: the stream has ended.
+  bool finished() const;
+  /// Stops offers (unsubscribe); releases the waiting frames.
+  void cancel();
+
+  protocol::SubscriptionStatistics statistics() const;
+  /// Payload bytes of the frames waiting in this queue now.
+  std::uint64_t queued_bytes() const;
+  std::uint64_t dropped() const { return queue_.dropped(); }
+
+ private:
+  const std::uint32_t id_;
+  const protocol::SubscribeOptions options_;
+  std::function<void()> wake_;
+  std::function<void(protocol::StreamStateKind, const std::string&)> on_state_;
+  std::shared_ptr<QueueAccounting> accounting_;
+  protocol::BoundedQueue<OutputFramePtr> queue_;
+  mutable std::mutex mu_;
+  Clock::time_point last_offer_{};
+  bool offered_any_ = false;
+  std::uint64_t offered_ = 0;
+  std::atomic<bool> cancelled_{false};
+  std::atomic<std::uint64_t> frames_sent_{0};
+  std::atomic<std::uint64_t> bytes_sent_{0};
+};
+
+class StreamHub {
+ public:
+  StreamHub();
+  void add(const std::shared_ptr<Subscription>& s);
+  void remove(const Subscription* s);
+  /// The distinct outputs that at least one due subscription wants now.
+  std::vector<OutputKey> wanted(Subscription::Clock::time_point now) const;
+  /// Offers each output to the due subscriptions that want it.
+  void publish(const std::vector<std::pair<OutputKey, OutputFramePtr>>& outputs,
+               Subscription::Clock::time_point now);
+  /// Tells every subscription that its stream stalled or resumed.
+  void broadcast_state(protocol::StreamStateKind state, const std::string& reason);
+  std::size_t size() const;
+  const std::shared_ptr<QueueAccounting>& accounting() const { return accounting_; }
+
+ private:
+  mutable std::mutex mu_;
+  std::vector<std::shared_ptr<Subscription>> subs_;
+  std::shared_ptr<QueueAccounting> accounting_;
+};
+
+}  // namespace depthcue::device

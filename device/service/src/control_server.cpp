@@ -1,0 +1,609 @@
+#include "depthcue/device/control_server.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+
+#include "depthcue/protocol/adapter.h"
+#include "depthcue/protocol/version.h"
+
+namespace depthcue::device {
+
+namespace proto = depthcue::protocol;
+using proto::MessageType;
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+namespace {
+
+std::string goodbye_message(proto::ResultCode code, const std::string& text) {
+  v1::Goodbye g;
+  proto::Result r;
+  r.code = code;
+  r.message = text;
+  proto::to_proto(r, g.mutable_reason());
+  return g.SerializeAsString();
+}
+
+}  // namespace
+
+// ===========================================================================
+// ControlServer
+
+ControlServer::ControlServer(ServerOptions options, StreamHub& hub, RequestHandler& handler,
+                             HandshakeInfo handshake)
+    : options_(options), hub_(hub), handler_(handler), handshake_(std::move(handshake)) {}
+
+ControlServer::~ControlServer() { stop(); }
+
+Status ControlServer::start(const proto::TcpEndpoint& listen) {
+  Status s;
+  listener_ = proto::TcpListener::listen(listen, &s);
+  if (!listener_) return s;
+  endpoint_ = listener_->local_endpoint();
+  accept_thread_ = std::thread([this] { accept_main(); });
+  return Status::ok();
+}
+
+void ControlServer::stop() {
+  if (stop_.exchange(true)) return;
+  if (listener_) listener_->shutdown();
+  if (accept_thread_.joinable()) accept_thread_.join();
+  std::vector<std::shared_ptr<Connection>> all;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    all = connections_;
+  }
+  proto::Result bye;
+  bye.code = proto::ResultCode::kUnavailable;
+  bye.message = "device shutting down";
+  for (auto& c : all) c->close(bye);
+  const auto deadline = Clock::now() + milliseconds(1500);
+  for (auto& c : all)
+    while (!c->finished() && Clock::now() < deadline) std::this_thread::sleep_for(milliseconds(10));
+  for (auto& c : all)
+    if (!c->finished()) c->abort();
+  reap(true);
+}
+
+void ControlServer::accept_main() {
+  while (!stop_.load()) {
+    Status s;
+    auto stream = listener_->accept(milliseconds(200), &s);
+    reap(false);
+    if (!stream) {
+      if (s.code() != StatusCode::kTimeout && !stop_.load()) {
+        spdlog::warn("accept: {}", s.message());
+        std::this_thread::sleep_for(milliseconds(50));
+      }
+      continue;
+    }
+    if (connection_count() >= static_cast<std::size_t>(options_.max_connections)) {
+      spdlog::warn("refusing {}: {} connections already", stream->peer(), options_.max_connections);
+      proto::RecordWriter w(*stream, options_.limits);
+      (void)w.write(MessageType::kGoodbye,
+                    goodbye_message(proto::ResultCode::kResourceExhausted,
+                                    "too many connections (" + std::to_string(options_.max_connections) + ")"),
+                    nullptr, 0, milliseconds(200));
+      stream->shutdown();
+      continue;
+    }
+    auto c = std::make_shared<Connection>(std::move(stream), options_, hub_, handler_, handshake_,
+                                          next_session_.fetch_add(1));
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      connections_.push_back(c);
+    }
+    c->start();
+  }
+}
+
+void ControlServer::reap(bool all) {
+  std::vector<std::shared_ptr<Connection>> done;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = std::partition(connections_.begin(), connections_.end(),
+                             [&](const auto& c) { return !(all || c->finished()); });
+    done.assign(it, connections_.end());
+    connections_.erase(it, connections_.end());
+  }
+  for (auto& c : done) c->join();
+}
+
+void ControlServer::broadcast(const proto::Event& event) {
+  proto::Event e = event;
+  e.event_sequence = event_sequence_.fetch_add(1) + 1;
+  std::vector<std::shared_ptr<Connection>> all;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    all = connections_;
+  }
+  for (auto& c : all)
+    if (c->ready()) c->send_event(e);
+}
+
+std::vector<proto::ConnectionStatistics> ControlServer::statistics() const {
+  std::vector<std::shared_ptr<Connection>> all;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    all = connections_;
+  }
+  std::vector<proto::ConnectionStatistics> out;
+  for (auto& c : all)
+    if (!c->finished()) out.push_back(c->statistics());
+  return out;
+}
+
+std::size_t ControlServer::connection_count() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::size_t n = 0;
+  for (const auto& c : connections_) n += c->finished() ? 0 : 1;
+  return n;
+}
+
+// ===========================================================================
+// Connection
+
+Connection::Connection(std::unique_ptr<proto::TcpStream> stream, const ServerOptions& options, StreamHub& hub,
+                       RequestHandler& handler, const HandshakeInfo& handshake, std::uint64_t session_id)
+    : stream_(std::move(stream)),
+      options_(options),
+      hub_(hub),
+      handler_(handler),
+      handshake_(handshake),
+      session_id_(session_id),
+      peer_(stream_->peer()) {}
+
+Connection::~Connection() {
+  proto::Result r;
+  r.code = proto::ResultCode::kUnavailable;
+  r.message = "connection destroyed";
+  close(r);
+  join();
+}
+
+void Connection::start() {
+  spdlog::info("[{}] connected (session {})", peer_, session_id_);
+  reader_ = std::thread([this] { reader_main(); });
+  writer_ = std::thread([this] { writer_main(); });
+}
+
+void Connection::join() {
+  if (reader_.joinable()) reader_.join();
+  if (writer_.joinable()) writer_.join();
+}
+
+std::string Connection::client_name() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return client_name_;
+}
+
+void Connection::close(const proto::Result& reason) {
+  std::vector<std::shared_ptr<Subscription>> subs;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (closing_) return;
+    mark_closing_locked(reason);
+    subs = subs_;
+  }
+  cv_.notify_all();
+  // Stop offers at once; the hub forgets them when the threads end. (close() may
+  // run inside a hub callback, so it must not call the hub.)
+  for (auto& s : subs) s->cancel();
+}
+
+void Connection::mark_closing_locked(const proto::Result& reason) {
+  closing_ = true;
+  // The goodbye goes out even when the control queue is full.
+  control_.push_back({MessageType::kGoodbye, goodbye_message(reason.code, reason.message)});
+}
+
+void Connection::abort() { stream_->shutdown(); }
+
+void Connection::fail(proto::ResultCode code, const std::string& message) {
+  spdlog::warn("[{}] closing: {}", peer_, message);
+  proto::Result r;
+  r.code = code;
+  r.message = message;
+  close(r);
+}
+
+void Connection::drop_subscriptions() {
+  std::vector<std::shared_ptr<Subscription>> subs;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    subs.swap(subs_);
+  }
+  for (auto& s : subs) {
+    s->cancel();
+    hub_.remove(s.get());
+  }
+}
+
+bool Connection::enqueue_control(MessageType type, std::string message) {
+  // May run inside a hub callback (stream-state events): takes only this lock.
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (closing_) return false;
+    if (control_.size() < options_.control_queue_records) {
+      control_.push_back({type, std::move(message)});
+      cv_.notify_all();
+      return true;
+    }
+    proto::Result r;
+    r.code = proto::ResultCode::kResourceExhausted;
+    r.message = "the client does not read: " + std::to_string(options_.control_queue_records) +
+                " control records are waiting";
+    spdlog::warn("[{}] closing: {}", peer_, r.message);
+    mark_closing_locked(r);
+  }
+  cv_.notify_all();
+  return false;
+}
+
+void Connection::send_event(const proto::Event& event) {
+  v1::Event e;
+  proto::to_proto(event, &e);
+  enqueue_control(MessageType::kEvent, e.SerializeAsString());
+}
+
+void Connection::stream_state_event(std::uint32_t id, proto::StreamKind stream, proto::StreamStateKind state,
+                                    const std::string& reason) {
+  proto::Event e;
+  e.kind = proto::Event::Kind::kStreamState;
+  e.subscription_id = id;
+  e.stream = stream;
+  e.state = state;
+  e.text = reason;
+  e.time_unix_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                       std::chrono::system_clock::now().time_since_epoch())
+                       .count();
+  send_event(e);
+}
+
+Status Connection::subscribe(const proto::SubscribeOptions& options, std::uint32_t* id) {
+  std::shared_ptr<Subscription> s;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (closing_) return {StatusCode::kFailedPrecondition, "connection is closing"};
+    if (subs_.size() >= static_cast<std::size_t>(options_.max_subscriptions))
+      return {StatusCode::kUnavailable, "too many subscriptions on this connection (at most " +
+                                            std::to_string(options_.max_subscriptions) + ")"};
+    const std::uint32_t sid = next_sub_id_++;
+    std::weak_ptr<Connection> weak = weak_from_this();
+    auto wake = [weak] {
+      if (auto c = weak.lock()) {
+        {
+          std::lock_guard<std::mutex> l(c->mu_);
+          c->frames_waiting_ = true;
+        }
+        c->cv_.notify_all();
+      }
+    };
+    const proto::StreamKind kind = options.stream;
+    auto on_state = [weak, sid, kind](proto::StreamStateKind st, const std::string& why) {
+      if (auto c = weak.lock()) c->stream_state_event(sid, kind, st, why);
+    };
+    s = std::make_shared<Subscription>(sid, options, wake, on_state, hub_.accounting());
+    subs_.push_back(s);
+    *id = sid;
+  }
+  hub_.add(s);
+  stream_state_event(*id, options.stream, proto::StreamStateKind::kStarted, "");
+  return Status::ok();
+}
+
+Status Connection::unsubscribe(std::uint32_t id) {
+  std::shared_ptr<Subscription> s;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = std::find_if(subs_.begin(), subs_.end(), [&](const auto& p) { return p->id() == id; });
+    if (it == subs_.end())
+      return {StatusCode::kNotFound, "no subscription " + std::to_string(id) + " on this connection"};
+    s = *it;
+    subs_.erase(it);
+  }
+  s->cancel();
+  hub_.remove(s.get());
+  stream_state_event(id, s->options().stream, proto::StreamStateKind::kStopped, "unsubscribed");
+  return Status::ok();
+}
+
+proto::ConnectionStatistics Connection::statistics() const {
+  proto::ConnectionStatistics c;
+  c.peer = peer_;
+  c.connected_s = std::chrono::duration<double>(Clock::now() - connected_at_).count();
+  std::lock_guard<std::mutex> lock(mu_);
+  c.client_name = client_name_;
+  for (const auto& s : subs_) {
+    c.subscriptions.push_back(s->statistics());
+    c.queued_bytes += s->queued_bytes();
+  }
+  return c;
+}
+
+bool Connection::read_handshake(proto::RecordReader& reader) {
+  proto::RecordHeader h;
+  bool closed = false;
+  Status s = reader.read_header(&h, options_.idle_timeout, &closed);
+  if (closed) return false;
+  if (!s.is_ok()) {
+    fail(s.code() == StatusCode::kTimeout ? proto::ResultCode::kTimeout : proto::ResultCode::kBadFormat,
+         s.code() == StatusCode::kTimeout ? "no HELLO within " + std::to_string(options_.idle_timeout.count()) + " ms"
+                                          : s.message());
+    return false;
+  }
+  if (h.type != MessageType::kHello) {
+    fail(proto::ResultCode::kFailedPrecondition,
+         std::string("the first record must be HELLO, got ") + proto::to_string(h.type));
+    return false;
+  }
+  std::string msg;
+  s = reader.read_message(h, &msg, options_.idle_timeout);
+  if (!s.is_ok()) {
+    fail(proto::ResultCode::kBadFormat, s.message());
+    return false;
+  }
+  v1::Hello hello;
+  if (!hello.ParseFromString(msg)) {
+    fail(proto::ResultCode::kBadFormat, "HELLO message does not parse");
+    return false;
+  }
+  v1::HelloReply reply;
+  reply.set_protocol_major(proto::kProtocolMajor);
+  reply.set_protocol_minor(proto::kProtocolMinor);
+  proto::to_proto(handshake_.identity, reply.mutable_identity());
+  proto::to_proto(handshake_.capabilities, reply.mutable_capabilities());
+  reply.set_heartbeat_interval_ms(static_cast<std::uint32_t>(options_.heartbeat_interval.count()));
+  reply.set_idle_timeout_ms(static_cast<std::uint32_t>(options_.idle_timeout.count()));
+  reply.set_session_id(session_id_);
+  Status v = proto::check_peer_version(hello.protocol_major(), hello.protocol_minor());
+  proto::Result r;
+  if (!v.is_ok()) {
+    r.code = proto::ResultCode::kVersionMismatch;
+    r.message = v.message();
+    r.field = "hello.protocol_major";
+  }
+  proto::to_proto(r, reply.mutable_result());
+  enqueue_control(MessageType::kHelloReply, reply.SerializeAsString());
+  if (!v.is_ok()) {
+    fail(proto::ResultCode::kVersionMismatch, v.message());
+    return false;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    client_name_ = hello.client_name().substr(0, 200);
+  }
+  spdlog::info("[{}] handshake: {} speaks protocol {}", peer_, hello.client_name().substr(0, 200),
+               proto::version_string(hello.protocol_major(), hello.protocol_minor()));
+  ready_.store(true);
+  return true;
+}
+
+void Connection::read_failed(const Status& s) {
+  if (s.code() == StatusCode::kTimeout && s.message().rfind("truncated", 0) != 0) {
+    fail(proto::ResultCode::kTimeout,
+         "nothing received for " + std::to_string(options_.idle_timeout.count()) + " ms (idle timeout)");
+  } else if (s.code() == StatusCode::kTimeout) {
+    fail(proto::ResultCode::kTimeout, s.message());  // a record that stopped half-way
+  } else if (s.code() == StatusCode::kIoError) {
+    // The peer is gone: nobody to say goodbye to. A record cut short is logged as such.
+    if (s.message().find("closed after") != std::string::npos) spdlog::warn("[{}] {}", peer_, s.message());
+    else spdlog::info("[{}] {}", peer_, s.message());
+  } else {
+    fail(proto::ResultCode::kBadFormat, s.message());
+  }
+}
+
+void Connection::reader_main() {
+  proto::RecordReader reader(*stream_, options_.limits);
+  if (read_handshake(reader)) {
+    for (;;) {
+      proto::RecordHeader h;
+      bool closed = false;
+      Status s = reader.read_header(&h, options_.idle_timeout, &closed);
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        if (closing_) break;
+      }
+      if (closed) {
+        spdlog::info("[{}] closed by the client", peer_);
+        break;
+      }
+      if (!s.is_ok()) {
+        read_failed(s);
+        break;
+      }
+      std::string msg;
+      s = reader.read_message(h, &msg, options_.idle_timeout);
+      if (!s.is_ok()) {
+        read_failed(s);
+        break;
+      }
+      if (h.type == MessageType::kHeartbeat) continue;
+      if (h.type == MessageType::kGoodbye) {
+        spdlog::info("[{}] said goodbye", peer_);
+        break;
+      }
+      if (h.type != MessageType::kRequest) {
+        fail(proto::ResultCode::kFailedPrecondition,
+             std::string("a client does not send ") + proto::to_string(h.type) + " records");
+        break;
+      }
+      v1::Request req;
+      if (!req.ParseFromString(msg)) {
+        fail(proto::ResultCode::kBadFormat, "REQUEST message does not parse (" + std::to_string(msg.size()) + " bytes)");
+        break;
+      }
+      v1::Response resp;
+      resp.set_request_id(req.request_id());
+      if (req.command_case() == v1::Request::COMMAND_NOT_SET) {
+        proto::Result r;
+        r.code = proto::ResultCode::kInvalidArgument;
+        r.message = "request has no command (unknown to this device, protocol " +
+                    proto::version_string(proto::kProtocolMajor, proto::kProtocolMinor) + ")";
+        r.field = "request.command";
+        proto::to_proto(r, resp.mutable_result());
+      } else {
+        handler_.handle(req, *this, &resp);
+      }
+      if (!enqueue_control(MessageType::kResponse, resp.SerializeAsString())) break;
+    }
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!closing_) {
+      closing_ = true;
+      control_.clear();  // the peer is gone or said goodbye: nothing more to say
+    }
+  }
+  cv_.notify_all();
+  drop_subscriptions();
+  reader_done_.store(true);
+}
+
+void Connection::writer_main() {
+  proto::RecordWriter writer(*stream_, options_.limits);
+  const std::uint32_t chunk = std::min(options_.frame_chunk_bytes, options_.limits.max_chunk_bytes);
+  OutputFramePtr frame;                  // being sent
+  std::shared_ptr<Subscription> frame_sub;
+  std::size_t frame_offset = 0;
+  std::size_t rr = 0;                    // round-robin position over subscriptions
+  auto last_write = Clock::now();
+  bool ok = true;
+
+  auto closing_now = [&] {
+    std::lock_guard<std::mutex> lock(mu_);
+    return closing_;
+  };
+  auto write_record = [&](MessageType t, const std::string& msg, const std::uint8_t* p, std::size_t n,
+                          bool lingering = false) {
+    // Wait until the socket takes data (it holds at most ~128 KiB unsent).
+    // While closing (lingering), each record gets one second at most.
+    const bool goodbye = lingering || t == MessageType::kGoodbye;
+    const auto stall_deadline = Clock::now() + (goodbye ? milliseconds(1000) : options_.send_stall_timeout);
+    while (!stream_->wait_writable(milliseconds(50))) {
+      if (!goodbye && closing_now()) return false;
+      if (Clock::now() > stall_deadline) {
+        if (goodbye) return false;
+        fail(proto::ResultCode::kTimeout, "the client accepted no data for " +
+                                              std::to_string(options_.send_stall_timeout.count()) + " ms");
+        return false;
+      }
+    }
+    Status s = writer.write(t, msg, p, n, goodbye ? milliseconds(1000) : options_.send_stall_timeout);
+    if (!s.is_ok()) {
+      if (s.code() == StatusCode::kTimeout) fail(proto::ResultCode::kTimeout, s.message());
+      else spdlog::info("[{}] send: {}", peer_, s.message());
+      return false;
+    }
+    last_write = Clock::now();
+    return true;
+  };
+
+  while (ok) {
+    ControlRecord rec;
+    bool have_control = false;
+    bool closing = false;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      const auto hb_due = last_write + options_.heartbeat_interval;
+      cv_.wait_until(lock, std::min(hb_due, Clock::now() + milliseconds(100)), [&] {
+        return closing_ || !control_.empty() || frames_waiting_ || frame != nullptr;
+      });
+      closing = closing_;
+      if (closing) break;  // the goodbye is sent below
+      if (!control_.empty()) {
+        rec = std::move(control_.front());
+        control_.pop_front();
+        have_control = true;
+      }
+      if (!have_control && !frame && !closing && frames_waiting_) {
+        frames_waiting_ = false;
+        // Round-robin: the next subscription after the last one served.
+        const std::size_t n = subs_.size();
+        for (std::size_t i = 0; i < n && !frame; ++i) {
+          auto& s = subs_[(rr + i) % n];
+          if (s->take(&frame)) {
+            frame_sub = s;
+            frame_offset = 0;
+            rr = (rr + i + 1) % n;
+          }
+        }
+        if (frame) frames_waiting_ = true;  // others may wait too: look again after this one
+      }
+    }
+    if (have_control) {
+      ok = write_record(rec.type, rec.message, nullptr, 0);
+      continue;
+    }
+    if (frame) {
+      const std::size_t total = frame->payload.size();
+      const std::size_t n = std::min<std::size_t>(chunk, total - frame_offset);
+      if (frame_offset == 0) {
+        proto::FrameMeta m = frame->meta;
+        m.subscription_id = frame_sub->id();
+        m.subscription_dropped_frames = frame_sub->dropped();
+        m.send_time_unix_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                  std::chrono::system_clock::now().time_since_epoch())
+                                  .count();
+        v1::FrameHeader hdr;
+        proto::to_proto(m, &hdr);
+        ok = write_record(MessageType::kFrame, hdr.SerializeAsString(), frame->payload.data(), n);
+      } else {
+        ok = write_record(MessageType::kFrameData, std::string(), frame->payload.data() + frame_offset, n);
+      }
+      frame_offset += n;
+      if (ok && frame_offset >= total) {
+        frame_sub->sent(total);
+        if (frame_sub->finished()) {
+          // A snapshot or a recording with max_frames: the stream ends here.
+          const auto id = frame_sub->id();
+          const auto kind = frame_sub->options().stream;
+          {
+            std::lock_guard<std::mutex> lock(mu_);
+            subs_.erase(std::remove(subs_.begin(), subs_.end(), frame_sub), subs_.end());
+          }
+          frame_sub->cancel();
+          hub_.remove(frame_sub.get());
+          stream_state_event(id, kind, proto::StreamStateKind::kEnded, "max_frames delivered");
+        }
+        frame.reset();
+        frame_sub.reset();
+      }
+      continue;
+    }
+    if (Clock::now() - last_write >= options_.heartbeat_interval && ready_.load()) {
+      v1::Heartbeat hb;
+      hb.set_time_unix_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                              std::chrono::system_clock::now().time_since_epoch())
+                              .count());
+      ok = write_record(MessageType::kHeartbeat, hb.SerializeAsString(), nullptr, 0);
+    }
+  }
+  // Closing: say what is left, up to the goodbye (briefly: a peer that does not
+  // read gets one second a record), then end the stream, which also wakes the reader.
+  if (ok) {
+    for (;;) {
+      ControlRecord rec;
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        if (control_.empty()) break;
+        rec = std::move(control_.front());
+        control_.pop_front();
+      }
+      if (!write_record(rec.type, rec.message, nullptr, 0, true)) break;
+      if (rec.type == MessageType::kGoodbye) break;
+    }
+  }
+  stream_->shutdown();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    closing_ = true;
+  }
+  drop_subscriptions();
+  writer_done_.store(true);
+  spdlog::info("[{}] disconnected (session {})", peer_, session_id_);
+}
+
+}  // namespace depthcue::device

@@ -1,0 +1,309 @@
+#include "depthcue/device/service.h"
+
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <functional>
+
+#include "depthcue/backends.h"
+#include "depthcue/protocol/adapter.h"
+#include "depthcue/protocol/version.h"
+
+namespace depthcue::device {
+
+namespace proto = depthcue::protocol;
+
+std::unique_ptr<StereoStep> make_stereo_step(Status* note);  // stereo_step.cpp
+
+protocol::DeviceIdentity default_identity(const SourceInfo& source) {
+  char host[256] = "depthcue";
+  ::gethostname(host, sizeof host - 1);
+  std::uint32_t h = 2166136261u;
+  for (const char* p = host; *p; ++p) h = (h ^ static_cast<unsigned char>(*p)) * 16777619u;
+  char serial[32];
+  std::snprintf(serial, sizeof serial, "SIM-%08X", h);
+  proto::DeviceIdentity id;
+  const bool simulated = source.is_test || source.kind == "synthetic" || source.kind == "replay";
+  id.model = simulated ? "depthcue-sim" : "depthcue-" + source.kind;
+  id.serial = serial;
+  id.firmware_version = proto::kSoftwareVersion;
+  id.name = host;
+  return id;
+}
+
+Service::Service(const ServiceOptions& options) : options_(options), config_(options.config_dir) {}
+
+Service::~Service() { stop(); }
+
+std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::unique_ptr<FrameSource> source,
+                                         Status* status) {
+  std::unique_ptr<Service> svc(new Service(options));
+  if (!source) {
+    source = FrameSourceRegistry::instance().create(options.source, options.source_options, status);
+    if (!source) return nullptr;
+  }
+  svc->source_info_ = source->info();
+  std::string note;
+  auto pipeline = make_pipeline(options.backend, status, &note);
+  if (!pipeline) return nullptr;
+  if (!note.empty()) svc->notes_.push_back(note);
+  svc->backend_name_ = pipeline->name();
+  Status stereo_note;
+  auto stereo = make_stereo_step(&stereo_note);
+  if (!stereo_note.is_ok()) svc->notes_.push_back("stereo: " + stereo_note.message());
+  const bool has_stereo = stereo != nullptr;
+  const bool has_gt = svc->source_info_.ground_truth;
+
+  // The device's own check of every candidate configuration.
+  svc->config_.set_validator([has_stereo, has_gt](const proto::DeviceConfig& c, std::string* field) {
+    if (c.stereo.source == proto::DisparitySource::kMatcher && !has_stereo) {
+      *field = "stereo.source";
+      return Status(StatusCode::kUnavailable,
+                    "stereo.source = matcher: this build has no stereo matcher (sdk/stereo not built)");
+    }
+    if (c.stereo.source == proto::DisparitySource::kGroundTruth && !has_gt) {
+      *field = "stereo.source";
+      return Status(StatusCode::kUnavailable, "stereo.source = ground_truth: this source has no ground truth");
+    }
+    return Status::ok();
+  });
+  svc->config_.load();
+  svc->notes_.push_back("configuration: " + svc->config_.origin());
+  for (const auto& w : svc->config_.load_warnings()) spdlog::warn("configuration: {}", w);
+
+  auto& h = svc->handshake_;
+  h.identity = default_identity(svc->source_info_);
+  if (!options.identity.model.empty()) h.identity.model = options.identity.model;
+  if (!options.identity.serial.empty()) h.identity.serial = options.identity.serial;
+  if (!options.identity.name.empty()) h.identity.name = options.identity.name;
+  h.capabilities.streams = {proto::StreamKind::kEnhanced, proto::StreamKind::kDisparity, proto::StreamKind::kRawLeft};
+  h.capabilities.codecs = {proto::Codec::kRaw};
+#if defined(DEPTHCUE_WITH_CODEC)
+  h.capabilities.codecs.push_back(proto::Codec::kJpeg);
+#endif
+  h.capabilities.backends = {"cpu"};
+  if (built_with_cuda()) h.capabilities.backends.push_back("cuda");
+  h.capabilities.disparity_sources = {proto::DisparitySource::kAuto};
+  if (has_gt) h.capabilities.disparity_sources.push_back(proto::DisparitySource::kGroundTruth);
+  if (has_stereo) h.capabilities.disparity_sources.push_back(proto::DisparitySource::kMatcher);
+  h.capabilities.max_message_bytes = options.server.limits.max_message_bytes;
+  h.capabilities.max_chunk_bytes = options.server.limits.max_chunk_bytes;
+  h.capabilities.max_frame_bytes = options.server.limits.max_frame_bytes;
+  h.capabilities.max_subscriptions = static_cast<std::uint32_t>(options.server.max_subscriptions);
+
+  svc->server_ = std::make_unique<ControlServer>(options.server, svc->hub_, *svc, svc->handshake_);
+  Service* raw = svc.get();
+  svc->loop_ = std::make_unique<FrameLoop>(
+      std::move(source), std::move(pipeline), std::move(stereo), svc->config_, svc->hub_, svc->stats_,
+      [raw](proto::Event e) { raw->server_->broadcast(e); }, options.frame_loop);
+  svc->config_.set_listener([raw](const ConfigSnapshot& snap, const std::vector<std::string>& paths,
+                                  const std::string& who) {
+    spdlog::info("configuration generation {} by {}: {} changed", snap.generation, who, paths.size());
+    proto::Event e;
+    e.kind = proto::Event::Kind::kConfigChanged;
+    e.generation = snap.generation;
+    e.paths = paths;
+    e.text = who;
+    e.time_unix_ns = unix_now_ns();
+    raw->server_->broadcast(e);
+  });
+  *status = Status::ok();
+  return svc;
+}
+
+Status Service::start() {
+  if (started_) return {StatusCode::kFailedPrecondition, "service already started"};
+  proto::TcpEndpoint ep;
+  Status s = proto::parse_tcp_uri(options_.listen, &ep, true);
+  if (!s.is_ok()) return s;
+  s = server_->start(ep);
+  if (!s.is_ok()) return s;
+  started_ = true;
+  if (options_.discovery_port >= 0) {
+    Status d;
+    discovery_ = proto::DiscoveryResponder::start(ep.host, static_cast<std::uint16_t>(options_.discovery_port),
+                                                  handshake_.identity, ep.host, server_->endpoint().port, &d);
+    if (!discovery_) {
+      spdlog::warn("discovery off: {}", d.message());
+      notes_.push_back("discovery off: " + d.message());
+    }
+  }
+  Status src = loop_->start();
+  if (!src.is_ok()) notes_.push_back("source did not start (retrying): " + src.message());
+  return Status::ok();
+}
+
+void Service::stop() {
+  if (!started_ || stopped_) return;
+  stopped_ = true;
+  discovery_.reset();
+  server_->stop();
+  loop_->stop();
+}
+
+proto::TcpEndpoint Service::endpoint() const { return server_->endpoint(); }
+
+std::uint16_t Service::discovery_port() const { return discovery_ ? discovery_->port() : 0; }
+
+proto::DeviceInfo Service::info() const {
+  proto::DeviceInfo d;
+  d.identity = handshake_.identity;
+  d.capabilities = handshake_.capabilities;
+  d.source = source_info_.description;
+  d.source_is_test = source_info_.is_test;
+  d.backend = backend_name_;
+  if (source_info_.calibration) {
+    d.camera = *source_info_.calibration;
+    d.camera_from_source = true;
+  } else {
+    d.camera = config_.current()->config.params.camera;
+  }
+  d.width_px = source_info_.width;
+  d.height_px = source_info_.height;
+  d.nominal_fps = source_info_.nominal_fps;
+  d.config_origin = config_.origin();
+  d.protocol_major = proto::kProtocolMajor;
+  d.protocol_minor = proto::kProtocolMinor;
+  return d;
+}
+
+proto::Statistics Service::statistics() const {
+  proto::Statistics s;
+  stats_.snapshot(&s);
+  s.config_generation = config_.current()->generation;
+  s.connections = server_->statistics();
+  std::uint64_t dropped = hub_.accounting()->dropped.load();
+  s.frames_dropped_subscribers = dropped;
+  s.frame_queue_bytes = hub_.accounting()->bytes.load();
+  s.frame_queue_bytes_max = hub_.accounting()->max_bytes.load();
+  return s;
+}
+
+namespace {
+void set_result(v1::Response* resp, const Status& s, const std::string& field = {}) {
+  proto::to_proto(proto::to_result(s, field), resp->mutable_result());
+}
+}  // namespace
+
+void Service::handle(const v1::Request& req, Connection& conn, v1::Response* resp) {
+  const std::string who = conn.peer() + (conn.client_name().empty() ? "" : " (" + conn.client_name() + ")");
+  switch (req.command_case()) {
+    case v1::Request::kGetInfo: {
+      proto::to_proto(info(), resp->mutable_get_info());
+      set_result(resp, Status::ok());
+      return;
+    }
+    case v1::Request::kGetConfig: {
+      const auto snap = config_.current();
+      proto::to_proto(snap->config, resp->mutable_get_config()->mutable_config());
+      resp->mutable_get_config()->set_generation(snap->generation);
+      set_result(resp, Status::ok());
+      return;
+    }
+    case v1::Request::kSetConfig: {
+      const auto& set = req.set_config();
+      std::uint64_t gen = set.has_if_generation() ? set.if_generation() : 0;
+      std::shared_ptr<const ConfigSnapshot> after;
+      std::vector<std::string> changed;
+      std::string field;
+      Status s = config_.update(
+          [&set](const proto::DeviceConfig& cur, proto::DeviceConfig* next, std::string* f) {
+            std::vector<std::string> ch;
+            return proto::apply_update(cur, set, next, &ch, f);
+          },
+          set.has_if_generation() ? &gen : nullptr, who, &after, &changed, &field);
+      if (!s.is_ok()) {
+        spdlog::info("[{}] set_config refused: {}", conn.peer(), s.message());
+        set_result(resp, s, field);
+        return;
+      }
+      auto* r = resp->mutable_set_config();
+      proto::to_proto(after->config, r->mutable_config());
+      r->set_generation(after->generation);
+      for (const auto& p : changed) r->add_changed_paths(p);
+      set_result(resp, Status::ok());
+      return;
+    }
+    case v1::Request::kSaveConfig: {
+      std::string path;
+      std::uint64_t gen = 0;
+      Status s = config_.save(&path, &gen);
+      if (!s.is_ok()) {
+        spdlog::error("save configuration: {}", s.message());
+        set_result(resp, s);
+        return;
+      }
+      spdlog::info("[{}] configuration generation {} saved to {}", conn.peer(), gen, path);
+      resp->mutable_save_config()->set_path(path);
+      resp->mutable_save_config()->set_generation(gen);
+      set_result(resp, Status::ok());
+      return;
+    }
+    case v1::Request::kResetConfig: {
+      std::shared_ptr<const ConfigSnapshot> after;
+      Status s = config_.reset(who, &after);
+      if (!s.is_ok()) {
+        set_result(resp, s);
+        return;
+      }
+      proto::to_proto(after->config, resp->mutable_reset_config()->mutable_config());
+      resp->mutable_reset_config()->set_generation(after->generation);
+      set_result(resp, Status::ok());
+      return;
+    }
+    case v1::Request::kGetStatistics: {
+      proto::to_proto(statistics(), resp->mutable_get_statistics()->mutable_statistics());
+      set_result(resp, Status::ok());
+      return;
+    }
+    case v1::Request::kSubscribe:
+    case v1::Request::kSnapshot: {
+      proto::SubscribeOptions o;
+      std::string field;
+      Status s;
+      if (req.command_case() == v1::Request::kSubscribe) {
+        s = proto::from_proto(req.subscribe(), &o, &field);
+      } else {
+        v1::SubscribeRequest sr;
+        sr.set_stream(req.snapshot().stream());
+        sr.set_codec(req.snapshot().codec());
+        sr.set_jpeg_quality(req.snapshot().jpeg_quality());
+        sr.set_queue_depth(1);
+        sr.set_max_frames(1);
+        s = proto::from_proto(sr, &o, &field);
+        if (!field.empty()) field = "snapshot" + field.substr(field.find('.'));
+      }
+      if (s.is_ok() && !handshake_.capabilities.has_codec(o.codec)) {
+        field = req.command_case() == v1::Request::kSubscribe ? "subscribe.codec" : "snapshot.codec";
+        s = {StatusCode::kUnavailable, field + " = jpeg: this build has no JPEG codec (libjpeg-turbo)"};
+      }
+      std::uint32_t id = 0;
+      if (s.is_ok()) s = conn.subscribe(o, &id);
+      if (!s.is_ok()) {
+        set_result(resp, s, field);
+        return;
+      }
+      spdlog::info("[{}] subscription {}: {} {}{}", conn.peer(), id, proto::to_string(o.stream),
+                   proto::to_string(o.codec), o.max_frames == 1 ? " (snapshot)" : "");
+      if (req.command_case() == v1::Request::kSubscribe) resp->mutable_subscribe()->set_subscription_id(id);
+      else resp->mutable_snapshot()->set_subscription_id(id);
+      set_result(resp, Status::ok());
+      return;
+    }
+    case v1::Request::kUnsubscribe: {
+      Status s = conn.unsubscribe(req.unsubscribe().subscription_id());
+      if (!s.is_ok()) {
+        set_result(resp, s, "unsubscribe.subscription_id");
+        return;
+      }
+      resp->mutable_unsubscribe();
+      set_result(resp, Status::ok());
+      return;
+    }
+    case v1::Request::COMMAND_NOT_SET:
+      break;
+  }
+  set_result(resp, Status(StatusCode::kInvalidArgument, "unknown request"), "request.command");
+}
+
+}  // namespace depthcue::device

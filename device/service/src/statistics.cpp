@@ -1,0 +1,106 @@
+#include "depthcue/device/statistics.h"
+
+#include <algorithm>
+
+namespace depthcue::device {
+
+StatisticsCollector::StatisticsCollector(std::chrono::milliseconds window) : window_(window) {}
+
+void StatisticsCollector::trim(Clock::time_point now) const {
+  const auto cut = now - window_;
+  while (!captured_.empty() && captured_.front() < cut) captured_.pop_front();
+  while (!processed_.empty() && processed_.front() < cut) processed_.pop_front();
+  while (!latency_.empty() && latency_.front().t < cut) latency_.pop_front();
+  for (auto& s : stages_)
+    while (!s.samples.empty() && s.samples.front().t < cut) s.samples.pop_front();
+}
+
+void StatisticsCollector::frame_captured() {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto now = Clock::now();
+  captured_.push_back(now);
+  ++frames_captured_;
+  trim(now);
+}
+
+void StatisticsCollector::frames_dropped_before_processing(std::uint64_t n) {
+  std::lock_guard<std::mutex> lock(mu_);
+  dropped_ += n;
+}
+
+void StatisticsCollector::frame_processed(const std::vector<protocol::StageTiming>& stages, double latency_ms) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto now = Clock::now();
+  processed_.push_back(now);
+  ++frames_processed_;
+  latency_.push_back({now, latency_ms});
+  for (const auto& st : stages) {
+    auto it = std::find_if(stages_.begin(), stages_.end(), [&](const Stage& s) { return s.name == st.name; });
+    if (it == stages_.end()) {
+      stages_.push_back({st.name, {}, 0});
+      it = stages_.end() - 1;
+    }
+    const double ms = st.duration_us / 1000.0;
+    it->samples.push_back({now, ms});
+    it->last_ms = ms;
+  }
+  trim(now);
+}
+
+void StatisticsCollector::frame_failed() {
+  std::lock_guard<std::mutex> lock(mu_);
+  ++failed_;
+}
+
+void StatisticsCollector::set_camera_connected(bool c) {
+  std::lock_guard<std::mutex> lock(mu_);
+  camera_connected_ = c;
+}
+
+void StatisticsCollector::set_disparity_source(protocol::DisparitySource s) {
+  std::lock_guard<std::mutex> lock(mu_);
+  disparity_source_ = s;
+}
+
+void StatisticsCollector::set_backend(const std::string& name) {
+  std::lock_guard<std::mutex> lock(mu_);
+  backend_ = name;
+}
+
+void StatisticsCollector::snapshot(protocol::Statistics* out) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto now = Clock::now();
+  trim(now);
+  const double win_s = std::chrono::duration<double>(window_).count();
+  const double up_s = std::chrono::duration<double>(now - start_).count();
+  const double span = std::min(win_s, up_s);
+  out->uptime_s = up_s;
+  out->capture_fps = span > 0 ? captured_.size() / span : 0;
+  out->processed_fps = span > 0 ? processed_.size() / span : 0;
+  out->frames_captured = frames_captured_;
+  out->frames_processed = frames_processed_;
+  out->frames_dropped_before_processing = dropped_;
+  out->frames_failed = failed_;
+  out->stages.clear();
+  for (const auto& s : stages_) {
+    protocol::StageStatistics st;
+    st.name = s.name;
+    st.last_ms = s.last_ms;
+    double sum = 0, mx = 0;
+    for (const auto& x : s.samples) {
+      sum += x.ms;
+      mx = std::max(mx, x.ms);
+    }
+    st.mean_ms = s.samples.empty() ? s.last_ms : sum / s.samples.size();
+    st.max_ms = s.samples.empty() ? s.last_ms : mx;
+    out->stages.push_back(st);
+  }
+  double lsum = 0;
+  for (const auto& x : latency_) lsum += x.ms;
+  out->device_latency_mean_ms = latency_.empty() ? 0 : lsum / latency_.size();
+  out->camera_connected = camera_connected_;
+  out->disparity_source = disparity_source_;
+  out->backend = backend_;
+}
+
+}  // namespace depthcue::device

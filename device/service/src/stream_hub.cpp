@@ -1,0 +1,158 @@
+#include "depthcue/device/stream_hub.h"
+
+#include <algorithm>
+
+namespace depthcue::device {
+
+void QueueAccounting::add(std::uint64_t n) {
+  const std::uint64_t now = bytes.fetch_add(n) + n;
+  std::uint64_t m = max_bytes.load();
+  while (now > m && !max_bytes.compare_exchange_weak(m, now)) {
+  }
+}
+
+Subscription::Subscription(std::uint32_t id, const protocol::SubscribeOptions& options, std::function<void()> wake,
+                           std::function<void(protocol::StreamStateKind, const std::string&)> on_state,
+                           std::shared_ptr<QueueAccounting> accounting)
+    : id_(id),
+      options_(options),
+      wake_(std::move(wake)),
+      on_state_(std::move(on_state)),
+      accounting_(std::move(accounting)),
+      queue_(static_cast<std::size_t>(options.queue_depth), protocol::OverflowPolicy::kDropOldest) {}
+
+Subscription::~Subscription() { cancel(); }
+
+OutputKey Subscription::key() const {
+  OutputKey k;
+  k.stream = options_.stream;
+  k.codec = options_.codec;
+  k.jpeg_quality = options_.codec == protocol::Codec::kJpeg ? options_.jpeg_quality : 0;
+  return k;
+}
+
+bool Subscription::due(Clock::time_point now) const {
+  if (cancelled_.load()) return false;
+  std::lock_guard<std::mutex> lock(mu_);
+  if (options_.max_frames > 0 && offered_ >= options_.max_frames) return false;
+  if (options_.max_rate_fps > 0 && offered_any_) {
+    // 5 % slack, so that a 10 fps limit on a 30 fps stream takes every third
+    // frame despite jitter instead of every fourth.
+    const auto interval = std::chrono::duration<double>(0.95 / options_.max_rate_fps);
+    if (now - last_offer_ < interval) return false;
+  }
+  return true;
+}
+
+void Subscription::offer(const OutputFramePtr& frame, Clock::time_point now) {
+  if (cancelled_.load()) return;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    last_offer_ = now;
+    offered_any_ = true;
+    ++offered_;
+  }
+  const std::uint64_t bytes = frame->payload.size();
+  auto r = queue_.push(frame);
+  if (r.accepted) accounting_->add(bytes);
+  if (r.dropped) {
+    accounting_->sub((*r.dropped)->payload.size());
+    accounting_->dropped.fetch_add(1);
+  }
+  if (wake_) wake_();
+}
+
+void Subscription::state_changed(protocol::StreamStateKind state, const std::string& reason) {
+  if (!cancelled_.load() && on_state_) on_state_(state, reason);
+}
+
+bool Subscription::take(OutputFramePtr* frame) {
+  if (!queue_.try_pop(frame)) return false;
+  accounting_->sub((*frame)->payload.size());
+  return true;
+}
+
+void Subscription::sent(std::uint64_t bytes) {
+  frames_sent_.fetch_add(1);
+  bytes_sent_.fetch_add(bytes);
+}
+
+bool Subscription::finished() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return options_.max_frames > 0 && offered_ >= options_.max_frames && queue_.size() == 0;
+}
+
+void Subscription::cancel() {
+  if (cancelled_.exchange(true)) return;
+  OutputFramePtr f;
+  while (queue_.try_pop(&f)) accounting_->sub(f->payload.size());
+  queue_.close();
+}
+
+protocol::SubscriptionStatistics Subscription::statistics() const {
+  protocol::SubscriptionStatistics s;
+  s.subscription_id = id_;
+  s.stream = options_.stream;
+  s.codec = options_.codec;
+  s.frames_sent = frames_sent_.load();
+  s.frames_dropped = queue_.dropped();
+  s.bytes_sent = bytes_sent_.load();
+  s.queued_frames = static_cast<std::uint32_t>(queue_.size());
+  s.queue_depth = static_cast<std::uint32_t>(queue_.capacity());
+  return s;
+}
+
+std::uint64_t Subscription::queued_bytes() const {
+  std::uint64_t n = 0;
+  queue_.for_each([&](const OutputFramePtr& f) { n += f->payload.size(); });
+  return n;
+}
+
+StreamHub::StreamHub() : accounting_(std::make_shared<QueueAccounting>()) {}
+
+void StreamHub::add(const std::shared_ptr<Subscription>& s) {
+  std::lock_guard<std::mutex> lock(mu_);
+  subs_.push_back(s);
+}
+
+void StreamHub::remove(const Subscription* s) {
+  std::lock_guard<std::mutex> lock(mu_);
+  subs_.erase(std::remove_if(subs_.begin(), subs_.end(), [&](const auto& p) { return p.get() == s; }), subs_.end());
+}
+
+std::vector<OutputKey> StreamHub::wanted(Subscription::Clock::time_point now) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<OutputKey> keys;
+  for (const auto& s : subs_) {
+    if (!s->due(now)) continue;
+    const OutputKey k = s->key();
+    if (std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+  }
+  return keys;
+}
+
+void StreamHub::publish(const std::vector<std::pair<OutputKey, OutputFramePtr>>& outputs,
+                        Subscription::Clock::time_point now) {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const auto& s : subs_) {
+    if (!s->due(now)) continue;
+    const OutputKey k = s->key();
+    for (const auto& o : outputs)
+      if (o.first == k && o.second) {
+        s->offer(o.second, now);
+        break;
+      }
+  }
+}
+
+void StreamHub::broadcast_state(protocol::StreamStateKind state, const std::string& reason) {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const auto& s : subs_) s->state_changed(state, reason);
+}
+
+std::size_t StreamHub::size() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return subs_.size();
+}
+
+}  // namespace depthcue::device
