@@ -8,6 +8,10 @@
 #include <cmath>
 #include <vector>
 
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
+
 #include "depthcue/pixel_formulas.h"
 
 // On x86-64 the hottest loops are also compiled for x86-64-v3 (AVX2 + FMA) and
@@ -35,15 +39,6 @@ const SrgbTable& srgb_table() {
   return t;
 }
 
-// Per-thread row accumulators for the joint pass (allocated once per thread and
-// grown to the widest row seen; never freed while the thread lives).
-struct JointRowScratch {
-  std::vector<float> kI, nL, na, nb, kD, nD, kP, nP;
-  void resize(int w) {
-    if (static_cast<int>(kI.size()) >= w) return;
-    for (auto* v : {&kI, &nL, &na, &nb, &kD, &nD, &kP, &nP}) v->assign(static_cast<std::size_t>(w), 0.0f);
-  }
-};
 
 // One tap of the joint pass over a run of n pixels: p[] are the centres, q[] the
 // tap's pixels (already offset). Accumulates the image EAAW sums and the
@@ -93,6 +88,39 @@ void centre_tap(const float* __restrict pL, const float* __restrict pa, const fl
     kD[x] += hv;
     nD[x] += hv * pd[x];
   }
+}
+
+// Missing centre (eq. 12): c'(p) = 0, the gap-filling rule alone, with the
+// largest exponent subtracted before exp (ALGORITHM.md, Numerics). Every tap
+// missing: stays missing.
+float fill_missing_centre(const ImageF& disp, int x, int y, int s, float inv_sd) {
+  const int w = disp.width(), h = disp.height();
+  float emax = -INFINITY;
+  for (int ty = -2; ty <= 2; ++ty) {
+    const int qy = y + ty * s;
+    if (qy < 0 || qy >= h) continue;
+    const float* qd = disp.row(qy);
+    for (int tx = -2; tx <= 2; ++tx) {
+      const int q = x + tx * s;
+      if (q < 0 || q >= w || !(qd[q] >= 0.0f)) continue;
+      emax = std::max(emax, -qd[q] * qd[q] * inv_sd);
+    }
+  }
+  if (emax == -INFINITY) return px::kMissing;
+  float k = 0.0f, n = 0.0f;
+  for (int ty = -2; ty <= 2; ++ty) {
+    const int qy = y + ty * s;
+    if (qy < 0 || qy >= h) continue;
+    const float* qd = disp.row(qy);
+    for (int tx = -2; tx <= 2; ++tx) {
+      const int q = x + tx * s;
+      if (q < 0 || q >= w || !(qd[q] >= 0.0f)) continue;
+      const float hwD = px::bspline_tap(tx) * px::bspline_tap(ty) * px::exp_neg(-qd[q] * qd[q] * inv_sd - emax);
+      k += hwD;
+      n += hwD * qd[q];
+    }
+  }
+  return n / k;
 }
 
 // acc += a * x over n values.
@@ -164,6 +192,74 @@ long long sanitize_disparity(ImageView<const float> in, ImageF& out) {
   return valid;
 }
 
+namespace {
+
+// The eight running sums of one row of the joint pass.
+struct JointSums {
+  float *kI, *nL, *na, *nb, *kD, *nD, *kP, *nP;
+  JointSums at(int x) const { return {kI + x, nL + x, na + x, nb + x, kD + x, nD + x, kP + x, nP + x}; }
+};
+
+// One pair of rows (y, y2 = y + ty s), y2 != y, at a horizontal tap offset: the
+// range weights of p = (x, y) and q = (x + off, y2) are symmetric, so they are
+// computed once (pair_weights) and added to p's sums with tap q and to q's sums
+// with tap p (side_sums), each side with its own h' = h [tap valid] (eq. 13).
+DEPTHCUE_HOT_CLONES
+void pair_weights(const float* __restrict pL, const float* __restrict pa, const float* __restrict pb,
+                  const float* __restrict pd, const float* __restrict qL, const float* __restrict qa,
+                  const float* __restrict qb, const float* __restrict qd, int n, float inv_si, float inv_sd,
+                  float* __restrict wI, float* __restrict wD) {
+  for (int x = 0; x < n; ++x) {
+    const float dL = pL[x] - qL[x], da = pa[x] - qa[x], db = pb[x] - qb[x];
+    wI[x] = px::range_weight(dL * dL + da * da + db * db, inv_si);  // eq. 3
+    const float dd = pd[x] - qd[x];
+    wD[x] = px::range_weight(dd * dd, inv_sd);
+  }
+}
+DEPTHCUE_HOT_CLONES
+void side_sums(const float* __restrict wI, const float* __restrict wD, float hw, const float* __restrict tL,
+               const float* __restrict ta, const float* __restrict tb, const float* __restrict td, int n,
+               float* __restrict kI, float* __restrict nL, float* __restrict na, float* __restrict nb,
+               float* __restrict kD, float* __restrict nD, float* __restrict kP, float* __restrict nP) {
+  for (int x = 0; x < n; ++x) {
+    const float hwI = hw * wI[x];
+    kI[x] += hwI;
+    nL[x] += hwI * tL[x];
+    na[x] += hwI * ta[x];
+    nb[x] += hwI * tb[x];
+    const float hv = hw * static_cast<float>(td[x] >= 0.0f);
+    const float wP = (1.0f - wD[x]) * wI[x];  // eq. 14
+    kD[x] += hv * wD[x];
+    nD[x] += hv * wD[x] * td[x];
+    kP[x] += hv * wP;  // eq. 15
+    nP[x] += hv * wP * td[x];
+  }
+}
+
+// Per-thread ring of row sums for the band-wise joint pass (grown, never shrunk).
+struct JointRing {
+  std::vector<float> data;
+  std::vector<float> wI, wD;  // one pair's weights
+  int rows = 0, width = 0;
+  void resize(int r, int w) {
+    rows = r;
+    width = w;
+    const std::size_t need = static_cast<std::size_t>(r) * static_cast<std::size_t>(w) * 8;
+    if (data.size() < need) data.assign(need, 0.0f);
+    if (wI.size() < static_cast<std::size_t>(w)) {
+      wI.assign(static_cast<std::size_t>(w), 0.0f);
+      wD.assign(static_cast<std::size_t>(w), 0.0f);
+    }
+  }
+  JointSums row(int slot) {
+    float* b = data.data() + static_cast<std::size_t>(slot) * width * 8;
+    const std::size_t w = static_cast<std::size_t>(width);
+    return {b, b + w, b + 2 * w, b + 3 * w, b + 4 * w, b + 5 * w, b + 6 * w, b + 7 * w};
+  }
+};
+
+}  // namespace
+
 void joint_level(const LabPlanes& img, const ImageF& disp, int level, float sigma_image,
                  float sigma_disparity, float epsilon, LabPlanes& img_next, ImageF& disp_next) {
   const int w = img.width();
@@ -174,99 +270,109 @@ void joint_level(const LabPlanes& img, const ImageF& disp, int level, float sigm
   const float inv_si = 1.0f / px::level_sigma(sigma_image, level);
   const float inv_sd = 1.0f / px::level_sigma(sigma_disparity, level);
 
+  // Each thread takes a band of rows and walks it top to bottom. A row pair
+  // (y, y + ty s) with ty = 1, 2 is weighed once and added to both rows' sums
+  // (the range weights are symmetric), so the sums of row y + ty s are kept in a
+  // ring of 2s + 1 rows until they are complete. Pairs that cross the band's
+  // upper edge are added to the band's side only (the rows above belong to the
+  // band above, which adds them to its own side). Taps within a row (ty = 0)
+  // are weighed per centre.
+  const int ring_rows = 2 * s + 1;
 #pragma omp parallel
   {
-    static thread_local JointRowScratch acc;
-    acc.resize(w);
-#pragma omp for schedule(dynamic, 4)
-    for (int y = 0; y < h; ++y) {
-      float* __restrict kI = acc.kI.data();
-      float* __restrict nL = acc.nL.data();
-      float* __restrict na = acc.na.data();
-      float* __restrict nb = acc.nb.data();
-      float* __restrict kD = acc.kD.data();
-      float* __restrict nD = acc.nD.data();
-      float* __restrict kP = acc.kP.data();
-      float* __restrict nP = acc.nP.data();
-      std::fill_n(kI, w, 0.0f);
-      std::fill_n(nL, w, 0.0f);
-      std::fill_n(na, w, 0.0f);
-      std::fill_n(nb, w, 0.0f);
-      std::fill_n(kD, w, 0.0f);
-      std::fill_n(nD, w, 0.0f);
-      std::fill_n(kP, w, 0.0f);
-      std::fill_n(nP, w, 0.0f);
-      const float* __restrict pL = img.L.row(y);
-      const float* __restrict pa = img.a.row(y);
-      const float* __restrict pb = img.b.row(y);
-      const float* __restrict pd = disp.row(y);
-      for (int ty = -2; ty <= 2; ++ty) {
-        const int qy = y + ty * s;
-        if (qy < 0 || qy >= h) continue;  // tap outside the image: weight 0
-        const float* __restrict qL = img.L.row(qy);
-        const float* __restrict qa = img.a.row(qy);
-        const float* __restrict qb = img.b.row(qy);
-        const float* __restrict qd = disp.row(qy);
+#if defined(_OPENMP)
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+#else
+    const int t = 0, nt = 1;
+#endif
+    const int b0 = static_cast<int>(static_cast<long long>(h) * t / nt);
+    const int b1 = static_cast<int>(static_cast<long long>(h) * (t + 1) / nt);
+    static thread_local JointRing ring;
+    ring.resize(ring_rows, w);
+    auto slot = [&](int y) { return (y - b0) % ring_rows; };
+    auto zero = [&](int y) {
+      JointSums r = ring.row(slot(y));
+      std::fill_n(r.kI, static_cast<std::size_t>(w) * 8, 0.0f);
+    };
+    for (int y = b0; y < std::min(b1, b0 + 2 * s); ++y) zero(y);
+
+    for (int y = std::max(0, b0 - 2 * s); y < b1; ++y) {
+      const bool in_band = y >= b0;
+      if (in_band && y + 2 * s < b1) zero(y + 2 * s);  // first touched now, by the ty = 2 pairs
+      const float* pL = img.L.row(y);
+      const float* pa = img.a.row(y);
+      const float* pb = img.b.row(y);
+      const float* pd = disp.row(y);
+      if (in_band) {
+        JointSums acc = ring.row(slot(y));
+        for (int tx = -2; tx <= 2; ++tx) {
+          const float hw = px::bspline_tap(tx) * px::bspline_tap(0);
+          if (tx == 0) {  // the centre: w_I = w_D = 1, w'_D = 0, no exp needed
+            centre_tap(pL, pa, pb, pd, w, hw, acc.kI, acc.nL, acc.na, acc.nb, acc.kD, acc.nD);
+            continue;
+          }
+          const int off = tx * s;
+          const int x0 = std::max(0, -off);
+          const int x1 = std::min(w, w - off);
+          if (x1 <= x0) continue;
+          const JointSums a = acc.at(x0);
+          joint_taps(pL + x0, pa + x0, pb + x0, pd + x0, pL + x0 + off, pa + x0 + off, pb + x0 + off,
+                     pd + x0 + off, x1 - x0, hw, inv_si, inv_sd, a.kI, a.nL, a.na, a.nb, a.kD, a.nD,
+                     a.kP, a.nP);
+        }
+      }
+      for (int ty = 1; ty <= 2; ++ty) {
+        const int y2 = y + ty * s;
+        if (y2 >= h) break;  // tap outside the image: weight 0
+        const bool p_side = in_band;
+        const bool q_side = y2 >= b0 && y2 < b1;
+        if (!p_side && !q_side) continue;
+        const float* qL = img.L.row(y2);
+        const float* qa = img.a.row(y2);
+        const float* qb = img.b.row(y2);
+        const float* qd = disp.row(y2);
+        JointSums sp = p_side ? ring.row(slot(y)) : JointSums{};
+        JointSums sq = q_side ? ring.row(slot(y2)) : JointSums{};
         for (int tx = -2; tx <= 2; ++tx) {
           const float hw = px::bspline_tap(tx) * px::bspline_tap(ty);
           const int off = tx * s;
           const int x0 = std::max(0, -off);
           const int x1 = std::min(w, w - off);
-          if (tx == 0 && ty == 0) {  // the centre: w_I = w_D = 1, w'_D = 0, no exp needed
-            centre_tap(pL, pa, pb, pd, w, hw, kI, nL, na, nb, kD, nD);
-            continue;
+          if (x1 <= x0) continue;
+          const int n = x1 - x0;
+          pair_weights(pL + x0, pa + x0, pb + x0, pd + x0, qL + x0 + off, qa + x0 + off, qb + x0 + off,
+                       qd + x0 + off, n, inv_si, inv_sd, ring.wI.data(), ring.wD.data());
+          if (p_side) {
+            const JointSums a = sp.at(x0);
+            side_sums(ring.wI.data(), ring.wD.data(), hw, qL + x0 + off, qa + x0 + off, qb + x0 + off,
+                      qd + x0 + off, n, a.kI, a.nL, a.na, a.nb, a.kD, a.nD, a.kP, a.nP);
           }
-          joint_taps(pL + x0, pa + x0, pb + x0, pd + x0, qL + x0 + off, qa + x0 + off, qb + x0 + off,
-                     qd + x0 + off, x1 - x0, hw, inv_si, inv_sd, kI + x0, nL + x0, na + x0, nb + x0,
-                     kD + x0, nD + x0, kP + x0, nP + x0);
+          if (q_side) {
+            const JointSums a = sq.at(x0 + off);
+            side_sums(ring.wI.data(), ring.wD.data(), hw, pL + x0, pa + x0, pb + x0, pd + x0, n, a.kI,
+                      a.nL, a.na, a.nb, a.kD, a.nD, a.kP, a.nP);
+          }
         }
       }
+      // Row y is now complete: it got every pair (y - ty s, y) in earlier
+      // iterations (from the halo above the band too) and (y, y + ty s) now.
+      if (!in_band) continue;
+      const JointSums acc = ring.row(slot(y));
       float* oL = img_next.L.row(y);
       float* oa = img_next.a.row(y);
       float* ob = img_next.b.row(y);
       float* od = disp_next.row(y);
       for (int x = 0; x < w; ++x) {
-        const float inv = 1.0f / kI[x];  // >= the centre tap's h > 0
-        oL[x] = nL[x] * inv;
-        oa[x] = na[x] * inv;
-        ob[x] = nb[x] * inv;
+        const float inv = 1.0f / acc.kI[x];  // >= the centre tap's h > 0
+        oL[x] = acc.nL[x] * inv;
+        oa[x] = acc.na[x] * inv;
+        ob[x] = acc.nb[x] * inv;
         if (pd[x] >= 0.0f) {
           // eq. 16 where a border-bleeding artefact is detected, else the
           // ordinary edge-avoiding average (kD >= the centre's h > 0).
-          od[x] = kP[x] > epsilon ? nP[x] / kP[x] : nD[x] / kD[x];
+          od[x] = acc.kP[x] > epsilon ? acc.nP[x] / acc.kP[x] : acc.nD[x] / acc.kD[x];
         } else {
-          // Missing centre (eq. 12): c'(p) = 0, gap-filling rule alone, with the
-          // largest exponent subtracted before exp (ALGORITHM.md, Numerics).
-          float emax = -INFINITY;
-          for (int ty = -2; ty <= 2; ++ty) {
-            const int qy = y + ty * s;
-            if (qy < 0 || qy >= h) continue;
-            const float* qd = disp.row(qy);
-            for (int tx = -2; tx <= 2; ++tx) {
-              const int q = x + tx * s;
-              if (q < 0 || q >= w || !(qd[q] >= 0.0f)) continue;
-              emax = std::max(emax, -qd[q] * qd[q] * inv_sd);
-            }
-          }
-          if (emax == -INFINITY) {
-            od[x] = px::kMissing;  // every tap missing: stays missing
-            continue;
-          }
-          float k = 0.0f, n = 0.0f;
-          for (int ty = -2; ty <= 2; ++ty) {
-            const int qy = y + ty * s;
-            if (qy < 0 || qy >= h) continue;
-            const float* qd = disp.row(qy);
-            for (int tx = -2; tx <= 2; ++tx) {
-              const int q = x + tx * s;
-              if (q < 0 || q >= w || !(qd[q] >= 0.0f)) continue;
-              const float hwD = px::bspline_tap(tx) * px::bspline_tap(ty) *
-                                px::exp_neg(-qd[q] * qd[q] * inv_sd - emax);
-              k += hwD;
-              n += hwD * qd[q];
-            }
-          }
-          od[x] = n / k;
+          od[x] = fill_missing_centre(disp, x, y, s, inv_sd);
         }
       }
     }
