@@ -181,21 +181,27 @@ Status GpuDepthCue::enqueue_to_lab(const FrameInput& in, cudaStream_t stream) {
   return launch_srgb8_to_lab(in.rgb, in.disparity, geom_, image_level(0), disp_[0], stream);
 }
 
-Status GpuDepthCue::enqueue_decompose(const Params& p, bool with_unweighted_image, cudaStream_t stream) {
+Status GpuDepthCue::enqueue_decompose_level(const Params& p, int i, bool with_unweighted_image,
+                                            cudaStream_t stream) {
   if (!arena_) return {StatusCode::kFailedPrecondition, "decompose: configure() was not called"};
+  if (i < 0 || i >= kMaxLevels)
+    return {StatusCode::kInvalidArgument, "decompose: level = " + std::to_string(i) + " is out of range [0, " +
+                                              std::to_string(kMaxLevels - 1) + "]"};
+  // D_0, then D_1, D_2, ... alternate between the two ping-pong planes.
+  const float* d_in = i == 0 ? disp_[0] : disp_[1 + ((i - 1) & 1)];
+  float* d_out = disp_[1 + (i & 1)];
+  const ConstLabDevice gin = with_unweighted_image ? ConstLabDevice(gauss_level(i)) : ConstLabDevice();
+  const LabDevice gout = with_unweighted_image ? gauss_level(i + 1) : LabDevice();
+  return launch_joint_level(geom_, i, p.sigma_image, p.sigma_disparity, p.epsilon, image_level(i), d_in,
+                            image_level(i + 1), d_out, gin, gout, stream);
+}
+
+Status GpuDepthCue::enqueue_decompose(const Params& p, bool with_unweighted_image, cudaStream_t stream) {
   if (p.levels < 1 || p.levels > kMaxLevels)
     return {StatusCode::kInvalidArgument, "decompose: levels = " + std::to_string(p.levels) +
                                               " is out of range [1, " + std::to_string(kMaxLevels) + "]"};
-  for (int i = 0; i < p.levels; ++i) {
-    const float* d_in = i == 0 ? disp_[0] : disp_[1 + ((i - 1) & 1)];
-    float* d_out = disp_[1 + (i & 1)];
-    const ConstLabDevice gin = with_unweighted_image ? ConstLabDevice(gauss_level(i)) : ConstLabDevice();
-    const LabDevice gout = with_unweighted_image ? gauss_level(i + 1) : LabDevice();
-    if (Status s = launch_joint_level(geom_, i, p.sigma_image, p.sigma_disparity, p.epsilon,
-                                      image_level(i), d_in, image_level(i + 1), d_out, gin, gout, stream);
-        !s)
-      return s;
-  }
+  for (int i = 0; i < p.levels; ++i)
+    if (Status s = enqueue_decompose_level(p, i, with_unweighted_image, stream); !s) return s;
   return Status::ok();
 }
 

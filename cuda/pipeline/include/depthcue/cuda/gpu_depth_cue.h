@@ -90,6 +90,10 @@ class GpuDepthCue {
   /// All joint levels for params.levels; with_unweighted_image = false skips the
   /// unweighted image decomposition (the benchmark isolates its cost that way).
   Status enqueue_decompose(const Params& params, bool with_unweighted_image, cudaStream_t stream);
+  /// One joint level i (0 <= i < kMaxLevels) on the same buffers: reads c_i, D_i, g_i,
+  /// writes c_{i+1}, D_{i+1}, g_{i+1} (the benchmark times the levels one by one).
+  Status enqueue_decompose_level(const Params& params, int level, bool with_unweighted_image,
+                                 cudaStream_t stream);
   Status enqueue_unweighted_disparity(const Params& params, cudaStream_t stream);
   Status enqueue_recompose(const Params& params, const FrameOutput& out, cudaStream_t stream,
                            LabDevice lab_out = {});
