@@ -78,7 +78,10 @@ class BorderBleeding : public ::testing::TestWithParam<int> {};
 TEST_P(BorderBleeding, MovesBackOntoTheImageEdge) {
   // The disparity edge lies `bleed` px right of the colour edge (the SGM's
   // smoothness bleeds the foreground into the background): the refinement moves
-  // it back, with the default epsilon.
+  // it back. epsilon = 0.1: the symmetric test k' > epsilon sees "similar colour,
+  // different disparity" on both sides of a bleed; at 0.1 bleeds of 1..6 px go
+  // back exactly, at the default 0.25 only 1 px does (next test), which is what
+  // real SGBM maps favour (docs/ALGORITHM.md).
   BoxScene s;
   s.hole = 0;
   const int bleed = GetParam();
@@ -86,6 +89,7 @@ TEST_P(BorderBleeding, MovesBackOntoTheImageEdge) {
     return (x >= s.fx0 && x < s.fx1 + bleed) ? s.fg : s.bg;
   });
   Params p;
+  p.epsilon = 0.1f;
   const Decomposition dec = run(s.lab(), disp, p);
   const int y = s.h / 2;
   for (int x = s.fx1; x < s.fx1 + bleed; ++x)
@@ -100,6 +104,15 @@ TEST_P(BorderBleeding, MovesBackOntoTheImageEdge) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Widths, BorderBleeding, ::testing::Values(1, 2, 3, 4, 6));
+
+TEST(DisparityRefinement, DefaultEpsilonCorrectsAOnePixelBleed) {
+  BoxScene s;
+  s.hole = 0;
+  ImageF disp = test::plane_from(s.w, s.h, [&](int x, int) { return (x >= s.fx0 && x <= s.fx1) ? s.fg : s.bg; });
+  const Decomposition dec = run(s.lab(), disp, Params{});
+  EXPECT_NEAR(dec.D_c.at(s.fx1, s.h / 2), s.bg, 2.0f);
+  EXPECT_NEAR(dec.D_c.at(s.fx1 - 1, s.h / 2), s.fg, 2.0f);
+}
 
 TEST(DisparityRefinement, RefinedMapIsDenseWithinReach) {
   // 60 % random holes: everything is filled after 5 levels (reach 62 px).

@@ -56,9 +56,9 @@ struct Params {
   float sigma_disparity = 2.0f;
   /// Outline-refinement threshold on k' = sum h (1 - w_D) w_I (eq. 15); a border-
   /// bleeding pixel is one with k' > epsilon. Unitless, [0, 1]; 1 disables the refinement.
-  /// 0.1 moves a 1..6 px bleed fully back onto the colour edge in the tests; at 0.25
-  /// the symmetric test flips pixels on both sides of a bleed wider than 2 px.
-  float epsilon = 0.1f;
+  /// 0.25 (the paper's) gave the lowest error on real SGBM maps (docs/ALGORITHM.md);
+  /// lower values correct wider synthetic bleeds but flip textured background pixels.
+  float epsilon = 0.25f;
 
   FocusMode focus_mode = FocusMode::kDistance;
   /// Focus distance z0 in metres, (0, 1e4]. Used when focus_mode == kDistance.
