@@ -13,7 +13,7 @@ namespace {
 
 void label(cv::Mat& img, const std::string& text) {
   if (text.empty()) return;
-  const double scale = std::max(0.4, img.rows / 700.0);
+  const double scale = std::max(0.5, img.rows / 450.0);  // readable when the picture is shown at half size
   const int thick = std::max(1, static_cast<int>(scale * 1.5 + 0.5));
   int base = 0;
   const cv::Size sz = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, thick, &base);
