@@ -213,6 +213,7 @@ void Connection::drop_subscriptions() {
   {
     std::lock_guard<std::mutex> lock(mu_);
     subs.swap(subs_);
+    pending_.clear();
   }
   for (auto& s : subs) {
     s->cancel();
@@ -286,11 +287,23 @@ Status Connection::subscribe(const proto::SubscribeOptions& options, std::uint32
     };
     s = std::make_shared<Subscription>(sid, options, wake, on_state, hub_.accounting());
     subs_.push_back(s);
+    pending_.push_back(s);
     *id = sid;
   }
-  hub_.add(s);
-  stream_state_event(*id, options.stream, proto::StreamStateKind::kStarted, "");
   return Status::ok();
+}
+
+void Connection::activate_pending() {
+  std::vector<std::shared_ptr<Subscription>> pending;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    pending.swap(pending_);
+    if (closing_) return;
+  }
+  for (auto& s : pending) {
+    hub_.add(s);
+    stream_state_event(s->id(), s->options().stream, proto::StreamStateKind::kStarted, "");
+  }
 }
 
 Status Connection::unsubscribe(std::uint32_t id) {
@@ -302,6 +315,7 @@ Status Connection::unsubscribe(std::uint32_t id) {
       return {StatusCode::kNotFound, "no subscription " + std::to_string(id) + " on this connection"};
     s = *it;
     subs_.erase(it);
+    pending_.erase(std::remove(pending_.begin(), pending_.end(), s), pending_.end());
   }
   s->cancel();
   hub_.remove(s.get());
@@ -448,6 +462,7 @@ void Connection::reader_main() {
         handler_.handle(req, *this, &resp);
       }
       if (!enqueue_control(MessageType::kResponse, resp.SerializeAsString())) break;
+      activate_pending();
     }
   }
   {

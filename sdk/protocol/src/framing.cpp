@@ -95,17 +95,18 @@ Status decode_record_header(const std::uint8_t in[kRecordHeaderBytes], const Fra
 }
 
 Status RecordReader::read_exact(void* dst, std::size_t size, std::chrono::milliseconds timeout,
-                                const char* what, bool* closed_at_start) {
+                                const char* what, bool* closed_at_start, std::chrono::milliseconds rest_timeout) {
   auto* p = static_cast<std::uint8_t*>(dst);
   std::size_t done = 0;
   while (done < size) {
     std::size_t got = 0;
-    Status s = stream_.read_some(p + done, size - done, timeout, &got);
+    const auto t = done > 0 && rest_timeout.count() > 0 ? rest_timeout : timeout;
+    Status s = stream_.read_some(p + done, size - done, t, &got);
     if (!s.is_ok()) {
       if (s.code() == StatusCode::kTimeout && done > 0)
         return {StatusCode::kTimeout, "truncated " + std::string(what) + ": " + std::to_string(done) +
                                           " of " + std::to_string(size) + " bytes, then nothing for " +
-                                          std::to_string(timeout.count()) + " ms"};
+                                          std::to_string(t.count()) + " ms"};
       return s;
     }
     if (got == 0) {
@@ -123,10 +124,10 @@ Status RecordReader::read_exact(void* dst, std::size_t size, std::chrono::millis
 }
 
 Status RecordReader::read_header(RecordHeader* header, std::chrono::milliseconds idle_timeout,
-                                 bool* closed) {
+                                 bool* closed, std::chrono::milliseconds rest_timeout) {
   *closed = false;
   std::uint8_t raw[kRecordHeaderBytes];
-  Status s = read_exact(raw, sizeof raw, idle_timeout, "a record header", closed);
+  Status s = read_exact(raw, sizeof raw, idle_timeout, "a record header", closed, rest_timeout);
   if (!s.is_ok() || *closed) return s;
   return decode_record_header(raw, limits_, header);
 }

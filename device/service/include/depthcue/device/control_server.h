@@ -120,7 +120,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
   bool finished() const { return reader_done_.load() && writer_done_.load(); }
   void join();
 
-  /// Adds a subscription (kResourceExhausted beyond max_subscriptions). *id > 0.
+  /// Adds a subscription (kUnavailable beyond max_subscriptions). *id > 0. It
+  /// starts receiving frames once the response to the current request is queued,
+  /// so a client never sees a frame before the reply that names its subscription.
   Status subscribe(const protocol::SubscribeOptions& options, std::uint32_t* id);
   Status unsubscribe(std::uint32_t id);
   /// Queues an event (dropped if the connection is closing). Thread-safe.
@@ -144,6 +146,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void mark_closing_locked(const protocol::Result& reason);
   void read_failed(const Status& s);
   void drop_subscriptions();
+  void activate_pending();
   void stream_state_event(std::uint32_t id, protocol::StreamKind stream, protocol::StreamStateKind state,
                           const std::string& reason);
 
@@ -160,6 +163,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::condition_variable cv_;
   std::deque<ControlRecord> control_;
   std::vector<std::shared_ptr<Subscription>> subs_;
+  std::vector<std::shared_ptr<Subscription>> pending_;  // subscribed, not yet in the hub
   std::uint32_t next_sub_id_ = 1;
   bool frames_waiting_ = false;
   bool closing_ = false;

@@ -78,11 +78,14 @@ class RecordReader {
  public:
   RecordReader(ByteStream& stream, FramingLimits limits) : stream_(stream), limits_(limits) {}
 
-  /// Waits at most `idle_timeout` for a record to begin, then reads and checks
-  /// its header (the rest of the header must follow within `idle_timeout` too).
-  /// An orderly end of stream before any byte: ok with *closed = true.
-  /// A record cut short: kIoError "connection closed after 7 of 16 bytes of a record header".
-  Status read_header(RecordHeader* header, std::chrono::milliseconds idle_timeout, bool* closed);
+  /// Waits at most `idle_timeout` for a record to begin (kTimeout "nothing from
+  /// ..." if none), then reads and checks its header; once begun, each further
+  /// byte must follow within `rest_timeout` (default: idle_timeout), else kTimeout
+  /// "truncated ...". An orderly end of stream before any byte: ok with *closed =
+  /// true. A record cut short: kIoError "connection closed after 7 of 16 bytes of
+  /// a record header".
+  Status read_header(RecordHeader* header, std::chrono::milliseconds idle_timeout, bool* closed,
+                     std::chrono::milliseconds rest_timeout = std::chrono::milliseconds(0));
   /// Reads the header's message (`header.message_bytes`).
   Status read_message(const RecordHeader& header, std::string* message,
                       std::chrono::milliseconds timeout);
@@ -96,7 +99,7 @@ class RecordReader {
 
  private:
   Status read_exact(void* dst, std::size_t size, std::chrono::milliseconds timeout, const char* what,
-                    bool* closed_at_start);
+                    bool* closed_at_start, std::chrono::milliseconds rest_timeout = std::chrono::milliseconds(0));
   ByteStream& stream_;
   FramingLimits limits_;
   std::uint64_t bytes_read_ = 0;

@@ -1,0 +1,10 @@
+# Example programs of the host SDK (C++ and C).
+if(NOT TARGET depthcue_protocol)
+  return()
+endif()
+add_executable(depthcue-host-example host_example.cpp)
+target_link_libraries(depthcue-host-example PRIVATE depthcue_host depthcue_warnings)
+add_executable(depthcue-c-example c_example.c)
+set_target_properties(depthcue-c-example PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
+target_compile_options(depthcue-c-example PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(depthcue-c-example PRIVATE depthcue_host_c)

@@ -1,0 +1,25 @@
+# depthcue_host: the host SDK integrators link (C++ API depthcue/host/device.h and
+# the C ABI depthcue/host/depthcue_c.h). Built as a static library and as a shared
+# one for C integrators (libdepthcue_host_c.so).
+if(NOT TARGET depthcue_protocol)
+  message(STATUS "depthcue: skipping host/sdk (no depthcue_protocol: protobuf not found)")
+  return()
+endif()
+add_library(depthcue_host STATIC src/device.cpp src/c_api.cpp)
+target_include_directories(depthcue_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(depthcue_host PUBLIC depthcue_protocol depthcue_sdk Threads::Threads
+                                    PRIVATE depthcue_warnings depthcue_opt)
+if(TARGET depthcue_codec)
+  target_link_libraries(depthcue_host PRIVATE depthcue_codec)
+  target_compile_definitions(depthcue_host PRIVATE DEPTHCUE_WITH_CODEC=1)
+endif()
+add_library(depthcue::host ALIAS depthcue_host)
+
+# The C ABI as a shared library (everything inside, only depthcue_* exported).
+add_library(depthcue_host_c SHARED src/device.cpp src/c_api.cpp)
+target_include_directories(depthcue_host_c PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(depthcue_host_c PRIVATE depthcue_protocol depthcue_sdk Threads::Threads depthcue_warnings depthcue_opt)
+if(TARGET depthcue_codec)
+  target_link_libraries(depthcue_host_c PRIVATE depthcue_codec)
+  target_compile_definitions(depthcue_host_c PRIVATE DEPTHCUE_WITH_CODEC=1)
+endif()

@@ -1,0 +1,120 @@
+/* depthcue host SDK, C ABI (docs/SDK.md, "C"). For integrators who cannot take
+ * C++. A thin layer over depthcue::host::Device: same reconnection, same
+ * thread-safety (every function may be called from any thread), same errors.
+ *
+ * Errors: every function that can fail returns a depthcue_status (0 = OK, the
+ * codes are depthcue::StatusCode's). depthcue_last_error() gives the one-line
+ * message of the last failure *in the calling thread* (never NULL).
+ *
+ * Ownership: depthcue_connect() and depthcue_subscribe*() hand out handles that
+ * the caller releases with depthcue_disconnect() / depthcue_unsubscribe().
+ * Release every subscription before its device. A depthcue_frame filled by
+ * depthcue_next_frame() points into the subscription's memory and stays valid
+ * until the next depthcue_next_frame() on the same subscription or its release;
+ * one passed to a callback is valid during the call only.
+ *
+ * Callbacks run on SDK threads (one per subscription); they must not call
+ * depthcue_unsubscribe() on their own subscription or depthcue_disconnect(). */
+#ifndef DEPTHCUE_HOST_DEPTHCUE_C_H_
+#define DEPTHCUE_HOST_DEPTHCUE_C_H_
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum depthcue_status {
+  DEPTHCUE_OK = 0,
+  DEPTHCUE_INVALID_ARGUMENT = 1,   /* a value out of range; the message names the field */
+  DEPTHCUE_NOT_FOUND = 2,
+  DEPTHCUE_UNAVAILABLE = 3,        /* not connected, refused, or not in this build */
+  DEPTHCUE_IO_ERROR = 4,
+  DEPTHCUE_BAD_FORMAT = 5,
+  DEPTHCUE_FAILED_PRECONDITION = 6,/* e.g. protocol version mismatch */
+  DEPTHCUE_INTERNAL = 7,
+  DEPTHCUE_TIMEOUT = 8,
+  DEPTHCUE_ABORTED = 9             /* a conditional set whose generation is stale */
+} depthcue_status;
+
+typedef enum depthcue_stream {
+  DEPTHCUE_STREAM_ENHANCED = 1,
+  DEPTHCUE_STREAM_DISPARITY = 2,
+  DEPTHCUE_STREAM_RAW_LEFT = 3
+} depthcue_stream;
+
+typedef enum depthcue_codec { DEPTHCUE_CODEC_RAW = 1, DEPTHCUE_CODEC_JPEG = 2 } depthcue_codec;
+
+typedef enum depthcue_pixel_format {
+  DEPTHCUE_PIXEL_RGB8 = 1,          /* 3 bytes per pixel, R G B */
+  DEPTHCUE_PIXEL_GRAY8 = 2,
+  DEPTHCUE_PIXEL_DISPARITY_F32 = 3  /* float32 px; < 0 = missing */
+} depthcue_pixel_format;
+
+typedef struct depthcue_device depthcue_device;
+typedef struct depthcue_subscription depthcue_subscription;
+
+typedef struct depthcue_frame {
+  uint32_t subscription_id;
+  int stream;                     /* depthcue_stream */
+  uint64_t capture_sequence;      /* the source's frame number */
+  uint64_t output_sequence;       /* processed-frame number, contiguous on the device */
+  int64_t capture_time_unix_ns;
+  int64_t receive_time_unix_ns;
+  int width;                      /* px */
+  int height;
+  int pixel_format;               /* depthcue_pixel_format */
+  int codec;                      /* depthcue_codec */
+  uint32_t row_stride_bytes;      /* raw only; 0 for JPEG */
+  uint64_t config_generation;
+  uint64_t dropped_on_device;     /* frames this subscription lost on the device so far */
+  const uint8_t* data;            /* payload: raw rows or JPEG bytes */
+  size_t size;
+} depthcue_frame;
+
+typedef void (*depthcue_frame_callback)(const depthcue_frame* frame, void* user);
+
+/* The message of the calling thread's last failure ("" if none). */
+const char* depthcue_last_error(void);
+/* "0.1.0" */
+const char* depthcue_version(void);
+
+/* Connects to "tcp://HOST:PORT" (reconnects by itself afterwards). */
+depthcue_status depthcue_connect(const char* uri, depthcue_device** out);
+void depthcue_disconnect(depthcue_device* device);
+/* 1 if connected now, 0 while reconnecting or failed. */
+int depthcue_is_connected(depthcue_device* device);
+
+/* Text results are written to buf (capacity cap, always NUL-terminated when cap > 0);
+ * *len (if not NULL) receives the full length. DEPTHCUE_INVALID_ARGUMENT if it
+ * did not fit (buf then holds a truncated copy). */
+depthcue_status depthcue_get_info_json(depthcue_device* device, char* buf, size_t cap, size_t* len);
+depthcue_status depthcue_get_statistics_json(depthcue_device* device, char* buf, size_t cap, size_t* len);
+/* A configuration value by dotted path ("focus.distance_m"; "" = all, as JSON). */
+depthcue_status depthcue_get(depthcue_device* device, const char* path, char* buf, size_t cap, size_t* len);
+/* One assignment "PATH=VALUE" ("dof.enabled=off"). */
+depthcue_status depthcue_set(depthcue_device* device, const char* assignment);
+depthcue_status depthcue_set_focus_distance_m(depthcue_device* device, float metres);
+/* effect: "dof", "contrast", "usm" or "desat". */
+depthcue_status depthcue_set_effect(depthcue_device* device, const char* effect, int on);
+depthcue_status depthcue_save(depthcue_device* device);
+depthcue_status depthcue_reset(depthcue_device* device);
+
+/* Queue mode: frames wait (latest frame wins, host_queue_depth of them) for depthcue_next_frame(). */
+depthcue_status depthcue_subscribe(depthcue_device* device, int stream, int codec, float max_rate_fps,
+                                   int host_queue_depth, depthcue_subscription** out);
+/* Callback mode. */
+depthcue_status depthcue_subscribe_callback(depthcue_device* device, int stream, int codec, float max_rate_fps,
+                                            depthcue_frame_callback callback, void* user,
+                                            depthcue_subscription** out);
+/* Waits at most timeout_ms. DEPTHCUE_TIMEOUT if none came; DEPTHCUE_NOT_FOUND when the stream ended. */
+depthcue_status depthcue_next_frame(depthcue_subscription* sub, int timeout_ms, depthcue_frame* out);
+uint64_t depthcue_dropped_on_host(depthcue_subscription* sub);
+void depthcue_unsubscribe(depthcue_subscription* sub);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* DEPTHCUE_HOST_DEPTHCUE_C_H_ */

@@ -1,0 +1,187 @@
+// depthcue host SDK: a connection to one depthcue camera (docs/SDK.md).
+//
+//   Status st;
+//   auto dev = depthcue::host::Device::connect("tcp://192.168.1.20:7530", {}, &st);
+//   if (!dev) { puts(st.to_string().c_str()); return 1; }
+//   dev->set_focus_distance_m(3.0f);
+//   depthcue::protocol::SubscribeOptions o;  // enhanced, raw
+//   auto sub = dev->subscribe(o, &st);
+//   depthcue::host::Frame f;
+//   while (sub->next(&f, std::chrono::seconds(1))) { ... f.meta, f.payload ... }
+//
+// Reconnection: when the device or the network goes away, the Device reconnects
+// by itself, with a backoff of 100 ms doubling to 1 s (ConnectOptions), and
+// restores every subscription it had (same Subscription objects; frames simply
+// resume). Requests made while it is reconnecting wait up to request_timeout for
+// the connection to come back, then fail with kUnavailable naming the last error.
+// A device that speaks another protocol major is never retried (kFailedPrecondition).
+//
+// Thread-safety: Device is thread-safe (any thread may call any method, also
+// concurrently). Subscription is thread-safe. Frame is a value type. Callbacks
+// (frame, event, connection) run on SDK threads, never on the caller's: a frame
+// callback on its subscription's own delivery thread (a slow callback loses that
+// subscription's frames, counted in dropped_on_host(), and delays nothing else);
+// event and connection callbacks on one shared callback thread. A callback may call
+// any Device method except the destructor.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "depthcue/image.h"
+#include "depthcue/protocol/framing.h"
+#include "depthcue/protocol/types.h"
+#include "depthcue/protocol/version.h"
+#include "depthcue/status.h"
+
+namespace depthcue::host {
+
+struct ConnectOptions {
+  std::string client_name = "depthcue-host-sdk";
+  /// Reconnect by itself after a lost connection (and restore subscriptions).
+  bool reconnect = true;
+  std::chrono::milliseconds connect_timeout{2000};
+  std::chrono::milliseconds request_timeout{5000};
+  std::chrono::milliseconds backoff_initial{100};
+  std::chrono::milliseconds backoff_max{1000};
+  /// The versions announced in the handshake (defaults: this SDK's); tests set others.
+  std::uint32_t protocol_major = protocol::kProtocolMajor;
+  std::uint32_t protocol_minor = protocol::kProtocolMinor;
+  protocol::FramingLimits limits;
+};
+
+enum class ConnectionState {
+  kConnected,     ///< handshake done; requests and frames flow
+  kReconnecting,  ///< the connection was lost; retrying with backoff
+  kFailed,        ///< gave up (protocol major mismatch, or reconnect off)
+  kClosed,        ///< the Device is being destroyed
+};
+const char* to_string(ConnectionState s);
+
+/// One received frame: its header (everything about it) and its bytes.
+struct Frame {
+  protocol::FrameMeta meta;
+  /// Raw: rows of meta.row_stride_bytes (RGB8 or float32 disparity); JPEG: the file bytes.
+  std::vector<std::uint8_t> payload;
+  std::int64_t receive_time_unix_ns = 0;  ///< when its last byte arrived (host system clock)
+
+  /// The image as 8-bit RGB (raw RGB8 copied, JPEG decoded). kUnavailable for
+  /// JPEG in an SDK built without libjpeg-turbo; kInvalidArgument for disparity.
+  Status to_rgb(ImageU8* out) const;
+  /// The disparity (px, < 0 missing) of a raw disparity frame.
+  Status to_disparity(ImageF* out) const;
+  /// Device send start -> last byte here, in ms (clocks synchronised: loopback).
+  double transport_ms() const;
+  /// Capture -> last byte here, in ms.
+  double end_to_end_ms() const;
+  /// The duration of a device stage by name, ms (-1 if the frame has none).
+  double stage_ms(const std::string& name) const;
+};
+
+class DeviceImpl;
+struct SubscriptionState;
+
+/// A live subscription. Destroying it unsubscribes.
+class Subscription {
+ public:
+  ~Subscription();
+  Subscription(const Subscription&) = delete;
+  Subscription& operator=(const Subscription&) = delete;
+
+  /// Queue mode: waits at most `timeout` for the next frame (false: none came,
+  /// or the subscription ended: see ended()). Not for callback subscriptions.
+  bool next(Frame* out, std::chrono::milliseconds timeout);
+  /// The subscription's options as the device accepted them (defaults resolved).
+  const protocol::SubscribeOptions& options() const;
+  /// The device ended it (max_frames delivered) or it was cancelled.
+  bool ended() const;
+  /// Frames dropped on the host: the application read (or its callback ran) too slowly.
+  std::uint64_t dropped_on_host() const;
+  /// Frames received so far.
+  std::uint64_t received() const;
+  /// Ends the subscription now (also done by the destructor).
+  void cancel();
+
+ private:
+  friend class DeviceImpl;
+  friend class Device;
+  Subscription(std::shared_ptr<DeviceImpl> device, std::shared_ptr<SubscriptionState> state);
+  std::shared_ptr<DeviceImpl> device_;
+  std::shared_ptr<SubscriptionState> state_;
+};
+
+using FrameCallback = std::function<void(const Frame&)>;
+using EventCallback = std::function<void(const protocol::Event&)>;
+using ConnectionCallback = std::function<void(ConnectionState, const std::string& reason)>;
+
+class Device {
+ public:
+  /// Connects and performs the handshake; null with *status on failure:
+  /// kUnavailable (refused, unreachable), kTimeout, kNotFound (unknown host),
+  /// kFailedPrecondition (protocol version mismatch, with both versions in the message).
+  static std::unique_ptr<Device> connect(const std::string& uri, const ConnectOptions& options = {},
+                                         Status* status = nullptr);
+  ~Device();
+  Device(const Device&) = delete;
+  Device& operator=(const Device&) = delete;
+
+  /// The device as last seen (handshake and get_info at connect and reconnect).
+  protocol::DeviceInfo info() const;
+  ConnectionState state() const;
+  /// The reason of the last disconnection (empty if none).
+  std::string last_error() const;
+  /// Times the connection was re-established after a loss.
+  std::uint64_t reconnects() const;
+
+  // --- configuration (every change is validated as a whole by the device) ---
+  Status get_config(protocol::DeviceConfig* out, std::uint64_t* generation = nullptr);
+  /// A partial update (the paths of `update`); `after`/`generation` receive the
+  /// device's configuration after it. A refused update changes nothing; the
+  /// status names the field. With update.if_generation set, kAborted when someone
+  /// else changed the configuration since.
+  Status set_config(const protocol::ConfigUpdate& update, protocol::DeviceConfig* after = nullptr,
+                    std::uint64_t* generation = nullptr, std::vector<std::string>* changed = nullptr);
+  /// "PATH=VALUE" assignments ("focus.distance_m=3", "dof.enabled=off"), in one update.
+  Status set(const std::vector<std::string>& assignments, std::uint64_t* generation = nullptr);
+  Status set_focus_distance_m(float metres);
+  Status set_focus_disparity_px(float px);
+  /// "dof", "contrast", "usm" or "desat".
+  Status set_effect(const std::string& effect, bool on);
+  Status set_aperture_mm(float mm);
+  Status set_contrast_gains(const std::vector<float>& gamma);
+  Status set_usm_strength(float rho_l_per_px);
+  Status set_desaturation_xi(float xi);
+  Status set_levels(int levels);
+  /// Saves the running configuration on the device; *path = where.
+  Status save(std::string* path = nullptr);
+  /// Replaces the running configuration by the defaults (not saved).
+  Status reset(std::uint64_t* generation = nullptr);
+
+  Status get_statistics(protocol::Statistics* out);
+
+  // --- streams ---
+  /// Queue mode: frames wait in a host-side queue of `host_queue_depth` (latest
+  /// frame wins) for Subscription::next().
+  std::unique_ptr<Subscription> subscribe(const protocol::SubscribeOptions& options, Status* status,
+                                          int host_queue_depth = 4);
+  /// Callback mode: `callback` runs on the subscription's own thread.
+  std::unique_ptr<Subscription> subscribe(const protocol::SubscribeOptions& options, FrameCallback callback,
+                                          Status* status);
+  /// The next frame of a stream, once.
+  Status snapshot(protocol::StreamKind stream, protocol::Codec codec, Frame* out,
+                  std::chrono::milliseconds timeout = std::chrono::milliseconds(5000), int jpeg_quality = 0);
+
+  // --- events ---
+  void set_event_callback(EventCallback callback);
+  void set_connection_callback(ConnectionCallback callback);
+
+ private:
+  explicit Device(std::shared_ptr<DeviceImpl> impl) : impl_(std::move(impl)) {}
+  std::shared_ptr<DeviceImpl> impl_;
+};
+
+}  // namespace depthcue::host

@@ -1,0 +1,220 @@
+// The C ABI over depthcue::host::Device. Errors become codes in one place, fail().
+#include "depthcue/host/depthcue_c.h"
+
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include "depthcue/host/device.h"
+#include "depthcue/protocol/adapter.h"
+
+struct depthcue_device {
+  std::unique_ptr<depthcue::host::Device> dev;
+};
+
+struct depthcue_subscription {
+  std::unique_ptr<depthcue::host::Subscription> sub;
+  depthcue::host::Frame current;  // what the last depthcue_next_frame() handed out
+  depthcue_frame_callback callback = nullptr;
+  void* user = nullptr;
+};
+
+namespace {
+
+using depthcue::Status;
+using depthcue::StatusCode;
+namespace proto = depthcue::protocol;
+
+thread_local std::string g_last_error;
+
+depthcue_status fail(const Status& s) {
+  g_last_error = s.is_ok() ? std::string() : s.to_string();
+  return static_cast<depthcue_status>(static_cast<int>(s.code()));
+}
+
+depthcue_status null_arg(const char* what) {
+  return fail(Status(StatusCode::kInvalidArgument, std::string(what) + " is NULL"));
+}
+
+depthcue_status put_text(const std::string& text, char* buf, size_t cap, size_t* len) {
+  if (len) *len = text.size();
+  if (cap > 0 && buf) {
+    const size_t n = text.size() < cap ? text.size() : cap - 1;
+    std::memcpy(buf, text.data(), n);
+    buf[n] = '\0';
+  }
+  if (!buf || text.size() >= cap)
+    return fail(Status(StatusCode::kInvalidArgument,
+                       "buffer of " + std::to_string(cap) + " bytes is too small: " + std::to_string(text.size() + 1) +
+                           " needed"));
+  return fail(Status::ok());
+}
+
+void fill(const depthcue::host::Frame& f, depthcue_frame* out) {
+  out->subscription_id = f.meta.subscription_id;
+  out->stream = static_cast<int>(f.meta.stream);
+  out->capture_sequence = f.meta.capture_sequence;
+  out->output_sequence = f.meta.output_sequence;
+  out->capture_time_unix_ns = f.meta.capture_time_unix_ns;
+  out->receive_time_unix_ns = f.receive_time_unix_ns;
+  out->width = f.meta.width_px;
+  out->height = f.meta.height_px;
+  out->pixel_format = static_cast<int>(f.meta.pixel_format);
+  out->codec = static_cast<int>(f.meta.codec);
+  out->row_stride_bytes = f.meta.row_stride_bytes;
+  out->config_generation = f.meta.config_generation;
+  out->dropped_on_device = f.meta.subscription_dropped_frames;
+  out->data = f.payload.data();
+  out->size = f.payload.size();
+}
+
+Status subscribe_options(int stream, int codec, float rate, proto::SubscribeOptions* o) {
+  if (stream < 1 || stream > 3)
+    return {StatusCode::kInvalidArgument, "stream = " + std::to_string(stream) + " is not a depthcue_stream"};
+  if (codec < 1 || codec > 2)
+    return {StatusCode::kInvalidArgument, "codec = " + std::to_string(codec) + " is not a depthcue_codec"};
+  o->stream = static_cast<proto::StreamKind>(stream);
+  o->codec = static_cast<proto::Codec>(codec);
+  o->max_rate_fps = rate;
+  return Status::ok();
+}
+
+}  // namespace
+
+extern "C" {
+
+const char* depthcue_last_error(void) { return g_last_error.c_str(); }
+const char* depthcue_version(void) { return depthcue::protocol::kSoftwareVersion; }
+
+depthcue_status depthcue_connect(const char* uri, depthcue_device** out) {
+  if (!uri) return null_arg("uri");
+  if (!out) return null_arg("out");
+  *out = nullptr;
+  Status s;
+  depthcue::host::ConnectOptions o;
+  o.client_name = "depthcue C ABI";
+  auto dev = depthcue::host::Device::connect(uri, o, &s);
+  if (!dev) return fail(s);
+  *out = new depthcue_device{std::move(dev)};
+  return fail(Status::ok());
+}
+
+void depthcue_disconnect(depthcue_device* device) { delete device; }
+
+int depthcue_is_connected(depthcue_device* device) {
+  return device && device->dev->state() == depthcue::host::ConnectionState::kConnected ? 1 : 0;
+}
+
+depthcue_status depthcue_get_info_json(depthcue_device* device, char* buf, size_t cap, size_t* len) {
+  if (!device) return null_arg("device");
+  return put_text(proto::to_json(device->dev->info()), buf, cap, len);
+}
+
+depthcue_status depthcue_get_statistics_json(depthcue_device* device, char* buf, size_t cap, size_t* len) {
+  if (!device) return null_arg("device");
+  proto::Statistics st;
+  Status s = device->dev->get_statistics(&st);
+  if (!s.is_ok()) return fail(s);
+  return put_text(proto::to_json(st), buf, cap, len);
+}
+
+depthcue_status depthcue_get(depthcue_device* device, const char* path, char* buf, size_t cap, size_t* len) {
+  if (!device) return null_arg("device");
+  if (!path) return null_arg("path");
+  proto::DeviceConfig c;
+  Status s = device->dev->get_config(&c);
+  if (!s.is_ok()) return fail(s);
+  std::string text;
+  s = proto::get_value_text(c, path, &text);
+  if (!s.is_ok()) return fail(s);
+  return put_text(text, buf, cap, len);
+}
+
+depthcue_status depthcue_set(depthcue_device* device, const char* assignment) {
+  if (!device) return null_arg("device");
+  if (!assignment) return null_arg("assignment");
+  return fail(device->dev->set({assignment}));
+}
+
+depthcue_status depthcue_set_focus_distance_m(depthcue_device* device, float metres) {
+  if (!device) return null_arg("device");
+  return fail(device->dev->set_focus_distance_m(metres));
+}
+
+depthcue_status depthcue_set_effect(depthcue_device* device, const char* effect, int on) {
+  if (!device) return null_arg("device");
+  if (!effect) return null_arg("effect");
+  return fail(device->dev->set_effect(effect, on != 0));
+}
+
+depthcue_status depthcue_save(depthcue_device* device) {
+  if (!device) return null_arg("device");
+  return fail(device->dev->save());
+}
+
+depthcue_status depthcue_reset(depthcue_device* device) {
+  if (!device) return null_arg("device");
+  return fail(device->dev->reset());
+}
+
+depthcue_status depthcue_subscribe(depthcue_device* device, int stream, int codec, float max_rate_fps,
+                                   int host_queue_depth, depthcue_subscription** out) {
+  if (!device) return null_arg("device");
+  if (!out) return null_arg("out");
+  *out = nullptr;
+  proto::SubscribeOptions o;
+  Status s = subscribe_options(stream, codec, max_rate_fps, &o);
+  if (!s.is_ok()) return fail(s);
+  auto sub = device->dev->subscribe(o, &s, host_queue_depth);
+  if (!sub) return fail(s);
+  auto* h = new depthcue_subscription;
+  h->sub = std::move(sub);
+  *out = h;
+  return fail(Status::ok());
+}
+
+depthcue_status depthcue_subscribe_callback(depthcue_device* device, int stream, int codec, float max_rate_fps,
+                                            depthcue_frame_callback callback, void* user,
+                                            depthcue_subscription** out) {
+  if (!device) return null_arg("device");
+  if (!out) return null_arg("out");
+  if (!callback) return null_arg("callback");
+  *out = nullptr;
+  proto::SubscribeOptions o;
+  Status s = subscribe_options(stream, codec, max_rate_fps, &o);
+  if (!s.is_ok()) return fail(s);
+  auto sub = device->dev->subscribe(
+      o,
+      [callback, user](const depthcue::host::Frame& f) {
+        depthcue_frame cf;
+        fill(f, &cf);
+        callback(&cf, user);
+      },
+      &s);
+  if (!sub) return fail(s);
+  auto* h = new depthcue_subscription;
+  h->sub = std::move(sub);
+  h->callback = callback;
+  h->user = user;
+  *out = h;
+  return fail(Status::ok());
+}
+
+depthcue_status depthcue_next_frame(depthcue_subscription* sub, int timeout_ms, depthcue_frame* out) {
+  if (!sub) return null_arg("subscription");
+  if (!out) return null_arg("out");
+  if (sub->callback) return fail(Status(StatusCode::kFailedPrecondition, "a callback subscription has no queue"));
+  if (timeout_ms < 0) timeout_ms = 0;
+  if (!sub->sub->next(&sub->current, std::chrono::milliseconds(timeout_ms))) {
+    if (sub->sub->ended()) return fail(Status(StatusCode::kNotFound, "the stream ended"));
+    return fail(Status(StatusCode::kTimeout, "no frame within " + std::to_string(timeout_ms) + " ms"));
+  }
+  fill(sub->current, out);
+  return fail(Status::ok());
+}
+
+uint64_t depthcue_dropped_on_host(depthcue_subscription* sub) { return sub ? sub->sub->dropped_on_host() : 0; }
+
+void depthcue_unsubscribe(depthcue_subscription* sub) { delete sub; }
+
+}  // extern "C"

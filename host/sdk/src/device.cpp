@@ -1,0 +1,879 @@
+#include "depthcue/host/device.h"
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <cstring>
+#include <future>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "depthcue/protocol/adapter.h"
+#include "depthcue/protocol/bounded_queue.h"
+#include "depthcue/protocol/tcp.h"
+
+#if defined(DEPTHCUE_WITH_CODEC)
+#include "depthcue/codec/jpeg.h"
+#endif
+
+namespace depthcue::host {
+
+namespace proto = depthcue::protocol;
+using proto::MessageType;
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+namespace {
+std::int64_t unix_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+}  // namespace
+
+const char* to_string(ConnectionState s) {
+  switch (s) {
+    case ConnectionState::kConnected: return "connected";
+    case ConnectionState::kReconnecting: return "reconnecting";
+    case ConnectionState::kFailed: return "failed";
+    case ConnectionState::kClosed: return "closed";
+  }
+  return "?";
+}
+
+// ===========================================================================
+// Frame
+
+Status Frame::to_rgb(ImageU8* out) const {
+  if (meta.pixel_format != proto::PixelFormat::kRgb8)
+    return {StatusCode::kInvalidArgument, std::string("frame is ") + proto::to_string(meta.pixel_format) + ", not rgb8"};
+  if (meta.codec == proto::Codec::kRaw) {
+    out->resize(meta.width_px, meta.height_px, 3);
+    const std::size_t row = static_cast<std::size_t>(meta.width_px) * 3;
+    if (payload.size() < row * static_cast<std::size_t>(meta.height_px))
+      return {StatusCode::kBadFormat, "raw frame payload is shorter than its header says"};
+    for (int y = 0; y < meta.height_px; ++y) std::memcpy(out->row(y), payload.data() + row * y, row);
+    return Status::ok();
+  }
+#if defined(DEPTHCUE_WITH_CODEC)
+  thread_local codec::JpegDecoder decoder;
+  return decoder.decode(payload.data(), payload.size(), 3, *out);
+#else
+  return {StatusCode::kUnavailable, "this SDK was built without libjpeg-turbo: cannot decode JPEG frames"};
+#endif
+}
+
+Status Frame::to_disparity(ImageF* out) const {
+  if (meta.pixel_format != proto::PixelFormat::kDisparityF32 || meta.codec != proto::Codec::kRaw)
+    return {StatusCode::kInvalidArgument, "frame is not a raw disparity frame"};
+  out->resize(meta.width_px, meta.height_px, 1);
+  const std::size_t row = static_cast<std::size_t>(meta.width_px) * 4;
+  if (payload.size() < row * static_cast<std::size_t>(meta.height_px))
+    return {StatusCode::kBadFormat, "disparity payload is shorter than its header says"};
+  for (int y = 0; y < meta.height_px; ++y) std::memcpy(out->row(y), payload.data() + row * y, row);
+  return Status::ok();
+}
+
+double Frame::transport_ms() const { return (receive_time_unix_ns - meta.send_time_unix_ns) / 1e6; }
+double Frame::end_to_end_ms() const { return (receive_time_unix_ns - meta.capture_time_unix_ns) / 1e6; }
+double Frame::stage_ms(const std::string& name) const {
+  for (const auto& s : meta.stages)
+    if (s.name == name) return s.duration_us / 1000.0;
+  return -1;
+}
+
+// ===========================================================================
+// Internal state
+
+struct SubscriptionState {
+  SubscriptionState(std::uint32_t id, const proto::SubscribeOptions& o, int depth)
+      : client_id(id), options(o), queue(static_cast<std::size_t>(std::max(depth, 1)), proto::OverflowPolicy::kDropOldest) {}
+  const std::uint32_t client_id;
+  proto::SubscribeOptions options;
+  std::atomic<std::uint32_t> server_id{0};
+  std::atomic<bool> active{false};     // subscribed once: restored after a reconnect
+  std::atomic<bool> ended{false};
+  std::atomic<std::uint64_t> received{0};
+  proto::BoundedQueue<Frame> queue;
+  FrameCallback callback;
+  std::thread delivery;
+  std::mutex once_mu;                  // cancel() once
+  bool cancelled = false;
+};
+
+class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
+ public:
+  DeviceImpl(std::string uri, proto::TcpEndpoint ep, ConnectOptions o)
+      : uri_(std::move(uri)), ep_(std::move(ep)), opt_(std::move(o)) {}
+  ~DeviceImpl() { shutdown(); }
+
+  Status connect_first();
+  void shutdown();
+
+  Status call(v1::Request& req, v1::Response* resp, milliseconds timeout);
+  Status call(v1::Request& req, v1::Response* resp) { return call(req, resp, opt_.request_timeout); }
+
+  std::shared_ptr<SubscriptionState> add_subscription(const proto::SubscribeOptions& o, int depth, FrameCallback cb,
+                                                      Status* status, bool snapshot = false);
+  void cancel_subscription(const std::shared_ptr<SubscriptionState>& s);
+
+  proto::DeviceInfo info() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return info_;
+  }
+  ConnectionState state() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return state_;
+  }
+  std::string last_error() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return last_error_;
+  }
+  std::uint64_t reconnects() const { return reconnects_.load(); }
+  void set_event_callback(EventCallback cb) {
+    std::lock_guard<std::mutex> lock(mu_);
+    event_cb_ = std::move(cb);
+  }
+  void set_connection_callback(ConnectionCallback cb) {
+    std::lock_guard<std::mutex> lock(mu_);
+    conn_cb_ = std::move(cb);
+  }
+
+ private:
+  using Done = std::function<void(const v1::Response&)>;
+  Status open(std::unique_ptr<proto::TcpStream>* stream, v1::HelloReply* reply);
+  void adopt(std::unique_ptr<proto::TcpStream> stream, const v1::HelloReply& reply);
+  void io_main();
+  std::string read_loop();  // returns why the connection ended
+  void disconnected(const std::string& why, bool give_up);
+  Status send(MessageType t, const std::string& msg, std::uint64_t epoch);
+  Status send_request(v1::Request& req, Done done, std::uint64_t* id_out);
+  void refresh_info_async();
+  void restore_subscriptions();
+  void deliver(Frame&& f);
+  void on_event(const v1::Event& e);
+  void post(std::function<void()> fn);
+
+  const std::string uri_;
+  const proto::TcpEndpoint ep_;
+  const ConnectOptions opt_;
+
+  mutable std::mutex mu_;            // state below
+  std::condition_variable cv_;       // state changes, shutdown
+  ConnectionState state_ = ConnectionState::kReconnecting;
+  std::string last_error_;
+  proto::DeviceInfo info_;
+  std::uint64_t epoch_ = 0;          // connection number; 0 = none
+  std::map<std::uint64_t, std::pair<std::uint64_t, Done>> pending_;  // id -> (epoch, done)
+  std::uint64_t next_request_id_ = 1;
+  std::vector<std::shared_ptr<SubscriptionState>> subs_;
+  std::uint32_t next_client_sub_ = 1;
+  EventCallback event_cb_;
+  ConnectionCallback conn_cb_;
+  bool stop_ = false;
+
+  std::mutex send_mu_;               // the stream pointer and writes
+  std::unique_ptr<proto::TcpStream> stream_;
+  std::uint64_t stream_epoch_ = 0;
+  std::atomic<std::int64_t> last_send_ns_{0};
+  milliseconds heartbeat_{1000};
+  milliseconds idle_{10000};
+
+  std::thread io_thread_;
+  std::thread callback_thread_;
+  proto::BoundedQueue<std::function<void()>> callbacks_{1024, proto::OverflowPolicy::kDropOldest};
+  std::atomic<std::uint64_t> reconnects_{0};
+};
+
+// ---------------------------------------------------------------------------
+Status DeviceImpl::open(std::unique_ptr<proto::TcpStream>* out, v1::HelloReply* reply) {
+  Status s;
+  auto stream = proto::TcpStream::connect(ep_, opt_.connect_timeout, &s);
+  if (!stream) return s;
+  v1::Hello hello;
+  hello.set_protocol_major(opt_.protocol_major);
+  hello.set_protocol_minor(opt_.protocol_minor);
+  hello.set_client_name(opt_.client_name);
+  proto::RecordWriter w(*stream, opt_.limits);
+  s = w.write(MessageType::kHello, hello.SerializeAsString(), nullptr, 0, opt_.connect_timeout);
+  if (!s.is_ok()) return s;
+  proto::RecordReader r(*stream, opt_.limits);
+  proto::RecordHeader h;
+  bool closed = false;
+  s = r.read_header(&h, opt_.connect_timeout, &closed);
+  if (s.is_ok() && closed) s = {StatusCode::kUnavailable, uri_ + " closed the connection during the handshake"};
+  if (!s.is_ok()) return s;
+  std::string msg;
+  s = r.read_message(h, &msg, opt_.connect_timeout);
+  if (!s.is_ok()) return s;
+  if (h.type == MessageType::kGoodbye) {
+    v1::Goodbye g;
+    g.ParseFromString(msg);
+    return {StatusCode::kUnavailable, uri_ + " refused the connection: " + g.reason().message()};
+  }
+  if (h.type != MessageType::kHelloReply || !reply->ParseFromString(msg))
+    return {StatusCode::kBadFormat, uri_ + " answered the handshake with " + proto::to_string(h.type)};
+  const proto::Result res = proto::from_proto(reply->result());
+  if (res.code == proto::ResultCode::kVersionMismatch)
+    return {StatusCode::kFailedPrecondition, uri_ + " refused the handshake: " + res.message};
+  if (!res.ok()) return {proto::to_status(res).code(), uri_ + " refused the handshake: " + res.message};
+  *out = std::move(stream);
+  return Status::ok();
+}
+
+void DeviceImpl::adopt(std::unique_ptr<proto::TcpStream> stream, const v1::HelloReply& reply) {
+  {
+    std::lock_guard<std::mutex> lock(send_mu_);
+    stream_ = std::move(stream);
+    heartbeat_ = milliseconds(std::max<std::uint32_t>(reply.heartbeat_interval_ms(), 100));
+    idle_ = milliseconds(std::max<std::uint32_t>(reply.idle_timeout_ms(), 500));
+    last_send_ns_.store(unix_now_ns());
+  }
+  ConnectionCallback cb;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++epoch_;
+    {
+      std::lock_guard<std::mutex> l2(send_mu_);
+      stream_epoch_ = epoch_;
+    }
+    proto::from_proto(reply.identity(), &info_.identity);
+    proto::from_proto(reply.capabilities(), &info_.capabilities);
+    info_.protocol_major = reply.protocol_major();
+    info_.protocol_minor = reply.protocol_minor();
+    state_ = ConnectionState::kConnected;
+    cb = conn_cb_;
+  }
+  cv_.notify_all();
+  if (cb) post([cb] { cb(ConnectionState::kConnected, ""); });
+}
+
+Status DeviceImpl::connect_first() {
+  std::unique_ptr<proto::TcpStream> stream;
+  v1::HelloReply reply;
+  Status s = open(&stream, &reply);
+  if (!s.is_ok()) return s;
+  callback_thread_ = std::thread([this] {
+    std::function<void()> fn;
+    for (;;) {
+      if (!callbacks_.pop(&fn, std::chrono::seconds(1))) {
+        if (callbacks_.closed()) return;
+        continue;
+      }
+      fn();
+    }
+  });
+  adopt(std::move(stream), reply);
+  io_thread_ = std::thread([this] { io_main(); });
+  // The rest of the device description.
+  v1::Request req;
+  req.mutable_get_info();
+  v1::Response resp;
+  s = call(req, &resp);
+  if (!s.is_ok()) return s;
+  std::lock_guard<std::mutex> lock(mu_);
+  proto::from_proto(resp.get_info(), &info_);
+  return Status::ok();
+}
+
+void DeviceImpl::shutdown() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (stop_) return;
+    stop_ = true;
+    state_ = ConnectionState::kClosed;
+  }
+  cv_.notify_all();
+  {
+    std::lock_guard<std::mutex> lock(send_mu_);
+    if (stream_) {
+      // A polite goodbye, then close (wakes the reader).
+      v1::Goodbye g;
+      g.mutable_reason()->set_code(v1::RESULT_CODE_OK);
+      g.mutable_reason()->set_message("client closing");
+      proto::RecordWriter w(*stream_, opt_.limits);
+      (void)w.write(MessageType::kGoodbye, g.SerializeAsString(), nullptr, 0, milliseconds(200));
+      stream_->shutdown();
+    }
+  }
+  if (io_thread_.joinable()) io_thread_.join();
+  disconnected("the Device was closed", true);  // fails what is pending, ends the subscriptions
+  std::vector<std::shared_ptr<SubscriptionState>> subs;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    subs = subs_;
+  }
+  for (auto& s : subs) {
+    s->queue.close();
+    if (s->delivery.joinable() && s->delivery.get_id() != std::this_thread::get_id()) s->delivery.join();
+  }
+  callbacks_.close();
+  if (callback_thread_.joinable() && callback_thread_.get_id() != std::this_thread::get_id()) callback_thread_.join();
+}
+
+void DeviceImpl::post(std::function<void()> fn) { callbacks_.push(std::move(fn)); }
+
+Status DeviceImpl::send(MessageType t, const std::string& msg, std::uint64_t epoch) {
+  std::lock_guard<std::mutex> lock(send_mu_);
+  if (!stream_ || (epoch != 0 && epoch != stream_epoch_))
+    return {StatusCode::kUnavailable, "not connected to " + uri_};
+  proto::RecordWriter w(*stream_, opt_.limits);
+  Status s = w.write(t, msg, nullptr, 0, opt_.request_timeout);
+  if (s.is_ok()) last_send_ns_.store(unix_now_ns());
+  else stream_->shutdown();  // the reader notices and reconnects
+  return s;
+}
+
+Status DeviceImpl::send_request(v1::Request& req, Done done, std::uint64_t* id_out) {
+  std::uint64_t id, epoch;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (state_ != ConnectionState::kConnected) return {StatusCode::kUnavailable, "not connected to " + uri_};
+    id = next_request_id_++;
+    epoch = epoch_;
+    pending_[id] = {epoch, std::move(done)};
+  }
+  req.set_request_id(id);
+  Status s = send(MessageType::kRequest, req.SerializeAsString(), epoch);
+  if (!s.is_ok()) {
+    std::lock_guard<std::mutex> lock(mu_);
+    pending_.erase(id);
+    return s;
+  }
+  if (id_out) *id_out = id;
+  return Status::ok();
+}
+
+Status DeviceImpl::call(v1::Request& req, v1::Response* resp, milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait_until(lock, deadline, [&] {
+      return stop_ || state_ == ConnectionState::kConnected || state_ == ConnectionState::kFailed;
+    });
+    if (stop_) return {StatusCode::kFailedPrecondition, "the device connection is closed"};
+    if (state_ != ConnectionState::kConnected)
+      return {state_ == ConnectionState::kFailed ? StatusCode::kFailedPrecondition : StatusCode::kUnavailable,
+              "not connected to " + uri_ + (last_error_.empty() ? "" : ": " + last_error_)};
+  }
+  auto promise = std::make_shared<std::promise<v1::Response>>();
+  auto future = promise->get_future();
+  std::uint64_t id = 0;
+  Status s = send_request(req, [promise](const v1::Response& r) { promise->set_value(r); }, &id);
+  if (!s.is_ok()) return s;
+  if (future.wait_until(deadline) != std::future_status::ready) {
+    std::lock_guard<std::mutex> lock(mu_);
+    pending_.erase(id);
+    return {StatusCode::kTimeout, "no response from " + uri_ + " within " + std::to_string(timeout.count()) + " ms"};
+  }
+  *resp = future.get();
+  return proto::to_status(proto::from_proto(resp->result()));
+}
+
+// ---------------------------------------------------------------------------
+void DeviceImpl::io_main() {
+  milliseconds backoff = opt_.backoff_initial;
+  for (;;) {
+    const std::string why = read_loop();
+    bool give_up = !opt_.reconnect;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (stop_) return;
+      give_up = give_up || state_ == ConnectionState::kFailed;
+    }
+    disconnected(why, give_up);
+    if (give_up) return;
+    // Reconnect with backoff.
+    for (;;) {
+      {
+        std::unique_lock<std::mutex> lock(mu_);
+        if (cv_.wait_for(lock, backoff, [&] { return stop_; })) return;
+      }
+      backoff = std::min(backoff * 2, opt_.backoff_max);
+      std::unique_ptr<proto::TcpStream> stream;
+      v1::HelloReply reply;
+      Status s = open(&stream, &reply);
+      if (s.is_ok()) {
+        backoff = opt_.backoff_initial;
+        reconnects_.fetch_add(1);
+        adopt(std::move(stream), reply);
+        refresh_info_async();
+        restore_subscriptions();
+        break;
+      }
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        last_error_ = s.message();
+        if (s.code() == StatusCode::kFailedPrecondition) state_ = ConnectionState::kFailed;
+      }
+      if (s.code() == StatusCode::kFailedPrecondition) {
+        disconnected(s.message(), true);
+        return;
+      }
+    }
+  }
+}
+
+std::string DeviceImpl::read_loop() {
+  proto::TcpStream* stream = nullptr;
+  milliseconds idle{10000}, heartbeat{1000};
+  {
+    std::lock_guard<std::mutex> lock(send_mu_);
+    stream = stream_.get();
+    idle = idle_;
+    heartbeat = heartbeat_;
+  }
+  if (!stream) return "no connection";
+  proto::RecordReader reader(*stream, opt_.limits);
+  proto::FrameAssembler assembler;
+  Frame pending_frame;
+  auto last_rx = Clock::now();
+  const milliseconds tick = std::min(heartbeat / 2, milliseconds(250));
+  for (;;) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (stop_) return "closed";
+    }
+    // Heartbeat when we have sent nothing for a while.
+    if (unix_now_ns() - last_send_ns_.load() >= heartbeat.count() * 1000000LL) {
+      v1::Heartbeat hb;
+      hb.set_time_unix_ns(unix_now_ns());
+      (void)send(MessageType::kHeartbeat, hb.SerializeAsString(), 0);
+    }
+    proto::RecordHeader h;
+    bool closed = false;
+    const std::uint64_t before = reader.bytes_read();
+    Status s = reader.read_header(&h, tick, &closed, idle);
+    if (closed) return uri_ + " closed the connection";
+    if (!s.is_ok()) {
+      if (s.code() == StatusCode::kTimeout && reader.bytes_read() == before) {
+        if (Clock::now() - last_rx > idle) return uri_ + " sent nothing for " + std::to_string(idle.count()) + " ms";
+        continue;
+      }
+      return s.message();
+    }
+    last_rx = Clock::now();
+    std::string msg;
+    s = reader.read_message(h, &msg, idle);
+    if (!s.is_ok()) return s.message();
+    switch (h.type) {
+      case MessageType::kResponse: {
+        v1::Response resp;
+        if (!resp.ParseFromString(msg)) return "RESPONSE from " + uri_ + " does not parse";
+        Done done;
+        {
+          std::lock_guard<std::mutex> lock(mu_);
+          auto it = pending_.find(resp.request_id());
+          if (it != pending_.end()) {
+            done = std::move(it->second.second);
+            pending_.erase(it);
+          }
+        }
+        if (done) done(resp);
+        break;
+      }
+      case MessageType::kEvent: {
+        v1::Event e;
+        if (!e.ParseFromString(msg)) return "EVENT from " + uri_ + " does not parse";
+        on_event(e);
+        break;
+      }
+      case MessageType::kFrame:
+      case MessageType::kFrameData: {
+        if (h.type == MessageType::kFrame) {
+          v1::FrameHeader fh;
+          if (!fh.ParseFromString(msg)) return "FRAME header from " + uri_ + " does not parse";
+          Frame f;
+          s = proto::from_proto(fh, &f.meta, opt_.limits.max_frame_bytes);
+          if (s.is_ok()) s = assembler.begin(f.meta.payload_bytes, opt_.limits.max_frame_bytes);
+          if (!s.is_ok()) return "bad frame from " + uri_ + ": " + s.message();
+          pending_frame = std::move(f);
+        }
+        if (h.payload_bytes > 0 || h.type == MessageType::kFrameData) {
+          std::uint8_t* dst = nullptr;
+          s = assembler.reserve(h.payload_bytes, &dst);
+          if (!s.is_ok()) return "bad frame data from " + uri_ + ": " + s.message();
+          s = reader.read_payload(h, dst, idle);
+          if (!s.is_ok()) return s.message();
+          assembler.commit(h.payload_bytes);
+        }
+        if (assembler.complete()) {
+          pending_frame.payload = assembler.take();
+          pending_frame.receive_time_unix_ns = unix_now_ns();
+          deliver(std::move(pending_frame));
+          pending_frame = Frame{};
+        }
+        break;
+      }
+      case MessageType::kHeartbeat:
+        break;
+      case MessageType::kGoodbye: {
+        v1::Goodbye g;
+        g.ParseFromString(msg);
+        const proto::Result r = proto::from_proto(g.reason());
+        if (r.code == proto::ResultCode::kVersionMismatch) {
+          std::lock_guard<std::mutex> lock(mu_);
+          state_ = ConnectionState::kFailed;
+        }
+        return uri_ + " said goodbye: " + r.message;
+      }
+      default:
+        return std::string("unexpected ") + proto::to_string(h.type) + " record from " + uri_;
+    }
+  }
+}
+
+void DeviceImpl::disconnected(const std::string& why, bool give_up) {
+  std::map<std::uint64_t, std::pair<std::uint64_t, Done>> failed;
+  ConnectionCallback cb;
+  ConnectionState st;
+  {
+    std::lock_guard<std::mutex> l2(send_mu_);
+    if (stream_) stream_->shutdown();
+    stream_.reset();
+    stream_epoch_ = 0;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    failed.swap(pending_);
+    last_error_ = why;
+    if (state_ != ConnectionState::kClosed)
+      state_ = give_up ? ConnectionState::kFailed : ConnectionState::kReconnecting;
+    st = state_;
+    for (auto& s : subs_) s->server_id.store(0);
+    cb = conn_cb_;
+  }
+  cv_.notify_all();
+  v1::Response lost;
+  lost.mutable_result()->set_code(v1::RESULT_CODE_UNAVAILABLE);
+  lost.mutable_result()->set_message("connection to " + uri_ + " lost: " + why);
+  for (auto& p : failed) {
+    lost.set_request_id(p.first);
+    p.second.second(lost);
+  }
+  if (give_up) {
+    std::vector<std::shared_ptr<SubscriptionState>> subs;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      subs = subs_;
+    }
+    for (auto& s : subs) {
+      s->ended.store(true);
+      s->queue.close();
+    }
+  }
+  if (cb) post([cb, st, why] { cb(st, why); });
+}
+
+void DeviceImpl::refresh_info_async() {
+  v1::Request req;
+  req.mutable_get_info();
+  std::weak_ptr<DeviceImpl> weak = weak_from_this();
+  (void)send_request(req, [weak](const v1::Response& r) {
+    auto self = weak.lock();
+    if (!self || !r.has_get_info()) return;
+    std::lock_guard<std::mutex> lock(self->mu_);
+    proto::from_proto(r.get_info(), &self->info_);
+  }, nullptr);
+}
+
+void DeviceImpl::restore_subscriptions() {
+  std::vector<std::shared_ptr<SubscriptionState>> subs;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    subs = subs_;
+  }
+  for (auto& s : subs) {
+    if (!s->active.load() || s->ended.load()) continue;
+    v1::Request req;
+    proto::to_proto(s->options, req.mutable_subscribe());
+    std::weak_ptr<SubscriptionState> ws = s;
+    (void)send_request(req, [ws](const v1::Response& r) {
+      auto st = ws.lock();
+      if (!st) return;
+      if (r.result().code() == v1::RESULT_CODE_OK) st->server_id.store(r.subscribe().subscription_id());
+    }, nullptr);
+  }
+}
+
+void DeviceImpl::deliver(Frame&& f) {
+  std::shared_ptr<SubscriptionState> target;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (auto& s : subs_)
+      if (s->server_id.load() == f.meta.subscription_id) target = s;
+  }
+  if (!target) return;  // a subscription just cancelled
+  target->received.fetch_add(1);
+  target->queue.push(std::move(f));
+}
+
+void DeviceImpl::on_event(const v1::Event& pe) {
+  proto::Event e;
+  if (!proto::from_proto(pe, &e).is_ok()) return;  // a kind from a newer minor: ignored
+  EventCallback cb;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (e.kind == proto::Event::Kind::kStreamState && e.state == proto::StreamStateKind::kEnded) {
+      for (auto& s : subs_) {
+        if (s->server_id.load() == e.subscription_id) {
+          s->ended.store(true);
+          s->server_id.store(0);
+          s->queue.close();  // next() drains what arrived, then reports the end
+        }
+      }
+    }
+    cb = event_cb_;
+  }
+  if (cb) post([cb, e] { cb(e); });
+}
+
+std::shared_ptr<SubscriptionState> DeviceImpl::add_subscription(const proto::SubscribeOptions& o, int depth,
+                                                                FrameCallback cb, Status* status, bool snapshot) {
+  proto::SubscribeOptions opts = o;
+  std::string field;
+  *status = proto::normalise(&opts, &field);
+  if (!status->is_ok()) return nullptr;
+  std::shared_ptr<SubscriptionState> s;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    s = std::make_shared<SubscriptionState>(next_client_sub_++, opts, depth);
+    s->callback = std::move(cb);
+    subs_.push_back(s);
+  }
+  v1::Request req;
+  if (snapshot) {
+    req.mutable_snapshot()->set_stream(proto::to_proto(opts.stream));
+    req.mutable_snapshot()->set_codec(proto::to_proto(opts.codec));
+    req.mutable_snapshot()->set_jpeg_quality(static_cast<std::uint32_t>(opts.jpeg_quality));
+  } else {
+    proto::to_proto(opts, req.mutable_subscribe());
+  }
+  // The id is set in the io thread as the response arrives, before any frame of it
+  // (the device sends the response first), and before a disconnect could restore it.
+  auto promise = std::make_shared<std::promise<v1::Response>>();
+  auto future = promise->get_future();
+  std::weak_ptr<SubscriptionState> ws = s;
+  const auto deadline = Clock::now() + opt_.request_timeout;
+  {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait_until(lock, deadline, [&] { return stop_ || state_ != ConnectionState::kReconnecting; });
+  }
+  Status sent = send_request(req, [promise, ws, snapshot](const v1::Response& r) {
+    if (auto st = ws.lock(); st && r.result().code() == v1::RESULT_CODE_OK) {
+      // A snapshot is one frame: it is not restored after a reconnect.
+      st->server_id.store(snapshot ? r.snapshot().subscription_id() : r.subscribe().subscription_id());
+      st->active.store(!snapshot);
+    }
+    promise->set_value(r);
+  }, nullptr);
+  v1::Response resp;
+  if (sent.is_ok() && future.wait_until(deadline) == std::future_status::ready) {
+    resp = future.get();
+    *status = proto::to_status(proto::from_proto(resp.result()));
+  } else {
+    *status = sent.is_ok() ? Status(StatusCode::kTimeout, "no response to subscribe from " + uri_) : sent;
+  }
+  if (!status->is_ok()) {
+    std::lock_guard<std::mutex> lock(mu_);
+    subs_.erase(std::remove(subs_.begin(), subs_.end(), s), subs_.end());
+    return nullptr;
+  }
+  if (s->callback) {
+    SubscriptionState* raw = s.get();
+    s->delivery = std::thread([raw] {
+      Frame f;
+      for (;;) {
+        if (!raw->queue.pop(&f, std::chrono::seconds(1))) {
+          if (raw->queue.closed()) return;
+          continue;
+        }
+        raw->callback(f);
+      }
+    });
+  }
+  return s;
+}
+
+void DeviceImpl::cancel_subscription(const std::shared_ptr<SubscriptionState>& s) {
+  {
+    std::lock_guard<std::mutex> lock(s->once_mu);
+    if (s->cancelled) return;
+    s->cancelled = true;
+  }
+  const std::uint32_t server = s->server_id.exchange(0);
+  s->active.store(false);
+  bool connected = false;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    subs_.erase(std::remove(subs_.begin(), subs_.end(), s), subs_.end());
+    connected = state_ == ConnectionState::kConnected && !stop_;
+  }
+  if (server != 0 && connected && !s->ended.load()) {
+    v1::Request req;
+    req.mutable_unsubscribe()->set_subscription_id(server);
+    (void)send_request(req, [](const v1::Response&) {}, nullptr);  // no need to wait
+  }
+  s->ended.store(true);
+  s->queue.close();
+  if (s->delivery.joinable() && s->delivery.get_id() != std::this_thread::get_id()) s->delivery.join();
+}
+
+// ===========================================================================
+// Subscription
+
+Subscription::Subscription(std::shared_ptr<DeviceImpl> device, std::shared_ptr<SubscriptionState> state)
+    : device_(std::move(device)), state_(std::move(state)) {}
+
+Subscription::~Subscription() { cancel(); }
+
+bool Subscription::next(Frame* out, milliseconds timeout) { return state_->queue.pop(out, timeout); }
+const proto::SubscribeOptions& Subscription::options() const { return state_->options; }
+bool Subscription::ended() const { return state_->ended.load(); }
+std::uint64_t Subscription::dropped_on_host() const { return state_->queue.dropped(); }
+std::uint64_t Subscription::received() const { return state_->received.load(); }
+void Subscription::cancel() { device_->cancel_subscription(state_); }
+
+// ===========================================================================
+// Device
+
+std::unique_ptr<Device> Device::connect(const std::string& uri, const ConnectOptions& options, Status* status) {
+  Status local;
+  Status& st = status ? *status : local;
+  proto::TcpEndpoint ep;
+  st = proto::parse_tcp_uri(uri, &ep);
+  if (!st.is_ok()) return nullptr;
+  auto impl = std::make_shared<DeviceImpl>(uri, ep, options);
+  st = impl->connect_first();
+  if (!st.is_ok()) {
+    impl->shutdown();
+    return nullptr;
+  }
+  return std::unique_ptr<Device>(new Device(std::move(impl)));
+}
+
+Device::~Device() { impl_->shutdown(); }
+
+proto::DeviceInfo Device::info() const { return impl_->info(); }
+ConnectionState Device::state() const { return impl_->state(); }
+std::string Device::last_error() const { return impl_->last_error(); }
+std::uint64_t Device::reconnects() const { return impl_->reconnects(); }
+
+Status Device::get_config(proto::DeviceConfig* out, std::uint64_t* generation) {
+  v1::Request req;
+  req.mutable_get_config();
+  v1::Response resp;
+  Status s = impl_->call(req, &resp);
+  if (!s.is_ok()) return s;
+  s = proto::from_proto(resp.get_config().config(), out);
+  if (s.is_ok() && generation) *generation = resp.get_config().generation();
+  return s;
+}
+
+Status Device::set_config(const proto::ConfigUpdate& update, proto::DeviceConfig* after, std::uint64_t* generation,
+                          std::vector<std::string>* changed) {
+  v1::Request req;
+  proto::to_proto(update, req.mutable_set_config());
+  v1::Response resp;
+  Status s = impl_->call(req, &resp);
+  if (!s.is_ok()) return s;
+  if (after) s = proto::from_proto(resp.set_config().config(), after);
+  if (generation) *generation = resp.set_config().generation();
+  if (changed) changed->assign(resp.set_config().changed_paths().begin(), resp.set_config().changed_paths().end());
+  return s;
+}
+
+Status Device::set(const std::vector<std::string>& assignments, std::uint64_t* generation) {
+  proto::ConfigUpdate u;
+  for (const auto& a : assignments) {
+    Status s = proto::parse_assignment(a, &u);
+    if (!s.is_ok()) return s;
+  }
+  return set_config(u, nullptr, generation);
+}
+
+Status Device::set_focus_distance_m(float m) { return set_config(proto::ConfigUpdate().focus_distance_m(m)); }
+Status Device::set_focus_disparity_px(float px) { return set_config(proto::ConfigUpdate().focus_disparity_px(px)); }
+Status Device::set_effect(const std::string& effect, bool on) { return set_config(proto::ConfigUpdate().effect(effect, on)); }
+Status Device::set_aperture_mm(float mm) { return set_config(proto::ConfigUpdate().aperture_mm(mm)); }
+Status Device::set_contrast_gains(const std::vector<float>& g) { return set_config(proto::ConfigUpdate().contrast_gains(g)); }
+Status Device::set_usm_strength(float rho) { return set_config(proto::ConfigUpdate().usm_strength(rho)); }
+Status Device::set_desaturation_xi(float xi) { return set_config(proto::ConfigUpdate().desaturation_xi(xi)); }
+Status Device::set_levels(int n) { return set_config(proto::ConfigUpdate().levels(n)); }
+
+Status Device::save(std::string* path) {
+  v1::Request req;
+  req.mutable_save_config();
+  v1::Response resp;
+  Status s = impl_->call(req, &resp);
+  if (s.is_ok() && path) *path = resp.save_config().path();
+  return s;
+}
+
+Status Device::reset(std::uint64_t* generation) {
+  v1::Request req;
+  req.mutable_reset_config();
+  v1::Response resp;
+  Status s = impl_->call(req, &resp);
+  if (s.is_ok() && generation) *generation = resp.reset_config().generation();
+  return s;
+}
+
+Status Device::get_statistics(proto::Statistics* out) {
+  v1::Request req;
+  req.mutable_get_statistics();
+  v1::Response resp;
+  Status s = impl_->call(req, &resp);
+  if (s.is_ok()) proto::from_proto(resp.get_statistics().statistics(), out);
+  return s;
+}
+
+std::unique_ptr<Subscription> Device::subscribe(const proto::SubscribeOptions& options, Status* status,
+                                                int host_queue_depth) {
+  Status local;
+  Status& st = status ? *status : local;
+  if (host_queue_depth < 1 || host_queue_depth > 1024) {
+    st = {StatusCode::kInvalidArgument, "host_queue_depth = " + std::to_string(host_queue_depth) +
+                                            " is out of range [1, 1024]"};
+    return nullptr;
+  }
+  auto s = impl_->add_subscription(options, host_queue_depth, nullptr, &st);
+  if (!s) return nullptr;
+  return std::unique_ptr<Subscription>(new Subscription(impl_, s));
+}
+
+std::unique_ptr<Subscription> Device::subscribe(const proto::SubscribeOptions& options, FrameCallback callback,
+                                                Status* status) {
+  Status local;
+  Status& st = status ? *status : local;
+  if (!callback) {
+    st = {StatusCode::kInvalidArgument, "subscribe: the callback is empty"};
+    return nullptr;
+  }
+  auto s = impl_->add_subscription(options, 2, std::move(callback), &st);
+  if (!s) return nullptr;
+  return std::unique_ptr<Subscription>(new Subscription(impl_, s));
+}
+
+Status Device::snapshot(proto::StreamKind stream, proto::Codec codec, Frame* out, milliseconds timeout,
+                        int jpeg_quality) {
+  proto::SubscribeOptions o;
+  o.stream = stream;
+  o.codec = codec;
+  o.jpeg_quality = jpeg_quality;
+  o.queue_depth = 1;
+  o.max_frames = 1;
+  Status s;
+  auto state = impl_->add_subscription(o, 1, nullptr, &s, true);
+  if (!state) return s;
+  auto sub = std::unique_ptr<Subscription>(new Subscription(impl_, state));
+  if (!sub->next(out, timeout))
+    return {StatusCode::kTimeout, std::string("no ") + proto::to_string(stream) + " frame within " +
+                                      std::to_string(timeout.count()) + " ms"};
+  return Status::ok();
+}
+
+void Device::set_event_callback(EventCallback cb) { impl_->set_event_callback(std::move(cb)); }
+void Device::set_connection_callback(ConnectionCallback cb) { impl_->set_connection_callback(std::move(cb)); }
+
+}  // namespace depthcue::host
