@@ -7,6 +7,18 @@
 // baseline, with the exact ground-truth disparity of the left view. Deterministic:
 // the same config and frame index give the same bytes.
 //
+// The scene, the camera model and the ground truth are described in
+// docs/SIMULATION.md. In short: an ideal rectified pinhole pair (no distortion, no
+// vignetting), principal point at the image centre (cx = width / 2, cy = height / 2
+// in pixel-edge coordinates: pixel (x, y) covers [x, x+1) x [y, y+1), its centre is
+// (x + 0.5, y + 0.5)), the right camera displaced by baseline_m along the left
+// camera's x axis. Every pixel is one ray through its centre (no anti-aliasing), so
+// the colour and the ground truth of a pixel belong to the same surface point:
+// ground_truth(x, y) = f * B / Z of the nearest surface on that ray, exactly
+// (float32), and that point appears in the right image at x + 0.5 - d when it is
+// not occluded there. Surfaces are Lambertian (their colour does not depend on the
+// viewpoint), so both views agree wherever a point is visible in both.
+//
 // Thread-safety: render() is const and reentrant; one StreetScene may serve several
 // threads rendering different frames.
 #pragma once
@@ -24,18 +36,53 @@ struct StreetSceneConfig {
   int height = 720;                 ///< px, [48, 8192]
   double fps = 30.0;                ///< frames per second of scene time, (0, 1000]
   std::uint64_t seed = 1;           ///< texture and layout seed
-  float focal_length_px = 0.0f;     ///< 0 = automatic: a 70 degree horizontal field of view
+  float focal_length_px = 0.0f;     ///< 0 = automatic: a 70 degree horizontal field of view; else [8, 100000]
   float baseline_m = 0.12f;         ///< (0, 10] m
+  // --- extensions (sim component) ---
+  float camera_height_m = 1.25f;    ///< height of the optical centres above the road, [0.3, 5] m
+  float camera_pitch_deg = 3.0f;    ///< downward tilt of both cameras, [-20, 30] degrees
+  float noise_stddev = 0.0f;        ///< sensor noise, [0, 25] 8-bit levels (0 = none); independent per view,
+                                    ///< pixel and frame, deterministic like the rest
+  bool right_ground_truth = false;  ///< also fill StereoFrame::ground_truth_right
+  int threads = 0;                  ///< render threads, [0, 256]; 0 = the OpenMP default. Never changes the bytes.
+  /// Only the ball moves: render the static street once (on the first render, kept
+  /// for the scene's life: 2 x 3 + 2 x 4 bytes per pixel) and per frame only the
+  /// pixels the ball and its shadow can touch. Never changes the bytes.
+  bool reuse_static_background = true;
 };
 
 /// Checks the ranges above; names the bad field.
 Status validate(const StreetSceneConfig& c);
+
+/// The ideal rectified pinhole pair both views are rendered with.
+struct StereoCamera {
+  float focal_length_px = 0;  ///< f, both views
+  float cx_px = 0;            ///< principal point (pixel-edge coordinates), both views
+  float cy_px = 0;
+  float baseline_m = 0;       ///< B: right centre = left centre + B * left x axis
+  /// Depth along the optical axis of a disparity: Z = f * B / d.
+  double depth_m(double disparity_px) const { return focal_length_px * baseline_m / disparity_px; }
+};
+
+/// Where the ball is in frame `index` (left camera coordinates: x right, y down,
+/// z forward along the optical axis; metres).
+struct BallState {
+  double x_m = 0, y_m = 0, z_m = 0;  ///< centre
+  double radius_m = 0;
+  double height_m = 0;               ///< centre height above the road
+  float image_x_px = 0;              ///< projection of the centre into the left image
+  float image_y_px = 0;
+  float disparity_px = 0;            ///< f * B / z_m
+};
 
 /// One rendered stereo frame. Buffers are owned by the caller and reused.
 struct StereoFrame {
   ImageU8 left;              ///< 8-bit sRGB, 3 channels
   ImageU8 right;             ///< 8-bit sRGB, 3 channels
   ImageF ground_truth;       ///< left-view disparity in px (right x = left x - d); -1 = none (sky at infinity is 0)
+  /// Right-view disparity in px (left x = right x + d), only with
+  /// StreetSceneConfig::right_ground_truth (else left 0 x 0); replay sources leave it empty.
+  ImageF ground_truth_right;
   std::int64_t index = 0;    ///< frame index
   double scene_time_s = 0;   ///< index / fps
 };
@@ -43,10 +90,23 @@ struct StereoFrame {
 class StreetScene {
  public:
   explicit StreetScene(const StreetSceneConfig& config);  ///< throws Error(kInvalidArgument) on a bad config
+  ~StreetScene();
+  StreetScene(const StreetScene&) = default;
+  StreetScene& operator=(const StreetScene&) = default;
   const StreetSceneConfig& config() const;
   float focal_length_px() const;  ///< the resolved focal length
+  StereoCamera camera() const;
+  /// The ball in frame `index` (any index: the motion repeats with period ball_cycle_s()).
+  BallState ball(std::int64_t index) const;
+  double ball_cycle_s() const;
   /// Renders frame `index` into `out` (resizing its buffers only when the size changes).
+  /// With reuse_static_background, the first call also renders the static street
+  /// (a full ray cast of both views: about 0.3 s of CPU at 1080p, see
+  /// docs/BENCHMARKS.md); call prepare() beforehand to keep that off the first frame.
   void render(std::int64_t index, StereoFrame& out) const;
+  /// Renders the static street now if reuse_static_background is on and it has not
+  /// been rendered yet (thread-safe, idempotent); otherwise does nothing.
+  void prepare() const;
 
  private:
   struct Impl;
