@@ -1,0 +1,9 @@
+# depthcue-ctl: the field configuration CLI, built on the host SDK.
+if(NOT TARGET depthcue_host OR NOT TARGET CLI11::CLI11 OR NOT TARGET nlohmann_json::nlohmann_json)
+  message(STATUS "depthcue: skipping depthcue-ctl (needs the host SDK, CLI11 and nlohmann_json)")
+  return()
+endif()
+add_executable(depthcue-ctl main.cpp)
+target_link_libraries(depthcue-ctl PRIVATE depthcue_host depthcue_protocol CLI11::CLI11 nlohmann_json::nlohmann_json
+                                   depthcue_warnings)
+install(TARGETS depthcue-ctl RUNTIME DESTINATION bin)

@@ -1,0 +1,478 @@
+// depthcue-ctl: configure and inspect a depthcue camera from the command line
+// (docs/DEVICE.md, "depthcue-ctl").
+//
+//   depthcue-ctl [--device tcp://HOST:PORT] [--json] [--timeout-ms N] COMMAND ...
+//
+// Every command prints a result (JSON with --json) and exits 0, or prints one
+// line "depthcue-ctl: COMMAND: reason" on stderr (and, with --json, an error
+// object on stdout) and exits non-zero:
+//   2 bad command line   3 device unreachable or lost   4 the device refused
+//   5 local file error   1 anything else
+#include <sys/stat.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "depthcue/host/device.h"
+#include "depthcue/host/frame_file.h"
+#include "depthcue/io/file.h"
+#include "depthcue/protocol/adapter.h"
+#include "depthcue/protocol/discovery.h"
+#include "depthcue/protocol/tcp.h"
+
+namespace {
+
+using namespace depthcue;
+namespace proto = depthcue::protocol;
+using nlohmann::json;
+
+enum Exit { kOk = 0, kOther = 1, kUsage = 2, kUnreachable = 3, kRefused = 4, kLocalFile = 5 };
+
+struct Globals {
+  std::string device;
+  bool json = false;
+  int timeout_ms = 5000;
+  std::string command;
+};
+Globals g;
+
+int fail(Exit code, const std::string& message, StatusCode status = StatusCode::kInternal) {
+  std::fprintf(stderr, "depthcue-ctl: %s: %s\n", g.command.c_str(), message.c_str());
+  if (g.json) {
+    json e = {{"ok", false},
+              {"command", g.command},
+              {"error", {{"code", proto::to_string(proto::to_result(Status(status, "")).code)}, {"message", message}, {"exit", code}}}};
+    std::printf("%s\n", e.dump().c_str());
+  }
+  return code;
+}
+
+// Classifies a failed request: the device is not there (any more), or it said no.
+int fail_request(const host::Device& dev, const Status& s) {
+  const bool gone = s.code() == StatusCode::kTimeout || dev.state() != host::ConnectionState::kConnected;
+  return fail(gone ? kUnreachable : kRefused, s.message(), s.code());
+}
+
+void print_json(const json& j) { std::printf("%s\n", j.dump().c_str()); }
+json parse(const std::string& s) { return json::parse(s); }
+
+std::unique_ptr<host::Device> connect_or_fail(int* rc) {
+  host::ConnectOptions o;
+  o.client_name = "depthcue-ctl";
+  o.reconnect = false;
+  o.connect_timeout = std::chrono::milliseconds(std::min(g.timeout_ms, 5000));
+  o.request_timeout = std::chrono::milliseconds(g.timeout_ms);
+  Status s;
+  auto dev = host::Device::connect(g.device, o, &s);
+  if (!dev) *rc = fail(s.code() == StatusCode::kInvalidArgument ? kUsage : kUnreachable, s.message(), s.code());
+  return dev;
+}
+
+// The value at a dotted path of the configuration's JSON, typed.
+json json_at(const proto::DeviceConfig& c, const std::string& path) {
+  json j = parse(proto::to_json(c, false));
+  std::size_t start = 0;
+  while (start < path.size()) {
+    const auto dot = path.find('.', start);
+    const std::string key = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    j = j.at(key);
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  return j;
+}
+
+std::string fmt_ms(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f", v);
+  return b;
+}
+
+// ---------------------------------------------------------------------------
+int cmd_discover(int timeout_ms, const std::vector<std::string>& addresses, int port) {
+  std::vector<proto::DiscoveredDevice> found;
+  Status s = proto::discover(addresses, static_cast<std::uint16_t>(port), std::chrono::milliseconds(timeout_ms), &found);
+  if (!s.is_ok()) return fail(s.code() == StatusCode::kInvalidArgument ? kUsage : kOther, s.message(), s.code());
+  if (g.json) {
+    json list = json::array();
+    for (const auto& d : found)
+      list.push_back({{"model", d.identity.model},
+                      {"serial", d.identity.serial},
+                      {"name", d.identity.name},
+                      {"firmware_version", d.identity.firmware_version},
+                      {"control_uri", d.control_uri},
+                      {"protocol", proto::version_string(d.protocol_major, d.protocol_minor)},
+                      {"reply_from", d.reply_from}});
+    print_json({{"ok", true}, {"devices", list}});
+  } else {
+    if (found.empty()) std::printf("no device answered within %d ms\n", timeout_ms);
+    for (const auto& d : found)
+      std::printf("%s  %s %s  \"%s\"  firmware %s  protocol %s\n", d.control_uri.c_str(), d.identity.model.c_str(),
+                  d.identity.serial.c_str(), d.identity.name.c_str(), d.identity.firmware_version.c_str(),
+                  proto::version_string(d.protocol_major, d.protocol_minor).c_str());
+  }
+  return kOk;
+}
+
+int cmd_info() {
+  int rc = 0;
+  auto dev = connect_or_fail(&rc);
+  if (!dev) return rc;
+  const auto i = dev->info();
+  if (g.json) {
+    json j = parse(proto::to_json(i));
+    print_json({{"ok", true}, {"info", j}});
+    return kOk;
+  }
+  std::printf("model:        %s\nserial:       %s\nname:         %s\nfirmware:     %s\nprotocol:     %s\n",
+              i.identity.model.c_str(), i.identity.serial.c_str(), i.identity.name.c_str(),
+              i.identity.firmware_version.c_str(), proto::version_string(i.protocol_major, i.protocol_minor).c_str());
+  std::printf("source:       %s%s\nsize:         %dx%d @ %.3g fps\nbackend:      %s\n", i.source.c_str(),
+              i.source_is_test ? " (test source)" : "", i.width_px, i.height_px, i.nominal_fps, i.backend.c_str());
+  std::printf("camera model: f = %.6g px, B = %.6g m (%s)\n", i.camera.focal_length_px, i.camera.baseline_m,
+              i.camera_from_source ? "from the source" : (i.camera.calibrated ? "configured, calibrated" : "default pair"));
+  std::string codecs, streams;
+  for (auto c : i.capabilities.codecs) codecs += std::string(codecs.empty() ? "" : ", ") + proto::to_string(c);
+  for (auto s : i.capabilities.streams) streams += std::string(streams.empty() ? "" : ", ") + proto::to_string(s);
+  std::printf("streams:      %s\ncodecs:       %s\nconfig:       %s\n", streams.c_str(), codecs.c_str(),
+              i.config_origin.c_str());
+  return kOk;
+}
+
+int cmd_get(const std::string& key) {
+  int rc = 0;
+  auto dev = connect_or_fail(&rc);
+  if (!dev) return rc;
+  proto::DeviceConfig c;
+  std::uint64_t gen = 0;
+  Status s = dev->get_config(&c, &gen);
+  if (!s.is_ok()) return fail_request(*dev, s);
+  if (!key.empty() && !proto::is_config_path(key)) {
+    std::string t;
+    Status e = proto::get_value_text(c, key, &t);
+    return fail(kUsage, e.message(), e.code());
+  }
+  if (g.json) {
+    if (key.empty()) print_json({{"ok", true}, {"generation", gen}, {"config", parse(proto::to_json(c, false))}});
+    else print_json({{"ok", true}, {"generation", gen}, {"path", key}, {"value", json_at(c, key)}});
+    return kOk;
+  }
+  if (!key.empty() && proto::is_config_path(key)) {
+    bool leaf = false;
+    for (const auto& p : proto::config_leaf_paths()) leaf = leaf || p == key;
+    if (leaf) {
+      std::string t;
+      (void)proto::get_value_text(c, key, &t);
+      std::printf("%s\n", t.c_str());
+      return kOk;
+    }
+  }
+  for (const auto& p : proto::config_leaf_paths()) {
+    if (!key.empty() && p.compare(0, key.size() + 1, key + ".") != 0) continue;
+    std::string t;
+    (void)proto::get_value_text(c, p, &t);
+    std::printf("%s = %s\n", p.c_str(), t.c_str());
+  }
+  std::printf("(generation %llu)\n", static_cast<unsigned long long>(gen));
+  return kOk;
+}
+
+int apply(host::Device& dev, const proto::ConfigUpdate& u) {
+  proto::DeviceConfig after;
+  std::uint64_t gen = 0;
+  std::vector<std::string> changed;
+  Status s = dev.set_config(u, &after, &gen, &changed);
+  if (!s.is_ok()) return fail_request(dev, s);
+  if (g.json) {
+    print_json({{"ok", true}, {"generation", gen}, {"changed", changed}});
+  } else if (changed.empty()) {
+    std::printf("no change (generation %llu)\n", static_cast<unsigned long long>(gen));
+  } else {
+    std::string list;
+    for (const auto& p : changed) {
+      std::string t;
+      (void)proto::get_value_text(after, p, &t);
+      list += (list.empty() ? "" : ", ") + p + " = " + t;
+    }
+    std::printf("generation %llu: %s\n", static_cast<unsigned long long>(gen), list.c_str());
+  }
+  return kOk;
+}
+
+int cmd_set(const std::vector<std::string>& assignments, long long if_generation) {
+  proto::ConfigUpdate u;
+  for (const auto& a : assignments) {
+    Status s = proto::parse_assignment(a, &u);
+    if (!s.is_ok()) return fail(kUsage, s.message(), s.code());
+  }
+  if (if_generation >= 0) u.if_generation = static_cast<std::uint64_t>(if_generation);
+  int rc = 0;
+  auto dev = connect_or_fail(&rc);
+  if (!dev) return rc;
+  return apply(*dev, u);
+}
+
+int cmd_focus(const std::string& metres) {
+  proto::ConfigUpdate u;
+  Status s = proto::parse_assignment("focus.distance_m=" + metres, &u);
+  if (!s.is_ok()) return fail(kUsage, "METRES '" + metres + "' is not a number", s.code());
+  s = proto::parse_assignment("focus.mode=distance", &u);
+  if (!s.is_ok()) return fail(kOther, s.message(), s.code());
+  int rc = 0;
+  auto dev = connect_or_fail(&rc);
+  if (!dev) return rc;
+  return apply(*dev, u);
+}
+
+int cmd_effect(const std::string& name, const std::string& state) {
+  bool on;
+  if (state == "on") on = true;
+  else if (state == "off") on = false;
+  else return fail(kUsage, "effect state '" + state + "' is not on or off", StatusCode::kInvalidArgument);
+  proto::ConfigUpdate u;
+  u.effect(name, on);  // an unknown effect goes to the device, which names it
+  int rc = 0;
+  auto dev = connect_or_fail(&rc);
+  if (!dev) return rc;
+  return apply(*dev, u);
+}
+
+int cmd_save() {
+  int rc = 0;
+  auto dev = connect_or_fail(&rc);
+  if (!dev) return rc;
+  std::string path;
+  Status s = dev->save(&path);
+  if (!s.is_ok()) return fail_request(*dev, s);
+  if (g.json) print_json({{"ok", true}, {"path", path}});
+  else std::printf("saved to %s (on the device)\n", path.c_str());
+  return kOk;
+}
+
+int cmd_reset() {
+  int rc = 0;
+  auto dev = connect_or_fail(&rc);
+  if (!dev) return rc;
+  std::uint64_t gen = 0;
+  Status s = dev->reset(&gen);
+  if (!s.is_ok()) return fail_request(*dev, s);
+  if (g.json) print_json({{"ok", true}, {"generation", gen}});
+  else std::printf("configuration reset to the defaults (generation %llu; not saved)\n", static_cast<unsigned long long>(gen));
+  return kOk;
+}
+
+void print_stats(const proto::Statistics& st) {
+  std::printf("uptime %.1f s | capture %.1f fps | processed %.1f fps | device latency %s ms | backend %s | "
+              "disparity %s | camera %s | generation %llu\n",
+              st.uptime_s, st.capture_fps, st.processed_fps, fmt_ms(st.device_latency_mean_ms).c_str(),
+              st.backend.c_str(), proto::to_string(st.disparity_source), st.camera_connected ? "connected" : "LOST",
+              static_cast<unsigned long long>(st.config_generation));
+  std::printf("frames: captured %llu, processed %llu, dropped before processing %llu, failed %llu, dropped for "
+              "slow clients %llu; queued %llu bytes (max %llu)\n",
+              static_cast<unsigned long long>(st.frames_captured), static_cast<unsigned long long>(st.frames_processed),
+              static_cast<unsigned long long>(st.frames_dropped_before_processing),
+              static_cast<unsigned long long>(st.frames_failed),
+              static_cast<unsigned long long>(st.frames_dropped_subscribers),
+              static_cast<unsigned long long>(st.frame_queue_bytes),
+              static_cast<unsigned long long>(st.frame_queue_bytes_max));
+  std::printf("  %-18s %10s %10s %10s\n", "stage", "last ms", "mean ms", "max ms");
+  for (const auto& s : st.stages)
+    std::printf("  %-18s %10s %10s %10s\n", s.name.c_str(), fmt_ms(s.last_ms).c_str(), fmt_ms(s.mean_ms).c_str(),
+                fmt_ms(s.max_ms).c_str());
+  for (const auto& c : st.connections) {
+    std::printf("  client %s \"%s\" (%.0f s)\n", c.peer.c_str(), c.client_name.c_str(), c.connected_s);
+    for (const auto& s : c.subscriptions)
+      std::printf("    subscription %u %s/%s: sent %llu, dropped %llu, queued %u/%u\n", s.subscription_id,
+                  proto::to_string(s.stream), proto::to_string(s.codec), static_cast<unsigned long long>(s.frames_sent),
+                  static_cast<unsigned long long>(s.frames_dropped), s.queued_frames, s.queue_depth);
+  }
+}
+
+int cmd_stats(bool watch, int interval_ms, int count) {
+  int rc = 0;
+  auto dev = connect_or_fail(&rc);
+  if (!dev) return rc;
+  for (int i = 0; watch ? (count <= 0 || i < count) : i < 1; ++i) {
+    if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(interval_ms));
+    proto::Statistics st;
+    Status s = dev->get_statistics(&st);
+    if (!s.is_ok()) return fail_request(*dev, s);
+    if (g.json) {
+      print_json({{"ok", true}, {"statistics", parse(proto::to_json(st))}});
+    } else {
+      if (watch) std::printf("---\n");
+      print_stats(st);
+    }
+    std::fflush(stdout);
+  }
+  return kOk;
+}
+
+int cmd_snapshot(const std::string& file, const std::string& stream_name) {
+  proto::StreamKind stream;
+  Status s = proto::parse_stream_kind(stream_name, &stream);
+  if (!s.is_ok()) return fail(kUsage, s.message(), s.code());
+  int rc = 0;
+  auto dev = connect_or_fail(&rc);
+  if (!dev) return rc;
+  proto::Codec codec;
+  s = host::choose_frame_format(file, stream, dev->info().capabilities, &codec);
+  if (!s.is_ok()) return fail(kUsage, s.message(), s.code());
+  host::Frame f;
+  s = dev->snapshot(stream, codec, &f, std::chrono::milliseconds(g.timeout_ms));
+  if (!s.is_ok()) return fail_request(*dev, s);
+  s = host::write_frame(f, file);
+  if (!s.is_ok()) return fail(kLocalFile, s.message(), s.code());
+  if (g.json) print_json({{"ok", true}, {"file", file}, {"frame", parse(proto::to_json(f.meta))}});
+  else
+    std::printf("wrote %s: %s %dx%d %s, frame %llu, generation %llu\n", file.c_str(), proto::to_string(stream),
+                f.meta.width_px, f.meta.height_px, proto::to_string(f.meta.codec),
+                static_cast<unsigned long long>(f.meta.output_sequence),
+                static_cast<unsigned long long>(f.meta.config_generation));
+  return kOk;
+}
+
+int cmd_record(const std::string& dir, int frames, const std::string& stream_name, const std::string& codec_name) {
+  proto::StreamKind stream;
+  Status s = proto::parse_stream_kind(stream_name, &stream);
+  if (!s.is_ok()) return fail(kUsage, s.message(), s.code());
+  if (frames < 1 || frames > 1000000) return fail(kUsage, "--frames must be in [1, 1000000]", StatusCode::kInvalidArgument);
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) != 0 && ::mkdir(dir.c_str(), 0755) != 0)
+    return fail(kLocalFile, dir + ": cannot create the folder: " + std::strerror(errno), StatusCode::kIoError);
+  int rc = 0;
+  auto dev = connect_or_fail(&rc);
+  if (!dev) return rc;
+  proto::SubscribeOptions o;
+  o.stream = stream;
+  o.queue_depth = proto::kMaxQueueDepth;
+  if (stream == proto::StreamKind::kDisparity) {
+    o.codec = proto::Codec::kRaw;
+  } else if (codec_name.empty()) {
+    o.codec = dev->info().capabilities.has_codec(proto::Codec::kJpeg) ? proto::Codec::kJpeg : proto::Codec::kRaw;
+  } else if (!(s = proto::parse_codec(codec_name, &o.codec)).is_ok()) {
+    return fail(kUsage, s.message(), s.code());
+  }
+  const std::string ext = stream == proto::StreamKind::kDisparity ? ".pfm" : (o.codec == proto::Codec::kJpeg ? ".jpg" : ".ppm");
+  auto sub = dev->subscribe(o, &s, 64);
+  if (!sub) return fail_request(*dev, s);
+  std::string index;
+  host::Frame f;
+  int got = 0;
+  std::uint64_t first_seq = 0, last_seq = 0;
+  while (got < frames) {
+    if (!sub->next(&f, std::chrono::milliseconds(g.timeout_ms)))
+      return fail(kUnreachable, "no frame for " + std::to_string(g.timeout_ms) + " ms after " + std::to_string(got) +
+                                    " frames (" + dev->last_error() + ")",
+                  StatusCode::kTimeout);
+    char name[64];
+    std::snprintf(name, sizeof name, "frame_%06d%s", got, ext.c_str());
+    s = host::write_frame(f, dir + "/" + name);
+    if (!s.is_ok()) return fail(kLocalFile, s.message(), s.code());
+    json line = parse(proto::to_json(f.meta));
+    line["file"] = name;
+    line["receive_time_unix_ns"] = f.receive_time_unix_ns;
+    index += line.dump() + "\n";
+    if (got == 0) first_seq = f.meta.output_sequence;
+    last_seq = f.meta.output_sequence;
+    ++got;
+  }
+  s = io::write_file_atomically(dir + "/frames.jsonl", index.data(), index.size());
+  if (!s.is_ok()) return fail(kLocalFile, s.message(), s.code());
+  const std::uint64_t lost = (last_seq - first_seq + 1) - static_cast<std::uint64_t>(got);
+  if (g.json)
+    print_json({{"ok", true}, {"dir", dir}, {"frames", got}, {"lost", lost}, {"dropped_on_host", sub->dropped_on_host()}});
+  else
+    std::printf("recorded %d frames into %s (frames.jsonl has their headers; %llu lost on the way)\n", got, dir.c_str(),
+                static_cast<unsigned long long>(lost));
+  return kOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"depthcue-ctl " + std::string(proto::kSoftwareVersion) + ": configure and inspect a depthcue camera"};
+  app.require_subcommand(1);
+  app.fallthrough();  // global options (--json, --device) also after the command
+  const char* env = std::getenv("DEPTHCUE_DEVICE");
+  g.device = env && *env ? env : "tcp://127.0.0.1:7530";
+  app.add_option("--device", g.device, "the camera, tcp://HOST:PORT (default: $DEPTHCUE_DEVICE or tcp://127.0.0.1:7530)")
+      ->capture_default_str();
+  app.add_flag("--json", g.json, "print the result (or the error) as one JSON object");
+  app.add_option("--timeout-ms", g.timeout_ms, "request and frame timeout")->capture_default_str()->check(CLI::Range(100, 600000));
+
+  int discover_timeout = 1000, discover_port = proto::kDefaultDiscoveryPort;
+  std::vector<std::string> discover_addresses;
+  auto* discover = app.add_subcommand("discover", "find cameras by UDP broadcast (or at --address)");
+  discover->add_option("--wait-ms", discover_timeout, "how long to collect replies")->capture_default_str()->check(CLI::Range(10, 60000));
+  discover->add_option("--address", discover_addresses, "probe HOST[:PORT] instead of broadcasting (repeatable)");
+  discover->add_option("--port", discover_port, "discovery port")->capture_default_str()->check(CLI::Range(1, 65535));
+
+  auto* info = app.add_subcommand("info", "the device's identity, source, capabilities");
+  std::string get_key;
+  auto* get = app.add_subcommand("get", "the configuration, or one value or group (dotted path, e.g. focus.distance_m)");
+  get->add_option("KEY", get_key, "dotted path");
+  std::vector<std::string> assignments;
+  long long if_generation = -1;
+  auto* set = app.add_subcommand("set", "change configuration values: set KEY=VALUE ... (one validated update)");
+  set->add_option("KEY=VALUE", assignments, "e.g. focus.distance_m=3 dof.aperture_mm=8 contrast.gamma=1.6,1.8")->required();
+  set->add_option("--if-generation", if_generation, "apply only if the configuration is still at this generation");
+  std::string metres;
+  auto* focus = app.add_subcommand("focus", "focus at a distance: focus METRES");
+  focus->add_option("METRES", metres, "focus distance in metres, (0, 10000]")->required();
+  std::string effect_name, effect_state;
+  auto* effect = app.add_subcommand("effect", "switch an effect: effect dof|contrast|usm|desat on|off");
+  effect->add_option("EFFECT", effect_name, "dof, contrast, usm or desat")->required();
+  effect->add_option("STATE", effect_state, "on or off")->required();
+  auto* save = app.add_subcommand("save", "save the running configuration on the device");
+  auto* reset = app.add_subcommand("reset", "reset the running configuration to the defaults (not saved)");
+  bool watch = false;
+  int interval_ms = 1000, count = 0;
+  auto* stats = app.add_subcommand("stats", "frame rates, per-stage latency, drops, clients");
+  stats->add_flag("--watch", watch, "repeat every --interval-ms");
+  stats->add_option("--interval-ms", interval_ms, "watch interval")->capture_default_str()->check(CLI::Range(100, 600000));
+  stats->add_option("--count", count, "with --watch: stop after this many (0 = until interrupted)")->capture_default_str();
+  std::string snap_file, snap_stream = "enhanced";
+  auto* snapshot = app.add_subcommand("snapshot", "save the next frame: snapshot FILE (.jpg, .ppm, .png, .pfm)");
+  snapshot->add_option("FILE", snap_file, "output file; its extension picks the format")->required();
+  snapshot->add_option("--stream", snap_stream, "enhanced, disparity or raw")->capture_default_str();
+  std::string rec_dir, rec_stream = "enhanced", rec_codec;
+  int rec_frames = 0;
+  auto* record = app.add_subcommand("record", "save N consecutive frames: record DIR --frames N");
+  record->add_option("DIR", rec_dir, "output folder (created if missing)")->required();
+  record->add_option("--frames", rec_frames, "how many frames")->required();
+  record->add_option("--stream", rec_stream, "enhanced, disparity or raw")->capture_default_str();
+  record->add_option("--codec", rec_codec, "raw or jpeg (default: jpeg where the device has it)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    g.command = app.get_subcommands().empty() ? "usage" : app.get_subcommands().front()->get_name();
+    std::string what = e.what();
+    if (g.command == "usage" && !g.json) return app.exit(e);  // CLI11's message and usage
+    return fail(kUsage, what + " (see --help)", StatusCode::kInvalidArgument);
+  }
+  g.command = app.get_subcommands().front()->get_name();
+  if (*discover) return cmd_discover(discover_timeout, discover_addresses, discover_port);
+  if (*info) return cmd_info();
+  if (*get) return cmd_get(get_key);
+  if (*set) return cmd_set(assignments, if_generation);
+  if (*focus) return cmd_focus(metres);
+  if (*effect) return cmd_effect(effect_name, effect_state);
+  if (*save) return cmd_save();
+  if (*reset) return cmd_reset();
+  if (*stats) return cmd_stats(watch, interval_ms, count);
+  if (*snapshot) return cmd_snapshot(snap_file, snap_stream);
+  if (*record) return cmd_record(rec_dir, rec_frames, rec_stream, rec_codec);
+  return fail(kUsage, "no command", StatusCode::kInvalidArgument);
+}
