@@ -2,3 +2,10 @@
 depthcue_add_gtest(depthcue_sim_tests
   SOURCES test_street_scene.cpp
   LIBS depthcue_sim)
+# The replay reader decodes with OpenCV; the tests write their folders with the
+# SDK's OpenCV image I/O.
+if(TARGET depthcue_sdk_cv)
+  depthcue_add_gtest(depthcue_sim_replay_tests
+    SOURCES test_replay.cpp
+    LIBS depthcue_sim depthcue_sdk_cv)
+endif()
