@@ -704,7 +704,8 @@ Rect project_box(const View& v, const Vec3& lo, const Vec3& hi) {
 }
 
 /// Pixels whose colour or disparity the ball changes in this view: its own image
-/// bounds and those of its shadow's ground patch, widened to whole 8-pixel chunks.
+/// bounds and those of its shadow's ground patch (every pixel is shaded on its own,
+/// so re-rendering exactly these gives the bytes of a full render).
 std::vector<Rect> dynamic_rects(const FrameCtx& c, const Layout& L) {
   std::vector<Rect> out;
   const View& v = c.view;
@@ -712,13 +713,8 @@ std::vector<Rect> dynamic_rects(const FrameCtx& c, const Layout& L) {
   const double r = c.shadow.reach;
   out.push_back(project_box(v, {c.shadow.x - r, -0.01, c.shadow.z - r},
                             {c.shadow.x + r, L.kerb_height + 0.01, c.shadow.z + r}));
-  std::vector<Rect> aligned;
-  for (Rect q : out) {
-    q.x0 &= ~7;
-    q.x1 = std::min(v.width, (q.x1 + 7) & ~7);
-    if (!q.empty()) aligned.push_back(q);
-  }
-  return aligned;
+  out.erase(std::remove_if(out.begin(), out.end(), [](const Rect& q) { return q.empty(); }), out.end());
+  return out;
 }
 
 int thread_count(int threads) {
