@@ -9,6 +9,9 @@
 #if defined(DEPTHCUE_WITH_CV)
 #include "depthcue/io/cv/image_file.h"
 #endif
+#if defined(DEPTHCUE_WITH_CODEC)
+#include "depthcue/codec/jpeg.h"
+#endif
 
 namespace depthcue::host {
 
@@ -20,6 +23,15 @@ bool is_jpeg(const std::string& ext) { return ext == ".jpg" || ext == ".jpeg"; }
 Status write_rgb(const ImageU8& img, const std::string& path) {
   const std::string ext = io::lower_extension(path);
   if (ext == ".ppm") return io::write_pnm(path, img.cview());
+#if defined(DEPTHCUE_WITH_CODEC)
+  if (is_jpeg(ext)) {
+    thread_local codec::JpegEncoder encoder;
+    std::vector<std::uint8_t> bytes;
+    Status s = encoder.encode(img.cview(), 92, bytes);
+    if (!s.is_ok()) return {s.code(), path + ": " + s.message()};
+    return io::write_file_atomically(path, bytes.data(), bytes.size());
+  }
+#endif
 #if defined(DEPTHCUE_WITH_CV)
   if (ext == ".png" || is_jpeg(ext)) return io::write_image(path, img.cview(), 92);
 #endif
@@ -44,9 +56,9 @@ Status choose_frame_format(const std::string& path, proto::StreamKind stream, co
   if (ext == ".png") return {StatusCode::kUnavailable, path + ": this SDK was built without OpenCV: no PNG"};
 #endif
   *codec = is_jpeg(ext) && device.has_codec(proto::Codec::kJpeg) ? proto::Codec::kJpeg : proto::Codec::kRaw;
-#if !defined(DEPTHCUE_WITH_CV)
+#if !defined(DEPTHCUE_WITH_CV) && !defined(DEPTHCUE_WITH_CODEC)
   if (is_jpeg(ext) && *codec == proto::Codec::kRaw)
-    return {StatusCode::kUnavailable, path + ": the device sends no JPEG and this SDK cannot encode it (no OpenCV)"};
+    return {StatusCode::kUnavailable, path + ": the device sends no JPEG and this SDK cannot encode it"};
 #endif
   return Status::ok();
 }
