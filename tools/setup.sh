@@ -15,6 +15,7 @@ PACKAGES=(
   libcli11-dev libspdlog-dev nlohmann-json3-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   iproute2                          # network namespaces for multi-camera tests
+  qemu-system-x86 busybox-static cpio kmod v4l-utils  # VM tests (tests/vm): Debian's kernel under TCG, real V4L2
 )
 
 SUDO=""

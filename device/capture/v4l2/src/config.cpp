@@ -114,6 +114,7 @@ Status validate(const V4l2Config& c) {
 
 Status parse_v4l2_argument(const std::string& argument, V4l2Config* config) {
   V4l2Config c = *config;
+  if (argument.empty()) return bad("v4l2 argument is empty: it names no device (expected e.g. v4l2:/dev/video0)");
   std::vector<std::string> items;
   std::size_t start = 0;
   while (start <= argument.size()) {

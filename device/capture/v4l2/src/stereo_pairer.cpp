@@ -1,11 +1,11 @@
-#include "depthcue/capture/stereo_pairer.h"
+#include "depthcue/capture/v4l2/stereo_pairer.h"
 
 #include <cstdlib>
 #include <string>
 
 #include "depthcue/status.h"
 
-namespace depthcue::capture {
+namespace depthcue::capture::v4l2 {
 
 StereoPairer::StereoPairer(Options options) : options_(options) {
   if (options.tolerance_ns < 0)
@@ -79,4 +79,4 @@ void StereoPairer::clear(std::vector<Dropped>* dropped) {
   have_last_[0] = have_last_[1] = false;
 }
 
-}  // namespace depthcue::capture
+}  // namespace depthcue::capture::v4l2

@@ -3,7 +3,7 @@
 // Talks to the kernel's V4L2 API directly: VIDIOC_QUERYCAP, ENUM_FMT, S_FMT, S_PARM,
 // REQBUFS + QUERYBUF + mmap streaming, and poll() with a timeout. One side-by-side node
 // (both views in one frame, the left view in the left half) or two nodes paired by
-// timestamp (depthcue/capture/stereo_pairer.h). YUYV and GREY frames are delivered as
+// timestamp (depthcue/capture/v4l2/stereo_pairer.h). YUYV and GREY frames are delivered as
 // the driver wrote them (bit for bit); MJPEG frames are decoded with libjpeg-turbo.
 //
 // State machine (every call checks it; a call in the wrong state is
@@ -49,7 +49,7 @@
 #include <string>
 #include <vector>
 
-#include "depthcue/capture/stereo_pairer.h"
+#include "depthcue/capture/v4l2/stereo_pairer.h"
 #include "depthcue/capture/v4l2/config.h"
 #include "depthcue/image.h"
 #include "depthcue/status.h"
@@ -74,6 +74,9 @@ struct V4l2View {
   std::int64_t timestamp_ns = 0;   ///< CLOCK_MONOTONIC
   TimestampOrigin timestamp_origin = TimestampOrigin::kDequeue;
   std::uint32_t driver_sequence = 0;  ///< v4l2_buffer.sequence of the node
+  /// Frames of this node since start(), from 0, including the frames the driver
+  /// skipped by its sequence numbers (where it numbers them: a gap = frames lost).
+  std::uint64_t frame_number = 0;
 };
 
 struct V4l2StereoFrame {
@@ -92,7 +95,8 @@ struct V4l2Statistics {
   std::uint64_t unpaired_right = 0;
   std::uint64_t out_of_order = 0;     ///< frames whose timestamp went backwards (dropped)
   std::int64_t max_abs_skew_ns = 0;   ///< the largest |t_left - t_right| of a delivered pair
-  std::uint64_t sequence_gaps = 0;    ///< frames the driver skipped (jumps in v4l2_buffer.sequence)
+  std::uint64_t sequence_gaps = 0;    ///< frames the driver skipped (forward jumps in v4l2_buffer.sequence;
+                                      ///< a driver whose numbers do not increase adds none)
   std::uint64_t driver_errors = 0;    ///< buffers flagged V4L2_BUF_FLAG_ERROR (dropped)
   std::uint64_t short_frames = 0;     ///< YUYV/GREY buffers with fewer bytes than a frame (dropped)
   std::uint64_t decode_errors = 0;    ///< MJPEG frames that did not decode to the set size (dropped)
@@ -100,6 +104,7 @@ struct V4l2Statistics {
   std::uint64_t losses = 0;           ///< times the camera was lost
   std::uint64_t recoveries = 0;       ///< start() successes after a loss
   std::string last_loss;              ///< why it was last lost ("" = never)
+  std::string last_drop;              ///< why the last frame was dropped (error, short, decode; "" = none)
 };
 
 /// What the driver settled on, after start().
@@ -159,6 +164,7 @@ class V4l2StereoCapture {
   std::chrono::steady_clock::time_point last_frame_[2];
   bool have_seq_[2] = {false, false};
   std::uint32_t last_seq_[2] = {0, 0};
+  std::uint64_t frame_no_[2] = {0, 0};
 
   StereoPairer pairer_;
   std::vector<Slot> slots_[2];   ///< frames waiting for a partner, by pairer id

@@ -1,6 +1,8 @@
 // depthcue: pairing the frames of two free-running or synchronised cameras by
-// timestamp (target depthcue_stereo_pairing; no V4L2 or Aravis dependency, so every
-// capture backend can use it and it is unit-tested on any machine).
+// timestamp, for the V4L2 backend (target depthcue_capture_v4l2_pairing: no V4L2
+// dependency, so it is unit-tested on any machine). The Aravis backend has its own
+// pairer with the same rule (depthcue/capture/aravis/stereo_pairer.h); the two could
+// become one shared library.
 //
 // Rule: a left and a right frame form a pair when their timestamps differ by at most
 // `tolerance_ns`. Frames of one side arrive in timestamp order. Matching is a merge of
@@ -27,7 +29,7 @@
 #include <deque>
 #include <vector>
 
-namespace depthcue::capture {
+namespace depthcue::capture::v4l2 {
 
 enum class StereoSide { kLeft = 0, kRight = 1 };
 
@@ -90,4 +92,4 @@ class StereoPairer {
   PairingStatistics stats_;
 };
 
-}  // namespace depthcue::capture
+}  // namespace depthcue::capture::v4l2

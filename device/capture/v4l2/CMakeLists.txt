@@ -1,0 +1,42 @@
+# The V4L2 capture backend (docs/CAPTURE.md, "V4L2"):
+#   depthcue_capture_v4l2_pairing  timestamp pairing of two nodes (portable: host-tested)
+#   depthcue_capture_v4l2    the kernel V4L2 API directly: mmap streaming, YUYV/GREY/MJPEG
+#   depthcue_capture_v4l2_source (object library) the "v4l2" FrameSource of depthcued,
+#                            joined to depthcue_frame_sources where the service's capture
+#                            interface (depthcue_capture) is in the build
+add_library(depthcue_capture_v4l2_pairing STATIC src/stereo_pairer.cpp)
+target_include_directories(depthcue_capture_v4l2_pairing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(depthcue_capture_v4l2_pairing PUBLIC depthcue_sdk PRIVATE depthcue_warnings depthcue_opt)
+
+if(NOT CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  message(STATUS "depthcue: skipping depthcue_capture_v4l2 (device/capture/v4l2): V4L2 is Linux only")
+  return()
+endif()
+include(CheckIncludeFileCXX)
+check_include_file_cxx(linux/videodev2.h DEPTHCUE_HAVE_VIDEODEV2)
+if(NOT DEPTHCUE_HAVE_VIDEODEV2)
+  message(STATUS "depthcue: skipping depthcue_capture_v4l2: linux/videodev2.h not found (install linux-libc-dev)")
+  return()
+endif()
+if(NOT TARGET depthcue_codec)
+  message(STATUS "depthcue: skipping depthcue_capture_v4l2: depthcue_codec (TurboJPEG, for MJPEG) is not built")
+  return()
+endif()
+
+add_library(depthcue_capture_v4l2 STATIC
+  src/config.cpp src/pixel_conversion.cpp src/v4l2_node.cpp src/stereo_capture.cpp)
+target_include_directories(depthcue_capture_v4l2 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(depthcue_capture_v4l2
+  PUBLIC depthcue_capture_v4l2_pairing depthcue_sdk
+  PRIVATE depthcue_codec depthcue_warnings depthcue_opt)
+add_library(depthcue::capture_v4l2 ALIAS depthcue_capture_v4l2)
+
+if(TARGET depthcue_capture AND TARGET depthcue_frame_sources)
+  add_library(depthcue_capture_v4l2_source OBJECT src/v4l2_frame_source.cpp)
+  target_link_libraries(depthcue_capture_v4l2_source PUBLIC depthcue_capture_v4l2 depthcue_capture PRIVATE depthcue_warnings)
+  target_sources(depthcue_frame_sources INTERFACE $<TARGET_OBJECTS:depthcue_capture_v4l2_source>)
+  target_link_libraries(depthcue_frame_sources INTERFACE depthcue_capture_v4l2)
+else()
+  message(STATUS "depthcue: device/capture/v4l2: no FrameSource interface (depthcue_capture) in this build: "
+                 "the \"v4l2\" source of depthcued is not built")
+endif()

@@ -1,0 +1,62 @@
+# Tests of the capture backends in device/capture/v4l2:
+#   depthcue_capture_pairing_tests  pairing logic, host only (runs everywhere)
+#   depthcue_capture_v4l2_tests     settings, conversions, errors without a device (host)
+#   depthcue_capture_v4l2_vm_tests  real V4L2 drivers (vivid, v4l2loopback) inside the
+#                                   VM of tests/vm: CTest test vm.capture_v4l2, label vm
+if(TARGET depthcue_capture_v4l2_pairing)
+  depthcue_add_gtest(depthcue_capture_pairing_tests
+    SOURCES test_stereo_pairer.cpp
+    LIBS depthcue_capture_v4l2_pairing)
+endif()
+
+if(NOT TARGET depthcue_capture_v4l2)
+  message(STATUS "depthcue: skipping the V4L2 tests (tests/capture): depthcue_capture_v4l2 is not built")
+  return()
+endif()
+depthcue_add_gtest(depthcue_capture_v4l2_tests
+  SOURCES test_v4l2_config.cpp
+  LIBS depthcue_capture_v4l2)
+
+if(NOT DEPTHCUE_HAVE_GTEST OR NOT TARGET depthcue_capture_v4l2_source OR NOT TARGET depthcue_sdk_cv)
+  message(STATUS "depthcue: skipping vm.capture_v4l2: needs GoogleTest, the v4l2 FrameSource "
+                 "(device/capture) and depthcue_sdk_cv (OpenCV, to read the Middlebury PNGs)")
+  return()
+endif()
+# The Middlebury views the VM test feeds to v4l2loopback, as cropped PPMs made at build
+# time: the test binary then needs no OpenCV (loading its 141 shared libraries over 9p
+# under emulation costs many seconds).
+set(vm_frame_w 448)
+set(vm_frame_h 368)
+set(vm_frames_dir ${CMAKE_CURRENT_BINARY_DIR}/vm_frames)
+add_executable(depthcue_capture_vm_frames make_vm_frames.cpp)
+target_link_libraries(depthcue_capture_vm_frames PRIVATE depthcue_sdk_cv depthcue_warnings)
+set(vm_frames "")
+foreach(scene cones teddy)
+  foreach(view im2 im6)
+    list(APPEND vm_frames ${vm_frames_dir}/${scene}_${view}.ppm)
+  endforeach()
+endforeach()
+add_custom_command(OUTPUT ${vm_frames}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${vm_frames_dir}
+  COMMAND depthcue_capture_vm_frames ${PROJECT_SOURCE_DIR}/tests/data ${vm_frames_dir} ${vm_frame_w} ${vm_frame_h}
+  DEPENDS depthcue_capture_vm_frames
+          ${PROJECT_SOURCE_DIR}/tests/data/middlebury2003/cones/im2.png ${PROJECT_SOURCE_DIR}/tests/data/middlebury2003/cones/im6.png
+          ${PROJECT_SOURCE_DIR}/tests/data/middlebury2003/teddy/im2.png ${PROJECT_SOURCE_DIR}/tests/data/middlebury2003/teddy/im6.png
+  COMMENT "VM test frames: Middlebury views as ${vm_frame_w}x${vm_frame_h} PPM")
+add_custom_target(depthcue_capture_vm_frames_data ALL DEPENDS ${vm_frames})
+
+# Not discovered by CTest on the host: it runs inside the VM (it skips outside).
+add_executable(depthcue_capture_v4l2_vm_tests v4l2_vm_test.cpp vm_test_util.cpp)
+add_dependencies(depthcue_capture_v4l2_vm_tests depthcue_capture_vm_frames_data)
+target_link_libraries(depthcue_capture_v4l2_vm_tests PRIVATE
+  depthcue_capture_v4l2_source depthcue_capture_v4l2 depthcue_codec depthcue_sdk
+  GTest::gtest GTest::gtest_main depthcue_warnings)
+target_compile_definitions(depthcue_capture_v4l2_vm_tests PRIVATE
+  DEPTHCUE_VM_FRAMES_DIR="${vm_frames_dir}" DEPTHCUE_VM_FRAME_WIDTH=${vm_frame_w} DEPTHCUE_VM_FRAME_HEIGHT=${vm_frame_h})
+
+include(${PROJECT_SOURCE_DIR}/tests/vm/DepthcueVmTest.cmake)
+depthcue_add_vm_test(NAME vm.capture_v4l2
+  COMMAND $<TARGET_FILE:depthcue_capture_v4l2_vm_tests> --gtest_color=no
+  GROUPS v4l2
+  APPEND "vivid.n_devs=2 vivid.node_types=0x1,0x1 v4l2loopback.devices=3 v4l2loopback.video_nr=10,11,12 v4l2loopback.exclusive_caps=1,1,1 v4l2loopback.max_buffers=8"
+  TIMEOUT 240)
