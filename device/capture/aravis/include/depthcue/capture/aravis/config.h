@@ -90,8 +90,9 @@ struct AravisConfig {
   /// allow 8000+.
   int packet_size_bytes = 1400;
   AravisPacketSocket packet_socket = AravisPacketSocket::kAuto;
-  /// Receive socket buffer in bytes, [0, 1 << 30]; 0 = automatic (sized to the
-  /// frame's payload, which loopback and fast links need).
+  /// Receive socket buffer in bytes, [0, 1 << 30]; 0 = automatic: two frames'
+  /// payload, at least 256 KiB (a camera sends a frame's packets in one burst).
+  /// The kernel caps it at net.core.rmem_max: raise that for large frames.
   int socket_buffer_bytes = 0;
   AravisPacketResend packet_resend = AravisPacketResend::kAuto;
 

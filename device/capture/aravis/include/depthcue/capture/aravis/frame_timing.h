@@ -3,7 +3,8 @@
 // FrameIdUnwrapper turns the camera's frame (block) ids into a 64-bit count
 // that never wraps. GigE Vision 1.x block ids are 16 bits, 0 is reserved and
 // they go 65534, 65535, 1, 2, ... (Aravis's fake camera starts at 65401, so
-// they wrap within seconds). Ids wider than 16 bits (GigE Vision 2 extended
+// they wrap within seconds); a camera seen sending id 0 is taken not to reserve
+// it. Ids wider than 16 bits (GigE Vision 2 extended
 // ids, USB3 Vision) are taken as they are.
 //
 // DeviceClockMapper puts a camera's timestamps (its own clock, ns, any epoch)
@@ -38,6 +39,7 @@ class FrameIdUnwrapper {
  private:
   bool started_ = false;
   bool wide_ = false;           ///< ids above 16 bits were seen: no wrapping
+  bool zero_used_ = false;      ///< the camera sent id 0 (it does not reserve it)
   std::uint64_t last_raw_ = 0;
   std::uint64_t last_id_ = 0;
 };

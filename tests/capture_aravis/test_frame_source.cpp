@@ -1,0 +1,84 @@
+// The "aravis" source of the device service: created by name from the
+// FrameSource registry, streaming a fake camera's stereo pairs into
+// CapturedFrame, and reporting a lost camera once as kUnavailable.
+#include <gtest/gtest.h>
+
+#include <memory>
+
+#include "depthcue/device/frame_source.h"
+#include "fake_camera.h"
+#include "loopback_env.h"
+#include "loopback_util.h"
+
+namespace depthcue::device {
+namespace {
+
+using namespace capture::testing_util;
+using capture::AravisPixelFormat;
+
+TEST(AravisFrameSource, IsRegisteredAndRejectsBadArguments) {
+  const auto kinds = FrameSourceRegistry::instance().kinds();
+  EXPECT_NE(std::find(kinds.begin(), kinds.end(), "aravis"), kinds.end());
+  Status st;
+  auto s = FrameSourceRegistry::instance().create("aravis:camera=X,colour=red", SourceOptions{}, &st);
+  EXPECT_EQ(s, nullptr);
+  EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message().find("colour"), std::string::npos);
+}
+
+TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
+  DEPTHCUE_REQUIRE_LOOPBACK_NAMESPACE();
+  auto cam = std::make_unique<FakeCamera>("127.0.0.1", "SRC01");
+  ASSERT_TRUE(cam->running());
+  serve_side_by_side(*cam, AravisPixelFormat::kRgb8);
+  Status st;
+  auto src = FrameSourceRegistry::instance().create(
+      "aravis:camera=SRC01,format=rgb8,width=450,height=375,fps=20,loss_timeout_ms=700,reconnect_ms=200",
+      SourceOptions{}, &st);
+  ASSERT_NE(src, nullptr) << st.to_string();
+  ASSERT_TRUE(src->start().is_ok());
+  const SourceInfo info = src->info();
+  EXPECT_EQ(info.kind, "aravis");
+  EXPECT_EQ(info.width, 450);
+  EXPECT_EQ(info.height, 375);
+  EXPECT_TRUE(info.stereo);
+  EXPECT_FALSE(info.ground_truth);
+  CapturedFrame f;
+  int good = 0;
+  const auto deadline = TestClock::now() + seconds(15);
+  while (good < 3 && TestClock::now() < deadline) {
+    st = src->next(f, milliseconds(200));
+    if (!st) continue;
+    EXPECT_GE(which_scene(f.left, true, AravisPixelFormat::kRgb8), 0);
+    EXPECT_GE(which_scene(f.right, false, AravisPixelFormat::kRgb8), 0);
+    EXPECT_EQ(f.ground_truth.width(), 0);
+    EXPECT_LE(f.capture_steady_ns, steady_now_ns());
+    EXPECT_LT(std::llabs(f.capture_time_unix_ns - unix_now_ns()), 5'000'000'000LL);
+    ++good;
+  }
+  ASSERT_EQ(good, 3);
+  cam.reset();  // the camera dies
+  bool reported = false;
+  ASSERT_TRUE(wait_for(seconds(10), [&] {
+    st = src->next(f, milliseconds(100));
+    reported = st.code() == StatusCode::kUnavailable;
+    return reported;
+  }));
+  EXPECT_NE(st.message().find("camera lost"), std::string::npos) << st.message();
+  // The service's cycle: stop(), then start() until it works.
+  src->stop();
+  st = src->start();
+  EXPECT_EQ(st.code(), StatusCode::kUnavailable) << "no camera: the service retries with backoff";
+  cam = std::make_unique<FakeCamera>("127.0.0.1", "SRC01");
+  serve_side_by_side(*cam, AravisPixelFormat::kRgb8);
+  ASSERT_TRUE(wait_for(seconds(15), [&] { return (st = src->start()).is_ok(); })) << st.to_string();
+  good = 0;
+  const auto deadline2 = TestClock::now() + seconds(15);
+  while (good < 2 && TestClock::now() < deadline2)
+    if (src->next(f, milliseconds(200)).is_ok()) ++good;
+  EXPECT_EQ(good, 2);
+  src->stop();
+}
+
+}  // namespace
+}  // namespace depthcue::device

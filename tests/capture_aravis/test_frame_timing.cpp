@@ -1,0 +1,161 @@
+// FrameIdUnwrapper and DeviceClockMapper: frame ids across the 16-bit wrap,
+// device timestamps onto the host's monotonic clock.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <random>
+
+#include "depthcue/capture/aravis/frame_timing.h"
+
+namespace depthcue::capture {
+namespace {
+
+TEST(FrameIdUnwrapper, CountsAcrossTheSixteenBitWrapSkippingZero) {
+  FrameIdUnwrapper u;
+  // Aravis's fake camera starts at 65401; GigE Vision 1.x goes 65535 -> 1.
+  std::uint64_t expect = 65533;
+  EXPECT_EQ(u.next(65533).id, expect);
+  for (std::uint64_t raw : {65534u, 65535u, 1u, 2u, 3u}) {
+    const auto r = u.next(raw);
+    ++expect;
+    EXPECT_EQ(r.id, expect) << "raw " << raw;
+    EXPECT_EQ(r.missing, 0u) << "raw " << raw;
+    EXPECT_FALSE(r.stale);
+  }
+  EXPECT_EQ(expect, 65538u);  // 65533 + 5: the wrap cost no id
+}
+
+TEST(FrameIdUnwrapper, GapsAreCountedAcrossTheWrap) {
+  FrameIdUnwrapper u;
+  u.next(65530);
+  auto r = u.next(65534);  // 65531..65533 lost
+  EXPECT_EQ(r.missing, 3u);
+  r = u.next(2);  // 65535 and 1 lost
+  EXPECT_EQ(r.missing, 2u);
+  EXPECT_EQ(r.id, 65530u + 4 + 3);
+}
+
+TEST(FrameIdUnwrapper, RepeatedAndOlderIdsAreStale) {
+  FrameIdUnwrapper u;
+  u.next(100);
+  u.next(101);
+  auto r = u.next(101);
+  EXPECT_TRUE(r.stale);
+  EXPECT_EQ(r.id, 101u);
+  r = u.next(99);
+  EXPECT_TRUE(r.stale);
+  r = u.next(102);
+  EXPECT_FALSE(r.stale);
+  EXPECT_EQ(r.id, 102u);
+  EXPECT_EQ(r.missing, 0u);
+}
+
+TEST(FrameIdUnwrapper, ManyWrapsStayMonotonic) {
+  FrameIdUnwrapper u;
+  std::uint64_t raw = 65400, prev = 0;
+  bool first = true;
+  std::mt19937 rng(7);
+  std::uint64_t lost = 0;
+  for (int i = 0; i < 300000; ++i) {
+    int step = 1 + ((rng() % 50) == 0 ? static_cast<int>(rng() % 5) : 0);  // sometimes lose a few
+    for (int k = 0; k < step; ++k) {
+      raw = raw == 65535 ? 1 : raw + 1;
+    }
+    const auto r = u.next(raw);
+    ASSERT_FALSE(r.stale);
+    if (!first) {
+      ASSERT_EQ(r.id, prev + static_cast<std::uint64_t>(step));
+      lost += r.missing;
+    }
+    first = false;
+    prev = r.id;
+  }
+  EXPECT_GT(prev, 65535u * 4);  // wrapped several times
+  EXPECT_GT(lost, 0u);
+}
+
+TEST(FrameIdUnwrapper, ACameraThatSendsZeroIsFollowed) {
+  FrameIdUnwrapper u;
+  u.next(65534);
+  EXPECT_EQ(u.next(65535).missing, 0u);
+  const auto r0 = u.next(0);  // this camera does not reserve 0
+  EXPECT_FALSE(r0.stale);
+  EXPECT_EQ(r0.id, 65536u);
+  const auto r1 = u.next(1);
+  EXPECT_EQ(r1.id, 65537u);
+  EXPECT_EQ(r1.missing, 0u);
+}
+
+TEST(FrameIdUnwrapper, WideIdsDoNotWrap) {
+  FrameIdUnwrapper u;
+  EXPECT_EQ(u.next(1'000'000).id, 1'000'000u);
+  const auto r = u.next(1'000'005);
+  EXPECT_EQ(r.id, 1'000'005u);
+  EXPECT_EQ(r.missing, 4u);
+  EXPECT_TRUE(u.next(1'000'005).stale);
+  // 16-bit ids that grow past 65535 (a 64-bit counter starting low).
+  FrameIdUnwrapper v;
+  v.next(65534);
+  v.next(65535);
+  const auto w = v.next(65536);
+  EXPECT_FALSE(w.stale);
+  EXPECT_EQ(w.id, 65536u);
+  EXPECT_EQ(w.missing, 0u);
+}
+
+TEST(DeviceClockMapper, MapsOntoTheHostClockAtTheSmallestDelay) {
+  DeviceClockMapper m(16);
+  const std::int64_t offset = 5'000'000'000;  // host = device + 5 s + transport delay
+  std::mt19937 rng(3);
+  std::int64_t worst = 0;
+  for (int i = 0; i < 200; ++i) {
+    const std::uint64_t dev = 1'000'000'000ull + static_cast<std::uint64_t>(i) * 33'333'333ull;
+    const std::int64_t delay = 200'000 + static_cast<std::int64_t>(rng() % 3'000'000);  // 0.2 .. 3.2 ms
+    const std::int64_t host = static_cast<std::int64_t>(dev) + offset + delay;
+    const std::int64_t mapped = m.map(dev, host);
+    EXPECT_LE(mapped, host) << "a frame cannot be captured after it arrived";
+    if (i >= 16) worst = std::max(worst, std::abs(mapped - (static_cast<std::int64_t>(dev) + offset)));
+  }
+  // After one window the error is the spread of the smallest delays, well below the jitter.
+  EXPECT_LT(worst, 1'000'000);
+  EXPECT_TRUE(m.has_device_clock());
+  EXPECT_EQ(m.restarts(), 0u);
+}
+
+TEST(DeviceClockMapper, FollowsADriftingCameraClock) {
+  DeviceClockMapper m(32);
+  // The camera's clock runs 100 ppm slow: host - device grows by 3.3 us per frame.
+  for (int i = 0; i < 2000; ++i) {
+    const std::int64_t host = 10'000'000'000 + static_cast<std::int64_t>(i) * 33'333'333 + 500'000;
+    const auto dev = static_cast<std::uint64_t>((host - 500'000) * (1.0 - 100e-6));
+    const std::int64_t mapped = m.map(dev, host);
+    EXPECT_LE(mapped, host);
+    if (i > 100) {
+      EXPECT_GT(mapped, host - 500'000 - 150'000) << i;  // within one window's drift
+    }
+  }
+}
+
+TEST(DeviceClockMapper, RestartsWhenTheDeviceClockJumps) {
+  DeviceClockMapper m(64);
+  std::int64_t host = 50'000'000'000;
+  std::uint64_t dev = 7'000'000'000;
+  for (int i = 0; i < 10; ++i, host += 33'000'000, dev += 33'000'000) m.map(dev, host + 100'000);
+  // The camera reset: its clock starts again near zero.
+  dev = 1'000'000;
+  const std::int64_t mapped = m.map(dev, host + 100'000);
+  EXPECT_EQ(m.restarts(), 1u);
+  EXPECT_EQ(mapped, host + 100'000);  // the new estimate starts at the arrival
+  host += 33'000'000;
+  dev += 33'000'000;
+  EXPECT_EQ(m.map(dev, host + 100'000), host + 100'000);
+}
+
+TEST(DeviceClockMapper, ACameraWithoutAClockUsesTheArrivalTime) {
+  DeviceClockMapper m;
+  EXPECT_EQ(m.map(0, 123456789), 123456789);
+  EXPECT_FALSE(m.has_device_clock());
+}
+
+}  // namespace
+}  // namespace depthcue::capture
