@@ -59,14 +59,14 @@ Status apply_calibration(const Options& o, Params* p) {
   if (o.calib.empty()) {
     if (!o.has_camera) {
       const CameraModel def;
+      char pair[96];
+      std::snprintf(pair, sizeof pair, "focal length %g px, baseline %g m", def.focal_length_px, def.baseline_m);
       if (o.has_focus_m)
-        note("no calibration given: using the documented default camera pair of depthcue/params.h (focal length " +
-             std::to_string(static_cast<int>(def.focal_length_px)) + " px, baseline " +
-             std::to_string(def.baseline_m).substr(0, 4) +
-             " m) to turn disparity into distance; give --calib or --focal-px and --baseline-m for true distances");
+        note(std::string("no calibration given: using the documented default camera pair of depthcue/params.h (") +
+             pair + ") to turn disparity into distance; give --calib or --focal-px and --baseline-m for true distances");
       else if (p->image_scale_px_per_mm == 0.0f)
-        note("no calibration given: the blur radius uses the default camera pair of depthcue/params.h (baseline " +
-             std::to_string(def.baseline_m).substr(0, 4) + " m): r = A / B * |d0 - d|");
+        note(std::string("no calibration given: the blur radius uses the default camera pair of depthcue/params.h (") +
+             pair + "): r = A / B * |d0 - d|");
     }
     return Status::ok();
   }

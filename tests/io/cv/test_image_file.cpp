@@ -204,6 +204,17 @@ TEST(ImageFile, BadFilesFailNamingTheFile) {
 
   GreyImage g;
   EXPECT_EQ(read_grey(dir.file("text.png"), &g).code(), StatusCode::kBadFormat);
+
+  // A PNG whose header claims 60000 x 60000 px is refused before any pixel is
+  // allocated.
+  std::string ihdr = test::be32(60000) + test::be32(60000) + std::string("\x08\x00\x00\x00\x00", 5);
+  test::write_bytes(dir.file("huge.png"),
+                    std::string("\x89PNG\r\n\x1a\n", 8) + test::png_chunk("IHDR", ihdr) + test::png_chunk("IEND", ""));
+  s = read_grey(dir.file("huge.png"), &g);
+  EXPECT_EQ(s.code(), StatusCode::kBadFormat);
+  EXPECT_NE(s.message().find("huge.png"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("out of range"), std::string::npos) << s.message();
+  EXPECT_EQ(read_rgb8(dir.file("huge.png"), &rgb).code(), StatusCode::kBadFormat);
 }
 
 TEST(ImageFile, WriteErrorsNameTheFile) {

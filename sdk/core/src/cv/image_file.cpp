@@ -1,6 +1,8 @@
 // Image files through OpenCV. See depthcue/io/cv/image_file.h.
 #include "depthcue/io/cv/image_file.h"
 
+#include <cstring>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -15,9 +17,26 @@ Status not_an_image(const std::string& name) {
   return {StatusCode::kBadFormat, name + ": not an image OpenCV can decode (PNG, JPEG, PPM, BMP, TIFF, ...)"};
 }
 
-// imdecode with OpenCV's exceptions turned into a Status.
+// Encoded images are read whole; 1 GiB is far above any real frame.
+constexpr std::size_t kMaxEncodedBytes = std::size_t{1} << 30;
+
+std::uint32_t be32(const std::uint8_t* p) {
+  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | p[3];
+}
+
+// imdecode with OpenCV's exceptions turned into a Status. A PNG's size is
+// checked from its header before OpenCV allocates the pixels.
 Status decode(const std::vector<std::uint8_t>& bytes, int flags, const std::string& name, cv::Mat* m) {
   if (bytes.empty()) return {StatusCode::kBadFormat, name + ": the file is empty"};
+  if (bytes.size() > kMaxEncodedBytes)
+    return {StatusCode::kBadFormat, name + ": file is larger than the " + std::to_string(kMaxEncodedBytes) +
+                                        " bytes accepted for an image"};
+  static const std::uint8_t kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (bytes.size() >= 24 && std::memcmp(bytes.data(), kPngSignature, 8) == 0 &&
+      std::memcmp(bytes.data() + 12, "IHDR", 4) == 0) {
+    if (Status s = check_image_size(name, "PNG image", be32(bytes.data() + 16), be32(bytes.data() + 20)); !s)
+      return s;
+  }
   try {
     *m = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, const_cast<std::uint8_t*>(bytes.data())),
                       flags | cv::IMREAD_IGNORE_ORIENTATION);
@@ -48,7 +67,7 @@ Status encode_mat(const std::string& path, const cv::Mat& m, const std::vector<i
 
 Status read_rgb8(const std::string& path, ImageU8* rgb) {
   std::vector<std::uint8_t> bytes;
-  if (Status s = read_file(path, &bytes); !s) return s;
+  if (Status s = read_file(path, &bytes, kMaxEncodedBytes); !s) return s;
   cv::Mat bgr;
   if (Status s = decode(bytes, cv::IMREAD_COLOR, path, &bgr); !s) return s;
   if (bgr.type() != CV_8UC3) return {StatusCode::kInternal, path + ": unexpected decoded type"};
@@ -87,7 +106,7 @@ Status decode_grey(const std::vector<std::uint8_t>& bytes, const std::string& na
 
 Status read_grey(const std::string& path, GreyImage* out) {
   std::vector<std::uint8_t> bytes;
-  if (Status s = read_file(path, &bytes); !s) return s;
+  if (Status s = read_file(path, &bytes, kMaxEncodedBytes); !s) return s;
   return decode_grey(bytes, path, out);
 }
 
