@@ -47,6 +47,9 @@ Decomposition run(const LabPlanes& lab, const ImageF& disparity, const Params& p
 }
 
 TEST(DisparityRefinement, StereoShadowFillsWithBackgroundNotForeground) {
+  // The two shadow pixels next to the foreground have only foreground taps at
+  // level 0 and are filled with it; the outline refinement (background colour,
+  // background disparity around them) puts them back at the next levels.
   BoxScene s;
   Params p;
   const Decomposition dec = run(s.lab(), s.disparity(), p);

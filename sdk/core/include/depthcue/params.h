@@ -56,8 +56,9 @@ struct Params {
   float sigma_disparity = 2.0f;
   /// Outline-refinement threshold on k' = sum h (1 - w_D) w_I (eq. 15); a border-
   /// bleeding pixel is one with k' > epsilon. Unitless, [0, 1]; 1 disables the refinement.
-  /// 0.25 (the paper's) gave the lowest error on real SGBM maps (docs/ALGORITHM.md);
-  /// lower values correct wider synthetic bleeds but flip textured background pixels.
+  /// 0.25 (the paper's bound) measured best on real SGBM maps and fixes the shadow
+  /// pixels that gap filling gives foreground at level 0; dense, accurate maps (ground
+  /// truth) render cleaner at 0.5 (less speckle). Measurements: docs/ALGORITHM.md.
   float epsilon = 0.25f;
 
   FocusMode focus_mode = FocusMode::kDistance;
@@ -66,8 +67,10 @@ struct Params {
   /// Focus disparity d0 in px, (0, 1e4]. Used when focus_mode == kDisparity.
   float focus_disparity_px = 20.0f;
 
-  /// Thin-lens aperture A in mm, [0, 1000]. Eye: 4.6; the paper's study: 11.5.
-  float aperture_mm = 11.5f;
+  /// Thin-lens aperture A in mm, [0, 1000]. Eye: 4.6; the paper's study: 11.5. The
+  /// default 30 makes the depth of field obvious at camera baselines of ~0.1 m
+  /// (automatic scale: r = 0.25 px per px of disparity from the focus at B = 0.12 m).
+  float aperture_mm = 30.0f;
   /// Lens-to-image distance v0 in mm, (0, 1000]. Eye: 24; the paper's study: 60.
   float lens_image_distance_mm = 60.0f;
   /// Image-plane scale s in px per mm, [0, 1e5]. 0 = automatic: s = focal_length_px /
@@ -81,7 +84,7 @@ struct Params {
   float gamma[kMaxLevels] = {1.6f, 1.8f, 1.6f, 1.3f, 1.1f, 1.0f, 1.0f, 1.0f};
   /// Depth-buffer unsharp-mask strength rho (eq. 26) in L units per px of disparity,
   /// [-100, 100]. Positive lightens the near side of a depth edge, darkens the far side.
-  float rho = 1.5f;
+  float rho = 0.75f;
   /// Desaturation scale xi (eq. 27), (0, 1000]: a, b are divided by 1 + b(p)/xi where
   /// b(p) = max(log2 r(p), 0) behind the focus plane. Larger xi = weaker.
   float xi = 2.0f;
