@@ -78,27 +78,54 @@ class DeviceBuffer {
   std::size_t n_ = 0;
 };
 
-/// n frame planes of one geometry in one allocation, poisoned with NaN.
-class DevicePlanes {
+/// n level planes (PixelLabD) of one geometry in one allocation, poisoned with NaN.
+class DeviceLevels {
  public:
-  DevicePlanes(int width, int height, int n)
+  DeviceLevels(int width, int height, int n)
       : g_{width, height, frame_pitch(width) + 3},  // pitch deliberately off the GpuDepthCue's
-        mem_(static_cast<std::size_t>(g_.pitch) * height * n),
-        n_(n) {
+        mem_(static_cast<std::size_t>(g_.pitch) * height * n) {
     poison();
   }
   /// Every float of every plane becomes a NaN.
   void poison() { mem_.poison(0xFF); }
   PlaneGeometry geometry() const { return g_; }
-  float* plane(int i) const { return mem_.get() + static_cast<std::size_t>(g_.pitch) * g_.height * i; }
-  LabDevice lab(int first) const { return {plane(first), plane(first + 1), plane(first + 2)}; }
+  PixelLabD* level(int i) const { return mem_.get() + static_cast<std::size_t>(g_.pitch) * g_.height * i; }
 
  private:
   PlaneGeometry g_;
-  DeviceBuffer<float> mem_;
-  int n_;
+  DeviceBuffer<PixelLabD> mem_;
 };
 
+/// Lab planes and a disparity plane (null: d = 0) interleaved into a host level.
+inline std::vector<PixelLabD> interleave(const cpu::LabPlanes& lab, const ImageF* disp, PlaneGeometry g) {
+  std::vector<PixelLabD> v(static_cast<std::size_t>(g.pitch) * g.height, PixelLabD{NAN, NAN, NAN, NAN});
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x)
+      v[static_cast<std::size_t>(y) * g.pitch + x] = {lab.L.at(x, y), lab.a.at(x, y), lab.b.at(x, y),
+                                                      disp ? disp->at(x, y) : 0.0f};
+  return v;
+}
+inline void upload_level(const cpu::LabPlanes& lab, const ImageF* disp, PixelLabD* dst, PlaneGeometry g) {
+  const std::vector<PixelLabD> v = interleave(lab, disp, g);
+  DC_CUDA_OK(cudaMemcpy(dst, v.data(), v.size() * sizeof(PixelLabD), cudaMemcpyHostToDevice));
+}
+/// A level back into Lab planes and (if `disp`) its disparity plane.
+inline cpu::LabPlanes download_level(const PixelLabD* src, PlaneGeometry g, ImageF* disp = nullptr) {
+  std::vector<PixelLabD> v(static_cast<std::size_t>(g.pitch) * g.height);
+  DC_CUDA_OK(cudaMemcpy(v.data(), src, v.size() * sizeof(PixelLabD), cudaMemcpyDeviceToHost));
+  cpu::LabPlanes lab;
+  lab.resize(g.width, g.height);
+  if (disp) disp->resize(g.width, g.height);
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) {
+      const PixelLabD& p = v[static_cast<std::size_t>(y) * g.pitch + x];
+      lab.L.at(x, y) = p.L;
+      lab.a.at(x, y) = p.a;
+      lab.b.at(x, y) = p.b;
+      if (disp) disp->at(x, y) = p.d;
+    }
+  return lab;
+}
 inline void upload_plane(const ImageF& src, float* dst, PlaneGeometry g) {
   DC_CUDA_OK(cudaMemcpy2D(dst, g.pitch * sizeof(float), src.data(), src.stride() * sizeof(float),
                           g.width * sizeof(float), g.height, cudaMemcpyHostToDevice));
@@ -109,16 +136,15 @@ inline ImageF download_plane(const float* src, PlaneGeometry g) {
                           g.width * sizeof(float), g.height, cudaMemcpyDeviceToHost));
   return out;
 }
-inline void upload_lab(const cpu::LabPlanes& src, LabDevice dst, PlaneGeometry g) {
-  upload_plane(src.L, dst.L, g);
-  upload_plane(src.a, dst.a, g);
-  upload_plane(src.b, dst.b, g);
-}
-inline cpu::LabPlanes download_lab(ConstLabDevice src, PlaneGeometry g) {
-  cpu::LabPlanes out;
-  out.L = download_plane(src.L, g);
-  out.a = download_plane(src.a, g);
-  out.b = download_plane(src.b, g);
+/// A float plane with element step (the d of a level: step 4).
+inline ImageF download_plane(FloatPlane src, PlaneGeometry g) {
+  // Exactly up to the last element (the d of a level's last pixel ends the allocation).
+  std::vector<float> v(static_cast<std::size_t>(src.pitch) * (g.height - 1) +
+                       static_cast<std::size_t>(g.width - 1) * src.step + 1);
+  DC_CUDA_OK(cudaMemcpy(v.data(), src.data, v.size() * sizeof(float), cudaMemcpyDeviceToHost));
+  ImageF out(g.width, g.height);
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) out.at(x, y) = v[static_cast<std::size_t>(y) * src.pitch + x * src.step];
   return out;
 }
 

@@ -18,33 +18,56 @@
 namespace depthcue::cuda::test {
 namespace {
 
-constexpr int kW = 331;  // odd sizes; the coarse levels' taps reach past the borders
-constexpr int kH = 239;
+constexpr int kW = 263;  // odd sizes; the coarse levels' taps reach past the borders
+constexpr int kH = 191;
 
-// Host planes laid out as the GPU's frame planes (pitch != width), NaN-filled.
-class HostPlanes {
+// Host level planes laid out as the GPU's (pitch != width), NaN-filled.
+class HostLevels {
  public:
-  HostPlanes(int w, int h, int n) : g_{w, h, w + 9}, mem_(static_cast<std::size_t>(g_.pitch) * h * n, NAN) {}
+  HostLevels(int w, int h, int n)
+      : g_{w, h, w + 9}, mem_(static_cast<std::size_t>(g_.pitch) * h * n, PixelLabD{NAN, NAN, NAN, NAN}) {}
   PlaneGeometry geometry() const { return g_; }
-  float* plane(int i) { return mem_.data() + static_cast<std::size_t>(g_.pitch) * g_.height * i; }
-  LabDevice lab(int first) { return {plane(first), plane(first + 1), plane(first + 2)}; }
-  void put(const ImageF& src, int i) {
+  PixelLabD* level(int i) { return mem_.data() + static_cast<std::size_t>(g_.pitch) * g_.height * i; }
+  void put(const cpu::LabPlanes& lab, const ImageF* d, int i) {
     for (int y = 0; y < g_.height; ++y)
-      for (int x = 0; x < g_.width; ++x) plane(i)[y * g_.pitch + x] = src.at(x, y);
+      for (int x = 0; x < g_.width; ++x)
+        level(i)[y * g_.pitch + x] = {lab.L.at(x, y), lab.a.at(x, y), lab.b.at(x, y), d ? d->at(x, y) : 0.0f};
   }
-  void put(const cpu::LabPlanes& src, int first) {
-    for (int c = 0; c < 3; ++c) put(src.plane(c), first + c);
-  }
-  ImageF get(int i) {
-    ImageF out(g_.width, g_.height);
+  cpu::LabPlanes get(int i, ImageF* d = nullptr) {
+    cpu::LabPlanes lab;
+    lab.resize(g_.width, g_.height);
+    if (d) d->resize(g_.width, g_.height);
     for (int y = 0; y < g_.height; ++y)
-      for (int x = 0; x < g_.width; ++x) out.at(x, y) = plane(i)[y * g_.pitch + x];
-    return out;
+      for (int x = 0; x < g_.width; ++x) {
+        const PixelLabD& p = level(i)[y * g_.pitch + x];
+        lab.L.at(x, y) = p.L;
+        lab.a.at(x, y) = p.a;
+        lab.b.at(x, y) = p.b;
+        if (d) d->at(x, y) = p.d;
+      }
+    return lab;
   }
 
  private:
   PlaneGeometry g_;
-  std::vector<float> mem_;
+  std::vector<PixelLabD> mem_;
+};
+
+// A float plane laid out as the GPU's.
+struct HostPlane {
+  PlaneGeometry g;
+  std::vector<float> v;
+  HostPlane(int w, int h) : g{w, h, w + 5}, v(static_cast<std::size_t>(g.pitch) * h, NAN) {}
+  void put(const ImageF& src) {
+    for (int y = 0; y < g.height; ++y)
+      for (int x = 0; x < g.width; ++x) v[y * g.pitch + x] = src.at(x, y);
+  }
+  ImageF get() const {
+    ImageF out(g.width, g.height);
+    for (int y = 0; y < g.height; ++y)
+      for (int x = 0; x < g.width; ++x) out.at(x, y) = v[y * g.pitch + x];
+    return out;
+  }
 };
 
 TEST(CudaKernelEmulation, ToLabMatchesCpu) {
@@ -59,26 +82,28 @@ TEST(CudaKernelEmulation, ToLabMatchesCpu) {
       rgb.at(x, y, 2) = static_cast<std::uint8_t>(std::min(255, 5 * (i >> 16)));
     }
   const ImageF disp = layered_disparity(w, h, 1, 0.3f);
-  HostPlanes out(w, h, 4);
-  ASSERT_TRUE(emulation::srgb8_to_lab(rgb.cview(), disp.cview(), out.geometry(), out.lab(0), out.plane(3)));
+  HostLevels out(w, h, 1);
+  ASSERT_TRUE(emulation::srgb8_to_lab(rgb.cview(), disp.cview(), out.geometry(), out.level(0)));
+  ImageF got_d;
+  const cpu::LabPlanes got = out.get(0, &got_d);
   cpu::LabPlanes ref;
   cpu::srgb8_to_lab(rgb.cview(), ref);
   ImageF ref_d;
   cpu::sanitize_disparity(disp.cview(), ref_d);
-  EXPECT_EQ(compare_planes(ref.L, out.get(0), kLabL).over, 0);
-  EXPECT_EQ(compare_planes(ref.a, out.get(1), kLabAB).over, 0);
-  EXPECT_EQ(compare_planes(ref.b, out.get(2), kLabAB).over, 0);
-  EXPECT_EQ(compare_planes(ref_d, out.get(3), 0.0).over, 0);
+  EXPECT_EQ(compare_planes(ref.L, got.L, kLabL).over, 0);
+  EXPECT_EQ(compare_planes(ref.a, got.a, kLabAB).over, 0);
+  EXPECT_EQ(compare_planes(ref.b, got.b, kLabAB).over, 0);
+  EXPECT_EQ(compare_planes(ref_d, got_d, 0.0).over, 0);
 }
 
 TEST(CudaKernelEmulation, ToLabChecksArguments) {
-  HostPlanes out(8, 4, 4);
+  HostLevels out(8, 4, 1);
   ImageU8 rgb(8, 4, 3);
   ImageF d(8, 4);
-  EXPECT_EQ(emulation::srgb8_to_lab(rgb.cview(), d.cview(), out.geometry(), LabDevice{}, out.plane(3)).code(),
+  EXPECT_EQ(emulation::srgb8_to_lab(rgb.cview(), d.cview(), out.geometry(), nullptr).code(),
             StatusCode::kInvalidArgument);
   ImageF wrong(9, 4);
-  EXPECT_EQ(emulation::srgb8_to_lab(rgb.cview(), wrong.cview(), out.geometry(), out.lab(0), out.plane(3)).code(),
+  EXPECT_EQ(emulation::srgb8_to_lab(rgb.cview(), wrong.cview(), out.geometry(), out.level(0)).code(),
             StatusCode::kInvalidArgument);
 }
 
@@ -98,29 +123,37 @@ void check_joint_levels(const ImageU8& rgb, float missing, float epsilon) {
     cpu::joint_level(c[i], d[i], i, p.sigma_image, p.sigma_disparity, p.epsilon, c[i + 1], d[i + 1]);
     g[i + 1].resize(kW, kH);
     for (int ch = 0; ch < 3; ++ch) cpu::unweighted_level(g[i].plane(ch), i, g[i + 1].plane(ch), tmp);
-    HostPlanes in(kW, kH, 7), out(kW, kH, 7);
-    in.put(c[i], 0);
-    in.put(d[i], 3);
-    in.put(g[i], 4);
-    ASSERT_TRUE(emulation::joint_level(in.geometry(), i, p.sigma_image, p.sigma_disparity, p.epsilon, in.lab(0),
-                                       in.plane(3), out.lab(0), out.plane(3), in.lab(4), out.lab(4)));
-    for (int ch = 0; ch < 3; ++ch) {
-      const PlaneDiff e = compare_planes(c[i + 1].plane(ch), out.get(ch), kLevelLab);
-      EXPECT_EQ(e.over, 0) << "image plane " << ch << ": " << e.to_string();
-      const PlaneDiff u = compare_planes(g[i + 1].plane(ch), out.get(4 + ch), kGaussLab);
-      EXPECT_EQ(u.over, 0) << "unweighted plane " << ch << ": " << u.to_string();
+    HostLevels in(kW, kH, 2);
+    in.put(c[i], &d[i], 0);
+    in.put(g[i], nullptr, 1);
+    for (RangeExp ex : {RangeExp::kHardware, RangeExp::kPolynomial}) {
+      SCOPED_TRACE(ex == RangeExp::kHardware ? "hardware exp" : "polynomial exp");
+      HostLevels out(kW, kH, 2);
+      ASSERT_TRUE(emulation::joint_level(in.geometry(), i, p.sigma_image, p.sigma_disparity, p.epsilon, in.level(0),
+                                         out.level(0), in.level(1), out.level(1), ex));
+      ImageF gd;
+      const cpu::LabPlanes gc = out.get(0, &gd);
+      const cpu::LabPlanes gg = out.get(1);
+      for (int ch = 0; ch < 3; ++ch) {
+        const PlaneDiff e = compare_planes(c[i + 1].plane(ch), gc.plane(ch), kLevelLab);
+        EXPECT_EQ(e.over, 0) << "image plane " << ch << ": " << e.to_string();
+        const PlaneDiff u = compare_planes(g[i + 1].plane(ch), gg.plane(ch), kGaussLab);
+        EXPECT_EQ(u.over, 0) << "unweighted plane " << ch << ": " << u.to_string();
+      }
+      // The host build evaluates k' with (nearly) the CPU's operations; the few
+      // pixels whose k' sits at epsilon may still branch apart: counted against the
+      // same bound as on the GPU.
+      const PlaneDiff ed = compare_planes(d[i + 1], gd, kLevelDisparityPx);
+      EXPECT_LE(ed.over, kMaxAmbiguousShare * kW * kH) << "disparity: " << ed.to_string();
+      // Without the unweighted image the same kernel writes the same level.
+      HostLevels out2(kW, kH, 1);
+      ASSERT_TRUE(emulation::joint_level(in.geometry(), i, p.sigma_image, p.sigma_disparity, p.epsilon, in.level(0),
+                                         out2.level(0), nullptr, nullptr, ex));
+      ImageF gd2;
+      const cpu::LabPlanes gc2 = out2.get(0, &gd2);
+      for (int ch = 0; ch < 3; ++ch) EXPECT_EQ(compare_planes(gc.plane(ch), gc2.plane(ch), 0.0).over, 0);
+      EXPECT_EQ(compare_planes(gd, gd2, 0.0).over, 0);
     }
-    // The host build of the kernel evaluates k' with the CPU's own operations
-    // (no FMA on a baseline x86-64 or where the CPU reference does not fuse), so no
-    // pixel is excluded here; a few may still differ where the CPU's vectorised
-    // clones fuse: they are counted against the same bound as on the GPU.
-    const PlaneDiff ed = compare_planes(d[i + 1], out.get(3), kLevelDisparityPx);
-    EXPECT_LE(ed.over, kMaxAmbiguousShare * kW * kH) << "disparity: " << ed.to_string();
-    // Without the unweighted image the same kernel writes the same two outputs.
-    HostPlanes out2(kW, kH, 4);
-    ASSERT_TRUE(emulation::joint_level(in.geometry(), i, p.sigma_image, p.sigma_disparity, p.epsilon, in.lab(0),
-                                       in.plane(3), out2.lab(0), out2.plane(3), ConstLabDevice{}, LabDevice{}));
-    for (int ch = 0; ch < 4; ++ch) EXPECT_EQ(compare_planes(out.get(ch), out2.get(ch), 0.0).over, 0);
   }
 }
 
@@ -137,10 +170,10 @@ TEST(CudaKernelEmulation, MaskedUnweightedLevelsMatchCpu) {
       SCOPED_TRACE("missing " + std::to_string(missing) + ", level " + std::to_string(i));
       ImageF ref;
       cpu::unweighted_level_masked(cur, i, ref);
-      HostPlanes in(kW, kH, 1), out(kW, kH, 1);
-      in.put(cur, 0);
-      ASSERT_TRUE(emulation::unweighted_masked_level(in.geometry(), i, in.plane(0), out.plane(0)));
-      const PlaneDiff e = compare_planes(ref, out.get(0), kMaskedPx);
+      HostPlane in(kW, kH), out(kW, kH);
+      in.put(cur);
+      ASSERT_TRUE(emulation::unweighted_masked_level(in.g, i, {in.v.data(), in.g.pitch, 1}, out.v.data()));
+      const PlaneDiff e = compare_planes(ref, out.get(), kMaskedPx);
       EXPECT_EQ(e.over, 0) << e.to_string();
       cur = std::move(ref);
     }
@@ -192,39 +225,50 @@ TEST(CudaKernelEmulation, RecomposeMatchesCpuForEveryEffectCombination) {
   dec.D_c = ImageF::copy_of(d[n].cview());
   dec.U_c = ImageF::copy_of(u.cview());
 
-  HostPlanes levels(kW, kH, 6 * (n + 1) + 2);
+  HostLevels levels(kW, kH, 2 * (n + 1));
+  HostPlane uplane(kW, kH);
+  uplane.g.pitch = levels.geometry().pitch;  // the recomposition reads U_c with the frame pitch
+  uplane.v.assign(static_cast<std::size_t>(uplane.g.pitch) * kH, NAN);
   RecomposeLevels lv;
   lv.levels = n;
   for (int l = 0; l <= n; ++l) {
-    levels.put(c[l], 6 * l);
-    levels.put(g[l], 6 * l + 3);
-    lv.c[l] = levels.lab(6 * l);
-    lv.g[l] = levels.lab(6 * l + 3);
+    levels.put(c[l], l == n ? &d[n] : nullptr, 2 * l);
+    levels.put(g[l], nullptr, 2 * l + 1);
+    lv.c[l] = levels.level(2 * l);
+    lv.g[l] = levels.level(2 * l + 1);
   }
-  levels.put(d[n], 6 * (n + 1));
-  levels.put(u, 6 * (n + 1) + 1);
-  lv.D_c = levels.plane(6 * (n + 1));
-  lv.U_c = levels.plane(6 * (n + 1) + 1);
+  uplane.put(u);
+  lv.U_c = uplane.v.data();
 
   for (int mask = 0; mask < 16; ++mask) {
     SCOPED_TRACE("effects " + std::to_string(mask));
     p.effects = {(mask & 1) != 0, (mask & 2) != 0, (mask & 4) != 0, (mask & 8) != 0};
-    HostPlanes lab(kW, kH, 4);
     ImageU8 rgb_out(kW, kH, 3);
     rgb_out.fill(0xA5);
-    ASSERT_TRUE(emulation::recompose(levels.geometry(), lv, p, rgb_out.view(),
-                                     {lab.plane(3), kW, kH, 1, lab.geometry().pitch}, lab.lab(0)));
+    ImageF refined(kW, kH);
+    refined.fill(NAN);
+    // lab_out uses the frame geometry of the levels.
+    std::vector<PixelLabD> lab_out(static_cast<std::size_t>(levels.geometry().pitch) * kH,
+                                   PixelLabD{NAN, NAN, NAN, NAN});
+    ASSERT_TRUE(
+        emulation::recompose(levels.geometry(), lv, p, rgb_out.view(), refined.view(), lab_out.data()));
     cpu::LabPlanes ref;
     cpu::recompose(c[0], dec, p, ref);
     for (int ch = 0; ch < 3; ++ch) {
-      const PlaneDiff e = compare_planes(ref.plane(ch), lab.get(ch), kRecomposeLab);
+      ImageF got(kW, kH);
+      for (int y = 0; y < kH; ++y)
+        for (int x = 0; x < kW; ++x) {
+          const PixelLabD& q = lab_out[y * levels.geometry().pitch + x];
+          got.at(x, y) = ch == 0 ? q.L : (ch == 1 ? q.a : q.b);
+        }
+      const PlaneDiff e = compare_planes(ref.plane(ch), got, kRecomposeLab);
       EXPECT_EQ(e.over, 0) << "plane " << ch << ": " << e.to_string();
     }
     ImageU8 ref8(kW, kH, 3);
     cpu::lab_to_srgb8(ref, ref8.view());
     const ByteDiff bd = compare_bytes(ref8.cview(), rgb_out.cview());
     EXPECT_LE(bd.max_abs, kMaxByteDiff) << bd.to_string();
-    EXPECT_EQ(compare_planes(dec.D_c, lab.get(3), 0.0).over, 0);
+    EXPECT_EQ(compare_planes(dec.D_c, refined, 0.0).over, 0);
   }
 }
 

@@ -47,16 +47,17 @@ TEST(CudaToLab, MatchesCpuOnEveryRgbTriple) {
   DC_CUDA_OK(cudaMemcpy2D(d_rgb.get(), rgb_pitch, rgb.data(), rgb.stride(), w * 3, h, cudaMemcpyHostToDevice));
   DC_CUDA_OK(cudaMemcpy2D(d_disp.get(), disp_pitch * 4, disp.data(), disp.stride() * 4, w * 4, h,
                           cudaMemcpyHostToDevice));
-  DevicePlanes out(w, h, 4);
+  DeviceLevels out(w, h, 1);
   ASSERT_TRUE(launch_srgb8_to_lab({d_rgb.get(), w, h, 3, static_cast<std::ptrdiff_t>(rgb_pitch)},
                                   {d_disp.get(), w, h, 1, static_cast<std::ptrdiff_t>(disp_pitch)},
-                                  out.geometry(), out.lab(0), out.plane(3), nullptr));
+                                  out.geometry(), out.level(0), nullptr));
   sync();
   cpu::LabPlanes ref;
   cpu::srgb8_to_lab(rgb.cview(), ref);
   ImageF ref_d;
   cpu::sanitize_disparity(disp.cview(), ref_d);
-  const cpu::LabPlanes got = download_lab(out.lab(0), out.geometry());
+  ImageF got_d;
+  const cpu::LabPlanes got = download_level(out.level(0), out.geometry(), &got_d);
   const PlaneDiff dL = compare_planes(ref.L, got.L, kLabL);
   const PlaneDiff da = compare_planes(ref.a, got.a, kLabAB);
   const PlaneDiff db = compare_planes(ref.b, got.b, kLabAB);
@@ -66,26 +67,24 @@ TEST(CudaToLab, MatchesCpuOnEveryRgbTriple) {
   std::printf("[ measured ] to_lab over all 2^24 colours: max |dL| %.3g, |da| %.3g, |db| %.3g\n", dL.max_abs,
               da.max_abs, db.max_abs);
   // The sanitised disparity is a copy or px::kMissing: exact.
-  const PlaneDiff dd = compare_planes(ref_d, download_plane(out.plane(3), out.geometry()), 0.0);
+  const PlaneDiff dd = compare_planes(ref_d, got_d, 0.0);
   EXPECT_EQ(dd.over, 0) << "disparity: " << dd.to_string();
 }
 
 TEST(CudaToLab, RejectsBadArguments) {
   DC_REQUIRE_GPU();
-  DevicePlanes out(8, 4, 4);
+  DeviceLevels out(8, 4, 1);
   DeviceBuffer<std::uint8_t> rgb(8 * 4 * 3);
   DeviceBuffer<float> disp(8 * 4);
   const ImageView<const std::uint8_t> good_rgb{rgb.get(), 8, 4, 3, 24};
   const ImageView<const float> good_disp{disp.get(), 8, 4, 1, 8};
-  EXPECT_EQ(launch_srgb8_to_lab({rgb.get(), 8, 4, 1, 24}, good_disp, out.geometry(), out.lab(0), out.plane(3), nullptr)
-                .code(),
+  EXPECT_EQ(launch_srgb8_to_lab({rgb.get(), 8, 4, 1, 24}, good_disp, out.geometry(), out.level(0), nullptr).code(),
             StatusCode::kInvalidArgument);
-  EXPECT_EQ(launch_srgb8_to_lab(good_rgb, {disp.get(), 7, 4, 1, 8}, out.geometry(), out.lab(0), out.plane(3), nullptr)
-                .code(),
+  EXPECT_EQ(launch_srgb8_to_lab(good_rgb, {disp.get(), 7, 4, 1, 8}, out.geometry(), out.level(0), nullptr).code(),
             StatusCode::kInvalidArgument);
-  EXPECT_EQ(launch_srgb8_to_lab(good_rgb, good_disp, out.geometry(), LabDevice{}, out.plane(3), nullptr).code(),
+  EXPECT_EQ(launch_srgb8_to_lab(good_rgb, good_disp, out.geometry(), nullptr, nullptr).code(),
             StatusCode::kInvalidArgument);
-  EXPECT_EQ(launch_srgb8_to_lab(good_rgb, good_disp, {8, 4, 7}, out.lab(0), out.plane(3), nullptr).code(),
+  EXPECT_EQ(launch_srgb8_to_lab(good_rgb, good_disp, {8, 4, 7}, out.level(0), nullptr).code(),
             StatusCode::kInvalidArgument);
 }
 
@@ -151,32 +150,37 @@ TEST_P(CudaJointLevel, EveryLevelMatchesCpu) {
     for (int ch = 0; ch < 3; ++ch) cpu::unweighted_level(g[i].plane(ch), i, g[i + 1].plane(ch), tmp);
   }
 
-  DevicePlanes in(kW, kH, 7), out(kW, kH, 7);
+  DeviceLevels in(kW, kH, 2), out(kW, kH, 2);
   const PlaneGeometry geo = in.geometry();
-  for (int i = 0; i < kMaxLevels; ++i) {
-    SCOPED_TRACE("level " + std::to_string(i));
-    upload_lab(c[i], in.lab(0), geo);
-    upload_plane(d[i], in.plane(3), geo);
-    upload_lab(g[i], in.lab(4), geo);
-    out.poison();
-    ASSERT_TRUE(launch_joint_level(geo, i, p.sigma_image, p.sigma_disparity, p.epsilon, in.lab(0), in.plane(3),
-                                   out.lab(0), out.plane(3), in.lab(4), out.lab(4), nullptr));
-    sync();
-    const cpu::LabPlanes gc = download_lab(out.lab(0), geo);
-    const cpu::LabPlanes gg = download_lab(out.lab(4), geo);
-    const ImageF gd = download_plane(out.plane(3), geo);
-    for (int ch = 0; ch < 3; ++ch) {
-      const PlaneDiff e = compare_planes(c[i + 1].plane(ch), gc.plane(ch), kLevelLab);
-      EXPECT_EQ(e.over, 0) << "image plane " << ch << ": " << e.to_string();
-      const PlaneDiff u = compare_planes(g[i + 1].plane(ch), gg.plane(ch), kGaussLab);
-      EXPECT_EQ(u.over, 0) << "unweighted plane " << ch << ": " << u.to_string();
+  for (RangeExp ex : {RangeExp::kHardware, RangeExp::kPolynomial}) {
+    const char* exp_name = ex == RangeExp::kHardware ? "hardware exp" : "polynomial exp";
+    for (int i = 0; i < kMaxLevels; ++i) {
+      SCOPED_TRACE(std::string(exp_name) + ", level " + std::to_string(i));
+      upload_level(c[i], &d[i], in.level(0), geo);
+      upload_level(g[i], nullptr, in.level(1), geo);
+      out.poison();
+      ASSERT_TRUE(launch_joint_level(geo, i, p.sigma_image, p.sigma_disparity, p.epsilon, in.level(0), out.level(0),
+                                     in.level(1), out.level(1), nullptr, ex));
+      sync();
+      ImageF gd;
+      const cpu::LabPlanes gc = download_level(out.level(0), geo, &gd);
+      const cpu::LabPlanes gg = download_level(out.level(1), geo);
+      for (int ch = 0; ch < 3; ++ch) {
+        const PlaneDiff e = compare_planes(c[i + 1].plane(ch), gc.plane(ch), kLevelLab);
+        EXPECT_EQ(e.over, 0) << "image plane " << ch << ": " << e.to_string();
+        const PlaneDiff u = compare_planes(g[i + 1].plane(ch), gg.plane(ch), kGaussLab);
+        EXPECT_EQ(u.over, 0) << "unweighted plane " << ch << ": " << u.to_string();
+      }
+      std::vector<std::uint8_t> amb;
+      mark_ambiguous(c[i], d[i], i, p.sigma_image, p.sigma_disparity, p.epsilon, &amb);
+      const PlaneDiff ed = compare_planes(d[i + 1], gd, kLevelDisparityPx, &amb);
+      EXPECT_EQ(ed.over, 0) << "disparity: " << ed.to_string();
+      EXPECT_LE(ed.excluded, kMaxAmbiguousShare * kW * kH) << "too many pixels with k' at epsilon";
+      double lab_max = 0;
+      for (int ch = 0; ch < 3; ++ch) lab_max = std::max(lab_max, compare_planes(c[i + 1].plane(ch), gc.plane(ch), 1.0).max_abs);
+      std::printf("[ measured ] %s, %s, level %d: image max |diff| %.3g; disparity %s\n", jc.name, exp_name, i,
+                  lab_max, ed.to_string().c_str());
     }
-    std::vector<std::uint8_t> amb;
-    mark_ambiguous(c[i], d[i], i, p.sigma_image, p.sigma_disparity, p.epsilon, &amb);
-    const PlaneDiff ed = compare_planes(d[i + 1], gd, kLevelDisparityPx, &amb);
-    EXPECT_EQ(ed.over, 0) << "disparity: " << ed.to_string();
-    EXPECT_LE(ed.excluded, kMaxAmbiguousShare * kW * kH) << "too many pixels with k' at epsilon";
-    std::printf("[ measured ] %s level %d: disparity %s\n", jc.name, i, ed.to_string().c_str());
   }
 }
 
@@ -194,45 +198,42 @@ TEST(CudaJointLevel, WithoutUnweightedGivesTheSameLevel) {
   cpu::srgb8_to_lab(pattern_rgb(kW, kH, 2).cview(), lab);
   ImageF d;
   cpu::sanitize_disparity(layered_disparity(kW, kH, 2, 0.3f).cview(), d);
-  DevicePlanes in(kW, kH, 4), a(kW, kH, 7), b(kW, kH, 4);
+  DeviceLevels in(kW, kH, 1), a(kW, kH, 2), b(kW, kH, 1);
   const PlaneGeometry geo = in.geometry();
-  upload_lab(lab, in.lab(0), geo);
-  upload_plane(d, in.plane(3), geo);
+  upload_level(lab, &d, in.level(0), geo);
   // Level 0 with the unweighted input aliasing the image (as GpuDepthCue runs it).
-  ASSERT_TRUE(launch_joint_level(geo, 0, p.sigma_image, p.sigma_disparity, p.epsilon, in.lab(0), in.plane(3),
-                                 a.lab(0), a.plane(3), in.lab(0), a.lab(4), nullptr));
-  ASSERT_TRUE(launch_joint_level(geo, 0, p.sigma_image, p.sigma_disparity, p.epsilon, in.lab(0), in.plane(3),
-                                 b.lab(0), b.plane(3), ConstLabDevice{}, LabDevice{}, nullptr));
+  ASSERT_TRUE(launch_joint_level(geo, 0, p.sigma_image, p.sigma_disparity, p.epsilon, in.level(0), a.level(0),
+                                 in.level(0), a.level(1), nullptr));
+  ASSERT_TRUE(launch_joint_level(geo, 0, p.sigma_image, p.sigma_disparity, p.epsilon, in.level(0), b.level(0),
+                                 nullptr, nullptr, nullptr));
   sync();
-  for (int ch = 0; ch < 4; ++ch) {
-    const PlaneDiff e = compare_planes(download_plane(a.plane(ch), geo), download_plane(b.plane(ch), geo), 0.0);
-    EXPECT_EQ(e.over, 0) << "plane " << ch << ": " << e.to_string();
-  }
+  ImageF da, db;
+  const cpu::LabPlanes la = download_level(a.level(0), geo, &da);
+  const cpu::LabPlanes lb = download_level(b.level(0), geo, &db);
+  for (int ch = 0; ch < 3; ++ch) EXPECT_EQ(compare_planes(la.plane(ch), lb.plane(ch), 0.0).over, 0) << ch;
+  EXPECT_EQ(compare_planes(da, db, 0.0).over, 0);
   // And the aliased unweighted output equals the CPU's unweighted level.
   ImageF ref, tmp;
   cpu::unweighted_level(lab.L, 0, ref, tmp);
-  const PlaneDiff u = compare_planes(ref, download_plane(a.plane(4), geo), kGaussLab);
+  const PlaneDiff u = compare_planes(ref, download_level(a.level(1), geo).L, kGaussLab);
   EXPECT_EQ(u.over, 0) << u.to_string();
 }
 
 TEST(CudaJointLevel, RejectsBadArguments) {
   DC_REQUIRE_GPU();
-  DevicePlanes in(16, 8, 4), out(16, 8, 4);
+  DeviceLevels in(16, 8, 2), out(16, 8, 2);
   const PlaneGeometry geo = in.geometry();
-  EXPECT_EQ(launch_joint_level(geo, kMaxLevels, 40, 2, 0.25f, in.lab(0), in.plane(3), out.lab(0), out.plane(3), {},
-                               {}, nullptr)
+  EXPECT_EQ(launch_joint_level(geo, kMaxLevels, 40, 2, 0.25f, in.level(0), out.level(0), nullptr, nullptr, nullptr)
                 .code(),
             StatusCode::kInvalidArgument);
-  EXPECT_EQ(launch_joint_level(geo, 0, 40, 2, 0.25f, in.lab(0), nullptr, out.lab(0), out.plane(3), {}, {}, nullptr)
-                .code(),
+  EXPECT_EQ(launch_joint_level(geo, 0, 40, 2, 0.25f, nullptr, out.level(0), nullptr, nullptr, nullptr).code(),
             StatusCode::kInvalidArgument);
-  EXPECT_EQ(launch_joint_level(geo, 0, 40, 2, 0.25f, in.lab(0), in.plane(3), out.lab(0), out.plane(3), in.lab(0),
-                               {}, nullptr)
-                .code(),
+  EXPECT_EQ(
+      launch_joint_level(geo, 0, 40, 2, 0.25f, in.level(0), out.level(0), in.level(1), nullptr, nullptr).code(),
+      StatusCode::kInvalidArgument);
+  EXPECT_EQ(launch_joint_level(geo, 0, 40, 2, 0.25f, in.level(0), in.level(0), nullptr, nullptr, nullptr).code(),
             StatusCode::kInvalidArgument);
-  EXPECT_EQ(launch_joint_level(geo, 0, 0.0f, 2, 0.25f, in.lab(0), in.plane(3), out.lab(0), out.plane(3), {}, {},
-                               nullptr)
-                .code(),
+  EXPECT_EQ(launch_joint_level(geo, 0, 0.0f, 2, 0.25f, in.level(0), out.level(0), nullptr, nullptr, nullptr).code(),
             StatusCode::kInvalidArgument);
 }
 
@@ -243,18 +244,18 @@ TEST(CudaUnweightedDisparity, EveryLevelMatchesCpu) {
   for (float missing : {0.0f, 0.6f, 1.0f}) {
     ImageF d;
     cpu::sanitize_disparity(layered_disparity(kW, kH, 9, missing).cview(), d);
-    DevicePlanes in(kW, kH, 1), out(kW, kH, 1);
-    const PlaneGeometry geo = in.geometry();
+    const PlaneGeometry geo{kW, kH, frame_pitch(kW) + 5};
+    DeviceBuffer<float> in(static_cast<std::size_t>(geo.pitch) * kH), out(static_cast<std::size_t>(geo.pitch) * kH);
     ImageF cur = ImageF::copy_of(d.cview());
     for (int i = 0; i < kMaxLevels; ++i) {
       SCOPED_TRACE("missing " + std::to_string(missing) + ", level " + std::to_string(i));
       ImageF ref;
       cpu::unweighted_level_masked(cur, i, ref);
-      upload_plane(cur, in.plane(0), geo);
+      upload_plane(cur, in.get(), geo);
       out.poison();
-      ASSERT_TRUE(launch_unweighted_masked_level(geo, i, in.plane(0), out.plane(0), nullptr));
+      ASSERT_TRUE(launch_unweighted_masked_level(geo, i, {in.get(), geo.pitch, 1}, out.get(), nullptr));
       sync();
-      const PlaneDiff e = compare_planes(ref, download_plane(out.plane(0), geo), kMaskedPx);
+      const PlaneDiff e = compare_planes(ref, download_plane(out.get(), geo), kMaskedPx);
       EXPECT_EQ(e.over, 0) << e.to_string();
       cur = std::move(ref);
     }
@@ -269,8 +270,8 @@ void download_decomposition(const GpuDepthCue& gpu, int n, cpu::LabPlanes* lab0,
   const PlaneGeometry geo = gpu.geometry();
   std::array<cpu::LabPlanes, kMaxLevels + 1> c, g;
   for (int l = 0; l <= n; ++l) {
-    c[l] = download_lab(gpu.image_level(l), geo);
-    g[l] = download_lab(gpu.gauss_level(l), geo);
+    c[l] = download_level(gpu.image_level(l), geo, l == n ? &dec->D_c : nullptr);
+    g[l] = download_level(gpu.gauss_level(l), geo);
   }
   dec->levels = n;
   for (int l = 0; l < n; ++l) {
@@ -285,7 +286,6 @@ void download_decomposition(const GpuDepthCue& gpu, int n, cpu::LabPlanes* lab0,
   }
   dec->B_c = std::move(c[n]);
   dec->G_c = std::move(g[n]);
-  dec->D_c = download_plane(gpu.refined_disparity(n), geo);
   dec->U_c = download_plane(gpu.unweighted_disparity_coarse(n), geo);
   *lab0 = std::move(c[0]);
 }
@@ -303,7 +303,8 @@ TEST(CudaRecompose, EveryEffectCombinationAndLevelCountMatchesCpu) {
   DC_CUDA_OK(cudaMemcpy(d_disp.get(), disp.data(), disp.stride() * kH * 4, cudaMemcpyHostToDevice));
   const FrameInput in{{d_rgb.get(), kW, kH, 3, rgb.stride()}, {d_disp.get(), kW, kH, 1, disp.stride()}};
   const FrameOutput out{{d_out.get(), kW, kH, 3, rgb.stride()}, {d_ref.get(), kW, kH, 1, disp.stride()}};
-  DevicePlanes lab_out(kW, kH, 3);
+  // The recomposed Lab, in the frame geometry (as the GpuDepthCue's levels).
+  DeviceBuffer<PixelLabD> lab_out(static_cast<std::size_t>(gpu.geometry().pitch) * kH);
 
   Params p;
   p.focus_mode = FocusMode::kDisparity;
@@ -324,11 +325,11 @@ TEST(CudaRecompose, EveryEffectCombinationAndLevelCountMatchesCpu) {
       d_out.poison(0xA5);
       d_ref.poison(0xFF);
       lab_out.poison();
-      ASSERT_TRUE(gpu.enqueue_recompose(p, out, nullptr, lab_out.lab(0)));
+      ASSERT_TRUE(gpu.enqueue_recompose(p, out, nullptr, lab_out.get()));
       sync();
       cpu::LabPlanes ref;
       cpu::recompose(lab0, dec, p, ref);
-      const cpu::LabPlanes got = download_lab(lab_out.lab(0), lab_out.geometry());
+      const cpu::LabPlanes got = download_level(lab_out.get(), gpu.geometry());
       for (int ch = 0; ch < 3; ++ch) {
         const PlaneDiff e = compare_planes(ref.plane(ch), got.plane(ch), kRecomposeLab);
         EXPECT_EQ(e.over, 0) << "plane " << ch << ": " << e.to_string();

@@ -131,15 +131,19 @@ Params with_effects(Params p, bool dof, bool lc, bool usm, bool desat) {
   return p;
 }
 
-// Counted bytes per pixel (docs/CUDA.md, "Bytes").
+// Bytes per pixel each module moves through device memory in this design
+// (docs/CUDA.md, "Bytes"): every input read once, every output written once, in
+// 16-byte level pixels (L, a, b, D).
 double recompose_bytes(int n, bool dof, bool lc) {
-  const double levels = (dof && lc) ? 2.0 * n + 1 : ((dof || lc) ? n + 1.0 : 1.0);
-  return 12.0 * levels + 8.0 + 3.0 + 4.0;  // levels (Lab f32), D_c + U_c, sRGB + refined disparity
+  // c_N always (B_c and D_c); DOF: g_0..g_N; LC: c_0..c_{N-1}; neither: c_0.
+  const double levels = (dof && lc) ? 2.0 * n + 1 : (dof ? n + 2.0 : (lc ? n + 1.0 : 2.0));
+  return 16.0 * levels + 4.0 + 3.0 + 4.0;  // levels, U_c; sRGB + refined disparity out
 }
 double joint_bytes(int level, bool gauss) {
-  if (!gauss) return 32.0;                  // c_i, D_i in; c_{i+1}, D_{i+1} out
-  return level == 0 ? 44.0 : 56.0;          // + g_i in (level 0: g_0 is c_0), g_{i+1} out
+  if (!gauss) return 32.0;            // c_i+D_i in, c_{i+1}+D_{i+1} out
+  return level == 0 ? 48.0 : 64.0;    // + g_i in (level 0: g_0 is c_0), g_{i+1} out
 }
+double masked_bytes(int n) { return 8.0 * n + 12.0; }  // level 0 reads D_c out of 16-byte pixels
 
 int run_pipeline(Context& ctx) {
   const Options& o = ctx.options;
@@ -227,13 +231,18 @@ int run_pipeline(Context& ctx) {
           time([&](int r) { ok(frame(r).gpu->enqueue_decompose_level(all, i, true, st), "decompose level"); });
       add("  joint level " + std::to_string(i) + " (spacing " + std::to_string(1 << i) + ")", t, joint_bytes(i, true), -1);
     }
+    // The CPU reference's own exp polynomial instead of the hardware exp2 (RangeExp).
+    for (auto& f : frames) f->gpu->set_range_exp(cuda::RangeExp::kPolynomial);
+    const Timing joint_poly = time([&](int r) { ok(frame(r).gpu->enqueue_decompose(all, true, st), "decompose"); });
+    for (auto& f : frames) f->gpu->set_range_exp(cuda::RangeExp::kHardware);
+    add("joint pass + unweighted, polynomial exp", joint_poly, joint_total_bytes, -1, "px::exp_neg instead of ex2");
     const Timing udisp =
         time([&](int r) { ok(frame(r).gpu->enqueue_unweighted_disparity(all, st), "unweighted_disparity"); });
-    add("unweighted disparity of D_c", udisp, 8.0 * n, -1);
+    add("unweighted disparity of D_c", udisp, masked_bytes(n), -1);
     Timing unw = marginal(joint, eaaw);
     unw.median_ms += udisp.median_ms;
     unw.p10_ms = unw.p90_ms = unw.median_ms;
-    add("unweighted decompositions (marginal)", unw, (joint_total_bytes - eaaw_bytes) + 8.0 * n, kPaperUnweighted,
+    add("unweighted decompositions (marginal)", unw, (joint_total_bytes - eaaw_bytes) + masked_bytes(n), kPaperUnweighted,
         "image (joint+unweighted - joint) + disparity");
 
     struct Eff {
@@ -253,7 +262,7 @@ int run_pipeline(Context& ctx) {
       add(effs[e].name, rec[e], recompose_bytes(n, effs[e].dof, effs[e].lc),
           e == 1 ? kPaperDof : (e == 2 ? kPaperLc : -1.0), "bytes: every level read");
     }
-    add("  + local contrast and blend (marginal)", marginal(rec[3], rec[1]), 12.0 * n, kPaperLc + kPaperBlend,
+    add("  + local contrast and blend (marginal)", marginal(rec[3], rec[1]), 16.0 * (n - 1), kPaperLc + kPaperBlend,
         "paper: local contrast + alpha blend");
     add("  + depth unsharp mask (marginal)", marginal(rec[4], rec[3]), 0, kPaperUsm,
         "paper's USM includes its decomposition");
@@ -261,8 +270,8 @@ int run_pipeline(Context& ctx) {
 
     // End to end: 8-bit sRGB + disparity in device memory -> 8-bit sRGB + refined
     // disparity, the whole frame as one CUDA graph launch.
-    const double e2e_bytes = 23.0 + joint_total_bytes + 8.0 * n + recompose_bytes(n, true, true);
-    const double e2e_dof_bytes = 23.0 + joint_total_bytes + 8.0 * n + recompose_bytes(n, true, false);
+    const double e2e_bytes = 23.0 + joint_total_bytes + masked_bytes(n) + recompose_bytes(n, true, true);
+    const double e2e_dof_bytes = 23.0 + joint_total_bytes + masked_bytes(n) + recompose_bytes(n, true, false);
     const Params dof_only = with_effects(all, true, false, false, false);
     for (auto& f : frames) f->gpu->set_graph_enabled(true);
     const Timing e2e = time([&](int r) { ok(frame(r).gpu->run(frame(r).in, all, frame(r).out, st), "run"); });

@@ -7,16 +7,17 @@
 #   tools/gpu/run_gpu_suite.sh            (the device tool: carry [".gtest-src"])
 #
 # Logs go to $OUT (or ./gpu-suite-out when OUT is unset): build.log, ctest.log,
-# memcheck.log, racecheck.log, bench.log, bench.json, summary.txt (7 files: the
-# device tool returns at most 8). Every step runs under a time limit so the whole
+# memcheck.log, racecheck.log, bench.log, bench.json, ncu.txt, summary.txt (8
+# files: the device tool returns at most 8). Every step runs under a time limit so the whole
 # call stays inside one device command (< 10 min); a failed step does not stop the
 # later ones. Exit status: 0 when every step passed, 1 otherwise.
 #
-# The steps run in the order build, tests, benchmark, memcheck, racecheck, each
+# The steps run in the order build, tests, benchmark, memcheck, racecheck, an
+# Nsight Compute profile of one launch of each pipeline kernel at 1080p, each
 # limited to what is left of DEPTHCUE_SUITE_BUDGET_S (default 540 s).
 # Environment: DEPTHCUE_BENCH_ARGS (extra depthcue-bench arguments, e.g. "--quick"),
 # DEPTHCUE_SANITIZE_FILTER (a gtest filter for the sanitizer runs, default all),
-# DEPTHCUE_SKIP_SANITIZERS=1, DEPTHCUE_SKIP_BENCH=1.
+# DEPTHCUE_SKIP_SANITIZERS=1, DEPTHCUE_SKIP_BENCH=1, DEPTHCUE_SKIP_NCU=1.
 set -u -o pipefail
 START=$(date +%s)
 
@@ -57,7 +58,8 @@ grep -E '^FAILED: |error:' "$OUT/build.log" | head -20
 
 # --- the gpu-labelled tests --------------------------------------------------------
 say "ctest -L gpu"
-timeout "$(limit 240)" ctest --test-dir "$BUILD" -L gpu -j4 --timeout 200 -V >"$OUT/ctest.log" 2>&1
+# One test at a time: each parity test runs the CPU reference on every core.
+OMP_WAIT_POLICY=PASSIVE timeout "$(limit 240)" ctest --test-dir "$BUILD" -L gpu -j1 --timeout 200 -V >"$OUT/ctest.log" 2>&1
 rc=$?
 summary_line=$(grep -E 'tests passed|tests failed' "$OUT/ctest.log" | tail -1)
 skipped=$(grep -cE '\*\*\*Skipped' "$OUT/ctest.log" || true)
@@ -141,11 +143,27 @@ else
   FAIL=1
 fi
 
+# --- Nsight Compute: one launch of each pipeline kernel at 1080p (clocks as found) --
+if [ "${DEPTHCUE_SKIP_NCU:-0}" != 1 ] && command -v ncu >/dev/null && [ -x "$BUILD/tools/bench/depthcue-bench" ]; then
+  say "ncu"
+  : >"$OUT/ncu.txt"
+  for k in "joint_level_kernel:2" "unweighted_masked_kernel:1" "recompose_kernel:5" "srgb8_to_lab_kernel:0"; do
+    timeout "$(limit 45)" ncu --clock-control none --kernel-name "regex:${k%%:*}" --launch-skip "${k##*:}" \
+      --launch-count 1 --section SpeedOfLight --section Occupancy --section LaunchStats \
+      --section ComputeWorkloadAnalysis --section MemoryWorkloadAnalysis --section WarpStateStats \
+      "$BUILD/tools/bench/depthcue-bench" --suite pipeline --sizes 1920x1080 --reps 1 --warmup 0 \
+      >>"$OUT/ncu.txt" 2>&1 || echo "ncu ${k%%:*}: failed or timed out" >>"$OUT/ncu.txt"
+  done
+  result ncu "done (ncu.txt)"
+else
+  result ncu "skipped"
+fi
+
 # --- the short table, last ---------------------------------------------------------------
 {
   echo
   echo "== depthcue GPU suite: $CARD, $DATE, $(( $(date +%s) - START )) s =="
-  for step in build ctest memcheck racecheck bench; do
+  for step in build ctest memcheck racecheck bench ncu; do
     printf '%-10s %s\n' "$step" "${RESULT[$step]:-not run}"
   done
   if [ -f "$OUT/bench.log" ]; then

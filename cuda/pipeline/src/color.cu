@@ -1,7 +1,7 @@
 // Stage to_lab: 8-bit sRGB -> CIELAB planes and the sanitised disparity, one pass.
 // The GPU twin of cpu::srgb8_to_lab + cpu::sanitize_disparity.
 //
-// Bytes per pixel: 3 (sRGB) + 4 (disparity) read, 12 (Lab) + 4 (D_0) written.
+// Bytes per pixel: 3 (sRGB) + 4 (disparity) read, 16 (L, a, b, D_0) written.
 // The sRGB -> linear step is the CPU reference's 256-entry table (same values,
 // computed on the host with px::srgb_to_linear), held in shared memory per block.
 #include <cuda_runtime.h>
@@ -32,10 +32,7 @@ struct ToLabArgs {
   std::ptrdiff_t disp_stride;
   int width, height;
   std::ptrdiff_t pitch;
-  float* L;
-  float* A;
-  float* B;
-  float* D;
+  PixelLabD* out;
 };
 
 struct SrgbTable {
@@ -49,12 +46,9 @@ struct SrgbTable {
 __host__ __device__ __forceinline__ void lab_pixel(const float* lut, const ToLabArgs& a, int x, int y) {
   const std::uint8_t* s = a.rgb + static_cast<std::ptrdiff_t>(y) * a.rgb_stride + 3 * x;
   const px::Lab c = px::linear_rgb_to_lab(lut[DC_LDG(s)], lut[DC_LDG(s + 1)], lut[DC_LDG(s + 2)]);
-  const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y) * a.pitch + x;
-  a.L[o] = c.L;
-  a.A[o] = c.a;
-  a.B[o] = c.b;
   const float d = DC_LDG(a.disp + static_cast<std::ptrdiff_t>(y) * a.disp_stride + x);
-  a.D[o] = px::is_valid_disparity(d) ? d : px::kMissing;
+  detail::store4(a.out + static_cast<std::ptrdiff_t>(y) * a.pitch + x,
+                 {c.L, c.a, c.b, px::is_valid_disparity(d) ? d : px::kMissing});
 }
 
 __global__ void __launch_bounds__(kColorCols * kColorRows) srgb8_to_lab_kernel(const ToLabArgs a) {
@@ -68,7 +62,7 @@ __global__ void __launch_bounds__(kColorCols * kColorRows) srgb8_to_lab_kernel(c
 }
 
 Status make_lab_args(ImageView<const std::uint8_t> rgb, ImageView<const float> disparity, PlaneGeometry g,
-                     LabDevice lab, float* disparity_out, ToLabArgs* out) {
+                     PixelLabD* level0, ToLabArgs* out) {
   constexpr const char* kStage = "srgb8_to_lab";
   if (Status s = detail::check_geometry(g, kStage); !s) return s;
   if (rgb.empty() || rgb.channels != 3 || !rgb.same_size(g.width, g.height) ||
@@ -79,17 +73,15 @@ Status make_lab_args(ImageView<const std::uint8_t> rgb, ImageView<const float> d
       disparity.stride < g.width)
     return {StatusCode::kInvalidArgument, "srgb8_to_lab: disparity must be " + std::to_string(g.width) + "x" +
                                               std::to_string(g.height) + "x1"};
-  if (lab.empty()) return detail::null_plane(kStage, "a Lab output plane");
-  if (disparity_out == nullptr) return detail::null_plane(kStage, "the disparity output");
-  *out = {rgb.data, rgb.stride, disparity.data, disparity.stride, g.width, g.height, g.pitch,
-          lab.L,    lab.a,      lab.b,          disparity_out};
+  if (level0 == nullptr) return detail::null_plane(kStage, "the output level");
+  *out = {rgb.data, rgb.stride, disparity.data, disparity.stride, g.width, g.height, g.pitch, level0};
   return Status::ok();
 }
 
 }  // namespace
 
 std::ptrdiff_t frame_pitch(int width) {
-  return (static_cast<std::ptrdiff_t>(width) + 31) / 32 * 32;
+  return (static_cast<std::ptrdiff_t>(width) + 31) / 32 * 32;  // 32 elements: 512 B of PixelLabD
 }
 
 Status upload_srgb_table() {
@@ -100,9 +92,9 @@ Status upload_srgb_table() {
 }
 
 Status launch_srgb8_to_lab(ImageView<const std::uint8_t> rgb, ImageView<const float> disparity,
-                           PlaneGeometry g, LabDevice lab, float* disparity_out, cudaStream_t stream) {
+                           PlaneGeometry g, PixelLabD* level0, cudaStream_t stream) {
   ToLabArgs a;
-  if (Status s = make_lab_args(rgb, disparity, g, lab, disparity_out, &a); !s) return s;
+  if (Status s = make_lab_args(rgb, disparity, g, level0, &a); !s) return s;
   if (!g_table_uploaded.load())
     return {StatusCode::kFailedPrecondition, "srgb8_to_lab: upload_srgb_table() was not called"};
   const dim3 block(kColorCols, kColorRows);
@@ -113,9 +105,9 @@ Status launch_srgb8_to_lab(ImageView<const std::uint8_t> rgb, ImageView<const fl
 }
 
 Status emulation::srgb8_to_lab(ImageView<const std::uint8_t> rgb, ImageView<const float> disparity,
-                               PlaneGeometry g, LabDevice lab, float* disparity_out) {
+                               PlaneGeometry g, PixelLabD* level0) {
   ToLabArgs a;
-  if (Status s = make_lab_args(rgb, disparity, g, lab, disparity_out, &a); !s) return s;
+  if (Status s = make_lab_args(rgb, disparity, g, level0, &a); !s) return s;
   static const SrgbTable table;
   for (int y = 0; y < g.height; ++y)
     for (int x = 0; x < g.width; ++x) lab_pixel(table.v, a, x, y);

@@ -32,6 +32,7 @@ struct GpuDepthCue::GraphKey {
   int width, height;
   int levels;
   unsigned effects;
+  int range_exp;
   float sigma_image, sigma_disparity, epsilon;
   DofModel dof;
   float gamma[kMaxLevels];
@@ -112,7 +113,6 @@ void GpuDepthCue::release() {
   arena_bytes_ = 0;
   std::memset(lab_, 0, sizeof lab_);
   std::memset(gauss_, 0, sizeof gauss_);
-  std::memset(disp_, 0, sizeof disp_);
   std::memset(udisp_, 0, sizeof udisp_);
   geom_ = {};
   events_valid_ = false;
@@ -127,9 +127,9 @@ Status GpuDepthCue::configure(int width, int height) {
   DC_CUDA_TRY(cudaDeviceSynchronize());
   release();
   const std::ptrdiff_t pitch = frame_pitch(width);
-  const std::size_t plane = static_cast<std::size_t>(pitch) * static_cast<std::size_t>(height);
-  constexpr int kPlanes = 3 * (kMaxLevels + 1) + 3 * kMaxLevels + 3 + 2;
-  const std::size_t bytes = plane * kPlanes * sizeof(float);
+  const std::size_t pixels = static_cast<std::size_t>(pitch) * static_cast<std::size_t>(height);
+  constexpr int kLevelPlanes = (kMaxLevels + 1) + kMaxLevels;  // c_0..c_8, g_1..g_8
+  const std::size_t bytes = pixels * (kLevelPlanes * sizeof(PixelLabD) + 2 * sizeof(float));
   const cudaError_t e = cudaMalloc(&arena_, bytes);
   if (e != cudaSuccess) {
     (void)cudaGetLastError();
@@ -139,36 +139,38 @@ Status GpuDepthCue::configure(int width, int height) {
                                        std::to_string(height) + " frames: " + cudaGetErrorString(e)};
   }
   arena_bytes_ = bytes;
-  float* p = static_cast<float*>(arena_);
-  auto take = [&]() {
-    float* q = p;
-    p += plane;
-    return q;
-  };
-  for (auto& lv : lab_)
-    for (auto& c : lv) c = take();
-  for (int l = 1; l <= kMaxLevels; ++l)
-    for (auto& c : gauss_[l]) c = take();
-  for (auto& d : disp_) d = take();
-  for (auto& u : udisp_) u = take();
+  auto* p = static_cast<PixelLabD*>(arena_);
+  for (auto& lv : lab_) {
+    lv = p;
+    p += pixels;
+  }
+  for (int l = 1; l <= kMaxLevels; ++l) {
+    gauss_[l] = p;
+    p += pixels;
+  }
+  auto* f = reinterpret_cast<float*>(p);
+  for (auto& u : udisp_) {
+    u = f;
+    f += pixels;
+  }
   geom_ = {width, height, pitch};
   return Status::ok();
 }
 
-LabDevice GpuDepthCue::image_level(int i) const {
-  if (i < 0 || i > kMaxLevels) return {};
-  return {lab_[i][0], lab_[i][1], lab_[i][2]};
+PixelLabD* GpuDepthCue::image_level(int i) const {
+  if (i < 0 || i > kMaxLevels) return nullptr;
+  return lab_[i];
 }
 
-LabDevice GpuDepthCue::gauss_level(int i) const {
-  if (i == 0) return image_level(0);
-  if (i < 0 || i > kMaxLevels) return {};
-  return {gauss_[i][0], gauss_[i][1], gauss_[i][2]};
+PixelLabD* GpuDepthCue::gauss_level(int i) const {
+  if (i == 0) return lab_[0];
+  if (i < 0 || i > kMaxLevels) return nullptr;
+  return gauss_[i];
 }
 
-const float* GpuDepthCue::refined_disparity(int levels) const {
-  if (levels < 1 || levels > kMaxLevels) return nullptr;
-  return disp_[1 + ((levels - 1) & 1)];
+FloatPlane GpuDepthCue::refined_disparity(int levels) const {
+  if (levels < 1 || levels > kMaxLevels || lab_[levels] == nullptr) return {};
+  return {&lab_[levels]->d, geom_.pitch * 4, 4};
 }
 
 const float* GpuDepthCue::unweighted_disparity_coarse(int levels) const {
@@ -178,7 +180,7 @@ const float* GpuDepthCue::unweighted_disparity_coarse(int levels) const {
 
 Status GpuDepthCue::enqueue_to_lab(const FrameInput& in, cudaStream_t stream) {
   if (!arena_) return {StatusCode::kFailedPrecondition, "to_lab: configure() was not called"};
-  return launch_srgb8_to_lab(in.rgb, in.disparity, geom_, image_level(0), disp_[0], stream);
+  return launch_srgb8_to_lab(in.rgb, in.disparity, geom_, lab_[0], stream);
 }
 
 Status GpuDepthCue::enqueue_decompose_level(const Params& p, int i, bool with_unweighted_image,
@@ -187,13 +189,9 @@ Status GpuDepthCue::enqueue_decompose_level(const Params& p, int i, bool with_un
   if (i < 0 || i >= kMaxLevels)
     return {StatusCode::kInvalidArgument, "decompose: level = " + std::to_string(i) + " is out of range [0, " +
                                               std::to_string(kMaxLevels - 1) + "]"};
-  // D_0, then D_1, D_2, ... alternate between the two ping-pong planes.
-  const float* d_in = i == 0 ? disp_[0] : disp_[1 + ((i - 1) & 1)];
-  float* d_out = disp_[1 + (i & 1)];
-  const ConstLabDevice gin = with_unweighted_image ? ConstLabDevice(gauss_level(i)) : ConstLabDevice();
-  const LabDevice gout = with_unweighted_image ? gauss_level(i + 1) : LabDevice();
-  return launch_joint_level(geom_, i, p.sigma_image, p.sigma_disparity, p.epsilon, image_level(i), d_in,
-                            image_level(i + 1), d_out, gin, gout, stream);
+  return launch_joint_level(geom_, i, p.sigma_image, p.sigma_disparity, p.epsilon, lab_[i], lab_[i + 1],
+                            with_unweighted_image ? gauss_level(i) : nullptr,
+                            with_unweighted_image ? gauss_level(i + 1) : nullptr, stream, range_exp_);
 }
 
 Status GpuDepthCue::enqueue_decompose(const Params& p, bool with_unweighted_image, cudaStream_t stream) {
@@ -210,14 +208,14 @@ Status GpuDepthCue::enqueue_unweighted_disparity(const Params& p, cudaStream_t s
   if (p.levels < 1 || p.levels > kMaxLevels)
     return {StatusCode::kInvalidArgument, "unweighted_disparity: levels out of range"};
   for (int i = 0; i < p.levels; ++i) {
-    const float* u_in = i == 0 ? refined_disparity(p.levels) : udisp_[(i - 1) & 1];
+    const FloatPlane u_in = i == 0 ? refined_disparity(p.levels) : FloatPlane{udisp_[(i - 1) & 1], geom_.pitch, 1};
     if (Status s = launch_unweighted_masked_level(geom_, i, u_in, udisp_[i & 1], stream); !s) return s;
   }
   return Status::ok();
 }
 
 Status GpuDepthCue::enqueue_recompose(const Params& p, const FrameOutput& out, cudaStream_t stream,
-                                      LabDevice lab_out) {
+                                      PixelLabD* lab_out) {
   if (!arena_) return {StatusCode::kFailedPrecondition, "recompose: configure() was not called"};
   if (p.levels < 1 || p.levels > kMaxLevels)
     return {StatusCode::kInvalidArgument, "recompose: levels out of range"};
@@ -227,7 +225,6 @@ Status GpuDepthCue::enqueue_recompose(const Params& p, const FrameOutput& out, c
     lv.c[l] = image_level(l);
     lv.g[l] = gauss_level(l);
   }
-  lv.D_c = refined_disparity(p.levels);
   lv.U_c = unweighted_disparity_coarse(p.levels);
   return launch_recompose(geom_, lv, p, out.rgb, out.refined_disparity, lab_out, stream);
 }
@@ -286,6 +283,7 @@ Status GpuDepthCue::run(const FrameInput& in, const Params& params, const FrameO
   key.width = geom_.width;
   key.height = geom_.height;
   key.levels = params.levels;
+  key.range_exp = static_cast<int>(range_exp_);
   key.effects = (params.effects.dof ? 1u : 0u) | (params.effects.local_contrast ? 2u : 0u) |
                 (params.effects.depth_usm ? 4u : 0u) | (params.effects.desaturation ? 8u : 0u);
   key.sigma_image = params.sigma_image;
@@ -309,6 +307,16 @@ Status GpuDepthCue::run(const FrameInput& in, const Params& params, const FrameO
     }
     DC_CUDA_TRY(end);
     bool updated = false;
+    // The graph's shape (kernel count and functions) depends on the level count,
+    // the unweighted pass (DOF on) and the exp; only a same-shape graph can be
+    // updated in place (cudaGraphExecUpdate rejects anything else).
+    const bool same_shape = graph_key_ && graph_key_->levels == key.levels &&
+                            graph_key_->range_exp == key.range_exp &&
+                            ((graph_key_->effects ^ key.effects) & 1u) == 0;
+    if (graph_exec_ && !same_shape) {
+      (void)cudaGraphExecDestroy(graph_exec_);
+      graph_exec_ = nullptr;
+    }
     if (graph_exec_) {
       cudaGraphExecUpdateResultInfo info{};
       if (cudaGraphExecUpdate(graph_exec_, graph, &info) == cudaSuccess) {

@@ -2,26 +2,30 @@
 // 1-3) and the unweighted image level, in one kernel. The GPU twin of
 // cpu::joint_level + cpu::unweighted_level.
 //
-// One thread per pixel p. For each of the 25 taps q (spacing 2^level, taps outside
-// the image skipped):
+// One thread per pixel p. Each level pixel is one 16-byte PixelLabD (L, a, b of
+// c_i and D_i), so a tap q is one aligned vector load. For each of the 25 taps
+// (spacing 2^level, taps outside the image skipped):
 //  - the image range weight w_I(p, q) from the Lab distance, shared by the
 //    edge-avoiding image average and the disparity refinement (eq. 14);
-//  - for a valid centre: w_D from the disparity difference, the ordinary sums and
-//    the outline-refinement sums k', n' (eq. 15); missing taps have h' = 0 (eq. 13);
-//  - for the unweighted image level: the separable B-spline, row sums normalised by
-//    the taps inside the row, then the column sum normalised likewise (the same
-//    order of operations as cpu::unweighted_level).
+//  - the disparity weight w_D and, for a valid centre, the ordinary sums and the
+//    outline-refinement sums k', n' (eq. 15); missing taps have h' = 0 (eq. 13);
+//  - the unweighted image level: the separable B-spline, row sums normalised by
+//    the taps inside the row, then the column sum normalised likewise (the order
+//    of cpu::unweighted_level; inside the image every normalisation is by 1).
 // A missing centre takes the gap-filling rule alone (eq. 12, c'(p) = 0) with the
-// largest exponent subtracted before exp (ALGORITHM.md, Numerics).
+// largest exponent subtracted before exp (ALGORITHM.md, Numerics). The centre tap
+// needs no exp (w_I = w_D = 1, w'_D = 0), as in the CPU reference.
 //
 // The tap sums run in the CPU reference's order (ty outer, tx inner) with the
-// formulas of pixel_formulas.h, so the two differ by float rounding only (FMA
-// contraction, here and in the CPU's x86-64-v3 clones). Loads go through the
-// read-only cache; a block takes 8 rows of one residue class (see level_map.cuh),
+// formulas of pixel_formulas.h; the range weights' exp is the hardware ex2 by
+// default or px::exp_neg (RangeExp, docs/CUDA.md). A block whose taps all fall
+// inside the image (most blocks of the fine levels) runs a copy of the body
+// without bounds checks. A block takes 8 rows of one residue class (level_map.cuh),
 // so each input row is fetched from L2 about once per block.
 //
-// Bytes per pixel (the fewest this stage can move): read c_i, D_i, g_i (28), write
-// c_{i+1}, D_{i+1}, g_{i+1} (28); without the unweighted image 16 + 16.
+// Bytes per pixel (the fewest this stage can move): read c_i+D_i, g_i (32), write
+// c_{i+1}+D_{i+1}, g_{i+1} (32); without the unweighted image 16 + 16; at level 0
+// g_0 is c_0 (16 + 32).
 #include <cuda_runtime.h>
 
 #include <cmath>
@@ -37,44 +41,42 @@ namespace depthcue::cuda {
 namespace {
 
 struct JointArgs {
-  const float* inL;
-  const float* inA;
-  const float* inB;
-  const float* inD;
-  const float* gL;  // unweighted input (may equal inL.. at level 0)
-  const float* gA;
-  const float* gB;
-  float* outL;
-  float* outA;
-  float* outB;
-  float* outD;
-  float* ogL;
-  float* ogA;
-  float* ogB;
+  const PixelLabD* in;    // c_i, D_i
+  const PixelLabD* gin;   // g_i, or null; may equal in (level 0)
+  PixelLabD* out;         // c_{i+1}, D_{i+1}
+  PixelLabD* gout;        // g_{i+1}
   int width, height;
   std::ptrdiff_t pitch;
   int spacing, per_class;
-  float inv_si, inv_sd, epsilon;
+  float inv_si, inv_sd;  // 1 / sigma_i (polynomial exp)
+  float k_si, k_sd;      // log2(e) / sigma_i (hardware exp2)
+  float epsilon;
 };
 
+// exp(-d2 / sigma) for d2 >= 0: w = 2^(-d2 k), k = log2(e) / sigma.
+template <bool kHw>
+__host__ __device__ __forceinline__ float range_w(float d2, float inv, float k) {
+  if (kHw) return detail::exp2_approx(-(d2 * k));
+  return px::range_weight(d2, inv);
+}
+
 // The per-pixel body, shared by the kernel and the host emulation.
-template <bool kGauss>
+template <bool kGauss, bool kBorder, bool kHw>
 __host__ __device__ __forceinline__ void joint_pixel(const JointArgs& a, int x, int y) {
   const int s = a.spacing;
   const std::ptrdiff_t P = a.pitch;
   const std::ptrdiff_t pi = static_cast<std::ptrdiff_t>(y) * P + x;
-  const float pL = DC_LDG(a.inL + pi), pa = DC_LDG(a.inA + pi), pb = DC_LDG(a.inB + pi);
-  const float pd = DC_LDG(a.inD + pi);
-  const bool pvalid = pd >= 0.0f;
-  const bool gsame = a.gL == a.inL && a.gA == a.inA && a.gB == a.inB;
+  const PixelLabD c = detail::load4(a.in + pi);
+  const bool pvalid = c.d >= 0.0f;
+  const bool gsame = a.gin == a.in;
 
   float kI = 0.0f, nL = 0.0f, na = 0.0f, nb = 0.0f;
   float kD = 0.0f, nD = 0.0f, kP = 0.0f, nP = 0.0f;
   float vL = 0.0f, va = 0.0f, vb = 0.0f;  // unweighted: column sums
   float inv_kv = 1.0f;
-  if (kGauss) {
+  if (kGauss && kBorder) {
     float kv = 0.0f;
-DC_UNROLL
+    DC_UNROLL
     for (int t = -2; t <= 2; ++t) {
       const int qy = y + t * s;
       if (qy >= 0 && qy < a.height) kv += px::bspline_tap(t);
@@ -82,140 +84,117 @@ DC_UNROLL
     inv_kv = 1.0f / kv;
   }
 
-DC_UNROLL
+  DC_UNROLL
   for (int ty = -2; ty <= 2; ++ty) {
     const int qy = y + ty * s;
-    if (qy < 0 || qy >= a.height) continue;  // tap outside the image: weight 0
-    const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(qy) * P;
+    if (kBorder && (qy < 0 || qy >= a.height)) continue;  // tap outside the image: weight 0
+    const PixelLabD* row = a.in + static_cast<std::ptrdiff_t>(qy) * P;
+    const PixelLabD* grow = kGauss ? a.gin + static_cast<std::ptrdiff_t>(qy) * P : nullptr;
     float hL = 0.0f, ha = 0.0f, hb = 0.0f, hk = 0.0f;  // unweighted: row sums
-DC_UNROLL
+    DC_UNROLL
     for (int tx = -2; tx <= 2; ++tx) {
       const int qx = x + tx * s;
-      if (qx < 0 || qx >= a.width) continue;
-      const std::ptrdiff_t q = row + qx;
+      if (kBorder && (qx < 0 || qx >= a.width)) continue;
       const float hw = px::bspline_tap(tx) * px::bspline_tap(ty);
+      PixelLabD q;
       if (tx == 0 && ty == 0) {
         // The centre: w_I = w_D = 1 and w'_D = 0, no exp needed (as the CPU does).
+        q = c;
         kI += hw;
-        nL += hw * pL;
-        na += hw * pa;
-        nb += hw * pb;
+        nL += hw * c.L;
+        na += hw * c.a;
+        nb += hw * c.b;
         if (pvalid) {
           kD += hw;
-          nD += hw * pd;
+          nD += hw * c.d;
         }
-        if (kGauss) {
-          const float ht = px::bspline_tap(tx);
-          hk += ht;
-          hL += ht * (gsame ? pL : DC_LDG(a.gL + q));
-          ha += ht * (gsame ? pa : DC_LDG(a.gA + q));
-          hb += ht * (gsame ? pb : DC_LDG(a.gB + q));
-        }
-        continue;
-      }
-      const float qL = DC_LDG(a.inL + q), qa = DC_LDG(a.inA + q), qb = DC_LDG(a.inB + q);
-      const float dL = pL - qL, da = pa - qa, db = pb - qb;
-      const float wI = px::range_weight(dL * dL + da * da + db * db, a.inv_si);
-      const float hwI = hw * wI;
-      kI += hwI;
-      nL += hwI * qL;
-      na += hwI * qa;
-      nb += hwI * qb;
-      if (pvalid) {
-        // Valid centre; a missing tap adds nothing (h' = 0, eq. 13).
-        const float dq = DC_LDG(a.inD + q);
-        if (dq >= 0.0f) {
-          const float dd = pd - dq;
-          const float wD = px::range_weight(dd * dd, a.inv_sd);
-          const float wP = (1.0f - wD) * wI;  // eq. 14
-          const float hD = hw * wD;
-          const float hP = hw * wP;
-          kD += hD;
-          nD += hD * dq;
-          kP += hP;  // eq. 15
-          nP += hP * dq;
-        }
+      } else {
+        q = detail::load4(row + qx);
+        const float dL = c.L - q.L, da = c.a - q.a, db = c.b - q.b;
+        const float wI = range_w<kHw>(dL * dL + da * da + db * db, a.inv_si, a.k_si);
+        const float hwI = hw * wI;
+        kI += hwI;
+        nL += hwI * q.L;
+        na += hwI * q.a;
+        nb += hwI * q.b;
+        // Disparity, valid-centre rule; a missing tap has h' = 0 (eq. 13). Computed
+        // for every centre (selects, no branch); a missing centre ignores the sums.
+        const float dd = c.d - q.d;
+        const float wD = range_w<kHw>(dd * dd, a.inv_sd, a.k_sd);
+        const float hv = q.d >= 0.0f ? hw : 0.0f;
+        const float wP = (1.0f - wD) * wI;  // eq. 14
+        const float hD = hv * wD;
+        const float hP = hv * wP;
+        kD += hD;
+        nD += hD * q.d;
+        kP += hP;  // eq. 15
+        nP += hP * q.d;
       }
       if (kGauss) {
         const float ht = px::bspline_tap(tx);
-        float gl, ga, gb;
-        if (gsame) {
-          gl = qL;
-          ga = qa;
-          gb = qb;
-        } else {
-          gl = DC_LDG(a.gL + q);
-          ga = DC_LDG(a.gA + q);
-          gb = DC_LDG(a.gB + q);
-        }
-        hk += ht;
-        hL += ht * gl;
-        ha += ht * ga;
-        hb += ht * gb;
+        const PixelLabD g = gsame ? q : detail::load4(grow + qx);
+        if (kBorder) hk += ht;
+        hL += ht * g.L;
+        ha += ht * g.a;
+        hb += ht * g.b;
       }
     }
     if (kGauss) {
-      if (hk != 1.0f) {  // a row cut by the image border (inside, the taps sum to 1 exactly)
+      if (kBorder && hk != 1.0f) {  // a row cut by the image border (inside, the taps sum to 1 exactly)
         hL = hL / hk;
         ha = ha / hk;
         hb = hb / hk;
       }
-      const float wv = px::bspline_tap(ty) * inv_kv;
+      const float wv = kBorder ? px::bspline_tap(ty) * inv_kv : px::bspline_tap(ty);
       vL += wv * hL;
       va += wv * ha;
       vb += wv * hb;
     }
   }
 
-  const float inv = 1.0f / kI;  // >= the centre tap's h > 0
-  a.outL[pi] = nL * inv;
-  a.outA[pi] = na * inv;
-  a.outB[pi] = nb * inv;
-  if (kGauss) {
-    a.ogL[pi] = vL;
-    a.ogA[pi] = va;
-    a.ogB[pi] = vb;
-  }
-
   float od;
   if (pvalid) {
     // eq. 16 where border bleeding is detected, else the edge-avoiding average.
-    od = kP > a.epsilon ? nP / kP : nD / kD;
+    const bool refine = kP > a.epsilon;
+    od = (refine ? nP : nD) / (refine ? kP : kD);
   } else {
-    // Missing centre (eq. 12): gap filling alone, largest exponent subtracted.
+    // Missing centre (eq. 12): gap filling alone, largest exponent subtracted. The
+    // exponents are in the units of the exp used (natural or base 2).
+    const float kexp = kHw ? a.k_sd : a.inv_sd;
     float emax = -INFINITY;
-DC_UNROLL
+    DC_UNROLL
     for (int ty = -2; ty <= 2; ++ty) {
       const int qy = y + ty * s;
-      if (qy < 0 || qy >= a.height) continue;
-      const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(qy) * P;
-DC_UNROLL
+      if (kBorder && (qy < 0 || qy >= a.height)) continue;
+      const PixelLabD* row = a.in + static_cast<std::ptrdiff_t>(qy) * P;
+      DC_UNROLL
       for (int tx = -2; tx <= 2; ++tx) {
         const int qx = x + tx * s;
-        if (qx < 0 || qx >= a.width) continue;
-        const float dq = DC_LDG(a.inD + row + qx);
+        if (kBorder && (qx < 0 || qx >= a.width)) continue;
+        const float dq = DC_LDG(&row[qx].d);
         if (!(dq >= 0.0f)) continue;
-        emax = fmaxf(emax, DC_FMUL_RN(DC_FMUL_RN(-dq, dq), a.inv_sd));
+        emax = fmaxf(emax, DC_FMUL_RN(DC_FMUL_RN(-dq, dq), kexp));
       }
     }
     if (emax == -INFINITY) {
       od = px::kMissing;  // every tap missing: stays missing
     } else {
       float k = 0.0f, n = 0.0f;
-DC_UNROLL
+      DC_UNROLL
       for (int ty = -2; ty <= 2; ++ty) {
         const int qy = y + ty * s;
-        if (qy < 0 || qy >= a.height) continue;
-        const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(qy) * P;
-DC_UNROLL
+        if (kBorder && (qy < 0 || qy >= a.height)) continue;
+        const PixelLabD* row = a.in + static_cast<std::ptrdiff_t>(qy) * P;
+        DC_UNROLL
         for (int tx = -2; tx <= 2; ++tx) {
           const int qx = x + tx * s;
-          if (qx < 0 || qx >= a.width) continue;
-          const float dq = DC_LDG(a.inD + row + qx);
+          if (kBorder && (qx < 0 || qx >= a.width)) continue;
+          const float dq = DC_LDG(&row[qx].d);
           if (!(dq >= 0.0f)) continue;
           // The same rounded exponent as in the max, so the largest tap gets exp(0) = 1.
-          const float e = DC_FSUB_RN(DC_FMUL_RN(DC_FMUL_RN(-dq, dq), a.inv_sd), emax);
-          const float hwD = px::bspline_tap(tx) * px::bspline_tap(ty) * px::exp_neg(e);
+          const float e = DC_FSUB_RN(DC_FMUL_RN(DC_FMUL_RN(-dq, dq), kexp), emax);
+          const float hwD = px::bspline_tap(tx) * px::bspline_tap(ty) *
+                            (kHw ? detail::exp2_approx(e) : px::exp_neg(e));
           k += hwD;
           n += hwD * dq;
         }
@@ -223,54 +202,64 @@ DC_UNROLL
       od = n / k;
     }
   }
-  a.outD[pi] = od;
+  const float inv = 1.0f / kI;  // >= the centre tap's h > 0
+  detail::store4(a.out + pi, {nL * inv, na * inv, nb * inv, od});
+  if (kGauss) detail::store4(a.gout + pi, {vL, va, vb, 0.0f});
 }
 
-template <bool kGauss>
+// True when every tap of every pixel of block (bx, by) lies inside the image.
+__host__ __device__ __forceinline__ bool block_inside(const JointArgs& a, int bx, int by) {
+  const int s = a.spacing;
+  const int x0 = bx * detail::kLevelCols;
+  if (x0 - 2 * s < 0 || x0 + detail::kLevelCols - 1 + 2 * s >= a.width) return false;
+  const int j0 = by * detail::kLevelRows, j1 = j0 + detail::kLevelRows - 1;
+  const int cls = j0 / a.per_class;
+  if (j1 / a.per_class != cls) return false;  // the block spans two residue classes
+  const int y0 = cls + (j0 - cls * a.per_class) * s;
+  const int y1 = y0 + (detail::kLevelRows - 1) * s;
+  return y0 - 2 * s >= 0 && y1 + 2 * s < a.height;
+}
+
+template <bool kGauss, bool kHw>
 __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows)
     joint_level_kernel(const JointArgs a) {
   int x, y;
-  if (detail::level_pixel(a.width, a.height, a.spacing, a.per_class, &x, &y)) joint_pixel<kGauss>(a, x, y);
+  if (!detail::level_pixel(a.width, a.height, a.spacing, a.per_class, &x, &y)) return;
+  if (block_inside(a, blockIdx.x, blockIdx.y)) joint_pixel<kGauss, false, kHw>(a, x, y);
+  else joint_pixel<kGauss, true, kHw>(a, x, y);
 }
 
 // Checks the arguments and fills the kernel's (shared by launch and emulation).
 Status make_joint_args(PlaneGeometry g, int level, float sigma_image, float sigma_disparity, float epsilon,
-                       ConstLabDevice img, const float* disp, LabDevice img_next, float* disp_next,
-                       ConstLabDevice gauss, LabDevice gauss_next, JointArgs* out) {
+                       const PixelLabD* img, PixelLabD* img_next, const PixelLabD* gauss, PixelLabD* gauss_next,
+                       JointArgs* out) {
   constexpr const char* kStage = "joint_level";
   if (Status s = detail::check_geometry(g, kStage); !s) return s;
   if (Status s = detail::check_level(level, kStage); !s) return s;
-  if (img.empty()) return detail::null_plane(kStage, "an image input plane");
-  if (disp == nullptr) return detail::null_plane(kStage, "the disparity input");
-  if (img_next.empty()) return detail::null_plane(kStage, "an image output plane");
-  if (disp_next == nullptr) return detail::null_plane(kStage, "the disparity output");
-  if (!gauss.empty() && gauss_next.empty()) return detail::null_plane(kStage, "an unweighted output plane");
+  if (img == nullptr) return detail::null_plane(kStage, "the input level");
+  if (img_next == nullptr) return detail::null_plane(kStage, "the output level");
+  if (gauss != nullptr && gauss_next == nullptr) return detail::null_plane(kStage, "the unweighted output level");
+  if (img_next == img || (gauss != nullptr && (gauss_next == gauss || gauss_next == img)))
+    return {StatusCode::kInvalidArgument, "joint_level: an output aliases an input"};
   if (!(sigma_image > 0.0f) || !(sigma_disparity > 0.0f))
     return {StatusCode::kInvalidArgument, "joint_level: sigma_image and sigma_disparity must be > 0"};
   const detail::LevelRows rows = detail::level_rows(g.height, level);
   JointArgs a{};
-  a.inL = img.L;
-  a.inA = img.a;
-  a.inB = img.b;
-  a.inD = disp;
-  a.gL = gauss.L;
-  a.gA = gauss.a;
-  a.gB = gauss.b;
-  a.outL = img_next.L;
-  a.outA = img_next.a;
-  a.outB = img_next.b;
-  a.outD = disp_next;
-  a.ogL = gauss_next.L;
-  a.ogA = gauss_next.a;
-  a.ogB = gauss_next.b;
+  a.in = img;
+  a.gin = gauss;
+  a.out = img_next;
+  a.gout = gauss_next;
   a.width = g.width;
   a.height = g.height;
   a.pitch = g.pitch;
   a.spacing = rows.spacing;
   a.per_class = rows.per_class;
   // As the CPU reference computes them (host float arithmetic).
-  a.inv_si = 1.0f / px::level_sigma(sigma_image, level);
-  a.inv_sd = 1.0f / px::level_sigma(sigma_disparity, level);
+  const float si = px::level_sigma(sigma_image, level), sd = px::level_sigma(sigma_disparity, level);
+  a.inv_si = 1.0f / si;
+  a.inv_sd = 1.0f / sd;
+  a.k_si = static_cast<float>(1.4426950408889634 / static_cast<double>(si));
+  a.k_sd = static_cast<float>(1.4426950408889634 / static_cast<double>(sd));
   a.epsilon = epsilon;
   *out = a;
   return Status::ok();
@@ -278,39 +267,48 @@ Status make_joint_args(PlaneGeometry g, int level, float sigma_image, float sigm
 
 }  // namespace
 
-Status launch_joint_level(PlaneGeometry g, int level, float sigma_image, float sigma_disparity,
-                          float epsilon, ConstLabDevice img, const float* disp, LabDevice img_next,
-                          float* disp_next, ConstLabDevice gauss, LabDevice gauss_next,
-                          cudaStream_t stream) {
+Status launch_joint_level(PlaneGeometry g, int level, float sigma_image, float sigma_disparity, float epsilon,
+                          const PixelLabD* img, PixelLabD* img_next, const PixelLabD* gauss, PixelLabD* gauss_next,
+                          cudaStream_t stream, RangeExp exp) {
   JointArgs a;
-  if (Status s = make_joint_args(g, level, sigma_image, sigma_disparity, epsilon, img, disp, img_next, disp_next,
-                                 gauss, gauss_next, &a);
+  if (Status s = make_joint_args(g, level, sigma_image, sigma_disparity, epsilon, img, img_next, gauss, gauss_next,
+                                 &a);
       !s)
     return s;
   const dim3 block(detail::kLevelCols, detail::kLevelRows);
   const dim3 grid = detail::level_grid(g.width, detail::level_rows(g.height, level));
-  if (!gauss.empty()) {
-    joint_level_kernel<true><<<grid, block, 0, stream>>>(a);
+  const bool hw = exp == RangeExp::kHardware;
+  if (gauss != nullptr) {
+    if (hw) joint_level_kernel<true, true><<<grid, block, 0, stream>>>(a);
+    else joint_level_kernel<true, false><<<grid, block, 0, stream>>>(a);
     DC_CUDA_LAUNCHED("joint_level_kernel<unweighted>", stream);
   } else {
-    joint_level_kernel<false><<<grid, block, 0, stream>>>(a);
+    if (hw) joint_level_kernel<false, true><<<grid, block, 0, stream>>>(a);
+    else joint_level_kernel<false, false><<<grid, block, 0, stream>>>(a);
     DC_CUDA_LAUNCHED("joint_level_kernel", stream);
   }
   return Status::ok();
 }
 
 Status emulation::joint_level(PlaneGeometry g, int level, float sigma_image, float sigma_disparity, float epsilon,
-                              ConstLabDevice img, const float* disp, LabDevice img_next, float* disp_next,
-                              ConstLabDevice gauss, LabDevice gauss_next) {
+                              const PixelLabD* img, PixelLabD* img_next, const PixelLabD* gauss,
+                              PixelLabD* gauss_next, RangeExp exp) {
   JointArgs a;
-  if (Status s = make_joint_args(g, level, sigma_image, sigma_disparity, epsilon, img, disp, img_next, disp_next,
-                                 gauss, gauss_next, &a);
+  if (Status s = make_joint_args(g, level, sigma_image, sigma_disparity, epsilon, img, img_next, gauss, gauss_next,
+                                 &a);
       !s)
     return s;
-  const bool with_gauss = !gauss.empty();
-  detail::emulate_level_grid(g.width, g.height, detail::level_rows(g.height, level), [&](int x, int y) {
-    if (with_gauss) joint_pixel<true>(a, x, y);
-    else joint_pixel<false>(a, x, y);
+  const bool hw = exp == RangeExp::kHardware;
+  const detail::LevelRows rows = detail::level_rows(g.height, level);
+  detail::emulate_level_grid(g.width, g.height, rows, [&](int bx, int by, int x, int y) {
+    const bool inside = block_inside(a, bx, by);
+    if (gauss != nullptr) {
+      if (inside) hw ? joint_pixel<true, false, true>(a, x, y) : joint_pixel<true, false, false>(a, x, y);
+      else hw ? joint_pixel<true, true, true>(a, x, y) : joint_pixel<true, true, false>(a, x, y);
+    } else {
+      if (inside) hw ? joint_pixel<false, false, true>(a, x, y) : joint_pixel<false, false, false>(a, x, y);
+      else hw ? joint_pixel<false, true, true>(a, x, y) : joint_pixel<false, true, false>(a, x, y);
+    }
   });
   return Status::ok();
 }
@@ -319,7 +317,7 @@ namespace detail {
 // Used by GpuDepthCue::create to tell "no kernel image for this device" apart.
 cudaError_t probe_kernel_image() {
   cudaFuncAttributes attr;
-  return cudaFuncGetAttributes(&attr, joint_level_kernel<true>);
+  return cudaFuncGetAttributes(&attr, joint_level_kernel<true, true>);
 }
 }  // namespace detail
 

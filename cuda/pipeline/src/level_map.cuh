@@ -5,6 +5,9 @@
 
 #include <cuda_runtime.h>
 
+#include <cmath>
+
+#include "depthcue/cuda/stages.h"
 #include "stage_common.h"
 
 #if defined(__CUDA_ARCH__)
@@ -21,6 +24,36 @@
 #endif
 
 namespace depthcue::cuda::detail {
+
+// 16-byte loads and stores of a level pixel (one vector instruction on the GPU).
+__host__ __device__ __forceinline__ PixelLabD load4(const PixelLabD* p) {
+#if defined(__CUDA_ARCH__)
+  const float4 v = __ldg(reinterpret_cast<const float4*>(p));
+  return {v.x, v.y, v.z, v.w};
+#else
+  return *p;
+#endif
+}
+__host__ __device__ __forceinline__ void store4(PixelLabD* p, PixelLabD v) {
+#if defined(__CUDA_ARCH__)
+  *reinterpret_cast<float4*>(p) = make_float4(v.L, v.a, v.b, v.d);
+#else
+  *p = v;
+#endif
+}
+
+// 2^x with the hardware's ex2.approx.ftz (relative error <= 2^-22.5; results below
+// the smallest normal float are 0). The host emulation uses exp2f, flushed alike.
+__host__ __device__ __forceinline__ float exp2_approx(float x) {
+#if defined(__CUDA_ARCH__)
+  float r;
+  asm("ex2.approx.ftz.f32 %0, %1;" : "=f"(r) : "f"(x));
+  return r;
+#else
+  const float r = std::exp2(x);
+  return r < 1.17549435e-38f ? 0.0f : r;
+#endif
+}
 
 __host__ __device__ __forceinline__ bool level_pixel_at(int bx, int by, int tx, int ty, int width,
                                                         int height, int spacing, int per_class,
@@ -45,7 +78,8 @@ inline dim3 level_grid(int width, const LevelRows& r) {
               static_cast<unsigned>((r.slots + kLevelRows - 1) / kLevelRows));
 }
 
-// Runs body(x, y) for every thread of a level grid, in launch order (emulation).
+// Runs body(bx, by, x, y) for every thread of a level grid, in launch order
+// (emulation).
 template <typename Body>
 void emulate_level_grid(int width, int height, const LevelRows& r, Body body) {
   const dim3 g = level_grid(width, r);
@@ -56,7 +90,7 @@ void emulate_level_grid(int width, int height, const LevelRows& r, Body body) {
           int x, y;
           if (level_pixel_at(static_cast<int>(bx), static_cast<int>(by), tx, ty, width, height, r.spacing,
                              r.per_class, &x, &y))
-            body(x, y);
+            body(static_cast<int>(bx), static_cast<int>(by), x, y);
         }
 }
 

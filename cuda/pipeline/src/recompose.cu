@@ -3,8 +3,8 @@
 // cpu::recompose + cpu::lab_to_srgb8 (and the copy of D_c to the caller).
 //
 // Per pixel: the blur radius from D_c (U_c where U_c is in front of the focus:
-// blur-discontinuity removal, px::blur_disparity), eta = max(log2 r, 0); then from the coarsest level down
-// O_DOF += beta_i (g_i - g_{i+1}) (eq. 19) and O_LC += gamma_i beta_i (c_i - c_{i+1})
+// blur-discontinuity removal, px::blur_disparity), eta = max(log2 r, 0); then
+// from the coarsest level down O_DOF += beta_i (g_i - g_{i+1}) (eq. 19) and O_LC += gamma_i beta_i (c_i - c_{i+1})
 // (eq. 23), the tanh blend (eq. 24-25), the depth unsharp mask rho (D_c - U_c) on L
 // (eq. 26), the desaturation of a, b behind the focus (eq. 27), sRGB out.
 //
@@ -13,15 +13,16 @@
 // falls with i (saturate(i + 1 - eta)); once it reaches 0 every finer level adds
 // 0 and is not read: a defocused pixel reads only its coarse levels.
 //
-// Bytes per pixel (all effects, every level read): 12 (2N + 1) + 8 read, 3 (+ 4
-// with the refined disparity) written.
+// Bytes per pixel (all effects, every level read): 16 (2N + 1) (16-byte level
+// pixels, of which L, a, b and, for c_N, D_c are used) + 4 (U_c) read, 3 (+ 4 with
+// the refined disparity) written.
 #include <cuda_runtime.h>
 
 #include "cuda_check.h"
 #include "depthcue/cuda/host_emulation.h"
 #include "depthcue/cuda/stages.h"
-#include "level_map.cuh"
 #include "depthcue/pixel_formulas.h"
+#include "level_map.cuh"
 #include "stage_common.h"
 
 namespace depthcue::cuda {
@@ -33,6 +34,7 @@ constexpr int kRecRows = 4;
 
 struct RecomposeArgs {
   RecomposeLevels lv;
+  const PixelLabD* cN;  // lv.c[lv.levels] (indexed on the host: see below)
   int width, height;
   std::ptrdiff_t pitch;
   unsigned effects;
@@ -43,17 +45,16 @@ struct RecomposeArgs {
   std::ptrdiff_t rgb_stride;
   float* refined;
   std::ptrdiff_t refined_stride;
-  float* labL;  // optional
-  float* labA;
-  float* labB;
+  PixelLabD* lab;  // optional
 };
 
 struct Lab3 {
   float L, a, b;
 };
 
-__host__ __device__ __forceinline__ Lab3 load3(const ConstLabDevice& p, std::ptrdiff_t i) {
-  return {DC_LDG(p.L + i), DC_LDG(p.a + i), DC_LDG(p.b + i)};
+__host__ __device__ __forceinline__ Lab3 load3(const PixelLabD* p, std::ptrdiff_t i) {
+  const PixelLabD v = detail::load4(p + i);
+  return {v.L, v.a, v.b};
 }
 
 // The per-pixel body, shared by the kernel and the host emulation.
@@ -63,7 +64,8 @@ __host__ __device__ __forceinline__ void recompose_pixel(const RecomposeArgs& a,
   const unsigned e = a.effects;
   const int n = a.lv.levels;
 
-  const float d = DC_LDG(a.lv.D_c + i);
+  const PixelLabD cn = detail::load4(a.cN + i);  // B_c and D_c
+  const float d = cn.d;
   const float uc = DC_LDG(a.lv.U_c + i);
   const bool valid = d >= 0.0f;
   // Blur-discontinuity removal: U_c where it lies at or in front of the focus.
@@ -83,7 +85,7 @@ DC_UNROLL
       if (l >= n) continue;
       if (l == n - 1) {
         if (dof) sd = pg = load3(a.lv.g[l + 1], i);
-        if (lc) sc = pc = load3(a.lv.c[l + 1], i);
+        if (lc) sc = pc = {cn.L, cn.a, cn.b};
       }
       const float beta = px::level_beta(l, eta);
       if (beta == 0.0f) break;  // and 0 for every finer level: they add nothing
@@ -119,11 +121,7 @@ DC_UNROLL
     o.a *= f;
     o.b *= f;
   }
-  if (a.labL != nullptr) {
-    a.labL[i] = o.L;
-    a.labA[i] = o.a;
-    a.labB[i] = o.b;
-  }
+  if (a.lab != nullptr) detail::store4(a.lab + i, {o.L, o.a, o.b, d});
   std::uint8_t* px_out = a.rgb + static_cast<std::ptrdiff_t>(y) * a.rgb_stride + 3 * x;
   std::uint8_t r8, g8, b8;
   px::lab_to_srgb8({o.L, o.a, o.b}, r8, g8, b8);
@@ -140,7 +138,7 @@ __global__ void __launch_bounds__(kRecCols * kRecRows) recompose_kernel(const Re
 }
 
 Status make_recompose_args(PlaneGeometry g, const RecomposeLevels& levels, const Params& p,
-                           ImageView<std::uint8_t> rgb_out, ImageView<float> refined_out, LabDevice lab_out,
+                           ImageView<std::uint8_t> rgb_out, ImageView<float> refined_out, PixelLabD* lab_out,
                            RecomposeArgs* out) {
   constexpr const char* kStage = "recompose";
   if (Status s = detail::check_geometry(g, kStage); !s) return s;
@@ -149,19 +147,18 @@ Status make_recompose_args(PlaneGeometry g, const RecomposeLevels& levels, const
     return {StatusCode::kInvalidArgument, "recompose: levels = " + std::to_string(n) +
                                               " is out of range [1, " + std::to_string(kMaxLevels) +
                                               "]"};
-  if (levels.D_c == nullptr || levels.U_c == nullptr)
-    return detail::null_plane(kStage, "D_c or U_c");
+  if (levels.U_c == nullptr) return detail::null_plane(kStage, "U_c");
   const EffectSwitches& ef = p.effects;
   unsigned e = 0;
   if (ef.dof) e |= kDof;
   if (ef.local_contrast) e |= kLc;
   if (ef.depth_usm) e |= kUsm;
   if (ef.desaturation) e |= kDesat;
-  if (levels.c[0].empty()) return detail::null_plane(kStage, "c_0");
+  if (levels.c[0] == nullptr || levels.c[n] == nullptr) return detail::null_plane(kStage, "c_0 or c_N");
   for (int l = 0; l <= n; ++l) {
-    if (ef.local_contrast && levels.c[l].empty())
+    if (ef.local_contrast && levels.c[l] == nullptr)
       return {StatusCode::kInvalidArgument, "recompose: image level c_" + std::to_string(l) + " is null"};
-    if (ef.dof && levels.g[l].empty())
+    if (ef.dof && levels.g[l] == nullptr)
       return {StatusCode::kInvalidArgument,
               "recompose: unweighted level g_" + std::to_string(l) + " is null"};
   }
@@ -180,6 +177,7 @@ Status make_recompose_args(PlaneGeometry g, const RecomposeLevels& levels, const
   RecomposeArgs& a = *out;
   a = RecomposeArgs{};
   a.lv = levels;
+  a.cN = levels.c[n];
   a.width = g.width;
   a.height = g.height;
   a.pitch = g.pitch;
@@ -192,11 +190,7 @@ Status make_recompose_args(PlaneGeometry g, const RecomposeLevels& levels, const
   a.rgb_stride = rgb_out.stride;
   a.refined = refined_out.empty() ? nullptr : refined_out.data;
   a.refined_stride = refined_out.stride;
-  if (!lab_out.empty()) {
-    a.labL = lab_out.L;
-    a.labA = lab_out.a;
-    a.labB = lab_out.b;
-  }
+  a.lab = lab_out;
   return Status::ok();
 }
 
@@ -204,7 +198,7 @@ Status make_recompose_args(PlaneGeometry g, const RecomposeLevels& levels, const
 
 Status launch_recompose(PlaneGeometry g, const RecomposeLevels& levels, const Params& p,
                         ImageView<std::uint8_t> rgb_out, ImageView<float> refined_out,
-                        LabDevice lab_out, cudaStream_t stream) {
+                        PixelLabD* lab_out, cudaStream_t stream) {
   RecomposeArgs a;
   if (Status s = make_recompose_args(g, levels, p, rgb_out, refined_out, lab_out, &a); !s) return s;
   const dim3 block(kRecCols, kRecRows);
@@ -215,7 +209,7 @@ Status launch_recompose(PlaneGeometry g, const RecomposeLevels& levels, const Pa
 }
 
 Status emulation::recompose(PlaneGeometry g, const RecomposeLevels& levels, const Params& p,
-                            ImageView<std::uint8_t> rgb_out, ImageView<float> refined_out, LabDevice lab_out) {
+                            ImageView<std::uint8_t> rgb_out, ImageView<float> refined_out, PixelLabD* lab_out) {
   RecomposeArgs a;
   if (Status s = make_recompose_args(g, levels, p, rgb_out, refined_out, lab_out, &a); !s) return s;
   for (int y = 0; y < g.height; ++y)

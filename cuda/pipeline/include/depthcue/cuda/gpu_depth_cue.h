@@ -3,7 +3,8 @@
 // GpuDepthCue owns the work buffers of one frame size (every level of the four
 // decompositions, sized for kMaxLevels) and runs a frame as one CUDA graph:
 //
-//   to_lab                 8-bit sRGB -> Lab c_0, disparity sanitised -> D_0
+//   to_lab                 8-bit sRGB -> Lab c_0, disparity sanitised -> D_0 (one
+//                          16-byte pixel (L, a, b, D) per level, stages.h)
 //   decompose              per level i: joint pass c_i, D_i, g_i -> c_{i+1}, D_{i+1}, g_{i+1}
 //                          (edge-avoiding image, gap filling + outline refinement of the
 //                          disparity, unweighted image; the image weights are shared)
@@ -81,6 +82,10 @@ class GpuDepthCue {
   /// true (default): run() launches a captured CUDA graph; false: plain launches
   /// on the stream (for comparison in the benchmark).
   void set_graph_enabled(bool on) { use_graph_ = on; }
+  /// The exp of the range weights (stages.h; default kHardware). Takes effect at
+  /// the next run() (a re-capture).
+  void set_range_exp(RangeExp e) { range_exp_ = e; }
+  RangeExp range_exp() const { return range_exp_; }
   /// Stage device times of the last run() (call after the stream passed it).
   Status stage_times(StageTimes* out) const;
 
@@ -96,13 +101,12 @@ class GpuDepthCue {
                                  cudaStream_t stream);
   Status enqueue_unweighted_disparity(const Params& params, cudaStream_t stream);
   Status enqueue_recompose(const Params& params, const FrameOutput& out, cudaStream_t stream,
-                           LabDevice lab_out = {});
+                           PixelLabD* lab_out = nullptr);
 
   // --- Device views of the internal planes (valid until the next enqueue).
-  LabDevice image_level(int i) const;   ///< c_i, i in [0, kMaxLevels]
-  LabDevice gauss_level(int i) const;   ///< g_i (g_0 is c_0)
-  float* input_disparity() const { return disp_[0]; }      ///< D_0 (sanitised)
-  const float* refined_disparity(int levels) const;          ///< D_c after `levels` levels
+  PixelLabD* image_level(int i) const;  ///< c_i and D_i, i in [0, kMaxLevels]
+  PixelLabD* gauss_level(int i) const;  ///< g_i (g_0 is c_0)
+  FloatPlane refined_disparity(int levels) const;              ///< D_c (the d of c_levels)
   const float* unweighted_disparity_coarse(int levels) const;  ///< U_c after `levels` levels
 
  private:
@@ -115,12 +119,12 @@ class GpuDepthCue {
   PlaneGeometry geom_;
   void* arena_ = nullptr;              // every frame plane, one allocation
   std::size_t arena_bytes_ = 0;
-  float* lab_[kMaxLevels + 1][3] = {};    // c_0..c_N
-  float* gauss_[kMaxLevels + 1][3] = {};  // g_1..g_N (g_0 = c_0)
-  float* disp_[3] = {};                   // D_0, then the ping-pong pair
-  float* udisp_[2] = {};                  // U ping-pong
+  PixelLabD* lab_[kMaxLevels + 1] = {};    // c_0..c_N with D_0..D_N
+  PixelLabD* gauss_[kMaxLevels + 1] = {};  // g_1..g_N (g_0 = c_0)
+  float* udisp_[2] = {};                   // U ping-pong
 
   bool use_graph_ = true;
+  RangeExp range_exp_ = RangeExp::kHardware;
   cudaStream_t capture_stream_ = nullptr;
   cudaGraphExec_t graph_exec_ = nullptr;
   struct GraphKey;                         // what a captured graph bakes in

@@ -6,7 +6,7 @@
 // thread of the same launch grid, in order. Tests use it on machines without a
 // GPU, so the kernels' logic, indexing and thread-to-pixel mapping are held to
 // the CPU reference everywhere; only the GPU's arithmetic (FMA contraction, its
-// libm) is not emulated. Not a production path: single-threaded and slow.
+// libm, its ex2.approx: RangeExp::kHardware is emulated with exp2f) is not emulated. Not a production path: single-threaded and slow.
 //
 // Thread-safety: reentrant.
 #pragma once
@@ -21,15 +21,15 @@
 namespace depthcue::cuda::emulation {
 
 Status srgb8_to_lab(ImageView<const std::uint8_t> rgb, ImageView<const float> disparity, PlaneGeometry g,
-                    LabDevice lab, float* disparity_out);
+                    PixelLabD* level0);
 
 Status joint_level(PlaneGeometry g, int level, float sigma_image, float sigma_disparity, float epsilon,
-                   ConstLabDevice img, const float* disp, LabDevice img_next, float* disp_next,
-                   ConstLabDevice gauss, LabDevice gauss_next);
+                   const PixelLabD* img, PixelLabD* img_next, const PixelLabD* gauss, PixelLabD* gauss_next,
+                   RangeExp exp = RangeExp::kHardware);
 
-Status unweighted_masked_level(PlaneGeometry g, int level, const float* in, float* out);
+Status unweighted_masked_level(PlaneGeometry g, int level, FloatPlane in, float* out);
 
 Status recompose(PlaneGeometry g, const RecomposeLevels& levels, const Params& p,
-                 ImageView<std::uint8_t> rgb_out, ImageView<float> refined_out, LabDevice lab_out);
+                 ImageView<std::uint8_t> rgb_out, ImageView<float> refined_out, PixelLabD* lab_out);
 
 }  // namespace depthcue::cuda::emulation

@@ -13,8 +13,11 @@
 // out of range), kFailedPrecondition (upload_srgb_table() not called),
 // kInternal (a CUDA error; the message names the call and the CUDA error).
 //
-// Internal planes ("frame planes") are width x height float32 with a common row
-// pitch in elements (PlaneGeometry). Missing disparity is px::kMissing (-1).
+// Frame planes: width x height pixels with a common row pitch in elements
+// (PlaneGeometry). The levels of the joint pass are interleaved, one 16-byte
+// PixelLabD per pixel (L, a, b of the image level and D of the disparity level),
+// so a tap is one aligned 16-byte load; the unweighted image levels use the same
+// type with d unused. Missing disparity is px::kMissing (-1).
 //
 // Thread-safety: launchers are reentrant; the caller orders work on its streams.
 #pragma once
@@ -30,7 +33,7 @@
 
 namespace depthcue::cuda {
 
-/// The geometry every frame plane shares: width x height floats, rows `pitch`
+/// The geometry every frame plane shares: width x height elements, rows `pitch`
 /// elements apart (pitch >= width).
 struct PlaneGeometry {
   int width = 0;
@@ -38,25 +41,20 @@ struct PlaneGeometry {
   std::ptrdiff_t pitch = 0;
 };
 
-/// Three device planes L, a, b (CIELAB, float32) of one frame geometry.
-struct LabDevice {
-  float* L = nullptr;
-  float* a = nullptr;
-  float* b = nullptr;
-  bool empty() const { return L == nullptr || a == nullptr || b == nullptr; }
-};
-struct ConstLabDevice {
-  const float* L = nullptr;
-  const float* a = nullptr;
-  const float* b = nullptr;
-  ConstLabDevice() = default;
-  ConstLabDevice(const float* l, const float* a_, const float* b_) : L(l), a(a_), b(b_) {}
-  ConstLabDevice(LabDevice d) : L(d.L), a(d.a), b(d.b) {}  // NOLINT: implicit on purpose
-  bool empty() const { return L == nullptr || a == nullptr || b == nullptr; }
+/// One pixel of a joint level: CIELAB (float32) and the disparity in px (-1 =
+/// missing). For the unweighted image levels d is unused (written as 0).
+struct alignas(16) PixelLabD {
+  float L, a, b, d;
 };
 
-/// Pitch (elements) that GpuDepthCue uses for a frame width: rows start 128-byte
-/// aligned.
+/// How the range weights' exp(-x) is evaluated (docs/CUDA.md, "Range weights").
+enum class RangeExp {
+  kHardware,    ///< ex2.approx (MUFU): 2 instructions, <= ~1e-6 relative for the weights that matter
+  kPolynomial,  ///< px::exp_neg, the CPU reference's own polynomial: ~20 instructions
+};
+
+/// Pitch (elements) that GpuDepthCue uses for a frame width: rows start 512-byte
+/// aligned for PixelLabD planes, 128-byte aligned for float planes.
 std::ptrdiff_t frame_pitch(int width);
 
 /// Uploads the 8-bit sRGB -> linear table (the CPU reference's table, computed on
@@ -65,47 +63,55 @@ std::ptrdiff_t frame_pitch(int width);
 Status upload_srgb_table();
 
 /// cpu::srgb8_to_lab + cpu::sanitize_disparity in one pass: 8-bit sRGB (3
-/// interleaved channels, device memory, any row stride) -> Lab planes, and the
-/// input disparity (device, 1 channel) -> `disparity_out` with px::kMissing for
-/// every missing value (< 0, NaN, inf).
+/// interleaved channels, device memory, any row stride) and the input disparity
+/// (1 channel, any stride) -> level 0 (L, a, b, D_0 with px::kMissing for every
+/// missing value: < 0, NaN, inf).
 Status launch_srgb8_to_lab(ImageView<const std::uint8_t> rgb, ImageView<const float> disparity,
-                           PlaneGeometry g, LabDevice lab, float* disparity_out, cudaStream_t stream);
+                           PlaneGeometry g, PixelLabD* level0, cudaStream_t stream);
 
-/// One level of the joint pass (cpu::joint_level) and, when `gauss` is not empty,
-/// the unweighted image level of the same spacing (cpu::unweighted_level on each
-/// of its planes) in the same pass. `disp` must be sanitised. `gauss` may alias
-/// `img` (level 0, where both decompositions start from Lab(I)). Outputs must not
-/// alias inputs.
+/// One level of the joint pass (cpu::joint_level: c_i, D_i -> c_{i+1}, D_{i+1}) and,
+/// when `gauss` is not null, the unweighted image level of the same spacing
+/// (cpu::unweighted_level on L, a, b: g_i -> g_{i+1}) in the same pass. `gauss` may
+/// equal `img` (level 0, where both decompositions start from Lab(I)); outputs must
+/// not alias inputs. `disp` of `img` must be sanitised.
 Status launch_joint_level(PlaneGeometry g, int level, float sigma_image, float sigma_disparity,
-                          float epsilon, ConstLabDevice img, const float* disp, LabDevice img_next,
-                          float* disp_next, ConstLabDevice gauss, LabDevice gauss_next,
-                          cudaStream_t stream);
+                          float epsilon, const PixelLabD* img, PixelLabD* img_next,
+                          const PixelLabD* gauss, PixelLabD* gauss_next, cudaStream_t stream,
+                          RangeExp exp = RangeExp::kHardware);
+
+/// A float plane: element (x, y) at data[y * pitch + x * step] (step 4 reads the d
+/// of a PixelLabD plane).
+struct FloatPlane {
+  const float* data = nullptr;
+  std::ptrdiff_t pitch = 0;  ///< floats
+  int step = 1;
+};
 
 /// One level of the masked unweighted disparity decomposition
-/// (cpu::unweighted_level_masked). `out` must not alias `in`.
-Status launch_unweighted_masked_level(PlaneGeometry g, int level, const float* in, float* out,
+/// (cpu::unweighted_level_masked): `in` -> `out` (a float plane of pitch g.pitch).
+/// `out` must not alias `in`.
+Status launch_unweighted_masked_level(PlaneGeometry g, int level, FloatPlane in, float* out,
                                       cudaStream_t stream);
 
-/// The levels the recomposition reads: c_i (edge-avoiding, i = 0..levels, c_0 =
-/// Lab(I), c_levels = B_c), g_i (unweighted, g_0 = c_0, g_levels = G_c), the refined
-/// disparity D_c and the coarse unweighted disparity U_c. Details are formed on
+/// The levels the recomposition reads: c_i (i = 0..levels, c_0 = Lab(I), c_levels =
+/// B_c, whose d is D_c) and g_i (g_0 = c_0, g_levels = G_c), and the coarse
+/// unweighted disparity U_c (a float plane of pitch g.pitch). Details are formed on
 /// the fly, d_i = c_i - c_{i+1}, exactly as the CPU reference stores them.
 struct RecomposeLevels {
   int levels = 0;
-  ConstLabDevice c[kMaxLevels + 1];
-  ConstLabDevice g[kMaxLevels + 1];
-  const float* D_c = nullptr;
+  const PixelLabD* c[kMaxLevels + 1] = {};
+  const PixelLabD* g[kMaxLevels + 1] = {};
   const float* U_c = nullptr;
 };
 
 /// cpu::recompose + cpu::lab_to_srgb8 in one pass, and D_c copied to
 /// `refined_out` when that view is not empty. `rgb_out`: 8-bit sRGB, 3 interleaved
-/// channels, device memory, any stride. `lab_out` (optional, for tests): also
-/// writes the recomposed Lab before the 8-bit conversion. Planes that the effect
-/// switches do not need may be null (c_1..c_N with local contrast off, g_1..g_N with
-/// DOF off).
+/// channels, device memory, any stride. `lab_out` (optional, for tests): the
+/// recomposed Lab before the 8-bit conversion (d = D_c). Levels the effect switches
+/// do not need may be null (c_1..c_{N-1} with local contrast off, g_1..g_N with
+/// DOF off; c_0 and c_N are always read).
 Status launch_recompose(PlaneGeometry g, const RecomposeLevels& levels, const Params& p,
                         ImageView<std::uint8_t> rgb_out, ImageView<float> refined_out,
-                        LabDevice lab_out, cudaStream_t stream);
+                        PixelLabD* lab_out, cudaStream_t stream);
 
 }  // namespace depthcue::cuda
