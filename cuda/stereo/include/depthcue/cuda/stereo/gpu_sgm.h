@@ -1,0 +1,144 @@
+// depthcue: our SGM on the GPU, device to device (target depthcue_cuda_stereo).
+//
+// The algorithm is docs/STEREO.md's, the same function as the scalar reference
+// (depthcue/stereo/sgm_reference.h): census 9x7 or centre-symmetric 9x7, Hamming
+// costs, 4 or 8 aggregation paths with P1/P2 (optionally intensity-adaptive),
+// winner-takes-all with the uniqueness test, parabola sub-pixel, left-right check,
+// 3x3 median, confidence. Integer stages are bit-exact with the reference and so
+// are the float outputs (explicitly rounded arithmetic).
+//
+// The paths are combined as they are aggregated, in two wavefront sweeps: the
+// forward sweep (top to bottom, left to right) aggregates ->, down, and for 8
+// paths the two downward diagonals, one warp per row, rows handing their path
+// costs to the row below through shared memory (and between blocks through a
+// small global buffer), and writes their sum S_f once (16 bits per pixel and
+// disparity); the backward sweep aggregates the other paths the same way, adds
+// S_f, and runs winner-takes-all, sub-pixel, uniqueness and the right view's
+// argmin right there. Memory: S_f (2 bytes per pixel and padded disparity) plus
+// the row hand-over buffer (about 6/R bytes per pixel and disparity for R rows
+// a block), never paths x pixels x disparities.
+//
+// Host contract (after CUTLASS): can_implement() checks, initialize() allocates
+// everything for one frame size and parameter set, run() only launches on the
+// given stream: it never allocates and never synchronises. Every CUDA call is
+// checked; a failure is a Status naming the call.
+//
+// Thread-safety: a GpuSgm is thread-bound; run() calls on one object must not
+// overlap (they share the workspace); separate objects are independent.
+#pragma once
+
+#include <cuda_runtime_api.h>
+
+#include <cstddef>
+#include <cstdint>
+
+#include "depthcue/status.h"
+#include "depthcue/stereo/sgm_params.h"
+#include "depthcue/stereo/stereo_image.h"
+
+namespace depthcue::cuda::stereo {
+
+using depthcue::stereo::PixelType;
+using depthcue::stereo::SgmParams;
+
+/// A device image: `pitch_bytes` from row to row.
+struct DeviceImage {
+  const void* data = nullptr;
+  std::size_t pitch_bytes = 0;
+  int width = 0, height = 0;
+  PixelType type = PixelType::kGrey8;
+};
+
+/// Launch shape of the sweeps. 0 = automatic.
+struct SweepTuning {
+  int rows_per_block = 0;  ///< R: rows (warps) per block, [1, 15] (8 paths at 512 disparities: [1, 7])
+  int ring = 0;            ///< entries per row-to-row ring, a power of two in [4, 16]
+  int publish_every = 0;   ///< pixels between the releases of a block's last row to the next block, [1, 64]
+};
+
+class GpuSgm {
+ public:
+  GpuSgm();
+  ~GpuSgm();
+  GpuSgm(const GpuSgm&) = delete;
+  GpuSgm& operator=(const GpuSgm&) = delete;
+
+  /// kInvalidArgument for bad parameters or sizes, kUnavailable without a CUDA device.
+  static Status can_implement(const SgmParams& params, int width, int height);
+
+  /// Allocates the workspace for frames of width x height with `params` on the
+  /// current device (again only when the size, the padded disparity count or the
+  /// tuning changes). Per-frame settings (P1, P2, uniqueness, ...) may change
+  /// between run() calls through set_params() without a reallocation.
+  Status initialize(const SgmParams& params, int width, int height, const SweepTuning& tuning = {});
+  /// Changes the parameters; kFailedPrecondition if they need a reallocation
+  /// (num_disparities padded differently, paths).
+  Status set_params(const SgmParams& params);
+
+  /// One frame on `stream`: left/right device images of the initialized size and
+  /// one pixel type; `disparity` (float px, -1 rejected) and, if not null,
+  /// `confidence` (float [0, 1], 0 rejected) with their pitches in bytes.
+  Status run(const DeviceImage& left, const DeviceImage& right, float* disparity, std::size_t disparity_pitch,
+             float* confidence, std::size_t confidence_pitch, cudaStream_t stream);
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+  /// Disparities rounded up to the SIMD width: 64, 128, 256 or 512.
+  int padded_disparities() const { return padded_; }
+  std::size_t workspace_bytes() const { return workspace_bytes_; }
+  /// The launch shape in use (after the automatic choices).
+  SweepTuning tuning() const { return tuning_; }
+
+  /// Device pointers to the intermediates of the last run (tests). Images are
+  /// dense (row length = width); volumes are width * height * padded_disparities().
+  struct Intermediates {
+    const std::uint64_t* census_left = nullptr;
+    const std::uint64_t* census_right = nullptr;
+    const std::uint16_t* forward_sum = nullptr;  ///< S_f of the forward sweep
+    const std::int16_t* best = nullptr;          ///< k*, -1 where uniqueness rejects
+    const float* raw_disparity = nullptr;        ///< before the LR check and median
+    const float* raw_confidence = nullptr;
+    const std::int16_t* right_best = nullptr;    ///< the right view's argmin, -1 none
+  };
+  Intermediates intermediates() const;
+  /// Tests: also write the total aggregated volume S to `dump` (device memory of
+  /// width * height * padded_disparities() uint16) in later runs; null stops it.
+  void set_sum_dump(std::uint16_t* dump) { sum_dump_ = dump; }
+  /// Benchmarks: record events[0..4] on the stream before the census, the forward
+  /// sweep, the backward sweep, the post pass and after it (null: none).
+  void set_stage_events(cudaEvent_t* events) { stage_events_ = events; }
+
+ private:
+  void release();
+  SgmParams params_{};
+  SweepTuning tuning_{};
+  int width_ = 0, height_ = 0, padded_ = 0, bands_ = 0, entry_bytes_ = 0;
+  std::size_t smem_fwd_ = 0, smem_bwd_ = 0, workspace_bytes_ = 0;
+  void* block_ = nullptr;  // one cudaMalloc for everything
+  std::uint64_t* census_l_ = nullptr;
+  std::uint64_t* census_r_ = nullptr;
+  std::uint8_t* grey_ = nullptr;
+  std::uint16_t* sum_ = nullptr;
+  std::uint8_t* handoff_ = nullptr;
+  int* control_ = nullptr;
+  std::int16_t* best_ = nullptr;
+  float* raw_disp_ = nullptr;
+  float* raw_conf_ = nullptr;
+  std::int16_t* right_best_ = nullptr;
+  std::uint16_t* sum_dump_ = nullptr;
+  cudaEvent_t* stage_events_ = nullptr;
+};
+
+/// Tests: the cost volume C[(y * width + x) * n + k] from two census images, with
+/// the kernels' cost function.
+Status compute_cost_volume(const std::uint64_t* census_left, const std::uint64_t* census_right, int width,
+                           int height, int min_disparity, int n, int max_cost, std::uint8_t* cost,
+                           cudaStream_t stream);
+
+/// Bilinear remap (sgm::bilinear_sample, the reference's formula and bits) of
+/// `in` through float maps (map pitch in bytes) into `out` (same pixel type,
+/// out_width x out_height, pitch in bytes).
+Status remap_bilinear(const DeviceImage& in, const float* map_x, const float* map_y, std::size_t map_pitch,
+                      void* out, std::size_t out_pitch, int out_width, int out_height, cudaStream_t stream);
+
+}  // namespace depthcue::cuda::stereo

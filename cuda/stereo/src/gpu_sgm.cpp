@@ -1,0 +1,275 @@
+// GpuSgm: workspace, launch shape and the per-frame launch sequence.
+#include "depthcue/cuda/stereo/gpu_sgm.h"
+
+#include <algorithm>
+
+#include "cuda_check.h"
+#include "stereo_kernels.h"
+
+namespace depthcue::cuda::stereo {
+namespace {
+
+constexpr std::size_t align_up(std::size_t v, std::size_t a) { return (v + a - 1) / a * a; }
+
+int padded_for(int n) {
+  for (int p : {64, 128, 256, 512})
+    if (n <= p) return p;
+  return 0;
+}
+
+Status device_limits(int* sms, std::size_t* smem_optin) {
+  int count = 0;
+  const cudaError_t e = cudaGetDeviceCount(&count);
+  if (e != cudaSuccess || count == 0) {
+    cudaGetLastError();  // clear
+    return {StatusCode::kUnavailable, std::string("no usable CUDA device (") +
+                                          (e != cudaSuccess ? cudaGetErrorString(e) : "none found") + ")"};
+  }
+  int dev = 0;
+  DC_STEREO_TRY(cudaGetDevice(&dev));
+  int v = 0;
+  DC_STEREO_TRY(cudaDeviceGetAttribute(&v, cudaDevAttrMultiProcessorCount, dev));
+  *sms = v;
+  DC_STEREO_TRY(cudaDeviceGetAttribute(&v, cudaDevAttrMaxSharedMemoryPerBlockOptin, dev));
+  *smem_optin = static_cast<std::size_t>(v);
+  return Status::ok();
+}
+
+}  // namespace
+
+GpuSgm::GpuSgm() = default;
+GpuSgm::~GpuSgm() { release(); }
+
+void GpuSgm::release() {
+  if (block_) cudaFree(block_);
+  block_ = nullptr;
+  width_ = height_ = padded_ = bands_ = 0;
+  workspace_bytes_ = 0;
+}
+
+Status GpuSgm::can_implement(const SgmParams& params, int width, int height) {
+  if (Status s = depthcue::stereo::validate(params); !s) return s;
+  if (width < 1 || height < 1 || width > 32768 || height > 32768)
+    return {StatusCode::kInvalidArgument, "cuda SGM: image size " + std::to_string(width) + "x" +
+                                              std::to_string(height) + " is out of range [1, 32768]"};
+  int sms = 0;
+  std::size_t optin = 0;
+  if (Status s = device_limits(&sms, &optin); !s) return s;
+  const int dpl = padded_for(params.num_disparities) / 32;
+  const bool eight = params.paths == 8;
+  const std::size_t need = std::max(detail::sweep_smem_bytes(true, dpl, eight, 1, 4),
+                                    detail::sweep_smem_bytes(false, dpl, eight, 1, 4));
+  if (need > optin)
+    return {StatusCode::kUnavailable, "cuda SGM: " + std::to_string(params.num_disparities) +
+                                          " disparities need " + std::to_string(need) +
+                                          " bytes of shared memory a block; this device has " +
+                                          std::to_string(optin)};
+  return Status::ok();
+}
+
+Status GpuSgm::initialize(const SgmParams& params, int width, int height, const SweepTuning& want) {
+  if (Status s = can_implement(params, width, height); !s) return s;
+  int sms = 0;
+  std::size_t optin = 0;
+  if (Status s = device_limits(&sms, &optin); !s) return s;
+  const int padded = padded_for(params.num_disparities);
+  const int dpl = padded / 32;
+  const bool eight = params.paths == 8;
+
+  // Launch shape: about one band per multiprocessor, the deepest ring that fits.
+  SweepTuning t = want;
+  const int max_rows = detail::sweep_max_rows(dpl);
+  if (t.rows_per_block < 0 || t.rows_per_block > max_rows)
+    return {StatusCode::kInvalidArgument, "tuning.rows_per_block = " + std::to_string(t.rows_per_block) +
+                                              " is out of range [0, " + std::to_string(max_rows) + "]"};
+  if (t.ring != 0 && (t.ring < 4 || t.ring > 16 || (t.ring & (t.ring - 1)) != 0))
+    return {StatusCode::kInvalidArgument,
+            "tuning.ring = " + std::to_string(t.ring) + " is not 0 or a power of two in [4, 16]"};
+  if (t.publish_every < 0 || t.publish_every > 64)
+    return {StatusCode::kInvalidArgument,
+            "tuning.publish_every = " + std::to_string(t.publish_every) + " is out of range [0, 64]"};
+  if (t.rows_per_block == 0) t.rows_per_block = std::clamp((height + sms - 1) / sms, 2, max_rows);
+  if (t.publish_every == 0) t.publish_every = 8;
+  auto smem_of = [&](int rows, int ring) {
+    return std::max(detail::sweep_smem_bytes(true, dpl, eight, rows, ring),
+                    detail::sweep_smem_bytes(false, dpl, eight, rows, ring));
+  };
+  if (t.ring == 0) {
+    t.ring = 16;
+    while (t.ring > 4 && smem_of(t.rows_per_block, t.ring) > optin) t.ring /= 2;
+  }
+  while (t.rows_per_block > 1 && smem_of(t.rows_per_block, t.ring) > optin) --t.rows_per_block;
+  if (smem_of(t.rows_per_block, t.ring) > optin)
+    return {StatusCode::kUnavailable, "cuda SGM: the sweep does not fit this device's shared memory"};
+  const int bands = (height + t.rows_per_block - 1) / t.rows_per_block;
+  const int entry = detail::sweep_entry_bytes(dpl, eight);
+
+  const bool same = block_ && width == width_ && height == height_ && padded == padded_ &&
+                    eight == (params_.paths == 8) && t.rows_per_block == tuning_.rows_per_block &&
+                    t.ring == tuning_.ring;
+  if (!same) {
+    release();
+    const std::size_t px = static_cast<std::size_t>(width) * height;
+    std::size_t off = 0;
+    auto take = [&](std::size_t bytes) {
+      const std::size_t o = off;
+      off = align_up(off + bytes, 256);
+      return o;
+    };
+    const std::size_t o_cl = take(px * 8), o_cr = take(px * 8), o_grey = take(px);
+    const std::size_t o_sum = take(px * padded * 2);
+    const std::size_t o_hand = take(static_cast<std::size_t>(bands) * width * entry);
+    const std::size_t o_ctrl = take(static_cast<std::size_t>(2 * (bands + 1)) * sizeof(int));
+    const std::size_t o_best = take(px * 2), o_disp = take(px * 4), o_conf = take(px * 4), o_rb = take(px * 2);
+    DC_STEREO_TRY(cudaMalloc(&block_, off));
+    auto* b = static_cast<unsigned char*>(block_);
+    census_l_ = reinterpret_cast<std::uint64_t*>(b + o_cl);
+    census_r_ = reinterpret_cast<std::uint64_t*>(b + o_cr);
+    grey_ = b + o_grey;
+    sum_ = reinterpret_cast<std::uint16_t*>(b + o_sum);
+    handoff_ = b + o_hand;
+    control_ = reinterpret_cast<int*>(b + o_ctrl);
+    best_ = reinterpret_cast<std::int16_t*>(b + o_best);
+    raw_disp_ = reinterpret_cast<float*>(b + o_disp);
+    raw_conf_ = reinterpret_cast<float*>(b + o_conf);
+    right_best_ = reinterpret_cast<std::int16_t*>(b + o_rb);
+    workspace_bytes_ = off;
+  }
+  smem_fwd_ = detail::sweep_smem_bytes(true, dpl, eight, t.rows_per_block, t.ring);
+  smem_bwd_ = detail::sweep_smem_bytes(false, dpl, eight, t.rows_per_block, t.ring);
+  DC_STEREO_TRY(detail::sweep_set_smem_limit(true, dpl, eight, smem_fwd_));
+  DC_STEREO_TRY(detail::sweep_set_smem_limit(false, dpl, eight, smem_bwd_));
+  params_ = params;
+  tuning_ = t;
+  width_ = width;
+  height_ = height;
+  padded_ = padded;
+  bands_ = bands;
+  entry_bytes_ = entry;
+  return Status::ok();
+}
+
+Status GpuSgm::set_params(const SgmParams& params) {
+  if (Status s = depthcue::stereo::validate(params); !s) return s;
+  if (!block_) return {StatusCode::kFailedPrecondition, "cuda SGM: set_params() before initialize()"};
+  if (padded_for(params.num_disparities) != padded_ || params.paths != params_.paths)
+    return {StatusCode::kFailedPrecondition,
+            "cuda SGM: num_disparities or paths change the workspace: call initialize()"};
+  params_ = params;
+  return Status::ok();
+}
+
+Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* disparity, std::size_t disparity_pitch,
+                   float* confidence, std::size_t confidence_pitch, cudaStream_t stream) {
+  if (!block_) return {StatusCode::kFailedPrecondition, "cuda SGM: run() before initialize()"};
+  for (const DeviceImage* im : {&left, &right}) {
+    if (!im->data || im->width != width_ || im->height != height_)
+      return {StatusCode::kInvalidArgument, "cuda SGM: an input is " + std::to_string(im->width) + "x" +
+                                                std::to_string(im->height) + ", initialized for " +
+                                                std::to_string(width_) + "x" + std::to_string(height_)};
+    if (im->pitch_bytes < static_cast<std::size_t>(width_) * depthcue::stereo::bytes_per_pixel(im->type))
+      return {StatusCode::kInvalidArgument, "cuda SGM: pitch_bytes smaller than a row"};
+  }
+  if (left.type != right.type)
+    return {StatusCode::kInvalidArgument, "cuda SGM: the views differ in pixel type"};
+  if (!disparity || disparity_pitch < static_cast<std::size_t>(width_) * sizeof(float) ||
+      (confidence && confidence_pitch < static_cast<std::size_t>(width_) * sizeof(float)))
+    return {StatusCode::kInvalidArgument, "cuda SGM: missing output or output pitch smaller than a row"};
+
+  const int dpl = padded_ / 32;
+  const bool eight = params_.paths == 8;
+  auto mark = [&](int i) -> cudaError_t {
+    return stage_events_ ? cudaEventRecord(stage_events_[i], stream) : cudaSuccess;
+  };
+  DC_STEREO_TRY(mark(0));
+  DC_STEREO_TRY(cudaMemsetAsync(control_, 0, static_cast<std::size_t>(2 * (bands_ + 1)) * sizeof(int), stream));
+  DC_STEREO_LAUNCH(detail::launch_census(left.data, left.pitch_bytes, right.data, right.pitch_bytes, left.type,
+                                         width_, height_, static_cast<int>(params_.census), census_l_, census_r_,
+                                         grey_, stream),
+                   stream);
+  DC_STEREO_TRY(mark(1));
+  detail::SweepArgs a;
+  a.width = width_;
+  a.height = height_;
+  a.dmin = params_.min_disparity;
+  a.ndisp = params_.num_disparities;
+  a.max_cost = depthcue::stereo::census_max_cost(params_.census);
+  a.p1 = params_.p1;
+  a.p2 = params_.p2;
+  a.adaptive = params_.adaptive_p2 ? 1 : 0;
+  a.adaptive_scale = params_.adaptive_p2_scale;
+  a.uniqueness = params_.uniqueness_ratio;
+  a.subpixel = params_.subpixel ? 1 : 0;
+  a.rows_per_block = tuning_.rows_per_block;
+  a.ring = tuning_.ring;
+  a.publish_every = tuning_.publish_every;
+  a.bands = bands_;
+  a.entry_bytes = entry_bytes_;
+  a.census_left = census_l_;
+  a.census_right = census_r_;
+  a.grey = grey_;
+  a.sum = sum_;
+  a.handoff = handoff_;
+  a.best = best_;
+  a.raw_disp = raw_disp_;
+  a.raw_conf = raw_conf_;
+  a.right_best = right_best_;
+  a.control = control_;
+  DC_STEREO_LAUNCH(detail::launch_sweep(true, dpl, eight, a, smem_fwd_, stream), stream);
+  DC_STEREO_TRY(mark(2));
+  a.control = control_ + (bands_ + 1);
+  a.sum_dump = sum_dump_;
+  DC_STEREO_LAUNCH(detail::launch_sweep(false, dpl, eight, a, smem_bwd_, stream), stream);
+  DC_STEREO_TRY(mark(3));
+  detail::PostArgs p;
+  p.width = width_;
+  p.height = height_;
+  p.dmin = params_.min_disparity;
+  p.lr_check = params_.lr_check ? 1 : 0;
+  p.lr_max_diff = params_.lr_max_diff;
+  p.median = params_.median ? 1 : 0;
+  p.best = best_;
+  p.raw_disp = raw_disp_;
+  p.raw_conf = raw_conf_;
+  p.right_best = right_best_;
+  p.disparity = disparity;
+  p.disparity_pitch = disparity_pitch;
+  p.confidence = confidence;
+  p.confidence_pitch = confidence_pitch;
+  DC_STEREO_LAUNCH(detail::launch_post(p, stream), stream);
+  DC_STEREO_TRY(mark(4));
+  return Status::ok();
+}
+
+GpuSgm::Intermediates GpuSgm::intermediates() const {
+  Intermediates i;
+  i.census_left = census_l_;
+  i.census_right = census_r_;
+  i.forward_sum = sum_;
+  i.best = best_;
+  i.raw_disparity = raw_disp_;
+  i.raw_confidence = raw_conf_;
+  i.right_best = right_best_;
+  return i;
+}
+
+Status compute_cost_volume(const std::uint64_t* census_left, const std::uint64_t* census_right, int width,
+                           int height, int min_disparity, int n, int max_cost, std::uint8_t* cost,
+                           cudaStream_t stream) {
+  DC_STEREO_LAUNCH(detail::launch_cost_volume(census_left, census_right, width, height, min_disparity, n, max_cost,
+                                              cost, stream),
+                   stream);
+  return Status::ok();
+}
+
+Status remap_bilinear(const DeviceImage& in, const float* map_x, const float* map_y, std::size_t map_pitch,
+                      void* out, std::size_t out_pitch, int out_width, int out_height, cudaStream_t stream) {
+  if (!in.data || in.width < 1 || in.height < 1 || !map_x || !map_y || !out || out_width < 1 || out_height < 1)
+    return {StatusCode::kInvalidArgument, "cuda remap: empty input, maps or output"};
+  DC_STEREO_LAUNCH(detail::launch_remap(in.data, in.pitch_bytes, in.type, in.width, in.height, map_x, map_y,
+                                        map_pitch, out, out_pitch, out_width, out_height, stream),
+                   stream);
+  return Status::ok();
+}
+
+}  // namespace depthcue::cuda::stereo

@@ -1,0 +1,78 @@
+// Private: the launchers of the stereo kernels (one stage per .cu file) and the
+// argument blocks they share with gpu_sgm.cu.
+#pragma once
+
+#include <cuda_runtime_api.h>
+
+#include <cstddef>
+#include <cstdint>
+
+#include "depthcue/stereo/stereo_image.h"
+
+namespace depthcue::cuda::stereo::detail {
+
+using depthcue::stereo::PixelType;
+
+// census.cu: census of both views (blockIdx.z: 0 left, 1 right) and the left
+// view's 8-bit intensity for adaptive P2. Outputs dense (row = width).
+cudaError_t launch_census(const void* left, std::size_t left_pitch, const void* right, std::size_t right_pitch,
+                          PixelType type, int width, int height, int census_type, std::uint64_t* census_left,
+                          std::uint64_t* census_right, std::uint8_t* grey_left, cudaStream_t stream);
+
+// cost.cu (tests): the cost volume.
+cudaError_t launch_cost_volume(const std::uint64_t* cl, const std::uint64_t* cr, int width, int height, int dmin,
+                               int n, int max_cost, std::uint8_t* cost, cudaStream_t stream);
+
+// sweep.cu: the two wavefront sweeps.
+struct SweepArgs {
+  int width = 0, height = 0;
+  int dmin = 0, ndisp = 0, max_cost = 0;
+  int p1 = 0, p2 = 0;
+  int adaptive = 0, adaptive_scale = 16;
+  int uniqueness = 0, subpixel = 0;
+  int rows_per_block = 1, ring = 4, publish_every = 8, bands = 1;
+  int entry_bytes = 0;
+  const std::uint64_t* census_left = nullptr;
+  const std::uint64_t* census_right = nullptr;
+  const std::uint8_t* grey = nullptr;
+  std::uint16_t* sum = nullptr;       // forward: written; backward: read
+  std::uint16_t* sum_dump = nullptr;  // backward, tests: the total
+  std::uint8_t* handoff = nullptr;    // bands * width * entry_bytes
+  int* control = nullptr;             // [0] ticket, [1 + b] published count of band b
+  std::int16_t* best = nullptr;       // backward outputs
+  float* raw_disp = nullptr;
+  float* raw_conf = nullptr;
+  std::int16_t* right_best = nullptr;
+};
+/// Bytes of one row-to-row entry: the path vectors handed down plus their minima.
+int sweep_entry_bytes(int dpl, bool eight);
+/// Dynamic shared memory of one sweep block.
+std::size_t sweep_smem_bytes(bool forward, int dpl, bool eight, int rows, int ring);
+/// The largest rows per block an instantiation allows (its launch bound).
+int sweep_max_rows(int dpl);
+/// Raises the kernels' dynamic shared memory limit to `bytes`.
+cudaError_t sweep_set_smem_limit(bool forward, int dpl, bool eight, std::size_t bytes);
+cudaError_t launch_sweep(bool forward, int dpl, bool eight, const SweepArgs& a, std::size_t smem,
+                         cudaStream_t stream);
+
+// post.cu: left-right check, 3x3 median, the final maps.
+struct PostArgs {
+  int width = 0, height = 0, dmin = 0;
+  int lr_check = 0, lr_max_diff = 1, median = 0;
+  const std::int16_t* best = nullptr;
+  const float* raw_disp = nullptr;
+  const float* raw_conf = nullptr;
+  const std::int16_t* right_best = nullptr;
+  float* disparity = nullptr;
+  std::size_t disparity_pitch = 0;
+  float* confidence = nullptr;
+  std::size_t confidence_pitch = 0;
+};
+cudaError_t launch_post(const PostArgs& a, cudaStream_t stream);
+
+// remap.cu
+cudaError_t launch_remap(const void* in, std::size_t in_pitch, PixelType type, int in_width, int in_height,
+                         const float* map_x, const float* map_y, std::size_t map_pitch, void* out,
+                         std::size_t out_pitch, int out_width, int out_height, cudaStream_t stream);
+
+}  // namespace depthcue::cuda::stereo::detail

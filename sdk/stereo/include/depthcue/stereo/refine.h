@@ -1,0 +1,66 @@
+// depthcue: refinement of a raw disparity map into a dense one (the depth-cue
+// pipeline's D_c and the alternatives measured against it).
+//
+// Modes (docs/STEREO.md, "Refinement", and docs/STEREO_EVAL.md for the numbers):
+//   paper          the depth-cue pipeline's own refinement: the EAAW disparity
+//                  decomposition with gap filling and outline refinement
+//                  (cpu::decompose, Decomposition::D_c), as ALGORITHM.md specifies;
+//                  the renderer's default.
+//   background     the simple background fill of KITTI's devkit: each hole takes
+//                  the smaller of its nearest valid left and right neighbours in
+//                  the row (the one there is at a row's ends), and rows with no
+//                  valid pixel take the nearest filled row.
+//   fill_wm        background fill, then a joint weighted median over every hole
+//                  pixel: the median of the filled disparities in a
+//                  (2 radius + 1)^2 window, each weighted by its colour similarity
+//                  to the centre (CIELAB, exp(-dE^2 / (2 sigma_color^2))) and its
+//                  distance (exp(-r^2 / (2 sigma_space^2))); valid pixels keep their
+//                  value. The background fill puts occlusions on the background;
+//                  the colour-weighted median then moves hole pixels onto the
+//                  surface their colour belongs to (mismatches in low texture,
+//                  thin structures) and removes the fill's streaks.
+// Every mode returns a map of the input's size with px::kMissing only where
+// nothing can be filled (an all-missing frame).
+//
+// Thread-safety: reentrant; parallel inside (OpenMP).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "depthcue/image.h"
+#include "depthcue/params.h"
+#include "depthcue/status.h"
+
+namespace depthcue::stereo {
+
+enum class RefineMode : int { kPaper = 0, kBackground = 1, kFillWeightedMedian = 2 };
+const char* to_string(RefineMode m);
+/// "paper", "background", "fill_wm"; anything else is kInvalidArgument naming it.
+Status parse_refine_mode(std::string_view text, RefineMode* out);
+
+struct RefineParams {
+  RefineMode mode = RefineMode::kPaper;
+  /// The depth-cue parameters of mode paper (levels, sigma_image, sigma_disparity, epsilon).
+  Params pipeline;
+  /// fill_wm: window radius, px, [1, 32].
+  int wm_radius = 9;
+  /// fill_wm: colour scale in CIELAB dE, (0, 100].
+  float wm_sigma_color = 8.0f;
+  /// fill_wm: distance scale, px, (0, 100].
+  float wm_sigma_space = 9.0f;
+};
+/// The first bad field as kInvalidArgument (mode paper also checks `pipeline`).
+Status validate(const RefineParams& p);
+
+/// The background fill (mode background) of `raw` (missing: < 0 or non-finite).
+void background_fill(ImageView<const float> raw, ImageF* filled);
+
+/// Refines `raw` (the left view's disparity, px) guided by the left image `rgb`
+/// (8-bit, 3 channels RGB or 1 channel grey) of the same size into *refined.
+/// Errors: kInvalidArgument for bad parameters or sizes.
+Status refine_disparity(ImageView<const std::uint8_t> rgb, ImageView<const float> raw, const RefineParams& p,
+                        ImageF* refined);
+
+}  // namespace depthcue::stereo

@@ -1,0 +1,23 @@
+# Tests of the stereo front end (issue 4), mirroring sdk/stereo and cuda/stereo.
+#   depthcue_stereo_tests      OpenCV-free: parameters, the reference SGM, the
+#                              calib.txt / KITTI readers, the backend registry,
+#                              the reference remap, refinement. Run everywhere.
+#   depthcue_stereo_cv_tests   FileStorage calibration, rectification maps,
+#                              cv::remap, the opencv backend (needs OpenCV).
+#   depthcue_stereo_gpu_tests  label gpu: exact CPU-reference vs CUDA parity of
+#                              every stage; skips without a GPU.
+depthcue_add_gtest(depthcue_stereo_tests
+  SOURCES test_sgm_params.cpp test_sgm_reference.cpp test_calibration.cpp test_stereo_matcher.cpp
+          test_remap_reference.cpp test_refine.cpp
+  LIBS depthcue_stereo_all)
+if(TARGET depthcue_stereo_cv)
+  depthcue_add_gtest(depthcue_stereo_cv_tests
+    SOURCES test_stereo_cv.cpp
+    LIBS depthcue_stereo_all)
+endif()
+if(DEPTHCUE_HAVE_CUDA)
+  depthcue_add_gtest(depthcue_stereo_gpu_tests
+    SOURCES test_gpu_parity.cpp
+    LIBS depthcue_stereo_all depthcue_cuda_stereo CUDA::cudart
+    LABELS gpu)
+endif()

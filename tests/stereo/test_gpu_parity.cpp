@@ -1,0 +1,376 @@
+// GPU (label gpu): our CUDA SGM held to the scalar reference, stage by stage,
+// exactly: census, costs, the forward sweep's sum S_f, the total S, winner-takes-
+// all (k*, the right view's argmin), the raw and final float maps and the
+// confidence, on odd sizes, with device pitch != width, for every disparity
+// width, both census types, 4 and 8 paths, adaptive P2, negative minimum
+// disparities, 8/16-bit and RGB input, and launch shapes that force many blocks
+// and ring wrap-arounds. Runs are repeated to catch races. The bilinear remap is
+// held to the reference remap. Skips where no GPU is present.
+#include <gtest/gtest.h>
+
+#include <cuda_runtime_api.h>
+
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "depthcue/cuda/stereo/gpu_sgm.h"
+#include "depthcue/pixel_formulas.h"
+#include "depthcue/stereo/rectification.h"
+#include "depthcue/stereo/sgm_reference.h"
+#include "depthcue/stereo/stereo_matcher.h"
+#include "stereo_test_util.h"
+
+namespace depthcue::cuda::stereo {
+namespace {
+
+namespace st = depthcue::stereo;
+using st::test::first_difference;
+
+bool have_gpu() {
+  int n = 0;
+  if (cudaGetDeviceCount(&n) != cudaSuccess || n == 0) {
+    cudaGetLastError();
+    return false;
+  }
+  return true;
+}
+
+#define REQUIRE_GPU() \
+  if (!have_gpu()) GTEST_SKIP() << "no CUDA device"
+
+#define CUDA_OK(expr) ASSERT_EQ((expr), cudaSuccess) << #expr << ": " << cudaGetErrorString(cudaGetLastError())
+
+// A device copy of a host image with a pitch wider than the row.
+struct DeviceCopy {
+  void* ptr = nullptr;
+  std::size_t pitch = 0;
+  ~DeviceCopy() {
+    if (ptr) cudaFree(ptr);
+  }
+};
+void upload(const st::StereoImage& im, DeviceCopy* d) {
+  const std::size_t row = static_cast<std::size_t>(im.width) * st::bytes_per_pixel(im.type);
+  d->pitch = (row + 64 + 255) / 256 * 256;  // pitch != width, aligned
+  ASSERT_EQ(cudaMalloc(&d->ptr, d->pitch * im.height), cudaSuccess);
+  ASSERT_EQ(cudaMemcpy2D(d->ptr, d->pitch, im.data, im.stride_bytes, row, im.height, cudaMemcpyHostToDevice),
+            cudaSuccess);
+}
+template <typename T>
+std::vector<T> download(const T* dev, std::size_t n) {
+  std::vector<T> h(n);
+  EXPECT_EQ(cudaMemcpy(h.data(), dev, n * sizeof(T), cudaMemcpyDeviceToHost), cudaSuccess);
+  return h;
+}
+
+struct Case {
+  std::string name;
+  int width, height;
+  st::SgmParams params;
+  st::PixelType type = st::PixelType::kGrey8;
+  SweepTuning tuning{};
+  int far = 6, near = 17;
+};
+
+void run_case(const Case& c) {
+  SCOPED_TRACE(c.name);
+  // The synthetic pair, as grey8, grey16 or RGB.
+  auto pair = st::test::make_pair(c.width, c.height, c.far, c.near, 1234u + static_cast<unsigned>(c.width));
+  ImageU8 l8 = ImageU8::copy_of(pair.left.view()), r8 = ImageU8::copy_of(pair.right.view());
+  ImageU8 lc(c.width, c.height, 3), rc(c.width, c.height, 3);
+  Image<std::uint16_t> l16(c.width, c.height, 1), r16(c.width, c.height, 1);
+  std::mt19937 rng(7);
+  for (int y = 0; y < c.height; ++y)
+    for (int x = 0; x < c.width; ++x) {
+      const int a = pair.left.at(x, y), b = pair.right.at(x, y);
+      l16.at(x, y) = static_cast<std::uint16_t>(a * 257 + (rng() % 200));
+      r16.at(x, y) = static_cast<std::uint16_t>(b * 257 + (rng() % 200));
+      lc.at(x, y, 0) = static_cast<std::uint8_t>(a);
+      lc.at(x, y, 1) = static_cast<std::uint8_t>(255 - a);
+      lc.at(x, y, 2) = static_cast<std::uint8_t>((a * 7) & 255);
+      rc.at(x, y, 0) = static_cast<std::uint8_t>(b);
+      rc.at(x, y, 1) = static_cast<std::uint8_t>(255 - b);
+      rc.at(x, y, 2) = static_cast<std::uint8_t>((b * 7) & 255);
+    }
+  st::StereoImage L, R;
+  if (c.type == st::PixelType::kGrey8) {
+    L = st::StereoImage::from(l8.view());
+    R = st::StereoImage::from(r8.view());
+  } else if (c.type == st::PixelType::kGrey16) {
+    L = st::StereoImage::from(l16.view());
+    R = st::StereoImage::from(r16.view());
+  } else {
+    L = st::StereoImage::from(lc.view());
+    R = st::StereoImage::from(rc.view());
+  }
+  // Reference, keeping every intermediate.
+  st::ref::Intermediates ref;
+  ImageF ref_disp, ref_conf;
+  ASSERT_TRUE(st::ref::compute(L, R, c.params, &ref_disp, &ref_conf, &ref).is_ok());
+
+  DeviceCopy dl, dr;
+  upload(L, &dl);
+  upload(R, &dr);
+  GpuSgm sgm;
+  const Status init = sgm.initialize(c.params, c.width, c.height, c.tuning);
+  ASSERT_TRUE(init.is_ok()) << init.to_string();
+  const int W = c.width, H = c.height, n = c.params.num_disparities, P = sgm.padded_disparities();
+  const std::size_t px = static_cast<std::size_t>(W) * H;
+  std::uint16_t* dump = nullptr;
+  CUDA_OK(cudaMalloc(reinterpret_cast<void**>(&dump), px * P * 2));
+  sgm.set_sum_dump(dump);
+  float *dd = nullptr, *dc = nullptr;
+  std::size_t dpitch = 0, cpitch = 0;
+  CUDA_OK(cudaMallocPitch(reinterpret_cast<void**>(&dd), &dpitch, (W + 7) * sizeof(float), H));
+  CUDA_OK(cudaMallocPitch(reinterpret_cast<void**>(&dc), &cpitch, (W + 7) * sizeof(float), H));
+  const DeviceImage DL{dl.ptr, dl.pitch, W, H, c.type}, DR{dr.ptr, dr.pitch, W, H, c.type};
+
+  std::vector<float> first_disp;
+  for (int rep = 0; rep < 3; ++rep) {
+    SCOPED_TRACE("run " + std::to_string(rep));
+    // Poison the outputs: every element must be written.
+    CUDA_OK(cudaMemset(dd, 0x7F, dpitch * H));
+    CUDA_OK(cudaMemset(dc, 0x7F, cpitch * H));
+    const Status s = sgm.run(DL, DR, dd, dpitch, dc, cpitch, nullptr);
+    ASSERT_TRUE(s.is_ok()) << s.to_string();
+    CUDA_OK(cudaDeviceSynchronize());
+    const auto im = sgm.intermediates();
+
+    // Census.
+    auto cl = download(im.census_left, px), cr = download(im.census_right, px);
+    std::vector<std::uint64_t> rcl(px), rcr(px);
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        rcl[static_cast<std::size_t>(y) * W + x] = ref.census_left.at(x, y);
+        rcr[static_cast<std::size_t>(y) * W + x] = ref.census_right.at(x, y);
+      }
+    ASSERT_EQ(first_difference(cl.data(), rcl.data(), px, W), "") << "census left";
+    ASSERT_EQ(first_difference(cr.data(), rcr.data(), px, W), "") << "census right";
+
+    // Costs (the kernels' cost function on the GPU's census).
+    if (rep == 0) {
+      std::uint8_t* dcost = nullptr;
+      CUDA_OK(cudaMalloc(reinterpret_cast<void**>(&dcost), px * n));
+      ASSERT_TRUE(compute_cost_volume(im.census_left, im.census_right, W, H, c.params.min_disparity, n,
+                                      st::census_max_cost(c.params.census), dcost, nullptr)
+                      .is_ok());
+      auto cost = download(dcost, px * n);
+      cudaFree(dcost);
+      ASSERT_EQ(first_difference(cost.data(), ref.cost.v.data(), px * n, W, n), "") << "costs";
+    }
+
+    // S_f and S (the GPU's volumes are padded to P disparities).
+    auto sf = download(im.forward_sum, px * P), stot = download(dump, px * P);
+    std::vector<std::uint16_t> sf_n(px * n), st_n(px * n);
+    for (std::size_t i = 0; i < px; ++i)
+      for (int k = 0; k < n; ++k) {
+        sf_n[i * n + k] = sf[i * P + k];
+        st_n[i * n + k] = stot[i * P + k];
+      }
+    ASSERT_EQ(first_difference(sf_n.data(), ref.forward_sum.v.data(), px * n, W, n), "") << "forward sum S_f";
+    ASSERT_EQ(first_difference(st_n.data(), ref.sum.v.data(), px * n, W, n), "") << "total sum S";
+
+    // Winner-takes-all.
+    auto best = download(im.best, px), rb = download(im.right_best, px);
+    auto rd = download(im.raw_disparity, px), rconf = download(im.raw_confidence, px);
+    std::vector<std::int16_t> ref_best(px), ref_rb(px);
+    std::vector<float> ref_rd(px), ref_rc(px);
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * W + x;
+        ref_best[i] = ref.wta.best.at(x, y);
+        ref_rb[i] = ref.wta.right_best.at(x, y);
+        ref_rd[i] = ref.wta.disparity.at(x, y);
+        ref_rc[i] = ref.wta.confidence.at(x, y);
+      }
+    ASSERT_EQ(first_difference(best.data(), ref_best.data(), px, W), "") << "winner-takes-all k*";
+    ASSERT_EQ(first_difference(rb.data(), ref_rb.data(), px, W), "") << "right view argmin";
+    ASSERT_EQ(first_difference(rd.data(), ref_rd.data(), px, W), "") << "raw disparity";
+    ASSERT_EQ(first_difference(rconf.data(), ref_rc.data(), px, W), "") << "raw confidence";
+
+    // Final maps (LR check, median).
+    std::vector<float> od(px), oc(px), ed(px), ec(px);
+    CUDA_OK(cudaMemcpy2D(od.data(), W * sizeof(float), dd, dpitch, W * sizeof(float), H, cudaMemcpyDeviceToHost));
+    CUDA_OK(cudaMemcpy2D(oc.data(), W * sizeof(float), dc, cpitch, W * sizeof(float), H, cudaMemcpyDeviceToHost));
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        ed[static_cast<std::size_t>(y) * W + x] = ref_disp.at(x, y);
+        ec[static_cast<std::size_t>(y) * W + x] = ref_conf.at(x, y);
+      }
+    ASSERT_EQ(first_difference(od.data(), ed.data(), px, W), "") << "final disparity";
+    ASSERT_EQ(first_difference(oc.data(), ec.data(), px, W), "") << "final confidence";
+    if (rep == 0) first_disp = od;
+    ASSERT_EQ(first_difference(od.data(), first_disp.data(), px, W), "") << "run-to-run";
+  }
+  // The map must not be degenerate (the test would then prove little).
+  long valid = 0;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) valid += ref_disp.at(x, y) != depthcue::px::kMissing;
+  EXPECT_GT(valid, static_cast<long>(px / 3));
+  cudaFree(dump);
+  cudaFree(dd);
+  cudaFree(dc);
+}
+
+st::SgmParams params(int n, int dmin, int paths, st::CensusType census = st::CensusType::k9x7) {
+  st::SgmParams p;
+  p.num_disparities = n;
+  p.min_disparity = dmin;
+  p.paths = paths;
+  p.census = census;
+  return p;
+}
+
+TEST(GpuParity, EightPaths64Disparities) {
+  REQUIRE_GPU();
+  run_case({"97x61 n64 8 paths", 97, 61, params(64, 0, 8)});
+}
+
+TEST(GpuParity, FourPathsCentreSymmetricNegativeMinimumMaskedWidth) {
+  REQUIRE_GPU();
+  Case c{"131x47 n48 dmin -7 4 paths cs", 131, 47, params(48, -7, 4, st::CensusType::kCenterSymmetric9x7)};
+  c.far = -3;
+  c.near = 9;
+  run_case(c);
+}
+
+TEST(GpuParity, ManySmallBandsAndRingWrap) {
+  REQUIRE_GPU();
+  for (int rows : {1, 2, 3, 7}) {
+    for (int publish : {1, 5}) {
+      Case c{"93x41 rows " + std::to_string(rows) + " publish " + std::to_string(publish), 93, 41, params(64, 2, 8)};
+      c.tuning.rows_per_block = rows;
+      c.tuning.ring = 4;
+      c.tuning.publish_every = publish;
+      run_case(c);
+    }
+  }
+  Case c4{"93x41 4 paths rows 3", 93, 41, params(64, 0, 4)};
+  c4.tuning.rows_per_block = 3;
+  c4.tuning.ring = 4;
+  run_case(c4);
+}
+
+TEST(GpuParity, AdaptiveP2UniquenessNoSubpixel128) {
+  REQUIRE_GPU();
+  st::SgmParams p = params(128, 3, 8);
+  p.adaptive_p2 = true;
+  p.adaptive_p2_scale = 9;
+  p.uniqueness_ratio = 15;
+  p.subpixel = false;
+  p.p1 = 7;
+  p.p2 = 90;
+  run_case({"257x93 n128 adaptive", 257, 93, p});
+  p.lr_check = false;
+  p.median = false;
+  run_case({"257x93 n128 no LR no median", 257, 93, p});
+}
+
+TEST(GpuParity, SixteenBitAndRgbInput) {
+  REQUIRE_GPU();
+  st::SgmParams p = params(64, 0, 8);
+  p.adaptive_p2 = true;
+  run_case({"101x53 grey16", 101, 53, p, st::PixelType::kGrey16});
+  run_case({"101x53 rgb8", 101, 53, p, st::PixelType::kRgb8});
+}
+
+TEST(GpuParity, Wide256And512Disparities) {
+  REQUIRE_GPU();
+  run_case({"300x40 n256", 300, 40, params(256, 0, 8)});
+  run_case({"300x40 n200 masked", 300, 40, params(200, -20, 8)});
+  run_case({"600x21 n512", 600, 21, params(512, 0, 8)});
+  run_case({"600x21 n400 4 paths", 600, 21, params(400, 0, 4)});
+}
+
+TEST(GpuParity, LargeOddFrame) {
+  REQUIRE_GPU();
+  Case c{"631x479 n128", 631, 479, params(128, 0, 8)};
+  c.far = 20;
+  c.near = 60;
+  run_case(c);
+}
+
+TEST(GpuParity, BackendThroughTheInterfaceEqualsReference) {
+  REQUIRE_GPU();
+  auto pair = st::test::make_pair(173, 67, 4, 13, 99);
+  st::SgmParams p = params(64, 0, 8);
+  Status s;
+  auto gpu = st::make_stereo_matcher("cuda", p, &s);
+  ASSERT_TRUE(gpu) << s.to_string();
+  auto cpu = st::make_stereo_matcher("reference", p, &s);
+  ASSERT_TRUE(cpu);
+  ImageF a, b, ca, cb;
+  st::MatchTimings t;
+  ASSERT_TRUE(gpu->compute(st::StereoImage::from(pair.left.view()), st::StereoImage::from(pair.right.view()), &a, &ca, &t)
+                  .is_ok());
+  EXPECT_GT(t.device_ms, 0.0);
+  ASSERT_TRUE(cpu->compute(st::StereoImage::from(pair.left.view()), st::StereoImage::from(pair.right.view()), &b, &cb)
+                  .is_ok());
+  for (int y = 0; y < 67; ++y)
+    for (int x = 0; x < 173; ++x) {
+      ASSERT_EQ(a.at(x, y), b.at(x, y)) << x << "," << y;
+      ASSERT_EQ(ca.at(x, y), cb.at(x, y)) << x << "," << y;
+    }
+  // A second, differently sized frame through the same object.
+  auto pair2 = st::test::make_pair(88, 45, 3, 9, 98);
+  ASSERT_TRUE(gpu->compute(st::StereoImage::from(pair2.left.view()), st::StereoImage::from(pair2.right.view()), &a)
+                  .is_ok());
+  ASSERT_TRUE(cpu->compute(st::StereoImage::from(pair2.left.view()), st::StereoImage::from(pair2.right.view()), &b)
+                  .is_ok());
+  for (int y = 0; y < 45; ++y)
+    for (int x = 0; x < 88; ++x) ASSERT_EQ(a.at(x, y), b.at(x, y)) << x << "," << y;
+}
+
+TEST(GpuParity, RemapEqualsTheReferenceRemap) {
+  REQUIRE_GPU();
+  const int W = 211, H = 77;
+  std::mt19937 rng(5);
+  ImageU8 rgb(W, H, 3), grey(W, H, 1);
+  Image<std::uint16_t> g16(W, H, 1);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      for (int c = 0; c < 3; ++c) rgb.at(x, y, c) = static_cast<std::uint8_t>(rng());
+      grey.at(x, y) = static_cast<std::uint8_t>(rng());
+      g16.at(x, y) = static_cast<std::uint16_t>(rng());
+    }
+  ImageF mx(W, H), my(W, H);
+  std::uniform_real_distribution<float> jitter(-3.0f, 3.0f);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      mx.at(x, y) = x * 0.97f + 2.0f + jitter(rng);
+      my.at(x, y) = y * 1.02f - 1.0f + jitter(rng);
+    }
+  float *dmx = nullptr, *dmy = nullptr;
+  std::size_t mp = 0;
+  CUDA_OK(cudaMallocPitch(reinterpret_cast<void**>(&dmx), &mp, W * sizeof(float), H));
+  CUDA_OK(cudaMallocPitch(reinterpret_cast<void**>(&dmy), &mp, W * sizeof(float), H));
+  CUDA_OK(cudaMemcpy2D(dmx, mp, mx.data(), mx.stride() * 4, W * 4, H, cudaMemcpyHostToDevice));
+  CUDA_OK(cudaMemcpy2D(dmy, mp, my.data(), my.stride() * 4, W * 4, H, cudaMemcpyHostToDevice));
+  for (const st::StereoImage& in :
+       {st::StereoImage::from(rgb.view()), st::StereoImage::from(grey.view()), st::StereoImage::from(g16.view())}) {
+    SCOPED_TRACE(st::to_string(in.type));
+    DeviceCopy d;
+    upload(in, &d);
+    const std::size_t row = static_cast<std::size_t>(W) * st::bytes_per_pixel(in.type);
+    void* out = nullptr;
+    std::size_t op = 0;
+    CUDA_OK(cudaMallocPitch(&out, &op, row, H));
+    ASSERT_TRUE(remap_bilinear({d.ptr, d.pitch, W, H, in.type}, dmx, dmy, mp, out, op, W, H, nullptr).is_ok());
+    std::vector<std::uint8_t> got(row * H);
+    CUDA_OK(cudaMemcpy2D(got.data(), row, out, op, row, H, cudaMemcpyDeviceToHost));
+    cudaFree(out);
+    st::StereoBuffer want;
+    ASSERT_TRUE(st::remap_reference(in, mx, my, &want).is_ok());
+    const st::StereoImage wv = want.view();
+    std::vector<std::uint8_t> exp(row * H);
+    for (int y = 0; y < H; ++y) std::memcpy(exp.data() + row * y, wv.row(y), row);
+    ASSERT_EQ(first_difference(got.data(), exp.data(), row * H, static_cast<int>(row)), "");
+  }
+  cudaFree(dmx);
+  cudaFree(dmy);
+}
+
+}  // namespace
+}  // namespace depthcue::cuda::stereo

@@ -1,0 +1,193 @@
+// depthcue-bench suite `sgm`: our CUDA SGM (cuda/stereo, issue 4), device to
+// device (census, both sweeps with winner-takes-all, LR check and median), at
+// 640x480, 1280x720 and 1920x1080 with 4 and 8 paths and 128 and 256 disparities,
+// sub-pixel, LR check and 3x3 median on. At 1920x1080 / 128 / 8 paths also the
+// per-stage split and a sweep of the launch shape (rows per block R, publish
+// interval K). The "paper ms" column of these rows holds libSGM's published time
+// for the same configuration on an H100 as issue 4 gives it (3.87 ms at 8 paths /
+// 128, 2.68 ms at 4 paths / 128, 6.53 ms at 8 paths / 256); libSGM is not built or
+// run here. Counted bytes: the fewest the algorithm moves (S_f written and read
+// once at 2 bytes per pixel and padded disparity, the census written once and
+// read once, the input images and the output map).
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "bench.h"
+#include "depthcue/cuda/stereo/gpu_sgm.h"
+
+namespace depthcue::bench {
+namespace {
+
+namespace cs = depthcue::cuda::stereo;
+
+// A textured pair with a disparity ramp (not zeros: timings on real-looking data).
+void make_pair(int w, int h, int dmax, std::uint32_t seed, std::vector<std::uint8_t>* l, std::vector<std::uint8_t>* r) {
+  std::mt19937 rng(seed);
+  const int pad = dmax + 8;
+  std::vector<std::uint8_t> tex(static_cast<std::size_t>(w + pad) * h);
+  for (auto& v : tex) v = static_cast<std::uint8_t>(rng());
+  l->resize(static_cast<std::size_t>(w) * h);
+  r->resize(static_cast<std::size_t>(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const int d = static_cast<int>((static_cast<long>(dmax) * 3 / 4) * y / h);
+      (*l)[static_cast<std::size_t>(y) * w + x] = tex[static_cast<std::size_t>(y) * (w + pad) + x + pad];
+      (*r)[static_cast<std::size_t>(y) * w + x] = tex[static_cast<std::size_t>(y) * (w + pad) + x + pad + d];
+    }
+}
+
+struct Frame {
+  void* img[2][2] = {{nullptr, nullptr}, {nullptr, nullptr}};  // [set][left/right]
+  std::size_t pitch = 0;
+  float* disp = nullptr;
+  std::size_t disp_pitch = 0;
+  ~Frame() {
+    for (auto& s : img)
+      for (void* p : s)
+        if (p) cudaFree(p);
+    if (disp) cudaFree(disp);
+  }
+};
+
+void upload(int w, int h, int dmax, Frame* f) {
+  for (int set = 0; set < 2; ++set) {
+    std::vector<std::uint8_t> l, r;
+    make_pair(w, h, dmax, 17u + set, &l, &r);
+    for (int v = 0; v < 2; ++v) {
+      BENCH_CUDA(cudaMallocPitch(&f->img[set][v], &f->pitch, w, h));
+      BENCH_CUDA(cudaMemcpy2D(f->img[set][v], f->pitch, v == 0 ? l.data() : r.data(), w, w, h, cudaMemcpyHostToDevice));
+    }
+  }
+  void* d = nullptr;
+  BENCH_CUDA(cudaMallocPitch(&d, &f->disp_pitch, static_cast<std::size_t>(w) * sizeof(float), h));
+  f->disp = static_cast<float*>(d);
+}
+
+double libsgm_ms(int w, int h, int paths, int n) {
+  if (w != 1920 || h != 1080) return -1;
+  if (n == 128) return paths == 8 ? 3.87 : 2.68;
+  if (n == 256 && paths == 8) return 6.53;
+  return -1;
+}
+
+double counted_bytes(int w, int h, int padded) {
+  const double px = static_cast<double>(w) * h;
+  return px * (2.0 * 2.0 * padded  // S_f: written once, read once
+               + 2.0 * 2.0 * 8.0   // census of both views: written once, read once
+               + 2.0 + 4.0);       // the two 8-bit views in, the float map out
+}
+
+void check_status(const Status& s, const char* what) {
+  if (!s.is_ok()) throw std::runtime_error(std::string(what) + ": " + s.to_string());
+}
+
+Timing time_sgm(Context& ctx, cs::GpuSgm& sgm, Frame& f, int w, int h) {
+  return time_gpu(ctx.stream, ctx.options.warmup, ctx.options.reps, [&](int rep) {
+    const int set = rep & 1;
+    const cs::DeviceImage l{f.img[set][0], f.pitch, w, h, cs::PixelType::kGrey8};
+    const cs::DeviceImage r{f.img[set][1], f.pitch, w, h, cs::PixelType::kGrey8};
+    check_status(sgm.run(l, r, f.disp, f.disp_pitch, nullptr, 0, ctx.stream), "GpuSgm::run");
+  });
+}
+
+int run_sgm(Context& ctx) {
+  const std::pair<int, int> sizes[] = {{640, 480}, {1280, 720}, {1920, 1080}};
+  for (const auto& [w, h] : sizes) {
+    Frame f;
+    upload(w, h, 256, &f);
+    const std::string group = std::to_string(w) + "x" + std::to_string(h);
+    for (int n : {128, 256}) {
+      for (int paths : {4, 8}) {
+        cs::SgmParams p;
+        p.num_disparities = n;
+        p.paths = paths;
+        p.subpixel = true;
+        p.lr_check = true;
+        p.median = true;
+        cs::GpuSgm sgm;
+        check_status(sgm.initialize(p, w, h), "GpuSgm::initialize");
+        Row row;
+        row.suite = "sgm";
+        row.group = group;
+        row.name = "sgm " + std::to_string(paths) + " paths, " + std::to_string(n) + " disp";
+        row.width = w;
+        row.height = h;
+        row.t = time_sgm(ctx, sgm, f, w, h);
+        row.bytes = counted_bytes(w, h, sgm.padded_disparities());
+        row.paper_ms = libsgm_ms(w, h, paths, n);
+        const cs::SweepTuning t = sgm.tuning();
+        row.note = "R " + std::to_string(t.rows_per_block) + ", ring " + std::to_string(t.ring) + ", K " +
+                   std::to_string(t.publish_every) + ", workspace " +
+                   std::to_string(sgm.workspace_bytes() >> 20) + " MiB" +
+                   (row.paper_ms >= 0 ? "; paper ms = libSGM on H100 as issue 4 gives it" : "");
+        ctx.report.add(row);
+
+        if (w == 1920 && n == 128 && paths == 8) {
+          // Per-stage split (events between the launches of one frame).
+          cudaEvent_t ev[5];
+          for (auto& e : ev) BENCH_CUDA(cudaEventCreate(&e));
+          sgm.set_stage_events(ev);
+          std::vector<double> st[4];
+          for (int rep = 0; rep < ctx.options.reps; ++rep) {
+            const cs::DeviceImage l{f.img[rep & 1][0], f.pitch, w, h, cs::PixelType::kGrey8};
+            const cs::DeviceImage r{f.img[rep & 1][1], f.pitch, w, h, cs::PixelType::kGrey8};
+            check_status(sgm.run(l, r, f.disp, f.disp_pitch, nullptr, 0, ctx.stream), "GpuSgm::run");
+            BENCH_CUDA(cudaStreamSynchronize(ctx.stream));
+            for (int i = 0; i < 4; ++i) {
+              float ms = 0;
+              BENCH_CUDA(cudaEventElapsedTime(&ms, ev[i], ev[i + 1]));
+              st[i].push_back(ms);
+            }
+          }
+          sgm.set_stage_events(nullptr);
+          for (auto& e : ev) BENCH_CUDA(cudaEventDestroy(e));
+          const char* names[4] = {"  stage: census", "  stage: forward sweep (S_f)", "  stage: backward sweep + WTA",
+                                  "  stage: LR check + median"};
+          const double px = static_cast<double>(w) * h;
+          const double stage_bytes[4] = {px * (2 + 16), px * 2.0 * sgm.padded_disparities() + px * 16,
+                                         px * 2.0 * sgm.padded_disparities() + px * (16 + 12), px * 12};
+          for (int i = 0; i < 4; ++i) {
+            Row sr;
+            sr.suite = "sgm";
+            sr.group = group;
+            sr.name = names[i];
+            sr.width = w;
+            sr.height = h;
+            sr.t = summarize(st[i]);
+            sr.bytes = stage_bytes[i];
+            ctx.report.add(sr);
+          }
+          // Launch-shape sweep.
+          for (int rows : {4, 6, 8, 9, 12}) {
+            for (int k : {2, 4, 8, 16}) {
+              cs::SweepTuning tune;
+              tune.rows_per_block = rows;
+              tune.publish_every = k;
+              cs::GpuSgm s2;
+              if (!s2.initialize(p, w, h, tune).is_ok()) continue;
+              Row tr;
+              tr.suite = "sgm";
+              tr.group = group + " tuning (8 paths, 128 disp)";
+              tr.name = "R " + std::to_string(rows) + ", K " + std::to_string(k) + ", ring " +
+                        std::to_string(s2.tuning().ring);
+              tr.width = w;
+              tr.height = h;
+              tr.t = time_sgm(ctx, s2, f, w, h);
+              tr.bytes = counted_bytes(w, h, s2.padded_disparities());
+              tr.paper_ms = 3.87;
+              ctx.report.add(tr);
+            }
+          }
+        }
+      }
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+DEPTHCUE_BENCH_SUITE(sgm, "our CUDA SGM (issue 4), device to device, vs libSGM's published H100 times", run_sgm);
+
+}  // namespace depthcue::bench
