@@ -191,7 +191,7 @@ TEST(StreetScene, GoldenFrameHash) {
   StereoFrame f;
   StreetScene(small_config(320, 180)).render(42, f);
   const std::uint64_t h = frame_hash(f);
-  constexpr std::uint64_t kGolden = 0x2719ea03c40c279cULL;
+  constexpr std::uint64_t kGolden = 0x1ff530c4cefc22bfULL;
   EXPECT_EQ(h, kGolden) << "frame hash 0x" << std::hex << h;
 }
 

@@ -96,7 +96,11 @@ FacadeStyle make_style(Rng& rng, double width, bool far_row) {
   } else {
     f.wall_texture = kind < 8 ? kTexBrickRed : kTexBrickYellow;
     const double v = rng.uniform(0.85, 1.05);
-    f.tint = tint_of(v, v * rng.uniform(0.96, 1.03), v * rng.uniform(0.95, 1.02));
+    // One draw per statement: the order in which a call's arguments are evaluated is
+    // unspecified (GCC and Clang differ), and the layout must not depend on it.
+    const double g = v * rng.uniform(0.96, 1.03);
+    const double bl = v * rng.uniform(0.95, 1.02);
+    f.tint = tint_of(v, g, bl);
   }
   static const double doors[][3] = {{0.55, 0.85, 0.60}, {1.00, 0.55, 0.50}, {0.55, 0.65, 1.00},
                                     {1.00, 1.00, 1.00}, {0.95, 0.85, 0.55}};
@@ -269,8 +273,11 @@ Layout make_layout(std::uint64_t seed) {
     add_box(L.quads, x, z, hx, hz, y0, y0 + h, yaw, m, k, tint);
     if (kind == 1 && rng.chance(0.6)) {  // a cardboard box on top of the crate
       const double s = rng.uniform(0.6, 0.85);
-      add_box(L.quads, x + rng.uniform(-0.05, 0.05), z + rng.uniform(-0.05, 0.05), hx * s, hz * s, y0 + h,
-              y0 + h + rng.uniform(0.25, 0.45), yaw + rng.uniform(-0.3, 0.3), Material::kCardboard, k + 100,
+      const double dx = rng.uniform(-0.05, 0.05);  // one draw per statement (see make_style)
+      const double dz = rng.uniform(-0.05, 0.05);
+      const double top = rng.uniform(0.25, 0.45);
+      const double turn = rng.uniform(-0.3, 0.3);
+      add_box(L.quads, x + dx, z + dz, hx * s, hz * s, y0 + h, y0 + h + top, yaw + turn, Material::kCardboard, k + 100,
               tint_of(1, 1, 1));
     }
   }

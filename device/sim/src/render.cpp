@@ -315,7 +315,7 @@ inline std::uint32_t filtered(const Texture& T, const Deriv& d, float tpm, float
 // --- the row renderer ---------------------------------------------------------
 class RowRenderer {
  public:
-  RowRenderer(const FrameCtx& ctx) : c_(ctx), m_(*ctx.m), v_(ctx.view) {
+  explicit RowRenderer(const FrameCtx& ctx) : c_(ctx), m_(*ctx.m), v_(ctx.view) {
     zb_.resize(static_cast<std::size_t>(v_.width));
     id_.resize(static_cast<std::size_t>(v_.width));
   }
@@ -342,8 +342,9 @@ class RowRenderer {
   void add_noise(int j, std::uint8_t* rgb) const {
     // Luminance noise, approximately Gaussian (sum of four uniform bytes).
     const float scale = m_.noise_stddev / 147.8f;
+    const std::uint32_t row = hash_u32(c_.noise_seed ^ hash_u32(static_cast<std::uint32_t>(j) + 0x632be5abU));
     for (int i = 0; i < v_.width; ++i) {
-      const std::uint32_t h = hash3(c_.noise_seed, static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(i));
+      const std::uint32_t h = hash_u32(row + static_cast<std::uint32_t>(i) * 0x9e3779b9U);
       const int sum = static_cast<int>((h & 255u) + ((h >> 8) & 255u) + ((h >> 16) & 255u) + (h >> 24)) - 510;
       const float nv = static_cast<float>(sum) * scale;
       const int n = static_cast<int>(nv < 0.0f ? nv - 0.5f : nv + 0.5f);
