@@ -6,7 +6,9 @@
 //   depthcue_bench_sim --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //
 // Times are wall clock (UseRealTime: the renderer runs on OpenMP threads); the
-// "cpu_ms" counter is the CPU time of the whole process per frame, all threads.
+// "cpu_ms" counter is the CPU time of the whole process per frame, all threads (it
+// includes OpenMP's spin-waiting, so on a loaded machine it overstates the work: the
+// OneThread variants measure the CPU cost of a frame without it).
 #include <benchmark/benchmark.h>
 #include <time.h>
 
@@ -53,6 +55,23 @@ void frames(benchmark::State& state, const StreetSceneConfig& c) {
 }
 
 void BM_Frame1080p(benchmark::State& s) { frames(s, config(1920, 1080, true)); }
+/// One render thread: its time is the CPU cost of a frame (no OpenMP spin-waiting in it).
+void BM_Frame1080pOneThread(benchmark::State& s) {
+  StreetSceneConfig c = config(1920, 1080, true);
+  c.threads = 1;
+  frames(s, c);
+}
+void BM_Frame1080pFullRenderOneThread(benchmark::State& s) {
+  StreetSceneConfig c = config(1920, 1080, false);
+  c.threads = 1;
+  frames(s, c);
+}
+void BM_Frame1080pNoiseOneThread(benchmark::State& s) {
+  StreetSceneConfig c = config(1920, 1080, true);
+  c.threads = 1;
+  c.noise_stddev = 2.0f;
+  frames(s, c);
+}
 void BM_Frame1080pNoise(benchmark::State& s) {
   StreetSceneConfig c = config(1920, 1080, true);
   c.noise_stddev = 2.0f;
@@ -88,6 +107,9 @@ void BM_CopyFrame1080p(benchmark::State& state) {
 
 BENCHMARK(BM_CopyFrame1080p)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Frame1080p)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Frame1080pOneThread)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Frame1080pNoiseOneThread)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Frame1080pFullRenderOneThread)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_Frame1080pNoise)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Frame720p)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Frame1080pFullRender)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);

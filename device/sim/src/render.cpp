@@ -85,6 +85,7 @@ struct FrameCtx {
   BallPose pose;
   BallShadow shadow;
   std::uint32_t noise_seed = 0;
+  std::vector<std::int16_t> noise_table;  ///< 4096 noise values (8-bit levels), empty without noise
   bool with_ball = true;  ///< false: the static street (no ball, no ball shadow)
 };
 
@@ -340,20 +341,24 @@ class RowRenderer {
   }
 
   void add_noise(int j, std::uint8_t* rgb) const {
-    // Luminance noise, approximately Gaussian (sum of four uniform bytes).
-    const float scale = m_.noise_stddev / 147.8f;
+    // Luminance noise: per pixel, 12 bits of a hash pick one of 4096 approximately
+    // Gaussian values (FrameCtx::noise_table); one hash serves two pixels.
+    const std::int16_t* table = c_.noise_table.data();
     const std::uint32_t row = hash_u32(c_.noise_seed ^ hash_u32(static_cast<std::uint32_t>(j) + 0x632be5abU));
-    for (int i = 0; i < v_.width; ++i) {
+    const int W = v_.width;
+    for (int i = 0; i < W; i += 2) {
       const std::uint32_t h = hash_u32(row + static_cast<std::uint32_t>(i) * 0x9e3779b9U);
-      const int sum = static_cast<int>((h & 255u) + ((h >> 8) & 255u) + ((h >> 16) & 255u) + (h >> 24)) - 510;
-      const float nv = static_cast<float>(sum) * scale;
-      const int n = static_cast<int>(nv < 0.0f ? nv - 0.5f : nv + 0.5f);
-      for (int c = 0; c < 3; ++c) {
-        const int v = rgb[3 * i + c] + n;
-        rgb[3 * i + c] = static_cast<std::uint8_t>(v < 0 ? 0 : v > 255 ? 255 : v);
+      const int n[2] = {table[h & 4095u], table[(h >> 16) & 4095u]};
+      for (int k = 0; k < 2 && i + k < W; ++k) {
+        std::uint8_t* p = rgb + 3 * (i + k);
+        for (int c = 0; c < 3; ++c) {
+          const int v = p[c] + n[k];
+          p[c] = static_cast<std::uint8_t>(v < 0 ? 0 : v > 255 ? 255 : v);
+        }
       }
     }
   }
+
 
  private:
   void rasterise(int j, int c0, int c1) {
@@ -669,6 +674,18 @@ FrameCtx make_ctx(const SceneModel& m, const BallPose& pose, bool right, std::in
   c.shadow.strength = static_cast<float>(0.9 / (1.0 + 0.6 * (h - R)));
   c.shadow.reach = static_cast<float>(rs * c.shadow.stretch + 0.01);
   const std::uint64_t ui = static_cast<std::uint64_t>(index);
+  if (m.noise_stddev > 0.0f) {
+    // 4096 draws of an approximately Gaussian variable (the sum of four uniform
+    // bytes: standard deviation 147.8), scaled to noise_stddev and rounded.
+    c.noise_table.resize(4096);
+    const float scale = m.noise_stddev / 147.8f;
+    for (std::uint32_t k = 0; k < 4096u; ++k) {
+      const std::uint32_t hk = hash_u32(k * 0x2545f491U + 0x1234567U);
+      const int sum = static_cast<int>((hk & 255u) + ((hk >> 8) & 255u) + ((hk >> 16) & 255u) + (hk >> 24)) - 510;
+      const float nv = static_cast<float>(sum) * scale;
+      c.noise_table[k] = static_cast<std::int16_t>(nv < 0.0f ? nv - 0.5f : nv + 0.5f);
+    }
+  }
   c.noise_seed = hash3(static_cast<std::uint32_t>(m.seed) ^ static_cast<std::uint32_t>(m.seed >> 32),
                        static_cast<std::uint32_t>(ui) ^ hash_u32(static_cast<std::uint32_t>(ui >> 32)),
                        right ? 0x9e37u : 0x51u);

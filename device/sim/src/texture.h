@@ -98,11 +98,15 @@ class Texture {
   static std::uint32_t bilinear(const LevelRef& L, float s, float t) {
     const float fs = clampf(s * L.scale - 0.5f, -4.0e6f, 4.0e6f);
     const float ft = clampf(t * L.scale - 0.5f, -4.0e6f, 4.0e6f);
-    const float xs = std::floor(fs), ys = std::floor(ft);
-    const std::uint32_t wx = static_cast<std::uint32_t>((fs - xs) * 256.0f);
-    const std::uint32_t wy = static_cast<std::uint32_t>((ft - ys) * 256.0f);
-    const unsigned x0 = static_cast<unsigned>(static_cast<int>(xs)) & L.mask_x, x1 = (x0 + 1u) & L.mask_x;
-    const unsigned y0 = static_cast<unsigned>(static_cast<int>(ys)) & L.mask_y, y1 = (y0 + 1u) & L.mask_y;
+    // floor() by truncation and correction (exact here: |fs| < 2^22): cheaper than
+    // the SSE2 floor sequence, the same result on every machine.
+    int xi = static_cast<int>(fs), yi = static_cast<int>(ft);
+    xi -= static_cast<float>(xi) > fs ? 1 : 0;
+    yi -= static_cast<float>(yi) > ft ? 1 : 0;
+    const std::uint32_t wx = static_cast<std::uint32_t>((fs - static_cast<float>(xi)) * 256.0f);
+    const std::uint32_t wy = static_cast<std::uint32_t>((ft - static_cast<float>(yi)) * 256.0f);
+    const unsigned x0 = static_cast<unsigned>(xi) & L.mask_x, x1 = (x0 + 1u) & L.mask_x;
+    const unsigned y0 = static_cast<unsigned>(yi) & L.mask_y, y1 = (y0 + 1u) & L.mask_y;
     const std::uint32_t* r0 = L.px + (static_cast<std::size_t>(y0) << L.shift);
     const std::uint32_t* r1 = L.px + (static_cast<std::size_t>(y1) << L.shift);
     return lerp_rgba(lerp_rgba(r0[x0], r0[x1], wx), lerp_rgba(r1[x0], r1[x1], wx), wy);
