@@ -151,6 +151,16 @@ TEST(Replay, CommittedMiddleburyScenes) {
   EXPECT_LT(e, 0.5 * warp_error(f, 2.0));
 }
 
+TEST(Replay, ASceneFolderGivenDirectlyIsNamedAfterItself) {
+  for (const std::string& dir : {std::string(DEPTHCUE_TEST_DATA_DIR) + "/middlebury2003/cones",
+                                 std::string(DEPTHCUE_TEST_DATA_DIR) + "/middlebury2003/cones/"}) {
+    std::unique_ptr<ReplaySource> r;
+    ASSERT_TRUE(ReplaySource::open(dir, &r).is_ok()) << dir;
+    ASSERT_EQ(r->size(), 1u);
+    EXPECT_EQ(r->pair(0).name, "cones") << dir;
+  }
+}
+
 TEST(Replay, SharedDatasetEveryLayoutAndScale) {
   const std::string dir = shared_stereo_dir();
   if (dir.empty()) GTEST_SKIP() << "the shared stereo data (../shared/data/stereo or $DEPTHCUE_STEREO_DATA) is absent";

@@ -157,9 +157,14 @@ class Scanner {
     return false;
   }
 
+  /// The pair's name: its path relative to DIR; DIR's own name for DIR itself (a
+  /// scene folder given directly).
   std::string name_of(const fs::path& p) const {
-    std::string r = p.lexically_relative(root_).generic_string();
-    return r.empty() || r == "." ? std::string(".") : r;
+    const std::string r = p.lexically_relative(root_).generic_string();
+    if (!r.empty() && r != ".") return r;
+    const fs::path base = root_.lexically_normal().filename().empty() ? root_.lexically_normal().parent_path().filename()
+                                                                      : root_.lexically_normal().filename();
+    return base.empty() ? std::string(".") : base.string();
   }
 
   void add(const std::string& name, const char* layout, const fs::path& l, const fs::path& r, const fs::path& gt,
