@@ -56,6 +56,21 @@ class UsbHostStreamImpl {
     end_ = e;
     end_reason_ = why;
   }
+  /// After a bus error: if the device is gone (within a moment: the hub reports
+  /// it a little after the failed transfer), say it was unplugged.
+  void refine_end_reason(std::unique_lock<std::mutex>& lock) {
+    if (!check_presence_) return;
+    check_presence_ = false;
+    lock.unlock();
+    bool gone = false;
+    for (int i = 0; i < 25 && !gone; ++i) {
+      int cfg = 0;
+      gone = libusb_get_configuration(h_, &cfg) == LIBUSB_ERROR_NO_DEVICE;
+      if (!gone) std::this_thread::sleep_for(milliseconds(20));
+    }
+    lock.lock();
+    if (gone) end_reason_ = "the USB device was unplugged";
+  }
   Status write_error_locked() const {
     if (shut_) return {StatusCode::kIoError, "the USB stream to " + name_ + " was shut down"};
     if (out_ended_ && end_ == End::kNone) return {StatusCode::kIoError, name_ + ": the device ended the session"};
@@ -88,6 +103,7 @@ class UsbHostStreamImpl {
   bool shut_ = false;
   bool closed_ = false;
   bool zero_flag_ok_ = true;
+  bool check_presence_ = false;
   UsbHostStatistics stats_;
 };
 
@@ -120,10 +136,12 @@ void LIBUSB_CALL UsbHostStreamImpl::on_in(libusb_transfer* t) {
         self->end_locked(End::kEof, "the device ended the session");
       else if (t->status == LIBUSB_TRANSFER_NO_DEVICE)
         self->end_locked(End::kError, "the USB device was unplugged");
-      else
+      else {
         self->end_locked(End::kError, std::string("USB IN transfer failed: ") +
                                           libusb_error_name(t->status == LIBUSB_TRANSFER_OVERFLOW ? LIBUSB_ERROR_OVERFLOW
                                                                                                  : LIBUSB_ERROR_IO));
+        self->check_presence_ = true;  // an unplug often shows first as a bus error
+      }
       break;
     }
   }
@@ -155,6 +173,7 @@ void LIBUSB_CALL UsbHostStreamImpl::on_out(libusb_transfer* t) {
       break;
     default:
       self->end_locked(End::kError, "USB OUT transfer failed");
+      self->check_presence_ = true;
       break;
   }
   self->cv_.notify_all();
@@ -205,11 +224,13 @@ Status UsbHostStreamImpl::read_some(void* buf, std::size_t size, milliseconds ti
       }
       if (x->terminal) {
         if (end_ == End::kEof) return Status::ok();  // orderly end of stream
+        refine_end_reason(lock);
         return {StatusCode::kIoError, name_ + ": " + end_reason_};
       }
     }
     if (!x && end_ != End::kNone) {
       if (end_ == End::kEof) return Status::ok();
+      refine_end_reason(lock);
       return {StatusCode::kIoError, name_ + ": " + end_reason_};
     }
     if (size == 0) return Status::ok();
@@ -256,7 +277,10 @@ Status UsbHostStreamImpl::write_all(const protocol::ConstBuffer* buffers, int co
   };
   skip_empty();
   std::unique_lock<std::mutex> lock(mu_);
-  if (!writable_locked()) return write_error_locked();
+  if (!writable_locked()) {
+    refine_end_reason(lock);
+    return write_error_locked();
+  }
   if (bi >= count) return Status::ok();
   auto deadline = Clock::now() + timeout;
   std::size_t last_len = 0;
