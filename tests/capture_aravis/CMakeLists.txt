@@ -3,6 +3,7 @@
 #   depthcue_capture_aravis_loopback_tests  the real GVCP/GVSP protocol over loopback with Aravis's
 #                                           fake GigE Vision camera, in a network namespace of its own
 #   depthcue_capture_aravis_source_tests    the "aravis" FrameSource of the device service
+#   depthcue_capture_aravis_service_tests   the device service with --source aravis:... and the host SDK
 if(NOT TARGET depthcue_capture_aravis)
   message(STATUS "depthcue: skipping tests/capture_aravis: no Aravis capture backend in this build")
   return()
@@ -44,4 +45,19 @@ if(TARGET depthcue_aravis_frame_source)
     SOURCES loopback_env.cpp fake_camera.cpp test_frame_source.cpp
     LIBS depthcue_frame_sources depthcue_capture_aravis depthcue_sdk_cv PkgConfig::ARAVIS
     LABELS aravis loopback)
+  if(TARGET depthcue_capture_aravis_source_tests)
+    target_include_directories(depthcue_capture_aravis_source_tests PRIVATE ${aravis_src})
+  endif()
+endif()
+
+# depthcued's service with --source aravis:... and the host SDK as its client.
+if(TARGET depthcue_aravis_frame_source AND TARGET depthcue_device AND TARGET depthcue_host)
+  depthcue_add_gtest(depthcue_capture_aravis_service_tests
+    SOURCES loopback_env.cpp fake_camera.cpp test_service_e2e.cpp
+    LIBS depthcue_device depthcue_frame_sources depthcue_host depthcue_capture_aravis depthcue_sdk_cv
+         PkgConfig::ARAVIS
+    LABELS aravis loopback)
+  if(TARGET depthcue_capture_aravis_service_tests)
+    target_include_directories(depthcue_capture_aravis_service_tests PRIVATE ${aravis_src})
+  endif()
 endif()

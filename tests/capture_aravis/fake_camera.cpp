@@ -52,6 +52,12 @@ void FakeCamera::serve(std::vector<std::uint8_t> even, std::vector<std::uint8_t>
 
 void FakeCamera::set_lost_ratio(double ratio) { g_object_set(camera_, "gvsp-lost-ratio", ratio, nullptr); }
 
+std::uint32_t FakeCamera::read_register(std::uint32_t address) const {
+  guint32 v = 0;
+  arv_fake_camera_read_register(arv_gv_fake_camera_get_fake_camera(camera_), address, &v);
+  return v;
+}
+
 void FakeCamera::set_sensor_size(int width, int height) {
   ArvFakeCamera* fc = arv_gv_fake_camera_get_fake_camera(camera_);
   arv_fake_camera_write_register(fc, ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH, static_cast<guint32>(width));

@@ -45,6 +45,8 @@ class FakeCamera {
   void set_lost_ratio(double ratio);
   /// Raises the sensor (default 2048 x 2048) so that a wide side-by-side region fits.
   void set_sensor_size(int width, int height);
+  /// A register of the underlying ArvFakeCamera (ARV_FAKE_CAMERA_REGISTER_*).
+  std::uint32_t read_register(std::uint32_t address) const;
   int fills() const { return fills_.load(); }
   int mismatches() const { return mismatches_.load(); }
   const std::string& address() const { return address_; }

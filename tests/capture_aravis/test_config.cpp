@@ -105,6 +105,21 @@ TEST(AravisConfig, ValidateChecksTheLayout) {
   EXPECT_TRUE(validate(p).is_ok());
 }
 
+TEST(AravisConfig, KeysOverrideTheDefaultsGiven) {
+  AravisConfig defaults;
+  defaults.width_px = 1280;
+  defaults.height_px = 720;
+  defaults.frame_rate_hz = 30;
+  defaults.camera = "ignored";  // the cameras always come from the text
+  AravisConfig c;
+  ASSERT_TRUE(parse_aravis_config("left=L,right=R,width=640,fps=0", defaults, &c).is_ok());
+  EXPECT_EQ(c.width_px, 640);
+  EXPECT_EQ(c.height_px, 720);
+  EXPECT_DOUBLE_EQ(c.frame_rate_hz, 0.0);  // 0: the camera's own rate
+  EXPECT_EQ(c.layout, AravisLayout::kPair);
+  EXPECT_TRUE(c.camera.empty());
+}
+
 TEST(AravisConfig, NamesRoundTrip) {
   for (auto f : {AravisPixelFormat::kCurrent, AravisPixelFormat::kMono8, AravisPixelFormat::kRgb8,
                  AravisPixelFormat::kBayerRg8, AravisPixelFormat::kBayerGr8, AravisPixelFormat::kBayerGb8,

@@ -36,7 +36,11 @@ TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
       "aravis:camera=SRC01,format=rgb8,width=450,height=375,fps=20,loss_timeout_ms=700,reconnect_ms=200",
       SourceOptions{}, &st);
   ASSERT_NE(src, nullptr) << st.to_string();
+  // Before start(): from the configuration; after it: what the camera was set to.
+  EXPECT_EQ(src->info().description, "aravis side-by-side SRC01, 450x375 per view, rgb8, 20 fps, auto trigger");
   ASSERT_TRUE(src->start().is_ok());
+  EXPECT_EQ(src->info().description,
+            "aravis side-by-side Aravis-Fake-SRC01, 450x375 per view, rgb8, 20 fps, free run");
   const SourceInfo info = src->info();
   EXPECT_EQ(info.kind, "aravis");
   EXPECT_EQ(info.width, 450);
@@ -64,7 +68,7 @@ TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
     reported = st.code() == StatusCode::kUnavailable;
     return reported;
   }));
-  EXPECT_NE(st.message().find("camera lost"), std::string::npos) << st.message();
+  EXPECT_NE(st.message().find("camera Aravis-Fake-SRC01: no complete frame"), std::string::npos) << st.message();
   // The service's cycle: stop(), then start() until it works.
   src->stop();
   st = src->start();

@@ -225,7 +225,13 @@ TEST_F(SideBySide, SettingsTheCameraRefusesAreErrorsNamingTheField) {
     c.gain = 2;
     auto src = make_source(c);
     const Status st = src->start();
-    ASSERT_TRUE(st.is_ok()) << st.to_string();  // in range: accepted
+    ASSERT_TRUE(st.is_ok()) << st.to_string();  // in range: accepted, and written to the camera
+    EXPECT_EQ(cam.read_register(ARV_FAKE_CAMERA_REGISTER_EXPOSURE_TIME_US), 5000u);
+    EXPECT_EQ(cam.read_register(ARV_FAKE_CAMERA_REGISTER_GAIN_RAW), 2u);
+    EXPECT_EQ(cam.read_register(ARV_FAKE_CAMERA_REGISTER_WIDTH), 900u);
+    EXPECT_EQ(cam.read_register(ARV_FAKE_CAMERA_REGISTER_HEIGHT), 375u);
+    EXPECT_EQ(cam.read_register(ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT), ARV_PIXEL_FORMAT_RGB_8_PACKED);
+    EXPECT_EQ(cam.read_register(ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US), 50000u);  // 20 fps
   }
   {
     AravisConfig c = config("NOSUCHCAM", AravisPixelFormat::kRgb8);

@@ -4,9 +4,10 @@
 //   depthcued --source aravis:camera=ID[,key=value...]
 //   depthcued --source aravis:left=ID,right=ID[,key=value...]
 //
-// The keys are parse_aravis_config()'s (docs/CAPTURE.md, "Aravis"); the
-// service's --width/--height/--fps are not used: a camera keeps its own size
-// and rate unless the argument sets them.
+// The keys are parse_aravis_config()'s (docs/CAPTURE.md, "Aravis"). As for
+// V4L2, the service's --width, --height (of one view) and --fps are the
+// defaults and the keys override them; width=0, height=0 or fps=0 keep the
+// camera's own.
 //
 // Mapping onto the FrameSource contract: a loss (AravisStereoSource went Lost,
 // even if it has already picked the camera up again by itself) is answered once
@@ -33,7 +34,7 @@ class AravisFrameSource final : public FrameSource {
     i.kind = "aravis";
     const std::string d = source_->description();
     const auto& c = source_->config();
-    i.description = d.empty() ? std::string("aravis ") + capture::to_string(c.layout) + " (not started)" : d;
+    i.description = d.empty() ? capture::describe(c) : d;
     i.width = source_->width() > 0 ? source_->width() : c.width_px;
     i.height = source_->height() > 0 ? source_->height() : c.height_px;
     i.nominal_fps = source_->frame_rate_hz() > 0 ? source_->frame_rate_hz() : c.frame_rate_hz;
@@ -54,10 +55,16 @@ class AravisFrameSource final : public FrameSource {
     const std::uint64_t losses = source_->losses();
     if (losses != reported_losses_) {
       reported_losses_ = losses;
-      return {StatusCode::kUnavailable, "camera lost: " + source_->statistics().last_loss_reason};
+      return {StatusCode::kUnavailable, source_->statistics().last_loss_reason};  // the service says "camera lost"
     }
     Status st = source_->next_frame(&capture_, timeout);
-    if (!st) return st;
+    if (!st) {
+      if (st.code() == StatusCode::kUnavailable) {  // a loss counted above, or one just now
+        reported_losses_ = source_->losses();
+        return {StatusCode::kUnavailable, source_->statistics().last_loss_reason};
+      }
+      return st;
+    }
     std::swap(frame.left, capture_.left);
     std::swap(frame.right, capture_.right);
     frame.ground_truth.resize(0, 0, 1);
@@ -77,9 +84,13 @@ class AravisFrameSource final : public FrameSource {
   std::uint64_t reported_losses_ = 0;
 };
 
-std::unique_ptr<FrameSource> make_aravis(const std::string& arg, const SourceOptions&, Status* status) {
+std::unique_ptr<FrameSource> make_aravis(const std::string& arg, const SourceOptions& options, Status* status) {
+  capture::AravisConfig defaults;
+  defaults.width_px = options.width;
+  defaults.height_px = options.height;
+  defaults.frame_rate_hz = options.fps;
   capture::AravisConfig config;
-  *status = capture::parse_aravis_config(arg, &config);
+  *status = capture::parse_aravis_config(arg, defaults, &config);
   if (!status->is_ok()) return nullptr;
   std::unique_ptr<capture::AravisStereoSource> source;
   *status = capture::AravisStereoSource::create(config, &source);

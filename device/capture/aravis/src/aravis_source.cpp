@@ -138,7 +138,7 @@ Status AravisStereoSource::Impl::connect_all() {
   std::vector<std::string> ids(cams.size());
   for (std::size_t i = 0; i < cams.size(); ++i) {
     Status st = detail::resolve_camera(cams[i].selector, found, &ids[i]);
-    if (!st) return {st.code(), cams[i].role + " camera: " + st.message()};
+    if (!st) return {st.code(), detail::camera_label(cams[i].role) + ": " + st.message()};
   }
   if (pair && ids[0] == ids[1])
     return {StatusCode::kInvalidArgument, "aravis.left and aravis.right are the same camera (" + ids[0] + ")"};
@@ -490,11 +490,11 @@ void AravisStereoSource::Impl::check_loss() {
   const std::int64_t now = mono_now_ns();
   for (auto& c : cams) {
     if (c.conn->control_lost()) {
-      lose(c.role + " camera " + c.own.device_id + " lost its control channel (heartbeat failed)");
+      lose(detail::camera_label(c.role) + " " + c.own.device_id + " lost its control channel (heartbeat failed)");
       return;
     }
     if (now - c.last_good_ns > loss_timeout_ns) {
-      lose(c.role + " camera " + c.own.device_id + ": no complete frame for " +
+      lose(detail::camera_label(c.role) + " " + c.own.device_id + ": no complete frame for " +
            std::to_string((now - c.last_good_ns) / 1'000'000) + " ms" +
            (c.failed_since_good > 0 ? " (" + std::to_string(c.failed_since_good) + " incomplete)" : ""));
       return;
@@ -557,7 +557,7 @@ void AravisStereoSource::Impl::run() {
       update_stats();
       const double ms = static_cast<double>(mono_now_ns() - lost_at_ns) / 1e6;
       std::string who;
-      for (const auto& c : cams) who += (who.empty() ? "" : ", ") + c.role + " camera " + c.own.device_id;
+      for (const auto& c : cams) who += (who.empty() ? "" : ", ") + detail::camera_label(c.role) + " " + c.own.device_id;
       {
         std::lock_guard<std::mutex> lock(mu);
         state = AravisState::kStreaming;

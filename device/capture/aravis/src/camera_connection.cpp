@@ -146,7 +146,7 @@ Status resolve_camera(const std::string& selector, const std::vector<DiscoveredC
 }
 
 Status CameraConnection::fail(StatusCode code, const std::string& what) const {
-  return {code, role_ + " camera " + device_id_ + ": " + what};
+  return {code, camera_label(role_) + " " + device_id_ + ": " + what};
 }
 
 Status CameraConnection::open(const std::string& device_id, const std::string& role, int privilege_wait_ms,

@@ -46,6 +46,9 @@ struct CameraWaker {
   }
 };
 
+/// "camera" for a side-by-side camera, "left camera" / "right camera" for a pair's.
+inline std::string camera_label(const std::string& role) { return role == "camera" ? role : role + " camera"; }
+
 /// Serialises Aravis's process-wide device list (arv_update_device_list and
 /// arv_get_device_*) and camera opening.
 std::mutex& aravis_system_mutex();

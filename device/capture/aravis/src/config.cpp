@@ -94,6 +94,19 @@ const char* to_string(AravisPacketSocket s) {
 
 const char* to_string(AravisLayout l) { return l == AravisLayout::kPair ? "pair" : "side-by-side"; }
 
+std::string describe(const AravisConfig& c) {
+  std::string d = c.layout == AravisLayout::kPair ? "aravis pair " + c.left + " + " + c.right
+                                                  : "aravis side-by-side " + c.camera;
+  d += ", ";
+  d += c.width_px > 0 && c.height_px > 0
+           ? std::to_string(c.width_px) + "x" + std::to_string(c.height_px) + " per view"
+           : std::string("the camera's size");
+  d += std::string(", ") + to_string(c.pixel_format) + ", ";
+  d += c.frame_rate_hz > 0 ? num(c.frame_rate_hz) + " fps" : std::string("the camera's frame rate");
+  d += std::string(", ") + to_string(c.trigger) + " trigger";
+  return d;
+}
+
 Status validate(const AravisConfig& c) {
   if (c.layout == AravisLayout::kSideBySide) {
     if (c.camera.empty())
@@ -144,7 +157,14 @@ Status validate(const AravisConfig& c) {
 }
 
 Status parse_aravis_config(const std::string& text, AravisConfig* out) {
-  AravisConfig c;
+  return parse_aravis_config(text, AravisConfig{}, out);
+}
+
+Status parse_aravis_config(const std::string& text, const AravisConfig& defaults, AravisConfig* out) {
+  AravisConfig c = defaults;
+  c.camera.clear();
+  c.left.clear();
+  c.right.clear();
   if (text.empty())
     return {StatusCode::kInvalidArgument, "aravis: no camera given (expected camera=ID or left=ID,right=ID)"};
   std::vector<std::string> items;

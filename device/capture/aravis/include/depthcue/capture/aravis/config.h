@@ -131,8 +131,15 @@ Status validate(const AravisConfig& config);
 ///   buffers=N loss_timeout_ms=MS reconnect_ms=MS privilege_wait_ms=MS reconnect=on|off
 /// e.g. "left=LEFT01,right=RIGHT01,format=bayer_rg8,width=1280,height=720,fps=30".
 /// Unknown keys, bad numbers and a missing camera are kInvalidArgument naming the
-/// key. The result is validated.
+/// key. The result is validated; on an error `out` is left alone.
 Status parse_aravis_config(const std::string& text, AravisConfig* out);
+/// The same, starting from `defaults` instead of AravisConfig{} (the service
+/// passes its --width, --height and --fps this way).
+Status parse_aravis_config(const std::string& text, const AravisConfig& defaults, AravisConfig* out);
+
+/// One line from the configuration alone ("aravis pair LEFT01 + RIGHT01, 1280x720
+/// per view, bayer_rg8, 30 fps, auto trigger"), for before a camera is opened.
+std::string describe(const AravisConfig& config);
 
 const char* to_string(AravisPixelFormat f);   ///< "mono8", "rgb8", "bayer_rg8", ..., "current"
 const char* to_string(AravisTrigger t);       ///< "auto", "free", "software"
