@@ -1,9 +1,9 @@
 # tests/usb: the USB transport's tests (docs/USB.md).
 #   depthcue_usb_unit_tests  run everywhere: usb:// addresses, the wire contract,
 #                            the FunctionFS descriptors, the listen address
-#   usb.vm (label vm)        the transport through a real USB stack: boots the VM
-#                            (tests/vm, module group usb: dummy_hcd + FunctionFS) and
-#                            runs depthcue_usb_vm_tests there (run_vm_tests.sh)
+#   vm.usb, vm.usb_super     the transport through a real USB stack (label vm): boots
+#                            the VM (tests/vm, module group usb: dummy_hcd + FunctionFS)
+#                            and runs depthcue_usb_vm_tests there (in_vm.sh)
 if(TARGET depthcue_usb_device)
   depthcue_add_gtest(depthcue_usb_unit_tests
     SOURCES test_usb_uri.cpp test_usb_wire.cpp
@@ -28,21 +28,12 @@ add_executable(depthcue_usb_probe usb_probe.cpp)
 target_link_libraries(depthcue_usb_probe PRIVATE depthcue_usb_host depthcue_protocol depthcue_warnings)
 add_dependencies(depthcue_usb_vm_tests depthcue_usb_probe)
 
-if(NOT DEFINED DEPTHCUE_VM_CACHE)
-  set(DEPTHCUE_VM_CACHE "${CMAKE_BINARY_DIR}/vm-cache" CACHE PATH
-      "Cache of the VM test harness (tests/vm/setup.sh --cache): kernel, modules, initramfs")
-endif()
-# usb.vm: high speed (dummy_hcd's default); usb.vm.super: the same at 5 Gbit/s.
-foreach(speed high super)
-  set(name usb.vm)
-  if(speed STREQUAL "super")
-    set(name usb.vm.super)
-  endif()
-  add_test(NAME ${name}
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vm_tests.sh
-            --build ${CMAKE_BINARY_DIR} --cache ${DEPTHCUE_VM_CACHE}
-            --out ${CMAKE_CURRENT_BINARY_DIR}/vm-out-${speed} --speed ${speed})
-  # 77: the VM cannot run on this machine (not x86_64, no qemu): skipped, with why.
-  set_tests_properties(${name} PROPERTIES LABELS "vm;usb" TIMEOUT 900 SKIP_RETURN_CODE 77
-                       RESOURCE_LOCK depthcue_vm)
-endforeach()
+# vm.usb: high speed (dummy_hcd's default); vm.usb_super: the same at 5 Gbit/s.
+# Throughput lines go to <build>/vmtest/runs/<name>/usb_throughput.txt.
+include(${PROJECT_SOURCE_DIR}/tests/vm/DepthcueVmTest.cmake)
+depthcue_add_vm_test(NAME vm.usb
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/in_vm.sh $<TARGET_FILE:depthcue_usb_vm_tests>
+  GROUPS usb ENV DCUSB_SPEED=high DCUSB_BENCH_MIB=16 TIMEOUT 400)
+depthcue_add_vm_test(NAME vm.usb_super
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/in_vm.sh $<TARGET_FILE:depthcue_usb_vm_tests>
+  GROUPS usb APPEND "dummy_hcd.is_super_speed=Y" ENV DCUSB_SPEED=super DCUSB_BENCH_MIB=16 TIMEOUT 400)

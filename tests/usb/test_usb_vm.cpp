@@ -1,6 +1,6 @@
 // The USB transport through a real USB stack: the FunctionFS gadget
 // (GadgetListener) behind dummy_hcd, and the host side (UsbHostStream, libusb) in
-// the same VM (tests/vm). Run by the CTest test usb.vm (tests/usb/run_vm_tests.sh);
+// the same VM (tests/vm). Run by the CTest tests vm.usb and vm.usb_super (in_vm.sh);
 // outside the VM every test skips.
 //
 // Each test binds the gadget (the listener's open) and unbinds it (its close), so

@@ -26,7 +26,7 @@ using std::chrono::milliseconds;
 bool usb_vm_ready(std::string* why_not) {
   const char* vm = std::getenv("DCVM");
   if (!vm || std::string(vm) != "1") {
-    *why_not = "not inside the VM harness (run: ctest -R usb.vm, or tests/usb/run_vm_tests.sh)";
+    *why_not = "not inside the VM harness (run: ctest -R vm.usb)";
     return false;
   }
   if (first_udc().empty()) {
