@@ -9,7 +9,9 @@
 # tree runs unchanged). Every such test requires the fixture "depthcue_vm", whose set-up
 # test "vm.setup" (tests/vm/setup.sh) downloads and builds what the VM needs into
 # <build>/vmtest. Option DEPTHCUE_VM_TESTS (AUTO: on x86-64 Linux hosts) turns them off.
-include_guard(GLOBAL)
+# Per folder: the variables below (DEPTHCUE_VM_ENABLED, _depthcue_vm_dir) are
+# directory-scoped, so every folder that calls depthcue_add_vm_test includes this.
+include_guard(DIRECTORY)
 
 set(DEPTHCUE_VM_TESTS "AUTO" CACHE STRING "Register the VM tests (qemu + Debian kernel; label vm): AUTO, ON, OFF")
 set(DEPTHCUE_VM_CACHE "${CMAKE_BINARY_DIR}/vmtest" CACHE PATH "Where the VM set-up step keeps its downloads and builds")
