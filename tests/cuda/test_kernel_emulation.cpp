@@ -175,6 +175,20 @@ TEST(CudaKernelEmulation, MaskedUnweightedLevelsMatchCpu) {
       ASSERT_TRUE(emulation::unweighted_masked_level(in.g, i, {in.v.data(), in.g.pitch, 1}, out.v.data()));
       const PlaneDiff e = compare_planes(ref, out.get(), kMaskedPx);
       EXPECT_EQ(e.over, 0) << e.to_string();
+      // The same from the d of 16-byte level pixels (step 4: how level 0 reads D_c).
+      HostLevels lv(kW, kH, 1);
+      cpu::LabPlanes zero;
+      zero.resize(kW, kH);
+      zero.L.fill(0.0f);
+      zero.a.fill(0.0f);
+      zero.b.fill(0.0f);
+      lv.put(zero, &cur, 0);
+      HostPlane out4(kW, kH);
+      out4.g.pitch = lv.geometry().pitch;
+      out4.v.assign(static_cast<std::size_t>(out4.g.pitch) * kH, NAN);
+      ASSERT_TRUE(emulation::unweighted_masked_level(out4.g, i, {&lv.level(0)->d, lv.geometry().pitch * 4, 4},
+                                                     out4.v.data()));
+      EXPECT_EQ(compare_planes(out.get(), out4.get(), 0.0).over, 0) << "step 4 differs from step 1";
       cur = std::move(ref);
     }
   }

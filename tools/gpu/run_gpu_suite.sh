@@ -17,6 +17,7 @@
 # limited to what is left of DEPTHCUE_SUITE_BUDGET_S (default 540 s).
 # Environment: DEPTHCUE_BENCH_ARGS (extra depthcue-bench arguments, e.g. "--quick"),
 # DEPTHCUE_SANITIZE_FILTER (a gtest filter for the sanitizer runs, default all),
+# DEPTHCUE_SANITIZE_EXES (a regex: sanitise only the test executables it matches),
 # DEPTHCUE_SKIP_SANITIZERS=1, DEPTHCUE_SKIP_BENCH=1, DEPTHCUE_SKIP_NCU=1.
 set -u -o pipefail
 START=$(date +%s)
@@ -104,28 +105,39 @@ fi
 
 # --- compute-sanitizer ---------------------------------------------------------------
 sanitize() {  # tool, time limit, log
-  local tool=$1 limit=$2 log=$3 errors=0 ran=0 bad=0
+  local tool=$1 limit=$2 log=$3 ran=0 bad=0 per=""
   : >"$log"
   for exe in "${EXES[@]}"; do
     [ -x "$exe" ] || continue
+    if [ -n "${DEPTHCUE_SANITIZE_EXES:-}" ] && ! [[ "$exe" =~ ${DEPTHCUE_SANITIZE_EXES} ]]; then continue; fi
     ran=$((ran + 1))
     echo "=== $tool: $exe" >>"$log"
+    local from
+    from=$(wc -l <"$log")
     timeout "$(limit "$limit")" compute-sanitizer --tool "$tool" --error-exitcode 99 --print-limit 30 \
       "$exe" --gtest_brief=1 --gtest_filter="${DEPTHCUE_SANITIZE_FILTER:-*}" >>"$log" 2>&1
     local r=$?
-    local e
-    e=$(grep -Eo 'ERROR SUMMARY: [0-9]+' "$log" | tail -1 | grep -Eo '[0-9]+$' || echo "?")
     echo "=== exit $r" >>"$log"
-    if [ $r -ne 0 ]; then bad=$((bad + 1)); fi
-    [ "$e" != "?" ] && errors=$((errors + e))
+    # memcheck prints "ERROR SUMMARY: N errors", racecheck "RACECHECK SUMMARY: ... (N errors".
+    local e
+    e=$(tail -n +"$from" "$log" | grep -Eo '(ERROR SUMMARY: [0-9]+|\([0-9]+ errors)' | grep -Eo '[0-9]+' | tail -1)
+    [ -n "$e" ] || e="?"
+    local name
+    name=$(basename "$exe")
+    if [ $r -eq 0 ]; then
+      per="$per $name: clean;"
+    else
+      bad=$((bad + 1))
+      per="$per $name: FAILED (exit $r, $e errors);"
+    fi
   done
   if [ $ran -eq 0 ]; then
     result "$tool" "NOT RUN (no gpu test executable)"
     FAIL=1
   elif [ $bad -eq 0 ]; then
-    result "$tool" "clean ($ran binaries, $errors errors)"
+    result "$tool" "clean:$per"
   else
-    result "$tool" "FAILED ($bad of $ran binaries; $errors errors reported; see $(basename "$log"))"
+    result "$tool" "FAILED:$per see $(basename "$log")"
     FAIL=1
   fi
 }

@@ -84,7 +84,9 @@ __host__ __device__ __forceinline__ void joint_pixel(const JointArgs& a, int x, 
     inv_kv = 1.0f / kv;
   }
 
-  DC_UNROLL
+  // One row of taps at a time (the row's 5 taps unrolled): unrolling all 25 would
+  // put every tap's loads in flight at once and need ~128 registers per thread.
+  DC_NO_UNROLL
   for (int ty = -2; ty <= 2; ++ty) {
     const int qy = y + ty * s;
     if (kBorder && (qy < 0 || qy >= a.height)) continue;  // tap outside the image: weight 0
@@ -220,8 +222,10 @@ __host__ __device__ __forceinline__ bool block_inside(const JointArgs& a, int bx
   return y0 - 2 * s >= 0 && y1 + 2 * s < a.height;
 }
 
+// 4 blocks of 256 threads per SM: at most 64 registers (half occupancy), enough to
+// hide the load latency of one row of taps; the body fits without spilling.
 template <bool kGauss, bool kHw>
-__global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows)
+__global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows, 4)
     joint_level_kernel(const JointArgs a) {
   int x, y;
   if (!detail::level_pixel(a.width, a.height, a.spacing, a.per_class, &x, &y)) return;

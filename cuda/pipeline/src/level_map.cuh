@@ -12,12 +12,14 @@
 
 #if defined(__CUDA_ARCH__)
 #define DC_UNROLL _Pragma("unroll")
+#define DC_NO_UNROLL _Pragma("unroll 1")
 #define DC_LDG(p) __ldg(p)
 #define DC_FMUL_RN(a, b) __fmul_rn((a), (b))
 #define DC_FSUB_RN(a, b) __fsub_rn((a), (b))
 #else
 // Host emulation: plain loads; a lone product or difference is never contracted.
 #define DC_UNROLL
+#define DC_NO_UNROLL
 #define DC_LDG(p) (*(p))
 #define DC_FMUL_RN(a, b) ((a) * (b))
 #define DC_FSUB_RN(a, b) ((a) - (b))

@@ -30,21 +30,26 @@ struct MaskedArgs {
   int width, height, spacing, per_class;
 };
 
-// The per-pixel body, shared by the kernel and the host emulation.
-template <bool kBorder>
+// The per-pixel body, shared by the kernel and the host emulation. kStep: the
+// input's element step (1: a float plane; 4: the d of 16-byte level pixels), a
+// constant so that every tap's address is one add from its row's.
+template <bool kBorder, int kStep>
 __host__ __device__ __forceinline__ void masked_pixel(const MaskedArgs& a, int x, int y) {
   const int s = a.spacing;
+  const float* base = a.in + static_cast<std::ptrdiff_t>(y) * a.in_pitch + static_cast<std::ptrdiff_t>(x) * kStep;
+  const std::ptrdiff_t dy = static_cast<std::ptrdiff_t>(s) * a.in_pitch;
+  const int dx = s * kStep;
   float n = 0.0f, k = 0.0f;
   DC_UNROLL
   for (int ty = -2; ty <= 2; ++ty) {
     const int qy = y + ty * s;
     if (kBorder && (qy < 0 || qy >= a.height)) continue;
-    const float* row = a.in + static_cast<std::ptrdiff_t>(qy) * a.in_pitch;
+    const float* row = base + ty * dy;
     DC_UNROLL
     for (int tx = -2; tx <= 2; ++tx) {
       const int qx = x + tx * s;
       if (kBorder && (qx < 0 || qx >= a.width)) continue;
-      const float v = DC_LDG(row + static_cast<std::ptrdiff_t>(qx) * a.in_step);
+      const float v = DC_LDG(row + tx * dx);
       const float hw = px::bspline_tap(tx) * px::bspline_tap(ty);
       const float hv = v >= 0.0f ? hw : 0.0f;  // missing: weight 0
       k += hv;
@@ -52,6 +57,12 @@ __host__ __device__ __forceinline__ void masked_pixel(const MaskedArgs& a, int x
     }
   }
   a.out[static_cast<std::ptrdiff_t>(y) * a.out_pitch + x] = k > 0.0f ? n / k : px::kMissing;
+}
+
+template <int kStep>
+__host__ __device__ __forceinline__ void masked_pixel_any(const MaskedArgs& a, bool inside, int x, int y) {
+  if (inside) masked_pixel<false, kStep>(a, x, y);
+  else masked_pixel<true, kStep>(a, x, y);
 }
 
 __host__ __device__ __forceinline__ bool block_inside(const MaskedArgs& a, int bx, int by) {
@@ -69,8 +80,9 @@ __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows)
     unweighted_masked_kernel(const MaskedArgs a) {
   int x, y;
   if (!detail::level_pixel(a.width, a.height, a.spacing, a.per_class, &x, &y)) return;
-  if (block_inside(a, blockIdx.x, blockIdx.y)) masked_pixel<false>(a, x, y);
-  else masked_pixel<true>(a, x, y);
+  const bool inside = block_inside(a, blockIdx.x, blockIdx.y);
+  if (a.in_step == 4) masked_pixel_any<4>(a, inside, x, y);
+  else masked_pixel_any<1>(a, inside, x, y);
 }
 
 Status make_masked_args(PlaneGeometry g, int level, FloatPlane in, float* out, MaskedArgs* a) {
@@ -79,8 +91,9 @@ Status make_masked_args(PlaneGeometry g, int level, FloatPlane in, float* out, M
   if (Status s = detail::check_level(level, kStage); !s) return s;
   if (in.data == nullptr) return detail::null_plane(kStage, "the input plane");
   if (out == nullptr) return detail::null_plane(kStage, "the output plane");
-  if (in.step < 1 || in.pitch < static_cast<std::ptrdiff_t>(g.width) * in.step)
-    return {StatusCode::kInvalidArgument, "unweighted_masked_level: input step/pitch too small for the width"};
+  if ((in.step != 1 && in.step != 4) || in.pitch < static_cast<std::ptrdiff_t>(g.width) * in.step)
+    return {StatusCode::kInvalidArgument,
+            "unweighted_masked_level: input step must be 1 or 4 and pitch >= width * step"};
   if (out == in.data) return {StatusCode::kInvalidArgument, "unweighted_masked_level: output aliases the input"};
   const detail::LevelRows rows = detail::level_rows(g.height, level);
   *a = {in.data, in.pitch, in.step, out, g.pitch, g.width, g.height, rows.spacing, rows.per_class};
@@ -105,8 +118,9 @@ Status emulation::unweighted_masked_level(PlaneGeometry g, int level, FloatPlane
   if (Status s = make_masked_args(g, level, in, out, &a); !s) return s;
   detail::emulate_level_grid(g.width, g.height, detail::level_rows(g.height, level),
                              [&](int bx, int by, int x, int y) {
-                               if (block_inside(a, bx, by)) masked_pixel<false>(a, x, y);
-                               else masked_pixel<true>(a, x, y);
+                               const bool inside = block_inside(a, bx, by);
+                               if (a.in_step == 4) masked_pixel_any<4>(a, inside, x, y);
+                               else masked_pixel_any<1>(a, inside, x, y);
                              });
   return Status::ok();
 }

@@ -79,7 +79,7 @@ Status launch_joint_level(PlaneGeometry g, int level, float sigma_image, float s
                           const PixelLabD* gauss, PixelLabD* gauss_next, cudaStream_t stream,
                           RangeExp exp = RangeExp::kHardware);
 
-/// A float plane: element (x, y) at data[y * pitch + x * step] (step 4 reads the d
+/// A float plane: element (x, y) at data[y * pitch + x * step], step 1 or 4 (4 reads the d
 /// of a PixelLabD plane).
 struct FloatPlane {
   const float* data = nullptr;
