@@ -60,3 +60,29 @@ depthcue_add_vm_test(NAME vm.capture_v4l2
   GROUPS v4l2
   APPEND "vivid.n_devs=2 vivid.node_types=0x1,0x1 v4l2loopback.devices=3 v4l2loopback.video_nr=10,11,12 v4l2loopback.exclusive_caps=1,1,1 v4l2loopback.max_buffers=8"
   TIMEOUT 240)
+
+# End to end: depthcued --source v4l2:... in the VM, fed by depthcue_v4l2_feed, read
+# back through the host SDK (depthcue_v4l2_e2e_client), the camera stopped and restarted.
+add_executable(depthcue_v4l2_feed v4l2_feed.cpp vm_test_util.cpp)
+add_dependencies(depthcue_v4l2_feed depthcue_capture_vm_frames_data)
+target_link_libraries(depthcue_v4l2_feed PRIVATE depthcue_sdk depthcue_warnings)
+target_compile_definitions(depthcue_v4l2_feed PRIVATE
+  DEPTHCUE_VM_FRAMES_DIR="${vm_frames_dir}" DEPTHCUE_VM_FRAME_WIDTH=${vm_frame_w} DEPTHCUE_VM_FRAME_HEIGHT=${vm_frame_h})
+if(TARGET depthcued AND TARGET depthcue_host)
+  add_executable(depthcue_v4l2_e2e_client v4l2_e2e_client.cpp vm_test_util.cpp)
+  add_dependencies(depthcue_v4l2_e2e_client depthcue_capture_vm_frames_data)
+  target_link_libraries(depthcue_v4l2_e2e_client PRIVATE depthcue_host depthcue_sdk depthcue_warnings)
+  # The SDK's file writer (OpenCV) is not used here: keep its 140 libraries out of
+  # the VM's start-up.
+  target_link_options(depthcue_v4l2_e2e_client PRIVATE -Wl,--as-needed)
+  target_compile_definitions(depthcue_v4l2_e2e_client PRIVATE
+    DEPTHCUE_VM_FRAMES_DIR="${vm_frames_dir}" DEPTHCUE_VM_FRAME_WIDTH=${vm_frame_w} DEPTHCUE_VM_FRAME_HEIGHT=${vm_frame_h})
+  depthcue_add_vm_test(NAME vm.depthcued_v4l2
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/vm_depthcued_e2e.sh
+            $<TARGET_FILE:depthcue_v4l2_feed> $<TARGET_FILE:depthcued> $<TARGET_FILE:depthcue_v4l2_e2e_client>
+    GROUPS v4l2
+    APPEND "v4l2loopback.devices=2 v4l2loopback.video_nr=10,11 v4l2loopback.exclusive_caps=1,1 v4l2loopback.max_buffers=8"
+    TIMEOUT 300)
+else()
+  message(STATUS "depthcue: skipping vm.depthcued_v4l2: needs depthcued and the host SDK (depthcue_host) in this build")
+endif()

@@ -416,7 +416,7 @@ TEST(V4l2Loopback, CameraLostAndBackThroughFrameSource) {
   ASSERT_TRUE(w.start().is_ok());
   ASSERT_TRUE(testing::wait_capture_ready(kLeftLoop, 3000ms) && testing::wait_capture_ready(kRightLoop, 3000ms));
   V4l2Config c = loop_pair_config(PixelFormat::kGrey);
-  c.loss_timeout = 600ms;
+  c.loss_timeout = 1000ms;
   V4l2FrameSource src(c);
   EXPECT_EQ(src.info().kind, "v4l2");
   ASSERT_TRUE(src.start().is_ok());
@@ -455,7 +455,7 @@ TEST(V4l2Loopback, CameraLostAndBackThroughFrameSource) {
     ASSERT_LT(std::chrono::steady_clock::now() - t_lost, 5s) << "loss not reported";
   }
   EXPECT_EQ(s.code(), StatusCode::kUnavailable) << s.to_string();
-  EXPECT_NE(s.message().find("no frame for 600 ms"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("no frame for 1000 ms"), std::string::npos) << s.message();
   EXPECT_GE(timeouts, 1);
   EXPECT_EQ(src.statistics().losses, 1u);
   EXPECT_EQ(src.capture().state(), V4l2StereoCapture::State::kLost);

@@ -197,6 +197,14 @@ ImageU8 load_rgb(const std::string& scene, const std::string& view, int w, int h
   return out;
 }
 
+ImageU8 crop(const ImageU8& image, int w, int h) {
+  if (w > image.width() || h > image.height()) throw Error(StatusCode::kInvalidArgument, "crop larger than the image");
+  ImageU8 out(w, h, image.channels());
+  for (int y = 0; y < h; ++y)
+    std::memcpy(out.row(y), image.row(y), static_cast<std::size_t>(w) * image.channels());
+  return out;
+}
+
 namespace {
 std::uint8_t clamp8(double v) { return static_cast<std::uint8_t>(std::lround(std::min(255.0, std::max(0.0, v)))); }
 }  // namespace

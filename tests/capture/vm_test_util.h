@@ -78,6 +78,8 @@ std::uint64_t stamp_of(const std::uint8_t* bytes);
 /// A Middlebury view (tests/data/middlebury2003/<scene>/<view>.png) cropped to w x h,
 /// as the build step make_vm_frames.cpp wrote it (DEPTHCUE_VM_FRAMES_DIR/<scene>_<view>.ppm).
 ImageU8 load_rgb(const std::string& scene, const std::string& view, int w, int h);
+/// The top-left w x h of an image.
+ImageU8 crop(const ImageU8& image, int w, int h);
 /// Packed bytes of an RGB image as GREY (BT.601 luma) or YUYV (BT.601 limited range).
 std::vector<std::uint8_t> to_grey(const ImageU8& rgb);
 std::vector<std::uint8_t> to_yuyv(const ImageU8& rgb);

@@ -74,5 +74,8 @@ function(depthcue_add_vm_test)
   endforeach()
   math(EXPR ctest_timeout "${V_TIMEOUT} + 30")
   add_test(NAME ${V_NAME} COMMAND bash ${_depthcue_vm_dir}/run.sh ${args} -- ${V_COMMAND})
-  set_tests_properties(${V_NAME} PROPERTIES FIXTURES_REQUIRED depthcue_vm LABELS vm TIMEOUT ${ctest_timeout})
+  # One VM at a time: two emulated machines on a 2-core host slow each other down
+  # (and the pacing of the tests' cameras with them).
+  set_tests_properties(${V_NAME} PROPERTIES FIXTURES_REQUIRED depthcue_vm LABELS vm TIMEOUT ${ctest_timeout}
+                       RESOURCE_LOCK depthcue_vm_qemu)
 endfunction()
