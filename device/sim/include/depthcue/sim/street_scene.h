@@ -101,7 +101,7 @@ class StreetScene {
   double ball_cycle_s() const;
   /// Renders frame `index` into `out` (resizing its buffers only when the size changes).
   /// With reuse_static_background, the first call also renders the static street
-  /// (a full ray cast of both views: about 0.3 s of CPU at 1080p, see
+  /// (a full ray cast of both views: about 0.55 s of CPU at 1080p, see
   /// docs/BENCHMARKS.md); call prepare() beforehand to keep that off the first frame.
   void render(std::int64_t index, StereoFrame& out) const;
   /// Renders the static street now if reuse_static_background is on and it has not
