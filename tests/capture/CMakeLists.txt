@@ -1,6 +1,7 @@
 # Tests of the capture backends in device/capture/v4l2:
 #   depthcue_capture_pairing_tests  pairing logic, host only (runs everywhere)
 #   depthcue_capture_v4l2_tests     settings, conversions, errors without a device (host)
+#   depthcue_capture_v4l2_source_tests  the "v4l2" FrameSource registration (host)
 #   depthcue_capture_v4l2_vm_tests  real V4L2 drivers (vivid, v4l2loopback) inside the
 #                                   VM of tests/vm: CTest test vm.capture_v4l2, label vm
 if(TARGET depthcue_capture_v4l2_pairing)
@@ -16,6 +17,11 @@ endif()
 depthcue_add_gtest(depthcue_capture_v4l2_tests
   SOURCES test_v4l2_config.cpp
   LIBS depthcue_capture_v4l2)
+if(TARGET depthcue_capture_v4l2_source)
+  depthcue_add_gtest(depthcue_capture_v4l2_source_tests
+    SOURCES test_v4l2_frame_source.cpp
+    LIBS depthcue_capture_v4l2_source depthcue_capture_v4l2 depthcue_capture)
+endif()
 
 if(NOT DEPTHCUE_HAVE_GTEST OR NOT TARGET depthcue_capture_v4l2_source OR NOT TARGET depthcue_sdk_cv)
   message(STATUS "depthcue: skipping vm.capture_v4l2: needs GoogleTest, the v4l2 FrameSource "
