@@ -2,6 +2,7 @@
 #include "depthcue/sim/street_scene.h"
 
 #include <cmath>
+#include <cstdio>
 #include <mutex>
 #include <string>
 
