@@ -84,9 +84,15 @@ __host__ __device__ __forceinline__ void joint_pixel(const JointArgs& a, int x, 
     inv_kv = 1.0f / kv;
   }
 
-  // One row of taps at a time (the row's 5 taps unrolled): unrolling all 25 would
-  // put every tap's loads in flight at once and need ~128 registers per thread.
+  // DEPTHCUE_CUDA_JOINT_LOW_REGISTERS: one row of taps at a time (the row's 5 taps
+  // unrolled), 64 registers. Default (measured, docs/CUDA.md): all 25 taps unrolled,
+  // which puts every tap's loads in flight and takes 128 registers with the
+  // unweighted pass (occupancy 25%).
+#if defined(DEPTHCUE_CUDA_JOINT_LOW_REGISTERS)
   DC_NO_UNROLL
+#else
+  DC_UNROLL
+#endif
   for (int ty = -2; ty <= 2; ++ty) {
     const int qy = y + ty * s;
     if (kBorder && (qy < 0 || qy >= a.height)) continue;  // tap outside the image: weight 0
@@ -222,10 +228,15 @@ __host__ __device__ __forceinline__ bool block_inside(const JointArgs& a, int bx
   return y0 - 2 * s >= 0 && y1 + 2 * s < a.height;
 }
 
-// 4 blocks of 256 threads per SM: at most 64 registers (half occupancy), enough to
-// hide the load latency of one row of taps; the body fits without spilling.
+#if defined(DEPTHCUE_CUDA_JOINT_LOW_REGISTERS)
+// 4 blocks of 256 threads per SM: at most 64 registers (half occupancy); the body
+// with its rows of taps not unrolled fits (8 bytes spilled).
+#define DC_JOINT_BOUNDS __launch_bounds__(detail::kLevelCols * detail::kLevelRows, 4)
+#else
+#define DC_JOINT_BOUNDS __launch_bounds__(detail::kLevelCols * detail::kLevelRows)
+#endif
 template <bool kGauss, bool kHw>
-__global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows, 4)
+__global__ void DC_JOINT_BOUNDS
     joint_level_kernel(const JointArgs a) {
   int x, y;
   if (!detail::level_pixel(a.width, a.height, a.spacing, a.per_class, &x, &y)) return;
