@@ -9,11 +9,13 @@
 // defaults and the keys override them; width=0, height=0 or fps=0 keep the
 // camera's own.
 //
-// Mapping onto the FrameSource contract: a loss (AravisStereoSource went Lost,
-// even if it has already picked the camera up again by itself) is answered once
-// with kUnavailable, so that the service reports "camera lost" and runs its
-// stop()/start() cycle; start() answers kUnavailable while the camera is absent
-// or held by another client, which the service retries with backoff.
+// Mapping onto the FrameSource contract: a loss (AravisStereoSource went Lost)
+// is answered once with kUnavailable, so that the service reports "camera lost"
+// and runs its stop()/start() cycle; start() answers kUnavailable while the
+// camera is absent or held by another client, which the service retries with
+// its backoff. That cycle is the reconnection here: the source's own
+// (AravisConfig::reconnect) is turned off, so that the two never race for the
+// camera and stop() never waits for a reconnection attempt.
 #include <chrono>
 #include <memory>
 #include <string>
@@ -92,6 +94,7 @@ std::unique_ptr<FrameSource> make_aravis(const std::string& arg, const SourceOpt
   capture::AravisConfig config;
   *status = capture::parse_aravis_config(arg, defaults, &config);
   if (!status->is_ok()) return nullptr;
+  config.reconnect = false;  // the service's stop()/start() cycle reconnects
   std::unique_ptr<capture::AravisStereoSource> source;
   *status = capture::AravisStereoSource::create(config, &source);
   if (!status->is_ok()) return nullptr;

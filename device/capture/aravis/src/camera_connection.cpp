@@ -150,7 +150,8 @@ Status CameraConnection::fail(StatusCode code, const std::string& what) const {
 }
 
 Status CameraConnection::open(const std::string& device_id, const std::string& role, int privilege_wait_ms,
-                              std::shared_ptr<CameraWaker> waker, std::unique_ptr<CameraConnection>* out) {
+                              std::shared_ptr<CameraWaker> waker, const std::atomic<bool>* cancel,
+                              std::unique_ptr<CameraConnection>* out) {
   std::unique_ptr<CameraConnection> c(new CameraConnection);
   c->device_id_ = device_id;
   c->role_ = role;
@@ -175,6 +176,7 @@ Status CameraConnection::open(const std::string& device_id, const std::string& r
                        "another client holds its control privilege (asked again for " +
                            std::to_string(privilege_wait_ms) + " ms, " +
                            std::to_string(c->privilege_retries_) + " times)");
+      if (cancel != nullptr && cancel->load()) return c->fail(StatusCode::kAborted, "opening was cancelled");
       std::this_thread::sleep_for(std::chrono::milliseconds(250));
       ++c->privilege_retries_;
       GError* e = nullptr;

@@ -96,10 +96,12 @@ class CameraConnection {
 
   /// Opens `device_id` and makes sure this client holds its control privilege,
   /// asking again every 250 ms for up to `privilege_wait_ms` while another client
-  /// holds it (kUnavailable after that). `role` ("left", "right", "camera")
-  /// starts every message. Takes the system mutex while opening.
+  /// holds it (kUnavailable after that; kAborted as soon as `*cancel` is set).
+  /// `role` ("left", "right", "camera") starts every message. Takes the system
+  /// mutex while opening.
   static Status open(const std::string& device_id, const std::string& role, int privilege_wait_ms,
-                     std::shared_ptr<CameraWaker> waker, std::unique_ptr<CameraConnection>* out);
+                     std::shared_ptr<CameraWaker> waker, const std::atomic<bool>* cancel,
+                     std::unique_ptr<CameraConnection>* out);
 
   bool is_gv() const { return is_gv_; }
   bool software_trigger_supported() const;

@@ -148,7 +148,10 @@ class AravisStereoSource {
   /// Wakes a next_frame() waiting in another thread (it returns kAborted).
   void interrupt();
   /// Stops streaming and gives every camera's control privilege back (waits up
-  /// to 2 s for that; a camera that no longer answers is let go in the background).
+  /// to 2 s for that; a camera that no longer answers is let go in the
+  /// background). While a reconnection attempt is under way it first waits for
+  /// that attempt's discovery and open (about 1 s, up to 2.5 s per camera that
+  /// does not answer; privilege retries stop at once).
   void stop();
 
   AravisState state() const;

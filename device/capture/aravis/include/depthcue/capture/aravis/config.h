@@ -114,6 +114,8 @@ struct AravisConfig {
   /// timeout, a few seconds), in ms, [0, 120000].
   int privilege_wait_ms = 5000;
   /// Pick a lost camera up again by itself (true), or stay lost until stop().
+  /// The service's "aravis" FrameSource turns it off: depthcued's own
+  /// stop()/start() cycle reconnects there.
   bool reconnect = true;
 };
 
