@@ -52,8 +52,9 @@ struct Params {
   /// (0, 1e6].
   float sigma_image = 40.0f;
   /// Range-weight scale of the disparity decomposition at level 0, in px^2 of
-  /// disparity; doubles per level like sigma_image. (0, 1e6].
-  float sigma_disparity = 2.0f;
+  /// disparity; doubles per level like sigma_image. (0, 1e6]. 0.5 measured better
+  /// than 2 on real SGBM maps at both 1 and 2 px (docs/ALGORITHM.md).
+  float sigma_disparity = 0.5f;
   /// Outline-refinement threshold on k' = sum h (1 - w_D) w_I (eq. 15); a border-
   /// bleeding pixel is one with k' > epsilon. Unitless, [0, 1]; 1 disables the refinement.
   /// 0.25 (the paper's bound) measured best on real SGBM maps and fixes the shadow

@@ -41,7 +41,8 @@ DC_HD float bspline_tap(int k) {
 DC_HD int tap_spacing(int level) { return 1 << level; }
 
 // ---------------------------------------------------------------------------
-// exp(x) for x <= 0, the same arithmetic on CPU and GPU: e^x = 2^n e^r with the
+// exp(x) for x <= 0, the same formula on CPU and GPU (close, not bit-identical:
+// both compilers fuse multiply-adds differently): e^x = 2^n e^r with the
 // power of two built from exponent bits and e^r, |r| <= ln2/2, by a degree-6
 // Taylor polynomial (relative error < 3e-7). Results below the smallest normal
 // float (x < -87.33) are 0, as with flush-to-zero.
