@@ -5,12 +5,35 @@
 #include <random>
 #include <set>
 
+#include "depthcue/capture/aravis/ring_queue.h"
 #include "depthcue/capture/aravis/stereo_pairer.h"
 
 namespace depthcue::capture {
 namespace {
 
 using Side = StereoPairer::Side;
+
+TEST(RingQueue, WrapsAroundItsOneAllocation) {
+  RingQueue<int> q(3);
+  EXPECT_TRUE(q.empty());
+  for (int round = 0; round < 10; ++round) {  // head walks around the slots
+    q.push_back(round);
+    q.push_back(round + 100);
+    EXPECT_EQ(q.size(), 2u);
+    EXPECT_EQ(q.front(), round);
+    EXPECT_EQ(q.back(), round + 100);
+    q.pop_front();
+    EXPECT_EQ(q.front(), round + 100);
+    q.pop_back();
+    EXPECT_TRUE(q.empty());
+  }
+  q.push_back(1);
+  q.push_back(2);
+  q.push_back(3);
+  EXPECT_TRUE(q.full());
+  q.clear();
+  EXPECT_EQ(q.size(), 0u);
+}
 
 TEST(StereoPairer, PairsFramesWithinTheTolerance) {
   StereoPairer p(2'000'000, 4);

@@ -10,7 +10,6 @@
 #include <cstdio>
 #include <mutex>
 #include <thread>
-#include <unordered_map>
 #include <utility>
 
 #include "camera_connection.h"
@@ -43,6 +42,38 @@ struct FrameMeta {
   std::uint64_t device_ns = 0;
   std::int64_t mono_ns = 0;
   std::int64_t arrival_ns = 0;
+};
+
+// Buffer -> FrameMeta for the few buffers held at a time (at most every
+// camera's buffers); reserved once, so nothing allocates per frame.
+class MetaTable {
+ public:
+  void reserve(std::size_t n) { items_.reserve(n); }
+  void put(ArvBuffer* b, const FrameMeta& m) {
+    for (auto& it : items_)
+      if (it.first == b) {
+        it.second = m;
+        return;
+      }
+    items_.emplace_back(b, m);
+  }
+  FrameMeta get(ArvBuffer* b) const {
+    for (const auto& it : items_)
+      if (it.first == b) return it.second;
+    return {};
+  }
+  void erase(ArvBuffer* b) {
+    for (std::size_t i = 0; i < items_.size(); ++i)
+      if (items_[i].first == b) {
+        items_[i] = items_.back();
+        items_.pop_back();
+        return;
+      }
+  }
+  void clear() { items_.clear(); }
+
+ private:
+  std::vector<std::pair<ArvBuffer*, FrameMeta>> items_;
 };
 
 }  // namespace
@@ -101,7 +132,7 @@ struct AravisStereoSource::Impl {
   std::vector<Cam> cams;
   std::unique_ptr<StereoPairer> pairer;
   StereoPairer::Output pair_out;
-  std::unordered_map<ArvBuffer*, FrameMeta> meta;
+  MetaTable meta;
   StereoCapture work;
   bool software_trigger = false;
   Clock::time_point next_trigger;
@@ -333,7 +364,7 @@ void AravisStereoSource::Impl::publish(StereoCapture& frame) {
 }
 
 void AravisStereoSource::Impl::form_side_by_side(ArvBuffer* buf) {
-  const FrameMeta m = meta[buf];
+  const FrameMeta m = meta.get(buf);
   const auto t0 = Clock::now();
   const int w = arv_buffer_get_image_width(buf) / 2;
   Status st = convert_view(buf, 0, w, &work.left);
@@ -358,7 +389,7 @@ void AravisStereoSource::Impl::form_side_by_side(ArvBuffer* buf) {
 }
 
 void AravisStereoSource::Impl::form_pair(ArvBuffer* l, ArvBuffer* r) {
-  const FrameMeta ml = meta[l], mr = meta[r];
+  const FrameMeta ml = meta.get(l), mr = meta.get(r);
   const auto t0 = Clock::now();
   Status st = convert_view(l, 0, arv_buffer_get_image_width(l), &work.left);
   if (!st) {
@@ -429,7 +460,7 @@ void AravisStereoSource::Impl::handle(std::size_t ci, ArvBuffer* buf) {
   m.arrival_ns = arrival;
   cam.last_good_ns = now;
   cam.failed_since_good = 0;
-  meta[buf] = m;
+  meta.put(buf, m);
 
   if (!pairer) {
     form_side_by_side(buf);
@@ -660,6 +691,9 @@ Status AravisStereoSource::start() {
     m.losses = 0;
   }
   m.is_lost = false;
+  m.meta.reserve(2 * 64 + 2);  // every buffer of two cameras at most
+  m.pair_out.pairs.reserve(64);
+  for (auto& d : m.pair_out.dropped) d.reserve(64);
   m.seq_base = 0;
   m.seq_last = 0;
   m.any_frame = false;

@@ -50,7 +50,7 @@ FrameIdUnwrapper::Result FrameIdUnwrapper::next(std::uint64_t raw) {
 }
 
 DeviceClockMapper::DeviceClockMapper(std::size_t window, std::int64_t jump_ns)
-    : window_(std::max<std::size_t>(1, window)), jump_ns_(jump_ns) {}
+    : window_(std::max<std::size_t>(1, window)), jump_ns_(jump_ns), mins_(window_ + 1) {}
 
 void DeviceClockMapper::reset() {
   mins_.clear();
@@ -76,7 +76,7 @@ std::int64_t DeviceClockMapper::map(std::uint64_t device_ns, std::int64_t host_n
     mins_.clear();
   }
   while (!mins_.empty() && mins_.back().second >= d) mins_.pop_back();
-  mins_.emplace_back(index_, d);
+  mins_.push_back({index_, d});  // at most window_ entries were left: it fits
   while (mins_.front().first + window_ <= index_) mins_.pop_front();
   ++index_;
   return static_cast<std::int64_t>(device_ns) + mins_.front().second;

@@ -5,7 +5,9 @@
 namespace depthcue::capture {
 
 StereoPairer::StereoPairer(std::int64_t tolerance_ns, std::size_t max_waiting)
-    : tolerance_ns_(std::max<std::int64_t>(0, tolerance_ns)), max_waiting_(std::max<std::size_t>(1, max_waiting)) {}
+    : tolerance_ns_(std::max<std::int64_t>(0, tolerance_ns)),
+      max_waiting_(std::max<std::size_t>(1, max_waiting)),
+      q_{RingQueue<Frame>(max_waiting_ + 1), RingQueue<Frame>(max_waiting_ + 1)} {}
 
 void StereoPairer::drop_front(int side, Output* out) {
   out->dropped[side].push_back(q_[side].front());

@@ -20,8 +20,9 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <utility>
+
+#include "depthcue/capture/aravis/ring_queue.h"
 
 namespace depthcue::capture {
 
@@ -63,7 +64,7 @@ class DeviceClockMapper {
   std::size_t window_;
   std::int64_t jump_ns_;
   std::uint64_t index_ = 0;
-  std::deque<std::pair<std::uint64_t, std::int64_t>> mins_;  ///< (sample index, host - device), increasing
+  RingQueue<std::pair<std::uint64_t, std::int64_t>> mins_;  ///< (sample index, host - device), increasing
   bool have_last_ = false;
   std::uint64_t last_device_ = 0;
   bool device_clock_ = true;

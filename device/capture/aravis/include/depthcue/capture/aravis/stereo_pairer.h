@@ -17,8 +17,9 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <vector>
+
+#include "depthcue/capture/aravis/ring_queue.h"
 
 namespace depthcue::capture {
 
@@ -60,7 +61,7 @@ class StereoPairer {
 
   std::int64_t tolerance_ns_;
   std::size_t max_waiting_;
-  std::deque<Frame> q_[2];
+  RingQueue<Frame> q_[2];  ///< capacity max_waiting + 1
   std::uint64_t pairs_ = 0;
   std::uint64_t dropped_[2] = {0, 0};
 };
