@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "depthcue/protocol/framing.h"
+#include "depthcue/protocol/tcp.h"
 #include "depthcue/usb/gadget_listener.h"
 #include "depthcue/usb/host_devices.h"
 #include "depthcue/usb/host_stream.h"
@@ -523,7 +524,8 @@ TEST_F(UsbVm, UnplugAndReplugMidStreamThenTheStreamResumes) {
 
 // Device -> host frames of 4 MiB in 128 KiB records (as the control server sends
 // them), verified byte for byte; then host -> device. The anchor is the same
-// transfer with one transfer in flight on each side.
+// transfer with one transfer in flight on each side; TCP over the VM's loopback
+// shows what the emulated CPU allows the framing at all.
 TEST_F(UsbVm, ThroughputWithSeveralTransfersInFlightAgainstOne) {
   const char* mib_env = std::getenv("DCUSB_BENCH_MIB");
   const int total_mib = mib_env ? std::max(4, std::atoi(mib_env)) : 16;
@@ -532,6 +534,70 @@ TEST_F(UsbVm, ThroughputWithSeveralTransfersInFlightAgainstOne) {
   std::vector<std::uint8_t> pattern(frame_bytes);
   std::mt19937 rng(11);
   for (auto& b : pattern) b = static_cast<std::uint8_t>(rng());
+  const std::string speed = super_speed() ? "super" : "high";
+
+  // MiB/s of `frames` frames from tx to rx; 0 (and a failure) if they did not arrive whole.
+  auto measure = [&](protocol::ByteStream& tx, protocol::ByteStream& rx) -> double {
+    Status send_status;
+    const auto t0 = Clock::now();
+    std::thread sender([&] {
+      RecordWriter w(tx, {});
+      std::vector<std::uint8_t> stamped(chunk);
+      for (int f = 0; f < frames && send_status.is_ok(); ++f) {
+        send_status = w.write(MessageType::kFrame, "f", nullptr, 0, 20000ms);
+        for (std::size_t off = 0; off < frame_bytes && send_status.is_ok(); off += chunk) {
+          std::memcpy(stamped.data(), pattern.data() + off, chunk);
+          std::memcpy(stamped.data(), &f, sizeof f);
+          send_status = w.write(MessageType::kFrameData, "", stamped.data(), chunk, 20000ms);
+        }
+      }
+    });
+    AtExit join_sender{[&] {
+      if (sender.joinable()) sender.join();
+    }};
+    RecordReader r(rx, {});
+    protocol::FrameAssembler asmb;
+    int complete = 0, bad = 0;
+    RecordHeader h;
+    std::string msg;
+    bool closed = false;
+    Status s;
+    while (complete < frames) {
+      s = r.read_header(&h, 20000ms, &closed);
+      if (!s.is_ok() || closed) break;
+      if (!(s = r.read_message(h, &msg, 20000ms)).is_ok()) break;
+      if (h.type == MessageType::kFrame) {
+        if (!(s = asmb.begin(frame_bytes, frame_bytes)).is_ok()) break;
+        continue;
+      }
+      std::uint8_t* dst = nullptr;
+      if (!(s = asmb.reserve(h.payload_bytes, &dst)).is_ok()) break;
+      const std::size_t off = frame_bytes - asmb.remaining();
+      if (!(s = r.read_payload(h, dst, 20000ms)).is_ok()) break;
+      std::int32_t stamp;
+      std::memcpy(&stamp, dst, sizeof stamp);
+      if (stamp != complete || std::memcmp(dst + 4, pattern.data() + off + 4, h.payload_bytes - 4) != 0) ++bad;
+      asmb.commit(h.payload_bytes);
+      if (asmb.complete()) {
+        (void)asmb.take();
+        ++complete;
+      }
+    }
+    const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
+    sender.join();
+    EXPECT_TRUE(send_status.is_ok()) << send_status.to_string();
+    EXPECT_TRUE(s.is_ok()) << s.to_string();
+    EXPECT_FALSE(closed);
+    EXPECT_EQ(complete, frames);
+    EXPECT_EQ(bad, 0) << "records whose bytes differ";
+    return complete == frames && bad == 0 ? frames * (frame_bytes / 1048576.0) / secs : 0.0;
+  };
+  auto report = [&](const std::string& what, const char* dir, double mibs) {
+    char line[256];
+    std::snprintf(line, sizeof line, "usb throughput %s speed, %s, %s: %d MiB at %.2f MiB/s", speed.c_str(),
+                  what.c_str(), dir, frames * 4, mibs);
+    append_result(line);
+  };
 
   struct Config {
     const char* name;
@@ -556,69 +622,33 @@ TEST_F(UsbVm, ThroughputWithSeveralTransfersInFlightAgainstOne) {
     ASSERT_NE(host, nullptr);
     auto dev = accept();
     ASSERT_NE(dev, nullptr);
-    for (int dir = 0; dir < 2; ++dir) {  // 0: device -> host, 1: host -> device
-      protocol::ByteStream& tx = dir == 0 ? *dev : static_cast<protocol::ByteStream&>(*host);
-      protocol::ByteStream& rx = dir == 0 ? static_cast<protocol::ByteStream&>(*host) : *dev;
-      Status send_status;
-      const auto t0 = Clock::now();
-      std::thread sender([&] {
-        RecordWriter w(tx, {});
-        std::vector<std::uint8_t> stamped(chunk);
-        for (int f = 0; f < frames && send_status.is_ok(); ++f) {
-          send_status = w.write(MessageType::kFrame, "f", nullptr, 0, 20000ms);
-          for (std::size_t off = 0; off < frame_bytes && send_status.is_ok(); off += chunk) {
-            std::memcpy(stamped.data(), pattern.data() + off, chunk);
-            std::memcpy(stamped.data(), &f, sizeof f);
-            send_status = w.write(MessageType::kFrameData, "", stamped.data(), chunk, 20000ms);
-          }
-        }
-      });
-      AtExit join_sender{[&] {
-        if (sender.joinable()) sender.join();
-      }};
-      RecordReader r(rx, {});
-      protocol::FrameAssembler asmb;
-      int complete = 0, bad = 0;
-      RecordHeader h;
-      std::string msg;
-      bool closed = false;
-      Status s;
-      while (complete < frames) {
-        s = r.read_header(&h, 20000ms, &closed);
-        if (!s.is_ok() || closed) break;
-        if (!(s = r.read_message(h, &msg, 20000ms)).is_ok()) break;
-        if (h.type == MessageType::kFrame) {
-          if (!(s = asmb.begin(frame_bytes, frame_bytes)).is_ok()) break;
-          continue;
-        }
-        std::uint8_t* dst = nullptr;
-        if (!(s = asmb.reserve(h.payload_bytes, &dst)).is_ok()) break;
-        const std::size_t off = frame_bytes - asmb.remaining();
-        if (!(s = r.read_payload(h, dst, 20000ms)).is_ok()) break;
-        std::int32_t stamp;
-        std::memcpy(&stamp, dst, sizeof stamp);
-        if (stamp != complete || std::memcmp(dst + 4, pattern.data() + off + 4, h.payload_bytes - 4) != 0) ++bad;
-        asmb.commit(h.payload_bytes);
-        if (asmb.complete()) {
-          (void)asmb.take();
-          ++complete;
-        }
-      }
-      const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
-      sender.join();
-      ASSERT_TRUE(send_status.is_ok()) << send_status.to_string();
-      ASSERT_TRUE(s.is_ok()) << s.to_string();
-      ASSERT_EQ(complete, frames);
-      EXPECT_EQ(bad, 0) << "records whose bytes differ";
-      rate[ci][dir] = frames * (frame_bytes / 1048576.0) / secs;
-      append_result(std::string("usb throughput ") + (super_speed() ? "super" : "high") + " speed, " + c.name + ", " +
-                    (dir == 0 ? "device->host" : "host->device") + ": " + std::to_string(frames * 4) + " MiB in " +
-                    std::to_string(secs) + " s = " + std::to_string(rate[ci][dir]) + " MiB/s");
-    }
+    rate[ci][0] = measure(*dev, *host);
+    report(c.name, "device->host", rate[ci][0]);
+    rate[ci][1] = measure(*host, *dev);
+    report(c.name, "host->device", rate[ci][1]);
   }
-  for (int dir = 0; dir < 2; ++dir)
-    append_result(std::string("usb throughput ratio several/one, ") + (dir == 0 ? "device->host" : "host->device") +
-                  ": " + std::to_string(rate[1][dir] / rate[0][dir]));
+  for (int dir = 0; dir < 2; ++dir) {
+    char line[160];
+    std::snprintf(line, sizeof line, "usb throughput %s speed, ratio several/one, %s: %.2f", speed.c_str(),
+                  dir == 0 ? "device->host" : "host->device", rate[0][dir] > 0 ? rate[1][dir] / rate[0][dir] : 0.0);
+    append_result(line);
+  }
+
+  // The reference: the same records over TCP on the VM's loopback.
+  Status ts;
+  auto tcp_listener = protocol::TcpListener::listen({"127.0.0.1", 0}, &ts);
+  if (!tcp_listener) {
+    append_result("usb throughput: no TCP reference (" + ts.message() + ")");
+    return;
+  }
+  auto tcp_client = protocol::TcpStream::connect(tcp_listener->local_endpoint(), 5000ms, &ts);
+  if (!tcp_client) {
+    append_result("usb throughput: no TCP reference (" + ts.message() + "; is lo up in the VM?)");
+    return;
+  }
+  auto tcp_server = tcp_listener->accept(5000ms, &ts);
+  ASSERT_NE(tcp_server, nullptr) << ts.to_string();
+  report("TCP loopback (reference)", "server->client", measure(*tcp_server, *tcp_client));
 }
 
 }  // namespace
