@@ -8,6 +8,8 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <opencv2/core/utility.hpp>
 #include <map>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
@@ -202,4 +204,13 @@ BENCHMARK(BM_LabToSrgb) DEPTHCUE_SIZES;
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// OpenCV's thread pool follows OMP_NUM_THREADS too, so that the anchor and the
+// pipeline always run on the same number of threads.
+int main(int argc, char** argv) {
+  if (const char* n = std::getenv("OMP_NUM_THREADS")) cv::setNumThreads(std::atoi(n));
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
