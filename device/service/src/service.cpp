@@ -138,7 +138,7 @@ void Service::stop() {
   stopped_ = true;
   discovery_.reset();
   server_->stop();
-  loop_->stop();
+  loop_->stop();  // waits for the frame being processed, if any
 }
 
 proto::TcpEndpoint Service::endpoint() const { return server_->endpoint(); }

@@ -54,11 +54,11 @@ void Subscription::offer(const OutputFramePtr& frame, Clock::time_point now) {
   }
   const std::uint64_t bytes = frame->payload.size();
   auto r = queue_.push(frame);
-  if (r.accepted) accounting_->add(bytes);
-  if (r.dropped) {
+  if (r.dropped) {  // first the frame that made room, so the high-water mark is exact
     accounting_->sub((*r.dropped)->payload.size());
     accounting_->dropped.fetch_add(1);
   }
+  if (r.accepted) accounting_->add(bytes);
   if (wake_) wake_();
 }
 

@@ -1,0 +1,18 @@
+# Tests of the device service: configuration store and persistence, stream hub,
+# and the whole service over real loopback sockets (in-process), plus the
+# depthcued executable itself (spawned).
+if(NOT TARGET depthcue_protocol OR NOT TARGET spdlog::spdlog)
+  return()
+endif()
+depthcue_add_gtest(depthcue_device_tests
+  SOURCES config_store_test.cpp stream_hub_test.cpp service_test.cpp
+  LIBS depthcue_device depthcue_frame_sources
+  LABELS device)
+depthcue_add_gtest(depthcue_daemon_tests
+  SOURCES daemon_test.cpp
+  LIBS depthcue_host depthcue_device
+  LABELS device)
+if(TARGET depthcue_daemon_tests)
+  target_compile_definitions(depthcue_daemon_tests PRIVATE DEPTHCUED_PATH="$<TARGET_FILE:depthcued>")
+  add_dependencies(depthcue_daemon_tests depthcued)
+endif()

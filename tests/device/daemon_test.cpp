@@ -1,0 +1,115 @@
+// depthcued as a process: start-up, SIGTERM, persistence across restarts, a
+// corrupt config file, bad command lines.
+#include <gtest/gtest.h>
+
+#include "depthcue/host/device.h"
+#include "process.h"
+
+namespace depthcue::testing {
+namespace {
+
+const std::string kDaemon = DEPTHCUED_PATH;
+
+std::unique_ptr<host::Device> connect(const std::string& uri) {
+  host::ConnectOptions o;
+  o.reconnect = false;
+  Status s;
+  auto d = host::Device::connect(uri, o, &s);
+  EXPECT_TRUE(s.is_ok()) << s.to_string();
+  return d;
+}
+
+TEST(Daemon, StopsCleanlyOnSigtermAndSaysGoodbye) {
+  TempDir dir;
+  Daemon d;
+  ASSERT_TRUE(d.start(kDaemon, dir, {"--no-config"})) << d.log();
+  auto dev = connect(d.uri());
+  ASSERT_TRUE(dev);
+  std::string reason;
+  dev->set_connection_callback([&](host::ConnectionState s, const std::string& why) {
+    if (s != host::ConnectionState::kConnected) reason = why;
+  });
+  EXPECT_EQ(0, d.stop()) << d.log();
+  EXPECT_TRUE(eventually([&] { return dev->state() == host::ConnectionState::kFailed; }));
+  EXPECT_NE(std::string::npos, dev->last_error().find("device shutting down")) << dev->last_error();
+  const std::string log = d.log();
+  EXPECT_NE(std::string::npos, log.find("SIGTERM: stopping")) << log;
+  EXPECT_NE(std::string::npos, log.find("stopped")) << log;
+}
+
+TEST(Daemon, ASavedConfigurationSurvivesARestart) {
+  TempDir dir;
+  const std::string cfg = dir.file("cfg");
+  Daemon a;
+  ASSERT_TRUE(a.start(kDaemon, dir, {"--config-dir", cfg})) << a.log();
+  {
+    auto dev = connect(a.uri());
+    ASSERT_TRUE(dev);
+    ASSERT_TRUE(dev->set({"focus.distance_m=2.75", "desat.enabled=off"}).is_ok());
+    std::string path;
+    ASSERT_TRUE(dev->save(&path).is_ok());
+    EXPECT_EQ(cfg + "/config.json", path);
+  }
+  ASSERT_EQ(0, a.stop());
+  Daemon b;
+  ASSERT_TRUE(b.start(kDaemon, dir, {"--config-dir", cfg})) << b.log();
+  auto dev = connect(b.uri());
+  ASSERT_TRUE(dev);
+  proto::DeviceConfig c;
+  ASSERT_TRUE(dev->get_config(&c).is_ok());
+  EXPECT_FLOAT_EQ(2.75f, c.params.focus_distance_m);
+  EXPECT_FALSE(c.params.effects.desaturation);
+  EXPECT_EQ(0u, dev->info().config_origin.find("saved")) << dev->info().config_origin;
+  dev.reset();
+  EXPECT_EQ(0, b.stop());
+}
+
+TEST(Daemon, ACorruptConfigFileIsSaidAndSurvived) {
+  TempDir dir;
+  const std::string cfg = dir.file("cfg");
+  ::mkdir(cfg.c_str(), 0755);
+  write_text(cfg + "/config.json", "{\"config\": {\"focus\": {\"distance_m\": ");  // cut short
+  Daemon d;
+  ASSERT_TRUE(d.start(kDaemon, dir, {"--config-dir", cfg})) << d.log();
+  auto dev = connect(d.uri());
+  ASSERT_TRUE(dev);
+  EXPECT_EQ(0u, dev->info().config_origin.find("defaults")) << dev->info().config_origin;
+  EXPECT_NE(std::string::npos, dev->info().config_origin.find("unusable")) << dev->info().config_origin;
+  dev.reset();
+  EXPECT_EQ(0, d.stop());
+  EXPECT_NE(std::string::npos, d.log().find("config.json is unusable")) << d.log();
+  EXPECT_TRUE(exists(cfg + "/config.json.corrupt"));
+}
+
+TEST(Daemon, BadCommandLinesFailWithOneLine) {
+  TempDir dir;
+  struct Case {
+    std::vector<std::string> args;
+    int status;
+    const char* says;
+  } cases[] = {
+      {{"--backend", "quantum"}, 2, "backend 'quantum' is not one of cpu, cuda, auto"},
+      {{"--listen", "udp://x:1"}, 2, "does not start with tcp://"},
+      {{"--size", "big"}, 2, "is not WIDTHxHEIGHT"},
+      {{"--source", "nonesuch", "--no-config"}, 1, "source 'nonesuch' is not in this build"},
+      {{"--source", "test-pattern", "--size", "4x4", "--no-config"}, 1, "width = 4 is out of range"},
+      {{"--discovery-port", "x"}, 2, "is not a port"},
+  };
+  for (const auto& k : cases) {
+    std::vector<std::string> args = {kDaemon};
+    args.insert(args.end(), k.args.begin(), k.args.end());
+    const RunResult r = run(args, dir);
+    EXPECT_EQ(k.status, r.status) << r.err;
+    EXPECT_NE(std::string::npos, r.err.find(k.says)) << r.err;
+  }
+  // A port already taken.
+  Daemon d;
+  ASSERT_TRUE(d.start(kDaemon, dir, {"--no-config"}));
+  const RunResult r = run({kDaemon, "--source", "test-pattern", "--no-config", "--listen", d.uri()}, dir);
+  EXPECT_EQ(1, r.status);
+  EXPECT_NE(std::string::npos, r.err.find("cannot listen on")) << r.err;
+  EXPECT_EQ(0, d.stop());
+}
+
+}  // namespace
+}  // namespace depthcue::testing

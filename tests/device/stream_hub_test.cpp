@@ -1,0 +1,119 @@
+// The stream hub: per-subscription bounded queues (latest frame wins), memory
+// accounting, rate limits, max_frames, cancellation.
+#include "depthcue/device/stream_hub.h"
+
+#include <gtest/gtest.h>
+
+namespace depthcue::device {
+namespace {
+
+namespace proto = depthcue::protocol;
+using Clock = Subscription::Clock;
+
+OutputFramePtr frame(std::uint64_t seq, std::size_t bytes) {
+  auto f = std::make_shared<OutputFrame>();
+  f->meta.output_sequence = seq;
+  f->payload.assign(bytes, 1);
+  return f;
+}
+
+std::shared_ptr<Subscription> make_sub(StreamHub& hub, proto::SubscribeOptions o, int* wakes = nullptr) {
+  EXPECT_TRUE(proto::normalise(&o).is_ok());
+  auto s = std::make_shared<Subscription>(1, o, [wakes] { if (wakes) ++*wakes; }, nullptr, hub.accounting());
+  hub.add(s);
+  return s;
+}
+
+TEST(StreamHub, ASlowSubscriberKeepsOnlyTheLatestFrames) {
+  StreamHub hub;
+  proto::SubscribeOptions o;
+  o.queue_depth = 2;
+  int wakes = 0;
+  auto s = make_sub(hub, o, &wakes);
+  const OutputKey k = s->key();
+  const auto now = Clock::now();
+  for (std::uint64_t i = 0; i < 5; ++i) hub.publish({{k, frame(i, 1000)}}, now);
+  EXPECT_EQ(5, wakes);
+  EXPECT_EQ(3u, s->dropped());
+  EXPECT_EQ(2000u, hub.accounting()->bytes.load());
+  EXPECT_EQ(2000u, hub.accounting()->max_bytes.load());
+  EXPECT_EQ(3u, hub.accounting()->dropped.load());
+  OutputFramePtr f;
+  ASSERT_TRUE(s->take(&f));
+  EXPECT_EQ(3u, f->meta.output_sequence);  // the oldest two of five... were dropped first
+  ASSERT_TRUE(s->take(&f));
+  EXPECT_EQ(4u, f->meta.output_sequence);
+  EXPECT_FALSE(s->take(&f));
+  EXPECT_EQ(0u, hub.accounting()->bytes.load());
+  const auto st = s->statistics();
+  EXPECT_EQ(3u, st.frames_dropped);
+  EXPECT_EQ(2u, st.queue_depth);
+}
+
+TEST(StreamHub, SubscribersOfOneStreamShareOneEncodedFrame) {
+  StreamHub hub;
+  proto::SubscribeOptions o;
+  auto a = make_sub(hub, o);
+  auto b = make_sub(hub, o);
+  proto::SubscribeOptions j;
+  j.codec = proto::Codec::kJpeg;
+  j.jpeg_quality = 70;
+  auto c = make_sub(hub, j);
+  const auto keys = hub.wanted(Clock::now());
+  ASSERT_EQ(2u, keys.size());  // raw once, JPEG q70 once
+  const auto shared = frame(1, 10);
+  hub.publish({{a->key(), shared}}, Clock::now());
+  OutputFramePtr fa, fb, fc;
+  ASSERT_TRUE(a->take(&fa));
+  ASSERT_TRUE(b->take(&fb));
+  EXPECT_EQ(fa.get(), fb.get());  // the same bytes, not a copy
+  EXPECT_FALSE(c->take(&fc));     // another codec: not offered this output
+}
+
+TEST(StreamHub, RateLimitAndMaxFrames) {
+  StreamHub hub;
+  proto::SubscribeOptions o;
+  o.max_rate_fps = 10;
+  o.queue_depth = 16;
+  auto s = make_sub(hub, o);
+  const auto t0 = Clock::now();
+  int offered = 0;
+  for (int i = 0; i < 30; ++i) {  // 30 frames at 30 fps of (virtual) time
+    const auto t = t0 + std::chrono::microseconds(i * 33333);
+    if (!hub.wanted(t).empty()) ++offered;
+    hub.publish({{s->key(), frame(static_cast<std::uint64_t>(i), 1)}}, t);
+  }
+  EXPECT_EQ(10, offered);
+  proto::SubscribeOptions m;
+  m.max_frames = 2;
+  auto once = std::make_shared<Subscription>(2, [&] { proto::normalise(&m); return m; }(), nullptr, nullptr,
+                                             hub.accounting());
+  for (int i = 0; i < 5; ++i)
+    if (once->due(Clock::now())) once->offer(frame(static_cast<std::uint64_t>(i), 1), Clock::now());
+  OutputFramePtr f;
+  EXPECT_FALSE(once->finished());
+  ASSERT_TRUE(once->take(&f));
+  ASSERT_TRUE(once->take(&f));
+  EXPECT_FALSE(once->take(&f));
+  EXPECT_TRUE(once->finished());
+}
+
+TEST(StreamHub, CancelReleasesTheWaitingFrames) {
+  StreamHub hub;
+  proto::SubscribeOptions o;
+  o.queue_depth = 4;
+  auto s = make_sub(hub, o);
+  for (int i = 0; i < 4; ++i) hub.publish({{s->key(), frame(static_cast<std::uint64_t>(i), 500)}}, Clock::now());
+  EXPECT_EQ(2000u, hub.accounting()->bytes.load());
+  s->cancel();
+  EXPECT_EQ(0u, hub.accounting()->bytes.load());
+  EXPECT_FALSE(s->due(Clock::now()));
+  hub.publish({{s->key(), frame(9, 500)}}, Clock::now());
+  OutputFramePtr f;
+  EXPECT_FALSE(s->take(&f));
+  hub.remove(s.get());
+  EXPECT_EQ(0u, hub.size());
+}
+
+}  // namespace
+}  // namespace depthcue::device
