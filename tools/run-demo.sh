@@ -8,13 +8,17 @@ bash tools/setup.sh
 cmake --preset default
 cmake --build --preset default -j "$(nproc)"
 mkdir -p out
-# The main job: render the bundled Middlebury "cones" scene with every depth cue,
-# focused on the cones in front (their ground-truth disparity is about 45-50 px).
-# The input is the dense ground truth, so the outline refinement is relaxed
-# (epsilon 0.5: no speckle; docs/ALGORITHM.md).
+# The main job: the camera demo. depthcued with the built-in synthetic street-scene
+# camera on loopback, a host-SDK client that subscribes, saves enhanced frames and a
+# before/after image into out/, prints live statistics (fps, each stage's latency,
+# drops), moves the focus half-way, and stops by itself.
+./build/tools/demo/depthcue-demo --out out --backend auto
+# And one offline rendering of a real scene: the bundled Middlebury "cones", focused
+# on the cones in front. The input is the dense ground truth, so the outline
+# refinement is relaxed (epsilon 0.5: no speckle; docs/ALGORITHM.md).
 scene=tests/data/middlebury2003/cones
 ./build/tools/render/depthcue-render \
   --left "$scene/im2.png" --disparity "$scene/disp2.png" --disparity-scale 4 --missing 0 \
   --focus-disparity 45 --epsilon 0.5 --backend auto \
   --out out/cones_enhanced.png --out-disparity out/cones_refined.pfm --compare out/cones_compare.png
-echo "demo: wrote out/cones_enhanced.png, out/cones_refined.pfm (+ preview), out/cones_compare.png"
+echo "demo: see out/ (camera demo frames and before/after; cones_enhanced.png, cones_compare.png)"
