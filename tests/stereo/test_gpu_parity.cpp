@@ -263,6 +263,10 @@ TEST(GpuParity, AdaptiveP2UniquenessNoSubpixel128) {
   p.p1 = 7;
   p.p2 = 90;
   run_case({"257x93 n128 adaptive", 257, 93, p});
+  p.speckle_window = 60;
+  p.speckle_range = 1;
+  run_case({"257x93 n128 adaptive speckle", 257, 93, p});
+  p.speckle_window = 0;
   p.lr_check = false;
   p.median = false;
   run_case({"257x93 n128 no LR no median", 257, 93, p});
@@ -286,7 +290,10 @@ TEST(GpuParity, Wide256And512Disparities) {
 
 TEST(GpuParity, LargeOddFrame) {
   REQUIRE_GPU();
-  Case c{"631x479 n128", 631, 479, params(128, 0, 8)};
+  st::SgmParams p = params(128, 0, 8);
+  p.speckle_window = 200;
+  p.adaptive_p2 = true;
+  Case c{"631x479 n128 speckle 200", 631, 479, p};
   c.far = 20;
   c.near = 60;
   run_case(c);

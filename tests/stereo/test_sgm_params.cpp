@@ -52,6 +52,12 @@ TEST(SgmParams, EachFieldIsChecked) {
   p.lr_max_diff = -1;
   expect_bad(p, "lr_max_diff");
   p = {};
+  p.speckle_window = -1;
+  expect_bad(p, "speckle_window");
+  p = {};
+  p.speckle_range = 65;
+  expect_bad(p, "speckle_range");
+  p = {};
   p.opencv.block_size = 4;
   expect_bad(p, "opencv.block_size");
   p = {};

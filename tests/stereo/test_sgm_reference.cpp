@@ -354,6 +354,37 @@ TEST(ReferenceSgm, MedianRemovesAnIsolatedOutlierAndKeepsHoles) {
   EXPECT_EQ(c.at(1, 1), 0.5f);
 }
 
+TEST(ReferenceSgm, SpeckleFilterRemovesSmallRegionsOnly) {
+  // A 12x10 map: a 2x2 blob at 9 px inside a large region at 3 px, a 3-pixel blob
+  // at 6 px, and a ramp whose steps of 1 px keep it one region.
+  ImageF d(12, 10);
+  Image<std::uint8_t> ok(12, 10, 1);
+  for (int y = 0; y < 10; ++y)
+    for (int x = 0; x < 12; ++x) {
+      d.at(x, y) = 3.0f;
+      ok.at(x, y) = 1;
+    }
+  for (int y = 2; y < 4; ++y)
+    for (int x = 2; x < 4; ++x) d.at(x, y) = 9.0f;
+  d.at(8, 1) = d.at(9, 1) = d.at(10, 1) = 6.0f;
+  for (int x = 0; x < 12; ++x) d.at(x, 8) = 10.0f + 0.9f * x;  // a ramp row, steps 0.9 <= 1
+  for (int x = 0; x < 12; ++x) d.at(x, 9) = 10.0f + 0.9f * x;
+  ok.at(5, 5) = 0;  // a rejected pixel stays rejected and separates nothing here
+  ref::remove_speckles(d, 4, 1, &ok);
+  EXPECT_EQ(ok.at(2, 2), 0);
+  EXPECT_EQ(ok.at(3, 3), 0);
+  EXPECT_EQ(ok.at(9, 1), 0);
+  EXPECT_EQ(ok.at(0, 0), 1);
+  EXPECT_EQ(ok.at(11, 9), 1) << "the ramp is one region of 24 pixels";
+  EXPECT_EQ(ok.at(5, 5), 0);
+  // Window 3: the 3-pixel blob goes (<= window), the 4-pixel one stays.
+  for (int y = 0; y < 10; ++y)
+    for (int x = 0; x < 12; ++x) ok.at(x, y) = 1;
+  ref::remove_speckles(d, 3, 1, &ok);
+  EXPECT_EQ(ok.at(9, 1), 0);
+  EXPECT_EQ(ok.at(2, 2), 1);
+}
+
 TEST(ReferenceSgm, SubpixelParabola) {
   EXPECT_FLOAT_EQ(sgm::subpixel_offset(10, 5, 10), 0.0f);
   EXPECT_FLOAT_EQ(sgm::subpixel_offset(20, 5, 10), 10.0f / 40.0f);  // towards the lower neighbour's side

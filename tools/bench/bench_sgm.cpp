@@ -99,12 +99,16 @@ int run_sgm(Context& ctx) {
     const std::string group = std::to_string(w) + "x" + std::to_string(h);
     for (int n : {128, 256}) {
       for (int paths : {4, 8}) {
+        // libSGM's configuration: sub-pixel, LR check and median on; none of our
+        // extras (adaptive P2, speckle filter), which get their own rows below.
         cs::SgmParams p;
         p.num_disparities = n;
         p.paths = paths;
         p.subpixel = true;
         p.lr_check = true;
         p.median = true;
+        p.adaptive_p2 = false;
+        p.speckle_window = 0;
         cs::GpuSgm sgm;
         check_status(sgm.initialize(p, w, h), "GpuSgm::initialize");
         Row row;
@@ -157,6 +161,34 @@ int run_sgm(Context& ctx) {
             sr.t = summarize(st[i]);
             sr.bytes = stage_bytes[i];
             ctx.report.add(sr);
+          }
+          // The extras on top, and the library's defaults.
+          for (int extra = 0; extra < 3; ++extra) {
+            cs::SgmParams q = p;
+            std::string what;
+            if (extra == 0) {
+              q.adaptive_p2 = true;
+              what = "  + adaptive P2";
+            } else if (extra == 1) {
+              q.speckle_window = 200;
+              what = "  + speckle filter (200 px)";
+            } else {
+              q = cs::SgmParams{};
+              q.num_disparities = n;
+              what = "  library defaults";
+            }
+            cs::GpuSgm s3;
+            check_status(s3.initialize(q, w, h), "GpuSgm::initialize");
+            Row er;
+            er.suite = "sgm";
+            er.group = group;
+            er.name = what;
+            er.width = w;
+            er.height = h;
+            er.t = time_sgm(ctx, s3, f, w, h);
+            er.bytes = counted_bytes(w, h, s3.padded_disparities());
+            if (extra == 2) er.note = depthcue::stereo::describe(q);
+            ctx.report.add(er);
           }
           // Launch-shape sweep.
           for (int rows : {4, 6, 8, 9, 12}) {

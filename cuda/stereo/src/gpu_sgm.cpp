@@ -121,6 +121,7 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     const std::size_t o_hand = take(static_cast<std::size_t>(bands) * width * entry);
     const std::size_t o_ctrl = take(static_cast<std::size_t>(2 * (bands + 1)) * sizeof(int));
     const std::size_t o_best = take(px * 2), o_disp = take(px * 4), o_conf = take(px * 4), o_rb = take(px * 2);
+    const std::size_t o_acc = take(px), o_lab = take(px * 4), o_size = take(px * 4), o_med = take(px * 4);
     DC_STEREO_TRY(cudaMalloc(&block_, off));
     auto* b = static_cast<unsigned char*>(block_);
     census_l_ = reinterpret_cast<std::uint64_t*>(b + o_cl);
@@ -133,6 +134,10 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     raw_disp_ = reinterpret_cast<float*>(b + o_disp);
     raw_conf_ = reinterpret_cast<float*>(b + o_conf);
     right_best_ = reinterpret_cast<std::int16_t*>(b + o_rb);
+    accept_ = b + o_acc;
+    labels_ = reinterpret_cast<int*>(b + o_lab);
+    sizes_ = reinterpret_cast<int*>(b + o_size);
+    med_ = reinterpret_cast<float*>(b + o_med);
     workspace_bytes_ = off;
   }
   smem_fwd_ = detail::sweep_smem_bytes(true, dpl, eight, t.rows_per_block, t.ring);
@@ -228,6 +233,12 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   p.lr_check = params_.lr_check ? 1 : 0;
   p.lr_max_diff = params_.lr_max_diff;
   p.median = params_.median ? 1 : 0;
+  p.speckle_window = params_.speckle_window;
+  p.speckle_range = params_.speckle_range;
+  p.accept = accept_;
+  p.labels = labels_;
+  p.sizes = sizes_;
+  p.med = med_;
   p.best = best_;
   p.raw_disp = raw_disp_;
   p.raw_conf = raw_conf_;

@@ -55,10 +55,15 @@ cudaError_t sweep_set_smem_limit(bool forward, int dpl, bool eight, std::size_t 
 cudaError_t launch_sweep(bool forward, int dpl, bool eight, const SweepArgs& a, std::size_t smem,
                          cudaStream_t stream);
 
-// post.cu: left-right check, 3x3 median, the final maps.
+// post.cu: left-right check, speckle filter, 3x3 median, the final maps.
 struct PostArgs {
   int width = 0, height = 0, dmin = 0;
   int lr_check = 0, lr_max_diff = 1, median = 0;
+  int speckle_window = 0, speckle_range = 1;
+  std::uint8_t* accept = nullptr;  // width * height
+  float* med = nullptr;            // width * height: the median-filtered values
+  int* labels = nullptr;           // width * height (speckle filter)
+  int* sizes = nullptr;            // width * height (speckle filter)
   const std::int16_t* best = nullptr;
   const float* raw_disp = nullptr;
   const float* raw_conf = nullptr;

@@ -34,6 +34,8 @@ std::vector<std::string> validation_errors(const SgmParams& p) {
   check(e, "adaptive_p2_scale", p.adaptive_p2_scale, 1, 255);
   check(e, "uniqueness_ratio", p.uniqueness_ratio, 0, 99);
   check(e, "lr_max_diff", p.lr_max_diff, 0, 64);
+  check(e, "speckle_window", p.speckle_window, 0, 10000);
+  check(e, "speckle_range", p.speckle_range, 0, 64);
   const OpencvSgbmParams& o = p.opencv;
   check(e, "opencv.block_size", o.block_size, 1, 11);
   if (o.block_size >= 1 && o.block_size <= 11 && o.block_size % 2 == 0)
@@ -58,7 +60,10 @@ std::string describe(const SgmParams& p) {
   s << "min " << p.min_disparity << ", n " << p.num_disparities << ", census " << to_string(p.census) << ", "
     << p.paths << " paths, P1 " << p.p1 << ", P2 " << p.p2 << (p.adaptive_p2 ? " (adaptive)" : "")
     << ", uniqueness " << p.uniqueness_ratio << " %, subpixel " << (p.subpixel ? "on" : "off") << ", LR "
-    << (p.lr_check ? std::to_string(p.lr_max_diff) : std::string("off")) << ", median "
+    << (p.lr_check ? std::to_string(p.lr_max_diff) : std::string("off")) << ", speckle "
+    << (p.speckle_window > 0 ? std::to_string(p.speckle_window) + "/" + std::to_string(p.speckle_range)
+                             : std::string("off"))
+    << ", median "
     << (p.median ? "on" : "off");
   return s.str();
 }

@@ -166,6 +166,41 @@ void winner_takes_all(const Volume<std::uint16_t>& sum, const SgmParams& p, WtaR
   }
 }
 
+void remove_speckles(const ImageF& disparity, int window, int range, Image<std::uint8_t>* accepted) {
+  const int w = disparity.width(), h = disparity.height();
+  std::vector<int> label(static_cast<std::size_t>(w) * h, -1), stack;
+  std::vector<int> sizes;
+  const float r = static_cast<float>(range);
+  for (int start = 0; start < w * h; ++start) {
+    if (!accepted->at(start % w, start / w) || label[static_cast<std::size_t>(start)] >= 0) continue;
+    const int id = static_cast<int>(sizes.size());
+    int n = 0;
+    stack.assign(1, start);
+    label[static_cast<std::size_t>(start)] = id;
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      ++n;
+      const int x = i % w, y = i / w;
+      const float d = disparity.at(x, y);
+      const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+      for (int j = 0; j < 4; ++j) {
+        if (nx[j] < 0 || ny[j] < 0 || nx[j] >= w || ny[j] >= h) continue;
+        const int q = ny[j] * w + nx[j];
+        if (label[static_cast<std::size_t>(q)] >= 0 || !accepted->at(nx[j], ny[j])) continue;
+        if (!(sgm::speckle_connected(d, disparity.at(nx[j], ny[j]), r))) continue;
+        label[static_cast<std::size_t>(q)] = id;
+        stack.push_back(q);
+      }
+    }
+    sizes.push_back(n);
+  }
+  for (int i = 0; i < w * h; ++i) {
+    const int l = label[static_cast<std::size_t>(i)];
+    if (l >= 0 && sizes[static_cast<std::size_t>(l)] <= window) accepted->at(i % w, i / w) = 0;
+  }
+}
+
 void finish(const WtaResult& wta, const SgmParams& p, ImageF* disparity, ImageF* confidence) {
   const int w = wta.best.width(), h = wta.best.height();
   // Left-right check into an acceptance mask (a flag, not the value: with a
@@ -183,8 +218,8 @@ void finish(const WtaResult& wta, const SgmParams& p, ImageF* disparity, ImageF*
       ok.at(x, y) = a ? 1 : 0;
     }
   }
-  disparity->resize(w, h, 1);
-  if (confidence) confidence->resize(w, h, 1);
+  // 3x3 median of the accepted values.
+  ImageF med(w, h);
 #pragma omp parallel for schedule(static)
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
@@ -201,10 +236,19 @@ void finish(const WtaResult& wta, const SgmParams& p, ImageF* disparity, ImageF*
           }
         out = sgm::median_of(v, m);
       }
-      disparity->at(x, y) = out;
-      if (confidence) confidence->at(x, y) = a ? wta.confidence.at(x, y) : 0.0f;
+      med.at(x, y) = out;
     }
   }
+  // Speckle filter on the (median-filtered) accepted values.
+  if (p.speckle_window > 0) remove_speckles(med, p.speckle_window, p.speckle_range, &ok);
+  disparity->resize(w, h, 1);
+  if (confidence) confidence->resize(w, h, 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const bool a = ok.at(x, y) != 0;
+      disparity->at(x, y) = a ? med.at(x, y) : px::kMissing;
+      if (confidence) confidence->at(x, y) = a ? wta.confidence.at(x, y) : 0.0f;
+    }
 }
 
 Status compute(const StereoImage& left, const StereoImage& right, const SgmParams& p, ImageF* disparity,

@@ -137,6 +137,10 @@ DC_HD bool lr_consistent(int k, int kr, int max_diff) {
   return d <= max_diff;
 }
 
+/// Speckle filter: two accepted 4-neighbours belong to one region when their
+/// disparities differ by at most `range` px.
+DC_HD bool speckle_connected(float a, float b, float range) { return fabsf(a - b) <= range; }
+
 /// Median of n (1..9) values: sorts them in place (insertion sort, exact) and
 /// returns the lower median v[(n - 1) / 2].
 DC_HD float median_of(float* v, int n) {

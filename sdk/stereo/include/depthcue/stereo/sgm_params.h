@@ -75,8 +75,15 @@ struct SgmParams {
   bool lr_check = true;
   /// [0, 64] px.
   int lr_max_diff = 1;
+  /// Speckle filter (last, on the median-filtered map): 4-connected regions of
+  /// accepted pixels whose neighbours differ by at most speckle_range px, of at
+  /// most speckle_window pixels, are rejected (OpenCV's filterSpeckles rule).
+  /// [0, 10000] px; 0 turns it off.
+  int speckle_window = 0;
+  /// [0, 64] px.
+  int speckle_range = 1;
   /// 3x3 median of the accepted disparities (rejected pixels stay rejected and are
-  /// left out of their neighbours' medians).
+  /// left out of their neighbours' medians). Before the speckle filter.
   bool median = true;
 
   OpencvSgbmParams opencv;

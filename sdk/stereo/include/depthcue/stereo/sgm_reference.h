@@ -71,7 +71,11 @@ struct WtaResult {
 };
 void winner_takes_all(const Volume<std::uint16_t>& sum, const SgmParams& p, WtaResult* out);
 
-/// Left-right check and 3x3 median: the final map (px, -1 = rejected) and its
+/// The speckle filter: clears `accepted` over every 4-connected region of accepted
+/// pixels (neighbours connected when sgm::speckle_connected) of <= window pixels.
+void remove_speckles(const ImageF& disparity, int window, int range, Image<std::uint8_t>* accepted);
+
+/// Left-right check, 3x3 median, then the speckle filter: the final map (px, -1 = rejected) and its
 /// confidence (0 where rejected).
 void finish(const WtaResult& wta, const SgmParams& p, ImageF* disparity, ImageF* confidence);
 

@@ -4,8 +4,8 @@
 // (depthcue/stereo/sgm_reference.h): census 9x7 or centre-symmetric 9x7, Hamming
 // costs, 4 or 8 aggregation paths with P1/P2 (optionally intensity-adaptive),
 // winner-takes-all with the uniqueness test, parabola sub-pixel, left-right check,
-// 3x3 median, confidence. Integer stages are bit-exact with the reference and so
-// are the float outputs (explicitly rounded arithmetic).
+// speckle filter, 3x3 median, confidence. Integer stages are bit-exact with the
+// reference and so are the float outputs (explicitly rounded arithmetic).
 //
 // The paths are combined as they are aggregated, in two wavefront sweeps: the
 // forward sweep (top to bottom, left to right) aggregates ->, down, and for 8
@@ -125,6 +125,10 @@ class GpuSgm {
   float* raw_disp_ = nullptr;
   float* raw_conf_ = nullptr;
   std::int16_t* right_best_ = nullptr;
+  std::uint8_t* accept_ = nullptr;
+  int* labels_ = nullptr;
+  int* sizes_ = nullptr;
+  float* med_ = nullptr;
   std::uint16_t* sum_dump_ = nullptr;
   cudaEvent_t* stage_events_ = nullptr;
 };
