@@ -1,17 +1,21 @@
 # tests/usb: the USB transport's tests (docs/USB.md).
 #   depthcue_usb_unit_tests  run everywhere: usb:// addresses, the wire contract,
-#                            the FunctionFS descriptors, the listen address
+#                            the FunctionFS descriptors, the listen address, the
+#                            host side's errors with no device attached
 #   vm.usb, vm.usb_super     the transport through a real USB stack (label vm): boots
 #                            the VM (tests/vm, module group usb: dummy_hcd + FunctionFS)
 #                            and runs depthcue_usb_vm_tests there (in_vm.sh)
+set(unit_sources test_usb_uri.cpp)
+set(unit_libs depthcue_usb_uri)
 if(TARGET depthcue_usb_device)
-  depthcue_add_gtest(depthcue_usb_unit_tests
-    SOURCES test_usb_uri.cpp test_usb_wire.cpp
-    LIBS depthcue_usb_uri depthcue_usb_device
-    LABELS usb)
-else()
-  depthcue_add_gtest(depthcue_usb_unit_tests SOURCES test_usb_uri.cpp LIBS depthcue_usb_uri LABELS usb)
+  list(APPEND unit_sources test_usb_wire.cpp)
+  list(APPEND unit_libs depthcue_usb_device)
 endif()
+if(TARGET depthcue_usb_host)
+  list(APPEND unit_sources test_usb_host.cpp)
+  list(APPEND unit_libs depthcue_usb_host)
+endif()
+depthcue_add_gtest(depthcue_usb_unit_tests SOURCES ${unit_sources} LIBS ${unit_libs} LABELS usb)
 
 if(NOT TARGET depthcue_usb_device OR NOT TARGET depthcue_usb_host OR NOT DEPTHCUE_HAVE_GTEST)
   message(STATUS "depthcue: skipping the USB VM tests (needs the device and host USB libraries and GoogleTest)")
