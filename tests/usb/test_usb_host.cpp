@@ -48,7 +48,9 @@ TEST(UsbHost, ListingAndMonitoringWorkWithNothingAttached) {
     EXPECT_EQ(s.code(), StatusCode::kUnavailable) << s.to_string();
     return;
   }
-  if (all.empty()) EXPECT_TRUE(monitor->present().empty());
+  if (all.empty()) {
+    EXPECT_TRUE(monitor->present().empty());
+  }
   monitor.reset();  // stops without hanging
 }
 
