@@ -216,7 +216,9 @@ TEST(Service, ASetThatChangesNothingKeepsTheGeneration) {
   auto c = ready_client(*t);
   const std::uint64_t g0 = generation_of(*c);
   v1::Response resp;
-  ASSERT_TRUE(c->request(set_request({"focus.distance_m=5"}), &resp).is_ok());  // the default
+  std::string now;
+  ASSERT_TRUE(proto::get_value_text(t->svc->config().current()->config, "focus.distance_m", &now).is_ok());
+  ASSERT_TRUE(c->request(set_request({"focus.distance_m=" + now}), &resp).is_ok());  // the value it has
   EXPECT_EQ(v1::RESULT_CODE_OK, resp.result().code());
   EXPECT_EQ(g0, resp.set_config().generation());
   EXPECT_EQ(0, resp.set_config().changed_paths_size());

@@ -41,7 +41,11 @@ TEST(Adapter, EveryParamsFieldHasItsOwnPath) {
     else if (path == "contrast.gamma") value = "0.5,0.25";
     else if (path.size() > 8 && path.substr(path.size() - 8) == ".enabled") value = "off";
     else if (path == "camera.calibrated") value = "on";
-    else value = "0.75";
+    else {
+      std::string current;
+      ASSERT_TRUE(get_value_text(base, path, &current).is_ok());
+      value = current == "0.75" ? "0.625" : "0.75";  // any valid value other than the default
+    }
     ConfigUpdate u;
     ASSERT_TRUE(parse_assignment(path + "=" + value, &u).is_ok()) << path;
     EXPECT_EQ(std::vector<std::string>{path}, changed_paths(base, u.values)) << path;
@@ -175,6 +179,8 @@ TEST(Adapter, ParseAssignmentErrorsNameThePathAndText) {
 TEST(Adapter, GetValueTextOfLeavesGroupsAndAll) {
   DeviceConfig c;
   c.params.focus_distance_m = 2.5f;
+  c.params.effects.dof = true;
+  c.params.focus_mode = FocusMode::kDistance;
   std::string t;
   ASSERT_TRUE(get_value_text(c, "focus.distance_m", &t).is_ok());
   EXPECT_EQ("2.5", t);
@@ -182,8 +188,11 @@ TEST(Adapter, GetValueTextOfLeavesGroupsAndAll) {
   EXPECT_EQ("on", t);
   ASSERT_TRUE(get_value_text(c, "focus.mode", &t).is_ok());
   EXPECT_EQ("distance", t);
+  c.params.gamma[0] = 2.5f;
+  for (int i = 1; i < kMaxLevels; ++i) c.params.gamma[i] = 1.0f;
+  c.params.gamma[2] = 0.125f;
   ASSERT_TRUE(get_value_text(c, "contrast.gamma", &t).is_ok());
-  EXPECT_EQ("1.6,1.8,1.6,1.3,1.1,1,1,1", t);
+  EXPECT_EQ("2.5,1,0.125,1,1,1,1,1", t);
   ASSERT_TRUE(get_value_text(c, "focus", &t).is_ok());
   EXPECT_NE(std::string::npos, t.find("\"distance_m\":2.5")) << t;
   ASSERT_TRUE(get_value_text(c, "", &t).is_ok());

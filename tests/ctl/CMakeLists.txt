@@ -1,0 +1,14 @@
+# depthcue-ctl end to end against a depthcued process on loopback.
+if(NOT TARGET depthcue_protocol OR NOT TARGET spdlog::spdlog OR NOT TARGET CLI11::CLI11)
+  return()
+endif()
+depthcue_add_gtest(depthcue_ctl_tests
+  SOURCES ctl_test.cpp
+  LIBS depthcue_protocol depthcue_device nlohmann_json::nlohmann_json
+  LABELS ctl)
+if(TARGET depthcue_ctl_tests)
+  target_include_directories(depthcue_ctl_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/device)
+  target_compile_definitions(depthcue_ctl_tests PRIVATE DEPTHCUE_CTL_PATH="$<TARGET_FILE:depthcue-ctl>"
+                                                        DEPTHCUED_PATH="$<TARGET_FILE:depthcued>")
+  add_dependencies(depthcue_ctl_tests depthcue-ctl depthcued)
+endif()

@@ -1,0 +1,232 @@
+// depthcue-ctl end to end against a real depthcued process on loopback: every
+// command, human and --json output, one-line reasons and exit codes.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "depthcue/protocol/adapter.h"
+#include "process.h"
+
+namespace depthcue::testing {
+namespace {
+
+using nlohmann::json;
+
+const std::string kCtl = DEPTHCUE_CTL_PATH;
+const std::string kDaemon = DEPTHCUED_PATH;
+
+// A default value as `get` prints it (the defaults are depthcue::Params').
+std::string default_text(const std::string& path) {
+  std::string t;
+  EXPECT_TRUE(proto::get_value_text(proto::DeviceConfig{}, path, &t).is_ok());
+  return t;
+}
+
+int lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+class Ctl : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(daemon_.start(kDaemon, dir_, {"--config-dir", dir_.file("cfg")})) << daemon_.log();
+  }
+  void TearDown() override { EXPECT_EQ(0, daemon_.stop()); }
+
+  RunResult ctl(std::vector<std::string> args) {
+    std::vector<std::string> a = {kCtl, "--device", daemon_.uri()};
+    a.insert(a.end(), args.begin(), args.end());
+    return run(a, dir_);
+  }
+  // A failure: the exit status, one line on stderr naming the command.
+  void expect_failure(const RunResult& r, int status, const std::string& says) {
+    EXPECT_EQ(status, r.status) << r.err;
+    EXPECT_EQ(1, lines(r.err)) << r.err;
+    EXPECT_EQ(0u, r.err.find("depthcue-ctl: ")) << r.err;
+    EXPECT_NE(std::string::npos, r.err.find(says)) << r.err;
+  }
+  json parse(const std::string& s) {
+    try {
+      return json::parse(s);
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "not JSON: " << s << ": " << e.what();
+      return json();
+    }
+  }
+
+  TempDir dir_;
+  Daemon daemon_;
+};
+
+TEST_F(Ctl, InfoHumanAndJson) {
+  RunResult r = ctl({"info"});
+  ASSERT_EQ(0, r.status) << r.err;
+  EXPECT_NE(std::string::npos, r.out.find("model:        depthcue-sim")) << r.out;
+  EXPECT_NE(std::string::npos, r.out.find("(test source)")) << r.out;
+  r = ctl({"info", "--json"});
+  ASSERT_EQ(0, r.status) << r.err;
+  const json j = parse(r.out);
+  EXPECT_TRUE(j["ok"].get<bool>());
+  EXPECT_EQ("depthcue-sim", j["info"]["identity"]["model"]);
+  EXPECT_EQ(160, j["info"]["width_px"]);
+}
+
+TEST_F(Ctl, GetSetFocusEffect) {
+  RunResult r = ctl({"get", "focus.distance_m"});
+  ASSERT_EQ(0, r.status) << r.err;
+  EXPECT_EQ(default_text("focus.distance_m") + "\n", r.out);
+  r = ctl({"get", "dof"});
+  ASSERT_EQ(0, r.status);
+  EXPECT_NE(std::string::npos, r.out.find("dof.aperture_mm = " + default_text("dof.aperture_mm"))) << r.out;
+  EXPECT_EQ(std::string::npos, r.out.find("focus.")) << r.out;
+  r = ctl({"set", "focus.distance_m=3", "dof.aperture_mm=8"});
+  ASSERT_EQ(0, r.status) << r.err;
+  EXPECT_NE(std::string::npos, r.out.find("focus.distance_m = 3, dof.aperture_mm = 8")) << r.out;
+  r = ctl({"--json", "set", "contrast.gamma=1.5,1.5"});
+  ASSERT_EQ(0, r.status) << r.err;
+  json j = parse(r.out);
+  EXPECT_EQ(json::array({"contrast.gamma"}), j["changed"]);
+  const std::uint64_t gen = j["generation"].get<std::uint64_t>();
+  r = ctl({"focus", "4.5", "--json"});
+  ASSERT_EQ(0, r.status) << r.err;
+  EXPECT_EQ(gen + 1, parse(r.out)["generation"].get<std::uint64_t>());
+  r = ctl({"effect", "desat", "off"});
+  ASSERT_EQ(0, r.status) << r.err;
+  r = ctl({"get", "desat.enabled", "--json"});
+  ASSERT_EQ(0, r.status);
+  j = parse(r.out);
+  EXPECT_EQ(false, j["value"].get<bool>());
+  r = ctl({"get", "--json"});
+  ASSERT_EQ(0, r.status);
+  j = parse(r.out);
+  EXPECT_FLOAT_EQ(4.5f, j["config"]["focus"]["distance_m"].get<float>());
+  EXPECT_EQ(gen + 2, j["generation"].get<std::uint64_t>());
+}
+
+TEST_F(Ctl, RefusalsAreOneLineWithTheFieldAndExit4) {
+  expect_failure(ctl({"set", "decomposition.levels=99"}), 4, "decomposition.levels = 99 is out of range [1, 8]");
+  expect_failure(ctl({"set", "decomposition.levels=0"}), 4, "decomposition.levels");
+  expect_failure(ctl({"focus", "nan"}), 4, "focus.distance_m = nan");
+  expect_failure(ctl({"set", "dof.aperture_mm=-1"}), 4, "dof.aperture_mm");
+  expect_failure(ctl({"effect", "sparkle", "on"}), 4, "'sparkle.enabled' is not a configuration field");
+  RunResult r = ctl({"--json", "set", "desat.xi=0"});
+  expect_failure(r, 4, "desat.xi");
+  const json j = parse(r.out);
+  EXPECT_FALSE(j["ok"].get<bool>());
+  EXPECT_EQ("invalid_argument", j["error"]["code"]);
+  EXPECT_EQ(4, j["error"]["exit"]);
+  // Nothing of it was applied.
+  r = ctl({"get", "desat.xi"});
+  EXPECT_EQ(default_text("desat.xi") + "\n", r.out);
+}
+
+TEST_F(Ctl, BadCommandLinesExit2) {
+  expect_failure(ctl({"set", "focus.distance_m=far"}), 2, "is not a number");
+  expect_failure(ctl({"set", "focus=3"}), 2, "is a group");
+  expect_failure(ctl({"effect", "dof", "maybe"}), 2, "not on or off");
+  expect_failure(ctl({"focus", "close"}), 2, "is not a number");
+  expect_failure(ctl({"get", "nope.nothing"}), 2, "not a configuration field");
+  expect_failure(ctl({"snapshot", dir_.file("x.pfm")}), 2, "use --stream disparity");
+  expect_failure(ctl({"snapshot", dir_.file("x.gif")}), 2, "unknown extension");
+  expect_failure(ctl({"snapshot", dir_.file("x.ppm"), "--stream", "depth"}), 2, "is not one of enhanced");
+  RunResult r = ctl({"--json", "frobnicate"});
+  EXPECT_EQ(2, r.status);
+  r = run({kCtl}, dir_);
+  EXPECT_NE(0, r.status);
+}
+
+TEST_F(Ctl, ConditionalSet) {
+  RunResult r = ctl({"--json", "get"});
+  const std::uint64_t gen = parse(r.out)["generation"].get<std::uint64_t>();
+  ASSERT_EQ(0, ctl({"set", "focus.distance_m=7"}).status);
+  expect_failure(ctl({"set", "--if-generation", std::to_string(gen), "focus.distance_m=1"}), 4,
+                 "generation is " + std::to_string(gen + 1));
+  EXPECT_EQ(0, ctl({"set", "--if-generation", std::to_string(gen + 1), "focus.distance_m=1"}).status);
+}
+
+TEST_F(Ctl, SaveResetAndPersistence) {
+  ASSERT_EQ(0, ctl({"set", "focus.distance_m=2.5"}).status);
+  RunResult r = ctl({"save", "--json"});
+  ASSERT_EQ(0, r.status) << r.err;
+  EXPECT_EQ(dir_.file("cfg") + "/config.json", parse(r.out)["path"]);
+  EXPECT_NE(std::string::npos, read_text(dir_.file("cfg/config.json")).find("\"distance_m\": 2.5"));
+  r = ctl({"reset"});
+  ASSERT_EQ(0, r.status);
+  EXPECT_NE(std::string::npos, r.out.find("not saved"));
+  EXPECT_EQ(default_text("focus.distance_m") + "\n", ctl({"get", "focus.distance_m"}).out);
+}
+
+TEST_F(Ctl, StatsOnceAndWatch) {
+  RunResult r = ctl({"stats"});
+  ASSERT_EQ(0, r.status) << r.err;
+  EXPECT_NE(std::string::npos, r.out.find("processed")) << r.out;
+  EXPECT_NE(std::string::npos, r.out.find("stage")) << r.out;
+  r = ctl({"stats", "--watch", "--count", "3", "--interval-ms", "100", "--json"});
+  ASSERT_EQ(0, r.status) << r.err;
+  ASSERT_EQ(3, lines(r.out)) << r.out;
+  const json last = parse(r.out.substr(r.out.rfind('\n', r.out.size() - 2) + 1));
+  EXPECT_TRUE(last["statistics"].contains("frames_captured"));
+  EXPECT_EQ("cpu", last["statistics"]["backend"]);
+}
+
+TEST_F(Ctl, SnapshotsByExtension) {
+  RunResult r = ctl({"snapshot", dir_.file("a.ppm")});
+  ASSERT_EQ(0, r.status) << r.err;
+  EXPECT_EQ("P6\n160 120", read_text(dir_.file("a.ppm")).substr(0, 10));
+  r = ctl({"snapshot", dir_.file("d.pfm"), "--stream", "disparity", "--json"});
+  ASSERT_EQ(0, r.status) << r.err;
+  EXPECT_EQ("Pf", read_text(dir_.file("d.pfm")).substr(0, 2));
+  EXPECT_EQ("STREAM_KIND_DISPARITY", parse(r.out)["frame"]["stream"]);
+  r = ctl({"snapshot", dir_.file("raw.jpg"), "--stream", "raw"});
+  ASSERT_EQ(0, r.status) << r.err;
+  const std::string jpg = read_text(dir_.file("raw.jpg"));
+  ASSERT_GT(jpg.size(), 2u);
+  EXPECT_EQ('\xFF', jpg[0]);
+  EXPECT_EQ('\xD8', jpg[1]);
+  expect_failure(ctl({"snapshot", "/nonexistent-dir/a.ppm"}), 5, "/nonexistent-dir/a.ppm");
+}
+
+TEST_F(Ctl, RecordFrames) {
+  RunResult r = ctl({"record", dir_.file("rec"), "--frames", "3", "--codec", "raw", "--json"});
+  ASSERT_EQ(0, r.status) << r.err;
+  const json j = parse(r.out);
+  EXPECT_EQ(3, j["frames"]);
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(exists(dir_.file("rec/frame_00000" + std::to_string(i) + ".ppm")));
+  const std::string index = read_text(dir_.file("rec/frames.jsonl"));
+  ASSERT_EQ(3, lines(index)) << index;
+  EXPECT_EQ("frame_000000.ppm", json::parse(index.substr(0, index.find('\n')))["file"]);
+  expect_failure(ctl({"record", dir_.file("rec2"), "--frames", "0"}), 2, "--frames");
+}
+
+TEST_F(Ctl, DiscoverOnLoopback) {
+  const std::string at = "127.0.0.1:" + std::to_string(daemon_.discovery_port());
+  RunResult r = ctl({"discover", "--address", at, "--wait-ms", "500"});
+  ASSERT_EQ(0, r.status) << r.err;
+  EXPECT_NE(std::string::npos, r.out.find(daemon_.uri())) << r.out;
+  r = ctl({"discover", "--address", at, "--wait-ms", "500", "--json"});
+  ASSERT_EQ(0, r.status);
+  const json j = parse(r.out);
+  ASSERT_EQ(1u, j["devices"].size());
+  EXPECT_EQ(daemon_.uri(), j["devices"][0]["control_uri"]);
+  EXPECT_EQ("depthcue-sim", j["devices"][0]["model"]);
+}
+
+TEST(CtlUnreachable, ExitsWith3AndOneLine) {
+  TempDir dir;
+  std::uint16_t port;
+  {
+    Status s;
+    auto l = proto::TcpListener::listen({"127.0.0.1", 0}, &s);
+    port = l->local_endpoint().port;
+  }
+  const RunResult r = run({kCtl, "--device", "tcp://127.0.0.1:" + std::to_string(port), "--json", "info"}, dir);
+  EXPECT_EQ(3, r.status);
+  EXPECT_EQ(1, lines(r.err)) << r.err;
+  EXPECT_NE(std::string::npos, r.err.find("Connection refused")) << r.err;
+  EXPECT_FALSE(json::parse(r.out)["ok"].get<bool>());
+}
+
+}  // namespace
+}  // namespace depthcue::testing
