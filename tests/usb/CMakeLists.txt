@@ -36,8 +36,16 @@ add_dependencies(depthcue_usb_vm_tests depthcue_usb_probe)
 # Throughput lines go to <build>/vmtest/runs/<name>/usb_throughput.txt.
 include(${PROJECT_SOURCE_DIR}/tests/vm/DepthcueVmTest.cmake)
 depthcue_add_vm_test(NAME vm.usb
-  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/in_vm.sh $<TARGET_FILE:depthcue_usb_vm_tests>
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/in_vm.sh gtest $<TARGET_FILE:depthcue_usb_vm_tests>
   GROUPS usb ENV DCUSB_SPEED=high DCUSB_BENCH_MIB=16 TIMEOUT 400)
 depthcue_add_vm_test(NAME vm.usb_super
-  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/in_vm.sh $<TARGET_FILE:depthcue_usb_vm_tests>
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/in_vm.sh gtest $<TARGET_FILE:depthcue_usb_vm_tests>
   GROUPS usb APPEND "dummy_hcd.is_super_speed=Y" ENV DCUSB_SPEED=super DCUSB_BENCH_MIB=16 TIMEOUT 400)
+
+# End to end: depthcued --listen usb, depthcue-ctl and the host SDK over usb://
+# (vm_depthcued_usb.sh, with depthcue_usb_sdk_client as the SDK's integrator).
+if(TARGET depthcue_host)
+  add_executable(depthcue_usb_sdk_client usb_sdk_client.cpp)
+  target_link_libraries(depthcue_usb_sdk_client PRIVATE depthcue_host depthcue_warnings)
+  target_link_options(depthcue_usb_sdk_client PRIVATE -Wl,--as-needed)
+endif()

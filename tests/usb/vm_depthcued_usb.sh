@@ -1,0 +1,114 @@
+#!/bin/sh
+# End to end over USB inside the VM (CTest vm.depthcued_usb; tests/usb/in_vm.sh
+# starts udevd first): the gadget made by depthcue-usb-gadget.sh, depthcued
+# --listen usb with the synthetic camera, and on the host side depthcue-ctl and the
+# host SDK (depthcue_usb_sdk_client) over usb:// addresses:
+#   handshake and identity, configure (set / get), stream enhanced frames, a second
+#   host process refused while one holds the device and served after, unplug and
+#   replug mid-stream with the SDK resuming by itself, snapshot; then the same
+#   depthcue-ctl commands over TCP give the same answers.
+# Usage: vm_depthcued_usb.sh DEPTHCUED DEPTHCUE_CTL SDK_CLIENT
+DAEMON=$1 CTL=$2 CLIENT=$3
+[ -x "$DAEMON" ] && [ -x "$CTL" ] && [ -x "$CLIENT" ] || { echo "e2e: usage: $0 DEPTHCUED DEPTHCUE_CTL SDK_CLIENT"; exit 2; }
+HERE=$(cd "$(dirname "$0")" && pwd)
+GADGET_SH="$HERE/../../device/usb/depthcue-usb-gadget.sh"
+T=/tmp/usb-e2e
+mkdir -p "$T"
+SERIAL=DCUSB-E2E-1
+USB="usb://serial/$SERIAL"
+FFS=/dev/usb-ffs/depthcue
+G=/sys/kernel/config/usb_gadget/depthcue
+SIZE=160x120   # the service runs the CPU pipeline on every frame, under emulation
+DPID=""
+up() { cut -d' ' -f1 /proc/uptime; }
+say() { echo "e2e: [$(up)s] $*"; }
+fail() {
+  echo "e2e: FAILED: $*"
+  [ -n "$DPID" ] && kill "$DPID" 2>/dev/null
+  echo "---- depthcued log (last 40 lines)"; tail -40 "$T/daemon.log" 2>/dev/null
+  exit 1
+}
+wait_for() {  # wait_for SECONDS DESCRIPTION COMMAND...
+  n=$(($1 * 10)) what=$2; shift 2
+  while [ $n -gt 0 ]; do "$@" >/dev/null 2>&1 && return 0; sleep 0.1; n=$((n - 1)); done
+  fail "$what"
+}
+start_daemon() {  # start_daemon LISTEN
+  rm -f "$T/daemon.json"
+  "$DAEMON" --source synthetic --size $SIZE --fps 10 --backend cpu --no-config --discovery-port off \
+    --serial $SERIAL --listen "$1" --ready-file "$T/daemon.json" >> "$T/daemon.log" 2>&1 &
+  DPID=$!
+  wait_for 120 "depthcued did not start listening on $1" test -s "$T/daemon.json"
+}
+stop_daemon() {
+  kill "$DPID"; wait "$DPID"; rc=$?; DPID=""
+  [ $rc = 0 ] || fail "depthcued exited $rc after SIGTERM"
+}
+ctl() { "$CTL" --timeout-ms 20000 "$@"; }
+
+sh "$GADGET_SH" setup --serial SET-BY-THE-SCRIPT || fail "gadget setup"
+start_daemon "usb:$FFS"
+say "depthcued listening: $(cat "$T/daemon.json")"
+wait_for 30 "the gadget was not bound" sh -c "[ -n \"\$(cat $G/UDC)\" ]"
+UDC=$(cat $G/UDC)
+say "gadget bound to $UDC, serial $(cat $G/strings/0x409/serialnumber)"
+
+# Handshake, identity, configuration through depthcue-ctl over USB.
+wait_for 30 "depthcue-ctl info over $USB" ctl --device "$USB" info
+ctl --device "$USB" --json info > "$T/info.usb.json" || fail "depthcue-ctl --json info"
+grep -q "\"$SERIAL\"" "$T/info.usb.json" || fail "the identity over USB is not serial $SERIAL: $(cat "$T/info.usb.json")"
+ctl --device usb://1209:0001 set focus.distance_m=3 dof.enabled=on || fail "depthcue-ctl set over usb://1209:0001"
+[ "$(ctl --device "$USB" get focus.distance_m)" = 3 ] || fail "focus.distance_m is not 3 after set: $(ctl --device "$USB" get focus.distance_m)"
+ctl --device "$USB" --json get > "$T/config.usb.json" || fail "depthcue-ctl --json get"
+say "configured over USB"
+
+# Frames through the host SDK.
+"$CLIENT" "$USB" stream 10 $SIZE || fail "enhanced frames through the host SDK over USB"
+
+# A second host process while one holds the device: refused, then served.
+rm -f "$T/hold.ready"
+"$CLIENT" "$USB" hold 20 "$T/hold.ready" > "$T/hold.log" 2>&1 &
+HPID=$!
+wait_for 30 "the first host process did not connect" test -f "$T/hold.ready"
+ctl --device "$USB" info > "$T/second.out" 2>&1; rc=$?
+cat "$T/second.out"
+[ $rc = 3 ] || fail "a second host process: depthcue-ctl exited $rc, expected 3 (unreachable)"
+grep -q "in use by another host process" "$T/second.out" || fail "the refusal does not say the device is in use"
+kill "$HPID" 2>/dev/null; wait "$HPID" 2>/dev/null
+ctl --device "$USB" info > /dev/null || fail "depthcue-ctl after the first host process left"
+say "second host process refused while the first held the device, served after"
+
+# Unplug and replug mid-stream: the SDK resumes by itself.
+"$CLIENT" "$USB" resume 5 "$G" "$UDC" || fail "the SDK did not resume after unplug and replug"
+ctl --device "$USB" snapshot "$T/snap.ppm" || fail "depthcue-ctl snapshot over USB"
+test -s "$T/snap.ppm" || fail "the snapshot file is empty"
+ctl --device "$USB" stats || fail "depthcue-ctl stats over USB"
+stop_daemon
+say "depthcued stopped cleanly"
+
+# The same over TCP: the same answers.
+start_daemon tcp://127.0.0.1:7610
+TCP=tcp://127.0.0.1:7610
+ctl --device $TCP set focus.distance_m=3 dof.enabled=on || fail "depthcue-ctl set over TCP"
+ctl --device $TCP --json get > "$T/config.tcp.json" || fail "depthcue-ctl --json get over TCP"
+ctl --device $TCP --json info > "$T/info.tcp.json" || fail "depthcue-ctl --json info over TCP"
+stop_daemon
+cmp -s "$T/config.usb.json" "$T/config.tcp.json" || fail "the configuration differs over USB and TCP:
+$(cat "$T/config.usb.json")
+$(cat "$T/config.tcp.json")"
+# The identity and capabilities are the same; only volatile fields may differ.
+python3 - "$T/info.usb.json" "$T/info.tcp.json" <<'EOF' || fail "depthcue-ctl info differs over USB and TCP"
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+def strip(j):
+    if isinstance(j, dict):
+        return {k: strip(v) for k, v in j.items() if not any(w in k for w in ("uptime", "time", "_s", "peer", "uri", "address"))}
+    if isinstance(j, list):
+        return [strip(v) for v in j]
+    return j
+if strip(a) != strip(b):
+    print("USB:", json.dumps(strip(a), sort_keys=True)); print("TCP:", json.dumps(strip(b), sort_keys=True)); sys.exit(1)
+EOF
+say "depthcue-ctl gives the same configuration and identity over USB and TCP"
+sh "$GADGET_SH" teardown || fail "gadget teardown"
+say "OK"
