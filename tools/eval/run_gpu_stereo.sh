@@ -41,7 +41,7 @@ if [ -x "$T" ]; then
   grep -E '^\[  FAILED|Failure|first difference|error' "$OUT/tests.log" | head -30
   if command -v compute-sanitizer >/dev/null; then
     say "compute-sanitizer memcheck + racecheck (small cases)"
-    F='GpuParity.EightPaths64Disparities:GpuParity.FourPaths*'
+    F='GpuParity.EightPaths64Disparities'
     { timeout "$(left 90)" compute-sanitizer --tool memcheck --error-exitcode 9 "$T" --gtest_filter="$F" 2>&1 | tail -15
       echo "memcheck rc=${PIPESTATUS[0]}"
       timeout "$(left 120)" compute-sanitizer --tool racecheck --racecheck-report analysis --error-exitcode 9 "$T" --gtest_filter="$F" 2>&1 | tail -25

@@ -53,14 +53,14 @@ struct SgmParams {
   /// Aggregation paths: 4 (horizontal and vertical) or 8 (plus the diagonals).
   int paths = 8;
   /// Penalty for a disparity change of 1 px between neighbours on a path, [0, 2000].
-  int p1 = 10;
+  int p1 = 15;
   /// Penalty for a larger change, [p1, 4000]. (8 paths of cost <= 62 + 4000 keep
   /// every aggregated sum below 2^15.)
   int p2 = 120;
   /// Intensity-adaptive P2 (Hirschmueller 2008): on a path step from q to p,
   /// P2' = max(p1, p2 * s / (s + |I(p) - I(q)|)) with s = adaptive_p2_scale and I
   /// the left image in 8-bit units (16-bit input: I >> 8). Integer arithmetic.
-  bool adaptive_p2 = false;
+  bool adaptive_p2 = true;
   /// s of adaptive P2, grey levels, [1, 255].
   int adaptive_p2_scale = 16;
   /// Uniqueness ratio u in percent, [0, 99]: a pixel is rejected when some
@@ -74,7 +74,7 @@ struct SgmParams {
   /// lr_max_diff (integer disparities) is rejected.
   bool lr_check = true;
   /// [0, 64] px.
-  int lr_max_diff = 1;
+  int lr_max_diff = 2;
   /// Speckle filter (last, on the median-filtered map): 4-connected regions of
   /// accepted pixels whose neighbours differ by at most speckle_range px, of at
   /// most speckle_window pixels, are rejected (OpenCV's filterSpeckles rule).
