@@ -86,6 +86,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-config", no_config, "do not load or save a configuration (defaults only)");
   app.add_option("--backend", backend, "depth-cue backend: cpu, cuda or auto")->capture_default_str();
+  app.add_option("--stereo", o.stereo,
+                 "stereo matcher: none (the source's ground truth), opencv, reference or cuda")
+      ->capture_default_str();
   app.add_option("--size", size, "frame size WxH of the synthetic and test-pattern sources")->capture_default_str();
   app.add_option("--fps", o.source_options.fps, "frame rate of the source, (0, 1000]")->capture_default_str();
   app.add_option("--seed", o.source_options.seed, "scene seed of the synthetic source")->capture_default_str();
@@ -148,8 +151,9 @@ int main(int argc, char** argv) {
     if (!make_dirs(o.config_dir, &why)) return fail("--config-dir: cannot create " + why);
   }
 
-  spdlog::info("depthcued {} (protocol {}), source {}, backend {}", protocol::kSoftwareVersion,
-               protocol::version_string(protocol::kProtocolMajor, protocol::kProtocolMinor), o.source, backend);
+  spdlog::info("depthcued {} (protocol {}), source {}, backend {}, stereo {}", protocol::kSoftwareVersion,
+               protocol::version_string(protocol::kProtocolMajor, protocol::kProtocolMinor), o.source, backend,
+               o.stereo);
   Status s;
   auto svc = device::Service::create(o, nullptr, &s);
   if (!svc) return fail("cannot create the service: " + s.message());

@@ -13,8 +13,6 @@ namespace depthcue::device {
 
 namespace proto = depthcue::protocol;
 
-std::unique_ptr<StereoStep> make_stereo_step(Status* note);  // stereo_step.cpp
-
 protocol::DeviceIdentity default_identity(const SourceInfo& source) {
   char host[256] = "depthcue";
   ::gethostname(host, sizeof host - 1);
@@ -48,9 +46,12 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
   if (!pipeline) return nullptr;
   if (!note.empty()) svc->notes_.push_back(note);
   svc->backend_name_ = pipeline->name();
-  Status stereo_note;
-  auto stereo = make_stereo_step(&stereo_note);
-  if (!stereo_note.is_ok()) svc->notes_.push_back("stereo: " + stereo_note.message());
+  auto stereo = make_stereo_step(options.stereo, proto::StereoSettings{}.max_disparity_px, status);
+  if (!status->is_ok()) return nullptr;
+  if (!stereo)
+    svc->notes_.push_back(svc->source_info_.ground_truth
+                              ? "stereo: no matcher (--stereo none): disparity from the source's ground truth"
+                              : "stereo: no matcher (--stereo none) and no ground truth: frames render in focus");
   const bool has_stereo = stereo != nullptr;
   const bool has_gt = svc->source_info_.ground_truth;
 
@@ -59,7 +60,10 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
     if (c.stereo.source == proto::DisparitySource::kMatcher && !has_stereo) {
       *field = "stereo.source";
       return Status(StatusCode::kUnavailable,
-                    "stereo.source = matcher: this build has no stereo matcher (sdk/stereo not built)");
+                    built_with_stereo()
+                        ? "stereo.source = matcher: no stereo matcher is running (start depthcued with --stereo "
+                          "opencv, reference or cuda)"
+                        : "stereo.source = matcher: this build has no stereo matcher (sdk/stereo)");
     }
     if (c.stereo.source == proto::DisparitySource::kGroundTruth && !has_gt) {
       *field = "stereo.source";

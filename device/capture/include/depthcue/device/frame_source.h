@@ -97,7 +97,6 @@ struct SourceOptions {
   int height = 720;
   double fps = 30.0;         ///< pace (synthetic, test-pattern, replay)
   std::uint64_t seed = 1;    ///< scene seed (synthetic)
-  bool loop = true;          ///< replay: start again after the last pair
   bool still = false;        ///< synthetic, test-pattern: freeze the motion (every frame identical)
 };
 

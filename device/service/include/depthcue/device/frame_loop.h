@@ -47,6 +47,13 @@ class StereoStep {
                          const protocol::StereoSettings& settings, ImageF& disparity) = 0;
 };
 
+/// A depthcue_stereo backend ("opencv", "reference", "cuda") as a StereoStep;
+/// null for "none" (status ok), or null with *status when it cannot be made
+/// (unknown name, a backend this build or machine lacks).
+std::unique_ptr<StereoStep> make_stereo_step(const std::string& backend, int max_disparity_px, Status* status);
+/// True if this build contains sdk/stereo.
+bool built_with_stereo();
+
 struct FrameLoopOptions {
   std::chrono::milliseconds lost_after{2000};  ///< no frame for this long = camera lost
   std::chrono::milliseconds max_backoff{2000};

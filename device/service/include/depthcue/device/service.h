@@ -32,6 +32,9 @@ struct ServiceOptions {
   std::string source = "synthetic";           ///< a FrameSourceRegistry spec
   SourceOptions source_options;
   Backend backend = Backend::kAuto;
+  /// The stereo matcher: "none" (use the source's ground truth), or a
+  /// depthcue_stereo backend: "opencv", "reference", "cuda".
+  std::string stereo = "none";
   int discovery_port = 7531;                  ///< UDP; 0 = any free port; -1 = no discovery
   ServerOptions server;
   FrameLoopOptions frame_loop;

@@ -1,0 +1,140 @@
+// The "replay:DIR" capture backend: rectified stereo pairs from disk (the dataset
+// folders; device/sim's ReplaySource reads them), paced at --fps, looping over
+// the pairs in name order, with their ground truth where the dataset has one.
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <mutex>
+
+#include "depthcue/device/frame_source.h"
+#include "depthcue/sim/replay.h"
+
+namespace depthcue::device {
+namespace {
+
+class ReplayFrameSource final : public FrameSource {
+ public:
+  ReplayFrameSource(std::unique_ptr<sim::ReplaySource> r, double fps) : replay_(std::move(r)), fps_(fps) {
+    // Describe it by its first pair (a mixed folder changes size from pair to pair;
+    // the frame loop reconfigures when it does).
+    sim::StereoFrame first;
+    if (replay_->read(0, first).is_ok()) {
+      width_ = first.left.width();
+      height_ = first.left.height();
+    }
+    for (const auto& p : replay_->pairs()) has_gt_ = has_gt_ || !p.ground_truth_path.empty();
+  }
+
+  SourceInfo info() const override {
+    SourceInfo i;
+    i.kind = "replay";
+    char buf[512];
+    std::snprintf(buf, sizeof buf, "replay of %zu stereo pair%s from %s @ %.3g fps%s", replay_->size(),
+                  replay_->size() == 1 ? "" : "s", replay_->dir().c_str(), fps_,
+                  has_gt_ ? ", with ground truth" : ", no ground truth");
+    i.description = buf;
+    i.width = width_;
+    i.height = height_;
+    i.nominal_fps = fps_;
+    i.stereo = true;
+    i.ground_truth = has_gt_;
+    // Datasets carry no calibration this reader returns: the configuration's camera model applies.
+    return i;
+  }
+
+  Status start() override {
+    if (started_) return {StatusCode::kFailedPrecondition, "replay source is already started"};
+    started_ = true;
+    index_ = 0;
+    t0_ = std::chrono::steady_clock::now();
+    std::lock_guard<std::mutex> lock(mu_);
+    interrupted_ = false;
+    return Status::ok();
+  }
+  void stop() override { started_ = false; }
+  void interrupt() override {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      interrupted_ = true;
+    }
+    cv_.notify_all();
+  }
+
+  Status next(CapturedFrame& f, std::chrono::milliseconds timeout) override {
+    if (!started_) return {StatusCode::kFailedPrecondition, "replay source is not started"};
+    using namespace std::chrono;
+    const auto period = duration_cast<steady_clock::duration>(duration<double>(1.0 / fps_));
+    const auto now = steady_clock::now();
+    const auto due = t0_ + period * index_;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      if (due > now + timeout) {
+        cv_.wait_until(lock, now + timeout, [&] { return interrupted_; });
+        const bool i = interrupted_;
+        interrupted_ = false;
+        return i ? Status(StatusCode::kAborted, "interrupted") : Status(StatusCode::kTimeout, "no pair due yet");
+      }
+      cv_.wait_until(lock, due, [&] { return interrupted_; });
+      if (interrupted_) {
+        interrupted_ = false;
+        return {StatusCode::kAborted, "interrupted"};
+      }
+    }
+    f.capture_time_unix_ns = unix_now_ns();
+    f.capture_steady_ns = steady_now_ns();
+    const auto t = steady_clock::now();
+    frame_.left = std::move(f.left);
+    frame_.right = std::move(f.right);
+    frame_.ground_truth = std::move(f.ground_truth);
+    Status s = replay_->read(index_, frame_);
+    f.left = std::move(frame_.left);
+    f.right = std::move(frame_.right);
+    f.ground_truth = std::move(frame_.ground_truth);
+    if (!s.is_ok()) return {StatusCode::kUnavailable, "replay: " + s.message()};  // e.g. a file removed meanwhile
+    f.source_ms = duration<double, std::milli>(steady_clock::now() - t).count();
+    f.sequence = static_cast<std::uint64_t>(index_);
+    ++index_;
+    return Status::ok();
+  }
+
+ private:
+  std::unique_ptr<sim::ReplaySource> replay_;
+  sim::StereoFrame frame_;
+  double fps_;
+  int width_ = 0, height_ = 0;
+  bool has_gt_ = false;
+  bool started_ = false;
+  std::int64_t index_ = 0;
+  std::chrono::steady_clock::time_point t0_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool interrupted_ = false;
+};
+
+std::unique_ptr<FrameSource> make_replay(const std::string& dir, const SourceOptions& o, Status* st) {
+  if (dir.empty()) {
+    *st = {StatusCode::kInvalidArgument, "replay needs a folder: --source replay:DIR"};
+    return nullptr;
+  }
+  if (!(o.fps > 0 && o.fps <= 1000)) {
+    *st = {StatusCode::kInvalidArgument, "replay: --fps " + std::to_string(o.fps) + " is out of range (0, 1000]"};
+    return nullptr;
+  }
+  std::unique_ptr<sim::ReplaySource> r;
+  Status s = sim::ReplaySource::open(dir, &r, o.fps);
+  if (s.is_ok()) s = r->verify();  // refuse a bad folder now, not at its first bad pair
+  if (!s.is_ok()) {
+    *st = s;  // the reader names the folder or file
+    return nullptr;
+  }
+  *st = Status::ok();
+  return std::make_unique<ReplayFrameSource>(std::move(r), o.fps);
+}
+
+}  // namespace
+
+DEPTHCUE_REGISTER_FRAME_SOURCE("replay",
+                               "replay:DIR          stereo pairs from a folder (Middlebury, KITTI, plain; --fps)",
+                               make_replay);
+
+}  // namespace depthcue::device
