@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
   }
   // The anchor: the bare pipeline on frames of the same source and size, run
   // before and after the service (the machine is shared: both are reported).
+  std::map<std::string, std::vector<double>> bare_stages;
   auto bare_pipeline = [&]() {
     std::vector<double> bare_ms;
     Status st;
@@ -81,21 +82,39 @@ int main(int argc, char** argv) {
     std::string note;
     auto pipe = make_pipeline(o.backend, &st, &note);
     if (src && pipe && src->start().is_ok() && pipe->configure(w, h).is_ok()) {
-      device::CapturedFrame cf;
+      // The frames are captured first, on a thread of their own (as in the
+      // service): the renderer's OpenMP settings then cannot touch the pipeline's.
+      std::vector<device::CapturedFrame> captured(static_cast<std::size_t>(warmup + frames));
+      std::thread cap([&] {
+        for (auto& cf : captured)
+          if (!src->next(cf, milliseconds(10000)).is_ok()) break;
+      });
+      cap.join();
       ImageU8 out(w, h, 3);
       Params p;
       p.camera = src->info().calibration.value_or(p.camera);
       for (int i = 0; i < warmup + frames; ++i) {
-        if (!src->next(cf, milliseconds(10000)).is_ok()) break;
+        const auto& cf = captured[static_cast<std::size_t>(i)];
+        if (cf.left.empty()) break;
         const auto t = Clock::now();
         FrameTimings tm;
         if (!pipe->process({cf.left.cview(), cf.ground_truth.cview()}, p, {out.view(), {}}, &tm).is_ok()) break;
-        if (i >= warmup) bare_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+        if (i >= warmup) {
+          bare_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+          for (int k = 0; k < tm.count; ++k) bare_stages[tm.stages[k].name].push_back(tm.stages[k].ms);
+        }
       }
     }
     return bare_ms;
   };
-  const std::vector<double> bare_before = bare_pipeline();
+  // On a thread of its own, like the service's processing thread.
+  auto on_thread = [&]() {
+    std::vector<double> r;
+    std::thread t([&] { r = bare_pipeline(); });
+    t.join();
+    return r;
+  };
+  const std::vector<double> bare_before = on_thread();
 
   auto svc = device::Service::create(o, nullptr, &s);
   if (!svc || !(s = svc->start()).is_ok()) {
@@ -143,7 +162,7 @@ int main(int argc, char** argv) {
   sub.reset();
   dev.reset();
   svc->stop();
-  const std::vector<double> bare_after = bare_pipeline();
+  const std::vector<double> bare_after = on_thread();
   std::vector<double> bare_ms = bare_before;
   bare_ms.insert(bare_ms.end(), bare_after.begin(), bare_after.end());
   const Stat before_s = stat(bare_before), after_s = stat(bare_after);
@@ -157,6 +176,10 @@ int main(int argc, char** argv) {
     for (const auto& n : order) {
       const Stat x = stat(per_stage[n]);
       j["stages_ms"][n] = {{"mean", x.mean}, {"p50", x.p50}, {"max", x.max}};
+      if (bare_stages.count(n)) {
+        const Stat b = stat(bare_stages[n]);
+        j["anchor_stages_ms"][n] = {{"mean", b.mean}, {"p50", b.p50}, {"max", b.max}};
+      }
     }
     j["device_ms"] = {{"mean", dev_s.mean}, {"p50", dev_s.p50}, {"max", dev_s.max}};
     j["transport_ms"] = {{"mean", tr_s.mean}, {"p50", tr_s.p50}, {"max", tr_s.max}};
@@ -174,6 +197,11 @@ int main(int argc, char** argv) {
     const Stat x = stat(per_stage[n]);
     std::printf("  %-22s %9.2f %9.2f %9.2f\n", n.c_str(), x.mean, x.p50, x.max);
   }
+  for (const auto& n : order)
+    if (bare_stages.count(n)) {
+      const Stat x = stat(bare_stages[n]);
+      std::printf("  %-22s %9.2f %9.2f %9.2f   (anchor run)\n", n.c_str(), x.mean, x.p50, x.max);
+    }
   std::printf("  %-22s %9.2f %9.2f %9.2f\n", "capture -> send", dev_s.mean, dev_s.p50, dev_s.max);
   std::printf("  %-22s %9.2f %9.2f %9.2f\n", "transport", tr_s.mean, tr_s.p50, tr_s.max);
   std::printf("  %-22s %9.2f %9.2f %9.2f\n", "capture -> host", e2e_s.mean, e2e_s.p50, e2e_s.max);
