@@ -220,6 +220,7 @@ st::SgmParams params(int n, int dmin, int paths, st::CensusType census = st::Cen
   p.min_disparity = dmin;
   p.paths = paths;
   p.census = census;
+  p.speckle_window = 0;  // the cases that test it turn it on
   return p;
 }
 
@@ -276,6 +277,7 @@ TEST(GpuParity, SixteenBitAndRgbInput) {
   REQUIRE_GPU();
   st::SgmParams p = params(64, 0, 8);
   p.adaptive_p2 = true;
+  p.speckle_window = 20;
   run_case({"101x53 grey16", 101, 53, p, st::PixelType::kGrey16});
   run_case({"101x53 rgb8", 101, 53, p, st::PixelType::kRgb8});
 }

@@ -346,6 +346,7 @@ TEST(ReferenceSgm, MedianRemovesAnIsolatedOutlierAndKeepsHoles) {
   SgmParams p = base_params(32);
   p.lr_check = false;
   p.median = true;
+  p.speckle_window = 0;
   ImageF d, c;
   ref::finish(w, p, &d, &c);
   EXPECT_EQ(d.at(2, 2), 3.0f);

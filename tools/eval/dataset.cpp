@@ -148,7 +148,10 @@ void add_middlebury(const fs::path& root, const std::string& ds, std::vector<Sce
       const std::string sc = first_line_number(d + "info.txt", 0);
       s.gt_scale = sc.empty() ? 8 : std::atof(sc.c_str());
       if (!(s.gt_scale > 0)) s.gt_scale = 8;
-      s.num_disparities = 32;
+      // Line 2: the number of disparity labels of the scene (15 for tsukuba, 19 for
+      // venus): the search range, rounded up to 16.
+      const int labels = std::atoi(first_line_number(d + "info.txt", 1).c_str());
+      s.num_disparities = labels > 0 ? std::clamp((labels + 15) / 16 * 16, 16, 512) : 32;
     } else if (ds == "middlebury2003") {
       s.left = d + "im2";
       s.right = d + "im6";

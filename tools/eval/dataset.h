@@ -15,7 +15,8 @@
 // GPU machine, which has no OpenCV). PFM is read without OpenCV. Palette PNGs are
 // expanded through their palette.
 //
-// The disparity search range of each dataset (min 0): 2001: 32, 2003: 64,
+// The disparity search range of each dataset (min 0): 2001: info.txt's label count
+// (line 2) rounded up to 16 (tsukuba 16, venus 32), 2003: 64,
 // 2005: 96, 2006: 128, 2014: calib.txt's ndisp rounded up to 16, KITTI: 128,
 // Aloe (half size): 128.
 //

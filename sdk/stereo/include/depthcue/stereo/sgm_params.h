@@ -53,7 +53,7 @@ struct SgmParams {
   /// Aggregation paths: 4 (horizontal and vertical) or 8 (plus the diagonals).
   int paths = 8;
   /// Penalty for a disparity change of 1 px between neighbours on a path, [0, 2000].
-  int p1 = 15;
+  int p1 = 8;
   /// Penalty for a larger change, [p1, 4000]. (8 paths of cost <= 62 + 4000 keep
   /// every aggregated sum below 2^15.)
   int p2 = 120;
@@ -79,7 +79,7 @@ struct SgmParams {
   /// accepted pixels whose neighbours differ by at most speckle_range px, of at
   /// most speckle_window pixels, are rejected (OpenCV's filterSpeckles rule).
   /// [0, 10000] px; 0 turns it off.
-  int speckle_window = 0;
+  int speckle_window = 200;
   /// [0, 64] px.
   int speckle_range = 1;
   /// 3x3 median of the accepted disparities (rejected pixels stay rejected and are
