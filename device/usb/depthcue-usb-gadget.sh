@@ -3,9 +3,9 @@
 # (docs/USB.md, "Device set-up"). Run as root on the device.
 #
 #   depthcue-usb-gadget.sh setup    [options]   make the gadget and mount its FunctionFS
-#   depthcue-usb-gadget.sh bind     [options]   bind it to a UDC (depthcued does this itself)
+#   depthcue-usb-gadget.sh bind     [options]   bind it to a UDC (the serving process can do it)
 #   depthcue-usb-gadget.sh unbind   [options]   unbind it: the host sees an unplug
-#   depthcue-usb-gadget.sh teardown [options]   undo setup (stop depthcued first)
+#   depthcue-usb-gadget.sh teardown [options]   undo setup (stop the serving process first)
 #   depthcue-usb-gadget.sh status   [options]
 #
 # Options (defaults in brackets):
@@ -14,16 +14,17 @@
 #   --ffs-dir DIR        where the FunctionFS is mounted           [/dev/usb-ffs/NAME]
 #   --vid HEX --pid HEX  idVendor, idProduct                  [0x1209, 0x0001: pid.codes
 #                        test ids; a product uses its own]
-#   --serial TEXT        iSerialNumber [the host name]; depthcued --listen usb writes its
-#                        identity serial here when it binds the gadget itself
+#   --serial TEXT        iSerialNumber [the host name]; a GadgetListener given a serial
+#                        writes its own here when it binds the gadget itself
 #   --manufacturer TEXT  [depthcue]      --product TEXT  [depthcue stereo camera]
 #   --max-power MA       bMaxPower in mA                                       [250]
 #   --udc NAME|auto      for bind: which UDC (auto: the first in /sys/class/udc)
 #
 # setup is idempotent (existing attributes are rewritten). The gadget can only be
-# bound once a process has written the function's descriptors to ep0: start
-# `depthcued --listen usb` (it binds the gadget when ready), or start it with
-# `--listen usb:DIR?udc=none` and run `bind` yourself.
+# bound once a process has written the function's descriptors to ep0: the process
+# serving the function (depthcue::usb::GadgetListener; `depthcued --listen usb` once
+# the service is wired to it) binds the gadget when ready, or, told udc=none, leaves
+# it to `bind`.
 # A gadget composed with other functions (ACM, RNDIS, ...) works too: add the
 # depthcue function to an existing gadget with --gadget NAME.
 # Exit status: 0 done, 1 failed (the message names the step), 2 bad usage.
@@ -33,7 +34,7 @@ CMD="${1:-}"
 [ $# -gt 0 ] && shift
 case "$CMD" in
   setup|bind|unbind|teardown|status) ;;
-  -h|--help) sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  -h|--help) sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
   *) echo "depthcue-usb-gadget: unknown command '$CMD' (setup, bind, unbind, teardown, status; --help)" >&2; exit 2 ;;
 esac
 GADGET=depthcue
@@ -47,7 +48,7 @@ PRODUCT="depthcue stereo camera"
 MAX_POWER=250
 UDC=auto
 
-usage() { sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'; }
 die() { echo "depthcue-usb-gadget: $*" >&2; exit 1; }
 
 while [ $# -gt 0 ]; do
@@ -125,7 +126,7 @@ case "$CMD" in
       [ -n "$UDC" ] || die "no USB device controller in /sys/class/udc"
     fi
     printf '%s\n' "$UDC" > "$G/UDC" \
-      || die "binding $GADGET to $UDC failed (descriptors not written yet? start depthcued first)"
+      || die "binding $GADGET to $UDC failed (descriptors not written yet? start the serving process first)"
     echo "depthcue-usb-gadget: $GADGET bound to $UDC"
     ;;
   unbind)
@@ -137,7 +138,7 @@ case "$CMD" in
     [ -d "$G" ] || { echo "depthcue-usb-gadget: no gadget $G"; exit 0; }
     [ -z "$(bound_udc)" ] || printf '\n' > "$G/UDC" || die "unbinding $GADGET failed"
     if is_mounted "$FFS_DIR"; then
-      umount "$FFS_DIR" || die "umount $FFS_DIR failed: is depthcued still running?"
+      umount "$FFS_DIR" || die "umount $FFS_DIR failed: is the serving process (depthcued) still running?"
     fi
     rm -f "$G/configs/c.1/ffs.$FUNC"
     rmdir "$G/functions/ffs.$FUNC" 2>/dev/null || die "rmdir $G/functions/ffs.$FUNC failed"

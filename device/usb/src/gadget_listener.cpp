@@ -144,7 +144,10 @@ std::unique_ptr<IoBuf> make_buf(std::size_t bytes, bool write, bool zlp) {
 class GadgetEngine {
  public:
   explicit GadgetEngine(GadgetOptions o) : opt_(std::move(o)) {}
-  ~GadgetEngine() { close(); }
+  ~GadgetEngine() {
+    close();
+    if (wake_ >= 0) ::close(wake_);  // here, not in close(): streams may still call wake()
+  }
 
   Status open();
   void close();
@@ -330,7 +333,8 @@ void GadgetEngine::close() {
     std::this_thread::sleep_for(milliseconds(2));
   }
   if (!bound_udc_.empty()) (void)unbind_gadget(gadget_dir_);
-  for (int* fd : {&in_, &out_, &ep0_, &wake_})
+  // Closing ep0 detaches the gadget (the host sees an unplug).
+  for (int* fd : {&in_, &out_, &ep0_})
     if (*fd >= 0) {
       ::close(*fd);
       *fd = -1;
