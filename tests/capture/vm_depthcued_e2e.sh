@@ -9,7 +9,7 @@
 FEED=$1 DAEMON=$2 CLIENTBIN=$3
 [ -x "$FEED" ] && [ -x "$DAEMON" ] && [ -x "$CLIENTBIN" ] || { echo "e2e: usage: $0 FEED DEPTHCUED CLIENT"; exit 2; }
 OUT=${DCVM_OUT:-/tmp}
-T=/tmp/e2e
+T="${TMPDIR:-/tmp}/e2e"
 mkdir -p "$T"
 PORT=7600
 # Small views: the service runs the CPU pipeline on every frame, under emulation.

@@ -279,7 +279,13 @@ TEST_F(SideBySide, LostPacketsAreAskedForAgainAndIncompleteFramesNeverDelivered)
       const int sl = which_scene(f.left, true, AravisPixelFormat::kRgb8);
       if (sl < 0 || sl != which_scene(f.right, false, AravisPixelFormat::kRgb8)) ++bad;
       ++good;
-      return good < 10 || src->statistics().cameras[0].frames_failed == 0;
+      // Keep going (bounded by the 25 s above) until a frame has failed and, with
+      // resend on, Aravis has asked for a packet again: whether a given lost packet
+      // triggers a request depends on where in the frame it falls (a lost trailing
+      // packet only times the frame out), so one failed frame is not always enough.
+      const auto cs = src->statistics().cameras[0];
+      const bool want_request = resend == AravisPacketResend::kAlways && cs.resend_requests == 0;
+      return good < 10 || cs.frames_failed == 0 || want_request;
     });
     const auto s = src->statistics().cameras[0];
     std::printf("[ stats    ] resend %s: %d delivered, %llu completed, %llu failed, %llu packets missing, "

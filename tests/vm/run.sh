@@ -60,12 +60,22 @@ OUT="$(cd "$OUT" && pwd)"
 case "$OUT" in *[[:space:]]*) fail args "the result folder '$OUT' must not contain spaces (it goes on the kernel command line)" ;; esac
 rm -f "$OUT/rc" "$OUT/failed" "$OUT/test.log" "$OUT/console.log" "$OUT/dmesg.log" "$OUT/cmd.sh"
 
+# A tree (build, cache, results, the command) under the host's /tmp must stay visible in
+# the VM: then /init leaves /tmp alone and scratch space moves to /run (a tmpfs).
+KEEPTMP=0
+for p in "$PWD" "$OUT" "$CACHE" "${1:-}"; do
+  case "$p" in /tmp|/tmp/*) KEEPTMP=1 ;; esac
+done
+SCRATCH=/tmp
+[ "$KEEPTMP" = 1 ] && SCRATCH=/run/dcvm-tmp
+
 # COMMAND goes into a script so that no quoting survives the kernel command line.
 q() { printf "'%s'" "$(printf '%s' "$1" | sed "s/'/'\\\\''/g")"; }
 {
   echo "#!/bin/sh"
   echo "# written by tests/vm/run.sh; run by the VM's /init inside the chroot"
-  echo "export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin HOME=/tmp TMPDIR=/tmp LANG=C.UTF-8"
+  echo "mkdir -p $SCRATCH"
+  echo "export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin HOME=$SCRATCH TMPDIR=$SCRATCH LANG=C.UTF-8"
   echo "export DCVM=1 DCVM_OUT=$(q "$OUT") DCVM_MODULES=$(q "$DCVM_MODULES")"
   echo "export DCVM_V4L2LOOPBACK=$(q "$DCVM_V4L2LOOPBACK") DCVM_UDEVADM=$(q "${DCVM_UDEVADM:-}")"
   for e in ${ENVS[@]+"${ENVS[@]}"}; do echo "export ${e%%=*}=$(q "${e#*=}")"; done
@@ -77,7 +87,7 @@ T0=$(date +%s.%N)
 set +e
 timeout -k 10 "$TIMEOUT" qemu-system-x86_64 -accel tcg -cpu qemu64 -m "$MEM" -smp "$SMP" \
   -kernel "$DCVM_VMLINUZ" -initrd "$DCVM_INITRAMFS" \
-  -append "console=ttyS0 panic=-1 loglevel=4 dcvm.out=$OUT dcvm.groups=$GROUPS_ $APPEND" \
+  -append "console=ttyS0 panic=-1 loglevel=4 dcvm.out=$OUT dcvm.groups=$GROUPS_ dcvm.keeptmp=$KEEPTMP $APPEND" \
   -virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap \
   -virtfs local,path="$OUT",mount_tag=dcvmout,security_model=none,multidevs=remap \
   -nographic -no-reboot -nodefaults -serial stdio < /dev/null > "$OUT/console.log" 2>&1
