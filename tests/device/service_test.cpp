@@ -474,6 +474,10 @@ TEST(Service, AClientThatNeverReadsLosesFramesWhileAnotherGetsEveryOne) {
   cfg.width = 256;
   cfg.height = 192;
   cfg.fps = 30;
+  // The sleeper must still be connected when the statistics are read: on a busy
+  // machine the 30 frames below take longer than the default 3 s send-stall /
+  // idle timeout, which would close it and take its counters with it.
+  cfg.idle_timeout_ms = 60000;
   auto t = TestService::start(std::move(cfg));
   ASSERT_TRUE(t);
   const std::uint64_t frame_bytes = 256 * 192 * 3;
