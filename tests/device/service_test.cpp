@@ -251,6 +251,39 @@ TEST(Service, ConfigChangesAreEventsForEveryClient) {
   EXPECT_TRUE(seen);
 }
 
+TEST(Service, EventsAreNumberedInOrderAcrossKinds) {
+  auto t = TestService::start();
+  ASSERT_TRUE(t);
+  auto c = ready_client(*t);
+  std::vector<RawClient::Record> seen;
+  v1::Response resp;
+  ASSERT_TRUE(c->request(subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kRaw, 1), &resp, &seen).is_ok());
+  const std::uint32_t id = resp.subscribe().subscription_id();
+  ASSERT_TRUE(c->request(set_request({"usm.rho_l_per_px=4"}), &resp, &seen).is_ok());
+  v1::Request u;
+  u.mutable_unsubscribe()->set_subscription_id(id);
+  ASSERT_TRUE(c->request(u, &resp, &seen).is_ok());
+  v1::Request g;
+  g.mutable_get_info();
+  ASSERT_TRUE(c->request(g, &resp, &seen).is_ok());  // by now every event above was queued before this reply
+  std::vector<std::uint64_t> seqs;
+  int kinds = 0;
+  for (const auto& r : seen) {
+    v1::Event e;
+    if (r.header.type != MessageType::kEvent || !e.ParseFromString(r.message)) continue;
+    seqs.push_back(e.event_sequence());
+    kinds |= e.has_stream_state() ? 1 : (e.has_config_changed() ? 2 : 0);
+  }
+  EXPECT_EQ(3, kinds) << "stream-state and config events";
+  ASSERT_GE(seqs.size(), 3u);  // started, config changed, stopped
+  for (std::size_t i = 0; i < seqs.size(); ++i) {
+    EXPECT_GT(seqs[i], 0u);
+    if (i > 0) {
+      EXPECT_GT(seqs[i], seqs[i - 1]);
+    }
+  }
+}
+
 TEST(Service, SubscribeRefusalsNameTheField) {
   auto t = TestService::start();
   ASSERT_TRUE(t);
@@ -275,12 +308,10 @@ TEST(Service, SubscribeRefusalsNameTheField) {
   v1::Request none;
   ASSERT_TRUE(c->request(none, &resp).is_ok());
   EXPECT_EQ(v1::RESULT_CODE_INVALID_ARGUMENT, resp.result().code());
-  EXPECT_EQ(v1::RESULT_CODE_OK, [&] {
-    v1::Request g;
-    g.mutable_get_info();
-    c->request(g, &resp);
-    return resp.result().code();
-  }());
+  v1::Request g;
+  g.mutable_get_info();
+  ASSERT_TRUE(c->request(g, &resp).is_ok());
+  EXPECT_EQ(v1::RESULT_CODE_OK, resp.result().code());
 }
 
 TEST(Service, SnapshotDeliversOneFrameThenEnds) {

@@ -8,6 +8,7 @@
 //
 // Exit status 0 on success; otherwise one line "depthcue-demo: reason" and 1.
 #include <fcntl.h>
+#include <ftw.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/stat.h>
@@ -59,6 +60,12 @@ std::string self_dir() {
   if (n <= 0) return ".";
   std::string p(buf, static_cast<std::size_t>(n));
   return p.substr(0, p.rfind('/'));
+}
+
+// Removes a folder and what is in it (the demo's own temporary folder only).
+void remove_tree(const std::string& dir) {
+  ::nftw(dir.c_str(), [](const char* p, const struct stat*, int, struct FTW*) { return ::remove(p); }, 16,
+         FTW_DEPTH | FTW_PHYS);
 }
 
 bool file_exists(const std::string& p) {
@@ -351,6 +358,6 @@ int main(int argc, char** argv) {
   std::printf("demo: depthcued stopped (status %d); done\n", drc);
   if (drc != 0 && rc == 0) rc = fail("depthcued did not stop cleanly (status " + std::to_string(drc) + ")");
   // The daemon's config folder is temporary.
-  std::system(("rm -rf '" + work + "'").c_str());
+  remove_tree(work);
   return rc;
 }

@@ -89,7 +89,7 @@ void ControlServer::accept_main() {
       continue;
     }
     auto c = std::make_shared<Connection>(std::move(stream), options_, hub_, handler_, handshake_,
-                                          next_session_.fetch_add(1));
+                                          next_session_.fetch_add(1), event_sequence_);
     {
       std::lock_guard<std::mutex> lock(mu_);
       connections_.push_back(c);
@@ -145,13 +145,15 @@ std::size_t ControlServer::connection_count() const {
 // Connection
 
 Connection::Connection(std::unique_ptr<proto::TcpStream> stream, const ServerOptions& options, StreamHub& hub,
-                       RequestHandler& handler, const HandshakeInfo& handshake, std::uint64_t session_id)
+                       RequestHandler& handler, const HandshakeInfo& handshake, std::uint64_t session_id,
+                       std::atomic<std::uint64_t>& event_sequence)
     : stream_(std::move(stream)),
       options_(options),
       hub_(hub),
       handler_(handler),
       handshake_(handshake),
       session_id_(session_id),
+      event_sequence_(event_sequence),
       peer_(stream_->peer()) {}
 
 Connection::~Connection() {
@@ -256,6 +258,7 @@ void Connection::stream_state_event(std::uint32_t id, proto::StreamKind stream, 
   e.stream = stream;
   e.state = state;
   e.text = reason;
+  e.event_sequence = event_sequence_.fetch_add(1) + 1;
   e.time_unix_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                        std::chrono::system_clock::now().time_since_epoch())
                        .count();

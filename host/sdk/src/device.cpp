@@ -223,6 +223,13 @@ Status DeviceImpl::open(std::unique_ptr<proto::TcpStream>* out, v1::HelloReply* 
 
 void DeviceImpl::adopt(std::unique_ptr<proto::TcpStream> stream, const v1::HelloReply& reply) {
   {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (stop_) {  // shut down while this connection was being made: drop it
+      stream->shutdown();
+      return;
+    }
+  }
+  {
     std::lock_guard<std::mutex> lock(send_mu_);
     stream_ = std::move(stream);
     heartbeat_ = milliseconds(std::max<std::uint32_t>(reply.heartbeat_interval_ms(), 100));

@@ -110,7 +110,8 @@ class ControlServer {
 class Connection : public std::enable_shared_from_this<Connection> {
  public:
   Connection(std::unique_ptr<protocol::TcpStream> stream, const ServerOptions& options, StreamHub& hub,
-             RequestHandler& handler, const HandshakeInfo& handshake, std::uint64_t session_id);
+             RequestHandler& handler, const HandshakeInfo& handshake, std::uint64_t session_id,
+             std::atomic<std::uint64_t>& event_sequence);
   ~Connection();
   void start();
   /// Ends the connection: GOODBYE with `reason`, then close. Idempotent, non-blocking.
@@ -156,6 +157,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   RequestHandler& handler_;
   const HandshakeInfo& handshake_;
   const std::uint64_t session_id_;
+  std::atomic<std::uint64_t>& event_sequence_;  // the server's: one numbering per device
   const std::string peer_;
   const std::chrono::steady_clock::time_point connected_at_ = std::chrono::steady_clock::now();
 
