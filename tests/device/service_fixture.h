@@ -94,7 +94,7 @@ struct ServiceConfig {
   bool still = true;         // identical frames: a changed image can only come from the configuration
   std::string config_dir;    // empty: no persistence
   int levels = 2;            // fewer levels: faster frames on a busy 2-core machine
-  int idle_timeout_ms = 3000;
+  int idle_timeout_ms = 10000;  // the product's default; tests about timeouts set shorter ones
   int heartbeat_ms = 300;
   std::uint16_t port = 0;
   std::unique_ptr<device::FrameSource> source;  // default: the test pattern above

@@ -408,7 +408,9 @@ TEST_P(ServiceBadBytes, ClosesOnlyThatConnectionWithAnError) {
   const BadBytes k = bad_bytes_cases()[static_cast<std::size_t>(GetParam())];
   SCOPED_TRACE(k.name);
   ServiceConfig cfg;
-  cfg.idle_timeout_ms = 1000;  // the "truncated, then silence" case waits for it
+  // Only the "truncated, then silence" case waits for the idle timeout; the others
+  // keep the default, so that a starved bystander is never closed for silence.
+  if (k.expect == proto::ResultCode::kTimeout) cfg.idle_timeout_ms = 1000;
   auto t = TestService::start(std::move(cfg));
   ASSERT_TRUE(t);
   auto bystander = ready_client(*t);
