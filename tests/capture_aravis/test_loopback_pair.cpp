@@ -104,7 +104,11 @@ TEST_F(Pair, FramesWithoutAPartnerAreCountedAndDropped) {
   serve_view(left, true, AravisPixelFormat::kRgb8);
   serve_view(right, false, AravisPixelFormat::kRgb8);
   right.set_lost_ratio(0.002);  // ~370 packets per frame: about half the right frames are incomplete
-  auto src = make_source(config(AravisTrigger::kFreeRun));
+  AravisConfig c = config(AravisTrigger::kFreeRun);
+  // A lossy link is not a lost camera: with half the right frames failing, a run of
+  // failed frames on a busy machine must not reach the loss timeout.
+  c.loss_timeout_ms = 10000;
+  auto src = make_source(c);
   const Status st = src->start();
   ASSERT_TRUE(st.is_ok()) << st.to_string();
   int bad = 0;
