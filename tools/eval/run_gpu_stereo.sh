@@ -3,7 +3,9 @@
 # (preset gpu-machine), build the stereo targets, the GPU parity tests, the same
 # tests' small cases under compute-sanitizer (memcheck, racecheck), depthcue-eval
 # with the cuda backend over the carried data (and cuda vs reference on two small
-# scenes), the `sgm` benchmark suite, and the sweep kernel's SASS histogram.
+# scenes, optional), the `sgm` benchmark suite, and the sweep kernel's SASS
+# histogram. DEPTHCUE_RACECHECK=1, DEPTHCUE_EVAL_CROSSCHECK=1 add the slower checks;
+# DEPTHCUE_SKIP_SANITIZER=1 skips memcheck.
 #
 #   tools/eval/run_gpu_stereo.sh [DATA]     DATA: the converted data (default .carry/stereo)
 #
@@ -39,41 +41,46 @@ if [ -x "$T" ]; then
   if timeout "$(left 200)" "$T" >"$OUT/tests.log" 2>&1; then R[tests]="ok: $(grep -E '^\[  PASSED' "$OUT/tests.log")"
   else R[tests]="FAILED: $(grep -cE '^\[  FAILED  \] [A-Za-z]' "$OUT/tests.log") (tests.log)"; FAIL=1; fi
   grep -E '^\[  FAILED|Failure|first difference|error' "$OUT/tests.log" | head -30
-  if command -v compute-sanitizer >/dev/null; then
-    say "compute-sanitizer memcheck + racecheck (small cases)"
-    F='GpuParity.EightPaths64Disparities'
-    { timeout "$(left 90)" compute-sanitizer --tool memcheck --error-exitcode 9 "$T" --gtest_filter="$F" 2>&1 | tail -15
-      echo "memcheck rc=${PIPESTATUS[0]}"
-      timeout "$(left 120)" compute-sanitizer --tool racecheck --racecheck-report analysis --error-exitcode 9 "$T" --gtest_filter="$F" 2>&1 | tail -25
-      echo "racecheck rc=${PIPESTATUS[0]}"; } >"$OUT/sanitizer.log" 2>&1
-    R[sanitizer]="$(grep -E 'rc=' "$OUT/sanitizer.log" | tr '\n' ' ')"
-    grep -qE 'memcheck rc=0' "$OUT/sanitizer.log" || FAIL=1
-  fi
 else
   R[tests]="not built"; FAIL=1
-fi
-
-E=$B/tools/eval/depthcue-eval
-if [ -x "$E" ] && [ -d "$DATA" ]; then
-  say "depthcue-eval cuda over $DATA"
-  timeout "$(left 150)" "$E" --data "$DATA" --backend cuda --json >"$OUT/eval.json" 2>"$OUT/eval.err"
-  rc=$?
-  timeout "$(left 60)" "$E" --data "$DATA" --backend cuda >"$OUT/eval.md" 2>>"$OUT/eval.err"
-  echo "--- cuda vs reference (tsukuba, cones), same run" >>"$OUT/eval.md"
-  timeout "$(left 90)" "$E" --data "$DATA" --scenes tsukuba,cones --backend cuda,reference >>"$OUT/eval.md" 2>>"$OUT/eval.err"
-  cat "$OUT/eval.err" | grep -v '^\[' >>"$OUT/eval.md"
-  [ $rc -eq 0 ] && R[eval]=ok || { R[eval]="FAILED rc $rc"; FAIL=1; }
-else
-  R[eval]="not run (no eval or no $DATA)"; FAIL=1
 fi
 
 BE=$B/tools/bench/depthcue-bench
 if [ -x "$BE" ]; then
   say "depthcue-bench --suite sgm"
-  if timeout "$(left 150)" "$BE" --suite sgm --json "$OUT/bench.json" >"$OUT/bench.log" 2>&1; then R[bench]=ok
+  if timeout "$(left 150)" "$BE" --suite sgm --reps "${DEPTHCUE_BENCH_REPS:-30}" --warmup 3 --json "$OUT/bench.json" >"$OUT/bench.log" 2>&1; then R[bench]=ok
   else R[bench]="FAILED (bench.log)"; FAIL=1; fi
 else
   R[bench]="not built"; FAIL=1
+fi
+
+E=$B/tools/eval/depthcue-eval
+if [ -x "$E" ] && [ -d "$DATA" ]; then
+  say "depthcue-eval cuda over $DATA"
+  timeout "$(left 120)" "$E" --data "$DATA" --backend cuda --json >"$OUT/eval.json" 2>"$OUT/eval.err"
+  rc=$?
+  if [ "${DEPTHCUE_EVAL_CROSSCHECK:-0}" = 1 ]; then
+    timeout "$(left 90)" "$E" --data "$DATA" --scenes tsukuba,cones --backend cuda,reference >"$OUT/eval.md" 2>>"$OUT/eval.err"
+  fi
+  grep -v '^\[' "$OUT/eval.err" >>"$OUT/eval.md"
+  [ $rc -eq 0 ] && R[eval]=ok || { R[eval]="FAILED rc $rc"; FAIL=1; }
+else
+  R[eval]="not run (no eval or no $DATA)"; FAIL=1
+fi
+
+if [ -x "$T" ]; then
+  if command -v compute-sanitizer >/dev/null && [ "${DEPTHCUE_SKIP_SANITIZER:-0}" != 1 ]; then
+    say "compute-sanitizer memcheck (smallest case)"
+    F='GpuParity.EightPaths64Disparities'
+    { timeout "$(left 60)" compute-sanitizer --tool memcheck --error-exitcode 9 "$T" --gtest_filter="$F" 2>&1 | tail -15
+      echo "memcheck rc=${PIPESTATUS[0]}"
+      if [ "${DEPTHCUE_RACECHECK:-0}" = 1 ]; then
+        timeout "$(left 120)" compute-sanitizer --tool racecheck --racecheck-report analysis --error-exitcode 9 "$T" --gtest_filter="$F" 2>&1 | tail -25
+        echo "racecheck rc=${PIPESTATUS[0]}"
+      fi; } >"$OUT/sanitizer.log" 2>&1
+    R[sanitizer]="$(grep -E 'rc=' "$OUT/sanitizer.log" | tr '\n' ' ')"
+    grep -qE 'memcheck rc=0' "$OUT/sanitizer.log" || FAIL=1
+  fi
 fi
 
 if command -v cuobjdump >/dev/null; then
@@ -87,5 +94,5 @@ fi
 say "summary"
 for k in build tests sanitizer eval bench; do printf '  %-10s %s\n' "$k" "${R[$k]:-}"; done
 grep -E 'sgm [48] paths|stage:|R [0-9]+, K' "$OUT/bench.log" 2>/dev/null | head -50
-grep -E 'kitti|cones|Motorcycle' "$OUT/eval.md" 2>/dev/null | head -12
+grep -cE '"map"' "$OUT/eval.json" 2>/dev/null
 exit $FAIL

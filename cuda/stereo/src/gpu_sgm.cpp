@@ -89,7 +89,7 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     return {StatusCode::kInvalidArgument,
             "tuning.publish_every = " + std::to_string(t.publish_every) + " is out of range [0, 64]"};
   if (t.rows_per_block == 0) t.rows_per_block = std::clamp((height + sms - 1) / sms, 2, max_rows);
-  if (t.publish_every == 0) t.publish_every = 8;
+  if (t.publish_every == 0) t.publish_every = 2;  // measured best on the H100 (docs/BENCHMARKS.md)
   auto smem_of = [&](int rows, int ring) {
     return std::max(detail::sweep_smem_bytes(true, dpl, eight, rows, ring),
                     detail::sweep_smem_bytes(false, dpl, eight, rows, ring));
