@@ -94,7 +94,9 @@ TEST(Refine, WeightedMedianKeepsValidPixelsAndFollowsColour) {
   background_fill(s.raw.cview(), &bg);
   for (int y = 0; y < 48; ++y)
     for (int x = 0; x < 64; ++x) {
-      if (s.raw.at(x, y) >= 0) ASSERT_EQ(wm.at(x, y), s.raw.at(x, y));
+      if (s.raw.at(x, y) >= 0) {
+        ASSERT_EQ(wm.at(x, y), s.raw.at(x, y));
+      }
     }
   // The hole inside the square is foreground: the background fill gets it right
   // too here (both neighbours are 20); the shadow is background for both.
