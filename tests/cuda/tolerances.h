@@ -39,7 +39,8 @@ constexpr double kGaussLab = 2e-4;
 constexpr double kLevelDisparityPx = 1e-3;
 constexpr double kDecisionMargin = 1e-4;
 constexpr double kMaxAmbiguousShare = 0.005;
-// Masked unweighted disparity level: 25 exact-weight accumulations: 25 u * 70 ~ 1e-4 px.
+// Masked unweighted disparity level: 25 exact-weight accumulations (separable on the GPU:
+// 5 row sums of 5, a different order than the CPU 2-D one): 25 u * 70 ~ 1e-4 px.
 constexpr double kMaskedPx = 2e-4;
 
 // Recompose on identical levels: eta = log2 r (1-2 ulp apart: |d eta| <= 1e-6 for

@@ -12,6 +12,13 @@
 //  - the unweighted image level: the separable B-spline, row sums normalised by
 //    the taps inside the row, then the column sum normalised likewise (the order
 //    of cpu::unweighted_level; inside the image every normalisation is by 1).
+//    A block of one residue class needs the row sums of 12 rows (its 8 and 2 above
+//    and below in the class) x 32 columns: its threads compute them once into
+//    shared memory (1.5 per thread instead of 5 each, 7.5 loads instead of 25)
+//    before the joint taps, and each pixel sums its 5 from there afterwards, so
+//    the joint loop holds no unweighted accumulators (registers: as without the
+//    unweighted pass). A block that spans two classes computes its pixels' 5 row
+//    sums itself, with the same function and so the same values.
 // A missing centre takes the gap-filling rule alone (eq. 12, c'(p) = 0) with the
 // largest exponent subtracted before exp (ALGORITHM.md, Numerics). The centre tap
 // needs no exp (w_I = w_D = 1, w'_D = 0), as in the CPU reference.
@@ -60,45 +67,72 @@ __host__ __device__ __forceinline__ float range_w(float d2, float inv, float k) 
   return px::range_weight(d2, inv);
 }
 
-// The per-pixel body, shared by the kernel and the host emulation.
-template <bool kGauss, bool kBorder, bool kHw>
-__host__ __device__ __forceinline__ void joint_pixel(const JointArgs& a, int x, int y) {
+// How a pixel gets the unweighted image's row sums: none (no unweighted pass),
+// computed by itself, or read from its block's shared rows.
+enum GaussMode : int { kNoGauss = 0, kOwnRows = 1, kSharedRows = 2 };
+
+// Rows of the unweighted row sums a block of one residue class keeps: its
+// kLevelRows rows and 2 more of the class above and below.
+constexpr int kGaussRows = detail::kLevelRows + 4;
+struct GaussRowSums {
+  float L[kGaussRows][detail::kLevelCols];
+  float a[kGaussRows][detail::kLevelCols];
+  float b[kGaussRows][detail::kLevelCols];
+};
+
+// The unweighted row sum of g_i on row qy (inside the image) at column x: the 5
+// horizontal B-spline taps, normalised by the taps inside the row.
+template <bool kBorder>
+__host__ __device__ __forceinline__ void gauss_row_sum(const JointArgs& a, int x, int qy, float* oL, float* oa,
+                                                       float* ob) {
+  const int s = a.spacing;
+  const PixelLabD* grow = a.gin + static_cast<std::ptrdiff_t>(qy) * a.pitch;
+  float hL = 0.0f, ha = 0.0f, hb = 0.0f, hk = 0.0f;
+  DC_UNROLL
+  for (int tx = -2; tx <= 2; ++tx) {
+    const int qx = x + tx * s;
+    if (kBorder && (qx < 0 || qx >= a.width)) continue;
+    const float ht = px::bspline_tap(tx);
+    const PixelLabD g = detail::load4(grow + qx);
+    if (kBorder) hk += ht;
+    hL += ht * g.L;
+    ha += ht * g.a;
+    hb += ht * g.b;
+  }
+  if (kBorder && hk != 1.0f) {  // a row cut by the image border (inside, the taps sum to 1 exactly)
+    hL = hL / hk;
+    ha = ha / hk;
+    hb = hb / hk;
+  }
+  *oL = hL;
+  *oa = ha;
+  *ob = hb;
+}
+
+// The per-pixel body, shared by the kernel and the host emulation. kG: GaussMode;
+// for kSharedRows, rows holds the block's row sums and (lc, lr) is the thread's
+// column and row in the block.
+template <int kG, bool kBorder, bool kHw>
+__host__ __device__ __forceinline__ void joint_pixel(const JointArgs& a, int x, int y,
+                                                     const GaussRowSums* rows = nullptr, int lc = 0,
+                                                     int lr = 0) {
+  constexpr bool kGauss = kG != kNoGauss;
   const int s = a.spacing;
   const std::ptrdiff_t P = a.pitch;
   const std::ptrdiff_t pi = static_cast<std::ptrdiff_t>(y) * P + x;
   const PixelLabD c = detail::load4(a.in + pi);
   const bool pvalid = c.d >= 0.0f;
-  const bool gsame = a.gin == a.in;
 
   float kI = 0.0f, nL = 0.0f, na = 0.0f, nb = 0.0f;
   float kD = 0.0f, nD = 0.0f, kP = 0.0f, nP = 0.0f;
-  float vL = 0.0f, va = 0.0f, vb = 0.0f;  // unweighted: column sums
-  float inv_kv = 1.0f;
-  if (kGauss && kBorder) {
-    float kv = 0.0f;
-    DC_UNROLL
-    for (int t = -2; t <= 2; ++t) {
-      const int qy = y + t * s;
-      if (qy >= 0 && qy < a.height) kv += px::bspline_tap(t);
-    }
-    inv_kv = 1.0f / kv;
-  }
 
-  // DEPTHCUE_CUDA_JOINT_LOW_REGISTERS: one row of taps at a time (the row's 5 taps
-  // unrolled), 64 registers. Default (measured, docs/CUDA.md): all 25 taps unrolled,
-  // which puts every tap's loads in flight and takes 128 registers with the
-  // unweighted pass (occupancy 25%).
-#if defined(DEPTHCUE_CUDA_JOINT_LOW_REGISTERS)
-  DC_NO_UNROLL
-#else
+  // All 25 taps unrolled (measured fastest, docs/CUDA.md): every tap's loads in
+  // flight.
   DC_UNROLL
-#endif
   for (int ty = -2; ty <= 2; ++ty) {
     const int qy = y + ty * s;
     if (kBorder && (qy < 0 || qy >= a.height)) continue;  // tap outside the image: weight 0
     const PixelLabD* row = a.in + static_cast<std::ptrdiff_t>(qy) * P;
-    const PixelLabD* grow = kGauss ? a.gin + static_cast<std::ptrdiff_t>(qy) * P : nullptr;
-    float hL = 0.0f, ha = 0.0f, hb = 0.0f, hk = 0.0f;  // unweighted: row sums
     DC_UNROLL
     for (int tx = -2; tx <= 2; ++tx) {
       const int qx = x + tx * s;
@@ -138,25 +172,6 @@ __host__ __device__ __forceinline__ void joint_pixel(const JointArgs& a, int x, 
         kP += hP;  // eq. 15
         nP += hP * q.d;
       }
-      if (kGauss) {
-        const float ht = px::bspline_tap(tx);
-        const PixelLabD g = gsame ? q : detail::load4(grow + qx);
-        if (kBorder) hk += ht;
-        hL += ht * g.L;
-        ha += ht * g.a;
-        hb += ht * g.b;
-      }
-    }
-    if (kGauss) {
-      if (kBorder && hk != 1.0f) {  // a row cut by the image border (inside, the taps sum to 1 exactly)
-        hL = hL / hk;
-        ha = ha / hk;
-        hb = hb / hk;
-      }
-      const float wv = kBorder ? px::bspline_tap(ty) * inv_kv : px::bspline_tap(ty);
-      vL += wv * hL;
-      va += wv * ha;
-      vb += wv * hb;
     }
   }
 
@@ -212,7 +227,62 @@ __host__ __device__ __forceinline__ void joint_pixel(const JointArgs& a, int x, 
   }
   const float inv = 1.0f / kI;  // >= the centre tap's h > 0
   detail::store4(a.out + pi, {nL * inv, na * inv, nb * inv, od});
-  if (kGauss) detail::store4(a.gout + pi, {vL, va, vb, 0.0f});
+
+  if (kGauss) {
+    // The unweighted image: the column sum of the 5 row sums, normalised by the
+    // rows inside the image.
+    float inv_kv = 1.0f;
+    if (kBorder) {
+      float kv = 0.0f;
+      DC_UNROLL
+      for (int t = -2; t <= 2; ++t) {
+        const int qy = y + t * s;
+        if (qy >= 0 && qy < a.height) kv += px::bspline_tap(t);
+      }
+      inv_kv = 1.0f / kv;
+    }
+    float vL = 0.0f, va = 0.0f, vb = 0.0f;
+    DC_UNROLL
+    for (int ty = -2; ty <= 2; ++ty) {
+      const int qy = y + ty * s;
+      if (kBorder && (qy < 0 || qy >= a.height)) continue;
+      float hL, ha, hb;
+      if (kG == kSharedRows) {
+        hL = rows->L[lr + 2 + ty][lc];
+        ha = rows->a[lr + 2 + ty][lc];
+        hb = rows->b[lr + 2 + ty][lc];
+      } else {
+        gauss_row_sum<kBorder>(a, x, qy, &hL, &ha, &hb);
+      }
+      const float wv = kBorder ? px::bspline_tap(ty) * inv_kv : px::bspline_tap(ty);
+      vL += wv * hL;
+      va += wv * ha;
+      vb += wv * hb;
+    }
+    detail::store4(a.gout + pi, {vL, va, vb, 0.0f});
+  }
+}
+
+// The row sums of a block of one residue class (first row y0, first column x0)
+// into rows: item i = k * kLevelCols + col is row y0 + (k - 2) s, column x0 + col;
+// items outside the image are not needed and are left unwritten. Thread t of the
+// block computes items t, t + threads, ... (the host emulation runs every t).
+template <bool kBorder>
+__host__ __device__ __forceinline__ void gauss_rows_item(const JointArgs& a, int x0, int y0, int i,
+                                                         GaussRowSums* rows) {
+  const int k = i / detail::kLevelCols, col = i - k * detail::kLevelCols;
+  const int x = x0 + col, qy = y0 + (k - 2) * a.spacing;
+  if (x >= a.width || qy < 0 || qy >= a.height) return;
+  gauss_row_sum<kBorder>(a, x, qy, &rows->L[k][col], &rows->a[k][col], &rows->b[k][col]);
+}
+
+// True when the rows of block (bx, by) are all of one residue class; *y0 gets its
+// first row.
+__host__ __device__ __forceinline__ bool block_single_class(const JointArgs& a, int by, int* y0) {
+  const int j0 = by * detail::kLevelRows, j1 = j0 + detail::kLevelRows - 1;
+  const int cls = j0 / a.per_class;
+  *y0 = cls + (j0 - cls * a.per_class) * a.spacing;
+  return j1 / a.per_class == cls;
 }
 
 // True when every tap of every pixel of block (bx, by) lies inside the image.
@@ -228,20 +298,42 @@ __host__ __device__ __forceinline__ bool block_inside(const JointArgs& a, int bx
   return y0 - 2 * s >= 0 && y1 + 2 * s < a.height;
 }
 
-#if defined(DEPTHCUE_CUDA_JOINT_LOW_REGISTERS)
-// 4 blocks of 256 threads per SM: at most 64 registers (half occupancy); the body
-// with its rows of taps not unrolled fits (8 bytes spilled).
-#define DC_JOINT_BOUNDS __launch_bounds__(detail::kLevelCols * detail::kLevelRows, 4)
-#else
-#define DC_JOINT_BOUNDS __launch_bounds__(detail::kLevelCols * detail::kLevelRows)
-#endif
-template <bool kGauss, bool kHw>
-__global__ void DC_JOINT_BOUNDS
-    joint_level_kernel(const JointArgs a) {
+constexpr int kLevelThreads = detail::kLevelCols * detail::kLevelRows;
+constexpr int kGaussItems = kGaussRows * detail::kLevelCols;
+
+template <bool kHw>
+__global__ void __launch_bounds__(kLevelThreads) joint_level_kernel(const JointArgs a) {
   int x, y;
   if (!detail::level_pixel(a.width, a.height, a.spacing, a.per_class, &x, &y)) return;
-  if (block_inside(a, blockIdx.x, blockIdx.y)) joint_pixel<kGauss, false, kHw>(a, x, y);
-  else joint_pixel<kGauss, true, kHw>(a, x, y);
+  if (block_inside(a, blockIdx.x, blockIdx.y)) joint_pixel<kNoGauss, false, kHw>(a, x, y);
+  else joint_pixel<kNoGauss, true, kHw>(a, x, y);
+}
+
+// With the unweighted image level. Every branch before __syncthreads is uniform
+// over the block. DC_JOINT_GAUSS_MIN_BLOCKS: blocks per SM asked of the register
+// allocator (3: 77 registers, no spill; 4: 64 registers, 40 bytes spilled).
+#ifndef DC_JOINT_GAUSS_MIN_BLOCKS
+#define DC_JOINT_GAUSS_MIN_BLOCKS 3
+#endif
+template <bool kHw>
+__global__ void __launch_bounds__(kLevelThreads, DC_JOINT_GAUSS_MIN_BLOCKS) joint_gauss_level_kernel(const JointArgs a) {
+  __shared__ GaussRowSums rows;
+  int x, y, y0;
+  const bool active = detail::level_pixel(a.width, a.height, a.spacing, a.per_class, &x, &y);
+  const bool inside = block_inside(a, blockIdx.x, blockIdx.y);
+  if (!block_single_class(a, blockIdx.y, &y0)) {  // rare: the block spans two classes
+    if (active) joint_pixel<kOwnRows, true, kHw>(a, x, y);
+    return;
+  }
+  const int x0 = blockIdx.x * detail::kLevelCols;
+  for (int i = threadIdx.y * detail::kLevelCols + threadIdx.x; i < kGaussItems; i += kLevelThreads) {
+    if (inside) gauss_rows_item<false>(a, x0, y0, i, &rows);
+    else gauss_rows_item<true>(a, x0, y0, i, &rows);
+  }
+  __syncthreads();
+  if (!active) return;
+  if (inside) joint_pixel<kSharedRows, false, kHw>(a, x, y, &rows, threadIdx.x, threadIdx.y);
+  else joint_pixel<kSharedRows, true, kHw>(a, x, y, &rows, threadIdx.x, threadIdx.y);
 }
 
 // Checks the arguments and fills the kernel's (shared by launch and emulation).
@@ -294,12 +386,12 @@ Status launch_joint_level(PlaneGeometry g, int level, float sigma_image, float s
   const dim3 grid = detail::level_grid(g.width, detail::level_rows(g.height, level));
   const bool hw = exp == RangeExp::kHardware;
   if (gauss != nullptr) {
-    if (hw) joint_level_kernel<true, true><<<grid, block, 0, stream>>>(a);
-    else joint_level_kernel<true, false><<<grid, block, 0, stream>>>(a);
-    DC_CUDA_LAUNCHED("joint_level_kernel<unweighted>", stream);
+    if (hw) joint_gauss_level_kernel<true><<<grid, block, 0, stream>>>(a);
+    else joint_gauss_level_kernel<false><<<grid, block, 0, stream>>>(a);
+    DC_CUDA_LAUNCHED("joint_gauss_level_kernel", stream);
   } else {
-    if (hw) joint_level_kernel<false, true><<<grid, block, 0, stream>>>(a);
-    else joint_level_kernel<false, false><<<grid, block, 0, stream>>>(a);
+    if (hw) joint_level_kernel<true><<<grid, block, 0, stream>>>(a);
+    else joint_level_kernel<false><<<grid, block, 0, stream>>>(a);
     DC_CUDA_LAUNCHED("joint_level_kernel", stream);
   }
   return Status::ok();
@@ -314,17 +406,44 @@ Status emulation::joint_level(PlaneGeometry g, int level, float sigma_image, flo
       !s)
     return s;
   const bool hw = exp == RangeExp::kHardware;
-  const detail::LevelRows rows = detail::level_rows(g.height, level);
-  detail::emulate_level_grid(g.width, g.height, rows, [&](int bx, int by, int x, int y) {
-    const bool inside = block_inside(a, bx, by);
-    if (gauss != nullptr) {
-      if (inside) hw ? joint_pixel<true, false, true>(a, x, y) : joint_pixel<true, false, false>(a, x, y);
-      else hw ? joint_pixel<true, true, true>(a, x, y) : joint_pixel<true, true, false>(a, x, y);
-    } else {
-      if (inside) hw ? joint_pixel<false, false, true>(a, x, y) : joint_pixel<false, false, false>(a, x, y);
-      else hw ? joint_pixel<false, true, true>(a, x, y) : joint_pixel<false, true, false>(a, x, y);
+  const detail::LevelRows lr = detail::level_rows(g.height, level);
+  if (gauss == nullptr) {
+    detail::emulate_level_grid(g.width, g.height, lr, [&](int bx, int by, int x, int y) {
+      if (block_inside(a, bx, by)) hw ? joint_pixel<kNoGauss, false, true>(a, x, y) : joint_pixel<kNoGauss, false, false>(a, x, y);
+      else hw ? joint_pixel<kNoGauss, true, true>(a, x, y) : joint_pixel<kNoGauss, true, false>(a, x, y);
+    });
+    return Status::ok();
+  }
+  // joint_gauss_level_kernel block by block: the shared row sums first, then the pixels.
+  const dim3 grid = detail::level_grid(g.width, lr);
+  GaussRowSums rows;
+  for (unsigned by = 0; by < grid.y; ++by)
+    for (unsigned bx = 0; bx < grid.x; ++bx) {
+      const int ibx = static_cast<int>(bx), iby = static_cast<int>(by);
+      const bool inside = block_inside(a, ibx, iby);
+      int y0;
+      const bool single = block_single_class(a, iby, &y0);
+      if (single)
+        for (int i = 0; i < kGaussItems; ++i) {
+          if (inside) gauss_rows_item<false>(a, ibx * detail::kLevelCols, y0, i, &rows);
+          else gauss_rows_item<true>(a, ibx * detail::kLevelCols, y0, i, &rows);
+        }
+      for (int ty = 0; ty < detail::kLevelRows; ++ty)
+        for (int tx = 0; tx < detail::kLevelCols; ++tx) {
+          int x, y;
+          if (!detail::level_pixel_at(ibx, iby, tx, ty, g.width, g.height, lr.spacing, lr.per_class, &x, &y))
+            continue;
+          if (!single) {
+            hw ? joint_pixel<kOwnRows, true, true>(a, x, y) : joint_pixel<kOwnRows, true, false>(a, x, y);
+          } else if (inside) {
+            hw ? joint_pixel<kSharedRows, false, true>(a, x, y, &rows, tx, ty)
+               : joint_pixel<kSharedRows, false, false>(a, x, y, &rows, tx, ty);
+          } else {
+            hw ? joint_pixel<kSharedRows, true, true>(a, x, y, &rows, tx, ty)
+               : joint_pixel<kSharedRows, true, false>(a, x, y, &rows, tx, ty);
+          }
+        }
     }
-  });
   return Status::ok();
 }
 
@@ -332,7 +451,7 @@ namespace detail {
 // Used by GpuDepthCue::create to tell "no kernel image for this device" apart.
 cudaError_t probe_kernel_image() {
   cudaFuncAttributes attr;
-  return cudaFuncGetAttributes(&attr, joint_level_kernel<true, true>);
+  return cudaFuncGetAttributes(&attr, joint_gauss_level_kernel<true>);
 }
 }  // namespace detail
 
