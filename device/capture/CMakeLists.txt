@@ -7,6 +7,14 @@ target_include_directories(depthcue_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(depthcue_capture PUBLIC depthcue_sdk Threads::Threads PRIVATE depthcue_warnings depthcue_opt)
 add_library(depthcue::capture ALIAS depthcue_capture)
 
+# depthcue_capture_pairing: left/right frames paired by timestamp
+# (depthcue/capture/stereo_pairer.h), shared by the V4L2 and Aravis backends; no
+# device dependency (host-tested everywhere, tests/capture).
+add_library(depthcue_capture_pairing STATIC src/stereo_pairer.cpp)
+target_include_directories(depthcue_capture_pairing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(depthcue_capture_pairing PUBLIC depthcue_sdk PRIVATE depthcue_warnings depthcue_opt)
+add_library(depthcue::capture_pairing ALIAS depthcue_capture_pairing)
+
 # Every capture backend of this build, for executables and tests to link:
 # backends defined in later folders add their object files here (so their
 # self-registration is never dropped by the linker).

@@ -1,13 +1,13 @@
-# Tests of the capture backends in device/capture/v4l2:
-#   depthcue_capture_pairing_tests  pairing logic, host only (runs everywhere)
+# Tests of the capture backends in device/capture (v4l2/ and the shared pairing):
+#   depthcue_capture_pairing_tests  the stereo pairing shared by V4L2 and Aravis, host only (runs everywhere)
 #   depthcue_capture_v4l2_tests     settings, conversions, errors without a device (host)
 #   depthcue_capture_v4l2_source_tests  the "v4l2" FrameSource registration (host)
 #   depthcue_capture_v4l2_vm_tests  real V4L2 drivers (vivid, v4l2loopback) inside the
 #                                   VM of tests/vm: CTest test vm.capture_v4l2, label vm
-if(TARGET depthcue_capture_v4l2_pairing)
+if(TARGET depthcue_capture_pairing)
   depthcue_add_gtest(depthcue_capture_pairing_tests
     SOURCES test_stereo_pairer.cpp
-    LIBS depthcue_capture_v4l2_pairing)
+    LIBS depthcue_capture_pairing)
 endif()
 
 if(NOT TARGET depthcue_capture_v4l2)

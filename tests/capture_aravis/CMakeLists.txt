@@ -1,5 +1,6 @@
 # Tests of the Aravis capture backend (device/capture/aravis).
-#   depthcue_capture_aravis_unit_tests      frame ids, clocks, pairing, config, pixel formats (no network)
+#   depthcue_capture_aravis_unit_tests      frame ids, clocks, config, pixel formats (no network; the
+#                                           pairing shared with V4L2 is tested in tests/capture)
 #   depthcue_capture_aravis_loopback_tests  the real GVCP/GVSP protocol over loopback with Aravis's
 #                                           fake GigE Vision camera, in a network namespace of its own
 #   depthcue_capture_aravis_source_tests    the "aravis" FrameSource of the device service
@@ -15,7 +16,7 @@ endif()
 set(aravis_src ${PROJECT_SOURCE_DIR}/device/capture/aravis/src)
 
 depthcue_add_gtest(depthcue_capture_aravis_unit_tests
-  SOURCES test_frame_timing.cpp test_stereo_pairer.cpp test_config.cpp test_pixel_convert.cpp
+  SOURCES test_frame_timing.cpp test_config.cpp test_pixel_convert.cpp
   LIBS depthcue_capture_aravis depthcue_sdk_cv
   LABELS aravis)
 if(TARGET depthcue_capture_aravis_unit_tests)

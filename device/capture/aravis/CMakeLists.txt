@@ -13,11 +13,10 @@ add_library(depthcue_capture_aravis STATIC
   src/camera_connection.cpp
   src/config.cpp
   src/frame_timing.cpp
-  src/pixel_convert.cpp
-  src/stereo_pairer.cpp)
+  src/pixel_convert.cpp)
 target_include_directories(depthcue_capture_aravis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                                    PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(depthcue_capture_aravis PUBLIC depthcue_sdk PkgConfig::ARAVIS Threads::Threads
+target_link_libraries(depthcue_capture_aravis PUBLIC depthcue_capture_pairing depthcue_sdk PkgConfig::ARAVIS Threads::Threads
                                               PRIVATE depthcue_warnings depthcue_opt)
 if(DEPTHCUE_HAVE_OPENCV)
   target_compile_definitions(depthcue_capture_aravis PRIVATE DEPTHCUE_ARAVIS_HAVE_OPENCV=1)

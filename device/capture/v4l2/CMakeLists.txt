@@ -1,13 +1,9 @@
 # The V4L2 capture backend (docs/CAPTURE.md, "V4L2"):
-#   depthcue_capture_v4l2_pairing  timestamp pairing of two nodes (portable: host-tested)
-#   depthcue_capture_v4l2    the kernel V4L2 API directly: mmap streaming, YUYV/GREY/MJPEG
+#   depthcue_capture_v4l2    the kernel V4L2 API directly: mmap streaming, YUYV/GREY/MJPEG;
+#                            two nodes paired by depthcue_capture_pairing (device/capture)
 #   depthcue_capture_v4l2_source (object library) the "v4l2" FrameSource of depthcued,
 #                            joined to depthcue_frame_sources where the service's capture
 #                            interface (depthcue_capture) is in the build
-add_library(depthcue_capture_v4l2_pairing STATIC src/stereo_pairer.cpp)
-target_include_directories(depthcue_capture_v4l2_pairing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(depthcue_capture_v4l2_pairing PUBLIC depthcue_sdk PRIVATE depthcue_warnings depthcue_opt)
-
 if(NOT CMAKE_SYSTEM_NAME STREQUAL "Linux")
   message(STATUS "depthcue: skipping depthcue_capture_v4l2 (device/capture/v4l2): V4L2 is Linux only")
   return()
@@ -27,7 +23,7 @@ add_library(depthcue_capture_v4l2 STATIC
   src/config.cpp src/pixel_conversion.cpp src/v4l2_node.cpp src/stereo_capture.cpp)
 target_include_directories(depthcue_capture_v4l2 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(depthcue_capture_v4l2
-  PUBLIC depthcue_capture_v4l2_pairing depthcue_sdk
+  PUBLIC depthcue_capture_pairing depthcue_sdk
   PRIVATE depthcue_codec depthcue_warnings depthcue_opt)
 add_library(depthcue::capture_v4l2 ALIAS depthcue_capture_v4l2)
 

@@ -14,7 +14,7 @@
 
 #include "camera_connection.h"
 #include "depthcue/capture/aravis/frame_timing.h"
-#include "depthcue/capture/aravis/stereo_pairer.h"
+#include "depthcue/capture/stereo_pairer.h"
 #include "pixel_convert.h"
 
 namespace depthcue::capture {
@@ -131,7 +131,8 @@ struct AravisStereoSource::Impl {
   std::shared_ptr<detail::CameraWaker> waker;
   std::vector<Cam> cams;
   std::unique_ptr<StereoPairer> pairer;
-  StereoPairer::Output pair_out;
+  std::vector<StereoPairer::Pair> pair_out;
+  std::vector<StereoPairer::Dropped> drop_out;
   MetaTable meta;
   StereoCapture work;
   bool software_trigger = false;
@@ -274,9 +275,14 @@ Status AravisStereoSource::Impl::connect_all() {
     c.own.packet_size_bytes = c.conn->packet_size();
     c.own.socket_buffer_bytes = c.conn->socket_buffer_bytes();
   }
-  pairer = pair ? std::make_unique<StereoPairer>(std::int64_t{cfg.pair_tolerance_us} * 1000,
-                                                 static_cast<std::size_t>(std::max(1, cfg.buffers / 2)))
-                : nullptr;
+  if (pair) {
+    StereoPairer::Options po;
+    po.tolerance_ns = std::int64_t{cfg.pair_tolerance_us} * 1000;
+    po.max_pending = static_cast<std::size_t>(std::max(1, cfg.buffers / 2));
+    pairer = std::make_unique<StereoPairer>(po);  // validate(cfg) checked both
+  } else {
+    pairer = nullptr;
+  }
   next_trigger = Clock::now();
   seq_started = false;
 
@@ -300,18 +306,20 @@ Status AravisStereoSource::Impl::connect_all() {
 
 void AravisStereoSource::Impl::release_all(bool wait) {
   // Buffers waiting for a partner go back to their streams first.
+  // (They are unpaired frames: counted as such.)
   if (pairer) {
-    pair_out.clear();
-    pairer->drain(&pair_out);
-    for (int s = 0; s < 2; ++s)
-      for (const auto& f : pair_out.dropped[s]) {
-        auto* b = reinterpret_cast<ArvBuffer*>(f.token);
-        if (cams[s].conn)
-          cams[s].conn->give_back(b);
-        else
-          g_object_unref(b);
-      }
-    pair_out.clear();
+    drop_out.clear();
+    pairer->clear(&drop_out);
+    for (const auto& f : drop_out) {
+      const int s = static_cast<int>(f.side);
+      auto* b = reinterpret_cast<ArvBuffer*>(f.id);
+      ++cams[s].own.frames_unpaired;
+      if (cams[s].conn)
+        cams[s].conn->give_back(b);
+      else
+        g_object_unref(b);
+    }
+    drop_out.clear();
   }
   meta.clear();
   std::vector<std::shared_future<void>> done;
@@ -469,18 +477,20 @@ void AravisStereoSource::Impl::handle(std::size_t ci, ArvBuffer* buf) {
     return;
   }
   pair_out.clear();
-  pairer->push(ci == 0 ? StereoPairer::Side::kLeft : StereoPairer::Side::kRight,
-               {m.mono_ns, reinterpret_cast<std::uint64_t>(buf)}, &pair_out);
-  for (int s = 0; s < 2; ++s)
-    for (const auto& f : pair_out.dropped[s]) {
-      auto* b = reinterpret_cast<ArvBuffer*>(f.token);
-      ++cams[s].own.frames_unpaired;
-      meta.erase(b);
-      cams[s].conn->give_back(b);
-    }
-  for (const auto& p : pair_out.pairs) {
-    auto* l = reinterpret_cast<ArvBuffer*>(p.left.token);
-    auto* r = reinterpret_cast<ArvBuffer*>(p.right.token);
+  drop_out.clear();
+  pairer->push(ci == 0 ? StereoSide::kLeft : StereoSide::kRight, reinterpret_cast<std::uint64_t>(buf), m.mono_ns,
+               &pair_out, &drop_out);
+  for (const auto& f : drop_out) {
+    const int s = static_cast<int>(f.side);
+    auto* b = reinterpret_cast<ArvBuffer*>(f.id);
+    ++cams[s].own.frames_unpaired;
+    meta.erase(b);
+    cams[s].conn->give_back(b);
+  }
+  drop_out.clear();
+  for (const auto& p : pair_out) {
+    auto* l = reinterpret_cast<ArvBuffer*>(p.left_id);
+    auto* r = reinterpret_cast<ArvBuffer*>(p.right_id);
     form_pair(l, r);
     meta.erase(l);
     meta.erase(r);
@@ -692,8 +702,8 @@ Status AravisStereoSource::start() {
   }
   m.is_lost = false;
   m.meta.reserve(2 * 64 + 2);  // every buffer of two cameras at most
-  m.pair_out.pairs.reserve(64);
-  for (auto& d : m.pair_out.dropped) d.reserve(64);
+  m.pair_out.reserve(64);
+  m.drop_out.reserve(2 * 64 + 2);
   m.seq_base = 0;
   m.seq_last = 0;
   m.any_frame = false;

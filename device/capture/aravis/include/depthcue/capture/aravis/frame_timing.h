@@ -22,7 +22,7 @@
 #include <cstdint>
 #include <utility>
 
-#include "depthcue/capture/aravis/ring_queue.h"
+#include "depthcue/capture/ring_queue.h"
 
 namespace depthcue::capture {
 

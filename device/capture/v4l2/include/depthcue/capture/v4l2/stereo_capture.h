@@ -3,7 +3,7 @@
 // Talks to the kernel's V4L2 API directly: VIDIOC_QUERYCAP, ENUM_FMT, S_FMT, S_PARM,
 // REQBUFS + QUERYBUF + mmap streaming, and poll() with a timeout. One side-by-side node
 // (both views in one frame, the left view in the left half) or two nodes paired by
-// timestamp (depthcue/capture/v4l2/stereo_pairer.h). YUYV and GREY frames are delivered as
+// timestamp (depthcue/capture/stereo_pairer.h, shared with Aravis). YUYV and GREY frames are delivered as
 // the driver wrote them (bit for bit); MJPEG frames are decoded with libjpeg-turbo.
 //
 // State machine (every call checks it; a call in the wrong state is
@@ -49,7 +49,7 @@
 #include <string>
 #include <vector>
 
-#include "depthcue/capture/v4l2/stereo_pairer.h"
+#include "depthcue/capture/stereo_pairer.h"
 #include "depthcue/capture/v4l2/config.h"
 #include "depthcue/image.h"
 #include "depthcue/status.h"

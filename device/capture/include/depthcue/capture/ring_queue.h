@@ -1,5 +1,5 @@
 // depthcue: a double-ended queue of fixed capacity over one allocation, for the
-// per-frame bookkeeping of the Aravis backend (std::deque allocates and frees
+// per-frame bookkeeping of the capture backends (std::deque allocates and frees
 // blocks as it goes, and nothing in the frame path may allocate per frame).
 //
 // Thread-safety: value type, not thread-safe.
