@@ -159,7 +159,7 @@ fi
 if [ "${DEPTHCUE_SKIP_NCU:-0}" != 1 ] && command -v ncu >/dev/null && [ -x "$BUILD/tools/bench/depthcue-bench" ]; then
   say "ncu"
   : >"$OUT/ncu.txt"
-  for k in "joint_level_kernel:2" "unweighted_masked_kernel:1" "recompose_kernel:5" "srgb8_to_lab_kernel:0"; do
+  for k in "joint_gauss_level_kernel:2" "unweighted_masked_kernel:1" "recompose_kernel:5" "srgb8_to_lab_kernel:0"; do
     timeout "$(limit 45)" ncu --clock-control none --kernel-name "regex:${k%%:*}" --launch-skip "${k##*:}" \
       --launch-count 1 --section SpeedOfLight --section Occupancy --section LaunchStats \
       --section ComputeWorkloadAnalysis --section MemoryWorkloadAnalysis --section WarpStateStats \
