@@ -1,7 +1,9 @@
 // depthcued: the depthcue device service (docs/DEVICE.md).
 //
-//   depthcued [--source synthetic|replay:DIR|test-pattern] [--listen tcp://HOST:PORT]
+//   depthcued [--source synthetic|replay:DIR|test-pattern] [--listen tcp://HOST:PORT|usb|usb:FFS_DIR ...]
 //             [--config-dir DIR] [--backend cpu|cuda|auto] [--size WxH] [--fps N] ...
+//
+// --listen may be given more than once (TCP and USB at the same time).
 //
 // Runs until SIGTERM or SIGINT, then stops cleanly (every client gets a GOODBYE).
 // Exit status: 0 after a clean stop, 2 for a bad command line, 1 when the service
@@ -15,6 +17,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <string>
+#include <vector>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
@@ -71,6 +75,7 @@ int main(int argc, char** argv) {
   std::string discovery = "7531";
   std::string ready_file;
   std::string log_level = "info";
+  std::vector<std::string> listen;
   int heartbeat_ms = 1000, idle_ms = 10000;
   o.config_dir = default_config_dir();
   bool no_config = false;
@@ -80,8 +85,14 @@ int main(int argc, char** argv) {
   std::string sources_help = "capture source:";
   for (const auto& u : device::FrameSourceRegistry::instance().usages()) sources_help += "\n  " + u;
   app.add_option("--source", o.source, sources_help)->capture_default_str();
-  app.add_option("--listen", o.listen, "control and stream address, tcp://HOST:PORT (port 0: any free port)")
-      ->capture_default_str();
+  app.add_option("--listen", listen,
+                 std::string("control and stream address, repeatable (every one is served at once): "
+                             "tcp://HOST:PORT (port 0: any free port)") +
+                     (device::built_with_usb()
+                          ? "; usb or usb:FFS_DIR[?udc=NAME|auto|none&gadget=DIR]: the USB gadget function "
+                            "set up by depthcue-usb-gadget.sh (docs/USB.md)"
+                          : " (this build has no USB support)") +
+                     " [default: " + o.listen + "]");
   app.add_option("--config-dir", o.config_dir, "folder of config.json and its last-good copy (created if missing)")
       ->capture_default_str();
   app.add_flag("--no-config", no_config, "do not load or save a configuration (defaults only)");
@@ -101,7 +112,7 @@ int main(int argc, char** argv) {
   app.add_option("--name", o.identity.name, "device name in the identity (default: the host name)");
   app.add_option("--serial", o.identity.serial, "serial number in the identity (default: derived from the host name)");
   app.add_option("--ready-file", ready_file,
-                 "when listening, write {\"control_uri\": ..., \"discovery_port\": ..., \"pid\": ...} here");
+                 "when listening, write {\"control_uri\": ..., \"control_uris\": [...], \"discovery_port\": ..., \"pid\": ...} here");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -140,9 +151,12 @@ int main(int argc, char** argv) {
   o.server.heartbeat_interval = std::chrono::milliseconds(heartbeat_ms);
   o.server.idle_timeout = std::chrono::milliseconds(idle_ms);
   o.server.send_stall_timeout = std::chrono::milliseconds(idle_ms);
-  {
-    protocol::TcpEndpoint ep;
-    if (Status s = protocol::parse_tcp_uri(o.listen, &ep, true); !s.is_ok()) return usage("--listen: " + s.message());
+  if (!listen.empty()) {
+    o.listen = listen.front();
+    o.also_listen.assign(listen.begin() + 1, listen.end());
+  }
+  for (const auto& l : listen) {
+    if (Status s = device::check_listen_address(l); !s.is_ok()) return usage("--listen: " + s.message());
   }
   if (no_config) {
     o.config_dir.clear();
@@ -162,15 +176,28 @@ int main(int argc, char** argv) {
   s = svc->start();
   if (!s.is_ok()) return fail("cannot start: " + s.message());
   const auto info = svc->info();
-  spdlog::info("serving {} ({} {}, serial {}); discovery {}", svc->endpoint().uri(), info.identity.model,
-               info.source, info.identity.serial,
-               o.discovery_port < 0 ? std::string("off") : "udp port " + std::to_string(svc->discovery_port()));
+  std::string serving;
+  for (const auto& l : svc->listeners()) serving += (serving.empty() ? "" : ", ") + l;
+  spdlog::info("serving {} ({} {}, serial {}); discovery {}", serving, info.identity.model, info.source,
+               info.identity.serial,
+               svc->discovery_port() == 0 ? std::string("off") : "udp port " + std::to_string(svc->discovery_port()));
   if (!ready_file.empty()) {
-    protocol::TcpEndpoint ep = svc->endpoint();
-    if (ep.host == "0.0.0.0" || ep.host == "::") ep.host = ep.host == "::" ? "::1" : "127.0.0.1";
-    const std::string json = "{\"control_uri\": \"" + ep.uri() + "\", \"discovery_port\": " +
-                             std::to_string(svc->discovery_port()) + ", \"pid\": " + std::to_string(::getpid()) +
-                             "}\n";
+    // How a client on this machine reaches each listener (a wildcard address as loopback).
+    std::vector<std::string> uris;
+    for (const auto& u : svc->control_uris()) {
+      protocol::TcpEndpoint ep;
+      if (protocol::parse_tcp_uri(u, &ep, true).is_ok() && (ep.host == "0.0.0.0" || ep.host == "::")) {
+        ep.host = ep.host == "::" ? "::1" : "127.0.0.1";
+        uris.push_back(ep.uri());
+      } else {
+        uris.push_back(u);
+      }
+    }
+    std::string list;
+    for (const auto& u : uris) list += std::string(list.empty() ? "" : ", ") + "\"" + u + "\"";
+    const std::string json = "{\"control_uri\": \"" + uris.front() + "\", \"control_uris\": [" + list +
+                             "], \"discovery_port\": " + std::to_string(svc->discovery_port()) +
+                             ", \"pid\": " + std::to_string(::getpid()) + "}\n";
     if (Status w = device::write_file_durably(ready_file, json); !w.is_ok())
       spdlog::warn("--ready-file: {}", w.message());
   }

@@ -4,6 +4,7 @@
 #                        ByteStreams, Linux AIO); needs linux/usb/functionfs.h and
 #                        depthcue_protocol (for the ByteStream interface)
 # depthcue-usb-gadget.sh (configfs set-up of the gadget) is installed beside depthcued.
+# Linked into depthcue_device (the service) with DEPTHCUE_WITH_USB=1, see the end.
 add_library(depthcue_usb_wire INTERFACE)
 target_include_directories(depthcue_usb_wire INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(depthcue_usb_wire INTERFACE depthcue_sdk)
@@ -30,3 +31,12 @@ target_link_libraries(depthcue_usb_device
   PRIVATE depthcue_warnings depthcue_opt)
 add_library(depthcue::usb_device ALIAS depthcue_usb_device)
 install(PROGRAMS depthcue-usb-gadget.sh DESTINATION bin)
+
+# The service listens on USB (depthcued --listen usb) where this library exists;
+# without it, a usb listen address is refused with a message saying so.
+# (device/service, which defines depthcue_device, is configured before this folder.)
+if(TARGET depthcue_device)
+  target_link_libraries(depthcue_device PRIVATE depthcue_usb_device)
+  target_compile_definitions(depthcue_device PRIVATE DEPTHCUE_WITH_USB=1)
+  message(STATUS "depthcue: depthcued can listen on USB (FunctionFS)")
+endif()

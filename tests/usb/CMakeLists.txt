@@ -5,6 +5,8 @@
 #   vm.usb, vm.usb_super     the transport through a real USB stack (label vm): boots
 #                            the VM (tests/vm, module group usb: dummy_hcd + FunctionFS)
 #                            and runs depthcue_usb_vm_tests there (in_vm.sh)
+#   vm.depthcued_usb         end to end in the VM: depthcued --listen usb, depthcue-ctl
+#                            and the host SDK over usb:// (vm_depthcued_usb.sh)
 set(unit_sources test_usb_uri.cpp)
 set(unit_libs depthcue_usb_uri)
 if(TARGET depthcue_usb_device)
@@ -44,8 +46,14 @@ depthcue_add_vm_test(NAME vm.usb_super
 
 # End to end: depthcued --listen usb, depthcue-ctl and the host SDK over usb://
 # (vm_depthcued_usb.sh, with depthcue_usb_sdk_client as the SDK's integrator).
-if(TARGET depthcue_host)
+if(TARGET depthcue_host AND TARGET depthcued AND TARGET depthcue-ctl)
   add_executable(depthcue_usb_sdk_client usb_sdk_client.cpp)
   target_link_libraries(depthcue_usb_sdk_client PRIVATE depthcue_host depthcue_warnings)
   target_link_options(depthcue_usb_sdk_client PRIVATE -Wl,--as-needed)
+  # depthcued listens on usb:/dev/usb-ffs/depthcue behind dummy_hcd; the script
+  # prints its steps and the SDK's frame rates (e2e_usb.txt in the run folder).
+  depthcue_add_vm_test(NAME vm.depthcued_usb
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/in_vm.sh run sh ${CMAKE_CURRENT_SOURCE_DIR}/vm_depthcued_usb.sh
+            $<TARGET_FILE:depthcued> $<TARGET_FILE:depthcue-ctl> $<TARGET_FILE:depthcue_usb_sdk_client>
+    GROUPS usb ENV DCUSB_SPEED=high TIMEOUT 540)
 endif()

@@ -62,8 +62,12 @@ ctl --device usb://1209:0001 set focus.distance_m=3 dof.enabled=on || fail "dept
 ctl --device "$USB" --json get > "$T/config.usb.json" || fail "depthcue-ctl --json get"
 say "configured over USB"
 
-# Frames through the host SDK.
-"$CLIENT" "$USB" stream 10 $SIZE || fail "enhanced frames through the host SDK over USB"
+# Frames through the host SDK (its rate lines also go to e2e_usb.txt in the run folder).
+RATES="${DCVM_OUT:-$T}/e2e_usb.txt"
+: > "$RATES"
+"$CLIENT" "$USB" stream 10 $SIZE > "$T/stream.out" 2>&1; rc=$?
+cat "$T/stream.out"; grep "frames/s" "$T/stream.out" >> "$RATES"
+[ $rc = 0 ] || fail "enhanced frames through the host SDK over USB"
 
 # A second host process while one holds the device: refused, then served.
 rm -f "$T/hold.ready"
@@ -79,7 +83,9 @@ ctl --device "$USB" info > /dev/null || fail "depthcue-ctl after the first host 
 say "second host process refused while the first held the device, served after"
 
 # Unplug and replug mid-stream: the SDK resumes by itself.
-"$CLIENT" "$USB" resume 5 "$G" "$UDC" || fail "the SDK did not resume after unplug and replug"
+"$CLIENT" "$USB" resume 5 "$G" "$UDC" > "$T/resume.out" 2>&1; rc=$?
+cat "$T/resume.out"; grep "frames/s" "$T/resume.out" >> "$RATES"
+[ $rc = 0 ] || fail "the SDK did not resume after unplug and replug"
 ctl --device "$USB" snapshot "$T/snap.ppm" || fail "depthcue-ctl snapshot over USB"
 test -s "$T/snap.ppm" || fail "the snapshot file is empty"
 ctl --device "$USB" stats || fail "depthcue-ctl stats over USB"

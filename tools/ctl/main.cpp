@@ -1,7 +1,7 @@
 // depthcue-ctl: configure and inspect a depthcue camera from the command line
 // (docs/DEVICE.md, "depthcue-ctl").
 //
-//   depthcue-ctl [--device tcp://HOST:PORT] [--json] [--timeout-ms N] COMMAND ...
+//   depthcue-ctl [--device tcp://HOST:PORT|usb://VID:PID|usb://serial/SERIAL] [--json] [--timeout-ms N] COMMAND ...
 //
 // Every command prints a result (JSON with --json) and exits 0, or prints one
 // line "depthcue-ctl: COMMAND: reason" on stderr (and, with --json, an error
@@ -97,11 +97,35 @@ std::string fmt_ms(double v) {
 }
 
 // ---------------------------------------------------------------------------
-int cmd_discover(int timeout_ms, const std::vector<std::string>& addresses, int port) {
+int cmd_discover(int timeout_ms, const std::vector<std::string>& addresses, int port, bool usb_only) {
   std::vector<proto::DiscoveredDevice> found;
-  Status s = proto::discover(addresses, static_cast<std::uint16_t>(port), std::chrono::milliseconds(timeout_ms), &found);
-  if (!s.is_ok()) return fail(s.code() == StatusCode::kInvalidArgument ? kUsage : kOther, s.message(), s.code());
+  if (!usb_only) {
+    Status s = proto::discover(addresses, static_cast<std::uint16_t>(port), std::chrono::milliseconds(timeout_ms), &found);
+    if (!s.is_ok()) return fail(s.code() == StatusCode::kInvalidArgument ? kUsage : kOther, s.message(), s.code());
+  }
+  // Cameras attached over USB (none probed with --address: those are network probes).
+  std::vector<host::UsbCamera> usb;
+  std::string usb_note;
+  if (addresses.empty()) {
+    Status u = host::list_usb_cameras(&usb);
+    if (!u.is_ok()) {
+      if (usb_only) return fail(kOther, u.message(), u.code());
+      usb_note = u.message();
+    }
+  }
   if (g.json) {
+    json ulist = json::array();
+    for (const auto& c : usb)
+      ulist.push_back({{"control_uri", c.uri},
+                       {"vendor_id", c.vendor_id},
+                       {"product_id", c.product_id},
+                       {"serial", c.serial},
+                       {"manufacturer", c.manufacturer},
+                       {"product", c.product},
+                       {"port", c.port_path},
+                       {"speed", c.speed},
+                       {"accessible", c.accessible},
+                       {"open_error", c.open_error}});
     json list = json::array();
     for (const auto& d : found)
       list.push_back({{"model", d.identity.model},
@@ -111,13 +135,19 @@ int cmd_discover(int timeout_ms, const std::vector<std::string>& addresses, int 
                       {"control_uri", d.control_uri},
                       {"protocol", proto::version_string(d.protocol_major, d.protocol_minor)},
                       {"reply_from", d.reply_from}});
-    print_json({{"ok", true}, {"devices", list}});
+    json out = {{"ok", true}, {"devices", list}, {"usb_devices", ulist}};
+    if (!usb_note.empty()) out["usb_note"] = usb_note;
+    print_json(out);
   } else {
-    if (found.empty()) std::printf("no device answered within %d ms\n", timeout_ms);
+    if (found.empty() && !usb_only) std::printf("no device answered within %d ms\n", timeout_ms);
     for (const auto& d : found)
       std::printf("%s  %s %s  \"%s\"  firmware %s  protocol %s\n", d.control_uri.c_str(), d.identity.model.c_str(),
                   d.identity.serial.c_str(), d.identity.name.c_str(), d.identity.firmware_version.c_str(),
                   proto::version_string(d.protocol_major, d.protocol_minor).c_str());
+    if (addresses.empty() && usb.empty() && usb_note.empty()) std::printf("no depthcue camera attached over USB\n");
+    for (const auto& c : usb)
+      std::printf("%s  %s%s\n", c.uri.c_str(), c.description.c_str(),
+                  c.accessible ? "" : ("  (cannot be opened: " + c.open_error + ")").c_str());
   }
   return kOk;
 }
@@ -404,14 +434,18 @@ int main(int argc, char** argv) {
   app.fallthrough();  // global options (--json, --device) also after the command
   const char* env = std::getenv("DEPTHCUE_DEVICE");
   g.device = env && *env ? env : "tcp://127.0.0.1:7530";
-  app.add_option("--device", g.device, "the camera, tcp://HOST:PORT (default: $DEPTHCUE_DEVICE or tcp://127.0.0.1:7530)")
+  app.add_option("--device", g.device,
+                 "the camera: tcp://HOST:PORT, usb://VID:PID (the first attached, e.g. usb://1209:0001) or "
+                 "usb://serial/SERIAL (default: $DEPTHCUE_DEVICE or tcp://127.0.0.1:7530)")
       ->capture_default_str();
   app.add_flag("--json", g.json, "print the result (or the error) as one JSON object");
   app.add_option("--timeout-ms", g.timeout_ms, "request and frame timeout")->capture_default_str()->check(CLI::Range(100, 600000));
 
   int discover_timeout = 1000, discover_port = proto::kDefaultDiscoveryPort;
   std::vector<std::string> discover_addresses;
-  auto* discover = app.add_subcommand("discover", "find cameras by UDP broadcast (or at --address)");
+  bool discover_usb_only = false;
+  auto* discover = app.add_subcommand("discover", "find cameras by UDP broadcast (or at --address) and attached over USB");
+  discover->add_flag("--usb", discover_usb_only, "only the cameras attached over USB (no network probe)");
   discover->add_option("--wait-ms", discover_timeout, "how long to collect replies")->capture_default_str()->check(CLI::Range(10, 60000));
   discover->add_option("--address", discover_addresses, "probe HOST[:PORT] instead of broadcasting (repeatable)");
   discover->add_option("--port", discover_port, "discovery port")->capture_default_str()->check(CLI::Range(1, 65535));
@@ -463,7 +497,7 @@ int main(int argc, char** argv) {
     return fail(kUsage, what + " (see --help)", StatusCode::kInvalidArgument);
   }
   g.command = app.get_subcommands().front()->get_name();
-  if (*discover) return cmd_discover(discover_timeout, discover_addresses, discover_port);
+  if (*discover) return cmd_discover(discover_timeout, discover_addresses, discover_port, discover_usb_only);
   if (*info) return cmd_info();
   if (*get) return cmd_get(get_key);
   if (*set) return cmd_set(assignments, if_generation);

@@ -25,7 +25,28 @@ std::string goodbye_message(proto::ResultCode code, const std::string& text) {
   return g.SerializeAsString();
 }
 
+class TcpAcceptor final : public StreamAcceptor {
+ public:
+  explicit TcpAcceptor(std::unique_ptr<proto::TcpListener> l) : listener_(std::move(l)) {}
+  std::unique_ptr<proto::ByteStream> accept(milliseconds timeout, Status* status) override {
+    return listener_->accept(timeout, status);
+  }
+  void shutdown() override { listener_->shutdown(); }
+  std::string describe() const override { return listener_->local_endpoint().uri(); }
+
+ private:
+  std::unique_ptr<proto::TcpListener> listener_;
+};
+
 }  // namespace
+
+std::unique_ptr<StreamAcceptor> make_tcp_acceptor(const proto::TcpEndpoint& at, Status* status,
+                                                  proto::TcpEndpoint* bound) {
+  auto l = proto::TcpListener::listen(at, status);
+  if (!l) return nullptr;
+  if (bound) *bound = l->local_endpoint();
+  return std::make_unique<TcpAcceptor>(std::move(l));
+}
 
 // ===========================================================================
 // ControlServer
@@ -38,17 +59,37 @@ ControlServer::~ControlServer() { stop(); }
 
 Status ControlServer::start(const proto::TcpEndpoint& listen) {
   Status s;
-  listener_ = proto::TcpListener::listen(listen, &s);
-  if (!listener_) return s;
-  endpoint_ = listener_->local_endpoint();
-  accept_thread_ = std::thread([this] { accept_main(); });
+  proto::TcpEndpoint bound;
+  auto a = make_tcp_acceptor(listen, &s, &bound);
+  if (!a) return s;
+  s = start(std::move(a));
+  if (s.is_ok() && endpoint_.port == 0) endpoint_ = bound;
+  return s;
+}
+
+Status ControlServer::start(std::unique_ptr<StreamAcceptor> acceptor) {
+  if (!acceptor) return {StatusCode::kInvalidArgument, "ControlServer::start: no acceptor"};
+  if (stop_.load()) return {StatusCode::kFailedPrecondition, "ControlServer::start: the server was stopped"};
+  StreamAcceptor* a = acceptor.get();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    listener_names_.push_back(a->describe());
+  }
+  acceptors_.push_back(std::move(acceptor));
+  accept_threads_.emplace_back([this, a] { accept_main(*a); });
   return Status::ok();
+}
+
+std::vector<std::string> ControlServer::listeners() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return listener_names_;
 }
 
 void ControlServer::stop() {
   if (stop_.exchange(true)) return;
-  if (listener_) listener_->shutdown();
-  if (accept_thread_.joinable()) accept_thread_.join();
+  for (auto& a : acceptors_) a->shutdown();
+  for (auto& t : accept_threads_)
+    if (t.joinable()) t.join();
   std::vector<std::shared_ptr<Connection>> all;
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -64,12 +105,13 @@ void ControlServer::stop() {
   for (auto& c : all)
     if (!c->finished()) c->abort();
   reap(true);
+  acceptors_.clear();  // closes the listeners (a USB function detaches: the host sees an unplug)
 }
 
-void ControlServer::accept_main() {
+void ControlServer::accept_main(StreamAcceptor& acceptor) {
   while (!stop_.load()) {
     Status s;
-    auto stream = listener_->accept(milliseconds(200), &s);
+    auto stream = acceptor.accept(milliseconds(200), &s);
     reap(false);
     if (!stream) {
       if (s.code() != StatusCode::kTimeout && !stop_.load()) {
@@ -144,7 +186,7 @@ std::size_t ControlServer::connection_count() const {
 // ===========================================================================
 // Connection
 
-Connection::Connection(std::unique_ptr<proto::TcpStream> stream, const ServerOptions& options, StreamHub& hub,
+Connection::Connection(std::unique_ptr<proto::ByteStream> stream, const ServerOptions& options, StreamHub& hub,
                        RequestHandler& handler, const HandshakeInfo& handshake, std::uint64_t session_id,
                        std::atomic<std::uint64_t>& event_sequence)
     : stream_(std::move(stream)),

@@ -3,15 +3,90 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <cctype>
+#include <cstdio>
 #include <functional>
 
 #include "depthcue/backends.h"
 #include "depthcue/protocol/adapter.h"
 #include "depthcue/protocol/version.h"
 
+#if defined(DEPTHCUE_WITH_USB)
+#include "depthcue/usb/gadget_listener.h"
+#endif
+
 namespace depthcue::device {
 
 namespace proto = depthcue::protocol;
+
+namespace {
+
+#if defined(DEPTHCUE_WITH_USB)
+// A USB gadget function's sessions as the control server's connections.
+class UsbAcceptor final : public StreamAcceptor {
+ public:
+  explicit UsbAcceptor(std::unique_ptr<usb::GadgetListener> l) : listener_(std::move(l)) {}
+  std::unique_ptr<proto::ByteStream> accept(std::chrono::milliseconds timeout, Status* status) override {
+    return listener_->accept(timeout, status);
+  }
+  void shutdown() override { listener_->shutdown(); }
+  std::string describe() const override { return listener_->describe(); }
+
+ private:
+  std::unique_ptr<usb::GadgetListener> listener_;
+};
+#endif
+
+// usb://serial/SERIAL, escaped as host/usb's UsbAddress::uri() does (bytes
+// outside [A-Za-z0-9._~-] as %XX).
+std::string usb_serial_uri(const std::string& serial) {
+  std::string out = "usb://serial/";
+  for (unsigned char c : serial) {
+    if (std::isalnum(c) || c == '.' || c == '_' || c == '~' || c == '-') {
+      out += static_cast<char>(c);
+    } else {
+      char b[4];
+      std::snprintf(b, sizeof b, "%%%02X", c);
+      out += b;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+bool built_with_usb() {
+#if defined(DEPTHCUE_WITH_USB)
+  return true;
+#else
+  return false;
+#endif
+}
+
+bool is_usb_listen_address(const std::string& spec) {
+  return spec == "usb" || (spec.rfind("usb:", 0) == 0 && spec.rfind("usb://", 0) != 0);
+}
+
+Status check_listen_address(const std::string& spec) {
+  if (spec.rfind("usb://", 0) == 0)
+    return {StatusCode::kInvalidArgument, "listen address '" + spec + "': usb://... is the host's form; the device "
+                                          "listens on usb or usb:FFS_DIR[?udc=NAME] (docs/USB.md)"};
+  if (is_usb_listen_address(spec)) {
+#if defined(DEPTHCUE_WITH_USB)
+    usb::GadgetOptions o;
+    return usb::parse_gadget_listen(spec, &o);
+#else
+    return {StatusCode::kUnavailable, "listen address '" + spec + "': this depthcued was built without USB support "
+                                      "(device/usb needs linux/usb/functionfs.h and linux/aio_abi.h)"};
+#endif
+  }
+  proto::TcpEndpoint ep;
+  Status s = proto::parse_tcp_uri(spec, &ep, true);
+  if (!s.is_ok())
+    return {s.code(), s.message() + (built_with_usb() ? " (a listen address is tcp://HOST:PORT, usb or usb:FFS_DIR)"
+                                                      : " (a listen address is tcp://HOST:PORT)")};
+  return Status::ok();
+}
 
 protocol::DeviceIdentity default_identity(const SourceInfo& source) {
   char host[256] = "depthcue";
@@ -117,16 +192,53 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
 
 Status Service::start() {
   if (started_) return {StatusCode::kFailedPrecondition, "service already started"};
-  proto::TcpEndpoint ep;
-  Status s = proto::parse_tcp_uri(options_.listen, &ep, true);
-  if (!s.is_ok()) return s;
-  s = server_->start(ep);
-  if (!s.is_ok()) return s;
+  std::vector<std::string> specs = {options_.listen};
+  specs.insert(specs.end(), options_.also_listen.begin(), options_.also_listen.end());
+  for (const auto& spec : specs) {
+    if (Status s = check_listen_address(spec); !s.is_ok()) return s;
+  }
+  bool have_tcp = false;
+  proto::TcpEndpoint ep;  // the first TCP listener's, for discovery
+  std::vector<std::string> uris;
+  for (const auto& spec : specs) {
+    Status s;
+    if (is_usb_listen_address(spec)) {
+#if defined(DEPTHCUE_WITH_USB)
+      usb::GadgetOptions go;
+      s = usb::parse_gadget_listen(spec, &go);
+      go.serial = handshake_.identity.serial;
+      std::unique_ptr<usb::GadgetListener> l;
+      if (s.is_ok()) l = usb::GadgetListener::open(go, &s);
+      if (l) s = server_->start(std::make_unique<UsbAcceptor>(std::move(l)));
+      if (!s.is_ok()) s = {s.code(), "listen " + spec + ": " + s.message()};
+      uris.push_back(usb_serial_uri(handshake_.identity.serial));
+#endif
+    } else {
+      proto::TcpEndpoint at, bound;
+      s = proto::parse_tcp_uri(spec, &at, true);
+      std::unique_ptr<StreamAcceptor> a;
+      if (s.is_ok()) a = make_tcp_acceptor(at, &s, &bound);
+      if (a) s = server_->start(std::move(a));
+      if (s.is_ok()) {
+        if (!have_tcp) ep = bound;
+        have_tcp = true;
+        uris.push_back(bound.uri());
+      }
+    }
+    if (!s.is_ok()) {
+      server_->stop();  // closes the listeners already open
+      return s;
+    }
+  }
+  control_uris_ = uris;
+  tcp_endpoint_ = ep;
   started_ = true;
-  if (options_.discovery_port >= 0) {
+  if (options_.discovery_port >= 0 && !have_tcp) {
+    notes_.push_back("discovery off: it advertises a TCP address, and this device listens on USB only");
+  } else if (options_.discovery_port >= 0) {
     Status d;
     discovery_ = proto::DiscoveryResponder::start(ep.host, static_cast<std::uint16_t>(options_.discovery_port),
-                                                  handshake_.identity, ep.host, server_->endpoint().port, &d);
+                                                  handshake_.identity, ep.host, ep.port, &d);
     if (!discovery_) {
       spdlog::warn("discovery off: {}", d.message());
       notes_.push_back("discovery off: " + d.message());
@@ -145,7 +257,9 @@ void Service::stop() {
   loop_->stop();  // waits for the frame being processed, if any
 }
 
-proto::TcpEndpoint Service::endpoint() const { return server_->endpoint(); }
+proto::TcpEndpoint Service::endpoint() const { return tcp_endpoint_; }
+
+std::vector<std::string> Service::listeners() const { return server_->listeners(); }
 
 std::uint16_t Service::discovery_port() const { return discovery_ ? discovery_->port() : 0; }
 

@@ -13,6 +13,12 @@
 #include "depthcue/protocol/bounded_queue.h"
 #include "depthcue/protocol/tcp.h"
 
+#if defined(DEPTHCUE_WITH_USB)
+#include "depthcue/usb/host_devices.h"
+#include "depthcue/usb/host_stream.h"
+#include "depthcue/usb/host_uri.h"
+#endif
+
 #if defined(DEPTHCUE_WITH_CODEC)
 #include "depthcue/codec/jpeg.h"
 #endif
@@ -101,10 +107,20 @@ struct SubscriptionState {
   bool cancelled = false;
 };
 
+// Where a Device connects: a TCP endpoint, or (in a build with USB) a usb://
+// address. Every reconnection opens the same kind of stream.
+struct Target {
+  bool usb = false;
+  proto::TcpEndpoint tcp;
+#if defined(DEPTHCUE_WITH_USB)
+  usb::UsbAddress usb_address;
+#endif
+};
+
 class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
  public:
-  DeviceImpl(std::string uri, proto::TcpEndpoint ep, ConnectOptions o)
-      : uri_(std::move(uri)), ep_(std::move(ep)), opt_(std::move(o)) {}
+  DeviceImpl(std::string uri, Target target, ConnectOptions o)
+      : uri_(std::move(uri)), target_(std::move(target)), opt_(std::move(o)) {}
   ~DeviceImpl() { shutdown(); }
 
   Status connect_first();
@@ -141,8 +157,10 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
 
  private:
   using Done = std::function<void(const v1::Response&)>;
-  Status open(std::unique_ptr<proto::TcpStream>* stream, v1::HelloReply* reply);
-  void adopt(std::unique_ptr<proto::TcpStream> stream, const v1::HelloReply& reply);
+  Status open(std::unique_ptr<proto::ByteStream>* stream, v1::HelloReply* reply);
+  Status open_stream(std::unique_ptr<proto::ByteStream>* stream);
+  void adopt(std::unique_ptr<proto::ByteStream> stream, const v1::HelloReply& reply);
+  void start_usb_monitor();
   void io_main();
   std::string read_loop();  // returns why the connection ended
   void disconnected(const std::string& why, bool give_up);
@@ -155,7 +173,7 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
   void post(std::function<void()> fn);
 
   const std::string uri_;
-  const proto::TcpEndpoint ep_;
+  const Target target_;
   const ConnectOptions opt_;
 
   mutable std::mutex mu_;            // state below
@@ -171,9 +189,11 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
   EventCallback event_cb_;
   ConnectionCallback conn_cb_;
   bool stop_ = false;
+  bool usb_arrived_ = false;         // hotplug: a matching USB device came: retry now
 
   std::mutex send_mu_;               // the stream pointer and writes
-  std::unique_ptr<proto::TcpStream> stream_;
+  std::unique_ptr<proto::ByteStream> stream_;
+  std::string usb_port_;             // the USB device behind stream_ (bus-port path), "" if none
   std::uint64_t stream_epoch_ = 0;
   std::atomic<std::int64_t> last_send_ns_{0};
   milliseconds heartbeat_{1000};
@@ -183,13 +203,36 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
   std::thread callback_thread_;
   proto::BoundedQueue<std::function<void()>> callbacks_{1024, proto::OverflowPolicy::kDropOldest};
   std::atomic<std::uint64_t> reconnects_{0};
+#if defined(DEPTHCUE_WITH_USB)
+  std::unique_ptr<usb::UsbDeviceMonitor> usb_monitor_;  // usb:// only; destroyed before the threads end
+#endif
 };
 
 // ---------------------------------------------------------------------------
-Status DeviceImpl::open(std::unique_ptr<proto::TcpStream>* out, v1::HelloReply* reply) {
+Status DeviceImpl::open_stream(std::unique_ptr<proto::ByteStream>* out) {
   Status s;
-  auto stream = proto::TcpStream::connect(ep_, opt_.connect_timeout, &s);
+#if defined(DEPTHCUE_WITH_USB)
+  if (target_.usb) {
+    auto stream = usb::UsbHostStream::connect(target_.usb_address, opt_.connect_timeout, &s);
+    if (!stream) return s;
+    {
+      std::lock_guard<std::mutex> lock(send_mu_);
+      usb_port_ = stream->device().port_path;
+    }
+    *out = std::move(stream);
+    return Status::ok();
+  }
+#endif
+  auto stream = proto::TcpStream::connect(target_.tcp, opt_.connect_timeout, &s);
   if (!stream) return s;
+  *out = std::move(stream);
+  return Status::ok();
+}
+
+Status DeviceImpl::open(std::unique_ptr<proto::ByteStream>* out, v1::HelloReply* reply) {
+  std::unique_ptr<proto::ByteStream> stream;
+  Status s = open_stream(&stream);
+  if (!s.is_ok()) return s;
   v1::Hello hello;
   hello.set_protocol_major(opt_.protocol_major);
   hello.set_protocol_minor(opt_.protocol_minor);
@@ -221,7 +264,7 @@ Status DeviceImpl::open(std::unique_ptr<proto::TcpStream>* out, v1::HelloReply* 
   return Status::ok();
 }
 
-void DeviceImpl::adopt(std::unique_ptr<proto::TcpStream> stream, const v1::HelloReply& reply) {
+void DeviceImpl::adopt(std::unique_ptr<proto::ByteStream> stream, const v1::HelloReply& reply) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (stop_) {  // shut down while this connection was being made: drop it
@@ -256,7 +299,7 @@ void DeviceImpl::adopt(std::unique_ptr<proto::TcpStream> stream, const v1::Hello
 }
 
 Status DeviceImpl::connect_first() {
-  std::unique_ptr<proto::TcpStream> stream;
+  std::unique_ptr<proto::ByteStream> stream;
   v1::HelloReply reply;
   Status s = open(&stream, &reply);
   if (!s.is_ok()) return s;
@@ -272,6 +315,7 @@ Status DeviceImpl::connect_first() {
   });
   adopt(std::move(stream), reply);
   io_thread_ = std::thread([this] { io_main(); });
+  if (target_.usb && opt_.reconnect) start_usb_monitor();
   // The rest of the device description.
   v1::Request req;
   req.mutable_get_info();
@@ -303,6 +347,16 @@ void DeviceImpl::shutdown() {
       stream_->shutdown();
     }
   }
+#if defined(DEPTHCUE_WITH_USB)
+  {
+    std::unique_ptr<usb::UsbDeviceMonitor> m;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      m = std::move(usb_monitor_);
+    }
+    m.reset();  // waits for a callback that is running
+  }
+#endif
   if (io_thread_.joinable()) io_thread_.join();
   disconnected("the Device was closed", true);  // fails what is pending, ends the subscriptions
   std::vector<std::shared_ptr<SubscriptionState>> subs;
@@ -319,6 +373,35 @@ void DeviceImpl::shutdown() {
 }
 
 void DeviceImpl::post(std::function<void()> fn) { callbacks_.push(std::move(fn)); }
+
+void DeviceImpl::start_usb_monitor() {
+#if defined(DEPTHCUE_WITH_USB)
+  // Hotplug: a departure of the device in use ends its stream at once (its
+  // transfers usually fail by themselves first); an arrival of a matching device
+  // ends the reconnect backoff. The monitor is destroyed in shutdown(), before
+  // this object, so the callback may use `this`.
+  Status s;
+  auto m = usb::UsbDeviceMonitor::start(
+      [this](const usb::UsbDeviceEvent& e) {
+        if (!e.device.matches(target_.usb_address)) return;
+        if (e.kind == usb::UsbDeviceEventKind::kArrived) {
+          {
+            std::lock_guard<std::mutex> lock(mu_);
+            usb_arrived_ = true;
+          }
+          cv_.notify_all();
+          return;
+        }
+        std::lock_guard<std::mutex> lock(send_mu_);
+        if (stream_ && usb_port_ == e.device.port_path) stream_->shutdown();  // the reader reconnects
+      },
+      false, &s);
+  std::lock_guard<std::mutex> lock(mu_);
+  if (stop_) return;
+  if (m) usb_monitor_ = std::move(m);
+  else last_error_ = "no USB hotplug (" + s.message() + "): reconnects retry with backoff only";
+#endif
+}
 
 Status DeviceImpl::send(MessageType t, const std::string& msg, std::uint64_t epoch) {
   std::lock_guard<std::mutex> lock(send_mu_);
@@ -394,10 +477,13 @@ void DeviceImpl::io_main() {
     for (;;) {
       {
         std::unique_lock<std::mutex> lock(mu_);
-        if (cv_.wait_for(lock, backoff, [&] { return stop_; })) return;
+        // A matching USB device plugged in (hotplug) ends the wait at once.
+        cv_.wait_for(lock, backoff, [&] { return stop_ || usb_arrived_; });
+        if (stop_) return;
+        usb_arrived_ = false;
       }
       backoff = std::min(backoff * 2, opt_.backoff_max);
-      std::unique_ptr<proto::TcpStream> stream;
+      std::unique_ptr<proto::ByteStream> stream;
       v1::HelloReply reply;
       Status s = open(&stream, &reply);
       if (s.is_ok()) {
@@ -422,7 +508,7 @@ void DeviceImpl::io_main() {
 }
 
 std::string DeviceImpl::read_loop() {
-  proto::TcpStream* stream = nullptr;
+  proto::ByteStream* stream = nullptr;
   milliseconds idle{10000}, heartbeat{1000};
   {
     std::lock_guard<std::mutex> lock(send_mu_);
@@ -747,10 +833,24 @@ void Subscription::cancel() { device_->cancel_subscription(state_); }
 std::unique_ptr<Device> Device::connect(const std::string& uri, const ConnectOptions& options, Status* status) {
   Status local;
   Status& st = status ? *status : local;
-  proto::TcpEndpoint ep;
-  st = proto::parse_tcp_uri(uri, &ep);
-  if (!st.is_ok()) return nullptr;
-  auto impl = std::make_shared<DeviceImpl>(uri, ep, options);
+  Target target;
+  if (uri.rfind("usb://", 0) == 0) {
+#if defined(DEPTHCUE_WITH_USB)
+    st = usb::parse_usb_uri(uri, &target.usb_address);
+    if (!st.is_ok()) return nullptr;
+    target.usb = true;
+#else
+    st = {StatusCode::kUnavailable, uri + ": this SDK was built without USB support (libusb-1.0)"};
+    return nullptr;
+#endif
+  } else {
+    st = proto::parse_tcp_uri(uri, &target.tcp);
+    if (!st.is_ok()) {
+      st = {st.code(), st.message() + " (a device address is tcp://HOST:PORT, usb://VID:PID or usb://serial/SERIAL)"};
+      return nullptr;
+    }
+  }
+  auto impl = std::make_shared<DeviceImpl>(uri, target, options);
   st = impl->connect_first();
   if (!st.is_ok()) {
     impl->shutdown();
@@ -882,5 +982,78 @@ Status Device::snapshot(proto::StreamKind stream, proto::Codec codec, Frame* out
 
 void Device::set_event_callback(EventCallback cb) { impl_->set_event_callback(std::move(cb)); }
 void Device::set_connection_callback(ConnectionCallback cb) { impl_->set_connection_callback(std::move(cb)); }
+
+// ===========================================================================
+// USB discovery and hotplug
+
+const char* to_string(UsbCameraEventKind k) { return k == UsbCameraEventKind::kArrived ? "arrived" : "left"; }
+
+#if defined(DEPTHCUE_WITH_USB)
+namespace {
+UsbCamera to_camera(const usb::UsbDeviceInfo& d) {
+  UsbCamera c;
+  c.uri = d.uri();
+  c.vendor_id = d.vendor_id;
+  c.product_id = d.product_id;
+  c.serial = d.serial;
+  c.manufacturer = d.manufacturer;
+  c.product = d.product;
+  c.port_path = d.port_path;
+  c.speed = d.speed;
+  c.accessible = d.accessible;
+  c.open_error = d.open_error;
+  c.description = d.describe();
+  return c;
+}
+}  // namespace
+
+class UsbCameraWatcherImpl {
+ public:
+  std::unique_ptr<usb::UsbDeviceMonitor> monitor;
+};
+
+Status list_usb_cameras(std::vector<UsbCamera>* out) {
+  out->clear();
+  std::vector<usb::UsbDeviceInfo> found;
+  Status s = usb::list_usb_devices(&found);
+  if (!s.is_ok()) return s;
+  for (const auto& d : found) out->push_back(to_camera(d));
+  return Status::ok();
+}
+
+std::unique_ptr<UsbCameraWatcher> UsbCameraWatcher::start(UsbCameraCallback callback, bool report_present,
+                                                          Status* status) {
+  Status local;
+  Status& st = status ? *status : local;
+  if (!callback) {
+    st = {StatusCode::kInvalidArgument, "UsbCameraWatcher::start: the callback is empty"};
+    return nullptr;
+  }
+  auto impl = std::make_unique<UsbCameraWatcherImpl>();
+  impl->monitor = usb::UsbDeviceMonitor::start(
+      [cb = std::move(callback)](const usb::UsbDeviceEvent& e) {
+        cb(e.kind == usb::UsbDeviceEventKind::kArrived ? UsbCameraEventKind::kArrived : UsbCameraEventKind::kLeft,
+           to_camera(e.device));
+      },
+      report_present, &st);
+  if (!impl->monitor) return nullptr;
+  return std::unique_ptr<UsbCameraWatcher>(new UsbCameraWatcher(std::move(impl)));
+}
+#else
+class UsbCameraWatcherImpl {};
+
+Status list_usb_cameras(std::vector<UsbCamera>* out) {
+  out->clear();
+  return {StatusCode::kUnavailable, "this SDK was built without USB support (libusb-1.0)"};
+}
+
+std::unique_ptr<UsbCameraWatcher> UsbCameraWatcher::start(UsbCameraCallback, bool, Status* status) {
+  if (status) *status = {StatusCode::kUnavailable, "this SDK was built without USB support (libusb-1.0)"};
+  return nullptr;
+}
+#endif
+
+UsbCameraWatcher::UsbCameraWatcher(std::unique_ptr<UsbCameraWatcherImpl> impl) : impl_(std::move(impl)) {}
+UsbCameraWatcher::~UsbCameraWatcher() = default;
 
 }  // namespace depthcue::host

@@ -1,6 +1,8 @@
-// depthcue: the device's control and stream server over TCP (docs/PROTOCOL.md).
+// depthcue: the device's control and stream server (docs/PROTOCOL.md), over any
+// byte stream: TCP, and USB bulk endpoints (docs/USB.md), with the same framing.
 //
-// One accept thread; per client connection two threads:
+// One accept thread per listener (StreamAcceptor: a TCP listener, a USB function;
+// several may serve at once); per client connection two threads:
 //   reader  reads records, enforces the framing limits and the idle timeout,
 //           answers requests (through the RequestHandler) and handles heartbeats.
 //           Any framing or parse error, an unknown message type, a record a client
@@ -9,8 +11,9 @@
 //           sends can stop the service or another connection.
 //   writer  sends control records (responses, events, heartbeats, goodbye) before
 //           frame data, at every opportunity: frames go out in chunks of at most
-//           128 KiB (FRAME, then FRAME_DATA records), and the socket keeps at most
-//           about 128 KiB unsent (TCP_NOTSENT_LOWAT), so a control reply waits for
+//           128 KiB (FRAME, then FRAME_DATA records), and the stream keeps at most
+//           about 128 KiB unsent (TCP_NOTSENT_LOWAT; the USB function's
+//           writable_below), so a control reply waits for
 //           at most about one chunk, never for a whole frame. Subscriptions with
 //           waiting frames are served round-robin.
 // Bounded per connection: the control queue (1024 records; a client that lets it
@@ -48,6 +51,26 @@ namespace depthcue::device {
 
 class Connection;
 
+/// Where client connections come from: a TCP listener (make_tcp_acceptor), a USB
+/// gadget function (the Service makes one for a usb listen address), a test's own.
+/// Thread-safety: accept() from one thread, shutdown() from any.
+class StreamAcceptor {
+ public:
+  virtual ~StreamAcceptor() = default;
+  /// Waits at most `timeout`: a connected stream, or null with *status kTimeout
+  /// (nothing came) or another code (kAborted / kIoError once shut down).
+  virtual std::unique_ptr<protocol::ByteStream> accept(std::chrono::milliseconds timeout, Status* status) = 0;
+  /// Wakes accept() and refuses further connections. Idempotent.
+  virtual void shutdown() = 0;
+  /// For logs: "tcp://127.0.0.1:7530", "usb:/dev/usb-ffs/depthcue (gadget ..., UDC ...)".
+  virtual std::string describe() const = 0;
+};
+
+/// Listens on TCP (port 0 picks a free one); null with *status when it cannot.
+/// *bound (if not null) receives the address actually bound.
+std::unique_ptr<StreamAcceptor> make_tcp_acceptor(const protocol::TcpEndpoint& at, Status* status,
+                                                  protocol::TcpEndpoint* bound = nullptr);
+
 /// Answers requests; implemented by the Service. Called on a connection's reader
 /// thread (several connections at once).
 class RequestHandler {
@@ -77,11 +100,18 @@ class ControlServer {
  public:
   ControlServer(ServerOptions options, StreamHub& hub, RequestHandler& handler, HandshakeInfo handshake);
   ~ControlServer();
-  /// Binds and starts accepting. Port 0 picks a free port (see endpoint()).
+  /// Binds and starts accepting on TCP. Port 0 picks a free port (see endpoint()).
   Status start(const protocol::TcpEndpoint& listen);
+  /// Starts accepting from `acceptor` (a USB function, ...) on its own thread.
+  /// Either start() may be called more than once before stop(): every listener
+  /// serves at the same time, max_connections counts them all.
+  Status start(std::unique_ptr<StreamAcceptor> acceptor);
   /// Says GOODBYE ("device shutting down") to every client, closes, joins.
   void stop();
+  /// The first TCP listener's bound address (empty host and port 0 when none).
   protocol::TcpEndpoint endpoint() const { return endpoint_; }
+  /// describe() of every listener, in the order they were started.
+  std::vector<std::string> listeners() const;
   /// Sends an event to every connection that finished its handshake.
   void broadcast(const protocol::Event& event);
   std::vector<protocol::ConnectionStatistics> statistics() const;
@@ -89,15 +119,16 @@ class ControlServer {
   const ServerOptions& options() const { return options_; }
 
  private:
-  void accept_main();
+  void accept_main(StreamAcceptor& acceptor);
   void reap(bool all);
   ServerOptions options_;
   StreamHub& hub_;
   RequestHandler& handler_;
   HandshakeInfo handshake_;
-  std::unique_ptr<protocol::TcpListener> listener_;
+  std::vector<std::unique_ptr<StreamAcceptor>> acceptors_;  // start()/stop() thread only
+  std::vector<std::thread> accept_threads_;
+  std::vector<std::string> listener_names_;  // under mu_
   protocol::TcpEndpoint endpoint_;
-  std::thread accept_thread_;
   std::atomic<bool> stop_{false};
   mutable std::mutex mu_;
   std::vector<std::shared_ptr<Connection>> connections_;
@@ -109,14 +140,14 @@ class ControlServer {
 /// RequestHandler.
 class Connection : public std::enable_shared_from_this<Connection> {
  public:
-  Connection(std::unique_ptr<protocol::TcpStream> stream, const ServerOptions& options, StreamHub& hub,
+  Connection(std::unique_ptr<protocol::ByteStream> stream, const ServerOptions& options, StreamHub& hub,
              RequestHandler& handler, const HandshakeInfo& handshake, std::uint64_t session_id,
              std::atomic<std::uint64_t>& event_sequence);
   ~Connection();
   void start();
   /// Ends the connection: GOODBYE with `reason`, then close. Idempotent, non-blocking.
   void close(const protocol::Result& reason);
-  /// Shuts the socket down now (a peer that does not read during close).
+  /// Shuts the stream down now (a peer that does not read during close).
   void abort();
   bool finished() const { return reader_done_.load() && writer_done_.load(); }
   void join();
@@ -151,7 +182,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void stream_state_event(std::uint32_t id, protocol::StreamKind stream, protocol::StreamStateKind state,
                           const std::string& reason);
 
-  std::unique_ptr<protocol::TcpStream> stream_;
+  std::unique_ptr<protocol::ByteStream> stream_;
   const ServerOptions& options_;
   StreamHub& hub_;
   RequestHandler& handler_;

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "depthcue/device/config_store.h"
 #include "depthcue/device/control_server.h"
@@ -27,7 +28,12 @@
 namespace depthcue::device {
 
 struct ServiceOptions {
-  std::string listen = "tcp://0.0.0.0:7530";  ///< tcp://HOST:PORT; port 0 = any free port
+  /// tcp://HOST:PORT (port 0 = any free port), or a USB gadget function: usb,
+  /// usb:FFS_DIR[?udc=NAME|auto|none&gadget=DIR] (docs/USB.md; needs a build with USB).
+  std::string listen = "tcp://0.0.0.0:7530";
+  /// More listen addresses served at the same time, each as `listen` (e.g. usb
+  /// beside tcp://0.0.0.0:7530). Clients of every listener see one device.
+  std::vector<std::string> also_listen;
   std::string config_dir;                     ///< empty: no persistence
   std::string source = "synthetic";           ///< a FrameSourceRegistry spec
   SourceOptions source_options;
@@ -50,12 +56,21 @@ class Service : public RequestHandler {
                                          Status* status);
   ~Service() override;
 
-  /// Listens, starts discovery and the frame loop. A source that does not start
-  /// is not an error here (it is retried; clients see camera_lost).
+  /// Listens (every listen address; any that fails fails the start), starts
+  /// discovery (for the first TCP listener; none without one) and the frame loop.
+  /// A source that does not start is not an error here (it is retried; clients
+  /// see camera_lost). A USB function gets the identity's serial number as its
+  /// USB serial (usb://serial/SERIAL finds it).
   Status start();
   void stop();
 
+  /// The first TCP listener's bound address (host "" and port 0 when none).
   protocol::TcpEndpoint endpoint() const;
+  /// How clients reach each listener, in order: "tcp://127.0.0.1:7530" (the bound
+  /// address), "usb://serial/SIM-0042" (the host's form of a USB listener).
+  const std::vector<std::string>& control_uris() const { return control_uris_; }
+  /// The listeners as the server describes them (for the log).
+  std::vector<std::string> listeners() const;
   std::uint16_t discovery_port() const;
   protocol::DeviceInfo info() const;
   protocol::Statistics statistics() const;
@@ -78,9 +93,20 @@ class Service : public RequestHandler {
   SourceInfo source_info_;
   std::string backend_name_;
   std::vector<std::string> notes_;
+  std::vector<std::string> control_uris_;
+  protocol::TcpEndpoint tcp_endpoint_;  // the first TCP listener's
   bool started_ = false;
   bool stopped_ = false;
 };
+
+/// True for "usb" and "usb:..." (not "usb://...", the host's form).
+bool is_usb_listen_address(const std::string& spec);
+/// Checks a listen address without opening anything: kInvalidArgument naming
+/// the text and the fault; kUnavailable for a USB address in a build without
+/// USB support (no linux/usb/functionfs.h).
+Status check_listen_address(const std::string& spec);
+/// Whether this build can listen on USB (device/usb linked in).
+bool built_with_usb();
 
 /// The identity defaults: model "depthcue-sim" for simulated and test sources,
 /// serial "SIM-" + 8 hex digits derived from the host name, name = host name.

@@ -1,4 +1,6 @@
-// depthcue host SDK: a connection to one depthcue camera (docs/SDK.md).
+// depthcue host SDK: a connection to one depthcue camera (docs/SDK.md), over
+// TCP ("tcp://HOST:PORT") or USB ("usb://VID:PID", "usb://serial/SERIAL":
+// docs/USB.md), with the same protocol, behaviour and errors.
 //
 //   Status st;
 //   auto dev = depthcue::host::Device::connect("tcp://192.168.1.20:7530", {}, &st);
@@ -15,6 +17,10 @@
 // resume). Requests made while it is reconnecting wait up to request_timeout for
 // the connection to come back, then fail with kUnavailable naming the last error.
 // A device that speaks another protocol major is never retried (kFailedPrecondition).
+// Over USB, an unplug is a lost connection like any other (kReconnecting "... the
+// USB device was unplugged"); the SDK watches USB hotplug and retries at once when
+// a matching device arrives. UsbCameraWatcher reports arrivals and departures of
+// depthcue cameras to the application; list_usb_cameras() lists them.
 //
 // Thread-safety: Device is thread-safe (any thread may call any method, also
 // concurrently). Subscription is thread-safe. Frame is a value type. Callbacks
@@ -121,8 +127,11 @@ using ConnectionCallback = std::function<void(ConnectionState, const std::string
 class Device {
  public:
   /// Connects and performs the handshake; null with *status on failure:
-  /// kUnavailable (refused, unreachable), kTimeout, kNotFound (unknown host),
-  /// kFailedPrecondition (protocol version mismatch, with both versions in the message).
+  /// kUnavailable (refused, unreachable; over USB also: in use by another host
+  /// process, permission denied, an SDK built without USB), kTimeout, kNotFound
+  /// (unknown host; no such USB device attached), kFailedPrecondition (protocol
+  /// version mismatch, with both versions in the message), kInvalidArgument (the
+  /// address does not parse).
   static std::unique_ptr<Device> connect(const std::string& uri, const ConnectOptions& options = {},
                                          Status* status = nullptr);
   ~Device();
@@ -182,6 +191,54 @@ class Device {
  private:
   explicit Device(std::shared_ptr<DeviceImpl> impl) : impl_(std::move(impl)) {}
   std::shared_ptr<DeviceImpl> impl_;
+};
+
+// --- USB discovery and hotplug (docs/USB.md) ---
+
+/// A depthcue camera attached to this host's USB (any device with a depthcue
+/// interface, whatever its VID:PID).
+struct UsbCamera {
+  std::string uri;            ///< what Device::connect takes: usb://serial/SERIAL (usb://VID:PID without a serial)
+  std::uint16_t vendor_id = 0;
+  std::uint16_t product_id = 0;
+  std::string serial;         ///< "" if it has none or could not be opened
+  std::string manufacturer;
+  std::string product;
+  std::string port_path;      ///< "1-1.2": bus, then hub ports
+  std::string speed;          ///< "full", "high", "super", ...
+  bool accessible = true;     ///< false: it could not be opened (see open_error; permissions: docs/USB.md)
+  std::string open_error;
+  std::string description;    ///< one line: "1209:0001 serial CAM-0042 'depthcue' bus 1 port 1-1 high speed"
+};
+
+/// Every depthcue camera attached now, in a stable order (bus, then port).
+/// kUnavailable in an SDK built without USB support.
+Status list_usb_cameras(std::vector<UsbCamera>* out);
+
+enum class UsbCameraEventKind { kArrived, kLeft };
+const char* to_string(UsbCameraEventKind k);  ///< "arrived", "left"
+using UsbCameraCallback = std::function<void(UsbCameraEventKind, const UsbCamera&)>;
+
+class UsbCameraWatcherImpl;
+
+/// Reports depthcue cameras as they are plugged in and out (USB hotplug; on Linux
+/// it needs udev running, as every desktop and most embedded systems have).
+/// Thread-safety: the callback runs on the watcher's own thread, one event at a
+/// time, in order; it may call anything except the watcher's destructor.
+class UsbCameraWatcher {
+ public:
+  /// With `report_present`, the cameras attached now come first as kArrived.
+  /// Null with *status: kUnavailable (no USB support in this SDK, no hotplug in
+  /// this libusb), kInternal.
+  static std::unique_ptr<UsbCameraWatcher> start(UsbCameraCallback callback, bool report_present, Status* status);
+  /// Stops watching; no callback runs after it returns.
+  ~UsbCameraWatcher();
+  UsbCameraWatcher(const UsbCameraWatcher&) = delete;
+  UsbCameraWatcher& operator=(const UsbCameraWatcher&) = delete;
+
+ private:
+  explicit UsbCameraWatcher(std::unique_ptr<UsbCameraWatcherImpl> impl);
+  std::unique_ptr<UsbCameraWatcherImpl> impl_;
 };
 
 }  // namespace depthcue::host
