@@ -201,5 +201,49 @@ TEST(OpencvBackend, MatchesASyntheticPair) {
     for (int x = 0; x < 160; ++x) ASSERT_EQ(d16.at(x, y), d.at(x, y));
 }
 
+// pad_left: the left margin StereoSGBM alone leaves unmatched (x < min + n) is
+// matched, and no match lies left of the right view.
+TEST(OpencvBackend, PadLeftMatchesTheLeftMargin) {
+  auto pair = test::make_pair(160, 96, 5, 14, 31);
+  SgmParams p;
+  p.num_disparities = 32;
+  Status s;
+  auto plain = make_stereo_matcher("opencv", p, &s);
+  ASSERT_TRUE(plain) << s.to_string();
+  p.opencv.pad_left = true;
+  auto padded = make_stereo_matcher("opencv", p, &s);
+  ASSERT_TRUE(padded) << s.to_string();
+  const StereoImage L = StereoImage::from(pair.left.view()), R = StereoImage::from(pair.right.view());
+  ImageF a, b;
+  ASSERT_TRUE(plain->compute(L, R, &a).is_ok());
+  ASSERT_TRUE(padded->compute(L, R, &b).is_ok());
+  long margin = 0, plain_valid = 0, padded_good = 0;
+  for (int y = 8; y < 88; ++y)
+    for (int x = 0; x < 32; ++x) {
+      if (pair.truth.at(x, y) > static_cast<float>(x) - 4) continue;  // match outside (or at the edge of) the right view
+      ++margin;
+      plain_valid += a.at(x, y) >= 0;
+      padded_good += b.at(x, y) >= 0 && std::fabs(b.at(x, y) - pair.truth.at(x, y)) <= 1.0f;
+    }
+  ASSERT_GT(margin, 500);
+  EXPECT_EQ(plain_valid, 0) << "StereoSGBM as shipped leaves x < num_disparities unmatched";
+  EXPECT_GT(static_cast<double>(padded_good) / margin, 0.8);
+  for (int y = 0; y < 96; ++y)
+    for (int x = 0; x < 160; ++x)
+      if (b.at(x, y) != px::kMissing) {
+        ASSERT_GE(b.at(x, y), 0.0f);
+        ASSERT_LE(b.at(x, y), static_cast<float>(x)) << x << "," << y;
+      }
+  // Away from the margin the two agree closely (the padding changes only the
+  // aggregation near the left edge).
+  long same = 0, n = 0;
+  for (int y = 8; y < 88; ++y)
+    for (int x = 64; x < 150; ++x) {
+      ++n;
+      same += a.at(x, y) == b.at(x, y);
+    }
+  EXPECT_GT(static_cast<double>(same) / n, 0.95);
+}
+
 }  // namespace
 }  // namespace depthcue::stereo

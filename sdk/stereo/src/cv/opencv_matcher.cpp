@@ -1,5 +1,8 @@
 // The `opencv` stereo backend: OpenCV's StereoSGBM with its documented settings.
 #include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
+#include <algorithm>
 
 #include <chrono>
 
@@ -48,7 +51,17 @@ class OpencvMatcher final : public StereoMatcher {
                                        params_.lr_check ? params_.lr_max_diff : -1, o.pre_filter_cap,
                                        o.uniqueness_ratio, o.speckle_window, o.speckle_range, mode);
       }
-      sgbm_->compute(l8, r8, d16);
+      // The columns StereoSGBM cannot match: x < min_disparity + num_disparities.
+      const int pad = o.pad_left ? std::max(0, params_.min_disparity + nd) : 0;
+      if (pad > 0) {
+        cv::Mat lp, rp, padded;
+        cv::copyMakeBorder(l8, lp, 0, 0, pad, 0, cv::BORDER_REPLICATE);
+        cv::copyMakeBorder(r8, rp, 0, 0, pad, 0, cv::BORDER_REPLICATE);
+        sgbm_->compute(lp, rp, padded);
+        d16 = padded(cv::Rect(pad, 0, left.width, left.height));
+      } else {
+        sgbm_->compute(l8, r8, d16);
+      }
     } catch (const cv::Exception& e) {
       return {StatusCode::kInternal, std::string("opencv: StereoSGBM failed: ") + e.what()};
     }
@@ -61,8 +74,11 @@ class OpencvMatcher final : public StereoMatcher {
       float* d = disparity.row(y);
       float* c = confidence.empty() ? nullptr : confidence.row(y);
       for (int x = 0; x < left.width; ++x) {
-        const bool ok = s[x] > invalid;
-        d[x] = ok ? static_cast<float>(s[x]) * (1.0f / cv::StereoMatcher::DISP_SCALE) : px::kMissing;
+        const float v = static_cast<float>(s[x]) * (1.0f / cv::StereoMatcher::DISP_SCALE);
+        // Padded: a match left of the right view (x - d < 0) was made against the
+        // replicated columns, not the scene.
+        const bool ok = s[x] > invalid && !(o.pad_left && v > static_cast<float>(x));
+        d[x] = ok ? v : px::kMissing;
         if (c) c[x] = ok ? 1.0f : 0.0f;  // SGBM reports no confidence: accepted = 1
       }
     }

@@ -39,6 +39,12 @@ struct OpencvSgbmParams {
   int speckle_window = 100;   ///< px, [0, 10000]; 0 = off; the docs: "50-200"
   int speckle_range = 2;      ///< px, [0, 64]; the docs: "1 or 2"
   int pre_filter_cap = 63;    ///< [1, 255]; the sample: 63
+  /// StereoSGBM leaves the first min_disparity + num_disparities columns of the left
+  /// view unmatched. true: both views are padded on the left by that many replicated
+  /// columns so that those pixels are matched too, and a match whose x - d falls left
+  /// of the right view is rejected. false (default): StereoSGBM as OpenCV ships it,
+  /// the baseline that depthcue-eval compares with. The renderer sets it.
+  bool pad_left = false;
 };
 
 struct SgmParams {
