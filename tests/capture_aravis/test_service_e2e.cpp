@@ -6,6 +6,7 @@
 // after which frames flow again -- without restarting anything.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstring>
 #include <memory>
 #include <mutex>
@@ -127,6 +128,108 @@ TEST(AravisServiceEndToEnd, StreamsToTheHostSdkAndSurvivesTheCameraDying) {
   frames_flow("after the camera came back");
   ASSERT_TRUE(dev->get_statistics(&s).is_ok());
   EXPECT_TRUE(s.camera_connected);
+}
+
+// The capture backend's counters reach an SDK client through the service's
+// statistics and the protocol: on a lossy link (the fake camera's lost-packet
+// ratio) with packet resend on, missing packets, failed (incomplete) frames and
+// resend requests are counted; the counters only go up across the camera's death
+// and return, and the camera events are counted too.
+TEST(AravisServiceEndToEnd, CaptureCountersReachTheSdkAndSurviveTheCameraDying) {
+  DEPTHCUE_REQUIRE_LOOPBACK_NAMESPACE();
+  auto cam = std::make_unique<FakeCamera>("127.0.0.1", "STAT01");
+  ASSERT_TRUE(cam->running());
+  serve_side_by_side(*cam, AravisPixelFormat::kRgb8);
+  // About 740 packets per 900x375 RGB frame: at 0.03 % lost, ~20 % of the frames lose one.
+  cam->set_lost_ratio(0.0003);
+
+  device::ServiceOptions o;
+  o.listen = "tcp://127.0.0.1:0";
+  o.backend = Backend::kCpu;
+  o.discovery_port = -1;
+  o.source = "aravis:camera=STAT01,format=rgb8,width=450,height=375,fps=10,resend=always,"
+             "loss_timeout_ms=1500,reconnect_ms=200";
+  o.frame_loop.lost_after = milliseconds(3000);
+  o.frame_loop.max_backoff = milliseconds(500);
+  Status st;
+  auto svc = device::Service::create(o, nullptr, &st);
+  ASSERT_NE(svc, nullptr) << st.to_string();
+  ASSERT_TRUE(svc->start().is_ok());
+  struct Stop {
+    device::Service* s;
+    ~Stop() { s->stop(); }
+  } stop_service{svc.get()};
+  auto dev = host::Device::connect(svc->endpoint().uri(), {}, &st);
+  ASSERT_NE(dev, nullptr) << st.to_string();
+  EventLog log;
+  dev->set_event_callback([&](const proto::Event& e) {
+    std::lock_guard<std::mutex> lock(log.mu);
+    log.events.push_back(e);
+  });
+
+  proto::Statistics s;
+  auto stream = [&]() -> const proto::CaptureStreamStatistics& { return s.capture.streams.at(0); };
+  // Lost packets are counted where they fall: wait (bounded) until a frame has failed
+  // and Aravis has asked for a packet again (a lost trailing packet only times the
+  // frame out, so one failed frame is not always a request).
+  const bool lossy = wait_for(seconds(30), [&] {
+    if (!dev->get_statistics(&s).is_ok() || s.capture.streams.size() != 1) return false;
+    return stream().frames_received >= 5 && stream().packets_missing > 0 && stream().frames_failed > 0 &&
+           stream().resend_requests > 0;
+  });
+  ASSERT_EQ(s.capture.streams.size(), 1u);
+  std::printf("[ stats    ] before the loss: %llu received, %llu failed, %llu missing, %llu packets missing, "
+              "%llu resend requests, %llu resent, %llu pairs\n",
+              static_cast<unsigned long long>(stream().frames_received),
+              static_cast<unsigned long long>(stream().frames_failed),
+              static_cast<unsigned long long>(stream().frames_missing),
+              static_cast<unsigned long long>(stream().packets_missing),
+              static_cast<unsigned long long>(stream().resend_requests),
+              static_cast<unsigned long long>(stream().packets_resent),
+              static_cast<unsigned long long>(s.capture.pairs));
+  ASSERT_TRUE(lossy) << "no lost packet, failed frame and resend request counted at the client within 30 s";
+  EXPECT_EQ(s.capture.source_kind, "aravis");
+  EXPECT_EQ(stream().role, "camera");
+  EXPECT_EQ(stream().name, cam->device_id());
+  EXPECT_GT(s.capture.pairs, 0u);  // side-by-side frames split into pairs
+  EXPECT_EQ(s.capture.camera_lost, 0u);
+  EXPECT_EQ(s.capture.camera_returned, 0u);
+  // Aravis 0.8's fake camera has no PACKETRESEND handler (arvgvfakecamera.c answers
+  // discovery and register/memory reads and writes only): requests go out, nothing
+  // comes back. If this fails, it answers now: assert recovered packets instead.
+  EXPECT_EQ(stream().packets_resent, 0u);
+  const proto::Statistics before = s;
+
+  cam.reset();  // the camera dies
+  ASSERT_TRUE(wait_for(seconds(20), [&] {
+    return dev->get_statistics(&s).is_ok() && s.capture.camera_lost >= 1 && !s.camera_connected;
+  })) << "camera_lost not counted";
+  EXPECT_GE(log.count(proto::Event::Kind::kCameraLost), 1);
+  auto expect_not_below = [&](const proto::Statistics& a, const proto::Statistics& b, const char* when) {
+    ASSERT_EQ(a.capture.streams.size(), b.capture.streams.size()) << when;
+    const auto &x = a.capture.streams[0], &y = b.capture.streams[0];
+    EXPECT_GE(x.frames_received, y.frames_received) << when;
+    EXPECT_GE(x.frames_failed, y.frames_failed) << when;
+    EXPECT_GE(x.frames_missing, y.frames_missing) << when;
+    EXPECT_GE(x.packets_missing, y.packets_missing) << when;
+    EXPECT_GE(x.resend_requests, y.resend_requests) << when;
+    EXPECT_GE(a.capture.pairs, b.capture.pairs) << when;
+    EXPECT_GE(a.capture.camera_lost, b.capture.camera_lost) << when;
+    EXPECT_GE(a.capture.camera_returned, b.capture.camera_returned) << when;
+  };
+  expect_not_below(s, before, "while the camera is lost");
+  const proto::Statistics lost = s;
+
+  cam = std::make_unique<FakeCamera>("127.0.0.1", "STAT01");  // back, lossless now
+  serve_side_by_side(*cam, AravisPixelFormat::kRgb8);
+  ASSERT_TRUE(wait_for(seconds(30), [&] {
+    return dev->get_statistics(&s).is_ok() && s.capture.camera_returned >= 1 && s.camera_connected &&
+           s.capture.streams.size() == 1 && stream().frames_received > lost.capture.streams[0].frames_received + 3;
+  })) << "camera_returned not counted, or no new frame counted after the return";
+  EXPECT_GE(log.count(proto::Event::Kind::kCameraBack), 1);
+  expect_not_below(s, lost, "after the camera came back");
+  EXPECT_EQ(s.capture.camera_lost, 1u);
+  EXPECT_EQ(s.capture.camera_returned, 1u);
 }
 
 }  // namespace

@@ -313,6 +313,20 @@ void print_stats(const proto::Statistics& st) {
               static_cast<unsigned long long>(st.frames_dropped_subscribers),
               static_cast<unsigned long long>(st.frame_queue_bytes),
               static_cast<unsigned long long>(st.frame_queue_bytes_max));
+  const auto& cap = st.capture;
+  auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  std::printf("capture%s%s: camera lost %llu, back %llu", cap.source_kind.empty() ? "" : " ",
+              cap.source_kind.c_str(), u(cap.camera_lost), u(cap.camera_returned));
+  if (!cap.streams.empty())
+    std::printf("; pairs %llu, unpaired left %llu, right %llu, out of order %llu, max skew %.0f us", u(cap.pairs),
+                u(cap.unpaired_left), u(cap.unpaired_right), u(cap.out_of_order), cap.max_pair_skew_us);
+  std::printf("\n");
+  for (const auto& c : cap.streams)
+    std::printf("  %s %s: frames received %llu, failed %llu, missing %llu, underrun %llu, rejected %llu, "
+                "unpaired %llu; packets missing %llu, resent %llu, resend requests %llu\n",
+                c.role.c_str(), c.name.c_str(), u(c.frames_received), u(c.frames_failed), u(c.frames_missing),
+                u(c.frames_underrun), u(c.frames_rejected), u(c.frames_unpaired), u(c.packets_missing),
+                u(c.packets_resent), u(c.resend_requests));
   std::printf("  %-18s %10s %10s %10s\n", "stage", "last ms", "mean ms", "max ms");
   for (const auto& s : st.stages)
     std::printf("  %-18s %10s %10s %10s\n", s.name.c_str(), fmt_ms(s.last_ms).c_str(), fmt_ms(s.mean_ms).c_str(),

@@ -54,9 +54,13 @@ FrameLoop::FrameLoop(std::unique_ptr<FrameSource> source, std::unique_ptr<DepthC
       info_(source_->info()),
       encoders_(std::make_unique<Encoders>()) {
   stats_.set_backend(pipeline_->name());
+  stats_.set_capture_source(source_.get(), info_.kind);  // its camera counters in the statistics
 }
 
-FrameLoop::~FrameLoop() { stop(); }
+FrameLoop::~FrameLoop() {
+  stop();
+  stats_.set_capture_source(nullptr, "");  // before source_ goes
+}
 
 void FrameLoop::emit(proto::Event e) {
   e.time_unix_ns = unix_now_ns();

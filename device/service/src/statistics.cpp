@@ -54,7 +54,19 @@ void StatisticsCollector::frame_failed() {
 
 void StatisticsCollector::set_camera_connected(bool c) {
   std::lock_guard<std::mutex> lock(mu_);
+  if (!camera_known_) {
+    if (!c) ++camera_lost_;
+  } else if (c != camera_connected_) {
+    ++(c ? camera_returned_ : camera_lost_);
+  }
+  camera_known_ = true;
   camera_connected_ = c;
+}
+
+void StatisticsCollector::set_capture_source(const FrameSource* source, const std::string& kind) {
+  std::lock_guard<std::mutex> lock(mu_);
+  capture_source_ = source;
+  capture_kind_ = source ? kind : std::string();
 }
 
 void StatisticsCollector::set_disparity_source(protocol::DisparitySource s) {
@@ -99,6 +111,33 @@ void StatisticsCollector::snapshot(protocol::Statistics* out) const {
   for (const auto& x : latency_) lsum += x.ms;
   out->device_latency_mean_ms = latency_.empty() ? 0 : lsum / latency_.size();
   out->camera_connected = camera_connected_;
+  out->capture = protocol::CaptureStatistics();
+  out->capture.source_kind = capture_kind_;
+  out->capture.camera_lost = camera_lost_;
+  out->capture.camera_returned = camera_returned_;
+  CaptureStatistics cs;
+  if (capture_source_ && capture_source_->statistics(&cs)) {
+    for (const auto& c : cs.streams) {
+      protocol::CaptureStreamStatistics p;
+      p.role = c.role;
+      p.name = c.name;
+      p.frames_received = c.frames_received;
+      p.frames_failed = c.frames_failed;
+      p.frames_missing = c.frames_missing;
+      p.frames_underrun = c.frames_underrun;
+      p.frames_rejected = c.frames_rejected;
+      p.frames_unpaired = c.frames_unpaired;
+      p.packets_missing = c.packets_missing;
+      p.packets_resent = c.packets_resent;
+      p.resend_requests = c.resend_requests;
+      out->capture.streams.push_back(std::move(p));
+    }
+    out->capture.pairs = cs.pairs;
+    out->capture.unpaired_left = cs.unpaired_left;
+    out->capture.unpaired_right = cs.unpaired_right;
+    out->capture.out_of_order = cs.out_of_order;
+    out->capture.max_pair_skew_us = cs.max_pair_skew_us;
+  }
   out->disparity_source = disparity_source_;
   out->backend = backend_;
 }

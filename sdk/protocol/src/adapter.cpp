@@ -696,6 +696,29 @@ void to_proto(const Statistics& s, v1::Statistics* out) {
   out->set_frame_queue_bytes_max(s.frame_queue_bytes_max);
   out->set_frames_dropped_subscribers(s.frames_dropped_subscribers);
   out->set_backend(s.backend);
+  auto* cap = out->mutable_capture();
+  cap->set_source_kind(s.capture.source_kind);
+  for (const auto& c : s.capture.streams) {
+    auto* p = cap->add_streams();
+    p->set_role(c.role);
+    p->set_name(c.name);
+    p->set_frames_received(c.frames_received);
+    p->set_frames_failed(c.frames_failed);
+    p->set_frames_missing(c.frames_missing);
+    p->set_frames_underrun(c.frames_underrun);
+    p->set_frames_rejected(c.frames_rejected);
+    p->set_frames_unpaired(c.frames_unpaired);
+    p->set_packets_missing(c.packets_missing);
+    p->set_packets_resent(c.packets_resent);
+    p->set_resend_requests(c.resend_requests);
+  }
+  cap->set_pairs(s.capture.pairs);
+  cap->set_unpaired_left(s.capture.unpaired_left);
+  cap->set_unpaired_right(s.capture.unpaired_right);
+  cap->set_out_of_order(s.capture.out_of_order);
+  cap->set_max_pair_skew_us(s.capture.max_pair_skew_us);
+  cap->set_camera_lost(s.capture.camera_lost);
+  cap->set_camera_returned(s.capture.camera_returned);
 }
 
 void from_proto(const v1::Statistics& in, Statistics* out) {
@@ -736,6 +759,30 @@ void from_proto(const v1::Statistics& in, Statistics* out) {
   s.frame_queue_bytes_max = in.frame_queue_bytes_max();
   s.frames_dropped_subscribers = in.frames_dropped_subscribers();
   s.backend = in.backend();
+  const auto& cap = in.capture();
+  s.capture.source_kind = cap.source_kind();
+  for (const auto& p : cap.streams()) {
+    CaptureStreamStatistics c;
+    c.role = p.role();
+    c.name = p.name();
+    c.frames_received = p.frames_received();
+    c.frames_failed = p.frames_failed();
+    c.frames_missing = p.frames_missing();
+    c.frames_underrun = p.frames_underrun();
+    c.frames_rejected = p.frames_rejected();
+    c.frames_unpaired = p.frames_unpaired();
+    c.packets_missing = p.packets_missing();
+    c.packets_resent = p.packets_resent();
+    c.resend_requests = p.resend_requests();
+    s.capture.streams.push_back(std::move(c));
+  }
+  s.capture.pairs = cap.pairs();
+  s.capture.unpaired_left = cap.unpaired_left();
+  s.capture.unpaired_right = cap.unpaired_right();
+  s.capture.out_of_order = cap.out_of_order();
+  s.capture.max_pair_skew_us = cap.max_pair_skew_us();
+  s.capture.camera_lost = cap.camera_lost();
+  s.capture.camera_returned = cap.camera_returned();
   *out = std::move(s);
 }
 

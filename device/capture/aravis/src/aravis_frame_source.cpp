@@ -16,9 +16,18 @@
 // its backoff. That cycle is the reconnection here: the source's own
 // (AravisConfig::reconnect) is turned off, so that the two never race for the
 // camera and stop() never waits for a reconnection attempt.
+//
+// Statistics: AravisStereoSource counts from each start(); the service's
+// stop()/start() cycle would reset them at every camera loss. This adapter adds
+// every finished run's counters to a base at stop(), so that statistics() is
+// monotonic over the FrameSource's life (a lost and returned camera keeps
+// counting up), and reads the running source's on top while it streams.
+#include <algorithm>
 #include <chrono>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <vector>
 
 #include "depthcue/capture/aravis/aravis_source.h"
 #include "depthcue/capture/aravis/config.h"
@@ -26,6 +35,57 @@
 
 namespace depthcue::device {
 namespace {
+
+// a += b, counter by counter (camera by camera, by index: the layout is fixed).
+void add(CaptureStatistics* a, const CaptureStatistics& b) {
+  if (a->streams.size() < b.streams.size()) a->streams.resize(b.streams.size());
+  for (std::size_t i = 0; i < b.streams.size(); ++i) {
+    CaptureStreamStatistics& x = a->streams[i];
+    const CaptureStreamStatistics& y = b.streams[i];
+    x.role = y.role;
+    if (!y.name.empty()) x.name = y.name;
+    x.frames_received += y.frames_received;
+    x.frames_failed += y.frames_failed;
+    x.frames_missing += y.frames_missing;
+    x.frames_underrun += y.frames_underrun;
+    x.frames_rejected += y.frames_rejected;
+    x.frames_unpaired += y.frames_unpaired;
+    x.packets_missing += y.packets_missing;
+    x.packets_resent += y.packets_resent;
+    x.resend_requests += y.resend_requests;
+  }
+  a->pairs += b.pairs;
+  a->unpaired_left += b.unpaired_left;
+  a->unpaired_right += b.unpaired_right;
+  a->out_of_order += b.out_of_order;
+  a->max_pair_skew_us = std::max(a->max_pair_skew_us, b.max_pair_skew_us);
+}
+
+CaptureStatistics to_capture_statistics(const capture::AravisStatistics& a, bool pair) {
+  CaptureStatistics s;
+  for (const auto& c : a.cameras) {
+    CaptureStreamStatistics st;
+    st.role = c.role;
+    st.name = c.device_id.empty() ? c.selector : c.device_id;
+    st.frames_received = c.frames_completed;
+    st.frames_failed = c.frames_failed;
+    st.frames_missing = c.frame_ids_missing;
+    st.frames_underrun = c.frames_underrun;
+    st.frames_rejected = c.frames_rejected;
+    st.frames_unpaired = c.frames_unpaired;
+    st.packets_missing = c.packets_missing;
+    st.packets_resent = c.packets_resent;
+    st.resend_requests = c.resend_requests;
+    s.streams.push_back(std::move(st));
+  }
+  s.pairs = a.frames_formed;
+  if (pair && a.cameras.size() == 2) {
+    s.unpaired_left = a.cameras[0].frames_unpaired;
+    s.unpaired_right = a.cameras[1].frames_unpaired;
+    s.max_pair_skew_us = a.max_pair_skew_us;
+  }
+  return s;
+}
 
 class AravisFrameSource final : public FrameSource {
  public:
@@ -49,7 +109,11 @@ class AravisFrameSource final : public FrameSource {
   Status start() override {
     Status st = source_->start();
     if (!st && st.code() == StatusCode::kNotFound) return {StatusCode::kUnavailable, st.message()};
-    if (st) reported_losses_ = source_->losses();
+    if (st) {
+      reported_losses_ = source_->losses();
+      std::lock_guard<std::mutex> lock(stats_mu_);
+      live_ = true;
+    }
     return st;
   }
 
@@ -78,12 +142,45 @@ class AravisFrameSource final : public FrameSource {
   }
 
   void interrupt() override { source_->interrupt(); }
-  void stop() override { source_->stop(); }
+  void stop() override {
+    source_->stop();  // its statistics now hold this run's final counts, until the next start()
+    std::lock_guard<std::mutex> lock(stats_mu_);
+    if (live_) add(&base_, to_capture_statistics(source_->statistics(), pair()));
+    live_ = false;
+  }
+
+  bool statistics(CaptureStatistics* out) const override {
+    std::lock_guard<std::mutex> lock(stats_mu_);
+    CaptureStatistics s = base_;
+    if (live_) add(&s, to_capture_statistics(source_->statistics(), pair()));
+    if (s.streams.empty()) {  // never streamed: name the configured cameras
+      const auto& c = source_->config();
+      if (pair()) {
+        s.streams.push_back({});
+        s.streams.back().role = "left";
+        s.streams.back().name = c.left;
+        s.streams.push_back({});
+        s.streams.back().role = "right";
+        s.streams.back().name = c.right;
+      } else {
+        s.streams.push_back({});
+        s.streams.back().role = "camera";
+        s.streams.back().name = c.camera;
+      }
+    }
+    *out = std::move(s);
+    return true;
+  }
 
  private:
+  bool pair() const { return source_->config().layout == capture::AravisLayout::kPair; }
+
   std::unique_ptr<capture::AravisStereoSource> source_;
   capture::StereoCapture capture_;
   std::uint64_t reported_losses_ = 0;
+  mutable std::mutex stats_mu_;
+  CaptureStatistics base_;  ///< the runs that ended (stop())
+  bool live_ = false;       ///< a run is under way: add the source's own counters
 };
 
 std::unique_ptr<FrameSource> make_aravis(const std::string& arg, const SourceOptions& options, Status* status) {

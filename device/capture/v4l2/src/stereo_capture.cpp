@@ -185,6 +185,7 @@ bool V4l2StereoCapture::convert_into(const std::uint8_t* data, std::uint32_t byt
     if (!s.is_ok() || out->width() != w || out->height() != h) {
       std::lock_guard<std::mutex> lock(stats_mu_);
       ++stats_.decode_errors;
+      ++stats_.node[node].decode_errors;
       stats_.last_drop = ni.path + ": MJPEG frame of " + std::to_string(bytes) + " bytes: " +
                          (s.is_ok() ? "decoded to " + std::to_string(out->width()) + "x" +
                                           std::to_string(out->height()) + ", not " + std::to_string(w) + "x" +
@@ -200,6 +201,7 @@ bool V4l2StereoCapture::convert_into(const std::uint8_t* data, std::uint32_t byt
   if (bytes < need) {
     std::lock_guard<std::mutex> lock(stats_mu_);
     ++stats_.short_frames;
+    ++stats_.node[node].short_frames;
     stats_.last_drop = ni.path + ": frame of " + std::to_string(bytes) + " bytes, " + std::to_string(need) + " expected";
     return false;
   }
@@ -237,6 +239,7 @@ Status V4l2StereoCapture::deliver_side_by_side(const std::uint8_t* data, std::ui
     if (bytes < need) {
       std::lock_guard<std::mutex> lock(stats_mu_);
       ++stats_.short_frames;
+      ++stats_.node[0].short_frames;
       stats_.last_drop = ni.path + ": frame of " + std::to_string(bytes) + " bytes, " + std::to_string(need) + " expected";
       return Status::ok();
     }
@@ -281,6 +284,8 @@ Status V4l2StereoCapture::drain(int i, bool* got_pair, V4l2StereoFrame& frame) {
     std::lock_guard<std::mutex> lock(stats_mu_);
     ++(i == 0 ? stats_.frames_left : stats_.frames_right);
     stats_.sequence_gaps += gap;
+    ++stats_.node[i].dequeued;
+    stats_.node[i].sequence_gaps += gap;
   }
   if (!have_seq_[i]) node.info().timestamp_flags = b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK;
   have_seq_[i] = true;
@@ -291,6 +296,7 @@ Status V4l2StereoCapture::drain(int i, bool* got_pair, V4l2StereoFrame& frame) {
   if (b.flags & V4L2_BUF_FLAG_ERROR) {
     std::lock_guard<std::mutex> lock(stats_mu_);
     ++stats_.driver_errors;
+    ++stats_.node[i].driver_errors;
     stats_.last_drop = node.info().path + ": the driver flagged frame " + std::to_string(b.sequence) + " as an error";
   } else {
     // Timestamp: see TimestampSource.

@@ -28,6 +28,31 @@ void V4l2FrameSource::stop() { capture_.stop(); }
 
 void V4l2FrameSource::interrupt() { capture_.interrupt(); }
 
+bool V4l2FrameSource::statistics(device::CaptureStatistics* out) const {
+  const V4l2Statistics v = capture_.statistics();
+  const V4l2Config& c = capture_.config();
+  device::CaptureStatistics s;
+  const bool sbs = c.side_by_side();
+  for (int i = 0; i < (sbs ? 1 : 2); ++i) {
+    const V4l2NodeCounters& n = v.node[i];
+    device::CaptureStreamStatistics st;
+    st.role = sbs ? "camera" : (i == 0 ? "left" : "right");
+    st.name = i == 0 ? c.left_device : c.right_device;
+    st.frames_received = n.dequeued;
+    st.frames_failed = n.driver_errors + n.short_frames + n.decode_errors;
+    st.frames_missing = n.sequence_gaps;
+    st.frames_unpaired = sbs ? 0 : (i == 0 ? v.unpaired_left : v.unpaired_right);
+    s.streams.push_back(std::move(st));
+  }
+  s.pairs = v.pairs;
+  s.unpaired_left = v.unpaired_left;
+  s.unpaired_right = v.unpaired_right;
+  s.out_of_order = v.out_of_order;
+  s.max_pair_skew_us = static_cast<double>(v.max_abs_skew_ns) / 1000.0;
+  *out = std::move(s);
+  return true;
+}
+
 namespace {
 
 void to_rgb(PixelFormat format, ImageU8& raw, ImageU8* rgb) {

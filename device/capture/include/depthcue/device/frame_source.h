@@ -29,12 +29,17 @@
 //   * interrupt() wakes a next() blocked in another thread. Thread-safe.
 //   * stop() ends streaming and releases the device (a GigE camera's control
 //     privilege, a V4L2 device's buffers) so that another process can take it.
+//   * statistics() reports a camera backend's stream and pairing counters
+//     (CaptureStatistics); sources without any answer false. Thread-safe; the
+//     counters are monotonic over the source's life, across stop()/start() (a
+//     camera lost and back keeps counting up).
 //
 // Ownership: the caller owns CapturedFrame and its buffers; a backend writes into
 // them. Zero-copy delivery (a backend lending its DMA buffers) is a later
 // extension that keeps this interface: it would add a lend/return pair.
 //
-// Thread-safety: thread-bound (the capture thread), except interrupt() and info().
+// Thread-safety: thread-bound (the capture thread), except interrupt(), info()
+// and statistics().
 #pragma once
 
 #include <chrono>
@@ -80,6 +85,33 @@ struct SourceInfo {
   std::optional<CameraModel> calibration;
 };
 
+/// One camera's (or V4L2 node's) stream counters since the source was made.
+struct CaptureStreamStatistics {
+  std::string role;                    ///< "left", "right", or "camera" (both views in one frame)
+  std::string name;                    ///< the camera's id (Aravis) or the node's path (V4L2)
+  std::uint64_t frames_received = 0;   ///< Aravis: complete frames; V4L2: buffers dequeued
+  std::uint64_t frames_failed = 0;     ///< never delivered: Aravis: incomplete (missing packets, timeout);
+                                       ///< V4L2: flagged V4L2_BUF_FLAG_ERROR, short, MJPEG not decodable
+  std::uint64_t frames_missing = 0;    ///< never arrived at all: gaps in the frame ids (Aravis, 16-bit wrap
+                                       ///< handled) or in the driver's sequence numbers (V4L2)
+  std::uint64_t frames_underrun = 0;   ///< Aravis: lost for want of a free buffer
+  std::uint64_t frames_rejected = 0;   ///< Aravis: complete but not the configured format or size
+  std::uint64_t frames_unpaired = 0;   ///< two cameras: dropped without a partner within the tolerance
+  std::uint64_t packets_missing = 0;   ///< GigE Vision: stream packets that never arrived
+  std::uint64_t packets_resent = 0;    ///< GigE Vision: packets that arrived after a resend request
+  std::uint64_t resend_requests = 0;   ///< GigE Vision: resend requests sent
+};
+
+/// A camera backend's counters (FrameSource::statistics()).
+struct CaptureStatistics {
+  std::vector<CaptureStreamStatistics> streams;  ///< one per camera or node, in order left, right
+  std::uint64_t pairs = 0;                       ///< stereo frames formed (paired, or split side by side)
+  std::uint64_t unpaired_left = 0;               ///< two cameras: left frames dropped without a partner
+  std::uint64_t unpaired_right = 0;
+  std::uint64_t out_of_order = 0;                ///< of those, frames whose timestamp went backwards
+  double max_pair_skew_us = 0;                   ///< the largest |t_left - t_right| of a pair
+};
+
 class FrameSource {
  public:
   virtual ~FrameSource() = default;
@@ -88,6 +120,12 @@ class FrameSource {
   virtual Status next(CapturedFrame& frame, std::chrono::milliseconds timeout) = 0;
   virtual void interrupt() = 0;
   virtual void stop() = 0;
+  /// Fills `out` and answers true where the backend counts (cameras); false
+  /// (out untouched) for the simulated and test sources. Thread-safe.
+  virtual bool statistics(CaptureStatistics* out) const {
+    (void)out;
+    return false;
+  }
 };
 
 /// The options every backend reads from the service's command line; each uses

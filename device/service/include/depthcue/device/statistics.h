@@ -1,5 +1,6 @@
 // depthcue: the device's running statistics: frame rates and per-stage latencies
-// over a sliding window, and counters since start.
+// over a sliding window, and counters since start; the capture backend's own
+// counters (FrameSource::statistics()) and the camera-lost / camera-back events.
 //
 // Thread-safety: thread-safe (the frame loop writes, control requests read).
 #pragma once
@@ -11,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "depthcue/device/frame_source.h"
 #include "depthcue/protocol/types.h"
 
 namespace depthcue::device {
@@ -24,7 +26,14 @@ class StatisticsCollector {
   /// One processed frame: its stages (in order) and capture-to-ready latency.
   void frame_processed(const std::vector<protocol::StageTiming>& stages, double device_latency_ms);
   void frame_failed();
+  /// Also counts the camera events: the first call with false (the source did not
+  /// start) and every change to false is one camera_lost, every change to true
+  /// after that one camera_returned (the frame loop sends an event for each).
   void set_camera_connected(bool connected);
+  /// The source whose counters snapshot() reports as Statistics::capture (null:
+  /// none). The caller keeps it alive until it sets another or null; its
+  /// statistics() must be thread-safe.
+  void set_capture_source(const FrameSource* source, const std::string& kind);
   void set_disparity_source(protocol::DisparitySource s);
   void set_backend(const std::string& name);
 
@@ -52,6 +61,10 @@ class StatisticsCollector {
   mutable std::deque<Sample> latency_;
   std::uint64_t frames_captured_ = 0, frames_processed_ = 0, dropped_ = 0, failed_ = 0;
   bool camera_connected_ = false;
+  bool camera_known_ = false;  ///< set_camera_connected() was called
+  std::uint64_t camera_lost_ = 0, camera_returned_ = 0;
+  const FrameSource* capture_source_ = nullptr;
+  std::string capture_kind_;
   protocol::DisparitySource disparity_source_ = protocol::DisparitySource::kNone;
   std::string backend_;
 };

@@ -180,6 +180,24 @@ struct ConnectionStatistics {
   std::uint64_t queued_bytes = 0;
 };
 
+/// A camera's (or V4L2 node's) stream counters (v1.CaptureStreamStatistics).
+struct CaptureStreamStatistics {
+  std::string role;   ///< "left", "right", "camera"
+  std::string name;   ///< camera id or node path
+  std::uint64_t frames_received = 0, frames_failed = 0, frames_missing = 0, frames_underrun = 0,
+                frames_rejected = 0, frames_unpaired = 0;
+  std::uint64_t packets_missing = 0, packets_resent = 0, resend_requests = 0;
+};
+
+/// The capture backend's counters and the camera events (v1.CaptureStatistics).
+struct CaptureStatistics {
+  std::string source_kind;
+  std::vector<CaptureStreamStatistics> streams;
+  std::uint64_t pairs = 0, unpaired_left = 0, unpaired_right = 0, out_of_order = 0;
+  double max_pair_skew_us = 0;
+  std::uint64_t camera_lost = 0, camera_returned = 0;
+};
+
 struct Statistics {
   double uptime_s = 0;
   double capture_fps = 0;
@@ -198,6 +216,7 @@ struct Statistics {
   std::uint64_t frame_queue_bytes_max = 0;
   std::uint64_t frames_dropped_subscribers = 0;
   std::string backend;
+  CaptureStatistics capture;
 };
 
 enum class StreamStateKind : int { kStarted = 1, kStopped = 2, kEnded = 3, kStalled = 4, kResumed = 5 };

@@ -86,7 +86,16 @@ struct V4l2StereoFrame {
   std::int64_t skew_ns() const { return left.timestamp_ns - right.timestamp_ns; }
 };
 
-/// Counters since construction (they survive stop()/start()).
+/// One node's share of the counters below.
+struct V4l2NodeCounters {
+  std::uint64_t dequeued = 0;       ///< buffers dequeued
+  std::uint64_t sequence_gaps = 0;  ///< frames the driver skipped by its sequence numbers
+  std::uint64_t driver_errors = 0;  ///< V4L2_BUF_FLAG_ERROR
+  std::uint64_t short_frames = 0;
+  std::uint64_t decode_errors = 0;
+};
+
+/// Counters since construction (they survive stop()/start(): monotonic).
 struct V4l2Statistics {
   std::uint64_t frames_left = 0;      ///< frames dequeued from the left (or side-by-side) node
   std::uint64_t frames_right = 0;     ///< frames dequeued from the right node
@@ -105,6 +114,7 @@ struct V4l2Statistics {
   std::uint64_t recoveries = 0;       ///< start() successes after a loss
   std::string last_loss;              ///< why it was last lost ("" = never)
   std::string last_drop;              ///< why the last frame was dropped (error, short, decode; "" = none)
+  V4l2NodeCounters node[2];           ///< per node: [0] left (or side by side), [1] right
 };
 
 /// What the driver settled on, after start().

@@ -33,6 +33,9 @@ class V4l2FrameSource final : public device::FrameSource {
   void stop() override;
 
   V4l2Statistics statistics() const { return capture_.statistics(); }
+  /// The counters as the service reports them: one stream per node (role "camera"
+  /// for a side-by-side node, else "left" and "right"), named by its path.
+  bool statistics(device::CaptureStatistics* out) const override;
   const V4l2StereoCapture& capture() const { return capture_; }
 
  private:
