@@ -4,7 +4,9 @@
 #   (v4l2loopback); depthcued --source v4l2:/dev/video10,/dev/video11 captures it;
 #   depthcue_v4l2_e2e_client (the host SDK) takes a raw snapshot (checked to be exactly
 #   the fed left view) and an enhanced one; the feeder stops (camera lost: the service
-#   says so) and starts again (camera back, same settings, exact frames again).
+#   says so) and starts again (camera back, same settings, exact frames again). At each
+#   step the client checks the V4L2 capture counters in the service's statistics
+#   (per node, pairing, camera lost/back events; never going down).
 # Usage: vm_depthcued_e2e.sh FEED DEPTHCUED CLIENT
 FEED=$1 DAEMON=$2 CLIENTBIN=$3
 [ -x "$FEED" ] && [ -x "$DAEMON" ] && [ -x "$CLIENTBIN" ] || { echo "e2e: usage: $0 FEED DEPTHCUED CLIENT"; exit 2; }
@@ -49,14 +51,17 @@ say "depthcued listening"
 
 $CLIENT raw $SIZE || fail "raw frame through the host SDK"
 $CLIENT enhanced $SIZE || fail "enhanced frame through the host SDK"
+$CLIENT counters "$T/counters" 0 0 || fail "capture counters while streaming"
 
 kill "$FPID"; wait "$FPID"; FPID=""
 say "feeder stopped (camera gone)"
 $CLIENT wait lost 30 || fail "depthcued did not report the camera lost"
+$CLIENT counters "$T/counters" 1 0 || fail "capture counters while the camera is lost"
 start_feed
 say "feeder running again"
 $CLIENT wait connected 60 || fail "depthcued did not pick the camera up again"
 $CLIENT raw $SIZE || fail "raw frame after the camera came back"
+$CLIENT counters "$T/counters" 1 1 || fail "capture counters after the camera came back"
 grep -E "camera (lost|back)" "$T/daemon.log"
 kill "$DPID"; wait "$DPID"; DPID=""
 kill "$FPID"; wait "$FPID"
