@@ -441,7 +441,12 @@ TEST(V4l2Loopback, CameraLostAndBackThroughFrameSource) {
     Status s = src.next(f, 2000ms);
     ASSERT_TRUE(s.is_ok()) << s.to_string();
     check_rgb(f);
-    EXPECT_LE(f.capture_steady_ns, device::steady_now_ns());
+    // CLOCK_MONOTONIC (the node's buffer timestamp), and the same instant on the system clock.
+    const std::int64_t steady = device::steady_now_ns(), unix_ns = device::unix_now_ns();
+    EXPECT_LE(f.capture_steady_ns, steady);
+    EXPECT_GT(f.capture_steady_ns, steady - 5'000'000'000LL) << "not on the monotonic clock";
+    EXPECT_LT(std::llabs((f.capture_time_unix_ns - f.capture_steady_ns) - (unix_ns - steady)), 5'000'000LL)
+        << "capture_time_unix_ns and capture_steady_ns are not the same instant";
   }
   const std::uint64_t seq_before = f.sequence;
 

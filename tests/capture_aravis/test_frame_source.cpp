@@ -3,6 +3,7 @@
 // CapturedFrame, and reporting a lost camera once as kUnavailable.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <memory>
 
 #include "depthcue/device/frame_source.h"
@@ -56,8 +57,15 @@ TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
     EXPECT_GE(which_scene(f.left, true, AravisPixelFormat::kRgb8), 0);
     EXPECT_GE(which_scene(f.right, false, AravisPixelFormat::kRgb8), 0);
     EXPECT_EQ(f.ground_truth.width(), 0);
-    EXPECT_LE(f.capture_steady_ns, steady_now_ns());
-    EXPECT_LT(std::llabs(f.capture_time_unix_ns - unix_now_ns()), 5'000'000'000LL);
+    // The camera's timestamp converted to the host's monotonic clock (not the device
+    // clock: the fake camera's counts from the Unix epoch), and the same instant on
+    // the system clock.
+    const std::int64_t steady = steady_now_ns(), unix_ns = unix_now_ns();
+    EXPECT_LE(f.capture_steady_ns, steady);
+    EXPECT_GT(f.capture_steady_ns, steady - 5'000'000'000LL) << "not on the monotonic clock";
+    EXPECT_LT(std::llabs(f.capture_time_unix_ns - unix_ns), 5'000'000'000LL);
+    EXPECT_LT(std::llabs((f.capture_time_unix_ns - f.capture_steady_ns) - (unix_ns - steady)), 5'000'000LL)
+        << "capture_time_unix_ns and capture_steady_ns are not the same instant";
     ++good;
   }
   ASSERT_EQ(good, 3);

@@ -300,9 +300,12 @@ TEST_F(SideBySide, LostPacketsAreAskedForAgainAndIncompleteFramesNeverDelivered)
     if (resend == AravisPacketResend::kAlways) {
       EXPECT_TRUE(s.packet_resend);
       EXPECT_GT(s.resend_requests, 0u);
-      // Aravis 0.8's fake camera does not answer resend requests (it declares
-      // no resend capability), so packets_resent stays 0 here; a real camera
-      // answers them and the frame completes.
+      // Aravis 0.8's fake camera cannot answer resend requests: its GVCP handler
+      // has no PACKETRESEND case ("Unknown command") and it keeps no sent frame,
+      // so packets_resent stays 0 here (docs/CAPTURE.md, "Packet resend"); a real
+      // camera answers them and the frame completes. If this fails, the fake
+      // camera answers now: assert recovered packets instead.
+      EXPECT_EQ(s.packets_resent, 0u);
     } else {
       EXPECT_FALSE(s.packet_resend);
       EXPECT_EQ(s.resend_requests, 0u);
