@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -221,12 +222,14 @@ TEST(Render, EveryDisparityFormatGivesTheSameResult) {
   EXPECT_NE(a, test::read_bytes(dir.file("d.png")));
 }
 
-TEST(Render, StereoPairModeUsesSgbm) {
+TEST(Render, StereoPairModeUsesTheSelectedStereoBackend) {
   ScratchDir dir;
   const RunResult r = render({"--left", cones("im2.png"), "--right", cones("im6.png"), "--focus-disparity", "50",
-                        "--backend", "cpu", "--out", dir.file("s.png"), "--out-disparity", dir.file("s.pfm")});
+                        "--backend", "cpu", "--stereo-backend", "opencv", "--out", dir.file("s.png"),
+                        "--out-disparity", dir.file("s.pfm")});
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("sgbm"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("stereo"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("opencv, 64 disparities"), std::string::npos) << r.output;
   ImageF d;
   ASSERT_TRUE(io::read_pfm(dir.file("s.pfm"), &d).is_ok());
   const ImageF gt = load_gt();
@@ -449,6 +452,59 @@ INSTANTIATE_TEST_SUITE_P(
         BadOption{"unknown_option", {"--frobnicate", "3"}, "--frobnicate"},
         BadOption{"sgbm_without_right", {"--sgbm-block-size", "5"}, "--sgbm-block-size"}),
     [](const auto& tp) { return std::string(tp.param.name); });
+
+// The scalar reference SGM as the stereo backend (small crop: it is slow), and the
+// cuda backend where this machine has no GPU.
+TEST(Render, StereoBackendReferenceAndUnavailableCuda) {
+  ScratchDir dir;
+  ImageU8 l, r;
+  ASSERT_TRUE(io::read_rgb8(cones("im2.png"), &l).is_ok());
+  ASSERT_TRUE(io::read_rgb8(cones("im6.png"), &r).is_ok());
+  auto crop = [](const ImageU8& im) {
+    ImageU8 c(160, 96, 3);
+    for (int y = 0; y < 96; ++y)
+      for (int x = 0; x < 160; ++x)
+        for (int ch = 0; ch < 3; ++ch) c.at(x, y, ch) = im.at(x + 200, y + 150, ch);
+    return c;
+  };
+  ASSERT_TRUE(io::write_image(dir.file("l.png"), crop(l).cview()).is_ok());
+  ASSERT_TRUE(io::write_image(dir.file("r.png"), crop(r).cview()).is_ok());
+  RunResult res = render({"--left", dir.file("l.png"), "--right", dir.file("r.png"), "--focus-disparity", "30",
+                          "--backend", "cpu", "--stereo-backend", "reference", "--num-disparities", "64",
+                          "--out", dir.file("o.png"), "--out-disparity", dir.file("o.pfm")});
+  ASSERT_EQ(res.code, 0) << res.output;
+  EXPECT_NE(res.output.find("reference, 64 disparities"), std::string::npos) << res.output;
+  ImageF d;
+  ASSERT_TRUE(io::read_pfm(dir.file("o.pfm"), &d).is_ok());
+  long valid = 0;
+  for (int y = 0; y < d.height(); ++y)
+    for (int x = 0; x < d.width(); ++x) valid += d.at(x, y) >= 0;
+  EXPECT_EQ(valid, 160L * 96) << "the refined map is dense";
+  res = render({"--left", dir.file("l.png"), "--right", dir.file("r.png"), "--focus-disparity", "30",
+                "--backend", "cpu", "--stereo-backend", "cuda", "--out", dir.file("c.png")});
+  if (res.code != 0) {  // no usable GPU here (on a GPU machine cuda simply works)
+    EXPECT_EQ(res.code, 1) << res.output;
+    EXPECT_NE(res.output.find("--stereo-backend cuda"), std::string::npos) << res.output;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("c.png")));
+  }
+}
+
+TEST(Render, StereoOptionErrorsNameTheOption) {
+  ScratchDir dir;
+  const std::vector<std::string> base = {"--left", cones("im2.png"), "--right", cones("im6.png"),
+                                         "--focus-disparity", "3", "--out", dir.file("o.png")};
+  for (const auto& [opt, value] : std::vector<std::pair<std::string, std::string>>{
+           {"--stereo-backend", "gpu"}, {"--num-disparities", "8"}, {"--num-disparities", "600"},
+           {"--stereo-paths", "6"}, {"--min-disparity", "-5000"}}) {
+    std::vector<std::string> a = base;
+    a.push_back(opt);
+    a.push_back(value);
+    const RunResult r = render(a);
+    EXPECT_EQ(r.code, 2) << opt << " " << value << ": " << r.output;
+    EXPECT_NE(r.output.find(opt), std::string::npos) << r.output;
+  }
+  EXPECT_TRUE(dir.files().empty());
+}
 
 TEST(Render, UsageErrorsForMissingRequiredOptions) {
   ScratchDir dir;

@@ -1,6 +1,7 @@
 // depthcue-render: renders the pictorial depth cues of one stereo frame offline.
 //
-//   depthcue-render --left L.png (--right R.png | --disparity D [--disparity-scale S] [--missing V])
+//   depthcue-render --left L.png (--right R.png [--stereo-backend auto|cuda|opencv|reference]
+//                                 | --disparity D [--disparity-scale S] [--missing V])
 //                   (--focus-m Z [--calib FILE | --focal-px F --baseline-m B] | --focus-disparity D)
 //                   [--effects ...] [--backend cpu|cuda|auto] [--levels N] [parameters...]
 //                   --out OUT.png [--out-disparity D.pfm] [--compare C.png]
@@ -13,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -23,10 +25,10 @@
 #include "depthcue/io/cv/disparity_png.h"
 #include "depthcue/io/cv/disparity_preview.h"
 #include "depthcue/io/cv/image_file.h"
-#include "depthcue/io/cv/stereo_sgbm.h"
 #include "depthcue/io/file.h"
 #include "depthcue/io/middlebury_calib.h"
 #include "depthcue/pixel_formulas.h"
+#include "depthcue/stereo/stereo_matcher.h"
 #include "render_options.h"
 
 namespace depthcue::render {
@@ -149,12 +151,35 @@ int run(int argc, char** argv) {
     if (right.width() != left.width() || right.height() != left.height())
       return fail(kExitRuntime, "--right " + o.right + " is " + size_text(right.width(), right.height()) +
                                     " but --left " + o.left + " is " + size_text(left.width(), left.height()));
+    stereo::SgmParams sp = o.sgm;
+    sp.num_disparities = o.num_disparities ? o.num_disparities : auto_num_disparities(left.width());
     t0 = Clock::now();
-    if (Status s = io::compute_sgbm_disparity(left.cview(), right.cview(), o.sgbm, &disparity); !s)
-      return fail(kExitRuntime, s.message());
-    const int nd = o.sgbm.num_disparities ? o.sgbm.num_disparities : io::sgbm_auto_num_disparities(left.width());
-    stage("sgbm", ms_since(t0), "OpenCV StereoSGBM, " + std::to_string(nd) + " disparities, block " +
-                                    std::to_string(o.sgbm.block_size));
+    Status s;
+    std::unique_ptr<stereo::StereoMatcher> matcher;
+    if (o.stereo_backend == "auto") {
+      // cuda where this build has it and a GPU is usable, else opencv, else the reference.
+      for (const char* b : {"cuda", "opencv", "reference"}) {
+        Status bs;
+        matcher = stereo::make_stereo_matcher(b, sp, &bs);
+        if (matcher) break;
+        if (bs.code() != StatusCode::kUnavailable) return fail(kExitRuntime, "stereo backend " + std::string(b) + ": " + bs.message());
+        if (std::string(b) == "cuda") note("--stereo-backend auto: cuda is unavailable (" + bs.message() + "); trying opencv");
+      }
+      if (!matcher) return fail(kExitRuntime, "--stereo-backend auto: no stereo backend is available");
+    } else {
+      matcher = stereo::make_stereo_matcher(o.stereo_backend, sp, &s);
+      if (!matcher) return fail(kExitRuntime, "--stereo-backend " + o.stereo_backend + ": " + s.message());
+    }
+    stereo::MatchTimings mt;
+    s = matcher->compute(stereo::StereoImage::from(left.cview()), stereo::StereoImage::from(right.cview()),
+                         &disparity, nullptr, &mt);
+    if (!s) return fail(kExitRuntime, std::string("stereo backend ") + matcher->name() + ": " + s.message());
+    stage("stereo", ms_since(t0), std::string(matcher->name()) + ", " + std::to_string(sp.num_disparities) +
+                                      " disparities from " + std::to_string(sp.min_disparity) + ", " +
+                                      std::to_string(sp.paths) + " paths" +
+                                      (std::string(matcher->name()) == "opencv"
+                                           ? ", block " + std::to_string(sp.opencv.block_size)
+                                           : std::string()));
   } else {
     t0 = Clock::now();
     if (Status s = io::cv_disparity_files().load(o.disparity, coding, &disparity); !s)

@@ -70,7 +70,8 @@ void add_options(CLI::App& app, Options& o) {
   const char* in = "Input";
   app.add_option("--left", o.left, "Left view (PNG, JPEG, PPM, ...): the reference view, 8-bit sRGB")
       ->required()->group(in);
-  auto* right = app.add_option("--right", o.right, "Right view of a rectified pair: disparity by OpenCV StereoSGBM")
+  auto* right = app.add_option("--right", o.right,
+                                "Right view of a rectified pair: disparity by the stereo backend (--stereo-backend)")
                     ->group(in);
   auto* disp = app.add_option("--disparity", o.disparity,
                               "Disparity of the left view: PFM (.pfm), grey 8/16-bit PNG (.png) or PGM (.pgm)")
@@ -83,10 +84,18 @@ void add_options(CLI::App& app, Options& o) {
   app.add_option("--missing", o.missing,
                  "Stored value meaning 'missing' (default: 0 for PNG/PGM, inf for PFM; non-finite is always missing)")
       ->needs(disp)->group(in);
-  app.add_option("--sgbm-num-disparities", o.sgbm.num_disparities,
-                 "SGBM search range in px, a multiple of 16 (0 = width / 8 rounded up to 16)")
+  app.add_option("--stereo-backend", o.stereo_backend,
+                 "With --right: auto (cuda where a GPU is usable, else opencv), cuda, opencv (StereoSGBM) or "
+                 "reference (the scalar SGM: slow)")
       ->capture_default_str()->needs(right)->group(in);
-  app.add_option("--sgbm-block-size", o.sgbm.block_size, "SGBM block size, odd, 1..11")
+  app.add_option("--num-disparities,--sgbm-num-disparities", o.num_disparities,
+                 "With --right: disparities searched, 16..512 (0 = width / 8 rounded up to 16)")
+      ->capture_default_str()->needs(right)->group(in);
+  app.add_option("--min-disparity", o.sgm.min_disparity, "With --right: smallest disparity searched, px")
+      ->capture_default_str()->needs(right)->group(in);
+  app.add_option("--stereo-paths", o.sgm.paths, "With --right: SGM aggregation paths, 4 or 8")
+      ->capture_default_str()->needs(right)->group(in);
+  app.add_option("--sgbm-block-size", o.sgm.opencv.block_size, "With --stereo-backend opencv: SGBM block size, odd, 1..11")
       ->capture_default_str()->needs(right)->group(in);
 
   const char* fo = "Focus and camera";
@@ -168,6 +177,11 @@ std::string option_for_field(const std::string& msg) {
   return "";
 }
 
+int auto_num_disparities(int width) {
+  const int n = (width / 8 + 15) / 16 * 16;
+  return n < 16 ? 16 : (n > 512 ? 512 : n);
+}
+
 std::string preview_path(const std::string& out_disparity) {
   const std::string ext = io::lower_extension(out_disparity);
   const std::string stem = out_disparity.substr(0, out_disparity.size() - ext.size());
@@ -176,7 +190,7 @@ std::string preview_path(const std::string& out_disparity) {
 
 std::string finish_options(Options& o, Backend* backend, io::DisparityCoding* coding) {
   if (o.right.empty() && o.disparity.empty())
-    return "give --right R.png (a stereo pair: disparity by SGBM) or --disparity D (a disparity file)";
+    return "give --right R.png (a stereo pair: disparity by the stereo backend) or --disparity D (a disparity file)";
   if (!o.has_focus_m && !o.has_focus_disparity)
     return "give --focus-m Z (focus distance in m) or --focus-disparity D (focus disparity in px)";
 
@@ -194,11 +208,25 @@ std::string finish_options(Options& o, Backend* backend, io::DisparityCoding* co
     coding->missing = m;
   }
   if (!o.right.empty()) {
-    const int nd = o.sgbm.num_disparities;
-    if (nd < 0 || nd % 16 != 0 || nd > 1024)
-      return "--sgbm-num-disparities: " + std::to_string(nd) + " must be 0 (automatic) or a multiple of 16 up to 1024";
-    if (o.sgbm.block_size < 1 || o.sgbm.block_size > 11 || o.sgbm.block_size % 2 == 0)
-      return "--sgbm-block-size: " + std::to_string(o.sgbm.block_size) + " must be odd, in [1, 11]";
+    static const char* const kStereo[] = {"auto", "cuda", "opencv", "reference"};
+    bool known = false;
+    for (const char* k : kStereo) known = known || o.stereo_backend == k;
+    if (!known)
+      return "--stereo-backend: '" + o.stereo_backend + "' is not one of auto, cuda, opencv, reference";
+    if (o.num_disparities != 0 && (o.num_disparities < 16 || o.num_disparities > 512))
+      return "--num-disparities: " + std::to_string(o.num_disparities) + " must be 0 (automatic) or in [16, 512]";
+    if (o.sgm.opencv.block_size < 1 || o.sgm.opencv.block_size > 11 || o.sgm.opencv.block_size % 2 == 0)
+      return "--sgbm-block-size: " + std::to_string(o.sgm.opencv.block_size) + " must be odd, in [1, 11]";
+    // The rest (paths, min disparity) by the one validate() of SgmParams, with the
+    // range it names; num_disparities is checked once the width is known.
+    stereo::SgmParams check = o.sgm;
+    check.num_disparities = 128;
+    if (Status s = stereo::validate(check); !s) {
+      const std::string m = s.message();
+      const std::string opt = m.rfind("paths", 0) == 0 ? "--stereo-paths"
+                              : m.rfind("min_disparity", 0) == 0 ? "--min-disparity" : "stereo";
+      return opt + ": " + m;
+    }
   }
 
   if (Status s = parse_backend(o.backend, backend); !s) return "--backend: " + s.message();

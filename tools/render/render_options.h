@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "depthcue/io/cv/stereo_sgbm.h"
 #include "depthcue/io/disparity_file.h"
 #include "depthcue/params.h"
 #include "depthcue/pipeline.h"
+#include "depthcue/stereo/sgm_params.h"
 
 namespace CLI {
 class App;
@@ -24,12 +24,30 @@ constexpr int kExitOk = 0;
 constexpr int kExitRuntime = 1;  ///< a file, the backend or an output failed while running
 constexpr int kExitUsage = 2;    ///< the command line is wrong (options, values, ranges)
 
+/// The renderer's stereo defaults: SgmParams' with the left margin matched by
+/// `opencv` too (OpencvSgbmParams::pad_left).
+inline stereo::SgmParams render_sgm_defaults() {
+  stereo::SgmParams p;
+  p.opencv.pad_left = true;
+  return p;
+}
+
+/// The search range --num-disparities 0 picks for an image of `width` px: width / 8
+/// rounded up to a multiple of 16, in [16, 512] (64 for the 450-px Middlebury
+/// scenes, whose largest disparity is 55).
+int auto_num_disparities(int width);
+
 struct Options {
   // Input.
   std::string left, right, disparity;
   double disparity_scale = 1.0;
   std::string missing;  ///< "" = the format's own (PFM: inf, PNG/PGM: 0)
-  io::SgbmOptions sgbm;
+  /// --right: the stereo backend ("auto", "cuda", "opencv", "reference") and its
+  /// parameters (SgmParams defaults; opencv.pad_left on; num_disparities 0 =
+  /// automatic, see auto_num_disparities).
+  std::string stereo_backend = "auto";
+  int num_disparities = 0;
+  stereo::SgmParams sgm = render_sgm_defaults();
   // Focus and camera.
   double focus_m = 0, focus_disparity = 0;
   bool has_focus_m = false, has_focus_disparity = false;

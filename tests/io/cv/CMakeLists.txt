@@ -2,6 +2,6 @@
 if(TARGET depthcue_sdk_cv)
   depthcue_add_gtest(depthcue_io_cv_tests
     SOURCES test_image_file.cpp test_disparity_png.cpp test_disparity_preview.cpp
-            test_compare_image.cpp test_stereo_sgbm.cpp
+            test_compare_image.cpp
     LIBS depthcue_sdk_cv)
 endif()
