@@ -10,6 +10,7 @@
 #include <cstring>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <vector>
 
 #include "depthcue/device/service.h"
@@ -32,6 +33,14 @@ struct EventLog {
     int n = 0;
     for (const auto& e : events) n += e.kind == k;
     return n;
+  }
+  // How many subscriptions got a stream-state event of this kind.
+  std::size_t subscriptions_in(proto::StreamStateKind state) {
+    std::lock_guard<std::mutex> lock(mu);
+    std::set<std::uint32_t> ids;
+    for (const auto& e : events)
+      if (e.kind == proto::Event::Kind::kStreamState && e.state == state) ids.insert(e.subscription_id);
+    return ids.size();
   }
 };
 
@@ -120,12 +129,25 @@ TEST(AravisServiceEndToEnd, StreamsToTheHostSdkAndSurvivesTheCameraDying) {
       << "no camera_lost event";
   ASSERT_TRUE(dev->get_statistics(&s).is_ok());
   EXPECT_FALSE(s.camera_connected);
+  // Each stream is told it stalled; and no frame comes while the camera is gone (the
+  // last picture is never sent again as if it were live): what was queued before
+  // the loss drains, then nothing for a second.
+  EXPECT_TRUE(wait_for(seconds(5), [&] { return log.subscriptions_in(proto::StreamStateKind::kStalled) >= 2; }))
+      << "not both streams were told STALLED";
+  {
+    host::Frame f;
+    while (raw_sub->next(&f, milliseconds(300)) || enh_sub->next(&f, milliseconds(300))) {
+    }
+    EXPECT_FALSE(raw_sub->next(&f, milliseconds(1000))) << "a raw frame while the camera is lost";
+    EXPECT_FALSE(enh_sub->next(&f, milliseconds(10))) << "an enhanced frame while the camera is lost";
+  }
 
   cam = std::make_unique<FakeCamera>("127.0.0.1", "E2E01");  // it comes back with its default settings
   serve_side_by_side(*cam, AravisPixelFormat::kRgb8);
   EXPECT_TRUE(wait_for(seconds(30), [&] { return log.count(proto::Event::Kind::kCameraBack) >= 1; }))
       << "no camera_back event";
   frames_flow("after the camera came back");
+  EXPECT_GE(log.subscriptions_in(proto::StreamStateKind::kResumed), 2u) << "not both streams were told RESUMED";
   ASSERT_TRUE(dev->get_statistics(&s).is_ok());
   EXPECT_TRUE(s.camera_connected);
 }
