@@ -58,6 +58,10 @@ std::uint32_t FakeCamera::read_register(std::uint32_t address) const {
   return v;
 }
 
+void FakeCamera::write_register(std::uint32_t address, std::uint32_t value) {
+  arv_fake_camera_write_register(arv_gv_fake_camera_get_fake_camera(camera_), address, value);
+}
+
 void FakeCamera::set_sensor_size(int width, int height) {
   ArvFakeCamera* fc = arv_gv_fake_camera_get_fake_camera(camera_);
   arv_fake_camera_write_register(fc, ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH, static_cast<guint32>(width));

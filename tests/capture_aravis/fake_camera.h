@@ -47,6 +47,8 @@ class FakeCamera {
   void set_sensor_size(int width, int height);
   /// A register of the underlying ArvFakeCamera (ARV_FAKE_CAMERA_REGISTER_*).
   std::uint32_t read_register(std::uint32_t address) const;
+  /// Writes one (as a previous client or the camera's own defaults would have left it).
+  void write_register(std::uint32_t address, std::uint32_t value);
   int fills() const { return fills_.load(); }
   int mismatches() const { return mismatches_.load(); }
   const std::string& address() const { return address_; }

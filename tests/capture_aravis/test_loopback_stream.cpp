@@ -234,6 +234,17 @@ TEST_F(SideBySide, SettingsTheCameraRefusesAreErrorsNamingTheField) {
     EXPECT_EQ(cam.read_register(ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US), 50000u);  // 20 fps
   }
   {
+    // format=current on a camera left in a format the backend does not take.
+    cam.write_register(ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT, ARV_PIXEL_FORMAT_MONO_16);
+    AravisConfig c = config("REF01", AravisPixelFormat::kCurrent);
+    auto src = make_source(c);
+    const Status st = src->start();
+    EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
+    EXPECT_NE(st.message().find("delivers PixelFormat Mono16"), std::string::npos) << st.message();
+    EXPECT_NE(st.message().find("set aravis format= to mono8, rgb8 or bayer_*"), std::string::npos) << st.message();
+    EXPECT_EQ(src->state(), AravisState::kStopped);
+  }
+  {
     AravisConfig c = config("NOSUCHCAM", AravisPixelFormat::kRgb8);
     auto src = make_source(c);
     const Status st = src->start();
