@@ -276,26 +276,11 @@ __host__ __device__ __forceinline__ void gauss_rows_item(const JointArgs& a, int
   gauss_row_sum<kBorder>(a, x, qy, &rows->L[k][col], &rows->a[k][col], &rows->b[k][col]);
 }
 
-// True when the rows of block (bx, by) are all of one residue class; *y0 gets its
-// first row.
 __host__ __device__ __forceinline__ bool block_single_class(const JointArgs& a, int by, int* y0) {
-  const int j0 = by * detail::kLevelRows, j1 = j0 + detail::kLevelRows - 1;
-  const int cls = j0 / a.per_class;
-  *y0 = cls + (j0 - cls * a.per_class) * a.spacing;
-  return j1 / a.per_class == cls;
+  return detail::block_single_class(a.spacing, a.per_class, by, y0);
 }
-
-// True when every tap of every pixel of block (bx, by) lies inside the image.
 __host__ __device__ __forceinline__ bool block_inside(const JointArgs& a, int bx, int by) {
-  const int s = a.spacing;
-  const int x0 = bx * detail::kLevelCols;
-  if (x0 - 2 * s < 0 || x0 + detail::kLevelCols - 1 + 2 * s >= a.width) return false;
-  const int j0 = by * detail::kLevelRows, j1 = j0 + detail::kLevelRows - 1;
-  const int cls = j0 / a.per_class;
-  if (j1 / a.per_class != cls) return false;  // the block spans two residue classes
-  const int y0 = cls + (j0 - cls * a.per_class) * s;
-  const int y1 = y0 + (detail::kLevelRows - 1) * s;
-  return y0 - 2 * s >= 0 && y1 + 2 * s < a.height;
+  return detail::block_taps_inside(a.width, a.height, a.spacing, a.per_class, bx, by);
 }
 
 constexpr int kLevelThreads = detail::kLevelCols * detail::kLevelRows;
@@ -415,35 +400,31 @@ Status emulation::joint_level(PlaneGeometry g, int level, float sigma_image, flo
     return Status::ok();
   }
   // joint_gauss_level_kernel block by block: the shared row sums first, then the pixels.
-  const dim3 grid = detail::level_grid(g.width, lr);
   GaussRowSums rows;
-  for (unsigned by = 0; by < grid.y; ++by)
-    for (unsigned bx = 0; bx < grid.x; ++bx) {
-      const int ibx = static_cast<int>(bx), iby = static_cast<int>(by);
-      const bool inside = block_inside(a, ibx, iby);
-      int y0;
-      const bool single = block_single_class(a, iby, &y0);
-      if (single)
-        for (int i = 0; i < kGaussItems; ++i) {
-          if (inside) gauss_rows_item<false>(a, ibx * detail::kLevelCols, y0, i, &rows);
-          else gauss_rows_item<true>(a, ibx * detail::kLevelCols, y0, i, &rows);
-        }
-      for (int ty = 0; ty < detail::kLevelRows; ++ty)
-        for (int tx = 0; tx < detail::kLevelCols; ++tx) {
-          int x, y;
-          if (!detail::level_pixel_at(ibx, iby, tx, ty, g.width, g.height, lr.spacing, lr.per_class, &x, &y))
-            continue;
-          if (!single) {
-            hw ? joint_pixel<kOwnRows, true, true>(a, x, y) : joint_pixel<kOwnRows, true, false>(a, x, y);
-          } else if (inside) {
-            hw ? joint_pixel<kSharedRows, false, true>(a, x, y, &rows, tx, ty)
-               : joint_pixel<kSharedRows, false, false>(a, x, y, &rows, tx, ty);
-          } else {
-            hw ? joint_pixel<kSharedRows, true, true>(a, x, y, &rows, tx, ty)
-               : joint_pixel<kSharedRows, true, false>(a, x, y, &rows, tx, ty);
+  bool inside = false, single = false;
+  detail::emulate_level_blocks(
+      g.width, g.height, lr,
+      [&](int bx, int by) {
+        int y0;
+        inside = block_inside(a, bx, by);
+        single = block_single_class(a, by, &y0);
+        if (single)
+          for (int i = 0; i < kGaussItems; ++i) {
+            if (inside) gauss_rows_item<false>(a, bx * detail::kLevelCols, y0, i, &rows);
+            else gauss_rows_item<true>(a, bx * detail::kLevelCols, y0, i, &rows);
           }
+      },
+      [&](int, int, int tx, int ty, int x, int y) {
+        if (!single) {
+          hw ? joint_pixel<kOwnRows, true, true>(a, x, y) : joint_pixel<kOwnRows, true, false>(a, x, y);
+        } else if (inside) {
+          hw ? joint_pixel<kSharedRows, false, true>(a, x, y, &rows, tx, ty)
+             : joint_pixel<kSharedRows, false, false>(a, x, y, &rows, tx, ty);
+        } else {
+          hw ? joint_pixel<kSharedRows, true, true>(a, x, y, &rows, tx, ty)
+             : joint_pixel<kSharedRows, true, false>(a, x, y, &rows, tx, ty);
         }
-    }
+      });
   return Status::ok();
 }
 

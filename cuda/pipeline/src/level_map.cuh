@@ -80,6 +80,46 @@ inline dim3 level_grid(int width, const LevelRows& r) {
               static_cast<unsigned>((r.slots + kLevelRows - 1) / kLevelRows));
 }
 
+// True when the rows of block row `by` are all of one residue class; *y0 gets
+// its first row (the block's rows are then y0, y0 + s, ..., y0 + 7 s).
+__host__ __device__ __forceinline__ bool block_single_class(int spacing, int per_class, int by, int* y0) {
+  const int j0 = by * kLevelRows, j1 = j0 + kLevelRows - 1;
+  const int cls = j0 / per_class;
+  *y0 = cls + (j0 - cls * per_class) * spacing;
+  return j1 / per_class == cls;
+}
+
+// True when block (bx, by) is of one class and every 5x5 tap (spacing s) of each
+// of its pixels lies inside the image.
+__host__ __device__ __forceinline__ bool block_taps_inside(int width, int height, int spacing, int per_class,
+                                                           int bx, int by) {
+  const int s = spacing;
+  const int x0 = bx * kLevelCols;
+  if (x0 - 2 * s < 0 || x0 + kLevelCols - 1 + 2 * s >= width) return false;
+  int y0;
+  if (!block_single_class(spacing, per_class, by, &y0)) return false;
+  return y0 - 2 * s >= 0 && y0 + (kLevelRows - 1) * s + 2 * s < height;
+}
+
+// A level kernel with a shared-memory phase, block by block on the host: for each
+// block, block(bx, by) (the phase before __syncthreads), then pixel(bx, by, tx, ty,
+// x, y) for each of its threads that owns a pixel (emulation).
+template <typename Block, typename Pixel>
+void emulate_level_blocks(int width, int height, const LevelRows& r, Block block, Pixel pixel) {
+  const dim3 g = level_grid(width, r);
+  for (unsigned by = 0; by < g.y; ++by)
+    for (unsigned bx = 0; bx < g.x; ++bx) {
+      const int ibx = static_cast<int>(bx), iby = static_cast<int>(by);
+      block(ibx, iby);
+      for (int ty = 0; ty < kLevelRows; ++ty)
+        for (int tx = 0; tx < kLevelCols; ++tx) {
+          int x, y;
+          if (level_pixel_at(ibx, iby, tx, ty, width, height, r.spacing, r.per_class, &x, &y))
+            pixel(ibx, iby, tx, ty, x, y);
+        }
+    }
+}
+
 // Runs body(bx, by, x, y) for every thread of a level grid, in launch order
 // (emulation).
 template <typename Body>

@@ -68,22 +68,10 @@ __host__ __device__ __forceinline__ void masked_pixel_any(const MaskedArgs& a, b
 }
 
 __host__ __device__ __forceinline__ bool block_inside(const MaskedArgs& a, int bx, int by) {
-  const int s = a.spacing;
-  const int x0 = bx * detail::kLevelCols;
-  if (x0 - 2 * s < 0 || x0 + detail::kLevelCols - 1 + 2 * s >= a.width) return false;
-  const int j0 = by * detail::kLevelRows, j1 = j0 + detail::kLevelRows - 1;
-  const int cls = j0 / a.per_class;
-  if (j1 / a.per_class != cls) return false;
-  const int y0 = cls + (j0 - cls * a.per_class) * s;
-  return y0 - 2 * s >= 0 && y0 + (detail::kLevelRows - 1) * s + 2 * s < a.height;
+  return detail::block_taps_inside(a.width, a.height, a.spacing, a.per_class, bx, by);
 }
-
-// True when the rows of block by are all of one residue class; *y0 gets its first row.
 __host__ __device__ __forceinline__ bool block_single_class(const MaskedArgs& a, int by, int* y0) {
-  const int j0 = by * detail::kLevelRows, j1 = j0 + detail::kLevelRows - 1;
-  const int cls = j0 / a.per_class;
-  *y0 = cls + (j0 - cls * a.per_class) * a.spacing;
-  return j1 / a.per_class == cls;
+  return detail::block_single_class(a.spacing, a.per_class, by, y0);
 }
 
 // The separable form, for a block of one residue class: the masked sums factor
@@ -171,29 +159,25 @@ __global__ void __launch_bounds__(kMaskedThreads) unweighted_masked_kernel(const
 // The kernel, block by block, on the host.
 template <int kStep>
 void emulate_masked(const MaskedArgs& a, const detail::LevelRows& lr) {
-  const dim3 grid = detail::level_grid(a.width, lr);
   MaskedRowSums rows;
-  for (unsigned by = 0; by < grid.y; ++by)
-    for (unsigned bx = 0; bx < grid.x; ++bx) {
-      const int ibx = static_cast<int>(bx), iby = static_cast<int>(by);
-      const bool inside = block_inside(a, ibx, iby);
-      int y0;
-      const bool single = block_single_class(a, iby, &y0);
-      if (single)
-        for (int i = 0; i < kMaskedItems; ++i) {
-          if (inside) masked_rows_item<false, kStep>(a, ibx * detail::kLevelCols, y0, i, &rows);
-          else masked_rows_item<true, kStep>(a, ibx * detail::kLevelCols, y0, i, &rows);
-        }
-      for (int ty = 0; ty < detail::kLevelRows; ++ty)
-        for (int tx = 0; tx < detail::kLevelCols; ++tx) {
-          int x, y;
-          if (!detail::level_pixel_at(ibx, iby, tx, ty, a.width, a.height, lr.spacing, lr.per_class, &x, &y))
-            continue;
-          if (!single) masked_pixel_any<kStep>(a, inside, x, y);
-          else if (inside) masked_pixel_rows<false>(a, rows, x, y, tx, ty);
-          else masked_pixel_rows<true>(a, rows, x, y, tx, ty);
-        }
-    }
+  bool inside = false, single = false;
+  detail::emulate_level_blocks(
+      a.width, a.height, lr,
+      [&](int bx, int by) {
+        int y0;
+        inside = block_inside(a, bx, by);
+        single = block_single_class(a, by, &y0);
+        if (single)
+          for (int i = 0; i < kMaskedItems; ++i) {
+            if (inside) masked_rows_item<false, kStep>(a, bx * detail::kLevelCols, y0, i, &rows);
+            else masked_rows_item<true, kStep>(a, bx * detail::kLevelCols, y0, i, &rows);
+          }
+      },
+      [&](int, int, int tx, int ty, int x, int y) {
+        if (!single) masked_pixel_any<kStep>(a, inside, x, y);
+        else if (inside) masked_pixel_rows<false>(a, rows, x, y, tx, ty);
+        else masked_pixel_rows<true>(a, rows, x, y, tx, ty);
+      });
 }
 
 Status make_masked_args(PlaneGeometry g, int level, FloatPlane in, float* out, MaskedArgs* a) {
