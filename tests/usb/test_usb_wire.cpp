@@ -26,7 +26,7 @@ TEST(UsbWire, OpenReplyRoundTripsAndRefusesWhatIsNotOne) {
   encode_open_reply(OpenReply{kWireVersion, 0x01020304}, b);
   EXPECT_EQ(b[0], 'D');
   EXPECT_EQ(b[1], 'C');
-  EXPECT_EQ(b[2], 1);
+  EXPECT_EQ(b[2], 2);
   EXPECT_EQ(b[3], 0);
   EXPECT_EQ(b[4], 0x04);
   EXPECT_EQ(b[7], 0x01);
@@ -38,12 +38,27 @@ TEST(UsbWire, OpenReplyRoundTripsAndRefusesWhatIsNotOne) {
   std::memcpy(bad, b, sizeof b);
   bad[0] = 'X';
   EXPECT_EQ(decode_open_reply(bad, sizeof bad, &r).code(), StatusCode::kBadFormat);
-  encode_open_reply(OpenReply{2, 5}, bad);
+  encode_open_reply(OpenReply{1, 5}, bad);
   const Status v = decode_open_reply(bad, sizeof bad, &r);
   EXPECT_EQ(v.code(), StatusCode::kFailedPrecondition);
-  EXPECT_NE(v.message().find("wire version 2"), std::string::npos) << v.message();
+  EXPECT_NE(v.message().find("wire version 1"), std::string::npos) << v.message();
   encode_open_reply(OpenReply{kWireVersion, 0}, bad);
   EXPECT_EQ(decode_open_reply(bad, sizeof bad, &r).code(), StatusCode::kBadFormat);
+}
+
+TEST(UsbWire, SessionMarkerNamesItsSessionOnly) {
+  std::uint8_t m[kSessionMarkerBytes];
+  encode_session_marker(0x01020304, m);
+  EXPECT_EQ(std::string(reinterpret_cast<const char*>(m), 7), "DCSESSN");
+  EXPECT_EQ(m[7], 0);
+  EXPECT_EQ(m[8], 0x04);
+  EXPECT_EQ(m[11], 0x01);
+  EXPECT_EQ(m[12], 0xfb);
+  EXPECT_EQ(m[15], 0xfe);
+  EXPECT_TRUE(is_session_marker(m, 0x01020304));
+  EXPECT_FALSE(is_session_marker(m, 0x01020305));
+  m[13] ^= 1;
+  EXPECT_FALSE(is_session_marker(m, 0x01020304));
 }
 
 TEST(UsbWire, DescriptorsHaveOneVendorInterfaceWithTwoBulkEndpointsAtEachSpeed) {

@@ -487,6 +487,25 @@ void GadgetEngine::maybe_finish_open() {
     auto s = std::make_shared<Session>();
     s->id = next_session_id_++;
     if (next_session_id_ == 0) next_session_id_ = 1;
+    // The session's first bytes on IN: its marker (wire.h), queued before any
+    // byte of it, so the host can drop what an earlier session left in the pipe.
+    IoBuf* m = nullptr;
+    for (auto& w : wbufs_)
+      if (!m && w->state == IoBuf::State::kFree) m = w.get();
+    if (!m || link_ != LinkState::kConfigured) {
+      stall(true);  // cannot start it now: the host asks again
+      return;
+    }
+    encode_session_marker(s->id, m->mem);
+    if (aio_.submit(&m->cb, in_, true, m->mem, kSessionMarkerBytes, reinterpret_cast<std::uint64_t>(m)) != 0) {
+      stall(true);
+      return;
+    }
+    m->state = IoBuf::State::kQueued;
+    m->session = s->id;
+    m->length = kSessionMarkerBytes;
+    ++writes_in_flight_;
+    write_bytes_in_flight_ += kSessionMarkerBytes;
     current_ = s;
     accept_pending_ = listener_shut_ ? nullptr : s;
     linger_cancelled_ = false;

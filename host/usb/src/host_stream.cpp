@@ -558,6 +558,37 @@ std::unique_ptr<UsbHostStream> UsbHostStream::connect(const UsbAddress& address,
       return nullptr;  // impl's destructor cancels and releases
     }
   }
+  // The session starts at its marker (wire.h): drop what comes before it (bytes
+  // an earlier session left in the pipe), one byte at a time (at most what the
+  // device had in flight, a few hundred KiB).
+  {
+    std::uint8_t window[kSessionMarkerBytes];
+    std::size_t have = 0;
+    std::uint64_t dropped = 0;
+    for (;;) {
+      std::uint8_t b = 0;
+      std::size_t got = 0;
+      const auto left = std::chrono::duration_cast<milliseconds>(deadline - Clock::now());
+      Status rs = impl->read_some(&b, 1, std::max(left, options.control_timeout), &got);
+      if (!rs.is_ok() || got == 0) {
+        *status = {rs.code() == StatusCode::kTimeout ? StatusCode::kTimeout : StatusCode::kIoError,
+                   uri + ": no session start from the device after OPEN_SESSION (" +
+                       (rs.is_ok() ? std::string("end of stream") : rs.message()) + ")"};
+        return nullptr;
+      }
+      if (have == kSessionMarkerBytes) {
+        std::memmove(window, window + 1, kSessionMarkerBytes - 1);
+        window[kSessionMarkerBytes - 1] = b;
+        ++dropped;
+      } else {
+        window[have++] = b;
+      }
+      if (have == kSessionMarkerBytes && is_session_marker(window, open.session_id)) break;
+    }
+    std::lock_guard<std::mutex> lock(impl->mu_);
+    impl->stats_.bytes_in -= dropped + kSessionMarkerBytes;  // session bytes only
+    impl->stats_.stale_bytes_dropped = dropped;
+  }
   *status = Status::ok();
   return std::unique_ptr<UsbHostStream>(new UsbHostStream(std::move(impl)));
 }

@@ -11,7 +11,13 @@
 //                  wValue 0, wIndex = interface number, wLength 8.
 //                  The device ends any earlier session, drops every byte still
 //                  queued in either direction, and answers an OpenReply. Bytes
-//                  sent after the reply belong to the new session.
+//                  sent after the reply belong to the new session. The device's
+//                  first bytes of a session on IN are a SessionMarker with its
+//                  id: the host drops whatever comes before it (bytes of an
+//                  earlier session that a host process dying mid-transfer left
+//                  in the pipe: the kernel may release its interface before
+//                  its transfers are gone, and those bytes then surface in the
+//                  next session; seen under dummy_hcd, wire version 2).
 //   CLOSE_SESSION  bmRequestType 0x41 (OUT, vendor, interface), bRequest 0x02,
 //                  wValue = session id (low 16 bits), wIndex = interface number,
 //                  wLength 0. The device reads what was sent before as the end of
@@ -45,10 +51,11 @@ constexpr std::uint16_t kDefaultProductId = 0x0001;
 
 constexpr std::uint8_t kInterfaceClass = 0xff;     ///< vendor specific
 constexpr std::uint8_t kInterfaceSubClass = 0xdc;  ///< depthcue
-constexpr std::uint8_t kInterfaceProtocol = 0x01;  ///< record stream, wire version 1
+constexpr std::uint8_t kInterfaceProtocol = 0x01;  ///< record stream
 constexpr char kInterfaceName[] = "depthcue";      ///< the interface string (iInterface)
 
-constexpr std::uint16_t kWireVersion = 1;
+/// 1: the first version; 2: a SessionMarker starts every session on IN.
+constexpr std::uint16_t kWireVersion = 2;
 
 constexpr std::uint8_t kRequestOpenSession = 0x01;
 constexpr std::uint8_t kRequestCloseSession = 0x02;
@@ -91,6 +98,30 @@ inline Status decode_open_reply(const std::uint8_t* in, std::size_t size, OpenRe
   if (r.session_id == 0) return {StatusCode::kBadFormat, "OPEN_SESSION reply with session id 0"};
   *out = r;
   return Status::ok();
+}
+
+/// The first 16 bytes of a session on IN, little endian:
+///   0  8  magic "DCSESSN\0"
+///   8  4  session id (as in the OpenReply)
+///  12  4  ~session id
+constexpr std::size_t kSessionMarkerBytes = 16;
+
+inline void encode_session_marker(std::uint32_t session_id, std::uint8_t out[kSessionMarkerBytes]) {
+  const char magic[8] = {'D', 'C', 'S', 'E', 'S', 'S', 'N', 0};
+  for (int i = 0; i < 8; ++i) out[i] = static_cast<std::uint8_t>(magic[i]);
+  for (int i = 0; i < 4; ++i) {
+    out[8 + i] = static_cast<std::uint8_t>(session_id >> (8 * i));
+    out[12 + i] = static_cast<std::uint8_t>(~session_id >> (8 * i));
+  }
+}
+
+/// True when the 16 bytes at `in` are the marker of `session_id`.
+inline bool is_session_marker(const std::uint8_t* in, std::uint32_t session_id) {
+  std::uint8_t m[kSessionMarkerBytes];
+  encode_session_marker(session_id, m);
+  for (std::size_t i = 0; i < kSessionMarkerBytes; ++i)
+    if (in[i] != m[i]) return false;
+  return true;
 }
 
 }  // namespace depthcue::usb

@@ -8,8 +8,9 @@
 //   // then the same RecordReader/RecordWriter as over TCP
 //
 // connect() finds the device, opens it, claims the interface (one process at a
-// time: another process's claim is kUnavailable "in use"), clears both halts and
-// asks for a session (OPEN_SESSION, wire.h). Reads keep `in_transfers`
+// time: another process's claim is kUnavailable "in use"), clears both halts,
+// asks for a session (OPEN_SESSION, wire.h) and reads up to its marker (what
+// comes before it belongs to an earlier session and is dropped). Reads keep `in_transfers`
 // asynchronous bulk IN transfers queued; writes are copied into up to
 // `out_transfers` asynchronous bulk OUT transfers, so write_all returns once its
 // bytes are queued. Completions run on one libusb event thread shared by the
@@ -55,6 +56,7 @@ struct UsbHostStatistics {
   std::uint64_t bytes_in = 0, bytes_out = 0;
   std::uint64_t in_transfers = 0, out_transfers = 0;  ///< completed
   std::uint64_t zero_length_in = 0;                   ///< zero-length IN transfers skipped
+  std::uint64_t stale_bytes_dropped = 0;  ///< bytes before the session's marker (an earlier session's)
   std::uint32_t session_id = 0;
 };
 
