@@ -16,25 +16,12 @@ class PngDisparity final : public DisparityFormat {
                 ImageF* stored) const override {
     GreyImage g;
     if (Status s = decode_grey(bytes, name, &g); !s) return s;
-    stored->resize(g.samples.width(), g.samples.height(), 1);
-    for (int y = 0; y < stored->height(); ++y) {
-      const std::uint16_t* s = g.samples.row(y);
-      float* d = stored->row(y);
-      for (int x = 0; x < stored->width(); ++x) d[x] = s[x];
-    }
+    samples_to_stored(g.samples.cview(), stored);
     return Status::ok();
   }
   Status encode(ImageView<const float> stored, int bits, std::vector<std::uint8_t>* bytes) const override {
-    if (bits == 8) {
-      ImageU8 img(stored.width, stored.height, 1);
-      for (int y = 0; y < stored.height; ++y)
-        for (int x = 0; x < stored.width; ++x) img.at(x, y) = static_cast<std::uint8_t>(stored.at(x, y));
-      return encode_image("x.png", img.cview(), bytes);
-    }
-    Image<std::uint16_t> img(stored.width, stored.height, 1);
-    for (int y = 0; y < stored.height; ++y)
-      for (int x = 0; x < stored.width; ++x) img.at(x, y) = static_cast<std::uint16_t>(stored.at(x, y));
-    return encode_image16("x.png", img.cview(), bytes);
+    if (bits == 8) return encode_image("x.png", stored_to_samples8(stored).cview(), bytes);
+    return encode_image16("x.png", stored_to_samples16(stored).cview(), bytes);
   }
 };
 

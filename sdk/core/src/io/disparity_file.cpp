@@ -49,29 +49,39 @@ class PgmDisparity final : public DisparityFormat {
     if (Status s = decode_pnm(bytes.data(), bytes.size(), name, &img); !s) return s;
     if (img.channels() != 1)
       return {StatusCode::kBadFormat, name + ": a colour PPM is not a disparity map; expected a grey PGM"};
-    stored->resize(img.pixels.width(), img.pixels.height(), 1);
-    for (int y = 0; y < stored->height(); ++y) {
-      const std::uint16_t* s = img.pixels.row(y);
-      float* d = stored->row(y);
-      for (int x = 0; x < stored->width(); ++x) d[x] = s[x];
-    }
+    samples_to_stored(img.pixels.cview(), stored);
     return Status::ok();
   }
   Status encode(ImageView<const float> stored, int bits, std::vector<std::uint8_t>* bytes) const override {
-    if (bits == 8) {
-      ImageU8 img(stored.width, stored.height, 1);
-      for (int y = 0; y < stored.height; ++y)
-        for (int x = 0; x < stored.width; ++x) img.at(x, y) = static_cast<std::uint8_t>(stored.at(x, y));
-      return encode_pnm(img.cview(), bytes);
-    }
-    Image<std::uint16_t> img(stored.width, stored.height, 1);
-    for (int y = 0; y < stored.height; ++y)
-      for (int x = 0; x < stored.width; ++x) img.at(x, y) = static_cast<std::uint16_t>(stored.at(x, y));
-    return encode_pnm(img.cview(), 65535, bytes);
+    if (bits == 8) return encode_pnm(stored_to_samples8(stored).cview(), bytes);
+    return encode_pnm(stored_to_samples16(stored).cview(), 65535, bytes);
   }
 };
 
 }  // namespace
+
+void samples_to_stored(ImageView<const std::uint16_t> samples, ImageF* stored) {
+  stored->resize(samples.width, samples.height, 1);
+  for (int y = 0; y < samples.height; ++y) {
+    const std::uint16_t* s = samples.row(y);
+    float* d = stored->row(y);
+    for (int x = 0; x < samples.width; ++x) d[x] = s[x];
+  }
+}
+
+ImageU8 stored_to_samples8(ImageView<const float> stored) {
+  ImageU8 img(stored.width, stored.height, 1);
+  for (int y = 0; y < stored.height; ++y)
+    for (int x = 0; x < stored.width; ++x) img.at(x, y) = static_cast<std::uint8_t>(stored.at(x, y));
+  return img;
+}
+
+Image<std::uint16_t> stored_to_samples16(ImageView<const float> stored) {
+  Image<std::uint16_t> img(stored.width, stored.height, 1);
+  for (int y = 0; y < stored.height; ++y)
+    for (int x = 0; x < stored.width; ++x) img.at(x, y) = static_cast<std::uint16_t>(stored.at(x, y));
+  return img;
+}
 
 std::shared_ptr<const DisparityFormat> pfm_disparity_format() { return std::make_shared<PfmDisparity>(); }
 std::shared_ptr<const DisparityFormat> pgm_disparity_format() { return std::make_shared<PgmDisparity>(); }

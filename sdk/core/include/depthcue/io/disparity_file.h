@@ -61,6 +61,12 @@ class DisparityFormat {
   virtual Status encode(ImageView<const float> stored, int bits, std::vector<std::uint8_t>* bytes) const = 0;
 };
 
+/// For integer formats: samples (8/16-bit, one channel) to stored float values,
+/// and stored values (already rounded and in range) to 8- or 16-bit samples.
+void samples_to_stored(ImageView<const std::uint16_t> samples, ImageF* stored);
+ImageU8 stored_to_samples8(ImageView<const float> stored);
+Image<std::uint16_t> stored_to_samples16(ImageView<const float> stored);
+
 /// PFM, float32, one channel (a 3-channel PFM is rejected as not a disparity map).
 std::shared_ptr<const DisparityFormat> pfm_disparity_format();
 /// PGM, 8 or 16 bit, one channel.
