@@ -57,3 +57,11 @@ if(TARGET depthcue_host AND TARGET depthcued AND TARGET depthcue-ctl)
             $<TARGET_FILE:depthcued> $<TARGET_FILE:depthcue-ctl> $<TARGET_FILE:depthcue_usb_sdk_client>
     GROUPS usb ENV DCUSB_SPEED=high TIMEOUT 540)
 endif()
+
+# Not a CTest (it takes a minute or two under emulation): the USB section of
+# docs/BENCHMARKS.md gives the command (tests/vm/run.sh ... vm_usb_service_bench.sh).
+if(TARGET depthcue_host AND TARGET depthcue_device)
+  add_executable(depthcue_usb_service_bench usb_service_bench.cpp)
+  target_link_libraries(depthcue_usb_service_bench PRIVATE depthcue_device depthcue_host depthcue_usb_device
+                        depthcue_warnings)
+endif()

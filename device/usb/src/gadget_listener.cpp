@@ -827,7 +827,7 @@ class GadgetStream final : public protocol::ByteStream {
  public:
   GadgetStream(std::shared_ptr<GadgetEngine> engine, std::shared_ptr<Session> session, std::string where)
       : engine_(std::move(engine)), session_(std::move(session)),
-        peer_("usb host (session " + std::to_string(session_->id) + " on " + where + ")") {}
+        peer_("usb session " + std::to_string(session_->id) + (where.empty() ? "" : " (" + where + ")")) {}
   ~GadgetStream() override { engine_->shutdown_session(session_); }
   Status read_some(void* buf, std::size_t size, milliseconds timeout, std::size_t* got) override {
     return engine_->read_some(session_, buf, size, timeout, got);
@@ -864,7 +864,9 @@ GadgetListener::~GadgetListener() { engine_->close(); }
 std::unique_ptr<protocol::ByteStream> GadgetListener::accept(milliseconds timeout, Status* status) {
   auto s = engine_->accept(timeout, status);
   if (!s) return nullptr;
-  return std::make_unique<GadgetStream>(engine_, std::move(s), engine_->describe());
+  // Short, for the service's log lines and statistics: "usb session 3 (UDC dummy_udc.0)".
+  const std::string udc = engine_->bound_udc();
+  return std::make_unique<GadgetStream>(engine_, std::move(s), udc.empty() ? std::string() : "UDC " + udc);
 }
 
 void GadgetListener::shutdown() { engine_->shutdown_listener(); }
