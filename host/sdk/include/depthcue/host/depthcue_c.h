@@ -80,7 +80,7 @@ const char* depthcue_last_error(void);
 /* "0.1.0" */
 const char* depthcue_version(void);
 
-/* Connects to "tcp://HOST:PORT" (reconnects by itself afterwards). */
+/* Connects to "tcp://HOST:PORT", "usb://VID:PID" or "usb://serial/SERIAL" (reconnects by itself afterwards). */
 depthcue_status depthcue_connect(const char* uri, depthcue_device** out);
 void depthcue_disconnect(depthcue_device* device);
 /* 1 if connected now, 0 while reconnecting or failed. */
