@@ -58,6 +58,23 @@ if(TARGET depthcue_host AND TARGET depthcued AND TARGET depthcue-ctl)
     GROUPS usb ENV DCUSB_SPEED=high TIMEOUT 540)
 endif()
 
+# The integration's parts that need no USB stack: listen addresses, several
+# listeners, ControlServer::start(StreamAcceptor), the SDK's usb:// errors and
+# discovery, depthcue-ctl's help and discover --usb.
+if(TARGET depthcue_device AND TARGET depthcue_host)
+  depthcue_add_gtest(depthcue_usb_service_tests SOURCES test_usb_service.cpp
+    LIBS depthcue_device depthcue_host LABELS usb)
+  if(TARGET depthcue_usb_service_tests)
+    if(TARGET depthcue_usb_host)
+      target_compile_definitions(depthcue_usb_service_tests PRIVATE DEPTHCUE_TEST_SDK_USB=1)
+    endif()
+    if(TARGET depthcue-ctl)
+      target_compile_definitions(depthcue_usb_service_tests PRIVATE DEPTHCUE_CTL_PATH="$<TARGET_FILE:depthcue-ctl>")
+      add_dependencies(depthcue_usb_service_tests depthcue-ctl)
+    endif()
+  endif()
+endif()
+
 # Not a CTest (it takes a minute or two under emulation): the USB section of
 # docs/BENCHMARKS.md gives the command (tests/vm/run.sh ... vm_usb_service_bench.sh).
 if(TARGET depthcue_host AND TARGET depthcue_device)
