@@ -69,6 +69,16 @@ TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
     ++good;
   }
   ASSERT_EQ(good, 3);
+  // The camera's counters, as the service reports them (the stream counters follow
+  // the delivered frames within one turn of the capture thread: wait for them).
+  CaptureStatistics before;
+  EXPECT_TRUE(wait_for(seconds(3), [&] {
+    return src->statistics(&before) && before.streams.size() == 1 && before.streams[0].frames_received >= 3;
+  }));
+  ASSERT_EQ(before.streams.size(), 1u);
+  EXPECT_EQ(before.streams[0].role, "camera");
+  EXPECT_EQ(before.streams[0].name, "Aravis-Fake-SRC01");
+  EXPECT_GE(before.pairs, 3u);
   cam.reset();  // the camera dies
   bool reported = false;
   ASSERT_TRUE(wait_for(seconds(10), [&] {
@@ -81,6 +91,11 @@ TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
   src->stop();
   st = src->start();
   EXPECT_EQ(st.code(), StatusCode::kUnavailable) << "no camera: the service retries with backoff";
+  CaptureStatistics lost;  // the stop()/start() cycle keeps the counts (AravisStereoSource restarts its own)
+  ASSERT_TRUE(src->statistics(&lost));
+  ASSERT_EQ(lost.streams.size(), 1u);
+  EXPECT_GE(lost.streams[0].frames_received, before.streams[0].frames_received);
+  EXPECT_GE(lost.pairs, before.pairs);
   cam = std::make_unique<FakeCamera>("127.0.0.1", "SRC01");
   serve_side_by_side(*cam, AravisPixelFormat::kRgb8);
   ASSERT_TRUE(wait_for(seconds(15), [&] { return (st = src->start()).is_ok(); })) << st.to_string();
@@ -89,7 +104,18 @@ TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
   while (good < 2 && TestClock::now() < deadline2)
     if (src->next(f, milliseconds(200)).is_ok()) ++good;
   EXPECT_EQ(good, 2);
+  CaptureStatistics back;
+  EXPECT_TRUE(wait_for(seconds(3), [&] {
+    return src->statistics(&back) && back.streams.size() == 1 &&
+           back.streams[0].frames_received >= lost.streams[0].frames_received + 2;
+  })) << "counts on after the return";
+  ASSERT_EQ(back.streams.size(), 1u);
+  EXPECT_GE(back.pairs, lost.pairs + 2);
   src->stop();
+  CaptureStatistics stopped;
+  ASSERT_TRUE(src->statistics(&stopped));
+  EXPECT_GE(stopped.streams[0].frames_received, back.streams[0].frames_received);
+  EXPECT_GE(stopped.pairs, back.pairs);
 }
 
 }  // namespace

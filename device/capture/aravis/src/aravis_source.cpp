@@ -513,6 +513,7 @@ void AravisStereoSource::Impl::lose(const std::string& reason) {
   is_lost = true;
   lost_at_ns = mono_now_ns();
   release_all(false);
+  update_stats();  // with the frames that waited for a partner (unpaired) and the final stream counters
   if (any_frame) seq_base = seq_last + 1;
   seq_started = false;
   {
@@ -759,8 +760,8 @@ void AravisStereoSource::stop() {
   m.stop_requested = true;
   if (m.waker) m.waker->notify();
   if (m.thread.joinable()) m.thread.join();
-  m.update_stats();
   m.release_all(true);
+  m.update_stats();  // after the release: it counts the frames that waited for a partner
   {
     std::lock_guard<std::mutex> lock(m.mu);
     m.state = AravisState::kStopped;
