@@ -3,6 +3,7 @@
 // CapturedFrame, and reporting a lost camera once as kUnavailable.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <memory>
 
@@ -116,6 +117,54 @@ TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
   ASSERT_TRUE(src->statistics(&stopped));
   EXPECT_GE(stopped.streams[0].frames_received, back.streams[0].frames_received);
   EXPECT_GE(stopped.pairs, back.pairs);
+}
+
+// Two cameras through the FrameSource: the pairing counters and one stream per
+// camera (left, right), named by their ids; the right camera's lost packets leave
+// left frames without a partner, counted on the left.
+TEST(AravisFrameSource, APairReportsEachCameraAndThePairing) {
+  DEPTHCUE_REQUIRE_LOOPBACK_NAMESPACE();
+  FakeCamera left("127.0.0.2", "FSL01"), right("127.0.0.3", "FSR01");
+  ASSERT_TRUE(left.running() && right.running());
+  serve_view(left, true, AravisPixelFormat::kRgb8);
+  serve_view(right, false, AravisPixelFormat::kRgb8);
+  right.set_lost_ratio(0.002);  // ~370 packets per frame: about half the right frames are incomplete
+  Status st;
+  auto src = FrameSourceRegistry::instance().create(
+      "aravis:left=FSL01,right=FSR01,format=rgb8,width=450,height=375,fps=10,tolerance_us=20000,"
+      "loss_timeout_ms=10000",
+      SourceOptions{}, &st);
+  ASSERT_NE(src, nullptr) << st.to_string();
+  CaptureStatistics cs;
+  ASSERT_TRUE(src->statistics(&cs));  // before start(): the configured cameras, nothing counted
+  ASSERT_EQ(cs.streams.size(), 2u);
+  EXPECT_EQ(cs.streams[0].role, "left");
+  EXPECT_EQ(cs.streams[0].name, "FSL01");
+  EXPECT_EQ(cs.streams[1].role, "right");
+  EXPECT_EQ(cs.streams[0].frames_received, 0u);
+  ASSERT_TRUE((st = src->start()).is_ok()) << st.to_string();
+  CapturedFrame f;
+  int frames = 0;
+  const bool counted = wait_for(seconds(25), [&] {
+    if (src->next(f, milliseconds(200)).is_ok()) ++frames;
+    return src->statistics(&cs) && cs.streams.size() == 2 && frames >= 2 && cs.unpaired_left >= 3 &&
+           cs.streams[1].frames_failed > 0;
+  });
+  std::printf("[ stats    ] %d frames; pairs %llu, unpaired left %llu right %llu, right failed %llu, "
+              "packets missing %llu\n",
+              frames, static_cast<unsigned long long>(cs.pairs), static_cast<unsigned long long>(cs.unpaired_left),
+              static_cast<unsigned long long>(cs.unpaired_right),
+              static_cast<unsigned long long>(cs.streams.size() == 2 ? cs.streams[1].frames_failed : 0),
+              static_cast<unsigned long long>(cs.streams.size() == 2 ? cs.streams[1].packets_missing : 0));
+  ASSERT_TRUE(counted) << "no unpaired left frames and failed right frames counted within 25 s";
+  EXPECT_EQ(cs.streams[0].name, "Aravis-Fake-FSL01");
+  EXPECT_EQ(cs.streams[1].name, "Aravis-Fake-FSR01");
+  EXPECT_EQ(cs.streams[0].frames_unpaired, cs.unpaired_left);
+  EXPECT_EQ(cs.streams[1].frames_unpaired, cs.unpaired_right);
+  EXPECT_GT(cs.streams[1].packets_missing, 0u);
+  EXPECT_GE(cs.pairs, 2u);
+  EXPECT_LE(cs.max_pair_skew_us, 20000.0) << "a pair beyond the tolerance";
+  src->stop();
 }
 
 }  // namespace
