@@ -17,6 +17,18 @@ namespace {
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
+TEST(V4l2Sequence, SkippedFramesFollowTheDriversNumbersAcrossTheWrap) {
+  EXPECT_EQ(skipped_frames(5, 6), 0u);   // the next one
+  EXPECT_EQ(skipped_frames(5, 9), 3u);   // 6, 7, 8 skipped
+  EXPECT_EQ(skipped_frames(5, 5), 0u);   // repeated
+  EXPECT_EQ(skipped_frames(10, 3), 0u);  // backwards: a restarted count
+  EXPECT_EQ(skipped_frames(0xFFFFFFFFu, 0), 0u);            // the 32-bit wrap is one step
+  EXPECT_EQ(skipped_frames(0xFFFFFFFEu, 1), 2u);            // ...FFFF and 0 skipped across it
+  EXPECT_EQ(skipped_frames(0, 70000), 0u);                  // implausible jump: not counted
+  EXPECT_EQ(skipped_frames(0, (1u << 16) - 1), (1u << 16) - 2);  // the largest counted jump
+  static_assert(skipped_frames(1, 3) == 1u, "usable at compile time");
+}
+
 TEST(V4l2Config, DefaultsWithADeviceAreValid) {
   V4l2Config c;
   EXPECT_FALSE(validate(c).is_ok());  // no device

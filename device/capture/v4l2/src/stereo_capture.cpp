@@ -272,13 +272,8 @@ Status V4l2StereoCapture::drain(int i, bool* got_pair, V4l2StereoFrame& frame) {
   if (!s.is_ok()) return s;
   const std::int64_t now = monotonic_ns();
   last_frame_[i] = std::chrono::steady_clock::now();
-  // Frames the driver skipped: a forward jump of its sequence number (modulo 2^32; a
-  // driver that does not number its frames, e.g. v4l2loopback fed by QBUF, adds none).
-  std::uint32_t gap = 0;
-  if (have_seq_[i]) {
-    const std::uint32_t d = b.sequence - last_seq_[i];
-    if (d > 1u && d < (1u << 16)) gap = d - 1u;
-  }
+  // Frames the driver skipped: a forward jump of its sequence number (skipped_frames()).
+  const std::uint32_t gap = have_seq_[i] ? skipped_frames(last_seq_[i], b.sequence) : 0u;
   frame_no_[i] = have_seq_[i] ? frame_no_[i] + 1 + gap : 0;
   {
     std::lock_guard<std::mutex> lock(stats_mu_);

@@ -95,6 +95,16 @@ struct V4l2NodeCounters {
   std::uint64_t decode_errors = 0;
 };
 
+/// Frames a driver skipped between two buffers of one node by their v4l2_buffer.sequence
+/// numbers (32 bits, compared modulo 2^32 so that the wrap is a step like any other):
+/// a forward step of d > 1 is d - 1 skipped frames. A repeated number, a step back, or a
+/// jump of 2^16 or more (a driver that restarted its count, or one that does not number
+/// its frames, e.g. v4l2loopback fed by QBUF) counts none.
+constexpr std::uint32_t skipped_frames(std::uint32_t previous, std::uint32_t current) {
+  const std::uint32_t d = current - previous;
+  return d > 1u && d < (1u << 16) ? d - 1u : 0u;
+}
+
 /// Counters since construction (they survive stop()/start(): monotonic).
 struct V4l2Statistics {
   std::uint64_t frames_left = 0;      ///< frames dequeued from the left (or side-by-side) node
