@@ -235,6 +235,7 @@ Status Service::start() {
   started_ = true;
   if (options_.discovery_port >= 0 && !have_tcp) {
     notes_.push_back("discovery off: it advertises a TCP address, and this device listens on USB only");
+    spdlog::info("{}", notes_.back());
   } else if (options_.discovery_port >= 0) {
     Status d;
     discovery_ = proto::DiscoveryResponder::start(ep.host, static_cast<std::uint16_t>(options_.discovery_port),

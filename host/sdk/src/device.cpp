@@ -396,10 +396,10 @@ void DeviceImpl::start_usb_monitor() {
         if (stream_ && usb_port_ == e.device.port_path) stream_->shutdown();  // the reader reconnects
       },
       false, &s);
+  // Without hotplug (no udev, an old libusb) reconnects still come, by the backoff's retries.
+  if (!m) return;
   std::lock_guard<std::mutex> lock(mu_);
-  if (stop_) return;
-  if (m) usb_monitor_ = std::move(m);
-  else last_error_ = "no USB hotplug (" + s.message() + "): reconnects retry with backoff only";
+  if (!stop_) usb_monitor_ = std::move(m);
 #endif
 }
 
