@@ -240,11 +240,10 @@ TEST(GpuParity, FourPathsCentreSymmetricNegativeMinimumMaskedWidth) {
 TEST(GpuParity, ManySmallBandsAndRingWrap) {
   REQUIRE_GPU();
   for (int rows : {1, 2, 3, 7}) {
-    for (int publish : {1, 5}) {
-      Case c{"93x41 rows " + std::to_string(rows) + " publish " + std::to_string(publish), 93, 41, params(64, 2, 8)};
+    for (int ring : {4, 16}) {
+      Case c{"93x41 rows " + std::to_string(rows) + " ring " + std::to_string(ring), 93, 41, params(64, 2, 8)};
       c.tuning.rows_per_block = rows;
-      c.tuning.ring = 4;
-      c.tuning.publish_every = publish;
+      c.tuning.ring = ring;
       run_case(c);
     }
   }

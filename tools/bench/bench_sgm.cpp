@@ -2,14 +2,16 @@
 // device (census, both sweeps with winner-takes-all, LR check and median), at
 // 640x480, 1280x720 and 1920x1080 with 4 and 8 paths and 128 and 256 disparities,
 // sub-pixel, LR check and 3x3 median on. At 1920x1080 / 128 / 8 paths also the
-// per-stage split and a sweep of the launch shape (rows per block R, publish
-// interval K). The "paper ms" column of these rows holds libSGM's published time
+// per-stage split and a sweep of the launch shape (rows per block R, ring
+// depth). The "paper ms" column of these rows holds libSGM's published time
 // for the same configuration on an H100 as issue 4 gives it (3.87 ms at 8 paths /
 // 128, 2.68 ms at 4 paths / 128, 6.53 ms at 8 paths / 256); libSGM is not built or
 // run here. Counted bytes: the fewest the algorithm moves (S_f written and read
 // once at 2 bytes per pixel and padded disparity, the census written once and
 // read once, the input images and the output map).
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <vector>
 
@@ -91,14 +93,32 @@ Timing time_sgm(Context& ctx, cs::GpuSgm& sgm, Frame& f, int w, int h) {
   });
 }
 
+// DEPTHCUE_SGM_ONLY=WxH/N/PATHS (e.g. 1920x1080/128/8): only that main row, no
+// extras (for ncu and compute-sanitizer runs).
+struct Only {
+  int w = 0, h = 0, n = 0, paths = 0;
+  bool matches(int w_, int h_, int n_, int p_) const { return w == 0 || (w == w_ && h == h_ && n == n_ && paths == p_); }
+};
+Only only_from_env() {
+  Only o;
+  if (const char* e = std::getenv("DEPTHCUE_SGM_ONLY"); e && *e) {
+    if (std::sscanf(e, "%dx%d/%d/%d", &o.w, &o.h, &o.n, &o.paths) != 4)
+      throw std::runtime_error(std::string("DEPTHCUE_SGM_ONLY='") + e + "': expected WxH/N/PATHS");
+  }
+  return o;
+}
+
 int run_sgm(Context& ctx) {
+  const Only only = only_from_env();
   const std::pair<int, int> sizes[] = {{640, 480}, {1280, 720}, {1920, 1080}};
   for (const auto& [w, h] : sizes) {
+    if (only.w != 0 && only.w != w) continue;
     Frame f;
     upload(w, h, 256, &f);
     const std::string group = std::to_string(w) + "x" + std::to_string(h);
     for (int n : {128, 256}) {
       for (int paths : {4, 8}) {
+        if (!only.matches(w, h, n, paths)) continue;
         // libSGM's configuration: sub-pixel, LR check and median on; none of our
         // extras (adaptive P2, speckle filter), which get their own rows below.
         cs::SgmParams p;
@@ -121,13 +141,12 @@ int run_sgm(Context& ctx) {
         row.bytes = counted_bytes(w, h, sgm.padded_disparities());
         row.paper_ms = libsgm_ms(w, h, paths, n);
         const cs::SweepTuning t = sgm.tuning();
-        row.note = "R " + std::to_string(t.rows_per_block) + ", ring " + std::to_string(t.ring) + ", K " +
-                   std::to_string(t.publish_every) + ", workspace " +
+        row.note = "R " + std::to_string(t.rows_per_block) + ", ring " + std::to_string(t.ring) + ", workspace " +
                    std::to_string(sgm.workspace_bytes() >> 20) + " MiB" +
                    (row.paper_ms >= 0 ? "; paper ms = libSGM on H100 as issue 4 gives it" : "");
         ctx.report.add(row);
 
-        if (w == 1920 && n == 128 && paths == 8) {
+        if (w == 1920 && n == 128 && paths == 8 && only.w == 0) {
           // Per-stage split (events between the launches of one frame).
           cudaEvent_t ev[5];
           for (auto& e : ev) BENCH_CUDA(cudaEventCreate(&e));
@@ -192,17 +211,16 @@ int run_sgm(Context& ctx) {
           }
           // Launch-shape sweep.
           for (int rows : {4, 6, 8, 9, 12}) {
-            for (int k : {2, 4, 8, 16}) {
+            for (int ring : {4, 8, 16}) {
               cs::SweepTuning tune;
               tune.rows_per_block = rows;
-              tune.publish_every = k;
+              tune.ring = ring;
               cs::GpuSgm s2;
               if (!s2.initialize(p, w, h, tune).is_ok()) continue;
               Row tr;
               tr.suite = "sgm";
               tr.group = group + " tuning (8 paths, 128 disp)";
-              tr.name = "R " + std::to_string(rows) + ", K " + std::to_string(k) + ", ring " +
-                        std::to_string(s2.tuning().ring);
+              tr.name = "R " + std::to_string(rows) + ", ring " + std::to_string(s2.tuning().ring);
               tr.width = w;
               tr.height = h;
               tr.t = time_sgm(ctx, s2, f, w, h);

@@ -85,17 +85,13 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   if (t.ring != 0 && (t.ring < 4 || t.ring > 16 || (t.ring & (t.ring - 1)) != 0))
     return {StatusCode::kInvalidArgument,
             "tuning.ring = " + std::to_string(t.ring) + " is not 0 or a power of two in [4, 16]"};
-  if (t.publish_every < 0 || t.publish_every > 64)
-    return {StatusCode::kInvalidArgument,
-            "tuning.publish_every = " + std::to_string(t.publish_every) + " is out of range [0, 64]"};
   if (t.rows_per_block == 0) t.rows_per_block = std::clamp((height + sms - 1) / sms, 2, max_rows);
-  if (t.publish_every == 0) t.publish_every = 2;  // measured best on the H100 (docs/BENCHMARKS.md)
   auto smem_of = [&](int rows, int ring) {
     return std::max(detail::sweep_smem_bytes(true, dpl, eight, rows, ring),
                     detail::sweep_smem_bytes(false, dpl, eight, rows, ring));
   };
   if (t.ring == 0) {
-    t.ring = 16;
+    t.ring = 8;  // measured best on the H100 (docs/BENCHMARKS.md); smaller where the memory is short
     while (t.ring > 4 && smem_of(t.rows_per_block, t.ring) > optin) t.ring /= 2;
   }
   while (t.rows_per_block > 1 && smem_of(t.rows_per_block, t.ring) > optin) --t.rows_per_block;
@@ -119,7 +115,7 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     const std::size_t o_cl = take(px * 8), o_cr = take(px * 8), o_grey = take(px);
     const std::size_t o_sum = take(px * padded * 2);
     const std::size_t o_hand = take(static_cast<std::size_t>(bands) * width * entry);
-    const std::size_t o_ctrl = take(static_cast<std::size_t>(2 * (bands + 1)) * sizeof(int));
+    const std::size_t o_ctrl = take(2 * sizeof(int));
     const std::size_t o_best = take(px * 2), o_disp = take(px * 4), o_conf = take(px * 4), o_rb = take(px * 2);
     const std::size_t o_acc = take(px), o_lab = take(px * 4), o_size = take(px * 4), o_med = take(px * 4);
     DC_STEREO_TRY(cudaMalloc(&block_, off));
@@ -139,6 +135,9 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     sizes_ = reinterpret_cast<int*>(b + o_size);
     med_ = reinterpret_cast<float*>(b + o_med);
     workspace_bytes_ = off;
+    // The hand-over buffer's transfer tags must not match anything before the
+    // first sweep (tag 0 is never used).
+    DC_STEREO_TRY(cudaMemset(handoff_, 0, static_cast<std::size_t>(bands) * width * entry));
   }
   smem_fwd_ = detail::sweep_smem_bytes(true, dpl, eight, t.rows_per_block, t.ring);
   smem_bwd_ = detail::sweep_smem_bytes(false, dpl, eight, t.rows_per_block, t.ring);
@@ -187,7 +186,7 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     return stage_events_ ? cudaEventRecord(stage_events_[i], stream) : cudaSuccess;
   };
   DC_STEREO_TRY(mark(0));
-  DC_STEREO_TRY(cudaMemsetAsync(control_, 0, static_cast<std::size_t>(2 * (bands_ + 1)) * sizeof(int), stream));
+  DC_STEREO_TRY(cudaMemsetAsync(control_, 0, 2 * sizeof(int), stream));
   DC_STEREO_LAUNCH(detail::launch_census(left.data, left.pitch_bytes, right.data, right.pitch_bytes, left.type,
                                          width_, height_, static_cast<int>(params_.census), census_l_, census_r_,
                                          grey_, stream),
@@ -207,7 +206,6 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   a.subpixel = params_.subpixel ? 1 : 0;
   a.rows_per_block = tuning_.rows_per_block;
   a.ring = tuning_.ring;
-  a.publish_every = tuning_.publish_every;
   a.bands = bands_;
   a.entry_bytes = entry_bytes_;
   a.census_left = census_l_;
@@ -220,9 +218,11 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   a.raw_conf = raw_conf_;
   a.right_best = right_best_;
   a.control = control_;
+  a.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
   DC_STEREO_LAUNCH(detail::launch_sweep(true, dpl, eight, a, smem_fwd_, stream), stream);
   DC_STEREO_TRY(mark(2));
-  a.control = control_ + (bands_ + 1);
+  a.control = control_ + 1;
+  a.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
   a.sum_dump = sum_dump_;
   DC_STEREO_LAUNCH(detail::launch_sweep(false, dpl, eight, a, smem_bwd_, stream), stream);
   DC_STEREO_TRY(mark(3));

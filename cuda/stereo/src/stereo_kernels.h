@@ -30,15 +30,16 @@ struct SweepArgs {
   int p1 = 0, p2 = 0;
   int adaptive = 0, adaptive_scale = 16;
   int uniqueness = 0, subpixel = 0;
-  int rows_per_block = 1, ring = 4, publish_every = 8, bands = 1;
+  int rows_per_block = 1, ring = 4, bands = 1;
   int entry_bytes = 0;
+  int tag_base = 0;  // the sweep's epoch in the transfer tags: differs from the previous sweep's
   const std::uint64_t* census_left = nullptr;
   const std::uint64_t* census_right = nullptr;
   const std::uint8_t* grey = nullptr;
   std::uint16_t* sum = nullptr;       // forward: written; backward: read
   std::uint16_t* sum_dump = nullptr;  // backward, tests: the total
-  std::uint8_t* handoff = nullptr;    // bands * width * entry_bytes
-  int* control = nullptr;             // [0] ticket, [1 + b] published count of band b
+  std::uint8_t* handoff = nullptr;    // bands * width * entry_bytes, zeroed at allocation
+  int* control = nullptr;             // [0] the band ticket (zeroed before the launch)
   std::int16_t* best = nullptr;       // backward outputs
   float* raw_disp = nullptr;
   float* raw_conf = nullptr;

@@ -1,4 +1,4 @@
-// The two wavefront sweeps of our SGM (docs/STEREO.md, "GPU implementation").
+// The two wavefront sweeps of our SGM (docs/STEREO.md, "Our SGM on the GPU").
 //
 // Sweep coordinates (u, v): forward u = x, v = y; backward u = W-1-x, v = H-1-y.
 // In them every sweep aggregates the same paths: H from (u-1, v), V from (u, v-1)
@@ -7,17 +7,33 @@
 //
 // One warp per row v; lane l holds the disparity indices [l*DPL, (l+1)*DPL) as
 // DPL/2 packed 16-bit pairs (padded to 32*DPL; indices >= num_disparities hold
-// kBigCost). A block holds R consecutive rows and one extra warp. Row v hands its
+// kPad). A block holds R consecutive rows and one hand-over warp. Row v hands its
 // V/D1/D2 vectors and their minima, pixel by pixel, to row v+1 through a ring of
-// RING entries in shared memory with two counters (entries produced, entries the
-// consumer no longer needs; acquire/release at block scope). Row v+1 processes
-// pixel u once row v has produced u+1 (8 paths) or u (4 paths), so rows run a
-// couple of pixels apart, all at once. Between blocks the extra warp copies the
-// block's last row out to a global buffer and releases a counter every
-// `publish_every` pixels (gpu scope); the next block's extra warp polls it and
-// copies the entries into that block's first ring. Blocks take their band number
-// from an atomic ticket, so a band only ever waits for one that started earlier:
-// no deadlock whatever the scheduling order.
+// RING entries in shared memory; row v+1 processes pixel u once row v has
+// produced u+1 (8 paths) or u (4 paths), so rows run a couple of pixels apart,
+// all at once. The last row of a block writes its entries to a global buffer,
+// from which the next block's hand-over warp fills that block's first ring.
+// Blocks take their band number from an atomic ticket, so a band only ever waits
+// for one that started earlier: no deadlock whatever the scheduling order.
+//
+// Synchronisation without fences ("tagged words", like NCCL's LL protocol):
+// every transferred 32-bit word carries two 12-bit values (path costs and minima
+// are <= 62 + 4000 < 4096) and, in the top nibble of each half, an 8-bit tag that
+// names the entry's generation (its ring lap and the sweep's epoch). A consumer
+// polls its words with volatile loads until every word carries the expected tag;
+// 32-bit stores are single-copy atomic, so a word with the right tag holds the
+// right value whatever order the other words become visible in. Only the reverse
+// direction uses a counter: the consumer's volatile store of how many entries it
+// no longer needs, issued after the vote on the loaded words (so after the loads
+// have returned), which the producer reads before it overwrites a slot. No
+// acquire/release fences, so no warp ever waits for its earlier global loads and
+// stores (the old design's fences did, at every pixel step; docs/BENCHMARKS.md),
+// and no gpu-scope acquire invalidates the L1. Shared rings are zeroed at block
+// start and the global buffer at allocation; tag 0 is never used.
+//
+// The right view's census for the lane's DPL disparities slides by one
+// disparity per pixel: one shuffle and one load per step instead of DPL
+// uncoalesced loads.
 //
 // The forward sweep writes S_f = sum of its paths (16 bits per pixel and padded
 // disparity). The backward sweep adds its own paths to S_f (prefetched with
@@ -25,7 +41,6 @@
 // the confidence) and the right view's argmin along the diagonal (a rolling
 // per-row buffer in shared memory) on the spot, so S is read once and never
 // written.
-#include <cuda/atomic>
 #include <cuda_pipeline.h>
 
 #include "depthcue/stereo/sgm_formulas.h"
@@ -37,8 +52,12 @@ namespace {
 namespace sgm = depthcue::stereo::sgm;
 
 constexpr unsigned kFull = 0xFFFFFFFFu;
-constexpr std::uint32_t kBig2 = sgm::kBigCost | (sgm::kBigCost << 16);
-constexpr int kMaxChunks = 8;  // 16-byte chunks a lane of the extra warp moves per round
+// Padded disparity lanes and the missing neighbours at the range's ends: larger
+// than any path cost (<= 62 + 4000) and only 12 bits, so a transferred word keeps
+// its tag bits free; four of them (S_f) plus four more (S) still fit 16 bits.
+constexpr std::uint32_t kPad2 = 0x0FFF0FFFu;
+constexpr std::uint32_t kTagMask = 0xF000F000u;  // the tag bits of a transferred word
+constexpr int kMaxChunks = 8;                    // 16-byte chunks a lane of the hand-over warp moves per round
 
 template <int DPL>
 constexpr int max_threads() {
@@ -100,17 +119,90 @@ __device__ __forceinline__ void copy_async(void* dst, const void* src) {
   }
 }
 
-__device__ __forceinline__ int ld_acquire_block(int* p) {
-  return ::cuda::atomic_ref<int, ::cuda::thread_scope_block>(*p).load(::cuda::memory_order_acquire);
+// ---- Volatile (relaxed, strong) accesses for the tagged transfers ------------
+__device__ __forceinline__ unsigned smem_addr(const void* p) {
+  return static_cast<unsigned>(__cvta_generic_to_shared(p));
 }
-__device__ __forceinline__ void st_release_block(int* p, int v) {
-  ::cuda::atomic_ref<int, ::cuda::thread_scope_block>(*p).store(v, ::cuda::memory_order_release);
+__device__ __forceinline__ std::uint32_t ld_vol_s32(const void* p) {
+  std::uint32_t v;
+  asm volatile("ld.volatile.shared.u32 %0, [%1];" : "=r"(v) : "r"(smem_addr(p)));
+  return v;
 }
-__device__ __forceinline__ int ld_acquire_device(int* p) {
-  return ::cuda::atomic_ref<int, ::cuda::thread_scope_device>(*p).load(::cuda::memory_order_acquire);
+__device__ __forceinline__ void st_vol_s32(void* p, std::uint32_t v) {
+  asm volatile("st.volatile.shared.u32 [%0], %1;" ::"r"(smem_addr(p)), "r"(v));
 }
-__device__ __forceinline__ void st_release_device(int* p, int v) {
-  ::cuda::atomic_ref<int, ::cuda::thread_scope_device>(*p).store(v, ::cuda::memory_order_release);
+__device__ __forceinline__ void st_vol_s128(void* p, uint4 v) {
+  asm volatile("st.volatile.shared.v4.u32 [%0], {%1, %2, %3, %4};" ::"r"(smem_addr(p)), "r"(v.x), "r"(v.y),
+               "r"(v.z), "r"(v.w));
+}
+__device__ __forceinline__ uint4 ld_vol_g128(const void* p) {
+  uint4 v;
+  asm volatile("ld.volatile.global.v4.u32 {%0, %1, %2, %3}, [%4];"
+               : "=r"(v.x), "=r"(v.y), "=r"(v.z), "=r"(v.w)
+               : "l"(p));
+  return v;
+}
+__device__ __forceinline__ void st_vol_g128(void* p, uint4 v) {
+  asm volatile("st.volatile.global.v4.u32 [%0], {%1, %2, %3, %4};" ::"l"(p), "r"(v.x), "r"(v.y), "r"(v.z),
+               "r"(v.w));
+}
+
+// The tag of entry e: bit 7 set (so never 0, the zeroed state), bits 0..6 the
+// entry's ring lap plus the sweep's epoch base. Placed in bits 12..15 (low nibble)
+// and 28..31 (high nibble) of every transferred word.
+__device__ __forceinline__ std::uint32_t tag_pattern(int e, int ring_shift, int base) {
+  const std::uint32_t t = 0x80u | ((static_cast<std::uint32_t>(e >> ring_shift) + static_cast<std::uint32_t>(base)) & 0x7Fu);
+  return ((t & 0xFu) << 12) | ((t >> 4) << 28);
+}
+
+// A lane's DPL values of one vector, tagged (stores) or checked and untagged
+// (loads: *bad collects the tag bits that differ from `pat`).
+template <int DPL>
+__device__ __forceinline__ void st_vol_vec_shared(void* p, const Vec<DPL>& v, std::uint32_t pat) {
+  const unsigned a = smem_addr(p);
+  if constexpr (DPL == 2) {
+    asm volatile("st.volatile.shared.u32 [%0], %1;" ::"r"(a), "r"(v.w[0] | pat));
+  } else if constexpr (DPL == 4) {
+    asm volatile("st.volatile.shared.v2.u32 [%0], {%1, %2};" ::"r"(a), "r"(v.w[0] | pat), "r"(v.w[1] | pat));
+  } else {
+#pragma unroll
+    for (int c = 0; c < DPL / 8; ++c)
+      asm volatile("st.volatile.shared.v4.u32 [%0], {%1, %2, %3, %4};" ::"r"(a + 16 * c), "r"(v.w[4 * c] | pat),
+                   "r"(v.w[4 * c + 1] | pat), "r"(v.w[4 * c + 2] | pat), "r"(v.w[4 * c + 3] | pat));
+  }
+}
+template <int DPL>
+__device__ __forceinline__ void st_vol_vec_global(void* p, const Vec<DPL>& v, std::uint32_t pat) {
+  if constexpr (DPL == 2) {
+    asm volatile("st.volatile.global.u32 [%0], %1;" ::"l"(p), "r"(v.w[0] | pat));
+  } else if constexpr (DPL == 4) {
+    asm volatile("st.volatile.global.v2.u32 [%0], {%1, %2};" ::"l"(p), "r"(v.w[0] | pat), "r"(v.w[1] | pat));
+  } else {
+#pragma unroll
+    for (int c = 0; c < DPL / 8; ++c)
+      st_vol_g128(static_cast<uint4*>(p) + c,
+                  make_uint4(v.w[4 * c] | pat, v.w[4 * c + 1] | pat, v.w[4 * c + 2] | pat, v.w[4 * c + 3] | pat));
+  }
+}
+template <int DPL>
+__device__ __forceinline__ void ld_vol_vec_shared(const void* p, Vec<DPL>& v, std::uint32_t pat, std::uint32_t* bad) {
+  const unsigned a = smem_addr(p);
+  if constexpr (DPL == 2) {
+    asm volatile("ld.volatile.shared.u32 %0, [%1];" : "=r"(v.w[0]) : "r"(a));
+  } else if constexpr (DPL == 4) {
+    asm volatile("ld.volatile.shared.v2.u32 {%0, %1}, [%2];" : "=r"(v.w[0]), "=r"(v.w[1]) : "r"(a));
+  } else {
+#pragma unroll
+    for (int c = 0; c < DPL / 8; ++c)
+      asm volatile("ld.volatile.shared.v4.u32 {%0, %1, %2, %3}, [%4];"
+                   : "=r"(v.w[4 * c]), "=r"(v.w[4 * c + 1]), "=r"(v.w[4 * c + 2]), "=r"(v.w[4 * c + 3])
+                   : "r"(a + 16 * c));
+  }
+#pragma unroll
+  for (int i = 0; i < DPL / 2; ++i) {
+    v.w[i] ^= pat;
+    *bad |= v.w[i];
+  }
 }
 
 // A spin that cannot hang the GPU: after ~4 s without progress the kernel traps
@@ -126,17 +218,12 @@ struct Watchdog {
     }
   }
 };
-__device__ __forceinline__ void wait_at_least(int* counter, int value) {
-  if (ld_acquire_block(counter) >= value) return;
-  Watchdog w;
-  while (ld_acquire_block(counter) < value) w.check();
-}
 
 // One path step for the lane's DPL disparities (docs/STEREO.md):
 //   L(k) = C(k) + min(P(k), P(k-1) + P1, P(k+1) + P1, m + P2) - m
 // where P is the predecessor's vector and m its minimum; with no predecessor
 // (valid == false) P = 0 and m = 0, which gives L = C. Indices >= n are set to
-// kBigCost. Returns the warp-wide minimum of the new vector in *out_min.
+// kPad. Returns the warp-wide minimum of the new vector in *out_min.
 template <int DPL>
 __device__ __forceinline__ void path_step(const Vec<DPL>& prev, std::uint32_t prev_min, bool valid,
                                           const Vec<DPL>& cost, std::uint32_t p1x2, std::uint32_t p2,
@@ -148,8 +235,8 @@ __device__ __forceinline__ void path_step(const Vec<DPL>& prev, std::uint32_t pr
   const std::uint32_t m = valid ? prev_min : 0u;
   std::uint32_t left = __shfl_up_sync(kFull, P[NP - 1], 1);
   std::uint32_t right = __shfl_down_sync(kFull, P[0], 1);
-  if (lane == 0) left = kBig2;
-  if (lane == 31) right = kBig2;
+  if (lane == 0) left = kPad2;
+  if (lane == 31) right = kPad2;
   const std::uint32_t mp2 = (m + p2) * 0x10001u;
   const std::uint32_t m2 = m * 0x10001u;
   std::uint32_t mn = 0xFFFFFFFFu;
@@ -162,7 +249,7 @@ __device__ __forceinline__ void path_step(const Vec<DPL>& prev, std::uint32_t pr
     const std::uint32_t t = __vimin3_u16x2(P[i], __viaddmin_u16x2(qm, p1x2, mp2), qp + p1x2);
     // t >= m in each half and the result < 2^16: plain 32-bit arithmetic is exact.
     std::uint32_t L = t + cost.w[i] - m2;
-    L = (L & ~mask.w[i]) | (kBig2 & mask.w[i]);
+    L = (L & ~mask.w[i]) | (kPad2 & mask.w[i]);
     out.w[i] = L;
     mn = __vminu2(mn, L);
   }
@@ -170,18 +257,18 @@ __device__ __forceinline__ void path_step(const Vec<DPL>& prev, std::uint32_t pr
   *out_min = __reduce_min_sync(kFull, lo < hi ? lo : hi);
 }
 
-// Shared-memory layout of a block (host and device compute it alike).
+// Shared-memory layout of a block (host and device compute it alike): ring r
+// (r < R) is row r's input; ring 0 is filled by the hand-over warp.
 struct Layout {
-  std::size_t rings, prod, cons, p2tab, band, pf, total;
+  std::size_t rings, cons, p2tab, band, pf, total;
   int pf_stride;  // bytes per compute warp in the backward extras
 };
 __host__ __device__ inline Layout layout(bool forward, int dpl, int rows, int ring, int entry_bytes, int pf_depth) {
   Layout l{};
   const int dp = 32 * dpl;
   l.rings = 0;
-  l.prod = static_cast<std::size_t>(rows + 1) * ring * entry_bytes;
-  l.cons = l.prod + static_cast<std::size_t>(rows + 1) * 4;
-  l.p2tab = (l.cons + static_cast<std::size_t>(rows + 1) * 4 + 15) / 16 * 16;
+  l.cons = static_cast<std::size_t>(rows) * ring * entry_bytes;
+  l.p2tab = (l.cons + static_cast<std::size_t>(rows) * 4 + 15) / 16 * 16;
   l.band = l.p2tab + 256 * 2;
   l.pf = l.band + 16;
   l.pf_stride = forward ? 0 : pf_depth * dp * 2 + dp * 4;
@@ -189,87 +276,60 @@ __host__ __device__ inline Layout layout(bool forward, int dpl, int rows, int ri
   return l;
 }
 
-template <int DPL, bool EIGHT>
-__device__ __forceinline__ void handoff_warp(const SweepArgs& a, int band, int lane, unsigned char* rings, int* prod,
-                                             int* cons) {
-  const int R = a.rows_per_block, RING = a.ring, W = a.width, E = a.entry_bytes;
-  const bool load = band > 0;
-  const bool publish = band < a.bands - 1;
-  if (!load && !publish) return;
-  unsigned char* ring0 = rings;
-  unsigned char* ring_last = rings + static_cast<std::size_t>(R) * RING * E;
-  const std::size_t band_bytes = static_cast<std::size_t>(W) * E;
-  const unsigned char* src = a.handoff + static_cast<std::size_t>(band > 0 ? band - 1 : 0) * band_bytes;
-  unsigned char* dst = a.handoff + static_cast<std::size_t>(band) * band_bytes;
-  int* flag_in = &a.control[1 + (band > 0 ? band - 1 : 0)];
-  int* flag_out = &a.control[1 + band];
+// The hand-over warp of band b > 0: copies band b-1's last row, entry by entry as
+// its words arrive with the right tag, from the global buffer into ring 0, never
+// past the slots that row 0 has released.
+__device__ __forceinline__ void handoff_warp(const SweepArgs& a, int band, int lane, unsigned char* ring0, int* cons0,
+                                             int ring_shift) {
+  if (band == 0) return;
+  const int RING = a.ring, W = a.width, E = a.entry_bytes;
+  const unsigned char* src = a.handoff + static_cast<std::size_t>(band - 1) * W * E;
   const int cpe = E / 16;  // chunks per entry
   const int per_round = (kMaxChunks * 32) / cpe > 0 ? (kMaxChunks * 32) / cpe : 1;
-  int loaded = 0, avail = 0, copied = 0, published = 0;
+  int loaded = 0, free_to = 0;  // entries below free_to may be written into ring 0
   Watchdog dog;
-  while ((load && loaded < W) || (publish && published < W)) {
-    bool progress = false;
-    if (load && loaded < W) {
-      if (avail <= loaded) avail = ld_acquire_device(flag_in);
-      int lim = ld_acquire_block(&cons[0]) + RING;
-      lim = lim < avail ? lim : avail;
-      lim = lim < W ? lim : W;
-      int n = lim - loaded;
-      n = n < per_round ? n : per_round;
-      if (n > 0) {
-        const int total = n * cpe;
-        uint4 buf[kMaxChunks];
-#pragma unroll
-        for (int c = 0; c < kMaxChunks; ++c) {
-          const int i = lane + 32 * c;
-          if (i < total) {
-            const int e = loaded + i / cpe, o = i % cpe;
-            buf[c] = __ldcg(reinterpret_cast<const uint4*>(src + static_cast<std::size_t>(e) * E) + o);
-          }
-        }
-#pragma unroll
-        for (int c = 0; c < kMaxChunks; ++c) {
-          const int i = lane + 32 * c;
-          if (i < total) {
-            const int e = loaded + i / cpe, o = i % cpe;
-            reinterpret_cast<uint4*>(ring0 + static_cast<std::size_t>(e & (RING - 1)) * E)[o] = buf[c];
-          }
-        }
-        loaded += n;
-        st_release_block(&prod[0], loaded);
-        progress = true;
+  while (loaded < W) {
+    if (free_to <= loaded) {
+      free_to = static_cast<int>(ld_vol_s32(cons0)) + RING;  // entry e needs cons0 >= e - RING + 1
+      if (free_to > W) free_to = W;
+      if (free_to <= loaded) {
+        dog.check();
+        continue;
       }
     }
-    if (publish && published < W) {
-      const int p = ld_acquire_block(&prod[R]);
-      if (p > copied) {
-        int n = p - copied;
-        n = n < per_round ? n : per_round;
-        const int total = n * cpe;
+    int n = free_to - loaded;
+    n = n < per_round ? n : per_round;
+    const int total = n * cpe;
+    uint4 buf[kMaxChunks];
+    unsigned first_bad = static_cast<unsigned>(n);
 #pragma unroll
-        for (int c = 0; c < kMaxChunks; ++c) {
-          const int i = lane + 32 * c;
-          if (i < total) {
-            const int e = copied + i / cpe, o = i % cpe;
-            const uint4 v = reinterpret_cast<const uint4*>(ring_last + static_cast<std::size_t>(e & (RING - 1)) * E)[o];
-            __stcg(reinterpret_cast<uint4*>(dst + static_cast<std::size_t>(e) * E) + o, v);
-          }
+    for (int c = 0; c < kMaxChunks; ++c) {
+      const int i = lane + 32 * c;
+      if (i < total) {
+        const int e = loaded + i / cpe, o = i % cpe;
+        buf[c] = ld_vol_g128(src + static_cast<std::size_t>(e) * E + 16 * o);
+        const std::uint32_t pat = tag_pattern(e, ring_shift, a.tag_base);
+        if ((((buf[c].x ^ pat) | (buf[c].y ^ pat) | (buf[c].z ^ pat) | (buf[c].w ^ pat)) & kTagMask) != 0u) {
+          const unsigned rel = static_cast<unsigned>(i / cpe);
+          first_bad = rel < first_bad ? rel : first_bad;
         }
-        copied += n;
-        st_release_block(&cons[R], copied);
-        progress = true;
-      }
-      if (copied > published && (copied - published >= a.publish_every || copied == W)) {
-        st_release_device(flag_out, copied);  // every lane: releases its own stores
-        published = copied;
-        progress = true;
       }
     }
-    if (progress) {
+    first_bad = __reduce_min_sync(kFull, first_bad);  // entries [loaded, loaded + first_bad) are complete
+    const int ok = static_cast<int>(first_bad) * cpe;
+#pragma unroll
+    for (int c = 0; c < kMaxChunks; ++c) {
+      const int i = lane + 32 * c;
+      if (i < ok) {
+        const int e = loaded + i / cpe, o = i % cpe;
+        st_vol_s128(ring0 + static_cast<std::size_t>(e & (RING - 1)) * E + 16 * o, buf[c]);
+      }
+    }
+    loaded += static_cast<int>(first_bad);
+    if (first_bad > 0) {
       dog.start = 0;
     } else {
       dog.check();
-      __nanosleep(32);
     }
   }
 }
@@ -283,19 +343,19 @@ __global__ void __launch_bounds__(max_threads<DPL>()) sweep_kernel(SweepArgs a) 
   constexpr int NP = DPL / 2;
   extern __shared__ __align__(16) unsigned char smem[];
   const int R = a.rows_per_block, RING = a.ring, W = a.width, H = a.height, E = a.entry_bytes;
+  const int ring_shift = __ffs(RING) - 1;
   const Layout lay = layout(FWD, DPL, R, RING, E, PF);
   unsigned char* rings = smem + lay.rings;
-  int* prod = reinterpret_cast<int*>(smem + lay.prod);
   int* cons = reinterpret_cast<int*>(smem + lay.cons);
   std::uint16_t* p2tab = reinterpret_cast<std::uint16_t*>(smem + lay.p2tab);
   int* band_s = reinterpret_cast<int*>(smem + lay.band);
 
   const int warp = threadIdx.x >> 5, lane = threadIdx.x & 31;
   if (threadIdx.x == 0) *band_s = atomicAdd(&a.control[0], 1);
-  for (int i = threadIdx.x; i < R + 1; i += blockDim.x) {
-    prod[i] = 0;
-    cons[i] = 0;
-  }
+  // Zeroed rings: tag 0 never matches, so nothing a previous block left here does.
+  for (std::size_t i = threadIdx.x; i < lay.cons / 16; i += blockDim.x)
+    reinterpret_cast<uint4*>(rings)[i] = make_uint4(0u, 0u, 0u, 0u);
+  for (int i = threadIdx.x; i < R; i += blockDim.x) cons[i] = 0;
   for (int i = threadIdx.x; i < 256; i += blockDim.x)
     p2tab[i] = static_cast<std::uint16_t>(a.adaptive ? sgm::adaptive_p2(a.p1, a.p2, a.adaptive_scale, i) : a.p2);
   std::uint32_t* rbuf = nullptr;
@@ -308,7 +368,7 @@ __global__ void __launch_bounds__(max_threads<DPL>()) sweep_kernel(SweepArgs a) 
   __syncthreads();
   const int band = *band_s;
   if (warp == R) {
-    handoff_warp<DPL, EIGHT>(a, band, lane, rings, prod, cons);
+    handoff_warp(a, band, lane, rings, &cons[0], ring_shift);
     return;
   }
 
@@ -317,15 +377,15 @@ __global__ void __launch_bounds__(max_threads<DPL>()) sweep_kernel(SweepArgs a) 
   const int v = band * R + r;
   if (v >= H) return;
   const bool has_pred = v > 0;
-  const bool has_succ = r < R - 1 ? v + 1 < H : band < a.bands - 1;
+  const bool has_succ = v + 1 < H;
+  const bool succ_in_block = has_succ && r + 1 < R;  // else the next band reads the global buffer
   const int y = FWD ? v : H - 1 - v;
   const int step = FWD ? 1 : -1;  // image x and y of a path step: predecessor = p - step
-  unsigned char* in_ring = rings + static_cast<std::size_t>(r) * RING * E;
-  unsigned char* out_ring = rings + static_cast<std::size_t>(r + 1) * RING * E;
-  int* in_prod = &prod[r];
+  const unsigned char* in_ring = rings + static_cast<std::size_t>(r) * RING * E;
+  unsigned char* out_ring = rings + static_cast<std::size_t>(r + 1) * RING * E;  // used when succ_in_block
+  unsigned char* gout = a.handoff + static_cast<std::size_t>(band) * W * E;      // used when !succ_in_block
   int* in_cons = &cons[r];
-  int* out_prod = &prod[r + 1];
-  int* out_cons = &cons[r + 1];
+  int* out_cons = &cons[r + 1 < R ? r + 1 : r];
 
   const int D = a.ndisp, dmin = a.dmin;
   const int k0 = lane * DPL;
@@ -338,18 +398,13 @@ __global__ void __launch_bounds__(max_threads<DPL>()) sweep_kernel(SweepArgs a) 
   const std::uint64_t* crow_r = a.census_right + static_cast<std::size_t>(y) * W;
   const std::uint8_t* grey = a.grey;
 
-  // Census of the next pixel, loaded one iteration ahead.
-  std::uint64_t cl_next = 0, cr_next[DPL];
-  auto fetch = [&](int u) {
-    const int x = FWD ? u : W - 1 - u;
-    cl_next = crow_l[x];
+  // Census: the left pixel's, and the right pixels xr = x - dmin - (k0 + j) of the
+  // lane's disparities, which slide by one disparity per pixel (the lane at the
+  // range's leading end loads the new one, one pixel ahead).
+  auto right_census = [&](int xr) -> std::uint64_t { return xr >= 0 && xr < W ? crow_r[xr] : 0ull; };
+  std::uint64_t cl = crow_l[FWD ? 0 : W - 1], cr[DPL];
 #pragma unroll
-    for (int j = 0; j < DPL; ++j) {
-      const int xr = x - dmin - (k0 + j);
-      cr_next[j] = (k0 + j < D && xr >= 0 && xr < W) ? crow_r[xr] : 0ull;
-    }
-  };
-  fetch(0);
+  for (int j = 0; j < DPL; ++j) cr[j] = right_census((FWD ? 0 : W - 1) - dmin - (k0 + j));
 
   // Backward: S_f of the next PF pixels in flight (cp.async).
   auto issue_sf = [&](int u) {
@@ -369,15 +424,19 @@ __global__ void __launch_bounds__(max_threads<DPL>()) sweep_kernel(SweepArgs a) 
 
   Vec<DPL> Lh{};
   std::uint32_t mh = 0;
+  int out_free = 0;  // the successor's last seen release count (ring slots below it + RING are free)
   for (int u = 0; u < W; ++u) {
     const int x = FWD ? u : W - 1 - u;
-    // Costs.
-    const std::uint64_t cl = cl_next;
-    std::uint64_t cr[DPL];
-#pragma unroll
-    for (int j = 0; j < DPL; ++j) cr[j] = cr_next[j];
-    if (u + 1 < W) fetch(u + 1);
+    // The next pixel's census, in flight during this step.
+    std::uint64_t cl_next = 0, edge_next = 0;
+    if (u + 1 < W) {
+      const int xn = x + step;
+      cl_next = crow_l[xn];
+      if (FWD && lane == 0) edge_next = right_census(xn - dmin);
+      if (!FWD && lane == 31) edge_next = right_census(xn - dmin - (DP - 1));
+    }
     if (!FWD) issue_sf(u + PF - 1);
+    // Costs.
     Vec<DPL> C;
 #pragma unroll
     for (int i = 0; i < NP; ++i) {
@@ -386,7 +445,7 @@ __global__ void __launch_bounds__(max_threads<DPL>()) sweep_kernel(SweepArgs a) 
       for (int h = 0; h < 2; ++h) {
         const int j = 2 * i + h;
         const int xr = x - dmin - (k0 + j);
-        const bool inside = xr >= 0 && xr < W;
+        const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
         c2[h] = static_cast<std::uint32_t>(sgm::matching_cost(cl, cr[j], inside, a.max_cost));
       }
       C.w[i] = c2[0] | (c2[1] << 16);
@@ -412,29 +471,42 @@ __global__ void __launch_bounds__(max_threads<DPL>()) sweep_kernel(SweepArgs a) 
     path_step<DPL>(Lh, mh, u > 0, C, p1x2, p2h, mask, lane, Lh_new, &mh_new);
     sum = Lh_new;
 
-    // Paths from the row above.
+    // Paths from the row above: poll the entries until every word carries its tag.
     Vec<DPL> Pv{}, Pd1{}, Pd2{}, Lv, Ld1, Ld2;
     std::uint32_t pmv = 0, pmd1 = 0, pmd2 = 0, mv = 0, md1 = 0, md2 = 0;
     if (has_pred) {
-      wait_at_least(in_prod, EIGHT ? (u + 2 < W ? u + 2 : W) : u + 1);
-      const unsigned char* e = in_ring + static_cast<std::size_t>(u & (RING - 1)) * E;
-      load_vec<DPL>(e + k0 * 2, Pv);
-      pmv = reinterpret_cast<const std::uint32_t*>(e + NV * VB)[0];
-      if constexpr (EIGHT) {
-        if (u > 0) {
-          const unsigned char* e1 = in_ring + static_cast<std::size_t>((u - 1) & (RING - 1)) * E;
-          load_vec<DPL>(e1 + VB + k0 * 2, Pd1);
-          pmd1 = reinterpret_cast<const std::uint32_t*>(e1 + NV * VB)[1];
+      const bool d1 = EIGHT && u > 0, d2 = EIGHT && u + 1 < W;
+      const unsigned char* e0 = in_ring + static_cast<std::size_t>(u & (RING - 1)) * E;
+      const unsigned char* e1 = in_ring + static_cast<std::size_t>((u - 1) & (RING - 1)) * E;
+      const unsigned char* e2 = in_ring + static_cast<std::size_t>((u + 1) & (RING - 1)) * E;
+      const std::uint32_t t0 = tag_pattern(u, ring_shift, a.tag_base);
+      const std::uint32_t t1 = tag_pattern(u - 1, ring_shift, a.tag_base);
+      const std::uint32_t t2 = tag_pattern(u + 1, ring_shift, a.tag_base);
+      Watchdog dog;
+      for (;;) {
+        std::uint32_t bad = 0;
+        ld_vol_vec_shared<DPL>(e0 + k0 * 2, Pv, t0, &bad);
+        pmv = ld_vol_s32(e0 + NV * VB) ^ t0;
+        bad |= pmv;
+        if constexpr (EIGHT) {
+          if (d1) {
+            ld_vol_vec_shared<DPL>(e1 + VB + k0 * 2, Pd1, t1, &bad);
+            pmd1 = ld_vol_s32(e1 + NV * VB + 4) ^ t1;
+            bad |= pmd1;
+          }
+          if (d2) {
+            ld_vol_vec_shared<DPL>(e2 + 2 * VB + k0 * 2, Pd2, t2, &bad);
+            pmd2 = ld_vol_s32(e2 + NV * VB + 8) ^ t2;
+            bad |= pmd2;
+          }
         }
-        if (u + 1 < W) {
-          const unsigned char* e2 = in_ring + static_cast<std::size_t>((u + 1) & (RING - 1)) * E;
-          load_vec<DPL>(e2 + 2 * VB + k0 * 2, Pd2);
-          pmd2 = reinterpret_cast<const std::uint32_t*>(e2 + NV * VB)[2];
-        }
+        if (__all_sync(kFull, (bad & kTagMask) == 0u)) break;
+        dog.check();
       }
-      // The entries below u are no longer needed (8 paths: u-1 was the last D1 use
-      // of entry u-1; 4 paths: entry u was the only one used).
-      st_release_block(in_cons, EIGHT ? u : u + 1);
+      // The entries below u (8 paths: u-1 was the last D1 use of entry u-1; 4 paths:
+      // entry u was the only one used) are no longer needed. Issued after the vote
+      // on the loaded words, so after every lane's loads have returned.
+      if (lane == 0) st_vol_s32(in_cons, static_cast<std::uint32_t>(EIGHT ? u : u + 1));
     }
     path_step<DPL>(Pv, pmv, has_pred, C, p1x2, p2v, mask, lane, Lv, &mv);
 #pragma unroll
@@ -446,28 +518,38 @@ __global__ void __launch_bounds__(max_threads<DPL>()) sweep_kernel(SweepArgs a) 
       for (int i = 0; i < NP; ++i) sum.w[i] += Ld1.w[i] + Ld2.w[i];
     }
 
-    // Hand this pixel down to the next row.
+    // Hand this pixel down to the next row (tagged words, no fence).
     if (has_succ) {
-      wait_at_least(out_cons, u - RING + 1);
-      unsigned char* e = out_ring + static_cast<std::size_t>(u & (RING - 1)) * E;
-      store_vec<DPL>(e + k0 * 2, Lv);
-      if constexpr (EIGHT) {
-        store_vec<DPL>(e + VB + k0 * 2, Ld1);
-        store_vec<DPL>(e + 2 * VB + k0 * 2, Ld2);
-      }
-      if (lane == 0) {
-        std::uint32_t* mins = reinterpret_cast<std::uint32_t*>(e + NV * VB);
-        mins[0] = mv;
-        if constexpr (EIGHT) {
-          mins[1] = md1;
-          mins[2] = md2;
+      const std::uint32_t t = tag_pattern(u, ring_shift, a.tag_base);
+      const uint4 mins = EIGHT ? make_uint4(mv | t, md1 | t, md2 | t, t) : make_uint4(mv | t, t, t, t);
+      if (succ_in_block) {
+        if (out_free < u - RING + 1) {
+          Watchdog dog;
+          for (;;) {
+            out_free = static_cast<int>(ld_vol_s32(out_cons));
+            if (out_free >= u - RING + 1) break;
+            dog.check();
+          }
         }
+        unsigned char* e = out_ring + static_cast<std::size_t>(u & (RING - 1)) * E;
+        st_vol_vec_shared<DPL>(e + k0 * 2, Lv, t);
+        if constexpr (EIGHT) {
+          st_vol_vec_shared<DPL>(e + VB + k0 * 2, Ld1, t);
+          st_vol_vec_shared<DPL>(e + 2 * VB + k0 * 2, Ld2, t);
+        }
+        if (lane == 0) st_vol_s128(e + NV * VB, mins);
+      } else {
+        unsigned char* e = gout + static_cast<std::size_t>(u) * E;
+        st_vol_vec_global<DPL>(e + k0 * 2, Lv, t);
+        if constexpr (EIGHT) {
+          st_vol_vec_global<DPL>(e + VB + k0 * 2, Ld1, t);
+          st_vol_vec_global<DPL>(e + 2 * VB + k0 * 2, Ld2, t);
+        }
+        if (lane == 0) st_vol_g128(e + NV * VB, mins);
       }
-      st_release_block(out_prod, u + 1);
     }
     Lh = Lh_new;
     mh = mh_new;
-
     const std::size_t pix = static_cast<std::size_t>(y) * W + x;
     if constexpr (FWD) {
       store_vec<DPL>(a.sum + pix * DP + k0, sum);
@@ -538,6 +620,21 @@ __global__ void __launch_bounds__(max_threads<DPL>()) sweep_kernel(SweepArgs a) 
         }
       }
       __syncwarp();
+    }
+    // Slide the census window to the next pixel.
+    if (u + 1 < W) {
+      cl = cl_next;
+      if constexpr (FWD) {
+        const std::uint64_t in = __shfl_up_sync(kFull, cr[DPL - 1], 1);
+#pragma unroll
+        for (int j = DPL - 1; j > 0; --j) cr[j] = cr[j - 1];
+        cr[0] = lane == 0 ? edge_next : in;
+      } else {
+        const std::uint64_t in = __shfl_down_sync(kFull, cr[0], 1);
+#pragma unroll
+        for (int j = 0; j < DPL - 1; ++j) cr[j] = cr[j + 1];
+        cr[DPL - 1] = lane == 31 ? edge_next : in;
+      }
     }
   }
   if constexpr (!FWD) {

@@ -53,7 +53,6 @@ struct DeviceImage {
 struct SweepTuning {
   int rows_per_block = 0;  ///< R: rows (warps) per block, [1, 15] (8 paths at 512 disparities: [1, 7])
   int ring = 0;            ///< entries per row-to-row ring, a power of two in [4, 16]
-  int publish_every = 0;   ///< pixels between the releases of a block's last row to the next block, [1, 64]
 };
 
 class GpuSgm {
@@ -131,6 +130,7 @@ class GpuSgm {
   float* med_ = nullptr;
   std::uint16_t* sum_dump_ = nullptr;
   cudaEvent_t* stage_events_ = nullptr;
+  unsigned sweep_epoch_ = 0;  // one per sweep launch: the transfer tags' epoch
 };
 
 /// Tests: the cost volume C[(y * width + x) * n + k] from two census images, with
