@@ -8,7 +8,8 @@
 //       N frames; then the gadget is unplugged (its UDC file cleared) mid-stream
 //       and plugged in again: the SDK reports the loss and the return
 //       (connection callback), reconnects by itself and the same subscription
-//       delivers N more frames
+//       delivers N more frames; the SDK's USB discovery lists the camera first,
+//       and its UsbCameraWatcher reports it leaving and arriving again
 //   depthcue_usb_sdk_client URI hold SECONDS READY_FILE
 //       connects, writes READY_FILE, stays connected SECONDS (a first host process)
 // Exit 0 on success; 1 with one line saying what was wrong.
@@ -130,6 +131,26 @@ int main(int argc, char** argv) {
   }
   if (cmd == "resume" && argc == 6) {
     const std::string gadget = argv[4], udc = argv[5];
+    // Discovery: the camera is listed under the address it was reached by.
+    std::vector<host::UsbCamera> cams;
+    if (Status ls = host::list_usb_cameras(&cams); !ls.is_ok()) return fail("list_usb_cameras: " + ls.to_string());
+    bool listed = false;
+    for (const auto& c : cams) {
+      std::printf("client: attached: %s  %s\n", c.uri.c_str(), c.description.c_str());
+      listed = listed || c.uri == uri;
+    }
+    if (!listed) return fail(uri + " is not among the attached USB cameras");
+    // Hotplug as SDK events.
+    std::vector<std::pair<host::UsbCameraEventKind, std::string>> usb_events;
+    Status ws;
+    auto watcher = host::UsbCameraWatcher::start(
+        [&](host::UsbCameraEventKind k, const host::UsbCamera& c) {
+          std::lock_guard<std::mutex> lock(mu);
+          usb_events.emplace_back(k, c.uri);
+          cv.notify_all();
+        },
+        true, &ws);
+    if (!watcher) return fail("UsbCameraWatcher: " + ws.to_string());
     host::Frame first;
     if (!sub->next(&first, milliseconds(60000))) return fail("no first frame");
     const int w = first.meta.width_px, h = first.meta.height_px;
@@ -153,6 +174,7 @@ int main(int argc, char** argv) {
     if (dev->state() == host::ConnectionState::kConnected) return fail("connected while unplugged");
     if (!write_udc(gadget, udc)) return fail("writing " + udc + " to " + gadget + "/UDC");
     std::printf("client: plugged in again (%s)\n", udc.c_str());
+    const auto replugged_at = Clock::now();
     {
       std::unique_lock<std::mutex> lock(mu);
       if (!cv.wait_for(lock, milliseconds(30000), [&] {
@@ -161,8 +183,28 @@ int main(int argc, char** argv) {
         return fail("the SDK did not reconnect (state " + std::string(host::to_string(dev->state())) + ", last error " +
                     dev->last_error() + ")");
     }
-    std::printf("client: SDK: connected again after %llu reconnect(s)\n",
-                static_cast<unsigned long long>(dev->reconnects()));
+    std::printf("client: SDK: connected again after %llu reconnect(s), %.2f s after the replug\n",
+                static_cast<unsigned long long>(dev->reconnects()),
+                std::chrono::duration<double>(Clock::now() - replugged_at).count());
+    {
+      // The watcher saw the camera leave, then arrive.
+      std::unique_lock<std::mutex> lock(mu);
+      auto left_then_arrived = [&] {
+        bool left = false;
+        for (auto& e : usb_events) {
+          if (e.second != uri) continue;
+          if (e.first == host::UsbCameraEventKind::kLeft) left = true;
+          if (e.first == host::UsbCameraEventKind::kArrived && left) return true;
+        }
+        return false;
+      };
+      if (!cv.wait_for(lock, milliseconds(10000), left_then_arrived)) {
+        std::string seen;
+        for (auto& e : usb_events) seen += std::string(" ") + host::to_string(e.first) + " " + e.second;
+        return fail("the UsbCameraWatcher did not report " + uri + " leaving and arriving (saw:" + seen + ")");
+      }
+      for (auto& e : usb_events) std::printf("client: watcher: %s %s\n", host::to_string(e.first), e.second.c_str());
+    }
     if (dev->reconnects() != 1) return fail("expected 1 reconnect, got " + std::to_string(dev->reconnects()));
     // The same subscription resumes by itself: frames received after the
     // reconnection (those queued here before the unplug do not count).

@@ -3,10 +3,11 @@
 # starts udevd first): the gadget made by depthcue-usb-gadget.sh, depthcued
 # --listen usb with the synthetic camera, and on the host side depthcue-ctl and the
 # host SDK (depthcue_usb_sdk_client) over usb:// addresses:
-#   handshake and identity, configure (set / get), stream enhanced frames, a second
-#   host process refused while one holds the device and served after, unplug and
-#   replug mid-stream with the SDK resuming by itself, snapshot; then the same
-#   depthcue-ctl commands over TCP give the same answers.
+#   handshake and identity, configure (set / get), discover --usb, stream enhanced
+#   frames, a second host process refused while one holds the device and served
+#   after, unplug and replug mid-stream with the SDK resuming by itself (and its
+#   USB discovery and hotplug watcher), snapshot, stats; then the same
+#   depthcue-ctl commands over TCP give the same answers (info, get, set).
 # Usage: vm_depthcued_usb.sh DEPTHCUED DEPTHCUE_CTL SDK_CLIENT
 DAEMON=$1 CTL=$2 CLIENT=$3
 [ -x "$DAEMON" ] && [ -x "$CTL" ] && [ -x "$CLIENT" ] || { echo "e2e: usage: $0 DEPTHCUED DEPTHCUE_CTL SDK_CLIENT"; exit 2; }
@@ -60,7 +61,12 @@ grep -q "\"$SERIAL\"" "$T/info.usb.json" || fail "the identity over USB is not s
 ctl --device usb://1209:0001 set focus.distance_m=3 dof.enabled=on || fail "depthcue-ctl set over usb://1209:0001"
 [ "$(ctl --device "$USB" get focus.distance_m)" = 3 ] || fail "focus.distance_m is not 3 after set: $(ctl --device "$USB" get focus.distance_m)"
 ctl --device "$USB" --json get > "$T/config.usb.json" || fail "depthcue-ctl --json get"
+ctl --device "$USB" set dof.aperture_mm=9 > "$T/set.usb.txt" || fail "depthcue-ctl set over USB"
+ctl --device "$USB" get > "$T/get.usb.txt" || fail "depthcue-ctl get over USB"
 say "configured over USB"
+ctl discover --usb > "$T/discover.txt" || fail "depthcue-ctl discover --usb"
+cat "$T/discover.txt"
+grep -q "^$USB " "$T/discover.txt" || fail "depthcue-ctl discover --usb does not list $USB"
 
 # Frames through the host SDK (its rate lines also go to e2e_usb.txt in the run folder).
 RATES="${DCVM_OUT:-$T}/e2e_usb.txt"
@@ -97,11 +103,19 @@ start_daemon tcp://127.0.0.1:7610
 TCP=tcp://127.0.0.1:7610
 ctl --device $TCP set focus.distance_m=3 dof.enabled=on || fail "depthcue-ctl set over TCP"
 ctl --device $TCP --json get > "$T/config.tcp.json" || fail "depthcue-ctl --json get over TCP"
+ctl --device $TCP set dof.aperture_mm=9 > "$T/set.tcp.txt" || fail "depthcue-ctl set over TCP"
+ctl --device $TCP get > "$T/get.tcp.txt" || fail "depthcue-ctl get over TCP"
 ctl --device $TCP --json info > "$T/info.tcp.json" || fail "depthcue-ctl --json info over TCP"
 stop_daemon
 cmp -s "$T/config.usb.json" "$T/config.tcp.json" || fail "the configuration differs over USB and TCP:
 $(cat "$T/config.usb.json")
 $(cat "$T/config.tcp.json")"
+for f in set get; do
+  cmp -s "$T/$f.usb.txt" "$T/$f.tcp.txt" || fail "depthcue-ctl $f prints differently over USB and TCP:
+$(cat "$T/$f.usb.txt")
+---
+$(cat "$T/$f.tcp.txt")"
+done
 # The identity and capabilities are the same; only volatile fields may differ.
 python3 - "$T/info.usb.json" "$T/info.tcp.json" <<'EOF' || fail "depthcue-ctl info differs over USB and TCP"
 import json, sys
@@ -115,6 +129,6 @@ def strip(j):
 if strip(a) != strip(b):
     print("USB:", json.dumps(strip(a), sort_keys=True)); print("TCP:", json.dumps(strip(b), sort_keys=True)); sys.exit(1)
 EOF
-say "depthcue-ctl gives the same configuration and identity over USB and TCP"
+say "depthcue-ctl gives the same configuration, identity and set/get output over USB and TCP"
 sh "$GADGET_SH" teardown || fail "gadget teardown"
 say "OK"

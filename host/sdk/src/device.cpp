@@ -387,6 +387,7 @@ void DeviceImpl::start_usb_monitor() {
         if (e.kind == usb::UsbDeviceEventKind::kArrived) {
           {
             std::lock_guard<std::mutex> lock(mu_);
+            if (state_ != ConnectionState::kReconnecting) return;  // the one in use, reported present
             usb_arrived_ = true;
           }
           cv_.notify_all();
@@ -395,7 +396,7 @@ void DeviceImpl::start_usb_monitor() {
         std::lock_guard<std::mutex> lock(send_mu_);
         if (stream_ && usb_port_ == e.device.port_path) stream_->shutdown();  // the reader reconnects
       },
-      false, &s);
+      true, &s);  // present ones too: a device leaves only after the monitor saw it arrive
   // Without hotplug (no udev, an old libusb) reconnects still come, by the backoff's retries.
   if (!m) return;
   std::lock_guard<std::mutex> lock(mu_);

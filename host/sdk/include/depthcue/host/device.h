@@ -228,6 +228,8 @@ class UsbCameraWatcherImpl;
 class UsbCameraWatcher {
  public:
   /// With `report_present`, the cameras attached now come first as kArrived.
+  /// A camera is reported leaving only once the watcher has seen it arrive, so
+  /// without `report_present` one attached before start() never is.
   /// Null with *status: kUnavailable (no USB support in this SDK, no hotplug in
   /// this libusb), kInternal.
   static std::unique_ptr<UsbCameraWatcher> start(UsbCameraCallback callback, bool report_present, Status* status);
