@@ -429,7 +429,7 @@ std::unique_ptr<UsbHostStream> UsbHostStream::connect(const UsbAddress& address,
   Status s;
   auto ctx = UsbContext::get(&s);
   if (!ctx) {
-    *status = s;
+    *status = {s.code(), uri + ": " + s.message()};
     return nullptr;
   }
 
@@ -437,7 +437,7 @@ std::unique_ptr<UsbHostStream> UsbHostStream::connect(const UsbAddress& address,
   libusb_device** list = nullptr;
   const ssize_t n = libusb_get_device_list(ctx->ctx(), &list);
   if (n < 0) {
-    *status = {StatusCode::kInternal, "libusb_get_device_list: " + libusb_text(static_cast<int>(n))};
+    *status = {StatusCode::kInternal, uri + ": libusb_get_device_list: " + libusb_text(static_cast<int>(n))};
     return nullptr;
   }
   std::vector<std::pair<UsbDeviceInfo, libusb_device*>> found;
