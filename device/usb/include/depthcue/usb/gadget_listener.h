@@ -113,7 +113,9 @@ class GadgetListener {
   /// Waits at most `timeout` for a host to open a session: its stream, or null
   /// with *status kTimeout (none came) or kAborted (shut down).
   std::unique_ptr<protocol::ByteStream> accept(std::chrono::milliseconds timeout, Status* status);
-  /// Wakes accept() (kAborted) and ends the current session. Idempotent.
+  /// Wakes accept() (kAborted) and accepts no more sessions. The current
+  /// session goes on (its GOODBYE can still go out) until its stream is shut
+  /// down or the listener destroyed. Idempotent.
   void shutdown();
 
   LinkState link_state() const;
