@@ -22,9 +22,9 @@
 #
 # setup is idempotent (existing attributes are rewritten). The gadget can only be
 # bound once a process has written the function's descriptors to ep0: the process
-# serving the function (depthcue::usb::GadgetListener; `depthcued --listen usb` once
-# the service is wired to it) binds the gadget when ready, or, told udc=none, leaves
-# it to `bind`.
+# serving the function (`depthcued --listen usb`, through depthcue::usb::GadgetListener)
+# binds the gadget when ready, or, told udc=none (`--listen usb:DIR?udc=none`),
+# leaves it to `bind`.
 # A gadget composed with other functions (ACM, RNDIS, ...) works too: add the
 # depthcue function to an existing gadget with --gadget NAME.
 # Exit status: 0 done, 1 failed (the message names the step), 2 bad usage.
