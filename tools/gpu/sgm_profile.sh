@@ -54,6 +54,10 @@ fi
 
 # BASELINE=<commit>: the same benchmark built from that commit, in the same call
 # (same card), for the ratio between the two.
+# BASELINE_UNLESS=<card name part>: the baseline only where the card's name lacks it.
+if [ -n "${BASELINE_UNLESS:-}" ] && [[ "$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null)" == *"$BASELINE_UNLESS"* ]]; then
+  BASELINE=""
+fi
 if [ -n "${BASELINE:-}" ]; then
   say "baseline $BASELINE: build + bench"
   BD=/tmp/sgm-baseline
