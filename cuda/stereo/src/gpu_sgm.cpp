@@ -78,7 +78,7 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
 
   // Launch shape: about one band per multiprocessor, the deepest ring that fits.
   SweepTuning t = want;
-  const int max_rows = detail::sweep_max_rows(dpl, eight);
+  const int max_rows = detail::sweep_max_rows(dpl);
   if (t.rows_per_block < 0 || t.rows_per_block > max_rows)
     return {StatusCode::kInvalidArgument, "tuning.rows_per_block = " + std::to_string(t.rows_per_block) +
                                               " is out of range [0, " + std::to_string(max_rows) + "]"};

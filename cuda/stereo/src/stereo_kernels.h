@@ -49,9 +49,8 @@ struct SweepArgs {
 int sweep_entry_bytes(int dpl, bool eight);
 /// Dynamic shared memory of one sweep block.
 std::size_t sweep_smem_bytes(bool forward, int dpl, bool eight, int rows, int ring);
-/// The largest rows per block an instantiation allows (its launch bound: 3 role
-/// warps a row for 8 paths, 2 for 4, plus the hand-over warp).
-int sweep_max_rows(int dpl, bool eight);
+/// The largest rows per block an instantiation allows (its launch bound).
+int sweep_max_rows(int dpl);
 /// Raises the kernels' dynamic shared memory limit to `bytes`.
 cudaError_t sweep_set_smem_limit(bool forward, int dpl, bool eight, std::size_t bytes);
 cudaError_t launch_sweep(bool forward, int dpl, bool eight, const SweepArgs& a, std::size_t smem,

@@ -59,11 +59,9 @@ constexpr std::uint32_t kPad2 = 0x0FFF0FFFu;
 constexpr std::uint32_t kTagMask = 0xF000F000u;  // the tag bits of a transferred word
 constexpr int kMaxChunks = 8;                    // 16-byte chunks a lane of the hand-over warp moves per round
 
-// Threads a block may have (its launch bound, so the register budget): R rows of
-// 3 (8 paths) or 2 (4 paths) role warps plus the hand-over warp.
 template <int DPL>
 constexpr int max_threads() {
-  return DPL >= 16 ? 256 : DPL >= 8 ? 512 : DPL >= 4 ? 896 : 1024;
+  return DPL >= 16 ? 256 : 512;
 }
 template <int DPL>
 constexpr int prefetch_depth() {
@@ -259,21 +257,18 @@ __device__ __forceinline__ void path_step(const Vec<DPL>& prev, std::uint32_t pr
   *out_min = __reduce_min_sync(kFull, lo < hi ? lo : hi);
 }
 
-// Shared-memory layout of a block (host and device compute it alike). Ring 0 is
-// row 0's input, filled by the hand-over warp; ring r + 1 is row r's own: its
-// entries hold [C | H | V | D1 | D2 | minima] (4 paths: [C | H | V | minima]) for pixel u,
-// written by the row's role warps and read by the row below and the row's sum.
+// Shared-memory layout of a block (host and device compute it alike): ring r
+// (r < R) is row r's input; ring 0 is filled by the hand-over warp.
 struct Layout {
-  std::size_t rings, prog, p2tab, band, pf, total;
-  int pf_stride;  // bytes per row in the backward extras (role A)
+  std::size_t rings, cons, p2tab, band, pf, total;
+  int pf_stride;  // bytes per compute warp in the backward extras
 };
-__host__ __device__ inline Layout layout(bool forward, int dpl, int rows, int ring, int ring_entry_bytes,
-                                         int pf_depth) {
+__host__ __device__ inline Layout layout(bool forward, int dpl, int rows, int ring, int entry_bytes, int pf_depth) {
   Layout l{};
   const int dp = 32 * dpl;
   l.rings = 0;
-  l.prog = static_cast<std::size_t>(rows + 1) * ring * ring_entry_bytes;
-  l.p2tab = (l.prog + static_cast<std::size_t>(3 * (rows + 1)) * 4 + 15) / 16 * 16;
+  l.cons = static_cast<std::size_t>(rows) * ring * entry_bytes;
+  l.p2tab = (l.cons + static_cast<std::size_t>(rows) * 4 + 15) / 16 * 16;
   l.band = l.p2tab + 256 * 2;
   l.pf = l.band + 16;
   l.pf_stride = forward ? 0 : pf_depth * dp * 2 + dp * 4;
@@ -281,24 +276,11 @@ __host__ __device__ inline Layout layout(bool forward, int dpl, int rows, int ri
   return l;
 }
 
-// Waits (volatile polls) until the counter at p is at least `need`; *seen caches
-// the last value read, so that most calls read nothing.
-__device__ __forceinline__ void wait_count(const int* p, int need, int* seen) {
-  if (*seen >= need) return;
-  Watchdog dog;
-  for (;;) {
-    *seen = static_cast<int>(ld_vol_s32(p));
-    if (*seen >= need) return;
-    dog.check();
-  }
-}
-
 // The hand-over warp of band b > 0: copies band b-1's last row, entry by entry as
-// its words arrive with the right tag, from the global buffer into ring 0 (the
-// parts after C and H), never past the slots that row 0's readers have released.
-__device__ __forceinline__ void handoff_warp(const SweepArgs& a, int band, int lane, unsigned char* ring0,
-                                             const int* prog_b0, const int* prog_c0, int ring_shift, int ES,
-                                             int paths_offset) {
+// its words arrive with the right tag, from the global buffer into ring 0, never
+// past the slots that row 0 has released.
+__device__ __forceinline__ void handoff_warp(const SweepArgs& a, int band, int lane, unsigned char* ring0, int* cons0,
+                                             int ring_shift) {
   if (band == 0) return;
   const int RING = a.ring, W = a.width, E = a.entry_bytes;
   const unsigned char* src = a.handoff + static_cast<std::size_t>(band - 1) * W * E;
@@ -308,14 +290,7 @@ __device__ __forceinline__ void handoff_warp(const SweepArgs& a, int band, int l
   Watchdog dog;
   while (loaded < W) {
     if (free_to <= loaded) {
-      // Entry e replaces e - RING, which its readers no longer need once they have
-      // completed e - RING + 2 steps.
-      int done = static_cast<int>(ld_vol_s32(prog_b0));
-      if (prog_c0) {
-        const int c = static_cast<int>(ld_vol_s32(prog_c0));
-        done = c < done ? c : done;
-      }
-      free_to = done + RING - 1;
+      free_to = static_cast<int>(ld_vol_s32(cons0)) + RING;  // entry e needs cons0 >= e - RING + 1
       if (free_to > W) free_to = W;
       if (free_to <= loaded) {
         dog.check();
@@ -347,7 +322,7 @@ __device__ __forceinline__ void handoff_warp(const SweepArgs& a, int band, int l
       const int i = lane + 32 * c;
       if (i < ok) {
         const int e = loaded + i / cpe, o = i % cpe;
-        st_vol_s128(ring0 + static_cast<std::size_t>(e & (RING - 1)) * ES + paths_offset + 16 * o, buf[c]);
+        st_vol_s128(ring0 + static_cast<std::size_t>(e & (RING - 1)) * E + 16 * o, buf[c]);
       }
     }
     loaded += static_cast<int>(first_bad);
@@ -359,60 +334,46 @@ __device__ __forceinline__ void handoff_warp(const SweepArgs& a, int band, int l
   }
 }
 
-// Roles of the warps of one row (8 paths: A, B, C; 4 paths: A, B):
-//   A  census, costs C (handed to B and C through the own ring), the H path, then
-//      the sum of the row's paths: forward S_f, backward S = S_f + paths with
-//      winner-takes-all and the right view;
-//   B  V (and D1) from the row above;
-//   C  D2 from the row above.
-// Each role's step is a fraction of the whole pixel step, so the wavefront's
-// critical path (about W + 2H steps of B/C) moves at their pace, not at the pace
-// of one warp doing everything.
 template <int DPL, bool EIGHT, bool FWD>
 __global__ void __launch_bounds__(max_threads<DPL>()) sweep_kernel(SweepArgs a) {
   constexpr int NV = EIGHT ? 3 : 1;  // vectors handed down: V (, D1, D2)
-  constexpr int NR = EIGHT ? 3 : 2;  // role warps per row
   constexpr int DP = 32 * DPL;
   constexpr int VB = DP * 2;  // bytes of one vector
   constexpr int PF = prefetch_depth<DPL>();
   constexpr int NP = DPL / 2;
-  constexpr int PATHS = 2 * VB;          // offset of V in a ring entry: [C | H | V | D1 | D2 | minima]
-  constexpr int MINS = (2 + NV) * VB;  // offset of the minima in a ring entry
-  constexpr int LAG = 3;               // A sums pixel u - LAG after the costs of u (< the smallest ring, 4)
   extern __shared__ __align__(16) unsigned char smem[];
   const int R = a.rows_per_block, RING = a.ring, W = a.width, H = a.height, E = a.entry_bytes;
-  const int ES = 2 * VB + E;  // ring entry bytes: C, H, then the global entry's layout
   const int ring_shift = __ffs(RING) - 1;
-  const Layout lay = layout(FWD, DPL, R, RING, ES, PF);
+  const Layout lay = layout(FWD, DPL, R, RING, E, PF);
   unsigned char* rings = smem + lay.rings;
-  int* prog = reinterpret_cast<int*>(smem + lay.prog);  // [role][r + 1]: steps completed (index 0 unused)
+  int* cons = reinterpret_cast<int*>(smem + lay.cons);
   std::uint16_t* p2tab = reinterpret_cast<std::uint16_t*>(smem + lay.p2tab);
   int* band_s = reinterpret_cast<int*>(smem + lay.band);
 
   const int warp = threadIdx.x >> 5, lane = threadIdx.x & 31;
   if (threadIdx.x == 0) *band_s = atomicAdd(&a.control[0], 1);
   // Zeroed rings: tag 0 never matches, so nothing a previous block left here does.
-  for (std::size_t i = threadIdx.x; i < lay.prog / 16; i += blockDim.x)
+  for (std::size_t i = threadIdx.x; i < lay.cons / 16; i += blockDim.x)
     reinterpret_cast<uint4*>(rings)[i] = make_uint4(0u, 0u, 0u, 0u);
-  for (int i = threadIdx.x; i < 3 * (R + 1); i += blockDim.x) prog[i] = 0;
+  for (int i = threadIdx.x; i < R; i += blockDim.x) cons[i] = 0;
   for (int i = threadIdx.x; i < 256; i += blockDim.x)
     p2tab[i] = static_cast<std::uint16_t>(a.adaptive ? sgm::adaptive_p2(a.p1, a.p2, a.adaptive_scale, i) : a.p2);
-  const int r = warp / NR, role = warp % NR;
   std::uint32_t* rbuf = nullptr;
   unsigned char* pfbuf = nullptr;
-  if (!FWD && r < R && role == 0) {
-    pfbuf = smem + lay.pf + static_cast<std::size_t>(lay.pf_stride) * r;
+  if (!FWD && warp < R) {
+    pfbuf = smem + lay.pf + static_cast<std::size_t>(lay.pf_stride) * warp;
     rbuf = reinterpret_cast<std::uint32_t*>(pfbuf + PF * VB);
     for (int i = lane; i < DP; i += 32) rbuf[i] = 0xFFFFFFFFu;
   }
   __syncthreads();
   const int band = *band_s;
-  auto prog_of = [&](int rl, int row) { return &prog[rl * (R + 1) + row + 1]; };
-  if (warp == R * NR) {
-    handoff_warp(a, band, lane, rings, prog_of(1, 0), EIGHT ? prog_of(2, 0) : nullptr, ring_shift, ES, PATHS);
+  if (warp == R) {
+    handoff_warp(a, band, lane, rings, &cons[0], ring_shift);
     return;
   }
 
+  // ---- one compute warp: row v -------------------------------------------------
+  const int r = warp;
   const int v = band * R + r;
   if (v >= H) return;
   const bool has_pred = v > 0;
@@ -420,10 +381,11 @@ __global__ void __launch_bounds__(max_threads<DPL>()) sweep_kernel(SweepArgs a) 
   const bool succ_in_block = has_succ && r + 1 < R;  // else the next band reads the global buffer
   const int y = FWD ? v : H - 1 - v;
   const int step = FWD ? 1 : -1;  // image x and y of a path step: predecessor = p - step
-  unsigned char* in_ring = rings + static_cast<std::size_t>(r) * RING * ES;
-  unsigned char* own_ring = rings + static_cast<std::size_t>(r + 1) * RING * ES;
-  unsigned char* gout = a.handoff + static_cast<std::size_t>(band) * W * E;  // used when !succ_in_block
-  int* my_prog = prog_of(role, r);
+  const unsigned char* in_ring = rings + static_cast<std::size_t>(r) * RING * E;
+  unsigned char* out_ring = rings + static_cast<std::size_t>(r + 1) * RING * E;  // used when succ_in_block
+  unsigned char* gout = a.handoff + static_cast<std::size_t>(band) * W * E;      // used when !succ_in_block
+  int* in_cons = &cons[r];
+  int* out_cons = &cons[r + 1 < R ? r + 1 : r];
 
   const int D = a.ndisp, dmin = a.dmin;
   const int k0 = lane * DPL;
@@ -432,324 +394,267 @@ __global__ void __launch_bounds__(max_threads<DPL>()) sweep_kernel(SweepArgs a) 
   for (int i = 0; i < NP; ++i)
     mask.w[i] = (k0 + 2 * i >= D ? 0xFFFFu : 0u) | (k0 + 2 * i + 1 >= D ? 0xFFFF0000u : 0u);
   const std::uint32_t p1x2 = static_cast<std::uint32_t>(a.p1) * 0x10001u;
+  const std::uint64_t* crow_l = a.census_left + static_cast<std::size_t>(y) * W;
+  const std::uint64_t* crow_r = a.census_right + static_cast<std::size_t>(y) * W;
   const std::uint8_t* grey = a.grey;
-  auto entry = [&](unsigned char* ring, int e) { return ring + static_cast<std::size_t>(e & (RING - 1)) * ES; };
 
-  if (role == 0) {
-    // ---- A: costs, H, the sum ------------------------------------------------------
-    const std::uint64_t* crow_l = a.census_left + static_cast<std::size_t>(y) * W;
-    const std::uint64_t* crow_r = a.census_right + static_cast<std::size_t>(y) * W;
-    // Census: the left pixel's, and the right pixels xr = x - dmin - (k0 + j) of the
-    // lane's disparities, which slide by one disparity per pixel (the lane at the
-    // range's leading end loads the new one, one pixel ahead).
-    auto right_census = [&](int xr) -> std::uint64_t { return xr >= 0 && xr < W ? crow_r[xr] : 0ull; };
-    std::uint64_t cl = crow_l[FWD ? 0 : W - 1], cr[DPL];
+  // Census: the left pixel's, and the right pixels xr = x - dmin - (k0 + j) of the
+  // lane's disparities, which slide by one disparity per pixel (the lane at the
+  // range's leading end loads the new one, one pixel ahead).
+  auto right_census = [&](int xr) -> std::uint64_t { return xr >= 0 && xr < W ? crow_r[xr] : 0ull; };
+  std::uint64_t cl = crow_l[FWD ? 0 : W - 1], cr[DPL];
 #pragma unroll
-    for (int j = 0; j < DPL; ++j) cr[j] = right_census((FWD ? 0 : W - 1) - dmin - (k0 + j));
-    // Backward: S_f of the next PF pixels in flight (cp.async).
-    auto issue_sf = [&](int u) {
-      if (!FWD && u < W) {
-        const int x = W - 1 - u;
-        copy_async<DPL>(pfbuf + (u & (PF - 1)) * VB + k0 * 2,
-                        a.sum + (static_cast<std::size_t>(y) * W + x) * DP + k0);
-      }
-      __pipeline_commit();
-    };
-    if (!FWD) {
-#pragma unroll
-      for (int i = 0; i < PF - 1; ++i) issue_sf(i);
-      // Right pixels that no left pixel can reach (xr + dmin >= W): no match.
-      for (int xr = (W - dmin > 0 ? W - dmin : 0) + lane; xr < W; xr += 32)
-        a.right_best[static_cast<std::size_t>(y) * W + xr] = -1;
+  for (int j = 0; j < DPL; ++j) cr[j] = right_census((FWD ? 0 : W - 1) - dmin - (k0 + j));
+
+  // Backward: S_f of the next PF pixels in flight (cp.async).
+  auto issue_sf = [&](int u) {
+    if (!FWD && u < W) {
+      const int x = W - 1 - u;
+      copy_async<DPL>(pfbuf + (u & (PF - 1)) * VB + k0 * 2, a.sum + (static_cast<std::size_t>(y) * W + x) * DP + k0);
     }
-    const int* pb = prog_of(1, r);
-    const int* pc = EIGHT ? prog_of(2, r) : pb;
-    int seen_b = 0, seen_c = 0;
-    Vec<DPL> Lh{};
-    std::uint32_t mh = 0;
-    for (int u = 0; u < W + LAG; ++u) {
-      if (u < W) {
-        const int x = FWD ? u : W - 1 - u;
-        std::uint64_t cl_next = 0, edge_next = 0;
-        if (u + 1 < W) {
-          const int xn = x + step;
-          cl_next = crow_l[xn];
-          if (FWD && lane == 0) edge_next = right_census(xn - dmin);
-          if (!FWD && lane == 31) edge_next = right_census(xn - dmin - (DP - 1));
-        }
-        Vec<DPL> C;
+    __pipeline_commit();
+  };
+  if (!FWD) {
 #pragma unroll
-        for (int i = 0; i < NP; ++i) {
-          std::uint32_t c2[2];
-#pragma unroll
-          for (int h = 0; h < 2; ++h) {
-            const int j = 2 * i + h;
-            const int xr = x - dmin - (k0 + j);
-            const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
-            c2[h] = static_cast<std::uint32_t>(sgm::matching_cost(cl, cr[j], inside, a.max_cost));
-          }
-          C.w[i] = c2[0] | (c2[1] << 16);
-        }
-        // Hand C(u) to B and C (their reads of C(u - RING) are done once they have
-        // completed u - RING + 2 steps).
-        const std::uint32_t t = tag_pattern(u, ring_shift, a.tag_base);
-        wait_count(pb, u - RING + 2, &seen_b);
-        if constexpr (EIGHT) wait_count(pc, u - RING + 2, &seen_c);
-        unsigned char* e = entry(own_ring, u);
-        st_vol_vec_shared<DPL>(e + k0 * 2, C, t);
-        // H path.
-        std::uint32_t p2h = a.p2;
-        if (a.adaptive && u > 0) {
-          const std::size_t row = static_cast<std::size_t>(y) * W;
-          const int ip = grey[row + x], q = grey[row + static_cast<std::size_t>(x - step)];
-          p2h = p2tab[ip > q ? ip - q : q - ip];
-        }
-        std::uint32_t mh_new;
-        Vec<DPL> Lh_new;
-        path_step<DPL>(Lh, mh, u > 0, C, p1x2, p2h, mask, lane, Lh_new, &mh_new);
-        Lh = Lh_new;
-        mh = mh_new;
-        st_vol_vec_shared<DPL>(e + VB + k0 * 2, Lh, t);  // for the sum, LAG pixels later
-        // Slide the census window to the next pixel.
-        if (u + 1 < W) {
-          cl = cl_next;
-          if constexpr (FWD) {
-            const std::uint64_t in = __shfl_up_sync(kFull, cr[DPL - 1], 1);
-#pragma unroll
-            for (int j = DPL - 1; j > 0; --j) cr[j] = cr[j - 1];
-            cr[0] = lane == 0 ? edge_next : in;
-          } else {
-            const std::uint64_t in = __shfl_down_sync(kFull, cr[0], 1);
-#pragma unroll
-            for (int j = 0; j < DPL - 1; ++j) cr[j] = cr[j + 1];
-            cr[DPL - 1] = lane == 31 ? edge_next : in;
-          }
-        }
-      }
-      const int p = u - LAG;
-      if (p < 0) continue;
-      // The row's paths at p (H from this warp, the others from B and C).
-      const std::uint32_t tp = tag_pattern(p, ring_shift, a.tag_base);
-      const unsigned char* ep = entry(own_ring, p);
-      Vec<DPL> sum;
-      {
-        Vec<DPL> Lv, Ld1, Ld2;
-        Watchdog dog;
-        for (;;) {
-          std::uint32_t bad = 0;
-          ld_vol_vec_shared<DPL>(ep + VB + k0 * 2, sum, tp, &bad);
-          ld_vol_vec_shared<DPL>(ep + PATHS + k0 * 2, Lv, tp, &bad);
-          if constexpr (EIGHT) {
-            ld_vol_vec_shared<DPL>(ep + PATHS + VB + k0 * 2, Ld1, tp, &bad);
-            ld_vol_vec_shared<DPL>(ep + PATHS + 2 * VB + k0 * 2, Ld2, tp, &bad);
-          }
-          if (__all_sync(kFull, (bad & kTagMask) == 0u)) break;
-          dog.check();
-        }
-        if (lane == 0) st_vol_s32(my_prog, static_cast<std::uint32_t>(p + 1));
-#pragma unroll
-        for (int i = 0; i < NP; ++i) {
-          sum.w[i] += Lv.w[i];
-          if constexpr (EIGHT) sum.w[i] += Ld1.w[i] + Ld2.w[i];
-        }
-      }
-      const int x = FWD ? p : W - 1 - p;
-      const std::size_t pix = static_cast<std::size_t>(y) * W + x;
-      if constexpr (FWD) {
-        store_vec<DPL>(a.sum + pix * DP + k0, sum);
-      } else {
-        // S = S_f + this sweep's paths.
-        issue_sf(p + PF - 1);
-        __pipeline_wait_prior(PF - 1);
-        Vec<DPL> T;
-        load_vec<DPL>(pfbuf + (p & (PF - 1)) * VB + k0 * 2, T);
-#pragma unroll
-        for (int i = 0; i < NP; ++i) T.w[i] += sum.w[i];
-        if (a.sum_dump) store_vec<DPL>(a.sum_dump + pix * DP + k0, T);
-        // Winner-takes-all: (S << 16 | k) makes the argmin pick the smallest k on ties.
-        std::uint32_t key = 0xFFFFFFFFu;
-#pragma unroll
-        for (int j = 0; j < DPL; ++j) {
-          const std::uint32_t s = (j & 1) ? T.w[j / 2] >> 16 : T.w[j / 2] & 0xFFFFu;
-          const std::uint32_t kv = (s << 16) | static_cast<std::uint32_t>(k0 + j);
-          if (k0 + j < D && kv < key) key = kv;
-        }
-        key = __reduce_min_sync(kFull, key);
-        const int kb = static_cast<int>(key & 0xFFFFu);
-        const std::uint32_t s0 = key >> 16;
-        std::uint32_t s2 = 0xFFFFFFFFu, nbr = 0;
-#pragma unroll
-        for (int j = 0; j < DPL; ++j) {
-          const int k = k0 + j;
-          const std::uint32_t s = (j & 1) ? T.w[j / 2] >> 16 : T.w[j / 2] & 0xFFFFu;
-          if (k < D) {
-            if ((k > kb ? k - kb : kb - k) > 1 && s < s2) s2 = s;
-            if (k == kb - 1) nbr |= s << 16;
-            if (k == kb + 1) nbr |= s;
-          }
-        }
-        s2 = __reduce_min_sync(kFull, s2);
-        nbr = __reduce_add_sync(kFull, nbr);
-        if (lane == 0) {
-          a.raw_conf[pix] = sgm::confidence(s0, s2);
-          if (sgm::is_unique(s0, s2, a.uniqueness)) {
-            const float off =
-                (a.subpixel && kb > 0 && kb < D - 1) ? sgm::subpixel_offset(nbr >> 16, s0, nbr & 0xFFFFu) : 0.0f;
-            a.best[pix] = static_cast<std::int16_t>(kb);
-            a.raw_disp[pix] = sgm::disparity_value(dmin, kb, off);
-          } else {
-            a.best[pix] = -1;
-            a.raw_disp[pix] = depthcue::px::kMissing;
-          }
-        }
-        // Right view: left pixel x at index k is right pixel xr = x - dmin - k.
-#pragma unroll
-        for (int j = 0; j < DPL; ++j) {
-          const int k = k0 + j;
-          const int xr = x - dmin - k;
-          if (k < D && xr >= 0 && xr < W) {
-            const std::uint32_t s = (j & 1) ? T.w[j / 2] >> 16 : T.w[j / 2] & 0xFFFFu;
-            const std::uint32_t kv = (s << 16) | static_cast<std::uint32_t>(k);
-            std::uint32_t* slot = &rbuf[xr & (DP - 1)];
-            if (kv < *slot) *slot = kv;
-          }
-        }
-        __syncwarp();
-        if (lane == 0) {
-          const int xr = x - dmin;  // k = 0 was its last contribution
-          if (xr >= 0 && xr < W) {
-            std::uint32_t* slot = &rbuf[xr & (DP - 1)];
-            a.right_best[static_cast<std::size_t>(y) * W + xr] =
-                *slot == 0xFFFFFFFFu ? std::int16_t{-1} : static_cast<std::int16_t>(*slot & 0xFFFFu);
-            *slot = 0xFFFFFFFFu;
-          }
-        }
-        __syncwarp();
-      }
-    }
-    if constexpr (!FWD) {
-      __pipeline_wait_prior(0);
-      // Right pixels whose k = 0 partner lies left of the image (min_disparity < 0).
-      const int end = -dmin < W ? -dmin : W;
-      for (int xr = lane; xr < end; xr += 32) {
-        std::int16_t kb = -1;
-        if (xr >= -dmin - D + 1) {
-          const std::uint32_t s = rbuf[xr & (DP - 1)];
-          if (s != 0xFFFFFFFFu) kb = static_cast<std::int16_t>(s & 0xFFFFu);
-        }
-        a.right_best[static_cast<std::size_t>(y) * W + xr] = kb;
-      }
-    }
-    return;
+    for (int i = 0; i < PF - 1; ++i) issue_sf(i);
+    // Right pixels that no left pixel can reach (xr + dmin >= W): no match.
+    for (int xr = (W - dmin > 0 ? W - dmin : 0) + lane; xr < W; xr += 32)
+      a.right_best[static_cast<std::size_t>(y) * W + xr] = -1;
   }
 
-  // ---- B (V, D1) and C (D2): the paths from the row above -------------------------
-  const bool is_b = role == 1;
-  const int* pa = prog_of(0, r);                                 // this row's A reads our parts
-  const int* pb_next = succ_in_block ? prog_of(1, r + 1) : nullptr;  // the row below reads them too
-  const int* pc_next = succ_in_block && EIGHT ? prog_of(2, r + 1) : nullptr;
-  int seen_a = 0, seen_bn = 0, seen_cn = 0;
+  Vec<DPL> Lh{};
+  std::uint32_t mh = 0;
+  int out_free = 0;  // the successor's last seen release count (ring slots below it + RING are free)
   for (int u = 0; u < W; ++u) {
     const int x = FWD ? u : W - 1 - u;
-    const std::uint32_t t = tag_pattern(u, ring_shift, a.tag_base);
-    unsigned char* e = entry(own_ring, u);
-    // This row's costs at u (from A) and the row above's vectors.
-    Vec<DPL> C, P1{}, P2{};
-    std::uint32_t pm1 = 0, pm2 = 0;
-    const bool v1 = has_pred && (is_b || u + 1 < W);          // B: V from u; C: D2 from u + 1
-    const bool v2 = EIGHT && is_b && has_pred && u > 0;        // B: D1 from u - 1
-    {
-      const int e1 = is_b ? u : u + 1;
-      const unsigned char* q1 = entry(in_ring, e1);
-      const unsigned char* q2 = entry(in_ring, u - 1);
-      const std::uint32_t t1 = tag_pattern(e1, ring_shift, a.tag_base);
-      const std::uint32_t t2 = tag_pattern(u - 1, ring_shift, a.tag_base);
-      const int off1 = is_b ? PATHS : PATHS + 2 * VB;
+    // The next pixel's census, in flight during this step.
+    std::uint64_t cl_next = 0, edge_next = 0;
+    if (u + 1 < W) {
+      const int xn = x + step;
+      cl_next = crow_l[xn];
+      if (FWD && lane == 0) edge_next = right_census(xn - dmin);
+      if (!FWD && lane == 31) edge_next = right_census(xn - dmin - (DP - 1));
+    }
+    if (!FWD) issue_sf(u + PF - 1);
+    // Costs.
+    Vec<DPL> C;
+#pragma unroll
+    for (int i = 0; i < NP; ++i) {
+      std::uint32_t c2[2];
+#pragma unroll
+      for (int h = 0; h < 2; ++h) {
+        const int j = 2 * i + h;
+        const int xr = x - dmin - (k0 + j);
+        const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
+        c2[h] = static_cast<std::uint32_t>(sgm::matching_cost(cl, cr[j], inside, a.max_cost));
+      }
+      C.w[i] = c2[0] | (c2[1] << 16);
+    }
+    // P2 of each path (adaptive: from the intensities of p and its predecessor).
+    std::uint32_t p2h = a.p2, p2v = a.p2, p2d1 = a.p2, p2d2 = a.p2;
+    if (a.adaptive) {
+      const std::size_t row = static_cast<std::size_t>(y) * W;
+      const int ip = grey[row + x];
+      auto tab = [&](int q) { return static_cast<std::uint32_t>(p2tab[ip > q ? ip - q : q - ip]); };
+      if (u > 0) p2h = tab(grey[row + static_cast<std::size_t>(x - step)]);
+      if (has_pred) {
+        const std::size_t prow = static_cast<std::size_t>(y - step) * W;
+        p2v = tab(grey[prow + x]);
+        if (u > 0) p2d1 = tab(grey[prow + static_cast<std::size_t>(x - step)]);
+        if (u + 1 < W) p2d2 = tab(grey[prow + static_cast<std::size_t>(x + step)]);
+      }
+    }
+
+    // H path (own row).
+    Vec<DPL> Lh_new, sum;
+    std::uint32_t mh_new;
+    path_step<DPL>(Lh, mh, u > 0, C, p1x2, p2h, mask, lane, Lh_new, &mh_new);
+    sum = Lh_new;
+
+    // Paths from the row above: poll the entries until every word carries its tag.
+    Vec<DPL> Pv{}, Pd1{}, Pd2{}, Lv, Ld1, Ld2;
+    std::uint32_t pmv = 0, pmd1 = 0, pmd2 = 0, mv = 0, md1 = 0, md2 = 0;
+    if (has_pred) {
+      const bool d1 = EIGHT && u > 0, d2 = EIGHT && u + 1 < W;
+      const unsigned char* e0 = in_ring + static_cast<std::size_t>(u & (RING - 1)) * E;
+      const unsigned char* e1 = in_ring + static_cast<std::size_t>((u - 1) & (RING - 1)) * E;
+      const unsigned char* e2 = in_ring + static_cast<std::size_t>((u + 1) & (RING - 1)) * E;
+      const std::uint32_t t0 = tag_pattern(u, ring_shift, a.tag_base);
+      const std::uint32_t t1 = tag_pattern(u - 1, ring_shift, a.tag_base);
+      const std::uint32_t t2 = tag_pattern(u + 1, ring_shift, a.tag_base);
       Watchdog dog;
       for (;;) {
         std::uint32_t bad = 0;
-        ld_vol_vec_shared<DPL>(e + k0 * 2, C, t, &bad);
-        if (v1) {
-          ld_vol_vec_shared<DPL>(q1 + off1 + k0 * 2, P1, t1, &bad);
-          pm1 = ld_vol_s32(q1 + MINS + (is_b ? 0 : 8)) ^ t1;
-          bad |= pm1;
-        }
-        if (v2) {
-          ld_vol_vec_shared<DPL>(q2 + PATHS + VB + k0 * 2, P2, t2, &bad);
-          pm2 = ld_vol_s32(q2 + MINS + 4) ^ t2;
-          bad |= pm2;
+        ld_vol_vec_shared<DPL>(e0 + k0 * 2, Pv, t0, &bad);
+        pmv = ld_vol_s32(e0 + NV * VB) ^ t0;
+        bad |= pmv;
+        if constexpr (EIGHT) {
+          if (d1) {
+            ld_vol_vec_shared<DPL>(e1 + VB + k0 * 2, Pd1, t1, &bad);
+            pmd1 = ld_vol_s32(e1 + NV * VB + 4) ^ t1;
+            bad |= pmd1;
+          }
+          if (d2) {
+            ld_vol_vec_shared<DPL>(e2 + 2 * VB + k0 * 2, Pd2, t2, &bad);
+            pmd2 = ld_vol_s32(e2 + NV * VB + 8) ^ t2;
+            bad |= pmd2;
+          }
         }
         if (__all_sync(kFull, (bad & kTagMask) == 0u)) break;
         dog.check();
       }
-      // Issued after the vote on the loaded words, so after every lane's loads.
-      if (lane == 0) st_vol_s32(my_prog, static_cast<std::uint32_t>(u + 1));
+      // The entries below u (8 paths: u-1 was the last D1 use of entry u-1; 4 paths:
+      // entry u was the only one used) are no longer needed. Issued after the vote
+      // on the loaded words, so after every lane's loads have returned.
+      if (lane == 0) st_vol_s32(in_cons, static_cast<std::uint32_t>(EIGHT ? u : u + 1));
     }
-    // P2 of the paths (adaptive: from the intensities of p and its predecessor).
-    std::uint32_t p2a = a.p2, p2b = a.p2;
-    if (a.adaptive && has_pred) {
-      const std::size_t row = static_cast<std::size_t>(y) * W, prow = static_cast<std::size_t>(y - step) * W;
-      const int ip = grey[row + x];
-      auto tab = [&](int q) { return static_cast<std::uint32_t>(p2tab[ip > q ? ip - q : q - ip]); };
-      if (is_b) {
-        p2a = tab(grey[prow + x]);
-        if (EIGHT && u > 0) p2b = tab(grey[prow + static_cast<std::size_t>(x - step)]);
-      } else if (u + 1 < W) {
-        p2a = tab(grey[prow + static_cast<std::size_t>(x + step)]);
+    path_step<DPL>(Pv, pmv, has_pred, C, p1x2, p2v, mask, lane, Lv, &mv);
+#pragma unroll
+    for (int i = 0; i < NP; ++i) sum.w[i] += Lv.w[i];
+    if constexpr (EIGHT) {
+      path_step<DPL>(Pd1, pmd1, has_pred && u > 0, C, p1x2, p2d1, mask, lane, Ld1, &md1);
+      path_step<DPL>(Pd2, pmd2, has_pred && u + 1 < W, C, p1x2, p2d2, mask, lane, Ld2, &md2);
+#pragma unroll
+      for (int i = 0; i < NP; ++i) sum.w[i] += Ld1.w[i] + Ld2.w[i];
+    }
+
+    // Hand this pixel down to the next row (tagged words, no fence).
+    if (has_succ) {
+      const std::uint32_t t = tag_pattern(u, ring_shift, a.tag_base);
+      const uint4 mins = EIGHT ? make_uint4(mv | t, md1 | t, md2 | t, t) : make_uint4(mv | t, t, t, t);
+      if (succ_in_block) {
+        if (out_free < u - RING + 1) {
+          Watchdog dog;
+          for (;;) {
+            out_free = static_cast<int>(ld_vol_s32(out_cons));
+            if (out_free >= u - RING + 1) break;
+            dog.check();
+          }
+        }
+        unsigned char* e = out_ring + static_cast<std::size_t>(u & (RING - 1)) * E;
+        st_vol_vec_shared<DPL>(e + k0 * 2, Lv, t);
+        if constexpr (EIGHT) {
+          st_vol_vec_shared<DPL>(e + VB + k0 * 2, Ld1, t);
+          st_vol_vec_shared<DPL>(e + 2 * VB + k0 * 2, Ld2, t);
+        }
+        if (lane == 0) st_vol_s128(e + NV * VB, mins);
+      } else {
+        unsigned char* e = gout + static_cast<std::size_t>(u) * E;
+        st_vol_vec_global<DPL>(e + k0 * 2, Lv, t);
+        if constexpr (EIGHT) {
+          st_vol_vec_global<DPL>(e + VB + k0 * 2, Ld1, t);
+          st_vol_vec_global<DPL>(e + 2 * VB + k0 * 2, Ld2, t);
+        }
+        if (lane == 0) st_vol_g128(e + NV * VB, mins);
       }
     }
-    Vec<DPL> L1, L2;
-    std::uint32_t m1 = 0, m2 = 0;
-    path_step<DPL>(P1, pm1, v1, C, p1x2, p2a, mask, lane, L1, &m1);
-    if (EIGHT && is_b) path_step<DPL>(P2, pm2, v2, C, p1x2, p2b, mask, lane, L2, &m2);
-    // Hand the vectors to this row's A and to the row below (its readers of entry
-    // u - RING are done once they have completed u - RING + 2 steps).
-    wait_count(pa, u - RING + 2, &seen_a);
-    if (pb_next) wait_count(pb_next, u - RING + 2, &seen_bn);
-    if (pc_next) wait_count(pc_next, u - RING + 2, &seen_cn);
-    if (is_b) {
-      st_vol_vec_shared<DPL>(e + PATHS + k0 * 2, L1, t);
-      if constexpr (EIGHT) st_vol_vec_shared<DPL>(e + PATHS + VB + k0 * 2, L2, t);
+    Lh = Lh_new;
+    mh = mh_new;
+    const std::size_t pix = static_cast<std::size_t>(y) * W + x;
+    if constexpr (FWD) {
+      store_vec<DPL>(a.sum + pix * DP + k0, sum);
     } else {
-      st_vol_vec_shared<DPL>(e + PATHS + 2 * VB + k0 * 2, L1, t);
-    }
-    if (lane == 0) {
-      if (is_b) {
-        st_vol_s32(e + MINS, m1 | t);
-        st_vol_s32(e + MINS + 4, (EIGHT ? m2 : 0u) | t);
-        if constexpr (!EIGHT) st_vol_s32(e + MINS + 8, t);
-        st_vol_s32(e + MINS + 12, t);
-      } else {
-        st_vol_s32(e + MINS + 8, m1 | t);
+      // S = S_f + this sweep's paths.
+      __pipeline_wait_prior(PF - 1);
+      Vec<DPL> T;
+      load_vec<DPL>(pfbuf + (u & (PF - 1)) * VB + k0 * 2, T);
+#pragma unroll
+      for (int i = 0; i < NP; ++i) T.w[i] += sum.w[i];
+      if (a.sum_dump) store_vec<DPL>(a.sum_dump + pix * DP + k0, T);
+      // Winner-takes-all: (S << 16 | k) makes the argmin pick the smallest k on ties.
+      std::uint32_t key = 0xFFFFFFFFu;
+#pragma unroll
+      for (int j = 0; j < DPL; ++j) {
+        const std::uint32_t s = (j & 1) ? T.w[j / 2] >> 16 : T.w[j / 2] & 0xFFFFu;
+        const std::uint32_t kv = (s << 16) | static_cast<std::uint32_t>(k0 + j);
+        if (k0 + j < D && kv < key) key = kv;
       }
-    }
-    if (has_succ && !succ_in_block) {
-      // The next band's hand-over warp polls these (global entry = ring entry after C).
-      unsigned char* g = gout + static_cast<std::size_t>(u) * E;
-      if (is_b) {
-        st_vol_vec_global<DPL>(g + k0 * 2, L1, t);
-        if constexpr (EIGHT) st_vol_vec_global<DPL>(g + VB + k0 * 2, L2, t);
-      } else {
-        st_vol_vec_global<DPL>(g + 2 * VB + k0 * 2, L1, t);
-      }
-      if (lane == 0) {
-        std::uint32_t* gm = reinterpret_cast<std::uint32_t*>(g + NV * VB);
-        if (is_b) {
-          asm volatile("st.volatile.global.u32 [%0], %1;" ::"l"(gm), "r"(m1 | t));
-          asm volatile("st.volatile.global.u32 [%0], %1;" ::"l"(gm + 1), "r"((EIGHT ? m2 : 0u) | t));
-          if constexpr (!EIGHT) asm volatile("st.volatile.global.u32 [%0], %1;" ::"l"(gm + 2), "r"(t));
-          asm volatile("st.volatile.global.u32 [%0], %1;" ::"l"(gm + 3), "r"(t));
-        } else {
-          asm volatile("st.volatile.global.u32 [%0], %1;" ::"l"(gm + 2), "r"(m1 | t));
+      key = __reduce_min_sync(kFull, key);
+      const int kb = static_cast<int>(key & 0xFFFFu);
+      const std::uint32_t s0 = key >> 16;
+      std::uint32_t s2 = 0xFFFFFFFFu, nbr = 0;
+#pragma unroll
+      for (int j = 0; j < DPL; ++j) {
+        const int k = k0 + j;
+        const std::uint32_t s = (j & 1) ? T.w[j / 2] >> 16 : T.w[j / 2] & 0xFFFFu;
+        if (k < D) {
+          if ((k > kb ? k - kb : kb - k) > 1 && s < s2) s2 = s;
+          if (k == kb - 1) nbr |= s << 16;
+          if (k == kb + 1) nbr |= s;
         }
       }
+      s2 = __reduce_min_sync(kFull, s2);
+      nbr = __reduce_add_sync(kFull, nbr);
+      if (lane == 0) {
+        a.raw_conf[pix] = sgm::confidence(s0, s2);
+        if (sgm::is_unique(s0, s2, a.uniqueness)) {
+          const float off =
+              (a.subpixel && kb > 0 && kb < D - 1) ? sgm::subpixel_offset(nbr >> 16, s0, nbr & 0xFFFFu) : 0.0f;
+          a.best[pix] = static_cast<std::int16_t>(kb);
+          a.raw_disp[pix] = sgm::disparity_value(dmin, kb, off);
+        } else {
+          a.best[pix] = -1;
+          a.raw_disp[pix] = depthcue::px::kMissing;
+        }
+      }
+      // Right view: left pixel x at index k is right pixel xr = x - dmin - k.
+#pragma unroll
+      for (int j = 0; j < DPL; ++j) {
+        const int k = k0 + j;
+        const int xr = x - dmin - k;
+        if (k < D && xr >= 0 && xr < W) {
+          const std::uint32_t s = (j & 1) ? T.w[j / 2] >> 16 : T.w[j / 2] & 0xFFFFu;
+          const std::uint32_t kv = (s << 16) | static_cast<std::uint32_t>(k);
+          std::uint32_t* slot = &rbuf[xr & (DP - 1)];
+          if (kv < *slot) *slot = kv;
+        }
+      }
+      __syncwarp();
+      if (lane == 0) {
+        const int xr = x - dmin;  // k = 0 was its last contribution
+        if (xr >= 0 && xr < W) {
+          std::uint32_t* slot = &rbuf[xr & (DP - 1)];
+          a.right_best[static_cast<std::size_t>(y) * W + xr] =
+              *slot == 0xFFFFFFFFu ? std::int16_t{-1} : static_cast<std::int16_t>(*slot & 0xFFFFu);
+          *slot = 0xFFFFFFFFu;
+        }
+      }
+      __syncwarp();
+    }
+    // Slide the census window to the next pixel.
+    if (u + 1 < W) {
+      cl = cl_next;
+      if constexpr (FWD) {
+        const std::uint64_t in = __shfl_up_sync(kFull, cr[DPL - 1], 1);
+#pragma unroll
+        for (int j = DPL - 1; j > 0; --j) cr[j] = cr[j - 1];
+        cr[0] = lane == 0 ? edge_next : in;
+      } else {
+        const std::uint64_t in = __shfl_down_sync(kFull, cr[0], 1);
+#pragma unroll
+        for (int j = 0; j < DPL - 1; ++j) cr[j] = cr[j + 1];
+        cr[DPL - 1] = lane == 31 ? edge_next : in;
+      }
+    }
+  }
+  if constexpr (!FWD) {
+    __pipeline_wait_prior(0);
+    // Right pixels whose k = 0 partner lies left of the image (min_disparity < 0).
+    const int end = -dmin < W ? -dmin : W;
+    for (int xr = lane; xr < end; xr += 32) {
+      std::int16_t kb = -1;
+      if (xr >= -dmin - D + 1) {
+        const std::uint32_t s = rbuf[xr & (DP - 1)];
+        if (s != 0xFFFFFFFFu) kb = static_cast<std::int16_t>(s & 0xFFFFu);
+      }
+      a.right_best[static_cast<std::size_t>(y) * W + xr] = kb;
     }
   }
 }
 
 template <int DPL, bool EIGHT, bool FWD>
 cudaError_t launch_one(const SweepArgs& a, std::size_t smem, cudaStream_t stream) {
-  const dim3 block((a.rows_per_block * (EIGHT ? 3 : 2) + 1) * 32);
+  const dim3 block((a.rows_per_block + 1) * 32);
   sweep_kernel<DPL, EIGHT, FWD><<<a.bands, block, smem, stream>>>(a);
   return cudaGetLastError();
 }
@@ -765,14 +670,10 @@ int sweep_entry_bytes(int dpl, bool eight) { return (eight ? 3 : 1) * 32 * dpl *
 
 std::size_t sweep_smem_bytes(bool forward, int dpl, bool eight, int rows, int ring) {
   const int pf = dpl >= 16 ? 4 : 8;
-  return layout(forward, dpl, rows, ring, 128 * dpl + sweep_entry_bytes(dpl, eight), pf).total;
+  return layout(forward, dpl, rows, ring, sweep_entry_bytes(dpl, eight), pf).total;
 }
 
-int sweep_max_rows(int dpl, bool eight) {
-  const int threads = dpl >= 16 ? max_threads<16>() : dpl >= 8 ? max_threads<8>() : dpl >= 4 ? max_threads<4>()
-                                                                                             : max_threads<2>();
-  return (threads / 32 - 1) / (eight ? 3 : 2);
-}
+int sweep_max_rows(int dpl) { return (dpl >= 16 ? 256 : 512) / 32 - 1; }
 
 #define DC_SWEEP_CASES(CALL)                                         \
   switch (dpl) {                                                     \
