@@ -25,7 +25,9 @@
 // right value whatever order the other words become visible in. Only the reverse
 // direction uses a counter: the consumer's volatile store of how many entries it
 // no longer needs, issued after the vote on the loaded words (so after the loads
-// have returned), which the producer reads before it overwrites a slot. No
+// have returned: the PTX model alone does not order a relaxed load before a later
+// relaxed store, so this relies on the store being issued after the loaded values
+// were used), which the producer reads before it overwrites a slot. No
 // acquire/release fences, so no warp ever waits for its earlier global loads and
 // stores (the old design's fences did, at every pixel step; docs/BENCHMARKS.md),
 // and no gpu-scope acquire invalidates the L1. Shared rings are zeroed at block
