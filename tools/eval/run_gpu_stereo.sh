@@ -93,6 +93,6 @@ fi
 
 say "summary"
 for k in build tests sanitizer eval bench; do printf '  %-10s %s\n' "$k" "${R[$k]:-}"; done
-grep -E 'sgm [48] paths|stage:|R [0-9]+, K' "$OUT/bench.log" 2>/dev/null | head -50
+grep -E 'sgm [48] paths|stage:|^R [0-9]+, ring' "$OUT/bench.log" 2>/dev/null | head -50
 grep -cE '"map"' "$OUT/eval.json" 2>/dev/null
 exit $FAIL
