@@ -28,10 +28,11 @@
 // have returned: the PTX model alone does not order a relaxed load before a later
 // relaxed store, so this relies on the store being issued after the loaded values
 // were used), which the producer reads before it overwrites a slot. No
-// acquire/release fences, so no warp ever waits for its earlier global loads and
-// stores (the old design's fences did, at every pixel step; docs/BENCHMARKS.md),
-// and no gpu-scope acquire invalidates the L1. Shared rings are zeroed at block
-// start and the global buffer at allocation; tag 0 is never used.
+// acquire/release fences (a release orders every earlier memory operation of the
+// warp, and the old hand-over warp's gpu-scope acquire invalidated the L1 at every
+// poll; removing them gained 15 % in the forward sweep, docs/BENCHMARKS.md).
+// Shared rings are zeroed at block start and the global buffer at allocation; tag
+// 0 is never used.
 //
 // The right view's census for the lane's DPL disparities slides by one
 // disparity per pixel: one shuffle and one load per step instead of DPL
