@@ -2,7 +2,8 @@
 // "aravis" FrameSource, as depthcued builds it) on a fake GigE Vision camera
 // over loopback, and the host SDK as its client: the raw left stream at the
 // device's output is the camera's view bit for bit, enhanced frames flow, the
-// camera's death is a camera_lost event and its return a camera_back event,
+// camera's death is a camera_lost event (each stream: STALLED, then its last good
+// frame once more, marked stale) and its return a camera_back event,
 // after which frames flow again -- without restarting anything.
 #include <gtest/gtest.h>
 
@@ -129,18 +130,23 @@ TEST(AravisServiceEndToEnd, StreamsToTheHostSdkAndSurvivesTheCameraDying) {
       << "no camera_lost event";
   ASSERT_TRUE(dev->get_statistics(&s).is_ok());
   EXPECT_FALSE(s.camera_connected);
-  // Each stream is told it stalled; and no frame comes while the camera is gone (the
-  // last picture is never sent again as if it were live): what was queued before
-  // the loss drains, then nothing for a second.
+  // Each stream is told it stalled; what was queued before the loss drains, then
+  // each stream gets the last good frame once more, marked stale, and no live frame
+  // comes while the camera is gone (the last picture is never passed off as live).
   EXPECT_TRUE(wait_for(seconds(5), [&] { return log.subscriptions_in(proto::StreamStateKind::kStalled) >= 2; }))
       << "not both streams were told STALLED";
-  {
+  auto drain = [](auto& sub, const char* name) {
     host::Frame f;
-    while (raw_sub->next(&f, milliseconds(300)) || enh_sub->next(&f, milliseconds(300))) {
+    int stale = 0, live_after_stale = 0;
+    while (sub->next(&f, milliseconds(1000))) {
+      if (f.meta.stale) ++stale;
+      else if (stale > 0) ++live_after_stale;
     }
-    EXPECT_FALSE(raw_sub->next(&f, milliseconds(1000))) << "a raw frame while the camera is lost";
-    EXPECT_FALSE(enh_sub->next(&f, milliseconds(10))) << "an enhanced frame while the camera is lost";
-  }
+    EXPECT_EQ(stale, 1) << name << ": the last good frame, marked stale, once";
+    EXPECT_EQ(live_after_stale, 0) << name << ": a live frame while the camera is lost";
+  };
+  drain(raw_sub, "raw");
+  drain(enh_sub, "enhanced");
 
   cam = std::make_unique<FakeCamera>("127.0.0.1", "E2E01");  // it comes back with its default settings
   serve_side_by_side(*cam, AravisPixelFormat::kRgb8);
@@ -226,7 +232,9 @@ TEST(AravisServiceEndToEnd, CaptureCountersReachTheSdkAndSurviveTheCameraDying) 
   ASSERT_TRUE(wait_for(seconds(20), [&] {
     return dev->get_statistics(&s).is_ok() && s.capture.camera_lost >= 1 && !s.camera_connected;
   })) << "camera_lost not counted";
-  EXPECT_GE(log.count(proto::Event::Kind::kCameraLost), 1);
+  // The statistics change just before the event is sent: wait for it too.
+  EXPECT_TRUE(wait_for(seconds(5), [&] { return log.count(proto::Event::Kind::kCameraLost) >= 1; }))
+      << "camera_lost counted but no camera_lost event";
   auto expect_not_below = [&](const proto::Statistics& a, const proto::Statistics& b, const char* when) {
     ASSERT_EQ(a.capture.streams.size(), b.capture.streams.size()) << when;
     const auto &x = a.capture.streams[0], &y = b.capture.streams[0];
@@ -248,7 +256,8 @@ TEST(AravisServiceEndToEnd, CaptureCountersReachTheSdkAndSurviveTheCameraDying) 
     return dev->get_statistics(&s).is_ok() && s.capture.camera_returned >= 1 && s.camera_connected &&
            s.capture.streams.size() == 1 && stream().frames_received > lost.capture.streams[0].frames_received + 3;
   })) << "camera_returned not counted, or no new frame counted after the return";
-  EXPECT_GE(log.count(proto::Event::Kind::kCameraBack), 1);
+  EXPECT_TRUE(wait_for(seconds(5), [&] { return log.count(proto::Event::Kind::kCameraBack) >= 1; }))
+      << "camera_returned counted but no camera_back event";
   expect_not_below(s, lost, "after the camera came back");
   EXPECT_EQ(s.capture.camera_lost, 1u);
   EXPECT_EQ(s.capture.camera_returned, 1u);

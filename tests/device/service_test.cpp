@@ -691,12 +691,31 @@ TEST(Service, CameraLostAndBackAreEventsAndTheStreamResumes) {
   v1::FrameHeader h;
   std::vector<std::uint8_t> px;
   ASSERT_TRUE(read_frame(*c, &h, &px).is_ok());
+  EXPECT_FALSE(h.stale());
+  const std::vector<std::uint8_t> live_px = px;
   gone->store(true);
-  bool lost = false, stalled = false;
-  for (int i = 0; i < 500 && !(lost && stalled); ++i) {
+  // CAMERA_LOST, STALLED, then the last good frame once more, marked stale; every
+  // frame before the stall is live.
+  bool lost = false, stalled = false, stale = false;
+  std::uint64_t last_live = h.output_sequence();
+  for (int i = 0; i < 500 && !(lost && stalled && stale); ++i) {
     RawClient::Record r;
     bool closed = false;
     ASSERT_TRUE(c->read(&r, milliseconds(5000), &closed).is_ok());
+    if (r.header.type == MessageType::kFrame) {
+      v1::FrameHeader fh;
+      ASSERT_TRUE(fh.ParseFromString(r.message));
+      if (!fh.stale()) {
+        EXPECT_FALSE(stalled) << "a live frame after the stall";
+        last_live = fh.output_sequence();
+        continue;
+      }
+      EXPECT_TRUE(stalled) << "the stale frame comes after STALLED";
+      EXPECT_FALSE(stale) << "one stale frame per stall";
+      EXPECT_GE(fh.output_sequence(), last_live) << "the stale frame repeats the last good one";
+      stale = true;
+      continue;
+    }
     v1::Event e;
     if (r.header.type != MessageType::kEvent || !e.ParseFromString(r.message)) continue;
     if (e.has_camera_lost()) {
@@ -707,7 +726,26 @@ TEST(Service, CameraLostAndBackAreEventsAndTheStreamResumes) {
   }
   ASSERT_TRUE(lost);
   EXPECT_TRUE(stalled);
+  EXPECT_TRUE(stale);
   EXPECT_FALSE(t->svc->statistics().camera_connected);
+
+  // A snapshot while the camera is lost is answered at once, with the last good
+  // frame marked stale (the test pattern is still: the same picture).
+  {
+    auto c2 = ready_client(*t);
+    v1::Request r;
+    r.mutable_snapshot()->set_stream(v1::STREAM_KIND_ENHANCED);
+    r.mutable_snapshot()->set_codec(v1::CODEC_RAW);
+    v1::Response sresp;
+    ASSERT_TRUE(c2->request(r, &sresp).is_ok());
+    ASSERT_EQ(v1::RESULT_CODE_OK, sresp.result().code()) << sresp.result().message();
+    v1::FrameHeader sh;
+    std::vector<std::uint8_t> spx;
+    ASSERT_TRUE(read_frame(*c2, &sh, &spx, milliseconds(5000)).is_ok()) << "a snapshot while lost must not hang";
+    EXPECT_TRUE(sh.stale());
+    EXPECT_EQ(sresp.snapshot().subscription_id(), sh.subscription_id());
+    EXPECT_EQ(live_px, spx);
+  }
   gone->store(false);
   bool back = false;
   for (int i = 0; i < 500 && !back; ++i) {
@@ -718,7 +756,8 @@ TEST(Service, CameraLostAndBackAreEventsAndTheStreamResumes) {
     if (r.header.type == MessageType::kEvent && e.ParseFromString(r.message) && e.has_camera_back()) back = true;
   }
   ASSERT_TRUE(back);
-  ASSERT_TRUE(read_frame(*c, &h, &px).is_ok());  // frames flow again
+  ASSERT_TRUE(read_frame(*c, &h, &px).is_ok());  // frames flow again, live
+  EXPECT_FALSE(h.stale());
   EXPECT_TRUE(t->svc->statistics().camera_connected);
 }
 

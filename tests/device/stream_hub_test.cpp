@@ -115,5 +115,47 @@ TEST(StreamHub, CancelReleasesTheWaitingFrames) {
   EXPECT_EQ(0u, hub.size());
 }
 
+// Camera lost: every subscription is offered a stale copy of its output's last
+// frame once; one added during the stall gets it at once; a resume ends it.
+TEST(StreamHub, StallOffersTheLastFrameMarkedStale) {
+  StreamHub hub;
+  proto::SubscribeOptions o;
+  o.queue_depth = 4;
+  auto a = make_sub(hub, o);
+  const OutputKey k = a->key();
+  const auto now = Clock::now();
+  hub.publish({{k, frame(7, 100)}}, now);
+  OutputFramePtr f;
+  ASSERT_TRUE(a->take(&f));
+  EXPECT_FALSE(f->meta.stale);
+  hub.broadcast_state(proto::StreamStateKind::kStalled, "camera lost: test");
+  EXPECT_TRUE(hub.stalled());
+  ASSERT_TRUE(a->take(&f));
+  EXPECT_TRUE(f->meta.stale);
+  EXPECT_EQ(7u, f->meta.output_sequence);
+  EXPECT_EQ(100u, f->payload.size());
+  EXPECT_FALSE(a->take(&f)) << "one stale frame per stall";
+  // A snapshot (max_frames 1) during the stall is answered and ends.
+  proto::SubscribeOptions snap = o;
+  snap.max_frames = 1;
+  auto b = make_sub(hub, snap);
+  ASSERT_TRUE(b->take(&f));
+  EXPECT_TRUE(f->meta.stale);
+  EXPECT_TRUE(b->finished());
+  // Another output has no last frame: nothing is offered (and nothing invented).
+  proto::SubscribeOptions d = o;
+  d.stream = proto::StreamKind::kDisparity;
+  auto c = make_sub(hub, d);
+  EXPECT_FALSE(c->take(&f));
+  hub.broadcast_state(proto::StreamStateKind::kResumed, "camera back");
+  EXPECT_FALSE(hub.stalled());
+  auto e = make_sub(hub, o);
+  EXPECT_FALSE(e->take(&f)) << "no stale frame once resumed";
+  hub.publish({{k, frame(8, 100)}}, now + std::chrono::seconds(1));
+  ASSERT_TRUE(a->take(&f));
+  EXPECT_FALSE(f->meta.stale);
+  EXPECT_EQ(8u, f->meta.output_sequence);
+}
+
 }  // namespace
 }  // namespace depthcue::device

@@ -377,10 +377,11 @@ int cmd_snapshot(const std::string& file, const std::string& stream_name) {
   if (!s.is_ok()) return fail(kLocalFile, s.message(), s.code());
   if (g.json) print_json({{"ok", true}, {"file", file}, {"frame", parse(proto::to_json(f.meta))}});
   else
-    std::printf("wrote %s: %s %dx%d %s, frame %llu, generation %llu\n", file.c_str(), proto::to_string(stream),
+    std::printf("wrote %s: %s %dx%d %s, frame %llu, generation %llu%s\n", file.c_str(), proto::to_string(stream),
                 f.meta.width_px, f.meta.height_px, proto::to_string(f.meta.codec),
                 static_cast<unsigned long long>(f.meta.output_sequence),
-                static_cast<unsigned long long>(f.meta.config_generation));
+                static_cast<unsigned long long>(f.meta.config_generation),
+                f.meta.stale ? " (STALE: the camera is lost; this is the last good frame)" : "");
   return kOk;
 }
 

@@ -346,8 +346,10 @@ void Connection::activate_pending() {
     if (closing_) return;
   }
   for (auto& s : pending) {
-    hub_.add(s);
+    // STARTED first: while the camera is lost, add() tells STALLED and offers the
+    // last frame marked stale.
     stream_state_event(s->id(), s->options().stream, proto::StreamStateKind::kStarted, "");
+    hub_.add(s);
   }
 }
 

@@ -31,6 +31,12 @@ OutputKey Subscription::key() const {
   return k;
 }
 
+bool Subscription::wants_more() const {
+  if (cancelled_.load()) return false;
+  std::lock_guard<std::mutex> lock(mu_);
+  return !(options_.max_frames > 0 && offered_ >= options_.max_frames);
+}
+
 bool Subscription::due(Clock::time_point now) const {
   if (cancelled_.load()) return false;
   std::lock_guard<std::mutex> lock(mu_);
@@ -113,6 +119,30 @@ StreamHub::StreamHub() : accounting_(std::make_shared<QueueAccounting>()) {}
 void StreamHub::add(const std::shared_ptr<Subscription>& s) {
   std::lock_guard<std::mutex> lock(mu_);
   subs_.push_back(s);
+  // Under the hub's lock, so a subscription is told of a stall exactly once: here,
+  // or by the broadcast if it comes later.
+  if (stalled_) {
+    s->state_changed(protocol::StreamStateKind::kStalled, stall_reason_);
+    offer_stale_locked(s, Subscription::Clock::now());
+  }
+}
+
+OutputFramePtr StreamHub::stale_frame_locked(const OutputKey& key) {
+  for (const auto& e : stale_)
+    if (e.first == key) return e.second;
+  for (const auto& e : last_)
+    if (e.first == key && e.second) {
+      auto copy = std::make_shared<OutputFrame>(*e.second);
+      copy->meta.stale = true;
+      stale_.emplace_back(key, copy);
+      return copy;
+    }
+  return nullptr;
+}
+
+void StreamHub::offer_stale_locked(const std::shared_ptr<Subscription>& s, Subscription::Clock::time_point now) {
+  if (!s->wants_more()) return;
+  if (OutputFramePtr f = stale_frame_locked(s->key())) s->offer(f, now);
 }
 
 void StreamHub::remove(const Subscription* s) {
@@ -143,11 +173,35 @@ void StreamHub::publish(const std::vector<std::pair<OutputKey, OutputFramePtr>>&
         break;
       }
   }
+  for (const auto& o : outputs) {
+    if (!o.second) continue;
+    auto it = std::find_if(last_.begin(), last_.end(), [&](const auto& e) { return e.first == o.first; });
+    if (it == last_.end()) last_.push_back(o);
+    else it->second = o.second;
+  }
+  // A frame published while stalled would be a camera that came back before the
+  // kResumed broadcast; it is live, so the stall's stale copies are outdated.
+  stale_.clear();
 }
 
 void StreamHub::broadcast_state(protocol::StreamStateKind state, const std::string& reason) {
   std::lock_guard<std::mutex> lock(mu_);
   for (const auto& s : subs_) s->state_changed(state, reason);
+  if (state == protocol::StreamStateKind::kStalled) {
+    stalled_ = true;
+    stall_reason_ = reason;
+    stale_.clear();
+    const auto now = Subscription::Clock::now();
+    for (const auto& s : subs_) offer_stale_locked(s, now);
+  } else if (state == protocol::StreamStateKind::kResumed) {
+    stalled_ = false;
+    stale_.clear();
+  }
+}
+
+bool StreamHub::stalled() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return stalled_;
 }
 
 std::size_t StreamHub::size() const {

@@ -66,6 +66,7 @@ void fill(const depthcue::host::Frame& f, depthcue_frame* out) {
   out->dropped_on_device = f.meta.subscription_dropped_frames;
   out->data = f.payload.data();
   out->size = f.payload.size();
+  out->stale = f.meta.stale ? 1 : 0;
 }
 
 Status subscribe_options(int stream, int codec, float rate, proto::SubscribeOptions* o) {

@@ -624,6 +624,7 @@ void to_proto(const FrameMeta& m, v1::FrameHeader* out) {
     t->set_duration_us(s.duration_us);
   }
   out->set_subscription_dropped_frames(m.subscription_dropped_frames);
+  out->set_stale(m.stale);
 }
 
 Status from_proto(const v1::FrameHeader& in, FrameMeta* out, std::uint64_t max_frame_bytes) {
@@ -647,6 +648,7 @@ Status from_proto(const v1::FrameHeader& in, FrameMeta* out, std::uint64_t max_f
   m.config_generation = in.config_generation();
   for (const auto& s : in.stages()) m.stages.push_back({s.name(), s.duration_us()});
   m.subscription_dropped_frames = in.subscription_dropped_frames();
+  m.stale = in.stale();
   Status s = check_frame_meta(m, max_frame_bytes);
   if (!s.is_ok()) return s;
   *out = std::move(m);

@@ -10,7 +10,15 @@
 //
 // Memory bound: every queued entry is a reference to a frame shared by all
 // subscribers; the device holds at most, per subscription, queue_depth frames
-// plus the one its connection is sending. frame_queue_bytes() sums the payload
+// plus the one its connection is sending, and the hub keeps the last frame of
+// each output it published (one per distinct stream/codec/quality) for the
+// camera-lost case below.
+//
+// Camera lost: broadcast_state(kStalled) tells every subscription, then offers it
+// a copy of the last frame of its output marked stale (FrameMeta::stale); a
+// subscription added while the camera is lost (a snapshot, say) gets it at once,
+// so a snapshot is answered, and no client is left with a frozen picture that
+// claims to be live. kResumed ends that state; the next published frame is live. frame_queue_bytes() sums the payload
 // bytes referenced by all queues (an upper bound on what the queues keep alive).
 //
 // Thread-safety: thread-safe. Lock order: hub, then a subscription's callbacks
@@ -24,6 +32,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include "depthcue/protocol/bounded_queue.h"
@@ -75,6 +84,8 @@ class Subscription {
   // --- frame-loop side ---
   /// Whether the next processed frame should be offered (rate limit, max_frames).
   bool due(Clock::time_point now) const;
+  /// Not cancelled and max_frames not reached (the rate limit aside).
+  bool wants_more() const;
   void offer(const OutputFramePtr& frame, Clock::time_point now);
   void state_changed(protocol::StreamStateKind state, const std::string& reason);
 
@@ -111,6 +122,8 @@ class Subscription {
 class StreamHub {
  public:
   StreamHub();
+  /// Adds a subscription; while the camera is lost it is told so (kStalled) and
+  /// offered the stale copy of its output's last frame at once.
   void add(const std::shared_ptr<Subscription>& s);
   void remove(const Subscription* s);
   /// The distinct outputs that at least one due subscription wants now.
@@ -118,15 +131,26 @@ class StreamHub {
   /// Offers each output to the due subscriptions that want it.
   void publish(const std::vector<std::pair<OutputKey, OutputFramePtr>>& outputs,
                Subscription::Clock::time_point now);
-  /// Tells every subscription that its stream stalled or resumed.
+  /// Tells every subscription that its stream stalled or resumed; on a stall,
+  /// then offers each the stale copy of its output's last frame (see above).
   void broadcast_state(protocol::StreamStateKind state, const std::string& reason);
+  /// The camera is lost (between a kStalled and a kResumed broadcast).
+  bool stalled() const;
   std::size_t size() const;
   const std::shared_ptr<QueueAccounting>& accounting() const { return accounting_; }
 
  private:
+  /// The stale copy of key's last frame (made once per stall), or null. mu_ held.
+  OutputFramePtr stale_frame_locked(const OutputKey& key);
+  void offer_stale_locked(const std::shared_ptr<Subscription>& s, Subscription::Clock::time_point now);
+
   mutable std::mutex mu_;
   std::vector<std::shared_ptr<Subscription>> subs_;
   std::shared_ptr<QueueAccounting> accounting_;
+  bool stalled_ = false;
+  std::string stall_reason_;
+  std::vector<std::pair<OutputKey, OutputFramePtr>> last_;   ///< the last published frame per output
+  std::vector<std::pair<OutputKey, OutputFramePtr>> stale_;  ///< their stale copies, this stall
 };
 
 }  // namespace depthcue::device

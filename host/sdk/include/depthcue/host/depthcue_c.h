@@ -71,6 +71,7 @@ typedef struct depthcue_frame {
   uint64_t dropped_on_device;     /* frames this subscription lost on the device so far */
   const uint8_t* data;            /* payload: raw rows or JPEG bytes */
   size_t size;
+  int stale;                      /* 1: not live, the last good frame repeated while the camera is lost */
 } depthcue_frame;
 
 typedef void (*depthcue_frame_callback)(const depthcue_frame* frame, void* user);

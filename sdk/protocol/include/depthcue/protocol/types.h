@@ -135,6 +135,8 @@ struct FrameMeta {
   DisparitySource disparity_source = DisparitySource::kNone;
   std::vector<StageTiming> stages;
   std::uint64_t subscription_dropped_frames = 0;
+  /// Not live: the last good frame, repeated while the camera is lost (stream.proto).
+  bool stale = false;
 };
 
 /// Checks that a header is self-consistent (sizes, stride, payload size of a raw
