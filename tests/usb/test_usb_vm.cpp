@@ -405,6 +405,53 @@ TEST_F(UsbVm, NewSessionNeverSeesBytesOfAnAbandonedOne) {
   EXPECT_EQ(msg, "fresh");
 }
 
+TEST_F(UsbVm, ASessionStartsCleanAfterAHostProcessDiesWhileTheDeviceKeepsWriting) {
+  // The case vm.depthcued_usb met: a host process dies with transfers in flight
+  // while the device goes on writing small records (heartbeats) to it. Those
+  // bytes must not reach the next session (wire version 2: the session marker).
+  std::atomic<bool> stop{false};
+  std::string writer_error;
+  std::thread writer([&] {
+    auto dev = accept();
+    if (!dev) return;
+    RecordWriter w(*dev, {});
+    for (int i = 0; !stop.load(); ++i) {
+      Status s = w.write(MessageType::kHeartbeat, "stale " + std::to_string(i), nullptr, 0, 20000ms);
+      if (!s.is_ok()) {
+        writer_error = s.message();
+        return;
+      }
+      std::this_thread::sleep_for(20ms);
+    }
+  });
+  AtExit join_writer{[&] {
+    stop.store(true);
+    if (writer.joinable()) writer.join();
+  }};
+  vmtest::ProcessResult r =
+      vmtest::run_process({vmtest::sibling("depthcue_usb_probe"), "hold-and-die", "usb://serial/DCUSB-VM-0001"}, 20s);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::this_thread::sleep_for(150ms);  // the device writes on into the dead process's pipe
+  auto host = connect();
+  ASSERT_NE(host, nullptr);
+  writer.join();
+  EXPECT_NE(writer_error.find("replaced by a new session"), std::string::npos) << writer_error;
+  auto dev = accept();
+  ASSERT_NE(dev, nullptr);
+  RecordWriter dw(*dev, {});
+  ASSERT_TRUE(dw.write(MessageType::kHeartbeat, "fresh", nullptr, 0, 5000ms).is_ok());
+  RecordReader hr(*host, {});
+  RecordHeader h;
+  std::string msg;
+  std::vector<std::uint8_t> p;
+  bool closed = false;
+  Status s = read_record(hr, &h, &msg, &p, &closed);
+  ASSERT_TRUE(s.is_ok()) << s.to_string();
+  EXPECT_EQ(msg, "fresh") << "the first record of the new session";
+  std::printf("[ info     ] bytes of the dead session dropped before the marker: %llu\n",
+              static_cast<unsigned long long>(host->statistics().stale_bytes_dropped));
+}
+
 TEST_F(UsbVm, UnplugAndReplugMidStreamThenTheStreamResumes) {
   std::mutex mu;
   std::vector<UsbDeviceEvent> events;
