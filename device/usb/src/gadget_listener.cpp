@@ -601,7 +601,9 @@ void GadgetEngine::complete_locked(IoBuf* b, long res) {
       stats_.bytes_in += static_cast<std::uint64_t>(res);
       if (b->zlp) ++stats_.zero_length_packets;
     } else if (live && current_->state == Session::State::kOpen && res != -ECONNRESET) {
-      end_session_locked(res == -ESHUTDOWN ? kEndpointDown
+      // -EAGAIN: FunctionFS found the endpoint disabled when the I/O was
+      // submitted (O_NONBLOCK), i.e. the link is going down as well.
+      end_session_locked(res == -ESHUTDOWN || res == -EAGAIN ? kEndpointDown
                          : res < 0        ? "USB write failed: " + errno_text(static_cast<int>(-res))
                                           : "USB write short: " + std::to_string(res) + " of " + std::to_string(b->length));
     }
@@ -618,7 +620,8 @@ void GadgetEngine::complete_locked(IoBuf* b, long res) {
   b->state = IoBuf::State::kFree;
   rq_.erase(std::remove(rq_.begin(), rq_.end(), b), rq_.end());
   if (live && current_->state == Session::State::kOpen && res != -ECONNRESET)
-    end_session_locked(res == -ESHUTDOWN ? kEndpointDown : "USB read failed: " + errno_text(static_cast<int>(-res)));
+    end_session_locked(res == -ESHUTDOWN || res == -EAGAIN ? kEndpointDown
+                                                           : "USB read failed: " + errno_text(static_cast<int>(-res)));
 }
 
 void GadgetEngine::pump_reads_locked() {
