@@ -45,6 +45,40 @@ struct EventLog {
   }
 };
 
+// The device service on `source` (loopback TCP, CPU backend, no discovery) and an
+// SDK client logging every event. Stops the service when destroyed.
+struct ServiceAndClient {
+  std::unique_ptr<device::Service> svc;
+  std::unique_ptr<host::Device> dev;
+  EventLog log;
+  ~ServiceAndClient() {
+    dev.reset();
+    if (svc) svc->stop();
+  }
+};
+
+std::unique_ptr<ServiceAndClient> start_service(const std::string& source, milliseconds lost_after, Status* st) {
+  device::ServiceOptions o;
+  o.listen = "tcp://127.0.0.1:0";
+  o.backend = Backend::kCpu;
+  o.discovery_port = -1;
+  o.source = source;
+  o.frame_loop.lost_after = lost_after;
+  o.frame_loop.max_backoff = milliseconds(500);
+  auto t = std::make_unique<ServiceAndClient>();
+  t->svc = device::Service::create(o, nullptr, st);
+  if (!t->svc) return nullptr;
+  if (*st = t->svc->start(); !st->is_ok()) return nullptr;
+  t->dev = host::Device::connect(t->svc->endpoint().uri(), {}, st);
+  if (!t->dev) return nullptr;
+  ServiceAndClient* raw = t.get();
+  t->dev->set_event_callback([raw](const proto::Event& e) {
+    std::lock_guard<std::mutex> lock(raw->log.mu);
+    raw->log.events.push_back(e);
+  });
+  return t;
+}
+
 // Which Middlebury left view a raw-left frame is, bit for bit (-1: none).
 int raw_left_scene(const host::Frame& f) {
   const Scenes& s = middlebury();
@@ -67,29 +101,13 @@ TEST(AravisServiceEndToEnd, StreamsToTheHostSdkAndSurvivesTheCameraDying) {
   ASSERT_TRUE(cam->running());
   serve_side_by_side(*cam, AravisPixelFormat::kRgb8);
 
-  device::ServiceOptions o;
-  o.listen = "tcp://127.0.0.1:0";
-  o.backend = Backend::kCpu;
-  o.discovery_port = -1;
-  o.source = "aravis:camera=E2E01,format=rgb8,width=450,height=375,fps=10,loss_timeout_ms=700,reconnect_ms=200";
-  o.frame_loop.lost_after = milliseconds(2000);
-  o.frame_loop.max_backoff = milliseconds(500);
   Status st;
-  auto svc = device::Service::create(o, nullptr, &st);
-  ASSERT_NE(svc, nullptr) << st.to_string();
-  ASSERT_TRUE(svc->start().is_ok());
-  struct Stop {
-    device::Service* s;
-    ~Stop() { s->stop(); }
-  } stop_service{svc.get()};
-
-  auto dev = host::Device::connect(svc->endpoint().uri(), {}, &st);
-  ASSERT_NE(dev, nullptr) << st.to_string();
-  EventLog log;
-  dev->set_event_callback([&](const proto::Event& e) {
-    std::lock_guard<std::mutex> lock(log.mu);
-    log.events.push_back(e);
-  });
+  auto t = start_service(
+      "aravis:camera=E2E01,format=rgb8,width=450,height=375,fps=10,loss_timeout_ms=700,reconnect_ms=200",
+      milliseconds(2000), &st);
+  ASSERT_NE(t, nullptr) << st.to_string();
+  auto& dev = t->dev;
+  EventLog& log = t->log;
   EXPECT_TRUE(dev->set_levels(2).is_ok());  // fewer levels: quicker frames on a busy 2-core machine
 
   proto::SubscribeOptions raw;
@@ -171,29 +189,13 @@ TEST(AravisServiceEndToEnd, CaptureCountersReachTheSdkAndSurviveTheCameraDying) 
   // About 740 packets per 900x375 RGB frame: at 0.03 % lost, ~20 % of the frames lose one.
   cam->set_lost_ratio(0.0003);
 
-  device::ServiceOptions o;
-  o.listen = "tcp://127.0.0.1:0";
-  o.backend = Backend::kCpu;
-  o.discovery_port = -1;
-  o.source = "aravis:camera=STAT01,format=rgb8,width=450,height=375,fps=10,resend=always,"
-             "loss_timeout_ms=1500,reconnect_ms=200";
-  o.frame_loop.lost_after = milliseconds(3000);
-  o.frame_loop.max_backoff = milliseconds(500);
   Status st;
-  auto svc = device::Service::create(o, nullptr, &st);
-  ASSERT_NE(svc, nullptr) << st.to_string();
-  ASSERT_TRUE(svc->start().is_ok());
-  struct Stop {
-    device::Service* s;
-    ~Stop() { s->stop(); }
-  } stop_service{svc.get()};
-  auto dev = host::Device::connect(svc->endpoint().uri(), {}, &st);
-  ASSERT_NE(dev, nullptr) << st.to_string();
-  EventLog log;
-  dev->set_event_callback([&](const proto::Event& e) {
-    std::lock_guard<std::mutex> lock(log.mu);
-    log.events.push_back(e);
-  });
+  auto t = start_service("aravis:camera=STAT01,format=rgb8,width=450,height=375,fps=10,resend=always,"
+                         "loss_timeout_ms=1500,reconnect_ms=200",
+                         milliseconds(3000), &st);
+  ASSERT_NE(t, nullptr) << st.to_string();
+  auto& dev = t->dev;
+  EventLog& log = t->log;
 
   proto::Statistics s;
   auto stream = [&]() -> const proto::CaptureStreamStatistics& { return s.capture.streams.at(0); };
