@@ -39,6 +39,7 @@
 #include "depthcue/device/control_server.h"
 #include "depthcue/device/frame_source.h"
 #include "depthcue/device/stream_hub.h"
+#include "depthcue/device/stream_only_handler.h"
 #include "depthcue/host/device.h"
 #include "depthcue/protocol/adapter.h"
 #include "depthcue/protocol/version.h"
@@ -73,34 +74,6 @@ Summary summarize(std::vector<double> v) {
   return s;
 }
 
-// Answers what an SDK client asks of this bench's server: info and subscriptions.
-class BenchHandler final : public device::RequestHandler {
- public:
-  explicit BenchHandler(proto::DeviceInfo info) : info_(std::move(info)) {}
-  void handle(const v1::Request& req, device::Connection& c, v1::Response* resp) override {
-    Status s;
-    if (req.has_get_info()) {
-      proto::to_proto(info_, resp->mutable_get_info());
-    } else if (req.has_subscribe()) {
-      proto::SubscribeOptions o;
-      std::string field;
-      s = proto::from_proto(req.subscribe(), &o, &field);
-      std::uint32_t id = 0;
-      if (s.is_ok()) s = c.subscribe(o, &id);
-      if (s.is_ok()) resp->mutable_subscribe()->set_subscription_id(id);
-    } else if (req.has_unsubscribe()) {
-      s = c.unsubscribe(req.unsubscribe().subscription_id());
-      if (s.is_ok()) resp->mutable_unsubscribe();
-    } else {
-      s = {StatusCode::kUnavailable, "not in the transport bench"};
-    }
-    proto::to_proto(proto::to_result(s), resp->mutable_result());
-  }
-
- private:
-  proto::DeviceInfo info_;
-};
-
 struct RunResult {
   std::string name;
   int clients = 0;
@@ -119,7 +92,7 @@ RunResult run_sdk(const std::string& name, const std::vector<std::uint8_t>& payl
   proto::DeviceInfo info;
   info.identity.model = "bench";
   info.capabilities.codecs = {proto::Codec::kRaw, proto::Codec::kJpeg};
-  BenchHandler handler(info);
+  device::StreamOnlyHandler handler(info, "the transport bench");
   device::ServerOptions so;
   device::HandshakeInfo hs;
   hs.identity = info.identity;

@@ -28,6 +28,7 @@
 
 #include "depthcue/device/control_server.h"
 #include "depthcue/device/stream_hub.h"
+#include "depthcue/device/stream_only_handler.h"
 #include "depthcue/host/device.h"
 #include "depthcue/protocol/adapter.h"
 #include "depthcue/usb/gadget_listener.h"
@@ -46,32 +47,6 @@ std::int64_t unix_ns() {
       .count();
 }
 
-class Handler final : public device::RequestHandler {
- public:
-  explicit Handler(proto::DeviceInfo info) : info_(std::move(info)) {}
-  void handle(const v1::Request& req, device::Connection& c, v1::Response* resp) override {
-    Status s;
-    if (req.has_get_info()) {
-      proto::to_proto(info_, resp->mutable_get_info());
-    } else if (req.has_subscribe()) {
-      proto::SubscribeOptions o;
-      std::string field;
-      s = proto::from_proto(req.subscribe(), &o, &field);
-      std::uint32_t id = 0;
-      if (s.is_ok()) s = c.subscribe(o, &id);
-      if (s.is_ok()) resp->mutable_subscribe()->set_subscription_id(id);
-    } else if (req.has_unsubscribe()) {
-      s = c.unsubscribe(req.unsubscribe().subscription_id());
-      if (s.is_ok()) resp->mutable_unsubscribe();
-    } else {
-      s = {StatusCode::kUnavailable, "not in the USB service bench"};
-    }
-    proto::to_proto(proto::to_result(s), resp->mutable_result());
-  }
-
- private:
-  proto::DeviceInfo info_;
-};
 
 // The USB function's sessions as connections (what the Service does for a usb listen address).
 class UsbAcceptor final : public device::StreamAcceptor {
@@ -102,7 +77,7 @@ Result run(bool over_usb, int width, int height, double seconds) {
   info.identity.serial = kSerial;
   info.capabilities.codecs = {proto::Codec::kRaw};
   info.capabilities.streams = {proto::StreamKind::kEnhanced};
-  Handler handler(info);
+  device::StreamOnlyHandler handler(info, "the USB service bench");
   device::HandshakeInfo hs;
   hs.identity = info.identity;
   hs.capabilities = info.capabilities;
