@@ -13,8 +13,8 @@ DAEMON=$1 CTL=$2 CLIENT=$3
 [ -x "$DAEMON" ] && [ -x "$CTL" ] && [ -x "$CLIENT" ] || { echo "e2e: usage: $0 DEPTHCUED DEPTHCUE_CTL SDK_CLIENT"; exit 2; }
 HERE=$(cd "$(dirname "$0")" && pwd)
 GADGET_SH="$HERE/../../device/usb/depthcue-usb-gadget.sh"
-T=/tmp/usb-e2e
-mkdir -p "$T"
+T="${TMPDIR:-/tmp}/usb-e2e"  # the harness moves scratch space to /run when the tree lives in /tmp
+mkdir -p "$T" || { echo "e2e: FAILED: cannot create the scratch folder $T"; exit 1; }
 SERIAL=DCUSB-E2E-1
 USB="usb://serial/$SERIAL"
 FFS=/dev/usb-ffs/depthcue
