@@ -597,8 +597,12 @@ TEST(Service, AClientDisconnectingMidFrameHarmsNoOne) {
 
 TEST(Service, ControlRepliesOvertakeFrameData) {
   ServiceConfig cfg;
-  cfg.width = 1280;
-  cfg.height = 720;  // 2.7 MB raw: 22 FRAME_DATA records
+  // 11 MB raw (88 FRAME_DATA records): more than loopback TCP can buffer (the send
+  // buffer autotunes to at most 4 MiB, the client's receive buffer is 64 KiB), so
+  // most of the frame is still to be written when the request arrives, however
+  // loaded the machine (at 2.7 MB the whole frame could sit in the buffers first).
+  cfg.width = 2560;
+  cfg.height = 1440;
   cfg.levels = 1;
   cfg.fps = 5;
   auto t = TestService::start(std::move(cfg));
