@@ -2,7 +2,7 @@
 # its registry and the built-in test pattern. The simulated sources (synthetic,
 # replay) are in device/sources/; Aravis and V4L2 come next, behind the same
 # interface.
-add_library(depthcue_capture STATIC src/frame_source.cpp src/test_pattern_source.cpp)
+add_library(depthcue_capture STATIC src/frame_source.cpp src/frame_pacer.cpp src/test_pattern_source.cpp)
 target_include_directories(depthcue_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(depthcue_capture PUBLIC depthcue_sdk Threads::Threads PRIVATE depthcue_warnings depthcue_opt)
 add_library(depthcue::capture ALIAS depthcue_capture)

@@ -1,5 +1,6 @@
 # Tests of the capture backends in device/capture (v4l2/ and the shared pairing):
 #   depthcue_capture_pairing_tests  the stereo pairing shared by V4L2 and Aravis, host only (runs everywhere)
+#   depthcue_capture_pacer_tests    the clock of the test-pattern, synthetic and replay sources
 #   depthcue_capture_statistics_tests  capture counters into the service's statistics and the protocol
 #   depthcue_capture_v4l2_tests     settings, conversions, errors without a device (host)
 #   depthcue_capture_v4l2_source_tests  the "v4l2" FrameSource registration (host)
@@ -9,6 +10,12 @@ if(TARGET depthcue_capture_pairing)
   depthcue_add_gtest(depthcue_capture_pairing_tests
     SOURCES test_stereo_pairer.cpp
     LIBS depthcue_capture_pairing)
+endif()
+# The pacing of the sources that make their own frames (test pattern, synthetic, replay).
+if(TARGET depthcue_capture)
+  depthcue_add_gtest(depthcue_capture_pacer_tests
+    SOURCES test_frame_pacer.cpp
+    LIBS depthcue_capture)
 endif()
 # The capture counters into the device service's statistics and through the protocol
 # (no camera needed).

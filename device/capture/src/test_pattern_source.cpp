@@ -22,7 +22,8 @@ std::uint8_t texture(int u, int y, std::uint32_t salt) {
 
 }  // namespace
 
-TestPatternSource::TestPatternSource(const TestPatternConfig& c) : cfg_(c) {
+TestPatternSource::TestPatternSource(const TestPatternConfig& c)
+    : cfg_(c), pacer_(c.fps > 0 ? c.fps : 1.0, FramePacer::Lateness::kSkipMissed) {
   if (c.width < 16 || c.width > 8192)
     throw Error(StatusCode::kInvalidArgument, "test-pattern width = " + std::to_string(c.width) + " is out of range [16, 8192]");
   if (c.height < 16 || c.height > 8192)
@@ -55,56 +56,25 @@ SourceInfo TestPatternSource::info() const {
 Status TestPatternSource::start() {
   if (started_) return {StatusCode::kFailedPrecondition, "test-pattern source is already started"};
   started_ = true;
-  index_ = 0;
-  t0_ = std::chrono::steady_clock::now();
-  std::lock_guard<std::mutex> lock(mu_);
-  interrupted_ = false;
+  pacer_.start();
   return Status::ok();
 }
 
 void TestPatternSource::stop() { started_ = false; }
 
-void TestPatternSource::interrupt() {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    interrupted_ = true;
-  }
-  cv_.notify_all();
-}
+void TestPatternSource::interrupt() { pacer_.interrupt(); }
 
 Status TestPatternSource::next(CapturedFrame& f, std::chrono::milliseconds timeout) {
   if (!started_) return {StatusCode::kFailedPrecondition, "test-pattern source is not started"};
-  using namespace std::chrono;
-  const auto period = duration_cast<steady_clock::duration>(duration<double>(1.0 / cfg_.fps));
-  auto now = steady_clock::now();
-  // A camera keeps its own pace: when the reader is late, frames were missed.
-  const auto elapsed_frames = static_cast<std::uint64_t>((now - t0_) / period);
-  if (elapsed_frames > index_ + 1) index_ = elapsed_frames;
-  const auto due = t0_ + period * static_cast<std::int64_t>(index_);
-  {
-    std::unique_lock<std::mutex> lock(mu_);
-    const auto deadline = now + timeout;
-    if (due > deadline) {
-      cv_.wait_until(lock, deadline, [&] { return interrupted_; });
-      if (interrupted_) {
-        interrupted_ = false;
-        return {StatusCode::kAborted, "interrupted"};
-      }
-      return {StatusCode::kTimeout, "no test-pattern frame due yet"};
-    }
-    cv_.wait_until(lock, due, [&] { return interrupted_; });
-    if (interrupted_) {
-      interrupted_ = false;
-      return {StatusCode::kAborted, "interrupted"};
-    }
-  }
+  std::uint64_t index = 0;
+  if (Status s = pacer_.wait(timeout, "test-pattern frame", &index); !s) return s;
   f.capture_time_unix_ns = unix_now_ns();
   f.capture_steady_ns = steady_now_ns();
-  const auto t = steady_clock::now();
-  render(index_, f);
-  f.source_ms = duration<double, std::milli>(steady_clock::now() - t).count();
-  f.sequence = index_;
-  ++index_;
+  const auto t = std::chrono::steady_clock::now();
+  render(index, f);
+  f.source_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+  f.sequence = index;
+  pacer_.advance();
   return Status::ok();
 }
 

@@ -2,10 +2,9 @@
 // folders; device/sim's ReplaySource reads them), paced at --fps, looping over
 // the pairs in name order, with their ground truth where the dataset has one.
 #include <chrono>
-#include <condition_variable>
 #include <cstdio>
-#include <mutex>
 
+#include "depthcue/device/frame_pacer.h"
 #include "depthcue/device/frame_source.h"
 #include "depthcue/sim/replay.h"
 
@@ -14,7 +13,8 @@ namespace {
 
 class ReplayFrameSource final : public FrameSource {
  public:
-  ReplayFrameSource(std::unique_ptr<sim::ReplaySource> r, double fps) : replay_(std::move(r)), fps_(fps) {
+  ReplayFrameSource(std::unique_ptr<sim::ReplaySource> r, double fps)
+      : replay_(std::move(r)), fps_(fps), pacer_(fps, FramePacer::Lateness::kKeepEvery) {
     // Describe it by its first pair (a mixed folder changes size from pair to pair;
     // the frame loop reconfigures when it does).
     sim::StereoFrame first;
@@ -45,55 +45,33 @@ class ReplayFrameSource final : public FrameSource {
   Status start() override {
     if (started_) return {StatusCode::kFailedPrecondition, "replay source is already started"};
     started_ = true;
-    index_ = 0;
-    t0_ = std::chrono::steady_clock::now();
-    std::lock_guard<std::mutex> lock(mu_);
-    interrupted_ = false;
+    pacer_.start();
     return Status::ok();
   }
+
   void stop() override { started_ = false; }
-  void interrupt() override {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      interrupted_ = true;
-    }
-    cv_.notify_all();
-  }
+
+  void interrupt() override { pacer_.interrupt(); }
 
   Status next(CapturedFrame& f, std::chrono::milliseconds timeout) override {
     if (!started_) return {StatusCode::kFailedPrecondition, "replay source is not started"};
     using namespace std::chrono;
-    const auto period = duration_cast<steady_clock::duration>(duration<double>(1.0 / fps_));
-    const auto now = steady_clock::now();
-    const auto due = t0_ + period * index_;
-    {
-      std::unique_lock<std::mutex> lock(mu_);
-      if (due > now + timeout) {
-        cv_.wait_until(lock, now + timeout, [&] { return interrupted_; });
-        const bool i = interrupted_;
-        interrupted_ = false;
-        return i ? Status(StatusCode::kAborted, "interrupted") : Status(StatusCode::kTimeout, "no pair due yet");
-      }
-      cv_.wait_until(lock, due, [&] { return interrupted_; });
-      if (interrupted_) {
-        interrupted_ = false;
-        return {StatusCode::kAborted, "interrupted"};
-      }
-    }
+    std::uint64_t index = 0;
+    if (Status w = pacer_.wait(timeout, "pair", &index); !w) return w;
     f.capture_time_unix_ns = unix_now_ns();
     f.capture_steady_ns = steady_now_ns();
     const auto t = steady_clock::now();
     frame_.left = std::move(f.left);
     frame_.right = std::move(f.right);
     frame_.ground_truth = std::move(f.ground_truth);
-    Status s = replay_->read(index_, frame_);
+    Status s = replay_->read(static_cast<std::int64_t>(index), frame_);
     f.left = std::move(frame_.left);
     f.right = std::move(frame_.right);
     f.ground_truth = std::move(frame_.ground_truth);
     if (!s.is_ok()) return {StatusCode::kUnavailable, "replay: " + s.message()};  // e.g. a file removed meanwhile
     f.source_ms = duration<double, std::milli>(steady_clock::now() - t).count();
-    f.sequence = static_cast<std::uint64_t>(index_);
-    ++index_;
+    f.sequence = index;
+    pacer_.advance();
     return Status::ok();
   }
 
@@ -104,11 +82,7 @@ class ReplayFrameSource final : public FrameSource {
   int width_ = 0, height_ = 0;
   bool has_gt_ = false;
   bool started_ = false;
-  std::int64_t index_ = 0;
-  std::chrono::steady_clock::time_point t0_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  bool interrupted_ = false;
+  FramePacer pacer_;
 };
 
 std::unique_ptr<FrameSource> make_replay(const std::string& dir, const SourceOptions& o, Status* st) {

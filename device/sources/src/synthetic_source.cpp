@@ -2,10 +2,9 @@
 // FrameSource, paced at its frame rate, with the scene's exact calibration and
 // ground-truth disparity.
 #include <chrono>
-#include <condition_variable>
 #include <cstdio>
-#include <mutex>
 
+#include "depthcue/device/frame_pacer.h"
 #include "depthcue/device/frame_source.h"
 #include "depthcue/sim/street_scene.h"
 
@@ -14,7 +13,8 @@ namespace {
 
 class SyntheticSource final : public FrameSource {
  public:
-  SyntheticSource(const sim::StreetSceneConfig& c, bool still) : scene_(c), still_(still) {}
+  SyntheticSource(const sim::StreetSceneConfig& c, bool still)
+      : scene_(c), still_(still), pacer_(c.fps, FramePacer::Lateness::kSkipMissed) {}
 
   SourceInfo info() const override {
     const auto& c = scene_.config();
@@ -40,48 +40,19 @@ class SyntheticSource final : public FrameSource {
   Status start() override {
     if (started_) return {StatusCode::kFailedPrecondition, "synthetic source is already started"};
     started_ = true;
-    index_ = 0;
-    t0_ = std::chrono::steady_clock::now();
-    std::lock_guard<std::mutex> lock(mu_);
-    interrupted_ = false;
+    pacer_.start();
     return Status::ok();
   }
 
   void stop() override { started_ = false; }
 
-  void interrupt() override {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      interrupted_ = true;
-    }
-    cv_.notify_all();
-  }
+  void interrupt() override { pacer_.interrupt(); }
 
   Status next(CapturedFrame& f, std::chrono::milliseconds timeout) override {
     if (!started_) return {StatusCode::kFailedPrecondition, "synthetic source is not started"};
     using namespace std::chrono;
-    const auto period = duration_cast<steady_clock::duration>(duration<double>(1.0 / scene_.config().fps));
-    const auto now = steady_clock::now();
-    // The scene runs on its own clock, like a camera: a late reader misses frames.
-    const auto elapsed = static_cast<std::int64_t>((now - t0_) / period);
-    if (elapsed > index_ + 1) index_ = elapsed;
-    const auto due = t0_ + period * index_;
-    {
-      std::unique_lock<std::mutex> lock(mu_);
-      if (due > now + timeout) {
-        cv_.wait_until(lock, now + timeout, [&] { return interrupted_; });
-        if (interrupted_) {
-          interrupted_ = false;
-          return {StatusCode::kAborted, "interrupted"};
-        }
-        return {StatusCode::kTimeout, "no synthetic frame due yet"};
-      }
-      cv_.wait_until(lock, due, [&] { return interrupted_; });
-      if (interrupted_) {
-        interrupted_ = false;
-        return {StatusCode::kAborted, "interrupted"};
-      }
-    }
+    std::uint64_t index = 0;
+    if (Status w = pacer_.wait(timeout, "synthetic frame", &index); !w) return w;
     f.capture_time_unix_ns = unix_now_ns();
     f.capture_steady_ns = steady_now_ns();
     const auto t = steady_clock::now();
@@ -89,13 +60,13 @@ class SyntheticSource final : public FrameSource {
     frame_.left = std::move(f.left);
     frame_.right = std::move(f.right);
     frame_.ground_truth = std::move(f.ground_truth);
-    scene_.render(still_ ? 0 : index_, frame_);
+    scene_.render(still_ ? 0 : static_cast<std::int64_t>(index), frame_);
     f.left = std::move(frame_.left);
     f.right = std::move(frame_.right);
     f.ground_truth = std::move(frame_.ground_truth);
     f.source_ms = duration<double, std::milli>(steady_clock::now() - t).count();
-    f.sequence = static_cast<std::uint64_t>(index_);
-    ++index_;
+    f.sequence = index;
+    pacer_.advance();
     return Status::ok();
   }
 
@@ -104,11 +75,7 @@ class SyntheticSource final : public FrameSource {
   sim::StereoFrame frame_;
   bool still_;
   bool started_ = false;
-  std::int64_t index_ = 0;
-  std::chrono::steady_clock::time_point t0_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  bool interrupted_ = false;
+  FramePacer pacer_;
 };
 
 std::unique_ptr<FrameSource> make_synthetic(const std::string& arg, const SourceOptions& o, Status* st) {

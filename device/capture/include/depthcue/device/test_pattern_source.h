@@ -10,11 +10,9 @@
 // Thread-safety: as FrameSource (thread-bound; interrupt() from any thread).
 #pragma once
 
-#include <atomic>
-#include <condition_variable>
 #include <memory>
-#include <mutex>
 
+#include "depthcue/device/frame_pacer.h"
 #include "depthcue/device/frame_source.h"
 
 namespace depthcue::device {
@@ -42,11 +40,7 @@ class TestPatternSource final : public FrameSource {
   void render(std::uint64_t index, CapturedFrame& f) const;
   TestPatternConfig cfg_;
   bool started_ = false;
-  std::uint64_t index_ = 0;
-  std::chrono::steady_clock::time_point t0_;
-  std::mutex mu_;
-  std::condition_variable cv_;
-  bool interrupted_ = false;
+  FramePacer pacer_;
 };
 
 }  // namespace depthcue::device
