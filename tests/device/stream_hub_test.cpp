@@ -157,5 +157,30 @@ TEST(StreamHub, StallOffersTheLastFrameMarkedStale) {
   EXPECT_EQ(8u, f->meta.output_sequence);
 }
 
+// The hub keeps the last frame only of outputs a current subscription wants.
+TEST(StreamHub, LastFramesOfOutputsNobodyWantsAreReleased) {
+  StreamHub hub;
+  proto::SubscribeOptions raw;
+  auto a = make_sub(hub, raw);
+  proto::SubscribeOptions jpeg;
+  jpeg.codec = proto::Codec::kJpeg;
+  jpeg.jpeg_quality = 70;
+  auto j = make_sub(hub, jpeg);
+  const auto now = Clock::now();
+  const auto jf = frame(1, 10);
+  hub.publish({{a->key(), frame(1, 10)}, {j->key(), jf}}, now);
+  EXPECT_GT(jf.use_count(), 1) << "kept (and queued)";
+  OutputFramePtr f;
+  ASSERT_TRUE(j->take(&f));
+  f.reset();
+  j->cancel();
+  hub.remove(j.get());
+  hub.publish({{a->key(), frame(2, 10)}}, now + std::chrono::seconds(1));
+  EXPECT_EQ(jf.use_count(), 1) << "the JPEG frame nobody subscribes to any more is released";
+  hub.broadcast_state(proto::StreamStateKind::kStalled, "camera lost: test");
+  auto j2 = make_sub(hub, jpeg);
+  EXPECT_FALSE(j2->take(&f)) << "no stale frame of a released output";
+}
+
 }  // namespace
 }  // namespace depthcue::device

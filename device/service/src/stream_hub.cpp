@@ -179,6 +179,14 @@ void StreamHub::publish(const std::vector<std::pair<OutputKey, OutputFramePtr>>&
     if (it == last_.end()) last_.push_back(o);
     else it->second = o.second;
   }
+  // Keep the last frame only of outputs some subscription still wants (a client
+  // trying many JPEG qualities must not leave a frame behind for each).
+  last_.erase(std::remove_if(last_.begin(), last_.end(),
+                             [&](const auto& e) {
+                               return std::none_of(subs_.begin(), subs_.end(),
+                                                   [&](const auto& s) { return s->key() == e.first; });
+                             }),
+              last_.end());
   // A frame published while stalled would be a camera that came back before the
   // kResumed broadcast; it is live, so the stall's stale copies are outdated.
   stale_.clear();

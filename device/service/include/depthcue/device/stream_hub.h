@@ -11,8 +11,8 @@
 // Memory bound: every queued entry is a reference to a frame shared by all
 // subscribers; the device holds at most, per subscription, queue_depth frames
 // plus the one its connection is sending, and the hub keeps the last frame of
-// each output it published (one per distinct stream/codec/quality) for the
-// camera-lost case below.
+// each output it published that a current subscription wants (one per distinct
+// stream/codec/quality) for the camera-lost case below.
 //
 // Camera lost: broadcast_state(kStalled) tells every subscription, then offers it
 // a copy of the last frame of its output marked stale (FrameMeta::stale); a
