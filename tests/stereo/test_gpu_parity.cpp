@@ -3,8 +3,8 @@
 // all (k*, the right view's argmin), the raw and final float maps and the
 // confidence, on odd sizes, with device pitch != width, for every disparity
 // width, both census types, 4 and 8 paths, adaptive P2, negative minimum
-// disparities, 8/16-bit and RGB input, and launch shapes that force many blocks
-// and ring wrap-arounds. Runs are repeated to catch races. The bilinear remap is
+// disparities, 8/16-bit and RGB input, 8- and 16-bit horizontal path volumes,
+// and launch shapes that force many narrow strips and hand-overs. Runs are repeated to catch races. The bilinear remap is
 // held to the reference remap. Skips where no GPU is present.
 #include <gtest/gtest.h>
 
@@ -237,20 +237,52 @@ TEST(GpuParity, FourPathsCentreSymmetricNegativeMinimumMaskedWidth) {
   run_case(c);
 }
 
-TEST(GpuParity, ManySmallBandsAndRingWrap) {
+TEST(GpuParity, ManyNarrowStripsAndHandOvers) {
   REQUIRE_GPU();
-  for (int rows : {1, 2, 3, 7}) {
-    for (int ring : {4, 16}) {
-      Case c{"93x41 rows " + std::to_string(rows) + " ring " + std::to_string(ring), 93, 41, params(64, 2, 8)};
-      c.tuning.rows_per_block = rows;
-      c.tuning.ring = ring;
+  // Strips of 2 to 7 lines, one to three warps a strip (so the two hand-over lines
+  // fall in one warp, in two, or in a warp that also has inner lines).
+  for (int strip : {2, 3, 5, 7}) {
+    for (int warps : {1, 2, 3}) {
+      Case c{"93x41 strip " + std::to_string(strip) + " warps " + std::to_string(warps), 93, 41, params(64, 2, 8)};
+      c.tuning.strip = strip;
+      c.tuning.strip_warps = warps;
       run_case(c);
     }
   }
-  Case c4{"93x41 4 paths rows 3", 93, 41, params(64, 0, 4)};
-  c4.tuning.rows_per_block = 3;
-  c4.tuning.ring = 4;
+  Case c4{"93x41 4 paths strip 3", 93, 41, params(64, 0, 4)};
+  c4.tuning.strip = 3;
+  c4.tuning.strip_warps = 2;
   run_case(c4);
+  // Taller than wide: strips that start below the first row.
+  Case tall{"37x90 strip 4", 37, 90, params(64, 0, 8)};
+  tall.tuning.strip = 4;
+  tall.tuning.strip_warps = 2;
+  run_case(tall);
+}
+
+TEST(GpuParity, SixteenBitHorizontalPaths) {
+  REQUIRE_GPU();
+  // P2 + 62 >= 256: the horizontal paths' volumes hold 16-bit values.
+  st::SgmParams p = params(64, 0, 8);
+  p.p1 = 20;
+  p.p2 = 900;
+  run_case({"89x37 p2 900", 89, 37, p});
+  p.adaptive_p2 = true;
+  p.paths = 4;
+  run_case({"89x37 p2 900 adaptive 4 paths", 89, 37, p});
+}
+
+TEST(GpuParity, SetParamsThatOutgrowEightBitPathsAreRefused) {
+  REQUIRE_GPU();
+  GpuSgm sgm;
+  st::SgmParams p = params(64, 0, 8);
+  ASSERT_TRUE(sgm.initialize(p, 64, 32).is_ok());
+  p.p2 = 250;
+  const Status s = sgm.set_params(p);
+  EXPECT_EQ(s.code(), StatusCode::kFailedPrecondition) << s.to_string();
+  EXPECT_NE(s.to_string().find("p2 = 250"), std::string::npos) << s.to_string();
+  p.p2 = 150;
+  EXPECT_TRUE(sgm.set_params(p).is_ok());
 }
 
 TEST(GpuParity, AdaptiveP2UniquenessNoSubpixel128) {

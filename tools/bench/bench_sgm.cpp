@@ -1,14 +1,15 @@
 // depthcue-bench suite `sgm`: our CUDA SGM (cuda/stereo, issue 4), device to
-// device (census, both sweeps with winner-takes-all, LR check and median), at
-// 640x480, 1280x720 and 1920x1080 with 4 and 8 paths and 128 and 256 disparities,
-// sub-pixel, LR check and 3x3 median on. At 1920x1080 / 128 / 8 paths also the
-// per-stage split and a sweep of the launch shape (rows per block R, ring
-// depth). The "paper ms" column of these rows holds libSGM's published time
+// device (census, the horizontal paths, the forward and backward strip passes
+// with winner-takes-all, LR check and median), at 640x480, 1280x720 and
+// 1920x1080 with 4 and 8 paths and 128 and 256 disparities, sub-pixel, LR check
+// and 3x3 median on. At 1920x1080 / 128 / 8 paths also the per-stage split and a
+// sweep of the launch shape (lines a strip X, warps a strip). The "paper ms" column of these rows holds libSGM's published time
 // for the same configuration on an H100 as issue 4 gives it (3.87 ms at 8 paths /
 // 128, 2.68 ms at 4 paths / 128, 6.53 ms at 8 paths / 256); libSGM is not built or
-// run here. Counted bytes: the fewest the algorithm moves (S_f written and read
-// once at 2 bytes per pixel and padded disparity, the census written once and
-// read once, the input images and the output map).
+// run here. Counted bytes: the fewest this algorithm moves (S_f written and read
+// once at 2 bytes per pixel and padded disparity, the two horizontal volumes
+// written and read once at 1 byte, the census written once and read once, the
+// input images and the output map).
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -75,7 +76,8 @@ double libsgm_ms(int w, int h, int paths, int n) {
 
 double counted_bytes(int w, int h, int padded) {
   const double px = static_cast<double>(w) * h;
-  return px * (2.0 * 2.0 * padded  // S_f: written once, read once
+  return px * (2.0 * 2.0 * padded    // S_f: written once, read once
+               + 2.0 * 2.0 * padded  // the -> and <- volumes (8-bit): written once, read once
                + 2.0 * 2.0 * 8.0   // census of both views: written once, read once
                + 2.0 + 4.0);       // the two 8-bit views in, the float map out
 }
@@ -141,23 +143,24 @@ int run_sgm(Context& ctx) {
         row.bytes = counted_bytes(w, h, sgm.padded_disparities());
         row.paper_ms = libsgm_ms(w, h, paths, n);
         const cs::SweepTuning t = sgm.tuning();
-        row.note = "R " + std::to_string(t.rows_per_block) + ", ring " + std::to_string(t.ring) + ", workspace " +
+        row.note = "X " + std::to_string(t.strip) + ", warps " + std::to_string(t.strip_warps) + ", workspace " +
                    std::to_string(sgm.workspace_bytes() >> 20) + " MiB" +
                    (row.paper_ms >= 0 ? "; paper ms = libSGM on H100 as issue 4 gives it" : "");
         ctx.report.add(row);
 
         if (w == 1920 && n == 128 && paths == 8 && only.w == 0) {
           // Per-stage split (events between the launches of one frame).
-          cudaEvent_t ev[5];
+          constexpr int kStages = 5;
+          cudaEvent_t ev[kStages + 1];
           for (auto& e : ev) BENCH_CUDA(cudaEventCreate(&e));
           sgm.set_stage_events(ev);
-          std::vector<double> st[4];
+          std::vector<double> st[kStages];
           for (int rep = 0; rep < ctx.options.reps; ++rep) {
             const cs::DeviceImage l{f.img[rep & 1][0], f.pitch, w, h, cs::PixelType::kGrey8};
             const cs::DeviceImage r{f.img[rep & 1][1], f.pitch, w, h, cs::PixelType::kGrey8};
             check_status(sgm.run(l, r, f.disp, f.disp_pitch, nullptr, 0, ctx.stream), "GpuSgm::run");
             BENCH_CUDA(cudaStreamSynchronize(ctx.stream));
-            for (int i = 0; i < 4; ++i) {
+            for (int i = 0; i < kStages; ++i) {
               float ms = 0;
               BENCH_CUDA(cudaEventElapsedTime(&ms, ev[i], ev[i + 1]));
               st[i].push_back(ms);
@@ -165,12 +168,14 @@ int run_sgm(Context& ctx) {
           }
           sgm.set_stage_events(nullptr);
           for (auto& e : ev) BENCH_CUDA(cudaEventDestroy(e));
-          const char* names[4] = {"  stage: census", "  stage: forward sweep (S_f)", "  stage: backward sweep + WTA",
-                                  "  stage: LR check + median"};
+          const char* names[kStages] = {"  stage: census", "  stage: horizontal paths (-> and <-)",
+                                        "  stage: forward strips (S_f)", "  stage: backward strips + WTA",
+                                        "  stage: LR check + median"};
           const double px = static_cast<double>(w) * h;
-          const double stage_bytes[4] = {px * (2 + 16), px * 2.0 * sgm.padded_disparities() + px * 16,
-                                         px * 2.0 * sgm.padded_disparities() + px * (16 + 12), px * 12};
-          for (int i = 0; i < 4; ++i) {
+          const double P = sgm.padded_disparities();
+          const double stage_bytes[kStages] = {px * (2 + 16), px * 2.0 * P + px * 16, px * 3.0 * P + px * 16,
+                                               px * 3.0 * P + px * (16 + 12), px * 12};
+          for (int i = 0; i < kStages; ++i) {
             Row sr;
             sr.suite = "sgm";
             sr.group = group;
@@ -210,17 +215,18 @@ int run_sgm(Context& ctx) {
             ctx.report.add(er);
           }
           // Launch-shape sweep.
-          for (int rows : {4, 6, 8, 9, 12}) {
-            for (int ring : {4, 8, 16}) {
+          for (int strip : {8, 12, 16, 22, 32}) {
+            for (int warps : {8, 16}) {
+              if (warps > strip) continue;
               cs::SweepTuning tune;
-              tune.rows_per_block = rows;
-              tune.ring = ring;
+              tune.strip = strip;
+              tune.strip_warps = warps;
               cs::GpuSgm s2;
               if (!s2.initialize(p, w, h, tune).is_ok()) continue;
               Row tr;
               tr.suite = "sgm";
               tr.group = group + " tuning (8 paths, 128 disp)";
-              tr.name = "R " + std::to_string(rows) + ", ring " + std::to_string(s2.tuning().ring);
+              tr.name = "X " + std::to_string(strip) + ", warps " + std::to_string(warps);
               tr.width = w;
               tr.height = h;
               tr.t = time_sgm(ctx, s2, f, w, h);

@@ -3,7 +3,7 @@
 # configure (preset gpu-machine), build the stereo GPU tests and depthcue-bench,
 # then the steps named in STEPS (default: all):
 #   tests      the GPU parity tests (tests.log)
-#   ncu        Nsight Compute on the two sweep kernels at 1920x1080 / 128 / 8 paths:
+#   ncu        Nsight Compute on the horizontal and two strip kernels at 1920x1080 / 128 / 8 paths:
 #              speed of light, scheduler and warp-state (stall reasons), memory,
 #              source counters (ncu.txt; the per-SASS-line stall samples in sass_*.csv)
 #   racecheck  compute-sanitizer racecheck on the smallest parity case (sanitizer.log)
@@ -37,7 +37,7 @@ fi
 T=$B/tests/stereo/depthcue_stereo_gpu_tests
 BE=$B/tools/bench/depthcue-bench
 LIB=$(find $B -name 'libdepthcue_cuda_stereo.a' | head -1)
-[ -n "$LIB" ] && cuobjdump -res-usage "$LIB" 2>/dev/null | grep -A1 'sweep_kernel' | grep -oE 'REG:[0-9]+ STACK:[0-9]+ SHARED:[0-9]+ LOCAL:[0-9]+' | sort | uniq -c >"$OUT/res.txt"
+[ -n "$LIB" ] && cuobjdump -res-usage "$LIB" 2>/dev/null | grep -E -A1 'strip_kernel|horizontal_kernel' | grep -oE 'REG:[0-9]+ STACK:[0-9]+ SHARED:[0-9]+ LOCAL:[0-9]+' | sort | uniq -c >"$OUT/res.txt"
 
 if has tests && [ -x "$T" ]; then
   say "parity tests"
@@ -71,9 +71,9 @@ if [ -n "${BASELINE:-}" ]; then
 fi
 
 if has ncu && [ -x "$BE" ] && command -v ncu >/dev/null; then
-  say "ncu on the sweeps (1920x1080/128/8)"
+  say "ncu on the horizontal and strip kernels (1920x1080/128/8)"
   export DEPTHCUE_SGM_ONLY=1920x1080/128/8
-  timeout "$(left 120)" ncu --clock-control none -k regex:sweep_kernel --launch-skip 2 --launch-count 2 \
+  timeout "$(left 120)" ncu --clock-control none -k 'regex:strip_kernel|horizontal_kernel' --launch-skip 3 --launch-count 3 \
       --section SpeedOfLight --section LaunchStats --section Occupancy --section SchedulerStats \
       --section WarpStateStats --section MemoryWorkloadAnalysis --section ComputeWorkloadAnalysis \
       --section SourceCounters -f -o "$OUT/sweep" "$BE" --suite sgm --reps 2 --warmup 1 >"$OUT/ncu_run.log" 2>&1

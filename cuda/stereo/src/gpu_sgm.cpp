@@ -17,6 +17,12 @@ int padded_for(int n) {
   return 0;
 }
 
+// The H volumes hold one byte a value where every path cost fits (L <= census
+// length + P2; adaptive P2 never exceeds P2).
+bool h_fits_8_bits(const SgmParams& p) { return depthcue::stereo::census_max_cost(p.census) + p.p2 <= 255; }
+
+int lines_of(const SgmParams& p, int width, int height) { return p.paths == 8 ? width + height - 1 : width; }
+
 Status device_limits(int* sms, std::size_t* smem_optin) {
   int count = 0;
   const cudaError_t e = cudaGetDeviceCount(&count);
@@ -43,7 +49,7 @@ GpuSgm::~GpuSgm() { release(); }
 void GpuSgm::release() {
   if (block_) cudaFree(block_);
   block_ = nullptr;
-  width_ = height_ = padded_ = bands_ = 0;
+  width_ = height_ = padded_ = strips_ = 0;
   workspace_bytes_ = 0;
 }
 
@@ -56,9 +62,7 @@ Status GpuSgm::can_implement(const SgmParams& params, int width, int height) {
   std::size_t optin = 0;
   if (Status s = device_limits(&sms, &optin); !s) return s;
   const int dpl = padded_for(params.num_disparities) / 32;
-  const bool eight = params.paths == 8;
-  const std::size_t need = std::max(detail::sweep_smem_bytes(true, dpl, eight, 1, 4),
-                                    detail::sweep_smem_bytes(false, dpl, eight, 1, 4));
+  const std::size_t need = detail::strip_smem_bytes(false, dpl, 2);
   if (need > optin)
     return {StatusCode::kUnavailable, "cuda SGM: " + std::to_string(params.num_disparities) +
                                           " disparities need " + std::to_string(need) +
@@ -76,33 +80,33 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   const int dpl = padded / 32;
   const bool eight = params.paths == 8;
 
-  // Launch shape: about one band per multiprocessor, the deepest ring that fits.
+  // Launch shape: about one strip per multiprocessor (a strip is a serial chain
+  // of rows), at most 32 lines and 16 warps a strip, what fits shared memory.
   SweepTuning t = want;
-  const int max_rows = detail::sweep_max_rows(dpl);
-  if (t.rows_per_block < 0 || t.rows_per_block > max_rows)
-    return {StatusCode::kInvalidArgument, "tuning.rows_per_block = " + std::to_string(t.rows_per_block) +
-                                              " is out of range [0, " + std::to_string(max_rows) + "]"};
-  if (t.ring != 0 && (t.ring < 4 || t.ring > 16 || (t.ring & (t.ring - 1)) != 0))
+  if (t.strip != 0 && (t.strip < 2 || t.strip > 64))
     return {StatusCode::kInvalidArgument,
-            "tuning.ring = " + std::to_string(t.ring) + " is not 0 or a power of two in [4, 16]"};
-  if (t.rows_per_block == 0) t.rows_per_block = std::clamp((height + sms - 1) / sms, 2, max_rows);
-  auto smem_of = [&](int rows, int ring) {
-    return std::max(detail::sweep_smem_bytes(true, dpl, eight, rows, ring),
-                    detail::sweep_smem_bytes(false, dpl, eight, rows, ring));
+            "tuning.strip = " + std::to_string(t.strip) + " is not 0 or in [2, 64]"};
+  if (t.strip_warps < 0 || t.strip_warps > detail::strip_max_warps())
+    return {StatusCode::kInvalidArgument, "tuning.strip_warps = " + std::to_string(t.strip_warps) +
+                                              " is out of range [0, " + std::to_string(detail::strip_max_warps()) +
+                                              "]"};
+  const int lines = lines_of(params, width, height);
+  if (t.strip == 0) t.strip = std::clamp(lines / sms, 2, 32);
+  auto smem_of = [&](int strip) {
+    return std::max(detail::strip_smem_bytes(true, dpl, strip), detail::strip_smem_bytes(false, dpl, strip));
   };
-  if (t.ring == 0) {
-    t.ring = 8;  // measured best on the H100 (docs/BENCHMARKS.md); smaller where the memory is short
-    while (t.ring > 4 && smem_of(t.rows_per_block, t.ring) > optin) t.ring /= 2;
-  }
-  while (t.rows_per_block > 1 && smem_of(t.rows_per_block, t.ring) > optin) --t.rows_per_block;
-  if (smem_of(t.rows_per_block, t.ring) > optin)
-    return {StatusCode::kUnavailable, "cuda SGM: the sweep does not fit this device's shared memory"};
-  const int bands = (height + t.rows_per_block - 1) / t.rows_per_block;
-  const int entry = detail::sweep_entry_bytes(dpl, eight);
+  if (want.strip == 0)
+    while (t.strip > 2 && smem_of(t.strip) > optin) --t.strip;
+  if (smem_of(t.strip) > optin)
+    return {StatusCode::kUnavailable, "cuda SGM: a strip of " + std::to_string(t.strip) +
+                                          " lines does not fit this device's shared memory"};
+  if (t.strip_warps == 0) t.strip_warps = std::min(t.strip, detail::strip_max_warps());
+  const int strips = (lines + t.strip - 1) / t.strip;
+  const int entry = detail::sweep_entry_bytes(dpl);
+  const int hbytes = h_fits_8_bits(params) ? 1 : 2;
 
   const bool same = block_ && width == width_ && height == height_ && padded == padded_ &&
-                    eight == (params_.paths == 8) && t.rows_per_block == tuning_.rows_per_block &&
-                    t.ring == tuning_.ring;
+                    eight == (params_.paths == 8) && t.strip == tuning_.strip && hbytes == hbytes_;
   if (!same) {
     release();
     const std::size_t px = static_cast<std::size_t>(width) * height;
@@ -114,7 +118,10 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     };
     const std::size_t o_cl = take(px * 8), o_cr = take(px * 8), o_grey = take(px);
     const std::size_t o_sum = take(px * padded * 2);
-    const std::size_t o_hand = take(static_cast<std::size_t>(bands) * width * entry);
+    const std::size_t o_h0 = take(px * padded * hbytes), o_h1 = take(px * padded * hbytes);
+    const std::size_t hand_bytes = eight ? static_cast<std::size_t>(strips) * height * entry : 0;
+    const std::size_t o_hand = take(hand_bytes);
+    const std::size_t o_key = take(px * 4);
     const std::size_t o_ctrl = take(2 * sizeof(int));
     const std::size_t o_best = take(px * 2), o_disp = take(px * 4), o_conf = take(px * 4), o_rb = take(px * 2);
     const std::size_t o_acc = take(px), o_lab = take(px * 4), o_size = take(px * 4), o_med = take(px * 4);
@@ -124,7 +131,10 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     census_r_ = reinterpret_cast<std::uint64_t*>(b + o_cr);
     grey_ = b + o_grey;
     sum_ = reinterpret_cast<std::uint16_t*>(b + o_sum);
+    hpath_[0] = b + o_h0;
+    hpath_[1] = b + o_h1;
     handoff_ = b + o_hand;
+    right_key_ = reinterpret_cast<std::uint32_t*>(b + o_key);
     control_ = reinterpret_cast<int*>(b + o_ctrl);
     best_ = reinterpret_cast<std::int16_t*>(b + o_best);
     raw_disp_ = reinterpret_cast<float*>(b + o_disp);
@@ -137,19 +147,22 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     workspace_bytes_ = off;
     // The hand-over buffer's transfer tags must not match anything before the
     // first sweep (tag 0 is never used).
-    DC_STEREO_TRY(cudaMemset(handoff_, 0, static_cast<std::size_t>(bands) * width * entry));
+    if (hand_bytes > 0) DC_STEREO_TRY(cudaMemset(handoff_, 0, hand_bytes));
   }
-  smem_fwd_ = detail::sweep_smem_bytes(true, dpl, eight, t.rows_per_block, t.ring);
-  smem_bwd_ = detail::sweep_smem_bytes(false, dpl, eight, t.rows_per_block, t.ring);
-  DC_STEREO_TRY(detail::sweep_set_smem_limit(true, dpl, eight, smem_fwd_));
-  DC_STEREO_TRY(detail::sweep_set_smem_limit(false, dpl, eight, smem_bwd_));
+  smem_fwd_ = detail::strip_smem_bytes(true, dpl, t.strip);
+  smem_bwd_ = detail::strip_smem_bytes(false, dpl, t.strip);
+  for (bool h8 : {false, true}) {
+    DC_STEREO_TRY(detail::strip_set_smem_limit(true, dpl, eight, h8, smem_fwd_));
+    DC_STEREO_TRY(detail::strip_set_smem_limit(false, dpl, eight, h8, smem_bwd_));
+  }
   params_ = params;
   tuning_ = t;
   width_ = width;
   height_ = height;
   padded_ = padded;
-  bands_ = bands;
+  strips_ = strips;
   entry_bytes_ = entry;
+  hbytes_ = hbytes;
   return Status::ok();
 }
 
@@ -159,6 +172,10 @@ Status GpuSgm::set_params(const SgmParams& params) {
   if (padded_for(params.num_disparities) != padded_ || params.paths != params_.paths)
     return {StatusCode::kFailedPrecondition,
             "cuda SGM: num_disparities or paths change the workspace: call initialize()"};
+  if (hbytes_ == 1 && !h_fits_8_bits(params))
+    return {StatusCode::kFailedPrecondition,
+            "cuda SGM: p2 = " + std::to_string(params.p2) +
+                " makes path costs exceed 8 bits (initialized for 8-bit horizontal paths): call initialize()"};
   params_ = params;
   return Status::ok();
 }
@@ -192,6 +209,7 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
                                          grey_, stream),
                    stream);
   DC_STEREO_TRY(mark(1));
+  const bool h8 = hbytes_ == 1 || h_fits_8_bits(params_);
   detail::SweepArgs a;
   a.width = width_;
   a.height = height_;
@@ -204,28 +222,35 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   a.adaptive_scale = params_.adaptive_p2_scale;
   a.uniqueness = params_.uniqueness_ratio;
   a.subpixel = params_.subpixel ? 1 : 0;
-  a.rows_per_block = tuning_.rows_per_block;
-  a.ring = tuning_.ring;
-  a.bands = bands_;
+  a.strip = tuning_.strip;
+  a.strips = strips_;
+  a.strip_warps = tuning_.strip_warps;
   a.entry_bytes = entry_bytes_;
   a.census_left = census_l_;
   a.census_right = census_r_;
   a.grey = grey_;
+  a.hpath[0] = hpath_[0];
+  a.hpath[1] = hpath_[1];
   a.sum = sum_;
   a.handoff = handoff_;
   a.best = best_;
   a.raw_disp = raw_disp_;
   a.raw_conf = raw_conf_;
-  a.right_best = right_best_;
+  a.right_key = right_key_;
   a.control = control_;
-  a.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
-  DC_STEREO_LAUNCH(detail::launch_sweep(true, dpl, eight, a, smem_fwd_, stream), stream);
+  DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, a, stream), stream);
   DC_STEREO_TRY(mark(2));
+  a.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
+  DC_STEREO_LAUNCH(detail::launch_strips(true, dpl, eight, h8, a, smem_fwd_, stream), stream);
+  DC_STEREO_TRY(mark(3));
+  const std::size_t px = static_cast<std::size_t>(width_) * height_;
+  DC_STEREO_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
   a.control = control_ + 1;
   a.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
   a.sum_dump = sum_dump_;
-  DC_STEREO_LAUNCH(detail::launch_sweep(false, dpl, eight, a, smem_bwd_, stream), stream);
-  DC_STEREO_TRY(mark(3));
+  DC_STEREO_LAUNCH(detail::launch_strips(false, dpl, eight, h8, a, smem_bwd_, stream), stream);
+  DC_STEREO_LAUNCH(detail::launch_right_best(right_key_, right_best_, static_cast<int>(px), stream), stream);
+  DC_STEREO_TRY(mark(4));
   detail::PostArgs p;
   p.width = width_;
   p.height = height_;
@@ -248,7 +273,7 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   p.confidence = confidence;
   p.confidence_pitch = confidence_pitch;
   DC_STEREO_LAUNCH(detail::launch_post(p, stream), stream);
-  DC_STEREO_TRY(mark(4));
+  DC_STEREO_TRY(mark(5));
   return Status::ok();
 }
 

@@ -23,38 +23,44 @@ cudaError_t launch_census(const void* left, std::size_t left_pitch, const void* 
 cudaError_t launch_cost_volume(const std::uint64_t* cl, const std::uint64_t* cr, int width, int height, int dmin,
                                int n, int max_cost, std::uint8_t* cost, cudaStream_t stream);
 
-// sweep.cu: the two wavefront sweeps.
+// sweep.cu: the aggregation (horizontal paths, then the forward and backward
+// strips; the file's header explains the scheme).
 struct SweepArgs {
   int width = 0, height = 0;
   int dmin = 0, ndisp = 0, max_cost = 0;
   int p1 = 0, p2 = 0;
   int adaptive = 0, adaptive_scale = 16;
   int uniqueness = 0, subpixel = 0;
-  int rows_per_block = 1, ring = 4, bands = 1;
-  int entry_bytes = 0;
+  int strip = 2, strips = 1, strip_warps = 1;  // lines a strip, strips, warps a strip block
+  int entry_bytes = 0;                          // of one hand-over entry (strip boundary, row)
   int tag_base = 0;  // the sweep's epoch in the transfer tags: differs from the previous sweep's
   const std::uint64_t* census_left = nullptr;
   const std::uint64_t* census_right = nullptr;
   const std::uint8_t* grey = nullptr;
+  unsigned char* hpath[2] = {nullptr, nullptr};  // -> and <- path costs, 1 or 2 bytes a value
   std::uint16_t* sum = nullptr;       // forward: written; backward: read
   std::uint16_t* sum_dump = nullptr;  // backward, tests: the total
-  std::uint8_t* handoff = nullptr;    // bands * width * entry_bytes, zeroed at allocation
-  int* control = nullptr;             // [0] the band ticket (zeroed before the launch)
+  std::uint8_t* handoff = nullptr;    // strips * height * entry_bytes, zeroed at allocation
+  int* control = nullptr;             // [0] the strip ticket (zeroed before the launch)
   std::int16_t* best = nullptr;       // backward outputs
   float* raw_disp = nullptr;
   float* raw_conf = nullptr;
-  std::int16_t* right_best = nullptr;
+  std::uint32_t* right_key = nullptr;  // backward: min of (S << 16 | k) per right pixel (0xFFFFFFFF before)
 };
-/// Bytes of one row-to-row entry: the path vectors handed down plus their minima.
-int sweep_entry_bytes(int dpl, bool eight);
-/// Dynamic shared memory of one sweep block.
-std::size_t sweep_smem_bytes(bool forward, int dpl, bool eight, int rows, int ring);
-/// The largest rows per block an instantiation allows (its launch bound).
-int sweep_max_rows(int dpl);
-/// Raises the kernels' dynamic shared memory limit to `bytes`.
-cudaError_t sweep_set_smem_limit(bool forward, int dpl, bool eight, std::size_t bytes);
-cudaError_t launch_sweep(bool forward, int dpl, bool eight, const SweepArgs& a, std::size_t smem,
-                         cudaStream_t stream);
+/// Bytes of one hand-over entry: three path vectors plus their minima.
+int sweep_entry_bytes(int dpl);
+/// Dynamic shared memory of one strip block of `strip` lines.
+std::size_t strip_smem_bytes(bool forward, int dpl, int strip);
+/// The most warps a strip block may have (its launch bound).
+int strip_max_warps();
+/// Raises the strip kernels' dynamic shared memory limit to `bytes`.
+cudaError_t strip_set_smem_limit(bool forward, int dpl, bool eight, bool h8, std::size_t bytes);
+/// The horizontal paths of every row, both directions, into a.hpath.
+cudaError_t launch_horizontal(int dpl, bool h8, const SweepArgs& a, cudaStream_t stream);
+cudaError_t launch_strips(bool forward, int dpl, bool eight, bool h8, const SweepArgs& a, std::size_t smem,
+                          cudaStream_t stream);
+/// right_best[i] = key[i] & 0xFFFF, or -1 where no left pixel reached it.
+cudaError_t launch_right_best(const std::uint32_t* key, std::int16_t* out, int n, cudaStream_t stream);
 
 // post.cu: left-right check, speckle filter, 3x3 median, the final maps.
 struct PostArgs {

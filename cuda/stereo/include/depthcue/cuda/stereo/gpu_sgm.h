@@ -7,16 +7,19 @@
 // speckle filter, 3x3 median, confidence. Integer stages are bit-exact with the
 // reference and so are the float outputs (explicitly rounded arithmetic).
 //
-// The paths are combined as they are aggregated, in two wavefront sweeps: the
-// forward sweep (top to bottom, left to right) aggregates ->, down, and for 8
-// paths the two downward diagonals, one warp per row, rows handing their path
-// costs to the row below through shared memory (and between blocks through a
-// small global buffer), and writes their sum S_f once (16 bits per pixel and
-// disparity); the backward sweep aggregates the other paths the same way, adds
-// S_f, and runs winner-takes-all, sub-pixel, uniqueness and the right view's
-// argmin right there. Memory: S_f (2 bytes per pixel and padded disparity) plus
-// the row hand-over buffer (about 6/R bytes per pixel and disparity for R rows
-// a block), never paths x pixels x disparities.
+// The paths are combined as they are aggregated, in three kernels: the two
+// horizontal paths, every row independent, one warp per row and direction (their
+// costs L into two volumes of 1 byte per pixel and disparity, 2 where P2 + the
+// census length >= 256); then a forward pass top to bottom over strips of image
+// diagonals, one block per strip and one warp per pixel, the whole strip row at
+// once (down and the two downward diagonals need only the row above, and only
+// the strip to their left), which writes S_f = -> + down + both downward diagonals
+// (16 bits per pixel and disparity); then the mirrored backward pass, which adds
+// <-, its three upward paths and S_f and runs winner-takes-all, sub-pixel,
+// uniqueness and the right view's argmin right there. Memory: 4 bytes per pixel
+// and padded disparity (6 with 16-bit H volumes) plus a strip hand-over buffer
+// of about 3 * 2 * strips / width bytes per pixel and disparity, never paths x
+// pixels x disparities.
 //
 // Host contract (after CUTLASS): can_implement() checks, initialize() allocates
 // everything for one frame size and parameter set, run() only launches on the
@@ -49,10 +52,10 @@ struct DeviceImage {
   PixelType type = PixelType::kGrey8;
 };
 
-/// Launch shape of the sweeps. 0 = automatic.
+/// Launch shape of the strip passes. 0 = automatic.
 struct SweepTuning {
-  int rows_per_block = 0;  ///< R: rows (warps) per block, [1, 15] (8 paths at 512 disparities: [1, 7])
-  int ring = 0;            ///< entries per row-to-row ring, a power of two in [4, 16]
+  int strip = 0;        ///< X: image lines (diagonals for 8 paths, columns for 4) a strip block, [2, 64]
+  int strip_warps = 0;  ///< warps a strip block, [1, 16]; warp w updates lines w, w + warps, ...
 };
 
 class GpuSgm {
@@ -71,7 +74,8 @@ class GpuSgm {
   /// between run() calls through set_params() without a reallocation.
   Status initialize(const SgmParams& params, int width, int height, const SweepTuning& tuning = {});
   /// Changes the parameters; kFailedPrecondition if they need a reallocation
-  /// (num_disparities padded differently, paths).
+  /// (num_disparities padded differently, paths, or P2 + the census length
+  /// reaching 256 when it was below at initialize()).
   Status set_params(const SgmParams& params);
 
   /// One frame on `stream`: left/right device images of the initialized size and
@@ -103,21 +107,24 @@ class GpuSgm {
   /// Tests: also write the total aggregated volume S to `dump` (device memory of
   /// width * height * padded_disparities() uint16) in later runs; null stops it.
   void set_sum_dump(std::uint16_t* dump) { sum_dump_ = dump; }
-  /// Benchmarks: record events[0..4] on the stream before the census, the forward
-  /// sweep, the backward sweep, the post pass and after it (null: none).
+  /// Benchmarks: record events[0..5] on the stream before the census, the
+  /// horizontal paths, the forward pass, the backward pass, the post pass and
+  /// after it (null: none).
   void set_stage_events(cudaEvent_t* events) { stage_events_ = events; }
 
  private:
   void release();
   SgmParams params_{};
   SweepTuning tuning_{};
-  int width_ = 0, height_ = 0, padded_ = 0, bands_ = 0, entry_bytes_ = 0;
+  int width_ = 0, height_ = 0, padded_ = 0, strips_ = 0, entry_bytes_ = 0, hbytes_ = 1;
   std::size_t smem_fwd_ = 0, smem_bwd_ = 0, workspace_bytes_ = 0;
   void* block_ = nullptr;  // one cudaMalloc for everything
   std::uint64_t* census_l_ = nullptr;
   std::uint64_t* census_r_ = nullptr;
   std::uint8_t* grey_ = nullptr;
   std::uint16_t* sum_ = nullptr;
+  unsigned char* hpath_[2] = {nullptr, nullptr};
+  std::uint32_t* right_key_ = nullptr;
   std::uint8_t* handoff_ = nullptr;
   int* control_ = nullptr;
   std::int16_t* best_ = nullptr;
