@@ -253,6 +253,12 @@ TEST(GpuParity, ManyNarrowStripsAndHandOvers) {
   c4.tuning.strip = 3;
   c4.tuning.strip_warps = 2;
   run_case(c4);
+  // The strip rows' inputs straight from global memory instead of prefetched.
+  Case direct{"93x41 strip 5 no prefetch", 93, 41, params(64, 2, 8)};
+  direct.tuning.strip = 5;
+  direct.tuning.strip_warps = 2;
+  direct.tuning.prefetch = false;
+  run_case(direct);
   // Taller than wide: strips that start below the first row.
   Case tall{"37x90 strip 4", 37, 90, params(64, 0, 8)};
   tall.tuning.strip = 4;

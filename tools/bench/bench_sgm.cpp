@@ -215,18 +215,20 @@ int run_sgm(Context& ctx) {
             ctx.report.add(er);
           }
           // Launch-shape sweep.
-          for (int strip : {8, 12, 16, 22, 32}) {
+          for (int strip : {8, 12, 16, 22, 32, -22}) {  // -22: X 22 without the prefetch
             for (int warps : {8, 16}) {
-              if (warps > strip) continue;
+              if (warps > std::abs(strip)) continue;
               cs::SweepTuning tune;
-              tune.strip = strip;
+              tune.strip = std::abs(strip);
               tune.strip_warps = warps;
+              tune.prefetch = strip > 0;
               cs::GpuSgm s2;
               if (!s2.initialize(p, w, h, tune).is_ok()) continue;
               Row tr;
               tr.suite = "sgm";
               tr.group = group + " tuning (8 paths, 128 disp)";
-              tr.name = "X " + std::to_string(strip) + ", warps " + std::to_string(warps);
+              tr.name = "X " + std::to_string(tune.strip) + ", warps " + std::to_string(warps) +
+                        (tune.prefetch ? "" : ", no prefetch");
               tr.width = w;
               tr.height = h;
               tr.t = time_sgm(ctx, s2, f, w, h);

@@ -225,6 +225,7 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   a.strip = tuning_.strip;
   a.strips = strips_;
   a.strip_warps = tuning_.strip_warps;
+  a.prefetch = tuning_.prefetch ? 1 : 0;
   a.entry_bytes = entry_bytes_;
   a.census_left = census_l_;
   a.census_right = census_r_;

@@ -39,6 +39,8 @@
 //
 // Strips take their number from an atomic ticket, so a strip only ever waits for
 // one that started earlier: no deadlock whatever the scheduling order.
+#include <cuda_pipeline.h>
+
 #include "depthcue/stereo/sgm_formulas.h"
 #include "stereo_kernels.h"
 
@@ -390,21 +392,31 @@ __global__ void __launch_bounds__(kHorizontalWarps * 32) horizontal_kernel(Sweep
 // Shared memory of a strip block (host and device compute it alike): two row
 // buffers of X + 2 slots (slot q holds line s = s0 + q - 2: V, D1, D2 and their
 // minima; slots 0 and 1, the left strip's lines, come through the global buffer
-// instead), the P2 table, the ticket, and (backward) two right-view windows.
+// instead), the P2 table, the ticket, (backward) two right-view windows, and two
+// prefetch buffers: what a strip row reads from global memory that does not
+// depend on the row above (the H path costs, S_f, the census of both views),
+// fetched with cp.async one row ahead, so the row's critical path has no global
+// load in it.
 struct StripLayout {
-  std::size_t slot, buf, p2tab, ticket, win, total;
+  std::size_t slot, buf, p2tab, ticket, win, pf, pf_sf, pf_cl, pf_cr, pf_bytes, total;
   int win_entries;
 };
-__host__ __device__ inline StripLayout strip_layout(bool forward, int dpl, int strip) {
+__host__ __device__ inline StripLayout strip_layout(bool forward, int dpl, int strip, int hbytes) {
   StripLayout l{};
   const int dp = 32 * dpl;
+  auto a16 = [](std::size_t v) { return (v + 15) / 16 * 16; };
   l.slot = static_cast<std::size_t>(3 * dp * 2 + 16);
   l.buf = static_cast<std::size_t>(strip + 2) * l.slot;
   l.p2tab = 2 * l.buf;
   l.ticket = l.p2tab + 256 * 2;
   l.win = l.ticket + 16;
   l.win_entries = strip + dp;
-  l.total = l.win + (forward ? 0 : static_cast<std::size_t>(2 * l.win_entries) * 4);
+  l.pf = a16(l.win + (forward ? 0 : static_cast<std::size_t>(2 * l.win_entries) * 4));
+  l.pf_sf = static_cast<std::size_t>(strip) * dp * hbytes;
+  l.pf_cl = l.pf_sf + (forward ? 0 : static_cast<std::size_t>(strip) * dp * 2);
+  l.pf_cr = a16(l.pf_cl + static_cast<std::size_t>(strip) * 8);
+  l.pf_bytes = a16(l.pf_cr + static_cast<std::size_t>(strip + dp) * 8);
+  l.total = l.pf + 2 * l.pf_bytes;
   return l;
 }
 
@@ -413,7 +425,7 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
   constexpr int DP = 32 * DPL, VB = DP * 2, NP = DPL / 2, HB = H8 ? 1 : 2;
   extern __shared__ __align__(16) unsigned char smem[];
   const int X = a.strip, W = a.width, H = a.height, NW = static_cast<int>(blockDim.x >> 5);
-  const StripLayout lay = strip_layout(FWD, DPL, X);
+  const StripLayout lay = strip_layout(FWD, DPL, X, HB);
   const int SB = static_cast<int>(lay.slot);
   std::uint16_t* p2tab = reinterpret_cast<std::uint16_t*>(smem + lay.p2tab);
   int* ticket = reinterpret_cast<int*>(smem + lay.ticket);
@@ -455,7 +467,55 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
     }
   };
 
+  // The strip row's pixel j in row vr: its x (j ascending is x ascending forward,
+  // descending backward), the valid j (0 <= u < W), and the first right-census
+  // index any of its disparities reaches.
+  auto x_of = [&](int j, int vr) {
+    const int u = EIGHT ? s0 + j - vr : s0 + j;
+    return FWD ? u : W - 1 - u;
+  };
+  auto cr_base = [&](int vr) { return x_of(FWD ? 0 : X - 1, vr) - dmin - (DP - 1); };
+  const bool prefetch = a.prefetch != 0;
+  auto issue = [&](int vr) {
+    if (vr > v1) return;
+    unsigned char* p = smem + lay.pf + static_cast<std::size_t>(vr & 1) * lay.pf_bytes;
+    const int off = EIGHT ? vr - s0 : -s0;  // u = j - off
+    const int jlo = max(0, off), jhi = min(X - 1, W - 1 + off);
+    const int y = FWD ? vr : H - 1 - vr;
+    const std::size_t row = static_cast<std::size_t>(y) * W;
+    constexpr int HC = DP * HB / 16, SC = DP * 2 / 16;
+    const int n = jhi - jlo + 1;
+    for (int i = threadIdx.x; i < n * HC; i += blockDim.x) {
+      const int j = jlo + i / HC, c = i % HC;
+      __pipeline_memcpy_async(p + static_cast<std::size_t>(j) * DP * HB + 16 * c,
+                              hp + (row + x_of(j, vr)) * DP * HB + 16 * c, 16);
+    }
+    if constexpr (!FWD) {
+      for (int i = threadIdx.x; i < n * SC; i += blockDim.x) {
+        const int j = jlo + i / SC, c = i % SC;
+        __pipeline_memcpy_async(p + lay.pf_sf + static_cast<std::size_t>(j) * DP * 2 + 16 * c,
+                                reinterpret_cast<const unsigned char*>(a.sum + (row + x_of(j, vr)) * DP) + 16 * c, 16);
+      }
+    }
+    for (int i = threadIdx.x; i < n; i += blockDim.x)
+      __pipeline_memcpy_async(p + lay.pf_cl + static_cast<std::size_t>(jlo + i) * 8,
+                              a.census_left + row + x_of(jlo + i, vr), 8);
+    const int cb = cr_base(vr);
+    const int rlo = max(cb, 0), rhi = min(cb + X + DP - 2, W - 1);
+    for (int xr = rlo + static_cast<int>(threadIdx.x); xr <= rhi; xr += blockDim.x)
+      __pipeline_memcpy_async(p + lay.pf_cr + static_cast<std::size_t>(xr - cb) * 8, a.census_right + row + xr, 8);
+    __pipeline_commit();
+  };
+  if (prefetch) {
+    issue(v0);
+    __pipeline_wait_prior(0);
+    __syncthreads();
+  }
+
   for (int v = v0; v <= v1; ++v) {
+    if (prefetch) issue(v + 1);
+    const unsigned char* pfr = smem + lay.pf + static_cast<std::size_t>(v & 1) * lay.pf_bytes;
+    const int cb = cr_base(v);
     const unsigned char* prev = smem + static_cast<std::size_t>((v - 1) & 1) * lay.buf;
     unsigned char* cur = smem + static_cast<std::size_t>(v & 1) * lay.buf;
     if constexpr (!FWD) {
@@ -470,10 +530,28 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
       const int x = FWD ? u : W - 1 - u;
       const std::size_t pix = static_cast<std::size_t>(y) * W + x;
       // What does not depend on the row above first.
-      Vec<DPL> Hv, Sf{};
-      load_h<DPL, H8>(hp + (pix * DP + k0) * HB, Hv);
-      if constexpr (!FWD) load_vec<DPL>(a.sum + pix * DP + k0, Sf);
-      const Vec<DPL> C = pixel_costs<DPL>(a, x, y, k0);
+      Vec<DPL> Hv, Sf{}, C;
+      if (prefetch) {
+        load_h<DPL, H8>(pfr + (j * DP + k0) * HB, Hv);
+        if constexpr (!FWD) load_vec<DPL>(pfr + lay.pf_sf + (j * DP + k0) * 2, Sf);
+        const std::uint64_t cl = *reinterpret_cast<const std::uint64_t*>(pfr + lay.pf_cl + j * 8);
+        const std::uint64_t* crs = reinterpret_cast<const std::uint64_t*>(pfr + lay.pf_cr);
+#pragma unroll
+        for (int i = 0; i < NP; ++i) {
+          std::uint32_t c2[2];
+#pragma unroll
+          for (int h = 0; h < 2; ++h) {
+            const int xr = x - dmin - (k0 + 2 * i + h);
+            const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
+            c2[h] = static_cast<std::uint32_t>(sgm::matching_cost(cl, inside ? crs[xr - cb] : 0ull, inside, a.max_cost));
+          }
+          C.w[i] = c2[0] | (c2[1] << 16);
+        }
+      } else {
+        load_h<DPL, H8>(hp + (pix * DP + k0) * HB, Hv);
+        if constexpr (!FWD) load_vec<DPL>(a.sum + pix * DP + k0, Sf);
+        C = pixel_costs<DPL>(a, x, y, k0);
+      }
       std::uint32_t p2v = a.p2, p2d1 = a.p2, p2d2 = a.p2;
       if (a.adaptive && has_pred) {
         const int ip = a.grey[pix];
@@ -602,6 +680,7 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
         }
       }
     }
+    if (prefetch) __pipeline_wait_prior(0);
     __syncthreads();
   }
   if constexpr (!FWD) {
@@ -637,7 +716,9 @@ cudaError_t set_limit(std::size_t smem) {
 
 int sweep_entry_bytes(int dpl) { return 3 * 32 * dpl * 2 + 16; }
 
-std::size_t strip_smem_bytes(bool forward, int dpl, int strip) { return strip_layout(forward, dpl, strip).total; }
+std::size_t strip_smem_bytes(bool forward, int dpl, int strip) {
+  return strip_layout(forward, dpl, strip, 2).total;  // the 16-bit H variant needs the most
+}
 
 int strip_max_warps() { return kStripThreads / 32; }
 

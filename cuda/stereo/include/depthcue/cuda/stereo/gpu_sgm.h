@@ -56,6 +56,7 @@ struct DeviceImage {
 struct SweepTuning {
   int strip = 0;        ///< X: image lines (diagonals for 8 paths, columns for 4) a strip block, [2, 64]
   int strip_warps = 0;  ///< warps a strip block, [1, 16]; warp w updates lines w, w + warps, ...
+  bool prefetch = true; ///< fetch a strip row's inputs one row ahead into shared memory (cp.async)
 };
 
 class GpuSgm {
