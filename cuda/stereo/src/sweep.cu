@@ -57,6 +57,7 @@ constexpr std::uint32_t kPad2 = 0x0FFF0FFFu;
 constexpr std::uint32_t kTagMask = 0xF000F000u;  // the tag bits of a transferred word
 constexpr int kStripThreads = 512;                // at most 16 warps a strip
 constexpr int kHorizontalWarps = 4;               // rows a horizontal block
+constexpr int kPrefetchRows = 3;                  // strip-row prefetch buffers: rows v+1 and v+2 in flight
 
 template <int DPL>
 struct Vec {
@@ -229,6 +230,28 @@ __device__ __forceinline__ void poll_vec(const unsigned char* vec, const unsigne
   }
 }
 
+// The raw (tagged) words of a lane's part of a handed-over vector.
+template <int DPL>
+__device__ __forceinline__ void ld_vol_raw(const void* p, Vec<DPL>& v) {
+  std::uint32_t unused = 0;
+  ld_vol_vec_global<DPL>(p, v, 0u, &unused);
+}
+// An early-loaded vector: true (and the untagged values) if every word of the
+// warp carried the tag, else false (the caller polls).
+template <int DPL>
+__device__ __forceinline__ bool take_early(const Vec<DPL>& raw, std::uint32_t raw_min, std::uint32_t pat, Vec<DPL>& v,
+                                           std::uint32_t* m) {
+  std::uint32_t bad = 0;
+#pragma unroll
+  for (int i = 0; i < DPL / 2; ++i) {
+    v.w[i] = raw.w[i] ^ pat;
+    bad |= v.w[i];
+  }
+  *m = raw_min ^ pat;
+  bad |= *m;
+  return __all_sync(kFull, (bad & kTagMask) == 0u);
+}
+
 // One path step for the lane's DPL disparities (docs/STEREO.md):
 //   L(k) = C(k) + min(P(k), P(k-1) + P1, P(k+1) + P1, m + P2) - m
 // where P is the predecessor's vector and m its minimum; with no predecessor
@@ -300,7 +323,10 @@ __device__ __forceinline__ Vec<DPL> pixel_costs(const SweepArgs& a, int x, int y
 // ---- 1. The horizontal paths ---------------------------------------------------
 // One warp walks row y in direction FWD (-> or <-) and writes L of every pixel.
 // The right view's census for the lane's DPL disparities slides by one disparity
-// per pixel: one shuffle and one load per step instead of DPL loads.
+// per pixel (a shuffle a step). What a step reads from global memory (the left
+// census, the right census entering the window, the grey level for adaptive P2)
+// comes in chunks of 32 pixels, one value per lane, loaded one chunk ahead and
+// broadcast by shuffles, so no step waits for a load.
 template <int DPL, bool FWD, bool H8>
 __device__ __forceinline__ void horizontal_row(const SweepArgs& a, int y, int lane, const std::uint16_t* p2tab) {
   constexpr int DP = 32 * DPL, HB = H8 ? 1 : 2;
@@ -310,62 +336,82 @@ __device__ __forceinline__ void horizontal_row(const SweepArgs& a, int y, int la
   const std::uint64_t* crow_l = a.census_left + static_cast<std::size_t>(y) * W;
   const std::uint64_t* crow_r = a.census_right + static_cast<std::size_t>(y) * W;
   const std::uint8_t* grow = a.grey + static_cast<std::size_t>(y) * W;
-  const int step = FWD ? 1 : -1;
+  const bool adaptive = a.adaptive != 0;
   auto right_census = [&](int xr) -> std::uint64_t { return xr >= 0 && xr < W ? crow_r[xr] : 0ull; };
-  std::uint64_t cl = crow_l[FWD ? 0 : W - 1], cr[DPL];
+  auto x_of = [&](int u) { return FWD ? u : W - 1 - u; };
+  // The entering right census of pixel u: forward lane 0's k = 0, backward lane 31's k = DP - 1.
+  const int enter = FWD ? -dmin : -dmin - (DP - 1);
+  std::uint64_t cr[DPL];
 #pragma unroll
-  for (int j = 0; j < DPL; ++j) cr[j] = right_census((FWD ? 0 : W - 1) - dmin - (k0 + j));
+  for (int j = 0; j < DPL; ++j) cr[j] = right_census(x_of(0) - dmin - (k0 + j));
   unsigned char* out = a.hpath[FWD ? 0 : 1] + static_cast<std::size_t>(y) * W * DP * HB;
 
+  struct Chunk {
+    std::uint64_t cl, cr;
+    int g;
+  };
+  auto load_chunk = [&](int u0) {
+    Chunk c{0ull, 0ull, 0};
+    const int u = u0 + lane;
+    if (u < W) {
+      const int x = x_of(u);
+      c.cl = crow_l[x];
+      c.cr = right_census(x + enter);
+      if (adaptive) c.g = grow[x];
+    }
+    return c;
+  };
+  Chunk cur = load_chunk(0), next{};
   Vec<DPL> Lh{};
   std::uint32_t mh = 0;
-  for (int u = 0; u < W; ++u) {
-    const int x = FWD ? u : W - 1 - u;
-    std::uint64_t cl_next = 0, edge_next = 0;
-    if (u + 1 < W) {
-      const int xn = x + step;
-      cl_next = crow_l[xn];
-      if (FWD && lane == 0) edge_next = right_census(xn - dmin);
-      if (!FWD && lane == 31) edge_next = right_census(xn - dmin - (DP - 1));
-    }
-    Vec<DPL> C;
+  int g_last = 0;
+  for (int u0 = 0; u0 < W; u0 += 32) {
+    if (u0 + 32 < W) next = load_chunk(u0 + 32);
+    const int n = W - u0 < 32 ? W - u0 : 32;
+    for (int i = 0; i < n; ++i) {
+      const int u = u0 + i, x = x_of(u);
+      const std::uint64_t cl = __shfl_sync(kFull, cur.cl, i);
+      const std::uint64_t ce = __shfl_sync(kFull, cur.cr, i);
+      if (u > 0) {  // slide the right census window to pixel u
+        if constexpr (FWD) {
+          const std::uint64_t in = __shfl_up_sync(kFull, cr[DPL - 1], 1);
 #pragma unroll
-    for (int i = 0; i < DPL / 2; ++i) {
-      std::uint32_t c2[2];
+          for (int j = DPL - 1; j > 0; --j) cr[j] = cr[j - 1];
+          cr[0] = lane == 0 ? ce : in;
+        } else {
+          const std::uint64_t in = __shfl_down_sync(kFull, cr[0], 1);
 #pragma unroll
-      for (int h = 0; h < 2; ++h) {
-        const int j = 2 * i + h;
-        const int xr = x - dmin - (k0 + j);
-        const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
-        c2[h] = static_cast<std::uint32_t>(sgm::matching_cost(cl, cr[j], inside, a.max_cost));
+          for (int j = 0; j < DPL - 1; ++j) cr[j] = cr[j + 1];
+          cr[DPL - 1] = lane == 31 ? ce : in;
+        }
       }
-      C.w[i] = c2[0] | (c2[1] << 16);
-    }
-    std::uint32_t p2h = a.p2;
-    if (a.adaptive && u > 0) {
-      const int ip = grow[x], q = grow[x - step];
-      p2h = p2tab[ip > q ? ip - q : q - ip];
-    }
-    Vec<DPL> Ln;
-    std::uint32_t mn;
-    path_step<DPL>(Lh, mh, u > 0, C, p1x2, p2h, mask, lane, Ln, &mn);
-    store_h<DPL, H8>(out + (static_cast<std::size_t>(x) * DP + k0) * HB, Ln);
-    Lh = Ln;
-    mh = mn;
-    if (u + 1 < W) {
-      cl = cl_next;
-      if constexpr (FWD) {
-        const std::uint64_t in = __shfl_up_sync(kFull, cr[DPL - 1], 1);
+      Vec<DPL> C;
 #pragma unroll
-        for (int j = DPL - 1; j > 0; --j) cr[j] = cr[j - 1];
-        cr[0] = lane == 0 ? edge_next : in;
-      } else {
-        const std::uint64_t in = __shfl_down_sync(kFull, cr[0], 1);
+      for (int h = 0; h < DPL / 2; ++h) {
+        std::uint32_t c2[2];
 #pragma unroll
-        for (int j = 0; j < DPL - 1; ++j) cr[j] = cr[j + 1];
-        cr[DPL - 1] = lane == 31 ? edge_next : in;
+        for (int e = 0; e < 2; ++e) {
+          const int j = 2 * h + e;
+          const int xr = x - dmin - (k0 + j);
+          const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
+          c2[e] = static_cast<std::uint32_t>(sgm::matching_cost(cl, cr[j], inside, a.max_cost));
+        }
+        C.w[h] = c2[0] | (c2[1] << 16);
       }
+      std::uint32_t p2h = a.p2;
+      if (adaptive) {
+        const int g = __shfl_sync(kFull, cur.g, i);
+        if (u > 0) p2h = p2tab[g > g_last ? g - g_last : g_last - g];
+        g_last = g;
+      }
+      Vec<DPL> Ln;
+      std::uint32_t mn;
+      path_step<DPL>(Lh, mh, u > 0, C, p1x2, p2h, mask, lane, Ln, &mn);
+      store_h<DPL, H8>(out + (static_cast<std::size_t>(x) * DP + k0) * HB, Ln);
+      Lh = Ln;
+      mh = mn;
     }
+    cur = next;
   }
 }
 
@@ -395,8 +441,8 @@ __global__ void __launch_bounds__(kHorizontalWarps * 32) horizontal_kernel(Sweep
 // instead), the P2 table, the ticket, (backward) two right-view windows, and two
 // prefetch buffers: what a strip row reads from global memory that does not
 // depend on the row above (the H path costs, S_f, the census of both views),
-// fetched with cp.async one row ahead, so the row's critical path has no global
-// load in it.
+// fetched with cp.async two rows ahead (three buffers), so the row's critical
+// path has no global load in it.
 struct StripLayout {
   std::size_t slot, buf, p2tab, ticket, win, pf, pf_sf, pf_cl, pf_cr, pf_bytes, total;
   int win_entries;
@@ -416,7 +462,7 @@ __host__ __device__ inline StripLayout strip_layout(bool forward, int dpl, int s
   l.pf_cl = l.pf_sf + (forward ? 0 : static_cast<std::size_t>(strip) * dp * 2);
   l.pf_cr = a16(l.pf_cl + static_cast<std::size_t>(strip) * 8);
   l.pf_bytes = a16(l.pf_cr + static_cast<std::size_t>(strip + dp) * 8);
-  l.total = l.pf + 2 * l.pf_bytes;
+  l.total = l.pf + kPrefetchRows * l.pf_bytes;
   return l;
 }
 
@@ -476,9 +522,14 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
   };
   auto cr_base = [&](int vr) { return x_of(FWD ? 0 : X - 1, vr) - dmin - (DP - 1); };
   const bool prefetch = a.prefetch != 0;
+  // Issues row vr's loads as one cp.async group (an empty group past the last row,
+  // so that "all but the newest group complete" always means row v+1 is in).
   auto issue = [&](int vr) {
-    if (vr > v1) return;
-    unsigned char* p = smem + lay.pf + static_cast<std::size_t>(vr & 1) * lay.pf_bytes;
+    if (vr > v1) {
+      __pipeline_commit();
+      return;
+    }
+    unsigned char* p = smem + lay.pf + static_cast<std::size_t>(vr % kPrefetchRows) * lay.pf_bytes;
     const int off = EIGHT ? vr - s0 : -s0;  // u = j - off
     const int jlo = max(0, off), jhi = min(X - 1, W - 1 + off);
     const int y = FWD ? vr : H - 1 - vr;
@@ -508,13 +559,20 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
   };
   if (prefetch) {
     issue(v0);
-    __pipeline_wait_prior(0);
+    issue(v0 + 1);
+    __pipeline_wait_prior(1);
     __syncthreads();
   }
+  // The hand-over entry of the next row, loaded early by the warps of lines 0 and
+  // 1 (right after their pixel, so the load's round trip overlaps the rest of the
+  // row); checked for its tags when used, polled again if it was not complete.
+  Vec<DPL> eV{}, eD0{}, eD1{};
+  std::uint32_t emV = 0, emD0 = 0, emD1 = 0;
+  int early0 = -1, early1 = -1;  // the row each early load was for
 
   for (int v = v0; v <= v1; ++v) {
-    if (prefetch) issue(v + 1);
-    const unsigned char* pfr = smem + lay.pf + static_cast<std::size_t>(v & 1) * lay.pf_bytes;
+    if (prefetch) issue(v + 2);
+    const unsigned char* pfr = smem + lay.pf + static_cast<std::size_t>(v % kPrefetchRows) * lay.pf_bytes;
     const int cb = cr_base(v);
     const unsigned char* prev = smem + static_cast<std::size_t>((v - 1) & 1) * lay.buf;
     unsigned char* cur = smem + static_cast<std::size_t>(v & 1) * lay.buf;
@@ -572,7 +630,7 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
         if (qv >= 2) {
           load_vec<DPL>(prev + qv * SB + k0 * 2, Pv);
           pmv = *reinterpret_cast<const std::uint32_t*>(prev + qv * SB + 3 * VB);
-        } else {
+        } else if (!(early0 == v && take_early<DPL>(eV, emV, pat, Pv, &pmv))) {
           poll_vec<DPL>(gin + VB, gin + 3 * VB + 4, k0, pat, Pv, &pmv);
         }
         if constexpr (EIGHT) {
@@ -581,9 +639,11 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
               load_vec<DPL>(prev + j * SB + VB + k0 * 2, Pd1);
               pmd1 = *reinterpret_cast<const std::uint32_t*>(prev + j * SB + 3 * VB + 4);
             } else if (j == 0) {
-              poll_vec<DPL>(gin, gin + 3 * VB, k0, pat, Pd1, &pmd1);
+              if (!(early0 == v && take_early<DPL>(eD0, emD0, pat, Pd1, &pmd1)))
+                poll_vec<DPL>(gin, gin + 3 * VB, k0, pat, Pd1, &pmd1);
             } else {
-              poll_vec<DPL>(gin + 2 * VB, gin + 3 * VB + 8, k0, pat, Pd1, &pmd1);
+              if (!(early1 == v && take_early<DPL>(eD1, emD1, pat, Pd1, &pmd1)))
+                poll_vec<DPL>(gin + 2 * VB, gin + 3 * VB + 8, k0, pat, Pd1, &pmd1);
             }
           }
           if (vd2) {
@@ -607,6 +667,21 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
         store_vec<DPL>(e + 2 * VB + k0 * 2, Ld2);
       }
       if (lane == 0) *reinterpret_cast<uint4*>(e + 3 * VB) = make_uint4(mv, md1, md2, 0u);
+      // Lines 0 and 1: load the next row's entry now (see above).
+      if (EIGHT && b > 0 && j < 2 && v + 1 <= v1) {
+        const unsigned char* gn = a.handoff + (static_cast<std::size_t>(b) * H + v) * EB;
+        if (j == 0) {
+          ld_vol_raw<DPL>(gn + VB + k0 * 2, eV);
+          emV = ld_vol_g32(gn + 3 * VB + 4);
+          ld_vol_raw<DPL>(gn + k0 * 2, eD0);
+          emD0 = ld_vol_g32(gn + 3 * VB);
+          early0 = v + 1;
+        } else {
+          ld_vol_raw<DPL>(gn + 2 * VB + k0 * 2, eD1);
+          emD1 = ld_vol_g32(gn + 3 * VB + 8);
+          early1 = v + 1;
+        }
+      }
       // The last two lines, for the next strip (tagged words, no fence).
       if (publish && v + 1 < H && j >= X - 2) {
         unsigned char* g = a.handoff + (static_cast<std::size_t>(b + 1) * H + v) * EB;
@@ -680,7 +755,7 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
         }
       }
     }
-    if (prefetch) __pipeline_wait_prior(0);
+    if (prefetch) __pipeline_wait_prior(1);
     __syncthreads();
   }
   if constexpr (!FWD) {
