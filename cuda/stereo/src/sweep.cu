@@ -57,7 +57,7 @@ constexpr std::uint32_t kPad2 = 0x0FFF0FFFu;
 constexpr std::uint32_t kTagMask = 0xF000F000u;  // the tag bits of a transferred word
 constexpr int kStripThreads = 512;                // at most 16 warps a strip
 constexpr int kHorizontalWarps = 4;               // rows a horizontal block
-constexpr int kPrefetchRows = 3;                  // strip-row prefetch buffers: rows v+1 and v+2 in flight
+constexpr int kMaxPrefetchDepth = 4;              // strip rows in flight ahead of the one being updated
 
 template <int DPL>
 struct Vec {
@@ -441,13 +441,13 @@ __global__ void __launch_bounds__(kHorizontalWarps * 32) horizontal_kernel(Sweep
 // instead), the P2 table, the ticket, (backward) two right-view windows, and two
 // prefetch buffers: what a strip row reads from global memory that does not
 // depend on the row above (the H path costs, S_f, the census of both views),
-// fetched with cp.async two rows ahead (three buffers), so the row's critical
-// path has no global load in it.
+// fetched with cp.async `depth` rows ahead (depth + 1 buffers), so the row's
+// critical path has no global load in it.
 struct StripLayout {
   std::size_t slot, buf, p2tab, ticket, win, pf, pf_sf, pf_cl, pf_cr, pf_bytes, total;
   int win_entries;
 };
-__host__ __device__ inline StripLayout strip_layout(bool forward, int dpl, int strip, int hbytes) {
+__host__ __device__ inline StripLayout strip_layout(bool forward, int dpl, int strip, int hbytes, int depth) {
   StripLayout l{};
   const int dp = 32 * dpl;
   auto a16 = [](std::size_t v) { return (v + 15) / 16 * 16; };
@@ -462,7 +462,7 @@ __host__ __device__ inline StripLayout strip_layout(bool forward, int dpl, int s
   l.pf_cl = l.pf_sf + (forward ? 0 : static_cast<std::size_t>(strip) * dp * 2);
   l.pf_cr = a16(l.pf_cl + static_cast<std::size_t>(strip) * 8);
   l.pf_bytes = a16(l.pf_cr + static_cast<std::size_t>(strip + dp) * 8);
-  l.total = l.pf + kPrefetchRows * l.pf_bytes;
+  l.total = l.pf + static_cast<std::size_t>(depth + 1) * l.pf_bytes;
   return l;
 }
 
@@ -471,7 +471,8 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
   constexpr int DP = 32 * DPL, VB = DP * 2, NP = DPL / 2, HB = H8 ? 1 : 2;
   extern __shared__ __align__(16) unsigned char smem[];
   const int X = a.strip, W = a.width, H = a.height, NW = static_cast<int>(blockDim.x >> 5);
-  const StripLayout lay = strip_layout(FWD, DPL, X, HB);
+  const int PD = a.prefetch;  // rows ahead; 0 = no prefetch
+  const StripLayout lay = strip_layout(FWD, DPL, X, HB, PD);
   const int SB = static_cast<int>(lay.slot);
   std::uint16_t* p2tab = reinterpret_cast<std::uint16_t*>(smem + lay.p2tab);
   int* ticket = reinterpret_cast<int*>(smem + lay.ticket);
@@ -487,6 +488,10 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
   __syncthreads();
   const int b = *ticket;
   const int s0 = b * X;
+  // Diagnostics (benchmark only): per-row phase times of one strip, in cycles.
+  const bool tracing = a.trace != nullptr && b == a.trace_strip;
+  __shared__ long long trace_end[2][kStripThreads / 32];
+  long long acc[6] = {0, 0, 0, 0, 0, 0};
   const int v0 = EIGHT ? max(0, s0 - W + 1) : 0;
   const int v1 = EIGHT ? min(H - 1, s0 + X - 1) : H - 1;
   const bool publish = EIGHT && b + 1 < a.strips;
@@ -521,7 +526,16 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
     return FWD ? u : W - 1 - u;
   };
   auto cr_base = [&](int vr) { return x_of(FWD ? 0 : X - 1, vr) - dmin - (DP - 1); };
-  const bool prefetch = a.prefetch != 0;
+  const bool prefetch = PD > 0;
+  // Waits until every group but the newest PD - 1 is complete: row v + 1 is in.
+  auto wait_rows = [&] {
+    switch (PD) {
+      case 1: __pipeline_wait_prior(0); break;
+      case 2: __pipeline_wait_prior(1); break;
+      case 3: __pipeline_wait_prior(2); break;
+      default: __pipeline_wait_prior(3); break;
+    }
+  };
   // Issues row vr's loads as one cp.async group (an empty group past the last row,
   // so that "all but the newest group complete" always means row v+1 is in).
   auto issue = [&](int vr) {
@@ -529,7 +543,7 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
       __pipeline_commit();
       return;
     }
-    unsigned char* p = smem + lay.pf + static_cast<std::size_t>(vr % kPrefetchRows) * lay.pf_bytes;
+    unsigned char* p = smem + lay.pf + static_cast<std::size_t>(vr % (PD + 1)) * lay.pf_bytes;
     const int off = EIGHT ? vr - s0 : -s0;  // u = j - off
     const int jlo = max(0, off), jhi = min(X - 1, W - 1 + off);
     const int y = FWD ? vr : H - 1 - vr;
@@ -558,9 +572,8 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
     __pipeline_commit();
   };
   if (prefetch) {
-    issue(v0);
-    issue(v0 + 1);
-    __pipeline_wait_prior(1);
+    for (int r = 0; r < PD; ++r) issue(v0 + r);
+    wait_rows();
     __syncthreads();
   }
   // The hand-over entry of the next row, loaded early by the warps of lines 0 and
@@ -571,8 +584,11 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
   int early0 = -1, early1 = -1;  // the row each early load was for
 
   for (int v = v0; v <= v1; ++v) {
-    if (prefetch) issue(v + 2);
-    const unsigned char* pfr = smem + lay.pf + static_cast<std::size_t>(v % kPrefetchRows) * lay.pf_bytes;
+    long long t0 = 0, t1 = 0;
+    if (tracing && threadIdx.x == 0) t0 = clock64();
+    if (prefetch) issue(v + PD);
+    if (tracing && threadIdx.x == 0) t1 = clock64();
+    const unsigned char* pfr = smem + lay.pf + static_cast<std::size_t>(v % (PD + 1)) * lay.pf_bytes;
     const int cb = cr_base(v);
     const unsigned char* prev = smem + static_cast<std::size_t>((v - 1) & 1) * lay.buf;
     unsigned char* cur = smem + static_cast<std::size_t>(v & 1) * lay.buf;
@@ -755,12 +771,29 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
         }
       }
     }
-    if (prefetch) __pipeline_wait_prior(1);
+    long long t2 = 0, t3 = 0;
+    if (tracing && lane == 0) trace_end[v & 1][warp] = clock64();
+    if (tracing && threadIdx.x == 0) t2 = clock64();
+    if (prefetch) wait_rows();
+    if (tracing && threadIdx.x == 0) t3 = clock64();
     __syncthreads();
+    if (tracing && threadIdx.x == 0) {
+      const long long t4 = clock64();
+      long long slowest = 0;
+      for (int w = 0; w < NW; ++w) slowest = max(slowest, trace_end[v & 1][w]);
+      acc[0] += t1 - t0;       // issuing the prefetch
+      acc[1] += t2 - t1;       // warp 0's pixels (lines 0 and 16...: the hand-over reader)
+      acc[2] += slowest - t1;  // the slowest warp's pixels
+      acc[3] += t3 - t2;       // warp 0's wait for the prefetch
+      acc[4] += t4 - t0;       // the whole row
+      acc[5] += 1;
+    }
   }
   if constexpr (!FWD) {
     if (v1 >= v0) flush(v1);
   }
+  if (tracing && threadIdx.x == 0)
+    for (int i = 0; i < 6; ++i) a.trace[(FWD ? 0 : 8) + i] = static_cast<unsigned long long>(acc[i]);
 }
 
 __global__ void __launch_bounds__(256) right_best_kernel(const std::uint32_t* key, std::int16_t* out, int n) {
@@ -791,9 +824,11 @@ cudaError_t set_limit(std::size_t smem) {
 
 int sweep_entry_bytes(int dpl) { return 3 * 32 * dpl * 2 + 16; }
 
-std::size_t strip_smem_bytes(bool forward, int dpl, int strip) {
-  return strip_layout(forward, dpl, strip, 2).total;  // the 16-bit H variant needs the most
+std::size_t strip_smem_bytes(bool forward, int dpl, int strip, int depth) {
+  return strip_layout(forward, dpl, strip, 2, depth).total;  // the 16-bit H variant needs the most
 }
+
+int strip_max_prefetch() { return kMaxPrefetchDepth; }
 
 int strip_max_warps() { return kStripThreads / 32; }
 
