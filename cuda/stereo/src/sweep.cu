@@ -368,48 +368,62 @@ __device__ __forceinline__ void horizontal_row(const SweepArgs& a, int y, int la
   for (int u0 = 0; u0 < W; u0 += 32) {
     if (u0 + 32 < W) next = load_chunk(u0 + 32);
     const int n = W - u0 < 32 ? W - u0 : 32;
-    for (int i = 0; i < n; ++i) {
-      const int u = u0 + i, x = x_of(u);
-      const std::uint64_t cl = __shfl_sync(kFull, cur.cl, i);
-      const std::uint64_t ce = __shfl_sync(kFull, cur.cr, i);
-      if (u > 0) {  // slide the right census window to pixel u
-        if constexpr (FWD) {
-          const std::uint64_t in = __shfl_up_sync(kFull, cr[DPL - 1], 1);
+    // Unrolled by DPL: the census window is a ring whose slot for disparity offset
+    // j at step u is (j - u) mod DPL forward, (j + u) mod DPL backward, so sliding
+    // it moves no register (chunks start at multiples of 32, so u = i mod DPL).
+    for (int i0 = 0; i0 < n; i0 += DPL) {
 #pragma unroll
-          for (int j = DPL - 1; j > 0; --j) cr[j] = cr[j - 1];
-          cr[0] = lane == 0 ? ce : in;
+      for (int c = 0; c < DPL; ++c) {
+        const int i = i0 + c;
+        if (i >= n) break;  // warp-uniform
+        const int u = u0 + i, x = x_of(u);
+        auto slot = [&](int j) { return FWD ? (j - c + DPL) % DPL : (j + c) % DPL; };
+        const std::uint64_t cl = __shfl_sync(kFull, cur.cl, i);
+        const std::uint64_t ce = __shfl_sync(kFull, cur.cr, i);
+        if (u > 0) {  // slide: the window's leaving end goes to the neighbour lane, the new one comes in
+          if constexpr (FWD) {
+            // Leaving: offset DPL-1 of step u-1, whose slot is that of offset 0 at step u.
+            const std::uint64_t in = __shfl_up_sync(kFull, cr[slot(0)], 1);
+            cr[slot(0)] = lane == 0 ? ce : in;
+          } else {
+            const std::uint64_t in = __shfl_down_sync(kFull, cr[slot(DPL - 1)], 1);
+            cr[slot(DPL - 1)] = lane == 31 ? ce : in;
+          }
+        }
+        // Costs; the lane's whole range inside the right view is the common case.
+        Vec<DPL> C;
+        const int xr0 = x - dmin - k0;  // the lane's j = 0; j = DPL-1 is xr0 - DPL + 1
+        if (xr0 < W && xr0 - (DPL - 1) >= 0) {
+#pragma unroll
+          for (int h = 0; h < DPL / 2; ++h)
+            C.w[h] = static_cast<std::uint32_t>(sgm::popcount64(cl ^ cr[slot(2 * h)])) |
+                     (static_cast<std::uint32_t>(sgm::popcount64(cl ^ cr[slot(2 * h + 1)])) << 16);
         } else {
-          const std::uint64_t in = __shfl_down_sync(kFull, cr[0], 1);
 #pragma unroll
-          for (int j = 0; j < DPL - 1; ++j) cr[j] = cr[j + 1];
-          cr[DPL - 1] = lane == 31 ? ce : in;
+          for (int h = 0; h < DPL / 2; ++h) {
+            std::uint32_t c2[2];
+#pragma unroll
+            for (int e = 0; e < 2; ++e) {
+              const int j = 2 * h + e;
+              const bool inside = static_cast<unsigned>(xr0 - j) < static_cast<unsigned>(W);
+              c2[e] = static_cast<std::uint32_t>(sgm::matching_cost(cl, cr[slot(j)], inside, a.max_cost));
+            }
+            C.w[h] = c2[0] | (c2[1] << 16);
+          }
         }
-      }
-      Vec<DPL> C;
-#pragma unroll
-      for (int h = 0; h < DPL / 2; ++h) {
-        std::uint32_t c2[2];
-#pragma unroll
-        for (int e = 0; e < 2; ++e) {
-          const int j = 2 * h + e;
-          const int xr = x - dmin - (k0 + j);
-          const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
-          c2[e] = static_cast<std::uint32_t>(sgm::matching_cost(cl, cr[j], inside, a.max_cost));
+        std::uint32_t p2h = a.p2;
+        if (adaptive) {
+          const int g = __shfl_sync(kFull, cur.g, i);
+          if (u > 0) p2h = p2tab[g > g_last ? g - g_last : g_last - g];
+          g_last = g;
         }
-        C.w[h] = c2[0] | (c2[1] << 16);
+        Vec<DPL> Ln;
+        std::uint32_t mn;
+        path_step<DPL>(Lh, mh, u > 0, C, p1x2, p2h, mask, lane, Ln, &mn);
+        store_h<DPL, H8>(out + (static_cast<std::size_t>(x) * DP + k0) * HB, Ln);
+        Lh = Ln;
+        mh = mn;
       }
-      std::uint32_t p2h = a.p2;
-      if (adaptive) {
-        const int g = __shfl_sync(kFull, cur.g, i);
-        if (u > 0) p2h = p2tab[g > g_last ? g - g_last : g_last - g];
-        g_last = g;
-      }
-      Vec<DPL> Ln;
-      std::uint32_t mn;
-      path_step<DPL>(Lh, mh, u > 0, C, p1x2, p2h, mask, lane, Ln, &mn);
-      store_h<DPL, H8>(out + (static_cast<std::size_t>(x) * DP + k0) * HB, Ln);
-      Lh = Ln;
-      mh = mn;
     }
     cur = next;
   }
