@@ -459,7 +459,7 @@ __global__ void __launch_bounds__(kHorizontalWarps * 32) horizontal_kernel(Sweep
 // critical path has no global load in it.
 struct StripLayout {
   std::size_t slot, buf, p2tab, ticket, win, pf, pf_sf, pf_cl, pf_cr, pf_bytes, total;
-  int win_entries;
+  int win_entries, win_rows, cr_rows;
 };
 __host__ __device__ inline StripLayout strip_layout(bool forward, int dpl, int strip, int hbytes, int depth) {
   StripLayout l{};
@@ -470,12 +470,18 @@ __host__ __device__ inline StripLayout strip_layout(bool forward, int dpl, int s
   l.p2tab = 2 * l.buf;
   l.ticket = l.p2tab + 256 * 2;
   l.win = l.ticket + 16;
-  l.win_entries = strip + dp;
+  // Window entry i at (i mod DPL) * win_rows + i / DPL, for the same reason.
+  l.win_rows = (strip + dp) / dpl + 2;
+  l.win_entries = l.win_rows * dpl;
   l.pf = a16(l.win + (forward ? 0 : static_cast<std::size_t>(2 * l.win_entries) * 4));
   l.pf_sf = static_cast<std::size_t>(strip) * dp * hbytes;
   l.pf_cl = l.pf_sf + (forward ? 0 : static_cast<std::size_t>(strip) * dp * 2);
   l.pf_cr = a16(l.pf_cl + static_cast<std::size_t>(strip) * 8);
-  l.pf_bytes = a16(l.pf_cr + static_cast<std::size_t>(strip + dp) * 8);
+  // The right census is stored transposed by the lane's disparity offset (entry r
+  // at (r mod DPL) * cr_rows + r / DPL), so that the 32 lanes, whose indices are
+  // DPL apart, read 32 consecutive entries (no bank conflict).
+  l.cr_rows = (strip + dp) / dpl + 2;
+  l.pf_bytes = a16(l.pf_cr + static_cast<std::size_t>(l.cr_rows) * dpl * 8);
   l.total = l.pf + static_cast<std::size_t>(depth + 1) * l.pf_bytes;
   return l;
 }
@@ -522,12 +528,13 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
     std::uint32_t* w = win + (vr & 1) * WN;
     const int y = H - 1 - vr;
     const int x_lo = W - s0 - X + (EIGHT ? vr : 0);
-    for (int i = threadIdx.x; i < X + DP - 1; i += blockDim.x) {
-      const std::uint32_t key = w[i];
+    for (int q = threadIdx.x; q < WN; q += blockDim.x) {
+      const std::uint32_t key = w[q];
       if (key != 0xFFFFFFFFu) {
+        const int i = (q % lay.win_rows) * DPL + q / lay.win_rows;  // the entry stored at q
         const int xr = x_lo + i - (DP - 1) - dmin;
         atomicMin(&a.right_key[static_cast<std::size_t>(y) * W + xr], key);
-        w[i] = 0xFFFFFFFFu;
+        w[q] = 0xFFFFFFFFu;
       }
     }
   };
@@ -540,6 +547,7 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
     return FWD ? u : W - 1 - u;
   };
   auto cr_base = [&](int vr) { return x_of(FWD ? 0 : X - 1, vr) - dmin - (DP - 1); };
+  auto cr_index = [&](int r) { return (r % DPL) * lay.cr_rows + r / DPL; };
   const bool prefetch = PD > 0;
   // Waits until every group but the newest PD - 1 is complete: row v + 1 is in.
   auto wait_rows = [&] {
@@ -582,7 +590,8 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
     const int cb = cr_base(vr);
     const int rlo = max(cb, 0), rhi = min(cb + X + DP - 2, W - 1);
     for (int xr = rlo + static_cast<int>(threadIdx.x); xr <= rhi; xr += blockDim.x)
-      __pipeline_memcpy_async(p + lay.pf_cr + static_cast<std::size_t>(xr - cb) * 8, a.census_right + row + xr, 8);
+      __pipeline_memcpy_async(p + lay.pf_cr + static_cast<std::size_t>(cr_index(xr - cb)) * 8, a.census_right + row + xr,
+                              8);
     __pipeline_commit();
   };
   if (prefetch) {
@@ -631,7 +640,8 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
           for (int h = 0; h < 2; ++h) {
             const int xr = x - dmin - (k0 + 2 * i + h);
             const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
-            c2[h] = static_cast<std::uint32_t>(sgm::matching_cost(cl, inside ? crs[xr - cb] : 0ull, inside, a.max_cost));
+            c2[h] = static_cast<std::uint32_t>(
+                sgm::matching_cost(cl, inside ? crs[cr_index(xr - cb)] : 0ull, inside, a.max_cost));
           }
           C.w[i] = c2[0] | (c2[1] << 16);
         }
@@ -780,7 +790,8 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
           const int xr = x - dmin - k;
           if (k < D && xr >= 0 && xr < W) {
             const std::uint32_t sv = (jj & 1) ? T.w[jj / 2] >> 16 : T.w[jj / 2] & 0xFFFFu;
-            atomicMin(&wrow[wbase - k], (sv << 16) | static_cast<std::uint32_t>(k));
+            const int wi = wbase - k;
+            atomicMin(&wrow[(wi % DPL) * lay.win_rows + wi / DPL], (sv << 16) | static_cast<std::uint32_t>(k));
           }
         }
       }
