@@ -4,7 +4,7 @@
 # tests' small cases under compute-sanitizer (memcheck, racecheck), depthcue-eval
 # with the cuda backend over the carried data (and cuda vs reference on two small
 # scenes, optional), the `sgm` benchmark suite, and the sweep kernel's SASS
-# histogram. DEPTHCUE_RACECHECK=1, DEPTHCUE_EVAL_CROSSCHECK=1 add the slower checks;
+# histograms of the strip and horizontal kernels. DEPTHCUE_RACECHECK=1, DEPTHCUE_EVAL_CROSSCHECK=1 add the slower checks;
 # DEPTHCUE_SKIP_SANITIZER=1 skips memcheck.
 #
 #   tools/eval/run_gpu_stereo.sh [DATA]     DATA: the converted data (default .carry/stereo)
@@ -85,14 +85,17 @@ fi
 
 if command -v cuobjdump >/dev/null; then
   LIB=$(find $B -name 'libdepthcue_cuda_stereo.a' | head -1)
-  { cuobjdump -res-usage "$LIB" 2>/dev/null | grep -A1 sweep_kernel | grep -E 'Function|REG' | head -40
-    cuobjdump -sass "$LIB" 2>/dev/null | awk '/Function : .*sweep_kernelILi4ELb1ELb1E/{f=1;next} /Function :/{f=0} f' \
-      | grep -oE '^ +/\*[0-9a-f]+\*/ +[@!A-Z0-9_.]+( [A-Z0-9_.]+)?' | awk '{o=$2; if (o ~ /^@/) o=$3; sub(/\..*/,"",o); print o}' \
-      | sort | uniq -c | sort -rn | head -40; } >"$OUT/sass.txt" 2>&1
+  { cuobjdump -res-usage "$LIB" 2>/dev/null | grep -E -A1 'strip_kernel|horizontal_kernel' | grep -E 'Function|REG' | head -60
+    for K in strip_kernelILi4ELb1ELb1ELb1E strip_kernelILi4ELb1ELb0ELb1E horizontal_kernelILi4ELb1E; do
+      echo "== $K (static SASS histogram)"
+      cuobjdump -sass "$LIB" 2>/dev/null | awk "/Function : .*$K/{f=1;next} /Function :/{f=0} f" \
+        | grep -oE '^ +/\*[0-9a-f]+\*/ +[@!A-Z0-9_.]+( [A-Z0-9_.]+)?' | awk '{o=$2; if (o ~ /^@/) o=$3; sub(/\..*/,"",o); print o}' \
+        | sort | uniq -c | sort -rn | head -25
+    done; } >"$OUT/sass.txt" 2>&1
 fi
 
 say "summary"
 for k in build tests sanitizer eval bench; do printf '  %-10s %s\n' "$k" "${R[$k]:-}"; done
-grep -E 'sgm [48] paths|stage:|^R [0-9]+, ring' "$OUT/bench.log" 2>/dev/null | head -50
+grep -E 'sgm [48] paths|stage:|^X [0-9]+, warps|trace strip' "$OUT/bench.log" 2>/dev/null | cut -c1-190 | head -60
 grep -cE '"map"' "$OUT/eval.json" 2>/dev/null
 exit $FAIL
