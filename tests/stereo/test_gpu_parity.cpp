@@ -257,15 +257,8 @@ TEST(GpuParity, ManyNarrowStripsAndHandOvers) {
   Case direct{"93x41 strip 5 no prefetch", 93, 41, params(64, 2, 8)};
   direct.tuning.strip = 5;
   direct.tuning.strip_warps = 2;
-  direct.tuning.prefetch = 0;
+  direct.tuning.prefetch = false;
   run_case(direct);
-  for (int depth : {1, 4}) {
-    Case deep{"93x41 strip 4 prefetch " + std::to_string(depth), 93, 41, params(64, 0, 8)};
-    deep.tuning.strip = 4;
-    deep.tuning.strip_warps = 4;
-    deep.tuning.prefetch = depth;
-    run_case(deep);
-  }
   // Taller than wide: strips that start below the first row.
   Case tall{"37x90 strip 4", 37, 90, params(64, 0, 8)};
   tall.tuning.strip = 4;

@@ -168,34 +168,6 @@ int run_sgm(Context& ctx) {
           }
           sgm.set_stage_events(nullptr);
           for (auto& e : ev) BENCH_CUDA(cudaEventDestroy(e));
-          if (const char* tr = std::getenv("DEPTHCUE_SGM_TRACE"); tr && *tr) {
-            // Diagnostics: where a strip row's time goes (cycles, sums over one
-            // strip's rows, one frame), for the middle strip and one near the end.
-            unsigned long long* dtr = nullptr;
-            BENCH_CUDA(cudaMalloc(reinterpret_cast<void**>(&dtr), 16 * sizeof(unsigned long long)));
-            const int lines = (paths == 8 ? w + h - 1 : w);
-            const int strips = (lines + sgm.tuning().strip - 1) / sgm.tuning().strip;
-            for (int which : {strips / 2, strips * 3 / 4}) {
-              BENCH_CUDA(cudaMemset(dtr, 0, 16 * sizeof(unsigned long long)));
-              sgm.set_trace(dtr, which);
-              const cs::DeviceImage l{f.img[0][0], f.pitch, w, h, cs::PixelType::kGrey8};
-              const cs::DeviceImage r{f.img[0][1], f.pitch, w, h, cs::PixelType::kGrey8};
-              check_status(sgm.run(l, r, f.disp, f.disp_pitch, nullptr, 0, ctx.stream), "GpuSgm::run");
-              BENCH_CUDA(cudaStreamSynchronize(ctx.stream));
-              unsigned long long hv[16];
-              BENCH_CUDA(cudaMemcpy(hv, dtr, sizeof(hv), cudaMemcpyDeviceToHost));
-              sgm.set_trace(nullptr, 0);
-              for (int dir = 0; dir < 2; ++dir) {
-                const unsigned long long* t = hv + 8 * dir;
-                const double n = t[5] ? static_cast<double>(t[5]) : 1.0;
-                std::printf("  trace strip %d of %d, %s: %llu rows; cycles a row: issue %.0f, warp 0 pixels %.0f, "
-                            "slowest warp %.0f, warp 0 wait %.0f, whole row %.0f\n",
-                            which, strips, dir == 0 ? "forward" : "backward", t[5], t[0] / n, t[1] / n, t[2] / n,
-                            t[3] / n, t[4] / n);
-              }
-            }
-            BENCH_CUDA(cudaFree(dtr));
-          }
           const char* names[kStages] = {"  stage: census", "  stage: horizontal paths (-> and <-)",
                                         "  stage: forward strips (S_f)", "  stage: backward strips + WTA",
                                         "  stage: LR check + median"};
@@ -244,10 +216,11 @@ int run_sgm(Context& ctx) {
           }
           // Launch-shape sweep.
           struct Shape {
-            int strip, warps, prefetch;
+            int strip, warps;
+            bool prefetch;
           };
-          for (const Shape& sh : {Shape{8, 8, 2}, Shape{8, 8, 1}, Shape{8, 8, 4}, Shape{12, 12, 2}, Shape{16, 16, 2},
-                                  Shape{16, 16, 4}, Shape{16, 8, 2}, Shape{23, 16, 2}, Shape{8, 8, 0}}) {
+          for (const Shape& sh : {Shape{8, 8, true}, Shape{12, 12, true}, Shape{16, 16, true}, Shape{16, 8, true},
+                                  Shape{23, 16, true}, Shape{32, 16, true}, Shape{16, 16, false}}) {
             {
               cs::SweepTuning tune;
               tune.strip = sh.strip;
@@ -258,8 +231,8 @@ int run_sgm(Context& ctx) {
               Row tr;
               tr.suite = "sgm";
               tr.group = group + " tuning (8 paths, 128 disp)";
-              tr.name = "X " + std::to_string(sh.strip) + ", warps " + std::to_string(sh.warps) + ", prefetch " +
-                        std::to_string(sh.prefetch) + " rows";
+              tr.name = "X " + std::to_string(sh.strip) + ", warps " + std::to_string(sh.warps) +
+                        (sh.prefetch ? "" : ", no prefetch");
               tr.width = w;
               tr.height = h;
               tr.t = time_sgm(ctx, s2, f, w, h);

@@ -62,7 +62,7 @@ Status GpuSgm::can_implement(const SgmParams& params, int width, int height) {
   std::size_t optin = 0;
   if (Status s = device_limits(&sms, &optin); !s) return s;
   const int dpl = padded_for(params.num_disparities) / 32;
-  const std::size_t need = detail::strip_smem_bytes(false, dpl, 2, 0);
+  const std::size_t need = detail::strip_smem_bytes(false, dpl, 2);
   if (need > optin)
     return {StatusCode::kUnavailable, "cuda SGM: " + std::to_string(params.num_disparities) +
                                           " disparities need " + std::to_string(need) +
@@ -80,10 +80,14 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   const int dpl = padded / 32;
   const bool eight = params.paths == 8;
 
-  // Launch shape: a strip is a serial chain of rows, so as many strips as there
-  // are multiprocessors (4 paths: all strips are as long, so never more, or the
-  // last ones wait for a second wave), one warp per line (a warp with two lines
-  // doubles the row's critical path), at most 16 lines, what fits shared memory.
+  // Launch shape: one warp per line (a warp with two lines doubles the row's
+  // critical path). 4 paths: all strips are as long, so as many strips as there
+  // are multiprocessors and never more (the last ones would wait for a second
+  // wave), at most 16 lines. 8 paths: 8 lines, the fastest of the shapes measured
+  // at 1920x1080 (docs/BENCHMARKS.md; narrower strips are more of them, two
+  // blocks a multiprocessor, each with fewer warps contending per row), fewer
+  // where the image has fewer than 8 lines per multiprocessor, so that every
+  // multiprocessor gets a strip. Then what fits shared memory.
   SweepTuning t = want;
   if (t.strip != 0 && (t.strip < 2 || t.strip > 64))
     return {StatusCode::kInvalidArgument,
@@ -92,16 +96,11 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     return {StatusCode::kInvalidArgument, "tuning.strip_warps = " + std::to_string(t.strip_warps) +
                                               " is out of range [0, " + std::to_string(detail::strip_max_warps()) +
                                               "]"};
-  if (t.prefetch < -1 || t.prefetch > detail::strip_max_prefetch())
-    return {StatusCode::kInvalidArgument, "tuning.prefetch = " + std::to_string(t.prefetch) +
-                                              " is out of range [-1, " + std::to_string(detail::strip_max_prefetch()) +
-                                              "]"};
-  if (t.prefetch == -1) t.prefetch = 2;
   const int lines = lines_of(params, width, height);
-  if (t.strip == 0) t.strip = std::clamp((lines + sms - 1) / sms, 2, detail::strip_max_warps());
+  if (t.strip == 0)
+    t.strip = std::clamp((lines + sms - 1) / sms, 2, params.paths == 8 ? 8 : detail::strip_max_warps());
   auto smem_of = [&](int strip) {
-    return std::max(detail::strip_smem_bytes(true, dpl, strip, t.prefetch),
-                    detail::strip_smem_bytes(false, dpl, strip, t.prefetch));
+    return std::max(detail::strip_smem_bytes(true, dpl, strip), detail::strip_smem_bytes(false, dpl, strip));
   };
   if (want.strip == 0)
     while (t.strip > 2 && smem_of(t.strip) > optin) --t.strip;
@@ -157,8 +156,8 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     // first sweep (tag 0 is never used).
     if (hand_bytes > 0) DC_STEREO_TRY(cudaMemset(handoff_, 0, hand_bytes));
   }
-  smem_fwd_ = detail::strip_smem_bytes(true, dpl, t.strip, t.prefetch);
-  smem_bwd_ = detail::strip_smem_bytes(false, dpl, t.strip, t.prefetch);
+  smem_fwd_ = detail::strip_smem_bytes(true, dpl, t.strip);
+  smem_bwd_ = detail::strip_smem_bytes(false, dpl, t.strip);
   for (bool h8 : {false, true}) {
     DC_STEREO_TRY(detail::strip_set_smem_limit(true, dpl, eight, h8, smem_fwd_));
     DC_STEREO_TRY(detail::strip_set_smem_limit(false, dpl, eight, h8, smem_bwd_));
@@ -233,9 +232,7 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   a.strip = tuning_.strip;
   a.strips = strips_;
   a.strip_warps = tuning_.strip_warps;
-  a.prefetch = tuning_.prefetch;
-  a.trace = trace_;
-  a.trace_strip = trace_strip_;
+  a.prefetch = tuning_.prefetch ? 1 : 0;
   a.entry_bytes = entry_bytes_;
   a.census_left = census_l_;
   a.census_right = census_r_;

@@ -32,9 +32,7 @@ struct SweepArgs {
   int adaptive = 0, adaptive_scale = 16;
   int uniqueness = 0, subpixel = 0;
   int strip = 2, strips = 1, strip_warps = 1;  // lines a strip, strips, warps a strip block
-  int prefetch = 2;                             // strip rows fetched this many rows ahead (cp.async); 0 = none
-  unsigned long long* trace = nullptr;          // diagnostics: per-row phase cycles of strip trace_strip
-  int trace_strip = 0;
+  int prefetch = 1;                             // strip rows' inputs fetched one row ahead (cp.async)
   int entry_bytes = 0;                          // of one hand-over entry (strip boundary, row)
   int tag_base = 0;  // the sweep's epoch in the transfer tags: differs from the previous sweep's
   const std::uint64_t* census_left = nullptr;
@@ -52,10 +50,8 @@ struct SweepArgs {
 };
 /// Bytes of one hand-over entry: three path vectors plus their minima.
 int sweep_entry_bytes(int dpl);
-/// Dynamic shared memory of one strip block of `strip` lines prefetching `depth` rows ahead.
-std::size_t strip_smem_bytes(bool forward, int dpl, int strip, int depth);
-/// The deepest prefetch a strip supports.
-int strip_max_prefetch();
+/// Dynamic shared memory of one strip block of `strip` lines.
+std::size_t strip_smem_bytes(bool forward, int dpl, int strip);
 /// The most warps a strip block may have (its launch bound).
 int strip_max_warps();
 /// Raises the strip kernels' dynamic shared memory limit to `bytes`.

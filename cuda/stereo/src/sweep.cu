@@ -57,7 +57,7 @@ constexpr std::uint32_t kPad2 = 0x0FFF0FFFu;
 constexpr std::uint32_t kTagMask = 0xF000F000u;  // the tag bits of a transferred word
 constexpr int kStripThreads = 512;                // at most 16 warps a strip
 constexpr int kHorizontalWarps = 4;               // rows a horizontal block
-constexpr int kMaxPrefetchDepth = 4;              // strip rows in flight ahead of the one being updated
+constexpr int kPrefetchRows = 3;                  // strip-row prefetch buffers: rows v+1 and v+2 in flight
 
 template <int DPL>
 struct Vec {
@@ -368,62 +368,48 @@ __device__ __forceinline__ void horizontal_row(const SweepArgs& a, int y, int la
   for (int u0 = 0; u0 < W; u0 += 32) {
     if (u0 + 32 < W) next = load_chunk(u0 + 32);
     const int n = W - u0 < 32 ? W - u0 : 32;
-    // Unrolled by DPL: the census window is a ring whose slot for disparity offset
-    // j at step u is (j - u) mod DPL forward, (j + u) mod DPL backward, so sliding
-    // it moves no register (chunks start at multiples of 32, so u = i mod DPL).
-    for (int i0 = 0; i0 < n; i0 += DPL) {
+    for (int i = 0; i < n; ++i) {
+      const int u = u0 + i, x = x_of(u);
+      const std::uint64_t cl = __shfl_sync(kFull, cur.cl, i);
+      const std::uint64_t ce = __shfl_sync(kFull, cur.cr, i);
+      if (u > 0) {  // slide the right census window to pixel u
+        if constexpr (FWD) {
+          const std::uint64_t in = __shfl_up_sync(kFull, cr[DPL - 1], 1);
 #pragma unroll
-      for (int c = 0; c < DPL; ++c) {
-        const int i = i0 + c;
-        if (i >= n) break;  // warp-uniform
-        const int u = u0 + i, x = x_of(u);
-        auto slot = [&](int j) { return FWD ? (j - c + DPL) % DPL : (j + c) % DPL; };
-        const std::uint64_t cl = __shfl_sync(kFull, cur.cl, i);
-        const std::uint64_t ce = __shfl_sync(kFull, cur.cr, i);
-        if (u > 0) {  // slide: the window's leaving end goes to the neighbour lane, the new one comes in
-          if constexpr (FWD) {
-            // Leaving: offset DPL-1 of step u-1, whose slot is that of offset 0 at step u.
-            const std::uint64_t in = __shfl_up_sync(kFull, cr[slot(0)], 1);
-            cr[slot(0)] = lane == 0 ? ce : in;
-          } else {
-            const std::uint64_t in = __shfl_down_sync(kFull, cr[slot(DPL - 1)], 1);
-            cr[slot(DPL - 1)] = lane == 31 ? ce : in;
-          }
-        }
-        // Costs; the lane's whole range inside the right view is the common case.
-        Vec<DPL> C;
-        const int xr0 = x - dmin - k0;  // the lane's j = 0; j = DPL-1 is xr0 - DPL + 1
-        if (xr0 < W && xr0 - (DPL - 1) >= 0) {
-#pragma unroll
-          for (int h = 0; h < DPL / 2; ++h)
-            C.w[h] = static_cast<std::uint32_t>(sgm::popcount64(cl ^ cr[slot(2 * h)])) |
-                     (static_cast<std::uint32_t>(sgm::popcount64(cl ^ cr[slot(2 * h + 1)])) << 16);
+          for (int j = DPL - 1; j > 0; --j) cr[j] = cr[j - 1];
+          cr[0] = lane == 0 ? ce : in;
         } else {
+          const std::uint64_t in = __shfl_down_sync(kFull, cr[0], 1);
 #pragma unroll
-          for (int h = 0; h < DPL / 2; ++h) {
-            std::uint32_t c2[2];
-#pragma unroll
-            for (int e = 0; e < 2; ++e) {
-              const int j = 2 * h + e;
-              const bool inside = static_cast<unsigned>(xr0 - j) < static_cast<unsigned>(W);
-              c2[e] = static_cast<std::uint32_t>(sgm::matching_cost(cl, cr[slot(j)], inside, a.max_cost));
-            }
-            C.w[h] = c2[0] | (c2[1] << 16);
-          }
+          for (int j = 0; j < DPL - 1; ++j) cr[j] = cr[j + 1];
+          cr[DPL - 1] = lane == 31 ? ce : in;
         }
-        std::uint32_t p2h = a.p2;
-        if (adaptive) {
-          const int g = __shfl_sync(kFull, cur.g, i);
-          if (u > 0) p2h = p2tab[g > g_last ? g - g_last : g_last - g];
-          g_last = g;
-        }
-        Vec<DPL> Ln;
-        std::uint32_t mn;
-        path_step<DPL>(Lh, mh, u > 0, C, p1x2, p2h, mask, lane, Ln, &mn);
-        store_h<DPL, H8>(out + (static_cast<std::size_t>(x) * DP + k0) * HB, Ln);
-        Lh = Ln;
-        mh = mn;
       }
+      Vec<DPL> C;
+#pragma unroll
+      for (int h = 0; h < DPL / 2; ++h) {
+        std::uint32_t c2[2];
+#pragma unroll
+        for (int e = 0; e < 2; ++e) {
+          const int j = 2 * h + e;
+          const int xr = x - dmin - (k0 + j);
+          const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
+          c2[e] = static_cast<std::uint32_t>(sgm::matching_cost(cl, cr[j], inside, a.max_cost));
+        }
+        C.w[h] = c2[0] | (c2[1] << 16);
+      }
+      std::uint32_t p2h = a.p2;
+      if (adaptive) {
+        const int g = __shfl_sync(kFull, cur.g, i);
+        if (u > 0) p2h = p2tab[g > g_last ? g - g_last : g_last - g];
+        g_last = g;
+      }
+      Vec<DPL> Ln;
+      std::uint32_t mn;
+      path_step<DPL>(Lh, mh, u > 0, C, p1x2, p2h, mask, lane, Ln, &mn);
+      store_h<DPL, H8>(out + (static_cast<std::size_t>(x) * DP + k0) * HB, Ln);
+      Lh = Ln;
+      mh = mn;
     }
     cur = next;
   }
@@ -455,13 +441,13 @@ __global__ void __launch_bounds__(kHorizontalWarps * 32) horizontal_kernel(Sweep
 // instead), the P2 table, the ticket, (backward) two right-view windows, and two
 // prefetch buffers: what a strip row reads from global memory that does not
 // depend on the row above (the H path costs, S_f, the census of both views),
-// fetched with cp.async `depth` rows ahead (depth + 1 buffers), so the row's
-// critical path has no global load in it.
+// fetched with cp.async two rows ahead (three buffers), so the row's critical
+// path has no global load in it.
 struct StripLayout {
   std::size_t slot, buf, p2tab, ticket, win, pf, pf_sf, pf_cl, pf_cr, pf_bytes, total;
-  int win_entries, win_rows, cr_rows;
+  int win_entries;
 };
-__host__ __device__ inline StripLayout strip_layout(bool forward, int dpl, int strip, int hbytes, int depth) {
+__host__ __device__ inline StripLayout strip_layout(bool forward, int dpl, int strip, int hbytes) {
   StripLayout l{};
   const int dp = 32 * dpl;
   auto a16 = [](std::size_t v) { return (v + 15) / 16 * 16; };
@@ -470,19 +456,13 @@ __host__ __device__ inline StripLayout strip_layout(bool forward, int dpl, int s
   l.p2tab = 2 * l.buf;
   l.ticket = l.p2tab + 256 * 2;
   l.win = l.ticket + 16;
-  // Window entry i at (i mod DPL) * win_rows + i / DPL, for the same reason.
-  l.win_rows = (strip + dp) / dpl + 2;
-  l.win_entries = l.win_rows * dpl;
+  l.win_entries = strip + dp;
   l.pf = a16(l.win + (forward ? 0 : static_cast<std::size_t>(2 * l.win_entries) * 4));
   l.pf_sf = static_cast<std::size_t>(strip) * dp * hbytes;
   l.pf_cl = l.pf_sf + (forward ? 0 : static_cast<std::size_t>(strip) * dp * 2);
   l.pf_cr = a16(l.pf_cl + static_cast<std::size_t>(strip) * 8);
-  // The right census is stored transposed by the lane's disparity offset (entry r
-  // at (r mod DPL) * cr_rows + r / DPL), so that the 32 lanes, whose indices are
-  // DPL apart, read 32 consecutive entries (no bank conflict).
-  l.cr_rows = (strip + dp) / dpl + 2;
-  l.pf_bytes = a16(l.pf_cr + static_cast<std::size_t>(l.cr_rows) * dpl * 8);
-  l.total = l.pf + static_cast<std::size_t>(depth + 1) * l.pf_bytes;
+  l.pf_bytes = a16(l.pf_cr + static_cast<std::size_t>(strip + dp) * 8);
+  l.total = l.pf + kPrefetchRows * l.pf_bytes;
   return l;
 }
 
@@ -491,8 +471,7 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
   constexpr int DP = 32 * DPL, VB = DP * 2, NP = DPL / 2, HB = H8 ? 1 : 2;
   extern __shared__ __align__(16) unsigned char smem[];
   const int X = a.strip, W = a.width, H = a.height, NW = static_cast<int>(blockDim.x >> 5);
-  const int PD = a.prefetch;  // rows ahead; 0 = no prefetch
-  const StripLayout lay = strip_layout(FWD, DPL, X, HB, PD);
+  const StripLayout lay = strip_layout(FWD, DPL, X, HB);
   const int SB = static_cast<int>(lay.slot);
   std::uint16_t* p2tab = reinterpret_cast<std::uint16_t*>(smem + lay.p2tab);
   int* ticket = reinterpret_cast<int*>(smem + lay.ticket);
@@ -508,10 +487,6 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
   __syncthreads();
   const int b = *ticket;
   const int s0 = b * X;
-  // Diagnostics (benchmark only): per-row phase times of one strip, in cycles.
-  const bool tracing = a.trace != nullptr && b == a.trace_strip;
-  __shared__ long long trace_end[2][kStripThreads / 32];
-  long long acc[6] = {0, 0, 0, 0, 0, 0};
   const int v0 = EIGHT ? max(0, s0 - W + 1) : 0;
   const int v1 = EIGHT ? min(H - 1, s0 + X - 1) : H - 1;
   const bool publish = EIGHT && b + 1 < a.strips;
@@ -528,13 +503,12 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
     std::uint32_t* w = win + (vr & 1) * WN;
     const int y = H - 1 - vr;
     const int x_lo = W - s0 - X + (EIGHT ? vr : 0);
-    for (int q = threadIdx.x; q < WN; q += blockDim.x) {
-      const std::uint32_t key = w[q];
+    for (int i = threadIdx.x; i < X + DP - 1; i += blockDim.x) {
+      const std::uint32_t key = w[i];
       if (key != 0xFFFFFFFFu) {
-        const int i = (q % lay.win_rows) * DPL + q / lay.win_rows;  // the entry stored at q
         const int xr = x_lo + i - (DP - 1) - dmin;
         atomicMin(&a.right_key[static_cast<std::size_t>(y) * W + xr], key);
-        w[q] = 0xFFFFFFFFu;
+        w[i] = 0xFFFFFFFFu;
       }
     }
   };
@@ -547,17 +521,7 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
     return FWD ? u : W - 1 - u;
   };
   auto cr_base = [&](int vr) { return x_of(FWD ? 0 : X - 1, vr) - dmin - (DP - 1); };
-  auto cr_index = [&](int r) { return (r % DPL) * lay.cr_rows + r / DPL; };
-  const bool prefetch = PD > 0;
-  // Waits until every group but the newest PD - 1 is complete: row v + 1 is in.
-  auto wait_rows = [&] {
-    switch (PD) {
-      case 1: __pipeline_wait_prior(0); break;
-      case 2: __pipeline_wait_prior(1); break;
-      case 3: __pipeline_wait_prior(2); break;
-      default: __pipeline_wait_prior(3); break;
-    }
-  };
+  const bool prefetch = a.prefetch != 0;
   // Issues row vr's loads as one cp.async group (an empty group past the last row,
   // so that "all but the newest group complete" always means row v+1 is in).
   auto issue = [&](int vr) {
@@ -565,7 +529,7 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
       __pipeline_commit();
       return;
     }
-    unsigned char* p = smem + lay.pf + static_cast<std::size_t>(vr % (PD + 1)) * lay.pf_bytes;
+    unsigned char* p = smem + lay.pf + static_cast<std::size_t>(vr % kPrefetchRows) * lay.pf_bytes;
     const int off = EIGHT ? vr - s0 : -s0;  // u = j - off
     const int jlo = max(0, off), jhi = min(X - 1, W - 1 + off);
     const int y = FWD ? vr : H - 1 - vr;
@@ -590,13 +554,13 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
     const int cb = cr_base(vr);
     const int rlo = max(cb, 0), rhi = min(cb + X + DP - 2, W - 1);
     for (int xr = rlo + static_cast<int>(threadIdx.x); xr <= rhi; xr += blockDim.x)
-      __pipeline_memcpy_async(p + lay.pf_cr + static_cast<std::size_t>(cr_index(xr - cb)) * 8, a.census_right + row + xr,
-                              8);
+      __pipeline_memcpy_async(p + lay.pf_cr + static_cast<std::size_t>(xr - cb) * 8, a.census_right + row + xr, 8);
     __pipeline_commit();
   };
   if (prefetch) {
-    for (int r = 0; r < PD; ++r) issue(v0 + r);
-    wait_rows();
+    issue(v0);
+    issue(v0 + 1);
+    __pipeline_wait_prior(1);
     __syncthreads();
   }
   // The hand-over entry of the next row, loaded early by the warps of lines 0 and
@@ -607,11 +571,8 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
   int early0 = -1, early1 = -1;  // the row each early load was for
 
   for (int v = v0; v <= v1; ++v) {
-    long long t0 = 0, t1 = 0;
-    if (tracing && threadIdx.x == 0) t0 = clock64();
-    if (prefetch) issue(v + PD);
-    if (tracing && threadIdx.x == 0) t1 = clock64();
-    const unsigned char* pfr = smem + lay.pf + static_cast<std::size_t>(v % (PD + 1)) * lay.pf_bytes;
+    if (prefetch) issue(v + 2);
+    const unsigned char* pfr = smem + lay.pf + static_cast<std::size_t>(v % kPrefetchRows) * lay.pf_bytes;
     const int cb = cr_base(v);
     const unsigned char* prev = smem + static_cast<std::size_t>((v - 1) & 1) * lay.buf;
     unsigned char* cur = smem + static_cast<std::size_t>(v & 1) * lay.buf;
@@ -640,8 +601,7 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
           for (int h = 0; h < 2; ++h) {
             const int xr = x - dmin - (k0 + 2 * i + h);
             const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
-            c2[h] = static_cast<std::uint32_t>(
-                sgm::matching_cost(cl, inside ? crs[cr_index(xr - cb)] : 0ull, inside, a.max_cost));
+            c2[h] = static_cast<std::uint32_t>(sgm::matching_cost(cl, inside ? crs[xr - cb] : 0ull, inside, a.max_cost));
           }
           C.w[i] = c2[0] | (c2[1] << 16);
         }
@@ -790,35 +750,17 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
           const int xr = x - dmin - k;
           if (k < D && xr >= 0 && xr < W) {
             const std::uint32_t sv = (jj & 1) ? T.w[jj / 2] >> 16 : T.w[jj / 2] & 0xFFFFu;
-            const int wi = wbase - k;
-            atomicMin(&wrow[(wi % DPL) * lay.win_rows + wi / DPL], (sv << 16) | static_cast<std::uint32_t>(k));
+            atomicMin(&wrow[wbase - k], (sv << 16) | static_cast<std::uint32_t>(k));
           }
         }
       }
     }
-    long long t2 = 0, t3 = 0;
-    if (tracing && lane == 0) trace_end[v & 1][warp] = clock64();
-    if (tracing && threadIdx.x == 0) t2 = clock64();
-    if (prefetch) wait_rows();
-    if (tracing && threadIdx.x == 0) t3 = clock64();
+    if (prefetch) __pipeline_wait_prior(1);
     __syncthreads();
-    if (tracing && threadIdx.x == 0) {
-      const long long t4 = clock64();
-      long long slowest = 0;
-      for (int w = 0; w < NW; ++w) slowest = max(slowest, trace_end[v & 1][w]);
-      acc[0] += t1 - t0;       // issuing the prefetch
-      acc[1] += t2 - t1;       // warp 0's pixels (lines 0 and 16...: the hand-over reader)
-      acc[2] += slowest - t1;  // the slowest warp's pixels
-      acc[3] += t3 - t2;       // warp 0's wait for the prefetch
-      acc[4] += t4 - t0;       // the whole row
-      acc[5] += 1;
-    }
   }
   if constexpr (!FWD) {
     if (v1 >= v0) flush(v1);
   }
-  if (tracing && threadIdx.x == 0)
-    for (int i = 0; i < 6; ++i) a.trace[(FWD ? 0 : 8) + i] = static_cast<unsigned long long>(acc[i]);
 }
 
 __global__ void __launch_bounds__(256) right_best_kernel(const std::uint32_t* key, std::int16_t* out, int n) {
@@ -849,11 +791,9 @@ cudaError_t set_limit(std::size_t smem) {
 
 int sweep_entry_bytes(int dpl) { return 3 * 32 * dpl * 2 + 16; }
 
-std::size_t strip_smem_bytes(bool forward, int dpl, int strip, int depth) {
-  return strip_layout(forward, dpl, strip, 2, depth).total;  // the 16-bit H variant needs the most
+std::size_t strip_smem_bytes(bool forward, int dpl, int strip) {
+  return strip_layout(forward, dpl, strip, 2).total;  // the 16-bit H variant needs the most
 }
-
-int strip_max_prefetch() { return kMaxPrefetchDepth; }
 
 int strip_max_warps() { return kStripThreads / 32; }
 

@@ -56,7 +56,7 @@ struct DeviceImage {
 struct SweepTuning {
   int strip = 0;        ///< X: image lines (diagonals for 8 paths, columns for 4) a strip block, [2, 64]
   int strip_warps = 0;  ///< warps a strip block, [1, 16]; warp w updates lines w, w + warps, ...
-  int prefetch = -1;    ///< rows a strip fetches its inputs ahead into shared memory (cp.async), [0, 4]; -1 = automatic
+  bool prefetch = true; ///< fetch a strip row's inputs two rows ahead into shared memory (cp.async)
 };
 
 class GpuSgm {
@@ -112,14 +112,6 @@ class GpuSgm {
   /// horizontal paths, the forward pass, the backward pass, the post pass and
   /// after it (null: none).
   void set_stage_events(cudaEvent_t* events) { stage_events_ = events; }
-  /// Benchmarks: per-row phase times (cycles) of strip `strip` in later runs into
-  /// `trace` (device memory of 16 uint64: [0..5] forward, [8..13] backward: the
-  /// prefetch issue, warp 0's pixels, the slowest warp's pixels, warp 0's prefetch
-  /// wait, the whole row, the row count; sums over the strip's rows); null stops it.
-  void set_trace(unsigned long long* trace, int strip) {
-    trace_ = trace;
-    trace_strip_ = strip;
-  }
 
  private:
   void release();
@@ -146,8 +138,6 @@ class GpuSgm {
   float* med_ = nullptr;
   std::uint16_t* sum_dump_ = nullptr;
   cudaEvent_t* stage_events_ = nullptr;
-  unsigned long long* trace_ = nullptr;
-  int trace_strip_ = 0;
   unsigned sweep_epoch_ = 0;  // one per sweep launch: the transfer tags' epoch
 };
 
