@@ -32,7 +32,7 @@ struct SweepArgs {
   int adaptive = 0, adaptive_scale = 16;
   int uniqueness = 0, subpixel = 0;
   int strip = 2, strips = 1, strip_warps = 1;  // lines a strip, strips, warps a strip block
-  int prefetch = 1;                             // strip rows' inputs fetched one row ahead (cp.async)
+  int prefetch = 1;                             // strip rows' inputs fetched two rows ahead (cp.async); 0 = direct
   int entry_bytes = 0;                          // of one hand-over entry (strip boundary, row)
   int tag_base = 0;  // the sweep's epoch in the transfer tags: differs from the previous sweep's
   const std::uint64_t* census_left = nullptr;
