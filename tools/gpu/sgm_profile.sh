@@ -118,7 +118,7 @@ for b, data in enumerate(blocks):
         print(f"  {100*num(r[samp])/tot:5.1f}%  {hdr[top]:<24} {r[src][:80]}")
 EOF
     rm -f "$OUT/sass_all.csv"
-    grep -E 'sweep_kernel|Duration|Stall|stall|Warp Cycles Per|Issued Warp|Eligible|Active Warps|No Eligible|Memory Throughput|L1/TEX Hit|L2 Hit|DRAM Throughput|Compute \(SM\)|Registers|Block Size|Grid Size|Executed Ipc|Achieved Occupancy' "$OUT/ncu.txt" | head -90
+    grep -E 'strip_kernel|horizontal_kernel|Duration|Stall|stall|Warp Cycles Per|Issued Warp|Eligible|Active Warps|No Eligible|Memory Throughput|L1/TEX Hit|L2 Hit|DRAM Throughput|Compute \(SM\)|Registers|Block Size|Grid Size|Executed Ipc|Achieved Occupancy' "$OUT/ncu.txt" | head -90
     head -60 "$OUT/sass_top.txt"
   else
     tail -20 "$OUT/ncu_run.log"
