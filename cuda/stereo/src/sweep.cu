@@ -438,7 +438,7 @@ __global__ void __launch_bounds__(kHorizontalWarps * 32) horizontal_kernel(Sweep
 // Shared memory of a strip block (host and device compute it alike): two row
 // buffers of X + 2 slots (slot q holds line s = s0 + q - 2: V, D1, D2 and their
 // minima; slots 0 and 1, the left strip's lines, come through the global buffer
-// instead), the P2 table, the ticket, (backward) two right-view windows, and two
+// instead), the P2 table, the ticket, (backward) two right-view windows, and the
 // prefetch buffers: what a strip row reads from global memory that does not
 // depend on the row above (the H path costs, S_f, the census of both views),
 // fetched with cp.async two rows ahead (three buffers), so the row's critical
