@@ -74,7 +74,7 @@ struct Case {
   int far = 6, near = 17;
 };
 
-void run_case(const Case& c) {
+void run_one(const Case& c) {
   SCOPED_TRACE(c.name);
   // The synthetic pair, as grey8, grey16 or RGB.
   auto pair = st::test::make_pair(c.width, c.height, c.far, c.near, 1234u + static_cast<unsigned>(c.width));
@@ -214,6 +214,26 @@ void run_case(const Case& c) {
   cudaFree(dc);
 }
 
+// Every case with both strip kernels (unless it names one): the pixel warps with
+// the case's launch shape, the line groups with its warps a block (the strip
+// width follows from them).
+void run_case(const Case& c) {
+  if (c.tuning.kernel != SweepKernel::kAuto) {
+    run_one(c);
+    return;
+  }
+  Case pw = c;
+  pw.tuning.kernel = SweepKernel::kPixelWarps;
+  pw.name += " [pixel warps]";
+  run_one(pw);
+  if (::testing::Test::HasFatalFailure()) return;
+  Case lg = c;
+  lg.tuning.kernel = SweepKernel::kLineGroups;
+  lg.tuning.strip = 0;
+  lg.name += " [line groups]";
+  run_one(lg);
+}
+
 st::SgmParams params(int n, int dmin, int paths, st::CensusType census = st::CensusType::k9x7) {
   st::SgmParams p;
   p.num_disparities = n;
@@ -264,6 +284,55 @@ TEST(GpuParity, ManyNarrowStripsAndHandOvers) {
   tall.tuning.strip = 4;
   tall.tuning.strip_warps = 2;
   run_case(tall);
+}
+
+TEST(GpuParity, LineGroupShapes) {
+  REQUIRE_GPU();
+  // Blocks of one warp (which reads the hand-over and publishes it), up to the
+  // most a block may have, for G = 8, 4 and 2 lines a warp; taller than wide.
+  for (int warps : {1, 4, 8}) {
+    for (int n : {64, 128, 256}) {
+      Case c{"71x45 n" + std::to_string(n) + " line groups, warps " + std::to_string(warps), 71, 45,
+             params(n, 0, 8)};
+      c.tuning.kernel = SweepKernel::kLineGroups;
+      c.tuning.strip_warps = warps;
+      run_one(c);
+      if (HasFatalFailure()) return;
+    }
+  }
+  Case tall{"29x97 n128 line groups, 3 warps", 29, 97, params(128, 1, 8)};
+  tall.tuning.kernel = SweepKernel::kLineGroups;
+  tall.tuning.strip_warps = 3;
+  run_one(tall);
+  Case four{"77x40 n128 4 paths line groups, 2 warps", 77, 40, params(128, 0, 4)};
+  four.tuning.kernel = SweepKernel::kLineGroups;
+  four.tuning.strip_warps = 2;
+  run_one(four);
+}
+
+TEST(GpuParity, LineGroupTuningErrorsNameTheField) {
+  REQUIRE_GPU();
+  GpuSgm sgm;
+  SweepTuning t;
+  t.kernel = SweepKernel::kLineGroups;
+  t.strip_warps = 2;
+  t.strip = 5;  // 128 disparities: 4 lines a warp, so only 8 (or 0) fits
+  Status s = sgm.initialize(params(128, 0, 8), 64, 32, t);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.to_string().find("tuning.strip = 5"), std::string::npos) << s.to_string();
+  t.strip = 8;
+  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
+  ASSERT_TRUE(s.is_ok()) << s.to_string();
+  EXPECT_EQ(sgm.tuning().kernel, SweepKernel::kLineGroups);
+  EXPECT_EQ(sgm.tuning().strip, 8);
+  t.strip = 0;
+  t.strip_warps = 9;
+  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.to_string().find("tuning.strip_warps = 9"), std::string::npos) << s.to_string();
+  // Automatic: a resolved kernel, never kAuto.
+  ASSERT_TRUE(sgm.initialize(params(128, 0, 8), 64, 32).is_ok());
+  EXPECT_NE(sgm.tuning().kernel, SweepKernel::kAuto);
 }
 
 TEST(GpuParity, SixteenBitHorizontalPaths) {

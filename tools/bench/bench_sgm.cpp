@@ -110,6 +110,10 @@ Only only_from_env() {
   return o;
 }
 
+std::string kernel_name(cs::SweepKernel k) {
+  return k == cs::SweepKernel::kLineGroups ? "line groups" : k == cs::SweepKernel::kPixelWarps ? "pixel warps" : "auto";
+}
+
 int run_sgm(Context& ctx) {
   const Only only = only_from_env();
   const std::pair<int, int> sizes[] = {{640, 480}, {1280, 720}, {1920, 1080}};
@@ -131,19 +135,23 @@ int run_sgm(Context& ctx) {
         p.median = true;
         p.adaptive_p2 = false;
         p.speckle_window = 0;
+        for (const cs::SweepKernel kernel : {cs::SweepKernel::kPixelWarps, cs::SweepKernel::kLineGroups}) {
+        cs::SweepTuning kt;
+        kt.kernel = kernel;
+        const std::string kname = kernel_name(kernel);
         cs::GpuSgm sgm;
-        check_status(sgm.initialize(p, w, h), "GpuSgm::initialize");
+        check_status(sgm.initialize(p, w, h, kt), "GpuSgm::initialize");
         Row row;
         row.suite = "sgm";
         row.group = group;
-        row.name = "sgm " + std::to_string(paths) + " paths, " + std::to_string(n) + " disp";
+        row.name = "sgm " + std::to_string(paths) + " paths, " + std::to_string(n) + " disp, " + kname;
         row.width = w;
         row.height = h;
         row.t = time_sgm(ctx, sgm, f, w, h);
         row.bytes = counted_bytes(w, h, sgm.padded_disparities());
         row.paper_ms = libsgm_ms(w, h, paths, n);
         const cs::SweepTuning t = sgm.tuning();
-        row.note = "X " + std::to_string(t.strip) + ", warps " + std::to_string(t.strip_warps) + ", workspace " +
+        row.note = kname + ", X " + std::to_string(t.strip) + ", warps " + std::to_string(t.strip_warps) + ", workspace " +
                    std::to_string(sgm.workspace_bytes() >> 20) + " MiB" +
                    (row.paper_ms >= 0 ? "; paper ms = libSGM on H100 as issue 4 gives it" : "");
         ctx.report.add(row);
@@ -171,6 +179,7 @@ int run_sgm(Context& ctx) {
           const char* names[kStages] = {"  stage: census", "  stage: horizontal paths (-> and <-)",
                                         "  stage: forward strips (S_f)", "  stage: backward strips + WTA",
                                         "  stage: LR check + median"};
+          const bool first_kernel = kernel == cs::SweepKernel::kPixelWarps;
           const double px = static_cast<double>(w) * h;
           const double P = sgm.padded_disparities();
           const double stage_bytes[kStages] = {px * (2 + 16), px * 2.0 * P + px * 16, px * 3.0 * P + px * 16,
@@ -179,15 +188,15 @@ int run_sgm(Context& ctx) {
             Row sr;
             sr.suite = "sgm";
             sr.group = group;
-            sr.name = names[i];
+            sr.name = std::string(names[i]) + ", " + kname;
             sr.width = w;
             sr.height = h;
             sr.t = summarize(st[i]);
             sr.bytes = stage_bytes[i];
             ctx.report.add(sr);
           }
-          // The extras on top, and the library's defaults.
-          for (int extra = 0; extra < 3; ++extra) {
+          // The extras on top, and the library's defaults (automatic kernel), once.
+          for (int extra = 0; extra < 3 && first_kernel; ++extra) {
             cs::SgmParams q = p;
             std::string what;
             if (extra == 0) {
@@ -219,10 +228,17 @@ int run_sgm(Context& ctx) {
             int strip, warps;
             bool prefetch;
           };
-          for (const Shape& sh : {Shape{8, 8, true}, Shape{12, 12, true}, Shape{16, 16, true}, Shape{16, 8, true},
-                                  Shape{23, 16, true}, Shape{32, 16, true}, Shape{16, 16, false}}) {
+          const std::vector<Shape> shapes =
+              first_kernel ? std::vector<Shape>{Shape{8, 8, true},   Shape{12, 12, true}, Shape{16, 16, true},
+                                                Shape{16, 8, true},  Shape{23, 16, true}, Shape{32, 16, true},
+                                                Shape{16, 16, false}}
+                           : std::vector<Shape>{Shape{0, 1, true}, Shape{0, 2, true}, Shape{0, 3, true},
+                                                Shape{0, 4, true}, Shape{0, 5, true}, Shape{0, 6, true},
+                                                Shape{0, 8, true}};
+          for (const Shape& sh : shapes) {
             {
               cs::SweepTuning tune;
+              tune.kernel = kernel;
               tune.strip = sh.strip;
               tune.strip_warps = sh.warps;
               tune.prefetch = sh.prefetch;
@@ -231,7 +247,7 @@ int run_sgm(Context& ctx) {
               Row tr;
               tr.suite = "sgm";
               tr.group = group + " tuning (8 paths, 128 disp)";
-              tr.name = "X " + std::to_string(sh.strip) + ", warps " + std::to_string(sh.warps) +
+              tr.name = kname + ", X " + std::to_string(s2.tuning().strip) + ", warps " + std::to_string(sh.warps) +
                         (sh.prefetch ? "" : ", no prefetch");
               tr.width = w;
               tr.height = h;
@@ -242,6 +258,7 @@ int run_sgm(Context& ctx) {
             }
           }
         }
+        }  // kernel
       }
     }
   }

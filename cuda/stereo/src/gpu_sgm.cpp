@@ -21,6 +21,9 @@ int padded_for(int n) {
 // length + P2; adaptive P2 never exceeds P2).
 bool h_fits_8_bits(const SgmParams& p) { return depthcue::stereo::census_max_cost(p.census) + p.p2 <= 255; }
 
+// The strip kernels SweepKernel::kAuto picks (docs/BENCHMARKS.md).
+constexpr SweepKernel kDefaultKernel = SweepKernel::kPixelWarps;
+
 int lines_of(const SgmParams& p, int width, int height) { return p.paths == 8 ? width + height - 1 : width; }
 
 Status device_limits(int* sms, std::size_t* smem_optin) {
@@ -97,17 +100,40 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
                                               " is out of range [0, " + std::to_string(detail::strip_max_warps()) +
                                               "]"};
   const int lines = lines_of(params, width, height);
-  if (t.strip == 0)
-    t.strip = std::clamp((lines + sms - 1) / sms, 2, params.paths == 8 ? 8 : detail::strip_max_warps());
-  auto smem_of = [&](int strip) {
-    return std::max(detail::strip_smem_bytes(true, dpl, strip), detail::strip_smem_bytes(false, dpl, strip));
-  };
-  if (want.strip == 0)
-    while (t.strip > 2 && smem_of(t.strip) > optin) --t.strip;
-  if (smem_of(t.strip) > optin)
-    return {StatusCode::kUnavailable, "cuda SGM: a strip of " + std::to_string(t.strip) +
-                                          " lines does not fit this device's shared memory"};
-  if (t.strip_warps == 0) t.strip_warps = std::min(t.strip, detail::strip_max_warps());
+  if (t.kernel == SweepKernel::kAuto) t.kernel = kDefaultKernel;
+  const bool groups = t.kernel == SweepKernel::kLineGroups;
+  if (groups) {
+    // Line groups: G lines a warp; as many warps a block as make one block a
+    // multiprocessor (fewer, longer strips have fewer hand-overs between blocks).
+    const int g = detail::group_lines_for(dpl);
+    if (t.strip_warps == 0) t.strip_warps = std::clamp((lines + g * sms - 1) / (g * sms), 1, detail::group_max_warps());
+    if (t.strip_warps > detail::group_max_warps())
+      return {StatusCode::kInvalidArgument, "tuning.strip_warps = " + std::to_string(t.strip_warps) +
+                                                ": a line-group block has at most " +
+                                                std::to_string(detail::group_max_warps()) + " warps"};
+    if (t.strip != 0 && t.strip != g * t.strip_warps)
+      return {StatusCode::kInvalidArgument,
+              "tuning.strip = " + std::to_string(t.strip) + ": line-group strips are " + std::to_string(g) +
+                  " lines a warp x " + std::to_string(t.strip_warps) + " warps = " + std::to_string(g * t.strip_warps) +
+                  " lines (or 0)"};
+    t.strip = g * t.strip_warps;
+    if (std::max(detail::group_smem_bytes(true, dpl, t.strip_warps),
+                 detail::group_smem_bytes(false, dpl, t.strip_warps)) > optin)
+      return {StatusCode::kUnavailable, "cuda SGM: a line-group block of " + std::to_string(t.strip_warps) +
+                                            " warps does not fit this device's shared memory"};
+  } else {
+    if (t.strip == 0)
+      t.strip = std::clamp((lines + sms - 1) / sms, 2, params.paths == 8 ? 8 : detail::strip_max_warps());
+    auto smem_of = [&](int strip) {
+      return std::max(detail::strip_smem_bytes(true, dpl, strip), detail::strip_smem_bytes(false, dpl, strip));
+    };
+    if (want.strip == 0)
+      while (t.strip > 2 && smem_of(t.strip) > optin) --t.strip;
+    if (smem_of(t.strip) > optin)
+      return {StatusCode::kUnavailable, "cuda SGM: a strip of " + std::to_string(t.strip) +
+                                            " lines does not fit this device's shared memory"};
+    if (t.strip_warps == 0) t.strip_warps = std::min(t.strip, detail::strip_max_warps());
+  }
   const int strips = (lines + t.strip - 1) / t.strip;
   const int entry = detail::sweep_entry_bytes(dpl);
   const int hbytes = h_fits_8_bits(params) ? 1 : 2;
@@ -156,11 +182,12 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     // first sweep (tag 0 is never used).
     if (hand_bytes > 0) DC_STEREO_TRY(cudaMemset(handoff_, 0, hand_bytes));
   }
-  smem_fwd_ = detail::strip_smem_bytes(true, dpl, t.strip);
-  smem_bwd_ = detail::strip_smem_bytes(false, dpl, t.strip);
+  smem_fwd_ = groups ? detail::group_smem_bytes(true, dpl, t.strip_warps) : detail::strip_smem_bytes(true, dpl, t.strip);
+  smem_bwd_ =
+      groups ? detail::group_smem_bytes(false, dpl, t.strip_warps) : detail::strip_smem_bytes(false, dpl, t.strip);
   for (bool h8 : {false, true}) {
-    DC_STEREO_TRY(detail::strip_set_smem_limit(true, dpl, eight, h8, smem_fwd_));
-    DC_STEREO_TRY(detail::strip_set_smem_limit(false, dpl, eight, h8, smem_bwd_));
+    DC_STEREO_TRY(detail::strip_set_smem_limit(groups, true, dpl, eight, h8, smem_fwd_));
+    DC_STEREO_TRY(detail::strip_set_smem_limit(groups, false, dpl, eight, h8, smem_bwd_));
   }
   params_ = params;
   tuning_ = t;
@@ -249,14 +276,15 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, a, stream), stream);
   DC_STEREO_TRY(mark(2));
   a.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
-  DC_STEREO_LAUNCH(detail::launch_strips(true, dpl, eight, h8, a, smem_fwd_, stream), stream);
+  const bool groups = tuning_.kernel == SweepKernel::kLineGroups;
+  DC_STEREO_LAUNCH(detail::launch_strips(groups, true, dpl, eight, h8, a, smem_fwd_, stream), stream);
   DC_STEREO_TRY(mark(3));
   const std::size_t px = static_cast<std::size_t>(width_) * height_;
   DC_STEREO_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
   a.control = control_ + 1;
   a.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
   a.sum_dump = sum_dump_;
-  DC_STEREO_LAUNCH(detail::launch_strips(false, dpl, eight, h8, a, smem_bwd_, stream), stream);
+  DC_STEREO_LAUNCH(detail::launch_strips(groups, false, dpl, eight, h8, a, smem_bwd_, stream), stream);
   DC_STEREO_LAUNCH(detail::launch_right_best(right_key_, right_best_, static_cast<int>(px), stream), stream);
   DC_STEREO_TRY(mark(4));
   detail::PostArgs p;

@@ -54,12 +54,20 @@ int sweep_entry_bytes(int dpl);
 std::size_t strip_smem_bytes(bool forward, int dpl, int strip);
 /// The most warps a strip block may have (its launch bound).
 int strip_max_warps();
-/// Raises the strip kernels' dynamic shared memory limit to `bytes`.
-cudaError_t strip_set_smem_limit(bool forward, int dpl, bool eight, bool h8, std::size_t bytes);
+/// Lines a warp owns in the line-group kernels (G), for DPL disparities a lane.
+int group_lines_for(int dpl);
+/// The most warps a line-group block may have.
+int group_max_warps();
+/// Dynamic shared memory of one line-group block of `warps` warps.
+std::size_t group_smem_bytes(bool forward, int dpl, int warps);
+/// Raises the strip (groups: line-group) kernels' dynamic shared memory limit to `bytes`.
+cudaError_t strip_set_smem_limit(bool groups, bool forward, int dpl, bool eight, bool h8, std::size_t bytes);
 /// The horizontal paths of every row, both directions, into a.hpath.
 cudaError_t launch_horizontal(int dpl, bool h8, const SweepArgs& a, cudaStream_t stream);
-cudaError_t launch_strips(bool forward, int dpl, bool eight, bool h8, const SweepArgs& a, std::size_t smem,
-                          cudaStream_t stream);
+/// One pass over the strips: strip_kernel, or (groups) group_kernel, whose strips
+/// are group_lines_for(dpl) * a.strip_warps lines.
+cudaError_t launch_strips(bool groups, bool forward, int dpl, bool eight, bool h8, const SweepArgs& a,
+                          std::size_t smem, cudaStream_t stream);
 /// right_best[i] = key[i] & 0xFFFF, or -1 where no left pixel reached it.
 cudaError_t launch_right_best(const std::uint32_t* key, std::int16_t* out, int n, cudaStream_t stream);
 

@@ -56,6 +56,7 @@ constexpr unsigned kFull = 0xFFFFFFFFu;
 constexpr std::uint32_t kPad2 = 0x0FFF0FFFu;
 constexpr std::uint32_t kTagMask = 0xF000F000u;  // the tag bits of a transferred word
 constexpr int kStripThreads = 512;                // at most 16 warps a strip
+constexpr int kGroupThreads = 256;                // at most 8 warps a line-group block (255 registers a thread)
 constexpr int kHorizontalWarps = 4;               // rows a horizontal block
 constexpr int kPrefetchRows = 3;                  // strip-row prefetch buffers: rows v+1 and v+2 in flight
 
@@ -434,6 +435,78 @@ __global__ void __launch_bounds__(kHorizontalWarps * 32) horizontal_kernel(Sweep
   }
 }
 
+// Backward, the pixel's total T: winner-takes-all, the uniqueness test, the
+// parabola, the confidence into the raw maps, and the right view's keys into the
+// row's window (wrow[wbase - k] for disparity index k, wbase = x - x_lo + DP - 1).
+template <int DPL>
+__device__ __forceinline__ void finish_pixel(const SweepArgs& a, const Vec<DPL>& T, int k0, int lane,
+                                             std::size_t pix, int x, std::uint32_t* wrow, int wbase) {
+  const int D = a.ndisp, dmin = a.dmin, W = a.width;
+  // Winner-takes-all: (S << 16 | k) makes the argmin pick the smallest k on ties.
+  std::uint32_t key = 0xFFFFFFFFu;
+#pragma unroll
+  for (int jj = 0; jj < DPL; ++jj) {
+    const std::uint32_t sv = (jj & 1) ? T.w[jj / 2] >> 16 : T.w[jj / 2] & 0xFFFFu;
+    const std::uint32_t kv = (sv << 16) | static_cast<std::uint32_t>(k0 + jj);
+    if (k0 + jj < D && kv < key) key = kv;
+  }
+  key = __reduce_min_sync(kFull, key);
+  const int kb = static_cast<int>(key & 0xFFFFu);
+  const std::uint32_t sb0 = key >> 16;
+  std::uint32_t s2 = 0xFFFFFFFFu, nbr = 0;
+#pragma unroll
+  for (int jj = 0; jj < DPL; ++jj) {
+    const int k = k0 + jj;
+    const std::uint32_t sv = (jj & 1) ? T.w[jj / 2] >> 16 : T.w[jj / 2] & 0xFFFFu;
+    if (k < D) {
+      if ((k > kb ? k - kb : kb - k) > 1 && sv < s2) s2 = sv;
+      if (k == kb - 1) nbr |= sv << 16;
+      if (k == kb + 1) nbr |= sv;
+    }
+  }
+  s2 = __reduce_min_sync(kFull, s2);
+  nbr = __reduce_add_sync(kFull, nbr);
+  if (lane == 0) {
+    a.raw_conf[pix] = sgm::confidence(sb0, s2);
+    if (sgm::is_unique(sb0, s2, a.uniqueness)) {
+      const float off =
+          (a.subpixel && kb > 0 && kb < D - 1) ? sgm::subpixel_offset(nbr >> 16, sb0, nbr & 0xFFFFu) : 0.0f;
+      a.best[pix] = static_cast<std::int16_t>(kb);
+      a.raw_disp[pix] = sgm::disparity_value(dmin, kb, off);
+    } else {
+      a.best[pix] = -1;
+      a.raw_disp[pix] = depthcue::px::kMissing;
+    }
+  }
+  // Right view: left pixel x at index k is right pixel xr = x - dmin - k.
+#pragma unroll
+  for (int jj = 0; jj < DPL; ++jj) {
+    const int k = k0 + jj;
+    const int xr = x - dmin - k;
+    if (k < D && xr >= 0 && xr < W) {
+      const std::uint32_t sv = (jj & 1) ? T.w[jj / 2] >> 16 : T.w[jj / 2] & 0xFFFFu;
+      atomicMin(&wrow[wbase - k], (sv << 16) | static_cast<std::uint32_t>(k));
+    }
+  }
+}
+
+// Backward: the right-view window of strip row vr (lines s0 .. s0 + X - 1) to the
+// global keys, and reset it for the row after next.
+template <bool EIGHT>
+__device__ __forceinline__ void flush_window(const SweepArgs& a, std::uint32_t* w, int vr, int s0, int X, int DP) {
+  const int W = a.width, H = a.height;
+  const int y = H - 1 - vr;
+  const int x_lo = W - s0 - X + (EIGHT ? vr : 0);
+  for (int i = threadIdx.x; i < X + DP - 1; i += blockDim.x) {
+    const std::uint32_t key = w[i];
+    if (key != 0xFFFFFFFFu) {
+      const int xr = x_lo + i - (DP - 1) - a.dmin;
+      atomicMin(&a.right_key[static_cast<std::size_t>(y) * W + xr], key);
+      w[i] = 0xFFFFFFFFu;
+    }
+  }
+}
+
 // ---- 2./3. The strips ------------------------------------------------------------
 // Shared memory of a strip block (host and device compute it alike): two row
 // buffers of X + 2 slots (slot q holds line s = s0 + q - 2: V, D1, D2 and their
@@ -499,19 +572,8 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
   const std::size_t EB = static_cast<std::size_t>(a.entry_bytes);
 
   // Backward: row vr's right-view window to the global keys, and reset it.
-  auto flush = [&](int vr) {
-    std::uint32_t* w = win + (vr & 1) * WN;
-    const int y = H - 1 - vr;
-    const int x_lo = W - s0 - X + (EIGHT ? vr : 0);
-    for (int i = threadIdx.x; i < X + DP - 1; i += blockDim.x) {
-      const std::uint32_t key = w[i];
-      if (key != 0xFFFFFFFFu) {
-        const int xr = x_lo + i - (DP - 1) - dmin;
-        atomicMin(&a.right_key[static_cast<std::size_t>(y) * W + xr], key);
-        w[i] = 0xFFFFFFFFu;
-      }
-    }
-  };
+  auto flush = [&](int vr) { flush_window<EIGHT>(a, win + (vr & 1) * WN, vr, s0, X, DP); };
+
 
   // The strip row's pixel j in row vr: its x (j ascending is x ascending forward,
   // descending backward), the valid j (0 <= u < W), and the first right-census
@@ -705,54 +767,8 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
         store_vec<DPL>(a.sum + pix * DP + k0, T);
       } else {
         if (a.sum_dump) store_vec<DPL>(a.sum_dump + pix * DP + k0, T);
-        // Winner-takes-all: (S << 16 | k) makes the argmin pick the smallest k on ties.
-        std::uint32_t key = 0xFFFFFFFFu;
-#pragma unroll
-        for (int jj = 0; jj < DPL; ++jj) {
-          const std::uint32_t sv = (jj & 1) ? T.w[jj / 2] >> 16 : T.w[jj / 2] & 0xFFFFu;
-          const std::uint32_t kv = (sv << 16) | static_cast<std::uint32_t>(k0 + jj);
-          if (k0 + jj < D && kv < key) key = kv;
-        }
-        key = __reduce_min_sync(kFull, key);
-        const int kb = static_cast<int>(key & 0xFFFFu);
-        const std::uint32_t sb0 = key >> 16;
-        std::uint32_t s2 = 0xFFFFFFFFu, nbr = 0;
-#pragma unroll
-        for (int jj = 0; jj < DPL; ++jj) {
-          const int k = k0 + jj;
-          const std::uint32_t sv = (jj & 1) ? T.w[jj / 2] >> 16 : T.w[jj / 2] & 0xFFFFu;
-          if (k < D) {
-            if ((k > kb ? k - kb : kb - k) > 1 && sv < s2) s2 = sv;
-            if (k == kb - 1) nbr |= sv << 16;
-            if (k == kb + 1) nbr |= sv;
-          }
-        }
-        s2 = __reduce_min_sync(kFull, s2);
-        nbr = __reduce_add_sync(kFull, nbr);
-        if (lane == 0) {
-          a.raw_conf[pix] = sgm::confidence(sb0, s2);
-          if (sgm::is_unique(sb0, s2, a.uniqueness)) {
-            const float off =
-                (a.subpixel && kb > 0 && kb < D - 1) ? sgm::subpixel_offset(nbr >> 16, sb0, nbr & 0xFFFFu) : 0.0f;
-            a.best[pix] = static_cast<std::int16_t>(kb);
-            a.raw_disp[pix] = sgm::disparity_value(dmin, kb, off);
-          } else {
-            a.best[pix] = -1;
-            a.raw_disp[pix] = depthcue::px::kMissing;
-          }
-        }
-        // Right view: left pixel x at index k is right pixel xr = x - dmin - k.
         std::uint32_t* wrow = win + (v & 1) * WN;
-        const int wbase = (X - 1 - j) + (DP - 1);  // x - x_lo + DP - 1
-#pragma unroll
-        for (int jj = 0; jj < DPL; ++jj) {
-          const int k = k0 + jj;
-          const int xr = x - dmin - k;
-          if (k < D && xr >= 0 && xr < W) {
-            const std::uint32_t sv = (jj & 1) ? T.w[jj / 2] >> 16 : T.w[jj / 2] & 0xFFFFu;
-            atomicMin(&wrow[wbase - k], (sv << 16) | static_cast<std::uint32_t>(k));
-          }
-        }
+        finish_pixel<DPL>(a, T, k0, lane, pix, x, wrow, (X - 1 - j) + (DP - 1));  // x - x_lo + DP - 1
       }
     }
     if (prefetch) __pipeline_wait_prior(1);
@@ -760,6 +776,265 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
   }
   if constexpr (!FWD) {
     if (v1 >= v0) flush(v1);
+  }
+}
+
+// ---- 2'./3'. The line groups ------------------------------------------------------
+// The same passes as strip_kernel with each warp owning G consecutive lines of
+// its block's strip instead of one pixel a row: a row's G pixels are updated by
+// the warp one after another, their three path vectors kept in registers from
+// row to row (a line's V comes from the line before, D1 from two before, D2 from
+// itself), so nothing but the two lines a warp's right neighbour needs goes
+// through shared memory (one entry a warp and row, double-buffered, one
+// __syncthreads a row), and the strips' hand-over between blocks is
+// strip_kernel's. Each row's inputs (the left census of the G pixels, the
+// G + DPL - 1 right census words a lane's disparities reach, the H path costs,
+// backward S_f) are loaded into registers one row ahead. The G x 3 path steps of
+// a row are independent, so one warp keeps its scheduler busy on its own.
+__host__ __device__ constexpr int group_lines(int dpl) { return dpl <= 2 ? 8 : (dpl == 4 ? 4 : 2); }
+
+struct GroupLayout {
+  std::size_t xbuf, p2tab, ticket, win, total;
+  int win_entries;
+};
+__host__ __device__ inline GroupLayout group_layout(bool forward, int dpl, int warps) {
+  GroupLayout l{};
+  const int dp = 32 * dpl;
+  const std::size_t entry = static_cast<std::size_t>(3 * dp * 2 + 16);
+  l.xbuf = 0;  // [row parity][warp]: an entry as in the global hand-over buffer
+  l.p2tab = 2 * static_cast<std::size_t>(warps) * entry;
+  l.ticket = l.p2tab + 256 * 2;
+  l.win = l.ticket + 16;
+  l.win_entries = group_lines(dpl) * warps + dp;
+  l.total = l.win + (forward ? 0 : static_cast<std::size_t>(2 * l.win_entries) * 4);
+  return l;
+}
+
+template <int DPL, bool EIGHT, bool FWD, bool H8>
+__global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
+  constexpr int G = group_lines(DPL), DP = 32 * DPL, VB = DP * 2, NP = DPL / 2, HB = H8 ? 1 : 2;
+  constexpr int R = G + DPL - 1;  // right census words a lane's disparities reach in a row
+  constexpr int EB = 3 * VB + 16;
+  static_assert(G >= 2, "a warp must own the two lines its right neighbour reads");
+  extern __shared__ __align__(16) unsigned char smem[];
+  const int W = a.width, H = a.height, NW = static_cast<int>(blockDim.x >> 5), X = G * NW;
+  const GroupLayout lay = group_layout(FWD, DPL, NW);
+  std::uint16_t* p2tab = reinterpret_cast<std::uint16_t*>(smem + lay.p2tab);
+  int* ticket = reinterpret_cast<int*>(smem + lay.ticket);
+  std::uint32_t* win = reinterpret_cast<std::uint32_t*>(smem + lay.win);
+  const int WN = lay.win_entries;
+
+  const int warp = threadIdx.x >> 5, lane = threadIdx.x & 31;
+  if (threadIdx.x == 0) *ticket = atomicAdd(&a.control[0], 1);
+  fill_p2_table(a, p2tab);
+  if constexpr (!FWD) {
+    for (int i = threadIdx.x; i < 2 * WN; i += blockDim.x) win[i] = 0xFFFFFFFFu;
+  }
+  __syncthreads();
+  const int b = *ticket;
+  const int s0 = b * X;
+  const int v0 = EIGHT ? max(0, s0 - W + 1) : 0;
+  const int v1 = EIGHT ? min(H - 1, s0 + X - 1) : H - 1;
+  const int g0 = s0 + warp * G;  // the warp's first line
+  const bool publish = EIGHT && warp == NW - 1 && b + 1 < a.strips;
+  const bool from_global = EIGHT && warp == 0 && b > 0;
+  const std::uint32_t pat = tag_pattern(a.tag_base);
+  const int D = a.ndisp, dmin = a.dmin, k0 = lane * DPL;
+  const Vec<DPL> mask = pad_mask<DPL>(k0, D);
+  const std::uint32_t p1x2 = static_cast<std::uint32_t>(a.p1) * 0x10001u;
+  const int step = FWD ? 1 : -1;
+  const unsigned char* hp = a.hpath[FWD ? 0 : 1];
+  const std::size_t GEB = static_cast<std::size_t>(a.entry_bytes);
+  const bool adaptive = a.adaptive != 0;
+
+  // The u of the warp's line i in row vr (valid: 0 <= u < W).
+  auto u_of = [&](int i, int vr) { return EIGHT ? g0 + i - vr : g0 + i; };
+  struct Inputs {
+    std::uint64_t cl[G];
+    std::uint64_t cr[R];  // forward: xr = x(line 0) - dmin - k0 - (DPL - 1) + r; backward: x(line 0) - dmin - k0 - r
+    Vec<DPL> h[G];
+    Vec<DPL> sf[G];  // backward only
+  };
+  // Row vr's inputs; pixels outside the image read a clamped (valid) address and
+  // are never used.
+  auto load_inputs = [&](int vr, Inputs& in) {
+    const int y = FWD ? vr : H - 1 - vr;
+    const std::size_t row = static_cast<std::size_t>(y) * W;
+#pragma unroll
+    for (int i = 0; i < G; ++i) {
+      const int uc = min(max(u_of(i, vr), 0), W - 1);
+      const std::size_t pix = row + static_cast<std::size_t>(FWD ? uc : W - 1 - uc);
+      in.cl[i] = a.census_left[pix];
+      load_h<DPL, H8>(hp + (pix * DP + k0) * HB, in.h[i]);
+      if constexpr (!FWD) load_vec<DPL>(a.sum + pix * DP + k0, in.sf[i]);
+    }
+    const int x0 = FWD ? u_of(0, vr) : W - 1 - u_of(0, vr);
+#pragma unroll
+    for (int r = 0; r < R; ++r) {
+      const int xr = FWD ? x0 - dmin - k0 - (DPL - 1) + r : x0 - dmin - k0 - r;
+      in.cr[r] = a.census_right[row + static_cast<std::size_t>(min(max(xr, 0), W - 1))];
+    }
+  };
+
+  // The path vectors of the row above, line by line, and their minima.
+  Vec<DPL> sV[G], sD1[G], sD2[G];
+  std::uint32_t mV[G], mD1[G], mD2[G];
+#pragma unroll
+  for (int i = 0; i < G; ++i) {
+#pragma unroll
+    for (int q = 0; q < NP; ++q) sV[i].w[q] = sD1[i].w[q] = sD2[i].w[q] = 0u;
+    mV[i] = mD1[i] = mD2[i] = 0u;
+  }
+  Inputs nxt;
+  if (v0 <= v1) load_inputs(v0, nxt);
+
+  for (int v = v0; v <= v1; ++v) {
+    const Inputs in = nxt;
+    if (v + 1 <= v1) load_inputs(v + 1, nxt);
+    if constexpr (!FWD) {
+      if (v > v0) flush_window<EIGHT>(a, win + ((v - 1) & 1) * WN, v - 1, s0, X, DP);
+    }
+    const bool has_pred = v > 0;
+    const int y = FWD ? v : H - 1 - v;
+    const int u0 = u_of(0, v);
+    // The lines left of the warp in the row above: D1 of line g0 - 2 (xA), V and
+    // D1 of line g0 - 1 (xV, xB). From the warp to the left through shared
+    // memory, or, for warp 0, from the strip to the left through the hand-over
+    // buffer: loaded now, checked when lines 1 and 0 need them.
+    Vec<DPL> xA{}, xV{}, xB{};
+    std::uint32_t xmA = 0, xmV = 0, xmB = 0;
+    const unsigned char* gin = a.handoff + (static_cast<std::size_t>(b) * H + (v - 1)) * GEB;
+    const bool needA = EIGHT && has_pred && u0 >= 1 && u0 < W;  // line 0 valid, u > 0
+    const bool needV = EIGHT && has_pred && u0 >= 0 && u0 < W;  // line 0 valid
+    const bool needB = EIGHT && has_pred && u0 >= 0 && u0 + 1 < W;  // line 1 valid, u > 0
+    Vec<DPL> eA{}, eV{}, eB{};
+    std::uint32_t emA = 0, emV = 0, emB = 0;
+    if (from_global && (needA || needV || needB)) {
+      ld_vol_raw<DPL>(gin + k0 * 2, eA);
+      ld_vol_raw<DPL>(gin + VB + k0 * 2, eV);
+      ld_vol_raw<DPL>(gin + 2 * VB + k0 * 2, eB);
+      emA = ld_vol_g32(gin + 3 * VB);
+      emV = ld_vol_g32(gin + 3 * VB + 4);
+      emB = ld_vol_g32(gin + 3 * VB + 8);
+    }
+    auto fetch_left = [&]() {
+      if constexpr (EIGHT) {
+        if (!has_pred) return;
+        if (warp > 0) {
+          const unsigned char* e = smem + lay.xbuf + (static_cast<std::size_t>((v - 1) & 1) * NW + (warp - 1)) * EB;
+          load_vec<DPL>(e + k0 * 2, xA);
+          load_vec<DPL>(e + VB + k0 * 2, xV);
+          load_vec<DPL>(e + 2 * VB + k0 * 2, xB);
+          const uint4 m = *reinterpret_cast<const uint4*>(e + 3 * VB);
+          xmA = m.x;
+          xmV = m.y;
+          xmB = m.z;
+        } else if (from_global) {
+          if (needA && !take_early<DPL>(eA, emA, pat, xA, &xmA)) poll_vec<DPL>(gin, gin + 3 * VB, k0, pat, xA, &xmA);
+          if (needV && !take_early<DPL>(eV, emV, pat, xV, &xmV))
+            poll_vec<DPL>(gin + VB, gin + 3 * VB + 4, k0, pat, xV, &xmV);
+          if (needB && !take_early<DPL>(eB, emB, pat, xB, &xmB))
+            poll_vec<DPL>(gin + 2 * VB, gin + 3 * VB + 8, k0, pat, xB, &xmB);
+        }
+      }
+    };
+
+    // Lines from the last to the first: line i reads the old vectors of lines i,
+    // i - 1 and i - 2, so each is replaced after its last reader.
+#pragma unroll
+    for (int i = G - 1; i >= 0; --i) {
+      if (i == 1) fetch_left();
+      const int u = u0 + i;
+      if (static_cast<unsigned>(u) >= static_cast<unsigned>(W)) continue;  // warp-uniform
+      const int x = FWD ? u : W - 1 - u;
+      const std::size_t pix = static_cast<std::size_t>(y) * W + x;
+      Vec<DPL> C;
+#pragma unroll
+      for (int q = 0; q < NP; ++q) {
+        std::uint32_t c2[2];
+#pragma unroll
+        for (int h = 0; h < 2; ++h) {
+          const int j = 2 * q + h;
+          const int xr = x - dmin - (k0 + j);
+          const int r = FWD ? i - j + DPL - 1 : i + j;
+          const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
+          c2[h] = static_cast<std::uint32_t>(sgm::matching_cost(in.cl[i], in.cr[r], inside, a.max_cost));
+        }
+        C.w[q] = c2[0] | (c2[1] << 16);
+      }
+      std::uint32_t p2v = a.p2, p2d1 = a.p2, p2d2 = a.p2;
+      if (adaptive && has_pred) {
+        const int ip = a.grey[pix];
+        auto tab = [&](int g) { return static_cast<std::uint32_t>(p2tab[ip > g ? ip - g : g - ip]); };
+        const std::size_t prow = static_cast<std::size_t>(y - step) * W;
+        p2v = tab(a.grey[prow + x]);
+        if (EIGHT && u > 0) p2d1 = tab(a.grey[prow + static_cast<std::size_t>(x - step)]);
+        if (EIGHT && u + 1 < W) p2d2 = tab(a.grey[prow + static_cast<std::size_t>(x + step)]);
+      }
+      Vec<DPL> Lv, Ld1{}, Ld2{};
+      std::uint32_t mv, md1 = 0, md2 = 0;
+      if constexpr (EIGHT) {
+        const int iv = i >= 1 ? i - 1 : 0, id1 = i >= 2 ? i - 2 : 0;  // in range when used
+        const Vec<DPL>& Pv = i >= 1 ? sV[iv] : xV;
+        const std::uint32_t pmv = i >= 1 ? mV[iv] : xmV;
+        const Vec<DPL>& Pd1 = i >= 2 ? sD1[id1] : (i == 1 ? xB : xA);
+        const std::uint32_t pmd1 = i >= 2 ? mD1[id1] : (i == 1 ? xmB : xmA);
+        path_step<DPL>(Pv, pmv, has_pred, C, p1x2, p2v, mask, lane, Lv, &mv);
+        path_step<DPL>(Pd1, pmd1, has_pred && u > 0, C, p1x2, p2d1, mask, lane, Ld1, &md1);
+        path_step<DPL>(sD2[i], mD2[i], has_pred && u + 1 < W, C, p1x2, p2d2, mask, lane, Ld2, &md2);
+      } else {
+        path_step<DPL>(sV[i], mV[i], has_pred, C, p1x2, p2v, mask, lane, Lv, &mv);
+      }
+      // The sum of this direction's paths (each half <= 5 * 4095: no carry).
+      Vec<DPL> T;
+#pragma unroll
+      for (int q = 0; q < NP; ++q) {
+        T.w[q] = in.h[i].w[q] + Lv.w[q] + Ld1.w[q] + Ld2.w[q];
+        if constexpr (!FWD) T.w[q] += in.sf[i].w[q];
+      }
+      if constexpr (FWD) {
+        store_vec<DPL>(a.sum + pix * DP + k0, T);
+      } else {
+        if (a.sum_dump) store_vec<DPL>(a.sum_dump + pix * DP + k0, T);
+        finish_pixel<DPL>(a, T, k0, lane, pix, x, win + (v & 1) * WN, (X - 1 - (warp * G + i)) + (DP - 1));
+      }
+      sV[i] = Lv;
+      mV[i] = mv;
+      if constexpr (EIGHT) {
+        sD1[i] = Ld1;
+        mD1[i] = md1;
+        sD2[i] = Ld2;
+        mD2[i] = md2;
+      }
+    }
+    // The two last lines for the warp to the right, or for the next strip.
+    if constexpr (EIGHT) {
+      if (warp < NW - 1) {
+        unsigned char* e = smem + lay.xbuf + (static_cast<std::size_t>(v & 1) * NW + warp) * EB;
+        store_vec<DPL>(e + k0 * 2, sD1[G - 2]);
+        store_vec<DPL>(e + VB + k0 * 2, sV[G - 1]);
+        store_vec<DPL>(e + 2 * VB + k0 * 2, sD1[G - 1]);
+        if (lane == 0) *reinterpret_cast<uint4*>(e + 3 * VB) = make_uint4(mD1[G - 2], mV[G - 1], mD1[G - 1], 0u);
+      } else if (publish && v + 1 < H) {
+        unsigned char* g = a.handoff + (static_cast<std::size_t>(b + 1) * H + v) * GEB;
+        if (static_cast<unsigned>(u0 + G - 2) < static_cast<unsigned>(W)) {
+          st_vol_vec_global<DPL>(g + k0 * 2, sD1[G - 2], pat);
+          if (lane == 0) st_vol_g32(g + 3 * VB, mD1[G - 2] | pat);
+        }
+        if (static_cast<unsigned>(u0 + G - 1) < static_cast<unsigned>(W)) {
+          st_vol_vec_global<DPL>(g + VB + k0 * 2, sV[G - 1], pat);
+          st_vol_vec_global<DPL>(g + 2 * VB + k0 * 2, sD1[G - 1], pat);
+          if (lane == 0) {
+            st_vol_g32(g + 3 * VB + 4, mV[G - 1] | pat);
+            st_vol_g32(g + 3 * VB + 8, mD1[G - 1] | pat);
+          }
+        }
+      }
+    }
+    __syncthreads();
+  }
+  if constexpr (!FWD) {
+    if (v1 >= v0) flush_window<EIGHT>(a, win + (v1 & 1) * WN, v1, s0, X, DP);
   }
 }
 
@@ -782,8 +1057,18 @@ cudaError_t launch_s(const SweepArgs& a, std::size_t smem, cudaStream_t stream) 
   return cudaGetLastError();
 }
 template <int DPL, bool EIGHT, bool FWD, bool H8>
+cudaError_t launch_g(const SweepArgs& a, std::size_t smem, cudaStream_t stream) {
+  group_kernel<DPL, EIGHT, FWD, H8><<<a.strips, a.strip_warps * 32, smem, stream>>>(a);
+  return cudaGetLastError();
+}
+template <int DPL, bool EIGHT, bool FWD, bool H8>
 cudaError_t set_limit(std::size_t smem) {
   return cudaFuncSetAttribute(strip_kernel<DPL, EIGHT, FWD, H8>, cudaFuncAttributeMaxDynamicSharedMemorySize,
+                              static_cast<int>(smem));
+}
+template <int DPL, bool EIGHT, bool FWD, bool H8>
+cudaError_t set_limit_g(std::size_t smem) {
+  return cudaFuncSetAttribute(group_kernel<DPL, EIGHT, FWD, H8>, cudaFuncAttributeMaxDynamicSharedMemorySize,
                               static_cast<int>(smem));
 }
 
@@ -796,6 +1081,12 @@ std::size_t strip_smem_bytes(bool forward, int dpl, int strip) {
 }
 
 int strip_max_warps() { return kStripThreads / 32; }
+
+int group_lines_for(int dpl) { return group_lines(dpl); }
+
+int group_max_warps() { return kGroupThreads / 32; }
+
+std::size_t group_smem_bytes(bool forward, int dpl, int warps) { return group_layout(forward, dpl, warps).total; }
 
 #define DC_DPL_CASES(CALL)             \
   switch (dpl) {                       \
@@ -817,15 +1108,15 @@ cudaError_t launch_horizontal(int dpl, bool h8, const SweepArgs& a, cudaStream_t
 #undef DC_CALL
 }
 
-cudaError_t strip_set_smem_limit(bool forward, int dpl, bool eight, bool h8, std::size_t bytes) {
-#define DC_CALL(D) DC_STRIP(D, set_limit, bytes)
+cudaError_t strip_set_smem_limit(bool groups, bool forward, int dpl, bool eight, bool h8, std::size_t bytes) {
+#define DC_CALL(D) (groups ? DC_STRIP(D, set_limit_g, bytes) : DC_STRIP(D, set_limit, bytes))
   DC_DPL_CASES(DC_CALL)
 #undef DC_CALL
 }
 
-cudaError_t launch_strips(bool forward, int dpl, bool eight, bool h8, const SweepArgs& a, std::size_t smem,
-                          cudaStream_t stream) {
-#define DC_CALL(D) DC_STRIP(D, launch_s, a, smem, stream)
+cudaError_t launch_strips(bool groups, bool forward, int dpl, bool eight, bool h8, const SweepArgs& a,
+                          std::size_t smem, cudaStream_t stream) {
+#define DC_CALL(D) (groups ? DC_STRIP(D, launch_g, a, smem, stream) : DC_STRIP(D, launch_s, a, smem, stream))
   DC_DPL_CASES(DC_CALL)
 #undef DC_CALL
 }

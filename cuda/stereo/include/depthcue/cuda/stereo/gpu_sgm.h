@@ -52,11 +52,22 @@ struct DeviceImage {
   PixelType type = PixelType::kGrey8;
 };
 
+/// Which kernels run the forward and backward strip passes (docs/STEREO.md).
+enum class SweepKernel {
+  kAuto,        ///< the faster one as measured (docs/BENCHMARKS.md)
+  kPixelWarps,  ///< strip_kernel: one warp per pixel of a strip row, rows in shared memory
+  kLineGroups,  ///< group_kernel: each warp owns G consecutive lines, their paths in registers
+};
+
 /// Launch shape of the strip passes. 0 = automatic.
 struct SweepTuning {
-  int strip = 0;        ///< X: image lines (diagonals for 8 paths, columns for 4) a strip block, [2, 64]
-  int strip_warps = 0;  ///< warps a strip block, [1, 16]; warp w updates lines w, w + warps, ...
-  bool prefetch = true; ///< fetch a strip row's inputs two rows ahead into shared memory (cp.async)
+  SweepKernel kernel = SweepKernel::kAuto;
+  /// X: image lines (diagonals for 8 paths, columns for 4) a strip block, [2, 64]. Line
+  /// groups: always G x strip_warps (G = 8, 4, 2, 2 for 64, 128, 256, 512 padded
+  /// disparities); 0 or that value.
+  int strip = 0;
+  int strip_warps = 0;  ///< warps a strip block, [1, 16]; pixel warps: warp w updates lines w, w + warps, ...
+  bool prefetch = true; ///< pixel warps: fetch a strip row's inputs two rows ahead into shared memory (cp.async)
 };
 
 class GpuSgm {
