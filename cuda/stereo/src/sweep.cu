@@ -435,14 +435,16 @@ __global__ void __launch_bounds__(kHorizontalWarps * 32) horizontal_kernel(Sweep
   }
 }
 
-// Backward, the pixel's total T: winner-takes-all, the uniqueness test, the
-// parabola, the confidence into the raw maps, and the right view's keys into the
-// row's window (wrow[wbase - k] for disparity index k, wbase = x - x_lo + DP - 1).
+// Backward, the pixel's total T: winner-takes-all (the smallest k on ties), the
+// uniqueness test, the parabola and the confidence; every lane gets the results.
+struct Wta {
+  std::int16_t best;
+  float disp, conf;
+};
 template <int DPL>
-__device__ __forceinline__ void finish_pixel(const SweepArgs& a, const Vec<DPL>& T, int k0, int lane,
-                                             std::size_t pix, int x, std::uint32_t* wrow, int wbase) {
-  const int D = a.ndisp, dmin = a.dmin, W = a.width;
-  // Winner-takes-all: (S << 16 | k) makes the argmin pick the smallest k on ties.
+__device__ __forceinline__ Wta wta_of(const SweepArgs& a, const Vec<DPL>& T, int k0) {
+  const int D = a.ndisp;
+  // (S << 16 | k): the argmin picks the smallest k on ties.
   std::uint32_t key = 0xFFFFFFFFu;
 #pragma unroll
   for (int jj = 0; jj < DPL; ++jj) {
@@ -466,28 +468,48 @@ __device__ __forceinline__ void finish_pixel(const SweepArgs& a, const Vec<DPL>&
   }
   s2 = __reduce_min_sync(kFull, s2);
   nbr = __reduce_add_sync(kFull, nbr);
-  if (lane == 0) {
-    a.raw_conf[pix] = sgm::confidence(sb0, s2);
-    if (sgm::is_unique(sb0, s2, a.uniqueness)) {
-      const float off =
-          (a.subpixel && kb > 0 && kb < D - 1) ? sgm::subpixel_offset(nbr >> 16, sb0, nbr & 0xFFFFu) : 0.0f;
-      a.best[pix] = static_cast<std::int16_t>(kb);
-      a.raw_disp[pix] = sgm::disparity_value(dmin, kb, off);
-    } else {
-      a.best[pix] = -1;
-      a.raw_disp[pix] = depthcue::px::kMissing;
-    }
+  Wta r;
+  r.conf = sgm::confidence(sb0, s2);
+  if (sgm::is_unique(sb0, s2, a.uniqueness)) {
+    const float off =
+        (a.subpixel && kb > 0 && kb < D - 1) ? sgm::subpixel_offset(nbr >> 16, sb0, nbr & 0xFFFFu) : 0.0f;
+    r.best = static_cast<std::int16_t>(kb);
+    r.disp = sgm::disparity_value(a.dmin, kb, off);
+  } else {
+    r.best = -1;
+    r.disp = depthcue::px::kMissing;
   }
-  // Right view: left pixel x at index k is right pixel xr = x - dmin - k.
+  return r;
+}
+
+// The right view's keys of the pixel's total T into the row's window
+// (wrow[wbase - k] for disparity index k, wbase = x - x_lo + DP - 1): left pixel x
+// at index k is right pixel xr = x - dmin - k.
+template <int DPL>
+__device__ __forceinline__ void right_keys(const SweepArgs& a, const Vec<DPL>& T, int k0, int x, bool valid,
+                                           std::uint32_t* wrow, int wbase) {
 #pragma unroll
   for (int jj = 0; jj < DPL; ++jj) {
     const int k = k0 + jj;
-    const int xr = x - dmin - k;
-    if (k < D && xr >= 0 && xr < W) {
+    const int xr = x - a.dmin - k;
+    if (valid && k < a.ndisp && xr >= 0 && xr < a.width) {
       const std::uint32_t sv = (jj & 1) ? T.w[jj / 2] >> 16 : T.w[jj / 2] & 0xFFFFu;
       atomicMin(&wrow[wbase - k], (sv << 16) | static_cast<std::uint32_t>(k));
     }
   }
+}
+
+// Backward, all of a pixel's outputs: the raw maps (lane 0) and the right keys.
+template <int DPL>
+__device__ __forceinline__ void finish_pixel(const SweepArgs& a, const Vec<DPL>& T, int k0, int lane,
+                                             std::size_t pix, int x, std::uint32_t* wrow, int wbase) {
+  const Wta r = wta_of<DPL>(a, T, k0);
+  if (lane == 0) {
+    a.raw_conf[pix] = r.conf;
+    a.best[pix] = r.best;
+    a.raw_disp[pix] = r.disp;
+  }
+  right_keys<DPL>(a, T, k0, x, true, wrow, wbase);
 }
 
 // Backward: the right-view window of strip row vr (lines s0 .. s0 + X - 1) to the
@@ -939,16 +961,24 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
       }
     };
 
-    // Lines from the last to the first: line i reads the old vectors of lines i,
-    // i - 1 and i - 2, so each is replaced after its last reader.
+    // The row in phases over all G lines, without branches, so that the lines'
+    // independent chains interleave: costs (and P2), the path steps from the old
+    // vectors into new ones, the outputs (stores predicated on the line being
+    // inside the image), then the new vectors replace the old. A line outside the
+    // image computes on clamped data and is never read as a predecessor.
+    bool ok[G];
+    int xs[G];
+    std::size_t pixs[G];
+    Vec<DPL> C[G];
+    std::uint32_t p2v[G], p2d1[G], p2d2[G];
 #pragma unroll
-    for (int i = G - 1; i >= 0; --i) {
-      if (i == 1) fetch_left();
+    for (int i = 0; i < G; ++i) {
       const int u = u0 + i;
-      if (static_cast<unsigned>(u) >= static_cast<unsigned>(W)) continue;  // warp-uniform
-      const int x = FWD ? u : W - 1 - u;
-      const std::size_t pix = static_cast<std::size_t>(y) * W + x;
-      Vec<DPL> C;
+      ok[i] = static_cast<unsigned>(u) < static_cast<unsigned>(W);
+      const int uc = min(max(u, 0), W - 1);
+      const int x = FWD ? uc : W - 1 - uc;
+      xs[i] = x;
+      pixs[i] = static_cast<std::size_t>(y) * W + x;
 #pragma unroll
       for (int q = 0; q < NP; ++q) {
         std::uint32_t c2[2];
@@ -960,51 +990,75 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
           const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
           c2[h] = static_cast<std::uint32_t>(sgm::matching_cost(in.cl[i], in.cr[r], inside, a.max_cost));
         }
-        C.w[q] = c2[0] | (c2[1] << 16);
+        C[i].w[q] = c2[0] | (c2[1] << 16);
       }
-      std::uint32_t p2v = a.p2, p2d1 = a.p2, p2d2 = a.p2;
-      if (adaptive && has_pred) {
-        const int ip = a.grey[pix];
+      p2v[i] = p2d1[i] = p2d2[i] = static_cast<std::uint32_t>(a.p2);
+    }
+    if (adaptive && has_pred) {
+      const std::size_t prow = static_cast<std::size_t>(y - step) * W;
+#pragma unroll
+      for (int i = 0; i < G; ++i) {
+        const int x = xs[i];
+        const int ip = a.grey[pixs[i]];
         auto tab = [&](int g) { return static_cast<std::uint32_t>(p2tab[ip > g ? ip - g : g - ip]); };
-        const std::size_t prow = static_cast<std::size_t>(y - step) * W;
-        p2v = tab(a.grey[prow + x]);
-        if (EIGHT && u > 0) p2d1 = tab(a.grey[prow + static_cast<std::size_t>(x - step)]);
-        if (EIGHT && u + 1 < W) p2d2 = tab(a.grey[prow + static_cast<std::size_t>(x + step)]);
+        p2v[i] = tab(a.grey[prow + x]);
+        if constexpr (EIGHT) {
+          p2d1[i] = tab(a.grey[prow + min(max(x - step, 0), W - 1)]);
+          p2d2[i] = tab(a.grey[prow + min(max(x + step, 0), W - 1)]);
+        }
       }
-      Vec<DPL> Lv, Ld1{}, Ld2{};
-      std::uint32_t mv, md1 = 0, md2 = 0;
+    }
+    fetch_left();
+    Vec<DPL> nV[G], nD1[G], nD2[G];
+    std::uint32_t nmV[G], nmD1[G], nmD2[G];
+#pragma unroll
+    for (int i = 0; i < G; ++i) {
+      const int u = u0 + i;
       if constexpr (EIGHT) {
         const int iv = i >= 1 ? i - 1 : 0, id1 = i >= 2 ? i - 2 : 0;  // in range when used
         const Vec<DPL>& Pv = i >= 1 ? sV[iv] : xV;
         const std::uint32_t pmv = i >= 1 ? mV[iv] : xmV;
         const Vec<DPL>& Pd1 = i >= 2 ? sD1[id1] : (i == 1 ? xB : xA);
         const std::uint32_t pmd1 = i >= 2 ? mD1[id1] : (i == 1 ? xmB : xmA);
-        path_step<DPL>(Pv, pmv, has_pred, C, p1x2, p2v, mask, lane, Lv, &mv);
-        path_step<DPL>(Pd1, pmd1, has_pred && u > 0, C, p1x2, p2d1, mask, lane, Ld1, &md1);
-        path_step<DPL>(sD2[i], mD2[i], has_pred && u + 1 < W, C, p1x2, p2d2, mask, lane, Ld2, &md2);
+        path_step<DPL>(Pv, pmv, has_pred, C[i], p1x2, p2v[i], mask, lane, nV[i], &nmV[i]);
+        path_step<DPL>(Pd1, pmd1, has_pred && u > 0, C[i], p1x2, p2d1[i], mask, lane, nD1[i], &nmD1[i]);
+        path_step<DPL>(sD2[i], mD2[i], has_pred && u + 1 < W, C[i], p1x2, p2d2[i], mask, lane, nD2[i], &nmD2[i]);
       } else {
-        path_step<DPL>(sV[i], mV[i], has_pred, C, p1x2, p2v, mask, lane, Lv, &mv);
+        path_step<DPL>(sV[i], mV[i], has_pred, C[i], p1x2, p2v[i], mask, lane, nV[i], &nmV[i]);
       }
+    }
+#pragma unroll
+    for (int i = 0; i < G; ++i) {
       // The sum of this direction's paths (each half <= 5 * 4095: no carry).
       Vec<DPL> T;
 #pragma unroll
       for (int q = 0; q < NP; ++q) {
-        T.w[q] = in.h[i].w[q] + Lv.w[q] + Ld1.w[q] + Ld2.w[q];
+        T.w[q] = in.h[i].w[q] + nV[i].w[q];
+        if constexpr (EIGHT) T.w[q] += nD1[i].w[q] + nD2[i].w[q];
         if constexpr (!FWD) T.w[q] += in.sf[i].w[q];
       }
       if constexpr (FWD) {
-        store_vec<DPL>(a.sum + pix * DP + k0, T);
+        if (ok[i]) store_vec<DPL>(a.sum + pixs[i] * DP + k0, T);
       } else {
-        if (a.sum_dump) store_vec<DPL>(a.sum_dump + pix * DP + k0, T);
-        finish_pixel<DPL>(a, T, k0, lane, pix, x, win + (v & 1) * WN, (X - 1 - (warp * G + i)) + (DP - 1));
+        if (ok[i] && a.sum_dump) store_vec<DPL>(a.sum_dump + pixs[i] * DP + k0, T);
+        const Wta r = wta_of<DPL>(a, T, k0);
+        if (ok[i] && lane == 0) {
+          a.raw_conf[pixs[i]] = r.conf;
+          a.best[pixs[i]] = r.best;
+          a.raw_disp[pixs[i]] = r.disp;
+        }
+        right_keys<DPL>(a, T, k0, xs[i], ok[i], win + (v & 1) * WN, (X - 1 - (warp * G + i)) + (DP - 1));
       }
-      sV[i] = Lv;
-      mV[i] = mv;
+    }
+#pragma unroll
+    for (int i = 0; i < G; ++i) {
+      sV[i] = nV[i];
+      mV[i] = nmV[i];
       if constexpr (EIGHT) {
-        sD1[i] = Ld1;
-        mD1[i] = md1;
-        sD2[i] = Ld2;
-        mD2[i] = md2;
+        sD1[i] = nD1[i];
+        mD1[i] = nmD1[i];
+        sD2[i] = nD2[i];
+        mD2[i] = nmD2[i];
       }
     }
     // The two last lines for the warp to the right, or for the next strip.
