@@ -119,33 +119,56 @@ __device__ __forceinline__ void store_h(void* p, const Vec<DPL>& v) {
     }
   }
 }
+// The raw words of a lane's part of an H volume entry (loaded without being
+// unpacked, so that a prefetch does not wait for its load) and their unpacking.
 template <int DPL, bool H8>
-__device__ __forceinline__ void load_h(const void* p, Vec<DPL>& v) {
+struct HRaw {
+  static constexpr int kWords = H8 ? (DPL >= 4 ? DPL / 4 : 1) : DPL / 2;
+  std::uint32_t w[kWords];
+};
+template <int DPL, bool H8>
+__device__ __forceinline__ void load_h_raw(const void* p, HRaw<DPL, H8>& r) {
   if constexpr (!H8) {
+    Vec<DPL> v;
     load_vec<DPL>(p, v);
+#pragma unroll
+    for (int i = 0; i < DPL / 2; ++i) r.w[i] = v.w[i];
   } else if constexpr (DPL == 2) {
-    v.w[0] = __byte_perm(static_cast<std::uint32_t>(*static_cast<const std::uint16_t*>(p)), 0u, 0x4140);
+    r.w[0] = static_cast<std::uint32_t>(*static_cast<const std::uint16_t*>(p));
+  } else if constexpr (DPL == 4) {
+    r.w[0] = *static_cast<const std::uint32_t*>(p);
+  } else if constexpr (DPL == 8) {
+    const uint2 t = *static_cast<const uint2*>(p);
+    r.w[0] = t.x;
+    r.w[1] = t.y;
   } else {
-    std::uint32_t b[DPL / 4];
-    if constexpr (DPL == 4) {
-      b[0] = *static_cast<const std::uint32_t*>(p);
-    } else if constexpr (DPL == 8) {
-      const uint2 t = *static_cast<const uint2*>(p);
-      b[0] = t.x;
-      b[1] = t.y;
-    } else {
-      const uint4 t = *static_cast<const uint4*>(p);
-      b[0] = t.x;
-      b[1] = t.y;
-      b[2] = t.z;
-      b[3] = t.w;
-    }
+    const uint4 t = *static_cast<const uint4*>(p);
+    r.w[0] = t.x;
+    r.w[1] = t.y;
+    r.w[2] = t.z;
+    r.w[3] = t.w;
+  }
+}
+template <int DPL, bool H8>
+__device__ __forceinline__ void unpack_h(const HRaw<DPL, H8>& r, Vec<DPL>& v) {
+  if constexpr (!H8) {
+#pragma unroll
+    for (int i = 0; i < DPL / 2; ++i) v.w[i] = r.w[i];
+  } else if constexpr (DPL == 2) {
+    v.w[0] = __byte_perm(r.w[0], 0u, 0x4140);
+  } else {
 #pragma unroll
     for (int i = 0; i < DPL / 4; ++i) {
-      v.w[2 * i] = __byte_perm(b[i], 0u, 0x4140);
-      v.w[2 * i + 1] = __byte_perm(b[i], 0u, 0x4342);
+      v.w[2 * i] = __byte_perm(r.w[i], 0u, 0x4140);
+      v.w[2 * i + 1] = __byte_perm(r.w[i], 0u, 0x4342);
     }
   }
+}
+template <int DPL, bool H8>
+__device__ __forceinline__ void load_h(const void* p, Vec<DPL>& v) {
+  HRaw<DPL, H8> r;
+  load_h_raw<DPL, H8>(p, r);
+  unpack_h<DPL, H8>(r, v);
 }
 
 // ---- Volatile (relaxed, strong) global accesses for the tagged transfers -----
@@ -874,7 +897,7 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
   struct Inputs {
     std::uint64_t cl[G];
     std::uint64_t cr[R];  // forward: xr = x(line 0) - dmin - k0 - (DPL - 1) + r; backward: x(line 0) - dmin - k0 - r
-    Vec<DPL> h[G];
+    HRaw<DPL, H8> h[G];  // unpacked when used
     Vec<DPL> sf[G];  // backward only
   };
   // Row vr's inputs; pixels outside the image read a clamped (valid) address and
@@ -887,7 +910,7 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
       const int uc = min(max(u_of(i, vr), 0), W - 1);
       const std::size_t pix = row + static_cast<std::size_t>(FWD ? uc : W - 1 - uc);
       in.cl[i] = a.census_left[pix];
-      load_h<DPL, H8>(hp + (pix * DP + k0) * HB, in.h[i]);
+      load_h_raw<DPL, H8>(hp + (pix * DP + k0) * HB, in.h[i]);
       if constexpr (!FWD) load_vec<DPL>(a.sum + pix * DP + k0, in.sf[i]);
     }
     const int x0 = FWD ? u_of(0, vr) : W - 1 - u_of(0, vr);
@@ -1027,13 +1050,39 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
         path_step<DPL>(sV[i], mV[i], has_pred, C[i], p1x2, p2v[i], mask, lane, nV[i], &nmV[i]);
       }
     }
+    // The two last lines for the warp to the right, or for the next strip, as soon
+    // as they are known (the next strip waits for them).
+    if constexpr (EIGHT) {
+      if (warp < NW - 1) {
+        unsigned char* e = smem + lay.xbuf + (static_cast<std::size_t>(v & 1) * NW + warp) * EB;
+        store_vec<DPL>(e + k0 * 2, nD1[G - 2]);
+        store_vec<DPL>(e + VB + k0 * 2, nV[G - 1]);
+        store_vec<DPL>(e + 2 * VB + k0 * 2, nD1[G - 1]);
+        if (lane == 0) *reinterpret_cast<uint4*>(e + 3 * VB) = make_uint4(nmD1[G - 2], nmV[G - 1], nmD1[G - 1], 0u);
+      } else if (publish && v + 1 < H) {
+        unsigned char* g = a.handoff + (static_cast<std::size_t>(b + 1) * H + v) * GEB;
+        if (static_cast<unsigned>(u0 + G - 2) < static_cast<unsigned>(W)) {
+          st_vol_vec_global<DPL>(g + k0 * 2, nD1[G - 2], pat);
+          if (lane == 0) st_vol_g32(g + 3 * VB, nmD1[G - 2] | pat);
+        }
+        if (static_cast<unsigned>(u0 + G - 1) < static_cast<unsigned>(W)) {
+          st_vol_vec_global<DPL>(g + VB + k0 * 2, nV[G - 1], pat);
+          st_vol_vec_global<DPL>(g + 2 * VB + k0 * 2, nD1[G - 1], pat);
+          if (lane == 0) {
+            st_vol_g32(g + 3 * VB + 4, nmV[G - 1] | pat);
+            st_vol_g32(g + 3 * VB + 8, nmD1[G - 1] | pat);
+          }
+        }
+      }
+    }
 #pragma unroll
     for (int i = 0; i < G; ++i) {
       // The sum of this direction's paths (each half <= 5 * 4095: no carry).
       Vec<DPL> T;
+      unpack_h<DPL, H8>(in.h[i], T);
 #pragma unroll
       for (int q = 0; q < NP; ++q) {
-        T.w[q] = in.h[i].w[q] + nV[i].w[q];
+        T.w[q] += nV[i].w[q];
         if constexpr (EIGHT) T.w[q] += nD1[i].w[q] + nD2[i].w[q];
         if constexpr (!FWD) T.w[q] += in.sf[i].w[q];
       }
@@ -1059,30 +1108,6 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
         mD1[i] = nmD1[i];
         sD2[i] = nD2[i];
         mD2[i] = nmD2[i];
-      }
-    }
-    // The two last lines for the warp to the right, or for the next strip.
-    if constexpr (EIGHT) {
-      if (warp < NW - 1) {
-        unsigned char* e = smem + lay.xbuf + (static_cast<std::size_t>(v & 1) * NW + warp) * EB;
-        store_vec<DPL>(e + k0 * 2, sD1[G - 2]);
-        store_vec<DPL>(e + VB + k0 * 2, sV[G - 1]);
-        store_vec<DPL>(e + 2 * VB + k0 * 2, sD1[G - 1]);
-        if (lane == 0) *reinterpret_cast<uint4*>(e + 3 * VB) = make_uint4(mD1[G - 2], mV[G - 1], mD1[G - 1], 0u);
-      } else if (publish && v + 1 < H) {
-        unsigned char* g = a.handoff + (static_cast<std::size_t>(b + 1) * H + v) * GEB;
-        if (static_cast<unsigned>(u0 + G - 2) < static_cast<unsigned>(W)) {
-          st_vol_vec_global<DPL>(g + k0 * 2, sD1[G - 2], pat);
-          if (lane == 0) st_vol_g32(g + 3 * VB, mD1[G - 2] | pat);
-        }
-        if (static_cast<unsigned>(u0 + G - 1) < static_cast<unsigned>(W)) {
-          st_vol_vec_global<DPL>(g + VB + k0 * 2, sV[G - 1], pat);
-          st_vol_vec_global<DPL>(g + 2 * VB + k0 * 2, sD1[G - 1], pat);
-          if (lane == 0) {
-            st_vol_g32(g + 3 * VB + 4, mV[G - 1] | pat);
-            st_vol_g32(g + 3 * VB + 8, mD1[G - 1] | pat);
-          }
-        }
       }
     }
     __syncthreads();
