@@ -300,6 +300,18 @@ TEST(GpuParity, LineGroupShapes) {
       if (HasFatalFailure()) return;
     }
   }
+  // Two lines a warp where the default is 8 or 4.
+  for (int n : {64, 128}) {
+    for (int paths : {4, 8}) {
+      Case c{"83x39 n" + std::to_string(n) + " " + std::to_string(paths) + " paths, 2 lines a warp", 83, 39,
+             params(n, 0, paths)};
+      c.tuning.kernel = SweepKernel::kLineGroups;
+      c.tuning.lines_per_warp = 2;
+      c.tuning.strip_warps = 3;
+      run_one(c);
+      if (HasFatalFailure()) return;
+    }
+  }
   Case tall{"29x97 n128 line groups, 3 warps", 29, 97, params(128, 1, 8)};
   tall.tuning.kernel = SweepKernel::kLineGroups;
   tall.tuning.strip_warps = 3;
@@ -325,6 +337,11 @@ TEST(GpuParity, LineGroupTuningErrorsNameTheField) {
   ASSERT_TRUE(s.is_ok()) << s.to_string();
   EXPECT_EQ(sgm.tuning().kernel, SweepKernel::kLineGroups);
   EXPECT_EQ(sgm.tuning().strip, 8);
+  t.lines_per_warp = 3;
+  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.to_string().find("tuning.lines_per_warp = 3"), std::string::npos) << s.to_string();
+  t.lines_per_warp = 0;
   t.strip = 0;
   t.strip_warps = 9;
   s = sgm.initialize(params(128, 0, 8), 64, 32, t);

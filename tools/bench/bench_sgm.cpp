@@ -110,6 +110,13 @@ Only only_from_env() {
   return o;
 }
 
+// DEPTHCUE_SGM_LINES=G: the line-group rows with G lines a warp (default: the
+// kernel's choice).
+int lines_from_env() {
+  const char* e = std::getenv("DEPTHCUE_SGM_LINES");
+  return e && *e ? std::atoi(e) : 0;
+}
+
 std::string kernel_name(cs::SweepKernel k) {
   return k == cs::SweepKernel::kLineGroups ? "line groups" : k == cs::SweepKernel::kPixelWarps ? "pixel warps" : "auto";
 }
@@ -138,6 +145,7 @@ int run_sgm(Context& ctx) {
         for (const cs::SweepKernel kernel : {cs::SweepKernel::kPixelWarps, cs::SweepKernel::kLineGroups}) {
         cs::SweepTuning kt;
         kt.kernel = kernel;
+        if (kernel == cs::SweepKernel::kLineGroups) kt.lines_per_warp = lines_from_env();
         const std::string kname = kernel_name(kernel);
         cs::GpuSgm sgm;
         check_status(sgm.initialize(p, w, h, kt), "GpuSgm::initialize");
@@ -151,7 +159,8 @@ int run_sgm(Context& ctx) {
         row.bytes = counted_bytes(w, h, sgm.padded_disparities());
         row.paper_ms = libsgm_ms(w, h, paths, n);
         const cs::SweepTuning t = sgm.tuning();
-        row.note = kname + ", X " + std::to_string(t.strip) + ", warps " + std::to_string(t.strip_warps) + ", workspace " +
+        row.note = kname + (kernel == cs::SweepKernel::kLineGroups ? ", G " + std::to_string(t.lines_per_warp) : "") +
+                   ", X " + std::to_string(t.strip) + ", warps " + std::to_string(t.strip_warps) + ", workspace " +
                    std::to_string(sgm.workspace_bytes() >> 20) + " MiB" +
                    (row.paper_ms >= 0 ? "; paper ms = libSGM on H100 as issue 4 gives it" : "");
         ctx.report.add(row);
@@ -227,14 +236,16 @@ int run_sgm(Context& ctx) {
           struct Shape {
             int strip, warps;
             bool prefetch;
+            int lines = 0;  // line groups: lines a warp (0 = default)
           };
           const std::vector<Shape> shapes =
               first_kernel ? std::vector<Shape>{Shape{8, 8, true},   Shape{12, 12, true}, Shape{16, 16, true},
                                                 Shape{16, 8, true},  Shape{23, 16, true}, Shape{32, 16, true},
                                                 Shape{16, 16, false}}
-                           : std::vector<Shape>{Shape{0, 1, true}, Shape{0, 2, true}, Shape{0, 3, true},
-                                                Shape{0, 4, true}, Shape{0, 5, true}, Shape{0, 6, true},
-                                                Shape{0, 8, true}};
+                           : std::vector<Shape>{Shape{0, 1, true},    Shape{0, 2, true},    Shape{0, 3, true},
+                                                Shape{0, 4, true},    Shape{0, 6, true},    Shape{0, 8, true},
+                                                Shape{0, 2, true, 2}, Shape{0, 4, true, 2}, Shape{0, 6, true, 2},
+                                                Shape{0, 8, true, 2}};
           for (const Shape& sh : shapes) {
             {
               cs::SweepTuning tune;
@@ -242,13 +253,17 @@ int run_sgm(Context& ctx) {
               tune.strip = sh.strip;
               tune.strip_warps = sh.warps;
               tune.prefetch = sh.prefetch;
+              tune.lines_per_warp = sh.lines;
               cs::GpuSgm s2;
               if (!s2.initialize(p, w, h, tune).is_ok()) continue;
               Row tr;
               tr.suite = "sgm";
               tr.group = group + " tuning (8 paths, 128 disp)";
               tr.name = kname + ", X " + std::to_string(s2.tuning().strip) + ", warps " + std::to_string(sh.warps) +
-                        (sh.prefetch ? "" : ", no prefetch");
+                        (sh.prefetch ? "" : ", no prefetch") +
+                        (kernel == cs::SweepKernel::kLineGroups
+                             ? ", G " + std::to_string(s2.tuning().lines_per_warp)
+                             : std::string());
               tr.width = w;
               tr.height = h;
               tr.t = time_sgm(ctx, s2, f, w, h);

@@ -105,7 +105,13 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   if (groups) {
     // Line groups: G lines a warp; as many warps a block as make one block a
     // multiprocessor (fewer, longer strips have fewer hand-overs between blocks).
-    const int g = detail::group_lines_for(dpl);
+    const int g0 = detail::group_lines_for(dpl);
+    if (t.lines_per_warp != 0 && t.lines_per_warp != g0 && t.lines_per_warp != 2)
+      return {StatusCode::kInvalidArgument, "tuning.lines_per_warp = " + std::to_string(t.lines_per_warp) +
+                                                " is not 0, 2 or " + std::to_string(g0) + " (for " +
+                                                std::to_string(padded) + " padded disparities)"};
+    if (t.lines_per_warp == 0) t.lines_per_warp = g0;
+    const int g = t.lines_per_warp;
     if (t.strip_warps == 0) t.strip_warps = std::clamp((lines + g * sms - 1) / (g * sms), 1, detail::group_max_warps());
     if (t.strip_warps > detail::group_max_warps())
       return {StatusCode::kInvalidArgument, "tuning.strip_warps = " + std::to_string(t.strip_warps) +
@@ -117,11 +123,14 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
                   " lines a warp x " + std::to_string(t.strip_warps) + " warps = " + std::to_string(g * t.strip_warps) +
                   " lines (or 0)"};
     t.strip = g * t.strip_warps;
-    if (std::max(detail::group_smem_bytes(true, dpl, t.strip_warps),
-                 detail::group_smem_bytes(false, dpl, t.strip_warps)) > optin)
+    if (std::max(detail::group_smem_bytes(true, dpl, t.strip_warps, g),
+                 detail::group_smem_bytes(false, dpl, t.strip_warps, g)) > optin)
       return {StatusCode::kUnavailable, "cuda SGM: a line-group block of " + std::to_string(t.strip_warps) +
                                             " warps does not fit this device's shared memory"};
   } else {
+    if (t.lines_per_warp != 0)
+      return {StatusCode::kInvalidArgument, "tuning.lines_per_warp = " + std::to_string(t.lines_per_warp) +
+                                                ": only the line-group kernel has lines per warp (use 0)"};
     if (t.strip == 0)
       t.strip = std::clamp((lines + sms - 1) / sms, 2, params.paths == 8 ? 8 : detail::strip_max_warps());
     auto smem_of = [&](int strip) {
@@ -182,9 +191,10 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     // first sweep (tag 0 is never used).
     if (hand_bytes > 0) DC_STEREO_TRY(cudaMemset(handoff_, 0, hand_bytes));
   }
-  smem_fwd_ = groups ? detail::group_smem_bytes(true, dpl, t.strip_warps) : detail::strip_smem_bytes(true, dpl, t.strip);
-  smem_bwd_ =
-      groups ? detail::group_smem_bytes(false, dpl, t.strip_warps) : detail::strip_smem_bytes(false, dpl, t.strip);
+  smem_fwd_ = groups ? detail::group_smem_bytes(true, dpl, t.strip_warps, t.lines_per_warp)
+                     : detail::strip_smem_bytes(true, dpl, t.strip);
+  smem_bwd_ = groups ? detail::group_smem_bytes(false, dpl, t.strip_warps, t.lines_per_warp)
+                     : detail::strip_smem_bytes(false, dpl, t.strip);
   for (bool h8 : {false, true}) {
     DC_STEREO_TRY(detail::strip_set_smem_limit(groups, true, dpl, eight, h8, smem_fwd_));
     DC_STEREO_TRY(detail::strip_set_smem_limit(groups, false, dpl, eight, h8, smem_bwd_));
@@ -260,6 +270,7 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   a.strips = strips_;
   a.strip_warps = tuning_.strip_warps;
   a.prefetch = tuning_.prefetch ? 1 : 0;
+  a.group_lines = tuning_.lines_per_warp;
   a.entry_bytes = entry_bytes_;
   a.census_left = census_l_;
   a.census_right = census_r_;

@@ -33,6 +33,7 @@ struct SweepArgs {
   int uniqueness = 0, subpixel = 0;
   int strip = 2, strips = 1, strip_warps = 1;  // lines a strip, strips, warps a strip block
   int prefetch = 1;                             // strip rows' inputs fetched two rows ahead (cp.async); 0 = direct
+  int group_lines = 0;                          // line groups: lines a warp (G)
   int entry_bytes = 0;                          // of one hand-over entry (strip boundary, row)
   int tag_base = 0;  // the sweep's epoch in the transfer tags: differs from the previous sweep's
   const std::uint64_t* census_left = nullptr;
@@ -54,18 +55,19 @@ int sweep_entry_bytes(int dpl);
 std::size_t strip_smem_bytes(bool forward, int dpl, int strip);
 /// The most warps a strip block may have (its launch bound).
 int strip_max_warps();
-/// Lines a warp owns in the line-group kernels (G), for DPL disparities a lane.
+/// Lines a warp owns in the line-group kernels by default (G), for DPL
+/// disparities a lane; the kernels are also built for G = 2.
 int group_lines_for(int dpl);
 /// The most warps a line-group block may have.
 int group_max_warps();
 /// Dynamic shared memory of one line-group block of `warps` warps.
-std::size_t group_smem_bytes(bool forward, int dpl, int warps);
+std::size_t group_smem_bytes(bool forward, int dpl, int warps, int g);
 /// Raises the strip (groups: line-group) kernels' dynamic shared memory limit to `bytes`.
 cudaError_t strip_set_smem_limit(bool groups, bool forward, int dpl, bool eight, bool h8, std::size_t bytes);
 /// The horizontal paths of every row, both directions, into a.hpath.
 cudaError_t launch_horizontal(int dpl, bool h8, const SweepArgs& a, cudaStream_t stream);
 /// One pass over the strips: strip_kernel, or (groups) group_kernel, whose strips
-/// are group_lines_for(dpl) * a.strip_warps lines.
+/// are a.group_lines * a.strip_warps lines.
 cudaError_t launch_strips(bool groups, bool forward, int dpl, bool eight, bool h8, const SweepArgs& a,
                           std::size_t smem, cudaStream_t stream);
 /// right_best[i] = key[i] & 0xFFFF, or -1 where no left pixel reached it.

@@ -842,7 +842,7 @@ struct GroupLayout {
   std::size_t xbuf, p2tab, ticket, win, total;
   int win_entries;
 };
-__host__ __device__ inline GroupLayout group_layout(bool forward, int dpl, int warps) {
+__host__ __device__ inline GroupLayout group_layout(bool forward, int dpl, int warps, int g) {
   GroupLayout l{};
   const int dp = 32 * dpl;
   const std::size_t entry = static_cast<std::size_t>(3 * dp * 2 + 16);
@@ -850,20 +850,20 @@ __host__ __device__ inline GroupLayout group_layout(bool forward, int dpl, int w
   l.p2tab = 2 * static_cast<std::size_t>(warps) * entry;
   l.ticket = l.p2tab + 256 * 2;
   l.win = l.ticket + 16;
-  l.win_entries = group_lines(dpl) * warps + dp;
+  l.win_entries = g * warps + dp;
   l.total = l.win + (forward ? 0 : static_cast<std::size_t>(2 * l.win_entries) * 4);
   return l;
 }
 
-template <int DPL, bool EIGHT, bool FWD, bool H8>
+template <int DPL, bool EIGHT, bool FWD, bool H8, int G>
 __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
-  constexpr int G = group_lines(DPL), DP = 32 * DPL, VB = DP * 2, NP = DPL / 2, HB = H8 ? 1 : 2;
+  constexpr int DP = 32 * DPL, VB = DP * 2, NP = DPL / 2, HB = H8 ? 1 : 2;
   constexpr int R = G + DPL - 1;  // right census words a lane's disparities reach in a row
   constexpr int EB = 3 * VB + 16;
   static_assert(G >= 2, "a warp must own the two lines its right neighbour reads");
   extern __shared__ __align__(16) unsigned char smem[];
   const int W = a.width, H = a.height, NW = static_cast<int>(blockDim.x >> 5), X = G * NW;
-  const GroupLayout lay = group_layout(FWD, DPL, NW);
+  const GroupLayout lay = group_layout(FWD, DPL, NW, G);
   std::uint16_t* p2tab = reinterpret_cast<std::uint16_t*>(smem + lay.p2tab);
   int* ticket = reinterpret_cast<int*>(smem + lay.ticket);
   std::uint32_t* win = reinterpret_cast<std::uint32_t*>(smem + lay.win);
@@ -1135,9 +1135,17 @@ cudaError_t launch_s(const SweepArgs& a, std::size_t smem, cudaStream_t stream) 
   strip_kernel<DPL, EIGHT, FWD, H8><<<a.strips, a.strip_warps * 32, smem, stream>>>(a);
   return cudaGetLastError();
 }
+// The line-group kernels are built for G = group_lines(DPL) and G = 2.
 template <int DPL, bool EIGHT, bool FWD, bool H8>
 cudaError_t launch_g(const SweepArgs& a, std::size_t smem, cudaStream_t stream) {
-  group_kernel<DPL, EIGHT, FWD, H8><<<a.strips, a.strip_warps * 32, smem, stream>>>(a);
+  constexpr int G0 = group_lines(DPL);
+  if (a.group_lines == G0) {
+    group_kernel<DPL, EIGHT, FWD, H8, G0><<<a.strips, a.strip_warps * 32, smem, stream>>>(a);
+  } else if (a.group_lines == 2) {
+    group_kernel<DPL, EIGHT, FWD, H8, 2><<<a.strips, a.strip_warps * 32, smem, stream>>>(a);
+  } else {
+    return cudaErrorInvalidValue;
+  }
   return cudaGetLastError();
 }
 template <int DPL, bool EIGHT, bool FWD, bool H8>
@@ -1147,8 +1155,13 @@ cudaError_t set_limit(std::size_t smem) {
 }
 template <int DPL, bool EIGHT, bool FWD, bool H8>
 cudaError_t set_limit_g(std::size_t smem) {
-  return cudaFuncSetAttribute(group_kernel<DPL, EIGHT, FWD, H8>, cudaFuncAttributeMaxDynamicSharedMemorySize,
-                              static_cast<int>(smem));
+  constexpr int G0 = group_lines(DPL);
+  cudaError_t e = cudaFuncSetAttribute(group_kernel<DPL, EIGHT, FWD, H8, G0>,
+                                       cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(smem));
+  if (e == cudaSuccess && G0 != 2)
+    e = cudaFuncSetAttribute(group_kernel<DPL, EIGHT, FWD, H8, 2>, cudaFuncAttributeMaxDynamicSharedMemorySize,
+                             static_cast<int>(smem));
+  return e;
 }
 
 }  // namespace
@@ -1165,7 +1178,9 @@ int group_lines_for(int dpl) { return group_lines(dpl); }
 
 int group_max_warps() { return kGroupThreads / 32; }
 
-std::size_t group_smem_bytes(bool forward, int dpl, int warps) { return group_layout(forward, dpl, warps).total; }
+std::size_t group_smem_bytes(bool forward, int dpl, int warps, int g) {
+  return group_layout(forward, dpl, warps, g).total;
+}
 
 #define DC_DPL_CASES(CALL)             \
   switch (dpl) {                       \

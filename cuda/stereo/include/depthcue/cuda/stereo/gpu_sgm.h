@@ -63,10 +63,13 @@ enum class SweepKernel {
 struct SweepTuning {
   SweepKernel kernel = SweepKernel::kAuto;
   /// X: image lines (diagonals for 8 paths, columns for 4) a strip block, [2, 64]. Line
-  /// groups: always G x strip_warps (G = 8, 4, 2, 2 for 64, 128, 256, 512 padded
-  /// disparities); 0 or that value.
+  /// groups: always lines_per_warp x strip_warps; 0 or that value.
   int strip = 0;
-  int strip_warps = 0;  ///< warps a strip block, [1, 16]; pixel warps: warp w updates lines w, w + warps, ...
+  int strip_warps = 0;  ///< warps a strip block: pixel warps [1, 16], warp w updates lines w, w + warps, ...;
+                        ///< line groups [1, 8]
+  /// Line groups: G, the lines a warp owns: 0 = 8, 4, 2, 2 for 64, 128, 256, 512 padded
+  /// disparities, or 2 (more warps, fewer lines each).
+  int lines_per_warp = 0;
   bool prefetch = true; ///< pixel warps: fetch a strip row's inputs two rows ahead into shared memory (cp.async)
 };
 
