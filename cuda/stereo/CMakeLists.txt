@@ -10,6 +10,7 @@ add_library(depthcue_cuda_stereo STATIC
   src/census.cu
   src/cost.cu
   src/sweep.cu
+  src/wta.cu
   src/post.cu
   src/remap.cu
   src/gpu_sgm.cpp

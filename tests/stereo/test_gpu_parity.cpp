@@ -222,16 +222,22 @@ void run_case(const Case& c) {
     run_one(c);
     return;
   }
-  Case pw = c;
-  pw.tuning.kernel = SweepKernel::kPixelWarps;
-  pw.name += " [pixel warps]";
-  run_one(pw);
-  if (::testing::Test::HasFatalFailure()) return;
-  Case lg = c;
-  lg.tuning.kernel = SweepKernel::kLineGroups;
-  lg.tuning.strip = 0;
-  lg.name += " [line groups]";
-  run_one(lg);
+  for (WtaStage wta : {WtaStage::kFused, WtaStage::kSeparate}) {
+    const std::string wn = wta == WtaStage::kFused ? ", fused WTA" : ", separate WTA";
+    Case pw = c;
+    pw.tuning.kernel = SweepKernel::kPixelWarps;
+    pw.tuning.wta = wta;
+    pw.name += " [pixel warps" + wn + "]";
+    run_one(pw);
+    if (::testing::Test::HasFatalFailure()) return;
+    Case lg = c;
+    lg.tuning.kernel = SweepKernel::kLineGroups;
+    lg.tuning.wta = wta;
+    lg.tuning.strip = 0;
+    lg.name += " [line groups" + wn + "]";
+    run_one(lg);
+    if (::testing::Test::HasFatalFailure()) return;
+  }
 }
 
 st::SgmParams params(int n, int dmin, int paths, st::CensusType census = st::CensusType::k9x7) {

@@ -14,6 +14,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "bench.h"
@@ -117,6 +119,20 @@ int lines_from_env() {
   return e && *e ? std::atoi(e) : 0;
 }
 
+// DEPTHCUE_SGM_WTA=fused|separate: where the main rows run winner-takes-all
+// (default: the kernel's choice).
+cs::WtaStage wta_from_env() {
+  const char* e = std::getenv("DEPTHCUE_SGM_WTA");
+  if (!e || !*e) return cs::WtaStage::kAuto;
+  if (std::string(e) == "fused") return cs::WtaStage::kFused;
+  if (std::string(e) == "separate") return cs::WtaStage::kSeparate;
+  throw std::runtime_error(std::string("DEPTHCUE_SGM_WTA='") + e + "': expected fused or separate");
+}
+
+std::string wta_name(cs::WtaStage w) {
+  return w == cs::WtaStage::kFused ? "fused WTA" : w == cs::WtaStage::kSeparate ? "separate WTA" : "auto WTA";
+}
+
 std::string kernel_name(cs::SweepKernel k) {
   return k == cs::SweepKernel::kLineGroups ? "line groups" : k == cs::SweepKernel::kPixelWarps ? "pixel warps" : "auto";
 }
@@ -146,6 +162,7 @@ int run_sgm(Context& ctx) {
         cs::SweepTuning kt;
         kt.kernel = kernel;
         if (kernel == cs::SweepKernel::kLineGroups) kt.lines_per_warp = lines_from_env();
+        kt.wta = wta_from_env();
         const std::string kname = kernel_name(kernel);
         cs::GpuSgm sgm;
         check_status(sgm.initialize(p, w, h, kt), "GpuSgm::initialize");
@@ -159,7 +176,8 @@ int run_sgm(Context& ctx) {
         row.bytes = counted_bytes(w, h, sgm.padded_disparities());
         row.paper_ms = libsgm_ms(w, h, paths, n);
         const cs::SweepTuning t = sgm.tuning();
-        row.note = kname + (kernel == cs::SweepKernel::kLineGroups ? ", G " + std::to_string(t.lines_per_warp) : "") +
+        row.note = kname + ", " + wta_name(t.wta) +
+                   (kernel == cs::SweepKernel::kLineGroups ? ", G " + std::to_string(t.lines_per_warp) : "") +
                    ", X " + std::to_string(t.strip) + ", warps " + std::to_string(t.strip_warps) + ", workspace " +
                    std::to_string(sgm.workspace_bytes() >> 20) + " MiB" +
                    (row.paper_ms >= 0 ? "; paper ms = libSGM on H100 as issue 4 gives it" : "");
@@ -237,15 +255,18 @@ int run_sgm(Context& ctx) {
             int strip, warps;
             bool prefetch;
             int lines = 0;  // line groups: lines a warp (0 = default)
+            cs::WtaStage wta = cs::WtaStage::kAuto;
           };
           const std::vector<Shape> shapes =
               first_kernel ? std::vector<Shape>{Shape{8, 8, true},   Shape{12, 12, true}, Shape{16, 16, true},
                                                 Shape{16, 8, true},  Shape{23, 16, true}, Shape{32, 16, true},
-                                                Shape{16, 16, false}}
+                                                Shape{16, 16, false}, Shape{8, 8, true, 0, cs::WtaStage::kSeparate},
+                                                Shape{16, 16, true, 0, cs::WtaStage::kSeparate}}
                            : std::vector<Shape>{Shape{0, 1, true},    Shape{0, 2, true},    Shape{0, 3, true},
                                                 Shape{0, 4, true},    Shape{0, 6, true},    Shape{0, 8, true},
-                                                Shape{0, 2, true, 2}, Shape{0, 4, true, 2}, Shape{0, 6, true, 2},
-                                                Shape{0, 8, true, 2}};
+                                                Shape{0, 1, true, 2}, Shape{0, 2, true, 2}, Shape{0, 3, true, 2},
+                                                Shape{0, 4, true, 2}, Shape{0, 8, true, 2},
+                                                Shape{0, 2, true, 2, cs::WtaStage::kFused}};
           for (const Shape& sh : shapes) {
             {
               cs::SweepTuning tune;
@@ -254,6 +275,7 @@ int run_sgm(Context& ctx) {
               tune.strip_warps = sh.warps;
               tune.prefetch = sh.prefetch;
               tune.lines_per_warp = sh.lines;
+              tune.wta = sh.wta;
               cs::GpuSgm s2;
               if (!s2.initialize(p, w, h, tune).is_ok()) continue;
               Row tr;
@@ -263,7 +285,8 @@ int run_sgm(Context& ctx) {
                         (sh.prefetch ? "" : ", no prefetch") +
                         (kernel == cs::SweepKernel::kLineGroups
                              ? ", G " + std::to_string(s2.tuning().lines_per_warp)
-                             : std::string());
+                             : std::string()) +
+                        ", " + wta_name(s2.tuning().wta);
               tr.width = w;
               tr.height = h;
               tr.t = time_sgm(ctx, s2, f, w, h);

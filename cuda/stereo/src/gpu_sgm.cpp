@@ -23,6 +23,8 @@ bool h_fits_8_bits(const SgmParams& p) { return depthcue::stereo::census_max_cos
 
 // The strip kernels SweepKernel::kAuto picks (docs/BENCHMARKS.md).
 constexpr SweepKernel kDefaultKernel = SweepKernel::kPixelWarps;
+constexpr WtaStage kDefaultWtaPixelWarps = WtaStage::kFused;
+constexpr WtaStage kDefaultWtaGroups = WtaStage::kSeparate;
 
 int lines_of(const SgmParams& p, int width, int height) { return p.paths == 8 ? width + height - 1 : width; }
 
@@ -102,6 +104,7 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   const int lines = lines_of(params, width, height);
   if (t.kernel == SweepKernel::kAuto) t.kernel = kDefaultKernel;
   const bool groups = t.kernel == SweepKernel::kLineGroups;
+  if (t.wta == WtaStage::kAuto) t.wta = groups ? kDefaultWtaGroups : kDefaultWtaPixelWarps;
   if (groups) {
     // Line groups: G lines a warp; as many warps a block as make one block a
     // multiprocessor (fewer, longer strips have fewer hand-overs between blocks).
@@ -295,7 +298,26 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   a.control = control_ + 1;
   a.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
   a.sum_dump = sum_dump_;
+  // Separate WTA: the backward pass stores S (into the tests' dump, else over S_f,
+  // each pixel's S_f being read before its S is written, by the same thread).
+  const bool separate = tuning_.wta == WtaStage::kSeparate;
+  a.total = separate ? (sum_dump_ ? sum_dump_ : sum_) : nullptr;
   DC_STEREO_LAUNCH(detail::launch_strips(groups, false, dpl, eight, h8, a, smem_bwd_, stream), stream);
+  if (separate) {
+    detail::WtaArgs w;
+    w.width = width_;
+    w.height = height_;
+    w.dmin = params_.min_disparity;
+    w.ndisp = params_.num_disparities;
+    w.uniqueness = params_.uniqueness_ratio;
+    w.subpixel = params_.subpixel ? 1 : 0;
+    w.total = a.total;
+    w.best = best_;
+    w.raw_disp = raw_disp_;
+    w.raw_conf = raw_conf_;
+    w.right_key = right_key_;
+    DC_STEREO_LAUNCH(detail::launch_wta(padded_, w, stream), stream);
+  }
   DC_STEREO_LAUNCH(detail::launch_right_best(right_key_, right_best_, static_cast<int>(px), stream), stream);
   DC_STEREO_TRY(mark(4));
   detail::PostArgs p;

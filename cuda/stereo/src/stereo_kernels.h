@@ -42,6 +42,7 @@ struct SweepArgs {
   unsigned char* hpath[2] = {nullptr, nullptr};  // -> and <- path costs, 1 or 2 bytes a value
   std::uint16_t* sum = nullptr;       // forward: written; backward: read
   std::uint16_t* sum_dump = nullptr;  // backward, tests: the total
+  std::uint16_t* total = nullptr;     // backward: store the total S here (wta.cu chooses), no WTA in the pass
   std::uint8_t* handoff = nullptr;    // strips * height * entry_bytes, zeroed at allocation
   int* control = nullptr;             // [0] the strip ticket (zeroed before the launch)
   std::int16_t* best = nullptr;       // backward outputs
@@ -72,6 +73,19 @@ cudaError_t launch_strips(bool groups, bool forward, int dpl, bool eight, bool h
                           std::size_t smem, cudaStream_t stream);
 /// right_best[i] = key[i] & 0xFFFF, or -1 where no left pixel reached it.
 cudaError_t launch_right_best(const std::uint32_t* key, std::int16_t* out, int n, cudaStream_t stream);
+
+// wta.cu: winner-takes-all over a stored total S (width * height * padded 16-bit
+// values), one thread per pixel; right_key as the fused backward pass leaves it.
+struct WtaArgs {
+  int width = 0, height = 0, dmin = 0, ndisp = 0;
+  int uniqueness = 0, subpixel = 0;
+  const std::uint16_t* total = nullptr;
+  std::int16_t* best = nullptr;
+  float* raw_disp = nullptr;
+  float* raw_conf = nullptr;
+  std::uint32_t* right_key = nullptr;  // min of (S << 16 | k) per right pixel (0xFFFFFFFF before)
+};
+cudaError_t launch_wta(int padded, const WtaArgs& a, cudaStream_t stream);
 
 // post.cu: left-right check, speckle filter, 3x3 median, the final maps.
 struct PostArgs {

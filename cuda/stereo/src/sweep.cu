@@ -811,9 +811,13 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
       if constexpr (FWD) {
         store_vec<DPL>(a.sum + pix * DP + k0, T);
       } else {
-        if (a.sum_dump) store_vec<DPL>(a.sum_dump + pix * DP + k0, T);
-        std::uint32_t* wrow = win + (v & 1) * WN;
-        finish_pixel<DPL>(a, T, k0, lane, pix, x, wrow, (X - 1 - j) + (DP - 1));  // x - x_lo + DP - 1
+        if (a.total) {
+          store_vec<DPL>(a.total + pix * DP + k0, T);
+        } else {
+          if (a.sum_dump) store_vec<DPL>(a.sum_dump + pix * DP + k0, T);
+          std::uint32_t* wrow = win + (v & 1) * WN;
+          finish_pixel<DPL>(a, T, k0, lane, pix, x, wrow, (X - 1 - j) + (DP - 1));  // x - x_lo + DP - 1
+        }
       }
     }
     if (prefetch) __pipeline_wait_prior(1);
@@ -1089,14 +1093,18 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
       if constexpr (FWD) {
         if (ok[i]) store_vec<DPL>(a.sum + pixs[i] * DP + k0, T);
       } else {
-        if (ok[i] && a.sum_dump) store_vec<DPL>(a.sum_dump + pixs[i] * DP + k0, T);
-        const Wta r = wta_of<DPL>(a, T, k0);
-        if (ok[i] && lane == 0) {
-          a.raw_conf[pixs[i]] = r.conf;
-          a.best[pixs[i]] = r.best;
-          a.raw_disp[pixs[i]] = r.disp;
+        if (a.total) {
+          if (ok[i]) store_vec<DPL>(a.total + pixs[i] * DP + k0, T);
+        } else {
+          if (ok[i] && a.sum_dump) store_vec<DPL>(a.sum_dump + pixs[i] * DP + k0, T);
+          const Wta r = wta_of<DPL>(a, T, k0);
+          if (ok[i] && lane == 0) {
+            a.raw_conf[pixs[i]] = r.conf;
+            a.best[pixs[i]] = r.best;
+            a.raw_disp[pixs[i]] = r.disp;
+          }
+          right_keys<DPL>(a, T, k0, xs[i], ok[i], win + (v & 1) * WN, (X - 1 - (warp * G + i)) + (DP - 1));
         }
-        right_keys<DPL>(a, T, k0, xs[i], ok[i], win + (v & 1) * WN, (X - 1 - (warp * G + i)) + (DP - 1));
       }
     }
 #pragma unroll

@@ -59,9 +59,17 @@ enum class SweepKernel {
   kLineGroups,  ///< group_kernel: each warp owns G consecutive lines, their paths in registers
 };
 
+/// Where winner-takes-all runs (docs/STEREO.md).
+enum class WtaStage {
+  kAuto,      ///< the faster one for the kernel as measured (docs/BENCHMARKS.md)
+  kFused,     ///< in the backward pass, per pixel as its total S is known
+  kSeparate,  ///< the backward pass stores S (over S_f); a kernel of its own chooses, a thread per pixel
+};
+
 /// Launch shape of the strip passes. 0 = automatic.
 struct SweepTuning {
   SweepKernel kernel = SweepKernel::kAuto;
+  WtaStage wta = WtaStage::kAuto;
   /// X: image lines (diagonals for 8 paths, columns for 4) a strip block, [2, 64]. Line
   /// groups: always lines_per_warp x strip_warps; 0 or that value.
   int strip = 0;
@@ -112,7 +120,8 @@ class GpuSgm {
   struct Intermediates {
     const std::uint64_t* census_left = nullptr;
     const std::uint64_t* census_right = nullptr;
-    const std::uint16_t* forward_sum = nullptr;  ///< S_f of the forward sweep
+    /// S_f of the forward sweep (with WtaStage::kSeparate and no sum dump: overwritten by S)
+    const std::uint16_t* forward_sum = nullptr;
     const std::int16_t* best = nullptr;          ///< k*, -1 where uniqueness rejects
     const float* raw_disparity = nullptr;        ///< before the LR check and median
     const float* raw_confidence = nullptr;
