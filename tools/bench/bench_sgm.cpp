@@ -112,8 +112,8 @@ Only only_from_env() {
   return o;
 }
 
-// DEPTHCUE_SGM_LINES=G: the line-group rows with G lines a warp (default: the
-// kernel's choice).
+// DEPTHCUE_SGM_LINES=G (and DEPTHCUE_SGM_WARPS=N): the line-group main rows with G
+// lines a warp (N warps a block; default: the kernel's choices).
 int lines_from_env() {
   const char* e = std::getenv("DEPTHCUE_SGM_LINES");
   return e && *e ? std::atoi(e) : 0;
@@ -161,7 +161,10 @@ int run_sgm(Context& ctx) {
         for (const cs::SweepKernel kernel : {cs::SweepKernel::kPixelWarps, cs::SweepKernel::kLineGroups}) {
         cs::SweepTuning kt;
         kt.kernel = kernel;
-        if (kernel == cs::SweepKernel::kLineGroups) kt.lines_per_warp = lines_from_env();
+        if (kernel == cs::SweepKernel::kLineGroups) {
+          kt.lines_per_warp = lines_from_env();
+          if (const char* e = std::getenv("DEPTHCUE_SGM_WARPS"); e && *e) kt.strip_warps = std::atoi(e);
+        }
         kt.wta = wta_from_env();
         const std::string kname = kernel_name(kernel);
         cs::GpuSgm sgm;

@@ -937,12 +937,8 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
   Inputs nxt;
   if (v0 <= v1) load_inputs(v0, nxt);
 
+  const bool fused = !FWD && a.total == nullptr;  // backward: winner-takes-all here
   for (int v = v0; v <= v1; ++v) {
-    const Inputs in = nxt;
-    if (v + 1 <= v1) load_inputs(v + 1, nxt);
-    if constexpr (!FWD) {
-      if (v > v0) flush_window<EIGHT>(a, win + ((v - 1) & 1) * WN, v - 1, s0, X, DP);
-    }
     const bool has_pred = v > 0;
     const int y = FWD ? v : H - 1 - v;
     const int u0 = u_of(0, v);
@@ -966,6 +962,10 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
       emV = ld_vol_g32(gin + 3 * VB + 4);
       emB = ld_vol_g32(gin + 3 * VB + 8);
     }
+    // The next row's inputs after the hand-over loads, which are needed first.
+    const Inputs in = nxt;
+    if (v + 1 <= v1) load_inputs(v + 1, nxt);
+    if (fused && v > v0) flush_window<EIGHT>(a, win + ((v - 1) & 1) * WN, v - 1, s0, X, DP);
     auto fetch_left = [&]() {
       if constexpr (EIGHT) {
         if (!has_pred) return;
@@ -1120,9 +1120,7 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
     }
     __syncthreads();
   }
-  if constexpr (!FWD) {
-    if (v1 >= v0) flush_window<EIGHT>(a, win + (v1 & 1) * WN, v1, s0, X, DP);
-  }
+  if (fused && v1 >= v0) flush_window<EIGHT>(a, win + (v1 & 1) * WN, v1, s0, X, DP);
 }
 
 __global__ void __launch_bounds__(256) right_best_kernel(const std::uint32_t* key, std::int16_t* out, int n) {

@@ -95,7 +95,11 @@ __global__ void __launch_bounds__(kWtaThreads) wta_kernel(WtaArgs a) {
     }
     // Right view: left pixel x at index k is right pixel xr = x - dmin - k, window
     // entry xr - (x0 - dmin - (P - 1)) = t + P - 1 - k; valid for k in [klo, khi].
-    const int khi = min(D - 1, x - dmin), klo = max(0, x - dmin - W + 1);
+    // (An empty range, x - dmin < 0 or x - dmin - W + 1 > D - 1, matches no k.)
+    const int khi = min(D - 1, x - dmin);
+    int klo = max(0, x - dmin - W + 1);
+    if (khi < klo) klo = 1 << 20;
+    const unsigned span = khi >= klo ? static_cast<unsigned>(khi - klo) : 0u;
     std::uint32_t* wt = win + t + (P - 1);
 #pragma unroll 4
     for (int c = 0; c < C; ++c) {
@@ -104,9 +108,9 @@ __global__ void __launch_bounds__(kWtaThreads) wta_kernel(WtaArgs a) {
 #pragma unroll
       for (int j = 0; j < 4; ++j) {
         const int k = c * 8 + 2 * j;
-        if (static_cast<unsigned>(k - klo) <= static_cast<unsigned>(khi - klo))
+        if (static_cast<unsigned>(k - klo) <= span)
           atomicMin(wt - k, __byte_perm(static_cast<std::uint32_t>(k), w[j], 0x5410));
-        if (static_cast<unsigned>(k + 1 - klo) <= static_cast<unsigned>(khi - klo))
+        if (static_cast<unsigned>(k + 1 - klo) <= span)
           atomicMin(wt - (k + 1), __byte_perm(static_cast<std::uint32_t>(k + 1), w[j], 0x7610));
       }
     }
