@@ -2,8 +2,11 @@
 // device (census, the horizontal paths, the forward and backward strip passes
 // with winner-takes-all, LR check and median), at 640x480, 1280x720 and
 // 1920x1080 with 4 and 8 paths and 128 and 256 disparities, sub-pixel, LR check
-// and 3x3 median on. At 1920x1080 / 128 / 8 paths also the per-stage split and a
-// sweep of the launch shape (lines a strip X, warps a strip). The "paper ms" column of these rows holds libSGM's published time
+// and 3x3 median on, every row once with each strip kernel (pixel warps, line
+// groups; DEPTHCUE_SGM_LINES / _WARPS / _WTA change the main rows' line-group shape
+// and where winner-takes-all runs). At 1920x1080 / 128 / 8 paths also the per-stage
+// split and a sweep of the launch shape (lines a strip X, warps a strip, lines a
+// warp, fused or separate WTA). The "paper ms" column of these rows holds libSGM's published time
 // for the same configuration on an H100 as issue 4 gives it (3.87 ms at 8 paths /
 // 128, 2.68 ms at 4 paths / 128, 6.53 ms at 8 paths / 256); libSGM is not built or
 // run here. Counted bytes: the fewest this algorithm moves (S_f written and read

@@ -16,7 +16,10 @@
 // the strip to their left), which writes S_f = -> + down + both downward diagonals
 // (16 bits per pixel and disparity); then the mirrored backward pass, which adds
 // <-, its three upward paths and S_f and runs winner-takes-all, sub-pixel,
-// uniqueness and the right view's argmin right there. Memory: 4 bytes per pixel
+// uniqueness and the right view's argmin right there (or, SweepTuning::wta =
+// kSeparate, stores the total S for a winner-takes-all kernel of its own, a thread
+// per pixel). SweepTuning::kernel = kLineGroups runs the two strip passes with each
+// warp owning a few consecutive lines instead of one pixel a row. Memory: 4 bytes per pixel
 // and padded disparity (6 with 16-bit H volumes) plus a strip hand-over buffer
 // of about 3 * 2 * strips / width bytes per pixel and disparity, never paths x
 // pixels x disparities.
