@@ -552,6 +552,27 @@ __device__ __forceinline__ void flush_window(const SweepArgs& a, std::uint32_t* 
   }
 }
 
+// A strip block's start: its strip number from the ticket (strips start in ticket
+// order, so a strip only ever waits for an earlier one), the P2 table, backward the
+// right-view windows reset.
+template <bool FWD>
+__device__ __forceinline__ int begin_strip(const SweepArgs& a, int* ticket, std::uint16_t* p2tab, std::uint32_t* win,
+                                           int win_words) {
+  if (threadIdx.x == 0) *ticket = atomicAdd(&a.control[0], 1);
+  fill_p2_table(a, p2tab);
+  if constexpr (!FWD) {
+    for (int i = threadIdx.x; i < win_words; i += blockDim.x) win[i] = 0xFFFFFFFFu;
+  }
+  __syncthreads();
+  return *ticket;
+}
+// The rows a strip of lines [s0, s0 + X) has pixels in.
+template <bool EIGHT>
+__device__ __forceinline__ void strip_rows(int s0, int X, int W, int H, int* v0, int* v1) {
+  *v0 = EIGHT ? max(0, s0 - W + 1) : 0;
+  *v1 = EIGHT ? min(H - 1, s0 + X - 1) : H - 1;
+}
+
 // ---- 2./3. The strips ------------------------------------------------------------
 // Shared memory of a strip block (host and device compute it alike): two row
 // buffers of X + 2 slots (slot q holds line s = s0 + q - 2: V, D1, D2 and their
@@ -597,16 +618,10 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
   const int WN = lay.win_entries;
 
   const int warp = threadIdx.x >> 5, lane = threadIdx.x & 31;
-  if (threadIdx.x == 0) *ticket = atomicAdd(&a.control[0], 1);
-  fill_p2_table(a, p2tab);
-  if constexpr (!FWD) {
-    for (int i = threadIdx.x; i < 2 * WN; i += blockDim.x) win[i] = 0xFFFFFFFFu;
-  }
-  __syncthreads();
-  const int b = *ticket;
+  const int b = begin_strip<FWD>(a, ticket, p2tab, win, 2 * WN);
   const int s0 = b * X;
-  const int v0 = EIGHT ? max(0, s0 - W + 1) : 0;
-  const int v1 = EIGHT ? min(H - 1, s0 + X - 1) : H - 1;
+  int v0, v1;
+  strip_rows<EIGHT>(s0, X, W, H, &v0, &v1);
   const bool publish = EIGHT && b + 1 < a.strips;
   const std::uint32_t pat = tag_pattern(a.tag_base);
   const int D = a.ndisp, dmin = a.dmin, k0 = lane * DPL;
@@ -874,16 +889,10 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
   const int WN = lay.win_entries;
 
   const int warp = threadIdx.x >> 5, lane = threadIdx.x & 31;
-  if (threadIdx.x == 0) *ticket = atomicAdd(&a.control[0], 1);
-  fill_p2_table(a, p2tab);
-  if constexpr (!FWD) {
-    for (int i = threadIdx.x; i < 2 * WN; i += blockDim.x) win[i] = 0xFFFFFFFFu;
-  }
-  __syncthreads();
-  const int b = *ticket;
+  const int b = begin_strip<FWD>(a, ticket, p2tab, win, 2 * WN);
   const int s0 = b * X;
-  const int v0 = EIGHT ? max(0, s0 - W + 1) : 0;
-  const int v1 = EIGHT ? min(H - 1, s0 + X - 1) : H - 1;
+  int v0, v1;
+  strip_rows<EIGHT>(s0, X, W, H, &v0, &v1);
   const int g0 = s0 + warp * G;  // the warp's first line
   const bool publish = EIGHT && warp == NW - 1 && b + 1 < a.strips;
   const bool from_global = EIGHT && warp == 0 && b > 0;

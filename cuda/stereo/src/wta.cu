@@ -53,35 +53,29 @@ __global__ void __launch_bounds__(kWtaThreads) wta_kernel(WtaArgs a) {
   if (t < n) {
     const int x = x0 + t;
     const std::uint16_t* s = tile + t * L::kRowHalves;
+    // f(k, w) for every pair word w of the pixel (disparities k and k + 1).
+    auto each_pair = [&](auto&& f) {
+#pragma unroll 4
+      for (int c = 0; c < C; ++c) {
+        const uint4 q = *reinterpret_cast<const uint4*>(s + c * 8);
+        const std::uint32_t w[4] = {q.x, q.y, q.z, q.w};
+#pragma unroll
+        for (int j = 0; j < 4; ++j) f(c * 8 + 2 * j, w[j]);
+      }
+    };
     // (S << 16 | k): the argmin picks the smallest k on ties.
     std::uint32_t key = 0xFFFFFFFFu;
-#pragma unroll 4
-    for (int c = 0; c < C; ++c) {
-      const uint4 q = *reinterpret_cast<const uint4*>(s + c * 8);
-      const std::uint32_t w[4] = {q.x, q.y, q.z, q.w};
-#pragma unroll
-      for (int j = 0; j < 4; ++j) {
-        const int k = c * 8 + 2 * j;
-        const std::uint32_t lo = __byte_perm(static_cast<std::uint32_t>(k), w[j], 0x5410);
-        const std::uint32_t hi = __byte_perm(static_cast<std::uint32_t>(k + 1), w[j], 0x7610);
-        if (k < D) key = min(key, lo);
-        if (k + 1 < D) key = min(key, hi);
-      }
-    }
+    each_pair([&](int k, std::uint32_t w) {
+      if (k < D) key = min(key, __byte_perm(static_cast<std::uint32_t>(k), w, 0x5410));
+      if (k + 1 < D) key = min(key, __byte_perm(static_cast<std::uint32_t>(k + 1), w, 0x7610));
+    });
     const int kb = static_cast<int>(key & 0xFFFFu);
     const std::uint32_t sb0 = key >> 16;
     std::uint32_t s2 = 0xFFFFFFFFu;
-#pragma unroll 4
-    for (int c = 0; c < C; ++c) {
-      const uint4 q = *reinterpret_cast<const uint4*>(s + c * 8);
-      const std::uint32_t w[4] = {q.x, q.y, q.z, q.w};
-#pragma unroll
-      for (int j = 0; j < 4; ++j) {
-        const int k = c * 8 + 2 * j;
-        if (k < D && static_cast<unsigned>(k - kb + 1) > 2u) s2 = min(s2, w[j] & 0xFFFFu);
-        if (k + 1 < D && static_cast<unsigned>(k + 1 - kb + 1) > 2u) s2 = min(s2, w[j] >> 16);
-      }
-    }
+    each_pair([&](int k, std::uint32_t w) {
+      if (k < D && static_cast<unsigned>(k - kb + 1) > 2u) s2 = min(s2, w & 0xFFFFu);
+      if (k + 1 < D && static_cast<unsigned>(k + 1 - kb + 1) > 2u) s2 = min(s2, w >> 16);
+    });
     const std::size_t pix = row + x;
     a.raw_conf[pix] = sgm::confidence(sb0, s2);
     if (sgm::is_unique(sb0, s2, a.uniqueness)) {
@@ -101,19 +95,11 @@ __global__ void __launch_bounds__(kWtaThreads) wta_kernel(WtaArgs a) {
     if (khi < klo) klo = 1 << 20;
     const unsigned span = khi >= klo ? static_cast<unsigned>(khi - klo) : 0u;
     std::uint32_t* wt = win + t + (P - 1);
-#pragma unroll 4
-    for (int c = 0; c < C; ++c) {
-      const uint4 q = *reinterpret_cast<const uint4*>(s + c * 8);
-      const std::uint32_t w[4] = {q.x, q.y, q.z, q.w};
-#pragma unroll
-      for (int j = 0; j < 4; ++j) {
-        const int k = c * 8 + 2 * j;
-        if (static_cast<unsigned>(k - klo) <= span)
-          atomicMin(wt - k, __byte_perm(static_cast<std::uint32_t>(k), w[j], 0x5410));
-        if (static_cast<unsigned>(k + 1 - klo) <= span)
-          atomicMin(wt - (k + 1), __byte_perm(static_cast<std::uint32_t>(k + 1), w[j], 0x7610));
-      }
-    }
+    each_pair([&](int k, std::uint32_t w) {
+      if (static_cast<unsigned>(k - klo) <= span) atomicMin(wt - k, __byte_perm(static_cast<std::uint32_t>(k), w, 0x5410));
+      if (static_cast<unsigned>(k + 1 - klo) <= span)
+        atomicMin(wt - (k + 1), __byte_perm(static_cast<std::uint32_t>(k + 1), w, 0x7610));
+    });
   }
   __syncthreads();
   const int xr_lo = x0 - dmin - (P - 1);
