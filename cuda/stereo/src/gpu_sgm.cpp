@@ -21,9 +21,12 @@ int padded_for(int n) {
 // length + P2; adaptive P2 never exceeds P2).
 bool h_fits_8_bits(const SgmParams& p) { return depthcue::stereo::census_max_cost(p.census) + p.p2 <= 255; }
 
-// The strip kernels SweepKernel::kAuto picks (docs/BENCHMARKS.md).
-constexpr SweepKernel kDefaultKernel = SweepKernel::kPixelWarps;
-constexpr WtaStage kDefaultWtaPixelWarps = WtaStage::kFused;
+// What SweepKernel::kAuto and WtaStage::kAuto pick: the line groups with the
+// separate winner-takes-all were faster than the pixel warps in all 12 main rows of
+// the benchmark, and the separate WTA faster than the fused one for both kernels
+// (H100, 2026-12-12 19:38 UTC; docs/BENCHMARKS.md).
+constexpr SweepKernel kDefaultKernel = SweepKernel::kLineGroups;
+constexpr WtaStage kDefaultWtaPixelWarps = WtaStage::kSeparate;
 constexpr WtaStage kDefaultWtaGroups = WtaStage::kSeparate;
 
 int lines_of(const SgmParams& p, int width, int height) { return p.paths == 8 ? width + height - 1 : width; }

@@ -27,6 +27,12 @@
 //    per-row window in shared memory, then one global atomicMin per right pixel and
 //    strip) on the spot: S is never written (except into the tests' dump).
 //
+// 2'./3'. group_kernel<forward / backward> (the default, SweepTuning::kernel):
+//    the same passes with each warp owning G consecutive lines of its strip, their
+//    path vectors in registers from row to row (its section below). With
+//    SweepArgs::total set, either backward pass stores S there instead of choosing
+//    (wta.cu chooses).
+//
 // Hand-over without fences ("tagged words", like NCCL's LL protocol): every
 // transferred 32-bit word carries two 12-bit values (path costs and minima are
 // <= 62 + 4000 < 4096) and, in the top nibble of each half, an 8-bit tag naming
