@@ -4,7 +4,8 @@
 // 1920x1080 with 4 and 8 paths and 128 and 256 disparities, sub-pixel, LR check
 // and 3x3 median on, every row once with each strip kernel (pixel warps, line
 // groups; DEPTHCUE_SGM_LINES / _WARPS / _WTA change the main rows' line-group shape
-// and where winner-takes-all runs). At 1920x1080 / 128 / 8 paths also the per-stage
+// and where winner-takes-all runs; DEPTHCUE_SGM_SWEEP=1 adds a sweep of the
+// line-group shapes to every main row). At 1920x1080 / 128 / 8 paths also the per-stage
 // split and a sweep of the launch shape (lines a strip X, warps a strip, lines a
 // warp, fused or separate WTA). The "paper ms" column of these rows holds libSGM's published time
 // for the same configuration on an H100 as issue 4 gives it (3.87 ms at 8 paths /
@@ -122,6 +123,11 @@ int lines_from_env() {
   return e && *e ? std::atoi(e) : 0;
 }
 
+bool sweep_all_from_env() {
+  const char* e = std::getenv("DEPTHCUE_SGM_SWEEP");
+  return e && *e && std::string(e) != "0";
+}
+
 // DEPTHCUE_SGM_WTA=fused|separate: where the main rows run winner-takes-all
 // (default: the kernel's choice).
 cs::WtaStage wta_from_env() {
@@ -188,6 +194,34 @@ int run_sgm(Context& ctx) {
                    std::to_string(sgm.workspace_bytes() >> 20) + " MiB" +
                    (row.paper_ms >= 0 ? "; paper ms = libSGM on H100 as issue 4 gives it" : "");
         ctx.report.add(row);
+
+        // DEPTHCUE_SGM_SWEEP=1: the line groups' launch shapes at every main row (to
+        // choose the automatic shape per size; the 1080p / 128 / 8 sweep below runs
+        // anyway).
+        if (kernel == cs::SweepKernel::kLineGroups && sweep_all_from_env()) {
+          for (const int lines : {0, 2}) {
+            for (const int warps : {1, 2, 3, 4, 6, 8}) {
+              cs::SweepTuning tune;
+              tune.kernel = kernel;
+              tune.lines_per_warp = lines;
+              tune.strip_warps = warps;
+              cs::GpuSgm s2;
+              if (!s2.initialize(p, w, h, tune).is_ok()) continue;
+              Row tr;
+              tr.suite = "sgm";
+              tr.group = group + " line-group shapes (" + std::to_string(paths) + " paths, " + std::to_string(n) +
+                         " disp)";
+              tr.name = "G " + std::to_string(s2.tuning().lines_per_warp) + ", warps " + std::to_string(warps) +
+                        ", X " + std::to_string(s2.tuning().strip);
+              tr.width = w;
+              tr.height = h;
+              tr.t = time_sgm(ctx, s2, f, w, h);
+              tr.bytes = counted_bytes(w, h, s2.padded_disparities());
+              tr.paper_ms = row.paper_ms;
+              ctx.report.add(tr);
+            }
+          }
+        }
 
         if (w == 1920 && n == 128 && paths == 8 && only.w == 0) {
           // Per-stage split (events between the launches of one frame).
