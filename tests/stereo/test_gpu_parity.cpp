@@ -309,13 +309,17 @@ TEST(GpuParity, LineGroupShapes) {
   // Two lines a warp where the default is 8 or 4.
   for (int n : {64, 128}) {
     for (int paths : {4, 8}) {
-      Case c{"83x39 n" + std::to_string(n) + " " + std::to_string(paths) + " paths, 2 lines a warp", 83, 39,
-             params(n, 0, paths)};
-      c.tuning.kernel = SweepKernel::kLineGroups;
-      c.tuning.lines_per_warp = 2;
-      c.tuning.strip_warps = 3;
-      run_one(c);
-      if (HasFatalFailure()) return;
+      for (WtaStage wta : {WtaStage::kFused, WtaStage::kSeparate}) {
+        Case c{"83x39 n" + std::to_string(n) + " " + std::to_string(paths) + " paths, 2 lines a warp" +
+                   (wta == WtaStage::kFused ? ", fused WTA" : ", separate WTA"),
+               83, 39, params(n, 0, paths)};
+        c.tuning.kernel = SweepKernel::kLineGroups;
+        c.tuning.lines_per_warp = 2;
+        c.tuning.strip_warps = 3;
+        c.tuning.wta = wta;
+        run_one(c);
+        if (HasFatalFailure()) return;
+      }
     }
   }
   Case tall{"29x97 n128 line groups, 3 warps", 29, 97, params(128, 1, 8)};
@@ -326,6 +330,77 @@ TEST(GpuParity, LineGroupShapes) {
   four.tuning.kernel = SweepKernel::kLineGroups;
   four.tuning.strip_warps = 2;
   run_one(four);
+}
+
+TEST(GpuParity, SeparateWtaOverwritingTheForwardSumEqualsReference) {
+  REQUIRE_GPU();
+  // Without a sum dump the separate WTA's backward pass writes S over S_f (what
+  // production runs); run_one always dumps, so compare the final maps here.
+  const int W = 119, H = 57;
+  auto pair = st::test::make_pair(W, H, 6, 17, 4321u);
+  const st::StereoImage L = st::StereoImage::from(pair.left.view()), R = st::StereoImage::from(pair.right.view());
+  for (int paths : {4, 8}) {
+    const st::SgmParams p = params(128, 1, paths);
+    ImageF ref_disp, ref_conf;
+    ASSERT_TRUE(st::ref::compute(L, R, p, &ref_disp, &ref_conf, nullptr).is_ok());
+    DeviceCopy dl, dr;
+    upload(L, &dl);
+    upload(R, &dr);
+    for (SweepKernel kernel : {SweepKernel::kPixelWarps, SweepKernel::kLineGroups}) {
+      SCOPED_TRACE(std::to_string(paths) + " paths, " +
+                   (kernel == SweepKernel::kLineGroups ? "line groups" : "pixel warps"));
+      SweepTuning t;
+      t.kernel = kernel;
+      t.wta = WtaStage::kSeparate;
+      GpuSgm sgm;
+      ASSERT_TRUE(sgm.initialize(p, W, H, t).is_ok());
+      float *dd = nullptr, *dc = nullptr;
+      CUDA_OK(cudaMalloc(reinterpret_cast<void**>(&dd), W * H * sizeof(float)));
+      CUDA_OK(cudaMalloc(reinterpret_cast<void**>(&dc), W * H * sizeof(float)));
+      for (int rep = 0; rep < 2; ++rep) {
+        ASSERT_TRUE(sgm.run({dl.ptr, dl.pitch, W, H, st::PixelType::kGrey8},
+                            {dr.ptr, dr.pitch, W, H, st::PixelType::kGrey8}, dd, W * sizeof(float), dc,
+                            W * sizeof(float), nullptr)
+                        .is_ok());
+        CUDA_OK(cudaDeviceSynchronize());
+        const auto od = download(dd, static_cast<std::size_t>(W) * H), oc = download(dc, static_cast<std::size_t>(W) * H);
+        for (int y = 0; y < H; ++y)
+          for (int x = 0; x < W; ++x) {
+            ASSERT_EQ(od[static_cast<std::size_t>(y) * W + x], ref_disp.at(x, y)) << x << "," << y << " run " << rep;
+            ASSERT_EQ(oc[static_cast<std::size_t>(y) * W + x], ref_conf.at(x, y)) << x << "," << y << " run " << rep;
+          }
+      }
+      cudaFree(dd);
+      cudaFree(dc);
+    }
+  }
+}
+
+TEST(GpuParity, TwoInstancesOfDifferentSharedMemoryNeeds) {
+  REQUIRE_GPU();
+  // The shared-memory limit is the kernel's, shared by instances: a smaller
+  // instance initialized later must not break a larger one's launches.
+  auto pair = st::test::make_pair(300, 40, 6, 17, 77u);
+  const st::StereoImage L = st::StereoImage::from(pair.left.view()), R = st::StereoImage::from(pair.right.view());
+  DeviceCopy dl, dr;
+  upload(L, &dl);
+  upload(R, &dr);
+  SweepTuning big;
+  big.kernel = SweepKernel::kLineGroups;
+  big.strip_warps = 8;
+  SweepTuning small = big;
+  small.strip_warps = 1;
+  GpuSgm a, b;
+  ASSERT_TRUE(a.initialize(params(512, 0, 8), 300, 40, big).is_ok());
+  ASSERT_TRUE(b.initialize(params(512, 0, 8), 300, 40, small).is_ok());
+  float* dd = nullptr;
+  CUDA_OK(cudaMalloc(reinterpret_cast<void**>(&dd), 300 * 40 * sizeof(float)));
+  const Status s = a.run({dl.ptr, dl.pitch, 300, 40, st::PixelType::kGrey8},
+                         {dr.ptr, dr.pitch, 300, 40, st::PixelType::kGrey8}, dd, 300 * sizeof(float), nullptr, 0,
+                         nullptr);
+  EXPECT_TRUE(s.is_ok()) << s.to_string();
+  CUDA_OK(cudaDeviceSynchronize());
+  cudaFree(dd);
 }
 
 TEST(GpuParity, LineGroupTuningErrorsNameTheField) {
@@ -353,6 +428,17 @@ TEST(GpuParity, LineGroupTuningErrorsNameTheField) {
   s = sgm.initialize(params(128, 0, 8), 64, 32, t);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(s.to_string().find("tuning.strip_warps = 9"), std::string::npos) << s.to_string();
+  // A strip width alone sets the warps.
+  t.strip_warps = 0;
+  t.strip = 12;
+  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
+  ASSERT_TRUE(s.is_ok()) << s.to_string();
+  EXPECT_EQ(sgm.tuning().strip_warps, 3);
+  t.strip = 0;
+  t.kernel = static_cast<SweepKernel>(7);
+  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.to_string().find("tuning.kernel = 7"), std::string::npos) << s.to_string();
   // Automatic: a resolved kernel, never kAuto.
   ASSERT_TRUE(sgm.initialize(params(128, 0, 8), 64, 32).is_ok());
   EXPECT_NE(sgm.tuning().kernel, SweepKernel::kAuto);

@@ -97,16 +97,23 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   // where the image has fewer than 8 lines per multiprocessor, so that every
   // multiprocessor gets a strip. Then what fits shared memory.
   SweepTuning t = want;
+  if (t.kernel != SweepKernel::kAuto && t.kernel != SweepKernel::kPixelWarps && t.kernel != SweepKernel::kLineGroups)
+    return {StatusCode::kInvalidArgument,
+            "tuning.kernel = " + std::to_string(static_cast<int>(t.kernel)) + " is not a SweepKernel"};
+  if (t.wta != WtaStage::kAuto && t.wta != WtaStage::kFused && t.wta != WtaStage::kSeparate)
+    return {StatusCode::kInvalidArgument,
+            "tuning.wta = " + std::to_string(static_cast<int>(t.wta)) + " is not a WtaStage"};
   if (t.strip != 0 && (t.strip < 2 || t.strip > 64))
     return {StatusCode::kInvalidArgument,
             "tuning.strip = " + std::to_string(t.strip) + " is not 0 or in [2, 64]"};
-  if (t.strip_warps < 0 || t.strip_warps > detail::strip_max_warps())
-    return {StatusCode::kInvalidArgument, "tuning.strip_warps = " + std::to_string(t.strip_warps) +
-                                              " is out of range [0, " + std::to_string(detail::strip_max_warps()) +
-                                              "]"};
-  const int lines = lines_of(params, width, height);
   if (t.kernel == SweepKernel::kAuto) t.kernel = kDefaultKernel;
   const bool groups = t.kernel == SweepKernel::kLineGroups;
+  const int max_warps = groups ? detail::group_max_warps() : detail::strip_max_warps();
+  if (t.strip_warps < 0 || t.strip_warps > max_warps)
+    return {StatusCode::kInvalidArgument, "tuning.strip_warps = " + std::to_string(t.strip_warps) +
+                                              " is out of range [0, " + std::to_string(max_warps) + "]" +
+                                              (groups ? " for line groups" : "")};
+  const int lines = lines_of(params, width, height);
   if (t.wta == WtaStage::kAuto) t.wta = groups ? kDefaultWtaGroups : kDefaultWtaPixelWarps;
   if (groups) {
     // Line groups: G lines a warp; as many warps a block as make one block a
@@ -118,11 +125,10 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
                                                 std::to_string(padded) + " padded disparities)"};
     if (t.lines_per_warp == 0) t.lines_per_warp = g0;
     const int g = t.lines_per_warp;
+    // A strip width given alone sets the warps (strip / G).
+    if (t.strip_warps == 0 && t.strip != 0 && t.strip % g == 0 && t.strip / g <= detail::group_max_warps())
+      t.strip_warps = t.strip / g;
     if (t.strip_warps == 0) t.strip_warps = std::clamp((lines + g * sms - 1) / (g * sms), 1, detail::group_max_warps());
-    if (t.strip_warps > detail::group_max_warps())
-      return {StatusCode::kInvalidArgument, "tuning.strip_warps = " + std::to_string(t.strip_warps) +
-                                                ": a line-group block has at most " +
-                                                std::to_string(detail::group_max_warps()) + " warps"};
     if (t.strip != 0 && t.strip != g * t.strip_warps)
       return {StatusCode::kInvalidArgument,
               "tuning.strip = " + std::to_string(t.strip) + ": line-group strips are " + std::to_string(g) +
@@ -131,8 +137,9 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     t.strip = g * t.strip_warps;
     if (std::max(detail::group_smem_bytes(true, dpl, t.strip_warps, g),
                  detail::group_smem_bytes(false, dpl, t.strip_warps, g)) > optin)
-      return {StatusCode::kUnavailable, "cuda SGM: a line-group block of " + std::to_string(t.strip_warps) +
-                                            " warps does not fit this device's shared memory"};
+      return {StatusCode::kUnavailable, "cuda SGM: tuning.strip_warps = " + std::to_string(t.strip_warps) +
+                                            ": a line-group block of that many warps does not fit this device's "
+                                            "shared memory"};
   } else {
     if (t.lines_per_warp != 0)
       return {StatusCode::kInvalidArgument, "tuning.lines_per_warp = " + std::to_string(t.lines_per_warp) +
@@ -201,6 +208,8 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
                      : detail::strip_smem_bytes(true, dpl, t.strip);
   smem_bwd_ = groups ? detail::group_smem_bytes(false, dpl, t.strip_warps, t.lines_per_warp)
                      : detail::strip_smem_bytes(false, dpl, t.strip);
+  // (Only ever raised: the limit is an attribute of the kernel, shared by every
+  // GpuSgm of the process.)
   for (bool h8 : {false, true}) {
     DC_STEREO_TRY(detail::strip_set_smem_limit(groups, true, dpl, eight, h8, smem_fwd_));
     DC_STEREO_TRY(detail::strip_set_smem_limit(groups, false, dpl, eight, h8, smem_bwd_));

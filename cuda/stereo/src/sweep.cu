@@ -47,6 +47,8 @@
 // one that started earlier: no deadlock whatever the scheduling order.
 #include <cuda_pipeline.h>
 
+#include <mutex>
+
 #include "depthcue/stereo/sgm_formulas.h"
 #include "stereo_kernels.h"
 
@@ -1169,19 +1171,27 @@ cudaError_t launch_g(const SweepArgs& a, std::size_t smem, cudaStream_t stream) 
   }
   return cudaGetLastError();
 }
+// A kernel's dynamic shared memory limit is an attribute of the kernel, shared by
+// every GpuSgm of the process: only ever raised (under a lock), so that a smaller
+// instance's initialize() cannot lower it under a larger one's.
+std::mutex g_limit_mutex;
+template <typename Kernel>
+cudaError_t raise_limit(Kernel kernel, std::size_t smem) {
+  std::lock_guard<std::mutex> lock(g_limit_mutex);
+  cudaFuncAttributes fa{};
+  cudaError_t e = cudaFuncGetAttributes(&fa, kernel);
+  if (e != cudaSuccess || static_cast<std::size_t>(fa.maxDynamicSharedSizeBytes) >= smem) return e;
+  return cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(smem));
+}
 template <int DPL, bool EIGHT, bool FWD, bool H8>
 cudaError_t set_limit(std::size_t smem) {
-  return cudaFuncSetAttribute(strip_kernel<DPL, EIGHT, FWD, H8>, cudaFuncAttributeMaxDynamicSharedMemorySize,
-                              static_cast<int>(smem));
+  return raise_limit(strip_kernel<DPL, EIGHT, FWD, H8>, smem);
 }
 template <int DPL, bool EIGHT, bool FWD, bool H8>
 cudaError_t set_limit_g(std::size_t smem) {
   constexpr int G0 = group_lines(DPL);
-  cudaError_t e = cudaFuncSetAttribute(group_kernel<DPL, EIGHT, FWD, H8, G0>,
-                                       cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(smem));
-  if (e == cudaSuccess && G0 != 2)
-    e = cudaFuncSetAttribute(group_kernel<DPL, EIGHT, FWD, H8, 2>, cudaFuncAttributeMaxDynamicSharedMemorySize,
-                             static_cast<int>(smem));
+  cudaError_t e = raise_limit(group_kernel<DPL, EIGHT, FWD, H8, G0>, smem);
+  if (e == cudaSuccess && G0 != 2) e = raise_limit(group_kernel<DPL, EIGHT, FWD, H8, 2>, smem);
   return e;
 }
 

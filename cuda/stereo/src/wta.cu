@@ -112,10 +112,11 @@ __global__ void __launch_bounds__(kWtaThreads) wta_kernel(WtaArgs a) {
 template <int P>
 cudaError_t launch_p(const WtaArgs& a, cudaStream_t stream) {
   constexpr std::size_t smem = WtaLayout<P>::kBytes;
-  if (smem > 48 * 1024) {
-    const cudaError_t e =
+  if constexpr (smem > 48 * 1024) {
+    // Once per process (the value never changes, so no instance can lower it).
+    static const cudaError_t limit =
         cudaFuncSetAttribute(wta_kernel<P>, cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(smem));
-    if (e != cudaSuccess) return e;
+    if (limit != cudaSuccess) return limit;
   }
   const dim3 grid((a.width + kWtaThreads - 1) / kWtaThreads, a.height);
   wta_kernel<P><<<grid, kWtaThreads, smem, stream>>>(a);
