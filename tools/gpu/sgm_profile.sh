@@ -3,12 +3,19 @@
 # configure (preset gpu-machine), build the stereo GPU tests and depthcue-bench,
 # then the steps named in STEPS (default: all):
 #   tests      the GPU parity tests (tests.log)
-#   ncu        Nsight Compute on the horizontal and two strip kernels at 1920x1080 / 128 / 8 paths:
+#   ncu        Nsight Compute on the horizontal, strip (pixel warps or line groups) and WTA kernels
+#              at 1920x1080 / 128 / 8 paths:
 #              speed of light, scheduler and warp-state (stall reasons), memory,
 #              source counters (ncu.txt; the per-SASS-line stall samples in sass_*.csv)
 #   racecheck  compute-sanitizer racecheck on the smallest parity case (sanitizer.log)
 #   memcheck   compute-sanitizer memcheck on the same case (sanitizer.log)
 #   bench      depthcue-bench --suite sgm (bench.log, bench.json)
+#   sweep      the same with DEPTHCUE_SGM_SWEEP=1: the line groups' launch shapes at every
+#              main row (sweep.log, sweep.json)
+#   eval       depthcue-eval --backend cuda over DATA (default .carry/stereo; eval.json)
+# PREBUILT=DIR runs the programs in DIR (depthcue_stereo_gpu_tests, depthcue-bench,
+# depthcue-eval, built elsewhere with the same preset and copied there with the shared
+# libraries the machine lacks: libcudart.so.13, libgomp.so.1) instead of building.
 # BASELINE=<commit> also builds that commit's depthcue-bench and runs its sgm suite
 # (baseline_bench.log), on the same card in the same call.
 # Carry [".gtest-src"]. Logs in $OUT (or ./gpu-sgm-out). Each step has a time
@@ -28,16 +35,26 @@ declare -A R
 say "card: $(nvidia-smi --query-gpu=name,driver_version,clocks.max.sm --format=csv,noheader 2>/dev/null | head -1); $(date -u '+%Y-%m-%d %H:%M UTC'); commit $(git rev-parse --short HEAD 2>/dev/null) $(git status --short cuda/stereo tests/stereo tools/bench 2>/dev/null | wc -l) changed"
 
 B=build-gpu
-say "configure + build"
-if timeout "$(left 240)" bash -c "cmake --preset gpu-machine >/dev/null && cmake --build $B -j$(nproc) --target depthcue_stereo_gpu_tests depthcue-bench" >"$OUT/build.log" 2>&1; then
-  R[build]=ok
-else
-  R[build]="FAILED"; grep -E 'error|FAILED' "$OUT/build.log" | head -20
-fi
 T=$B/tests/stereo/depthcue_stereo_gpu_tests
 BE=$B/tools/bench/depthcue-bench
-LIB=$(find $B -name 'libdepthcue_cuda_stereo.a' | head -1)
-[ -n "$LIB" ] && cuobjdump -res-usage "$LIB" 2>/dev/null | grep -E -A1 'strip_kernel|horizontal_kernel' | grep -oE 'REG:[0-9]+ STACK:[0-9]+ SHARED:[0-9]+ LOCAL:[0-9]+' | sort | uniq -c >"$OUT/res.txt"
+EV=$B/tools/eval/depthcue-eval
+[ -n "${PREBUILT:-}" ] && export LD_LIBRARY_PATH="$PWD/$PREBUILT${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+if [ -n "${PREBUILT:-}" ] && "$PREBUILT/depthcue-bench" --help >/dev/null 2>&1; then
+  T=$PREBUILT/depthcue_stereo_gpu_tests BE=$PREBUILT/depthcue-bench EV=$PREBUILT/depthcue-eval
+  R[build]="prebuilt ($PREBUILT)"
+  LIB=$BE
+else
+  [ -n "${PREBUILT:-}" ] && say "PREBUILT=$PREBUILT does not run here: building"
+  say "configure + build"
+  EXTRA=""; has eval && EXTRA=depthcue-eval
+  if timeout "$(left 240)" bash -c "cmake --preset gpu-machine >/dev/null && cmake --build $B -j$(nproc) --target depthcue_stereo_gpu_tests depthcue-bench $EXTRA" >"$OUT/build.log" 2>&1; then
+    R[build]=ok
+  else
+    R[build]="FAILED"; grep -E 'error|FAILED' "$OUT/build.log" | head -20
+  fi
+  LIB=$(find $B -name 'libdepthcue_cuda_stereo.a' | head -1)
+fi
+[ -n "$LIB" ] && cuobjdump -res-usage "$LIB" 2>/dev/null | grep -E -A1 'strip_kernel|group_kernel|horizontal_kernel|wta_kernel' | grep -oE 'REG:[0-9]+ STACK:[0-9]+ SHARED:[0-9]+ LOCAL:[0-9]+' | sort | uniq -c >"$OUT/res.txt"
 
 if has tests && [ -x "$T" ]; then
   say "parity tests"
@@ -50,6 +67,19 @@ if has bench && [ -x "$BE" ]; then
   say "depthcue-bench --suite sgm"
   if timeout "$(left 120)" "$BE" --suite sgm --reps "${DEPTHCUE_BENCH_REPS:-30}" --warmup 3 --json "$OUT/bench.json" >"$OUT/bench.log" 2>&1; then R[bench]=ok
   else R[bench]="FAILED"; tail -5 "$OUT/bench.log"; fi
+fi
+
+if has sweep && [ -x "$BE" ]; then
+  say "depthcue-bench --suite sgm, line-group shapes at every row"
+  if DEPTHCUE_SGM_SWEEP=1 timeout "$(left 150)" "$BE" --suite sgm --reps "${DEPTHCUE_BENCH_REPS:-30}" --warmup 3 \
+      --json "$OUT/sweep.json" >"$OUT/sweep.log" 2>&1; then R[sweep]=ok
+  else R[sweep]="FAILED"; tail -5 "$OUT/sweep.log"; fi
+fi
+
+if has eval && [ -x "$EV" ]; then
+  say "depthcue-eval cuda"
+  timeout "$(left 90)" "$EV" --data "${DATA:-.carry/stereo}" --backend cuda --json >"$OUT/eval.json" 2>"$OUT/eval.err"
+  R[eval]="rc $? ($(grep -c '"map"' "$OUT/eval.json") records)"
 fi
 
 # BASELINE=<commit>: the same benchmark built from that commit, in the same call
@@ -71,9 +101,11 @@ if [ -n "${BASELINE:-}" ]; then
 fi
 
 if has ncu && [ -x "$BE" ] && command -v ncu >/dev/null; then
-  say "ncu on the horizontal and strip kernels (1920x1080/128/8)"
+  say "ncu on the horizontal, strip and WTA kernels (1920x1080/128/8)"
   export DEPTHCUE_SGM_ONLY=1920x1080/128/8
-  timeout "$(left 120)" ncu --clock-control none -k 'regex:strip_kernel|horizontal_kernel' --launch-skip 3 --launch-count 3 \
+  # The line groups' (the default's) second frame: the pixel warps' three frames
+  # and the line groups' warm-up come first, four kernels a frame.
+  timeout "$(left 120)" ncu --clock-control none -k 'regex:strip_kernel|group_kernel|horizontal_kernel|wta_kernel' --launch-skip 16 --launch-count 4 \
       --section SpeedOfLight --section LaunchStats --section Occupancy --section SchedulerStats \
       --section WarpStateStats --section MemoryWorkloadAnalysis --section ComputeWorkloadAnalysis \
       --section SourceCounters -f -o "$OUT/sweep" "$BE" --suite sgm --reps 2 --warmup 1 >"$OUT/ncu_run.log" 2>&1
@@ -118,7 +150,7 @@ for b, data in enumerate(blocks):
         print(f"  {100*num(r[samp])/tot:5.1f}%  {hdr[top]:<24} {r[src][:80]}")
 EOF
     rm -f "$OUT/sass_all.csv"
-    grep -E 'strip_kernel|horizontal_kernel|Duration|Stall|stall|Warp Cycles Per|Issued Warp|Eligible|Active Warps|No Eligible|Memory Throughput|L1/TEX Hit|L2 Hit|DRAM Throughput|Compute \(SM\)|Registers|Block Size|Grid Size|Executed Ipc|Achieved Occupancy' "$OUT/ncu.txt" | head -90
+    grep -E 'strip_kernel|group_kernel|horizontal_kernel|wta_kernel|Duration|Stall|stall|Warp Cycles Per|Issued Warp|Eligible|Active Warps|No Eligible|Memory Throughput|L1/TEX Hit|L2 Hit|DRAM Throughput|Compute \(SM\)|Registers|Block Size|Grid Size|Executed Ipc|Achieved Occupancy' "$OUT/ncu.txt" | head -90
     head -60 "$OUT/sass_top.txt"
   else
     tail -20 "$OUT/ncu_run.log"
@@ -142,7 +174,7 @@ fi
 
 say "summary"
 cat "$OUT/res.txt" 2>/dev/null
-for k in build tests ncu racecheck memcheck bench baseline; do [ -n "${R[$k]:-}" ] && printf '  %-10s %s\n' "$k" "${R[$k]}"; done
+for k in build tests ncu racecheck memcheck bench sweep eval baseline; do [ -n "${R[$k]:-}" ] && printf '  %-10s %s\n' "$k" "${R[$k]}"; done
 grep -E '^\[sgm\]|^sgm [48] paths|^  (stage|\+|library)|^R [0-9]+' "$OUT/bench.log" 2>/dev/null | cut -c1-130 | head -60
 [ -f "$OUT/baseline_bench.log" ] && { echo "baseline $BASELINE:"; grep -E '^\[sgm\]|^sgm [48] paths|^  stage' "$OUT/baseline_bench.log" | cut -c1-100; }
 exit 0
