@@ -854,15 +854,18 @@ __global__ void __launch_bounds__(kStripThreads) strip_kernel(SweepArgs a) {
 // ---- 2'./3'. The line groups ------------------------------------------------------
 // The same passes as strip_kernel with each warp owning G consecutive lines of
 // its block's strip instead of one pixel a row: a row's G pixels are updated by
-// the warp one after another, their three path vectors kept in registers from
-// row to row (a line's V comes from the line before, D1 from two before, D2 from
-// itself), so nothing but the two lines a warp's right neighbour needs goes
-// through shared memory (one entry a warp and row, double-buffered, one
-// __syncthreads a row), and the strips' hand-over between blocks is
-// strip_kernel's. Each row's inputs (the left census of the G pixels, the
-// G + DPL - 1 right census words a lane's disparities reach, the H path costs,
-// backward S_f) are loaded into registers one row ahead. The G x 3 path steps of
-// a row are independent, so one warp keeps its scheduler busy on its own.
+// the warp, their three path vectors kept in registers from row to row (a line's
+// V comes from the line before, D1 from two before, D2 from itself), so nothing
+// but the two lines a warp's right neighbour needs goes through shared memory
+// (one entry a warp and row, double-buffered, one __syncthreads a row), and the
+// strips' hand-over between blocks is strip_kernel's. A row is branch-free
+// phases over the G lines, so that their G x 3 independent path steps interleave.
+// Its inputs (the left census of the G pixels, the G + DPL - 1 right census words
+// a lane's disparities reach, the H path costs raw, backward S_f) are loaded into
+// registers one row ahead, after the hand-over loads: loads issued later are
+// answered later, and the hand-over is what the row waits for first
+// (docs/BENCHMARKS.md, session 6). Fewer warps than the pixel warps' design (a
+// warp per G lines), so latency hides less; G = 2 trades instructions for warps.
 __host__ __device__ constexpr int group_lines(int dpl) { return dpl <= 2 ? 8 : (dpl == 4 ? 4 : 2); }
 
 struct GroupLayout {
