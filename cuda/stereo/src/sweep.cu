@@ -68,6 +68,10 @@ constexpr int kGroupThreads = 256;                // at most 8 warps a line-grou
 constexpr int kHorizontalWarps = 4;               // rows a horizontal block
 constexpr int kPrefetchRows = 3;                  // strip-row prefetch buffers: rows v+1 and v+2 in flight
 
+// A hand-over entry (and a strip row slot): three path vectors of 32 * dpl 16-bit
+// values, then their minima in 16 bytes.
+__host__ __device__ constexpr int entry_bytes(int dpl) { return 3 * 32 * dpl * 2 + 16; }
+
 template <int DPL>
 struct Vec {
   std::uint32_t w[DPL / 2];
@@ -598,7 +602,7 @@ __host__ __device__ inline StripLayout strip_layout(bool forward, int dpl, int s
   StripLayout l{};
   const int dp = 32 * dpl;
   auto a16 = [](std::size_t v) { return (v + 15) / 16 * 16; };
-  l.slot = static_cast<std::size_t>(3 * dp * 2 + 16);
+  l.slot = static_cast<std::size_t>(entry_bytes(dpl));
   l.buf = static_cast<std::size_t>(strip + 2) * l.slot;
   l.p2tab = 2 * l.buf;
   l.ticket = l.p2tab + 256 * 2;
@@ -875,7 +879,7 @@ struct GroupLayout {
 __host__ __device__ inline GroupLayout group_layout(bool forward, int dpl, int warps, int g) {
   GroupLayout l{};
   const int dp = 32 * dpl;
-  const std::size_t entry = static_cast<std::size_t>(3 * dp * 2 + 16);
+  const std::size_t entry = static_cast<std::size_t>(entry_bytes(dpl));
   l.xbuf = 0;  // [row parity][warp]: an entry as in the global hand-over buffer
   l.p2tab = 2 * static_cast<std::size_t>(warps) * entry;
   l.ticket = l.p2tab + 256 * 2;
@@ -889,7 +893,7 @@ template <int DPL, bool EIGHT, bool FWD, bool H8, int G>
 __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
   constexpr int DP = 32 * DPL, VB = DP * 2, NP = DPL / 2, HB = H8 ? 1 : 2;
   constexpr int R = G + DPL - 1;  // right census words a lane's disparities reach in a row
-  constexpr int EB = 3 * VB + 16;
+  constexpr int EB = entry_bytes(DPL);
   static_assert(G >= 2, "a warp must own the two lines its right neighbour reads");
   extern __shared__ __align__(16) unsigned char smem[];
   const int W = a.width, H = a.height, NW = static_cast<int>(blockDim.x >> 5), X = G * NW;
@@ -1200,7 +1204,7 @@ cudaError_t set_limit_g(std::size_t smem) {
 
 }  // namespace
 
-int sweep_entry_bytes(int dpl) { return 3 * 32 * dpl * 2 + 16; }
+int sweep_entry_bytes(int dpl) { return entry_bytes(dpl); }
 
 std::size_t strip_smem_bytes(bool forward, int dpl, int strip) {
   return strip_layout(forward, dpl, strip, 2).total;  // the 16-bit H variant needs the most
