@@ -117,10 +117,16 @@ Only only_from_env() {
 }
 
 // DEPTHCUE_SGM_LINES=G (and DEPTHCUE_SGM_WARPS=N): the line-group main rows with G
-// lines a warp (N warps a block; default: the kernel's choices).
-int lines_from_env() {
-  const char* e = std::getenv("DEPTHCUE_SGM_LINES");
-  return e && *e ? std::atoi(e) : 0;
+// lines a warp (N warps a block; default or 0: the kernel's choices). A value that
+// is not a whole number is refused by name; GpuSgm::initialize() checks the range.
+int int_from_env(const char* name) {
+  const char* e = std::getenv(name);
+  if (!e || !*e) return 0;
+  char* end = nullptr;
+  const long v = std::strtol(e, &end, 10);
+  if (*end != '\0' || v < 0 || v > 1000)
+    throw std::runtime_error(std::string(name) + "='" + e + "': expected a whole number in [0, 1000]");
+  return static_cast<int>(v);
 }
 
 bool sweep_all_from_env() {
@@ -168,175 +174,175 @@ int run_sgm(Context& ctx) {
         p.adaptive_p2 = false;
         p.speckle_window = 0;
         for (const cs::SweepKernel kernel : {cs::SweepKernel::kPixelWarps, cs::SweepKernel::kLineGroups}) {
-        cs::SweepTuning kt;
-        kt.kernel = kernel;
-        if (kernel == cs::SweepKernel::kLineGroups) {
-          kt.lines_per_warp = lines_from_env();
-          if (const char* e = std::getenv("DEPTHCUE_SGM_WARPS"); e && *e) kt.strip_warps = std::atoi(e);
-        }
-        kt.wta = wta_from_env();
-        const std::string kname = kernel_name(kernel);
-        cs::GpuSgm sgm;
-        check_status(sgm.initialize(p, w, h, kt), "GpuSgm::initialize");
-        Row row;
-        row.suite = "sgm";
-        row.group = group;
-        row.name = "sgm " + std::to_string(paths) + " paths, " + std::to_string(n) + " disp, " + kname;
-        row.width = w;
-        row.height = h;
-        row.t = time_sgm(ctx, sgm, f, w, h);
-        row.bytes = counted_bytes(w, h, sgm.padded_disparities());
-        row.paper_ms = libsgm_ms(w, h, paths, n);
-        const cs::SweepTuning t = sgm.tuning();
-        row.note = kname + ", " + wta_name(t.wta) +
-                   (kernel == cs::SweepKernel::kLineGroups ? ", G " + std::to_string(t.lines_per_warp) : "") +
-                   ", X " + std::to_string(t.strip) + ", warps " + std::to_string(t.strip_warps) + ", workspace " +
-                   std::to_string(sgm.workspace_bytes() >> 20) + " MiB" +
-                   (row.paper_ms >= 0 ? "; paper ms = libSGM on H100 as issue 4 gives it" : "");
-        ctx.report.add(row);
+          cs::SweepTuning kt;
+          kt.kernel = kernel;
+          if (kernel == cs::SweepKernel::kLineGroups) {
+            kt.lines_per_warp = int_from_env("DEPTHCUE_SGM_LINES");
+            kt.strip_warps = int_from_env("DEPTHCUE_SGM_WARPS");
+          }
+          kt.wta = wta_from_env();
+          const std::string kname = kernel_name(kernel);
+          cs::GpuSgm sgm;
+          check_status(sgm.initialize(p, w, h, kt), "GpuSgm::initialize");
+          Row row;
+          row.suite = "sgm";
+          row.group = group;
+          row.name = "sgm " + std::to_string(paths) + " paths, " + std::to_string(n) + " disp, " + kname;
+          row.width = w;
+          row.height = h;
+          row.t = time_sgm(ctx, sgm, f, w, h);
+          row.bytes = counted_bytes(w, h, sgm.padded_disparities());
+          row.paper_ms = libsgm_ms(w, h, paths, n);
+          const cs::SweepTuning t = sgm.tuning();
+          row.note = kname + ", " + wta_name(t.wta) +
+                     (kernel == cs::SweepKernel::kLineGroups ? ", G " + std::to_string(t.lines_per_warp) : "") +
+                     ", X " + std::to_string(t.strip) + ", warps " + std::to_string(t.strip_warps) + ", workspace " +
+                     std::to_string(sgm.workspace_bytes() >> 20) + " MiB" +
+                     (row.paper_ms >= 0 ? "; paper ms = libSGM on H100 as issue 4 gives it" : "");
+          ctx.report.add(row);
 
-        // DEPTHCUE_SGM_SWEEP=1: the line groups' launch shapes at every main row (to
-        // choose the automatic shape per size; the 1080p / 128 / 8 sweep below runs
-        // anyway).
-        if (kernel == cs::SweepKernel::kLineGroups && sweep_all_from_env()) {
-          for (const int lines : {0, 2}) {
-            for (const int warps : {1, 2, 3, 4, 6, 8}) {
-              cs::SweepTuning tune;
-              tune.kernel = kernel;
-              tune.lines_per_warp = lines;
-              tune.strip_warps = warps;
-              cs::GpuSgm s2;
-              if (!s2.initialize(p, w, h, tune).is_ok()) continue;
-              Row tr;
-              tr.suite = "sgm";
-              tr.group = group + " line-group shapes (" + std::to_string(paths) + " paths, " + std::to_string(n) +
-                         " disp)";
-              tr.name = "G " + std::to_string(s2.tuning().lines_per_warp) + ", warps " + std::to_string(warps) +
-                        ", X " + std::to_string(s2.tuning().strip);
-              tr.width = w;
-              tr.height = h;
-              tr.t = time_sgm(ctx, s2, f, w, h);
-              tr.bytes = counted_bytes(w, h, s2.padded_disparities());
-              tr.paper_ms = row.paper_ms;
-              ctx.report.add(tr);
+          // DEPTHCUE_SGM_SWEEP=1: the line groups' launch shapes at every main row (to
+          // choose the automatic shape per size; the 1080p / 128 / 8 sweep below runs
+          // anyway).
+          if (kernel == cs::SweepKernel::kLineGroups && sweep_all_from_env()) {
+            for (const int lines : {0, 2}) {
+              for (const int warps : {1, 2, 3, 4, 6, 8}) {
+                cs::SweepTuning tune;
+                tune.kernel = kernel;
+                tune.lines_per_warp = lines;
+                tune.strip_warps = warps;
+                cs::GpuSgm s2;
+                if (!s2.initialize(p, w, h, tune).is_ok()) continue;
+                Row tr;
+                tr.suite = "sgm";
+                tr.group = group + " line-group shapes (" + std::to_string(paths) + " paths, " + std::to_string(n) +
+                           " disp)";
+                tr.name = "G " + std::to_string(s2.tuning().lines_per_warp) + ", warps " + std::to_string(warps) +
+                          ", X " + std::to_string(s2.tuning().strip);
+                tr.width = w;
+                tr.height = h;
+                tr.t = time_sgm(ctx, s2, f, w, h);
+                tr.bytes = counted_bytes(w, h, s2.padded_disparities());
+                tr.paper_ms = row.paper_ms;
+                ctx.report.add(tr);
+              }
             }
           }
-        }
 
-        if (w == 1920 && n == 128 && paths == 8 && only.w == 0) {
-          // Per-stage split (events between the launches of one frame).
-          constexpr int kStages = 5;
-          cudaEvent_t ev[kStages + 1];
-          for (auto& e : ev) BENCH_CUDA(cudaEventCreate(&e));
-          sgm.set_stage_events(ev);
-          std::vector<double> st[kStages];
-          for (int rep = 0; rep < ctx.options.reps; ++rep) {
-            const cs::DeviceImage l{f.img[rep & 1][0], f.pitch, w, h, cs::PixelType::kGrey8};
-            const cs::DeviceImage r{f.img[rep & 1][1], f.pitch, w, h, cs::PixelType::kGrey8};
-            check_status(sgm.run(l, r, f.disp, f.disp_pitch, nullptr, 0, ctx.stream), "GpuSgm::run");
-            BENCH_CUDA(cudaStreamSynchronize(ctx.stream));
+          if (w == 1920 && n == 128 && paths == 8 && only.w == 0) {
+            // Per-stage split (events between the launches of one frame).
+            constexpr int kStages = 5;
+            cudaEvent_t ev[kStages + 1];
+            for (auto& e : ev) BENCH_CUDA(cudaEventCreate(&e));
+            sgm.set_stage_events(ev);
+            std::vector<double> st[kStages];
+            for (int rep = 0; rep < ctx.options.reps; ++rep) {
+              const cs::DeviceImage l{f.img[rep & 1][0], f.pitch, w, h, cs::PixelType::kGrey8};
+              const cs::DeviceImage r{f.img[rep & 1][1], f.pitch, w, h, cs::PixelType::kGrey8};
+              check_status(sgm.run(l, r, f.disp, f.disp_pitch, nullptr, 0, ctx.stream), "GpuSgm::run");
+              BENCH_CUDA(cudaStreamSynchronize(ctx.stream));
+              for (int i = 0; i < kStages; ++i) {
+                float ms = 0;
+                BENCH_CUDA(cudaEventElapsedTime(&ms, ev[i], ev[i + 1]));
+                st[i].push_back(ms);
+              }
+            }
+            sgm.set_stage_events(nullptr);
+            for (auto& e : ev) BENCH_CUDA(cudaEventDestroy(e));
+            const char* names[kStages] = {"  stage: census", "  stage: horizontal paths (-> and <-)",
+                                          "  stage: forward strips (S_f)", "  stage: backward strips + WTA",
+                                          "  stage: LR check + median"};
+            const bool first_kernel = kernel == cs::SweepKernel::kPixelWarps;
+            const double px = static_cast<double>(w) * h;
+            const double P = sgm.padded_disparities();
+            const double stage_bytes[kStages] = {px * (2 + 16), px * 2.0 * P + px * 16, px * 3.0 * P + px * 16,
+                                                 px * 3.0 * P + px * (16 + 12), px * 12};
             for (int i = 0; i < kStages; ++i) {
-              float ms = 0;
-              BENCH_CUDA(cudaEventElapsedTime(&ms, ev[i], ev[i + 1]));
-              st[i].push_back(ms);
+              Row sr;
+              sr.suite = "sgm";
+              sr.group = group;
+              sr.name = std::string(names[i]) + ", " + kname;
+              sr.width = w;
+              sr.height = h;
+              sr.t = summarize(st[i]);
+              sr.bytes = stage_bytes[i];
+              ctx.report.add(sr);
             }
-          }
-          sgm.set_stage_events(nullptr);
-          for (auto& e : ev) BENCH_CUDA(cudaEventDestroy(e));
-          const char* names[kStages] = {"  stage: census", "  stage: horizontal paths (-> and <-)",
-                                        "  stage: forward strips (S_f)", "  stage: backward strips + WTA",
-                                        "  stage: LR check + median"};
-          const bool first_kernel = kernel == cs::SweepKernel::kPixelWarps;
-          const double px = static_cast<double>(w) * h;
-          const double P = sgm.padded_disparities();
-          const double stage_bytes[kStages] = {px * (2 + 16), px * 2.0 * P + px * 16, px * 3.0 * P + px * 16,
-                                               px * 3.0 * P + px * (16 + 12), px * 12};
-          for (int i = 0; i < kStages; ++i) {
-            Row sr;
-            sr.suite = "sgm";
-            sr.group = group;
-            sr.name = std::string(names[i]) + ", " + kname;
-            sr.width = w;
-            sr.height = h;
-            sr.t = summarize(st[i]);
-            sr.bytes = stage_bytes[i];
-            ctx.report.add(sr);
-          }
-          // The extras on top, and the library's defaults (automatic kernel), once.
-          for (int extra = 0; extra < 3 && first_kernel; ++extra) {
-            cs::SgmParams q = p;
-            std::string what;
-            if (extra == 0) {
-              q.adaptive_p2 = true;
-              what = "  + adaptive P2";
-            } else if (extra == 1) {
-              q.speckle_window = 200;
-              what = "  + speckle filter (200 px)";
-            } else {
-              q = cs::SgmParams{};
-              q.num_disparities = n;
-              what = "  library defaults";
+            // The extras on top, and the library's defaults (automatic kernel), once.
+            for (int extra = 0; extra < 3 && first_kernel; ++extra) {
+              cs::SgmParams q = p;
+              std::string what;
+              if (extra == 0) {
+                q.adaptive_p2 = true;
+                what = "  + adaptive P2";
+              } else if (extra == 1) {
+                q.speckle_window = 200;
+                what = "  + speckle filter (200 px)";
+              } else {
+                q = cs::SgmParams{};
+                q.num_disparities = n;
+                what = "  library defaults";
+              }
+              cs::GpuSgm s3;
+              check_status(s3.initialize(q, w, h), "GpuSgm::initialize");
+              Row er;
+              er.suite = "sgm";
+              er.group = group;
+              er.name = what;
+              er.width = w;
+              er.height = h;
+              er.t = time_sgm(ctx, s3, f, w, h);
+              er.bytes = counted_bytes(w, h, s3.padded_disparities());
+              if (extra == 2) er.note = depthcue::stereo::describe(q);
+              ctx.report.add(er);
             }
-            cs::GpuSgm s3;
-            check_status(s3.initialize(q, w, h), "GpuSgm::initialize");
-            Row er;
-            er.suite = "sgm";
-            er.group = group;
-            er.name = what;
-            er.width = w;
-            er.height = h;
-            er.t = time_sgm(ctx, s3, f, w, h);
-            er.bytes = counted_bytes(w, h, s3.padded_disparities());
-            if (extra == 2) er.note = depthcue::stereo::describe(q);
-            ctx.report.add(er);
-          }
-          // Launch-shape sweep.
-          struct Shape {
-            int strip, warps;
-            bool prefetch;
-            int lines = 0;  // line groups: lines a warp (0 = default)
-            cs::WtaStage wta = cs::WtaStage::kAuto;
-          };
-          const std::vector<Shape> shapes =
-              first_kernel ? std::vector<Shape>{Shape{8, 8, true},   Shape{12, 12, true}, Shape{16, 16, true},
-                                                Shape{16, 8, true},  Shape{23, 16, true}, Shape{32, 16, true},
-                                                Shape{16, 16, false}, Shape{8, 8, true, 0, cs::WtaStage::kSeparate},
-                                                Shape{16, 16, true, 0, cs::WtaStage::kSeparate}}
-                           : std::vector<Shape>{Shape{0, 1, true},    Shape{0, 2, true},    Shape{0, 3, true},
-                                                Shape{0, 4, true},    Shape{0, 6, true},    Shape{0, 8, true},
-                                                Shape{0, 1, true, 2}, Shape{0, 2, true, 2}, Shape{0, 3, true, 2},
-                                                Shape{0, 4, true, 2}, Shape{0, 8, true, 2},
-                                                Shape{0, 2, true, 2, cs::WtaStage::kFused}};
-          for (const Shape& sh : shapes) {
-            {
-              cs::SweepTuning tune;
-              tune.kernel = kernel;
-              tune.strip = sh.strip;
-              tune.strip_warps = sh.warps;
-              tune.prefetch = sh.prefetch;
-              tune.lines_per_warp = sh.lines;
-              tune.wta = sh.wta;
-              cs::GpuSgm s2;
-              if (!s2.initialize(p, w, h, tune).is_ok()) continue;
-              Row tr;
-              tr.suite = "sgm";
-              tr.group = group + " tuning (8 paths, 128 disp)";
-              tr.name = kname + ", X " + std::to_string(s2.tuning().strip) + ", warps " + std::to_string(sh.warps) +
-                        (sh.prefetch ? "" : ", no prefetch") +
-                        (kernel == cs::SweepKernel::kLineGroups
-                             ? ", G " + std::to_string(s2.tuning().lines_per_warp)
-                             : std::string()) +
-                        ", " + wta_name(s2.tuning().wta);
-              tr.width = w;
-              tr.height = h;
-              tr.t = time_sgm(ctx, s2, f, w, h);
-              tr.bytes = counted_bytes(w, h, s2.padded_disparities());
-              tr.paper_ms = 3.87;
-              ctx.report.add(tr);
+            // Launch-shape sweep.
+            struct Shape {
+              int strip, warps;
+              bool prefetch;
+              int lines = 0;  // line groups: lines a warp (0 = default)
+              cs::WtaStage wta = cs::WtaStage::kAuto;
+            };
+            const std::vector<Shape> shapes =
+                first_kernel ? std::vector<Shape>{Shape{8, 8, true},   Shape{12, 12, true}, Shape{16, 16, true},
+                                                  Shape{16, 8, true},  Shape{23, 16, true}, Shape{32, 16, true},
+                                                  Shape{16, 16, false}, Shape{8, 8, true, 0, cs::WtaStage::kSeparate},
+                                                  Shape{16, 16, true, 0, cs::WtaStage::kSeparate}}
+                             : std::vector<Shape>{Shape{0, 1, true},    Shape{0, 2, true},    Shape{0, 3, true},
+                                                  Shape{0, 4, true},    Shape{0, 6, true},    Shape{0, 8, true},
+                                                  Shape{0, 1, true, 2}, Shape{0, 2, true, 2}, Shape{0, 3, true, 2},
+                                                  Shape{0, 4, true, 2}, Shape{0, 8, true, 2},
+                                                  Shape{0, 2, true, 2, cs::WtaStage::kFused}};
+            for (const Shape& sh : shapes) {
+              {
+                cs::SweepTuning tune;
+                tune.kernel = kernel;
+                tune.strip = sh.strip;
+                tune.strip_warps = sh.warps;
+                tune.prefetch = sh.prefetch;
+                tune.lines_per_warp = sh.lines;
+                tune.wta = sh.wta;
+                cs::GpuSgm s2;
+                if (!s2.initialize(p, w, h, tune).is_ok()) continue;
+                Row tr;
+                tr.suite = "sgm";
+                tr.group = group + " tuning (8 paths, 128 disp)";
+                tr.name = kname + ", X " + std::to_string(s2.tuning().strip) + ", warps " + std::to_string(sh.warps) +
+                          (sh.prefetch ? "" : ", no prefetch") +
+                          (kernel == cs::SweepKernel::kLineGroups
+                               ? ", G " + std::to_string(s2.tuning().lines_per_warp)
+                               : std::string()) +
+                          ", " + wta_name(s2.tuning().wta);
+                tr.width = w;
+                tr.height = h;
+                tr.t = time_sgm(ctx, s2, f, w, h);
+                tr.bytes = counted_bytes(w, h, s2.padded_disparities());
+                tr.paper_ms = 3.87;
+                ctx.report.add(tr);
+              }
             }
           }
         }
-        }  // kernel
       }
     }
   }
