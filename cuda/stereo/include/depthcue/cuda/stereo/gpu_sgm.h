@@ -7,19 +7,20 @@
 // speckle filter, 3x3 median, confidence. Integer stages are bit-exact with the
 // reference and so are the float outputs (explicitly rounded arithmetic).
 //
-// The paths are combined as they are aggregated, in three kernels: the two
+// The paths are combined as they are aggregated, in three passes: the two
 // horizontal paths, every row independent, one warp per row and direction (their
 // costs L into two volumes of 1 byte per pixel and disparity, 2 where P2 + the
 // census length >= 256); then a forward pass top to bottom over strips of image
-// diagonals, one block per strip and one warp per pixel, the whole strip row at
-// once (down and the two downward diagonals need only the row above, and only
-// the strip to their left), which writes S_f = -> + down + both downward diagonals
+// diagonals, one block per strip, the whole strip row at once (down and the two
+// downward diagonals need only the row above, and only the strip to their
+// left), which writes S_f = -> + down + both downward diagonals
 // (16 bits per pixel and disparity); then the mirrored backward pass, which adds
 // <-, its three upward paths and S_f and runs winner-takes-all, sub-pixel,
-// uniqueness and the right view's argmin right there (or, SweepTuning::wta =
-// kSeparate, stores the total S for a winner-takes-all kernel of its own, a thread
-// per pixel). SweepTuning::kernel = kLineGroups runs the two strip passes with each
-// warp owning a few consecutive lines instead of one pixel a row. Memory: 4 bytes per pixel
+// uniqueness and the right view's argmin right there, or (the default,
+// SweepTuning::wta) stores the total S over S_f for a winner-takes-all kernel of its
+// own, a thread per pixel. In the strip passes each warp owns a few consecutive
+// lines, their paths in registers (the default, SweepKernel::kLineGroups), or one
+// pixel of each strip row (kPixelWarps). Memory: 4 bytes per pixel
 // and padded disparity (6 with 16-bit H volumes) plus a strip hand-over buffer
 // of about 3 * 2 * strips / width bytes per pixel and disparity, never paths x
 // pixels x disparities.
