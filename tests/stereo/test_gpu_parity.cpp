@@ -169,8 +169,39 @@ void run_one(const Case& c) {
         sf_n[i * n + k] = sf[i * P + k];
         st_n[i * n + k] = stot[i * P + k];
       }
-    ASSERT_EQ(first_difference(sf_n.data(), ref.forward_sum.v.data(), px * n, W, n), "") << "forward sum S_f";
-    ASSERT_EQ(first_difference(st_n.data(), ref.sum.v.data(), px * n, W, n), "") << "total sum S";
+    // With the horizontal paths beside the strips, the strips leave them out:
+    // S_f = (forward paths) - H->, S_b = (backward paths) - H<-.
+    const bool with_h = sgm.tuning().passes == PassOrder::kConcurrentWithHorizontal;
+    const std::size_t nv = px * n;
+    std::vector<std::uint16_t> ref_sf = ref.forward_sum.v;
+    std::vector<std::uint16_t> ref_sb(nv);
+    for (std::size_t i = 0; i < nv; ++i)
+      ref_sb[i] = static_cast<std::uint16_t>(ref.sum.v[i] - ref.forward_sum.v[i]);
+    if (with_h) {
+      const st::ref::PathDir* dirs = c.params.paths == 8 ? st::ref::kPaths8 : st::ref::kPaths4;
+      const bool is16 = c.type == st::PixelType::kGrey16;
+      st::ref::Volume<std::uint16_t> h_fwd, h_bwd;
+      st::ref::aggregate(ref.cost, ref.grey_left, is16, c.params, &dirs[0], 1, &h_fwd);
+      st::ref::aggregate(ref.cost, ref.grey_left, is16, c.params, &dirs[c.params.paths / 2], 1, &h_bwd);
+      for (std::size_t i = 0; i < nv; ++i) {
+        ref_sf[i] = static_cast<std::uint16_t>(ref_sf[i] - h_fwd.v[i]);
+        ref_sb[i] = static_cast<std::uint16_t>(ref_sb[i] - h_bwd.v[i]);
+      }
+    }
+    ASSERT_EQ(first_difference(sf_n.data(), ref_sf.data(), nv, W, n), "")
+        << (with_h ? "forward sum S_f without H->" : "forward sum S_f");
+    ASSERT_EQ(first_difference(st_n.data(), ref.sum.v.data(), nv, W, n), "") << "total sum S";
+    // Concurrent passes: the backward pass's own sum S_b = S - S_f.
+    if (im.backward_sum) {
+      auto sb = download(im.backward_sum, px * P);
+      std::vector<std::uint16_t> sb_n(nv);
+      for (std::size_t i = 0; i < px; ++i)
+        for (int k = 0; k < n; ++k) sb_n[i * n + k] = sb[i * P + k];
+      ASSERT_EQ(first_difference(sb_n.data(), ref_sb.data(), nv, W, n), "")
+          << (with_h ? "backward sum S_b without H<-" : "backward sum S_b");
+    } else {
+      EXPECT_FALSE(with_h) << "concurrent passes leave no backward sum";
+    }
 
     // Winner-takes-all.
     auto best = download(im.best, px), rb = download(im.right_best, px);
@@ -234,10 +265,22 @@ void run_case(const Case& c) {
     lg.tuning.kernel = SweepKernel::kLineGroups;
     lg.tuning.wta = wta;
     lg.tuning.strip = 0;
+    lg.tuning.passes = PassOrder::kSequential;
     lg.name += " [line groups" + wn + "]";
     run_one(lg);
     if (::testing::Test::HasFatalFailure()) return;
   }
+  Case cc = c;
+  cc.tuning.kernel = SweepKernel::kLineGroups;
+  cc.tuning.wta = WtaStage::kSeparate;
+  cc.tuning.passes = PassOrder::kConcurrent;
+  cc.tuning.strip = 0;
+  cc.name += " [line groups, separate WTA, concurrent passes]";
+  run_one(cc);
+  if (::testing::Test::HasFatalFailure()) return;
+  cc.tuning.passes = PassOrder::kConcurrentWithHorizontal;
+  cc.name = c.name + " [line groups, separate WTA, concurrent passes with the horizontal paths]";
+  run_one(cc);
 }
 
 st::SgmParams params(int n, int dmin, int paths, st::CensusType census = st::CensusType::k9x7) {
@@ -292,6 +335,20 @@ TEST(GpuParity, ManyNarrowStripsAndHandOvers) {
   run_case(tall);
 }
 
+// A line-group case with its passes in sequence, concurrent, and concurrent with
+// the horizontal paths beside the strips (the separate WTA).
+void run_passes(Case c) {
+  const std::string name = c.name;
+  for (PassOrder order : {PassOrder::kSequential, PassOrder::kConcurrent, PassOrder::kConcurrentWithHorizontal}) {
+    c.tuning.passes = order;
+    c.name = name + (order == PassOrder::kSequential   ? ", passes in sequence"
+                     : order == PassOrder::kConcurrent ? ", concurrent passes"
+                                                       : ", concurrent passes with the horizontal paths");
+    run_one(c);
+    if (::testing::Test::HasFatalFailure()) return;
+  }
+}
+
 TEST(GpuParity, LineGroupShapes) {
   REQUIRE_GPU();
   // Blocks of one warp (which reads the hand-over and publishes it), up to the
@@ -302,7 +359,7 @@ TEST(GpuParity, LineGroupShapes) {
              params(n, 0, 8)};
       c.tuning.kernel = SweepKernel::kLineGroups;
       c.tuning.strip_warps = warps;
-      run_one(c);
+      run_passes(c);
       if (HasFatalFailure()) return;
     }
   }
@@ -317,7 +374,11 @@ TEST(GpuParity, LineGroupShapes) {
         c.tuning.lines_per_warp = 2;
         c.tuning.strip_warps = 3;
         c.tuning.wta = wta;
-        run_one(c);
+        if (wta == WtaStage::kSeparate) {
+          run_passes(c);
+        } else {
+          run_one(c);
+        }
         if (HasFatalFailure()) return;
       }
     }
@@ -346,12 +407,20 @@ TEST(GpuParity, SeparateWtaOverwritingTheForwardSumEqualsReference) {
     DeviceCopy dl, dr;
     upload(L, &dl);
     upload(R, &dr);
-    for (SweepKernel kernel : {SweepKernel::kPixelWarps, SweepKernel::kLineGroups}) {
+    for (int variant = 0; variant < 4; ++variant) {
+      const SweepKernel kernel = variant == 0 ? SweepKernel::kPixelWarps : SweepKernel::kLineGroups;
       SCOPED_TRACE(std::to_string(paths) + " paths, " +
-                   (kernel == SweepKernel::kLineGroups ? "line groups" : "pixel warps"));
+                   (variant == 0   ? "pixel warps"
+                    : variant == 1 ? "line groups"
+                    : variant == 2 ? "line groups, concurrent passes"
+                                   : "line groups, concurrent passes with the horizontal paths"));
       SweepTuning t;
       t.kernel = kernel;
       t.wta = WtaStage::kSeparate;
+      t.passes = variant == 1   ? PassOrder::kSequential
+                 : variant == 2 ? PassOrder::kConcurrent
+                 : variant == 3 ? PassOrder::kConcurrentWithHorizontal
+                                : PassOrder::kAuto;
       GpuSgm sgm;
       ASSERT_TRUE(sgm.initialize(p, W, H, t).is_ok());
       float *dd = nullptr, *dc = nullptr;
@@ -439,9 +508,47 @@ TEST(GpuParity, LineGroupTuningErrorsNameTheField) {
   s = sgm.initialize(params(128, 0, 8), 64, 32, t);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(s.to_string().find("tuning.kernel = 7"), std::string::npos) << s.to_string();
-  // Automatic: a resolved kernel, never kAuto.
+  // Concurrent passes need the line groups and the separate WTA, and name the field.
+  t.kernel = SweepKernel::kLineGroups;
+  t.passes = static_cast<PassOrder>(5);
+  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.to_string().find("tuning.passes = 5"), std::string::npos) << s.to_string();
+  t.passes = PassOrder::kConcurrent;
+  t.wta = WtaStage::kFused;
+  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.to_string().find("tuning.passes = kConcurrent needs tuning.wta"), std::string::npos) << s.to_string();
+  t.wta = WtaStage::kAuto;
+  t.kernel = SweepKernel::kPixelWarps;
+  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.to_string().find("tuning.passes = kConcurrent needs tuning.kernel"), std::string::npos)
+      << s.to_string();
+  t.passes = PassOrder::kConcurrentWithHorizontal;
+  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.to_string().find("tuning.passes = kConcurrentWithHorizontal needs tuning.kernel"), std::string::npos)
+      << s.to_string();
+  t.kernel = SweepKernel::kLineGroups;
+  t.wta = WtaStage::kFused;
+  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.to_string().find("tuning.passes = kConcurrentWithHorizontal needs tuning.wta"), std::string::npos)
+      << s.to_string();
+  t.wta = WtaStage::kAuto;
+  t.passes = PassOrder::kConcurrent;
+  t.kernel = SweepKernel::kAuto;
+  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
+  ASSERT_TRUE(s.is_ok()) << s.to_string();
+  EXPECT_EQ(sgm.tuning().passes, PassOrder::kConcurrent);
+  EXPECT_EQ(sgm.tuning().wta, WtaStage::kSeparate);
+  EXPECT_EQ(sgm.tuning().kernel, SweepKernel::kLineGroups);
+  // Automatic: a resolved kernel, WTA stage and pass order, never kAuto.
   ASSERT_TRUE(sgm.initialize(params(128, 0, 8), 64, 32).is_ok());
   EXPECT_NE(sgm.tuning().kernel, SweepKernel::kAuto);
+  EXPECT_NE(sgm.tuning().wta, WtaStage::kAuto);
+  EXPECT_NE(sgm.tuning().passes, PassOrder::kAuto);
 }
 
 TEST(GpuParity, SixteenBitHorizontalPaths) {

@@ -3,7 +3,7 @@
 // with winner-takes-all, LR check and median), at 640x480, 1280x720 and
 // 1920x1080 with 4 and 8 paths and 128 and 256 disparities, sub-pixel, LR check
 // and 3x3 median on, every row once with each strip kernel (pixel warps, line
-// groups; DEPTHCUE_SGM_LINES / _WARPS / _WTA change the main rows' line-group shape
+// groups with the strip passes one after the other and side by side; DEPTHCUE_SGM_LINES / _WARPS / _WTA change the main rows' line-group shape
 // and where winner-takes-all runs; DEPTHCUE_SGM_SWEEP=1 adds a sweep of the
 // line-group shapes to every main row). At 1920x1080 / 128 / 8 paths also the per-stage
 // split and a sweep of the launch shape (lines a strip X, warps a strip, lines a
@@ -148,9 +148,30 @@ std::string wta_name(cs::WtaStage w) {
   return w == cs::WtaStage::kFused ? "fused WTA" : w == cs::WtaStage::kSeparate ? "separate WTA" : "auto WTA";
 }
 
-std::string kernel_name(cs::SweepKernel k) {
-  return k == cs::SweepKernel::kLineGroups ? "line groups" : k == cs::SweepKernel::kPixelWarps ? "pixel warps" : "auto";
+std::string passes_name(cs::PassOrder o) {
+  return o == cs::PassOrder::kSequential             ? "passes in sequence"
+         : o == cs::PassOrder::kConcurrent           ? "concurrent passes"
+         : o == cs::PassOrder::kConcurrentWithHorizontal ? "concurrent passes and horizontal paths"
+                                                     : "auto passes";
 }
+
+// The main rows' strip kernels and pass orders: the pixel warps, the line groups
+// with the passes one after the other, side by side, and side by side with the
+// horizontal paths beside them; and the automatic choice.
+struct Variant {
+  cs::SweepKernel kernel;
+  cs::PassOrder passes;
+  const char* name;
+};
+constexpr Variant kVariants[] = {
+    {cs::SweepKernel::kPixelWarps, cs::PassOrder::kSequential, "pixel warps"},
+    {cs::SweepKernel::kLineGroups, cs::PassOrder::kSequential, "line groups"},
+    {cs::SweepKernel::kLineGroups, cs::PassOrder::kConcurrent, "line groups, concurrent passes"},
+    {cs::SweepKernel::kLineGroups, cs::PassOrder::kConcurrentWithHorizontal,
+     "line groups, concurrent passes and horizontal paths"},
+    // What GpuSgm chooses by itself (kernel, shape, WTA stage, pass order).
+    {cs::SweepKernel::kAuto, cs::PassOrder::kAuto, "automatic"},
+};
 
 int run_sgm(Context& ctx) {
   const Only only = only_from_env();
@@ -173,15 +194,19 @@ int run_sgm(Context& ctx) {
         p.median = true;
         p.adaptive_p2 = false;
         p.speckle_window = 0;
-        for (const cs::SweepKernel kernel : {cs::SweepKernel::kPixelWarps, cs::SweepKernel::kLineGroups}) {
+        for (const Variant& var : kVariants) {
+          const cs::SweepKernel kernel = var.kernel;
+          const bool with_h = var.passes == cs::PassOrder::kConcurrentWithHorizontal;
+          const bool concurrent = var.passes == cs::PassOrder::kConcurrent || with_h;
           cs::SweepTuning kt;
           kt.kernel = kernel;
+          kt.passes = var.passes;
           if (kernel == cs::SweepKernel::kLineGroups) {
             kt.lines_per_warp = int_from_env("DEPTHCUE_SGM_LINES");
             kt.strip_warps = int_from_env("DEPTHCUE_SGM_WARPS");
           }
-          kt.wta = wta_from_env();
-          const std::string kname = kernel_name(kernel);
+          kt.wta = concurrent || var.kernel == cs::SweepKernel::kAuto ? cs::WtaStage::kAuto : wta_from_env();
+          const std::string kname = var.name;
           cs::GpuSgm sgm;
           check_status(sgm.initialize(p, w, h, kt), "GpuSgm::initialize");
           Row row;
@@ -194,8 +219,8 @@ int run_sgm(Context& ctx) {
           row.bytes = counted_bytes(w, h, sgm.padded_disparities());
           row.paper_ms = libsgm_ms(w, h, paths, n);
           const cs::SweepTuning t = sgm.tuning();
-          row.note = kname + ", " + wta_name(t.wta) +
-                     (kernel == cs::SweepKernel::kLineGroups ? ", G " + std::to_string(t.lines_per_warp) : "") +
+          row.note = kname + ", " + wta_name(t.wta) + ", " + passes_name(t.passes) +
+                     (t.kernel == cs::SweepKernel::kLineGroups ? ", G " + std::to_string(t.lines_per_warp) : "") +
                      ", X " + std::to_string(t.strip) + ", warps " + std::to_string(t.strip_warps) + ", workspace " +
                      std::to_string(sgm.workspace_bytes() >> 20) + " MiB" +
                      (row.paper_ms >= 0 ? "; paper ms = libSGM on H100 as issue 4 gives it" : "");
@@ -209,6 +234,7 @@ int run_sgm(Context& ctx) {
               for (const int warps : {1, 2, 3, 4, 6, 8}) {
                 cs::SweepTuning tune;
                 tune.kernel = kernel;
+                tune.passes = var.passes;
                 tune.lines_per_warp = lines;
                 tune.strip_warps = warps;
                 cs::GpuSgm s2;
@@ -216,7 +242,7 @@ int run_sgm(Context& ctx) {
                 Row tr;
                 tr.suite = "sgm";
                 tr.group = group + " line-group shapes (" + std::to_string(paths) + " paths, " + std::to_string(n) +
-                           " disp)";
+                           " disp" + (with_h ? ", concurrent passes and horizontal paths" : concurrent ? ", concurrent passes" : "") + ")";
                 tr.name = "G " + std::to_string(s2.tuning().lines_per_warp) + ", warps " + std::to_string(warps) +
                           ", X " + std::to_string(s2.tuning().strip);
                 tr.width = w;
@@ -249,8 +275,13 @@ int run_sgm(Context& ctx) {
             }
             sgm.set_stage_events(nullptr);
             for (auto& e : ev) BENCH_CUDA(cudaEventDestroy(e));
-            const char* names[kStages] = {"  stage: census", "  stage: horizontal paths (-> and <-)",
-                                          "  stage: forward strips (S_f)", "  stage: backward strips + WTA",
+            const char* names[kStages] = {"  stage: census",
+                                          with_h ? "  stage: (horizontal paths beside the strips: launch only)"
+                                                 : "  stage: horizontal paths (-> and <-)",
+                                          concurrent ? "  stage: forward strips (S_f, backward beside it)"
+                                                     : "  stage: forward strips (S_f)",
+                                          concurrent ? "  stage: rest of the backward strips + WTA"
+                                                     : "  stage: backward strips + WTA",
                                           "  stage: LR check + median"};
             const bool first_kernel = kernel == cs::SweepKernel::kPixelWarps;
             const double px = static_cast<double>(w) * h;
@@ -314,6 +345,7 @@ int run_sgm(Context& ctx) {
                                                   Shape{0, 4, true, 2}, Shape{0, 8, true, 2},
                                                   Shape{0, 2, true, 2, cs::WtaStage::kFused}};
             for (const Shape& sh : shapes) {
+              if (kernel == cs::SweepKernel::kAuto) break;  // the automatic row has no sweep of its own
               {
                 cs::SweepTuning tune;
                 tune.kernel = kernel;
@@ -322,6 +354,7 @@ int run_sgm(Context& ctx) {
                 tune.prefetch = sh.prefetch;
                 tune.lines_per_warp = sh.lines;
                 tune.wta = sh.wta;
+                tune.passes = var.passes;
                 cs::GpuSgm s2;
                 if (!s2.initialize(p, w, h, tune).is_ok()) continue;
                 Row tr;

@@ -28,6 +28,38 @@ bool h_fits_8_bits(const SgmParams& p) { return depthcue::stereo::census_max_cos
 constexpr SweepKernel kDefaultKernel = SweepKernel::kLineGroups;
 constexpr WtaStage kDefaultWtaPixelWarps = WtaStage::kSeparate;
 constexpr WtaStage kDefaultWtaGroups = WtaStage::kSeparate;
+// What PassOrder::kAuto picks for the line groups with the separate WTA (the only
+// combination that can run the passes side by side): concurrent passes were 1.2-1.6x
+// faster than sequential ones in every main row of the benchmark up to 1280x720 at
+// 256 and 1920x1080 at 128 padded disparities (width x height x padded <= 2^28), and
+// 2-9 % slower at 1920x1080 / 256 (H100, 2026-12-12 21:10 UTC; docs/BENCHMARKS.md).
+constexpr double kConcurrentMaxValues = 268435456.0;  // 2^28 values of S
+
+// The line groups' automatic shape (G lines a warp, warps a block), from the same
+// run's sweep of G 4 / 2 and 1-8 warps at every main row: 4 paths, G 2 and one warp
+// was the fastest or within 1 % of it at every size and both disparity counts; 8
+// paths, at 128 padded disparities G 4 won where there are many lines (1920x1080:
+// 2999 lines, 22.7 a multiprocessor, G 4 / 6 warps) and G 2 where there are fewer
+// (1280x720, 640x480: G 2 with 8 and 3-6 warps), with as many warps as make one block
+// a multiprocessor; at 256, G 2 with at most 4 warps (more were up to 30 % slower).
+// 64 padded disparities were not swept: G 8, warps as for 128.
+void auto_group_shape(int paths, int dpl, int lines, int sms, int* g, int* warps) {
+  const int max_warps = detail::group_max_warps();
+  auto fill = [&](int gg) { return std::clamp((lines + gg * sms - 1) / (gg * sms), 1, max_warps); };
+  if (dpl <= 2) {
+    *g = detail::group_lines_for(dpl);
+    *warps = fill(*g);
+  } else if (paths == 4) {
+    *g = 2;
+    *warps = 1;
+  } else if (dpl == 4) {
+    *g = lines >= 20 * sms ? 4 : 2;
+    *warps = fill(*g);
+  } else {
+    *g = 2;
+    *warps = std::min(4, fill(2));
+  }
+}
 
 int lines_of(const SgmParams& p, int width, int height) { return p.paths == 8 ? width + height - 1 : width; }
 
@@ -52,11 +84,20 @@ Status device_limits(int* sms, std::size_t* smem_optin) {
 }  // namespace
 
 GpuSgm::GpuSgm() = default;
-GpuSgm::~GpuSgm() { release(); }
+GpuSgm::~GpuSgm() {
+  release();
+  if (fork_) cudaEventDestroy(fork_);
+  if (join_) cudaEventDestroy(join_);
+  if (join2_) cudaEventDestroy(join2_);
+  if (side_) cudaStreamDestroy(side_);
+  if (side2_) cudaStreamDestroy(side2_);
+}
 
 void GpuSgm::release() {
   if (block_) cudaFree(block_);
   block_ = nullptr;
+  sum_b_ = nullptr;
+  handoff_b_ = nullptr;
   width_ = height_ = padded_ = strips_ = 0;
   workspace_bytes_ = 0;
 }
@@ -103,6 +144,10 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   if (t.wta != WtaStage::kAuto && t.wta != WtaStage::kFused && t.wta != WtaStage::kSeparate)
     return {StatusCode::kInvalidArgument,
             "tuning.wta = " + std::to_string(static_cast<int>(t.wta)) + " is not a WtaStage"};
+  if (t.passes != PassOrder::kAuto && t.passes != PassOrder::kSequential && t.passes != PassOrder::kConcurrent &&
+      t.passes != PassOrder::kConcurrentWithHorizontal)
+    return {StatusCode::kInvalidArgument,
+            "tuning.passes = " + std::to_string(static_cast<int>(t.passes)) + " is not a PassOrder"};
   if (t.strip != 0 && (t.strip < 2 || t.strip > 64))
     return {StatusCode::kInvalidArgument,
             "tuning.strip = " + std::to_string(t.strip) + " is not 0 or in [2, 64]"};
@@ -115,14 +160,33 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
                                               (groups ? " for line groups" : "")};
   const int lines = lines_of(params, width, height);
   if (t.wta == WtaStage::kAuto) t.wta = groups ? kDefaultWtaGroups : kDefaultWtaPixelWarps;
+  // Concurrent passes: the backward pass must store S_b for the WTA kernel, and
+  // only the line groups can leave S_f out of their sum.
+  const bool any_concurrent = t.passes == PassOrder::kConcurrent || t.passes == PassOrder::kConcurrentWithHorizontal;
+  const char* pass_name = t.passes == PassOrder::kConcurrent ? "kConcurrent" : "kConcurrentWithHorizontal";
+  if (any_concurrent && !groups)
+    return {StatusCode::kInvalidArgument, std::string("tuning.passes = ") + pass_name +
+                                              " needs tuning.kernel = kLineGroups (or kAuto), not kPixelWarps"};
+  if (any_concurrent && t.wta != WtaStage::kSeparate)
+    return {StatusCode::kInvalidArgument,
+            std::string("tuning.passes = ") + pass_name + " needs tuning.wta = kSeparate (or kAuto), not kFused"};
+  if (t.passes == PassOrder::kAuto)
+    t.passes = groups && t.wta == WtaStage::kSeparate &&
+                       static_cast<double>(width) * height * padded <= kConcurrentMaxValues
+                   ? PassOrder::kConcurrent
+                   : PassOrder::kSequential;
+  const bool concurrent = t.passes == PassOrder::kConcurrent || t.passes == PassOrder::kConcurrentWithHorizontal;
   if (groups) {
-    // Line groups: G lines a warp; as many warps a block as make one block a
-    // multiprocessor (fewer, longer strips have fewer hand-overs between blocks).
+    // Line groups: G lines a warp and warps a block as measured (auto_group_shape);
+    // with only one of them given, G = group_lines_for() and as many warps a block
+    // as make one block a multiprocessor.
     const int g0 = detail::group_lines_for(dpl);
     if (t.lines_per_warp != 0 && t.lines_per_warp != g0 && t.lines_per_warp != 2)
       return {StatusCode::kInvalidArgument, "tuning.lines_per_warp = " + std::to_string(t.lines_per_warp) +
                                                 " is not 0, 2 or " + std::to_string(g0) + " (for " +
                                                 std::to_string(padded) + " padded disparities)"};
+    if (t.lines_per_warp == 0 && t.strip == 0 && t.strip_warps == 0)
+      auto_group_shape(params.paths, dpl, lines, sms, &t.lines_per_warp, &t.strip_warps);
     if (t.lines_per_warp == 0) t.lines_per_warp = g0;
     const int g = t.lines_per_warp;
     // A strip width given alone sets the warps (strip / G).
@@ -161,7 +225,9 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   const int hbytes = h_fits_8_bits(params) ? 1 : 2;
 
   const bool same = block_ && width == width_ && height == height_ && padded == padded_ &&
-                    eight == (params_.paths == 8) && t.strip == tuning_.strip && hbytes == hbytes_;
+                    eight == (params_.paths == 8) && t.strip == tuning_.strip && hbytes == hbytes_ &&
+                    concurrent == (tuning_.passes == PassOrder::kConcurrent ||
+                                   tuning_.passes == PassOrder::kConcurrentWithHorizontal);
   if (!same) {
     release();
     const std::size_t px = static_cast<std::size_t>(width) * height;
@@ -173,9 +239,11 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     };
     const std::size_t o_cl = take(px * 8), o_cr = take(px * 8), o_grey = take(px);
     const std::size_t o_sum = take(px * padded * 2);
+    const std::size_t o_sum_b = take(concurrent ? px * padded * 2 : 0);
     const std::size_t o_h0 = take(px * padded * hbytes), o_h1 = take(px * padded * hbytes);
     const std::size_t hand_bytes = eight ? static_cast<std::size_t>(strips) * height * entry : 0;
     const std::size_t o_hand = take(hand_bytes);
+    const std::size_t o_hand_b = take(concurrent ? hand_bytes : 0);
     const std::size_t o_key = take(px * 4);
     const std::size_t o_ctrl = take(2 * sizeof(int));
     const std::size_t o_best = take(px * 2), o_disp = take(px * 4), o_conf = take(px * 4), o_rb = take(px * 2);
@@ -186,9 +254,11 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     census_r_ = reinterpret_cast<std::uint64_t*>(b + o_cr);
     grey_ = b + o_grey;
     sum_ = reinterpret_cast<std::uint16_t*>(b + o_sum);
+    sum_b_ = concurrent ? reinterpret_cast<std::uint16_t*>(b + o_sum_b) : nullptr;
     hpath_[0] = b + o_h0;
     hpath_[1] = b + o_h1;
     handoff_ = b + o_hand;
+    handoff_b_ = concurrent ? b + o_hand_b : nullptr;
     right_key_ = reinterpret_cast<std::uint32_t*>(b + o_key);
     control_ = reinterpret_cast<int*>(b + o_ctrl);
     best_ = reinterpret_cast<std::int16_t*>(b + o_best);
@@ -203,6 +273,17 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     // The hand-over buffer's transfer tags must not match anything before the
     // first sweep (tag 0 is never used).
     if (hand_bytes > 0) DC_STEREO_TRY(cudaMemset(handoff_, 0, hand_bytes));
+    if (hand_bytes > 0 && concurrent) DC_STEREO_TRY(cudaMemset(handoff_b_, 0, hand_bytes));
+  }
+  if (concurrent && !side_) {
+    // The backward pass's and the horizontal paths' streams and the forks and
+    // joins (kept for the object's life; non-blocking, so the legacy default
+    // stream does not serialise them).
+    DC_STEREO_TRY(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking));
+    DC_STEREO_TRY(cudaStreamCreateWithFlags(&side2_, cudaStreamNonBlocking));
+    DC_STEREO_TRY(cudaEventCreateWithFlags(&fork_, cudaEventDisableTiming));
+    DC_STEREO_TRY(cudaEventCreateWithFlags(&join_, cudaEventDisableTiming));
+    DC_STEREO_TRY(cudaEventCreateWithFlags(&join2_, cudaEventDisableTiming));
   }
   smem_fwd_ = groups ? detail::group_smem_bytes(true, dpl, t.strip_warps, t.lines_per_warp)
                      : detail::strip_smem_bytes(true, dpl, t.strip);
@@ -299,22 +380,55 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   a.raw_conf = raw_conf_;
   a.right_key = right_key_;
   a.control = control_;
-  DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, a, stream), stream);
+  const bool groups = tuning_.kernel == SweepKernel::kLineGroups;
+  const bool with_h = tuning_.passes == PassOrder::kConcurrentWithHorizontal;
+  const bool concurrent = tuning_.passes == PassOrder::kConcurrent || with_h;
+  const bool separate = tuning_.wta == WtaStage::kSeparate;
+  const std::size_t px = static_cast<std::size_t>(width_) * height_;
+  if (with_h) {
+    // The horizontal paths on a stream of their own beside the strips, which then
+    // leave them out (the WTA adds both volumes).
+    DC_STEREO_TRY(cudaEventRecord(fork_, stream));
+    DC_STEREO_TRY(cudaStreamWaitEvent(side2_, fork_, 0));
+    DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, a, side2_), side2_);
+    DC_STEREO_TRY(cudaEventRecord(join2_, side2_));
+    a.add_h = 0;
+  } else {
+    DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, a, stream), stream);
+  }
   DC_STEREO_TRY(mark(2));
   a.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
-  const bool groups = tuning_.kernel == SweepKernel::kLineGroups;
-  DC_STEREO_LAUNCH(detail::launch_strips(groups, true, dpl, eight, h8, a, smem_fwd_, stream), stream);
-  DC_STEREO_TRY(mark(3));
-  const std::size_t px = static_cast<std::size_t>(width_) * height_;
-  DC_STEREO_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
-  a.control = control_ + 1;
-  a.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
-  a.sum_dump = sum_dump_;
-  // Separate WTA: the backward pass stores S (into the tests' dump, else over S_f,
-  // each pixel's S_f being read before its S is written, by the same thread).
-  const bool separate = tuning_.wta == WtaStage::kSeparate;
-  a.total = separate ? (sum_dump_ ? sum_dump_ : sum_) : nullptr;
-  DC_STEREO_LAUNCH(detail::launch_strips(groups, false, dpl, eight, h8, a, smem_bwd_, stream), stream);
+  if (concurrent) {
+    // Fork: the backward pass on the side stream, after the horizontal paths (or
+    // beside them), with its own ticket, tags and hand-over buffer, storing S_b
+    // (the WTA adds S_f); join before the WTA.
+    DC_STEREO_TRY(cudaEventRecord(fork_, stream));
+    DC_STEREO_TRY(cudaStreamWaitEvent(side_, fork_, 0));
+    detail::SweepArgs bw = a;
+    bw.control = control_ + 1;
+    bw.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
+    bw.handoff = handoff_b_;
+    bw.sum = nullptr;
+    bw.total = sum_b_;
+    DC_STEREO_LAUNCH(detail::launch_strips(groups, false, dpl, eight, h8, bw, smem_bwd_, side_), side_);
+    DC_STEREO_LAUNCH(detail::launch_strips(groups, true, dpl, eight, h8, a, smem_fwd_, stream), stream);
+    DC_STEREO_TRY(mark(3));
+    DC_STEREO_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
+    DC_STEREO_TRY(cudaEventRecord(join_, side_));
+    DC_STEREO_TRY(cudaStreamWaitEvent(stream, join_, 0));
+    if (with_h) DC_STEREO_TRY(cudaStreamWaitEvent(stream, join2_, 0));
+  } else {
+    DC_STEREO_LAUNCH(detail::launch_strips(groups, true, dpl, eight, h8, a, smem_fwd_, stream), stream);
+    DC_STEREO_TRY(mark(3));
+    DC_STEREO_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
+    a.control = control_ + 1;
+    a.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
+    a.sum_dump = sum_dump_;
+    // Separate WTA: the backward pass stores S (into the tests' dump, else over S_f,
+    // each pixel's S_f being read before its S is written, by the same thread).
+    a.total = separate ? (sum_dump_ ? sum_dump_ : sum_) : nullptr;
+    DC_STEREO_LAUNCH(detail::launch_strips(groups, false, dpl, eight, h8, a, smem_bwd_, stream), stream);
+  }
   if (separate) {
     detail::WtaArgs w;
     w.width = width_;
@@ -323,7 +437,14 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     w.ndisp = params_.num_disparities;
     w.uniqueness = params_.uniqueness_ratio;
     w.subpixel = params_.subpixel ? 1 : 0;
-    w.total = a.total;
+    w.total = concurrent ? sum_ : a.total;
+    w.total2 = concurrent ? sum_b_ : nullptr;
+    w.dump = concurrent ? sum_dump_ : nullptr;
+    if (with_h) {
+      w.hpath[0] = hpath_[0];
+      w.hpath[1] = hpath_[1];
+      w.hbytes = h8 ? 1 : 2;
+    }
     w.best = best_;
     w.raw_disp = raw_disp_;
     w.raw_conf = raw_conf_;
@@ -363,6 +484,7 @@ GpuSgm::Intermediates GpuSgm::intermediates() const {
   i.census_left = census_l_;
   i.census_right = census_r_;
   i.forward_sum = sum_;
+  i.backward_sum = sum_b_;
   i.best = best_;
   i.raw_disparity = raw_disp_;
   i.raw_confidence = raw_conf_;

@@ -34,13 +34,14 @@ struct SweepArgs {
   int strip = 2, strips = 1, strip_warps = 1;  // lines a strip, strips, warps a strip block
   int prefetch = 1;                             // strip rows' inputs fetched two rows ahead (cp.async); 0 = direct
   int group_lines = 0;                          // line groups: lines a warp (G)
+  int add_h = 1;                                // line groups: add the H path (0: wta.cu adds both)
   int entry_bytes = 0;                          // of one hand-over entry (strip boundary, row)
   int tag_base = 0;  // the sweep's epoch in the transfer tags: differs from the previous sweep's
   const std::uint64_t* census_left = nullptr;
   const std::uint64_t* census_right = nullptr;
   const std::uint8_t* grey = nullptr;
   unsigned char* hpath[2] = {nullptr, nullptr};  // -> and <- path costs, 1 or 2 bytes a value
-  std::uint16_t* sum = nullptr;       // forward: written; backward: read
+  std::uint16_t* sum = nullptr;       // forward: written; backward: read (line groups: null = not added)
   std::uint16_t* sum_dump = nullptr;  // backward, tests: the total
   std::uint16_t* total = nullptr;     // backward: store the total S here (wta.cu chooses), no WTA in the pass
   std::uint8_t* handoff = nullptr;    // strips * height * entry_bytes, zeroed at allocation
@@ -75,11 +76,17 @@ cudaError_t launch_strips(bool groups, bool forward, int dpl, bool eight, bool h
 cudaError_t launch_right_best(const std::uint32_t* key, std::int16_t* out, int n, cudaStream_t stream);
 
 // wta.cu: winner-takes-all over a stored total S (width * height * padded 16-bit
-// values), one thread per pixel; right_key as the fused backward pass leaves it.
+// values; or the sum of two such volumes), one thread per pixel; right_key as the
+// fused backward pass leaves it.
 struct WtaArgs {
   int width = 0, height = 0, dmin = 0, ndisp = 0;
   int uniqueness = 0, subpixel = 0;
   const std::uint16_t* total = nullptr;
+  const std::uint16_t* total2 = nullptr;  // concurrent passes: S = total + total2 (S_f + S_b); else null
+  std::uint16_t* dump = nullptr;          // tests, concurrent passes: S written here; else null
+  // Horizontal paths beside the strips: S also adds both H volumes (hbytes a value); else null.
+  const unsigned char* hpath[2] = {nullptr, nullptr};
+  int hbytes = 1;
   std::int16_t* best = nullptr;
   float* raw_disp = nullptr;
   float* raw_conf = nullptr;

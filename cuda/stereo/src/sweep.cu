@@ -919,6 +919,12 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
   const unsigned char* hp = a.hpath[FWD ? 0 : 1];
   const std::size_t GEB = static_cast<std::size_t>(a.entry_bytes);
   const bool adaptive = a.adaptive != 0;
+  // Backward: add S_f, unless the passes run concurrently (a.sum null: the
+  // backward pass stores its own direction's sum S_b and wta.cu adds the two).
+  const bool add_sf = !FWD && a.sum != nullptr;
+  // Add the direction's H path (not when the horizontal paths run beside the
+  // strips: wta.cu adds them).
+  const bool add_h = a.add_h != 0;
 
   // The u of the warp's line i in row vr (valid: 0 <= u < W).
   auto u_of = [&](int i, int vr) { return EIGHT ? g0 + i - vr : g0 + i; };
@@ -938,8 +944,10 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
       const int uc = min(max(u_of(i, vr), 0), W - 1);
       const std::size_t pix = row + static_cast<std::size_t>(FWD ? uc : W - 1 - uc);
       in.cl[i] = a.census_left[pix];
-      load_h_raw<DPL, H8>(hp + (pix * DP + k0) * HB, in.h[i]);
-      if constexpr (!FWD) load_vec<DPL>(a.sum + pix * DP + k0, in.sf[i]);
+      if (add_h) load_h_raw<DPL, H8>(hp + (pix * DP + k0) * HB, in.h[i]);
+      if constexpr (!FWD) {
+        if (add_sf) load_vec<DPL>(a.sum + pix * DP + k0, in.sf[i]);
+      }
     }
     const int x0 = FWD ? u_of(0, vr) : W - 1 - u_of(0, vr);
 #pragma unroll
@@ -1107,12 +1115,19 @@ __global__ void __launch_bounds__(kGroupThreads, 1) group_kernel(SweepArgs a) {
     for (int i = 0; i < G; ++i) {
       // The sum of this direction's paths (each half <= 5 * 4095: no carry).
       Vec<DPL> T;
-      unpack_h<DPL, H8>(in.h[i], T);
+      if (add_h) {
+        unpack_h<DPL, H8>(in.h[i], T);
+      } else {
+#pragma unroll
+        for (int q = 0; q < NP; ++q) T.w[q] = 0u;
+      }
 #pragma unroll
       for (int q = 0; q < NP; ++q) {
         T.w[q] += nV[i].w[q];
         if constexpr (EIGHT) T.w[q] += nD1[i].w[q] + nD2[i].w[q];
-        if constexpr (!FWD) T.w[q] += in.sf[i].w[q];
+        if constexpr (!FWD) {
+          if (add_sf) T.w[q] += in.sf[i].w[q];
+        }
       }
       if constexpr (FWD) {
         if (ok[i]) store_vec<DPL>(a.sum + pixs[i] * DP + k0, T);

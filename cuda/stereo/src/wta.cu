@@ -1,6 +1,8 @@
 // Winner-takes-all as a stage of its own (docs/STEREO.md, "Our SGM on the GPU"):
 // when the backward pass stores the total S instead of choosing on the spot
-// (SweepArgs::total), this kernel reads S and produces what the fused backward
+// (SweepArgs::total), this kernel reads S (with concurrent passes: S_f and S_b,
+// and where the horizontal paths ran beside the strips their two volumes too,
+// added as they are loaded) and produces what the fused backward
 // pass does: k* (winner-takes-all, the smallest k on ties), the uniqueness test,
 // the parabola, the confidence, and the right view's keys min(S << 16 | k).
 //
@@ -43,9 +45,46 @@ __global__ void __launch_bounds__(kWtaThreads) wta_kernel(WtaArgs a) {
 
   constexpr int C = P / 8;  // 16-byte chunks a pixel
   const uint4* src = reinterpret_cast<const uint4*>(a.total + (row + x0) * P);
-  for (int i = t; i < n * C; i += kWtaThreads) {
-    const int p = i / C, c = i % C;
-    *reinterpret_cast<uint4*>(tile + p * L::kRowHalves + c * 8) = __ldg(src + i);
+  if (a.total2 == nullptr) {
+    for (int i = t; i < n * C; i += kWtaThreads) {
+      const int p = i / C, c = i % C;
+      *reinterpret_cast<uint4*>(tile + p * L::kRowHalves + c * 8) = __ldg(src + i);
+    }
+  } else {
+    // S = S_f + S_b (+ both H paths where they ran beside the strips): each half
+    // <= 8 * 4095 < 2^16, so the 32-bit adds never carry.
+    const uint4* src2 = reinterpret_cast<const uint4*>(a.total2 + (row + x0) * P);
+    uint4* dump = a.dump ? reinterpret_cast<uint4*>(a.dump + (row + x0) * P) : nullptr;
+    const std::size_t first = (row + x0) * P;  // the block's first value
+    for (int i = t; i < n * C; i += kWtaThreads) {
+      const int p = i / C, c = i % C;
+      uint4 q = __ldg(src + i);
+      const uint4 r = __ldg(src2 + i);
+      q.x += r.x;
+      q.y += r.y;
+      q.z += r.z;
+      q.w += r.w;
+      if (a.hpath[0]) {
+        // The two H paths' 8 values of this chunk: 8 bytes (unpacked to pairs) or 16.
+#pragma unroll
+        for (int d = 0; d < 2; ++d) {
+          uint4 hv;
+          if (a.hbytes == 1) {
+            const uint2 b = __ldg(reinterpret_cast<const uint2*>(a.hpath[d] + first) + i);
+            hv = make_uint4(__byte_perm(b.x, 0u, 0x4140), __byte_perm(b.x, 0u, 0x4342), __byte_perm(b.y, 0u, 0x4140),
+                            __byte_perm(b.y, 0u, 0x4342));
+          } else {
+            hv = __ldg(reinterpret_cast<const uint4*>(a.hpath[d] + first * 2) + i);
+          }
+          q.x += hv.x;
+          q.y += hv.y;
+          q.z += hv.z;
+          q.w += hv.w;
+        }
+      }
+      *reinterpret_cast<uint4*>(tile + p * L::kRowHalves + c * 8) = q;
+      if (dump) dump[i] = q;
+    }
   }
   for (int i = t; i < L::kWindow; i += kWtaThreads) win[i] = 0xFFFFFFFFu;
   __syncthreads();

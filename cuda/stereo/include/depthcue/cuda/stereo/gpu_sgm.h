@@ -18,12 +18,16 @@
 // <-, its three upward paths and S_f and runs winner-takes-all, sub-pixel,
 // uniqueness and the right view's argmin right there, or (the default,
 // SweepTuning::wta) stores the total S over S_f for a winner-takes-all kernel of its
-// own, a thread per pixel. In the strip passes each warp owns a few consecutive
+// own, a thread per pixel. With SweepTuning::passes = kConcurrent the two strip
+// passes run at the same time on two streams (neither waits for the other; each
+// fills only part of the GPU), the backward one storing S_b = <- + its three
+// paths, and the winner-takes-all kernel adds S_f + S_b. In the strip passes each warp owns a few consecutive
 // lines, their paths in registers (the default, SweepKernel::kLineGroups), or one
 // pixel of each strip row (kPixelWarps). Memory: 4 bytes per pixel
-// and padded disparity (6 with 16-bit H volumes) plus a strip hand-over buffer
-// of about 3 * 2 * strips / width bytes per pixel and disparity, never paths x
-// pixels x disparities.
+// and padded disparity (6 with 16-bit H volumes; 2 more with concurrent passes)
+// plus a strip hand-over buffer (two with concurrent passes) of about
+// 3 * 2 * strips / width bytes per pixel and disparity, never paths x pixels x
+// disparities.
 //
 // Host contract (after CUTLASS): can_implement() checks, initialize() allocates
 // everything for one frame size and parameter set, run() only launches on the
@@ -70,10 +74,23 @@ enum class WtaStage {
   kSeparate,  ///< the backward pass stores S (over S_f); a kernel of its own chooses, a thread per pixel
 };
 
+/// Whether the forward and backward strip passes run one after the other or side
+/// by side (docs/STEREO.md).
+enum class PassOrder {
+  kAuto,        ///< the faster one as measured (docs/BENCHMARKS.md)
+  kSequential,  ///< forward, then backward adding S_f (one S volume)
+  kConcurrent,  ///< forward and backward at once on two streams, each storing its own direction's
+                ///< sum; the WTA kernel adds them (line groups with the separate WTA only; a second
+                ///< S volume and hand-over buffer)
+  kConcurrentWithHorizontal,  ///< kConcurrent with the horizontal paths on a third stream beside the
+                              ///< strips, which leave -> and <- out; the WTA kernel adds both H volumes
+};
+
 /// Launch shape of the strip passes. 0 = automatic.
 struct SweepTuning {
   SweepKernel kernel = SweepKernel::kAuto;
   WtaStage wta = WtaStage::kAuto;
+  PassOrder passes = PassOrder::kAuto;
   /// X: image lines (diagonals for 8 paths, columns for 4) a strip block, [2, 64]. Line
   /// groups: always lines_per_warp x strip_warps; 0 or that value.
   int strip = 0;
@@ -124,8 +141,12 @@ class GpuSgm {
   struct Intermediates {
     const std::uint64_t* census_left = nullptr;
     const std::uint64_t* census_right = nullptr;
-    /// S_f of the forward sweep (with WtaStage::kSeparate and no sum dump: overwritten by S)
+    /// S_f of the forward sweep (sequential passes with WtaStage::kSeparate and no sum dump:
+    /// overwritten by S)
     const std::uint16_t* forward_sum = nullptr;
+    /// Concurrent passes: S_b of the backward sweep (<- and the three upward paths; with
+    /// PassOrder::kConcurrentWithHorizontal without <-, and S_f without ->); else null
+    const std::uint16_t* backward_sum = nullptr;
     const std::int16_t* best = nullptr;          ///< k*, -1 where uniqueness rejects
     const float* raw_disparity = nullptr;        ///< before the LR check and median
     const float* raw_confidence = nullptr;
@@ -137,7 +158,10 @@ class GpuSgm {
   void set_sum_dump(std::uint16_t* dump) { sum_dump_ = dump; }
   /// Benchmarks: record events[0..5] on the stream before the census, the
   /// horizontal paths, the forward pass, the backward pass, the post pass and
-  /// after it (null: none).
+  /// after it (null: none). With concurrent passes events[3] follows the forward
+  /// pass (the backward one running beside it), so [3, 4] is what is left of the
+  /// backward pass, the join and the winner-takes-all; with kConcurrentWithHorizontal
+  /// [1, 2] holds only the horizontal kernel's launch (it runs on a stream of its own).
   void set_stage_events(cudaEvent_t* events) { stage_events_ = events; }
 
  private:
@@ -151,6 +175,11 @@ class GpuSgm {
   std::uint64_t* census_r_ = nullptr;
   std::uint8_t* grey_ = nullptr;
   std::uint16_t* sum_ = nullptr;
+  std::uint16_t* sum_b_ = nullptr;      // concurrent passes: S_b
+  std::uint8_t* handoff_b_ = nullptr;   // concurrent passes: the backward pass's hand-over buffer
+  cudaStream_t side_ = nullptr;         // concurrent passes: the backward pass's stream
+  cudaStream_t side2_ = nullptr;        // kConcurrentWithHorizontal: the horizontal paths' stream
+  cudaEvent_t fork_ = nullptr, join_ = nullptr, join2_ = nullptr;
   unsigned char* hpath_[2] = {nullptr, nullptr};
   std::uint32_t* right_key_ = nullptr;
   std::uint8_t* handoff_ = nullptr;
