@@ -275,12 +275,15 @@ int run_sgm(Context& ctx) {
             }
             sgm.set_stage_events(nullptr);
             for (auto& e : ev) BENCH_CUDA(cudaEventDestroy(e));
+            // Named by the pass order the object runs (the automatic row's resolved one).
+            const bool run_with_h = sgm.tuning().passes == cs::PassOrder::kConcurrentWithHorizontal;
+            const bool run_concurrent = run_with_h || sgm.tuning().passes == cs::PassOrder::kConcurrent;
             const char* names[kStages] = {"  stage: census",
-                                          with_h ? "  stage: (horizontal paths beside the strips: launch only)"
+                                          run_with_h ? "  stage: (horizontal paths beside the strips, launched after them)"
                                                  : "  stage: horizontal paths (-> and <-)",
-                                          concurrent ? "  stage: forward strips (S_f, backward beside it)"
+                                          run_concurrent ? "  stage: forward strips (S_f, backward beside it)"
                                                      : "  stage: forward strips (S_f)",
-                                          concurrent ? "  stage: rest of the backward strips + WTA"
+                                          run_concurrent ? "  stage: rest of the backward strips + WTA"
                                                      : "  stage: backward strips + WTA",
                                           "  stage: LR check + median"};
             const bool first_kernel = kernel == cs::SweepKernel::kPixelWarps;

@@ -35,15 +35,17 @@ constexpr WtaStage kDefaultWtaGroups = WtaStage::kSeparate;
 // 2-9 % slower at 1920x1080 / 256 (H100, 2026-12-12 21:10 UTC; docs/BENCHMARKS.md).
 constexpr double kConcurrentMaxValues = 268435456.0;  // 2^28 values of S
 
-// The line groups' automatic shape (G lines a warp, warps a block), from the same
-// run's sweep of G 4 / 2 and 1-8 warps at every main row: 4 paths, G 2 and one warp
-// was the fastest or within 1 % of it at every size and both disparity counts; 8
-// paths, at 128 padded disparities G 4 won where there are many lines (1920x1080:
-// 2999 lines, 22.7 a multiprocessor, G 4 / 6 warps) and G 2 where there are fewer
-// (1280x720, 640x480: G 2 with 8 and 3-6 warps), with as many warps as make one block
-// a multiprocessor; at 256, G 2 with at most 4 warps (more were up to 30 % slower).
+// The line groups' automatic shape (G lines a warp, warps a block), from the sweeps
+// of G 4 / 2 and 1-8 warps at every main row (H100, 2026-12-12 21:10 and 2026-12-23
+// 14:26 UTC; docs/BENCHMARKS.md): 4 paths, G 2 and one warp was the fastest or within
+// 1 % of it at every size, both disparity counts and both pass orders; 8 paths,
+// concurrent passes at 128 padded disparities: G 4 where there are many lines
+// (1920x1080: 2999 lines, 22.7 a multiprocessor, G 4 / 6 warps) and G 2 where there
+// are fewer (1280x720, 640x480: G 2 with 8 and 3-6 warps), with as many warps as
+// make one block a multiprocessor; passes in sequence at 128, and at 256 either way:
+// G 2 with at most 4 warps (within 1 % of the best; 8 warps were up to 30 % slower).
 // 64 padded disparities were not swept: G 8, warps as for 128.
-void auto_group_shape(int paths, int dpl, int lines, int sms, int* g, int* warps) {
+void auto_group_shape(int paths, int dpl, int lines, int sms, bool concurrent, int* g, int* warps) {
   const int max_warps = detail::group_max_warps();
   auto fill = [&](int gg) { return std::clamp((lines + gg * sms - 1) / (gg * sms), 1, max_warps); };
   if (dpl <= 2) {
@@ -52,7 +54,7 @@ void auto_group_shape(int paths, int dpl, int lines, int sms, int* g, int* warps
   } else if (paths == 4) {
     *g = 2;
     *warps = 1;
-  } else if (dpl == 4) {
+  } else if (dpl == 4 && concurrent) {
     *g = lines >= 20 * sms ? 4 : 2;
     *warps = fill(*g);
   } else {
@@ -89,8 +91,11 @@ GpuSgm::~GpuSgm() {
   if (fork_) cudaEventDestroy(fork_);
   if (join_) cudaEventDestroy(join_);
   if (join2_) cudaEventDestroy(join2_);
+  if (join3_) cudaEventDestroy(join3_);
   if (side_) cudaStreamDestroy(side_);
   if (side2_) cudaStreamDestroy(side2_);
+  if (fwd_hi_) cudaStreamDestroy(fwd_hi_);
+  if (bwd_hi_) cudaStreamDestroy(bwd_hi_);
 }
 
 void GpuSgm::release() {
@@ -186,7 +191,7 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
                                                 " is not 0, 2 or " + std::to_string(g0) + " (for " +
                                                 std::to_string(padded) + " padded disparities)"};
     if (t.lines_per_warp == 0 && t.strip == 0 && t.strip_warps == 0)
-      auto_group_shape(params.paths, dpl, lines, sms, &t.lines_per_warp, &t.strip_warps);
+      auto_group_shape(params.paths, dpl, lines, sms, concurrent, &t.lines_per_warp, &t.strip_warps);
     if (t.lines_per_warp == 0) t.lines_per_warp = g0;
     const int g = t.lines_per_warp;
     // A strip width given alone sets the warps (strip / G).
@@ -280,10 +285,18 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     // joins (kept for the object's life; non-blocking, so the legacy default
     // stream does not serialise them).
     DC_STEREO_TRY(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking));
-    DC_STEREO_TRY(cudaStreamCreateWithFlags(&side2_, cudaStreamNonBlocking));
+    // kConcurrentWithHorizontal: both strip passes on streams of the greatest
+    // priority and the horizontal kernel on one of the least, so that the block
+    // scheduler places the strips' blocks first whichever grid becomes ready first.
+    int least = 0, greatest = 0;
+    DC_STEREO_TRY(cudaDeviceGetStreamPriorityRange(&least, &greatest));
+    DC_STEREO_TRY(cudaStreamCreateWithPriority(&side2_, cudaStreamNonBlocking, least));
+    DC_STEREO_TRY(cudaStreamCreateWithPriority(&fwd_hi_, cudaStreamNonBlocking, greatest));
+    DC_STEREO_TRY(cudaStreamCreateWithPriority(&bwd_hi_, cudaStreamNonBlocking, greatest));
     DC_STEREO_TRY(cudaEventCreateWithFlags(&fork_, cudaEventDisableTiming));
     DC_STEREO_TRY(cudaEventCreateWithFlags(&join_, cudaEventDisableTiming));
     DC_STEREO_TRY(cudaEventCreateWithFlags(&join2_, cudaEventDisableTiming));
+    DC_STEREO_TRY(cudaEventCreateWithFlags(&join3_, cudaEventDisableTiming));
   }
   smem_fwd_ = groups ? detail::group_smem_bytes(true, dpl, t.strip_warps, t.lines_per_warp)
                      : detail::strip_smem_bytes(true, dpl, t.strip);
@@ -385,13 +398,14 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   const bool concurrent = tuning_.passes == PassOrder::kConcurrent || with_h;
   const bool separate = tuning_.wta == WtaStage::kSeparate;
   const std::size_t px = static_cast<std::size_t>(width_) * height_;
+  const detail::SweepArgs h_args = a;
   if (with_h) {
     // The horizontal paths on a stream of their own beside the strips, which then
-    // leave them out (the WTA adds both volumes).
+    // leave them out (the WTA adds both volumes); launched after the strips (below),
+    // so that the strips' blocks are placed first and the horizontal kernel's fill
+    // what is left of the multiprocessors.
     DC_STEREO_TRY(cudaEventRecord(fork_, stream));
     DC_STEREO_TRY(cudaStreamWaitEvent(side2_, fork_, 0));
-    DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, a, side2_), side2_);
-    DC_STEREO_TRY(cudaEventRecord(join2_, side2_));
     a.add_h = 0;
   } else {
     DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, a, stream), stream);
@@ -403,18 +417,27 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     // beside them), with its own ticket, tags and hand-over buffer, storing S_b
     // (the WTA adds S_f); join before the WTA.
     DC_STEREO_TRY(cudaEventRecord(fork_, stream));
-    DC_STEREO_TRY(cudaStreamWaitEvent(side_, fork_, 0));
+    cudaStream_t bwd_stream = with_h ? bwd_hi_ : side_;
+    cudaStream_t fwd_stream = with_h ? fwd_hi_ : stream;
+    DC_STEREO_TRY(cudaStreamWaitEvent(bwd_stream, fork_, 0));
+    if (with_h) DC_STEREO_TRY(cudaStreamWaitEvent(fwd_stream, fork_, 0));
     detail::SweepArgs bw = a;
     bw.control = control_ + 1;
     bw.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
     bw.handoff = handoff_b_;
     bw.sum = nullptr;
     bw.total = sum_b_;
-    DC_STEREO_LAUNCH(detail::launch_strips(groups, false, dpl, eight, h8, bw, smem_bwd_, side_), side_);
-    DC_STEREO_LAUNCH(detail::launch_strips(groups, true, dpl, eight, h8, a, smem_fwd_, stream), stream);
+    DC_STEREO_LAUNCH(detail::launch_strips(groups, false, dpl, eight, h8, bw, smem_bwd_, bwd_stream), bwd_stream);
+    DC_STEREO_LAUNCH(detail::launch_strips(groups, true, dpl, eight, h8, a, smem_fwd_, fwd_stream), fwd_stream);
+    if (with_h) {
+      DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, h_args, side2_), side2_);
+      DC_STEREO_TRY(cudaEventRecord(join2_, side2_));
+      DC_STEREO_TRY(cudaEventRecord(join3_, fwd_stream));
+      DC_STEREO_TRY(cudaStreamWaitEvent(stream, join3_, 0));
+    }
     DC_STEREO_TRY(mark(3));
     DC_STEREO_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
-    DC_STEREO_TRY(cudaEventRecord(join_, side_));
+    DC_STEREO_TRY(cudaEventRecord(join_, bwd_stream));
     DC_STEREO_TRY(cudaStreamWaitEvent(stream, join_, 0));
     if (with_h) DC_STEREO_TRY(cudaStreamWaitEvent(stream, join2_, 0));
   } else {
