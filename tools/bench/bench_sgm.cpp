@@ -279,7 +279,7 @@ int run_sgm(Context& ctx) {
             const bool run_with_h = sgm.tuning().passes == cs::PassOrder::kConcurrentWithHorizontal;
             const bool run_concurrent = run_with_h || sgm.tuning().passes == cs::PassOrder::kConcurrent;
             const char* names[kStages] = {"  stage: census",
-                                          run_with_h ? "  stage: (horizontal paths beside the strips, launched after them)"
+                                          run_with_h ? "  stage: (horizontal paths beside the strips: launch only)"
                                                  : "  stage: horizontal paths (-> and <-)",
                                           run_concurrent ? "  stage: forward strips (S_f, backward beside it)"
                                                      : "  stage: forward strips (S_f)",

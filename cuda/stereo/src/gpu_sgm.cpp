@@ -91,11 +91,8 @@ GpuSgm::~GpuSgm() {
   if (fork_) cudaEventDestroy(fork_);
   if (join_) cudaEventDestroy(join_);
   if (join2_) cudaEventDestroy(join2_);
-  if (join3_) cudaEventDestroy(join3_);
   if (side_) cudaStreamDestroy(side_);
   if (side2_) cudaStreamDestroy(side2_);
-  if (fwd_hi_) cudaStreamDestroy(fwd_hi_);
-  if (bwd_hi_) cudaStreamDestroy(bwd_hi_);
 }
 
 void GpuSgm::release() {
@@ -285,18 +282,10 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     // joins (kept for the object's life; non-blocking, so the legacy default
     // stream does not serialise them).
     DC_STEREO_TRY(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking));
-    // kConcurrentWithHorizontal: both strip passes on streams of the greatest
-    // priority and the horizontal kernel on one of the least, so that the block
-    // scheduler places the strips' blocks first whichever grid becomes ready first.
-    int least = 0, greatest = 0;
-    DC_STEREO_TRY(cudaDeviceGetStreamPriorityRange(&least, &greatest));
-    DC_STEREO_TRY(cudaStreamCreateWithPriority(&side2_, cudaStreamNonBlocking, least));
-    DC_STEREO_TRY(cudaStreamCreateWithPriority(&fwd_hi_, cudaStreamNonBlocking, greatest));
-    DC_STEREO_TRY(cudaStreamCreateWithPriority(&bwd_hi_, cudaStreamNonBlocking, greatest));
+    DC_STEREO_TRY(cudaStreamCreateWithFlags(&side2_, cudaStreamNonBlocking));
     DC_STEREO_TRY(cudaEventCreateWithFlags(&fork_, cudaEventDisableTiming));
     DC_STEREO_TRY(cudaEventCreateWithFlags(&join_, cudaEventDisableTiming));
     DC_STEREO_TRY(cudaEventCreateWithFlags(&join2_, cudaEventDisableTiming));
-    DC_STEREO_TRY(cudaEventCreateWithFlags(&join3_, cudaEventDisableTiming));
   }
   smem_fwd_ = groups ? detail::group_smem_bytes(true, dpl, t.strip_warps, t.lines_per_warp)
                      : detail::strip_smem_bytes(true, dpl, t.strip);
@@ -398,14 +387,14 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   const bool concurrent = tuning_.passes == PassOrder::kConcurrent || with_h;
   const bool separate = tuning_.wta == WtaStage::kSeparate;
   const std::size_t px = static_cast<std::size_t>(width_) * height_;
-  const detail::SweepArgs h_args = a;
   if (with_h) {
     // The horizontal paths on a stream of their own beside the strips, which then
-    // leave them out (the WTA adds both volumes); launched after the strips (below),
-    // so that the strips' blocks are placed first and the horizontal kernel's fill
-    // what is left of the multiprocessors.
+    // leave them out (the WTA adds both volumes). Launched before the strips: after
+    // them was slower in the median at 1080p (docs/BENCHMARKS.md).
     DC_STEREO_TRY(cudaEventRecord(fork_, stream));
     DC_STEREO_TRY(cudaStreamWaitEvent(side2_, fork_, 0));
+    DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, a, side2_), side2_);
+    DC_STEREO_TRY(cudaEventRecord(join2_, side2_));
     a.add_h = 0;
   } else {
     DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, a, stream), stream);
@@ -417,27 +406,18 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     // beside them), with its own ticket, tags and hand-over buffer, storing S_b
     // (the WTA adds S_f); join before the WTA.
     DC_STEREO_TRY(cudaEventRecord(fork_, stream));
-    cudaStream_t bwd_stream = with_h ? bwd_hi_ : side_;
-    cudaStream_t fwd_stream = with_h ? fwd_hi_ : stream;
-    DC_STEREO_TRY(cudaStreamWaitEvent(bwd_stream, fork_, 0));
-    if (with_h) DC_STEREO_TRY(cudaStreamWaitEvent(fwd_stream, fork_, 0));
+    DC_STEREO_TRY(cudaStreamWaitEvent(side_, fork_, 0));
     detail::SweepArgs bw = a;
     bw.control = control_ + 1;
     bw.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
     bw.handoff = handoff_b_;
     bw.sum = nullptr;
     bw.total = sum_b_;
-    DC_STEREO_LAUNCH(detail::launch_strips(groups, false, dpl, eight, h8, bw, smem_bwd_, bwd_stream), bwd_stream);
-    DC_STEREO_LAUNCH(detail::launch_strips(groups, true, dpl, eight, h8, a, smem_fwd_, fwd_stream), fwd_stream);
-    if (with_h) {
-      DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, h_args, side2_), side2_);
-      DC_STEREO_TRY(cudaEventRecord(join2_, side2_));
-      DC_STEREO_TRY(cudaEventRecord(join3_, fwd_stream));
-      DC_STEREO_TRY(cudaStreamWaitEvent(stream, join3_, 0));
-    }
+    DC_STEREO_LAUNCH(detail::launch_strips(groups, false, dpl, eight, h8, bw, smem_bwd_, side_), side_);
+    DC_STEREO_LAUNCH(detail::launch_strips(groups, true, dpl, eight, h8, a, smem_fwd_, stream), stream);
     DC_STEREO_TRY(mark(3));
     DC_STEREO_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
-    DC_STEREO_TRY(cudaEventRecord(join_, bwd_stream));
+    DC_STEREO_TRY(cudaEventRecord(join_, side_));
     DC_STEREO_TRY(cudaStreamWaitEvent(stream, join_, 0));
     if (with_h) DC_STEREO_TRY(cudaStreamWaitEvent(stream, join2_, 0));
   } else {

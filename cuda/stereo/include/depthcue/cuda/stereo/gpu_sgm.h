@@ -161,8 +161,7 @@ class GpuSgm {
   /// after it (null: none). With concurrent passes events[3] follows the forward
   /// pass (the backward one running beside it), so [3, 4] is what is left of the
   /// backward pass, the join and the winner-takes-all; with kConcurrentWithHorizontal
-  /// [1, 2] is empty (the horizontal kernel runs on a stream of its own, launched after
-  /// the strips).
+  /// [1, 2] holds only the horizontal kernel's launch (it runs on a stream of its own).
   void set_stage_events(cudaEvent_t* events) { stage_events_ = events; }
 
  private:
@@ -179,10 +178,8 @@ class GpuSgm {
   std::uint16_t* sum_b_ = nullptr;      // concurrent passes: S_b
   std::uint8_t* handoff_b_ = nullptr;   // concurrent passes: the backward pass's hand-over buffer
   cudaStream_t side_ = nullptr;         // concurrent passes: the backward pass's stream
-  cudaStream_t side2_ = nullptr;        // kConcurrentWithHorizontal: the horizontal paths' (least priority)
-  cudaStream_t fwd_hi_ = nullptr;       // kConcurrentWithHorizontal: the strip passes' (greatest priority)
-  cudaStream_t bwd_hi_ = nullptr;
-  cudaEvent_t fork_ = nullptr, join_ = nullptr, join2_ = nullptr, join3_ = nullptr;
+  cudaStream_t side2_ = nullptr;        // kConcurrentWithHorizontal: the horizontal paths' stream
+  cudaEvent_t fork_ = nullptr, join_ = nullptr, join2_ = nullptr;
   unsigned char* hpath_[2] = {nullptr, nullptr};
   std::uint32_t* right_key_ = nullptr;
   std::uint8_t* handoff_ = nullptr;
