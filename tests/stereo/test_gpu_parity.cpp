@@ -130,9 +130,19 @@ void run_one(const Case& c) {
   std::vector<float> first_disp;
   for (int rep = 0; rep < 3; ++rep) {
     SCOPED_TRACE("run " + std::to_string(rep));
-    // Poison the outputs: every element must be written.
+    // Poison the outputs and the volumes the tests read (every element must be
+    // written again in every run, so a missing join between streams shows in any
+    // run, not only the first).
     CUDA_OK(cudaMemset(dd, 0x7F, dpitch * H));
     CUDA_OK(cudaMemset(dc, 0x7F, cpitch * H));
+    CUDA_OK(cudaMemset(dump, 0xFF, px * P * 2));
+    {
+      const auto pre = sgm.intermediates();
+      CUDA_OK(cudaMemset(const_cast<std::uint16_t*>(pre.forward_sum), 0xFF, px * P * 2));
+      if (pre.backward_sum) {
+        CUDA_OK(cudaMemset(const_cast<std::uint16_t*>(pre.backward_sum), 0xFF, px * P * 2));
+      }
+    }
     const Status s = sgm.run(DL, DR, dd, dpitch, dc, cpitch, nullptr);
     ASSERT_TRUE(s.is_ok()) << s.to_string();
     CUDA_OK(cudaDeviceSynchronize());
@@ -199,9 +209,9 @@ void run_one(const Case& c) {
         for (int k = 0; k < n; ++k) sb_n[i * n + k] = sb[i * P + k];
       ASSERT_EQ(first_difference(sb_n.data(), ref_sb.data(), nv, W, n), "")
           << (with_h ? "backward sum S_b without H<-" : "backward sum S_b");
-    } else {
-      EXPECT_FALSE(with_h) << "concurrent passes leave no backward sum";
     }
+    const bool concurrent = with_h || sgm.tuning().passes == PassOrder::kConcurrent;
+    ASSERT_EQ(im.backward_sum != nullptr, concurrent) << "a backward sum exactly with concurrent passes";
 
     // Winner-takes-all.
     auto best = download(im.best, px), rb = download(im.right_best, px);
@@ -386,11 +396,70 @@ TEST(GpuParity, LineGroupShapes) {
   Case tall{"29x97 n128 line groups, 3 warps", 29, 97, params(128, 1, 8)};
   tall.tuning.kernel = SweepKernel::kLineGroups;
   tall.tuning.strip_warps = 3;
-  run_one(tall);
+  run_passes(tall);
+  if (HasFatalFailure()) return;
   Case four{"77x40 n128 4 paths line groups, 2 warps", 77, 40, params(128, 0, 4)};
   four.tuning.kernel = SweepKernel::kLineGroups;
   four.tuning.strip_warps = 2;
-  run_one(four);
+  run_passes(four);
+}
+
+TEST(GpuParity, FramesBackToBackOnOneStreamEqualReference) {
+  REQUIRE_GPU();
+  // As a camera runs it: frames one after the other on the caller's stream with
+  // no synchronisation between them, two different pairs in turn, each frame into
+  // outputs of its own. A side stream's work not joined before the next frame
+  // overwrites what it reads would show as a wrong map.
+  const int W = 143, H = 61, kFrames = 6;
+  const st::SgmParams p = params(128, 0, 8);
+  st::test::SyntheticPair pairs[2] = {st::test::make_pair(W, H, 6, 17, 99u), st::test::make_pair(W, H, 9, 25, 5u)};
+  std::vector<float> ref[2];
+  DeviceCopy dl[2], dr[2];
+  for (int i = 0; i < 2; ++i) {
+    const st::StereoImage L = st::StereoImage::from(pairs[i].left.view());
+    const st::StereoImage R = st::StereoImage::from(pairs[i].right.view());
+    ImageF disp, conf;
+    ASSERT_TRUE(st::ref::compute(L, R, p, &disp, &conf, nullptr).is_ok());
+    ref[i].resize(static_cast<std::size_t>(W) * H);
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) ref[i][static_cast<std::size_t>(y) * W + x] = disp.at(x, y);
+    upload(L, &dl[i]);
+    upload(R, &dr[i]);
+  }
+  ASSERT_NE(first_difference(ref[0].data(), ref[1].data(), ref[0].size(), W), "")
+      << "the two pairs must give different maps";
+  cudaStream_t stream = nullptr;
+  CUDA_OK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
+  for (PassOrder order : {PassOrder::kSequential, PassOrder::kConcurrent, PassOrder::kConcurrentWithHorizontal}) {
+    SCOPED_TRACE("pass order " + std::to_string(static_cast<int>(order)));
+    SweepTuning t;
+    t.kernel = SweepKernel::kLineGroups;
+    t.wta = WtaStage::kSeparate;
+    t.passes = order;
+    GpuSgm sgm;
+    ASSERT_TRUE(sgm.initialize(p, W, H, t).is_ok());
+    std::vector<float*> out(kFrames, nullptr);
+    for (auto& o : out) {
+      CUDA_OK(cudaMalloc(reinterpret_cast<void**>(&o), static_cast<std::size_t>(W) * H * sizeof(float)));
+      CUDA_OK(cudaMemset(o, 0x7F, static_cast<std::size_t>(W) * H * sizeof(float)));
+    }
+    for (int f = 0; f < kFrames; ++f) {
+      const int i = f & 1;
+      const Status s = sgm.run({dl[i].ptr, dl[i].pitch, W, H, st::PixelType::kGrey8},
+                               {dr[i].ptr, dr[i].pitch, W, H, st::PixelType::kGrey8}, out[f], W * sizeof(float),
+                               nullptr, 0, stream);
+      ASSERT_TRUE(s.is_ok()) << s.to_string();
+    }
+    CUDA_OK(cudaStreamSynchronize(stream));
+    for (int f = 0; f < kFrames; ++f) {
+      SCOPED_TRACE("frame " + std::to_string(f));
+      std::vector<float> got(static_cast<std::size_t>(W) * H);
+      CUDA_OK(cudaMemcpy(got.data(), out[f], got.size() * sizeof(float), cudaMemcpyDeviceToHost));
+      EXPECT_EQ(first_difference(got.data(), ref[f & 1].data(), got.size(), W), "");
+    }
+    for (auto& o : out) cudaFree(o);
+  }
+  cudaStreamDestroy(stream);
 }
 
 TEST(GpuParity, SeparateWtaOverwritingTheForwardSumEqualsReference) {

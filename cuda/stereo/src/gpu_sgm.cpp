@@ -277,15 +277,17 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     if (hand_bytes > 0) DC_STEREO_TRY(cudaMemset(handoff_, 0, hand_bytes));
     if (hand_bytes > 0 && concurrent) DC_STEREO_TRY(cudaMemset(handoff_b_, 0, hand_bytes));
   }
-  if (concurrent && !side_) {
+  if (concurrent) {
     // The backward pass's and the horizontal paths' streams and the forks and
     // joins (kept for the object's life; non-blocking, so the legacy default
-    // stream does not serialise them).
-    DC_STEREO_TRY(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking));
-    DC_STEREO_TRY(cudaStreamCreateWithFlags(&side2_, cudaStreamNonBlocking));
-    DC_STEREO_TRY(cudaEventCreateWithFlags(&fork_, cudaEventDisableTiming));
-    DC_STEREO_TRY(cudaEventCreateWithFlags(&join_, cudaEventDisableTiming));
-    DC_STEREO_TRY(cudaEventCreateWithFlags(&join2_, cudaEventDisableTiming));
+    // stream does not serialise them). Each one on its own, so that a failed
+    // creation is retried by the next initialize(). They belong to the device
+    // current at their creation: a GpuSgm stays on one device.
+    if (!side_) DC_STEREO_TRY(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking));
+    if (!side2_) DC_STEREO_TRY(cudaStreamCreateWithFlags(&side2_, cudaStreamNonBlocking));
+    if (!fork_) DC_STEREO_TRY(cudaEventCreateWithFlags(&fork_, cudaEventDisableTiming));
+    if (!join_) DC_STEREO_TRY(cudaEventCreateWithFlags(&join_, cudaEventDisableTiming));
+    if (!join2_) DC_STEREO_TRY(cudaEventCreateWithFlags(&join2_, cudaEventDisableTiming));
   }
   smem_fwd_ = groups ? detail::group_smem_bytes(true, dpl, t.strip_warps, t.lines_per_warp)
                      : detail::strip_smem_bytes(true, dpl, t.strip);
@@ -387,14 +389,29 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   const bool concurrent = tuning_.passes == PassOrder::kConcurrent || with_h;
   const bool separate = tuning_.wta == WtaStage::kSeparate;
   const std::size_t px = static_cast<std::size_t>(width_) * height_;
+  // Once work is forked onto a side stream, the caller's stream must wait for it
+  // on every return, errors included: otherwise the next run() on that stream
+  // would overwrite the census, tickets and volumes a still-running side kernel
+  // uses. The normal path joins below and disarms this.
+  struct JoinOnExit {
+    cudaStream_t stream = nullptr;
+    cudaStream_t side[2] = {nullptr, nullptr};
+    cudaEvent_t join[2] = {nullptr, nullptr};
+    ~JoinOnExit() {
+      for (int i = 0; i < 2; ++i)
+        if (side[i] && cudaEventRecord(join[i], side[i]) == cudaSuccess) cudaStreamWaitEvent(stream, join[i], 0);
+    }
+  } joiner;
+  joiner.stream = stream;
   if (with_h) {
     // The horizontal paths on a stream of their own beside the strips, which then
     // leave them out (the WTA adds both volumes). Launched before the strips: after
     // them was slower in the median at 1080p (docs/BENCHMARKS.md).
     DC_STEREO_TRY(cudaEventRecord(fork_, stream));
     DC_STEREO_TRY(cudaStreamWaitEvent(side2_, fork_, 0));
+    joiner.side[1] = side2_;
+    joiner.join[1] = join2_;
     DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, a, side2_), side2_);
-    DC_STEREO_TRY(cudaEventRecord(join2_, side2_));
     a.add_h = 0;
   } else {
     DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, a, stream), stream);
@@ -407,6 +424,8 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     // (the WTA adds S_f); join before the WTA.
     DC_STEREO_TRY(cudaEventRecord(fork_, stream));
     DC_STEREO_TRY(cudaStreamWaitEvent(side_, fork_, 0));
+    joiner.side[0] = side_;
+    joiner.join[0] = join_;
     detail::SweepArgs bw = a;
     bw.control = control_ + 1;
     bw.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
@@ -419,7 +438,12 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     DC_STEREO_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
     DC_STEREO_TRY(cudaEventRecord(join_, side_));
     DC_STEREO_TRY(cudaStreamWaitEvent(stream, join_, 0));
-    if (with_h) DC_STEREO_TRY(cudaStreamWaitEvent(stream, join2_, 0));
+    joiner.side[0] = nullptr;
+    if (with_h) {
+      DC_STEREO_TRY(cudaEventRecord(join2_, side2_));
+      DC_STEREO_TRY(cudaStreamWaitEvent(stream, join2_, 0));
+      joiner.side[1] = nullptr;
+    }
   } else {
     DC_STEREO_LAUNCH(detail::launch_strips(groups, true, dpl, eight, h8, a, smem_fwd_, stream), stream);
     DC_STEREO_TRY(mark(3));
