@@ -2,10 +2,12 @@
 // device (census, the horizontal paths, the forward and backward strip passes
 // with winner-takes-all, LR check and median), at 640x480, 1280x720 and
 // 1920x1080 with 4 and 8 paths and 128 and 256 disparities, sub-pixel, LR check
-// and 3x3 median on, every row once with each strip kernel (pixel warps, line
-// groups with the strip passes one after the other and side by side; DEPTHCUE_SGM_LINES / _WARPS / _WTA change the main rows' line-group shape
-// and where winner-takes-all runs; DEPTHCUE_SGM_SWEEP=1 adds a sweep of the
-// line-group shapes to every main row). At 1920x1080 / 128 / 8 paths also the per-stage
+// and 3x3 median on, every row once with each variant of kVariants (pixel warps;
+// line groups with the strip passes one after the other, side by side, and side by
+// side with the horizontal paths; the automatic choice). DEPTHCUE_SGM_LINES /
+// _WARPS / _WTA change the main rows' line-group shape and where winner-takes-all
+// runs; DEPTHCUE_SGM_SWEEP=1 adds a sweep of the line-group shapes to every main
+// row. At 1920x1080 / 128 / 8 paths also the per-stage
 // split and a sweep of the launch shape (lines a strip X, warps a strip, lines a
 // warp, fused or separate WTA). The "paper ms" column of these rows holds libSGM's published time
 // for the same configuration on an H100 as issue 4 gives it (3.87 ms at 8 paths /
