@@ -210,8 +210,7 @@ void run_one(const Case& c) {
       ASSERT_EQ(first_difference(sb_n.data(), ref_sb.data(), nv, W, n), "")
           << (with_h ? "backward sum S_b without H<-" : "backward sum S_b");
     }
-    const bool concurrent = with_h || sgm.tuning().passes == PassOrder::kConcurrent;
-    ASSERT_EQ(im.backward_sum != nullptr, concurrent) << "a backward sum exactly with concurrent passes";
+    ASSERT_EQ(im.backward_sum != nullptr, passes_side_by_side(sgm.tuning().passes)) << "a backward sum exactly with concurrent passes";
 
     // Winner-takes-all.
     auto best = download(im.best, px), rb = download(im.right_best, px);
@@ -578,33 +577,30 @@ TEST(GpuParity, LineGroupTuningErrorsNameTheField) {
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(s.to_string().find("tuning.kernel = 7"), std::string::npos) << s.to_string();
   // Concurrent passes need the line groups and the separate WTA, and name the field.
+  // A refused tuning names the field and leaves the last good one in place.
+  auto refused = [&](const SweepTuning& bad, const std::string& text) {
+    const SweepTuning before = sgm.tuning();
+    const Status r = sgm.initialize(params(128, 0, 8), 64, 32, bad);
+    EXPECT_EQ(r.code(), StatusCode::kInvalidArgument) << text;
+    EXPECT_NE(r.to_string().find(text), std::string::npos) << r.to_string();
+    EXPECT_EQ(sgm.tuning().passes, before.passes) << text;
+    EXPECT_EQ(sgm.tuning().kernel, before.kernel) << text;
+    EXPECT_EQ(sgm.tuning().strip_warps, before.strip_warps) << text;
+  };
   t.kernel = SweepKernel::kLineGroups;
   t.passes = static_cast<PassOrder>(5);
-  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
-  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(s.to_string().find("tuning.passes = 5"), std::string::npos) << s.to_string();
+  refused(t, "tuning.passes = 5");
   t.passes = PassOrder::kConcurrent;
   t.wta = WtaStage::kFused;
-  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
-  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(s.to_string().find("tuning.passes = kConcurrent needs tuning.wta"), std::string::npos) << s.to_string();
+  refused(t, "tuning.passes = kConcurrent needs tuning.wta");
   t.wta = WtaStage::kAuto;
   t.kernel = SweepKernel::kPixelWarps;
-  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
-  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(s.to_string().find("tuning.passes = kConcurrent needs tuning.kernel"), std::string::npos)
-      << s.to_string();
+  refused(t, "tuning.passes = kConcurrent needs tuning.kernel");
   t.passes = PassOrder::kConcurrentWithHorizontal;
-  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
-  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(s.to_string().find("tuning.passes = kConcurrentWithHorizontal needs tuning.kernel"), std::string::npos)
-      << s.to_string();
+  refused(t, "tuning.passes = kConcurrentWithHorizontal needs tuning.kernel");
   t.kernel = SweepKernel::kLineGroups;
   t.wta = WtaStage::kFused;
-  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
-  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(s.to_string().find("tuning.passes = kConcurrentWithHorizontal needs tuning.wta"), std::string::npos)
-      << s.to_string();
+  refused(t, "tuning.passes = kConcurrentWithHorizontal needs tuning.wta");
   t.wta = WtaStage::kAuto;
   t.passes = PassOrder::kConcurrent;
   t.kernel = SweepKernel::kAuto;

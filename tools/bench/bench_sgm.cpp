@@ -199,7 +199,7 @@ int run_sgm(Context& ctx) {
         for (const Variant& var : kVariants) {
           const cs::SweepKernel kernel = var.kernel;
           const bool with_h = var.passes == cs::PassOrder::kConcurrentWithHorizontal;
-          const bool concurrent = var.passes == cs::PassOrder::kConcurrent || with_h;
+          const bool concurrent = cs::passes_side_by_side(var.passes);
           cs::SweepTuning kt;
           kt.kernel = kernel;
           kt.passes = var.passes;
@@ -279,7 +279,7 @@ int run_sgm(Context& ctx) {
             for (auto& e : ev) BENCH_CUDA(cudaEventDestroy(e));
             // Named by the pass order the object runs (the automatic row's resolved one).
             const bool run_with_h = sgm.tuning().passes == cs::PassOrder::kConcurrentWithHorizontal;
-            const bool run_concurrent = run_with_h || sgm.tuning().passes == cs::PassOrder::kConcurrent;
+            const bool run_concurrent = cs::passes_side_by_side(sgm.tuning().passes);
             const char* names[kStages] = {"  stage: census",
                                           run_with_h ? "  stage: (horizontal paths beside the strips: launch only)"
                                                  : "  stage: horizontal paths (-> and <-)",

@@ -32,7 +32,8 @@ constexpr WtaStage kDefaultWtaGroups = WtaStage::kSeparate;
 // combination that can run the passes side by side): concurrent passes were 1.2-1.6x
 // faster than sequential ones in every main row of the benchmark up to 1280x720 at
 // 256 and 1920x1080 at 128 padded disparities (width x height x padded <= 2^28), and
-// 2-9 % slower at 1920x1080 / 256 (H100, 2026-12-12 21:10 UTC; docs/BENCHMARKS.md).
+// 2-15 % slower at 1920x1080 / 256 (H100, 2026-12-12 21:10 and 2026-12-23 14:26 UTC;
+// docs/BENCHMARKS.md).
 constexpr double kConcurrentMaxValues = 268435456.0;  // 2^28 values of S
 
 // The line groups' automatic shape (G lines a warp, warps a block), from the sweeps
@@ -164,7 +165,7 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   if (t.wta == WtaStage::kAuto) t.wta = groups ? kDefaultWtaGroups : kDefaultWtaPixelWarps;
   // Concurrent passes: the backward pass must store S_b for the WTA kernel, and
   // only the line groups can leave S_f out of their sum.
-  const bool any_concurrent = t.passes == PassOrder::kConcurrent || t.passes == PassOrder::kConcurrentWithHorizontal;
+  const bool any_concurrent = passes_side_by_side(t.passes);
   const char* pass_name = t.passes == PassOrder::kConcurrent ? "kConcurrent" : "kConcurrentWithHorizontal";
   if (any_concurrent && !groups)
     return {StatusCode::kInvalidArgument, std::string("tuning.passes = ") + pass_name +
@@ -177,7 +178,7 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
                        static_cast<double>(width) * height * padded <= kConcurrentMaxValues
                    ? PassOrder::kConcurrent
                    : PassOrder::kSequential;
-  const bool concurrent = t.passes == PassOrder::kConcurrent || t.passes == PassOrder::kConcurrentWithHorizontal;
+  const bool concurrent = passes_side_by_side(t.passes);
   if (groups) {
     // Line groups: G lines a warp and warps a block as measured (auto_group_shape);
     // with only one of them given, G = group_lines_for() and as many warps a block
@@ -228,8 +229,7 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
 
   const bool same = block_ && width == width_ && height == height_ && padded == padded_ &&
                     eight == (params_.paths == 8) && t.strip == tuning_.strip && hbytes == hbytes_ &&
-                    concurrent == (tuning_.passes == PassOrder::kConcurrent ||
-                                   tuning_.passes == PassOrder::kConcurrentWithHorizontal);
+                    concurrent == passes_side_by_side(tuning_.passes);
   if (!same) {
     release();
     const std::size_t px = static_cast<std::size_t>(width) * height;
@@ -386,7 +386,7 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   a.control = control_;
   const bool groups = tuning_.kernel == SweepKernel::kLineGroups;
   const bool with_h = tuning_.passes == PassOrder::kConcurrentWithHorizontal;
-  const bool concurrent = tuning_.passes == PassOrder::kConcurrent || with_h;
+  const bool concurrent = passes_side_by_side(tuning_.passes);
   const bool separate = tuning_.wta == WtaStage::kSeparate;
   const std::size_t px = static_cast<std::size_t>(width_) * height_;
   // Once work is forked onto a side stream, the caller's stream must wait for it

@@ -86,6 +86,11 @@ enum class PassOrder {
                               ///< strips, which leave -> and <- out; the WTA kernel adds both H volumes
 };
 
+/// True for the orders that run the strip passes side by side.
+constexpr bool passes_side_by_side(PassOrder o) {
+  return o == PassOrder::kConcurrent || o == PassOrder::kConcurrentWithHorizontal;
+}
+
 /// Launch shape of the strip passes. 0 = automatic.
 struct SweepTuning {
   SweepKernel kernel = SweepKernel::kAuto;
