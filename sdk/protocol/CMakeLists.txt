@@ -18,6 +18,7 @@ add_library(depthcue_protocol STATIC
   src/framing.cpp
   src/tcp.cpp
   src/types.cpp
+  src/utf8.cpp
   src/version.cpp)
 target_include_directories(depthcue_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(depthcue_protocol

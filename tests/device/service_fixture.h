@@ -102,6 +102,8 @@ struct ServiceConfig {
   // Return once the frames are enhanced (the processor is made off the frame path and
   // the first frames are plain pictures); not past a camera that is not connected.
   bool wait_enhanced = true;
+  // Changes the options last, before the service is made (limits of the hardening tests).
+  std::function<void(device::ServiceOptions&)> adjust;
 };
 
 /// A running service. Stops in its destructor.
@@ -120,6 +122,7 @@ class TestService {
     o.server.heartbeat_interval = milliseconds(c.heartbeat_ms);
     o.frame_loop.lost_after = milliseconds(1000);
     o.frame_loop.max_backoff = milliseconds(200);
+    if (c.adjust) c.adjust(o);
     if (!c.source) {
       device::TestPatternConfig tp;
       tp.width = c.width;

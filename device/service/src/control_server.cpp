@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "depthcue/protocol/adapter.h"
+#include "depthcue/protocol/utf8.h"
 #include "depthcue/protocol/version.h"
 
 namespace depthcue::device {
@@ -22,7 +23,7 @@ std::string goodbye_message(proto::ResultCode code, const std::string& text) {
   r.code = code;
   r.message = text;
   proto::to_proto(r, g.mutable_reason());
-  return g.SerializeAsString();
+  return proto::serialize_for_peer(&g);
 }
 
 class TcpAcceptor final : public StreamAcceptor {
@@ -289,7 +290,7 @@ bool Connection::enqueue_control(MessageType type, std::string message) {
 void Connection::send_event(const proto::Event& event) {
   v1::Event e;
   proto::to_proto(event, &e);
-  enqueue_control(MessageType::kEvent, e.SerializeAsString());
+  enqueue_control(MessageType::kEvent, proto::serialize_for_peer(&e));
 }
 
 void Connection::stream_state_event(std::uint32_t id, proto::StreamKind stream, proto::StreamStateKind state,
@@ -426,16 +427,17 @@ bool Connection::read_handshake(proto::RecordReader& reader) {
     r.field = "hello.protocol_major";
   }
   proto::to_proto(r, reply.mutable_result());
-  enqueue_control(MessageType::kHelloReply, reply.SerializeAsString());
+  enqueue_control(MessageType::kHelloReply, proto::serialize_for_peer(&reply));
   if (!v.is_ok()) {
     fail(proto::ResultCode::kVersionMismatch, v.message());
     return false;
   }
   {
     std::lock_guard<std::mutex> lock(mu_);
-    client_name_ = hello.client_name().substr(0, 200);
+    // Cut on a character boundary: statistics() sends it to every client.
+    client_name_ = proto::valid_utf8(hello.client_name(), kMaxClientNameBytes);
   }
-  spdlog::info("[{}] handshake: {} speaks protocol {}", peer_, hello.client_name().substr(0, 200),
+  spdlog::info("[{}] handshake: {} speaks protocol {}", peer_, client_name(),
                proto::version_string(hello.protocol_major(), hello.protocol_minor()));
   ready_.store(true);
   return true;
@@ -508,7 +510,7 @@ void Connection::reader_main() {
       } else {
         handler_.handle(req, *this, &resp);
       }
-      if (!enqueue_control(MessageType::kResponse, resp.SerializeAsString())) break;
+      if (!enqueue_control(MessageType::kResponse, proto::serialize_for_peer(&resp))) break;
       activate_pending();
     }
   }
@@ -611,7 +613,7 @@ void Connection::writer_main() {
                                   .count();
         v1::FrameHeader hdr;
         proto::to_proto(m, &hdr);
-        ok = write_record(MessageType::kFrame, hdr.SerializeAsString(), frame->payload.data(), n);
+        ok = write_record(MessageType::kFrame, proto::serialize_for_peer(&hdr), frame->payload.data(), n);
       } else {
         ok = write_record(MessageType::kFrameData, std::string(), frame->payload.data() + frame_offset, n);
       }

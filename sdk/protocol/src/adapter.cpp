@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 
+#include "depthcue/protocol/utf8.h"
 #include "depthcue/protocol/version.h"
 
 namespace depthcue::protocol {
@@ -50,37 +51,6 @@ bool from_proto(v1::PixelFormat in, PixelFormat* out) {
 Status bad_field(std::string* field, const std::string& path, const std::string& msg) {
   if (field) *field = path;
   return {StatusCode::kInvalidArgument, msg};
-}
-
-// `text` as valid UTF-8 (proto3 strings must be: a peer refuses the whole
-// message otherwise): every byte that does not begin a well-formed sequence
-// becomes '?'; at most `max_bytes`, cut on a character boundary.
-std::string valid_utf8(const std::string& text, std::size_t max_bytes) {
-  std::string out;
-  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
-  const std::size_t n = text.size();
-  std::size_t i = 0;
-  while (i < n) {
-    const unsigned char c = p[i];
-    std::size_t len = 0;
-    std::uint32_t min = 0, cp = 0;
-    if (c < 0x80) len = 1, cp = c;
-    else if ((c & 0xE0) == 0xC0) len = 2, cp = c & 0x1F, min = 0x80;
-    else if ((c & 0xF0) == 0xE0) len = 3, cp = c & 0x0F, min = 0x800;
-    else if ((c & 0xF8) == 0xF0) len = 4, cp = c & 0x07, min = 0x10000;
-    bool ok = len > 0 && i + len <= n;
-    for (std::size_t k = 1; ok && k < len; ++k) {
-      if ((p[i + k] & 0xC0) != 0x80) ok = false;
-      else cp = (cp << 6) | (p[i + k] & 0x3F);
-    }
-    if (ok && len > 1 && (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF))) ok = false;
-    if (!ok) len = 1;
-    if (out.size() + len > max_bytes) break;
-    if (ok) out.append(text, i, len);
-    else out += '?';
-    i += len;
-  }
-  return out;
 }
 
 void to_proto(const stereo::CameraIntrinsics& c, v1::CameraIntrinsics* out) {

@@ -79,6 +79,10 @@ class RequestHandler {
   virtual void handle(const v1::Request& request, Connection& connection, v1::Response* response) = 0;
 };
 
+/// The longest client name (HELLO.client_name) the device keeps, in bytes; a
+/// longer one is cut on a UTF-8 character boundary.
+constexpr std::size_t kMaxClientNameBytes = 200;
+
 struct ServerOptions {
   protocol::FramingLimits limits;
   std::chrono::milliseconds heartbeat_interval{1000};
