@@ -3,7 +3,8 @@ if(NOT TARGET depthcue_protocol)
   return()
 endif()
 depthcue_add_gtest(depthcue_protocol_tests
-  SOURCES framing_test.cpp adapter_test.cpp calibration_config_test.cpp focus_config_test.cpp bounded_queue_test.cpp
+  SOURCES framing_test.cpp adapter_test.cpp calibration_config_test.cpp focus_config_test.cpp
+          refinement_temporal_config_test.cpp bounded_queue_test.cpp
           tcp_test.cpp discovery_test.cpp utf8_test.cpp
   LIBS depthcue_protocol
   LABELS protocol)

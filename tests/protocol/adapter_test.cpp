@@ -40,6 +40,9 @@ TEST(Adapter, EveryParamsFieldHasItsOwnPath) {
     else if (path == "stereo.source") value = "ground_truth";
     else if (path == "stereo.max_disparity_px") value = "64";
     else if (path == "decomposition.levels") value = "3";
+    else if (path == "refinement.mode") value = "paper";
+    else if (path == "refinement.fill_median.radius_px") value = "4";
+    else if (path == "temporal.max_hold_frames" || path == "temporal.confirm_frames") value = "3";
     else if (path == "contrast.gamma") value = "0.5,0.25";
     else if (path.size() > 8 && path.substr(path.size() - 8) == ".enabled") value = "off";
     else if (path == "camera.calibrated") value = "on";

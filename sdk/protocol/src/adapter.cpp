@@ -148,6 +148,12 @@ void to_proto(const DeviceConfig& c, v1::Configuration* out) {
   d->set_sigma_image_delta_e2(p.sigma_image);
   d->set_sigma_disparity_px2(p.sigma_disparity);
   d->set_refinement_epsilon(p.epsilon);
+  auto* rf = out->mutable_refinement();
+  rf->set_mode(p.refinement == Refinement::kPaper ? v1::REFINEMENT_MODE_PAPER : v1::REFINEMENT_MODE_FILL_MEDIAN);
+  auto* fm = rf->mutable_fill_median();
+  fm->set_radius_px(static_cast<std::uint32_t>(std::max(p.fill_median.radius, 0)));
+  fm->set_sigma_color_levels(p.fill_median.sigma_color);
+  fm->set_sigma_space_px(p.fill_median.sigma_space);
   auto* f = out->mutable_focus();
   f->set_mode(p.focus_mode == FocusMode::kDisparity ? v1::FOCUS_MODE_DISPARITY
               : p.focus_mode == FocusMode::kNearest ? v1::FOCUS_MODE_NEAREST
@@ -186,6 +192,13 @@ void to_proto(const DeviceConfig& c, v1::Configuration* out) {
   auto* st = out->mutable_stereo();
   st->set_source(to_proto(c.stereo.source));
   st->set_max_disparity_px(static_cast<std::uint32_t>(std::max(c.stereo.max_disparity_px, 0)));
+  auto* tf = out->mutable_temporal();
+  tf->set_enabled(c.temporal.enabled);
+  tf->set_a_max(c.temporal.filter.a_max);
+  tf->set_tau_image_levels2(c.temporal.filter.tau_image);
+  tf->set_tau_disparity_px2(c.temporal.filter.tau_disparity);
+  tf->set_max_hold_frames(static_cast<std::uint32_t>(std::max(c.temporal.filter.max_hold_frames, 0)));
+  tf->set_confirm_frames(static_cast<std::uint32_t>(std::max(c.temporal.filter.confirm_frames, 0)));
   if (c.calibration) to_proto(*c.calibration, out->mutable_calibration());
 }
 
@@ -197,6 +210,23 @@ Status from_proto(const v1::Configuration& in, DeviceConfig* out, std::string* f
   p.sigma_image = in.decomposition().sigma_image_delta_e2();
   p.sigma_disparity = in.decomposition().sigma_disparity_px2();
   p.epsilon = in.decomposition().refinement_epsilon();
+  // Absent (a peer or a config file from before the group): the defaults.
+  if (in.has_refinement()) {
+    switch (in.refinement().mode()) {
+      case v1::REFINEMENT_MODE_PAPER: p.refinement = Refinement::kPaper; break;
+      case v1::REFINEMENT_MODE_FILL_MEDIAN: p.refinement = Refinement::kFillMedian; break;
+      default:
+        return bad_field(field, "refinement.mode",
+                         "refinement.mode = " + std::to_string(in.refinement().mode()) +
+                             " is not one of paper, fill_median");
+    }
+    if (in.refinement().has_fill_median()) {
+      const auto& fm = in.refinement().fill_median();
+      p.fill_median.radius = static_cast<int>(std::min<std::uint32_t>(fm.radius_px(), 1u << 30));
+      p.fill_median.sigma_color = fm.sigma_color_levels();
+      p.fill_median.sigma_space = fm.sigma_space_px();
+    }
+  }
   switch (in.focus().mode()) {
     case v1::FOCUS_MODE_DISTANCE: p.focus_mode = FocusMode::kDistance; break;
     case v1::FOCUS_MODE_DISPARITY: p.focus_mode = FocusMode::kDisparity; break;
@@ -244,6 +274,15 @@ Status from_proto(const v1::Configuration& in, DeviceConfig* out, std::string* f
                          " is not one of auto, ground_truth, matcher");
   c.stereo.max_disparity_px =
       static_cast<int>(std::min<std::uint32_t>(in.stereo().max_disparity_px(), 1u << 30));
+  if (in.has_temporal()) {
+    const auto& t = in.temporal();
+    c.temporal.enabled = t.enabled();
+    c.temporal.filter.a_max = t.a_max();
+    c.temporal.filter.tau_image = t.tau_image_levels2();
+    c.temporal.filter.tau_disparity = t.tau_disparity_px2();
+    c.temporal.filter.max_hold_frames = static_cast<int>(std::min<std::uint32_t>(t.max_hold_frames(), 1u << 30));
+    c.temporal.filter.confirm_frames = static_cast<int>(std::min<std::uint32_t>(t.confirm_frames(), 1u << 30));
+  }
   if (in.has_calibration()) {
     stereo::StereoCalibration cal;
     if (Status s = from_proto(in.calibration(), &cal, field); !s.is_ok()) return s;

@@ -185,8 +185,35 @@ ConfigUpdate& ConfigUpdate::calibration(const std::optional<stereo::StereoCalibr
 ConfigUpdate& ConfigUpdate::all(const DeviceConfig& c) {
   values = c;
   for (const char* p :
-       {"decomposition", "focus", "dof", "contrast", "usm", "desat", "camera", "stereo", "calibration"})
+       {"decomposition", "refinement", "focus", "dof", "contrast", "usm", "desat", "camera", "stereo", "temporal",
+        "calibration"})
     add_path(paths, p);
+ConfigUpdate& ConfigUpdate::refinement(Refinement mode, const std::optional<FillMedianParams>& window) {
+  values.params.refinement = mode;
+  add_path(paths, "refinement.mode");
+  if (window) fill_median(*window);
+  return *this;
+}
+ConfigUpdate& ConfigUpdate::fill_median(const FillMedianParams& window) {
+  values.params.fill_median = window;
+  for (const char* p : {"refinement.fill_median.radius_px", "refinement.fill_median.sigma_color_levels",
+                        "refinement.fill_median.sigma_space_px"})
+    add_path(paths, p);
+  return *this;
+}
+ConfigUpdate& ConfigUpdate::temporal(bool on, const std::optional<TemporalFilterParams>& filter) {
+  values.temporal.enabled = on;
+  add_path(paths, "temporal.enabled");
+  if (filter) temporal_filter(*filter);
+  return *this;
+}
+ConfigUpdate& ConfigUpdate::temporal_filter(const TemporalFilterParams& filter) {
+  values.temporal.filter = filter;
+  for (const char* p : {"temporal.a_max", "temporal.tau_image_levels2", "temporal.tau_disparity_px2",
+                        "temporal.max_hold_frames", "temporal.confirm_frames"})
+    add_path(paths, p);
+  return *this;
+}
   return *this;
 }
 
@@ -212,6 +239,10 @@ constexpr FieldName kFieldNames[] = {
     {"focus_nearest.percentile", "focus.nearest.percentile"},
     {"focus_nearest.ground_height_m", "focus.nearest.ground_height_m"},
     {"focus_nearest.ground_tolerance_px", "focus.nearest.ground_tolerance_px"},
+    {"refinement", "refinement.mode"},
+    {"fill_median.radius", "refinement.fill_median.radius_px"},
+    {"fill_median.sigma_color", "refinement.fill_median.sigma_color_levels"},
+    {"fill_median.sigma_space", "refinement.fill_median.sigma_space_px"},
     {"focus_nearest.hysteresis", "focus.nearest.hysteresis"},
     {"focus_nearest.max_speed_dioptres_per_s", "focus.nearest.max_speed_dioptres_per_s"},
     {"aperture_mm", "dof.aperture_mm"},
@@ -233,6 +264,14 @@ std::string num(double v) {
   return s.str();
 }
 }  // namespace
+// The same for the temporal filter's validate() (TemporalFilterParams' names).
+constexpr FieldName kTemporalFieldNames[] = {
+    {"a_max", "temporal.a_max"},
+    {"tau_image", "temporal.tau_image_levels2"},
+    {"tau_disparity", "temporal.tau_disparity_px2"},
+    {"max_hold_frames", "temporal.max_hold_frames"},
+    {"confirm_frames", "temporal.confirm_frames"},
+};
 
 Status validate_calibration(const stereo::StereoCalibration& c, std::string* field) {
   auto bad = [&](const std::string& path, const std::string& what) {
@@ -319,6 +358,21 @@ Status validate(const DeviceConfig& c, std::string* field) {
   if (s.max_disparity_px < 16 || s.max_disparity_px > 512 || s.max_disparity_px % 16 != 0) {
     if (field) *field = "stereo.max_disparity_px";
     return {StatusCode::kInvalidArgument, "stereo.max_disparity_px = " + std::to_string(s.max_disparity_px) +
+  if (Status t = depthcue::validate(c.temporal.filter); !t.is_ok()) {
+    // "temporal filter: a_max = 1.5 is out of range [0, 0.99]"
+    const std::string& e = t.message();
+    const auto eq = e.find(" = ");
+    std::string name = eq == std::string::npos ? std::string() : e.substr(0, eq);
+    if (const auto colon = name.rfind(": "); colon != std::string::npos) name = name.substr(colon + 2);
+    for (const auto& f : kTemporalFieldNames) {
+      if (name == f.params) {
+        if (field) *field = f.path;
+        return {StatusCode::kInvalidArgument, f.path + e.substr(eq)};
+      }
+    }
+    if (field) *field = "temporal";
+    return {StatusCode::kInvalidArgument, "temporal: " + e};
+  }
                                               " is out of range [16, 512] or not a multiple of 16"};
   }
   if (c.calibration) return validate_calibration(*c.calibration, field);

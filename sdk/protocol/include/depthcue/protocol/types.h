@@ -15,6 +15,7 @@
 #include "depthcue/params.h"
 #include "depthcue/status.h"
 #include "depthcue/stereo/calibration.h"
+#include "depthcue/temporal_filter.h"
 
 namespace depthcue::protocol {
 
@@ -45,17 +46,29 @@ struct StereoSettings {
   int max_disparity_px = 128;                       ///< [16, 512], multiple of 16
 };
 
+/// The temporal filter of the matcher's disparity in the device's frame path
+/// (docs/ALGORITHM.md, "Temporal filter (device path)"): between the matcher and
+/// the depth cues, on frames whose disparity is the matcher's only. A per-frame
+/// control: a change applies from the next frame on; switched on, the filter
+/// starts afresh.
+struct TemporalSettings {
+  bool enabled = true;
+  TemporalFilterParams filter;
+};
+
 /// Everything a client can configure: the depth-cue parameters and the device's
 /// own settings. The protocol's Configuration message maps onto it one to one.
 struct DeviceConfig {
   Params params;
   StereoSettings stereo;
+  TemporalSettings temporal;
   /// The stereo pair's calibration (path "calibration", replaced whole); no value
   /// = none installed. An unrectified one makes the device remap every frame.
   std::optional<stereo::StereoCalibration> calibration;
 };
 
-/// Checks every field (depthcue::validate for the parameters); the message names
+/// Checks every field (depthcue::validate for the parameters and for the temporal
+/// filter's); the message names
 /// the protocol path of the first bad field ("dof.aperture_mm = -1 is out of range
 /// [0, 1000]") and *field is set to that path.
 Status validate(const DeviceConfig& c, std::string* field = nullptr);
@@ -95,6 +108,17 @@ struct ConfigUpdate {
   ConfigUpdate& contrast_gains(const std::vector<float>& gamma);
   ConfigUpdate& usm_strength(float rho_l_per_px);
   ConfigUpdate& desaturation_xi(float xi);
+  /// How the refined disparity is made (path refinement.mode); with `fill_median`,
+  /// its window too (paths refinement.fill_median.*).
+  ConfigUpdate& refinement(Refinement mode, const std::optional<FillMedianParams>& fill_median = std::nullopt);
+  /// The window of the fill-median refinement (paths refinement.fill_median.*).
+  ConfigUpdate& fill_median(const FillMedianParams& window);
+  /// Switches the temporal filter (path temporal.enabled); with `filter`, its
+  /// parameters too (paths temporal.a_max, .tau_image_levels2, .tau_disparity_px2,
+  /// .max_hold_frames, .confirm_frames).
+  ConfigUpdate& temporal(bool on, const std::optional<TemporalFilterParams>& filter = std::nullopt);
+  /// The temporal filter's parameters (the same paths), its switch left as it is.
+  ConfigUpdate& temporal_filter(const TemporalFilterParams& filter);
   /// Installs `c` (replacing any calibration), or removes it (std::nullopt).
   ConfigUpdate& calibration(const std::optional<stereo::StereoCalibration>& c);
   /// Every field (a full replacement).
