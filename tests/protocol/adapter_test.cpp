@@ -235,6 +235,33 @@ TEST(Adapter, PersistedConfigErrors) {
   EXPECT_NE(std::string::npos, s.message().find("format_version 2")) << s.message();
 }
 
+// A config file nested far deeper than any configuration is refused, and the
+// process survives it: the merge with the defaults recursed once per level, so
+// this 900 kB file (the store reads up to 1 MiB) overflowed the stack.
+TEST(Adapter, PersistedConfigNestedTooDeepIsRefused) {
+  constexpr int kLevels = 150000;
+  std::string objects;
+  for (int i = 0; i < kLevels; ++i) objects += "{\"a\":";
+  objects += "1" + std::string(kLevels, '}');
+  DeviceConfig out;
+  Status s = persisted_config_from_json(objects, &out);
+  EXPECT_EQ(StatusCode::kBadFormat, s.code());
+  EXPECT_NE(std::string::npos, s.message().find("nested more than 32 levels")) << s.message();
+  // Arrays, inside a key the file may have.
+  const std::string arrays = "{\"config\":{\"contrast\":{\"gamma\":" + std::string(kLevels, '[') + "1" +
+                             std::string(kLevels, ']') + "}}}";
+  s = persisted_config_from_json(arrays, &out);
+  EXPECT_EQ(StatusCode::kBadFormat, s.code());
+  EXPECT_NE(std::string::npos, s.message().find("nested")) << s.message();
+  // At the limit it is the schema that refuses the file, not the depth.
+  std::string at_limit;
+  for (int i = 0; i < 31; ++i) at_limit += "{\"a\":";
+  at_limit += "1" + std::string(31, '}');
+  s = persisted_config_from_json(at_limit, &out);
+  EXPECT_EQ(StatusCode::kBadFormat, s.code());
+  EXPECT_EQ(std::string::npos, s.message().find("nested")) << s.message();
+}
+
 TEST(Adapter, FrameMetaRoundTripAndChecks) {
   FrameMeta m;
   m.subscription_id = 3;

@@ -627,12 +627,30 @@ std::string persisted_config_to_json(const DeviceConfig& c, const std::string& s
 }
 
 Status persisted_config_from_json(const std::string& json, DeviceConfig* out) {
+  // A configuration nests 4 levels deep. Deeper files are refused while they are
+  // parsed (the parser itself does not recurse): the merge and the dump below
+  // recurse once per level, and a config.json of "{"a":" 150000 times (900 kB,
+  // under the 1 MiB the store reads) overflowed the stack.
+  constexpr int kMaxDepth = 32;
+  bool too_deep = false;
+  const auto limit_depth = [&too_deep](int depth, nlohmann::json::parse_event_t event, nlohmann::json&) {
+    if ((event == nlohmann::json::parse_event_t::object_start ||
+         event == nlohmann::json::parse_event_t::array_start) &&
+        depth >= kMaxDepth) {
+      too_deep = true;
+      return false;  // drops the value: nothing deeper is built
+    }
+    return true;
+  };
   nlohmann::json file;
   try {
-    file = nlohmann::json::parse(json);
+    file = nlohmann::json::parse(json, limit_depth);
   } catch (const std::exception& e) {
     return {StatusCode::kBadFormat, std::string("not valid JSON: ") + e.what()};
   }
+  if (too_deep)
+    return {StatusCode::kBadFormat,
+            "JSON nested more than " + std::to_string(kMaxDepth) + " levels deep (a configuration has 4)"};
   if (!file.is_object()) return {StatusCode::kBadFormat, "the file is not a JSON object"};
   // Missing keys take the defaults: merge the file onto the defaults' JSON.
   nlohmann::json merged = nlohmann::json::parse(persisted_config_to_json(DeviceConfig{}, ""));
