@@ -11,6 +11,7 @@ set(DEPTHCUE_OPENCV "AUTO" CACHE STRING "Build the OpenCV-based parts (image I/O
 option(DEPTHCUE_TESTS "Build the tests" ON)
 option(DEPTHCUE_BENCHMARKS "Build the benchmarks" ON)
 option(DEPTHCUE_WERROR "Treat warnings as errors" OFF)
+option(DEPTHCUE_FUZZ "Build the libFuzzer targets (tests/fuzz; clang only): every target of the build gets coverage instrumentation, ASan and UBSan" OFF)
 set(DEPTHCUE_CUDA_ARCHITECTURES "87;90" CACHE STRING "CUDA architectures (Jetson Orin = 87, H100 = 90)")
 set(DEPTHCUE_GTEST_SOURCE_DIR "" CACHE PATH "GoogleTest source tree to build when no installed GTest is found (the GPU machine)")
 
@@ -26,6 +27,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
 include(DepthcueOptions)   # warnings, helpers (depthcue_add_subdirectories)
 include(DepthcueDeps)      # finds OpenCV, protobuf, Aravis, ... and CUDA
+include(DepthcueFuzz)      # DEPTHCUE_FUZZ: instrumentation flags for every target
 
 if(DEPTHCUE_TESTS)
   enable_testing()

@@ -14,6 +14,7 @@ PACKAGES=(
   libturbojpeg0-dev libjpeg-dev     # JPEG encode/decode
   libcli11-dev libspdlog-dev nlohmann-json3-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang libclang-rt-14-dev          # fuzz targets (tools/run-fuzz.sh): libFuzzer, ASan, UBSan
   iproute2                          # network namespaces for multi-camera tests
   qemu-system-x86 busybox-static cpio kmod v4l-utils  # VM tests (tests/vm): Debian's kernel under TCG, real V4L2
 )

@@ -16,7 +16,7 @@ class MemoryStream final : public ByteStream {
   explicit MemoryStream(std::vector<std::uint8_t> in, std::size_t chunk = 3) : in_(std::move(in)), chunk_(chunk) {}
   Status read_some(void* buf, std::size_t size, std::chrono::milliseconds, std::size_t* got) override {
     const std::size_t n = std::min({size, chunk_, in_.size() - pos_});
-    std::memcpy(buf, in_.data() + pos_, n);
+    if (n > 0) std::memcpy(buf, in_.data() + pos_, n);  // an empty vector's data() may be null
     pos_ += n;
     *got = n;
     return Status::ok();
