@@ -12,6 +12,7 @@ endif()
 add_library(depthcue_device STATIC
   src/calibration_fit.cpp
   src/config_store.cpp
+  src/connection_slots.cpp
   src/control_server.cpp
   src/frame_loop.cpp
   src/frame_processor.cpp

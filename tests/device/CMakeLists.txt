@@ -6,6 +6,7 @@ if(NOT TARGET depthcue_protocol OR NOT TARGET spdlog::spdlog)
 endif()
 depthcue_add_gtest(depthcue_device_tests
   SOURCES config_store_test.cpp calibration_test.cpp stream_hub_test.cpp service_test.cpp sources_test.cpp hardening_test.cpp
+          connection_slots_test.cpp
   LIBS depthcue_device depthcue_frame_sources
   LABELS device)
 depthcue_add_gtest(depthcue_daemon_tests

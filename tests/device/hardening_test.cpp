@@ -99,5 +99,138 @@ TEST(Hardening, AClientNameCutInsideACharacterLeavesStatisticsParseable) {
   EXPECT_TRUE(found);
 }
 
+// --- Connection slots ----------------------------------------------------------
+
+v1::Hello hello_message() {
+  v1::Hello h;
+  h.set_protocol_major(proto::kProtocolMajor);
+  h.set_protocol_minor(proto::kProtocolMinor);
+  h.set_client_name("trickling client");
+  return h;
+}
+
+// Sends `bytes` one at a time, `gap` apart, until done or the socket refuses.
+std::thread trickle(RawClient& c, std::vector<std::uint8_t> bytes, milliseconds gap) {
+  return std::thread([&c, bytes = std::move(bytes), gap] {
+    for (std::uint8_t b : bytes) {
+      if (!c.send_bytes({b}).is_ok()) return;
+      std::this_thread::sleep_for(gap);
+    }
+  });
+}
+
+TEST(Hardening, AHelloTrickledInIsCutAtTheHandshakeTimeout) {
+  ServiceConfig cfg;
+  cfg.idle_timeout_ms = 5000;
+  cfg.adjust = [](device::ServiceOptions& o) { o.server.handshake_timeout = milliseconds(600); };
+  auto t = TestService::start(std::move(cfg));
+  ASSERT_TRUE(t);
+  auto c = RawClient::connect(t->port);
+  ASSERT_TRUE(c);
+  // Each byte well within the idle timeout, the record far slower than the handshake timeout.
+  std::thread sender = trickle(*c, proto::encode_record(proto::MessageType::kHello, hello_message().SerializeAsString()),
+                               milliseconds(100));
+  proto::Result reason;
+  bool ended = false;
+  Status s = c->wait_goodbye(&reason, &ended);
+  c->stream().shutdown();
+  sender.join();
+  ASSERT_TRUE(s.is_ok()) << s.to_string();
+  EXPECT_EQ(proto::ResultCode::kTimeout, reason.code);
+  EXPECT_NE(std::string::npos, reason.message.find("handshake timeout")) << reason.message;
+}
+
+TEST(Hardening, ARequestTrickledInIsCutAtTheRecordTimeout) {
+  ServiceConfig cfg;
+  cfg.idle_timeout_ms = 5000;
+  cfg.heartbeat_ms = 1000;
+  cfg.adjust = [](device::ServiceOptions& o) { o.server.record_timeout = milliseconds(600); };
+  auto t = TestService::start(std::move(cfg));
+  ASSERT_TRUE(t);
+  auto c = RawClient::connect(t->port);
+  ASSERT_TRUE(c);
+  v1::HelloReply hr;
+  ASSERT_TRUE(c->hello(&hr).is_ok());
+  v1::Request req = get_info_request();
+  req.set_request_id(1);
+  std::thread sender = trickle(*c, proto::encode_record(proto::MessageType::kRequest, req.SerializeAsString()),
+                               milliseconds(100));
+  proto::Result reason;
+  bool ended = false;
+  Status s = c->wait_goodbye(&reason, &ended);
+  c->stream().shutdown();
+  sender.join();
+  ASSERT_TRUE(s.is_ok()) << s.to_string();
+  EXPECT_EQ(proto::ResultCode::kTimeout, reason.code);
+  EXPECT_NE(std::string::npos, reason.message.find("truncated record")) << reason.message;
+}
+
+TEST(Hardening, OnePeerAddressCannotTakeEverySlot) {
+  ServiceConfig cfg;
+  cfg.adjust = [](device::ServiceOptions& o) {
+    o.server.max_connections = 6;
+    o.server.max_connections_per_peer = 3;
+  };
+  auto t = TestService::start(std::move(cfg));
+  ASSERT_TRUE(t);
+  std::vector<std::unique_ptr<RawClient>> mine;
+  for (int i = 0; i < 3; ++i) {
+    mine.push_back(RawClient::connect(t->port));
+    ASSERT_TRUE(mine.back());
+    v1::HelloReply hr;
+    ASSERT_TRUE(mine.back()->hello(&hr).is_ok());
+    ASSERT_EQ(v1::RESULT_CODE_OK, hr.result().code());
+    mine.back()->start_heartbeats(milliseconds(100));
+  }
+  // A fourth from the same address is refused, naming the limit.
+  auto extra = RawClient::connect(t->port);
+  ASSERT_TRUE(extra);
+  proto::Result reason;
+  bool ended = false;
+  ASSERT_TRUE(extra->wait_goodbye(&reason, &ended).is_ok());
+  EXPECT_EQ(proto::ResultCode::kResourceExhausted, reason.code);
+  EXPECT_NE(std::string::npos, reason.message.find("per peer address")) << reason.message;
+  // Another address still gets in.
+  auto other = RawClient::connect_from("127.0.0.2", t->port);
+  ASSERT_TRUE(other);
+  v1::HelloReply hr;
+  ASSERT_TRUE(other->hello(&hr).is_ok());
+  EXPECT_EQ(v1::RESULT_CODE_OK, hr.result().code()) << hr.result().message();
+}
+
+TEST(Hardening, UnfinishedHandshakesHoldOnlyTheirOwnFewPlaces) {
+  ServiceConfig cfg;
+  cfg.adjust = [](device::ServiceOptions& o) {
+    o.server.max_handshaking = 2;
+    o.server.handshake_timeout = milliseconds(3000);
+  };
+  auto t = TestService::start(std::move(cfg));
+  ASSERT_TRUE(t);
+  // Two peers that connect and say nothing fill the handshake places...
+  auto silent1 = RawClient::connect_from("127.0.0.3", t->port);
+  auto silent2 = RawClient::connect_from("127.0.0.4", t->port);
+  ASSERT_TRUE(silent1 && silent2);
+  ASSERT_TRUE(eventually([&] { return t->svc->statistics().connections.size() == 2; }));
+  auto third = RawClient::connect_from("127.0.0.5", t->port);
+  ASSERT_TRUE(third);
+  proto::Result reason;
+  bool ended = false;
+  ASSERT_TRUE(third->wait_goodbye(&reason, &ended).is_ok());
+  EXPECT_EQ(proto::ResultCode::kResourceExhausted, reason.code);
+  EXPECT_NE(std::string::npos, reason.message.find("handshake")) << reason.message;
+  // ...and once one of them leaves, a client that says HELLO gets an established slot.
+  silent1->stream().shutdown();
+  silent1.reset();
+  bool in = false;
+  for (int i = 0; i < 100 && !in; ++i) {
+    auto good = RawClient::connect(t->port);
+    ASSERT_TRUE(good);
+    v1::HelloReply hr;
+    in = good->hello(&hr).is_ok() && hr.result().code() == v1::RESULT_CODE_OK;
+    if (!in) std::this_thread::sleep_for(milliseconds(50));
+  }
+  EXPECT_TRUE(in);
+}
+
 }  // namespace
 }  // namespace depthcue::testing

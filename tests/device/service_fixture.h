@@ -3,14 +3,18 @@
 // speaks the framing directly (to send what a well-behaved SDK never would).
 #pragma once
 
+#include <arpa/inet.h>
 #include <dirent.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <atomic>
 #include <functional>
@@ -191,6 +195,27 @@ class RawClient {
     if (!stream) return nullptr;
     if (receive_buffer > 0) stream->set_receive_buffer(receive_buffer);
     return std::unique_ptr<RawClient>(new RawClient(std::move(stream)));
+  }
+
+  /// Connects from the loopback address `source_ip` (127.0.0.2, ...): another peer
+  /// address on the same machine.
+  static std::unique_ptr<RawClient> connect_from(const std::string& source_ip, std::uint16_t port) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_in src{};
+    src.sin_family = AF_INET;
+    ::inet_pton(AF_INET, source_ip.c_str(), &src.sin_addr);
+    sockaddr_in dst{};
+    dst.sin_family = AF_INET;
+    dst.sin_port = htons(port);
+    ::inet_pton(AF_INET, "127.0.0.1", &dst.sin_addr);
+    if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&src), sizeof src) != 0 ||
+        ::connect(fd, reinterpret_cast<sockaddr*>(&dst), sizeof dst) != 0) {
+      ADD_FAILURE() << "cannot connect from " << source_ip << ": " << std::strerror(errno);
+      if (fd >= 0) ::close(fd);
+      return nullptr;
+    }
+    return std::unique_ptr<RawClient>(
+        new RawClient(std::make_unique<proto::TcpStream>(fd, "127.0.0.1:" + std::to_string(port))));
   }
 
   ~RawClient() {

@@ -54,7 +54,12 @@ std::unique_ptr<StreamAcceptor> make_tcp_acceptor(const proto::TcpEndpoint& at, 
 
 ControlServer::ControlServer(ServerOptions options, StreamHub& hub, RequestHandler& handler,
                              HandshakeInfo handshake)
-    : options_(options), hub_(hub), handler_(handler), handshake_(std::move(handshake)) {}
+    : options_(options),
+      hub_(hub),
+      handler_(handler),
+      handshake_(std::move(handshake)),
+      slots_(SlotLimits{options_.max_connections, options_.max_connections_per_peer, options_.max_handshaking,
+                        options_.reserved_slots}) {}
 
 ControlServer::~ControlServer() { stop(); }
 
@@ -121,18 +126,17 @@ void ControlServer::accept_main(StreamAcceptor& acceptor) {
       }
       continue;
     }
-    if (connection_count() >= static_cast<std::size_t>(options_.max_connections)) {
-      spdlog::warn("refusing {}: {} connections already", stream->peer(), options_.max_connections);
+    ConnectionSlots::Ticket ticket;
+    if (Status admit = slots_.admit(peer_address(stream->peer()), &ticket); !admit.is_ok()) {
+      spdlog::warn("refusing {}: {}", stream->peer(), admit.message());
       proto::RecordWriter w(*stream, options_.limits);
-      (void)w.write(MessageType::kGoodbye,
-                    goodbye_message(proto::ResultCode::kResourceExhausted,
-                                    "too many connections (" + std::to_string(options_.max_connections) + ")"),
+      (void)w.write(MessageType::kGoodbye, goodbye_message(proto::ResultCode::kResourceExhausted, admit.message()),
                     nullptr, 0, milliseconds(200));
       stream->shutdown();
       continue;
     }
     auto c = std::make_shared<Connection>(std::move(stream), options_, hub_, handler_, handshake_,
-                                          next_session_.fetch_add(1), event_sequence_);
+                                          next_session_.fetch_add(1), event_sequence_, slots_, std::move(ticket));
     {
       std::lock_guard<std::mutex> lock(mu_);
       connections_.push_back(c);
@@ -189,7 +193,8 @@ std::size_t ControlServer::connection_count() const {
 
 Connection::Connection(std::unique_ptr<proto::ByteStream> stream, const ServerOptions& options, StreamHub& hub,
                        RequestHandler& handler, const HandshakeInfo& handshake, std::uint64_t session_id,
-                       std::atomic<std::uint64_t>& event_sequence)
+                       std::atomic<std::uint64_t>& event_sequence, ConnectionSlots& slots,
+                       ConnectionSlots::Ticket ticket)
     : stream_(std::move(stream)),
       options_(options),
       hub_(hub),
@@ -197,6 +202,8 @@ Connection::Connection(std::unique_ptr<proto::ByteStream> stream, const ServerOp
       handshake_(handshake),
       session_id_(session_id),
       event_sequence_(event_sequence),
+      slots_(slots),
+      ticket_(std::move(ticket)),
       peer_(stream_->peer()) {}
 
 Connection::~Connection() {
@@ -385,14 +392,18 @@ proto::ConnectionStatistics Connection::statistics() const {
 }
 
 bool Connection::read_handshake(proto::RecordReader& reader) {
+  // The whole HELLO within the handshake timeout of the accept (or the idle
+  // timeout, if shorter), however its bytes come.
+  const milliseconds hs = std::min(options_.handshake_timeout, options_.idle_timeout);
+  reader.set_deadline(connected_at_ + hs);
+  const std::string no_hello = "no complete HELLO within " + std::to_string(hs.count()) + " ms (handshake timeout)";
   proto::RecordHeader h;
   bool closed = false;
-  Status s = reader.read_header(&h, options_.idle_timeout, &closed);
+  Status s = reader.read_header(&h, hs, &closed);
   if (closed) return false;
   if (!s.is_ok()) {
     fail(s.code() == StatusCode::kTimeout ? proto::ResultCode::kTimeout : proto::ResultCode::kBadFormat,
-         s.code() == StatusCode::kTimeout ? "no HELLO within " + std::to_string(options_.idle_timeout.count()) + " ms"
-                                          : s.message());
+         s.code() == StatusCode::kTimeout ? no_hello : s.message());
     return false;
   }
   if (h.type != MessageType::kHello) {
@@ -401,11 +412,13 @@ bool Connection::read_handshake(proto::RecordReader& reader) {
     return false;
   }
   std::string msg;
-  s = reader.read_message(h, &msg, options_.idle_timeout);
+  s = reader.read_message(h, &msg, hs);
   if (!s.is_ok()) {
-    fail(proto::ResultCode::kBadFormat, s.message());
+    fail(s.code() == StatusCode::kTimeout ? proto::ResultCode::kTimeout : proto::ResultCode::kBadFormat,
+         s.code() == StatusCode::kTimeout ? no_hello : s.message());
     return false;
   }
+  reader.set_deadline({});
   v1::Hello hello;
   if (!hello.ParseFromString(msg)) {
     fail(proto::ResultCode::kBadFormat, "HELLO message does not parse");
@@ -426,10 +439,25 @@ bool Connection::read_handshake(proto::RecordReader& reader) {
     r.message = v.message();
     r.field = "hello.protocol_major";
   }
+  // The handshake place becomes an established slot of the connection's role
+  // (one role until authentication names others).
+  Status slot;
+  if (v.is_ok()) {
+    std::lock_guard<std::mutex> lock(mu_);
+    slot = slots_.establish(&ticket_, kDefaultRole);
+  }
+  if (!slot.is_ok()) {
+    r.code = proto::ResultCode::kResourceExhausted;
+    r.message = slot.message();
+  }
   proto::to_proto(r, reply.mutable_result());
   enqueue_control(MessageType::kHelloReply, proto::serialize_for_peer(&reply));
   if (!v.is_ok()) {
     fail(proto::ResultCode::kVersionMismatch, v.message());
+    return false;
+  }
+  if (!slot.is_ok()) {
+    fail(proto::ResultCode::kResourceExhausted, slot.message());
     return false;
   }
   {
@@ -441,6 +469,12 @@ bool Connection::read_handshake(proto::RecordReader& reader) {
                proto::version_string(hello.protocol_major(), hello.protocol_minor()));
   ready_.store(true);
   return true;
+}
+
+void Connection::release_slot_if_done(std::atomic<bool>& mine) {
+  std::lock_guard<std::mutex> lock(mu_);
+  mine.store(true);
+  if (reader_done_.load() && writer_done_.load()) ticket_.release();
 }
 
 void Connection::read_failed(const Status& s) {
@@ -460,6 +494,7 @@ void Connection::read_failed(const Status& s) {
 
 void Connection::reader_main() {
   proto::RecordReader reader(*stream_, options_.limits);
+  reader.set_record_timeout(options_.record_timeout);
   if (read_handshake(reader)) {
     for (;;) {
       proto::RecordHeader h;
@@ -523,7 +558,7 @@ void Connection::reader_main() {
   }
   cv_.notify_all();
   drop_subscriptions();
-  reader_done_.store(true);
+  release_slot_if_done(reader_done_);
 }
 
 void Connection::writer_main() {
@@ -667,7 +702,7 @@ void Connection::writer_main() {
     closing_ = true;
   }
   drop_subscriptions();
-  writer_done_.store(true);
+  release_slot_if_done(writer_done_);
   spdlog::info("[{}] disconnected (session {})", peer_, session_id_);
 }
 

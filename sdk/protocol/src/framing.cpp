@@ -95,14 +95,36 @@ Status decode_record_header(const std::uint8_t in[kRecordHeaderBytes], const Fra
 }
 
 Status RecordReader::read_exact(void* dst, std::size_t size, std::chrono::milliseconds timeout,
-                                const char* what, bool* closed_at_start, std::chrono::milliseconds rest_timeout) {
+                                const char* what, bool* closed_at_start, std::chrono::milliseconds rest_timeout,
+                                bool starts_record) {
   auto* p = static_cast<std::uint8_t*>(dst);
   std::size_t done = 0;
   while (done < size) {
     std::size_t got = 0;
-    const auto t = done > 0 && rest_timeout.count() > 0 ? rest_timeout : timeout;
-    Status s = stream_.read_some(p + done, size - done, t, &got);
+    auto t = done > 0 && rest_timeout.count() > 0 ? rest_timeout : timeout;
+    // The record's and the caller's deadlines cap every wait.
+    bool capped_by_record = false, capped_by_deadline = false;
+    const auto now = Clock::now();
+    auto cap = [&](Clock::time_point end, bool* flag) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - now);
+      if (left < t) {
+        t = std::max(left, std::chrono::milliseconds(0));
+        *flag = true;
+      }
+    };
+    if (in_record_) cap(record_deadline_, &capped_by_record);
+    if (deadline_ != Clock::time_point{}) cap(deadline_, &capped_by_deadline);
+    Status s = t.count() > 0 ? stream_.read_some(p + done, size - done, t, &got)
+                             : Status(StatusCode::kTimeout, "no time left");
     if (!s.is_ok()) {
+      if (s.code() == StatusCode::kTimeout && capped_by_record)
+        return {StatusCode::kTimeout, "truncated record: " + std::to_string(done) + " of " + std::to_string(size) +
+                                          " bytes of " + what + " when the record's " +
+                                          std::to_string(record_timeout_.count()) +
+                                          " ms were up (a record must be complete within them)"};
+      if (s.code() == StatusCode::kTimeout && capped_by_deadline)
+        return {StatusCode::kTimeout, "deadline passed with " + std::to_string(done) + " of " +
+                                          std::to_string(size) + " bytes of " + what};
       if (s.code() == StatusCode::kTimeout && done > 0)
         return {StatusCode::kTimeout, "truncated " + std::string(what) + ": " + std::to_string(done) +
                                           " of " + std::to_string(size) + " bytes, then nothing for " +
@@ -117,6 +139,10 @@ Status RecordReader::read_exact(void* dst, std::size_t size, std::chrono::millis
       return {StatusCode::kIoError, "connection closed after " + std::to_string(done) + " of " +
                                         std::to_string(size) + " bytes of " + what};
     }
+    if (starts_record && done == 0 && record_timeout_.count() > 0) {
+      record_deadline_ = Clock::now() + record_timeout_;
+      in_record_ = true;
+    }
     done += got;
     bytes_read_ += got;
   }
@@ -126,8 +152,9 @@ Status RecordReader::read_exact(void* dst, std::size_t size, std::chrono::millis
 Status RecordReader::read_header(RecordHeader* header, std::chrono::milliseconds idle_timeout,
                                  bool* closed, std::chrono::milliseconds rest_timeout) {
   *closed = false;
+  in_record_ = false;  // the previous record is complete: its deadline no longer applies
   std::uint8_t raw[kRecordHeaderBytes];
-  Status s = read_exact(raw, sizeof raw, idle_timeout, "a record header", closed, rest_timeout);
+  Status s = read_exact(raw, sizeof raw, idle_timeout, "a record header", closed, rest_timeout, true);
   if (!s.is_ok() || *closed) return s;
   return decode_record_header(raw, limits_, header);
 }

@@ -19,6 +19,10 @@
 // Bounded per connection: the control queue (1024 records; a client that lets it
 // fill up is disconnected), each subscription's frame queue (latest frame wins),
 // and a peer that accepts no bytes for the send-stall timeout is disconnected.
+// Bounded per peer (ConnectionSlots): connections in their handshake (which must
+// be complete within the handshake timeout), connections from one address, and
+// the established connections, with slots that can be kept for a role. A record
+// must be complete within the record timeout once begun (no slow trickle).
 //
 // Thread-safety: thread-safe.
 #pragma once
@@ -29,12 +33,14 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "depthcue/device/connection_slots.h"
 #include "depthcue/device/stream_hub.h"
 #include "depthcue/protocol/framing.h"
 #include "depthcue/protocol/tcp.h"
@@ -79,6 +85,9 @@ class RequestHandler {
   virtual void handle(const v1::Request& request, Connection& connection, v1::Response* response) = 0;
 };
 
+/// The role of every connection until authentication assigns roles.
+constexpr const char* kDefaultRole = "client";
+
 /// The longest client name (HELLO.client_name) the device keeps, in bytes; a
 /// longer one is cut on a UTF-8 character boundary.
 constexpr std::size_t kMaxClientNameBytes = 200;
@@ -88,7 +97,16 @@ struct ServerOptions {
   std::chrono::milliseconds heartbeat_interval{1000};
   std::chrono::milliseconds idle_timeout{10000};      ///< nothing received for this long: close
   std::chrono::milliseconds send_stall_timeout{10000};  ///< peer accepts no bytes for this long: close
-  int max_connections = 16;
+  /// The whole HELLO must have arrived this long after the connection was accepted.
+  std::chrono::milliseconds handshake_timeout{5000};
+  /// A record, once begun, must be complete within this long (a peer that
+  /// trickles bytes in to stay under the idle timeout is closed).
+  std::chrono::milliseconds record_timeout{5000};
+  int max_connections = 16;    ///< established connections, every listener together
+  int max_connections_per_peer = 8;  ///< from one peer address, in their handshake or established
+  int max_handshaking = 8;     ///< connections accepted that have not finished their handshake
+  /// Slots kept for the connections of one role (see ConnectionSlots); empty: one pool.
+  std::map<std::string, int> reserved_slots;
   int max_subscriptions = 8;   ///< per connection
   std::size_t control_queue_records = 1024;
   std::uint32_t frame_chunk_bytes = 128 * 1024;
@@ -121,6 +139,7 @@ class ControlServer {
   std::vector<protocol::ConnectionStatistics> statistics() const;
   std::size_t connection_count() const;
   const ServerOptions& options() const { return options_; }
+  const ConnectionSlots& slots() const { return slots_; }
 
  private:
   void accept_main(StreamAcceptor& acceptor);
@@ -129,6 +148,7 @@ class ControlServer {
   StreamHub& hub_;
   RequestHandler& handler_;
   HandshakeInfo handshake_;
+  ConnectionSlots slots_;
   std::vector<std::unique_ptr<StreamAcceptor>> acceptors_;  // start()/stop() thread only
   std::vector<std::thread> accept_threads_;
   std::vector<std::string> listener_names_;  // under mu_
@@ -146,7 +166,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
  public:
   Connection(std::unique_ptr<protocol::ByteStream> stream, const ServerOptions& options, StreamHub& hub,
              RequestHandler& handler, const HandshakeInfo& handshake, std::uint64_t session_id,
-             std::atomic<std::uint64_t>& event_sequence);
+             std::atomic<std::uint64_t>& event_sequence, ConnectionSlots& slots, ConnectionSlots::Ticket ticket);
   ~Connection();
   void start();
   /// Ends the connection: GOODBYE with `reason`, then close. Idempotent, non-blocking.
@@ -181,6 +201,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void fail(protocol::ResultCode code, const std::string& message);
   void mark_closing_locked(const protocol::Result& reason);
   void read_failed(const Status& s);
+  /// Marks one thread done (`mine`); the last one gives the slot back.
+  void release_slot_if_done(std::atomic<bool>& mine);
   void drop_subscriptions();
   void activate_pending();
   void stream_state_event(std::uint32_t id, protocol::StreamKind stream, protocol::StreamStateKind state,
@@ -193,6 +215,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   const HandshakeInfo& handshake_;
   const std::uint64_t session_id_;
   std::atomic<std::uint64_t>& event_sequence_;  // the server's: one numbering per device
+  ConnectionSlots& slots_;
+  ConnectionSlots::Ticket ticket_;  // under mu_; released when both threads are done
   const std::string peer_;
   const std::chrono::steady_clock::time_point connected_at_ = std::chrono::steady_clock::now();
 

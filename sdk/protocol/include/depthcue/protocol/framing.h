@@ -97,12 +97,28 @@ class RecordReader {
   const FramingLimits& limits() const { return limits_; }
   std::uint64_t bytes_read() const { return bytes_read_; }
 
+  /// Once a record's first byte has arrived, the whole record (header, message
+  /// and payload) must arrive within `timeout`, however steadily its bytes
+  /// trickle in; else kTimeout "truncated record ...". 0 (the default): no
+  /// limit but each read's own timeout.
+  void set_record_timeout(std::chrono::milliseconds timeout) { record_timeout_ = timeout; }
+  /// Every read ends by `deadline` (kTimeout "... deadline"), whatever its own
+  /// timeout; time_point{} (the default) for none. For a handshake that must be
+  /// complete within a fixed time of the connection's start.
+  void set_deadline(std::chrono::steady_clock::time_point deadline) { deadline_ = deadline; }
+
  private:
+  using Clock = std::chrono::steady_clock;
   Status read_exact(void* dst, std::size_t size, std::chrono::milliseconds timeout, const char* what,
-                    bool* closed_at_start, std::chrono::milliseconds rest_timeout = std::chrono::milliseconds(0));
+                    bool* closed_at_start, std::chrono::milliseconds rest_timeout = std::chrono::milliseconds(0),
+                    bool starts_record = false);
   ByteStream& stream_;
   FramingLimits limits_;
   std::uint64_t bytes_read_ = 0;
+  std::chrono::milliseconds record_timeout_{0};
+  Clock::time_point deadline_{};
+  Clock::time_point record_deadline_{};  // while a record is being read and record_timeout_ > 0
+  bool in_record_ = false;
 };
 
 /// Writes records to a stream. One record is one write_all call (header, message
