@@ -15,4 +15,4 @@ CC=clang CXX=clang++ cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDeb
 # not what this build is for).
 cmake --build "$dir" --target depthcue_fuzzers -j "$(nproc)"
 # One target after the other: about (number of targets) x DEPTHCUE_FUZZ_SECONDS.
-ctest --test-dir "$dir" -L fuzz --output-on-failure "$@"
+ctest --test-dir "$dir" -L '^fuzz$' --output-on-failure "$@"

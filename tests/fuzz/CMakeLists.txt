@@ -1,7 +1,7 @@
 # libFuzzer targets for every decoder and parser that reads bytes from outside
 # (docs/FUZZING.md), built only with DEPTHCUE_FUZZ=ON (clang; cmake/DepthcueFuzz.cmake).
 #
-# Each target is a CTest test labelled `fuzz` that runs for DEPTHCUE_FUZZ_SECONDS
+# Each target (fuzz_X) is a CTest test (fuzz.X) labelled `fuzz` that runs for DEPTHCUE_FUZZ_SECONDS
 # from its seed corpus (corpus/<target>, committed; make_seeds.cpp writes it) and
 # fails on a crash, a leak, a sanitizer report, an input slower than 10 s or one
 # that needs over 2 GB. New inputs the run finds go to the build dir
@@ -9,6 +9,11 @@
 # written to fuzz-artifacts/<target>/.
 #
 #   cmake --build build-fuzz --target depthcue_fuzzers && ctest --test-dir build-fuzz -L fuzz
+
+# Ordinary tests (every build) of what the targets found, where the reader's own
+# tests belong to another folder's owner.
+depthcue_add_gtest(depthcue_fuzz_regression_tests SOURCES regression_test.cpp LIBS depthcue_stereo LABELS io)
+
 if(NOT DEPTHCUE_FUZZ)
   return()
 endif()
@@ -27,11 +32,12 @@ function(depthcue_add_fuzzer name)
   set(work ${CMAKE_CURRENT_BINARY_DIR}/fuzz-corpus/${name})
   set(artifacts ${CMAKE_CURRENT_BINARY_DIR}/fuzz-artifacts/${name}/)
   file(MAKE_DIRECTORY ${work} ${artifacts})
-  add_test(NAME fuzz.${name}
+  string(REGEX REPLACE "^fuzz_" "" short ${name})
+  add_test(NAME fuzz.${short}
            COMMAND ${name} -max_total_time=${DEPTHCUE_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048
                    -print_final_stats=1 -artifact_prefix=${artifacts}
                    ${work} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
-  set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz TIMEOUT 300
+  set_tests_properties(fuzz.${short} PROPERTIES LABELS fuzz TIMEOUT 300
                        ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1;UBSAN_OPTIONS=print_stacktrace=1")
 endfunction()
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -46,6 +47,15 @@ Status read_text(const std::string& path, std::string* text) {
   if (Status s = io::read_file(path, &bytes, 1 << 20); !s) return s;
   text->assign(bytes.begin(), bytes.end());
   return Status::ok();
+}
+
+// `v` as an int where it is one: a double beyond int's range (a width of 1e10)
+// has no int value, and casting it would be undefined.
+bool to_int(double v, int* out) {
+  if (!(v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max()) || v != std::trunc(v))
+    return false;
+  *out = static_cast<int>(v);
+  return true;
 }
 
 std::string fmt(double v) {
@@ -136,9 +146,8 @@ Status parse_middlebury_calibration(const std::string& text, const std::string& 
   if (Status s = numbers("height", 1, &h); !s) return s;
   StereoCalibration c;
   c.source = name;
-  c.width = static_cast<int>(w[0]);
-  c.height = static_cast<int>(h[0]);
-  if (c.width != w[0] || c.height != h[0]) return bad(name, "width and height must be integers");
+  if (!to_int(w[0], &c.width) || !to_int(h[0], &c.height))
+    return bad(name, "width and height must be integers (at most 2147483647)");
   c.left = {c0[0], c0[4], c0[2], c0[5], {}};
   c.right = {c1[0], c1[4], c1[2], c1[5], {}};
   if (!(b[0] > 0)) return bad(name, "baseline = " + fmt(b[0]) + " must be positive (mm)");
@@ -243,9 +252,8 @@ Status parse_kitti_calibration(const std::string& text, const std::string& name,
       c.translation_m[i] = v;
     }
   }
-  c.width = static_cast<int>(size[0]);
-  c.height = static_cast<int>(size[1]);
-  if (c.width != size[0] || c.height != size[1]) return bad(name, "image size must be integers");
+  if (!to_int(size[0], &c.width) || !to_int(size[1], &c.height))
+    return bad(name, "image size must be integers (at most 2147483647)");
   if (Status s = validate(c); !s) return {StatusCode::kBadFormat, s.message()};
   *out = c;
   return Status::ok();
