@@ -232,5 +232,60 @@ TEST(Hardening, UnfinishedHandshakesHoldOnlyTheirOwnFewPlaces) {
   EXPECT_TRUE(in);
 }
 
+// --- The control queue ----------------------------------------------------------
+
+TEST(Hardening, ARefusalDoesNotEchoALongPathBack) {
+  auto t = TestService::start();
+  ASSERT_TRUE(t);
+  auto c = RawClient::connect(t->port);
+  ASSERT_TRUE(c);
+  v1::HelloReply hr;
+  ASSERT_TRUE(c->hello(&hr).is_ok());
+  // Echoed twice (field and message) it made a reply over the 1 MiB record limit.
+  v1::Request req;
+  req.mutable_set_config()->mutable_update_mask()->add_paths(std::string(600 * 1024, 'p'));
+  std::string msg;
+  ASSERT_TRUE(raw_response(*c, req, 1, &msg).is_ok());
+  v1::Response resp;
+  ASSERT_TRUE(resp.ParseFromString(msg));
+  EXPECT_EQ(v1::RESULT_CODE_INVALID_ARGUMENT, resp.result().code());
+  EXPECT_LE(resp.result().message().size(), 4096u);
+  EXPECT_LE(resp.result().field().size(), 256u);
+  EXPECT_NE(std::string::npos, resp.result().message().find("614400 bytes")) << resp.result().message();
+  EXPECT_LT(msg.size(), 8192u);
+}
+
+TEST(Hardening, AClientThatDoesNotReadIsCutByTheBytesItLetsWait) {
+  ServiceConfig cfg;
+  cfg.adjust = [](device::ServiceOptions& o) { o.server.control_queue_bytes = 8 * 1024; };
+  auto t = TestService::start(std::move(cfg));
+  ASSERT_TRUE(t);
+  auto c = RawClient::connect(t->port, 4096);
+  ASSERT_TRUE(c);
+  v1::HelloReply hr;
+  ASSERT_TRUE(c->hello(&hr).is_ok());
+  // Fewer requests than the 1024 records the queue takes, more bytes than its
+  // 8 KiB, the socket's unsent 128 KiB and the small receive buffer together:
+  // refusals of a 128-byte path (quoted whole, twice: some 400 bytes a response).
+  const std::size_t n = 1000;
+  v1::Request refused;
+  refused.mutable_set_config()->mutable_update_mask()->add_paths(std::string(128, 'q'));
+  std::string batch;
+  for (std::size_t i = 0; i < n; ++i) {
+    v1::Request req = refused;
+    req.set_request_id(i + 1);
+    const auto rec = proto::encode_record(proto::MessageType::kRequest, req.SerializeAsString());
+    batch.append(rec.begin(), rec.end());
+  }
+  ASSERT_TRUE(c->send_bytes(std::vector<std::uint8_t>(batch.begin(), batch.end())).is_ok());
+  // Only now read: what was queued, then the GOODBYE.
+  std::this_thread::sleep_for(milliseconds(500));
+  proto::Result reason;
+  bool ended = false;
+  ASSERT_TRUE(c->wait_goodbye(&reason, &ended).is_ok());
+  EXPECT_EQ(proto::ResultCode::kResourceExhausted, reason.code);
+  EXPECT_NE(std::string::npos, reason.message.find("bytes of control records")) << reason.message;
+}
+
 }  // namespace
 }  // namespace depthcue::testing

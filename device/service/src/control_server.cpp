@@ -248,6 +248,7 @@ void Connection::mark_closing_locked(const proto::Result& reason) {
   closing_ = true;
   // The goodbye goes out even when the control queue is full.
   control_.push_back({MessageType::kGoodbye, goodbye_message(reason.code, reason.message)});
+  control_bytes_ += control_.back().message.size();
 }
 
 void Connection::abort() { stream_->shutdown(); }
@@ -278,15 +279,21 @@ bool Connection::enqueue_control(MessageType type, std::string message) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (closing_) return false;
-    if (control_.size() < options_.control_queue_records) {
+    if (control_.size() < options_.control_queue_records &&
+        control_bytes_ + message.size() <= options_.control_queue_bytes) {
+      control_bytes_ += message.size();
       control_.push_back({type, std::move(message)});
       cv_.notify_all();
       return true;
     }
     proto::Result r;
     r.code = proto::ResultCode::kResourceExhausted;
-    r.message = "the client does not read: " + std::to_string(options_.control_queue_records) +
-                " control records are waiting";
+    r.message = control_.size() >= options_.control_queue_records
+                    ? "the client does not read: " + std::to_string(options_.control_queue_records) +
+                          " control records are waiting"
+                    : "the client does not read: " + std::to_string(control_bytes_) +
+                          " bytes of control records are waiting (at most " +
+                          std::to_string(options_.control_queue_bytes) + ")";
     spdlog::warn("[{}] closing: {}", peer_, r.message);
     mark_closing_locked(r);
   }
@@ -554,6 +561,7 @@ void Connection::reader_main() {
     if (!closing_) {
       closing_ = true;
       control_.clear();  // the peer is gone or said goodbye: nothing more to say
+      control_bytes_ = 0;
     }
   }
   cv_.notify_all();
@@ -615,6 +623,7 @@ void Connection::writer_main() {
       if (!control_.empty()) {
         rec = std::move(control_.front());
         control_.pop_front();
+        control_bytes_ -= std::min(control_bytes_, rec.message.size());
         have_control = true;
       }
       if (!have_control && !frame && !closing && frames_waiting_) {
@@ -691,6 +700,7 @@ void Connection::writer_main() {
         if (control_.empty()) break;
         rec = std::move(control_.front());
         control_.pop_front();
+        control_bytes_ -= std::min(control_bytes_, rec.message.size());
       }
       if (!write_record(rec.type, rec.message, nullptr, 0, true)) break;
       if (rec.type == MessageType::kGoodbye) break;

@@ -48,6 +48,23 @@ bool from_proto(v1::PixelFormat in, PixelFormat* out) {
   return true;
 }
 
+// The longest Result.message and Result.field the device sends, in bytes.
+constexpr std::size_t kMaxResultMessageBytes = 4096;
+constexpr std::size_t kMaxResultFieldBytes = 256;
+
+// `text` cut to at most `max_bytes` on a character boundary, "..." marking a cut.
+std::string bounded_text(const std::string& text, std::size_t max_bytes) {
+  if (text.size() <= max_bytes) return text;
+  return valid_utf8(text, max_bytes - 3) + "...";
+}
+
+// A configuration path quoted in a refusal: short ones whole, long ones by their
+// first 64 bytes and their length (a peer's 500 kB path is not echoed back).
+std::string quoted_path(const std::string& path) {
+  if (path.size() <= 128) return "'" + path + "'";
+  return "'" + valid_utf8(path, 64) + "...' (" + std::to_string(path.size()) + " bytes)";
+}
+
 Status bad_field(std::string* field, const std::string& path, const std::string& msg) {
   if (field) *field = path;
   return {StatusCode::kInvalidArgument, msg};
@@ -473,12 +490,12 @@ Status apply_update(const DeviceConfig& current, const v1::SetConfigRequest& req
     return bad_field(field, "set_config.update_mask",
                      "set_config.update_mask is empty: name the configuration fields to change");
   for (const auto& path : req.update_mask().paths()) {
-    if (!FieldMaskUtil::IsValidPath<v1::Configuration>(path))
-      return bad_field(field, path,
-                       "'" + path + "' is not a configuration field (groups: " + group_names() + ")");
+    if (!is_config_path(path))
+      return bad_field(field, bounded_text(path, kMaxResultFieldBytes),
+                       quoted_path(path) + " is not a configuration field (groups: " + group_names() + ")");
     if (path.rfind("calibration.", 0) == 0)
-      return bad_field(field, path,
-                       "'" + path + "': the calibration is replaced whole (name 'calibration' in the update mask)");
+      return bad_field(field, bounded_text(path, kMaxResultFieldBytes),
+                       quoted_path(path) + ": the calibration is replaced whole (name 'calibration' in the update mask)");
   }
   v1::Configuration merged;
   to_proto(current, &merged);
@@ -507,7 +524,7 @@ Status parse_assignment(const std::string& assignment, ConfigUpdate* update) {
   std::vector<const pb::FieldDescriptor*> fds;
   if (!resolve_path(path, &fds))
     return {StatusCode::kInvalidArgument,
-            "'" + path + "' is not a configuration field (groups: " + group_names() + ")"};
+            quoted_path(path) + " is not a configuration field (groups: " + group_names() + ")"};
   const pb::FieldDescriptor* leaf = fds.back();
   if (leaf->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
     std::vector<std::string> leaves;
@@ -592,7 +609,7 @@ Status get_value_text(const DeviceConfig& c, const std::string& path, std::strin
   }
   std::vector<const pb::FieldDescriptor*> fds;
   if (!resolve_path(path, &fds))
-    return {StatusCode::kNotFound, "'" + path + "' is not a configuration field (groups: " + group_names() + ")"};
+    return {StatusCode::kNotFound, quoted_path(path) + " is not a configuration field (groups: " + group_names() + ")"};
   if (is_calibration_path(path) && !c.calibration) {
     *text = "none";
     return Status::ok();
@@ -676,8 +693,10 @@ Status persisted_config_from_json(const std::string& json, DeviceConfig* out) {
 // --- results --------------------------------------------------------------------
 void to_proto(const Result& r, v1::Result* out) {
   out->set_code(static_cast<v1::ResultCode>(static_cast<int>(r.code)));
-  out->set_message(r.message);
-  out->set_field(r.field);
+  // Bounded, whatever the refusal quotes of the request: a reply never grows
+  // with its request.
+  out->set_message(bounded_text(r.message, kMaxResultMessageBytes));
+  out->set_field(bounded_text(r.field, kMaxResultFieldBytes));
 }
 
 Result from_proto(const v1::Result& in) {

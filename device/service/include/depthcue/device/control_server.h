@@ -16,8 +16,8 @@
 //           writable_below), so a control reply waits for
 //           at most about one chunk, never for a whole frame. Subscriptions with
 //           waiting frames are served round-robin.
-// Bounded per connection: the control queue (1024 records; a client that lets it
-// fill up is disconnected), each subscription's frame queue (latest frame wins),
+// Bounded per connection: the control queue (1024 records and 4 MiB; a client
+// that lets it fill up is disconnected), each subscription's frame queue (latest frame wins),
 // and a peer that accepts no bytes for the send-stall timeout is disconnected.
 // Bounded per peer (ConnectionSlots): connections in their handshake (which must
 // be complete within the handshake timeout), connections from one address, and
@@ -109,6 +109,9 @@ struct ServerOptions {
   std::map<std::string, int> reserved_slots;
   int max_subscriptions = 8;   ///< per connection
   std::size_t control_queue_records = 1024;
+  /// The control queue's bytes (responses, events): a client that lets more wait
+  /// is disconnected, however few records they are.
+  std::size_t control_queue_bytes = 4u << 20;
   std::uint32_t frame_chunk_bytes = 128 * 1024;
 };
 
@@ -223,6 +226,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::deque<ControlRecord> control_;
+  std::size_t control_bytes_ = 0;  // of the records in control_
   std::vector<std::shared_ptr<Subscription>> subs_;
   std::vector<std::shared_ptr<Subscription>> pending_;  // subscribed, not yet in the hub
   std::uint32_t next_sub_id_ = 1;
