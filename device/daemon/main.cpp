@@ -77,6 +77,7 @@ int main(int argc, char** argv) {
   std::string log_level = "info";
   std::vector<std::string> listen;
   int heartbeat_ms = 1000, idle_ms = 10000;
+  int deadline_ms = static_cast<int>(device::kDefaultFrameDeadline.count());
   o.config_dir = default_config_dir();
   bool no_config = false;
 
@@ -119,6 +120,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--heartbeat-ms", heartbeat_ms, "heartbeat interval, [100, 60000] ms")->capture_default_str();
   app.add_option("--idle-timeout-ms", idle_ms, "close a connection after this long without a byte, [500, 600000] ms")
+      ->capture_default_str();
+  app.add_option("--frame-deadline-ms", deadline_ms,
+                 "per-frame deadline of the enhancement from exposure, [0, 10000] ms: a frame not enhanced by "
+                 "then goes out as the plain picture (0 = no deadline; docs/DEVICE.md, \"Frame deadline\")")
       ->capture_default_str();
   app.add_option("--name", o.identity.name, "device name in the identity (default: the host name)");
   app.add_option("--serial", o.identity.serial, "serial number in the identity (default: derived from the host name)");
@@ -167,6 +172,8 @@ int main(int argc, char** argv) {
   if (heartbeat_ms < 100 || heartbeat_ms > 60000) return usage("--heartbeat-ms is out of range [100, 60000]");
   if (idle_ms < 500 || idle_ms > 600000) return usage("--idle-timeout-ms is out of range [500, 600000]");
   if (idle_ms <= heartbeat_ms) return usage("--idle-timeout-ms must be longer than --heartbeat-ms");
+  if (deadline_ms < 0 || deadline_ms > 10000) return usage("--frame-deadline-ms is out of range [0, 10000]");
+  o.frame_loop.deadline = std::chrono::milliseconds(deadline_ms);
   o.server.heartbeat_interval = std::chrono::milliseconds(heartbeat_ms);
   o.server.idle_timeout = std::chrono::milliseconds(idle_ms);
   o.server.send_stall_timeout = std::chrono::milliseconds(idle_ms);

@@ -14,7 +14,7 @@ depthcue_add_gtest(depthcue_daemon_tests
   LIBS depthcue_host depthcue_device
   LABELS device)
 depthcue_add_gtest(depthcue_frame_loop_tests
-  SOURCES frame_loop_test.cpp
+  SOURCES frame_loop_test.cpp frame_deadline_test.cpp
   LIBS depthcue_host depthcue_device depthcue_frame_sources depthcue_capture
   LABELS device)
 if(TARGET depthcue_daemon_tests)

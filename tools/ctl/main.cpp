@@ -16,6 +16,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -510,9 +512,10 @@ void print_stats(const proto::Statistics& st) {
               static_cast<unsigned long long>(st.frame_queue_bytes_max));
   const auto& cap = st.capture;
   auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
-  std::printf("pipeline: enhanced %s, plain frames %llu | matcher %s, rectifying %s, bad-2.0 %s | GPU faults %llu, "
-              "recoveries %llu | exposure to sent p50 %s ms, p99 %s ms\n",
+  std::printf("pipeline: enhanced %s, plain frames %llu (%llu past the deadline) | matcher %s, rectifying %s, bad-2.0 "
+              "%s | GPU faults %llu, recoveries %llu | exposure to sent p50 %s ms, p99 %s ms\n",
               st.enhanced_ready ? "ready" : "NOT READY (plain pictures)", u(st.frames_plain),
+              u(st.frames_deadline_missed),
               st.matcher.empty() ? "none" : st.matcher.c_str(), st.rectifying ? "yes" : "no",
               st.disparity_bad2_percent < 0 ? "unknown" : (fmt_ms(st.disparity_bad2_percent) + " %").c_str(),
               u(st.gpu_faults), u(st.gpu_recoveries), fmt_ms(st.exposure_to_sent_p50_ms).c_str(),
@@ -644,6 +647,114 @@ int cmd_record(const std::string& dir, int frames, const std::string& stream_nam
   return kOk;
 }
 
+const char* event_name(proto::Event::Kind k) {
+  switch (k) {
+    case proto::Event::Kind::kCameraLost: return "camera_lost";
+    case proto::Event::Kind::kCameraBack: return "camera_back";
+    case proto::Event::Kind::kConfigChanged: return "config_changed";
+    case proto::Event::Kind::kStreamState: return "stream_state";
+    case proto::Event::Kind::kProcessingFault: return "processing_fault";
+    case proto::Event::Kind::kProcessingRecovered: return "processing_recovered";
+    case proto::Event::Kind::kFrozen: return "frozen";
+    case proto::Event::Kind::kLate: return "late";
+    case proto::Event::Kind::kStalled: return "stalled";
+  }
+  return "?";
+}
+
+// Subscribes to a stream and prints every event as it comes: the device's and the
+// SDK's picture watch (frozen, late, stalled), then a summary of the frames.
+int cmd_watch(const std::string& stream_name, double duration_s, const host::PictureWatchOptions& limits,
+              float rate_fps) {
+  proto::StreamKind stream;
+  Status s = proto::parse_stream_kind(stream_name, &stream);
+  if (!s.is_ok()) return fail(kUsage, s.message(), s.code());
+  if (!(s = host::validate(limits)).is_ok()) return fail(kUsage, s.message(), s.code());
+  if (duration_s < 0 || duration_s > 86400)
+    return fail(kUsage, "--duration-s must be in [0, 86400] (0 = until interrupted)", StatusCode::kInvalidArgument);
+  // Declared before the Device: its callbacks use them until it is gone.
+  const auto t0 = std::chrono::steady_clock::now();
+  std::mutex mu;
+  std::map<std::string, int> counts;
+  host::ConnectOptions o;
+  o.client_name = "depthcue-ctl watch";
+  o.reconnect = true;  // a lost connection is what a watch is there to see: stalled, then back
+  o.connect_timeout = std::chrono::milliseconds(std::min(g.timeout_ms, 5000));
+  o.request_timeout = std::chrono::milliseconds(g.timeout_ms);
+  o.picture_watch = limits;
+  auto dev = host::Device::connect(g.device, o, &s);
+  if (!dev) return fail(s.code() == StatusCode::kInvalidArgument ? kUsage : kUnreachable, s.message(), s.code());
+  dev->set_event_callback([&](const proto::Event& e) {
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::lock_guard<std::mutex> lock(mu);
+    const bool watch_kind = e.kind == proto::Event::Kind::kFrozen || e.kind == proto::Event::Kind::kLate ||
+                            e.kind == proto::Event::Kind::kStalled;
+    counts[std::string(event_name(e.kind)) + (watch_kind && !e.raised ? "_cleared" : "")]++;
+    if (g.json) {
+      json j = {{"event", event_name(e.kind)}, {"t_s", t}, {"time_unix_ns", e.time_unix_ns},
+                {"description", e.describe()}, {"text", e.text}};
+      if (watch_kind) {
+        j["raised"] = e.raised;
+        j["subscription_id"] = e.subscription_id;
+        j["stream"] = proto::to_string(e.stream);
+        j["duration_ms"] = e.duration_ms;
+      }
+      print_json(j);
+    } else {
+      std::printf("%8.3f s  %s\n", t, e.describe().c_str());
+    }
+    std::fflush(stdout);
+  });
+  proto::SubscribeOptions so;
+  so.stream = stream;
+  so.codec = stream != proto::StreamKind::kDisparity && dev->info().capabilities.has_codec(proto::Codec::kJpeg)
+                 ? proto::Codec::kJpeg
+                 : proto::Codec::kRaw;
+  so.max_rate_fps = rate_fps;
+  auto sub = dev->subscribe(so, &s, 8);
+  if (!sub) return fail_request(*dev, s);
+  if (!g.json) {
+    std::printf("watching %s (%s) of %s: frozen after %d frames / %lld ms, late above %lld ms, stalled after %lld ms "
+                "(0 = off), device clock %s%s\n",
+                proto::to_string(stream), proto::to_string(so.codec), g.device.c_str(), limits.frozen_frames,
+                static_cast<long long>(limits.frozen_after.count()), static_cast<long long>(limits.late_after.count()),
+                static_cast<long long>(limits.stalled_after.count()), host::to_string(limits.clock),
+                duration_s > 0 ? "" : "; until interrupted");
+    std::fflush(stdout);
+  }
+  std::uint64_t frames = 0, plain = 0, stale = 0, deadline = 0;
+  double max_age_ms = 0;
+  host::Frame f;
+  const auto end = t0 + std::chrono::duration<double>(duration_s);
+  while (duration_s <= 0 || std::chrono::steady_clock::now() < end) {
+    if (!sub->next(&f, std::chrono::milliseconds(200))) {
+      if (sub->ended()) break;
+      continue;
+    }
+    ++frames;
+    plain += f.meta.plain;
+    stale += f.meta.stale;
+    deadline += f.meta.plain_reason == proto::PlainReason::kDeadline;
+    if (!f.meta.stale) max_age_ms = std::max(max_age_ms, f.age_ms());
+  }
+  const std::uint64_t dropped = sub->dropped_on_host();
+  sub.reset();
+  std::lock_guard<std::mutex> lock(mu);
+  if (g.json) {
+    print_json({{"ok", true}, {"frames", frames}, {"plain", plain}, {"plain_deadline", deadline}, {"stale", stale},
+                {"max_age_ms", max_age_ms}, {"dropped_on_host", dropped}, {"events", counts}});
+  } else {
+    std::printf("%llu frames (%llu plain, %llu of them past the device's deadline; %llu stale), oldest %.1f ms on "
+                "arrival; events:",
+                static_cast<unsigned long long>(frames), static_cast<unsigned long long>(plain),
+                static_cast<unsigned long long>(deadline), static_cast<unsigned long long>(stale), max_age_ms);
+    if (counts.empty()) std::printf(" none");
+    for (const auto& [k, n] : counts) std::printf(" %s %d", k.c_str(), n);
+    std::printf("\n");
+  }
+  return kOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -725,6 +836,31 @@ int main(int argc, char** argv) {
   record->add_option("--stream", rec_stream, "enhanced, disparity or raw")->capture_default_str();
   record->add_option("--codec", rec_codec, "raw or jpeg (default: jpeg where the device has it)");
 
+  std::string watch_stream = "enhanced";
+  double watch_duration_s = 10;
+  float watch_rate = 0;
+  host::PictureWatchOptions watch_limits;
+  int watch_frozen_ms = static_cast<int>(watch_limits.frozen_after.count());
+  int watch_late_ms = static_cast<int>(watch_limits.late_after.count());
+  int watch_stalled_ms = static_cast<int>(watch_limits.stalled_after.count());
+  bool watch_synchronised = false;
+  auto* watch_cmd = app.add_subcommand(
+      "watch", "subscribe and print every event as it comes: the device's, and frozen, late and stalled pictures");
+  watch_cmd->add_option("--stream", watch_stream, "enhanced, disparity or raw")->capture_default_str();
+  watch_cmd->add_option("--duration-s", watch_duration_s, "how long, s (0 = until interrupted)")->capture_default_str();
+  watch_cmd->add_option("--rate-fps", watch_rate, "at most this many frames a second (0 = every frame)")
+      ->capture_default_str();
+  watch_cmd->add_option("--frozen-frames", watch_limits.frozen_frames, "frozen: this many frames of one picture (0 = off)")
+      ->capture_default_str();
+  watch_cmd->add_option("--frozen-ms", watch_frozen_ms, "frozen: ... spanning at least this long")->capture_default_str();
+  watch_cmd->add_option("--late-ms", watch_late_ms, "late: a frame older than this on arrival (0 = off)")
+      ->capture_default_str();
+  watch_cmd->add_option("--stalled-ms", watch_stalled_ms, "stalled: no frame for this long (0 = off)")
+      ->capture_default_str();
+  watch_cmd->add_flag("--synchronised-clocks", watch_synchronised,
+                      "the device's and this host's clocks are synchronised (PTP, NTP): take its exposure times as "
+                      "they are (default: estimate the offset)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -747,6 +883,13 @@ int main(int argc, char** argv) {
   if (*stats) return cmd_stats(watch, interval_ms, count);
   if (*snapshot) return cmd_snapshot(snap_file, snap_stream);
   if (*record) return cmd_record(rec_dir, rec_frames, rec_stream, rec_codec);
+  if (*watch_cmd) {
+    watch_limits.frozen_after = std::chrono::milliseconds(watch_frozen_ms);
+    watch_limits.late_after = std::chrono::milliseconds(watch_late_ms);
+    watch_limits.stalled_after = std::chrono::milliseconds(watch_stalled_ms);
+    watch_limits.clock = watch_synchronised ? host::DeviceClock::kSynchronised : host::DeviceClock::kEstimated;
+    return cmd_watch(watch_stream, watch_duration_s, watch_limits, watch_rate);
+  }
   if (*calibration) {
     g.command = "calibration " + calibration->get_subcommands().front()->get_name();
     if (*cal_show) return cmd_calibration_show();

@@ -11,6 +11,7 @@
 #include "depthcue/codec/jpeg.h"
 #endif
 #include "depthcue/device/calibration_fit.h"
+#include "depthcue/device/content_hash.h"
 #include "depthcue/stereo/metrics.h"
 
 namespace depthcue::device {
@@ -137,7 +138,14 @@ Status FrameLoop::start() {
   connected_.store(s.is_ok());
   stats_.set_camera_connected(s.is_ok());
   if (!s.is_ok()) spdlog::error("source {}: {} (retrying in the background)", info_.kind, s.message());
+  {
+    std::lock_guard<std::mutex> lock(out_mu_);
+    enhancing_ = nullptr;
+    enhancing_taken_ = false;
+    failsafe_busy_ = false;
+  }
   init_thread_ = std::thread([this] { init_main(); });
+  failsafe_thread_ = std::thread([this] { failsafe_main(); });
   capture_thread_ = std::thread([this] { capture_main(); });
   process_thread_ = std::thread([this] { process_main(); });
   encode_thread_ = std::thread([this] { encode_main(); });
@@ -153,8 +161,10 @@ void FrameLoop::stop() {
     free_slots_.close();
     free_.close();
     proc_cv_.notify_all();
+    std::lock_guard<std::mutex> lock(out_mu_);
+    out_cv_.notify_all();
   }
-  for (std::thread* t : {&capture_thread_, &process_thread_, &encode_thread_, &init_thread_})
+  for (std::thread* t : {&capture_thread_, &process_thread_, &encode_thread_, &init_thread_, &failsafe_thread_})
     if (t->joinable()) t->join();
   if (!was_stopping) source_->stop();
 }
@@ -298,10 +308,12 @@ void FrameLoop::init_main() {
       want_processor_ = false;
       reset_gpu_first_ = false;
       init_failures_ = 0;
+      init_failed_.store(false);
       backoff = std::chrono::milliseconds(100);
       continue;
     }
     p.reset();
+    init_failed_.store(true);
     if (++init_failures_ == 1) {
       spdlog::error("frame processor ({}): {}: sending the plain picture, retrying", factory_.describe, s.message());
       proto::Event e;
@@ -432,6 +444,8 @@ void FrameLoop::process_one(CapturedFrame* f) {
   const auto snap = config_.current();
   const proto::DeviceConfig& cfg = snap->config;
   const int w = f->left.width(), h = f->left.height();
+  // The camera's picture as captured, before any stage touches it.
+  const std::uint64_t content_hash = content_sample_hash(f->left.cview());
 
   std::vector<proto::StageTiming> stages;
   stages.reserve(FrameTimings::kMaxStages + 8);
@@ -440,6 +454,16 @@ void FrameLoop::process_one(CapturedFrame* f) {
 
   if (snap->generation != applied_generation_ || w != geometry_.width || h != geometry_.height)
     apply_config(*snap, w, h);
+
+  // An output slot: waits while the encoder still holds the others (back-pressure:
+  // the capture queue then replaces frames, counted as dropped).
+  Slot* slot = nullptr;
+  while (!slot && !stop_.load()) free_slots_.pop(&slot, std::chrono::milliseconds(200));
+  if (!slot) {
+    in_flight_.fetch_sub(1);
+    free_.push(f);
+    return;
+  }
 
   // Take a processor the init thread has made.
   if (!processor_) {
@@ -452,6 +476,22 @@ void FrameLoop::process_one(CapturedFrame* f) {
       proc_cv_.notify_all();
     }
   }
+
+  // From here to the end of the enhancement the fail-safe watches the deadline.
+  const auto exposure = f->capture_steady_ns > 0 ? Clock::time_point(std::chrono::nanoseconds(f->capture_steady_ns))
+                                                 : Clock::time_point(std::chrono::nanoseconds(start_ns));
+  const bool watched = processor_ && options_.deadline.count() > 0;
+  if (watched) {
+    std::lock_guard<std::mutex> lock(out_mu_);
+    enhancing_ = f;
+    enhancing_deadline_ = exposure + options_.deadline;
+    enhancing_taken_ = false;
+    enhancing_ctx_.maps = geometry_.maps;
+    enhancing_ctx_.generation = snap->generation;
+    enhancing_ctx_.focus = last_focus_status_;
+    out_cv_.notify_all();
+  }
+
   if (processor_ && processor_->geometry() != geometry_) {
     // A new calibration, size or search range: prepare now (one slow frame).
     if (Status s = processor_->prepare(geometry_); !s) on_fault(s);
@@ -497,16 +537,6 @@ void FrameLoop::process_one(CapturedFrame* f) {
     last_disparity_note_ = note;
   }
 
-  // An output slot: waits while the encoder still holds both (back-pressure: the
-  // capture queue then replaces frames, counted as dropped).
-  Slot* slot = nullptr;
-  while (!slot && !stop_.load()) free_slots_.pop(&slot, std::chrono::milliseconds(200));
-  if (!slot) {
-    in_flight_.fetch_sub(1);
-    free_.push(f);
-    return;
-  }
-
   const auto wanted_at = Clock::now();
   std::vector<OutputKey> wanted = hub_.wanted(wanted_at);
   bool want_refined = false, want_left = false;
@@ -519,6 +549,7 @@ void FrameLoop::process_one(CapturedFrame* f) {
   job->frame = f;
   job->slot = slot;
   job->wanted_at = wanted_at;
+  job->capture_steady_ns = f->capture_steady_ns;
 
   // The camera model in effect and the focus (by hand, or the nearest obstacle's).
   Params params = cfg.params;
@@ -530,8 +561,16 @@ void FrameLoop::process_one(CapturedFrame* f) {
   const bool nearest = resolve_focus(&params, &focus);
 
   bool enhanced = false;
-  if (processor_) {
+  proto::PlainReason reason = !factory_.make ? proto::PlainReason::kNoProcessor
+                              : (recovering_ || init_failed_.load()) ? proto::PlainReason::kFault
+                                                                     : proto::PlainReason::kColdStart;
+  if (processor_ && watched && Clock::now() >= exposure + options_.deadline) {
+    // Already past the deadline before it starts (a long wait for the processor
+    // or a slot): the plain picture at once.
+    reason = proto::PlainReason::kDeadline;
+  } else if (processor_) {
     if (inject_fault_.exchange(false)) processor_->inject_fault();
+    sleep_unless_stopping(inject_enhance_ms_.load());
     FrameWork work;
     work.frame = f;
     work.disparity = used;
@@ -557,19 +596,30 @@ void FrameLoop::process_one(CapturedFrame* f) {
     } else {
       stages.resize(n);
       on_fault(s);
+      reason = proto::PlainReason::kFault;
+    }
+  }
+  last_focus_status_ = focus;
+  if (watched) {
+    // The enhancement is over: did the fail-safe send this frame in its place?
+    std::unique_lock<std::mutex> lock(out_mu_);
+    enhancing_ = nullptr;
+    out_cv_.notify_all();
+    // It may still be reading this frame (or hold a newer one): wait until it
+    // lets go, so that the buffer is not reused under it and the order holds.
+    out_cv_.wait(lock, [this] { return !failsafe_busy_; });
+    if (enhancing_taken_) {
+      enhancing_taken_ = false;
+      lock.unlock();
+      // Sent already (plain, and counted there): the late enhanced picture is dropped.
+      free_slots_.push(slot);
+      free_.push(f);
+      return;
     }
   }
   if (!enhanced) {
     // The plain picture: the rectified left image (CPU remap), no depth cues.
-    const auto t = Clock::now();
-    ImageU8& out = slot->result.enhanced;
-    Status s;
-    if (geometry_.maps) {
-      s = remap_rgb_cpu(f->left.cview(), geometry_.maps->left_x, geometry_.maps->left_y, &out);
-    } else {
-      out.resize(w, h, 3);
-      for (int y = 0; y < h; ++y) std::memcpy(out.row(y), f->left.row(y), static_cast<std::size_t>(w) * 3);
-    }
+    Status s = make_plain(*f, geometry_.maps.get(), slot, want_left && geometry_.maps != nullptr, &stages);
     if (!s) {
       spdlog::error("plain picture: {}", s.message());
       stats_.frame_failed();
@@ -578,37 +628,176 @@ void FrameLoop::process_one(CapturedFrame* f) {
       free_.push(f);
       return;
     }
-    stages.push_back({"rectify", to_us(ms_since(t))});
     job->plain = true;
+    job->plain_reason = reason;
     job->has_rectified_left = want_left && geometry_.maps != nullptr;
-    if (job->has_rectified_left) {
-      ImageU8& l = slot->result.rectified_left;
-      l.resize(w, h, 3);
-      for (int y = 0; y < h; ++y) std::memcpy(l.row(y), out.row(y), static_cast<std::size_t>(w) * 3);
-    }
   }
   stats_.set_disparity_source(job->plain ? proto::DisparitySource::kNone : used);
   stats_.set_focus(focus);
 
   proto::FrameMeta& base = job->base;
   base.capture_sequence = f->sequence;
-  base.output_sequence = output_sequence_++;
   base.capture_time_unix_ns = f->capture_time_unix_ns;
   base.width_px = w;
   base.height_px = h;
   base.config_generation = snap->generation;
   base.disparity_source = job->plain ? proto::DisparitySource::kNone : used;
   base.plain = job->plain;
+  base.plain_reason = job->plain_reason;
+  base.content_hash = content_hash;
   base.focus = focus;
   base.stages = std::move(stages);
   job->wanted = std::move(wanted);
+  publish_job(job);
+}
+
+Status FrameLoop::make_plain(const CapturedFrame& f, const stereo::RectificationMaps* maps, Slot* slot,
+                             bool want_left, std::vector<proto::StageTiming>* stages) {
+  const auto t = Clock::now();
+  const int w = f.left.width(), h = f.left.height();
+  ImageU8& out = slot->result.enhanced;
+  if (maps) {
+    if (Status s = remap_rgb_cpu(f.left.cview(), maps->left_x, maps->left_y, &out); !s) return s;
+  } else {
+    out.resize(w, h, 3);
+    for (int y = 0; y < h; ++y) std::memcpy(out.row(y), f.left.row(y), static_cast<std::size_t>(w) * 3);
+  }
+  stages->push_back({"rectify", to_us(ms_since(t))});
+  if (want_left) {
+    ImageU8& l = slot->result.rectified_left;
+    l.resize(w, h, 3);
+    for (int y = 0; y < h; ++y) std::memcpy(l.row(y), out.row(y), static_cast<std::size_t>(w) * 3);
+  }
+  return Status::ok();
+}
+
+void FrameLoop::publish_job(Job* job) {
+  std::lock_guard<std::mutex> lock(out_mu_);
+  if (job->plain_reason == proto::PlainReason::kDeadline) {
+    if (!missing_deadline_)
+      spdlog::warn("frame {}: the enhancement missed its deadline ({} ms after exposure): plain picture",
+                   job->base.capture_sequence, static_cast<long long>(options_.deadline.count()));
+    missing_deadline_ = true;
+  } else if (!job->plain && missing_deadline_) {
+    spdlog::info("frame {}: enhanced within the deadline again", job->base.capture_sequence);
+    missing_deadline_ = false;
+  }
+  job->base.output_sequence = output_sequence_++;
   if (!to_encode_.push(job).accepted) {
     // Only when stopping (the queue is closed): it holds as many jobs as there are slots.
     if (!stop_.load()) spdlog::error("frame loop: the encoder queue refused a frame");
     in_flight_.fetch_sub(1);
-    free_slots_.push(slot);
-    free_.push(f);
+    free_slots_.push(job->slot);
+    if (job->frame) free_.push(job->frame);
   }
+}
+
+void FrameLoop::failsafe_publish(const CapturedFrame& f, const PlainContext& ctx, Slot* slot) {
+  const std::int64_t start_ns = steady_now_ns();
+  const auto wanted_at = Clock::now();
+  std::vector<OutputKey> wanted = hub_.wanted(wanted_at);
+  bool want_left = false;
+  for (const auto& k : wanted) want_left = want_left || k.stream == proto::StreamKind::kRawLeft;
+  std::vector<proto::StageTiming> stages;
+  stages.push_back({"capture", to_us(f.source_ms)});
+  stages.push_back({"queue", to_us(ms_between(f.capture_steady_ns, start_ns) - f.source_ms)});
+  Status s = make_plain(f, ctx.maps.get(), slot, want_left, &stages);
+  if (!s) {
+    spdlog::error("plain picture: {}", s.message());
+    stats_.frame_failed();
+    in_flight_.fetch_sub(1);
+    free_slots_.push(slot);
+    return;
+  }
+  Job* job = &slot->job;
+  *job = Job();
+  job->frame = nullptr;  // the pictures are copies: the frame goes back at once
+  job->slot = slot;
+  job->wanted_at = wanted_at;
+  job->capture_steady_ns = f.capture_steady_ns;
+  job->plain = true;
+  job->plain_reason = proto::PlainReason::kDeadline;
+  job->has_rectified_left = want_left;  // the raw stream is the plain picture (rectified where the maps are)
+  stats_.set_disparity_source(proto::DisparitySource::kNone);
+  proto::FrameMeta& base = job->base;
+  base.capture_sequence = f.sequence;
+  base.capture_time_unix_ns = f.capture_time_unix_ns;
+  base.width_px = f.left.width();
+  base.height_px = f.left.height();
+  base.config_generation = ctx.generation;
+  base.disparity_source = proto::DisparitySource::kNone;
+  base.plain = true;
+  base.plain_reason = proto::PlainReason::kDeadline;
+  base.content_hash = content_sample_hash(f.left.cview());
+  base.focus = ctx.focus;
+  base.stages = std::move(stages);
+  job->wanted = std::move(wanted);
+  publish_job(job);
+}
+
+void FrameLoop::failsafe_main() {
+  std::unique_lock<std::mutex> lock(out_mu_);
+  while (!stop_.load()) {
+    if (!enhancing_ || enhancing_taken_) {
+      out_cv_.wait_for(lock, std::chrono::milliseconds(200));
+      continue;
+    }
+    if (Clock::now() < enhancing_deadline_) {
+      out_cv_.wait_until(lock, enhancing_deadline_);
+      continue;
+    }
+    // Past the deadline and still enhancing: this frame goes out plain.
+    CapturedFrame* const late = enhancing_;
+    const PlainContext ctx = enhancing_ctx_;
+    auto still_late = [&] { return enhancing_ == late && !stop_.load(); };
+    Slot* slot = nullptr;
+    while (!slot && still_late()) {
+      lock.unlock();
+      free_slots_.pop(&slot, std::chrono::milliseconds(20));
+      lock.lock();
+    }
+    if (!slot) continue;
+    if (!still_late() || enhancing_taken_) {
+      free_slots_.push(slot);
+      continue;
+    }
+    enhancing_taken_ = true;
+    failsafe_busy_ = true;
+    lock.unlock();
+    failsafe_publish(*late, ctx, slot);
+    lock.lock();
+    failsafe_busy_ = false;
+    out_cv_.notify_all();
+    // While the enhancement is still busy, every newer frame goes out plain too.
+    while (still_late()) {
+      slot = nullptr;
+      lock.unlock();
+      free_slots_.pop(&slot, std::chrono::milliseconds(20));
+      lock.lock();
+      if (!slot) continue;
+      if (!still_late()) {
+        free_slots_.push(slot);
+        break;
+      }
+      failsafe_busy_ = true;
+      lock.unlock();
+      CapturedFrame* f = nullptr;
+      if (ready_.pop(&f, std::chrono::milliseconds(20))) {
+        failsafe_publish(*f, ctx, slot);
+        free_.push(f);
+      } else {
+        free_slots_.push(slot);
+      }
+      lock.lock();
+      failsafe_busy_ = false;
+      out_cv_.notify_all();
+    }
+  }
+}
+
+void FrameLoop::sleep_unless_stopping(std::int64_t ms) {
+  const auto until = Clock::now() + std::chrono::milliseconds(ms);
+  while (ms > 0 && !stop_.load() && Clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(5));
 }
 
 void FrameLoop::encode_main() {
@@ -618,7 +807,7 @@ void FrameLoop::encode_main() {
       if (stop_.load()) return;
       continue;
     }
-    CapturedFrame& f = *job->frame;
+    sleep_unless_stopping(inject_encode_ms_.load());
     FrameResult& r = job->slot->result;
     const int w = job->base.width_px, h = job->base.height_px;
     std::vector<std::pair<OutputKey, OutputFramePtr>> outputs;
@@ -632,7 +821,7 @@ void FrameLoop::encode_main() {
       const auto t_enc = Clock::now();
       ImageView<const std::uint8_t> image = r.enhanced.cview();
       if (k.stream == proto::StreamKind::kRawLeft)
-        image = job->has_rectified_left ? r.rectified_left.cview() : f.left.cview();
+        image = job->has_rectified_left || !job->frame ? r.rectified_left.cview() : job->frame->left.cview();
       const char* stage = "encode";
       if (k.stream == proto::StreamKind::kDisparity) {
         o->meta.pixel_format = proto::PixelFormat::kDisparityF32;
@@ -665,18 +854,19 @@ void FrameLoop::encode_main() {
     }
     (void)h;
     hub_.publish(outputs, job->wanted_at);
-    if (job->has_matched) {
+    if (job->has_matched && job->frame) {
       // The matcher's bad-2.0 over every pixel with ground truth (a rejected pixel is bad).
-      const double bad = stereo::bad_rate(r.matched, f.ground_truth, 2.0f);
+      const double bad = stereo::bad_rate(r.matched, job->frame->ground_truth, 2.0f);
       stats_.set_disparity_quality(bad < 0 ? -1.0 : 100.0 * bad);
     }
     std::vector<proto::StageTiming> stages = std::move(job->base.stages);
     stages.push_back({"encode", to_us(encode_ms_total)});
-    const double latency = ms_between(f.capture_steady_ns, steady_now_ns());
+    const double latency = ms_between(job->capture_steady_ns, steady_now_ns());
     stats_.frame_processed(stages, latency, job->plain);
+    if (job->plain_reason == proto::PlainReason::kDeadline) stats_.frame_deadline_missed();
     in_flight_.fetch_sub(1);
     free_slots_.push(job->slot);
-    free_.push(job->frame);
+    if (job->frame) free_.push(job->frame);
   }
 }
 

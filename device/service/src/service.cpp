@@ -315,6 +315,10 @@ void Service::inject_processing_fault() {
   if (loop_) loop_->inject_fault();
 }
 
+void Service::inject_delays(std::chrono::milliseconds enhancement, std::chrono::milliseconds encode) {
+  if (loop_) loop_->inject_delays(enhancement, encode);
+}
+
 void Service::stop() {
   if (!started_ || stopped_) return;
   stopped_ = true;

@@ -63,6 +63,11 @@ void StatisticsCollector::processing_fault(bool gpu) {
   last_fault_gpu_ = gpu;
 }
 
+void StatisticsCollector::frame_deadline_missed() {
+  std::lock_guard<std::mutex> lock(mu_);
+  ++frames_deadline_missed_;
+}
+
 void StatisticsCollector::processing_recovered() {
   std::lock_guard<std::mutex> lock(mu_);
   if (last_fault_gpu_) ++gpu_recoveries_;
@@ -187,6 +192,7 @@ void StatisticsCollector::snapshot(protocol::Statistics* out) const {
   out->disparity_source = disparity_source_;
   out->backend = backend_;
   out->frames_plain = frames_plain_;
+  out->frames_deadline_missed = frames_deadline_missed_;
   out->gpu_faults = gpu_faults_;
   out->gpu_recoveries = gpu_recoveries_;
   std::vector<double> sent;

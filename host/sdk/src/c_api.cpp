@@ -13,6 +13,12 @@ struct depthcue_device {
   std::unique_ptr<depthcue::host::Device> dev;
 };
 
+static_assert(DEPTHCUE_EVENT_FROZEN == static_cast<int>(depthcue::protocol::Event::Kind::kFrozen) + 1 &&
+                  DEPTHCUE_EVENT_STALLED == static_cast<int>(depthcue::protocol::Event::Kind::kStalled) + 1,
+              "depthcue_event_kind is Event::Kind + 1");
+static_assert(DEPTHCUE_PLAIN_DEADLINE == static_cast<int>(depthcue::protocol::PlainReason::kDeadline),
+              "depthcue_plain_reason is PlainReason");
+
 struct depthcue_subscription {
   std::unique_ptr<depthcue::host::Subscription> sub;
   depthcue::host::Frame current;  // what the last depthcue_next_frame() handed out
@@ -68,6 +74,10 @@ void fill(const depthcue::host::Frame& f, depthcue_frame* out) {
   out->data = f.payload.data();
   out->size = f.payload.size();
   out->stale = f.meta.stale ? 1 : 0;
+  out->plain = f.meta.plain ? 1 : 0;
+  out->plain_reason = static_cast<int>(f.meta.plain_reason);
+  out->content_hash = f.meta.content_hash;
+  out->age_ms = f.age_ms();
 }
 
 Status subscribe_options(int stream, int codec, float rate, proto::SubscribeOptions* o) {
@@ -239,6 +249,42 @@ depthcue_status depthcue_next_frame(depthcue_subscription* sub, int timeout_ms, 
 }
 
 uint64_t depthcue_dropped_on_host(depthcue_subscription* sub) { return sub ? sub->sub->dropped_on_host() : 0; }
+
+uint32_t depthcue_subscription_id(depthcue_subscription* sub) { return sub ? sub->sub->id() : 0; }
+
+depthcue_status depthcue_set_event_callback(depthcue_device* device, depthcue_event_callback callback, void* user) {
+  if (!device) return null_arg("device");
+  if (!callback) {
+    device->dev->set_event_callback(nullptr);
+    return fail(Status::ok());
+  }
+  device->dev->set_event_callback([callback, user](const proto::Event& e) {
+    const std::string description = e.describe();
+    depthcue_event ce;
+    ce.kind = static_cast<int>(e.kind) + 1;
+    ce.raised = e.raised ? 1 : 0;
+    ce.subscription_id = e.subscription_id;
+    ce.stream = static_cast<int>(e.stream);
+    ce.event_sequence = e.event_sequence;
+    ce.time_unix_ns = e.time_unix_ns;
+    ce.duration_ms = e.duration_ms;
+    ce.text = e.text.c_str();
+    ce.description = description.c_str();
+    callback(&ce, user);
+  });
+  return fail(Status::ok());
+}
+
+depthcue_status depthcue_set_picture_watch(depthcue_device* device, int frozen_frames, int frozen_after_ms,
+                                           int late_after_ms, int stalled_after_ms) {
+  if (!device) return null_arg("device");
+  depthcue::host::PictureWatchOptions o = device->dev->picture_watch();
+  if (frozen_frames >= 0) o.frozen_frames = frozen_frames;
+  if (frozen_after_ms >= 0) o.frozen_after = std::chrono::milliseconds(frozen_after_ms);
+  if (late_after_ms >= 0) o.late_after = std::chrono::milliseconds(late_after_ms);
+  if (stalled_after_ms >= 0) o.stalled_after = std::chrono::milliseconds(stalled_after_ms);
+  return fail(device->dev->set_picture_watch(o));
+}
 
 void depthcue_unsubscribe(depthcue_subscription* sub) { delete sub; }
 

@@ -35,6 +35,9 @@ std::int64_t unix_now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
+std::int64_t steady_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+}
 }  // namespace
 
 const char* to_string(ConnectionState s) {
@@ -82,6 +85,9 @@ Status Frame::to_disparity(ImageF* out) const {
 
 double Frame::transport_ms() const { return (receive_time_unix_ns - meta.send_time_unix_ns) / 1e6; }
 double Frame::end_to_end_ms() const { return (receive_time_unix_ns - meta.capture_time_unix_ns) / 1e6; }
+double Frame::age_ms() const {
+  return (receive_time_unix_ns - meta.capture_time_unix_ns - device_clock_offset_ns) / 1e6;
+}
 double Frame::stage_ms(const std::string& name) const {
   for (const auto& s : meta.stages)
     if (s.name == name) return s.duration_us / 1000.0;
@@ -105,6 +111,11 @@ struct SubscriptionState {
   std::thread delivery;
   std::mutex once_mu;                  // cancel() once
   bool cancelled = false;
+  // The picture watch (none for a snapshot): the io thread feeds it frames, the
+  // watchdog the time.
+  mutable std::mutex watch_mu;
+  std::unique_ptr<PictureWatch> watch;  // guarded by watch_mu
+  std::string device_stalled;           // guarded by watch_mu: the device's STALLED reason, "" after RESUMED
 };
 
 // Where a Device connects: a TCP endpoint, or (in a build with USB) a usb://
@@ -154,6 +165,11 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
     std::lock_guard<std::mutex> lock(mu_);
     conn_cb_ = std::move(cb);
   }
+  Status set_picture_watch(const PictureWatchOptions& o);
+  PictureWatchOptions picture_watch() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return watch_opts_;
+  }
 
  private:
   using Done = std::function<void(const v1::Response&)>;
@@ -171,6 +187,9 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
   void deliver(Frame&& f);
   void on_event(const v1::Event& e);
   void post(std::function<void()> fn);
+  void watchdog_main();
+  /// Hands the picture watch's events to the event callback.
+  void raise(std::vector<proto::Event>& events);
 
   const std::string uri_;
   const Target target_;
@@ -188,6 +207,7 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
   std::uint32_t next_client_sub_ = 1;
   EventCallback event_cb_;
   ConnectionCallback conn_cb_;
+  PictureWatchOptions watch_opts_{opt_.picture_watch};
   bool stop_ = false;
   bool usb_arrived_ = false;         // hotplug: a matching USB device came: retry now
 
@@ -201,6 +221,9 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
 
   std::thread io_thread_;
   std::thread callback_thread_;
+  std::thread watchdog_thread_;
+  DeviceClockEstimator clock_;       // io thread (and connect_first, before it starts)
+  std::atomic<bool> estimate_clock_{opt_.picture_watch.clock == DeviceClock::kEstimated};
   proto::BoundedQueue<std::function<void()>> callbacks_{1024, proto::OverflowPolicy::kDropOldest};
   std::atomic<std::uint64_t> reconnects_{0};
 #if defined(DEPTHCUE_WITH_USB)
@@ -294,6 +317,7 @@ void DeviceImpl::adopt(std::unique_ptr<proto::ByteStream> stream, const v1::Hell
     state_ = ConnectionState::kConnected;
     cb = conn_cb_;
   }
+  clock_.reset();  // a new connection: the device may have restarted, its clock stepped
   cv_.notify_all();
   if (cb) post([cb] { cb(ConnectionState::kConnected, ""); });
 }
@@ -315,6 +339,7 @@ Status DeviceImpl::connect_first() {
   });
   adopt(std::move(stream), reply);
   io_thread_ = std::thread([this] { io_main(); });
+  watchdog_thread_ = std::thread([this] { watchdog_main(); });
   if (target_.usb && opt_.reconnect) start_usb_monitor();
   // The rest of the device description.
   v1::Request req;
@@ -358,6 +383,7 @@ void DeviceImpl::shutdown() {
   }
 #endif
   if (io_thread_.joinable()) io_thread_.join();
+  if (watchdog_thread_.joinable()) watchdog_thread_.join();
   disconnected("the Device was closed", true);  // fails what is pending, ends the subscriptions
   std::vector<std::shared_ptr<SubscriptionState>> subs;
   {
@@ -547,6 +573,9 @@ std::string DeviceImpl::read_loop() {
       return s.message();
     }
     last_rx = Clock::now();
+    // When the record's header arrived, before its message and payload: the
+    // device clock's samples (DeviceClockEstimator).
+    const std::int64_t header_unix_ns = unix_now_ns(), header_steady_ns = steady_now_ns();
     std::string msg;
     s = reader.read_message(h, &msg, idle);
     if (!s.is_ok()) return s.message();
@@ -577,6 +606,7 @@ std::string DeviceImpl::read_loop() {
         if (h.type == MessageType::kFrame) {
           v1::FrameHeader fh;
           if (!fh.ParseFromString(msg)) return "FRAME header from " + uri_ + " does not parse";
+          clock_.sample(fh.send_time_unix_ns(), header_unix_ns, header_steady_ns);
           Frame f;
           s = proto::from_proto(fh, &f.meta, opt_.limits.max_frame_bytes);
           if (s.is_ok()) s = assembler.begin(f.meta.payload_bytes, opt_.limits.max_frame_bytes);
@@ -594,13 +624,17 @@ std::string DeviceImpl::read_loop() {
         if (assembler.complete()) {
           pending_frame.payload = assembler.take();
           pending_frame.receive_time_unix_ns = unix_now_ns();
+          pending_frame.device_clock_offset_ns = estimate_clock_.load() ? clock_.offset_ns() : 0;
           deliver(std::move(pending_frame));
           pending_frame = Frame{};
         }
         break;
       }
-      case MessageType::kHeartbeat:
+      case MessageType::kHeartbeat: {
+        v1::Heartbeat hb;
+        if (hb.ParseFromString(msg)) clock_.sample(hb.time_unix_ns(), header_unix_ns, header_steady_ns);
         break;
+      }
       case MessageType::kGoodbye: {
         v1::Goodbye g;
         g.ParseFromString(msg);
@@ -699,7 +733,77 @@ void DeviceImpl::deliver(Frame&& f) {
   }
   if (!target) return;  // a subscription just cancelled
   target->received.fetch_add(1);
+  std::vector<proto::Event> events;
+  {
+    std::lock_guard<std::mutex> lock(target->watch_mu);
+    if (target->watch) {
+      const std::int64_t age_ns = f.receive_time_unix_ns - f.meta.capture_time_unix_ns - f.device_clock_offset_ns;
+      target->watch->on_frame(f.meta, age_ns, f.receive_time_unix_ns, steady_now_ns(), &events);
+    }
+  }
   target->queue.push(std::move(f));
+  raise(events);
+}
+
+void DeviceImpl::raise(std::vector<proto::Event>& events) {
+  if (events.empty()) return;
+  EventCallback cb;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    cb = event_cb_;
+  }
+  if (!cb) return;
+  for (auto& e : events) post([cb, e = std::move(e)] { cb(e); });
+  events.clear();
+}
+
+void DeviceImpl::watchdog_main() {
+  // Stalled is the one condition no frame can report: checked here, on time.
+  for (;;) {
+    std::vector<std::shared_ptr<SubscriptionState>> subs;
+    std::string why;
+    milliseconds tick{50};
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      if (watch_opts_.stalled_after.count() > 0)
+        tick = std::clamp(milliseconds(watch_opts_.stalled_after.count() / 5), milliseconds(5), milliseconds(100));
+      cv_.wait_for(lock, tick, [this] { return stop_; });
+      if (stop_) return;
+      subs = subs_;
+      if (state_ != ConnectionState::kConnected)
+        why = std::string("the connection is ") + to_string(state_) + (last_error_.empty() ? "" : ": " + last_error_);
+    }
+    std::vector<proto::Event> events;
+    const std::int64_t unix_ns = unix_now_ns(), steady_ns = steady_now_ns();
+    for (auto& s : subs) {
+      if (s->ended.load()) continue;
+      std::lock_guard<std::mutex> lock(s->watch_mu);
+      if (!s->watch) continue;
+      s->watch->check(unix_ns, steady_ns,
+                      why.empty() && !s->device_stalled.empty() ? "the device says: " + s->device_stalled : why,
+                      &events);
+    }
+    raise(events);
+  }
+}
+
+Status DeviceImpl::set_picture_watch(const PictureWatchOptions& o) {
+  if (Status s = validate(o); !s.is_ok()) return s;
+  std::vector<std::shared_ptr<SubscriptionState>> subs;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    watch_opts_ = o;
+    estimate_clock_.store(o.clock == DeviceClock::kEstimated);
+    subs = subs_;
+  }
+  cv_.notify_all();  // the watchdog's tick follows the new limit
+  for (auto& s : subs) {
+    std::lock_guard<std::mutex> lock(s->watch_mu);
+    if (s->watch)
+      s->watch = std::make_unique<PictureWatch>(o, s->client_id, s->options.stream, s->options.max_rate_fps,
+                                                steady_now_ns());
+  }
+  return Status::ok();
 }
 
 void DeviceImpl::on_event(const v1::Event& pe) {
@@ -708,6 +812,14 @@ void DeviceImpl::on_event(const v1::Event& pe) {
   EventCallback cb;
   {
     std::lock_guard<std::mutex> lock(mu_);
+    if (e.kind == proto::Event::Kind::kStreamState &&
+        (e.state == proto::StreamStateKind::kStalled || e.state == proto::StreamStateKind::kResumed)) {
+      for (auto& s : subs_) {
+        if (s->server_id.load() != e.subscription_id) continue;
+        std::lock_guard<std::mutex> l2(s->watch_mu);
+        s->device_stalled = e.state == proto::StreamStateKind::kStalled ? (e.text.empty() ? "stalled" : e.text) : "";
+      }
+    }
     if (e.kind == proto::Event::Kind::kStreamState && e.state == proto::StreamStateKind::kEnded) {
       for (auto& s : subs_) {
         if (s->server_id.load() == e.subscription_id) {
@@ -733,6 +845,9 @@ std::shared_ptr<SubscriptionState> DeviceImpl::add_subscription(const proto::Sub
     std::lock_guard<std::mutex> lock(mu_);
     s = std::make_shared<SubscriptionState>(next_client_sub_++, opts, depth);
     s->callback = std::move(cb);
+    if (!snapshot)  // one frame: nothing to watch
+      s->watch = std::make_unique<PictureWatch>(watch_opts_, s->client_id, opts.stream, opts.max_rate_fps,
+                                                steady_now_ns());
     subs_.push_back(s);
   }
   v1::Request req;
@@ -826,6 +941,19 @@ const proto::SubscribeOptions& Subscription::options() const { return state_->op
 bool Subscription::ended() const { return state_->ended.load(); }
 std::uint64_t Subscription::dropped_on_host() const { return state_->queue.dropped(); }
 std::uint64_t Subscription::received() const { return state_->received.load(); }
+std::uint32_t Subscription::id() const { return state_->client_id; }
+bool Subscription::frozen() const {
+  std::lock_guard<std::mutex> lock(state_->watch_mu);
+  return state_->watch && state_->watch->frozen();
+}
+bool Subscription::late() const {
+  std::lock_guard<std::mutex> lock(state_->watch_mu);
+  return state_->watch && state_->watch->late();
+}
+bool Subscription::stalled() const {
+  std::lock_guard<std::mutex> lock(state_->watch_mu);
+  return state_->watch && state_->watch->stalled();
+}
 void Subscription::cancel() { device_->cancel_subscription(state_); }
 
 // ===========================================================================
@@ -851,6 +979,8 @@ std::unique_ptr<Device> Device::connect(const std::string& uri, const ConnectOpt
       return nullptr;
     }
   }
+  st = validate(options.picture_watch);
+  if (!st.is_ok()) return nullptr;
   auto impl = std::make_shared<DeviceImpl>(uri, target, options);
   st = impl->connect_first();
   if (!st.is_ok()) {
@@ -1013,6 +1143,8 @@ Status Device::snapshot(proto::StreamKind stream, proto::Codec codec, Frame* out
 }
 
 void Device::set_event_callback(EventCallback cb) { impl_->set_event_callback(std::move(cb)); }
+Status Device::set_picture_watch(const PictureWatchOptions& o) { return impl_->set_picture_watch(o); }
+PictureWatchOptions Device::picture_watch() const { return impl_->picture_watch(); }
 void Device::set_connection_callback(ConnectionCallback cb) { impl_->set_connection_callback(std::move(cb)); }
 
 // ===========================================================================

@@ -847,6 +847,8 @@ void to_proto(const FrameMeta& m, v1::FrameHeader* out) {
   out->set_plain(m.plain);
   if (m.focus.known) to_proto(m.focus, out->mutable_focus());
   else out->clear_focus();
+  out->set_plain_reason(static_cast<v1::PlainReason>(static_cast<int>(m.plain ? m.plain_reason : PlainReason::kNone)));
+  out->set_content_hash(m.content_hash);
 }
 
 Status from_proto(const v1::FrameHeader& in, FrameMeta* out, std::uint64_t max_frame_bytes) {
@@ -872,6 +874,11 @@ Status from_proto(const v1::FrameHeader& in, FrameMeta* out, std::uint64_t max_f
   m.subscription_dropped_frames = in.subscription_dropped_frames();
   m.stale = in.stale();
   m.plain = in.plain();
+  // A reason from a newer device than this SDK reads as none (the frame is plain all the same).
+  if (m.plain && in.plain_reason() >= static_cast<int>(PlainReason::kColdStart) &&
+      in.plain_reason() <= static_cast<int>(PlainReason::kNoProcessor))
+    m.plain_reason = static_cast<PlainReason>(in.plain_reason());
+  m.content_hash = in.content_hash();
   if (in.has_focus()) m.focus = from_proto(in.focus());
   Status s = check_frame_meta(m, max_frame_bytes);
   if (!s.is_ok()) return s;
@@ -946,6 +953,7 @@ void to_proto(const Statistics& s, v1::Statistics* out) {
   cap->set_camera_lost(s.capture.camera_lost);
   cap->set_camera_returned(s.capture.camera_returned);
   out->set_frames_plain(s.frames_plain);
+  out->set_frames_deadline_missed(s.frames_deadline_missed);
   out->set_gpu_faults(s.gpu_faults);
   out->set_gpu_recoveries(s.gpu_recoveries);
   out->set_exposure_to_sent_p50_ms(s.exposure_to_sent_p50_ms);
@@ -1021,6 +1029,7 @@ void from_proto(const v1::Statistics& in, Statistics* out) {
   s.capture.camera_lost = cap.camera_lost();
   s.capture.camera_returned = cap.camera_returned();
   s.frames_plain = in.frames_plain();
+  s.frames_deadline_missed = in.frames_deadline_missed();
   s.gpu_faults = in.gpu_faults();
   s.gpu_recoveries = in.gpu_recoveries();
   s.exposure_to_sent_p50_ms = in.exposure_to_sent_p50_ms();
@@ -1050,6 +1059,10 @@ void to_proto(const Event& e, v1::Event* out) {
       c->set_changed_by(e.text);
       break;
     }
+    case Event::Kind::kFrozen:
+    case Event::Kind::kLate:
+    case Event::Kind::kStalled:
+      break;  // raised by the host SDK itself: no wire form (out has no kind)
     case Event::Kind::kStreamState: {
       auto* s = out->mutable_stream_state();
       s->set_subscription_id(e.subscription_id);

@@ -38,6 +38,16 @@ const char* to_string(DisparitySource s) {
   }
   return "?";
 }
+const char* to_string(PlainReason r) {
+  switch (r) {
+    case PlainReason::kNone: return "none";
+    case PlainReason::kColdStart: return "cold_start";
+    case PlainReason::kFault: return "fault";
+    case PlainReason::kDeadline: return "deadline";
+    case PlainReason::kNoProcessor: return "no_processor";
+  }
+  return "?";
+}
 const char* to_string(StreamStateKind k) {
   switch (k) {
     case StreamStateKind::kStarted: return "started";
@@ -467,6 +477,18 @@ std::string Event::describe() const {
         << to_string(state);
       if (!text.empty()) s << ": " << text;
       break;
+    case Kind::kFrozen:
+    case Kind::kLate:
+    case Kind::kStalled: {
+      const char* what = kind == Kind::kFrozen ? "frozen" : kind == Kind::kLate ? "late" : "stalled";
+      char ms[32];
+      std::snprintf(ms, sizeof ms, "%.0f ms", duration_ms);
+      s << what << (raised ? "" : " cleared") << ": stream " << to_string(stream) << " (subscription "
+        << subscription_id << ")";
+      if (!text.empty()) s << ": " << text;
+      else s << ", " << ms;
+      break;
+    }
   }
   return s.str();
 }

@@ -33,6 +33,19 @@
 //                     buffers take longer than the first frame may wait), again after
 //                     a fault (resetting the GPU first where the fault may have left
 //                     its context unusable), with backoff while it fails.
+//   fail-safe thread  watches the per-frame deadline (FrameLoopOptions::deadline,
+//                     from the frame's exposure). When the enhancement of a frame
+//                     is not done by then, it sends that frame's plain picture in
+//                     its place (reason kDeadline; the late enhanced one is dropped)
+//                     and, while the enhancement is still busy, every newer frame
+//                     the camera delivers, also plain: a stalled pipeline never
+//                     stops the picture. Processing takes frames again once the
+//                     enhancement returns; output and capture order are kept (one
+//                     lock assigns output_sequence as a job goes to the encoder, and
+//                     processing takes no new frame while the fail-safe holds one).
+//
+// Every frame's header carries content_sample_hash (content_hash.h) of the
+// camera's left image as captured, before any stage touches it.
 //
 // Thread-safety: start()/stop() from one controlling thread; the rest is internal.
 #pragma once
@@ -57,12 +70,24 @@
 
 namespace depthcue::device {
 
+/// depthcued's per-frame deadline: 150 ms after exposure leaves 50 ms of ISO
+/// 16505's 200 ms for encoding, transport and display.
+constexpr std::chrono::milliseconds kDefaultFrameDeadline{150};
+
 struct FrameLoopOptions {
   std::chrono::milliseconds lost_after{2000};  ///< no frame for this long = camera lost
   std::chrono::milliseconds max_backoff{2000};
   /// Every this many frames with a matcher and ground truth, the matcher's map is
   /// compared with the ground truth (Statistics::disparity_bad2_percent); 0 = never.
   int quality_every = 30;
+  /// The per-frame deadline of the enhancement, from the frame's exposure: a
+  /// frame whose depth cues are not done by then goes out as the plain picture
+  /// (PlainReason::kDeadline, counted in Statistics::frames_deadline_missed),
+  /// and the enhanced one, when it comes, is dropped. 0 = no deadline: the
+  /// default of the library, so that an in-process service (the tests) keeps its
+  /// enhanced frames on a slow machine; depthcued sets kDefaultFrameDeadline
+  /// (--frame-deadline-ms).
+  std::chrono::milliseconds deadline{0};
 };
 
 class FrameLoop {
@@ -87,6 +112,13 @@ class FrameLoop {
   bool enhanced_ready() const { return ready_flag_.load(); }
   /// Tests: the processor's next frame fails as a device fault does.
   void inject_fault() { inject_fault_.store(true); }
+  /// Tests: from the next frame on, every enhancement waits `enhancement` before
+  /// it starts (a stalled pipeline) and every encoding `encode` (a slow encoder);
+  /// 0 = none.
+  void inject_delays(std::chrono::milliseconds enhancement, std::chrono::milliseconds encode) {
+    inject_enhance_ms_.store(enhancement.count());
+    inject_encode_ms_.store(encode.count());
+  }
 
  private:
   struct Slot;
@@ -96,6 +128,8 @@ class FrameLoop {
     CapturedFrame* frame = nullptr;
     Slot* slot = nullptr;
     bool plain = false;
+    protocol::PlainReason plain_reason = protocol::PlainReason::kNone;
+    std::int64_t capture_steady_ns = 0;  // the frame's exposure, for the device latency
     bool has_refined = false;
     bool has_rectified_left = false;
     bool has_matched = false;
@@ -112,7 +146,25 @@ class FrameLoop {
   void process_main();
   void encode_main();
   void init_main();
+  void failsafe_main();
   void process_one(CapturedFrame* f);
+  /// What the fail-safe needs to make a plain picture without the processing
+  /// thread's state: a copy taken when an enhancement starts.
+  struct PlainContext {
+    std::shared_ptr<const stereo::RectificationMaps> maps;
+    std::uint64_t generation = 0;
+    protocol::FocusStatus focus;
+  };
+  /// The plain picture of `f` into slot->result.enhanced (remapped with `maps`
+  /// where set), and into rectified_left when `want_left`; appends its stage.
+  Status make_plain(const CapturedFrame& f, const stereo::RectificationMaps* maps, Slot* slot, bool want_left,
+                    std::vector<protocol::StageTiming>* stages);
+  /// The fail-safe: the plain picture of `f` as a job of `slot`, published.
+  void failsafe_publish(const CapturedFrame& f, const PlainContext& ctx, Slot* slot);
+  /// Numbers the job and hands it to the encoder (under out_mu_: in order).
+  void publish_job(Job* job);
+  /// Sleeps `ms` in small steps (returns early when stopping).
+  void sleep_unless_stopping(std::int64_t ms);
   void apply_config(const ConfigSnapshot& snap, int width, int height);
   /// The frame's focus: by hand, or the nearest obstacle's (then *p is rewritten to
   /// focus by disparity there). Says where and why in *status; true in mode nearest.
@@ -133,12 +185,14 @@ class FrameLoop {
 
   // Frames: a fixed pool (capture 1, ready 1, processing 1, waiting for the encoder
   // 1, encoding 1), never reallocated at the source's size.
-  static constexpr int kFrames = 5;
+  // The fail-safe may hold one more frame while processing holds its own.
+  static constexpr int kFrames = 6;
   std::vector<std::unique_ptr<CapturedFrame>> frame_store_;
   protocol::BoundedQueue<CapturedFrame*> free_{kFrames, protocol::OverflowPolicy::kRejectNew};
   protocol::BoundedQueue<CapturedFrame*> ready_{1, protocol::OverflowPolicy::kDropOldest};
-  // Output slots: processing fills one while the encoder drains the other.
-  static constexpr int kSlots = 2;
+  // Output slots: processing fills one while the encoder drains another; the
+  // fail-safe's plain pictures take the third.
+  static constexpr int kSlots = 3;
   std::vector<std::unique_ptr<Slot>> slot_store_;
   // The pool's buffers as allocated (pointer, bytes), for pinning: read once here,
   // never from the Image objects while the capture thread writes them.
@@ -146,11 +200,24 @@ class FrameLoop {
   protocol::BoundedQueue<Slot*> free_slots_{kSlots, protocol::OverflowPolicy::kRejectNew};
   protocol::BoundedQueue<Job*> to_encode_{kSlots, protocol::OverflowPolicy::kRejectNew};
 
-  std::thread capture_thread_, process_thread_, encode_thread_, init_thread_;
+  std::thread capture_thread_, process_thread_, encode_thread_, init_thread_, failsafe_thread_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> connected_{false};
   std::atomic<bool> ready_flag_{false};
   std::atomic<bool> inject_fault_{false};
+  std::atomic<std::int64_t> inject_enhance_ms_{0}, inject_encode_ms_{0};
+  std::atomic<bool> init_failed_{false};  // the init thread's last attempt failed (plain reason kFault)
+
+  // The deadline: the frame processing is enhancing, watched by the fail-safe.
+  std::mutex out_mu_;
+  std::condition_variable out_cv_;
+  CapturedFrame* enhancing_ = nullptr;      // guarded by out_mu_; null: none
+  std::chrono::steady_clock::time_point enhancing_deadline_{};  // guarded by out_mu_
+  PlainContext enhancing_ctx_;              // guarded by out_mu_
+  bool enhancing_taken_ = false;            // guarded by out_mu_: the fail-safe sent it plain
+  bool failsafe_busy_ = false;              // guarded by out_mu_: it holds a frame or takes one
+  std::uint64_t output_sequence_ = 0;       // guarded by out_mu_
+  bool missing_deadline_ = false;           // guarded by out_mu_: a miss was logged, no frame made it since
   std::atomic<int> in_flight_{0};  // frames handed to processing and not yet published or dropped
   bool first_start_ok_ = false;
 
@@ -173,7 +240,7 @@ class FrameLoop {
   bool have_rectified_camera_ = false;
   ImageU8 plain_left_;              // the plain picture's rectified left image
   ImageF no_disparity_;
-  std::uint64_t output_sequence_ = 0;
+  protocol::FocusStatus last_focus_status_;  // the last frame's, for the fail-safe's frames
   std::uint64_t matched_frames_ = 0;
   std::string last_disparity_note_;
   std::string last_geometry_note_;

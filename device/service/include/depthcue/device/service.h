@@ -77,6 +77,10 @@ class Service : public RequestHandler {
   /// path a trapping kernel); the service falls back to the plain picture and
   /// re-initialises (docs/DEVICE.md, "GPU faults").
   void inject_processing_fault();
+  /// Tests: every enhancement from the next frame on waits `enhancement` first (a
+  /// stalled pipeline: the fail-safe sends plain pictures past the deadline), and
+  /// every encoding `encode` (a slow encoder: frames reach clients late); 0 = none.
+  void inject_delays(std::chrono::milliseconds enhancement, std::chrono::milliseconds encode);
 
   /// The first TCP listener's bound address (host "" and port 0 when none).
   protocol::TcpEndpoint endpoint() const;

@@ -32,6 +32,8 @@ class StatisticsCollector {
   /// A processing fault (on the GPU: counted in gpu_faults) and a recovery from one.
   void processing_fault(bool gpu);
   void processing_recovered();
+  /// A frame sent as the plain picture because its enhancement missed the deadline.
+  void frame_deadline_missed();
   void set_enhanced_ready(bool ready);
   void set_rectifying(bool on);
   void set_matcher(const std::string& name);
@@ -82,7 +84,7 @@ class StatisticsCollector {
   std::string capture_kind_;
   protocol::DisparitySource disparity_source_ = protocol::DisparitySource::kNone;
   std::string backend_;
-  std::uint64_t frames_plain_ = 0, gpu_faults_ = 0, gpu_recoveries_ = 0;
+  std::uint64_t frames_plain_ = 0, gpu_faults_ = 0, gpu_recoveries_ = 0, frames_deadline_missed_ = 0;
   bool last_fault_gpu_ = false;
   bool enhanced_ready_ = false, rectifying_ = false;
   std::string matcher_;

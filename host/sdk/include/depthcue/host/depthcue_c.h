@@ -13,8 +13,9 @@
  * until the next depthcue_next_frame() on the same subscription or its release;
  * one passed to a callback is valid during the call only.
  *
- * Callbacks run on SDK threads (one per subscription); they must not call
- * depthcue_unsubscribe() on their own subscription or depthcue_disconnect(). */
+ * Callbacks run on SDK threads (one per subscription; events on one thread of
+ * their own); they must not call depthcue_unsubscribe() on their own
+ * subscription or depthcue_disconnect(). */
 #ifndef DEPTHCUE_HOST_DEPTHCUE_C_H_
 #define DEPTHCUE_HOST_DEPTHCUE_C_H_
 
@@ -72,7 +73,48 @@ typedef struct depthcue_frame {
   const uint8_t* data;            /* payload: raw rows or JPEG bytes */
   size_t size;
   int stale;                      /* 1: not live, the last good frame repeated while the camera is lost */
+  /* Appended fields (a program built against an older header never sees them). */
+  int plain;                      /* 1: the plain camera picture, no depth cues (see plain_reason) */
+  int plain_reason;               /* depthcue_plain_reason; DEPTHCUE_PLAIN_NONE when not plain */
+  uint64_t content_hash;          /* hash of a sample of the camera image as captured; 0 = not said */
+  double age_ms;                  /* exposure -> arrival here, ms, exposure on the host clock (what LATE compares) */
 } depthcue_frame;
+
+typedef enum depthcue_plain_reason {
+  DEPTHCUE_PLAIN_NONE = 0,
+  DEPTHCUE_PLAIN_COLD_START = 1,   /* the depth-cue pipeline is not ready yet */
+  DEPTHCUE_PLAIN_FAULT = 2,        /* re-initialising after a processing (GPU) fault */
+  DEPTHCUE_PLAIN_DEADLINE = 3,     /* the enhancement missed the device's per-frame deadline */
+  DEPTHCUE_PLAIN_NO_PROCESSOR = 4  /* the device has no depth-cue pipeline */
+} depthcue_plain_reason;
+
+typedef enum depthcue_event_kind {
+  DEPTHCUE_EVENT_CAMERA_LOST = 1,
+  DEPTHCUE_EVENT_CAMERA_BACK = 2,
+  DEPTHCUE_EVENT_CONFIG_CHANGED = 3,
+  DEPTHCUE_EVENT_STREAM_STATE = 4,
+  DEPTHCUE_EVENT_PROCESSING_FAULT = 5,
+  DEPTHCUE_EVENT_PROCESSING_RECOVERED = 6,
+  /* Raised by the SDK itself (docs/SDK.md, "Frozen, late, stalled"), once when the
+   * condition starts (raised = 1) and once when it clears (raised = 0). */
+  DEPTHCUE_EVENT_FROZEN = 7,   /* frames keep coming, the camera picture does not change */
+  DEPTHCUE_EVENT_LATE = 8,     /* a frame older than the limit on arrival (default 200 ms) */
+  DEPTHCUE_EVENT_STALLED = 9   /* no frame for longer than the limit (default 500 ms) */
+} depthcue_event_kind;
+
+typedef struct depthcue_event {
+  int kind;                   /* depthcue_event_kind */
+  int raised;                 /* FROZEN, LATE, STALLED: 1 raised, 0 cleared; 1 for the others */
+  uint32_t subscription_id;   /* STREAM_STATE: the device's; FROZEN, LATE, STALLED: depthcue_subscription_id() */
+  int stream;                 /* depthcue_stream of STREAM_STATE, FROZEN, LATE, STALLED */
+  uint64_t event_sequence;    /* the device's (0 for the SDK's own events) */
+  int64_t time_unix_ns;       /* the device's clock; the host's for FROZEN, LATE, STALLED */
+  double duration_ms;         /* FROZEN: unchanged for; LATE: the frame's age; STALLED: since the last frame */
+  const char* text;           /* the detail (reason, source, ...); valid during the call */
+  const char* description;    /* one line for a log; valid during the call */
+} depthcue_event;
+
+typedef void (*depthcue_event_callback)(const depthcue_event* event, void* user);
 
 typedef void (*depthcue_frame_callback)(const depthcue_frame* frame, void* user);
 
@@ -129,6 +171,20 @@ depthcue_status depthcue_subscribe_callback(depthcue_device* device, int stream,
 /* Waits at most timeout_ms. DEPTHCUE_TIMEOUT if none came; DEPTHCUE_NOT_FOUND when the stream ended. */
 depthcue_status depthcue_next_frame(depthcue_subscription* sub, int timeout_ms, depthcue_frame* out);
 uint64_t depthcue_dropped_on_host(depthcue_subscription* sub);
+/* The SDK's number of the subscription: the subscription_id of its FROZEN, LATE and STALLED events. */
+uint32_t depthcue_subscription_id(depthcue_subscription* sub);
+
+/* Events of the device and of the SDK's picture watch, on one SDK thread; NULL
+ * callback: none. The callback must return quickly (events wait behind it). */
+depthcue_status depthcue_set_event_callback(depthcue_device* device, depthcue_event_callback callback, void* user);
+/* The picture watch's limits (every subscription's watch starts afresh): FROZEN
+ * after frozen_frames consecutive frames of the same picture spanning
+ * frozen_after_ms; LATE above late_after_ms of age; STALLED after stalled_after_ms
+ * without a frame. A value < 0 keeps the current one, 0 switches that check off
+ * (frozen_after_ms 0: the frame count alone). DEPTHCUE_INVALID_ARGUMENT names the
+ * field. Defaults: 3 frames, 500 ms, 200 ms, 500 ms. */
+depthcue_status depthcue_set_picture_watch(depthcue_device* device, int frozen_frames, int frozen_after_ms,
+                                           int late_after_ms, int stalled_after_ms);
 void depthcue_unsubscribe(depthcue_subscription* sub);
 
 #ifdef __cplusplus

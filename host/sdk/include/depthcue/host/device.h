@@ -29,6 +29,11 @@
 // subscription's frames, counted in dropped_on_host(), and delays nothing else);
 // event and connection callbacks on one shared callback thread. A callback may call
 // any Device method except the destructor.
+//
+// Frozen, late, stalled: every subscription but a snapshot is watched
+// (picture_watch.h, docs/SDK.md): the SDK raises Event::Kind::kFrozen, kLate and
+// kStalled through the event callback, once when each starts and once when it
+// clears; a watchdog thread raises kStalled while no frame arrives.
 #pragma once
 
 #include <chrono>
@@ -39,6 +44,7 @@
 #include <string>
 #include <vector>
 
+#include "depthcue/host/picture_watch.h"
 #include "depthcue/image.h"
 #include "depthcue/protocol/framing.h"
 #include "depthcue/protocol/types.h"
@@ -60,6 +66,8 @@ struct ConnectOptions {
   std::uint32_t protocol_major = protocol::kProtocolMajor;
   std::uint32_t protocol_minor = protocol::kProtocolMinor;
   protocol::FramingLimits limits;
+  /// The frozen, late and stalled events (validated by connect()).
+  PictureWatchOptions picture_watch;
 };
 
 enum class ConnectionState {
@@ -76,6 +84,9 @@ struct Frame {
   /// Raw: rows of meta.row_stride_bytes (RGB8 or float32 disparity); JPEG: the file bytes.
   std::vector<std::uint8_t> payload;
   std::int64_t receive_time_unix_ns = 0;  ///< when its last byte arrived (host system clock)
+  /// host clock - device clock, ns, as the SDK maps the device's timestamps
+  /// (PictureWatchOptions::clock: the estimate, or 0 for synchronised clocks).
+  std::int64_t device_clock_offset_ns = 0;
 
   /// The image as 8-bit RGB (raw RGB8 copied, JPEG decoded). kUnavailable for
   /// JPEG in an SDK built without libjpeg-turbo; kInvalidArgument for disparity.
@@ -84,8 +95,11 @@ struct Frame {
   Status to_disparity(ImageF* out) const;
   /// Device send start -> last byte here, in ms (clocks synchronised: loopback).
   double transport_ms() const;
-  /// Capture -> last byte here, in ms.
+  /// Capture -> last byte here, in ms (clocks synchronised: loopback).
   double end_to_end_ms() const;
+  /// The frame's age on arrival: exposure (mapped onto the host clock with
+  /// device_clock_offset_ns) -> last byte here, in ms. What kLate compares.
+  double age_ms() const;
   /// The duration of a device stage by name, ms (-1 if the frame has none).
   double stage_ms(const std::string& name) const;
 };
@@ -111,6 +125,13 @@ class Subscription {
   std::uint64_t dropped_on_host() const;
   /// Frames received so far.
   std::uint64_t received() const;
+  /// The SDK's number of this subscription (the same across reconnects): the
+  /// subscription_id of its frozen, late and stalled events.
+  std::uint32_t id() const;
+  /// Whether its picture is frozen, late or stalled now (the last event of each).
+  bool frozen() const;
+  bool late() const;
+  bool stalled() const;
   /// Ends the subscription now (also done by the destructor).
   void cancel();
 
@@ -214,6 +235,10 @@ class Device {
 
   // --- events ---
   void set_event_callback(EventCallback callback);
+  /// New limits for the frozen, late and stalled events; every subscription's
+  /// watch starts afresh with them. kInvalidArgument naming the field.
+  Status set_picture_watch(const PictureWatchOptions& options);
+  PictureWatchOptions picture_watch() const;
   void set_connection_callback(ConnectionCallback callback);
 
  private:

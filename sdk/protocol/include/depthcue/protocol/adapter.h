@@ -86,6 +86,8 @@ Status from_proto(const v1::FrameHeader& in, FrameMeta* out, std::uint64_t max_f
 // --- statistics and events -------------------------------------------------------
 void to_proto(const Statistics& s, v1::Statistics* out);
 void from_proto(const v1::Statistics& in, Statistics* out);
+/// The host SDK's own events (kFrozen, kLate, kStalled) have no wire form: only
+/// their sequence and time are set.
 void to_proto(const Event& e, v1::Event* out);
 /// kBadFormat for an event of a kind this side does not know (a newer minor).
 Status from_proto(const v1::Event& in, Event* out);

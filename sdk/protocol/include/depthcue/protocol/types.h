@@ -180,6 +180,16 @@ struct FocusStatus {
   std::string describe() const;
 };
 
+/// Why a frame of the enhanced stream is the plain picture (v1.PlainReason).
+enum class PlainReason : int {
+  kNone = 0,          ///< not plain (or a device that does not say)
+  kColdStart = 1,     ///< the depth-cue pipeline is not ready yet
+  kFault = 2,         ///< re-initialising after a processing (GPU) fault
+  kDeadline = 3,      ///< the enhancement missed the per-frame deadline
+  kNoProcessor = 4,   ///< this device has no depth-cue pipeline at all
+};
+const char* to_string(PlainReason r);  ///< "none", "cold_start", "fault", "deadline", "no_processor"
+
 /// Describes one frame exactly (the protocol's FrameHeader).
 struct FrameMeta {
   std::uint32_t subscription_id = 0;
@@ -203,7 +213,14 @@ struct FrameMeta {
   /// The (rectified) camera picture without depth cues: the pipeline is not ready
   /// (cold start) or fell back after a GPU fault (stream.proto).
   bool plain = false;
+  /// Why the picture is plain (kNone when it is not).
+  PlainReason plain_reason = PlainReason::kNone;
   FocusStatus focus;  ///< where this frame is focused and why
+  /// A hash of a sparse sample of the camera's left image as captured, before any
+  /// processing (content_sample_hash, docs/PROTOCOL.md "Frames"): the same value
+  /// on consecutive live frames means the camera repeated its picture. 0 = the
+  /// device does not say (one built before it).
+  std::uint64_t content_hash = 0;
 };
 
 /// Checks that a header is self-consistent (sizes, stride, payload size of a raw
@@ -289,6 +306,9 @@ struct Statistics {
   std::uint64_t frames_plain = 0;    ///< frames sent as plain pictures (FrameMeta::plain)
   std::uint64_t gpu_faults = 0;      ///< GPU errors of the pipeline or matcher since start
   std::uint64_t gpu_recoveries = 0;  ///< times the GPU path ran again after a fault
+  /// Frames sent as plain pictures because the enhancement missed the per-frame
+  /// deadline (PlainReason::kDeadline; also counted in frames_plain).
+  std::uint64_t frames_deadline_missed = 0;
   /// Capture exposure -> last byte of the frame written to a client, over the
   /// statistics window, ms (0 = no frame sent).
   double exposure_to_sent_p50_ms = 0, exposure_to_sent_p99_ms = 0;
@@ -306,7 +326,21 @@ const char* to_string(StreamStateKind k);
 
 /// An asynchronous event from the device.
 struct Event {
-  enum class Kind { kCameraLost, kCameraBack, kConfigChanged, kStreamState, kProcessingFault, kProcessingRecovered };
+  /// kFrozen, kLate and kStalled are raised by the host SDK itself (its picture
+  /// watch, depthcue/host/picture_watch.h), never sent by a device: event_sequence
+  /// 0, time_unix_ns the host's clock, subscription_id and stream the
+  /// subscription's, `raised` false when the condition has cleared.
+  enum class Kind {
+    kCameraLost,
+    kCameraBack,
+    kConfigChanged,
+    kStreamState,
+    kProcessingFault,
+    kProcessingRecovered,
+    kFrozen,   ///< live frames keep coming but the camera image does not change
+    kLate,     ///< a frame's age (exposure to arrival) exceeds the limit
+    kStalled,  ///< no frame for longer than the limit
+  };
   Kind kind = Kind::kConfigChanged;
   std::uint64_t event_sequence = 0;
   std::int64_t time_unix_ns = 0;
@@ -314,9 +348,14 @@ struct Event {
                                      ///< processing_fault: reason; processing_recovered: detail
   std::uint64_t generation = 0;      ///< config_changed
   std::vector<std::string> paths;    ///< config_changed
-  std::uint32_t subscription_id = 0; ///< stream_state
-  StreamKind stream = StreamKind::kEnhanced;          ///< stream_state
+  std::uint32_t subscription_id = 0; ///< stream_state: the device's id; frozen, late, stalled: the SDK's
+                                     ///< (host::Subscription::id(), the same across reconnects)
+  StreamKind stream = StreamKind::kEnhanced;          ///< stream_state, frozen, late, stalled
   StreamStateKind state = StreamStateKind::kStarted;  ///< stream_state
+  bool raised = true;                ///< frozen, late, stalled: true raised, false cleared
+  /// frozen: how long the picture has not changed (exposure times, ms); late: the
+  /// frame's age, ms; stalled: time since the last frame, ms.
+  double duration_ms = 0;
   std::string describe() const;      ///< one line for logs and the CLI
 };
 
