@@ -4,7 +4,9 @@
 //
 //   depthcue-fuzz-seeds tests/fuzz/corpus
 //
-// Files are named after what they hold; running it again rewrites the same bytes.
+// Files are named after what they hold; running it again rewrites the same bytes
+// and leaves other files alone (the inputs libFuzzer saved when a target broke,
+// regression_crash-*, are kept as they came).
 #include <sys/stat.h>
 
 #include <cerrno>
@@ -285,6 +287,9 @@ void assignment() {
   put(t, "focus.txt", std::string("focus.mode=disparity\nfocus.disparity_px=45"));
   put(t, "gamma.txt", std::string("contrast.gamma=1.5,1.2,1,1,1"));
   put(t, "stereo.txt", std::string("stereo.source=ground_truth\nstereo.max_disparity_px=64"));
+  // Regression: paths with an empty part ("." named no field, and its last was
+  // taken). The fuzzer's own input is kept beside it (regression_crash-*).
+  put(t, "regression_empty_path_part.txt", std::string(".=6\nfocus..distance_m=3\nfocus.=1"));
 }
 
 void usb_wire() {
@@ -326,6 +331,12 @@ void pfm_pnm_disparity() {
   must(io::encode_pfm(rgb.cview(), io::Endian::kBig, &b), "pfm");
   put("fuzz_pfm", "rgb_big.pfm", b);
 
+  // Regression: 3e38 at scale 0.5 read as an infinite disparity, counted valid.
+  depthcue::ImageF huge(1, 1, 1);
+  huge.at(0, 0) = 3e38f;
+  must(io::encode_pfm(huge.cview(), io::Endian::kLittle, &b), "pfm");
+  put_with("fuzz_disparity_file", "regression_scaled_beyond_float", 3 << 1, b.data(), b.size());
+
   const auto g8 = ramp<std::uint8_t>(6, 4, 1, 256);
   must(io::encode_pnm(g8.cview(), &b), "pgm");
   put("fuzz_pnm", "grey8.pgm", b);
@@ -358,6 +369,13 @@ void calibration() {
     rect.append(p + 1, e + 1);
   }
   put(t, "kitti_rectified_only.txt", rect);
+  // Regression: sizes beyond int's range were cast to int unchecked (UBSan).
+  std::string wide = kMiddlebury;
+  wide.replace(wide.find("width=741"), 9, "width=1e10");
+  put(t, "regression_middlebury_width_beyond_int.txt", wide);
+  std::string tall = rect;
+  tall.replace(tall.find("1.242000e+03"), 12, "1.242000e+12");
+  put(t, "regression_kitti_size_beyond_int.txt", tall);
 }
 
 void jpeg() {

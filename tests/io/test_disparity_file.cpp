@@ -66,6 +66,20 @@ TEST(DisparityFile, PfmInfNanAndNegativeAreMissing) {
   EXPECT_EQ(d.at(4, 0), 25.0f);
 }
 
+// A finite stored value that the scale takes beyond float's range read as an
+// infinite disparity, counted valid (found by the disparity file fuzz target).
+TEST(DisparityFile, ValuesScaledBeyondFloatAreMissing) {
+  ImageF raw(3, 1);
+  raw.at(0, 0) = 3e38f;
+  raw.at(1, 0) = -3e38f;
+  raw.at(2, 0) = 1e38f;
+  ImageF d;
+  EXPECT_EQ(1, stored_to_disparity(raw.cview(), 0.5, kInf, &d));
+  EXPECT_EQ(d.at(0, 0), px::kMissing);
+  EXPECT_EQ(d.at(1, 0), px::kMissing);
+  EXPECT_FLOAT_EQ(d.at(2, 0), 2e38f);
+}
+
 TEST(DisparityFile, PfmSaveLoadIsExactAndWritesInfForMissing) {
   ScratchDir dir;
   ImageF d(6, 4);

@@ -152,9 +152,10 @@ std::unique_ptr<TcpStream> TcpStream::connect(const TcpEndpoint& to, std::chrono
               "cannot connect to " + to.uri() + ": " + errno_text(e)};
       continue;
     }
+    std::string peer = format_address(ai->ai_addr, ai->ai_addrlen);  // ai lives in res
     ::freeaddrinfo(res);
     *status = Status::ok();
-    return std::make_unique<TcpStream>(fd, format_address(ai->ai_addr, ai->ai_addrlen));
+    return std::make_unique<TcpStream>(fd, std::move(peer));
   }
   ::freeaddrinfo(res);
   *status = last;

@@ -108,7 +108,10 @@ long long stored_to_disparity(ImageView<const float> stored, double scale, doubl
         d[x] = px::kMissing;
         continue;
       }
-      const float dv = static_cast<float>(v * inv);
+      // A scale below 1 can take a finite stored value beyond float's range
+      // (3e38 / 0.5): that is no disparity either, not an infinite one.
+      const double dd = v * inv;
+      const float dv = std::fabs(dd) <= std::numeric_limits<float>::max() ? static_cast<float>(dd) : -1.0f;
       if (dv < 0.0f) {
         d[x] = px::kMissing;
         continue;
