@@ -122,6 +122,41 @@ TEST_F(Ctl, RefusalsAreOneLineWithTheFieldAndExit4) {
   EXPECT_EQ(default_text("desat.xi") + "\n", r.out);
 }
 
+TEST_F(Ctl, RefinementAndTemporalFilterByDottedPath) {
+  EXPECT_EQ("fill_median\n", ctl({"get", "refinement.mode"}).out);
+  EXPECT_EQ("on\n", ctl({"get", "temporal.enabled"}).out);
+  RunResult r = ctl({"get", "temporal"});
+  ASSERT_EQ(0, r.status) << r.err;
+  EXPECT_NE(std::string::npos, r.out.find("temporal.a_max = " + default_text("temporal.a_max"))) << r.out;
+  r = ctl({"set", "refinement.mode=paper", "temporal.enabled=off", "refinement.fill_median.radius_px=4",
+           "temporal.confirm_frames=2"});
+  ASSERT_EQ(0, r.status) << r.err;
+  EXPECT_NE(std::string::npos, r.out.find("refinement.mode = paper")) << r.out;
+  EXPECT_NE(std::string::npos, r.out.find("temporal.enabled = off")) << r.out;
+  EXPECT_EQ("paper\n", ctl({"get", "refinement.mode"}).out);
+  EXPECT_EQ("4\n", ctl({"get", "refinement.fill_median.radius_px"}).out);
+  EXPECT_EQ("off\n", ctl({"get", "temporal.enabled"}).out);
+  const json j = parse(ctl({"get", "--json"}).out);
+  EXPECT_EQ("REFINEMENT_MODE_PAPER", j["config"]["refinement"]["mode"]);
+  EXPECT_EQ(2, j["config"]["temporal"]["confirm_frames"].get<int>());
+  // Out of range: exit 4 naming the field, nothing applied.
+  expect_failure(ctl({"set", "refinement.fill_median.radius_px=9"}), 4,
+                 "refinement.fill_median.radius_px = 9 is out of range [1, 8]");
+  expect_failure(ctl({"set", "temporal.a_max=1"}), 4, "temporal.a_max = 1 is out of range [0, 0.99]");
+  expect_failure(ctl({"set", "temporal.enabled=on", "temporal.tau_disparity_px2=0"}), 4,
+                 "temporal.tau_disparity_px2 = 0 is out of range (0, 1e6]");
+  EXPECT_EQ("off\n", ctl({"get", "temporal.enabled"}).out);
+  // Not values: exit 2.
+  expect_failure(ctl({"set", "refinement.mode=median"}), 2, "is not one of paper, fill_median");
+  expect_failure(ctl({"set", "temporal.max_hold_frames=-1"}), 2, "is not a non-negative integer");
+  // Saved and back after a reset and a restart of nothing but the settings.
+  ASSERT_EQ(0, ctl({"save"}).status);
+  EXPECT_NE(std::string::npos, read_text(dir_.file("cfg/config.json")).find("\"REFINEMENT_MODE_PAPER\""));
+  ASSERT_EQ(0, ctl({"reset"}).status);
+  EXPECT_EQ("fill_median\n", ctl({"get", "refinement.mode"}).out);
+  EXPECT_EQ("on\n", ctl({"get", "temporal.enabled"}).out);
+}
+
 TEST_F(Ctl, BadCommandLinesExit2) {
   expect_failure(ctl({"set", "focus.distance_m=far"}), 2, "is not a number");
   expect_failure(ctl({"set", "focus=3"}), 2, "is a group");

@@ -29,3 +29,9 @@ if(TARGET depthcue_sim_sources)
     LIBS depthcue_host depthcue_device depthcue_frame_sources
     LABELS device)
 endif()
+# The refinement and the temporal filter set over the protocol change what the
+# frame loop runs (the reference matcher on the test pattern).
+depthcue_add_gtest(depthcue_pipeline_config_service_tests
+  SOURCES pipeline_config_test.cpp
+  LIBS depthcue_host depthcue_device depthcue_frame_sources
+  LABELS device)

@@ -116,6 +116,54 @@ TEST(ConfigStore, SavedConfigurationSurvivesARestart) {
   EXPECT_TRUE(s2.load_warnings().empty());
 }
 
+TEST(ConfigStore, TheRefinementAndTheTemporalFilterSurviveARestart) {
+  TempDir dir;
+  {
+    ConfigStore s(dir.path());
+    s.load();
+    std::shared_ptr<const ConfigSnapshot> a;
+    std::vector<std::string> changed;
+    std::string field;
+    ASSERT_TRUE(s.update(
+                     [](const proto::DeviceConfig& cur, proto::DeviceConfig* n, std::string*) {
+                       *n = cur;
+                       n->params.refinement = Refinement::kPaper;
+                       n->params.fill_median.radius = 4;
+                       n->temporal.enabled = false;
+                       n->temporal.filter.a_max = 0.75f;
+                       n->temporal.filter.max_hold_frames = 2;
+                       return Status::ok();
+                     },
+                     nullptr, "test", &a, &changed, &field)
+                    .is_ok());
+    EXPECT_EQ((std::vector<std::string>{"refinement.mode", "refinement.fill_median.radius_px", "temporal.enabled",
+                                        "temporal.a_max", "temporal.max_hold_frames"}),
+              changed);
+    ASSERT_TRUE(s.save(nullptr, nullptr).is_ok());
+  }
+  const std::string text = read_text(dir.file("config.json"));
+  for (const char* key : {"\"REFINEMENT_MODE_PAPER\"", "\"radius_px\": 4", "\"temporal\"", "\"a_max\": 0.75"})
+    EXPECT_NE(std::string::npos, text.find(key)) << key << " in\n" << text;
+  ConfigStore s2(dir.path());
+  s2.load();
+  EXPECT_EQ(0u, s2.origin().find("saved")) << s2.origin();
+  const auto& c = s2.current()->config;
+  EXPECT_EQ(Refinement::kPaper, c.params.refinement);
+  EXPECT_EQ(4, c.params.fill_median.radius);
+  EXPECT_FALSE(c.temporal.enabled);
+  EXPECT_FLOAT_EQ(0.75f, c.temporal.filter.a_max);
+  EXPECT_EQ(2, c.temporal.filter.max_hold_frames);
+  EXPECT_EQ(TemporalFilterParams{}.confirm_frames, c.temporal.filter.confirm_frames);
+  // A file with an out-of-range value there is unusable, naming the field.
+  TempDir bad;
+  write_text(bad.file("config.json"), R"({"config": {"temporal": {"tau_disparity_px2": 0}}})");
+  ConfigStore s3(bad.path());
+  s3.load();
+  EXPECT_EQ(0u, s3.origin().find("defaults")) << s3.origin();
+  EXPECT_NE(std::string::npos, s3.origin().find("temporal.tau_disparity_px2 = 0")) << s3.origin();
+  EXPECT_TRUE(s3.current()->config.temporal.enabled);
+}
+
 struct Corruption {
   const char* name;
   std::function<std::string(const std::string& good)> make;

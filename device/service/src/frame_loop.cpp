@@ -576,6 +576,8 @@ void FrameLoop::process_one(CapturedFrame* f) {
     work.disparity = used;
     work.max_disparity_px = cfg.stereo.max_disparity_px;
     work.params = params;
+    work.temporal = cfg.temporal.enabled;
+    work.temporal_params = cfg.temporal.filter;
     // Mode nearest measures every frame's refined map (for the next frame's focus).
     work.want_refined = want_refined || nearest;
     work.want_rectified_left = want_left && geometry_.maps != nullptr;

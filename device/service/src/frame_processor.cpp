@@ -92,7 +92,7 @@ class HostProcessor final : public FrameProcessor {
       }
     }
     stages->push_back({"rectify", to_us(ms_since(t))});
-    // Stereo.
+    // Stereo, then the temporal filter (its own stage) on the matcher's map.
     t = Clock::now();
     ImageView<const float> disparity;
     if (pair) {
@@ -108,6 +108,7 @@ class HostProcessor final : public FrameProcessor {
       }
       temporal_on_ = w.temporal;
     } else if (w.disparity == proto::DisparitySource::kGroundTruth) {
+        stage = "temporal";
       disparity = f.ground_truth.cview();
     } else {
       if (none_.width() != f.left.width() || none_.height() != f.left.height()) {

@@ -1054,6 +1054,12 @@ Status Device::set_contrast_gains(const std::vector<float>& g) { return set_conf
 Status Device::set_usm_strength(float rho) { return set_config(proto::ConfigUpdate().usm_strength(rho)); }
 Status Device::set_desaturation_xi(float xi) { return set_config(proto::ConfigUpdate().desaturation_xi(xi)); }
 Status Device::set_levels(int n) { return set_config(proto::ConfigUpdate().levels(n)); }
+Status Device::set_refinement(Refinement mode, const std::optional<FillMedianParams>& fill_median) {
+  return set_config(proto::ConfigUpdate().refinement(mode, fill_median));
+}
+Status Device::set_temporal_filter(bool on, const std::optional<TemporalFilterParams>& filter) {
+  return set_config(proto::ConfigUpdate().temporal(on, filter));
+}
 
 Status Device::get_calibration(std::optional<stereo::StereoCalibration>* out, std::uint64_t* generation) {
   proto::DeviceConfig c;

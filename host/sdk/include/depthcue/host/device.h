@@ -202,6 +202,15 @@ class Device {
   Status set_usm_strength(float rho_l_per_px);
   Status set_desaturation_xi(float xi);
   Status set_levels(int levels);
+  /// How the device makes the refined disparity that drives the cues
+  /// (Refinement::kFillMedian, the default, or kPaper); with `fill_median`, that
+  /// window too (else the device's stays). A bad window is refused naming the
+  /// field ("refinement.fill_median.radius_px = 9 is out of range [1, 8]").
+  Status set_refinement(Refinement mode, const std::optional<FillMedianParams>& fill_median = std::nullopt);
+  /// Switches the temporal filter of the matcher's disparity (on by default);
+  /// with `filter`, its parameters too (else the device's stay). Applies from the
+  /// next frame on; switched on, the filter starts afresh.
+  Status set_temporal_filter(bool on, const std::optional<TemporalFilterParams>& filter = std::nullopt);
   /// The calibration installed on the device (configuration path "calibration");
   /// *out = std::nullopt when none is.
   Status get_calibration(std::optional<stereo::StereoCalibration>* out, std::uint64_t* generation = nullptr);
