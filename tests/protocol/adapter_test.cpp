@@ -181,6 +181,33 @@ TEST(Adapter, ParseAssignmentErrorsNameThePathAndText) {
   EXPECT_TRUE(u.paths.empty());
 }
 
+// A path with an empty part names no field. "." resolved to no field at all and
+// get_value_text / parse_assignment took the last of none (undefined behaviour;
+// found by the assignment fuzz target); "focus..distance_m" named focus.distance_m.
+TEST(Adapter, PathsWithAnEmptyPartNameNothing) {
+  const DeviceConfig c;
+  for (const char* path : {".", "..", "focus.", ".focus", "focus..distance_m", ".focus.distance_m"}) {
+    EXPECT_FALSE(is_config_path(path)) << path;
+    std::string t;
+    EXPECT_EQ(StatusCode::kNotFound, get_value_text(c, path, &t).code()) << path;
+    ConfigUpdate u;
+    const Status s = parse_assignment(std::string(path) + "=6", &u);
+    EXPECT_EQ(StatusCode::kInvalidArgument, s.code()) << path;
+    EXPECT_NE(std::string::npos, s.message().find("not a configuration field")) << s.message();
+    EXPECT_TRUE(u.paths.empty()) << path;
+    // Nor does the device take it in an update mask.
+    v1::SetConfigRequest req;
+    to_proto(c, req.mutable_config());
+    req.mutable_update_mask()->add_paths(path);
+    DeviceConfig next;
+    std::vector<std::string> changed;
+    std::string field;
+    EXPECT_EQ(StatusCode::kInvalidArgument, apply_update(c, req, &next, &changed, &field).code()) << path;
+  }
+  EXPECT_TRUE(is_config_path("focus.distance_m"));
+  EXPECT_TRUE(is_config_path("focus"));
+}
+
 TEST(Adapter, GetValueTextOfLeavesGroupsAndAll) {
   DeviceConfig c;
   c.params.focus_distance_m = 2.5f;

@@ -322,8 +322,12 @@ namespace {
 // Walks a dotted path; null if it names no field.
 bool resolve_path(const std::string& path, std::vector<const pb::FieldDescriptor*>* fds) {
   fds->clear();
-  if (path.empty()) return false;
-  return FieldMaskUtil::GetFieldDescriptors(v1::Configuration::descriptor(), path, fds);
+  // FieldMaskUtil skips empty parts: "focus..distance_m" would name
+  // focus.distance_m, and "." no field at all (an empty *fds, which callers
+  // take the last of). A path with an empty part names nothing here.
+  if (path.empty() || path.front() == '.' || path.back() == '.' || path.find("..") != std::string::npos)
+    return false;
+  return FieldMaskUtil::GetFieldDescriptors(v1::Configuration::descriptor(), path, fds) && !fds->empty();
 }
 
 // The calibration is one value (replaced whole, present or not), not a group of
