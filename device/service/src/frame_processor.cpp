@@ -94,6 +94,7 @@ class HostProcessor final : public FrameProcessor {
     stages->push_back({"rectify", to_us(ms_since(t))});
     // Stereo, then the temporal filter (its own stage) on the matcher's map.
     t = Clock::now();
+    const char* stage = "stereo";
     ImageView<const float> disparity;
     if (pair) {
       if (Status s = matcher_->compute(stereo::StereoImage::from(left), stereo::StereoImage::from(right), &matched_);
@@ -101,14 +102,16 @@ class HostProcessor final : public FrameProcessor {
         return s;
       disparity = matched_.cview();
       if (w.temporal) {
+        stages->push_back({"stereo", to_us(ms_since(t))});
+        t = Clock::now();
         if (!temporal_on_) temporal_.reset();  // switched on: no history from before
         if (Status s = temporal_.set_params(w.temporal_params); !s) return {s.code(), "temporal." + s.message()};
         if (Status s = temporal_.apply(matched_.cview(), left, &filtered_); !s) return s;
         disparity = filtered_.cview();
+        stage = "temporal";
       }
       temporal_on_ = w.temporal;
     } else if (w.disparity == proto::DisparitySource::kGroundTruth) {
-        stage = "temporal";
       disparity = f.ground_truth.cview();
     } else {
       if (none_.width() != f.left.width() || none_.height() != f.left.height()) {
@@ -117,7 +120,7 @@ class HostProcessor final : public FrameProcessor {
       }
       disparity = none_.cview();
     }
-    stages->push_back({"stereo", to_us(ms_since(t))});
+    stages->push_back({stage, to_us(ms_since(t))});
     // Depth cues.
     out->enhanced.resize(left.width, left.height, 3);
     if (w.want_refined) out->refined.resize(left.width, left.height, 1);
