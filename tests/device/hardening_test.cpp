@@ -287,5 +287,65 @@ TEST(Hardening, AClientThatDoesNotReadIsCutByTheBytesItLetsWait) {
   EXPECT_NE(std::string::npos, reason.message.find("bytes of control records")) << reason.message;
 }
 
+// --- Distinct encodings -----------------------------------------------------------
+
+v1::Request jpeg_subscription(int quality) {
+  v1::Request r = subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kJpeg);
+  r.mutable_subscribe()->set_jpeg_quality(static_cast<std::uint32_t>(quality));
+  return r;
+}
+
+TEST(Hardening, DistinctJpegQualitiesAreCappedAndSharedQualitiesAreNot) {
+  ServiceConfig cfg;
+  cfg.adjust = [](device::ServiceOptions& o) { o.server.max_jpeg_outputs = 2; };
+  auto t = TestService::start(std::move(cfg));
+  ASSERT_TRUE(t);
+  if (!t->svc->info().capabilities.has_codec(proto::Codec::kJpeg)) GTEST_SKIP() << "a build without JPEG";
+  auto a = RawClient::connect(t->port);
+  auto b = RawClient::connect(t->port);
+  ASSERT_TRUE(a && b);
+  v1::HelloReply hr;
+  ASSERT_TRUE(a->hello(&hr).is_ok());
+  ASSERT_TRUE(b->hello(&hr).is_ok());
+  v1::Response resp;
+  ASSERT_TRUE(a->request(jpeg_subscription(80), &resp).is_ok());
+  ASSERT_EQ(v1::RESULT_CODE_OK, resp.result().code()) << resp.result().message();
+  ASSERT_TRUE(a->request(jpeg_subscription(81), &resp).is_ok());
+  ASSERT_EQ(v1::RESULT_CODE_OK, resp.result().code()) << resp.result().message();
+  const std::uint32_t q81 = resp.subscribe().subscription_id();
+  // A third quality would be a third encode of every frame.
+  ASSERT_TRUE(b->request(jpeg_subscription(82), &resp).is_ok());
+  EXPECT_NE(v1::RESULT_CODE_OK, resp.result().code());
+  EXPECT_EQ("subscribe.jpeg_quality", resp.result().field());
+  EXPECT_NE(std::string::npos, resp.result().message().find("80, 81")) << resp.result().message();
+  // A quality in use is shared: no new encoding.
+  ASSERT_TRUE(b->request(jpeg_subscription(80), &resp).is_ok());
+  EXPECT_EQ(v1::RESULT_CODE_OK, resp.result().code()) << resp.result().message();
+  // Once 81 is given up, 82 has its place.
+  v1::Request u;
+  u.mutable_unsubscribe()->set_subscription_id(q81);
+  ASSERT_TRUE(a->request(u, &resp).is_ok());
+  ASSERT_TRUE(b->request(jpeg_subscription(82), &resp).is_ok());
+  EXPECT_EQ(v1::RESULT_CODE_OK, resp.result().code()) << resp.result().message();
+}
+
+TEST(Hardening, ARefusedSnapshotNamesTheSnapshotInItsText) {
+  auto t = TestService::start();
+  ASSERT_TRUE(t);
+  auto c = RawClient::connect(t->port);
+  ASSERT_TRUE(c);
+  v1::HelloReply hr;
+  ASSERT_TRUE(c->hello(&hr).is_ok());
+  v1::Request r;
+  r.mutable_snapshot()->set_stream(proto::to_proto(proto::StreamKind::kDisparity));
+  r.mutable_snapshot()->set_codec(proto::to_proto(proto::Codec::kJpeg));
+  v1::Response resp;
+  ASSERT_TRUE(c->request(r, &resp).is_ok());
+  EXPECT_NE(v1::RESULT_CODE_OK, resp.result().code());
+  EXPECT_EQ("snapshot.codec", resp.result().field());
+  EXPECT_EQ(std::string::npos, resp.result().message().find("subscribe.")) << resp.result().message();
+  EXPECT_NE(std::string::npos, resp.result().message().find("snapshot.codec")) << resp.result().message();
+}
+
 }  // namespace
 }  // namespace depthcue::testing

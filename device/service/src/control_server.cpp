@@ -322,7 +322,7 @@ void Connection::stream_state_event(std::uint32_t id, proto::StreamKind stream, 
   send_event(e);
 }
 
-Status Connection::subscribe(const proto::SubscribeOptions& options, std::uint32_t* id) {
+Status Connection::subscribe(const proto::SubscribeOptions& options, std::uint32_t* id, std::string* field) {
   std::shared_ptr<Subscription> s;
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -346,11 +346,23 @@ Status Connection::subscribe(const proto::SubscribeOptions& options, std::uint32
       if (auto c = weak.lock()) c->stream_state_event(sid, kind, st, why);
     };
     s = std::make_shared<Subscription>(sid, options, wake, on_state, hub_.accounting());
-    subs_.push_back(s);
-    pending_.push_back(s);
-    *id = sid;
   }
-  return Status::ok();
+  // The hub's cap on distinct encodings (outside this connection's lock: the hub's lock comes first).
+  if (Status r = hub_.reserve(s, options_.max_jpeg_outputs); !r.is_ok()) {
+    if (field) *field = "subscribe.jpeg_quality";
+    return r;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!closing_) {
+      subs_.push_back(s);
+      pending_.push_back(s);
+      *id = s->id();
+      return Status::ok();
+    }
+  }
+  hub_.remove(s.get());
+  return {StatusCode::kFailedPrecondition, "connection is closing"};
 }
 
 void Connection::activate_pending() {

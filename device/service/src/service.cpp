@@ -466,8 +466,16 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
         s = {StatusCode::kUnavailable, field + " = jpeg: this build has no JPEG codec (libjpeg-turbo)"};
       }
       std::uint32_t id = 0;
-      if (s.is_ok()) s = conn.subscribe(o, &id);
+      if (s.is_ok()) s = conn.subscribe(o, &id, &field);
       if (!s.is_ok()) {
+        if (req.command_case() == v1::Request::kSnapshot) {
+          // A snapshot's refusal names snapshot.*, in the field and in the text.
+          if (field.rfind("subscribe.", 0) == 0) field = "snapshot" + field.substr(field.find('.'));
+          std::string text = s.message();
+          for (auto at = text.find("subscribe."); at != std::string::npos; at = text.find("subscribe.", at))
+            text.replace(at, 10, "snapshot.");
+          s = Status(s.code(), text);
+        }
         set_result(resp, s, field);
         return;
       }

@@ -125,8 +125,35 @@ std::uint64_t Subscription::queued_bytes() const {
 
 StreamHub::StreamHub() : accounting_(std::make_shared<QueueAccounting>()) {}
 
+Status StreamHub::reserve(const std::shared_ptr<Subscription>& s, int max_jpeg_outputs) {
+  const OutputKey want = s->key();
+  std::lock_guard<std::mutex> lock(mu_);
+  if (want.codec == protocol::Codec::kJpeg) {
+    std::vector<OutputKey> jpeg;
+    auto note = [&](const std::shared_ptr<Subscription>& o) {
+      const OutputKey k = o->key();
+      if (k.codec == protocol::Codec::kJpeg && std::find(jpeg.begin(), jpeg.end(), k) == jpeg.end()) jpeg.push_back(k);
+    };
+    for (const auto& o : subs_) note(o);
+    for (const auto& o : reserved_) note(o);
+    if (std::find(jpeg.begin(), jpeg.end(), want) == jpeg.end() &&
+        static_cast<int>(jpeg.size()) >= max_jpeg_outputs) {
+      std::string in_use;
+      for (const auto& k : jpeg)
+        if (k.stream == want.stream) in_use += (in_use.empty() ? "" : ", ") + std::to_string(k.jpeg_quality);
+      return {StatusCode::kUnavailable,
+              "subscribe.jpeg_quality = " + std::to_string(want.jpeg_quality) + ": the device already encodes " +
+                  std::to_string(jpeg.size()) + " distinct JPEG outputs (at most " + std::to_string(max_jpeg_outputs) +
+                  ")" + (in_use.empty() ? "" : "; this stream's qualities in use, which a subscription shares: " + in_use)};
+    }
+  }
+  reserved_.push_back(s);
+  return Status::ok();
+}
+
 void StreamHub::add(const std::shared_ptr<Subscription>& s) {
   std::lock_guard<std::mutex> lock(mu_);
+  reserved_.erase(std::remove(reserved_.begin(), reserved_.end(), s), reserved_.end());
   subs_.push_back(s);
   // Under the hub's lock, so a subscription is told of a stall exactly once: here,
   // or by the broadcast if it comes later.
@@ -157,6 +184,8 @@ void StreamHub::offer_stale_locked(const std::shared_ptr<Subscription>& s, Subsc
 void StreamHub::remove(const Subscription* s) {
   std::lock_guard<std::mutex> lock(mu_);
   subs_.erase(std::remove_if(subs_.begin(), subs_.end(), [&](const auto& p) { return p.get() == s; }), subs_.end());
+  reserved_.erase(std::remove_if(reserved_.begin(), reserved_.end(), [&](const auto& p) { return p.get() == s; }),
+                  reserved_.end());
 }
 
 std::vector<OutputKey> StreamHub::wanted(Subscription::Clock::time_point now) const {

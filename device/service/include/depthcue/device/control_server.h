@@ -108,6 +108,9 @@ struct ServerOptions {
   /// Slots kept for the connections of one role (see ConnectionSlots); empty: one pool.
   std::map<std::string, int> reserved_slots;
   int max_subscriptions = 8;   ///< per connection
+  /// Distinct JPEG encodings (stream and quality) of the whole device: each costs
+  /// one encode per frame; subscriptions of a quality in use share it.
+  int max_jpeg_outputs = 4;
   std::size_t control_queue_records = 1024;
   /// The control queue's bytes (responses, events): a client that lets more wait
   /// is disconnected, however few records they are.
@@ -182,7 +185,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
   /// Adds a subscription (kUnavailable beyond max_subscriptions). *id > 0. It
   /// starts receiving frames once the response to the current request is queued,
   /// so a client never sees a frame before the reply that names its subscription.
-  Status subscribe(const protocol::SubscribeOptions& options, std::uint32_t* id);
+  /// A JPEG subscription that needs a new encoding beyond max_jpeg_outputs is
+  /// refused (*field: subscribe.jpeg_quality).
+  Status subscribe(const protocol::SubscribeOptions& options, std::uint32_t* id, std::string* field = nullptr);
   Status unsubscribe(std::uint32_t id);
   /// Queues an event (dropped if the connection is closing). Thread-safe.
   void send_event(const protocol::Event& event);

@@ -37,6 +37,7 @@
 
 #include "depthcue/protocol/bounded_queue.h"
 #include "depthcue/protocol/types.h"
+#include "depthcue/status.h"
 
 namespace depthcue::device {
 
@@ -126,8 +127,14 @@ class Subscription {
 class StreamHub {
  public:
   StreamHub();
-  /// Adds a subscription; while the camera is lost it is told so (kStalled) and
-  /// offered the stale copy of its output's last frame at once.
+  /// Holds a place for `s` before add() and checks the device-wide cap on
+  /// distinct encodings: every JPEG (stream, quality) that some subscription
+  /// wants costs one encode per frame, so a subscription that would need a new
+  /// one beyond `max_jpeg_outputs` is refused (kUnavailable naming
+  /// subscribe.jpeg_quality and the qualities in use, which it may share).
+  Status reserve(const std::shared_ptr<Subscription>& s, int max_jpeg_outputs);
+  /// Adds a subscription (reserved or not); while the camera is lost it is told
+  /// so (kStalled) and offered the stale copy of its output's last frame at once.
   void add(const std::shared_ptr<Subscription>& s);
   void remove(const Subscription* s);
   /// The distinct outputs that at least one due subscription wants now.
@@ -156,6 +163,7 @@ class StreamHub {
   mutable std::mutex mu_;
   SentListener sent_;  // set before serving
   std::vector<std::shared_ptr<Subscription>> subs_;
+  std::vector<std::shared_ptr<Subscription>> reserved_;  // reserve()d, not yet add()ed
   std::shared_ptr<QueueAccounting> accounting_;
   bool stalled_ = false;
   std::string stall_reason_;
