@@ -133,10 +133,8 @@ int cmd_discover(int timeout_ms, const std::vector<std::string>& addresses, int 
                        {"open_error", c.open_error}});
     json list = json::array();
     for (const auto& d : found)
-      list.push_back({{"model", d.identity.model},
-                      {"serial", d.identity.serial},
+      list.push_back({{"model", d.identity.model},  // discovery tells no serial number or firmware (info does)
                       {"name", d.identity.name},
-                      {"firmware_version", d.identity.firmware_version},
                       {"control_uri", d.control_uri},
                       {"protocol", proto::version_string(d.protocol_major, d.protocol_minor)},
                       {"reply_from", d.reply_from}});
@@ -146,9 +144,8 @@ int cmd_discover(int timeout_ms, const std::vector<std::string>& addresses, int 
   } else {
     if (found.empty() && !usb_only) std::printf("no device answered within %d ms\n", timeout_ms);
     for (const auto& d : found)
-      std::printf("%s  %s %s  \"%s\"  firmware %s  protocol %s\n", d.control_uri.c_str(), d.identity.model.c_str(),
-                  d.identity.serial.c_str(), d.identity.name.c_str(), d.identity.firmware_version.c_str(),
-                  proto::version_string(d.protocol_major, d.protocol_minor).c_str());
+      std::printf("%s  %s  \"%s\"  protocol %s\n", d.control_uri.c_str(), d.identity.model.c_str(),
+                  d.identity.name.c_str(), proto::version_string(d.protocol_major, d.protocol_minor).c_str());
     if (addresses.empty() && usb.empty() && usb_note.empty()) std::printf("no depthcue camera attached over USB\n");
     for (const auto& c : usb)
       std::printf("%s  %s%s\n", c.uri.c_str(), c.description.c_str(),

@@ -8,12 +8,15 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <algorithm>
 #include <cstring>
+#include <map>
 #include <random>
 
 #include "depthcue/protocol/adapter.h"
 #include "depthcue/protocol/framing.h"
 #include "depthcue/protocol/tcp.h"
+#include "depthcue/protocol/utf8.h"
 #include "depthcue/protocol/version.h"
 
 namespace depthcue::protocol {
@@ -37,13 +40,28 @@ Status resolve_udp4(const std::string& host, std::uint16_t port, sockaddr_in* ou
   return Status::ok();
 }
 
+// A token bucket: `burst` tokens, refilled at `per_s`.
+struct Bucket {
+  double tokens = 0;
+  std::chrono::steady_clock::time_point at{};
+  bool take(double per_s, double burst, std::chrono::steady_clock::time_point now) {
+    if (at == std::chrono::steady_clock::time_point{}) tokens = burst;
+    else tokens = std::min(burst, tokens + per_s * std::chrono::duration<double>(now - at).count());
+    at = now;
+    if (tokens < 1) return false;
+    tokens -= 1;
+    return true;
+  }
+};
+
 }  // namespace
 
 std::unique_ptr<DiscoveryResponder> DiscoveryResponder::start(const std::string& bind_host,
                                                               std::uint16_t port,
                                                               const DeviceIdentity& identity,
                                                               const std::string& control_host,
-                                                              std::uint16_t tcp_port, Status* status) {
+                                                              std::uint16_t tcp_port, Status* status,
+                                                              DiscoveryLimits limits) {
   sockaddr_in addr{};
   Status s = resolve_udp4(is_wildcard(bind_host) ? "0.0.0.0" : bind_host, port, &addr);
   if (!s.is_ok()) {
@@ -73,6 +91,7 @@ std::unique_ptr<DiscoveryResponder> DiscoveryResponder::start(const std::string&
   r->identity_ = identity;
   r->control_host_ = control_host;
   r->tcp_port_ = tcp_port;
+  r->limits_ = limits;
   r->thread_ = std::thread([p = r.get()] { p->run(); });
   *status = Status::ok();
   return r;
@@ -89,6 +108,21 @@ void DiscoveryResponder::run() {
   limits.max_message_bytes = 4096;
   limits.max_chunk_bytes = 0;
   std::uint8_t buf[4096 + kRecordHeaderBytes];
+  // What every reply says but its nonce: no serial number, no firmware version.
+  v1::DiscoveryReply reply;
+  {
+    DeviceIdentity told;
+    told.model = identity_.model;
+    told.name = identity_.name;
+    to_proto(told, reply.mutable_identity());
+  }
+  reply.set_control_uri(TcpEndpoint{control_host_, tcp_port_}.uri());
+  reply.set_tcp_port(tcp_port_);
+  reply.set_protocol_major(kProtocolMajor);
+  reply.set_protocol_minor(kProtocolMinor);
+  make_strings_valid_utf8(&reply);
+  Bucket total;
+  std::map<std::uint32_t, Bucket> per_sender;
   while (!stop_.load()) {
     pollfd pfd{fd_, POLLIN, 0};
     if (::poll(&pfd, 1, 100) <= 0) continue;
@@ -102,14 +136,23 @@ void DiscoveryResponder::run() {
     if (h.type != MessageType::kDiscoveryProbe) continue;
     v1::DiscoveryProbe probe;
     if (!probe.ParseFromString(msg)) continue;
-    v1::DiscoveryReply reply;
+    if (static_cast<std::size_t>(n) < kMinProbeBytes || probe.protocol_major() != kProtocolMajor) {
+      ignored_.fetch_add(1);
+      continue;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (per_sender.size() >= limits_.max_senders && !per_sender.count(from.sin_addr.s_addr)) per_sender.clear();
+    if (!per_sender[from.sin_addr.s_addr].take(limits_.per_sender_per_s, limits_.per_sender_burst, now) ||
+        !total.take(limits_.total_per_s, limits_.total_burst, now)) {
+      ignored_.fetch_add(1);
+      continue;
+    }
     reply.set_nonce(probe.nonce());
-    to_proto(identity_, reply.mutable_identity());
-    reply.set_control_uri(TcpEndpoint{control_host_, tcp_port_}.uri());
-    reply.set_tcp_port(tcp_port_);
-    reply.set_protocol_major(kProtocolMajor);
-    reply.set_protocol_minor(kProtocolMinor);
     const auto out = encode_record(MessageType::kDiscoveryReply, reply.SerializeAsString());
+    if (out.size() > static_cast<std::size_t>(n)) {  // never more than was asked with
+      ignored_.fetch_add(1);
+      continue;
+    }
     if (::sendto(fd_, out.data(), out.size(), 0, reinterpret_cast<sockaddr*>(&from), flen) > 0)
       answered_.fetch_add(1);
   }
@@ -128,6 +171,9 @@ Status discover(const std::vector<std::string>& targets_in, std::uint16_t defaul
   v1::DiscoveryProbe probe;
   probe.set_protocol_major(kProtocolMajor);
   probe.set_nonce(nonce);
+  // Padded: a device answers no probe smaller than its reply could be.
+  const std::size_t bare = kRecordHeaderBytes + probe.ByteSizeLong() + 3;  // tag and a 2-byte length
+  probe.set_padding(std::string(kProbeBytes > bare ? kProbeBytes - bare : 0, '\0'));
   const auto rec = encode_record(MessageType::kDiscoveryProbe, probe.SerializeAsString());
   int sent = 0;
   Status last_error;
@@ -192,7 +238,7 @@ Status discover(const std::vector<std::string>& targets_in, std::uint16_t defaul
     d.protocol_major = reply.protocol_major();
     d.protocol_minor = reply.protocol_minor();
     bool dup = false;
-    for (const auto& e : *out) dup = dup || (e.control_uri == d.control_uri && e.identity.serial == d.identity.serial);
+    for (const auto& e : *out) dup = dup || e.control_uri == d.control_uri;
     if (!dup) out->push_back(std::move(d));
   }
   ::close(fd);

@@ -3,7 +3,13 @@
 // A host sends a DISCOVERY_PROBE record (the same 16-byte framing as on TCP) to
 // the broadcast address, or to given addresses, on the discovery port (default
 // 7531); every device that hears it answers the sender with a DISCOVERY_REPLY
-// carrying its identity and its control address.
+// carrying its model, name and control address.
+//
+// Against misuse (docs/SECURITY.md): a device answers only probes of its own
+// major version that are at least kMinProbeBytes long (discover() pads them),
+// never with a reply longer than the probe, at most DiscoveryLimits' rate per
+// sender address and in all, and without the serial number or the firmware
+// version.
 //
 // Thread-safety: DiscoveryResponder runs its own thread; its methods are
 // thread-safe. discover() is reentrant.
@@ -30,6 +36,22 @@ struct DiscoveredDevice {
   std::uint32_t protocol_minor = 0;
 };
 
+/// The smallest probe datagram a device answers, header included.
+constexpr std::size_t kMinProbeBytes = 256;
+/// The size discover() pads its probes to (room for a long device name in the reply).
+constexpr std::size_t kProbeBytes = 512;
+
+/// How often a device answers: token buckets of `burst` replies refilled at
+/// `per_s`, one per sender address (the most recent kMaxSenders of them) and one
+/// for all senders together.
+struct DiscoveryLimits {
+  double per_sender_per_s = 2;
+  double per_sender_burst = 5;
+  double total_per_s = 20;
+  double total_burst = 40;
+  std::size_t max_senders = 1024;
+};
+
 /// The device side: answers probes until destroyed.
 class DiscoveryResponder {
  public:
@@ -39,24 +61,28 @@ class DiscoveryResponder {
   static std::unique_ptr<DiscoveryResponder> start(const std::string& bind_host, std::uint16_t port,
                                                    const DeviceIdentity& identity,
                                                    const std::string& control_host,
-                                                   std::uint16_t tcp_port, Status* status);
+                                                   std::uint16_t tcp_port, Status* status,
+                                                   DiscoveryLimits limits = {});
   ~DiscoveryResponder();
   DiscoveryResponder(const DiscoveryResponder&) = delete;
   DiscoveryResponder& operator=(const DiscoveryResponder&) = delete;
   std::uint16_t port() const { return port_; }
   std::uint64_t probes_answered() const { return answered_.load(); }
+  /// Probes not answered: too small, another major version, or over the rate.
+  std::uint64_t probes_ignored() const { return ignored_.load(); }
 
  private:
   DiscoveryResponder() = default;
   void run();
   int fd_ = -1;
   std::uint16_t port_ = 0;
-  std::string reply_;  // the encoded reply message, without the nonce
   DeviceIdentity identity_;
   std::string control_host_;
   std::uint16_t tcp_port_ = 0;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> answered_{0};
+  std::atomic<std::uint64_t> ignored_{0};
+  DiscoveryLimits limits_;
   std::thread thread_;
 };
 
