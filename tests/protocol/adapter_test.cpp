@@ -386,5 +386,61 @@ TEST(Adapter, EventsRoundTrip) {
   EXPECT_EQ(StatusCode::kBadFormat, from_proto(none, &back).code());
 }
 
+// The frozen / late / fail-safe fields: the content hash (all 64 bits), why a frame
+// is plain (only when it is plain; a reason from a newer device reads as none), the
+// deadline counter; and the SDK's own events, which have no wire form.
+TEST(Adapter, ContentHashPlainReasonAndDeadlineCounterRoundTrip) {
+  FrameMeta m;
+  m.width_px = 4;
+  m.height_px = 2;
+  m.row_stride_bytes = 12;
+  m.payload_bytes = 24;
+  m.content_hash = 0xfedcba9876543210ull;
+  m.plain = true;
+  m.plain_reason = PlainReason::kDeadline;
+  v1::FrameHeader p;
+  to_proto(m, &p);
+  EXPECT_EQ(v1::PLAIN_REASON_DEADLINE, p.plain_reason());
+  FrameMeta back;
+  ASSERT_TRUE(from_proto(p, &back, 1 << 20).is_ok());
+  EXPECT_EQ(0xfedcba9876543210ull, back.content_hash);
+  EXPECT_TRUE(back.plain);
+  EXPECT_EQ(PlainReason::kDeadline, back.plain_reason);
+  EXPECT_STREQ("deadline", to_string(back.plain_reason));
+  p.set_plain_reason(static_cast<v1::PlainReason>(99));
+  ASSERT_TRUE(from_proto(p, &back, 1 << 20).is_ok());
+  EXPECT_EQ(PlainReason::kNone, back.plain_reason);
+  m.plain = false;  // a reason without plain is not sent
+  to_proto(m, &p);
+  EXPECT_EQ(v1::PLAIN_REASON_UNSPECIFIED, p.plain_reason());
+  // A header from a device built before the fields: no hash, no reason.
+  v1::FrameHeader old;
+  old.CopyFrom(p);
+  old.clear_content_hash();
+  old.clear_plain_reason();
+  old.set_plain(true);
+  ASSERT_TRUE(from_proto(old, &back, 1 << 20).is_ok());
+  EXPECT_EQ(0u, back.content_hash);
+  EXPECT_EQ(PlainReason::kNone, back.plain_reason);
+
+  Statistics st;
+  st.frames_deadline_missed = 12;
+  v1::Statistics ps;
+  to_proto(st, &ps);
+  Statistics st_back;
+  from_proto(ps, &st_back);
+  EXPECT_EQ(12u, st_back.frames_deadline_missed);
+
+  Event e;
+  e.kind = Event::Kind::kLate;
+  e.raised = false;
+  e.subscription_id = 2;
+  e.text = "3 frames in a row within the limit";
+  EXPECT_NE(std::string::npos, e.describe().find("late cleared: stream enhanced (subscription 2)")) << e.describe();
+  v1::Event pe;
+  to_proto(e, &pe);
+  EXPECT_EQ(v1::Event::KIND_NOT_SET, pe.kind_case());
+}
+
 }  // namespace
 }  // namespace depthcue::protocol

@@ -215,6 +215,10 @@ int main(int argc, char** argv) {
   bool rectified_camera = false;
   std::string daemon_path;
   int max_saved = 40;
+  // Longer than depthcued's 150 ms: the 2-core CPU path needs about 180 ms a frame at
+  // 960x540 and would send mostly plain pictures (docs/DEVICE.md, "Frame deadline");
+  // the GPU path makes 150 ms with every frame.
+  int deadline_ms = 1000;
   CLI::App app{"depthcue-demo: depthcued with the synthetic camera on loopback, a host-SDK client, live statistics"};
   app.add_option("--out", out, "output folder")->capture_default_str();
   app.add_option("--duration-s", duration_s, "how long to stream, (1, 600]")->capture_default_str()->check(CLI::Range(1.0, 600.0));
@@ -225,6 +229,10 @@ int main(int argc, char** argv) {
   app.add_flag("--rectified-camera", rectified_camera,
                "the synthetic camera's ideal rectified pair instead of its raw, unrectified one");
   app.add_option("--max-saved", max_saved, "enhanced frames to keep in the output folder at most")->capture_default_str();
+  app.add_option("--frame-deadline-ms", deadline_ms,
+                 "depthcued's per-frame deadline of the enhancement (its own default is 150 ms; 0 = none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 10000));
   app.add_option("--daemon", daemon_path, "the depthcued to start (default: the one built beside this program)");
   try {
     app.parse(argc, argv);
@@ -254,7 +262,8 @@ int main(int argc, char** argv) {
               stereo.c_str());
   std::vector<std::string> args = {daemon_path, "--source", "synthetic", "--size", size, "--fps", std::to_string(fps),
                                    "--backend", backend, "--stereo", stereo, "--listen", "tcp://127.0.0.1:0",
-                                   "--discovery-port", "off", "--config-dir", work + "/config", "--ready-file", ready};
+                                   "--discovery-port", "off", "--config-dir", work + "/config", "--ready-file", ready,
+                                   "--frame-deadline-ms", std::to_string(deadline_ms)};
   if (!rectified_camera) args.push_back("--unrectified");
   const std::int64_t t_spawn_ns = device::unix_now_ns();
   Status s = daemon.start(args, out + "/depthcued.log");

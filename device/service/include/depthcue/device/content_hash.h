@@ -12,7 +12,8 @@
 // pixels, rows of the grid top to bottom, each row left to right (R, G, B for
 // an RGB picture). An empty picture hashes to the offset basis.
 //
-// 3072 pixels (9 KiB of an RGB picture) whatever its size: a few microseconds. A
+// 3072 pixels (9 KiB of an RGB picture) whatever its size: about 40 us on one
+// core of the busy 2-core development machine (one byte-serial FNV chain). A
 // real camera's sensor noise changes the sample on every frame; a scene rendered
 // without noise that does not move (a still test pattern) hashes the same on
 // every frame, which is exactly what a frozen camera looks like.
