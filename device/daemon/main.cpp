@@ -24,6 +24,7 @@
 
 #include "depthcue/device/config_store.h"
 #include "depthcue/device/frame_source.h"
+#include "depthcue/device/peer_log.h"
 #include "depthcue/device/service.h"
 #include "depthcue/protocol/tcp.h"
 #include "depthcue/protocol/version.h"
@@ -137,7 +138,8 @@ int main(int argc, char** argv) {
   }
 
   spdlog::set_default_logger(spdlog::stderr_color_mt("depthcued"));
-  spdlog::set_pattern("%Y-%m-%d %H:%M:%S.%e %^%l%$ %v");
+  // Escaped: text a peer sent (a refused path, a client name) cannot start a log line of its own.
+  spdlog::set_formatter(device::make_escaping_formatter("%Y-%m-%d %H:%M:%S.%e %^%l%$ %v"));
   spdlog::set_level(spdlog::level::from_str(log_level));
 
   auto usage = [&](const std::string& msg) {

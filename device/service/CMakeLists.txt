@@ -13,6 +13,7 @@ add_library(depthcue_device STATIC
   src/calibration_fit.cpp
   src/config_store.cpp
   src/connection_slots.cpp
+  src/peer_log.cpp
   src/content_hash.cpp
   src/control_server.cpp
   src/frame_loop.cpp

@@ -3,12 +3,16 @@
 // loopback could break other clients or the device, with real sockets and a
 // real in-process service, and checks that it no longer does.
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "depthcue/device/peer_log.h"
 #include "depthcue/protocol/utf8.h"
 #include "service_fixture.h"
 
@@ -345,6 +349,80 @@ TEST(Hardening, ARefusedSnapshotNamesTheSnapshotInItsText) {
   EXPECT_EQ("snapshot.codec", resp.result().field());
   EXPECT_EQ(std::string::npos, resp.result().message().find("subscribe.")) << resp.result().message();
   EXPECT_NE(std::string::npos, resp.result().message().find("snapshot.codec")) << resp.result().message();
+}
+
+// --- The log -------------------------------------------------------------------------
+
+TEST(Hardening, LogEscapeKeepsCharactersAndEscapesControlsAndStrayBytes) {
+  EXPECT_EQ("plain \xc3\xa9t\xc3\xa9", device::log_escape("plain \xc3\xa9t\xc3\xa9"));
+  EXPECT_EQ("a\\nb\\x1b[31m\\xff\\r\\t\\\\", device::log_escape("a\nb\x1b[31m\xff\r\t\\"));
+}
+
+// Captures the default logger's lines through the escaping formatter, with a
+// tight rate for peer-caused lines; restores both at the end.
+class CapturedLog {
+ public:
+  CapturedLog(double per_s, double burst) : previous_(spdlog::default_logger()) {
+    auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(out_);
+    auto logger = std::make_shared<spdlog::logger>("captured", sink);
+    logger->set_formatter(device::make_escaping_formatter("%l %v"));
+    logger->set_level(spdlog::level::info);
+    spdlog::set_default_logger(logger);
+    device::peer_log_limiter().set_rate(per_s, burst);
+  }
+  ~CapturedLog() {
+    spdlog::set_default_logger(previous_);
+    device::peer_log_limiter().set_rate(20, 200);
+  }
+  std::vector<std::string> lines() {
+    spdlog::default_logger()->flush();
+    std::vector<std::string> v;
+    std::istringstream in(out_.str());
+    for (std::string l; std::getline(in, l);) v.push_back(l);
+    return v;
+  }
+
+ private:
+  std::ostringstream out_;
+  std::shared_ptr<spdlog::logger> previous_;
+};
+
+TEST(Hardening, RefusedPathsNeitherForgeLogLinesNorFloodTheLog) {
+  auto t = TestService::start();
+  ASSERT_TRUE(t);
+  CapturedLog log(1, 20);
+  auto c = RawClient::connect(t->port);
+  ASSERT_TRUE(c);
+  v1::HelloReply hr;
+  ASSERT_TRUE(c->hello(&hr).is_ok());
+  const auto t0 = std::chrono::steady_clock::now();
+  v1::Request forged;
+  forged.mutable_set_config()->mutable_update_mask()->add_paths("x\nerror FORGED line");
+  const int n = 200;
+  for (int i = 0; i < n; ++i) {
+    std::string msg;
+    ASSERT_TRUE(raw_response(*c, forged, static_cast<std::uint64_t>(i + 1), &msg).is_ok());
+  }
+  const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // Once the rate lets a line through again, it says how many were left out.
+  ASSERT_TRUE(eventually([&] {
+    auto again = RawClient::connect(t->port);
+    v1::HelloReply r;
+    if (again) (void)again->hello(&r);
+    for (const auto& l : log.lines())
+      if (l.find("suppressed") != std::string::npos) return true;
+    return false;
+  }));
+  int refused = 0;
+  for (const auto& l : log.lines()) {
+    EXPECT_NE(0u, l.rfind("error FORGED", 0)) << l;
+    if (l.find("set_config refused") != std::string::npos) {
+      ++refused;
+      EXPECT_NE(std::string::npos, l.find("x\\nerror FORGED")) << l;
+    }
+  }
+  EXPECT_GE(refused, 1);
+  EXPECT_LE(refused, 20 + static_cast<int>(elapsed_s) + 1) << n << " refusals in " << elapsed_s << " s";
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "depthcue/device/peer_log.h"
 #include "depthcue/protocol/adapter.h"
 #include "depthcue/protocol/utf8.h"
 #include "depthcue/protocol/version.h"
@@ -128,7 +129,7 @@ void ControlServer::accept_main(StreamAcceptor& acceptor) {
     }
     ConnectionSlots::Ticket ticket;
     if (Status admit = slots_.admit(peer_address(stream->peer()), &ticket); !admit.is_ok()) {
-      spdlog::warn("refusing {}: {}", stream->peer(), admit.message());
+      peer_log(spdlog::level::warn, "refusing {}: {}", stream->peer(), admit.message());
       proto::RecordWriter w(*stream, options_.limits);
       (void)w.write(MessageType::kGoodbye, goodbye_message(proto::ResultCode::kResourceExhausted, admit.message()),
                     nullptr, 0, milliseconds(200));
@@ -215,7 +216,7 @@ Connection::~Connection() {
 }
 
 void Connection::start() {
-  spdlog::info("[{}] connected (session {})", peer_, session_id_);
+  peer_log(spdlog::level::info, "[{}] connected (session {})", peer_, session_id_);
   reader_ = std::thread([this] { reader_main(); });
   writer_ = std::thread([this] { writer_main(); });
 }
@@ -254,7 +255,7 @@ void Connection::mark_closing_locked(const proto::Result& reason) {
 void Connection::abort() { stream_->shutdown(); }
 
 void Connection::fail(proto::ResultCode code, const std::string& message) {
-  spdlog::warn("[{}] closing: {}", peer_, message);
+  peer_log(spdlog::level::warn, "[{}] closing: {}", peer_, message);
   proto::Result r;
   r.code = code;
   r.message = message;
@@ -294,7 +295,7 @@ bool Connection::enqueue_control(MessageType type, std::string message) {
                     : "the client does not read: " + std::to_string(control_bytes_) +
                           " bytes of control records are waiting (at most " +
                           std::to_string(options_.control_queue_bytes) + ")";
-    spdlog::warn("[{}] closing: {}", peer_, r.message);
+    peer_log(spdlog::level::warn, "[{}] closing: {}", peer_, r.message);
     mark_closing_locked(r);
   }
   cv_.notify_all();
@@ -484,7 +485,7 @@ bool Connection::read_handshake(proto::RecordReader& reader) {
     // Cut on a character boundary: statistics() sends it to every client.
     client_name_ = proto::valid_utf8(hello.client_name(), kMaxClientNameBytes);
   }
-  spdlog::info("[{}] handshake: {} speaks protocol {}", peer_, client_name(),
+  peer_log(spdlog::level::info, "[{}] handshake: {} speaks protocol {}", peer_, client_name(),
                proto::version_string(hello.protocol_major(), hello.protocol_minor()));
   ready_.store(true);
   return true;
@@ -504,8 +505,8 @@ void Connection::read_failed(const Status& s) {
     fail(proto::ResultCode::kTimeout, s.message());  // a record that stopped half-way
   } else if (s.code() == StatusCode::kIoError) {
     // The peer is gone: nobody to say goodbye to. A record cut short is logged as such.
-    if (s.message().find("closed after") != std::string::npos) spdlog::warn("[{}] {}", peer_, s.message());
-    else spdlog::info("[{}] {}", peer_, s.message());
+    if (s.message().find("closed after") != std::string::npos) peer_log(spdlog::level::warn, "[{}] {}", peer_, s.message());
+    else peer_log(spdlog::level::info, "[{}] {}", peer_, s.message());
   } else {
     fail(proto::ResultCode::kBadFormat, s.message());
   }
@@ -524,7 +525,7 @@ void Connection::reader_main() {
         if (closing_) break;
       }
       if (closed) {
-        spdlog::info("[{}] closed by the client", peer_);
+        peer_log(spdlog::level::info, "[{}] closed by the client", peer_);
         break;
       }
       if (!s.is_ok()) {
@@ -539,7 +540,7 @@ void Connection::reader_main() {
       }
       if (h.type == MessageType::kHeartbeat) continue;
       if (h.type == MessageType::kGoodbye) {
-        spdlog::info("[{}] said goodbye", peer_);
+        peer_log(spdlog::level::info, "[{}] said goodbye", peer_);
         break;
       }
       if (h.type != MessageType::kRequest) {
@@ -613,7 +614,7 @@ void Connection::writer_main() {
     Status s = writer.write(t, msg, p, n, goodbye ? milliseconds(1000) : options_.send_stall_timeout);
     if (!s.is_ok()) {
       if (s.code() == StatusCode::kTimeout) fail(proto::ResultCode::kTimeout, s.message());
-      else spdlog::info("[{}] send: {}", peer_, s.message());
+      else peer_log(spdlog::level::info, "[{}] send: {}", peer_, s.message());
       return false;
     }
     last_write = Clock::now();
@@ -725,7 +726,7 @@ void Connection::writer_main() {
   }
   drop_subscriptions();
   release_slot_if_done(writer_done_);
-  spdlog::info("[{}] disconnected (session {})", peer_, session_id_);
+  peer_log(spdlog::level::info, "[{}] disconnected (session {})", peer_, session_id_);
 }
 
 }  // namespace depthcue::device

@@ -10,6 +10,7 @@
 
 #include "depthcue/backends.h"
 #include "depthcue/device/calibration_fit.h"
+#include "depthcue/device/peer_log.h"
 #include "depthcue/protocol/adapter.h"
 #include "depthcue/protocol/version.h"
 #include "depthcue/stereo/calibration_file.h"
@@ -238,7 +239,7 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
   });
   svc->config_.set_listener([raw](const ConfigSnapshot& snap, const std::vector<std::string>& paths,
                                   const std::string& who) {
-    spdlog::info("configuration generation {} by {}: {} changed", snap.generation, who, paths.size());
+    peer_log(spdlog::level::info, "configuration generation {} by {}: {} changed", snap.generation, who, paths.size());
     proto::Event e;
     e.kind = proto::Event::Kind::kConfigChanged;
     e.generation = snap.generation;
@@ -401,7 +402,7 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
           },
           set.has_if_generation() ? &gen : nullptr, who, &after, &changed, &field);
       if (!s.is_ok()) {
-        spdlog::info("[{}] set_config refused: {}", conn.peer(), s.message());
+        peer_log(spdlog::level::info, "[{}] set_config refused: {}", conn.peer(), s.message());
         set_result(resp, s, field);
         return;
       }
@@ -421,7 +422,7 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
         set_result(resp, s);
         return;
       }
-      spdlog::info("[{}] configuration generation {} saved to {}", conn.peer(), gen, path);
+      peer_log(spdlog::level::info, "[{}] configuration generation {} saved to {}", conn.peer(), gen, path);
       resp->mutable_save_config()->set_path(path);
       resp->mutable_save_config()->set_generation(gen);
       set_result(resp, Status::ok());
@@ -479,7 +480,7 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
         set_result(resp, s, field);
         return;
       }
-      spdlog::info("[{}] subscription {}: {} {}{}", conn.peer(), id, proto::to_string(o.stream),
+      peer_log(spdlog::level::info, "[{}] subscription {}: {} {}{}", conn.peer(), id, proto::to_string(o.stream),
                    proto::to_string(o.codec), o.max_frames == 1 ? " (snapshot)" : "");
       if (req.command_case() == v1::Request::kSubscribe) resp->mutable_subscribe()->set_subscription_id(id);
       else resp->mutable_snapshot()->set_subscription_id(id);
