@@ -3,10 +3,13 @@
 // loopback could break other clients or the device, with real sockets and a
 // real in-process service, and checks that it no longer does.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <future>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -423,6 +426,47 @@ TEST(Hardening, RefusedPathsNeitherForgeLogLinesNorFloodTheLog) {
   }
   EXPECT_GE(refused, 1);
   EXPECT_LE(refused, 20 + static_cast<int>(elapsed_s) + 1) << n << " refusals in " << elapsed_s << " s";
+}
+
+// --- Files ---------------------------------------------------------------------------
+
+TEST(Hardening, StaleTemporaryFilesOfInterruptedSavesAreRemovedAtStartUp) {
+  TempDir dir;
+  const std::vector<std::string> stale = {".config.json.0123456789ab.tmp", ".config.last-good.json.abcdef012345.tmp"};
+  const std::vector<std::string> kept = {"unrelated.tmp", ".config.json.notes", ".config.json.0123456789ab.tmp.keep",
+                                         ".other.json.0123456789ab.tmp"};
+  for (const auto& n : stale) write_text(dir.file(n), "{");
+  for (const auto& n : kept) write_text(dir.file(n), "{");
+  device::ConfigStore store(dir.path());
+  store.load();
+  for (const auto& n : stale) EXPECT_FALSE(exists(dir.file(n))) << n;
+  for (const auto& n : kept) EXPECT_TRUE(exists(dir.file(n))) << n;
+  bool said = false;
+  for (const auto& w : store.load_warnings()) said = said || w.find("removed 2 temporary files") != std::string::npos;
+  EXPECT_TRUE(said);
+}
+
+TEST(Hardening, ASymbolicLinkAsConfigJsonIsNotFollowed) {
+  TempDir dir;
+  write_text(dir.file("elsewhere"), "S3CRET: the bytes of a file nobody may read over the network");
+  ASSERT_EQ(0, ::symlink(dir.file("elsewhere").c_str(), dir.file("config.json").c_str()));
+  ServiceConfig c;
+  c.config_dir = dir.path();
+  auto t = TestService::start(std::move(c));
+  ASSERT_TRUE(t);
+  const std::string origin = t->svc->info().config_origin;
+  EXPECT_EQ(std::string::npos, origin.find("S3CRET")) << origin;
+  EXPECT_NE(std::string::npos, origin.find("symbolic link")) << origin;
+  EXPECT_EQ("S3CRET: the bytes of a file nobody may read over the network", read_text(dir.file("elsewhere")));
+}
+
+TEST(Hardening, AFifoAsConfigJsonIsRefusedWithoutBlocking) {
+  TempDir dir;
+  ASSERT_EQ(0, ::mkfifo(dir.file("config.json").c_str(), 0600));
+  device::ConfigStore store(dir.path());
+  auto loading = std::async(std::launch::async, [&store] { store.load(); });
+  ASSERT_EQ(std::future_status::ready, loading.wait_for(std::chrono::seconds(20))) << "load() blocks on a FIFO";
+  EXPECT_NE(std::string::npos, store.origin().find("a FIFO, not a regular file")) << store.origin();
 }
 
 }  // namespace

@@ -1,9 +1,11 @@
 #include "depthcue/device/config_store.h"
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -28,17 +30,75 @@ std::string utc_now_rfc3339() {
   return buf;
 }
 
+const char* file_kind(mode_t m) {
+  if (S_ISDIR(m)) return "a folder";
+  if (S_ISFIFO(m)) return "a FIFO";
+  if (S_ISSOCK(m)) return "a socket";
+  if (S_ISCHR(m)) return "a character device";
+  if (S_ISBLK(m)) return "a block device";
+  return "not a regular file";
+}
+
+// Reads a configuration file, which must be a regular file: a symbolic link is
+// not followed (it could point at a file whose bytes would then show in
+// config_origin), and a FIFO or device is refused without blocking on it.
 Status read_text(const std::string& path, std::string* out) {
-  std::vector<std::uint8_t> bytes;
-  Status s = io::read_file(path, &bytes, 1u << 20);
-  if (!s.is_ok()) return s;
-  out->assign(bytes.begin(), bytes.end());
+  constexpr std::size_t kMaxBytes = 1u << 20;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK | O_NOCTTY);
+  if (fd < 0) {
+    const int e = errno;
+    if (e == ELOOP) return {StatusCode::kIoError, path + " is a symbolic link: not followed (a configuration must be a regular file)"};
+    return {e == ENOENT ? StatusCode::kNotFound : StatusCode::kIoError, path + ": cannot open: " + std::strerror(e)};
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    const std::string kind = file_kind(st.st_mode);
+    ::close(fd);
+    return {StatusCode::kIoError, path + " is " + kind + ", not a regular file: refused"};
+  }
+  if (static_cast<std::uint64_t>(st.st_size) > kMaxBytes) {
+    ::close(fd);
+    return {StatusCode::kBadFormat, path + ": file is " + std::to_string(st.st_size) + " bytes, more than the " +
+                                        std::to_string(kMaxBytes) + " bytes accepted"};
+  }
+  std::string text;
+  char chunk[1 << 14];
+  for (;;) {
+    const ssize_t n = ::read(fd, chunk, sizeof chunk);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int e = errno;
+      ::close(fd);
+      return {StatusCode::kIoError, path + ": read failed: " + std::strerror(e)};
+    }
+    if (n == 0) break;
+    if (text.size() + static_cast<std::size_t>(n) > kMaxBytes) {
+      ::close(fd);
+      return {StatusCode::kBadFormat, path + ": file is larger than the " + std::to_string(kMaxBytes) + " bytes accepted"};
+    }
+    text.append(chunk, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  *out = std::move(text);
   return Status::ok();
 }
 
+// Whether anything (a dangling symbolic link too) has this name.
 bool exists(const std::string& path) {
   struct stat st {};
-  return ::stat(path.c_str(), &st) == 0;
+  return ::lstat(path.c_str(), &st) == 0;
+}
+
+// ".<name>.<12 hex digits>.tmp": a temporary file of io::write_file_atomically for
+// <name> (PendingFile), left behind when the process died between create and rename.
+bool is_temporary_of(const std::string& entry, const std::string& name) {
+  const std::string head = "." + name + ".";
+  if (entry.size() != head.size() + 12 + 4 || entry.rfind(head, 0) != 0 ||
+      entry.compare(entry.size() - 4, 4, ".tmp") != 0)
+    return false;
+  for (std::size_t i = head.size(); i < head.size() + 12; ++i)
+    if (!std::isxdigit(static_cast<unsigned char>(entry[i]))) return false;
+  return true;
 }
 
 }  // namespace
@@ -66,10 +126,32 @@ ConfigStore::ConfigStore(std::string dir) : dir_(std::move(dir)) {
 std::string ConfigStore::config_path() const { return dir_ + "/config.json"; }
 std::string ConfigStore::last_good_path() const { return dir_ + "/config.last-good.json"; }
 
+int ConfigStore::remove_stale_temporaries() {
+  if (dir_.empty()) return 0;
+  DIR* d = ::opendir(dir_.c_str());
+  if (!d) return 0;
+  int removed = 0;
+  while (const dirent* e = ::readdir(d)) {
+    const std::string n = e->d_name;
+    if (!is_temporary_of(n, "config.json") && !is_temporary_of(n, "config.last-good.json")) continue;
+    struct stat st {};
+    const std::string p = dir_ + "/" + n;
+    if (::lstat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode) && ::unlink(p.c_str()) == 0) ++removed;
+  }
+  ::closedir(d);
+  return removed;
+}
+
 void ConfigStore::load() {
   std::vector<std::string> warnings;
   std::string origin;
   proto::DeviceConfig loaded;
+  // Saves cut short (kill -9 between the temporary file and its rename) leave
+  // their temporary files behind; nothing else writes them, so at start-up
+  // they are stale.
+  if (const int n = remove_stale_temporaries(); n > 0)
+    warnings.push_back("removed " + std::to_string(n) + " temporary file" + (n == 1 ? "" : "s") +
+                       " of an interrupted save from " + dir_);
   if (dir_.empty()) {
     origin = "defaults (no config folder)";
   } else {

@@ -44,7 +44,13 @@ class ConfigStore {
   explicit ConfigStore(std::string dir);
 
   /// Loads the saved configuration (see above). Call once, before serving.
+  /// First removes the temporary files of saves that were cut short
+  /// (".config.json.<hex>.tmp"); a config.json that is not a regular file (a
+  /// symbolic link, which is not followed, a FIFO, a device) is refused as
+  /// corrupt is.
   void load();
+  /// The stale temporary files of this folder's saves, removed; how many.
+  int remove_stale_temporaries();
   /// How the running configuration came to be: "saved (<path>)",
   /// "last-good (<why config.json was not used>)", "defaults (<why>)".
   std::string origin() const;
