@@ -404,11 +404,42 @@ TEST_F(Ctl, StatsShowThePipelineFields) {
   r = ctl({"stats", "--json"});
   ASSERT_EQ(0, r.status) << r.err;
   const json st = parse(r.out)["statistics"];
-  for (const char* key : {"frames_plain", "gpu_faults", "gpu_recoveries", "exposure_to_sent_p50_ms",
+  for (const char* key : {"frames_plain", "frames_deadline_missed", "gpu_faults", "gpu_recoveries", "exposure_to_sent_p50_ms",
                           "exposure_to_sent_p99_ms", "matcher", "disparity_bad2_percent", "rectifying",
                           "enhanced_ready", "disparity_source", "stages"})
     EXPECT_TRUE(st.contains(key)) << key << " in " << r.out;
   EXPECT_EQ(0u, st["disparity_source"].get<std::string>().find("DISPARITY_SOURCE_")) << r.out;
+}
+
+// A still camera is a frozen picture: `watch` prints the SDK's frozen event as it
+// comes (one JSON object per event), then the summary with its count.
+TEST_F(Ctl, WatchPrintsTheFrozenPictureOfAStillCamera) {
+  Daemon still;
+  ASSERT_TRUE(still.start(kDaemon, dir_, {"--still", "--no-config"})) << still.log();
+  RunResult r = run({kCtl, "--device", still.uri(), "--json", "watch", "--duration-s", "5", "--frozen-ms", "300",
+                     "--late-ms", "0", "--stalled-ms", "0"},
+                    dir_);
+  EXPECT_EQ(0, still.stop());
+  ASSERT_EQ(0, r.status) << r.err;
+  json frozen, summary;
+  std::size_t at = 0;
+  while (at < r.out.size()) {
+    const std::size_t nl = r.out.find('\n', at);
+    const json j = parse(r.out.substr(at, nl - at));
+    at = nl == std::string::npos ? r.out.size() : nl + 1;
+    if (j.value("event", "") == "frozen" && j.value("raised", false)) frozen = j;
+    if (j.contains("ok")) summary = j;
+  }
+  ASSERT_FALSE(frozen.is_null()) << r.out;
+  EXPECT_EQ("enhanced", frozen["stream"]);
+  EXPECT_GE(frozen["duration_ms"].get<double>(), 300.0);
+  EXPECT_NE(std::string::npos, frozen["description"].get<std::string>().find("frozen: stream enhanced")) << r.out;
+  ASSERT_FALSE(summary.is_null()) << r.out;
+  EXPECT_TRUE(summary["ok"].get<bool>());
+  EXPECT_GT(summary["frames"].get<int>(), 3);
+  EXPECT_EQ(1, summary["events"]["frozen"].get<int>()) << r.out;
+  // A bad limit is a bad command line.
+  expect_failure(ctl({"watch", "--frozen-frames", "1"}), 2, "picture_watch.frozen_frames = 1");
 }
 
 TEST(CtlUnreachable, ExitsWith3AndOneLine) {

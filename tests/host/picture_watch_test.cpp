@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <mutex>
+#include <set>
 #include <vector>
 
 #include "service_fixture.h"
@@ -314,23 +315,23 @@ TEST(PictureWatchDevice, ACameraThatRepeatsOneFrameIsFrozenAndComesBack) {
   tp.height = c.height;
   tp.fps = c.fps;
   c.source = std::make_unique<RepeatingSource>(std::make_unique<device::TestPatternSource>(tp), repeat);
+  // The default frozen limits (3 frames, 500 ms): the test pattern's box eases in and
+  // out, and stands still at each end for up to 9 frames (267 ms at 30 fps), as
+  // a real scene may stand still for a moment.
   host::PictureWatchOptions limits;
-  limits.frozen_after = milliseconds(200);
   limits.late_after = milliseconds(0);     // not about latency on a busy machine
   limits.stalled_after = milliseconds(0);
   Watched w(std::move(c), limits);
 
-  // Live: every frame has its own hash, and nothing is frozen.
+  // Live: the hash follows the picture, and nothing is frozen.
   host::Frame f;
-  std::uint64_t last_hash = 0;
-  for (int i = 0; i < 10; ++i) {
+  std::set<std::uint64_t> hashes;
+  for (int i = 0; i < 45; ++i) {
     ASSERT_TRUE(w.sub->next(&f, milliseconds(10000)));
     EXPECT_NE(0u, f.meta.content_hash);
-    if (i > 0) {
-      EXPECT_NE(last_hash, f.meta.content_hash) << "a moving picture, frame " << i;
-    }
-    last_hash = f.meta.content_hash;
+    hashes.insert(f.meta.content_hash);
   }
+  EXPECT_GT(hashes.size(), 10u) << "a moving picture";
   EXPECT_EQ(0, w.log.count(Kind::kFrozen, true));
 
   repeat->store(true);
@@ -338,7 +339,7 @@ TEST(PictureWatchDevice, ACameraThatRepeatsOneFrameIsFrozenAndComesBack) {
   const proto::Event e = w.log.first(Kind::kFrozen, true);
   EXPECT_EQ(w.sub->id(), e.subscription_id);
   EXPECT_EQ(proto::StreamKind::kEnhanced, e.stream);
-  EXPECT_GE(e.duration_ms, 200.0);
+  EXPECT_GE(e.duration_ms, 500.0);
   EXPECT_EQ(0u, e.event_sequence) << "raised by the SDK, not the device";
   EXPECT_TRUE(w.sub->frozen());
   // The frames still come, each with the held picture's hash and a new number.
