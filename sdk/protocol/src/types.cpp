@@ -187,17 +187,6 @@ ConfigUpdate& ConfigUpdate::desaturation_xi(float xi) {
   add_path(paths, "desat.xi");
   return *this;
 }
-ConfigUpdate& ConfigUpdate::calibration(const std::optional<stereo::StereoCalibration>& c) {
-  values.calibration = c;
-  add_path(paths, "calibration");
-  return *this;
-}
-ConfigUpdate& ConfigUpdate::all(const DeviceConfig& c) {
-  values = c;
-  for (const char* p :
-       {"decomposition", "refinement", "focus", "dof", "contrast", "usm", "desat", "camera", "stereo", "temporal",
-        "calibration"})
-    add_path(paths, p);
 ConfigUpdate& ConfigUpdate::refinement(Refinement mode, const std::optional<FillMedianParams>& window) {
   values.params.refinement = mode;
   add_path(paths, "refinement.mode");
@@ -224,6 +213,17 @@ ConfigUpdate& ConfigUpdate::temporal_filter(const TemporalFilterParams& filter) 
     add_path(paths, p);
   return *this;
 }
+ConfigUpdate& ConfigUpdate::calibration(const std::optional<stereo::StereoCalibration>& c) {
+  values.calibration = c;
+  add_path(paths, "calibration");
+  return *this;
+}
+ConfigUpdate& ConfigUpdate::all(const DeviceConfig& c) {
+  values = c;
+  for (const char* p :
+       {"decomposition", "refinement", "focus", "dof", "contrast", "usm", "desat", "camera", "stereo", "temporal",
+        "calibration"})
+    add_path(paths, p);
   return *this;
 }
 
@@ -239,6 +239,10 @@ constexpr FieldName kFieldNames[] = {
     {"sigma_image", "decomposition.sigma_image_delta_e2"},
     {"sigma_disparity", "decomposition.sigma_disparity_px2"},
     {"epsilon", "decomposition.refinement_epsilon"},
+    {"refinement", "refinement.mode"},
+    {"fill_median.radius", "refinement.fill_median.radius_px"},
+    {"fill_median.sigma_color", "refinement.fill_median.sigma_color_levels"},
+    {"fill_median.sigma_space", "refinement.fill_median.sigma_space_px"},
     {"focus_mode", "focus.mode"},
     {"focus_distance_m", "focus.distance_m"},
     {"focus_disparity_px", "focus.disparity_px"},
@@ -249,10 +253,6 @@ constexpr FieldName kFieldNames[] = {
     {"focus_nearest.percentile", "focus.nearest.percentile"},
     {"focus_nearest.ground_height_m", "focus.nearest.ground_height_m"},
     {"focus_nearest.ground_tolerance_px", "focus.nearest.ground_tolerance_px"},
-    {"refinement", "refinement.mode"},
-    {"fill_median.radius", "refinement.fill_median.radius_px"},
-    {"fill_median.sigma_color", "refinement.fill_median.sigma_color_levels"},
-    {"fill_median.sigma_space", "refinement.fill_median.sigma_space_px"},
     {"focus_nearest.hysteresis", "focus.nearest.hysteresis"},
     {"focus_nearest.max_speed_dioptres_per_s", "focus.nearest.max_speed_dioptres_per_s"},
     {"aperture_mm", "dof.aperture_mm"},
@@ -264,6 +264,14 @@ constexpr FieldName kFieldNames[] = {
     {"camera.focal_length_px", "camera.focal_length_px"},
     {"camera.baseline_m", "camera.baseline_m"},
 };
+// The same for the temporal filter's validate() (TemporalFilterParams' names).
+constexpr FieldName kTemporalFieldNames[] = {
+    {"a_max", "temporal.a_max"},
+    {"tau_image", "temporal.tau_image_levels2"},
+    {"tau_disparity", "temporal.tau_disparity_px2"},
+    {"max_hold_frames", "temporal.max_hold_frames"},
+    {"confirm_frames", "temporal.confirm_frames"},
+};
 }  // namespace
 
 namespace {
@@ -274,14 +282,6 @@ std::string num(double v) {
   return s.str();
 }
 }  // namespace
-// The same for the temporal filter's validate() (TemporalFilterParams' names).
-constexpr FieldName kTemporalFieldNames[] = {
-    {"a_max", "temporal.a_max"},
-    {"tau_image", "temporal.tau_image_levels2"},
-    {"tau_disparity", "temporal.tau_disparity_px2"},
-    {"max_hold_frames", "temporal.max_hold_frames"},
-    {"confirm_frames", "temporal.confirm_frames"},
-};
 
 Status validate_calibration(const stereo::StereoCalibration& c, std::string* field) {
   auto bad = [&](const std::string& path, const std::string& what) {
@@ -358,16 +358,6 @@ Status validate(const DeviceConfig& c, std::string* field) {
     if (field) field->clear();
     return {StatusCode::kInvalidArgument, e};
   }
-  const auto& s = c.stereo;
-  if (s.source != DisparitySource::kAuto && s.source != DisparitySource::kGroundTruth &&
-      s.source != DisparitySource::kMatcher) {
-    if (field) *field = "stereo.source";
-    return {StatusCode::kInvalidArgument,
-            std::string("stereo.source = ") + to_string(s.source) + " is not one of auto, ground_truth, matcher"};
-  }
-  if (s.max_disparity_px < 16 || s.max_disparity_px > 512 || s.max_disparity_px % 16 != 0) {
-    if (field) *field = "stereo.max_disparity_px";
-    return {StatusCode::kInvalidArgument, "stereo.max_disparity_px = " + std::to_string(s.max_disparity_px) +
   if (Status t = depthcue::validate(c.temporal.filter); !t.is_ok()) {
     // "temporal filter: a_max = 1.5 is out of range [0, 0.99]"
     const std::string& e = t.message();
@@ -383,6 +373,16 @@ Status validate(const DeviceConfig& c, std::string* field) {
     if (field) *field = "temporal";
     return {StatusCode::kInvalidArgument, "temporal: " + e};
   }
+  const auto& s = c.stereo;
+  if (s.source != DisparitySource::kAuto && s.source != DisparitySource::kGroundTruth &&
+      s.source != DisparitySource::kMatcher) {
+    if (field) *field = "stereo.source";
+    return {StatusCode::kInvalidArgument,
+            std::string("stereo.source = ") + to_string(s.source) + " is not one of auto, ground_truth, matcher"};
+  }
+  if (s.max_disparity_px < 16 || s.max_disparity_px > 512 || s.max_disparity_px % 16 != 0) {
+    if (field) *field = "stereo.max_disparity_px";
+    return {StatusCode::kInvalidArgument, "stereo.max_disparity_px = " + std::to_string(s.max_disparity_px) +
                                               " is out of range [16, 512] or not a multiple of 16"};
   }
   if (c.calibration) return validate_calibration(*c.calibration, field);
