@@ -33,6 +33,20 @@ namespace {
 
 using namespace depthcue;
 
+// SIGTERM and SIGINT are blocked before any library's initialiser runs (the
+// executable's preinit functions run first), not only once main() starts: a stop
+// asked for in the first milliseconds waits for sigwait() below instead of
+// killing the process.
+void block_stop_signals(int, char**, char**) {
+  sigset_t sigs;
+  sigemptyset(&sigs);
+  sigaddset(&sigs, SIGTERM);
+  sigaddset(&sigs, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
+}
+__attribute__((section(".preinit_array"), used)) void (*const preinit_block_stop_signals)(int, char**,
+                                                                                         char**) = block_stop_signals;
+
 // mkdir -p
 bool make_dirs(const std::string& path, std::string* why) {
   std::string cur;
@@ -234,6 +248,8 @@ int main(int argc, char** argv) {
   sigwait(&sigs, &sig);
   spdlog::info("{}: stopping", sig == SIGTERM ? "SIGTERM" : "SIGINT");
   svc->stop();
+  // The ready file says a device is listening: no longer true.
+  if (!ready_file.empty()) ::unlink(ready_file.c_str());
   spdlog::info("stopped");
   return 0;
 }

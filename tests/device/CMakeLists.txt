@@ -20,6 +20,11 @@ depthcue_add_gtest(depthcue_frame_loop_tests
 if(TARGET depthcue_daemon_tests)
   target_compile_definitions(depthcue_daemon_tests PRIVATE DEPTHCUED_PATH="$<TARGET_FILE:depthcued>")
   add_dependencies(depthcue_daemon_tests depthcued)
+  # LD_PRELOADed into depthcued to hold its library start (a SIGTERM in the first milliseconds).
+  add_library(depthcue_slow_start_preload MODULE slow_start_preload.cpp)
+  target_compile_definitions(depthcue_daemon_tests
+    PRIVATE SLOW_START_PRELOAD="$<TARGET_FILE:depthcue_slow_start_preload>")
+  add_dependencies(depthcue_daemon_tests depthcue_slow_start_preload)
 endif()
 # Focus mode nearest through the device on the synthetic street with the pushed
 # box (needs the simulated sources).

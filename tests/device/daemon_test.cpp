@@ -37,6 +37,32 @@ TEST(Daemon, StopsCleanlyOnSigtermAndSaysGoodbye) {
   EXPECT_NE(std::string::npos, log.find("stopped")) << log;
 }
 
+TEST(Daemon, TheReadyFileIsRemovedAtACleanExit) {
+  TempDir dir;
+  Daemon d;
+  ASSERT_TRUE(d.start(kDaemon, dir, {"--no-config"})) << d.log();
+  ASSERT_TRUE(exists(d.ready_file()));
+  EXPECT_EQ(0, d.stop()) << d.log();
+  EXPECT_FALSE(exists(d.ready_file())) << "a ready file naming a process that is gone";
+}
+
+TEST(Daemon, ASigtermWhileItsLibrariesStartStopsItCleanly) {
+  // A preloaded library's initialiser holds the start for a while (as a slow
+  // library start does) and says when it runs: the signal lands in it.
+  TempDir dir;
+  const std::string mark = dir.file("in-initialisers");
+  ChildProcess p;
+  ASSERT_TRUE(p.start({kDaemon, "--source", "test-pattern", "--size", "160x120", "--listen", "tcp://127.0.0.1:0",
+                       "--discovery-port", "off", "--no-config", "--backend", "cpu", "--stereo", "none"},
+                      dir.file("out"), dir.file("err"),
+                      {std::string("LD_PRELOAD=") + SLOW_START_PRELOAD, "DEPTHCUE_SLOW_START_MARK=" + mark,
+                       "DEPTHCUE_SLOW_START_MS=1000"}));
+  ASSERT_TRUE(eventually([&] { return exists(mark); }));
+  p.signal(SIGTERM);
+  EXPECT_EQ(0, p.wait(std::chrono::milliseconds(60000))) << "128 + 15: killed by the signal\n"
+                                                         << read_text(dir.file("err"));
+}
+
 TEST(Daemon, ASavedConfigurationSurvivesARestart) {
   TempDir dir;
   const std::string cfg = dir.file("cfg");

@@ -469,5 +469,59 @@ TEST(Hardening, AFifoAsConfigJsonIsRefusedWithoutBlocking) {
   EXPECT_NE(std::string::npos, store.origin().find("a FIFO, not a regular file")) << store.origin();
 }
 
+// --- Refusals say what was sent ----------------------------------------------------------
+
+TEST(Hardening, RefusalsQuoteTheValueAsItWasSent) {
+  auto t = TestService::start();
+  ASSERT_TRUE(t);
+  auto c = RawClient::connect(t->port);
+  ASSERT_TRUE(c);
+  v1::HelloReply hr;
+  ASSERT_TRUE(c->hello(&hr).is_ok());
+  v1::Response resp;
+  // A uint32 beyond what the device holds was reported as 1073741824.
+  v1::Request huge;
+  huge.mutable_set_config()->mutable_update_mask()->add_paths("decomposition.levels");
+  huge.mutable_set_config()->mutable_config()->mutable_decomposition()->set_levels(4294967295u);
+  ASSERT_TRUE(c->request(huge, &resp).is_ok());
+  EXPECT_EQ(v1::RESULT_CODE_INVALID_ARGUMENT, resp.result().code()) << resp.result().message();
+  EXPECT_EQ("decomposition.levels", resp.result().field());
+  EXPECT_NE(std::string::npos, resp.result().message().find("= 4294967295 is out of range")) << resp.result().message();
+  // So does the text form depthcue-ctl sends it from.
+  proto::ConfigUpdate u;
+  const Status parsed = proto::parse_assignment("decomposition.levels=4294967295", &u);
+  EXPECT_FALSE(parsed.is_ok());
+  EXPECT_NE(std::string::npos, parsed.message().find("= 4294967295 is out of range")) << parsed.message();
+  // Just above a bound: "= 1 is out of range [0, 1]" said nothing.
+  ASSERT_TRUE(c->request(set_request({"decomposition.refinement_epsilon=1.0000001"}), &resp).is_ok());
+  EXPECT_EQ(v1::RESULT_CODE_INVALID_ARGUMENT, resp.result().code());
+  EXPECT_NE(std::string::npos, resp.result().message().find("= 1.0000001 is out of range [0, 1]"))
+      << resp.result().message();
+}
+
+// --- Statistics -----------------------------------------------------------------------
+
+TEST(Hardening, AFrameSharedByManyQueuesIsCountedOnceInTheQueueBytes) {
+  device::StreamHub hub;
+  std::vector<std::shared_ptr<device::Subscription>> subs;
+  proto::SubscribeOptions o;
+  o.queue_depth = 2;
+  ASSERT_TRUE(proto::normalise(&o).is_ok());
+  for (std::uint32_t i = 1; i <= 10; ++i) {
+    subs.push_back(std::make_shared<device::Subscription>(i, o, nullptr, nullptr, hub.accounting()));
+    hub.add(subs.back());
+  }
+  auto f = std::make_shared<device::OutputFrame>();
+  f->payload.assign(1000, 7);
+  hub.publish({{subs[0]->key(), f}}, std::chrono::steady_clock::now());
+  EXPECT_EQ(1000u, hub.accounting()->bytes.load());  // one frame in memory, ten references
+  EXPECT_EQ(1000u, hub.accounting()->max_bytes.load());
+  device::OutputFramePtr got;
+  for (int i = 0; i < 9; ++i) ASSERT_TRUE(subs[static_cast<std::size_t>(i)]->take(&got));
+  EXPECT_EQ(1000u, hub.accounting()->bytes.load());  // the last queue still holds it
+  ASSERT_TRUE(subs[9]->take(&got));
+  EXPECT_EQ(0u, hub.accounting()->bytes.load());
+}
+
 }  // namespace
 }  // namespace depthcue::testing

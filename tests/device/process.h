@@ -22,15 +22,21 @@ class ChildProcess {
  public:
   ~ChildProcess() { kill_now(); }
   /// Starts argv[0] with stdout/stderr into the given files.
-  bool start(const std::vector<std::string>& args, const std::string& out_file, const std::string& err_file) {
+  /// `extra_env`: NAME=VALUE entries added to this process's environment.
+  bool start(const std::vector<std::string>& args, const std::string& out_file, const std::string& err_file,
+             const std::vector<std::string>& extra_env = {}) {
     std::vector<char*> argv;
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
+    std::vector<char*> envp;
+    for (char** e = environ; *e; ++e) envp.push_back(*e);
+    for (const auto& e : extra_env) envp.push_back(const_cast<char*>(e.c_str()));
+    envp.push_back(nullptr);
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_addopen(&fa, 1, out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     posix_spawn_file_actions_addopen(&fa, 2, err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int rc = posix_spawn(&pid_, args[0].c_str(), &fa, nullptr, argv.data(), environ);
+    const int rc = posix_spawn(&pid_, args[0].c_str(), &fa, nullptr, argv.data(), envp.data());
     posix_spawn_file_actions_destroy(&fa);
     return rc == 0;
   }
@@ -118,6 +124,7 @@ class Daemon {
   const std::string& uri() const { return uri_; }
   int discovery_port() const { return discovery_port_; }
   std::string log() const { return read_text(log_); }
+  const std::string& ready_file() const { return ready_; }
 
  private:
   ChildProcess p_;

@@ -4,11 +4,20 @@
 
 namespace depthcue::device {
 
-void QueueAccounting::add(std::uint64_t n) {
-  const std::uint64_t now = bytes.fetch_add(n) + n;
-  std::uint64_t m = max_bytes.load();
-  while (now > m && !max_bytes.compare_exchange_weak(m, now)) {
-  }
+void QueueAccounting::add(const OutputFrame* frame) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (++queued_[frame] > 1) return;
+  const std::uint64_t now = bytes.fetch_add(frame->payload.size()) + frame->payload.size();
+  if (now > max_bytes.load()) max_bytes.store(now);
+}
+
+void QueueAccounting::sub(const OutputFrame* frame) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = queued_.find(frame);
+  if (it == queued_.end()) return;
+  if (--it->second > 0) return;
+  queued_.erase(it);
+  bytes.fetch_sub(frame->payload.size());
 }
 
 Subscription::Subscription(std::uint32_t id, const protocol::SubscribeOptions& options, std::function<void()> wake,
@@ -58,13 +67,12 @@ void Subscription::offer(const OutputFramePtr& frame, Clock::time_point now) {
     offered_any_ = true;
     ++offered_;
   }
-  const std::uint64_t bytes = frame->payload.size();
   auto r = queue_.push(frame);
   if (r.dropped) {  // first the frame that made room, so the high-water mark is exact
-    accounting_->sub((*r.dropped)->payload.size());
+    accounting_->sub(r.dropped->get());
     accounting_->dropped.fetch_add(1);
   }
-  if (r.accepted) accounting_->add(bytes);
+  if (r.accepted) accounting_->add(frame.get());
   if (wake_) wake_();
 }
 
@@ -75,7 +83,7 @@ void Subscription::state_changed(protocol::StreamStateKind state, const std::str
 void Subscription::drop_queued() {
   OutputFramePtr f;
   while (queue_.try_pop(&f)) {
-    accounting_->sub(f->payload.size());
+    accounting_->sub(f.get());
     accounting_->dropped.fetch_add(1);
     dropped_at_stall_.fetch_add(1);
   }
@@ -83,7 +91,7 @@ void Subscription::drop_queued() {
 
 bool Subscription::take(OutputFramePtr* frame) {
   if (!queue_.try_pop(frame)) return false;
-  accounting_->sub((*frame)->payload.size());
+  accounting_->sub(frame->get());
   return true;
 }
 
@@ -100,7 +108,7 @@ bool Subscription::finished() const {
 void Subscription::cancel() {
   if (cancelled_.exchange(true)) return;
   OutputFramePtr f;
-  while (queue_.try_pop(&f)) accounting_->sub(f->payload.size());
+  while (queue_.try_pop(&f)) accounting_->sub(f.get());
   queue_.close();
 }
 

@@ -1,5 +1,6 @@
 #include "depthcue/params.h"
 
+#include <charconv>
 #include <cmath>
 #include <sstream>
 
@@ -12,6 +13,23 @@ std::string fmt(double v) {
   return s.str();
 }
 
+// The shortest text that reads back as `v` (as the float it came from, when it
+// is one).
+std::string fmt_exact(double v) {
+  char buf[64];
+  const float f = static_cast<float>(v);
+  const auto r = static_cast<double>(f) == v ? std::to_chars(buf, buf + sizeof buf, f)
+                                             : std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+// A refused value with enough digits to differ from the bounds it is printed
+// beside: 1.0000001 is not "1" next to a bound of 1.
+std::string fmt_value(double v, double lo, double hi) {
+  const std::string six = fmt(v);
+  return std::isfinite(v) && (six == fmt(lo) || six == fmt(hi)) ? fmt_exact(v) : six;
+}
+
 // Range checks. `open_lo` means the lower bound itself is not allowed.
 // Field names are built only on failure, so validating good parameters in the
 // per-frame path never allocates. `index` >= 0 appends "[index]".
@@ -21,7 +39,7 @@ void check(std::vector<std::string>& errs, const char* field, double v, double l
   if (!ok) {
     std::string name = field;
     if (index >= 0) name += "[" + std::to_string(index) + "]";
-    errs.push_back(name + " = " + fmt(v) + " is out of range " + (open_lo ? "(" : "[") + fmt(lo) +
+    errs.push_back(name + " = " + fmt_value(v, lo, hi) + " is out of range " + (open_lo ? "(" : "[") + fmt(lo) +
                    ", " + fmt(hi) + "]");
   }
 }

@@ -223,6 +223,11 @@ Status from_proto(const v1::Configuration& in, DeviceConfig* out, std::string* f
   DeviceConfig c;
   Params& p = c.params;
   // uint32 values beyond int range would wrap: keep them out of range instead.
+  // One too large to be held is refused here, as it was given.
+  if (in.decomposition().levels() > (1u << 30))
+    return bad_field(field, "decomposition.levels",
+                     "decomposition.levels = " + std::to_string(in.decomposition().levels()) + " is out of range [1, " +
+                         std::to_string(kMaxLevels) + "]");
   p.levels = static_cast<int>(std::min<std::uint32_t>(in.decomposition().levels(), 1u << 30));
   p.sigma_image = in.decomposition().sigma_image_delta_e2();
   p.sigma_disparity = in.decomposition().sigma_disparity_px2();

@@ -18,8 +18,9 @@
 // a copy of the last frame of its output marked stale (FrameMeta::stale); a
 // subscription added while the camera is lost (a snapshot, say) gets it at once,
 // so a snapshot is answered, and no client is left with a frozen picture that
-// claims to be live. kResumed ends that state; the next published frame is live. frame_queue_bytes() sums the payload
-// bytes referenced by all queues (an upper bound on what the queues keep alive).
+// claims to be live. kResumed ends that state; the next published frame is live.
+// QueueAccounting::bytes sums the payload bytes of the frames waiting in any
+// queue, each frame once (what the queues keep alive).
 //
 // Thread-safety: thread-safe. Lock order: hub, then a subscription's callbacks
 // (which take their connection's lock); a connection never calls the hub while
@@ -33,6 +34,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "depthcue/protocol/bounded_queue.h"
@@ -60,12 +62,20 @@ struct OutputKey {
   }
 };
 
+/// The frames waiting in the subscriptions' queues: `bytes` counts each frame
+/// once however many queues hold it (a frame shared by ten subscribers is kept
+/// once), so it is the memory the queues keep alive.
 struct QueueAccounting {
   std::atomic<std::uint64_t> bytes{0};
   std::atomic<std::uint64_t> max_bytes{0};
   std::atomic<std::uint64_t> dropped{0};
-  void add(std::uint64_t n);
-  void sub(std::uint64_t n) { bytes.fetch_sub(n); }
+  /// `frame` entered a queue / left one.
+  void add(const OutputFrame* frame);
+  void sub(const OutputFrame* frame);
+
+ private:
+  std::mutex mu_;
+  std::unordered_map<const OutputFrame*, int> queued_;  // frame -> the queues holding it
 };
 
 class Subscription {
