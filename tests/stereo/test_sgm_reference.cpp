@@ -6,9 +6,12 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "depthcue/pixel_formulas.h"
 #include "depthcue/stereo/sgm_formulas.h"
+#include "depthcue/stereo/refine.h"
 #include "depthcue/stereo/sgm_reference.h"
 #include "stereo_test_util.h"
 
@@ -73,9 +76,10 @@ TEST(Census, EdgesAreReplicated) {
   EXPECT_EQ(c.at(0, 0), sgm::census_9x7(at));
 }
 
-TEST(Cost, HammingDistanceOrMaxCostOutside) {
+TEST(Cost, HammingDistanceOrAThirdOfTheCensusOutside) {
   EXPECT_EQ(sgm::matching_cost(0b1011, 0b0001, true, 62), 2);
-  EXPECT_EQ(sgm::matching_cost(0b1011, 0b0001, false, 62), 62);
+  EXPECT_EQ(sgm::matching_cost(0b1011, 0b0001, false, 62), 20);
+  EXPECT_EQ(sgm::matching_cost(0b1011, 0b0001, false, 31), 10);
   ref::CensusImage l(4, 1, 1), r(4, 1, 1);
   for (int x = 0; x < 4; ++x) {
     l.at(x, 0) = 0xFull << x;
@@ -84,11 +88,11 @@ TEST(Cost, HammingDistanceOrMaxCostOutside) {
   ref::Volume<std::uint8_t> c;
   ref::cost_volume(l, r, -1, 3, 62, &c);
   // x = 3, k = 0: d = -1 -> xr = 4, outside.
-  EXPECT_EQ(c.at(3, 0)[0], 62);
+  EXPECT_EQ(c.at(3, 0)[0], 20);
   // x = 2, k = 1: d = 0 -> xr = 2.
   EXPECT_EQ(c.at(2, 0)[1], sgm::popcount64(l.at(2, 0) ^ r.at(2, 0)));
   // x = 0, k = 2: d = 1 -> xr = -1, outside.
-  EXPECT_EQ(c.at(0, 0)[2], 62);
+  EXPECT_EQ(c.at(0, 0)[2], 20);
 }
 
 TEST(Aggregation, OnePathFollowsTheRecurrence) {
@@ -290,6 +294,91 @@ TEST(ReferenceSgm, UniquenessRatioRejectsAmbiguousMatches) {
     }
   EXPECT_EQ(rej0, 0) << "u = 0 rejects nothing";
   EXPECT_GT(rej1, 96 * 48 / 10) << "u = 15 rejects a good part of pure noise";
+}
+
+// A near surface (disparity dn) at the left border, columns [0, x1), in front of a
+// far one (df); the near surface's texture has `contrast` grey levels over a base
+// of 96, the far one's the full range. The near surface's first dn columns have
+// their match outside the right image.
+struct BorderScene {
+  ImageU8 left, right;
+  static constexpr int w = 160, h = 96, dn = 20, df = 4, x1 = 48, y0 = 16, y1 = 80;
+};
+BorderScene border_scene(int contrast, std::uint32_t seed) {
+  BorderScene sc;
+  constexpr int w = BorderScene::w, h = BorderScene::h, dn = BorderScene::dn, df = BorderScene::df;
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> full(0, 255), low(0, contrast);
+  std::vector<std::uint8_t> near_tex(static_cast<std::size_t>(w) * h), far_tex(static_cast<std::size_t>(w + df) * h);
+  for (auto& v : near_tex) v = static_cast<std::uint8_t>(96 + low(rng));
+  for (auto& v : far_tex) v = static_cast<std::uint8_t>(full(rng));
+  auto in_near = [&](int x, int y) { return x >= 0 && x < BorderScene::x1 && y >= BorderScene::y0 && y < BorderScene::y1; };
+  sc.left.resize(w, h, 1);
+  sc.right.resize(w, h, 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      sc.left.at(x, y) = in_near(x, y) ? near_tex[static_cast<std::size_t>(y) * w + x]
+                                       : far_tex[static_cast<std::size_t>(y) * (w + df) + x + df];
+      // The right camera sees left pixel x at x - d: the near surface where x + dn
+      // is one of its pixels, the far one behind it elsewhere.
+      sc.right.at(x, y) = in_near(x + dn, y) ? near_tex[static_cast<std::size_t>(y) * w + x + dn]
+                                             : far_tex[static_cast<std::size_t>(y) * (w + df) + x + 2 * df];
+    }
+  return sc;
+}
+
+struct BandStats {
+  double far = 0;          ///< band pixels valid and within 1.5 px of the far surface
+  double near_filled = 0;  ///< band pixels within 1.5 px of the near surface after the background fill
+  double beside_ok = 0;    ///< matchable near pixels within 0.5 px
+};
+// The chain on the scene; with `outside` >= 0 the outside costs are replaced by it.
+BandStats border_stats(const BorderScene& sc, int outside) {
+  using S = BorderScene;
+  SgmParams p = base_params(32);
+  ImageF d, filled;
+  ref::Intermediates m;
+  EXPECT_TRUE(ref::compute(StereoImage::from(sc.left.view()), StereoImage::from(sc.right.view()), p, &d, nullptr, &m)
+                  .is_ok());
+  if (outside >= 0) {
+    for (int y = 0; y < S::h; ++y)
+      for (int x = 0; x < S::w; ++x)
+        for (int k = x + 1; k < p.num_disparities; ++k) m.cost.at(x, y)[k] = static_cast<std::uint8_t>(outside);
+    ref::aggregate(m.cost, m.grey_left, false, p, ref::kPaths8, 8, &m.sum);
+    ref::winner_takes_all(m.sum, p, &m.wta);
+    ref::finish(m.wta, p, &d, nullptr);
+  }
+  background_fill(d.cview(), &filled);
+  long band = 0, far = 0, near_filled = 0, beside = 0, beside_ok = 0;
+  for (int y = S::y0 + 4; y < S::y1 - 4; ++y) {
+    for (int x = 0; x < S::dn - 2; ++x) {
+      ++band;
+      far += d.at(x, y) >= 0 && std::fabs(d.at(x, y) - S::df) <= 1.5f;
+      near_filled += std::fabs(filled.at(x, y) - S::dn) <= 1.5f;
+    }
+    for (int x = S::dn + 4; x < S::x1 - 4; ++x) {
+      ++beside;
+      beside_ok += std::fabs(d.at(x, y) - S::dn) <= 0.5f;
+    }
+  }
+  return {static_cast<double>(far) / band, static_cast<double>(near_filled) / band,
+          static_cast<double>(beside_ok) / beside};
+}
+
+TEST(ReferenceSgm, ANearSurfaceAtTheLeftBorderTakesItsDepthFromBesideIt) {
+  // Two weakly textured near surfaces where the census length as the outside cost
+  // (the old rule, replayed on the same cost volume) leaves most of the band with a
+  // wrong disparity that passes the left-right check, so the fill cannot reach it.
+  // With a third of it the band is rejected and filled from the near surface.
+  for (int contrast : {2, 8}) {
+    SCOPED_TRACE("contrast " + std::to_string(contrast));
+    const BorderScene sc = border_scene(contrast, 12);
+    const BandStats now = border_stats(sc, -1), old = border_stats(sc, 62);
+    EXPECT_GT(now.beside_ok, 0.9) << "where it matches, the near surface is found";
+    EXPECT_LT(now.far, 0.05) << "the band is not taken for the far surface";
+    EXPECT_GT(now.near_filled, 0.9) << "filled, the band takes the near surface beside it";
+    EXPECT_LT(old.near_filled, 0.8) << "the scene shows the failure of the old rule";
+  }
 }
 
 TEST(ReferenceSgm, LeftRightCheckRejectsTheOcclusionShadow) {

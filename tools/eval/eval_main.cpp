@@ -11,7 +11,9 @@
 // "refined_<mode>" for several). Per map: bad-1.0 and bad-2.0 on the
 // non-occluded and all-pixel masks, D1-all (KITTI), edge_bad2 (bad-2.0 over the
 // band of +-3 px around the GT's depth discontinuities, stereo::depth_edge_band
-// with its defaults),
+// with its defaults), border_bad2 (bad-2.0 over the left border's band: the
+// all-pixel mask's pixels left of column ceil(max GT disparity), where some true
+// matches lie outside the right image),
 // density and the time of the stage that made it; with --render-fidelity also
 // how far the CPU pipeline's picture rendered from the map is from the one
 // rendered from the GT (render_fidelity.h: PSNR, mean dE, share of dE > 10).
@@ -25,6 +27,7 @@
 // options are parsed here, and the JSON is written here.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -123,7 +126,7 @@ std::string parse(int argc, char** argv, Options* o, bool* help) {
 
 struct Record {
   std::string scene, backend, map;
-  double bad1_nonocc = -1, bad2_nonocc = -1, bad1_all = -1, bad2_all = -1, d1_all = -1, edge_bad2 = -1;
+  double bad1_nonocc = -1, bad2_nonocc = -1, bad1_all = -1, bad2_all = -1, d1_all = -1, edge_bad2 = -1, border_bad2 = -1;
   double density = 0, ms = 0;
   bool has_render = false;  ///< the render_* fields are set (--render-fidelity)
   RenderComparison render;
@@ -167,6 +170,7 @@ void print_json(const std::vector<Record>& rs) {
     field("bad2_all", r.bad2_all);
     field("d1_all", r.d1_all);
     field("edge_bad2", r.edge_bad2);
+    field("border_bad2", r.border_bad2);
     s += ", \"density\": " + num(r.density, 6) + ", \"ms\": " + num(r.ms, 3);
     if (r.has_render) {
       // JSON has no infinity: identical renders write null (as JSON.stringify does).
@@ -182,15 +186,15 @@ void print_json(const std::vector<Record>& rs) {
 
 void print_markdown(const std::vector<Record>& rs, const std::string& refine, bool render) {
   std::printf("Errors in %% (a missing pixel counts as an error); refine mode(s) %s; edge bad-2 = bad-2.0 "
-              "within 3 px of a GT depth jump > 2 px; ms = wall time of the stage.%s\n\n",
+              "within 3 px of a GT depth jump > 2 px; border bad-2 = bad-2.0 left of column max GT disparity; ms = wall time of the stage.%s\n\n",
               refine.c_str(),
               render ? " Render: the CPU pipeline's picture from the map against the one from the GT "
                        "(PSNR dB, mean CIE76 dE, % of pixels with dE > 10)."
                      : "");
   std::printf("| scene | backend | map | bad-1 nonocc | bad-2 nonocc | bad-1 all | bad-2 all | D1 all | edge bad-2 "
-              "| density | ms |%s\n",
+              "| border bad-2 | density | ms |%s\n",
               render ? " PSNR dB | mean dE | dE > 10 % |" : "");
-  std::printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|%s\n", render ? "---:|---:|---:|" : "");
+  std::printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|%s\n", render ? "---:|---:|---:|" : "");
   auto pct = [](double v) { return v < 0 ? std::string("-") : num(100.0 * v, 2); };
   for (const Record& r : rs) {
     std::string extra;
@@ -198,9 +202,10 @@ void print_markdown(const std::vector<Record>& rs, const std::string& refine, bo
       extra = !r.has_render ? " - | - | - |"
                             : " " + (std::isfinite(r.render.psnr_db) ? num(r.render.psnr_db, 2) : "inf") + " | " +
                                   num(r.render.de_mean, 2) + " | " + num(r.render.de_over10_percent, 2) + " |";
-    std::printf("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |%s\n", r.scene.c_str(), r.backend.c_str(),
-                r.map.c_str(), pct(r.bad1_nonocc).c_str(), pct(r.bad2_nonocc).c_str(), pct(r.bad1_all).c_str(),
-                pct(r.bad2_all).c_str(), pct(r.d1_all).c_str(), pct(r.edge_bad2).c_str(),
+    std::printf("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |%s\n", r.scene.c_str(),
+                r.backend.c_str(), r.map.c_str(), pct(r.bad1_nonocc).c_str(), pct(r.bad2_nonocc).c_str(),
+                pct(r.bad1_all).c_str(), pct(r.bad2_all).c_str(), pct(r.d1_all).c_str(), pct(r.edge_bad2).c_str(),
+                pct(r.border_bad2).c_str(),
                 num(100.0 * r.density, 1).c_str(), num(r.ms, 1).c_str(), extra.c_str());
   }
 }
@@ -213,9 +218,26 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 // --render-fidelity, the GT's render.
 struct SceneReference {
   Image<std::uint8_t> edge_band;
+  Image<std::uint8_t> border_band;  ///< the all mask left of column ceil(max GT disparity)
   FidelityRenderer* renderer = nullptr;  ///< null: no render fidelity for this scene
   double render_ms = 0;                  ///< wall time spent rendering and comparing
 };
+
+// The left border's band: the pixels of the all-pixel mask (every GT pixel where the
+// scene has no mask) left of column ceil(max GT disparity).
+void border_band(const Scene& s, Image<std::uint8_t>* band) {
+  const int w = s.gt.width(), h = s.gt.height();
+  float dmax = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) dmax = std::max(dmax, s.gt.at(x, y));
+  const int xb = std::min(w, static_cast<int>(std::ceil(dmax)));
+  band->resize(w, h, 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const bool in_mask = s.all.empty() ? s.gt.at(x, y) >= 0 : s.all.at(x, y) != 0;
+      band->at(x, y) = x < xb && in_mask && s.gt.at(x, y) >= 0 ? 1 : 0;
+    }
+}
 
 Record measure(const Scene& s, SceneReference& ref, const std::string& backend, const std::string& map,
                const ImageF& d, double ms) {
@@ -230,6 +252,7 @@ Record measure(const Scene& s, SceneReference& ref, const std::string& backend, 
   r.bad2_all = bad_rate(d, s.gt, s.all, 2.0f);
   r.d1_all = kitti ? d1_rate(d, s.gt, s.all) : -1;
   r.edge_bad2 = bad_rate(d, s.gt, ref.edge_band, 2.0f);
+  r.border_bad2 = bad_rate(d, s.gt, ref.border_band, 2.0f);
   r.density = density(d);
   r.ms = ms;
   if (ref.renderer) {
@@ -302,6 +325,7 @@ int run(int argc, char** argv) {
                    s.to_string().c_str());
       ++failures;
     }
+    border_band(scene, &ref.border_band);
     if (o.render_fidelity) {
       const auto t0 = std::chrono::steady_clock::now();
       if (Status s = renderer.set_scene(scene.left.cview(), scene.gt.cview()); s) {

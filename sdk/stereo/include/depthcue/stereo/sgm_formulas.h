@@ -64,11 +64,22 @@ DC_HD int popcount64(std::uint64_t v) {
 #endif
 }
 
+/// The cost of a disparity whose right pixel lies outside the right image (the left
+/// border's band): a third of the census length `max_cost` (20 of 62 bits, 10 of 31),
+/// below the ~half of the bits that two unrelated windows differ in. The paths then
+/// carry a surface's disparity from where it matches into the band where its match
+/// has left the right image, the winner there lies outside, and the left-right check
+/// leaves the pixel to the refinement's fill from the surface beside it. The census
+/// length itself (the old rule) made any wrong disparity inside the image cheaper
+/// than the true one outside, so the band took far values that passed the check
+/// (docs/STEREO_EVAL.md, "The left border's band").
+DC_HD int outside_cost(int max_cost) { return max_cost / 3; }
+
 /// The matching cost of left pixel x at disparity index k (disparity d = dmin + k):
 /// the Hamming distance of the census of x and of the right pixel x - d, or
-/// `max_cost` (the census length) where x - d lies outside the right image.
+/// outside_cost(max_cost) where x - d lies outside the right image.
 DC_HD int matching_cost(std::uint64_t left_census, std::uint64_t right_census, bool inside, int max_cost) {
-  return inside ? popcount64(left_census ^ right_census) : max_cost;
+  return inside ? popcount64(left_census ^ right_census) : outside_cost(max_cost);
 }
 
 /// Intensity-adaptive P2 for a path step whose two pixels differ by `diff` grey
