@@ -97,7 +97,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   proto::RecordReader reader(stream, limits);
   proto::FrameAssembler assembler;
   std::uint64_t frame_bytes = 0;
-  const std::chrono::milliseconds t(0);
+  // MemoryStream never waits, but the reader reads nothing with no time left.
+  const std::chrono::milliseconds t(1000);
   for (;;) {
     proto::RecordHeader h;
     bool closed = false;
