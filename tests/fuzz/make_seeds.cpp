@@ -164,6 +164,18 @@ void framing() {
   bye.mutable_reason()->set_code(v1::RESULT_CODE_OK);
   add(rec(MessageType::kGoodbye, bye));
   put_with(t, "session_chunk3", 2, stream.data(), stream.size());
+  // Frames that break the reassembly: a FRAME while one is in progress, FRAME_DATA
+  // with no FRAME, more data than the frame holds.
+  Bytes broken = rec(MessageType::kFrame, fh, {1, 2, 3});
+  const Bytes again = rec(MessageType::kFrame, fh, {1, 2, 3, 4, 5, 6, 7, 8});
+  broken.insert(broken.end(), again.begin(), again.end());
+  put_with(t, "frame_during_frame", 4, broken.data(), broken.size());
+  const Bytes orphan = proto::encode_record(MessageType::kFrameData, "", Bytes{1, 2}.data(), 2);
+  put_with(t, "frame_data_without_frame", 7, orphan.data(), orphan.size());
+  Bytes overrun = rec(MessageType::kFrame, fh, {1, 2, 3, 4, 5, 6});
+  const Bytes tail = proto::encode_record(MessageType::kFrameData, "", Bytes{7, 8, 9, 10}.data(), 4);
+  overrun.insert(overrun.end(), tail.begin(), tail.end());
+  put_with(t, "frame_data_overruns", 5, overrun.data(), overrun.size());
   put_with(t, "session_chunk16", 15, stream.data(), stream.size());
   v1::DiscoveryReply dr;
   dr.set_nonce(42);
