@@ -5,6 +5,12 @@
 //
 // --listen may be given more than once (TCP and USB at the same time).
 //
+// Access (docs/SECURITY.md): a listener on a loopback address is open (every
+// connection may change the configuration); every other one (0.0.0.0, a network
+// address, USB) gives a connection a role only by its credentials (viewer or
+// installer, from --credentials-file), unless --allow-unauthenticated opens them
+// all (logged as a warning); --require-credentials closes loopback too.
+//
 // Runs until SIGTERM or SIGINT, then stops cleanly (every client gets a GOODBYE).
 // Exit status: 0 after a clean stop, 2 for a bad command line, 1 when the service
 // cannot start (the reason is logged in one line).
@@ -95,6 +101,8 @@ int main(int argc, char** argv) {
   int deadline_ms = static_cast<int>(device::kDefaultFrameDeadline.count());
   o.config_dir = default_config_dir();
   bool no_config = false;
+  std::string credentials_file;
+  bool allow_unauthenticated = false, require_credentials = false;
 
   CLI::App app{"depthcued " + std::string(protocol::kSoftwareVersion) +
                ": the depthcue device service (capture, stereo, depth cues, streaming, control)"};
@@ -112,6 +120,14 @@ int main(int argc, char** argv) {
   app.add_option("--config-dir", o.config_dir, "folder of config.json and its last-good copy (created if missing)")
       ->capture_default_str();
   app.add_flag("--no-config", no_config, "do not load or save a configuration (defaults only)");
+  app.add_option("--credentials-file", credentials_file,
+                 "the credentials this device accepts, mode 0600, written by `depthcue-ctl credentials create` and "
+                 "re-read when it changes [default: CONFIG_DIR/credentials; none with --no-config]");
+  app.add_flag("--allow-unauthenticated", allow_unauthenticated,
+               "let every connection on every listener change and save the configuration without credentials "
+               "(by default only loopback listeners are open)");
+  app.add_flag("--require-credentials", require_credentials,
+               "need credentials on loopback listeners too (by default they are open)");
   app.add_option("--calibration", o.calibration_file,
                  "stereo calibration installed at start over the saved one: OpenCV YAML/XML, KITTI "
                  "calib_cam_to_cam.txt or Middlebury calib.txt (docs/DEVICE.md, \"Calibration\")");
@@ -200,6 +216,13 @@ int main(int argc, char** argv) {
   for (const auto& l : listen) {
     if (Status s = device::check_listen_address(l); !s.is_ok()) return usage("--listen: " + s.message());
   }
+  if (allow_unauthenticated && require_credentials)
+    return usage("--allow-unauthenticated and --require-credentials contradict each other");
+  o.server.access = allow_unauthenticated ? device::AccessPolicy::kOpen
+                    : require_credentials ? device::AccessPolicy::kRequired
+                                          : device::AccessPolicy::kOpenOnLoopback;
+  if (credentials_file.empty() && !no_config) credentials_file = o.config_dir + "/credentials";
+  o.credentials_file = credentials_file;
   if (no_config) {
     o.config_dir.clear();
   } else {
@@ -215,8 +238,18 @@ int main(int argc, char** argv) {
   if (!svc) return fail("cannot create the service: " + s.message());
   for (const auto& n : svc->notes()) spdlog::info("{}", n);
   if (o.config_dir.empty()) spdlog::info("no config folder: the configuration is not saved");
+  const std::size_t notes_before = svc->notes().size();
   s = svc->start();
   if (!s.is_ok()) return fail("cannot start: " + s.message());
+  for (std::size_t i = notes_before; i < svc->notes().size(); ++i) spdlog::info("{}", svc->notes()[i]);
+  if (allow_unauthenticated)
+    spdlog::warn("--allow-unauthenticated: ANY PEER THAT REACHES {} CAN CHANGE, SAVE AND RESET THE CONFIGURATION "
+                 "WITHOUT CREDENTIALS",
+                 [&] {
+                   std::string all;
+                   for (const auto& l : svc->listeners()) all += (all.empty() ? "" : ", ") + l;
+                   return all;
+                 }());
   const auto info = svc->info();
   std::string serving;
   for (const auto& l : svc->listeners()) serving += (serving.empty() ? "" : ", ") + l;

@@ -10,6 +10,7 @@ if(NOT TARGET spdlog::spdlog)
   return()
 endif()
 add_library(depthcue_device STATIC
+  src/authentication.cpp
   src/calibration_fit.cpp
   src/config_store.cpp
   src/connection_slots.cpp

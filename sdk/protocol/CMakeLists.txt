@@ -12,8 +12,15 @@ if(NOT nlohmann_json_FOUND)
   message(STATUS "depthcue: skipping sdk/protocol (nlohmann_json not found)")
   return()
 endif()
+# The handshake's HMAC-SHA256 proofs and the credentials' random secrets (auth.h).
+find_package(OpenSSL)
+if(NOT OpenSSL_FOUND)
+  message(STATUS "depthcue: skipping sdk/protocol (OpenSSL not found: libssl-dev)")
+  return()
+endif()
 add_library(depthcue_protocol STATIC
   src/adapter.cpp
+  src/auth.cpp
   src/discovery.cpp
   src/framing.cpp
   src/tcp.cpp
@@ -23,5 +30,5 @@ add_library(depthcue_protocol STATIC
 target_include_directories(depthcue_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(depthcue_protocol
   PUBLIC depthcue_sdk depthcue_stereo depthcue_proto Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json depthcue_warnings)
+  PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto depthcue_warnings)
 add_library(depthcue::protocol ALIAS depthcue_protocol)

@@ -9,6 +9,11 @@ depthcue_add_gtest(depthcue_device_tests
           connection_slots_test.cpp
   LIBS depthcue_device depthcue_frame_sources
   LABELS device)
+# Authenticated control with roles: the service, the SDK and the C ABI together.
+depthcue_add_gtest(depthcue_auth_tests
+  SOURCES auth_test.cpp
+  LIBS depthcue_host depthcue_device depthcue_frame_sources
+  LABELS device)
 depthcue_add_gtest(depthcue_daemon_tests
   SOURCES daemon_test.cpp
   LIBS depthcue_host depthcue_device

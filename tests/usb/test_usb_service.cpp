@@ -163,7 +163,10 @@ TEST(UsbService, AControlServerServesConnectionsFromAnyStreamAcceptor) {
   InfoHandler handler;
   device::HandshakeInfo hs;
   hs.identity.serial = "ACCEPTOR-1";
-  device::ControlServer server(device::ServerOptions{}, hub, handler, hs);
+  // An acceptor of its own is not known to be loopback-only: open it explicitly.
+  device::ServerOptions so;
+  so.access = device::AccessPolicy::kOpen;
+  device::ControlServer server(so, hub, handler, hs);
   Status s;
   auto l = proto::TcpListener::listen({"127.0.0.1", 0}, &s);
   ASSERT_NE(l, nullptr) << s.to_string();

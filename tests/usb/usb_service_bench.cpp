@@ -81,7 +81,10 @@ Result run(bool over_usb, int width, int height, double seconds) {
   device::HandshakeInfo hs;
   hs.identity = info.identity;
   hs.capabilities = info.capabilities;
-  device::ControlServer server(device::ServerOptions{}, hub, handler, hs);
+  // The bench measures the transport: the USB function opened to clients without credentials.
+  device::ServerOptions so;
+  so.access = device::AccessPolicy::kOpen;
+  device::ControlServer server(so, hub, handler, hs);
   std::string uri;
   Status s;
   if (over_usb) {

@@ -35,6 +35,7 @@ class TcpAcceptor final : public StreamAcceptor {
   }
   void shutdown() override { listener_->shutdown(); }
   std::string describe() const override { return listener_->local_endpoint().uri(); }
+  bool loopback() const override { return is_loopback_host(listener_->local_endpoint().host); }
 
  private:
   std::unique_ptr<proto::TcpListener> listener_;
@@ -60,7 +61,8 @@ ControlServer::ControlServer(ServerOptions options, StreamHub& hub, RequestHandl
       handler_(handler),
       handshake_(std::move(handshake)),
       slots_(SlotLimits{options_.max_connections, options_.max_connections_per_peer, options_.max_handshaking,
-                        options_.reserved_slots}) {}
+                        options_.reserved_slots}),
+      throttle_(options_.auth) {}
 
 ControlServer::~ControlServer() { stop(); }
 
@@ -82,9 +84,19 @@ Status ControlServer::start(std::unique_ptr<StreamAcceptor> acceptor) {
     std::lock_guard<std::mutex> lock(mu_);
     listener_names_.push_back(a->describe());
   }
+  const bool required = requires_credentials(*a);
   acceptors_.push_back(std::move(acceptor));
-  accept_threads_.emplace_back([this, a] { accept_main(*a); });
+  accept_threads_.emplace_back([this, a, required] { accept_main(*a, required); });
   return Status::ok();
+}
+
+bool ControlServer::requires_credentials(const StreamAcceptor& acceptor) const {
+  switch (options_.access) {
+    case AccessPolicy::kOpen: return false;
+    case AccessPolicy::kRequired: return true;
+    case AccessPolicy::kOpenOnLoopback: break;
+  }
+  return !acceptor.loopback();
 }
 
 std::vector<std::string> ControlServer::listeners() const {
@@ -115,7 +127,7 @@ void ControlServer::stop() {
   acceptors_.clear();  // closes the listeners (a USB function detaches: the host sees an unplug)
 }
 
-void ControlServer::accept_main(StreamAcceptor& acceptor) {
+void ControlServer::accept_main(StreamAcceptor& acceptor, bool credentials_required) {
   while (!stop_.load()) {
     Status s;
     auto stream = acceptor.accept(milliseconds(200), &s);
@@ -137,7 +149,8 @@ void ControlServer::accept_main(StreamAcceptor& acceptor) {
       continue;
     }
     auto c = std::make_shared<Connection>(std::move(stream), options_, hub_, handler_, handshake_,
-                                          next_session_.fetch_add(1), event_sequence_, slots_, std::move(ticket));
+                                          next_session_.fetch_add(1), event_sequence_, slots_, std::move(ticket),
+                                          throttle_, credentials_required);
     {
       std::lock_guard<std::mutex> lock(mu_);
       connections_.push_back(c);
@@ -166,8 +179,9 @@ void ControlServer::broadcast(const proto::Event& event) {
     std::lock_guard<std::mutex> lock(mu_);
     all = connections_;
   }
+  // A connection without a role learns nothing, events included.
   for (auto& c : all)
-    if (c->ready()) c->send_event(e);
+    if (c->ready() && c->role() != proto::Role::kNone) c->send_event(e);
 }
 
 std::vector<proto::ConnectionStatistics> ControlServer::statistics() const {
@@ -195,7 +209,7 @@ std::size_t ControlServer::connection_count() const {
 Connection::Connection(std::unique_ptr<proto::ByteStream> stream, const ServerOptions& options, StreamHub& hub,
                        RequestHandler& handler, const HandshakeInfo& handshake, std::uint64_t session_id,
                        std::atomic<std::uint64_t>& event_sequence, ConnectionSlots& slots,
-                       ConnectionSlots::Ticket ticket)
+                       ConnectionSlots::Ticket ticket, AuthThrottle& throttle, bool credentials_required)
     : stream_(std::move(stream)),
       options_(options),
       hub_(hub),
@@ -205,6 +219,8 @@ Connection::Connection(std::unique_ptr<proto::ByteStream> stream, const ServerOp
       event_sequence_(event_sequence),
       slots_(slots),
       ticket_(std::move(ticket)),
+      throttle_(throttle),
+      credentials_required_(credentials_required),
       peer_(stream_->peer()) {}
 
 Connection::~Connection() {
@@ -412,8 +428,9 @@ proto::ConnectionStatistics Connection::statistics() const {
 }
 
 bool Connection::read_handshake(proto::RecordReader& reader) {
-  // The whole HELLO within the handshake timeout of the accept (or the idle
-  // timeout, if shorter), however its bytes come.
+  // The whole handshake (HELLO, and with credentials AUTH_RESPONSE) within the
+  // handshake timeout of the accept (or the idle timeout, if shorter), however
+  // its bytes come.
   const milliseconds hs = std::min(options_.handshake_timeout, options_.idle_timeout);
   reader.set_deadline(connected_at_ + hs);
   const std::string no_hello = "no complete HELLO within " + std::to_string(hs.count()) + " ms (handshake timeout)";
@@ -438,7 +455,6 @@ bool Connection::read_handshake(proto::RecordReader& reader) {
          s.code() == StatusCode::kTimeout ? no_hello : s.message());
     return false;
   }
-  reader.set_deadline({});
   v1::Hello hello;
   if (!hello.ParseFromString(msg)) {
     fail(proto::ResultCode::kBadFormat, "HELLO message does not parse");
@@ -447,11 +463,11 @@ bool Connection::read_handshake(proto::RecordReader& reader) {
   v1::HelloReply reply;
   reply.set_protocol_major(proto::kProtocolMajor);
   reply.set_protocol_minor(proto::kProtocolMinor);
-  proto::to_proto(handshake_.identity, reply.mutable_identity());
   proto::to_proto(handshake_.capabilities, reply.mutable_capabilities());
   reply.set_heartbeat_interval_ms(static_cast<std::uint32_t>(options_.heartbeat_interval.count()));
   reply.set_idle_timeout_ms(static_cast<std::uint32_t>(options_.idle_timeout.count()));
   reply.set_session_id(session_id_);
+  reply.set_credentials_required(credentials_required_);
   Status v = proto::check_peer_version(hello.protocol_major(), hello.protocol_minor());
   proto::Result r;
   if (!v.is_ok()) {
@@ -459,17 +475,42 @@ bool Connection::read_handshake(proto::RecordReader& reader) {
     r.message = v.message();
     r.field = "hello.protocol_major";
   }
-  // The handshake place becomes an established slot of the connection's role
-  // (one role until authentication names others).
+  // The role: by the credentials, or the listener's for a connection without them.
+  proto::Role role = credentials_required_ ? proto::Role::kNone : proto::Role::kInstaller;
+  std::string device_proof;
+  if (v.is_ok() && hello.has_auth() &&
+      !authenticate(reader, hello.auth(), hs - std::chrono::duration_cast<milliseconds>(Clock::now() - connected_at_),
+                    &role, &device_proof, &r)) {
+    if (r.code == proto::ResultCode::kTimeout) {  // no AUTH_RESPONSE: like no HELLO
+      fail(r.code, r.message);
+      return false;
+    }
+    proto::to_proto(r, reply.mutable_result());
+    reply.set_role(proto::to_string(proto::Role::kNone));
+    proto::DeviceIdentity anonymous;
+    anonymous.model = handshake_.identity.model;
+    proto::to_proto(anonymous, reply.mutable_identity());
+    enqueue_control(MessageType::kHelloReply, proto::serialize_for_peer(&reply));
+    fail(r.code, r.message);
+    return false;
+  }
+  reader.set_deadline({});
+  // The handshake place becomes an established slot of the connection's role.
   Status slot;
   if (v.is_ok()) {
     std::lock_guard<std::mutex> lock(mu_);
-    slot = slots_.establish(&ticket_, kDefaultRole);
+    slot = slots_.establish(&ticket_, proto::to_string(role));
   }
   if (!slot.is_ok()) {
     r.code = proto::ResultCode::kResourceExhausted;
     r.message = slot.message();
   }
+  // A connection without a role learns the model and the name only (as discovery does).
+  proto::DeviceIdentity identity = handshake_.identity;
+  if (role == proto::Role::kNone) identity.serial.clear(), identity.firmware_version.clear();
+  proto::to_proto(identity, reply.mutable_identity());
+  reply.set_role(proto::to_string(role));
+  if (!device_proof.empty()) reply.set_device_proof(device_proof);
   proto::to_proto(r, reply.mutable_result());
   enqueue_control(MessageType::kHelloReply, proto::serialize_for_peer(&reply));
   if (!v.is_ok()) {
@@ -485,9 +526,86 @@ bool Connection::read_handshake(proto::RecordReader& reader) {
     // Cut on a character boundary: statistics() sends it to every client.
     client_name_ = proto::valid_utf8(hello.client_name(), kMaxClientNameBytes);
   }
-  peer_log(spdlog::level::info, "[{}] handshake: {} speaks protocol {}", peer_, client_name(),
-               proto::version_string(hello.protocol_major(), hello.protocol_minor()));
+  role_.store(static_cast<int>(role));
+  peer_log(spdlog::level::info, "[{}] handshake: {} speaks protocol {}, role {}{}", peer_, client_name(),
+           proto::version_string(hello.protocol_major(), hello.protocol_minor()), proto::to_string(role),
+           hello.has_auth() ? " (key " + hello.auth().key_id() + ")" : "");
   ready_.store(true);
+  return true;
+}
+
+bool Connection::authenticate(proto::RecordReader& reader, const v1::HelloAuth& auth, milliseconds timeout,
+                              proto::Role* role, std::string* device_proof, proto::Result* refused) {
+  const std::string addr = peer_address(peer_);
+  auto refuse = [&](proto::ResultCode code, const std::string& text, const std::string& field = {}) {
+    refused->code = code;
+    refused->message = text;
+    refused->field = field;
+    return false;
+  };
+  if (Status t = throttle_.check(addr); !t.is_ok()) return refuse(proto::ResultCode::kPermissionDenied, t.message());
+  if (Status k = proto::check_key_id(auth.key_id()); !k.is_ok()) {
+    throttle_.failed(addr);
+    return refuse(proto::ResultCode::kPermissionDenied, "credentials refused: " + k.message(), "hello.auth.key_id");
+  }
+  if (auth.client_nonce().size() != proto::kNonceBytes) {
+    throttle_.failed(addr);
+    return refuse(proto::ResultCode::kPermissionDenied,
+                  "credentials refused: hello.auth.client_nonce is " + std::to_string(auth.client_nonce().size()) +
+                      " bytes, not " + std::to_string(proto::kNonceBytes),
+                  "hello.auth.client_nonce");
+  }
+  // A fresh nonce of the device's: a proof recorded on another connection is worthless here.
+  std::string device_nonce;
+  if (Status rb = proto::random_bytes(proto::kNonceBytes, &device_nonce); !rb.is_ok())
+    return refuse(proto::ResultCode::kInternal, rb.message());
+  v1::AuthChallenge challenge;
+  challenge.set_device_nonce(device_nonce);
+  challenge.set_session_id(session_id_);
+  enqueue_control(MessageType::kAuthChallenge, challenge.SerializeAsString());
+  const std::string late = "no AUTH_RESPONSE within the handshake timeout";
+  if (timeout <= milliseconds(0)) return refuse(proto::ResultCode::kTimeout, late);
+  proto::RecordHeader h;
+  bool closed = false;
+  Status s = reader.read_header(&h, timeout, &closed);
+  if (closed || (!s.is_ok() && s.code() == StatusCode::kIoError))
+    return refuse(proto::ResultCode::kTimeout, "closed during the handshake");
+  if (!s.is_ok()) return refuse(proto::ResultCode::kTimeout, s.code() == StatusCode::kTimeout ? late : s.message());
+  std::string msg;
+  if (h.type == MessageType::kAuthResponse) s = reader.read_message(h, &msg, timeout);
+  if (!s.is_ok()) return refuse(proto::ResultCode::kTimeout, s.code() == StatusCode::kTimeout ? late : s.message());
+  v1::AuthResponse response;
+  if (h.type != MessageType::kAuthResponse || !response.ParseFromString(msg)) {
+    throttle_.failed(addr);
+    return refuse(proto::ResultCode::kPermissionDenied,
+                  std::string("credentials refused: the answer to AUTH_CHALLENGE must be AUTH_RESPONSE, got ") +
+                      proto::to_string(h.type));
+  }
+  // The proof is computed and compared whether the key exists or not (a random
+  // secret stands in), in constant time: the answer's timing says nothing of
+  // which keys exist or how close a guess came.
+  proto::Credential cred;
+  std::string why;
+  const bool known = options_.credentials && options_.credentials->find(auth.key_id(), &cred, &why);
+  if (!options_.credentials) why = "no credentials are provisioned on this device";
+  std::string secret = cred.secret;
+  if (!known && !proto::random_bytes(proto::kSecretBytes, &secret).is_ok()) secret.assign(proto::kSecretBytes, '\0');
+  const std::string expected = proto::auth_proof(secret, proto::ProofSide::kClient, auth.key_id(), auth.client_nonce(),
+                                                 device_nonce, session_id_);
+  const bool good = proto::proofs_equal(expected, response.client_proof()) && known;
+  if (!good) {
+    throttle_.failed(addr);
+    peer_log(spdlog::level::warn, "[{}] credentials refused for key {}: {} ({} failed attempts from {})", peer_,
+             auth.key_id(), known ? "the proof does not match the key's secret" : why, throttle_.failures(addr), addr);
+    return refuse(proto::ResultCode::kPermissionDenied,
+                  "credentials refused: key " + auth.key_id() +
+                      " is unknown to this device or the proof does not match its secret (a rotated or revoked "
+                      "credential?)");
+  }
+  throttle_.succeeded(addr);
+  *role = cred.role;
+  *device_proof = proto::auth_proof(cred.secret, proto::ProofSide::kDevice, auth.key_id(), auth.client_nonce(),
+                                    device_nonce, session_id_, proto::to_string(cred.role));
   return true;
 }
 
@@ -562,6 +680,11 @@ void Connection::reader_main() {
                     proto::version_string(proto::kProtocolMajor, proto::kProtocolMinor) + ")";
         r.field = "request.command";
         proto::to_proto(r, resp.mutable_result());
+      } else if (!proto::role_allows(role(), required_role(req))) {
+        // Refused before the handler sees it: nothing changes.
+        const Status no = role_refusal(req, role());
+        peer_log(spdlog::level::info, "[{}] {} refused: {}", peer_, command_name(req), no.message());
+        proto::to_proto(proto::to_result(no, "request.command"), resp.mutable_result());
       } else {
         handler_.handle(req, *this, &resp);
       }

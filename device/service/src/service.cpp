@@ -57,6 +57,12 @@ std::string usb_serial_uri(const std::string& serial) {
   return out;
 }
 
+std::string access_note(const std::string& listener, bool required) {
+  return required ? "access " + listener + ": credentials required (viewer or installer; without them a connection "
+                                           "may do nothing)"
+                  : "access " + listener + ": open, every connection is installer without credentials";
+}
+
 }  // namespace
 
 bool built_with_usb() {
@@ -229,7 +235,23 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
   h.capabilities.max_frame_bytes = options.server.limits.max_frame_bytes;
   h.capabilities.max_subscriptions = static_cast<std::uint32_t>(options.server.max_subscriptions);
 
-  svc->server_ = std::make_unique<ControlServer>(options.server, svc->hub_, *svc, svc->handshake_);
+  ServerOptions server = options.server;
+  if (!options.credentials_file.empty()) {
+    auto store = std::make_shared<CredentialStore>(options.credentials_file);
+    Status c = store->load();
+    if (!c.is_ok() && c.code() != StatusCode::kNotFound) {
+      *status = {c.code(), "credentials: " + c.message()};
+      return nullptr;
+    }
+    svc->notes_.push_back(c.is_ok() ? "credentials: " + std::to_string(store->size()) + " in " +
+                                          options.credentials_file
+                                    : "credentials: none provisioned yet (" + c.message() +
+                                          "; depthcue-ctl credentials create writes it)");
+    server.credentials = std::move(store);
+  } else {
+    svc->notes_.push_back("credentials: no credentials file: nobody can authenticate");
+  }
+  svc->server_ = std::make_unique<ControlServer>(server, svc->hub_, *svc, svc->handshake_);
   Service* raw = svc.get();
   svc->loop_ = std::make_unique<FrameLoop>(
       std::move(source), std::move(factory), svc->config_, svc->hub_, svc->stats_,
@@ -271,7 +293,11 @@ Status Service::start() {
       go.serial = handshake_.identity.serial;
       std::unique_ptr<usb::GadgetListener> l;
       if (s.is_ok()) l = usb::GadgetListener::open(go, &s);
-      if (l) s = server_->start(std::make_unique<UsbAcceptor>(std::move(l)));
+      if (l) {
+        auto a = std::make_unique<UsbAcceptor>(std::move(l));
+        notes_.push_back(access_note(spec, server_->requires_credentials(*a)));
+        s = server_->start(std::move(a));
+      }
       if (!s.is_ok()) s = {s.code(), "listen " + spec + ": " + s.message()};
       uris.push_back(usb_serial_uri(handshake_.identity.serial));
 #endif
@@ -280,7 +306,10 @@ Status Service::start() {
       s = proto::parse_tcp_uri(spec, &at, true);
       std::unique_ptr<StreamAcceptor> a;
       if (s.is_ok()) a = make_tcp_acceptor(at, &s, &bound);
-      if (a) s = server_->start(std::move(a));
+      if (a) {
+        notes_.push_back(access_note(bound.uri(), server_->requires_credentials(*a)));
+        s = server_->start(std::move(a));
+      }
       if (s.is_ok()) {
         if (!have_tcp) ep = bound;
         have_tcp = true;

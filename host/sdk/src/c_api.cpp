@@ -1,6 +1,7 @@
 // The C ABI over depthcue::host::Device. Errors become codes in one place, fail().
 #include "depthcue/host/depthcue_c.h"
 
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -109,6 +110,30 @@ depthcue_status depthcue_connect(const char* uri, depthcue_device** out) {
   if (!dev) return fail(s);
   *out = new depthcue_device{std::move(dev)};
   return fail(Status::ok());
+}
+
+depthcue_status depthcue_connect_with_credentials(const char* uri, const char* credentials_file,
+                                                  depthcue_device** out) {
+  if (!uri) return null_arg("uri");
+  if (!out) return null_arg("out");
+  *out = nullptr;
+  Status s;
+  depthcue::host::ConnectOptions o;
+  o.client_name = "depthcue C ABI";
+  if (credentials_file) {
+    o.credentials_file = credentials_file;
+  } else if (const char* env = std::getenv("DEPTHCUE_CREDENTIALS"); env && *env) {
+    o.credentials_file = env;
+  }
+  auto dev = depthcue::host::Device::connect(uri, o, &s);
+  if (!dev) return fail(s);
+  *out = new depthcue_device{std::move(dev)};
+  return fail(Status::ok());
+}
+
+const char* depthcue_role(depthcue_device* device) {
+  if (!device) return "none";
+  return proto::to_string(device->dev->role());
 }
 
 void depthcue_disconnect(depthcue_device* device) { delete device; }

@@ -148,6 +148,10 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
     std::lock_guard<std::mutex> lock(mu_);
     return info_;
   }
+  proto::Role role() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return role_;
+  }
   ConnectionState state() const {
     std::lock_guard<std::mutex> lock(mu_);
     return state_;
@@ -200,6 +204,7 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
   ConnectionState state_ = ConnectionState::kReconnecting;
   std::string last_error_;
   proto::DeviceInfo info_;
+  proto::Role role_ = proto::Role::kNone;
   std::uint64_t epoch_ = 0;          // connection number; 0 = none
   std::map<std::uint64_t, std::pair<std::uint64_t, Done>> pending_;  // id -> (epoch, done)
   std::uint64_t next_request_id_ = 1;
@@ -260,18 +265,46 @@ Status DeviceImpl::open(std::unique_ptr<proto::ByteStream>* out, v1::HelloReply*
   hello.set_protocol_major(opt_.protocol_major);
   hello.set_protocol_minor(opt_.protocol_minor);
   hello.set_client_name(opt_.client_name);
+  const proto::Credential* cred = opt_.credentials ? &*opt_.credentials : nullptr;
+  std::string client_nonce;
+  if (cred) {
+    s = proto::random_bytes(proto::kNonceBytes, &client_nonce);
+    if (!s.is_ok()) return s;
+    hello.mutable_auth()->set_key_id(cred->key_id);
+    hello.mutable_auth()->set_client_nonce(client_nonce);
+  }
   proto::RecordWriter w(*stream, opt_.limits);
   s = w.write(MessageType::kHello, hello.SerializeAsString(), nullptr, 0, opt_.connect_timeout);
   if (!s.is_ok()) return s;
   proto::RecordReader r(*stream, opt_.limits);
   proto::RecordHeader h;
-  bool closed = false;
-  s = r.read_header(&h, opt_.connect_timeout, &closed);
-  if (s.is_ok() && closed) s = {StatusCode::kUnavailable, uri_ + " closed the connection during the handshake"};
-  if (!s.is_ok()) return s;
   std::string msg;
-  s = r.read_message(h, &msg, opt_.connect_timeout);
+  auto next_record = [&]() -> Status {
+    bool closed = false;
+    Status rs = r.read_header(&h, opt_.connect_timeout, &closed);
+    if (rs.is_ok() && closed) rs = {StatusCode::kUnavailable, uri_ + " closed the connection during the handshake"};
+    if (!rs.is_ok()) return rs;
+    return r.read_message(h, &msg, opt_.connect_timeout);
+  };
+  s = next_record();
   if (!s.is_ok()) return s;
+  std::string device_nonce;
+  std::uint64_t session_id = 0;
+  if (cred && h.type == MessageType::kAuthChallenge) {
+    // The device's challenge: prove the secret without sending it.
+    v1::AuthChallenge ch;
+    if (!ch.ParseFromString(msg) || ch.device_nonce().size() != proto::kNonceBytes)
+      return {StatusCode::kBadFormat, uri_ + " sent an AUTH_CHALLENGE that does not parse"};
+    device_nonce = ch.device_nonce();
+    session_id = ch.session_id();
+    v1::AuthResponse ar;
+    ar.set_client_proof(proto::auth_proof(cred->secret, proto::ProofSide::kClient, cred->key_id, client_nonce,
+                                          device_nonce, session_id));
+    s = w.write(MessageType::kAuthResponse, ar.SerializeAsString(), nullptr, 0, opt_.connect_timeout);
+    if (!s.is_ok()) return s;
+    s = next_record();
+    if (!s.is_ok()) return s;
+  }
   if (h.type == MessageType::kGoodbye) {
     v1::Goodbye g;
     g.ParseFromString(msg);
@@ -283,6 +316,16 @@ Status DeviceImpl::open(std::unique_ptr<proto::ByteStream>* out, v1::HelloReply*
   if (res.code == proto::ResultCode::kVersionMismatch)
     return {StatusCode::kFailedPrecondition, uri_ + " refused the handshake: " + res.message};
   if (!res.ok()) return {proto::to_status(res).code(), uri_ + " refused the handshake: " + res.message};
+  if (cred) {
+    // The device proves it knows the secret too, and that the role is the one it granted.
+    if (device_nonce.empty() || reply->session_id() != session_id ||
+        !proto::proofs_equal(reply->device_proof(),
+                             proto::auth_proof(cred->secret, proto::ProofSide::kDevice, cred->key_id, client_nonce,
+                                               device_nonce, session_id, reply->role())))
+      return {StatusCode::kPermissionDenied,
+              uri_ + " did not prove that it knows the secret of key " + cred->key_id +
+                  " (not the device these credentials belong to, or something in between)"};
+  }
   *out = std::move(stream);
   return Status::ok();
 }
@@ -314,6 +357,9 @@ void DeviceImpl::adopt(std::unique_ptr<proto::ByteStream> stream, const v1::Hell
     proto::from_proto(reply.capabilities(), &info_.capabilities);
     info_.protocol_major = reply.protocol_major();
     info_.protocol_minor = reply.protocol_minor();
+    // A device that names no role has none of the roles' checks: everything is allowed.
+    role_ = proto::Role::kInstaller;
+    if (!reply.role().empty() && !proto::parse_role(reply.role(), &role_).is_ok()) role_ = proto::Role::kNone;
     state_ = ConnectionState::kConnected;
     cb = conn_cb_;
   }
@@ -341,7 +387,8 @@ Status DeviceImpl::connect_first() {
   io_thread_ = std::thread([this] { io_main(); });
   watchdog_thread_ = std::thread([this] { watchdog_main(); });
   if (target_.usb && opt_.reconnect) start_usb_monitor();
-  // The rest of the device description.
+  // The rest of the device description (not told to a connection without a role).
+  if (role() == proto::Role::kNone) return Status::ok();
   v1::Request req;
   req.mutable_get_info();
   v1::Response resp;
@@ -524,9 +571,12 @@ void DeviceImpl::io_main() {
       {
         std::lock_guard<std::mutex> lock(mu_);
         last_error_ = s.message();
-        if (s.code() == StatusCode::kFailedPrecondition) state_ = ConnectionState::kFailed;
+        // Another major, or refused credentials: trying again cannot help (and
+        // the device holds back a peer whose attempts keep failing).
+        if (s.code() == StatusCode::kFailedPrecondition || s.code() == StatusCode::kPermissionDenied)
+          state_ = ConnectionState::kFailed;
       }
-      if (s.code() == StatusCode::kFailedPrecondition) {
+      if (s.code() == StatusCode::kFailedPrecondition || s.code() == StatusCode::kPermissionDenied) {
         disconnected(s.message(), true);
         return;
       }
@@ -981,7 +1031,17 @@ std::unique_ptr<Device> Device::connect(const std::string& uri, const ConnectOpt
   }
   st = validate(options.picture_watch);
   if (!st.is_ok()) return nullptr;
-  auto impl = std::make_shared<DeviceImpl>(uri, target, options);
+  ConnectOptions o = options;
+  if (!o.credentials && !o.credentials_file.empty()) {
+    proto::Credential c;
+    st = proto::read_credential_file(o.credentials_file, &c);
+    if (!st.is_ok()) {
+      st = {st.code(), "credentials: " + st.message()};
+      return nullptr;
+    }
+    o.credentials = std::move(c);
+  }
+  auto impl = std::make_shared<DeviceImpl>(uri, target, std::move(o));
   st = impl->connect_first();
   if (!st.is_ok()) {
     impl->shutdown();
@@ -993,6 +1053,17 @@ std::unique_ptr<Device> Device::connect(const std::string& uri, const ConnectOpt
 Device::~Device() { impl_->shutdown(); }
 
 proto::DeviceInfo Device::info() const { return impl_->info(); }
+proto::Role Device::role() const { return impl_->role(); }
+
+Status Device::get_info(proto::DeviceInfo* out) {
+  v1::Request req;
+  req.mutable_get_info();
+  v1::Response resp;
+  Status s = impl_->call(req, &resp);
+  if (!s.is_ok()) return s;
+  proto::from_proto(resp.get_info(), out);
+  return Status::ok();
+}
 ConnectionState Device::state() const { return impl_->state(); }
 std::string Device::last_error() const { return impl_->last_error(); }
 std::uint64_t Device::reconnects() const { return impl_->reconnects(); }

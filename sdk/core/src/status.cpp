@@ -14,6 +14,7 @@ const char* to_string(StatusCode code) {
     case StatusCode::kInternal: return "internal error";
     case StatusCode::kTimeout: return "timeout";
     case StatusCode::kAborted: return "aborted";
+    case StatusCode::kPermissionDenied: return "permission denied";
   }
   return "unknown";
 }

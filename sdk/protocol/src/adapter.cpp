@@ -713,7 +713,7 @@ Result from_proto(const v1::Result& in) {
   r.message = in.message();
   r.field = in.field();
   const int c = in.code();
-  if (c >= static_cast<int>(ResultCode::kOk) && c <= static_cast<int>(ResultCode::kResourceExhausted)) {
+  if (c >= static_cast<int>(ResultCode::kOk) && c <= static_cast<int>(ResultCode::kPermissionDenied)) {
     r.code = static_cast<ResultCode>(c);
   } else {
     r.code = ResultCode::kInternal;

@@ -22,7 +22,7 @@ std::uint32_t get_u32(const std::uint8_t* p) {
   for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(p[i]) << (8 * i);
   return v;
 }
-bool known_type(std::uint8_t t) { return t >= 1 && t <= 11; }
+bool known_type(std::uint8_t t) { return t >= 1 && t <= 13; }
 
 }  // namespace
 
@@ -39,6 +39,8 @@ const char* to_string(MessageType t) {
     case MessageType::kGoodbye: return "GOODBYE";
     case MessageType::kDiscoveryProbe: return "DISCOVERY_PROBE";
     case MessageType::kDiscoveryReply: return "DISCOVERY_REPLY";
+    case MessageType::kAuthChallenge: return "AUTH_CHALLENGE";
+    case MessageType::kAuthResponse: return "AUTH_RESPONSE";
   }
   return "UNKNOWN";
 }

@@ -72,6 +72,7 @@ const char* to_string(ResultCode c) {
     case ResultCode::kGenerationMismatch: return "generation_mismatch";
     case ResultCode::kVersionMismatch: return "version_mismatch";
     case ResultCode::kResourceExhausted: return "resource_exhausted";
+    case ResultCode::kPermissionDenied: return "permission_denied";
   }
   return "unspecified";
 }
@@ -508,6 +509,7 @@ Result to_result(const Status& st, std::string field) {
     case StatusCode::kInternal: r.code = ResultCode::kInternal; break;
     case StatusCode::kTimeout: r.code = ResultCode::kTimeout; break;
     case StatusCode::kAborted: r.code = ResultCode::kGenerationMismatch; break;
+    case StatusCode::kPermissionDenied: r.code = ResultCode::kPermissionDenied; break;
   }
   return r;
 }
@@ -526,6 +528,7 @@ Status to_status(const Result& r) {
     case ResultCode::kGenerationMismatch: return {StatusCode::kAborted, r.message};
     case ResultCode::kVersionMismatch: return {StatusCode::kFailedPrecondition, r.message};
     case ResultCode::kResourceExhausted: return {StatusCode::kUnavailable, r.message};
+    case ResultCode::kPermissionDenied: return {StatusCode::kPermissionDenied, r.message};
   }
   return {StatusCode::kInternal, "the peer sent an unspecified result code" +
                                      (r.message.empty() ? std::string() : ": " + r.message)};

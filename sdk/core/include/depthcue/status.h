@@ -21,6 +21,7 @@ enum class StatusCode : int {
   kInternal = 7,          ///< a bug or an unexpected library failure (CUDA, OpenCV)
   kTimeout = 8,
   kAborted = 9,           ///< e.g. a conditional update whose generation no longer matches
+  kPermissionDenied = 10, ///< credentials refused, or a request the connection's role may not make
 };
 
 const char* to_string(StatusCode code);

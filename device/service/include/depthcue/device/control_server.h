@@ -24,6 +24,14 @@
 // the established connections, with slots that can be kept for a role. A record
 // must be complete within the record timeout once begun (no slow trickle).
 //
+// Roles (docs/SECURITY.md): the handshake gives every connection a role, by its
+// credentials (the HMAC challenge-response of protocol/auth.h, checked against
+// ServerOptions::credentials) or, without them, by its listener's access policy
+// (installer where the listener is open, none where it needs credentials). The
+// reader refuses a request the role may not make (PERMISSION_DENIED naming the
+// role needed) before the RequestHandler sees it; a connection without a role
+// gets no events. Failed authentications are held back per peer (AuthThrottle).
+//
 // Thread-safety: thread-safe.
 #pragma once
 
@@ -40,6 +48,7 @@
 #include <thread>
 #include <vector>
 
+#include "depthcue/device/authentication.h"
 #include "depthcue/device/connection_slots.h"
 #include "depthcue/device/stream_hub.h"
 #include "depthcue/protocol/framing.h"
@@ -51,6 +60,7 @@ namespace depthcue::v1 {
 class Request;
 class Response;
 class Event;
+class HelloAuth;
 }  // namespace depthcue::v1
 
 namespace depthcue::device {
@@ -70,6 +80,10 @@ class StreamAcceptor {
   virtual void shutdown() = 0;
   /// For logs: "tcp://127.0.0.1:7530", "usb:/dev/usb-ffs/depthcue (gadget ..., UDC ...)".
   virtual std::string describe() const = 0;
+  /// Only this machine can reach it (a TCP listener bound to a loopback
+  /// address): AccessPolicy::kOpenOnLoopback lets its connections in without
+  /// credentials. False for everything else (USB too).
+  virtual bool loopback() const { return false; }
 };
 
 /// Listens on TCP (port 0 picks a free one); null with *status when it cannot.
@@ -84,9 +98,6 @@ class RequestHandler {
   virtual ~RequestHandler() = default;
   virtual void handle(const v1::Request& request, Connection& connection, v1::Response* response) = 0;
 };
-
-/// The role of every connection until authentication assigns roles.
-constexpr const char* kDefaultRole = "client";
 
 /// The longest client name (HELLO.client_name) the device keeps, in bytes; a
 /// longer one is cut on a UTF-8 character boundary.
@@ -105,8 +116,16 @@ struct ServerOptions {
   int max_connections = 16;    ///< established connections, every listener together
   int max_connections_per_peer = 8;  ///< from one peer address, in their handshake or established
   int max_handshaking = 8;     ///< connections accepted that have not finished their handshake
-  /// Slots kept for the connections of one role (see ConnectionSlots); empty: one pool.
-  std::map<std::string, int> reserved_slots;
+  /// Slots kept for the connections of one role (see ConnectionSlots; the roles
+  /// are protocol::to_string(Role): "installer", "viewer", "none"); empty: one
+  /// pool. By default a flood of viewers (or of unauthenticated connections)
+  /// leaves installers two slots, and the other way round.
+  std::map<std::string, int> reserved_slots{{"installer", 2}, {"viewer", 2}};
+  /// Which listeners let unauthenticated connections in with a role.
+  AccessPolicy access = AccessPolicy::kOpenOnLoopback;
+  /// The credentials accepted; null: none (nobody can authenticate).
+  std::shared_ptr<CredentialStore> credentials;
+  AuthLimits auth;
   int max_subscriptions = 8;   ///< per connection
   /// Distinct JPEG encodings (stream and quality) of the whole device: each costs
   /// one encode per frame; subscriptions of a quality in use share it.
@@ -134,6 +153,9 @@ class ControlServer {
   /// Either start() may be called more than once before stop(): every listener
   /// serves at the same time, max_connections counts them all.
   Status start(std::unique_ptr<StreamAcceptor> acceptor);
+  /// Whether connections from `acceptor` need credentials to have a role (the
+  /// access policy applied to it).
+  bool requires_credentials(const StreamAcceptor& acceptor) const;
   /// Says GOODBYE ("device shutting down") to every client, closes, joins.
   void stop();
   /// The first TCP listener's bound address (empty host and port 0 when none).
@@ -146,15 +168,17 @@ class ControlServer {
   std::size_t connection_count() const;
   const ServerOptions& options() const { return options_; }
   const ConnectionSlots& slots() const { return slots_; }
+  AuthThrottle& throttle() { return throttle_; }
 
  private:
-  void accept_main(StreamAcceptor& acceptor);
+  void accept_main(StreamAcceptor& acceptor, bool credentials_required);
   void reap(bool all);
   ServerOptions options_;
   StreamHub& hub_;
   RequestHandler& handler_;
   HandshakeInfo handshake_;
   ConnectionSlots slots_;
+  AuthThrottle throttle_;
   std::vector<std::unique_ptr<StreamAcceptor>> acceptors_;  // start()/stop() thread only
   std::vector<std::thread> accept_threads_;
   std::vector<std::string> listener_names_;  // under mu_
@@ -172,7 +196,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
  public:
   Connection(std::unique_ptr<protocol::ByteStream> stream, const ServerOptions& options, StreamHub& hub,
              RequestHandler& handler, const HandshakeInfo& handshake, std::uint64_t session_id,
-             std::atomic<std::uint64_t>& event_sequence, ConnectionSlots& slots, ConnectionSlots::Ticket ticket);
+             std::atomic<std::uint64_t>& event_sequence, ConnectionSlots& slots, ConnectionSlots::Ticket ticket,
+             AuthThrottle& throttle, bool credentials_required);
   ~Connection();
   void start();
   /// Ends the connection: GOODBYE with `reason`, then close. Idempotent, non-blocking.
@@ -195,6 +220,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
   const std::string& peer() const { return peer_; }
   std::string client_name() const;
+  /// What this connection may do (set by the handshake; kNone before it).
+  protocol::Role role() const { return static_cast<protocol::Role>(role_.load()); }
   protocol::ConnectionStatistics statistics() const;
 
  private:
@@ -205,6 +232,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void reader_main();
   void writer_main();
   bool read_handshake(protocol::RecordReader& reader);
+  /// The challenge-response of a HELLO with credentials: true with the role and
+  /// the device's proof, or false with the refusal in *refused.
+  bool authenticate(protocol::RecordReader& reader, const v1::HelloAuth& auth, std::chrono::milliseconds timeout,
+                    protocol::Role* role, std::string* device_proof, protocol::Result* refused);
   bool enqueue_control(protocol::MessageType type, std::string message);
   void fail(protocol::ResultCode code, const std::string& message);
   void mark_closing_locked(const protocol::Result& reason);
@@ -225,6 +256,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::atomic<std::uint64_t>& event_sequence_;  // the server's: one numbering per device
   ConnectionSlots& slots_;
   ConnectionSlots::Ticket ticket_;  // under mu_; released when both threads are done
+  AuthThrottle& throttle_;
+  const bool credentials_required_;
+  std::atomic<int> role_{static_cast<int>(protocol::Role::kNone)};
   const std::string peer_;
   const std::chrono::steady_clock::time_point connected_at_ = std::chrono::steady_clock::now();
 

@@ -37,6 +37,11 @@ struct ServiceOptions {
   /// beside tcp://0.0.0.0:7530). Clients of every listener see one device.
   std::vector<std::string> also_listen;
   std::string config_dir;                     ///< empty: no persistence
+  /// The credentials the device accepts (protocol/auth.h's format, mode 0600;
+  /// re-read when it changes). Empty: none (nobody can authenticate). A file
+  /// that exists but others may read, or that does not parse, fails create();
+  /// a missing one is only noted. Who needs credentials: server.access.
+  std::string credentials_file;
   /// A calibration file (stereo::read_calibration_file) installed at start over
   /// the saved calibration (not saved by itself); empty: the saved one, or, for an
   /// unrectified source, the source's own SourceInfo::calibration_file. A file

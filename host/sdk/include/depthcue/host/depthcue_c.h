@@ -36,7 +36,8 @@ typedef enum depthcue_status {
   DEPTHCUE_FAILED_PRECONDITION = 6,/* e.g. protocol version mismatch */
   DEPTHCUE_INTERNAL = 7,
   DEPTHCUE_TIMEOUT = 8,
-  DEPTHCUE_ABORTED = 9             /* a conditional set whose generation is stale */
+  DEPTHCUE_ABORTED = 9,            /* a conditional set whose generation is stale */
+  DEPTHCUE_PERMISSION_DENIED = 10  /* credentials refused, or the connection's role may not do this */
 } depthcue_status;
 
 typedef enum depthcue_stream {
@@ -125,6 +126,17 @@ const char* depthcue_version(void);
 
 /* Connects to "tcp://HOST:PORT", "usb://VID:PID" or "usb://serial/SERIAL" (reconnects by itself afterwards). */
 depthcue_status depthcue_connect(const char* uri, depthcue_device** out);
+/* Connects with credentials (docs/SECURITY.md): credentials_file is a file made by
+ * `depthcue-ctl credentials create` (one credential, mode 0600; a file others may
+ * read is refused). NULL: the file named by the environment variable
+ * DEPTHCUE_CREDENTIALS, or none where it is unset. Refused credentials:
+ * DEPTHCUE_PERMISSION_DENIED. Without credentials, a device listening on anything
+ * but loopback gives the connection no role: every request then fails with
+ * DEPTHCUE_PERMISSION_DENIED naming the role it needs. */
+depthcue_status depthcue_connect_with_credentials(const char* uri, const char* credentials_file,
+                                                  depthcue_device** out);
+/* What the connection may do: "installer", "viewer" or "none" (never NULL). */
+const char* depthcue_role(depthcue_device* device);
 void depthcue_disconnect(depthcue_device* device);
 /* 1 if connected now, 0 while reconnecting or failed. */
 int depthcue_is_connected(depthcue_device* device);

@@ -30,6 +30,15 @@
 // event and connection callbacks on one shared callback thread. A callback may call
 // any Device method except the destructor.
 //
+// Credentials (docs/SECURITY.md): a device listening on anything but loopback
+// gives a connection a role only by its credentials: ConnectOptions::credentials
+// (or credentials_file, a file of `depthcue-ctl credentials create`). The
+// handshake proves both sides know the credential's secret without sending it
+// (HMAC-SHA256 challenge-response); role() says what the connection may do. A
+// request the role may not make fails with kPermissionDenied naming the role it
+// needs; refused credentials fail connect() (and end reconnection) with
+// kPermissionDenied.
+//
 // Frozen, late, stalled: every subscription but a snapshot is watched
 // (picture_watch.h, docs/SDK.md): the SDK raises Event::Kind::kFrozen, kLate and
 // kStalled through the event callback, once when each starts and once when it
@@ -46,6 +55,7 @@
 
 #include "depthcue/host/picture_watch.h"
 #include "depthcue/image.h"
+#include "depthcue/protocol/auth.h"
 #include "depthcue/protocol/framing.h"
 #include "depthcue/protocol/types.h"
 #include "depthcue/protocol/version.h"
@@ -68,6 +78,13 @@ struct ConnectOptions {
   protocol::FramingLimits limits;
   /// The frozen, late and stalled events (validated by connect()).
   PictureWatchOptions picture_watch;
+  /// Credentials for the handshake; none: the connection gets the role the
+  /// device gives unauthenticated connections (installer on loopback, else none).
+  std::optional<protocol::Credential> credentials;
+  /// A credentials file (one credential, mode 0600) read by connect() when
+  /// `credentials` is not set; a file that others may read is refused
+  /// (kPermissionDenied). Empty: none.
+  std::string credentials_file;
 };
 
 enum class ConnectionState {
@@ -161,8 +178,13 @@ class Device {
   Device(const Device&) = delete;
   Device& operator=(const Device&) = delete;
 
-  /// The device as last seen (handshake and get_info at connect and reconnect).
+  /// The device as last seen (handshake and get_info at connect and reconnect;
+  /// for a connection without a role, the handshake's model and name only).
   protocol::DeviceInfo info() const;
+  /// Asks the device now (kPermissionDenied for a connection without a role).
+  Status get_info(protocol::DeviceInfo* out);
+  /// What this connection may do, as the device granted it at the last handshake.
+  protocol::Role role() const;
   ConnectionState state() const;
   /// The reason of the last disconnection (empty if none).
   std::string last_error() const;

@@ -45,6 +45,8 @@ enum class MessageType : std::uint8_t {
   kGoodbye = 9,
   kDiscoveryProbe = 10,
   kDiscoveryReply = 11,
+  kAuthChallenge = 12,
+  kAuthResponse = 13,
 };
 const char* to_string(MessageType t);  ///< "HELLO", "FRAME_DATA", ...
 

@@ -374,6 +374,7 @@ enum class ResultCode : int {
   kGenerationMismatch = 10,
   kVersionMismatch = 11,
   kResourceExhausted = 12,
+  kPermissionDenied = 13,
 };
 struct Result {
   ResultCode code = ResultCode::kOk;
