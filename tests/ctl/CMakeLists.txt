@@ -3,7 +3,7 @@ if(NOT TARGET depthcue_protocol OR NOT TARGET spdlog::spdlog OR NOT TARGET CLI11
   return()
 endif()
 depthcue_add_gtest(depthcue_ctl_tests
-  SOURCES ctl_test.cpp
+  SOURCES ctl_test.cpp ctl_auth_test.cpp
   LIBS depthcue_protocol depthcue_device nlohmann_json::nlohmann_json
   LABELS ctl)
 if(TARGET depthcue_ctl_tests)

@@ -89,6 +89,8 @@ int main(int argc, char** argv) {
   o.client_name = "usb-e2e";
   o.connect_timeout = milliseconds(10000);
   o.request_timeout = milliseconds(30000);
+  // The credentials the script provisioned (a USB function needs them, as any listener but loopback does).
+  if (const char* c = std::getenv("DEPTHCUE_CREDENTIALS"); c && *c) o.credentials_file = c;
 
   std::mutex mu;
   std::condition_variable cv;

@@ -7,7 +7,10 @@
 #   frames, a second host process refused while one holds the device and served
 #   after, unplug and replug mid-stream with the SDK resuming by itself (and its
 #   USB discovery and hotplug watcher), snapshot, stats; then the same
-#   depthcue-ctl commands over TCP give the same answers (info, get, set).
+#   depthcue-ctl commands over TCP give the same answers (info, get, set). USB
+#   needs credentials as any listener but loopback does: without them a set is
+#   refused naming the role; an installer's credentials (DEPTHCUE_CREDENTIALS,
+#   provisioned by depthcue-ctl) are used for the rest.
 # Usage: vm_depthcued_usb.sh DEPTHCUED DEPTHCUE_CTL SDK_CLIENT
 DAEMON=$1 CTL=$2 CLIENT=$3
 [ -x "$DAEMON" ] && [ -x "$CTL" ] && [ -x "$CLIENT" ] || { echo "e2e: usage: $0 DEPTHCUED DEPTHCUE_CTL SDK_CLIENT"; exit 2; }
@@ -37,7 +40,8 @@ wait_for() {  # wait_for SECONDS DESCRIPTION COMMAND...
 start_daemon() {  # start_daemon LISTEN
   rm -f "$T/daemon.json"
   "$DAEMON" --source synthetic --size $SIZE --fps 10 --backend cpu --no-config --discovery-port off \
-    --serial $SERIAL --listen "$1" --ready-file "$T/daemon.json" >> "$T/daemon.log" 2>&1 &
+    --serial $SERIAL --listen "$1" --ready-file "$T/daemon.json" --credentials-file "$T/credentials" \
+    >> "$T/daemon.log" 2>&1 &
   DPID=$!
   wait_for 120 "depthcued did not start listening on $1" test -s "$T/daemon.json"
 }
@@ -47,12 +51,23 @@ stop_daemon() {
 }
 ctl() { "$CTL" --timeout-ms 20000 "$@"; }
 
+rm -f "$T/credentials" "$T/installer.cred"
+"$CTL" credentials create --role installer --out "$T/installer.cred" --store "$T/credentials" ||
+  fail "depthcue-ctl credentials create"
 sh "$GADGET_SH" setup --serial SET-BY-THE-SCRIPT || fail "gadget setup"
 start_daemon "usb:$FFS"
 say "depthcued listening: $(cat "$T/daemon.json")"
 wait_for 30 "the gadget was not bound" sh -c "[ -n \"\$(cat $G/UDC)\" ]"
 UDC=$(cat $G/UDC)
 say "gadget bound to $UDC, serial $(cat $G/strings/0x409/serialnumber)"
+
+# Without credentials a connection over USB may do nothing, and nothing changes.
+wait_for 30 "depthcue-ctl over $USB" sh -c "\"$CTL\" --device $USB info 2>&1 | grep -q 'needs role viewer'"
+ctl --device "$USB" focus 3 > "$T/noauth.out" 2>&1; rc=$?
+[ $rc = 4 ] || fail "depthcue-ctl focus 3 without credentials over USB exited $rc, expected 4: $(cat "$T/noauth.out")"
+grep -q "set_config needs role installer" "$T/noauth.out" || fail "the refusal does not name the role: $(cat "$T/noauth.out")"
+export DEPTHCUE_CREDENTIALS="$T/installer.cred"
+say "USB without credentials refused, naming the role; the installer's credentials from here on"
 
 # Handshake, identity, configuration through depthcue-ctl over USB.
 wait_for 30 "depthcue-ctl info over $USB" ctl --device "$USB" info

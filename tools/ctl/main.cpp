@@ -1,7 +1,13 @@
 // depthcue-ctl: configure and inspect a depthcue camera from the command line
 // (docs/DEVICE.md, "depthcue-ctl").
 //
-//   depthcue-ctl [--device tcp://HOST:PORT|usb://VID:PID|usb://serial/SERIAL] [--json] [--timeout-ms N] COMMAND ...
+//   depthcue-ctl [--device tcp://HOST:PORT|usb://VID:PID|usb://serial/SERIAL] [--credentials FILE] [--json]
+//                [--timeout-ms N] COMMAND ...
+//
+// Credentials (docs/SECURITY.md): --credentials FILE (or DEPTHCUE_CREDENTIALS=FILE)
+// authenticates; `credentials create|rotate|revoke|list` provisions them: a
+// client's file (--out) and the device's store (--store, the credentials file in
+// depthcued's config folder), both written with mode 0600.
 //
 // Every command prints a result (JSON with --json) and exits 0, or prints one
 // line "depthcue-ctl: COMMAND: reason" on stderr (and, with --json, an error
@@ -11,6 +17,7 @@
 #include <sys/stat.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
@@ -28,6 +35,7 @@
 #include "depthcue/host/frame_file.h"
 #include "depthcue/io/file.h"
 #include "depthcue/protocol/adapter.h"
+#include "depthcue/protocol/auth.h"
 #include "depthcue/protocol/discovery.h"
 #include "depthcue/protocol/tcp.h"
 #include "depthcue/stereo/calibration_file.h"
@@ -42,6 +50,7 @@ enum Exit { kOk = 0, kOther = 1, kUsage = 2, kUnreachable = 3, kRefused = 4, kLo
 
 struct Globals {
   std::string device;
+  std::string credentials;  // a credentials file, or empty
   bool json = false;
   int timeout_ms = 5000;
   std::string command;
@@ -68,15 +77,38 @@ int fail_request(const host::Device& dev, const Status& s) {
 void print_json(const json& j) { std::printf("%s\n", j.dump().c_str()); }
 json parse(const std::string& s) { return json::parse(s); }
 
+// The credentials of --credentials / DEPTHCUE_CREDENTIALS into `o`; a file that
+// cannot be used is a local file error (exit 5).
+bool take_credentials(host::ConnectOptions* o, int* rc) {
+  if (g.credentials.empty()) return true;
+  proto::Credential c;
+  Status s = proto::read_credential_file(g.credentials, &c);
+  if (!s.is_ok()) {
+    *rc = fail(kLocalFile, "--credentials: " + s.message(), s.code());
+    return false;
+  }
+  o->credentials = std::move(c);
+  return true;
+}
+
+// A failed connect: refused credentials are the device's refusal (exit 4).
+int fail_connect(const Status& s) {
+  return fail(s.code() == StatusCode::kInvalidArgument  ? kUsage
+              : s.code() == StatusCode::kPermissionDenied ? kRefused
+                                                          : kUnreachable,
+              s.message(), s.code());
+}
+
 std::unique_ptr<host::Device> connect_or_fail(int* rc) {
   host::ConnectOptions o;
   o.client_name = "depthcue-ctl";
   o.reconnect = false;
   o.connect_timeout = std::chrono::milliseconds(std::min(g.timeout_ms, 5000));
   o.request_timeout = std::chrono::milliseconds(g.timeout_ms);
+  if (!take_credentials(&o, rc)) return nullptr;
   Status s;
   auto dev = host::Device::connect(g.device, o, &s);
-  if (!dev) *rc = fail(s.code() == StatusCode::kInvalidArgument ? kUsage : kUnreachable, s.message(), s.code());
+  if (!dev) *rc = fail_connect(s);
   return dev;
 }
 
@@ -158,7 +190,9 @@ int cmd_info() {
   int rc = 0;
   auto dev = connect_or_fail(&rc);
   if (!dev) return rc;
-  const auto i = dev->info();
+  proto::DeviceInfo i;
+  Status s = dev->get_info(&i);  // a connection without a role is refused, naming the role
+  if (!s.is_ok()) return fail_request(*dev, s);
   if (g.json) {
     json j = parse(proto::to_json(i));
     print_json({{"ok", true}, {"info", j}});
@@ -679,8 +713,10 @@ int cmd_watch(const std::string& stream_name, double duration_s, const host::Pic
   o.connect_timeout = std::chrono::milliseconds(std::min(g.timeout_ms, 5000));
   o.request_timeout = std::chrono::milliseconds(g.timeout_ms);
   o.picture_watch = limits;
+  int rc = 0;
+  if (!take_credentials(&o, &rc)) return rc;
   auto dev = host::Device::connect(g.device, o, &s);
-  if (!dev) return fail(s.code() == StatusCode::kInvalidArgument ? kUsage : kUnreachable, s.message(), s.code());
+  if (!dev) return fail_connect(s);
   dev->set_event_callback([&](const proto::Event& e) {
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::lock_guard<std::mutex> lock(mu);
@@ -752,6 +788,124 @@ int cmd_watch(const std::string& stream_name, double duration_s, const host::Pic
   return kOk;
 }
 
+// --- credentials ------------------------------------------------------------------
+// The device's store by default: depthcued's default config folder's credentials file.
+std::string default_store() {
+  if (const char* x = std::getenv("XDG_STATE_HOME"); x && *x) return std::string(x) + "/depthcue/credentials";
+  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.local/state/depthcue/credentials";
+  return "/var/lib/depthcue/credentials";
+}
+
+const char* kStoreComment =
+    "depthcue credentials store: the credentials depthcued accepts, one per line: KEY_ID ROLE SECRET.\n"
+    "Keep it secret (mode 0600). Change it with depthcue-ctl credentials create|rotate|revoke.";
+
+std::string client_comment(const proto::Credential& c) {
+  return "depthcue credential " + c.key_id + " (role " + proto::to_string(c.role) +
+         "). Keep it secret (mode 0600).\nUse: depthcue-ctl --credentials FILE ... or DEPTHCUE_CREDENTIALS=FILE";
+}
+
+// The store's credentials; a missing store is empty when `may_be_missing`.
+int read_store(const std::string& store, bool may_be_missing, std::vector<proto::Credential>* list) {
+  Status s = proto::read_credentials_file(store, list);
+  if (s.code() == StatusCode::kNotFound && may_be_missing) {
+    list->clear();
+    return kOk;
+  }
+  if (!s.is_ok()) return fail(kLocalFile, "--store: " + s.message(), s.code());
+  return kOk;
+}
+
+int write_files(const proto::Credential& c, const std::string& out, const std::string& store,
+                const std::vector<proto::Credential>& list) {
+  // The client's file first: a store that names a secret nobody holds is harmless.
+  Status s = proto::write_credentials_file(out, {c}, client_comment(c));
+  if (!s.is_ok()) return fail(kLocalFile, "--out: " + s.message(), s.code());
+  s = proto::write_credentials_file(store, list, kStoreComment);
+  if (!s.is_ok()) return fail(kLocalFile, "--store: " + s.message(), s.code());
+  return kOk;
+}
+
+int cmd_credentials_create(const std::string& role_text, const std::string& key_id, const std::string& out,
+                           const std::string& store, bool force) {
+  proto::Role role;
+  if (!proto::parse_role(role_text, &role).is_ok() || role == proto::Role::kNone)
+    return fail(kUsage, "--role '" + role_text + "' is not viewer or installer", StatusCode::kInvalidArgument);
+  struct stat st {};
+  if (!force && ::lstat(out.c_str(), &st) == 0)
+    return fail(kLocalFile, "--out: " + out + " exists (--force replaces it)", StatusCode::kFailedPrecondition);
+  std::vector<proto::Credential> list;
+  if (int rc = read_store(store, true, &list); rc != kOk) return rc;
+  proto::Credential c;
+  Status s = proto::make_credential(role, key_id, &c);
+  if (!s.is_ok()) return fail(kUsage, "--key-id: " + s.message(), s.code());
+  for (const auto& e : list)
+    if (e.key_id == c.key_id)
+      return fail(kUsage, "key " + c.key_id + " is in " + store + " already (credentials rotate --key-id " + c.key_id +
+                              " gives it a new secret)",
+                  StatusCode::kInvalidArgument);
+  list.push_back(c);
+  if (int rc = write_files(c, out, store, list); rc != kOk) return rc;
+  if (g.json)
+    print_json({{"ok", true}, {"key_id", c.key_id}, {"role", proto::to_string(role)}, {"out", out}, {"store", store},
+                {"credentials", list.size()}});
+  else
+    std::printf("created %s (role %s): the client's file is %s (mode 0600); %s holds %zu credential%s\n",
+                c.key_id.c_str(), proto::to_string(role), out.c_str(), store.c_str(), list.size(),
+                list.size() == 1 ? "" : "s");
+  return kOk;
+}
+
+int cmd_credentials_rotate(const std::string& key_id, const std::string& out, const std::string& store) {
+  std::vector<proto::Credential> list;
+  if (int rc = read_store(store, false, &list); rc != kOk) return rc;
+  auto it = std::find_if(list.begin(), list.end(), [&](const auto& e) { return e.key_id == key_id; });
+  if (it == list.end())
+    return fail(kUsage, "key " + key_id + " is not in " + store + " (credentials list names them)",
+                StatusCode::kNotFound);
+  proto::Credential c;
+  Status s = proto::make_credential(it->role, key_id, &c);
+  if (!s.is_ok()) return fail(kOther, s.message(), s.code());
+  *it = c;
+  if (int rc = write_files(c, out, store, list); rc != kOk) return rc;
+  if (g.json)
+    print_json({{"ok", true}, {"key_id", key_id}, {"role", proto::to_string(c.role)}, {"out", out}, {"store", store}});
+  else
+    std::printf("rotated %s (role %s): the new secret is in %s; the old one is refused from the next connection on\n",
+                key_id.c_str(), proto::to_string(c.role), out.c_str());
+  return kOk;
+}
+
+int cmd_credentials_revoke(const std::string& key_id, const std::string& store) {
+  std::vector<proto::Credential> list;
+  if (int rc = read_store(store, false, &list); rc != kOk) return rc;
+  const auto before = list.size();
+  list.erase(std::remove_if(list.begin(), list.end(), [&](const auto& e) { return e.key_id == key_id; }), list.end());
+  if (list.size() == before)
+    return fail(kUsage, "key " + key_id + " is not in " + store + " (credentials list names them)",
+                StatusCode::kNotFound);
+  Status s = proto::write_credentials_file(store, list, kStoreComment);
+  if (!s.is_ok()) return fail(kLocalFile, "--store: " + s.message(), s.code());
+  if (g.json) print_json({{"ok", true}, {"key_id", key_id}, {"store", store}, {"credentials", list.size()}});
+  else std::printf("revoked %s: refused from the next connection on; %s holds %zu\n", key_id.c_str(), store.c_str(),
+                   list.size());
+  return kOk;
+}
+
+int cmd_credentials_list(const std::string& store) {
+  std::vector<proto::Credential> list;
+  if (int rc = read_store(store, false, &list); rc != kOk) return rc;
+  if (g.json) {
+    json a = json::array();
+    for (const auto& c : list) a.push_back({{"key_id", c.key_id}, {"role", proto::to_string(c.role)}});
+    print_json({{"ok", true}, {"store", store}, {"credentials", a}});
+    return kOk;
+  }
+  std::printf("%s: %zu credential%s (secrets not shown)\n", store.c_str(), list.size(), list.size() == 1 ? "" : "s");
+  for (const auto& c : list) std::printf("  %s  %s\n", c.key_id.c_str(), proto::to_string(c.role));
+  return kOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -764,6 +918,11 @@ int main(int argc, char** argv) {
                  "the camera: tcp://HOST:PORT, usb://VID:PID (the first attached, e.g. usb://1209:0001) or "
                  "usb://serial/SERIAL (default: $DEPTHCUE_DEVICE or tcp://127.0.0.1:7530)")
       ->capture_default_str();
+  const char* cred_env = std::getenv("DEPTHCUE_CREDENTIALS");
+  g.credentials = cred_env && *cred_env ? cred_env : "";
+  app.add_option("--credentials", g.credentials,
+                 "authenticate with this credentials file (from `credentials create`; mode 0600) "
+                 "[default: $DEPTHCUE_CREDENTIALS, else none]");
   app.add_flag("--json", g.json, "print the result (or the error) as one JSON object");
   app.add_option("--timeout-ms", g.timeout_ms, "request and frame timeout")->capture_default_str()->check(CLI::Range(100, 600000));
 
@@ -833,6 +992,35 @@ int main(int argc, char** argv) {
   record->add_option("--stream", rec_stream, "enhanced, disparity or raw")->capture_default_str();
   record->add_option("--codec", rec_codec, "raw or jpeg (default: jpeg where the device has it)");
 
+  auto* credentials = app.add_subcommand(
+      "credentials", "provision credentials (on the device, or with its store at hand): credentials create --role "
+                     "viewer|installer --out FILE | rotate --key-id ID --out FILE | revoke --key-id ID | list");
+  credentials->require_subcommand(1);
+  credentials->fallthrough();
+  std::string cred_role, cred_key_id, cred_out, cred_store = default_store();
+  bool cred_force = false;
+  auto add_store = [&](CLI::App* c) {
+    c->add_option("--store", cred_store, "the device's credentials file (depthcued --credentials-file)")
+        ->capture_default_str();
+  };
+  auto* cred_create = credentials->add_subcommand(
+      "create", "a new credential: its file for the client (--out) and its entry in the device's store");
+  cred_create->add_option("--role", cred_role, "viewer or installer")->required();
+  cred_create->add_option("--out", cred_out, "the client's credentials file to write (mode 0600)")->required();
+  cred_create->add_option("--key-id", cred_key_id, "its id (default: ROLE-8 random hex digits)");
+  cred_create->add_flag("--force", cred_force, "replace an existing --out file");
+  add_store(cred_create);
+  auto* cred_rotate = credentials->add_subcommand(
+      "rotate", "a new secret for a key (same id and role): the old one is refused from the next connection on");
+  cred_rotate->add_option("--key-id", cred_key_id, "the key")->required();
+  cred_rotate->add_option("--out", cred_out, "the client's new credentials file (mode 0600)")->required();
+  add_store(cred_rotate);
+  auto* cred_revoke = credentials->add_subcommand("revoke", "remove a key from the device's store");
+  cred_revoke->add_option("--key-id", cred_key_id, "the key")->required();
+  add_store(cred_revoke);
+  auto* cred_list = credentials->add_subcommand("list", "the keys of the device's store and their roles");
+  add_store(cred_list);
+
   std::string watch_stream = "enhanced";
   double watch_duration_s = 10;
   float watch_rate = 0;
@@ -886,6 +1074,13 @@ int main(int argc, char** argv) {
     watch_limits.stalled_after = std::chrono::milliseconds(watch_stalled_ms);
     watch_limits.clock = watch_synchronised ? host::DeviceClock::kSynchronised : host::DeviceClock::kEstimated;
     return cmd_watch(watch_stream, watch_duration_s, watch_limits, watch_rate);
+  }
+  if (*credentials) {
+    g.command = "credentials " + credentials->get_subcommands().front()->get_name();
+    if (*cred_create) return cmd_credentials_create(cred_role, cred_key_id, cred_out, cred_store, cred_force);
+    if (*cred_rotate) return cmd_credentials_rotate(cred_key_id, cred_out, cred_store);
+    if (*cred_revoke) return cmd_credentials_revoke(cred_key_id, cred_store);
+    if (*cred_list) return cmd_credentials_list(cred_store);
   }
   if (*calibration) {
     g.command = "calibration " + calibration->get_subcommands().front()->get_name();
