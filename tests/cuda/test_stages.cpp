@@ -5,6 +5,7 @@
 // and every pitch differs from the width.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <vector>
@@ -395,7 +396,20 @@ TEST(CudaFillMedian, MatchesCpuExactlyAfterTheJointPass) {
     make_fill_median_tables(f.radius, f.sigma_color, f.sigma_space, &tables);
     ImageF filled, ref;
     cpu::fill_median(host_rgb.cview(), sane.cview(), tables, &filled, &ref);
-    EXPECT_EQ(compare_planes(ref, got, 0.0).over, 0);
+    const auto diff = compare_planes(ref, got, 0.0);
+    // Where they differ: the hole pixels against the valid ones, and the columns.
+    long holes = 0, valid = 0, xmin = kW, xmax = -1;
+    for (int y = 0; y < kH; ++y)
+      for (int x = 0; x < kW; ++x)
+        if (!(ref.at(x, y) == got.at(x, y))) {
+          (sane.at(x, y) >= 0 ? valid : holes) += 1;
+          xmin = std::min<long>(xmin, x);
+          xmax = std::max<long>(xmax, x);
+        }
+    EXPECT_EQ(diff.over, 0) << "worst at (" << diff.worst_x << ", " << diff.worst_y << "): cpu "
+                            << (diff.worst_x >= 0 ? ref.at(diff.worst_x, diff.worst_y) : 0.0f) << ", gpu "
+                            << (diff.worst_x >= 0 ? got.at(diff.worst_x, diff.worst_y) : 0.0f) << "; " << holes
+                            << " holes and " << valid << " valid pixels differ, columns " << xmin << ".." << xmax;
     for (int ch = 0; ch < 3; ++ch) EXPECT_EQ(compare_planes(before.plane(ch), after.plane(ch), 0.0).over, 0);
   }
 }
