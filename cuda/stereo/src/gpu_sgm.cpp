@@ -64,13 +64,18 @@ void auto_group_shape(int paths, int dpl, int lines, int sms, bool concurrent, i
   }
 }
 
-// What Aggregation::kAuto picks.
+// What Aggregation::kAuto picks, as measured (docs/BENCHMARKS.md, "The second
+// design and SM partitions"): on a whole H200 (132 SMs) the path lines were faster
+// with 8 paths up to 128 disparities (1080p / 128: 4.45 against 5.16 ms; 640x480 /
+// 128: 0.78 against 0.99; 720p / 64: 1.32 against 2.90), the strips with 4 paths
+// (2.29 against 2.70) and 256 disparities (7.03 against 12.08); inside 16 or 8 SMs
+// (a Jetson's count) the strips at every row. Between 16 and 132 SMs nothing was
+// measured: the path lines from 100 SMs on.
 Aggregation auto_aggregation(const SgmParams& params, int width, int height, int sms) {
-  (void)params;
   (void)width;
   (void)height;
-  (void)sms;
-  return Aggregation::kStrips;
+  return params.paths == 8 && params.num_disparities <= 128 && sms >= 100 ? Aggregation::kPathLines
+                                                                          : Aggregation::kStrips;
 }
 
 int lines_of(const SgmParams& p, int width, int height) { return p.paths == 8 ? width + height - 1 : width; }
@@ -319,9 +324,13 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     med_ = reinterpret_cast<float*>(b + o_med);
     workspace_bytes_ = off;
     // The hand-over buffer's transfer tags must not match anything before the
-    // first sweep (tag 0 is never used).
-    if (hand_bytes > 0) DC_STEREO_TRY(cudaMemset(handoff_, 0, hand_bytes));
-    if (hand_bytes > 0 && concurrent) DC_STEREO_TRY(cudaMemset(handoff_b_, 0, hand_bytes));
+    // first sweep (tag 0 is never used). Waited for here: a memset of device memory
+    // does not wait for the host, and run()'s stream may be non-blocking, so
+    // without the wait the zeroing could land after the first sweep's tagged words
+    // and leave a strip polling for words that never come (the watchdog's trap).
+    if (hand_bytes > 0) DC_STEREO_TRY(cudaMemsetAsync(handoff_, 0, hand_bytes, cudaStreamLegacy));
+    if (hand_bytes > 0 && concurrent) DC_STEREO_TRY(cudaMemsetAsync(handoff_b_, 0, hand_bytes, cudaStreamLegacy));
+    if (hand_bytes > 0) DC_STEREO_TRY(cudaStreamSynchronize(cudaStreamLegacy));
   }
   if (concurrent) {
     // The backward pass's and the horizontal paths' streams and the forks and
