@@ -28,6 +28,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(DepthcueOptions)   # warnings, helpers (depthcue_add_subdirectories)
 include(DepthcueDeps)      # finds OpenCV, protobuf, Aravis, ... and CUDA
 include(DepthcueFuzz)      # DEPTHCUE_FUZZ: instrumentation flags for every target
+include(DepthcueSanitizers) # DEPTHCUE_SANITIZE: ASan + UBSan or TSan for every target
 
 if(DEPTHCUE_TESTS)
   enable_testing()

@@ -34,6 +34,13 @@ function(depthcue_add_gtest name)
   endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main depthcue_warnings)
+  # For the aggregate targets of tests/CMakeLists.txt (depthcue_tests, depthcue_tests_<label>):
+  # a build that only runs tests (the sanitizer builds) builds only these.
+  set_property(GLOBAL APPEND PROPERTY DEPTHCUE_TEST_EXECUTABLES ${name})
+  foreach(label ${T_LABELS})
+    set_property(GLOBAL APPEND PROPERTY DEPTHCUE_TEST_LABELS ${label})
+    set_property(GLOBAL APPEND PROPERTY DEPTHCUE_TEST_EXECUTABLES_${label} ${name})
+  endforeach()
   target_compile_definitions(${name} PRIVATE
     DEPTHCUE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DEPTHCUE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")

@@ -1,4 +1,5 @@
-# Tests of the capture backends in device/capture (v4l2/ and the shared pairing):
+# Tests of the capture backends in device/capture (v4l2/ and the shared pairing), label
+# capture (the Aravis backend's, in tests/capture_aravis, are labelled aravis):
 #   depthcue_capture_pairing_tests  the stereo pairing shared by V4L2 and Aravis, host only (runs everywhere)
 #   depthcue_capture_pacer_tests    the clock of the test-pattern, synthetic and replay sources
 #   depthcue_capture_statistics_tests  capture counters into the service's statistics and the protocol
@@ -9,20 +10,23 @@
 if(TARGET depthcue_capture_pairing)
   depthcue_add_gtest(depthcue_capture_pairing_tests
     SOURCES test_stereo_pairer.cpp
-    LIBS depthcue_capture_pairing)
+    LIBS depthcue_capture_pairing
+    LABELS capture)
 endif()
 # The pacing of the sources that make their own frames (test pattern, synthetic, replay).
 if(TARGET depthcue_capture)
   depthcue_add_gtest(depthcue_capture_pacer_tests
     SOURCES test_frame_pacer.cpp
-    LIBS depthcue_capture)
+    LIBS depthcue_capture
+    LABELS capture)
 endif()
 # The capture counters into the device service's statistics and through the protocol
 # (no camera needed).
 if(TARGET depthcue_device)
   depthcue_add_gtest(depthcue_capture_statistics_tests
     SOURCES test_capture_statistics.cpp
-    LIBS depthcue_device depthcue_capture)
+    LIBS depthcue_device depthcue_capture
+    LABELS capture)
 endif()
 
 if(NOT TARGET depthcue_capture_v4l2)
@@ -31,11 +35,13 @@ if(NOT TARGET depthcue_capture_v4l2)
 endif()
 depthcue_add_gtest(depthcue_capture_v4l2_tests
   SOURCES test_v4l2_config.cpp
-  LIBS depthcue_capture_v4l2)
+  LIBS depthcue_capture_v4l2
+  LABELS capture)
 if(TARGET depthcue_capture_v4l2_source)
   depthcue_add_gtest(depthcue_capture_v4l2_source_tests
     SOURCES test_v4l2_frame_source.cpp
-    LIBS depthcue_capture_v4l2_source depthcue_capture_v4l2 depthcue_capture)
+    LIBS depthcue_capture_v4l2_source depthcue_capture_v4l2 depthcue_capture
+    LABELS capture)
 endif()
 
 if(NOT DEPTHCUE_HAVE_GTEST OR NOT TARGET depthcue_capture_v4l2_source OR NOT TARGET depthcue_sdk_cv)
