@@ -74,7 +74,7 @@ typedef struct depthcue_frame {
   const uint8_t* data;            /* payload: raw rows or JPEG bytes */
   size_t size;
   int stale;                      /* 1: not live, the last good frame repeated while the camera is lost */
-  /* Appended fields (a program built against an older header never sees them). */
+  /* Appended fields: the struct grew, so a program built against an older header must be rebuilt. */
   int plain;                      /* 1: the plain camera picture, no depth cues (see plain_reason) */
   int plain_reason;               /* depthcue_plain_reason; DEPTHCUE_PLAIN_NONE when not plain */
   uint64_t content_hash;          /* hash of a sample of the camera image as captured; 0 = not said */
