@@ -2,6 +2,9 @@
 // corrupt config file, bad command lines.
 #include <gtest/gtest.h>
 
+#include <mutex>
+#include <string>
+
 #include "depthcue/host/device.h"
 #include "process.h"
 
@@ -23,15 +26,24 @@ TEST(Daemon, StopsCleanlyOnSigtermAndSaysGoodbye) {
   TempDir dir;
   Daemon d;
   ASSERT_TRUE(d.start(kDaemon, dir, {"--no-config"})) << d.log();
+  // The callback runs on the SDK's callback thread: `reason` is guarded, and declared
+  // before the device so that it outlives every callback (ThreadSanitizer found the
+  // string written there while this thread destroyed it).
+  std::mutex reason_mu;
+  std::string reason;
   auto dev = connect(d.uri());
   ASSERT_TRUE(dev);
-  std::string reason;
   dev->set_connection_callback([&](host::ConnectionState s, const std::string& why) {
+    std::lock_guard<std::mutex> lock(reason_mu);
     if (s != host::ConnectionState::kConnected) reason = why;
   });
   EXPECT_EQ(0, d.stop()) << d.log();
   EXPECT_TRUE(eventually([&] { return dev->state() == host::ConnectionState::kFailed; }));
   EXPECT_NE(std::string::npos, dev->last_error().find("device shutting down")) << dev->last_error();
+  EXPECT_TRUE(eventually([&] {
+    std::lock_guard<std::mutex> lock(reason_mu);
+    return reason.find("device shutting down") != std::string::npos;
+  }));
   const std::string log = d.log();
   EXPECT_NE(std::string::npos, log.find("SIGTERM: stopping")) << log;
   EXPECT_NE(std::string::npos, log.find("stopped")) << log;

@@ -16,8 +16,12 @@
 
 // On x86-64 the hottest loops are also compiled for x86-64-v3 (AVX2 + FMA) and
 // chosen at load time (GNU ifunc); every other CPU (aarch64, the VM tests'
-// baseline x86-64) runs the portable build of the same source.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
+// baseline x86-64) runs the portable build of the same source. Not under
+// ThreadSanitizer: an ifunc resolver is instrumented like any function and runs
+// while the dynamic loader relocates the program, before the TSan runtime is set
+// up, so every program linking this file crashed before main() (the tsan preset).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__) && \
+    !defined(__SANITIZE_THREAD__)
 #define DEPTHCUE_HOT_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
 #else
 #define DEPTHCUE_HOT_CLONES
