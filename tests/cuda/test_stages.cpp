@@ -359,6 +359,45 @@ TEST(CudaRecompose, EveryEffectCombinationAndLevelCountMatchesCpu) {
 }
 
 
+TEST(CudaFillMedian, MatchesCpuExactlyWithAndWithoutRowPaddingAndAnEmptyRow) {
+  // The same stage with the inputs' row padding and the row without a valid pixel
+  // each on or off, to tell which one the GPU handles unlike the CPU.
+  DC_REQUIRE_GPU();
+  GpuDepthCue& gpu = *shared_gpu();
+  ASSERT_TRUE(gpu.configure(kW, kH));
+  for (const int pad : {0, 3})
+    for (const bool empty_row : {false, true}) {
+      SCOPED_TRACE("pad " + std::to_string(pad) + (empty_row ? ", an empty row" : ", no empty row"));
+      ImageU8 rgb = padded_copy(pattern_rgb(kW, kH, 23), pad, std::uint8_t{0});
+      ImageF disp = padded_copy(layered_disparity(kW, kH, 23, 0.35f), pad, 0.0f);
+      if (empty_row)
+        for (int x = 0; x < kW; ++x) disp.at(x, 7) = -1.0f;
+      DeviceBuffer<std::uint8_t> d_rgb(rgb.stride() * kH);
+      DeviceBuffer<float> d_disp(disp.stride() * kH);
+      DC_CUDA_OK(cudaMemcpy(d_rgb.get(), rgb.data(), rgb.stride() * kH, cudaMemcpyHostToDevice));
+      DC_CUDA_OK(cudaMemcpy(d_disp.get(), disp.data(), disp.stride() * kH * 4, cudaMemcpyHostToDevice));
+      const FrameInput in{{d_rgb.get(), kW, kH, 3, rgb.stride()}, {d_disp.get(), kW, kH, 1, disp.stride()}};
+      ImageU8 host_rgb(kW, kH, 3);
+      for (int y = 0; y < kH; ++y)
+        for (int x = 0; x < kW; ++x)
+          for (int c = 0; c < 3; ++c) host_rgb.at(x, y, c) = rgb.at(x, y, c);
+      ImageF sane;
+      cpu::sanitize_disparity(disp.cview(), sane);
+      Params p;
+      ASSERT_TRUE(gpu.enqueue_to_lab(in, nullptr));
+      ASSERT_TRUE(gpu.enqueue_fill_median(in, p, nullptr));
+      sync();
+      ImageF got;
+      (void)download_level(gpu.image_level(p.levels), gpu.geometry(), &got);
+      FillMedianTables tables;
+      make_fill_median_tables(p.fill_median.radius, p.fill_median.sigma_color, p.fill_median.sigma_space, &tables);
+      ImageF filled, ref;
+      cpu::fill_median(host_rgb.cview(), sane.cview(), tables, &filled, &ref);
+      const auto diff = compare_planes(ref, got, 0.0);
+      EXPECT_EQ(diff.over, 0) << "worst at (" << diff.worst_x << ", " << diff.worst_y << ")";
+    }
+}
+
 TEST(CudaFillMedian, MatchesCpuExactlyAfterTheJointPass) {
   // The stage as GpuDepthCue runs it (after to_lab and the joint pass, over the
   // joint pass's D_c), for two windows (the second re-uploads the tables), against
