@@ -689,8 +689,11 @@ void FrameLoop::publish_job(Job* job) {
     // Only when stopping (the queue is closed): it holds as many jobs as there are slots.
     if (!stop_.load()) spdlog::error("frame loop: the encoder queue refused a frame");
     in_flight_.fetch_sub(1);
+    // The job lives in its slot: once the slot is back, the fail-safe or the
+    // processing thread may take it and overwrite the job, so its frame is read first.
+    CapturedFrame* const frame = job->frame;
     free_slots_.push(job->slot);
-    if (job->frame) free_.push(job->frame);
+    if (frame) free_.push(frame);
   }
 }
 
@@ -867,8 +870,11 @@ void FrameLoop::encode_main() {
     stats_.frame_processed(stages, latency, job->plain);
     if (job->plain_reason == proto::PlainReason::kDeadline) stats_.frame_deadline_missed();
     in_flight_.fetch_sub(1);
+    // The job lives in its slot: once the slot is back, the fail-safe or the
+    // processing thread may take it and overwrite the job, so its frame is read first.
+    CapturedFrame* const frame = job->frame;
     free_slots_.push(job->slot);
-    if (job->frame) free_.push(job->frame);
+    if (frame) free_.push(frame);
   }
 }
 
