@@ -2,8 +2,10 @@
 // corrupt config file, bad command lines.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "depthcue/host/device.h"
 #include "process.h"
@@ -20,6 +22,20 @@ std::unique_ptr<host::Device> connect(const std::string& uri) {
   auto d = host::Device::connect(uri, o, &s);
   EXPECT_TRUE(s.is_ok()) << s.to_string();
   return d;
+}
+
+// The environment that LD_PRELOADs the slow initialiser into depthcued. Under
+// AddressSanitizer the runtime must be the first library of the process, and the
+// preloaded one would come before it: ASan then refuses to start (the asan preset), so
+// the check of that order is turned off for this child (the initialiser only sleeps).
+std::vector<std::string> slow_start_env(const std::string& mark) {
+  std::vector<std::string> env = {std::string("LD_PRELOAD=") + SLOW_START_PRELOAD,
+                                  "DEPTHCUE_SLOW_START_MARK=" + mark, "DEPTHCUE_SLOW_START_MS=1000"};
+#if defined(__SANITIZE_ADDRESS__)
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  env.push_back(std::string("ASAN_OPTIONS=") + (asan ? std::string(asan) + ":" : "") + "verify_asan_link_order=0");
+#endif
+  return env;
 }
 
 TEST(Daemon, StopsCleanlyOnSigtermAndSaysGoodbye) {
@@ -67,8 +83,7 @@ TEST(Daemon, ASigtermWhileItsLibrariesStartStopsItCleanly) {
   ASSERT_TRUE(p.start({kDaemon, "--source", "test-pattern", "--size", "160x120", "--listen", "tcp://127.0.0.1:0",
                        "--discovery-port", "off", "--no-config", "--backend", "cpu", "--stereo", "none"},
                       dir.file("out"), dir.file("err"),
-                      {std::string("LD_PRELOAD=") + SLOW_START_PRELOAD, "DEPTHCUE_SLOW_START_MARK=" + mark,
-                       "DEPTHCUE_SLOW_START_MS=1000"}));
+                      slow_start_env(mark)));
   ASSERT_TRUE(eventually([&] { return exists(mark); }));
   p.signal(SIGTERM);
   EXPECT_EQ(0, p.wait(std::chrono::milliseconds(60000))) << "128 + 15: killed by the signal\n"

@@ -22,14 +22,23 @@ class ChildProcess {
  public:
   ~ChildProcess() { kill_now(); }
   /// Starts argv[0] with stdout/stderr into the given files.
-  /// `extra_env`: NAME=VALUE entries added to this process's environment.
+  /// `extra_env`: NAME=VALUE entries added to this process's environment; one
+  /// whose NAME is set already takes that variable's place (getenv() finds the first).
   bool start(const std::vector<std::string>& args, const std::string& out_file, const std::string& err_file,
              const std::vector<std::string>& extra_env = {}) {
     std::vector<char*> argv;
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
     std::vector<char*> envp;
-    for (char** e = environ; *e; ++e) envp.push_back(*e);
+    for (char** e = environ; *e; ++e) {
+      const std::string entry(*e);
+      bool replaced = false;
+      for (const auto& x : extra_env) {
+        const std::size_t eq = x.find('=');
+        replaced = replaced || (eq != std::string::npos && entry.compare(0, eq + 1, x, 0, eq + 1) == 0);
+      }
+      if (!replaced) envp.push_back(*e);
+    }
     for (const auto& e : extra_env) envp.push_back(const_cast<char*>(e.c_str()));
     envp.push_back(nullptr);
     posix_spawn_file_actions_t fa;

@@ -564,7 +564,10 @@ TEST(Service, AClientThatNeverReadsLosesFramesWhileAnotherGetsEveryOne) {
   std::printf("[ memory ] %d frames: RSS %ld -> %ld KiB, queue high-water %llu bytes, sleeper lost %llu\n", n, rss0,
               rss1, static_cast<unsigned long long>(st.frame_queue_bytes_max),
               static_cast<unsigned long long>(sleeper_drops));
+#if !defined(__SANITIZE_ADDRESS__)
+  // (Not under AddressSanitizer: its quarantine keeps freed memory mapped on purpose.)
   EXPECT_LT(rss1 - rss0, 4 * 1024) << "RSS grew by " << (rss1 - rss0) << " KiB";
+#endif
 }
 
 TEST(Service, AClientDisconnectingMidFrameHarmsNoOne) {
