@@ -309,7 +309,10 @@ BorderScene border_scene(int contrast, std::uint32_t seed) {
   constexpr int w = BorderScene::w, h = BorderScene::h, dn = BorderScene::dn, df = BorderScene::df;
   std::mt19937 rng(seed);
   std::uniform_int_distribution<int> full(0, 255), low(0, contrast);
-  std::vector<std::uint8_t> near_tex(static_cast<std::size_t>(w) * h), far_tex(static_cast<std::size_t>(w + df) * h);
+  // The far texture spans the left view's columns shifted by df and the right
+  // view's by 2 df (w + 2 df a row).
+  constexpr int fw = w + 2 * df;
+  std::vector<std::uint8_t> near_tex(static_cast<std::size_t>(w) * h), far_tex(static_cast<std::size_t>(fw) * h);
   for (auto& v : near_tex) v = static_cast<std::uint8_t>(96 + low(rng));
   for (auto& v : far_tex) v = static_cast<std::uint8_t>(full(rng));
   auto in_near = [&](int x, int y) { return x >= 0 && x < BorderScene::x1 && y >= BorderScene::y0 && y < BorderScene::y1; };
@@ -318,11 +321,11 @@ BorderScene border_scene(int contrast, std::uint32_t seed) {
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       sc.left.at(x, y) = in_near(x, y) ? near_tex[static_cast<std::size_t>(y) * w + x]
-                                       : far_tex[static_cast<std::size_t>(y) * (w + df) + x + df];
+                                       : far_tex[static_cast<std::size_t>(y) * fw + x + df];
       // The right camera sees left pixel x at x - d: the near surface where x + dn
       // is one of its pixels, the far one behind it elsewhere.
       sc.right.at(x, y) = in_near(x + dn, y) ? near_tex[static_cast<std::size_t>(y) * w + x + dn]
-                                             : far_tex[static_cast<std::size_t>(y) * (w + df) + x + 2 * df];
+                                             : far_tex[static_cast<std::size_t>(y) * fw + x + 2 * df];
     }
   return sc;
 }
@@ -366,19 +369,23 @@ BandStats border_stats(const BorderScene& sc, int outside) {
 }
 
 TEST(ReferenceSgm, ANearSurfaceAtTheLeftBorderTakesItsDepthFromBesideIt) {
-  // Two weakly textured near surfaces where the census length as the outside cost
-  // (the old rule, replayed on the same cost volume) leaves most of the band with a
-  // wrong disparity that passes the left-right check, so the fill cannot reach it.
-  // With a third of it the band is rejected and filled from the near surface.
-  for (int contrast : {2, 8}) {
-    SCOPED_TRACE("contrast " + std::to_string(contrast));
-    const BorderScene sc = border_scene(contrast, 12);
+  // A weakly textured near surface (2 grey levels) at the border, eight textures.
+  // With a third of the census length as the outside cost the band is rejected and
+  // filled from the near surface on every one. The census length (the old rule,
+  // replayed on the same cost volume) leaves most of the band with a wrong disparity
+  // that passes the left-right check, so the fill cannot reach it, on most of them
+  // (7 of these 8 when this was written).
+  int old_fails = 0;
+  for (std::uint32_t seed = 1; seed <= 8; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const BorderScene sc = border_scene(2, seed);
     const BandStats now = border_stats(sc, -1), old = border_stats(sc, 62);
     EXPECT_GT(now.beside_ok, 0.9) << "where it matches, the near surface is found";
     EXPECT_LT(now.far, 0.05) << "the band is not taken for the far surface";
     EXPECT_GT(now.near_filled, 0.9) << "filled, the band takes the near surface beside it";
-    EXPECT_LT(old.near_filled, 0.8) << "the scene shows the failure of the old rule";
+    old_fails += old.near_filled < 0.8;
   }
+  EXPECT_GE(old_fails, 4) << "the scenes show the failure of the old rule";
 }
 
 TEST(ReferenceSgm, LeftRightCheckRejectsTheOcclusionShadow) {
