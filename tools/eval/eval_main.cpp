@@ -38,6 +38,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_stats.h"
 #include "dataset.h"
 #include "render_fidelity.h"
 #include "depthcue/stereo/refine.h"
@@ -138,22 +139,7 @@ std::string num(double v, int digits) {
   return b;
 }
 
-std::string json_string(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      o += '\\';
-      o += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\u%04x", c);
-      o += b;
-    } else {
-      o += c;
-    }
-  }
-  return o + "\"";
-}
+std::string json_string(const std::string& s) { return "\"" + bench::json_escape(s) + "\""; }
 
 void print_json(const std::vector<Record>& rs) {
   std::printf("[\n");
