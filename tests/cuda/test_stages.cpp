@@ -359,6 +359,41 @@ TEST(CudaRecompose, EveryEffectCombinationAndLevelCountMatchesCpu) {
 }
 
 
+// The fill median's inputs on the device and on the host: the test pattern (rows
+// padded by `rgb_pad` / `disp_pad` pixels), 35 % holes, optionally row 7 without a
+// valid pixel; and cpu::fill_median's map for a window.
+struct FillMedianCase {
+  ImageU8 rgb, host_rgb;
+  ImageF disp, sane;
+  DeviceBuffer<std::uint8_t> d_rgb;
+  DeviceBuffer<float> d_disp;
+  FillMedianCase(int rgb_pad, int disp_pad, bool empty_row)
+      : rgb(padded_copy(pattern_rgb(kW, kH, 23), rgb_pad, std::uint8_t{0})),
+        host_rgb(kW, kH, 3),
+        disp(padded_copy(layered_disparity(kW, kH, 23, 0.35f), disp_pad, 0.0f)),
+        d_rgb(rgb.stride() * kH),
+        d_disp(disp.stride() * kH) {
+    if (empty_row)
+      for (int x = 0; x < kW; ++x) disp.at(x, 7) = -1.0f;
+    DC_CUDA_OK(cudaMemcpy(d_rgb.get(), rgb.data(), rgb.stride() * kH, cudaMemcpyHostToDevice));
+    DC_CUDA_OK(cudaMemcpy(d_disp.get(), disp.data(), disp.stride() * kH * 4, cudaMemcpyHostToDevice));
+    for (int y = 0; y < kH; ++y)
+      for (int x = 0; x < kW; ++x)
+        for (int c = 0; c < 3; ++c) host_rgb.at(x, y, c) = rgb.at(x, y, c);
+    cpu::sanitize_disparity(disp.cview(), sane);
+  }
+  FrameInput input() const {
+    return {{d_rgb.get(), kW, kH, 3, rgb.stride()}, {d_disp.get(), kW, kH, 1, disp.stride()}};
+  }
+  ImageF reference(const FillMedianParams& f) const {
+    FillMedianTables tables;
+    make_fill_median_tables(f.radius, f.sigma_color, f.sigma_space, &tables);
+    ImageF filled, ref;
+    cpu::fill_median(host_rgb.cview(), sane.cview(), tables, &filled, &ref);
+    return ref;
+  }
+};
+
 TEST(CudaFillMedian, MatchesCpuExactlyWithAndWithoutRowPaddingAndAnEmptyRow) {
   // The same stage with the inputs' row padding and the row without a valid pixel
   // each on or off, to tell which one the GPU handles unlike the CPU.
@@ -368,32 +403,15 @@ TEST(CudaFillMedian, MatchesCpuExactlyWithAndWithoutRowPaddingAndAnEmptyRow) {
   for (const int pad : {0, 3})
     for (const bool empty_row : {false, true}) {
       SCOPED_TRACE("pad " + std::to_string(pad) + (empty_row ? ", an empty row" : ", no empty row"));
-      ImageU8 rgb = padded_copy(pattern_rgb(kW, kH, 23), pad, std::uint8_t{0});
-      ImageF disp = padded_copy(layered_disparity(kW, kH, 23, 0.35f), pad, 0.0f);
-      if (empty_row)
-        for (int x = 0; x < kW; ++x) disp.at(x, 7) = -1.0f;
-      DeviceBuffer<std::uint8_t> d_rgb(rgb.stride() * kH);
-      DeviceBuffer<float> d_disp(disp.stride() * kH);
-      DC_CUDA_OK(cudaMemcpy(d_rgb.get(), rgb.data(), rgb.stride() * kH, cudaMemcpyHostToDevice));
-      DC_CUDA_OK(cudaMemcpy(d_disp.get(), disp.data(), disp.stride() * kH * 4, cudaMemcpyHostToDevice));
-      const FrameInput in{{d_rgb.get(), kW, kH, 3, rgb.stride()}, {d_disp.get(), kW, kH, 1, disp.stride()}};
-      ImageU8 host_rgb(kW, kH, 3);
-      for (int y = 0; y < kH; ++y)
-        for (int x = 0; x < kW; ++x)
-          for (int c = 0; c < 3; ++c) host_rgb.at(x, y, c) = rgb.at(x, y, c);
-      ImageF sane;
-      cpu::sanitize_disparity(disp.cview(), sane);
+      const FillMedianCase c(pad, pad, empty_row);
+      const FrameInput in = c.input();
       Params p;
       ASSERT_TRUE(gpu.enqueue_to_lab(in, nullptr));
       ASSERT_TRUE(gpu.enqueue_fill_median(in, p, nullptr));
       sync();
       ImageF got;
       (void)download_level(gpu.image_level(p.levels), gpu.geometry(), &got);
-      FillMedianTables tables;
-      make_fill_median_tables(p.fill_median.radius, p.fill_median.sigma_color, p.fill_median.sigma_space, &tables);
-      ImageF filled, ref;
-      cpu::fill_median(host_rgb.cview(), sane.cview(), tables, &filled, &ref);
-      const auto diff = compare_planes(ref, got, 0.0);
+      const auto diff = compare_planes(c.reference(p.fill_median), got, 0.0);
       EXPECT_EQ(diff.over, 0) << "worst at (" << diff.worst_x << ", " << diff.worst_y << ")";
     }
 }
@@ -405,20 +423,8 @@ TEST(CudaFillMedian, MatchesCpuExactlyAfterTheJointPass) {
   DC_REQUIRE_GPU();
   GpuDepthCue& gpu = *shared_gpu();
   ASSERT_TRUE(gpu.configure(kW, kH));
-  ImageU8 rgb = padded_copy(pattern_rgb(kW, kH, 23), 5, std::uint8_t{0});
-  ImageF disp = padded_copy(layered_disparity(kW, kH, 23, 0.35f), 3, 0.0f);
-  for (int x = 0; x < kW; ++x) disp.at(x, 7) = -1.0f;  // a row with nothing valid
-  DeviceBuffer<std::uint8_t> d_rgb(rgb.stride() * kH);
-  DeviceBuffer<float> d_disp(disp.stride() * kH);
-  DC_CUDA_OK(cudaMemcpy(d_rgb.get(), rgb.data(), rgb.stride() * kH, cudaMemcpyHostToDevice));
-  DC_CUDA_OK(cudaMemcpy(d_disp.get(), disp.data(), disp.stride() * kH * 4, cudaMemcpyHostToDevice));
-  const FrameInput in{{d_rgb.get(), kW, kH, 3, rgb.stride()}, {d_disp.get(), kW, kH, 1, disp.stride()}};
-  ImageU8 host_rgb(kW, kH, 3);
-  for (int y = 0; y < kH; ++y)
-    for (int x = 0; x < kW; ++x)
-      for (int c = 0; c < 3; ++c) host_rgb.at(x, y, c) = rgb.at(x, y, c);
-  ImageF sane;
-  cpu::sanitize_disparity(disp.cview(), sane);
+  const FillMedianCase c(5, 3, true);
+  const FrameInput in = c.input();
   for (const FillMedianParams f : {FillMedianParams{}, FillMedianParams{3, 20.0f, 2.0f}}) {
     SCOPED_TRACE("radius " + std::to_string(f.radius));
     Params p;
@@ -431,17 +437,14 @@ TEST(CudaFillMedian, MatchesCpuExactlyAfterTheJointPass) {
     sync();
     ImageF got;
     const cpu::LabPlanes after = download_level(gpu.image_level(p.levels), gpu.geometry(), &got);
-    FillMedianTables tables;
-    make_fill_median_tables(f.radius, f.sigma_color, f.sigma_space, &tables);
-    ImageF filled, ref;
-    cpu::fill_median(host_rgb.cview(), sane.cview(), tables, &filled, &ref);
+    const ImageF ref = c.reference(f);
     const auto diff = compare_planes(ref, got, 0.0);
     // Where they differ: the hole pixels against the valid ones, and the columns.
     long holes = 0, valid = 0, xmin = kW, xmax = -1;
     for (int y = 0; y < kH; ++y)
       for (int x = 0; x < kW; ++x)
         if (!(ref.at(x, y) == got.at(x, y))) {
-          (sane.at(x, y) >= 0 ? valid : holes) += 1;
+          (c.sane.at(x, y) >= 0 ? valid : holes) += 1;
           xmin = std::min<long>(xmin, x);
           xmax = std::max<long>(xmax, x);
         }
