@@ -12,6 +12,7 @@ PACKAGES=(
   libaravis-dev aravis-tools        # GigE Vision capture, fake camera in tests
   libusb-1.0-0-dev                  # USB transport (host side)
   libturbojpeg0-dev libjpeg-dev     # JPEG encode/decode
+  libx264-dev libavcodec-dev libswscale-dev  # H.264 stream codec: x264 encodes, libavcodec decodes, libswscale converts RGB <-> 4:2:0
   libcli11-dev libspdlog-dev nlohmann-json3-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev          # fuzz targets (tools/run-fuzz.sh): libFuzzer, ASan, UBSan

@@ -32,7 +32,7 @@ bool from_proto(v1::StreamKind in, StreamKind* out) {
   return true;
 }
 bool from_proto(v1::Codec in, Codec* out) {
-  if (in != v1::CODEC_RAW && in != v1::CODEC_JPEG) return false;
+  if (in != v1::CODEC_RAW && in != v1::CODEC_JPEG && in != v1::CODEC_H264) return false;
   *out = static_cast<Codec>(static_cast<int>(in));
   return true;
 }
@@ -810,6 +810,9 @@ void to_proto(const SubscribeOptions& o, v1::SubscribeRequest* out) {
   out->set_max_rate_fps(o.max_rate_fps);
   out->set_queue_depth(static_cast<std::uint32_t>(std::max(o.queue_depth, 0)));
   out->set_max_frames(o.max_frames);
+  out->set_h264_bitrate_kbps(static_cast<std::uint32_t>(std::max(o.h264_bitrate_kbps, 0)));
+  out->set_h264_vbv_buffer_kbit(static_cast<std::uint32_t>(std::max(o.h264_vbv_buffer_kbit, 0)));
+  out->set_h264_refresh_frames(static_cast<std::uint32_t>(std::max(o.h264_refresh_frames, 0)));
 }
 
 Status from_proto(const v1::SubscribeRequest& in, SubscribeOptions* out, std::string* field) {
@@ -819,11 +822,16 @@ Status from_proto(const v1::SubscribeRequest& in, SubscribeOptions* out, std::st
                      "subscribe.stream = " + std::to_string(in.stream()) + " is not one of enhanced, disparity, raw");
   if (!from_proto(in.codec(), &o.codec))
     return bad_field(field, "subscribe.codec",
-                     "subscribe.codec = " + std::to_string(in.codec()) + " is not one of raw, jpeg");
+                     "subscribe.codec = " + std::to_string(in.codec()) + " is not one of raw, jpeg, h264");
   o.jpeg_quality = static_cast<int>(std::min<std::uint32_t>(in.jpeg_quality(), 1000));
   o.max_rate_fps = in.max_rate_fps();
   o.queue_depth = static_cast<int>(std::min<std::uint32_t>(in.queue_depth(), 1000));
   o.max_frames = in.max_frames();
+  // Clamped to int, still out of range where the wire value was.
+  constexpr std::uint32_t kIntMax = 0x7fffffff;
+  o.h264_bitrate_kbps = static_cast<int>(std::min(in.h264_bitrate_kbps(), kIntMax));
+  o.h264_vbv_buffer_kbit = static_cast<int>(std::min(in.h264_vbv_buffer_kbit(), kIntMax));
+  o.h264_refresh_frames = static_cast<int>(std::min(in.h264_refresh_frames(), kIntMax));
   Status s = normalise(&o, field);
   if (!s.is_ok()) return s;
   *out = o;
@@ -858,6 +866,7 @@ void to_proto(const FrameMeta& m, v1::FrameHeader* out) {
   else out->clear_focus();
   out->set_plain_reason(static_cast<v1::PlainReason>(static_cast<int>(m.plain ? m.plain_reason : PlainReason::kNone)));
   out->set_content_hash(m.content_hash);
+  out->set_keyframe(m.keyframe);
 }
 
 Status from_proto(const v1::FrameHeader& in, FrameMeta* out, std::uint64_t max_frame_bytes) {
@@ -888,6 +897,7 @@ Status from_proto(const v1::FrameHeader& in, FrameMeta* out, std::uint64_t max_f
       in.plain_reason() <= static_cast<int>(PlainReason::kNoProcessor))
     m.plain_reason = static_cast<PlainReason>(in.plain_reason());
   m.content_hash = in.content_hash();
+  m.keyframe = in.keyframe();
   if (in.has_focus()) m.focus = from_proto(in.focus());
   Status s = check_frame_meta(m, max_frame_bytes);
   if (!s.is_ok()) return s;

@@ -1,5 +1,6 @@
 #include "depthcue/protocol/types.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -18,6 +19,7 @@ const char* to_string(Codec c) {
   switch (c) {
     case Codec::kRaw: return "raw";
     case Codec::kJpeg: return "jpeg";
+    case Codec::kH264: return "h264";
   }
   return "?";
 }
@@ -89,7 +91,8 @@ Status parse_stream_kind(const std::string& t, StreamKind* out) {
 Status parse_codec(const std::string& t, Codec* out) {
   if (t == "raw") *out = Codec::kRaw;
   else if (t == "jpeg" || t == "jpg") *out = Codec::kJpeg;
-  else return {StatusCode::kInvalidArgument, "codec '" + t + "' is not one of raw, jpeg"};
+  else if (t == "h264" || t == "h.264") *out = Codec::kH264;
+  else return {StatusCode::kInvalidArgument, "codec '" + t + "' is not one of raw, jpeg, h264"};
   return Status::ok();
 }
 
@@ -408,7 +411,7 @@ Status check_frame_meta(const FrameMeta& m, std::uint64_t max_frame_bytes) {
       return {StatusCode::kBadFormat, "raw frame payload " + std::to_string(m.payload_bytes) +
                                           " bytes != stride * height " + std::to_string(row * m.height_px)};
   } else if (m.payload_bytes == 0) {
-    return {StatusCode::kBadFormat, "JPEG frame with an empty payload"};
+    return {StatusCode::kBadFormat, std::string(to_string(m.codec)) + " frame with an empty payload"};
   }
   return Status::ok();
 }
@@ -421,11 +424,11 @@ Status normalise(SubscribeOptions* o, std::string* field) {
   if (o->stream != StreamKind::kEnhanced && o->stream != StreamKind::kDisparity &&
       o->stream != StreamKind::kRawLeft)
     return bad("subscribe.stream", "subscribe.stream is not one of enhanced, disparity, raw");
-  if (o->codec != Codec::kRaw && o->codec != Codec::kJpeg)
-    return bad("subscribe.codec", "subscribe.codec is not one of raw, jpeg");
-  if (o->stream == StreamKind::kDisparity && o->codec == Codec::kJpeg)
-    return bad("subscribe.codec",
-               "subscribe.codec = jpeg is not offered for the disparity stream (float px; use raw)");
+  if (o->codec != Codec::kRaw && o->codec != Codec::kJpeg && o->codec != Codec::kH264)
+    return bad("subscribe.codec", "subscribe.codec is not one of raw, jpeg, h264");
+  if (o->stream == StreamKind::kDisparity && o->codec != Codec::kRaw)
+    return bad("subscribe.codec", std::string("subscribe.codec = ") + to_string(o->codec) +
+                                      " is not offered for the disparity stream (float px; use raw)");
   if (o->jpeg_quality == 0) o->jpeg_quality = kDefaultJpegQuality;
   if (o->jpeg_quality < 1 || o->jpeg_quality > 100)
     return bad("subscribe.jpeg_quality",
@@ -434,6 +437,28 @@ Status normalise(SubscribeOptions* o, std::string* field) {
     std::ostringstream s;
     s << "subscribe.max_rate_fps = " << o->max_rate_fps << " is out of range [0, 1000]";
     return bad("subscribe.max_rate_fps", s.str());
+  }
+  if (o->codec == Codec::kH264) {
+    if (o->max_rate_fps != 0)
+      return bad("subscribe.max_rate_fps", "subscribe.max_rate_fps must be 0 with codec h264 (each frame of an "
+                                           "H.264 stream refers to the one before it; lower h264_bitrate_kbps instead)");
+    if (o->h264_bitrate_kbps == 0) o->h264_bitrate_kbps = kDefaultH264BitrateKbps;
+    if (o->h264_bitrate_kbps < kMinH264BitrateKbps || o->h264_bitrate_kbps > kMaxH264BitrateKbps)
+      return bad("subscribe.h264_bitrate_kbps", "subscribe.h264_bitrate_kbps = " + std::to_string(o->h264_bitrate_kbps) +
+                                                    " is out of range [" + std::to_string(kMinH264BitrateKbps) + ", " +
+                                                    std::to_string(kMaxH264BitrateKbps) + "]");
+    if (o->h264_vbv_buffer_kbit == 0) o->h264_vbv_buffer_kbit = std::max(kMinH264VbvBufferKbit, o->h264_bitrate_kbps / 15);
+    if (o->h264_vbv_buffer_kbit < kMinH264VbvBufferKbit || o->h264_vbv_buffer_kbit > kMaxH264VbvBufferKbit)
+      return bad("subscribe.h264_vbv_buffer_kbit",
+                 "subscribe.h264_vbv_buffer_kbit = " + std::to_string(o->h264_vbv_buffer_kbit) + " is out of range [" +
+                     std::to_string(kMinH264VbvBufferKbit) + ", " + std::to_string(kMaxH264VbvBufferKbit) + "]");
+    if (o->h264_refresh_frames == 0) o->h264_refresh_frames = kDefaultH264RefreshFrames;
+    if (o->h264_refresh_frames < kMinH264RefreshFrames || o->h264_refresh_frames > kMaxH264RefreshFrames)
+      return bad("subscribe.h264_refresh_frames",
+                 "subscribe.h264_refresh_frames = " + std::to_string(o->h264_refresh_frames) + " is out of range [" +
+                     std::to_string(kMinH264RefreshFrames) + ", " + std::to_string(kMaxH264RefreshFrames) + "]");
+  } else {
+    o->h264_bitrate_kbps = o->h264_vbv_buffer_kbit = o->h264_refresh_frames = 0;
   }
   if (o->queue_depth == 0) o->queue_depth = kDefaultQueueDepth;
   if (o->queue_depth < 1 || o->queue_depth > kMaxQueueDepth)

@@ -20,7 +20,8 @@
 namespace depthcue::protocol {
 
 enum class StreamKind : int { kEnhanced = 1, kDisparity = 2, kRawLeft = 3 };
-enum class Codec : int { kRaw = 1, kJpeg = 2 };
+/// kH264: one Annex-B access unit per frame (common.proto, CODEC_H264).
+enum class Codec : int { kRaw = 1, kJpeg = 2, kH264 = 3 };
 enum class PixelFormat : int { kRgb8 = 1, kGray8 = 2, kDisparityF32 = 3 };
 /// Where the disparity that drives the depth cues comes from.
 enum class DisparitySource : int {
@@ -31,7 +32,7 @@ enum class DisparitySource : int {
 };
 
 const char* to_string(StreamKind s);   ///< "enhanced", "disparity", "raw"
-const char* to_string(Codec c);        ///< "raw", "jpeg"
+const char* to_string(Codec c);        ///< "raw", "jpeg", "h264"
 const char* to_string(PixelFormat f);  ///< "rgb8", "gray8", "disparity_f32"
 const char* to_string(DisparitySource s);  ///< "auto", "ground_truth", "matcher", "none"
 /// Parses the names above (and "raw_left" for StreamKind::kRawLeft); the error names `what`.
@@ -221,6 +222,9 @@ struct FrameMeta {
   /// on consecutive live frames means the camera repeated its picture. 0 = the
   /// device does not say (one built before it).
   std::uint64_t content_hash = 0;
+  /// H.264: this access unit begins an intra refresh (SPS, PPS, recovery-point
+  /// SEI): a decoder may start here (stream.proto). false for other codecs.
+  bool keyframe = false;
 };
 
 /// Checks that a header is self-consistent (sizes, stride, payload size of a raw
@@ -234,8 +238,18 @@ struct SubscribeOptions {
   float max_rate_fps = 0;     ///< [0, 1000]; 0 = every processed frame
   int queue_depth = 0;        ///< [1, 16]; 0 = 2
   std::uint32_t max_frames = 0;  ///< 0 = unlimited
+  /// Codec::kH264 only (0 = the default; the other codecs ignore them and
+  /// normalise() sets them to 0). control.proto, SubscribeRequest.
+  int h264_bitrate_kbps = 0;     ///< the bitrate cap, kbit/s, [100, 100000]; 0 = 20000
+  int h264_vbv_buffer_kbit = 0;  ///< VBV buffer, kbit, [10, 100000]; 0 = bitrate / 15
+  int h264_refresh_frames = 0;   ///< intra-refresh period, frames, [2, 300]; 0 = 7
 };
 constexpr int kDefaultJpegQuality = 85;
+constexpr int kDefaultH264BitrateKbps = 20000;
+constexpr int kMinH264BitrateKbps = 100, kMaxH264BitrateKbps = 100000;
+constexpr int kMinH264VbvBufferKbit = 10, kMaxH264VbvBufferKbit = 100000;
+constexpr int kDefaultH264RefreshFrames = 7;
+constexpr int kMinH264RefreshFrames = 2, kMaxH264RefreshFrames = 300;
 constexpr int kDefaultQueueDepth = 2;
 constexpr int kMaxQueueDepth = 16;
 /// Checks the ranges above and the stream/codec pair; resolves the zeros to the
