@@ -113,7 +113,7 @@ TEST(CtlAuth, EveryAddressButLoopbackNeedsCredentials) {
   std::string default_focus;
   ASSERT_TRUE(proto::get_value_text(proto::DeviceConfig{}, "focus.distance_m", &default_focus).is_ok());
 
-  // The check: without credentials, focus 3 exits non-zero naming the role, and nothing changes.
+  // Without credentials, focus 3 exits non-zero naming the role, and nothing changes.
   r = ctl({"focus", "3"});
   EXPECT_EQ(4, r.status) << r.err;
   EXPECT_TRUE(has(r.err, "depthcue-ctl: focus: set_config needs role installer; this connection is unauthenticated"))

@@ -364,7 +364,7 @@ TEST(UnrectifiedScene, MatcherBad2WithAndWithoutRectification) {
               "rectified %.2f %% (%.1f %%), ideal render %.2f %% (%.1f %%)\n",
               matcher->name(), w, h, p.num_disparities, 100 * b_raw, 100 * dens_raw, 100 * b_rect, 100 * dens_rect,
               100 * b_ideal, 100 * dens_ideal);
-  // Measured here (opencv, frame 40): raw pair 78.7 % (density 36.5 %: most raw
+  // With the opencv matcher at frame 40: raw pair 78.7 % (density 36.5 %: most raw
   // pixels fail the LR check or uniqueness, their rows being 2-12 px apart),
   // rectified 1.09 %, ideal render 0.82 %. The bounds leave wide margins: the raw
   // pair must be far worse (it is 70 times worse), the rectified pair within 1

@@ -10,7 +10,7 @@
 // row. At 1920x1080 / 128 / 8 paths also the per-stage
 // split and a sweep of the launch shape (lines a strip X, warps a strip, lines a
 // warp, fused or separate WTA). The "paper ms" column of these rows holds libSGM's time
-// for the same configuration on an H100 from an earlier run (3.87 ms at 8 paths / 128,
+// for the same configuration on an H100 as published (docs/BENCHMARKS.md: 3.87 ms at 8 paths / 128,
 // 2.68 ms at 4 paths / 128, 6.53 ms at 8 paths / 256); libSGM itself runs beside this
 // program through tools/gpu/run_libsgm.sh, not inside it. Counted bytes: the fewest this algorithm moves (S_f written and read
 // once at 2 bytes per pixel and padded disparity, the two horizontal volumes

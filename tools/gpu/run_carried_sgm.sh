@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 4's GPU checks with programs built on the development machine (preset
+# The SGM's GPU checks with programs built on the development machine (preset
 # gpu-machine) and carried, so the call spends no device time on the build:
 #
 #   # here:   cmake --preset gpu-machine && cmake --build build-gpu --target \

@@ -75,7 +75,8 @@ struct Config {
   int width = 0, height = 0, disparities = 0, paths = 0;
 };
 
-// The rows, in its order.
+// The configurations libSGM's published times are given for (docs/BENCHMARKS.md), in
+// that order.
 const Config kDefaultConfigs[] = {
     {1920, 1080, 128, 8}, {1920, 1080, 128, 4}, {1920, 1080, 256, 8}, {640, 480, 128, 8}, {1280, 720, 64, 8},
 };
