@@ -14,7 +14,11 @@ PACKAGES=(
   libturbojpeg0-dev libjpeg-dev     # JPEG encode/decode
   libx264-dev libavcodec-dev libswscale-dev  # H.264 stream codec: x264 encodes, libavcodec decodes, libswscale converts RGB <-> 4:2:0
   libcli11-dev libspdlog-dev nlohmann-json3-dev libssl-dev
+  libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev  # GStreamer plugin libgstdepthcue.so (host/gst: depthcuesrc)
+  gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good  # its tests: gst-launch/inspect-1.0, appsink, jpegdec, videoconvert, multifilesink
   libgtest-dev libgmock-dev libbenchmark-dev
+  python3-dev pybind11-dev python3-pybind11 python3-numpy  # Python bindings (host/python: the package depthcue)
+  python3-pytest                    # their tests (CTest python.pytest)
   clang libclang-rt-14-dev          # fuzz targets (tools/run-fuzz.sh): libFuzzer, ASan, UBSan
   iproute2                          # network namespaces for multi-camera tests
   qemu-system-x86 busybox-static cpio kmod v4l-utils  # VM tests (tests/vm): Debian's kernel under TCG, real V4L2
