@@ -5,7 +5,10 @@ if(NOT TARGET depthcue_protocol)
   message(STATUS "depthcue: skipping host/sdk (no depthcue_protocol: protobuf not found)")
   return()
 endif()
-add_library(depthcue_host STATIC src/device.cpp src/c_api.cpp src/frame_file.cpp src/picture_watch.cpp)
+# The Device's parts (src/device_impl.h): the facade, the connection and its I/O loop,
+# the subscriptions, the USB camera listing.
+set(DEPTHCUE_HOST_DEVICE_SOURCES src/device.cpp src/connection.cpp src/subscriptions.cpp src/usb_cameras.cpp)
+add_library(depthcue_host STATIC ${DEPTHCUE_HOST_DEVICE_SOURCES} src/c_api.cpp src/frame_file.cpp src/picture_watch.cpp)
 target_include_directories(depthcue_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(depthcue_host PUBLIC depthcue_protocol depthcue_sdk Threads::Threads
                                     PRIVATE depthcue_warnings depthcue_opt)
@@ -20,7 +23,7 @@ endif()
 add_library(depthcue::host ALIAS depthcue_host)
 
 # The C ABI as a shared library (everything inside, only depthcue_* exported).
-add_library(depthcue_host_c SHARED src/device.cpp src/c_api.cpp src/picture_watch.cpp)
+add_library(depthcue_host_c SHARED ${DEPTHCUE_HOST_DEVICE_SOURCES} src/c_api.cpp src/picture_watch.cpp)
 target_include_directories(depthcue_host_c PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(depthcue_host_c PRIVATE depthcue_protocol depthcue_sdk Threads::Threads depthcue_warnings depthcue_opt)
 if(TARGET depthcue_codec)
