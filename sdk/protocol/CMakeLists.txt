@@ -21,6 +21,7 @@ endif()
 add_library(depthcue_protocol STATIC
   src/adapter.cpp
   src/auth.cpp
+  src/config_paths.cpp
   src/discovery.cpp
   src/framing.cpp
   src/tcp.cpp
