@@ -50,19 +50,58 @@ struct LinkRef {
   std::shared_ptr<CameraConnection::Link> link;
 };
 void delete_link_ref(gpointer p) { delete static_cast<LinkRef*>(p); }
-void delete_link_ref_closure(gpointer p, GClosure*) { delete static_cast<LinkRef*>(p); }
+
+// The control-lost handler's LinkRef is made by the opening thread, read by the
+// heartbeat thread that emits the signal and freed by the thread that disconnects
+// the handler. GLib orders the three with its signal lock, a futex that
+// ThreadSanitizer cannot see; this mutex orders them again where it can (the signal
+// is rare: the cost is nil). Never destroyed: background releases may outlive statics.
+std::mutex& control_lost_mutex() {
+  static std::mutex* m = new std::mutex;
+  return *m;
+}
+void delete_link_ref_closure(gpointer p, GClosure*) {
+  std::lock_guard<std::mutex> lock(control_lost_mutex());
+  delete static_cast<LinkRef*>(p);
+}
 
 void on_stream_event(void* user_data, ArvStreamCallbackType type, ArvBuffer*) {
   if (type == ARV_STREAM_CALLBACK_TYPE_BUFFER_DONE) static_cast<LinkRef*>(user_data)->link->waker->notify();
 }
 
 void on_control_lost(ArvDevice*, gpointer user_data) {
-  auto* ref = static_cast<LinkRef*>(user_data);
-  ref->link->control_lost.store(true);
-  ref->link->waker->notify();
+  std::shared_ptr<CameraConnection::Link> link;
+  {
+    std::lock_guard<std::mutex> lock(control_lost_mutex());
+    link = static_cast<LinkRef*>(user_data)->link;
+  }
+  link->control_lost.store(true);
+  link->waker->notify();
+}
+
+// Waits (up to `limit`) until `object`'s only reference is the caller's.
+// GObject has no call for this; its reference count is a field of the public
+// struct, changed only with atomic operations.
+bool wait_for_sole_reference(gpointer object, std::chrono::milliseconds limit) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  while (g_atomic_int_get(&G_OBJECT(object)->ref_count) > 1) {
+    if (std::chrono::steady_clock::now() >= end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
 }
 
 // Frees the GObjects of a connection; runs on its own thread (see release()).
+//
+// The device must be finalised here, never on its heartbeat thread: its finalizer
+// joins that thread, and a thread that joins itself aborts the process (GLib:
+// "Resource deadlock avoided"). The heartbeat thread emits control-lost holding a
+// reference to the device until the emission's very end, after our handler has
+// returned; if the camera dropped the last other reference meanwhile, that emission's
+// unref would finalise the device on the heartbeat thread. So this thread keeps a
+// reference of its own, disconnects the handler (no later emission takes one), lets
+// the camera go, waits for an emission in flight to drop its reference, and drops
+// the last one itself.
 void teardown(ArvCamera* camera, ArvStream* stream, unsigned long handler, bool stop_acquisition) {
   if (camera != nullptr && stop_acquisition) {
     GError* e = nullptr;
@@ -71,8 +110,13 @@ void teardown(ArvCamera* camera, ArvStream* stream, unsigned long handler, bool 
   }
   if (stream != nullptr) g_object_unref(stream);  // joins the stream thread
   if (camera != nullptr) {
-    if (handler != 0) g_signal_handler_disconnect(arv_camera_get_device(camera), handler);
-    g_object_unref(camera);  // joins the heartbeat thread, gives the control privilege back
+    ArvDevice* device = ARV_DEVICE(g_object_ref(arv_camera_get_device(camera)));
+    if (handler != 0) g_signal_handler_disconnect(device, handler);
+    g_object_unref(camera);
+    // An emission's tail is microseconds; the limit only bounds an unknown holder,
+    // which would then finalise the device itself (as without this wait).
+    wait_for_sole_reference(device, std::chrono::seconds(5));
+    g_object_unref(device);  // joins the heartbeat thread, gives the control privilege back
   }
 }
 
@@ -184,8 +228,11 @@ Status CameraConnection::open(const std::string& device_id, const std::string& r
       g_clear_error(&e);
     }
   }
-  c->lost_handler_ = g_signal_connect_data(device, "control-lost", G_CALLBACK(on_control_lost),
-                                           new LinkRef{c->link_}, delete_link_ref_closure, GConnectFlags(0));
+  {
+    std::lock_guard<std::mutex> lock(control_lost_mutex());
+    c->lost_handler_ = g_signal_connect_data(device, "control-lost", G_CALLBACK(on_control_lost),
+                                             new LinkRef{c->link_}, delete_link_ref_closure, GConnectFlags(0));
+  }
   *out = std::move(c);
   return Status::ok();
 }

@@ -10,7 +10,8 @@
 //
 // Thread-safety: thread-bound (the source's capture thread), except the
 // stream-done and control-lost callbacks, which only touch CameraWaker and an
-// atomic flag.
+// atomic flag (the control-lost handler's LinkRef under a mutex of its own), and
+// the background teardown, which owns what release() handed it.
 #pragma once
 
 #include <atomic>
