@@ -1,14 +1,10 @@
 # device/usb: the device side of the USB transport (docs/USB.md).
-#   depthcue_usb_wire    header-only: the wire contract both sides share (wire.h)
 #   depthcue_usb_device  the FunctionFS function (descriptors, sessions as
 #                        ByteStreams, Linux AIO); needs linux/usb/functionfs.h and
-#                        depthcue_protocol (for the ByteStream interface)
+#                        depthcue_protocol (for the ByteStream interface). The wire
+#                        contract it shares with host/usb is sdk/usb (depthcue_usb_wire).
 # depthcue-usb-gadget.sh (configfs set-up of the gadget) is installed beside depthcued.
 # Linked into depthcue_device (the service) with DEPTHCUE_WITH_USB=1, see the end.
-add_library(depthcue_usb_wire INTERFACE)
-target_include_directories(depthcue_usb_wire INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(depthcue_usb_wire INTERFACE depthcue_sdk)
-
 include(CheckIncludeFileCXX)
 check_include_file_cxx(linux/usb/functionfs.h DEPTHCUE_HAVE_FUNCTIONFS_H)
 check_include_file_cxx(linux/aio_abi.h DEPTHCUE_HAVE_AIO_ABI_H)

@@ -1,4 +1,4 @@
-// The USB wire format (device/usb/include/depthcue/usb/wire.h) as the host reads
+// The USB wire format (sdk/usb/include/depthcue/usb/wire.h) as the host reads
 // it: the OPEN_SESSION reply and the session marker that starts a session on the
 // IN endpoint; and the usb:// addresses the host SDK and depthcue-ctl take
 // (host_uri.h). Input: bytes that are read as all three.

@@ -1,4 +1,4 @@
-// The USB wire contract (device/usb/wire.h), the FunctionFS descriptor blobs
+// The USB wire contract (sdk/usb/include/depthcue/usb/wire.h), the FunctionFS descriptor blobs
 // (ffs_descriptors.h) and the device side's listen address: byte layouts
 // checked against the USB and FunctionFS formats, field by field.
 #include <gtest/gtest.h>
