@@ -17,3 +17,10 @@ endif()
 depthcue_add_gtest(depthcue_nearest_focus_tests
   SOURCES test_nearest_focus.cpp
   LIBS depthcue_sdk)
+# BoundedQueue (depthcue/bounded_queue.h), the hand-over between every two threads of
+# the device and the SDK: its own binary with the label `concurrency`, so that the
+# tsan preset runs it.
+depthcue_add_gtest(depthcue_bounded_queue_tests
+  SOURCES test_bounded_queue.cpp
+  LIBS depthcue_sdk
+  LABELS concurrency)

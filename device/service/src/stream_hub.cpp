@@ -28,7 +28,7 @@ Subscription::Subscription(std::uint32_t id, const protocol::SubscribeOptions& o
       wake_(std::move(wake)),
       on_state_(std::move(on_state)),
       accounting_(std::move(accounting)),
-      queue_(static_cast<std::size_t>(options.queue_depth), protocol::OverflowPolicy::kDropOldest) {}
+      queue_(static_cast<std::size_t>(options.queue_depth), OverflowPolicy::kDropOldest) {}
 
 Subscription::~Subscription() { cancel(); }
 

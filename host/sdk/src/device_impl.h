@@ -24,9 +24,9 @@
 #include <thread>
 #include <vector>
 
+#include "depthcue/bounded_queue.h"
 #include "depthcue/host/device.h"
 #include "depthcue/protocol/adapter.h"
-#include "depthcue/protocol/bounded_queue.h"
 #include "depthcue/protocol/tcp.h"
 
 #if defined(DEPTHCUE_WITH_USB)
@@ -51,14 +51,14 @@ inline std::int64_t steady_now_ns() {
 
 struct SubscriptionState {
   SubscriptionState(std::uint32_t id, const proto::SubscribeOptions& o, int depth)
-      : client_id(id), options(o), queue(static_cast<std::size_t>(std::max(depth, 1)), proto::OverflowPolicy::kDropOldest) {}
+      : client_id(id), options(o), queue(static_cast<std::size_t>(std::max(depth, 1)), OverflowPolicy::kDropOldest) {}
   const std::uint32_t client_id;
   proto::SubscribeOptions options;
   std::atomic<std::uint32_t> server_id{0};
   std::atomic<bool> active{false};     // subscribed once: restored after a reconnect
   std::atomic<bool> ended{false};
   std::atomic<std::uint64_t> received{0};
-  proto::BoundedQueue<Frame> queue;
+  BoundedQueue<Frame> queue;
   FrameCallback callback;
   std::thread delivery;
   std::mutex once_mu;                  // cancel() once
@@ -181,7 +181,7 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
   std::thread watchdog_thread_;
   DeviceClockEstimator clock_;       // io thread (and connect_first, before it starts)
   std::atomic<bool> estimate_clock_{opt_.picture_watch.clock == DeviceClock::kEstimated};
-  proto::BoundedQueue<std::function<void()>> callbacks_{1024, proto::OverflowPolicy::kDropOldest};
+  BoundedQueue<std::function<void()>> callbacks_{1024, OverflowPolicy::kDropOldest};
   std::atomic<std::uint64_t> reconnects_{0};
 #if defined(DEPTHCUE_WITH_USB)
   std::unique_ptr<usb::UsbDeviceMonitor> usb_monitor_;  // usb:// only; destroyed before the threads end

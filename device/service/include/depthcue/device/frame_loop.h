@@ -66,7 +66,7 @@
 #include "depthcue/device/statistics.h"
 #include "depthcue/device/stream_hub.h"
 #include "depthcue/nearest_focus.h"
-#include "depthcue/protocol/bounded_queue.h"
+#include "depthcue/bounded_queue.h"
 
 namespace depthcue::device {
 
@@ -188,8 +188,8 @@ class FrameLoop {
   // The fail-safe may hold one more frame while processing holds its own.
   static constexpr int kFrames = 6;
   std::vector<std::unique_ptr<CapturedFrame>> frame_store_;
-  protocol::BoundedQueue<CapturedFrame*> free_{kFrames, protocol::OverflowPolicy::kRejectNew};
-  protocol::BoundedQueue<CapturedFrame*> ready_{1, protocol::OverflowPolicy::kDropOldest};
+  BoundedQueue<CapturedFrame*> free_{kFrames, OverflowPolicy::kRejectNew};
+  BoundedQueue<CapturedFrame*> ready_{1, OverflowPolicy::kDropOldest};
   // Output slots: processing fills one while the encoder drains another; the
   // fail-safe's plain pictures take the third.
   static constexpr int kSlots = 3;
@@ -197,8 +197,8 @@ class FrameLoop {
   // The pool's buffers as allocated (pointer, bytes), for pinning: read once here,
   // never from the Image objects while the capture thread writes them.
   std::vector<std::pair<const void*, std::size_t>> pin_list_;
-  protocol::BoundedQueue<Slot*> free_slots_{kSlots, protocol::OverflowPolicy::kRejectNew};
-  protocol::BoundedQueue<Job*> to_encode_{kSlots, protocol::OverflowPolicy::kRejectNew};
+  BoundedQueue<Slot*> free_slots_{kSlots, OverflowPolicy::kRejectNew};
+  BoundedQueue<Job*> to_encode_{kSlots, OverflowPolicy::kRejectNew};
 
   std::thread capture_thread_, process_thread_, encode_thread_, init_thread_, failsafe_thread_;
   std::atomic<bool> stop_{false};

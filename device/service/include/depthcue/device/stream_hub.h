@@ -37,7 +37,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "depthcue/protocol/bounded_queue.h"
+#include "depthcue/bounded_queue.h"
 #include "depthcue/protocol/types.h"
 #include "depthcue/status.h"
 
@@ -123,7 +123,7 @@ class Subscription {
   std::function<void()> wake_;
   std::function<void(protocol::StreamStateKind, const std::string&)> on_state_;
   std::shared_ptr<QueueAccounting> accounting_;
-  protocol::BoundedQueue<OutputFramePtr> queue_;
+  BoundedQueue<OutputFramePtr> queue_;
   mutable std::mutex mu_;
   Clock::time_point last_offer_{};
   bool offered_any_ = false;

@@ -22,7 +22,7 @@
 #include <mutex>
 #include <optional>
 
-namespace depthcue::protocol {
+namespace depthcue {
 
 enum class OverflowPolicy { kDropOldest, kRejectNew };
 
@@ -129,4 +129,4 @@ class BoundedQueue {
   std::uint64_t pushed_ = 0;
 };
 
-}  // namespace depthcue::protocol
+}  // namespace depthcue

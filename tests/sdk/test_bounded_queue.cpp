@@ -1,4 +1,4 @@
-#include "depthcue/protocol/bounded_queue.h"
+#include "depthcue/bounded_queue.h"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <thread>
 #include <vector>
 
-namespace depthcue::protocol {
+namespace depthcue {
 namespace {
 
 using std::chrono::milliseconds;
@@ -83,4 +83,4 @@ TEST(BoundedQueue, ManyProducersNeverExceedTheCapacity) {
 }
 
 }  // namespace
-}  // namespace depthcue::protocol
+}  // namespace depthcue
