@@ -1,6 +1,8 @@
 # Benchmark programs of the device service and the transport (docs/BENCHMARKS.md,
-# "Device service and transport"). Not tests: they print numbers.
-if(NOT TARGET depthcue_protocol OR NOT TARGET spdlog::spdlog OR NOT TARGET CLI11::CLI11)
+# "Device service and transport"): the service (device/) with the host SDK (host/)
+# as its client, so they live here, above both. Not tests: they print numbers.
+if(NOT TARGET depthcue_device OR NOT TARGET depthcue_host OR NOT TARGET CLI11::CLI11)
+  message(STATUS "depthcue: skipping tools/bench_device (no device service, host SDK or CLI11)")
   return()
 endif()
 add_executable(depthcue-bench-device device_bench.cpp)
