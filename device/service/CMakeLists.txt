@@ -32,6 +32,12 @@ if(TARGET depthcue_codec)
 else()
   message(STATUS "depthcue: depthcued without JPEG (no depthcue_codec): raw streams only")
 endif()
+if(TARGET depthcue_codec_h264)
+  target_link_libraries(depthcue_device PRIVATE depthcue_codec_h264)
+  target_compile_definitions(depthcue_device PRIVATE DEPTHCUE_WITH_H264=1)
+else()
+  message(STATUS "depthcue: depthcued without H.264 (no depthcue_codec_h264)")
+endif()
 # Every stereo backend this build has (the reference one at least); OpenCV for
 # the rectification maps, the CPU remap and the calibration fit check
 # (calibration_fit.cpp); the GPU-resident frame path (cuda/camera).

@@ -30,3 +30,13 @@ if(TARGET depthcue_codec)
   target_link_libraries(depthcue_host_c PRIVATE depthcue_codec)
   target_compile_definitions(depthcue_host_c PRIVATE DEPTHCUE_WITH_CODEC=1)
 endif()
+
+# H.264: FrameDecoder decodes through depthcue_codec_h264 where it is built
+# (else it answers kUnavailable for H.264 frames); the NAL units of a frame
+# (annex_b.h) are offered in every build.
+target_sources(depthcue_host PRIVATE src/frame_decoder.cpp)
+target_link_libraries(depthcue_host PUBLIC depthcue_codec_annex_b)
+if(TARGET depthcue_codec_h264)
+  target_link_libraries(depthcue_host PRIVATE depthcue_codec_h264)
+  target_compile_definitions(depthcue_host PRIVATE DEPTHCUE_WITH_H264=1)
+endif()

@@ -22,6 +22,13 @@ depthcue_add_gtest(depthcue_frame_loop_tests
   SOURCES frame_loop_test.cpp frame_deadline_test.cpp
   LIBS depthcue_host depthcue_device depthcue_frame_sources depthcue_capture
   LABELS device)
+# H.264 streams through the service and the SDK's FrameDecoder.
+if(TARGET depthcue_codec_h264)
+  depthcue_add_gtest(depthcue_h264_stream_tests
+    SOURCES h264_stream_test.cpp
+    LIBS depthcue_host depthcue_device depthcue_frame_sources
+    LABELS device)
+endif()
 if(TARGET depthcue_daemon_tests)
   target_compile_definitions(depthcue_daemon_tests PRIVATE DEPTHCUED_PATH="$<TARGET_FILE:depthcued>")
   add_dependencies(depthcue_daemon_tests depthcued)

@@ -365,8 +365,8 @@ Status Connection::subscribe(const proto::SubscribeOptions& options, std::uint32
     s = std::make_shared<Subscription>(sid, options, wake, on_state, hub_.accounting());
   }
   // The hub's cap on distinct encodings (outside this connection's lock: the hub's lock comes first).
-  if (Status r = hub_.reserve(s, options_.max_jpeg_outputs); !r.is_ok()) {
-    if (field) *field = "subscribe.jpeg_quality";
+  if (Status r = hub_.reserve(s, options_.max_jpeg_outputs, options_.max_h264_outputs); !r.is_ok()) {
+    if (field) *field = options.codec == proto::Codec::kH264 ? "subscribe.h264_bitrate_kbps" : "subscribe.jpeg_quality";
     return r;
   }
   {

@@ -37,6 +37,11 @@ OutputKey Subscription::key() const {
   k.stream = options_.stream;
   k.codec = options_.codec;
   k.jpeg_quality = options_.codec == protocol::Codec::kJpeg ? options_.jpeg_quality : 0;
+  if (options_.codec == protocol::Codec::kH264) {
+    k.h264_bitrate_kbps = options_.h264_bitrate_kbps;
+    k.h264_vbv_buffer_kbit = options_.h264_vbv_buffer_kbit;
+    k.h264_refresh_frames = options_.h264_refresh_frames;
+  }
   return k;
 }
 
@@ -63,6 +68,10 @@ void Subscription::offer(const OutputFramePtr& frame, Clock::time_point now) {
   if (cancelled_.load()) return;
   {
     std::lock_guard<std::mutex> lock(mu_);
+    if (options_.codec == protocol::Codec::kH264 && !have_keyframe_) {
+      if (!frame->meta.keyframe) return;  // undecodable before it: not offered, not counted
+      have_keyframe_ = true;
+    }
     last_offer_ = now;
     offered_any_ = true;
     ++offered_;
@@ -133,9 +142,35 @@ std::uint64_t Subscription::queued_bytes() const {
 
 StreamHub::StreamHub() : accounting_(std::make_shared<QueueAccounting>()) {}
 
-Status StreamHub::reserve(const std::shared_ptr<Subscription>& s, int max_jpeg_outputs) {
+namespace {
+std::string describe_h264(const OutputKey& k) {
+  return std::string(protocol::to_string(k.stream)) + " " + std::to_string(k.h264_bitrate_kbps) + " kbit/s, VBV " +
+         std::to_string(k.h264_vbv_buffer_kbit) + " kbit, refresh " + std::to_string(k.h264_refresh_frames);
+}
+}  // namespace
+
+Status StreamHub::reserve(const std::shared_ptr<Subscription>& s, int max_jpeg_outputs, int max_h264_outputs) {
   const OutputKey want = s->key();
   std::lock_guard<std::mutex> lock(mu_);
+  if (want.codec == protocol::Codec::kH264) {
+    std::vector<OutputKey> h264;
+    auto note = [&](const std::shared_ptr<Subscription>& o) {
+      const OutputKey k = o->key();
+      if (k.codec == protocol::Codec::kH264 && std::find(h264.begin(), h264.end(), k) == h264.end()) h264.push_back(k);
+    };
+    for (const auto& o : subs_) note(o);
+    for (const auto& o : reserved_) note(o);
+    if (std::find(h264.begin(), h264.end(), want) == h264.end() &&
+        static_cast<int>(h264.size()) >= max_h264_outputs) {
+      std::string in_use;
+      for (const auto& k : h264) in_use += (in_use.empty() ? "" : "; ") + describe_h264(k);
+      return {StatusCode::kUnavailable,
+              "subscribe.h264_bitrate_kbps = " + std::to_string(want.h264_bitrate_kbps) +
+                  ": the device already runs " + std::to_string(h264.size()) + " H.264 encoders (at most " +
+                  std::to_string(max_h264_outputs) + "); in use, which a subscription shares by asking the same: " +
+                  in_use};
+    }
+  }
   if (want.codec == protocol::Codec::kJpeg) {
     std::vector<OutputKey> jpeg;
     auto note = [&](const std::shared_ptr<Subscription>& o) {
@@ -174,6 +209,7 @@ void StreamHub::add(const std::shared_ptr<Subscription>& s) {
 OutputFramePtr StreamHub::stale_frame_locked(const OutputKey& key) {
   for (const auto& e : stale_)
     if (e.first == key) return e.second;
+  if (key.codec == protocol::Codec::kH264) return nullptr;  // no repeat of an access unit (see the header)
   for (const auto& e : last_)
     if (e.first == key && e.second) {
       auto copy = std::make_shared<OutputFrame>(*e.second);

@@ -32,6 +32,10 @@ Status Frame::to_rgb(ImageU8* out) const {
     for (int y = 0; y < meta.height_px; ++y) std::memcpy(out->row(y), payload.data() + row * y, row);
     return Status::ok();
   }
+  if (meta.codec == proto::Codec::kH264)
+    return {StatusCode::kFailedPrecondition,
+            "an H.264 frame is no picture alone (it refers to the frames before it): decode the subscription's "
+            "frames in order with host::FrameDecoder"};
 #if defined(DEPTHCUE_WITH_CODEC)
   thread_local codec::JpegDecoder decoder;
   return decoder.decode(payload.data(), payload.size(), 3, *out);

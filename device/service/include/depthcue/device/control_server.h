@@ -130,6 +130,10 @@ struct ServerOptions {
   /// Distinct JPEG encodings (stream and quality) of the whole device: each costs
   /// one encode per frame; subscriptions of a quality in use share it.
   int max_jpeg_outputs = 4;
+  /// Distinct H.264 encoders (stream, bitrate, VBV, refresh) of the whole device:
+  /// an x264 encoder each, and one encode per frame; subscriptions that ask for
+  /// the same share it.
+  int max_h264_outputs = 2;
   std::size_t control_queue_records = 1024;
   /// The control queue's bytes (responses, events): a client that lets more wait
   /// is disconnected, however few records they are.
@@ -211,7 +215,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   /// starts receiving frames once the response to the current request is queued,
   /// so a client never sees a frame before the reply that names its subscription.
   /// A JPEG subscription that needs a new encoding beyond max_jpeg_outputs is
-  /// refused (*field: subscribe.jpeg_quality).
+  /// refused (*field: subscribe.jpeg_quality), an H.264 one beyond max_h264_outputs
+  /// too (*field: subscribe.h264_bitrate_kbps).
   Status subscribe(const protocol::SubscribeOptions& options, std::uint32_t* id, std::string* field = nullptr);
   Status unsubscribe(std::uint32_t id);
   /// Queues an event (dropped if the connection is closing). Thread-safe.

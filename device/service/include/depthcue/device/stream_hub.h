@@ -19,6 +19,13 @@
 // subscription added while the camera is lost (a snapshot, say) gets it at once,
 // so a snapshot is answered, and no client is left with a frozen picture that
 // claims to be live. kResumed ends that state; the next published frame is live.
+// H.264 outputs have no stale copy (an access unit sent twice is no picture to a
+// decoder): their subscriptions are told kStalled only.
+//
+// H.264: a stream is only decodable from a keyframe on, so a new H.264
+// subscription is offered nothing until its output's next keyframe (FrameMeta::
+// keyframe); every frame after it is offered (no rate limit: normalise() refuses
+// one).
 // QueueAccounting::bytes sums the payload bytes of the frames waiting in any
 // queue, each frame once (what the queues keep alive).
 //
@@ -56,9 +63,15 @@ using OutputFramePtr = std::shared_ptr<const OutputFrame>;
 struct OutputKey {
   protocol::StreamKind stream = protocol::StreamKind::kEnhanced;
   protocol::Codec codec = protocol::Codec::kRaw;
-  int jpeg_quality = 0;  ///< 0 for raw
+  int jpeg_quality = 0;  ///< 0 unless JPEG
+  /// H.264 only (0 otherwise): one encoder per distinct value of these.
+  int h264_bitrate_kbps = 0;
+  int h264_vbv_buffer_kbit = 0;
+  int h264_refresh_frames = 0;
   bool operator==(const OutputKey& o) const {
-    return stream == o.stream && codec == o.codec && jpeg_quality == o.jpeg_quality;
+    return stream == o.stream && codec == o.codec && jpeg_quality == o.jpeg_quality &&
+           h264_bitrate_kbps == o.h264_bitrate_kbps && h264_vbv_buffer_kbit == o.h264_vbv_buffer_kbit &&
+           h264_refresh_frames == o.h264_refresh_frames;
   }
 };
 
@@ -94,6 +107,8 @@ class Subscription {
 
   // --- frame-loop side ---
   /// Whether the next processed frame should be offered (rate limit, max_frames).
+  /// An H.264 subscription waiting for its first keyframe is due (its output must
+  /// be encoded), and offer() skips the frames before the keyframe.
   bool due(Clock::time_point now) const;
   /// Not cancelled and max_frames not reached (the rate limit aside).
   bool wants_more() const;
@@ -128,6 +143,7 @@ class Subscription {
   Clock::time_point last_offer_{};
   bool offered_any_ = false;
   std::uint64_t offered_ = 0;
+  bool have_keyframe_ = false;  ///< H.264: a keyframe was offered (the stream can be decoded)
   std::atomic<bool> cancelled_{false};
   std::atomic<std::uint64_t> dropped_at_stall_{0};
   std::atomic<std::uint64_t> frames_sent_{0};
@@ -137,12 +153,15 @@ class Subscription {
 class StreamHub {
  public:
   StreamHub();
-  /// Holds a place for `s` before add() and checks the device-wide cap on
+  /// Holds a place for `s` before add() and checks the device-wide caps on
   /// distinct encodings: every JPEG (stream, quality) that some subscription
   /// wants costs one encode per frame, so a subscription that would need a new
   /// one beyond `max_jpeg_outputs` is refused (kUnavailable naming
-  /// subscribe.jpeg_quality and the qualities in use, which it may share).
-  Status reserve(const std::shared_ptr<Subscription>& s, int max_jpeg_outputs);
+  /// subscribe.jpeg_quality and the qualities in use, which it may share); the
+  /// same for H.264 (stream, bitrate, VBV, refresh) beyond `max_h264_outputs`
+  /// (an x264 encoder each, with its own buffers: the message names
+  /// subscribe.h264_bitrate_kbps and the settings in use).
+  Status reserve(const std::shared_ptr<Subscription>& s, int max_jpeg_outputs, int max_h264_outputs = 2);
   /// Adds a subscription (reserved or not); while the camera is lost it is told
   /// so (kStalled) and offered the stale copy of its output's last frame at once.
   void add(const std::shared_ptr<Subscription>& s);

@@ -98,7 +98,8 @@ const char* to_string(ConnectionState s);
 /// One received frame: its header (everything about it) and its bytes.
 struct Frame {
   protocol::FrameMeta meta;
-  /// Raw: rows of meta.row_stride_bytes (RGB8 or float32 disparity); JPEG: the file bytes.
+  /// Raw: rows of meta.row_stride_bytes (RGB8 or float32 disparity); JPEG: the file
+  /// bytes; H.264: one access unit, Annex-B (frame_decoder.h).
   std::vector<std::uint8_t> payload;
   std::int64_t receive_time_unix_ns = 0;  ///< when its last byte arrived (host system clock)
   /// host clock - device clock, ns, as the SDK maps the device's timestamps
@@ -106,7 +107,9 @@ struct Frame {
   std::int64_t device_clock_offset_ns = 0;
 
   /// The image as 8-bit RGB (raw RGB8 copied, JPEG decoded). kUnavailable for
-  /// JPEG in an SDK built without libjpeg-turbo; kInvalidArgument for disparity.
+  /// JPEG in an SDK built without libjpeg-turbo; kInvalidArgument for disparity;
+  /// kFailedPrecondition for H.264 (decode those with host::FrameDecoder,
+  /// frame_decoder.h, in order).
   Status to_rgb(ImageU8* out) const;
   /// The disparity (px, < 0 missing) of a raw disparity frame.
   Status to_disparity(ImageF* out) const;

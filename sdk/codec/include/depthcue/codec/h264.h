@@ -76,9 +76,6 @@ class H264Encoder {
   /// frame's access unit: zerolatency never holds a frame back, so every call
   /// returns one. No allocation once `out`'s capacity suffices.
   Status encode(ImageView<const std::uint8_t> rgb, std::int64_t pts_us, H264AccessUnit* out);
-  /// The next frame starts an intra refresh (with SPS and PPS) now instead of
-  /// at its period.
-  void request_keyframe() { want_keyframe_ = true; }
   /// Frames encoded so far.
   std::int64_t frames() const { return frames_; }
 
@@ -89,7 +86,6 @@ class H264Encoder {
   std::unique_ptr<Impl> impl_;
   std::int64_t frames_ = 0;
   std::int64_t last_pts_ = 0;
-  bool want_keyframe_ = false;
 };
 
 /// The largest picture the decoder accepts (an SPS that declares more is kBadFormat).
