@@ -29,7 +29,7 @@
 #include <spdlog/spdlog.h>
 
 #include "depthcue/device/config_store.h"
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 #include "depthcue/device/peer_log.h"
 #include "depthcue/device/service.h"
 #include "depthcue/protocol/tcp.h"
@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
   CLI::App app{"depthcued " + std::string(protocol::kSoftwareVersion) +
                ": the depthcue device service (capture, stereo, depth cues, streaming, control)"};
   std::string sources_help = "capture source:";
-  for (const auto& u : device::FrameSourceRegistry::instance().usages()) sources_help += "\n  " + u;
+  for (const auto& u : capture::FrameSourceRegistry::instance().usages()) sources_help += "\n  " + u;
   app.add_option("--source", o.source, sources_help)->capture_default_str();
   app.add_option("--listen", listen,
                  std::string("control and stream address, repeatable (every one is served at once): "
@@ -186,9 +186,9 @@ int main(int argc, char** argv) {
     o.source_options.height = h;
   }
   if (o.source_options.unrectified || o.source_options.pushed_box) {
-    device::SourceSpec spec;
+    capture::SourceSpec spec;
     const char* flag = o.source_options.unrectified ? "--unrectified" : "--pushed-box";
-    if (device::parse_source_spec(o.source, &spec).is_ok() && spec.kind != "synthetic")
+    if (capture::parse_source_spec(o.source, &spec).is_ok() && spec.kind != "synthetic")
       return usage(std::string(flag) + ": only the synthetic source has " +
                    (o.source_options.unrectified ? "an unrectified mode" : "the pushed box") + " (--source is '" +
                    o.source + "')");

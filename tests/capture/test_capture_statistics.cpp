@@ -6,7 +6,7 @@
 
 #include <mutex>
 
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 #include "depthcue/device/statistics.h"
 #include "depthcue/protocol/adapter.h"
 
@@ -15,25 +15,25 @@ namespace {
 
 namespace proto = depthcue::protocol;
 
-class CountingSource final : public FrameSource {
+class CountingSource final : public capture::FrameSource {
  public:
-  SourceInfo info() const override { return {}; }
+  capture::SourceInfo info() const override { return {}; }
   Status start() override { return Status::ok(); }
-  Status next(CapturedFrame&, std::chrono::milliseconds) override { return {StatusCode::kTimeout, "none"}; }
+  Status next(capture::CapturedFrame&, std::chrono::milliseconds) override { return {StatusCode::kTimeout, "none"}; }
   void interrupt() override {}
   void stop() override {}
-  bool statistics(CaptureStatistics* out) const override {
+  bool statistics(capture::CaptureStatistics* out) const override {
     std::lock_guard<std::mutex> lock(mu);
     *out = stats;
     return true;
   }
   mutable std::mutex mu;
-  CaptureStatistics stats;
+  capture::CaptureStatistics stats;
 };
 
-CaptureStatistics sample() {
-  CaptureStatistics c;
-  CaptureStreamStatistics l, r;
+capture::CaptureStatistics sample() {
+  capture::CaptureStatistics c;
+  capture::CaptureStreamStatistics l, r;
   l.role = "left";
   l.name = "Aravis-Fake-LEFT01";
   l.frames_received = 101;
@@ -67,11 +67,11 @@ TEST(CaptureStatistics, ASourceWithoutCountersReportsOnlyTheCameraEvents) {
   EXPECT_TRUE(s.capture.streams.empty());
   EXPECT_EQ(s.capture.camera_lost, 0u);
 
-  class Silent final : public FrameSource {
+  class Silent final : public capture::FrameSource {
    public:
-    SourceInfo info() const override { return {}; }
+    capture::SourceInfo info() const override { return {}; }
     Status start() override { return Status::ok(); }
-    Status next(CapturedFrame&, std::chrono::milliseconds) override { return {StatusCode::kTimeout, "none"}; }
+    Status next(capture::CapturedFrame&, std::chrono::milliseconds) override { return {StatusCode::kTimeout, "none"}; }
     void interrupt() override {}
     void stop() override {}
   } silent;  // the default statistics(): none

@@ -1,12 +1,12 @@
 // FramePacer: the clock of the sources that make their own frames (test pattern,
 // synthetic, replay). No wall-clock time is asserted beyond "due / not yet due".
-#include "depthcue/device/frame_pacer.h"
+#include "depthcue/capture/frame_pacer.h"
 
 #include <gtest/gtest.h>
 
 #include <thread>
 
-namespace depthcue::device {
+namespace depthcue::capture {
 namespace {
 
 using std::chrono::milliseconds;
@@ -59,4 +59,4 @@ TEST(FramePacer, InterruptEndsAWaitAndIsClearedByStart) {
 }
 
 }  // namespace
-}  // namespace depthcue::device
+}  // namespace depthcue::capture

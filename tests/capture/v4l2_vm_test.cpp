@@ -420,8 +420,8 @@ TEST(V4l2Loopback, CameraLostAndBackThroughFrameSource) {
   V4l2FrameSource src(c);
   EXPECT_EQ(src.info().kind, "v4l2");
   ASSERT_TRUE(src.start().is_ok());
-  device::CapturedFrame f;
-  auto check_rgb = [&](const device::CapturedFrame& fr) {
+  capture::CapturedFrame f;
+  auto check_rgb = [&](const capture::CapturedFrame& fr) {
     // GREY replicated into RGB; the stamp is in the first 8 grey samples.
     ASSERT_EQ(fr.left.channels(), 3);
     ASSERT_EQ(fr.left.width(), kW);
@@ -442,7 +442,7 @@ TEST(V4l2Loopback, CameraLostAndBackThroughFrameSource) {
     ASSERT_TRUE(s.is_ok()) << s.to_string();
     check_rgb(f);
     // CLOCK_MONOTONIC (the node's buffer timestamp), and the same instant on the system clock.
-    const std::int64_t steady = device::steady_now_ns(), unix_ns = device::unix_now_ns();
+    const std::int64_t steady = capture::steady_now_ns(), unix_ns = capture::unix_now_ns();
     EXPECT_LE(f.capture_steady_ns, steady);
     EXPECT_GT(f.capture_steady_ns, steady - 5'000'000'000LL) << "not on the monotonic clock";
     EXPECT_LT(std::llabs((f.capture_time_unix_ns - f.capture_steady_ns) - (unix_ns - steady)), 5'000'000LL)

@@ -8,7 +8,7 @@
 #include <memory>
 #include <string>
 
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 #include "fake_camera.h"
 #include "loopback_env.h"
 #include "loopback_util.h"
@@ -20,10 +20,10 @@ using namespace capture::testing_util;
 using capture::AravisPixelFormat;
 
 TEST(AravisFrameSource, IsRegisteredAndRejectsBadArguments) {
-  const auto kinds = FrameSourceRegistry::instance().kinds();
+  const auto kinds = capture::FrameSourceRegistry::instance().kinds();
   EXPECT_NE(std::find(kinds.begin(), kinds.end(), "aravis"), kinds.end());
   Status st;
-  auto s = FrameSourceRegistry::instance().create("aravis:camera=X,colour=red", SourceOptions{}, &st);
+  auto s = capture::FrameSourceRegistry::instance().create("aravis:camera=X,colour=red", capture::SourceOptions{}, &st);
   EXPECT_EQ(s, nullptr);
   EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(st.message().find("colour"), std::string::npos);
@@ -31,8 +31,8 @@ TEST(AravisFrameSource, IsRegisteredAndRejectsBadArguments) {
 
 // The source's counters in one line, for a failure message that says where the
 // frames went (never sent, incomplete, missing packets).
-std::string describe_statistics(FrameSource& src) {
-  CaptureStatistics cs;
+std::string describe_statistics(capture::FrameSource& src) {
+  capture::CaptureStatistics cs;
   if (!src.statistics(&cs)) return "no statistics";
   std::string out = "pairs " + std::to_string(cs.pairs);
   for (const auto& s : cs.streams)
@@ -53,22 +53,22 @@ TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
   // The loss timeout leaves the first frame of each connection time to arrive on a
   // loaded machine (the tests run side by side): a shorter one has declared the
   // camera lost before its first complete frame, again at every reconnection.
-  auto src = FrameSourceRegistry::instance().create(
+  auto src = capture::FrameSourceRegistry::instance().create(
       "aravis:camera=SRC01,format=rgb8,width=450,height=375,fps=20,loss_timeout_ms=2500,reconnect_ms=200",
-      SourceOptions{}, &st);
+      capture::SourceOptions{}, &st);
   ASSERT_NE(src, nullptr) << st.to_string();
   // Before start(): from the configuration; after it: what the camera was set to.
   EXPECT_EQ(src->info().description, "aravis side-by-side SRC01, 450x375 per view, rgb8, 20 fps, auto trigger");
   ASSERT_TRUE(src->start().is_ok());
   EXPECT_EQ(src->info().description,
             "aravis side-by-side Aravis-Fake-SRC01, 450x375 per view, rgb8, 20 fps, free run");
-  const SourceInfo info = src->info();
+  const capture::SourceInfo info = src->info();
   EXPECT_EQ(info.kind, "aravis");
   EXPECT_EQ(info.width, 450);
   EXPECT_EQ(info.height, 375);
   EXPECT_TRUE(info.stereo);
   EXPECT_FALSE(info.ground_truth);
-  CapturedFrame f;
+  capture::CapturedFrame f;
   int good = 0;
   Status last_refusal;  // the last status that was not a frame, for the failure message
   const auto deadline = TestClock::now() + seconds(15);
@@ -84,7 +84,7 @@ TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
     // The camera's timestamp converted to the host's monotonic clock (not the device
     // clock: the fake camera's counts from the Unix epoch), and the same instant on
     // the system clock.
-    const std::int64_t steady = steady_now_ns(), unix_ns = unix_now_ns();
+    const std::int64_t steady = capture::steady_now_ns(), unix_ns = capture::unix_now_ns();
     EXPECT_LE(f.capture_steady_ns, steady);
     EXPECT_GT(f.capture_steady_ns, steady - 5'000'000'000LL) << "not on the monotonic clock";
     EXPECT_LT(std::llabs(f.capture_time_unix_ns - unix_ns), 5'000'000'000LL);
@@ -97,7 +97,7 @@ TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
                      << " not the served format)";
   // The camera's counters, as the service reports them (the stream counters follow
   // the delivered frames within one turn of the capture thread: wait for them).
-  CaptureStatistics before;
+  capture::CaptureStatistics before;
   EXPECT_TRUE(wait_for(seconds(3), [&] {
     return src->statistics(&before) && before.streams.size() == 1 && before.streams[0].frames_received >= 3;
   }));
@@ -117,7 +117,7 @@ TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
   src->stop();
   st = src->start();
   EXPECT_EQ(st.code(), StatusCode::kUnavailable) << "no camera: the service retries with backoff";
-  CaptureStatistics lost;  // the stop()/start() cycle keeps the counts (AravisStereoSource restarts its own)
+  capture::CaptureStatistics lost;  // the stop()/start() cycle keeps the counts (AravisStereoSource restarts its own)
   ASSERT_TRUE(src->statistics(&lost));
   ASSERT_EQ(lost.streams.size(), 1u);
   EXPECT_GE(lost.streams[0].frames_received, before.streams[0].frames_received);
@@ -130,7 +130,7 @@ TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
   while (good < 2 && TestClock::now() < deadline2)
     if (src->next(f, milliseconds(200)).is_ok()) ++good;
   EXPECT_EQ(good, 2);
-  CaptureStatistics back;
+  capture::CaptureStatistics back;
   EXPECT_TRUE(wait_for(seconds(3), [&] {
     return src->statistics(&back) && back.streams.size() == 1 &&
            back.streams[0].frames_received >= lost.streams[0].frames_received + 2;
@@ -138,7 +138,7 @@ TEST(AravisFrameSource, StreamsCapturedFramesAndReportsALossOnce) {
   ASSERT_EQ(back.streams.size(), 1u);
   EXPECT_GE(back.pairs, lost.pairs + 2);
   src->stop();
-  CaptureStatistics stopped;
+  capture::CaptureStatistics stopped;
   ASSERT_TRUE(src->statistics(&stopped));
   EXPECT_GE(stopped.streams[0].frames_received, back.streams[0].frames_received);
   EXPECT_GE(stopped.pairs, back.pairs);
@@ -155,12 +155,12 @@ TEST(AravisFrameSource, APairReportsEachCameraAndThePairing) {
   serve_view(right, false, AravisPixelFormat::kRgb8);
   right.set_lost_ratio(0.002);  // ~370 packets per frame: about half the right frames are incomplete
   Status st;
-  auto src = FrameSourceRegistry::instance().create(
+  auto src = capture::FrameSourceRegistry::instance().create(
       "aravis:left=FSL01,right=FSR01,format=rgb8,width=450,height=375,fps=10,tolerance_us=20000,"
       "loss_timeout_ms=10000",
-      SourceOptions{}, &st);
+      capture::SourceOptions{}, &st);
   ASSERT_NE(src, nullptr) << st.to_string();
-  CaptureStatistics cs;
+  capture::CaptureStatistics cs;
   ASSERT_TRUE(src->statistics(&cs));  // before start(): the configured cameras, nothing counted
   ASSERT_EQ(cs.streams.size(), 2u);
   EXPECT_EQ(cs.streams[0].role, "left");
@@ -168,7 +168,7 @@ TEST(AravisFrameSource, APairReportsEachCameraAndThePairing) {
   EXPECT_EQ(cs.streams[1].role, "right");
   EXPECT_EQ(cs.streams[0].frames_received, 0u);
   ASSERT_TRUE((st = src->start()).is_ok()) << st.to_string();
-  CapturedFrame f;
+  capture::CapturedFrame f;
   int frames = 0;
   const bool counted = wait_for(seconds(25), [&] {
     if (src->next(f, milliseconds(200)).is_ok()) ++frames;

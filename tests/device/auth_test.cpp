@@ -375,11 +375,11 @@ TEST(Auth, ACredentialsFileOthersMayReadStopsTheStart) {
   o.discovery_port = -1;
   o.backend = Backend::kCpu;
   o.credentials_file = dir.file("credentials");
-  device::TestPatternConfig tp;
+  capture::TestPatternConfig tp;
   tp.width = 64;
   tp.height = 48;
   Status s;
-  auto svc = device::Service::create(o, std::make_unique<device::TestPatternSource>(tp), &s);
+  auto svc = device::Service::create(o, std::make_unique<capture::TestPatternSource>(tp), &s);
   EXPECT_FALSE(svc);
   EXPECT_EQ(StatusCode::kPermissionDenied, s.code()) << s.to_string();
   EXPECT_TRUE(has(s.message(), "mode 0640")) << s.message();

@@ -244,11 +244,11 @@ TEST(CalibrationAtStart, ABadFileIsAStartErrorNamingTheFileAndField) {
     o.discovery_port = -1;
     o.backend = Backend::kCpu;
     o.calibration_file = dir.file(file);
-    device::TestPatternConfig tp;
+    capture::TestPatternConfig tp;
     tp.width = 160;
     tp.height = 120;
     Status s;
-    auto svc = device::Service::create(o, std::make_unique<device::TestPatternSource>(tp), &s);
+    auto svc = device::Service::create(o, std::make_unique<capture::TestPatternSource>(tp), &s);
     EXPECT_FALSE(svc) << file;
     EXPECT_NE(std::string::npos, s.message().find(dir.file(file))) << s.message();
     EXPECT_NE(std::string::npos, s.message().find(says)) << s.message();

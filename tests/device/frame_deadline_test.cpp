@@ -11,7 +11,7 @@
 
 #include "depthcue/device/content_hash.h"
 #include "depthcue/device/service.h"
-#include "depthcue/device/test_pattern_source.h"
+#include "depthcue/capture/test_pattern_source.h"
 #include "depthcue/host/device.h"
 
 namespace depthcue::testing {
@@ -78,12 +78,12 @@ struct Loop {
     o.backend = Backend::kCpu;
     o.stereo = "none";
     o.frame_loop.deadline = deadline;
-    device::TestPatternConfig tp;
+    capture::TestPatternConfig tp;
     tp.width = 96;
     tp.height = 64;
     tp.fps = 30;
     Status s;
-    svc = device::Service::create(o, std::make_unique<device::TestPatternSource>(tp), &s);
+    svc = device::Service::create(o, std::make_unique<capture::TestPatternSource>(tp), &s);
     if (!svc) throw std::runtime_error(s.to_string());
     if (!(s = svc->start())) throw std::runtime_error(s.to_string());
     host::ConnectOptions co;

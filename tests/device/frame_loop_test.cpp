@@ -14,7 +14,7 @@
 
 #include "depthcue/device/frame_processor.h"
 #include "depthcue/device/service.h"
-#include "depthcue/device/test_pattern_source.h"
+#include "depthcue/capture/test_pattern_source.h"
 #include "depthcue/host/device.h"
 
 namespace depthcue::testing {
@@ -64,11 +64,11 @@ struct Harness {
   std::mutex mu;
   std::vector<proto::Event> events;
 
-  Harness(device::ServiceOptions o, device::TestPatternConfig tp) {
+  Harness(device::ServiceOptions o, capture::TestPatternConfig tp) {
     o.listen = "tcp://127.0.0.1:0";
     o.discovery_port = -1;
     Status s;
-    svc = device::Service::create(o, std::make_unique<device::TestPatternSource>(tp), &s);
+    svc = device::Service::create(o, std::make_unique<capture::TestPatternSource>(tp), &s);
     if (!svc) throw std::runtime_error(s.to_string());
     if (!(s = svc->start())) throw std::runtime_error(s.to_string());
     host::ConnectOptions co;
@@ -110,8 +110,8 @@ device::ServiceOptions cpu_options() {
   return o;
 }
 
-device::TestPatternConfig small_pattern(double fps = 30) {
-  device::TestPatternConfig tp;
+capture::TestPatternConfig small_pattern(double fps = 30) {
+  capture::TestPatternConfig tp;
   tp.width = 96;
   tp.height = 64;
   tp.fps = fps;
@@ -155,7 +155,7 @@ TEST(FrameLoop, ColdStartSendsThePlainPictureUntilTheProcessorIsReady) {
 }
 
 void fault_and_recover(device::ServiceOptions o, bool gpu) {
-  device::TestPatternConfig tp = small_pattern();
+  capture::TestPatternConfig tp = small_pattern();
   tp.width = 320;  // wider than the default search range (128) for the GPU matcher
   tp.height = 96;
   Harness h(o, tp);

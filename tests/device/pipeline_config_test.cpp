@@ -11,7 +11,7 @@
 #include <stdexcept>
 
 #include "depthcue/device/service.h"
-#include "depthcue/device/test_pattern_source.h"
+#include "depthcue/capture/test_pattern_source.h"
 #include "depthcue/host/device.h"
 
 namespace depthcue::testing {
@@ -28,13 +28,13 @@ class PipelineConfigService : public ::testing::Test {
     o.discovery_port = -1;
     o.backend = Backend::kCpu;
     o.stereo = "reference";  // the temporal filter runs on the matcher's map only
-    device::TestPatternConfig tp;
+    capture::TestPatternConfig tp;
     tp.width = 160;
     tp.height = 120;
     tp.fps = 20;
     tp.still = true;  // identical frames: a change of the output can only come from the configuration
     Status s;
-    svc_ = device::Service::create(o, std::make_unique<device::TestPatternSource>(tp), &s);
+    svc_ = device::Service::create(o, std::make_unique<capture::TestPatternSource>(tp), &s);
     if (!svc_ && (s.code() == StatusCode::kUnavailable || s.code() == StatusCode::kNotFound))
       GTEST_SKIP() << "no reference matcher in this build: " << s.message();
     ASSERT_TRUE(svc_) << s.to_string();

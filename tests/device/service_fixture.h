@@ -26,7 +26,7 @@
 #include <vector>
 
 #include "depthcue/device/service.h"
-#include "depthcue/device/test_pattern_source.h"
+#include "depthcue/capture/test_pattern_source.h"
 #include "depthcue/protocol/adapter.h"
 #include "depthcue/protocol/framing.h"
 #include "depthcue/protocol/tcp.h"
@@ -102,7 +102,7 @@ struct ServiceConfig {
   int heartbeat_ms = 300;
   std::uint16_t port = 0;
   std::string calibration_file;  // ServiceOptions::calibration_file (depthcued --calibration)
-  std::unique_ptr<device::FrameSource> source;  // default: the test pattern above
+  std::unique_ptr<capture::FrameSource> source;  // default: the test pattern above
   // Return once the frames are enhanced (the processor is made off the frame path and
   // the first frames are plain pictures); not past a camera that is not connected.
   bool wait_enhanced = true;
@@ -128,12 +128,12 @@ class TestService {
     o.frame_loop.max_backoff = milliseconds(200);
     if (c.adjust) c.adjust(o);
     if (!c.source) {
-      device::TestPatternConfig tp;
+      capture::TestPatternConfig tp;
       tp.width = c.width;
       tp.height = c.height;
       tp.fps = c.fps;
       tp.still = c.still;
-      c.source = std::make_unique<device::TestPatternSource>(tp);
+      c.source = std::make_unique<capture::TestPatternSource>(tp);
     }
     Status s;
     t->svc = device::Service::create(o, std::move(c.source), &s);

@@ -664,23 +664,23 @@ TEST(Service, TooManySubscriptionsAreRefused) {
 // --- camera lost and back ---------------------------------------------------------
 
 /// Wraps the test pattern; `gone` makes it fail like an unplugged camera.
-class FlakySource final : public device::FrameSource {
+class FlakySource final : public capture::FrameSource {
  public:
   explicit FlakySource(std::shared_ptr<std::atomic<bool>> gone) : inner_(cfg()), gone_(std::move(gone)) {}
-  static device::TestPatternConfig cfg() {
-    device::TestPatternConfig c;
+  static capture::TestPatternConfig cfg() {
+    capture::TestPatternConfig c;
     c.width = 160;
     c.height = 120;
     c.fps = 20;
     c.still = true;
     return c;
   }
-  device::SourceInfo info() const override { return inner_.info(); }
+  capture::SourceInfo info() const override { return inner_.info(); }
   Status start() override {
     if (gone_->load()) return {StatusCode::kUnavailable, "camera unplugged"};
     return inner_.start();
   }
-  Status next(device::CapturedFrame& f, std::chrono::milliseconds timeout) override {
+  Status next(capture::CapturedFrame& f, std::chrono::milliseconds timeout) override {
     if (gone_->load()) return {StatusCode::kUnavailable, "camera unplugged"};
     return inner_.next(f, timeout);
   }
@@ -688,7 +688,7 @@ class FlakySource final : public device::FrameSource {
   void stop() override { inner_.stop(); }
 
  private:
-  device::TestPatternSource inner_;
+  capture::TestPatternSource inner_;
   std::shared_ptr<std::atomic<bool>> gone_;
 };
 

@@ -1,6 +1,6 @@
 // The capture backends of this build behind FrameSource: registry, test pattern,
 // synthetic street scene, replay of dataset folders; and the stereo step.
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 
 #include <gtest/gtest.h>
 
@@ -8,15 +8,15 @@
 #include <thread>
 
 #include "depthcue/device/frame_processor.h"
-#include "depthcue/device/test_pattern_source.h"
+#include "depthcue/capture/test_pattern_source.h"
 #include "service_fixture.h"
 
 namespace depthcue::testing {
 namespace {
 
-using device::CapturedFrame;
-using device::FrameSourceRegistry;
-using device::SourceOptions;
+using capture::CapturedFrame;
+using capture::FrameSourceRegistry;
+using capture::SourceOptions;
 
 bool has_kind(const std::string& k) {
   const auto kinds = FrameSourceRegistry::instance().kinds();
@@ -37,11 +37,11 @@ TEST(FrameSources, RegistryNamesWhatThisBuildHas) {
 }
 
 TEST(FrameSources, TestPatternHasExactDisparityAndSaysItIsATest) {
-  device::TestPatternConfig c;
+  capture::TestPatternConfig c;
   c.width = 96;
   c.height = 64;
   c.fps = 200;
-  device::TestPatternSource src(c);
+  capture::TestPatternSource src(c);
   EXPECT_TRUE(src.info().is_test);
   EXPECT_NE(std::string::npos, src.info().description.find("TEST SOURCE"));
   CapturedFrame f;
@@ -67,13 +67,13 @@ TEST(FrameSources, TestPatternHasExactDisparityAndSaysItIsATest) {
   ASSERT_TRUE(src.next(f, milliseconds(1000)).is_ok());
   EXPECT_GE(f.sequence, 1u);
   src.stop();
-  EXPECT_THROW(device::TestPatternSource(device::TestPatternConfig{4, 4}), Error);
+  EXPECT_THROW(capture::TestPatternSource(capture::TestPatternConfig{4, 4}), Error);
 }
 
 TEST(FrameSources, InterruptWakesABlockedNext) {
-  device::TestPatternConfig c;
+  capture::TestPatternConfig c;
   c.fps = 0.1;  // a frame every 10 s
-  device::TestPatternSource src(c);
+  capture::TestPatternSource src(c);
   ASSERT_TRUE(src.start().is_ok());
   CapturedFrame f;
   ASSERT_TRUE(src.next(f, milliseconds(1000)).is_ok());  // frame 0 is due at once
@@ -157,10 +157,10 @@ TEST(FrameSources, TheStereoMatcherFeedsThePipeline) {
   o.backend = Backend::kCpu;
   o.discovery_port = -1;
   o.stereo = "opencv";
-  device::TestPatternConfig tp;
+  capture::TestPatternConfig tp;
   tp.width = 160;
   tp.height = 120;
-  auto svc = device::Service::create(o, std::make_unique<device::TestPatternSource>(tp), &s);
+  auto svc = device::Service::create(o, std::make_unique<capture::TestPatternSource>(tp), &s);
   ASSERT_TRUE(svc) << s.to_string();
   ASSERT_TRUE(svc->start().is_ok());
   // The first frames may be plain pictures (the processor is made off the frame

@@ -194,15 +194,15 @@ TEST(DeviceClock, TheSmallestDelayIsTheOffsetWhateverTheClocks) {
 
 // A camera that repeats one frame while told to: its sequence numbers and
 // timestamps go on, the picture stays the one it had when the repeat began.
-class RepeatingSource final : public device::FrameSource {
+class RepeatingSource final : public capture::FrameSource {
  public:
-  RepeatingSource(std::unique_ptr<device::FrameSource> inner, std::shared_ptr<std::atomic<bool>> repeat)
+  RepeatingSource(std::unique_ptr<capture::FrameSource> inner, std::shared_ptr<std::atomic<bool>> repeat)
       : inner_(std::move(inner)), repeat_(std::move(repeat)) {}
-  device::SourceInfo info() const override { return inner_->info(); }
+  capture::SourceInfo info() const override { return inner_->info(); }
   Status start() override { return inner_->start(); }
   void interrupt() override { inner_->interrupt(); }
   void stop() override { inner_->stop(); }
-  Status next(device::CapturedFrame& f, std::chrono::milliseconds timeout) override {
+  Status next(capture::CapturedFrame& f, std::chrono::milliseconds timeout) override {
     Status s = inner_->next(f, timeout);
     if (!s.is_ok()) return s;
     if (!repeat_->load()) {
@@ -226,7 +226,7 @@ class RepeatingSource final : public device::FrameSource {
     for (int y = 0; y < from.height(); ++y)
       std::memcpy(to->row(y), from.row(y), static_cast<std::size_t>(from.width()) * from.channels());
   }
-  std::unique_ptr<device::FrameSource> inner_;
+  std::unique_ptr<capture::FrameSource> inner_;
   std::shared_ptr<std::atomic<bool>> repeat_;
   bool holding_ = false;
   ImageU8 held_left_, held_right_;
@@ -310,11 +310,11 @@ ServiceConfig moving_pattern() {
 TEST(PictureWatchDevice, ACameraThatRepeatsOneFrameIsFrozenAndComesBack) {
   auto repeat = std::make_shared<std::atomic<bool>>(false);
   ServiceConfig c = moving_pattern();
-  device::TestPatternConfig tp;
+  capture::TestPatternConfig tp;
   tp.width = c.width;
   tp.height = c.height;
   tp.fps = c.fps;
-  c.source = std::make_unique<RepeatingSource>(std::make_unique<device::TestPatternSource>(tp), repeat);
+  c.source = std::make_unique<RepeatingSource>(std::make_unique<capture::TestPatternSource>(tp), repeat);
   // The default frozen limits (3 frames, 500 ms): the test pattern's box eases in and
   // out, and stands still at each end for up to 9 frames (267 ms at 30 fps), as
   // a real scene may stand still for a moment.

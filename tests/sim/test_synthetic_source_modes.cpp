@@ -4,18 +4,18 @@
 
 #include <string>
 
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 
 namespace depthcue::device {
 namespace {
 
 TEST(SyntheticSourceModes, UnrectifiedNeedsOpenCv) {
-  SourceOptions o;
+  capture::SourceOptions o;
   o.width = 160;
   o.height = 90;
   o.unrectified = true;
   Status s;
-  auto src = FrameSourceRegistry::instance().create("synthetic", o, &s);
+  auto src = capture::FrameSourceRegistry::instance().create("synthetic", o, &s);
 #if DEPTHCUE_TEST_HAVE_UNRECTIFIED
   ASSERT_TRUE(src) << s.message();
   EXPECT_FALSE(src->info().rectified);
@@ -28,7 +28,7 @@ TEST(SyntheticSourceModes, UnrectifiedNeedsOpenCv) {
 #endif
   // The plain mode works in every build.
   o.unrectified = false;
-  auto plain = FrameSourceRegistry::instance().create("synthetic", o, &s);
+  auto plain = capture::FrameSourceRegistry::instance().create("synthetic", o, &s);
   ASSERT_TRUE(plain) << s.message();
   EXPECT_TRUE(plain->info().rectified);
 }

@@ -11,7 +11,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 #include "depthcue/sim/unrectified_scene.h"
 #include "depthcue/stereo/calibration_cv.h"
 #include "depthcue/stereo/rectification_cv.h"
@@ -27,8 +27,8 @@ bool exists(const std::string& p) {
   return ::stat(p.c_str(), &st) == 0;
 }
 
-SourceOptions unrectified_options(int w, int h) {
-  SourceOptions o;
+capture::SourceOptions unrectified_options(int w, int h) {
+  capture::SourceOptions o;
   o.width = w;
   o.height = h;
   o.fps = 200;
@@ -40,13 +40,13 @@ TEST(UnrectifiedSource, WritesItsCalibrationAndDeliversRawFramesWithRectifiedGro
   const char* t = std::getenv("TMPDIR");
   const std::string path =
       std::string(t && *t ? t : "/tmp") + "/depthcue-test-source-" + std::to_string(::getpid()) + ".yml";
-  SourceOptions o = unrectified_options(640, 360);
+  capture::SourceOptions o = unrectified_options(640, 360);
   o.calibration_out = path;
   Status s;
   {
-    auto src = FrameSourceRegistry::instance().create("synthetic", o, &s);
+    auto src = capture::FrameSourceRegistry::instance().create("synthetic", o, &s);
     ASSERT_TRUE(src) << s.message();
-    const SourceInfo i = src->info();
+    const capture::SourceInfo i = src->info();
     EXPECT_FALSE(i.rectified);
     EXPECT_EQ(i.calibration_file, path);
     EXPECT_TRUE(i.ground_truth);
@@ -61,7 +61,7 @@ TEST(UnrectifiedSource, WritesItsCalibrationAndDeliversRawFramesWithRectifiedGro
     EXPECT_EQ(cal.width, 640);
     EXPECT_EQ(cal.height, 360);
     stereo::RectificationMaps maps;
-    ASSERT_TRUE(stereo::compute_rectification(cal, kDeviceRectifyAlpha, &maps).is_ok());
+    ASSERT_TRUE(stereo::compute_rectification(cal, capture::kDeviceRectifyAlpha, &maps).is_ok());
     ASSERT_TRUE(i.calibration.has_value());
     EXPECT_TRUE(i.calibration->calibrated);
     EXPECT_EQ(i.calibration->focal_length_px, maps.camera_model().focal_length_px);
@@ -69,7 +69,7 @@ TEST(UnrectifiedSource, WritesItsCalibrationAndDeliversRawFramesWithRectifiedGro
 
     // The frames are the unrectified scene's, bit for bit.
     ASSERT_TRUE(src->start().is_ok());
-    CapturedFrame f;
+    capture::CapturedFrame f;
     ASSERT_TRUE(src->next(f, milliseconds(5000)).is_ok());
     sim::StreetSceneConfig c;
     c.width = 640;
@@ -103,7 +103,7 @@ TEST(UnrectifiedSource, DefaultCalibrationFileIsATempFileNamedAfterThePid) {
   Status s;
   std::string path;
   {
-    auto src = FrameSourceRegistry::instance().create("synthetic", unrectified_options(320, 180), &s);
+    auto src = capture::FrameSourceRegistry::instance().create("synthetic", unrectified_options(320, 180), &s);
     ASSERT_TRUE(src) << s.message();
     path = src->info().calibration_file;
     EXPECT_NE(path.find(std::to_string(::getpid())), std::string::npos) << path;
@@ -111,7 +111,7 @@ TEST(UnrectifiedSource, DefaultCalibrationFileIsATempFileNamedAfterThePid) {
     stereo::StereoCalibration cal;
     EXPECT_TRUE(stereo::read_opencv_calibration(path, &cal).is_ok());
     // A second source in the same process gets a file of its own.
-    auto other = FrameSourceRegistry::instance().create("synthetic", unrectified_options(480, 270), &s);
+    auto other = capture::FrameSourceRegistry::instance().create("synthetic", unrectified_options(480, 270), &s);
     ASSERT_TRUE(other) << s.message();
     EXPECT_NE(other->info().calibration_file, path);
   }
@@ -120,11 +120,11 @@ TEST(UnrectifiedSource, DefaultCalibrationFileIsATempFileNamedAfterThePid) {
 }
 
 TEST(UnrectifiedSource, PlainSyntheticIsRectified) {
-  SourceOptions o;
+  capture::SourceOptions o;
   o.width = 320;
   o.height = 180;
   Status s;
-  auto src = FrameSourceRegistry::instance().create("synthetic", o, &s);
+  auto src = capture::FrameSourceRegistry::instance().create("synthetic", o, &s);
   ASSERT_TRUE(src) << s.message();
   EXPECT_TRUE(src->info().rectified);
   EXPECT_TRUE(src->info().calibration_file.empty());
@@ -133,20 +133,20 @@ TEST(UnrectifiedSource, PlainSyntheticIsRectified) {
 TEST(UnrectifiedSource, RefusalsNameTheOption) {
   Status s;
   // calibration_out without the mode.
-  SourceOptions o;
+  capture::SourceOptions o;
   o.width = 320;
   o.height = 180;
   o.calibration_out = "/tmp/x.yml";
-  EXPECT_FALSE(FrameSourceRegistry::instance().create("synthetic", o, &s));
+  EXPECT_FALSE(capture::FrameSourceRegistry::instance().create("synthetic", o, &s));
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(s.message().find("calibration_out"), std::string::npos) << s.message();
   // A file that cannot be written.
   o = unrectified_options(320, 180);
   o.calibration_out = "/nonexistent-folder-of-depthcue/calib.yml";
-  EXPECT_FALSE(FrameSourceRegistry::instance().create("synthetic", o, &s));
+  EXPECT_FALSE(capture::FrameSourceRegistry::instance().create("synthetic", o, &s));
   EXPECT_NE(s.message().find("calibration_out"), std::string::npos) << s.message();
   // Replay has no unrectified mode (refused before the folder is even looked at).
-  EXPECT_FALSE(FrameSourceRegistry::instance().create("replay:/nonexistent", unrectified_options(320, 180), &s));
+  EXPECT_FALSE(capture::FrameSourceRegistry::instance().create("replay:/nonexistent", unrectified_options(320, 180), &s));
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(s.message().find("unrectified"), std::string::npos) << s.message();
 }

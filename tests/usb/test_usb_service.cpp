@@ -18,7 +18,7 @@
 #include "depthcue/device/control_server.h"
 #include "depthcue/device/service.h"
 #include "depthcue/device/stream_hub.h"
-#include "depthcue/device/test_pattern_source.h"
+#include "depthcue/capture/test_pattern_source.h"
 #include "depthcue/host/device.h"
 #include "depthcue/protocol/adapter.h"
 #include "depthcue/protocol/tcp.h"
@@ -37,12 +37,12 @@ std::unique_ptr<device::Service> make_service(const std::string& listen, std::ve
   o.backend = Backend::kCpu;
   o.discovery_port = -1;
   o.identity.serial = "CAM-USB-TEST";
-  device::TestPatternConfig tp;
+  capture::TestPatternConfig tp;
   tp.width = 64;
   tp.height = 48;
   tp.fps = 10;
   tp.still = true;
-  return device::Service::create(o, std::make_unique<device::TestPatternSource>(tp), status);
+  return device::Service::create(o, std::make_unique<capture::TestPatternSource>(tp), status);
 }
 
 TEST(UsbService, ListenAddressesAreCheckedNamingTheFault) {

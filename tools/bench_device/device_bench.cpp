@@ -78,13 +78,13 @@ int main(int argc, char** argv) {
   auto bare_pipeline = [&]() {
     std::vector<double> bare_ms;
     Status st;
-    auto src = device::FrameSourceRegistry::instance().create(source, o.source_options, &st);
+    auto src = capture::FrameSourceRegistry::instance().create(source, o.source_options, &st);
     std::string note;
     auto pipe = make_pipeline(o.backend, &st, &note);
     if (src && pipe && src->start().is_ok() && pipe->configure(w, h).is_ok()) {
       // The frames are captured first, on a thread of their own (as in the
       // service): the renderer's OpenMP settings then cannot touch the pipeline's.
-      std::vector<device::CapturedFrame> captured(static_cast<std::size_t>(warmup + frames));
+      std::vector<capture::CapturedFrame> captured(static_cast<std::size_t>(warmup + frames));
       std::thread cap([&] {
         for (auto& cf : captured)
           if (!src->next(cf, milliseconds(10000)).is_ok()) break;

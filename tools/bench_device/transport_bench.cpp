@@ -37,7 +37,7 @@
 
 #include "depthcue/codec/jpeg.h"
 #include "depthcue/device/control_server.h"
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 #include "depthcue/device/stream_hub.h"
 #include "depthcue/device/stream_only_handler.h"
 #include "depthcue/host/device.h"
@@ -289,18 +289,18 @@ int main(int argc, char** argv) {
     return 2;
   }
   // One image: the synthetic street scene where this build has it, else the test pattern.
-  device::SourceOptions so;
+  capture::SourceOptions so;
   so.width = w;
   so.height = h;
   so.fps = 1000;
   Status s;
-  auto src = device::FrameSourceRegistry::instance().create("synthetic", so, &s);
-  if (!src) src = device::FrameSourceRegistry::instance().create("test-pattern", so, &s);
+  auto src = capture::FrameSourceRegistry::instance().create("synthetic", so, &s);
+  if (!src) src = capture::FrameSourceRegistry::instance().create("test-pattern", so, &s);
   if (!src || !src->start().is_ok()) {
     std::fprintf(stderr, "depthcue-bench-transport: no source: %s\n", s.to_string().c_str());
     return 1;
   }
-  device::CapturedFrame frame;
+  capture::CapturedFrame frame;
   if (!(s = src->next(frame, milliseconds(10000))).is_ok()) {
     std::fprintf(stderr, "depthcue-bench-transport: %s\n", s.to_string().c_str());
     return 1;

@@ -41,7 +41,7 @@
 #include <vector>
 
 #include "depthcue/device/frame_processor.h"
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 #include "depthcue/host/device.h"
 #include "depthcue/host/frame_file.h"
 #include "depthcue/io/file.h"
@@ -161,14 +161,14 @@ struct HostStats {
 // beside the scene's ground truth: out/matched_disparity.pfm, out/ground_truth.pfm
 // and, with OpenCV, out/matched_vs_truth.png (both in one colour scale). Returns
 // that frame's bad-2.0 in *bad2.
-Status matched_beside_truth(const std::string& out, const device::SourceOptions& so, const std::string& matcher,
+Status matched_beside_truth(const std::string& out, const capture::SourceOptions& so, const std::string& matcher,
                             int disparities, double* bad2) {
   Status s;
-  auto src = device::FrameSourceRegistry::instance().create("synthetic", so, &s);
+  auto src = capture::FrameSourceRegistry::instance().create("synthetic", so, &s);
   if (!src) return s;
-  const device::SourceInfo info = src->info();
+  const capture::SourceInfo info = src->info();
   if (!(s = src->start())) return s;
-  device::CapturedFrame f;
+  capture::CapturedFrame f;
   s = src->next(f, std::chrono::milliseconds(30000));
   src->stop();
   if (!s) return s;
@@ -265,7 +265,7 @@ int main(int argc, char** argv) {
                                    "--discovery-port", "off", "--config-dir", work + "/config", "--ready-file", ready,
                                    "--frame-deadline-ms", std::to_string(deadline_ms)};
   if (!rectified_camera) args.push_back("--unrectified");
-  const std::int64_t t_spawn_ns = device::unix_now_ns();
+  const std::int64_t t_spawn_ns = capture::unix_now_ns();
   Status s = daemon.start(args, out + "/depthcued.log");
   if (!s.is_ok()) return fail(s.message());
   const auto t_ready = Clock::now() + std::chrono::seconds(20);
@@ -445,7 +445,7 @@ int main(int argc, char** argv) {
                 (first_frame_ns.load() - t_spawn_ns) / 1e9,
                 first_enhanced_ns.load() > 0 ? (std::to_string((first_enhanced_ns.load() - t_spawn_ns) / 1e9).substr(0, 4) + " s").c_str() : "none");
   if (!st.matcher.empty()) {
-    device::SourceOptions so;
+    capture::SourceOptions so;
     if (std::sscanf(size.c_str(), "%dx%d", &so.width, &so.height) == 2) {
       so.fps = 1000;
       so.unrectified = !rectified_camera;

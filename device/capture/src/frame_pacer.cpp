@@ -1,6 +1,6 @@
-#include "depthcue/device/frame_pacer.h"
+#include "depthcue/capture/frame_pacer.h"
 
-namespace depthcue::device {
+namespace depthcue::capture {
 
 FramePacer::FramePacer(double fps, Lateness lateness)
     : period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(1.0 / fps))),
@@ -40,4 +40,4 @@ Status FramePacer::wait(std::chrono::milliseconds timeout, const char* what, std
   return Status::ok();
 }
 
-}  // namespace depthcue::device
+}  // namespace depthcue::capture

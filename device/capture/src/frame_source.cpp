@@ -1,11 +1,11 @@
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 
 #include <algorithm>
 #include <chrono>
 
-#include "depthcue/device/test_pattern_source.h"
+#include "depthcue/capture/test_pattern_source.h"
 
-namespace depthcue::device {
+namespace depthcue::capture {
 
 std::int64_t unix_now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -108,4 +108,4 @@ std::vector<std::string> FrameSourceRegistry::usages() const {
   return u;
 }
 
-}  // namespace depthcue::device
+}  // namespace depthcue::capture

@@ -1,10 +1,10 @@
-#include "depthcue/device/test_pattern_source.h"
+#include "depthcue/capture/test_pattern_source.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-namespace depthcue::device {
+namespace depthcue::capture {
 namespace {
 
 constexpr float kBackgroundDisparity = 6.0f;
@@ -125,4 +125,4 @@ void TestPatternSource::render(std::uint64_t index, CapturedFrame& f) const {
   }
 }
 
-}  // namespace depthcue::device
+}  // namespace depthcue::capture

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 #include "depthcue/protocol/types.h"
 
 #if defined(DEPTHCUE_WITH_STEREO_CV)
@@ -98,7 +98,7 @@ Status check_calibration_fits(const stereo::StereoCalibration& c, int camera_wid
                       "degrees apart");
 #if defined(DEPTHCUE_WITH_STEREO_CV)
   stereo::RectificationMaps maps;
-  if (Status s = stereo::compute_rectification(c, kDeviceRectifyAlpha, &maps); !s.is_ok())
+  if (Status s = stereo::compute_rectification(c, capture::kDeviceRectifyAlpha, &maps); !s.is_ok())
     return refuse(field, "calibration", StatusCode::kInvalidArgument,
                   "calibration: its rectification cannot be computed (" + s.message() + ")");
   if (!std::isfinite(maps.focal_length_px) || !(maps.focal_length_px > 0) || !std::isfinite(maps.baseline_m) ||

@@ -10,9 +10,6 @@
 #if defined(DEPTHCUE_WITH_CODEC)
 #include "depthcue/codec/jpeg.h"
 #endif
-#if defined(DEPTHCUE_WITH_H264)
-#include "depthcue/codec/h264.h"
-#endif
 #include "depthcue/device/calibration_fit.h"
 #include "depthcue/device/content_hash.h"
 #include "depthcue/stereo/metrics.h"
@@ -28,45 +25,6 @@ static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
 struct FrameLoop::Encoders {
 #if defined(DEPTHCUE_WITH_CODEC)
   codec::JpegEncoder jpeg;
-#endif
-#if defined(DEPTHCUE_WITH_H264)
-  /// One x264 encoder per H.264 output some subscription wants (StreamHub caps
-  /// their number), shared by every subscription of that output. An encoder
-  /// whose output no subscription wants any more is closed after the frame.
-  struct H264Output {
-    OutputKey key;
-    std::unique_ptr<codec::H264Encoder> encoder;
-    codec::H264AccessUnit unit;
-    bool used = false;
-    int failed_w = 0, failed_h = 0;  ///< the size an encoder could not be made for (logged once)
-  };
-  std::vector<H264Output> h264;
-  /// The encoder of `k` for frames of w x h (made, or made again at a new size:
-  /// a new stream that starts with an IDR); null with a logged error.
-  codec::H264Encoder* h264_for(const OutputKey& k, int w, int h, H264Output** slot) {
-    auto it = std::find_if(h264.begin(), h264.end(), [&](const H264Output& o) { return o.key == k; });
-    if (it == h264.end()) it = h264.insert(h264.end(), H264Output{k, nullptr, {}, false, 0, 0});
-    it->used = true;
-    *slot = &*it;
-    if (it->encoder && it->encoder->settings().width == w && it->encoder->settings().height == h)
-      return it->encoder.get();
-    if (it->failed_w == w && it->failed_h == h) return nullptr;
-    codec::H264EncoderSettings s;
-    s.width = w;
-    s.height = h;
-    s.bitrate_kbps = k.h264_bitrate_kbps;
-    s.vbv_buffer_kbit = k.h264_vbv_buffer_kbit;
-    s.refresh_frames = k.h264_refresh_frames;
-    Status st;
-    it->encoder = codec::H264Encoder::create(s, &st);
-    if (!it->encoder) {
-      spdlog::error("H.264 encoder for {}x{} frames: {}; this output sends no frames at this size", w, h,
-                    st.message());
-      it->failed_w = w;
-      it->failed_h = h;
-    }
-    return it->encoder.get();
-  }
 #endif
 };
 
@@ -93,7 +51,7 @@ bool same_installed(const std::optional<stereo::StereoCalibration>& a,
 
 }  // namespace
 
-FrameLoop::FrameLoop(std::unique_ptr<FrameSource> source, ProcessorFactory processors, ConfigStore& config,
+FrameLoop::FrameLoop(std::unique_ptr<capture::FrameSource> source, ProcessorFactory processors, ConfigStore& config,
                      StreamHub& hub, StatisticsCollector& stats, EventSink events, FrameLoopOptions options)
     : source_(std::move(source)),
       factory_(std::move(processors)),
@@ -108,7 +66,7 @@ FrameLoop::FrameLoop(std::unique_ptr<FrameSource> source, ProcessorFactory proce
   // Buffers at the source's size, allocated once: a frame of that size never
   // allocates, and the GPU path pins them once.
   for (int i = 0; i < kFrames; ++i) {
-    auto f = std::make_unique<CapturedFrame>();
+    auto f = std::make_unique<capture::CapturedFrame>();
     if (info_.width > 0 && info_.height > 0) {
       f->left.resize(info_.width, info_.height, 3);
       if (info_.stereo) f->right.resize(info_.width, info_.height, 3);
@@ -151,7 +109,7 @@ FrameLoop::~FrameLoop() {
 }
 
 void FrameLoop::emit(proto::Event e) {
-  e.time_unix_ns = unix_now_ns();
+  e.time_unix_ns = capture::unix_now_ns();
   if (events_) events_(std::move(e));
 }
 
@@ -244,7 +202,7 @@ void FrameLoop::capture_main() {
       connected_.store(true);  // provisionally: "back" is said at the first frame
     }
     // A buffer always comes back: the ready queue hands a replaced frame back at once.
-    CapturedFrame* f = nullptr;
+    capture::CapturedFrame* f = nullptr;
     if (!free_.pop(&f, std::chrono::milliseconds(200))) continue;
     Status s = source_->next(*f, std::chrono::milliseconds(200));
     if (stop_.load()) {
@@ -330,7 +288,7 @@ void FrameLoop::init_main() {
       // its warm-up (a CUDA graph's capture and instantiation, the kernels' first
       // launch, the matcher's and OpenMP's thread pools); the plain picture flows
       // meanwhile.
-      CapturedFrame warm;
+      capture::CapturedFrame warm;
       warm.left.resize(g.width, g.height, 3);
       warm.left.fill(128);
       warm.right.resize(g.width, g.height, 3);
@@ -375,7 +333,7 @@ void FrameLoop::init_main() {
 
 void FrameLoop::process_main() {
   while (!stop_.load()) {
-    CapturedFrame* f = nullptr;
+    capture::CapturedFrame* f = nullptr;
     if (!ready_.pop(&f, std::chrono::milliseconds(200))) continue;
     process_one(f);
   }
@@ -481,8 +439,8 @@ void FrameLoop::on_fault(const Status& s) {
   proc_cv_.notify_all();
 }
 
-void FrameLoop::process_one(CapturedFrame* f) {
-  const std::int64_t start_ns = steady_now_ns();
+void FrameLoop::process_one(capture::CapturedFrame* f) {
+  const std::int64_t start_ns = capture::steady_now_ns();
   const auto snap = config_.current();
   const proto::DeviceConfig& cfg = snap->config;
   const int w = f->left.width(), h = f->left.height();
@@ -695,7 +653,7 @@ void FrameLoop::process_one(CapturedFrame* f) {
   publish_job(job);
 }
 
-Status FrameLoop::make_plain(const CapturedFrame& f, const stereo::RectificationMaps* maps, Slot* slot,
+Status FrameLoop::make_plain(const capture::CapturedFrame& f, const stereo::RectificationMaps* maps, Slot* slot,
                              bool want_left, std::vector<proto::StageTiming>* stages) {
   const auto t = Clock::now();
   const int w = f.left.width(), h = f.left.height();
@@ -733,14 +691,14 @@ void FrameLoop::publish_job(Job* job) {
     in_flight_.fetch_sub(1);
     // The job lives in its slot: once the slot is back, the fail-safe or the
     // processing thread may take it and overwrite the job, so its frame is read first.
-    CapturedFrame* const frame = job->frame;
+    capture::CapturedFrame* const frame = job->frame;
     free_slots_.push(job->slot);
     if (frame) free_.push(frame);
   }
 }
 
-void FrameLoop::failsafe_publish(const CapturedFrame& f, const PlainContext& ctx, Slot* slot) {
-  const std::int64_t start_ns = steady_now_ns();
+void FrameLoop::failsafe_publish(const capture::CapturedFrame& f, const PlainContext& ctx, Slot* slot) {
+  const std::int64_t start_ns = capture::steady_now_ns();
   const auto wanted_at = Clock::now();
   std::vector<OutputKey> wanted = hub_.wanted(wanted_at);
   bool want_left = false;
@@ -794,7 +752,7 @@ void FrameLoop::failsafe_main() {
       continue;
     }
     // Past the deadline and still enhancing: this frame goes out plain.
-    CapturedFrame* const late = enhancing_;
+    capture::CapturedFrame* const late = enhancing_;
     const PlainContext ctx = enhancing_ctx_;
     auto still_late = [&] { return enhancing_ == late && !stop_.load(); };
     Slot* slot = nullptr;
@@ -828,7 +786,7 @@ void FrameLoop::failsafe_main() {
       }
       failsafe_busy_ = true;
       lock.unlock();
-      CapturedFrame* f = nullptr;
+      capture::CapturedFrame* f = nullptr;
       if (ready_.pop(&f, std::chrono::milliseconds(20))) {
         failsafe_publish(*f, ctx, slot);
         free_.push(f);
@@ -880,25 +838,6 @@ void FrameLoop::encode_main() {
         o->meta.row_stride_bytes = static_cast<std::uint32_t>(w * 3);
         pack_rows<std::uint8_t>(image, o->payload);
         stage = "pack";
-      } else if (k.codec == proto::Codec::kH264) {
-        o->meta.pixel_format = proto::PixelFormat::kRgb8;
-        o->meta.row_stride_bytes = 0;
-#if defined(DEPTHCUE_WITH_H264)
-        Encoders::H264Output* slot = nullptr;
-        codec::H264Encoder* enc = encoders_->h264_for(k, image.width, image.height, &slot);
-        if (enc == nullptr) continue;
-        // output_sequence rises by one per published frame: the access unit's pts.
-        Status e = enc->encode(image, static_cast<std::int64_t>(job->base.output_sequence), &slot->unit);
-        if (!e.is_ok()) {
-          spdlog::error("H.264 encode: {}", e.message());
-          slot->encoder.reset();  // a fresh stream (IDR) on the next frame
-          continue;
-        }
-        o->payload = std::move(slot->unit.bytes);
-        o->meta.keyframe = slot->unit.keyframe;
-#else
-        continue;  // not offered: capabilities list no H.264 in this build
-#endif
       } else {
         o->meta.pixel_format = proto::PixelFormat::kRgb8;
         o->meta.row_stride_bytes = 0;
@@ -919,14 +858,6 @@ void FrameLoop::encode_main() {
       outputs.emplace_back(k, std::move(o));
     }
     (void)h;
-#if defined(DEPTHCUE_WITH_H264)
-    // Close the encoders of outputs nobody wanted this frame (their streams
-    // broke off: a later subscriber starts on a fresh one).
-    auto& h264 = encoders_->h264;
-    h264.erase(std::remove_if(h264.begin(), h264.end(), [](const Encoders::H264Output& e) { return !e.used; }),
-               h264.end());
-    for (auto& e : h264) e.used = false;
-#endif
     hub_.publish(outputs, job->wanted_at);
     if (job->has_matched && job->frame) {
       // The matcher's bad-2.0 over every pixel with ground truth (a rejected pixel is bad).
@@ -935,13 +866,13 @@ void FrameLoop::encode_main() {
     }
     std::vector<proto::StageTiming> stages = std::move(job->base.stages);
     stages.push_back({"encode", to_us(encode_ms_total)});
-    const double latency = ms_between(job->capture_steady_ns, steady_now_ns());
+    const double latency = ms_between(job->capture_steady_ns, capture::steady_now_ns());
     stats_.frame_processed(stages, latency, job->plain);
     if (job->plain_reason == proto::PlainReason::kDeadline) stats_.frame_deadline_missed();
     in_flight_.fetch_sub(1);
     // The job lives in its slot: once the slot is back, the fail-safe or the
     // processing thread may take it and overwrite the job, so its frame is read first.
-    CapturedFrame* const frame = job->frame;
+    capture::CapturedFrame* const frame = job->frame;
     free_slots_.push(job->slot);
     if (frame) free_.push(frame);
   }

@@ -76,7 +76,7 @@ class HostProcessor final : public FrameProcessor {
       fault_ = false;
       return {StatusCode::kInternal, "host path: injected fault"};
     }
-    const CapturedFrame& f = *w.frame;
+    const capture::CapturedFrame& f = *w.frame;
     const bool pair = w.disparity == proto::DisparitySource::kMatcher;
     if (pair && !matcher_) return {StatusCode::kFailedPrecondition, "host path: no stereo matcher"};
     // Rectify (both views only where the matcher needs the right one).
@@ -178,7 +178,7 @@ class GpuProcessor final : public FrameProcessor {
   }
 
   Status process(const FrameWork& w, FrameResult* out, std::vector<proto::StageTiming>* stages) override {
-    const CapturedFrame& f = *w.frame;
+    const capture::CapturedFrame& f = *w.frame;
     const int width = f.left.width(), height = f.left.height();
     cuda::camera::GpuFrameInput in;
     in.left = f.left.cview();
@@ -320,7 +320,7 @@ Status compute_device_maps(const stereo::StereoCalibration& c, std::shared_ptr<c
   }
 #if defined(DEPTHCUE_WITH_STEREO_CV)
   auto m = std::make_shared<stereo::RectificationMaps>();
-  if (Status s = stereo::compute_rectification(c, kDeviceRectifyAlpha, m.get()); !s) return s;
+  if (Status s = stereo::compute_rectification(c, capture::kDeviceRectifyAlpha, m.get()); !s) return s;
   *camera = m->camera_model();
   *maps = std::move(m);
   return Status::ok();

@@ -98,7 +98,7 @@ Status check_listen_address(const std::string& spec) {
   return Status::ok();
 }
 
-protocol::DeviceIdentity default_identity(const SourceInfo& source) {
+protocol::DeviceIdentity default_identity(const capture::SourceInfo& source) {
   char host[256] = "depthcue";
   ::gethostname(host, sizeof host - 1);
   std::uint32_t h = 2166136261u;
@@ -118,7 +118,7 @@ Service::Service(const ServiceOptions& options) : options_(options), config_(opt
 
 Service::~Service() { stop(); }
 
-std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::unique_ptr<FrameSource> source,
+std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::unique_ptr<capture::FrameSource> source,
                                          Status* status) {
   std::unique_ptr<Service> svc(new Service(options));
   // The processor (CUDA context, pipeline, matcher) is made by the frame loop off
@@ -141,7 +141,7 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
     return c;
   });
   if (!source) {
-    source = FrameSourceRegistry::instance().create(options.source, options.source_options, status);
+    source = capture::FrameSourceRegistry::instance().create(options.source, options.source_options, status);
     if (!source) return nullptr;  // (the future's destructor waits for the check)
   }
   svc->source_info_ = source->info();
@@ -225,9 +225,6 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
 #if defined(DEPTHCUE_WITH_CODEC)
   h.capabilities.codecs.push_back(proto::Codec::kJpeg);
 #endif
-#if defined(DEPTHCUE_WITH_H264)
-  h.capabilities.codecs.push_back(proto::Codec::kH264);
-#endif
   h.capabilities.backends = {"cpu"};
   if (built_with_cuda()) h.capabilities.backends.push_back("cuda");
   h.capabilities.disparity_sources = {proto::DisparitySource::kAuto};
@@ -260,7 +257,7 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
       std::move(source), std::move(factory), svc->config_, svc->hub_, svc->stats_,
       [raw](proto::Event e) { raw->server_->broadcast(e); }, options.frame_loop);
   svc->hub_.set_sent_listener([raw](const proto::FrameMeta& m) {
-    if (m.capture_time_unix_ns > 0 && !m.stale) raw->stats_.frame_sent((unix_now_ns() - m.capture_time_unix_ns) / 1e6);
+    if (m.capture_time_unix_ns > 0 && !m.stale) raw->stats_.frame_sent((capture::unix_now_ns() - m.capture_time_unix_ns) / 1e6);
   });
   svc->config_.set_listener([raw](const ConfigSnapshot& snap, const std::vector<std::string>& paths,
                                   const std::string& who) {
@@ -270,7 +267,7 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
     e.generation = snap.generation;
     e.paths = paths;
     e.text = who;
-    e.time_unix_ns = unix_now_ns();
+    e.time_unix_ns = capture::unix_now_ns();
     raw->server_->broadcast(e);
   });
   *status = Status::ok();
@@ -493,17 +490,10 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
         sr.set_max_frames(1);
         s = proto::from_proto(sr, &o, &field);
         if (!field.empty()) field = "snapshot" + field.substr(field.find('.'));
-        if (s.is_ok() && o.codec == proto::Codec::kH264) {
-          field = "snapshot.codec";
-          s = {StatusCode::kInvalidArgument,
-               "snapshot.codec = h264 is not offered: one frame of an H.264 stream is no picture (use jpeg or raw)"};
-        }
       }
       if (s.is_ok() && !handshake_.capabilities.has_codec(o.codec)) {
         field = req.command_case() == v1::Request::kSubscribe ? "subscribe.codec" : "snapshot.codec";
-        s = {StatusCode::kUnavailable,
-             field + " = " + proto::to_string(o.codec) + ": this build has no " +
-                 (o.codec == proto::Codec::kH264 ? "H.264 codec (x264, libavcodec)" : "JPEG codec (libjpeg-turbo)")};
+        s = {StatusCode::kUnavailable, field + " = jpeg: this build has no JPEG codec (libjpeg-turbo)"};
       }
       std::uint32_t id = 0;
       if (s.is_ok()) s = conn.subscribe(o, &id, &field);

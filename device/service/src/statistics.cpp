@@ -109,7 +109,7 @@ void StatisticsCollector::set_camera_connected(bool c) {
   camera_connected_ = c;
 }
 
-void StatisticsCollector::set_capture_source(const FrameSource* source, const std::string& kind) {
+void StatisticsCollector::set_capture_source(const capture::FrameSource* source, const std::string& kind) {
   std::lock_guard<std::mutex> lock(mu_);
   capture_source_ = source;
   capture_kind_ = source ? kind : std::string();
@@ -166,7 +166,7 @@ void StatisticsCollector::snapshot(protocol::Statistics* out) const {
   out->capture.source_kind = capture_kind_;
   out->capture.camera_lost = camera_lost_;
   out->capture.camera_returned = camera_returned_;
-  CaptureStatistics cs;
+  capture::CaptureStatistics cs;
   if (capture_source_ && capture_source_->statistics(&cs)) {
     for (const auto& c : cs.streams) {
       protocol::CaptureStreamStatistics p;

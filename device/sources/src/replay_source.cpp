@@ -4,11 +4,11 @@
 #include <chrono>
 #include <cstdio>
 
-#include "depthcue/device/frame_pacer.h"
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_pacer.h"
+#include "depthcue/capture/frame_source.h"
 #include "depthcue/sim/replay.h"
 
-namespace depthcue::device {
+namespace depthcue::capture {
 namespace {
 
 class ReplayFrameSource final : public FrameSource {
@@ -117,4 +117,4 @@ DEPTHCUE_REGISTER_FRAME_SOURCE("replay",
                                "replay:DIR          stereo pairs from a folder (Middlebury, KITTI, plain; --fps)",
                                make_replay);
 
-}  // namespace depthcue::device
+}  // namespace depthcue::capture

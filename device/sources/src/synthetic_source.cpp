@@ -18,14 +18,14 @@
 #include <string>
 #include <thread>
 
-#include "depthcue/device/frame_pacer.h"
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_pacer.h"
+#include "depthcue/capture/frame_source.h"
 #include "depthcue/sim/street_scene.h"
 #if DEPTHCUE_SOURCES_WITH_UNRECTIFIED
 #include "depthcue/sim/unrectified_scene.h"
 #endif
 
-namespace depthcue::device {
+namespace depthcue::capture {
 namespace {
 
 class SyntheticSource final : public FrameSource {
@@ -235,4 +235,4 @@ DEPTHCUE_REGISTER_FRAME_SOURCE("synthetic",
                                "--unrectified, --pushed-box)",
                                make_synthetic);
 
-}  // namespace depthcue::device
+}  // namespace depthcue::capture

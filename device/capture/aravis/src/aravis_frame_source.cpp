@@ -1,5 +1,5 @@
 // The "aravis" capture backend of the device service: AravisStereoSource behind
-// depthcue::device::FrameSource (device/capture/include/depthcue/device/frame_source.h).
+// depthcue::capture::FrameSource (device/capture/include/depthcue/capture/frame_source.h).
 //
 //   depthcued --source aravis:camera=ID[,key=value...]
 //   depthcued --source aravis:left=ID,right=ID[,key=value...]
@@ -31,9 +31,9 @@
 
 #include "depthcue/capture/aravis/aravis_source.h"
 #include "depthcue/capture/aravis/config.h"
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 
-namespace depthcue::device {
+namespace depthcue::capture {
 namespace {
 
 // a += b, counter by counter (camera by camera, by index: the layout is fixed).
@@ -205,4 +205,4 @@ DEPTHCUE_REGISTER_FRAME_SOURCE("aravis",
                                "through Aravis (docs/CAPTURE.md)",
                                make_aravis);
 
-}  // namespace depthcue::device
+}  // namespace depthcue::capture

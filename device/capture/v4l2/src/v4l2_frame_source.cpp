@@ -8,9 +8,9 @@ namespace depthcue::capture::v4l2 {
 
 V4l2FrameSource::V4l2FrameSource(V4l2Config config) : capture_(std::move(config)) {}
 
-device::SourceInfo V4l2FrameSource::info() const {
+capture::SourceInfo V4l2FrameSource::info() const {
   const V4l2Config& c = capture_.config();
-  device::SourceInfo i;
+  capture::SourceInfo i;
   i.kind = "v4l2";
   i.description = describe(c);
   i.width = c.width;
@@ -28,14 +28,14 @@ void V4l2FrameSource::stop() { capture_.stop(); }
 
 void V4l2FrameSource::interrupt() { capture_.interrupt(); }
 
-bool V4l2FrameSource::statistics(device::CaptureStatistics* out) const {
+bool V4l2FrameSource::statistics(capture::CaptureStatistics* out) const {
   const V4l2Statistics v = capture_.statistics();
   const V4l2Config& c = capture_.config();
-  device::CaptureStatistics s;
+  capture::CaptureStatistics s;
   const bool sbs = c.side_by_side();
   for (int i = 0; i < (sbs ? 1 : 2); ++i) {
     const V4l2NodeCounters& n = v.node[i];
-    device::CaptureStreamStatistics st;
+    capture::CaptureStreamStatistics st;
     st.role = sbs ? "camera" : (i == 0 ? "left" : "right");
     st.name = i == 0 ? c.left_device : c.right_device;
     st.frames_received = n.dequeued;
@@ -68,23 +68,23 @@ void to_rgb(PixelFormat format, ImageU8& raw, ImageU8* rgb) {
 
 }  // namespace
 
-Status V4l2FrameSource::next(device::CapturedFrame& frame, std::chrono::milliseconds timeout) {
+Status V4l2FrameSource::next(capture::CapturedFrame& frame, std::chrono::milliseconds timeout) {
   Status s = capture_.next(raw_, timeout);
   if (!s.is_ok()) return s;
   to_rgb(raw_.format, raw_.left.image, &frame.left);
   to_rgb(raw_.format, raw_.right.image, &frame.right);
   frame.ground_truth.resize(0, 0, 1);
   frame.sequence = raw_.left.frame_number;
-  const std::int64_t steady_now = device::steady_now_ns();
+  const std::int64_t steady_now = capture::steady_now_ns();
   frame.capture_steady_ns = raw_.left.timestamp_ns;
-  frame.capture_time_unix_ns = raw_.left.timestamp_ns + (device::unix_now_ns() - steady_now);
+  frame.capture_time_unix_ns = raw_.left.timestamp_ns + (capture::unix_now_ns() - steady_now);
   frame.source_ms = static_cast<double>(steady_now - raw_.left.timestamp_ns) / 1e6;
   if (frame.source_ms < 0) frame.source_ms = 0;
   return Status::ok();
 }
 
-std::unique_ptr<device::FrameSource> make_v4l2_frame_source(const std::string& argument,
-                                                            const device::SourceOptions& options, Status* status) {
+std::unique_ptr<capture::FrameSource> make_v4l2_frame_source(const std::string& argument,
+                                                            const capture::SourceOptions& options, Status* status) {
   V4l2Config c;
   c.width = options.width;
   c.height = options.height;

@@ -62,7 +62,7 @@
 
 #include "depthcue/device/config_store.h"
 #include "depthcue/device/frame_processor.h"
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 #include "depthcue/device/statistics.h"
 #include "depthcue/device/stream_hub.h"
 #include "depthcue/nearest_focus.h"
@@ -95,7 +95,7 @@ class FrameLoop {
   using EventSink = std::function<void(protocol::Event)>;
   /// `processors` makes the processor (on the init thread); its make may be null
   /// (no enhancement at all: every frame is plain).
-  FrameLoop(std::unique_ptr<FrameSource> source, ProcessorFactory processors, ConfigStore& config, StreamHub& hub,
+  FrameLoop(std::unique_ptr<capture::FrameSource> source, ProcessorFactory processors, ConfigStore& config, StreamHub& hub,
             StatisticsCollector& stats, EventSink events, FrameLoopOptions options = {});
   ~FrameLoop();
 
@@ -106,7 +106,7 @@ class FrameLoop {
   /// Stops every thread and the source; returns when they are gone.
   void stop();
 
-  const SourceInfo& source_info() const { return info_; }
+  const capture::SourceInfo& source_info() const { return info_; }
   bool camera_connected() const { return connected_.load(); }
   /// True while the processor is ready (frames are enhanced).
   bool enhanced_ready() const { return ready_flag_.load(); }
@@ -125,7 +125,7 @@ class FrameLoop {
   /// A processed frame on its way to the encoder (it lives in its slot: no
   /// allocation per frame for it).
   struct Job {
-    CapturedFrame* frame = nullptr;
+    capture::CapturedFrame* frame = nullptr;
     Slot* slot = nullptr;
     bool plain = false;
     protocol::PlainReason plain_reason = protocol::PlainReason::kNone;
@@ -147,7 +147,7 @@ class FrameLoop {
   void encode_main();
   void init_main();
   void failsafe_main();
-  void process_one(CapturedFrame* f);
+  void process_one(capture::CapturedFrame* f);
   /// What the fail-safe needs to make a plain picture without the processing
   /// thread's state: a copy taken when an enhancement starts.
   struct PlainContext {
@@ -157,10 +157,10 @@ class FrameLoop {
   };
   /// The plain picture of `f` into slot->result.enhanced (remapped with `maps`
   /// where set), and into rectified_left when `want_left`; appends its stage.
-  Status make_plain(const CapturedFrame& f, const stereo::RectificationMaps* maps, Slot* slot, bool want_left,
+  Status make_plain(const capture::CapturedFrame& f, const stereo::RectificationMaps* maps, Slot* slot, bool want_left,
                     std::vector<protocol::StageTiming>* stages);
   /// The fail-safe: the plain picture of `f` as a job of `slot`, published.
-  void failsafe_publish(const CapturedFrame& f, const PlainContext& ctx, Slot* slot);
+  void failsafe_publish(const capture::CapturedFrame& f, const PlainContext& ctx, Slot* slot);
   /// Numbers the job and hands it to the encoder (under out_mu_: in order).
   void publish_job(Job* job);
   /// Sleeps `ms` in small steps (returns early when stopping).
@@ -174,22 +174,22 @@ class FrameLoop {
   void emit(protocol::Event e);
   void pin_buffers(FrameProcessor& p);
 
-  std::unique_ptr<FrameSource> source_;
+  std::unique_ptr<capture::FrameSource> source_;
   ProcessorFactory factory_;
   ConfigStore& config_;
   StreamHub& hub_;
   StatisticsCollector& stats_;
   EventSink events_;
   FrameLoopOptions options_;
-  SourceInfo info_;
+  capture::SourceInfo info_;
 
   // Frames: a fixed pool (capture 1, ready 1, processing 1, waiting for the encoder
   // 1, encoding 1), never reallocated at the source's size.
   // The fail-safe may hold one more frame while processing holds its own.
   static constexpr int kFrames = 6;
-  std::vector<std::unique_ptr<CapturedFrame>> frame_store_;
-  BoundedQueue<CapturedFrame*> free_{kFrames, OverflowPolicy::kRejectNew};
-  BoundedQueue<CapturedFrame*> ready_{1, OverflowPolicy::kDropOldest};
+  std::vector<std::unique_ptr<capture::CapturedFrame>> frame_store_;
+  BoundedQueue<capture::CapturedFrame*> free_{kFrames, OverflowPolicy::kRejectNew};
+  BoundedQueue<capture::CapturedFrame*> ready_{1, OverflowPolicy::kDropOldest};
   // Output slots: processing fills one while the encoder drains another; the
   // fail-safe's plain pictures take the third.
   static constexpr int kSlots = 3;
@@ -211,7 +211,7 @@ class FrameLoop {
   // The deadline: the frame processing is enhancing, watched by the fail-safe.
   std::mutex out_mu_;
   std::condition_variable out_cv_;
-  CapturedFrame* enhancing_ = nullptr;      // guarded by out_mu_; null: none
+  capture::CapturedFrame* enhancing_ = nullptr;      // guarded by out_mu_; null: none
   std::chrono::steady_clock::time_point enhancing_deadline_{};  // guarded by out_mu_
   PlainContext enhancing_ctx_;              // guarded by out_mu_
   bool enhancing_taken_ = false;            // guarded by out_mu_: the fail-safe sent it plain

@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 #include "depthcue/pipeline.h"
 #include "depthcue/protocol/types.h"
 #include "depthcue/stereo/rectification.h"
@@ -36,7 +36,7 @@ namespace depthcue::device {
 
 /// What one frame asks of the processor.
 struct FrameWork {
-  const CapturedFrame* frame = nullptr;
+  const capture::CapturedFrame* frame = nullptr;
   /// Resolved: kMatcher (needs the right image), kGroundTruth (the frame's), or kNone.
   protocol::DisparitySource disparity = protocol::DisparitySource::kNone;
   int max_disparity_px = 128;

@@ -20,7 +20,7 @@
 #include "depthcue/device/control_server.h"
 #include "depthcue/device/frame_loop.h"
 #include "depthcue/device/frame_processor.h"
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 #include "depthcue/device/statistics.h"
 #include "depthcue/device/stream_hub.h"
 #include "depthcue/pipeline.h"
@@ -48,7 +48,7 @@ struct ServiceOptions {
   /// that does not read or does not fit the camera fails create().
   std::string calibration_file;
   std::string source = "synthetic";           ///< a FrameSourceRegistry spec
-  SourceOptions source_options;
+  capture::SourceOptions source_options;
   Backend backend = Backend::kAuto;
   /// The stereo matcher: "none" (use the source's ground truth), or a
   /// depthcue_stereo backend: "opencv", "reference", "cuda".
@@ -67,7 +67,7 @@ class Service : public RequestHandler {
   /// Builds the source (unless `source` is given: tests inject their own), the
   /// pipeline and the stereo step; loads the configuration. Null with *status
   /// on failure (unknown source, CUDA asked for and missing, ...).
-  static std::unique_ptr<Service> create(const ServiceOptions& options, std::unique_ptr<FrameSource> source,
+  static std::unique_ptr<Service> create(const ServiceOptions& options, std::unique_ptr<capture::FrameSource> source,
                                          Status* status);
   ~Service() override;
 
@@ -113,7 +113,7 @@ class Service : public RequestHandler {
   std::unique_ptr<ControlServer> server_;
   std::unique_ptr<protocol::DiscoveryResponder> discovery_;
   HandshakeInfo handshake_;
-  SourceInfo source_info_;
+  capture::SourceInfo source_info_;
   std::string backend_name_;
   std::vector<std::string> notes_;
   std::vector<std::string> control_uris_;
@@ -133,6 +133,6 @@ bool built_with_usb();
 
 /// The identity defaults: model "depthcue-sim" for simulated and test sources,
 /// serial "SIM-" + 8 hex digits derived from the host name, name = host name.
-protocol::DeviceIdentity default_identity(const SourceInfo& source);
+protocol::DeviceIdentity default_identity(const capture::SourceInfo& source);
 
 }  // namespace depthcue::device

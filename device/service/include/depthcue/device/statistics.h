@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 #include "depthcue/protocol/types.h"
 
 namespace depthcue::device {
@@ -47,7 +47,7 @@ class StatisticsCollector {
   /// The source whose counters snapshot() reports as Statistics::capture (null:
   /// none). The caller keeps it alive until it sets another or null; its
   /// statistics() must be thread-safe.
-  void set_capture_source(const FrameSource* source, const std::string& kind);
+  void set_capture_source(const capture::FrameSource* source, const std::string& kind);
   void set_disparity_source(protocol::DisparitySource s);
   void set_backend(const std::string& name);
   /// The latest processed frame's focus and why (Statistics::focus).
@@ -80,7 +80,7 @@ class StatisticsCollector {
   bool camera_connected_ = false;
   bool camera_known_ = false;  ///< set_camera_connected() was called
   std::uint64_t camera_lost_ = 0, camera_returned_ = 0;
-  const FrameSource* capture_source_ = nullptr;
+  const capture::FrameSource* capture_source_ = nullptr;
   std::string capture_kind_;
   protocol::DisparitySource disparity_source_ = protocol::DisparitySource::kNone;
   std::string backend_;

@@ -87,7 +87,7 @@ struct RawRigConfig {
   double toe_in_deg = 0.6;  ///< about y: the cameras turn towards each other by half of it each
   double roll_deg = 0.5;    ///< about z
   /// OpenCV's alpha of the rectification whose left grid the ground truth is on:
-  /// -1 or [0, 1]; the device rectifies with 0 (device::kDeviceRectifyAlpha).
+  /// -1 or [0, 1]; the device rectifies with 0 (capture::kDeviceRectifyAlpha).
   double rectify_alpha = 0.0;
 };
 

@@ -1,5 +1,5 @@
 // depthcue: the V4L2 backend behind the device service's FrameSource interface
-// (depthcue/device/frame_source.h), registered as "v4l2" (`--source v4l2:ARGUMENT`,
+// (depthcue/capture/frame_source.h), registered as "v4l2" (`--source v4l2:ARGUMENT`,
 // ARGUMENT as parse_v4l2_argument() reads it; width, height and fps default to the
 // service's --width, --height, --fps).
 //
@@ -18,24 +18,24 @@
 #include <memory>
 
 #include "depthcue/capture/v4l2/stereo_capture.h"
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_source.h"
 
 namespace depthcue::capture::v4l2 {
 
-class V4l2FrameSource final : public device::FrameSource {
+class V4l2FrameSource final : public capture::FrameSource {
  public:
   /// Throws Error(kInvalidArgument) on an invalid config.
   explicit V4l2FrameSource(V4l2Config config);
-  device::SourceInfo info() const override;
+  capture::SourceInfo info() const override;
   Status start() override;
-  Status next(device::CapturedFrame& frame, std::chrono::milliseconds timeout) override;
+  Status next(capture::CapturedFrame& frame, std::chrono::milliseconds timeout) override;
   void interrupt() override;
   void stop() override;
 
   V4l2Statistics statistics() const { return capture_.statistics(); }
   /// The counters as the service reports them: one stream per node (role "camera"
   /// for a side-by-side node, else "left" and "right"), named by its path.
-  bool statistics(device::CaptureStatistics* out) const override;
+  bool statistics(capture::CaptureStatistics* out) const override;
   const V4l2StereoCapture& capture() const { return capture_; }
 
  private:
@@ -44,7 +44,7 @@ class V4l2FrameSource final : public device::FrameSource {
 };
 
 /// The factory registered as "v4l2" (exposed for tests).
-std::unique_ptr<device::FrameSource> make_v4l2_frame_source(const std::string& argument,
-                                                            const device::SourceOptions& options, Status* status);
+std::unique_ptr<capture::FrameSource> make_v4l2_frame_source(const std::string& argument,
+                                                            const capture::SourceOptions& options, Status* status);
 
 }  // namespace depthcue::capture::v4l2

@@ -57,7 +57,7 @@
 #include "depthcue/params.h"
 #include "depthcue/status.h"
 
-namespace depthcue::device {
+namespace depthcue::capture {
 
 /// One stereo capture.
 struct CapturedFrame {
@@ -214,11 +214,11 @@ struct FrameSourceRegistrar {
 /// Registers a backend from its own .cpp file (linked as an object library, so the
 /// registration is never dropped by the linker).
 #define DEPTHCUE_REGISTER_FRAME_SOURCE(kind, usage, factory)                                  \
-  static const ::depthcue::device::FrameSourceRegistrar DEPTHCUE_FRAME_SOURCE_CAT(            \
+  static const ::depthcue::capture::FrameSourceRegistrar DEPTHCUE_FRAME_SOURCE_CAT(            \
       depthcue_frame_source_registrar_, __LINE__)(kind, usage, factory)
 
 /// Helpers for backends: the clocks the frame's timestamps use.
 std::int64_t unix_now_ns();
 std::int64_t steady_now_ns();
 
-}  // namespace depthcue::device
+}  // namespace depthcue::capture

@@ -17,7 +17,7 @@
 
 #include "depthcue/status.h"
 
-namespace depthcue::device {
+namespace depthcue::capture {
 
 class FramePacer {
  public:
@@ -45,4 +45,4 @@ class FramePacer {
   bool interrupted_ = false;
 };
 
-}  // namespace depthcue::device
+}  // namespace depthcue::capture

@@ -12,10 +12,10 @@
 
 #include <memory>
 
-#include "depthcue/device/frame_pacer.h"
-#include "depthcue/device/frame_source.h"
+#include "depthcue/capture/frame_pacer.h"
+#include "depthcue/capture/frame_source.h"
 
-namespace depthcue::device {
+namespace depthcue::capture {
 
 struct TestPatternConfig {
   int width = 320;          ///< [16, 8192] px
@@ -43,4 +43,4 @@ class TestPatternSource final : public FrameSource {
   FramePacer pacer_;
 };
 
-}  // namespace depthcue::device
+}  // namespace depthcue::capture
