@@ -10,6 +10,9 @@
 #if defined(DEPTHCUE_WITH_CODEC)
 #include "depthcue/codec/jpeg.h"
 #endif
+#if defined(DEPTHCUE_WITH_H264)
+#include "depthcue/codec/h264.h"
+#endif
 #include "depthcue/device/calibration_fit.h"
 #include "depthcue/device/content_hash.h"
 #include "depthcue/stereo/metrics.h"
@@ -25,6 +28,45 @@ static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
 struct FrameLoop::Encoders {
 #if defined(DEPTHCUE_WITH_CODEC)
   codec::JpegEncoder jpeg;
+#endif
+#if defined(DEPTHCUE_WITH_H264)
+  /// One x264 encoder per H.264 output some subscription wants (StreamHub caps
+  /// their number), shared by every subscription of that output. An encoder
+  /// whose output no subscription wants any more is closed after the frame.
+  struct H264Output {
+    OutputKey key;
+    std::unique_ptr<codec::H264Encoder> encoder;
+    codec::H264AccessUnit unit;
+    bool used = false;
+    int failed_w = 0, failed_h = 0;  ///< the size an encoder could not be made for (logged once)
+  };
+  std::vector<H264Output> h264;
+  /// The encoder of `k` for frames of w x h (made, or made again at a new size:
+  /// a new stream that starts with an IDR); null with a logged error.
+  codec::H264Encoder* h264_for(const OutputKey& k, int w, int h, H264Output** slot) {
+    auto it = std::find_if(h264.begin(), h264.end(), [&](const H264Output& o) { return o.key == k; });
+    if (it == h264.end()) it = h264.insert(h264.end(), H264Output{k, nullptr, {}, false, 0, 0});
+    it->used = true;
+    *slot = &*it;
+    if (it->encoder && it->encoder->settings().width == w && it->encoder->settings().height == h)
+      return it->encoder.get();
+    if (it->failed_w == w && it->failed_h == h) return nullptr;
+    codec::H264EncoderSettings s;
+    s.width = w;
+    s.height = h;
+    s.bitrate_kbps = k.h264_bitrate_kbps;
+    s.vbv_buffer_kbit = k.h264_vbv_buffer_kbit;
+    s.refresh_frames = k.h264_refresh_frames;
+    Status st;
+    it->encoder = codec::H264Encoder::create(s, &st);
+    if (!it->encoder) {
+      spdlog::error("H.264 encoder for {}x{} frames: {}; this output sends no frames at this size", w, h,
+                    st.message());
+      it->failed_w = w;
+      it->failed_h = h;
+    }
+    return it->encoder.get();
+  }
 #endif
 };
 
@@ -838,6 +880,25 @@ void FrameLoop::encode_main() {
         o->meta.row_stride_bytes = static_cast<std::uint32_t>(w * 3);
         pack_rows<std::uint8_t>(image, o->payload);
         stage = "pack";
+      } else if (k.codec == proto::Codec::kH264) {
+        o->meta.pixel_format = proto::PixelFormat::kRgb8;
+        o->meta.row_stride_bytes = 0;
+#if defined(DEPTHCUE_WITH_H264)
+        Encoders::H264Output* slot = nullptr;
+        codec::H264Encoder* enc = encoders_->h264_for(k, image.width, image.height, &slot);
+        if (enc == nullptr) continue;
+        // output_sequence rises by one per published frame: the access unit's pts.
+        Status e = enc->encode(image, static_cast<std::int64_t>(job->base.output_sequence), &slot->unit);
+        if (!e.is_ok()) {
+          spdlog::error("H.264 encode: {}", e.message());
+          slot->encoder.reset();  // a fresh stream (IDR) on the next frame
+          continue;
+        }
+        o->payload = std::move(slot->unit.bytes);
+        o->meta.keyframe = slot->unit.keyframe;
+#else
+        continue;  // not offered: capabilities list no H.264 in this build
+#endif
       } else {
         o->meta.pixel_format = proto::PixelFormat::kRgb8;
         o->meta.row_stride_bytes = 0;
@@ -858,6 +919,14 @@ void FrameLoop::encode_main() {
       outputs.emplace_back(k, std::move(o));
     }
     (void)h;
+#if defined(DEPTHCUE_WITH_H264)
+    // Close the encoders of outputs nobody wanted this frame (their streams
+    // broke off: a later subscriber starts on a fresh one).
+    auto& h264 = encoders_->h264;
+    h264.erase(std::remove_if(h264.begin(), h264.end(), [](const Encoders::H264Output& e) { return !e.used; }),
+               h264.end());
+    for (auto& e : h264) e.used = false;
+#endif
     hub_.publish(outputs, job->wanted_at);
     if (job->has_matched && job->frame) {
       // The matcher's bad-2.0 over every pixel with ground truth (a rejected pixel is bad).

@@ -225,6 +225,9 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
 #if defined(DEPTHCUE_WITH_CODEC)
   h.capabilities.codecs.push_back(proto::Codec::kJpeg);
 #endif
+#if defined(DEPTHCUE_WITH_H264)
+  h.capabilities.codecs.push_back(proto::Codec::kH264);
+#endif
   h.capabilities.backends = {"cpu"};
   if (built_with_cuda()) h.capabilities.backends.push_back("cuda");
   h.capabilities.disparity_sources = {proto::DisparitySource::kAuto};
@@ -490,10 +493,17 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
         sr.set_max_frames(1);
         s = proto::from_proto(sr, &o, &field);
         if (!field.empty()) field = "snapshot" + field.substr(field.find('.'));
+        if (s.is_ok() && o.codec == proto::Codec::kH264) {
+          field = "snapshot.codec";
+          s = {StatusCode::kInvalidArgument,
+               "snapshot.codec = h264 is not offered: one frame of an H.264 stream is no picture (use jpeg or raw)"};
+        }
       }
       if (s.is_ok() && !handshake_.capabilities.has_codec(o.codec)) {
         field = req.command_case() == v1::Request::kSubscribe ? "subscribe.codec" : "snapshot.codec";
-        s = {StatusCode::kUnavailable, field + " = jpeg: this build has no JPEG codec (libjpeg-turbo)"};
+        s = {StatusCode::kUnavailable,
+             field + " = " + proto::to_string(o.codec) + ": this build has no " +
+                 (o.codec == proto::Codec::kH264 ? "H.264 codec (x264, libavcodec)" : "JPEG codec (libjpeg-turbo)")};
       }
       std::uint32_t id = 0;
       if (s.is_ok()) s = conn.subscribe(o, &id, &field);
