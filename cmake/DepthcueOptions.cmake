@@ -12,14 +12,25 @@ add_library(depthcue_opt INTERFACE)
 target_compile_options(depthcue_opt INTERFACE
   $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CONFIG:Release,RelWithDebInfo>>:-O3 -fno-math-errno -fno-trapping-math>)
 
-# Adds every direct child folder of the current source dir that holds a
-# CMakeLists.txt, in name order. Lets components own their own folders.
+# depthcue_add_subdirectories([child ...])
+# Adds the named child folders in the order given (a folder may use the targets of
+# those before it), then every other direct child folder that holds a
+# CMakeLists.txt, so that a new component owns its folder without editing its
+# parent. The folders added last may use every named one, never each other: their
+# order (by name) is nothing to rely on.
 function(depthcue_add_subdirectories)
+  foreach(child ${ARGN})
+    if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt)
+      message(FATAL_ERROR "depthcue_add_subdirectories: ${CMAKE_CURRENT_SOURCE_DIR}/${child} has no CMakeLists.txt")
+    endif()
+    add_subdirectory(${child})
+  endforeach()
   file(GLOB children RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
   list(SORT children)
   foreach(child ${children})
     if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${child}
-       AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt)
+       AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt
+       AND NOT child IN_LIST ARGN)
       add_subdirectory(${child})
     endif()
   endforeach()

@@ -1,2 +1,8 @@
-# Each component owns a child folder with its own CMakeLists.txt.
-depthcue_add_subdirectories()
+# The device service. Folders in dependency order: each uses only the ones before
+# it (and proto/, sdk/, cuda/).
+depthcue_add_subdirectories(
+  sim        # depthcue_sim: the synthetic stereo camera
+  capture    # depthcue_capture, the capture backends, depthcue_frame_sources
+  service    # depthcue_device: the service as a library
+  usb        # depthcue_usb_device: the FunctionFS side of the USB transport
+  daemon)    # depthcued

@@ -1,8 +1,8 @@
 # depthcue_capture_aravis: the Aravis capture backend (GigE Vision / USB3 Vision
 # cameras), docs/CAPTURE.md "Aravis". Skipped where Aravis 0.8 is missing. Bayer
 # demosaicing needs OpenCV (without it, Bayer formats are refused at start).
-# The "aravis" FrameSource adapter joins depthcue_frame_sources where the device
-# service's capture interface (depthcue_capture) is in the build.
+# The "aravis" FrameSource adapter (depthcue_aravis_frame_source, an object library)
+# is joined to depthcue_frame_sources by device/capture.
 if(NOT DEPTHCUE_HAVE_ARAVIS)
   message(STATUS "depthcue: skipping device/capture/aravis: Aravis 0.8 (pkg-config aravis-0.8) not found")
   return()
@@ -27,13 +27,6 @@ else()
 endif()
 add_library(depthcue::capture_aravis ALIAS depthcue_capture_aravis)
 
-if(TARGET depthcue_capture AND TARGET depthcue_frame_sources)
-  add_library(depthcue_aravis_frame_source OBJECT src/aravis_frame_source.cpp)
-  target_link_libraries(depthcue_aravis_frame_source PUBLIC depthcue_capture depthcue_capture_aravis
-                                                     PRIVATE depthcue_warnings)
-  target_sources(depthcue_frame_sources INTERFACE $<TARGET_OBJECTS:depthcue_aravis_frame_source>)
-  target_link_libraries(depthcue_frame_sources INTERFACE depthcue_capture_aravis)
-else()
-  message(STATUS "depthcue: device/capture/aravis: no depthcue_capture (FrameSource) in this build: "
-                 "the 'aravis' source is not registered")
-endif()
+add_library(depthcue_aravis_frame_source OBJECT src/aravis_frame_source.cpp)
+target_link_libraries(depthcue_aravis_frame_source PUBLIC depthcue_capture depthcue_capture_aravis
+                                                   PRIVATE depthcue_warnings)

@@ -1,9 +1,8 @@
 # The V4L2 capture backend (docs/CAPTURE.md, "V4L2"):
 #   depthcue_capture_v4l2    the kernel V4L2 API directly: mmap streaming, YUYV/GREY/MJPEG;
 #                            two nodes paired by depthcue_capture_pairing (device/capture)
-#   depthcue_capture_v4l2_source (object library) the "v4l2" FrameSource of depthcued,
-#                            joined to depthcue_frame_sources where the service's capture
-#                            interface (depthcue_capture) is in the build
+#   depthcue_capture_v4l2_source (object library) the "v4l2" FrameSource of depthcued;
+#                            device/capture joins it to depthcue_frame_sources
 if(NOT CMAKE_SYSTEM_NAME STREQUAL "Linux")
   message(STATUS "depthcue: skipping depthcue_capture_v4l2 (device/capture/v4l2): V4L2 is Linux only")
   return()
@@ -27,12 +26,5 @@ target_link_libraries(depthcue_capture_v4l2
   PRIVATE depthcue_codec depthcue_warnings depthcue_opt)
 add_library(depthcue::capture_v4l2 ALIAS depthcue_capture_v4l2)
 
-if(TARGET depthcue_capture AND TARGET depthcue_frame_sources)
-  add_library(depthcue_capture_v4l2_source OBJECT src/v4l2_frame_source.cpp)
-  target_link_libraries(depthcue_capture_v4l2_source PUBLIC depthcue_capture_v4l2 depthcue_capture PRIVATE depthcue_warnings)
-  target_sources(depthcue_frame_sources INTERFACE $<TARGET_OBJECTS:depthcue_capture_v4l2_source>)
-  target_link_libraries(depthcue_frame_sources INTERFACE depthcue_capture_v4l2)
-else()
-  message(STATUS "depthcue: device/capture/v4l2: no FrameSource interface (depthcue_capture) in this build: "
-                 "the \"v4l2\" source of depthcued is not built")
-endif()
+add_library(depthcue_capture_v4l2_source OBJECT src/v4l2_frame_source.cpp)
+target_link_libraries(depthcue_capture_v4l2_source PUBLIC depthcue_capture_v4l2 depthcue_capture PRIVATE depthcue_warnings)
