@@ -34,13 +34,16 @@ if(DEPTHCUE_TESTS)
   enable_testing()
 endif()
 
-add_subdirectory(sdk)
+# The layers, in dependency order: each folder uses only the ones before it
+# (docs/ARCHITECTURE.md). device/ and host/ never use each other; tools/ and tests/
+# may use everything.
+add_subdirectory(proto)   # the control protocol's schema (depthcue_proto)
+add_subdirectory(sdk)     # the core both sides link, and every interface with its CPU backend
 if(DEPTHCUE_HAVE_CUDA)
-  add_subdirectory(cuda)
+  add_subdirectory(cuda)  # the GPU backends
 endif()
-add_subdirectory(proto)
-add_subdirectory(device)
-add_subdirectory(host)
+add_subdirectory(device)  # the device service depthcued, and the composition root of the backends
+add_subdirectory(host)    # the host SDK
 add_subdirectory(tools)
 if(DEPTHCUE_TESTS)
   add_subdirectory(tests)

@@ -3,6 +3,7 @@
 depthcue_add_subdirectories(
   sim        # depthcue_sim: the synthetic stereo camera
   capture    # depthcue_capture, the capture backends, depthcue_frame_sources
-  service    # depthcue_device: the service as a library
   usb        # depthcue_usb_device: the FunctionFS side of the USB transport
+  backends   # depthcue_stereo_all, depthcue_pipeline_all: every backend of this build
+  service    # depthcue_device: the service as a library
   daemon)    # depthcued

@@ -1,2 +1,5 @@
-# Each component owns a child folder with its own CMakeLists.txt.
-depthcue_add_subdirectories()
+# The host SDK. Folders in dependency order: each uses only the ones before it (and
+# proto/, sdk/); integrator surfaces (examples, bindings, plugins) come after the SDK.
+depthcue_add_subdirectories(
+  usb        # depthcue_usb_uri, depthcue_usb_host: the libusb side of the USB transport
+  sdk)       # depthcue_host, depthcue_host_c

@@ -1,2 +1,2 @@
-# Each component owns a child folder with its own CMakeLists.txt.
-depthcue_add_subdirectories()
+# The control protocol's schema (depthcue.v1), compiled to depthcue_proto.
+depthcue_add_subdirectories(depthcue)

@@ -1,4 +1,5 @@
-# Each component owns a child folder with its own CMakeLists.txt.
+# Each test folder has its own CMakeLists.txt; none uses another's targets, so their
+# order does not matter.
 depthcue_add_subdirectories()
 
 # depthcue_tests: every GoogleTest executable (and, through their dependencies, the

@@ -1,8 +1,6 @@
 # depthcued: the device service executable.
-# (device/service, which defines depthcue_device, is configured after this
-# folder: the same conditions as there, and the library is linked by name.)
-if(NOT TARGET depthcue_protocol OR NOT TARGET spdlog::spdlog)
-  message(STATUS "depthcue: skipping depthcued (no protocol or spdlog)")
+if(NOT TARGET depthcue_device)
+  message(STATUS "depthcue: skipping depthcued (no device service library)")
   return()
 endif()
 if(NOT TARGET CLI11::CLI11)

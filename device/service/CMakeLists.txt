@@ -25,7 +25,7 @@ add_library(depthcue_device STATIC
 target_include_directories(depthcue_device PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(depthcue_device
   PUBLIC depthcue_protocol depthcue_capture depthcue_backends depthcue_sdk spdlog::spdlog
-  PRIVATE depthcue_warnings depthcue_opt)
+  PRIVATE depthcue_pipeline_all depthcue_warnings depthcue_opt)
 if(TARGET depthcue_codec)
   target_link_libraries(depthcue_device PRIVATE depthcue_codec)
   target_compile_definitions(depthcue_device PRIVATE DEPTHCUE_WITH_CODEC=1)
@@ -49,8 +49,15 @@ if(TARGET depthcue_stereo_cv)
 else()
   message(STATUS "depthcue: depthcued without OpenCV: no rectification of raw cameras")
 endif()
-if(DEPTHCUE_HAVE_CUDA AND EXISTS ${PROJECT_SOURCE_DIR}/cuda/camera/CMakeLists.txt)
+if(TARGET depthcue_cuda_camera)
   target_link_libraries(depthcue_device PRIVATE depthcue_cuda_camera)
   target_compile_definitions(depthcue_device PRIVATE DEPTHCUE_WITH_GPU_PATH=1)
+endif()
+# The service listens on USB (depthcued --listen usb) where device/usb is built;
+# without it, a usb listen address is refused with a message saying so.
+if(TARGET depthcue_usb_device)
+  target_link_libraries(depthcue_device PRIVATE depthcue_usb_device)
+  target_compile_definitions(depthcue_device PRIVATE DEPTHCUE_WITH_USB=1)
+  message(STATUS "depthcue: depthcued can listen on USB (FunctionFS)")
 endif()
 add_library(depthcue::device ALIAS depthcue_device)

@@ -4,7 +4,7 @@
 #                        depthcue_protocol (for the ByteStream interface). The wire
 #                        contract it shares with host/usb is sdk/usb (depthcue_usb_wire).
 # depthcue-usb-gadget.sh (configfs set-up of the gadget) is installed beside depthcued.
-# Linked into depthcue_device (the service) with DEPTHCUE_WITH_USB=1, see the end.
+# device/service links it where it is built (depthcued --listen usb).
 include(CheckIncludeFileCXX)
 check_include_file_cxx(linux/usb/functionfs.h DEPTHCUE_HAVE_FUNCTIONFS_H)
 check_include_file_cxx(linux/aio_abi.h DEPTHCUE_HAVE_AIO_ABI_H)
@@ -27,12 +27,3 @@ target_link_libraries(depthcue_usb_device
   PRIVATE depthcue_warnings depthcue_opt)
 add_library(depthcue::usb_device ALIAS depthcue_usb_device)
 install(PROGRAMS depthcue-usb-gadget.sh DESTINATION bin)
-
-# The service listens on USB (depthcued --listen usb) where this library exists;
-# without it, a usb listen address is refused with a message saying so.
-# (device/service, which defines depthcue_device, is configured before this folder.)
-if(TARGET depthcue_device)
-  target_link_libraries(depthcue_device PRIVATE depthcue_usb_device)
-  target_compile_definitions(depthcue_device PRIVATE DEPTHCUE_WITH_USB=1)
-  message(STATUS "depthcue: depthcued can listen on USB (FunctionFS)")
-endif()

@@ -31,6 +31,15 @@ if(TARGET depthcue_codec)
   target_compile_definitions(depthcue_host_c PRIVATE DEPTHCUE_WITH_CODEC=1)
 endif()
 
+# Both speak usb:// where host/usb's libusb part is built; without it,
+# Device::connect("usb://...") is kUnavailable "built without USB support".
+if(TARGET depthcue_usb_host)
+  foreach(t depthcue_host depthcue_host_c)
+    target_link_libraries(${t} PRIVATE depthcue_usb_host)
+    target_compile_definitions(${t} PRIVATE DEPTHCUE_WITH_USB=1)
+  endforeach()
+endif()
+
 # H.264: FrameDecoder decodes through depthcue_codec_h264 where it is built
 # (else it answers kUnavailable for H.264 frames); the NAL units of a frame
 # (annex_b.h) are offered in every build.

@@ -26,13 +26,3 @@ target_link_libraries(depthcue_usb_host
   PRIVATE PkgConfig::LIBUSB depthcue_warnings depthcue_opt)
 add_library(depthcue::usb_host ALIAS depthcue_usb_host)
 install(FILES 70-depthcue.rules DESTINATION lib/udev/rules.d)
-
-# The host SDK speaks usb:// where this library exists (host/sdk, configured
-# before this folder, defines depthcue_host and depthcue_host_c); without it,
-# Device::connect("usb://...") is kUnavailable "built without USB support".
-foreach(t depthcue_host depthcue_host_c)
-  if(TARGET ${t})
-    target_link_libraries(${t} PRIVATE depthcue_usb_host)
-    target_compile_definitions(${t} PRIVATE DEPTHCUE_WITH_USB=1)
-  endif()
-endforeach()

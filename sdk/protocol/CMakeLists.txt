@@ -1,10 +1,8 @@
 # depthcue_protocol: the control protocol both sides link: framing with hard size
 # limits (transport-agnostic), the TCP transport, UDP discovery, the domain types
 # of the protocol and the one adapter between them and the generated depthcue.v1
-# types. Needs protobuf (depthcue_proto); skipped with it.
-# (proto/ is configured after sdk/: the target depthcue_proto is linked by name,
-# which CMake resolves at generate time.)
-if(NOT DEPTHCUE_HAVE_PROTOBUF)
+# types. Needs protobuf (depthcue_proto, proto/); skipped without it.
+if(NOT TARGET depthcue_proto)
   message(STATUS "depthcue: skipping sdk/protocol (protobuf not found)")
   return()
 endif()

@@ -8,9 +8,9 @@
 #                        reference remap, refinement modes.
 #   depthcue_stereo_cv   OpenCV parts: FileStorage calibration, rectification maps,
 #                        cv::remap, backend "opencv" (StereoSGBM).
-#   depthcue_stereo_all  every backend this build has (adds "cuda" from
-#                        cuda/stereo where CUDA is on). Link this one to choose
-#                        backends by name at run time.
+# depthcue_stereo_all, every backend this build has (with "cuda" from cuda/stereo),
+# is defined above both, in device/backends: link it to choose backends by name at
+# run time.
 #
 # Backends register themselves from a static initialiser; the INTERFACE link
 # option --undefined=<symbol> keeps that object in programs that link the static
@@ -24,10 +24,6 @@ target_link_libraries(depthcue_stereo PUBLIC depthcue_sdk PRIVATE depthcue_warni
 target_compile_options(depthcue_stereo PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
 add_library(depthcue::stereo ALIAS depthcue_stereo)
 
-add_library(depthcue_stereo_all INTERFACE)
-target_link_libraries(depthcue_stereo_all INTERFACE depthcue_stereo)
-add_library(depthcue::stereo_all ALIAS depthcue_stereo_all)
-
 if(DEPTHCUE_HAVE_OPENCV)
   file(GLOB DEPTHCUE_STEREO_CV_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cv/*.cpp)
   add_library(depthcue_stereo_cv STATIC ${DEPTHCUE_STEREO_CV_SOURCES})
@@ -37,13 +33,6 @@ if(DEPTHCUE_HAVE_OPENCV)
   target_link_options(depthcue_stereo_cv INTERFACE "LINKER:--undefined=depthcue_stereo_opencv_backend"
                       "LINKER:--undefined=depthcue_stereo_opencv_calibration_reader")
   add_library(depthcue::stereo_cv ALIAS depthcue_stereo_cv)
-  target_link_libraries(depthcue_stereo_all INTERFACE depthcue_stereo_cv)
 else()
   message(STATUS "depthcue: skipping depthcue_stereo_cv and the opencv stereo backend (no OpenCV)")
-endif()
-
-# The CUDA backend's target is defined later (cuda/stereo); names resolve at
-# generate time.
-if(DEPTHCUE_HAVE_CUDA AND EXISTS ${PROJECT_SOURCE_DIR}/cuda/stereo/CMakeLists.txt)
-  target_link_libraries(depthcue_stereo_all INTERFACE depthcue_cuda_stereo)
 endif()

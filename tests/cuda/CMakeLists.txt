@@ -11,7 +11,7 @@ if(TARGET depthcue_cuda_pipeline)
     LIBS depthcue_cuda_pipeline depthcue_sdk)
   depthcue_add_gtest(depthcue_cuda_pipeline_tests
     SOURCES test_stages.cpp test_pipeline_parity.cpp
-    LIBS depthcue_cuda_pipeline depthcue_backends depthcue_sdk
+    LIBS depthcue_cuda_pipeline depthcue_pipeline_all depthcue_sdk
     LABELS gpu)
   # The temporal disparity filter: its kernel emulated on the CPU (CI) and on the
   # GPU (label gpu), both against the CPU filter bit for bit.

@@ -1,5 +1,6 @@
 // The DepthCuePipeline interface of the CPU backend: argument checks, 8-bit
-// pass-through, no allocation in the per-frame path, backend selection.
+// pass-through, no allocation in the per-frame path, backend selection and the
+// registry backends join.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -138,6 +139,56 @@ TEST(Backends, ParseAndSelect) {
     EXPECT_EQ(s.code(), StatusCode::kUnavailable);
     EXPECT_FALSE(s.message().empty());
   }
+}
+
+// The registry that backend libraries join (depthcue/backends.h): this binary links
+// no CUDA backend, so a stand-in takes the kCuda slot, and the test gives it back.
+std::unique_ptr<DepthCuePipeline> refusing_backend(Status* why) {
+  *why = {StatusCode::kUnavailable, "stand-in: no GPU here"};
+  return nullptr;
+}
+std::unique_ptr<DepthCuePipeline> cpu_standing_in(Status* why) {
+  *why = Status::ok();
+  return make_cpu_pipeline();
+}
+
+TEST(Backends, ARegisteredBackendIsWhatCudaAndAutoMake) {
+  ASSERT_FALSE(has_pipeline_backend(Backend::kCuda)) << "this binary links no CUDA backend";
+  EXPECT_TRUE(has_pipeline_backend(Backend::kCpu));
+  // kCpu is built in and kAuto is a choice: neither can be replaced.
+  EXPECT_FALSE(register_pipeline_backend(Backend::kCpu, &cpu_standing_in));
+  EXPECT_FALSE(register_pipeline_backend(Backend::kAuto, &cpu_standing_in));
+
+  Status s;
+  std::string note;
+  auto none = make_pipeline(Backend::kCuda, &s, &note);
+  EXPECT_EQ(none, nullptr);
+  EXPECT_EQ(s.code(), StatusCode::kUnavailable);
+  EXPECT_NE(s.message().find("no CUDA backend"), std::string::npos) << s.message();
+
+  // A backend that cannot run here: its own reason reaches the caller, and auto
+  // falls back to the CPU saying that reason once.
+  ASSERT_TRUE(register_pipeline_backend(Backend::kCuda, &refusing_backend));
+  EXPECT_TRUE(built_with_cuda());
+  EXPECT_EQ(make_pipeline(Backend::kCuda, &s, &note), nullptr);
+  EXPECT_EQ(s.code(), StatusCode::kUnavailable);
+  EXPECT_EQ(s.message(), "stand-in: no GPU here");
+  auto fallback = make_pipeline(Backend::kAuto, &s, &note);
+  ASSERT_TRUE(fallback);
+  EXPECT_TRUE(s.is_ok());
+  EXPECT_STREQ(fallback->name(), "cpu");
+  EXPECT_NE(note.find("stand-in: no GPU here"), std::string::npos) << note;
+
+  // A backend that runs: cuda and auto both make it, and auto says nothing.
+  ASSERT_TRUE(register_pipeline_backend(Backend::kCuda, &cpu_standing_in));
+  auto made = make_pipeline(Backend::kCuda, &s, &note);
+  ASSERT_TRUE(made) << s.to_string();
+  auto chosen = make_pipeline(Backend::kAuto, &s, &note);
+  ASSERT_TRUE(chosen);
+  EXPECT_TRUE(note.empty()) << note;
+
+  ASSERT_TRUE(register_pipeline_backend(Backend::kCuda, nullptr));  // back to none
+  EXPECT_FALSE(has_pipeline_backend(Backend::kCuda));
 }
 
 }  // namespace

@@ -21,7 +21,7 @@ endif()
 if(TARGET depthcue-render)
   depthcue_add_gtest(depthcue_render_tests
     SOURCES test_render.cpp
-    LIBS depthcue_sdk_cv depthcue_backends)
+    LIBS depthcue_sdk_cv depthcue_pipeline_all)
   if(TARGET depthcue_render_tests)
     target_compile_definitions(depthcue_render_tests PRIVATE
       DEPTHCUE_RENDER_EXE="$<TARGET_FILE:depthcue-render>")
@@ -49,4 +49,12 @@ if(TARGET depthcue_focus_track)
   depthcue_add_gtest(depthcue_focus_track_tests
     SOURCES test_focus_track.cpp
     LIBS depthcue_focus_track)
+endif()
+
+# depthcue-soak's judges: the growth rule over a run's samples and the frame-counter
+# check of a client that keeps up (the soak itself is the CTest test soak.60s).
+if(TARGET depthcue_soak_lib)
+  depthcue_add_gtest(depthcue_soak_tests
+    SOURCES test_soak.cpp
+    LIBS depthcue_soak_lib)
 endif()
