@@ -331,6 +331,11 @@ void run_case(const Case& c) {
   pl.tuning.aggregation = Aggregation::kPathLines;
   pl.name = c.name + " [path lines]";
   run_one(pl);
+  if (::testing::Test::HasFatalFailure()) return;
+  // The same step without Hopper's DPX instructions gives the same bits.
+  pl.tuning.dpx = false;
+  pl.name = c.name + " [path lines, no DPX]";
+  run_one(pl);
 }
 
 st::SgmParams params(int n, int dmin, int paths, st::CensusType census = st::CensusType::k9x7) {
@@ -714,6 +719,16 @@ TEST(GpuParity, PathLineTuningErrorsNameTheField) {
   b = t;
   b.prefetch = false;
   refused(b, "tuning.prefetch");
+  b = t;
+  b.dpx = false;
+  EXPECT_TRUE(sgm.initialize(params(128, 0, 8), 64, 32, b).is_ok()) << "the path lines take dpx = false";
+  EXPECT_FALSE(sgm.tuning().dpx);
+  SweepTuning strips_no_dpx;
+  strips_no_dpx.aggregation = Aggregation::kStrips;
+  strips_no_dpx.dpx = false;
+  const Status sd = sgm.initialize(params(128, 0, 8), 64, 32, strips_no_dpx);
+  EXPECT_EQ(sd.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(sd.to_string().find("tuning.dpx = false is a path-line setting"), std::string::npos) << sd.to_string();
   b = t;
   b.aggregation = static_cast<Aggregation>(9);
   const Status r = sgm.initialize(params(128, 0, 8), 64, 32, b);

@@ -268,6 +268,15 @@ int run_pipeline(Context& ctx) {
         "paper's USM includes its decomposition");
     add("  + desaturation (marginal)", marginal(rec[5], rec[4]), 0, kPaperSaturation);
 
+    // The product's refined disparity (Refinement::kFillMedian, the default): the
+    // background fill and the weighted median of the holes, over the joint pass's
+    // levels. It writes the unweighted-disparity scratch, so it runs after the
+    // recomposition rows (which read that scratch) and before the end-to-end rows.
+    // Bytes: the image and D_0 read, the filled map written and read, D_c written.
+    const Timing fill = time([&](int r) { ok(frame(r).gpu->enqueue_fill_median(frame(r).in, all, st), "fill_median"); });
+    add("fill median: D_c (background fill + weighted median)", fill, 3.0 + 4.0 + 4.0 + 4.0 + 4.0, -1,
+        "radius " + std::to_string(all.fill_median.radius) + ", in the end-to-end rows");
+
     // End to end: 8-bit sRGB + disparity in device memory -> 8-bit sRGB + refined
     // disparity, the whole frame as one CUDA graph launch.
     const double e2e_bytes = 23.0 + joint_total_bytes + masked_bytes(n) + recompose_bytes(n, true, true);

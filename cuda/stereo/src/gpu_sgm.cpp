@@ -184,6 +184,9 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     t.wta = WtaStage::kSeparate;
   }
   const bool lines_design = t.aggregation == Aggregation::kPathLines;
+  if (!t.dpx && !lines_design)
+    return {StatusCode::kInvalidArgument,
+            "tuning.dpx = false is a path-line setting: the strips take only true (set tuning.aggregation = kPathLines)"};
   if (t.kernel != SweepKernel::kAuto && t.kernel != SweepKernel::kPixelWarps && t.kernel != SweepKernel::kLineGroups)
     return {StatusCode::kInvalidArgument,
             "tuning.kernel = " + std::to_string(static_cast<int>(t.kernel)) + " is not a SweepKernel"};
@@ -439,6 +442,7 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     la.p2 = params_.p2;
     la.adaptive = params_.adaptive_p2 ? 1 : 0;
     la.adaptive_scale = params_.adaptive_p2_scale;
+    la.dpx = tuning_.dpx ? 1 : 0;
     la.census_left = census_l_;
     la.census_right = census_r_;
     la.grey = grey_;

@@ -83,7 +83,7 @@ __device__ __forceinline__ void load_step(const LineArgs& a, int x, int y, int k
   s.g = a.adaptive ? static_cast<int>(__ldg(a.grey + row + x)) : 0;
 }
 
-template <int DPL, bool H8>
+template <int DPL, bool H8, bool DPX>
 __global__ void __launch_bounds__(kLineWarps * 32) path_lines_kernel(LineArgs a) {
   __shared__ std::uint16_t p2tab[256];
   for (int i = threadIdx.x; i < 256; i += blockDim.x)
@@ -134,7 +134,7 @@ __global__ void __launch_bounds__(kLineWarps * 32) path_lines_kernel(LineArgs a)
     g_last = cur.g;
     Vec<DPL> Ln;
     std::uint32_t mn;
-    path_step<DPL>(L, m, t > 0, C, p1x2, p2, mask, lane, Ln, &mn);
+    path_step<DPL, DPX>(L, m, t > 0, C, p1x2, p2, mask, lane, Ln, &mn);
     store_h<DPL, H8>(out + (pix * DP + k0) * HB, Ln);
     L = Ln;
     m = mn;
@@ -149,7 +149,10 @@ template <int DPL, bool H8>
 cudaError_t launch_dh(const LineArgs& a, cudaStream_t stream) {
   const int lines = a.first_line[a.paths];
   const int blocks = (lines + kLineWarps - 1) / kLineWarps;
-  path_lines_kernel<DPL, H8><<<blocks, kLineWarps * 32, 0, stream>>>(a);
+  if (a.dpx)
+    path_lines_kernel<DPL, H8, true><<<blocks, kLineWarps * 32, 0, stream>>>(a);
+  else
+    path_lines_kernel<DPL, H8, false><<<blocks, kLineWarps * 32, 0, stream>>>(a);
   return cudaGetLastError();
 }
 

@@ -1,4 +1,4 @@
-// Private: what the aggregation kernels share (sweep.cu's strips and
+// Private: what the aggregation kernels share (the strip kernels and
 // horizontal paths, lines.cu's path lines): a lane's vector of DPL path costs as
 // packed 16-bit pairs, its loads and stores (8-bit path volumes included), and
 // one path step with Hopper's DPX instructions (emulated on earlier GPUs).
@@ -79,7 +79,11 @@ __device__ __forceinline__ void store_h(void* p, const Vec<DPL>& v) {
 // where P is the predecessor's vector and m its minimum; with no predecessor
 // (valid == false) P = 0 and m = 0, which gives L = C. Indices >= n are set to
 // kPad. Returns the warp-wide minimum of the new vector in *out_min.
-template <int DPL>
+// DPX = false: the same step from plain packed 16-bit minimum and addition
+// (__vminu2, 32-bit add; no carry crosses a half, every value < 2^16), the
+// formulation without Hopper's instructions, so that both can be measured on one
+// card; the result is the same.
+template <int DPL, bool DPX = true>
 __device__ __forceinline__ void path_step(const Vec<DPL>& prev, std::uint32_t prev_min, bool valid,
                                           const Vec<DPL>& cost, std::uint32_t p1x2, std::uint32_t p2,
                                           const Vec<DPL>& mask, int lane, Vec<DPL>& out, std::uint32_t* out_min) {
@@ -101,7 +105,11 @@ __device__ __forceinline__ void path_step(const Vec<DPL>& prev, std::uint32_t pr
     const std::uint32_t hi = i == NP - 1 ? right : P[i + 1];
     const std::uint32_t qm = __byte_perm(lo, P[i], 0x5432);  // (P(k-1), P(k)) for k = 2i, 2i+1
     const std::uint32_t qp = __byte_perm(P[i], hi, 0x5432);  // (P(k+1), P(k+2))
-    const std::uint32_t t = __vimin3_u16x2(P[i], __viaddmin_u16x2(qm, p1x2, mp2), qp + p1x2);
+    std::uint32_t t;
+    if constexpr (DPX)
+      t = __vimin3_u16x2(P[i], __viaddmin_u16x2(qm, p1x2, mp2), qp + p1x2);
+    else
+      t = __vminu2(__vminu2(P[i], __vminu2(qm + p1x2, mp2)), qp + p1x2);
     // t >= m in each half and the result < 2^16: plain 32-bit arithmetic is exact.
     std::uint32_t L = t + cost.w[i] - m2;
     L = (L & ~mask.w[i]) | (kPad2 & mask.w[i]);

@@ -23,8 +23,9 @@ cudaError_t launch_census(const void* left, std::size_t left_pitch, const void* 
 cudaError_t launch_cost_volume(const std::uint64_t* cl, const std::uint64_t* cr, int width, int height, int dmin,
                                int n, int max_cost, std::uint8_t* cost, cudaStream_t stream);
 
-// sweep.cu: the aggregation (horizontal paths, then the forward and backward
-// strips; the file's header explains the scheme).
+// The strip aggregation (strip_common.cuh explains the scheme): horizontal.cu
+// (the horizontal paths), then the forward and backward strip passes,
+// strip_line_groups.cu or strip_pixel_warps.cu.
 struct SweepArgs {
   int width = 0, height = 0;
   int dmin = 0, ndisp = 0, max_cost = 0;
@@ -64,15 +65,27 @@ int group_lines_for(int dpl);
 int group_max_warps();
 /// Dynamic shared memory of one line-group block of `warps` warps.
 std::size_t group_smem_bytes(bool forward, int dpl, int warps, int g);
-/// Raises the strip (groups: line-group) kernels' dynamic shared memory limit to `bytes`.
-cudaError_t strip_set_smem_limit(bool groups, bool forward, int dpl, bool eight, bool h8, std::size_t bytes);
-/// The horizontal paths of every row, both directions, into a.hpath.
+/// The horizontal paths of every row, both directions, into a.hpath (horizontal.cu).
 cudaError_t launch_horizontal(int dpl, bool h8, const SweepArgs& a, cudaStream_t stream);
-/// One pass over the strips: strip_kernel, or (groups) group_kernel, whose strips
-/// are a.group_lines * a.strip_warps lines.
-cudaError_t launch_strips(bool groups, bool forward, int dpl, bool eight, bool h8, const SweepArgs& a,
-                          std::size_t smem, cudaStream_t stream);
-/// right_best[i] = key[i] & 0xFFFF, or -1 where no left pixel reached it.
+/// Raise a strip kernel's dynamic shared memory limit to `bytes`.
+cudaError_t pixel_strips_set_smem_limit(bool forward, int dpl, bool eight, bool h8, std::size_t bytes);
+cudaError_t group_strips_set_smem_limit(bool forward, int dpl, bool eight, bool h8, std::size_t bytes);
+/// One pass over the strips: the pixel warps' strip_kernel, or the line groups'
+/// group_kernel, whose strips are a.group_lines * a.strip_warps lines.
+cudaError_t launch_pixel_strips(bool forward, int dpl, bool eight, bool h8, const SweepArgs& a, std::size_t smem,
+                                cudaStream_t stream);
+cudaError_t launch_group_strips(bool forward, int dpl, bool eight, bool h8, const SweepArgs& a, std::size_t smem,
+                                cudaStream_t stream);
+inline cudaError_t strip_set_smem_limit(bool groups, bool forward, int dpl, bool eight, bool h8, std::size_t bytes) {
+  return groups ? group_strips_set_smem_limit(forward, dpl, eight, h8, bytes)
+                : pixel_strips_set_smem_limit(forward, dpl, eight, h8, bytes);
+}
+inline cudaError_t launch_strips(bool groups, bool forward, int dpl, bool eight, bool h8, const SweepArgs& a,
+                                 std::size_t smem, cudaStream_t stream) {
+  return groups ? launch_group_strips(forward, dpl, eight, h8, a, smem, stream)
+                : launch_pixel_strips(forward, dpl, eight, h8, a, smem, stream);
+}
+/// right_best[i] = key[i] & 0xFFFF, or -1 where no left pixel reached it (wta.cu).
 cudaError_t launch_right_best(const std::uint32_t* key, std::int16_t* out, int n, cudaStream_t stream);
 
 // lines.cu: the path-line aggregation (Aggregation::kPathLines), every path in
@@ -83,6 +96,7 @@ struct LineArgs {
   int p1 = 0, p2 = 0;
   int adaptive = 0, adaptive_scale = 16;
   int paths = 8;
+  int dpx = 1;              // 0: the path step without Hopper's DPX instructions (path_step.cuh)
   int slot_dir[8] = {};     // launch order: slot s holds direction slot_dir[s] (path_line_layout)
   int first_line[9] = {};   // the first line of slot s; first_line[paths] = all lines
   const std::uint64_t* census_left = nullptr;

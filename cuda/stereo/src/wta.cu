@@ -171,6 +171,15 @@ __global__ void __launch_bounds__(kWtaThreads) wta_kernel(WtaArgs a) {
   }
 }
 
+// The right view's winner of every right pixel from the keys the winner-takes-all
+// left (min of S << 16 | k), for the left-right check.
+__global__ void __launch_bounds__(256) right_best_kernel(const std::uint32_t* key, std::int16_t* out, int n) {
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i >= n) return;
+  const std::uint32_t k = key[i];
+  out[i] = k == 0xFFFFFFFFu ? std::int16_t{-1} : static_cast<std::int16_t>(k & 0xFFFFu);
+}
+
 template <int P>
 cudaError_t launch_p(const WtaArgs& a, cudaStream_t stream) {
   constexpr std::size_t smem = WtaLayout<P>::kBytes;
@@ -195,6 +204,11 @@ cudaError_t launch_wta(int padded, const WtaArgs& a, cudaStream_t stream) {
     case 512: return launch_p<512>(a, stream);
     default: return cudaErrorInvalidValue;
   }
+}
+
+cudaError_t launch_right_best(const std::uint32_t* key, std::int16_t* out, int n, cudaStream_t stream) {
+  right_best_kernel<<<(n + 255) / 256, 256, 0, stream>>>(key, out, n);
+  return cudaGetLastError();
 }
 
 }  // namespace depthcue::cuda::stereo::detail

@@ -123,6 +123,11 @@ struct SweepTuning {
   /// disparities, or 2 (more warps, fewer lines each).
   int lines_per_warp = 0;
   bool prefetch = true; ///< pixel warps: fetch a strip row's inputs two rows ahead into shared memory (cp.async)
+  /// Path lines: the path step with Hopper's DPX instructions (`__viaddmin_u16x2`,
+  /// `__vimin3_u16x2`; emulated by the compiler before sm_90). false: the same step
+  /// from plain packed 16-bit minima, to measure both on one card; the maps are the
+  /// same. The strips take only true.
+  bool dpx = true;
 };
 
 class GpuSgm {
