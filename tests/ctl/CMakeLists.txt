@@ -11,4 +11,9 @@ if(TARGET depthcue_ctl_tests)
   target_compile_definitions(depthcue_ctl_tests PRIVATE DEPTHCUE_CTL_PATH="$<TARGET_FILE:depthcue-ctl>"
                                                         DEPTHCUED_PATH="$<TARGET_FILE:depthcued>")
   add_dependencies(depthcue_ctl_tests depthcue-ctl depthcued)
+  # record --codec h264 is checked by decoding its file with FFmpeg through OpenCV's videoio.
+  if(TARGET opencv_videoio)
+    target_link_libraries(depthcue_ctl_tests PRIVATE opencv_videoio opencv_core)
+    target_compile_definitions(depthcue_ctl_tests PRIVATE DEPTHCUE_WITH_VIDEOIO=1)
+  endif()
 endif()

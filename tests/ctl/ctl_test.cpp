@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#if defined(DEPTHCUE_WITH_VIDEOIO)
+#include <opencv2/videoio.hpp>
+#endif
 
 #include "depthcue/protocol/adapter.h"
 #include "process.h"
@@ -282,6 +285,44 @@ TEST_F(Ctl, RecordFrames) {
   EXPECT_EQ("frame_000000.ppm", json::parse(index.substr(0, index.find('\n')))["file"]);
   expect_failure(ctl({"record", dir_.file("rec2"), "--frames", "0"}), 2, "--frames");
 }
+
+#if defined(DEPTHCUE_WITH_VIDEOIO)
+// record --codec h264 writes one Annex-B file that FFmpeg (through OpenCV's
+// VideoCapture: its own demuxer and decoder, not the SDK's) plays to the end.
+TEST_F(Ctl, RecordH264WritesAStreamFfmpegDecodes) {
+  const int n = 12;
+  RunResult r = ctl({"record", dir_.file("h264"), "--frames", std::to_string(n), "--codec", "h264",
+                     "--h264-bitrate-kbps", "4000", "--h264-refresh-frames", "5", "--json"});
+  ASSERT_EQ(0, r.status) << r.err;
+  EXPECT_EQ(n, parse(r.out)["frames"]);
+  const std::string path = dir_.file("h264/stream.h264");
+  ASSERT_TRUE(exists(path));
+  EXPECT_FALSE(exists(path + ".part"));
+  const std::string bytes = read_text(path);
+  ASSERT_GT(bytes.size(), 4u);
+  EXPECT_EQ(std::string("\0\0\0\1", 4), bytes.substr(0, 4)) << "Annex-B: a start code first";
+  const std::string index = read_text(dir_.file("h264/frames.jsonl"));
+  ASSERT_EQ(n, lines(index)) << index;
+  const json first = json::parse(index.substr(0, index.find('\n')));
+  EXPECT_EQ("stream.h264", first["file"]);
+  EXPECT_EQ(0, first["offset"]);
+  EXPECT_EQ(true, first["keyframe"]);
+  EXPECT_EQ("CODEC_H264", first["codec"]);
+
+  cv::VideoCapture cap(path, cv::CAP_FFMPEG);
+  ASSERT_TRUE(cap.isOpened()) << path;
+  cv::Mat picture;
+  int decoded = 0;
+  while (cap.read(picture)) {
+    EXPECT_EQ(CV_8UC3, picture.type());
+    EXPECT_GT(picture.cols, 0);
+    ++decoded;
+  }
+  EXPECT_EQ(n, decoded);
+  expect_failure(ctl({"record", dir_.file("h264b"), "--frames", "2", "--codec", "h264", "--h264-bitrate-kbps", "5"}),
+                 4, "subscribe.h264_bitrate_kbps");
+}
+#endif
 
 TEST_F(Ctl, DiscoverOnLoopback) {
   const std::string at = "127.0.0.1:" + std::to_string(daemon_.discovery_port());

@@ -15,6 +15,7 @@
 //   2 bad command line   3 device unreachable or lost   4 the device refused
 //   5 local file error   1 anything else
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -622,7 +623,16 @@ int cmd_snapshot(const std::string& file, const std::string& stream_name) {
   return kOk;
 }
 
-int cmd_record(const std::string& dir, int frames, const std::string& stream_name, const std::string& codec_name) {
+/// The codec settings of `record` (0 = the device's defaults).
+struct RecordCodec {
+  int jpeg_quality = 0;
+  int h264_bitrate_kbps = 0;
+  int h264_vbv_buffer_kbit = 0;
+  int h264_refresh_frames = 0;
+};
+
+int cmd_record(const std::string& dir, int frames, const std::string& stream_name, const std::string& codec_name,
+               const RecordCodec& rc_codec) {
   proto::StreamKind stream;
   Status s = proto::parse_stream_kind(stream_name, &stream);
   if (!s.is_ok()) return fail(kUsage, s.message(), s.code());
@@ -643,7 +653,28 @@ int cmd_record(const std::string& dir, int frames, const std::string& stream_nam
   } else if (!(s = proto::parse_codec(codec_name, &o.codec)).is_ok()) {
     return fail(kUsage, s.message(), s.code());
   }
+  o.jpeg_quality = rc_codec.jpeg_quality;
+  o.h264_bitrate_kbps = rc_codec.h264_bitrate_kbps;
+  o.h264_vbv_buffer_kbit = rc_codec.h264_vbv_buffer_kbit;
+  o.h264_refresh_frames = rc_codec.h264_refresh_frames;
+  const bool h264 = o.codec == proto::Codec::kH264;
+  if (h264 && !dev->info().capabilities.has_codec(proto::Codec::kH264))
+    return fail(kUsage, "--codec h264: the device does not offer H.264 (a build without x264)", StatusCode::kUnavailable);
   const std::string ext = stream == proto::StreamKind::kDisparity ? ".pfm" : (o.codec == proto::Codec::kJpeg ? ".jpg" : ".ppm");
+  // H.264: one Annex-B file of every access unit in order (the device starts the
+  // subscription on a keyframe with its SPS and PPS, so the file plays from its
+  // first byte), written as stream.h264.part and renamed when complete.
+  const std::string h264_path = dir + "/stream.h264";
+  FILE* h264_file = nullptr;
+  if (h264 && (h264_file = std::fopen((h264_path + ".part").c_str(), "wb")) == nullptr)
+    return fail(kLocalFile, h264_path + ".part: cannot create: " + std::strerror(errno), StatusCode::kIoError);
+  struct Closer {
+    FILE*& f;
+    ~Closer() {
+      if (f != nullptr) std::fclose(f);
+    }
+  } closer{h264_file};
+  std::uint64_t h264_bytes = 0;
   auto sub = dev->subscribe(o, &s, 64);
   if (!sub) return fail_request(*dev, s);
   std::string index;
@@ -655,23 +686,44 @@ int cmd_record(const std::string& dir, int frames, const std::string& stream_nam
       return fail(kUnreachable, "no frame for " + std::to_string(g.timeout_ms) + " ms after " + std::to_string(got) +
                                     " frames (" + dev->last_error() + ")",
                   StatusCode::kTimeout);
-    char name[64];
-    std::snprintf(name, sizeof name, "frame_%06d%s", got, ext.c_str());
-    s = host::write_frame(f, dir + "/" + name);
-    if (!s.is_ok()) return fail(kLocalFile, s.message(), s.code());
     json line = parse(proto::to_json(f.meta));
-    line["file"] = name;
+    if (h264) {
+      if (std::fwrite(f.payload.data(), 1, f.payload.size(), h264_file) != f.payload.size())
+        return fail(kLocalFile, h264_path + ".part: write failed: " + std::strerror(errno), StatusCode::kIoError);
+      line["file"] = "stream.h264";
+      line["offset"] = h264_bytes;
+      line["bytes"] = f.payload.size();
+      h264_bytes += f.payload.size();
+    } else {
+      char name[64];
+      std::snprintf(name, sizeof name, "frame_%06d%s", got, ext.c_str());
+      s = host::write_frame(f, dir + "/" + name);
+      if (!s.is_ok()) return fail(kLocalFile, s.message(), s.code());
+      line["file"] = name;
+    }
     line["receive_time_unix_ns"] = f.receive_time_unix_ns;
     index += line.dump() + "\n";
     if (got == 0) first_seq = f.meta.output_sequence;
     last_seq = f.meta.output_sequence;
     ++got;
   }
+  if (h264) {
+    const bool ok = std::fflush(h264_file) == 0 && ::fsync(fileno(h264_file)) == 0;
+    std::fclose(h264_file);
+    h264_file = nullptr;
+    if (!ok || std::rename((h264_path + ".part").c_str(), h264_path.c_str()) != 0)
+      return fail(kLocalFile, h264_path + ": cannot complete: " + std::strerror(errno), StatusCode::kIoError);
+  }
   s = io::write_file_atomically(dir + "/frames.jsonl", index.data(), index.size());
   if (!s.is_ok()) return fail(kLocalFile, s.message(), s.code());
   const std::uint64_t lost = (last_seq - first_seq + 1) - static_cast<std::uint64_t>(got);
   if (g.json)
     print_json({{"ok", true}, {"dir", dir}, {"frames", got}, {"lost", lost}, {"dropped_on_host", sub->dropped_on_host()}});
+  else if (h264)
+    std::printf("recorded %d frames into %s (H.264, %llu bytes; frames.jsonl has their headers and offsets; %llu "
+                "lost on the way)\n",
+                got, h264_path.c_str(), static_cast<unsigned long long>(h264_bytes),
+                static_cast<unsigned long long>(lost));
   else
     std::printf("recorded %d frames into %s (frames.jsonl has their headers; %llu lost on the way)\n", got, dir.c_str(),
                 static_cast<unsigned long long>(lost));
@@ -990,7 +1042,17 @@ int main(int argc, char** argv) {
   record->add_option("DIR", rec_dir, "output folder (created if missing)")->required();
   record->add_option("--frames", rec_frames, "how many frames")->required();
   record->add_option("--stream", rec_stream, "enhanced, disparity or raw")->capture_default_str();
-  record->add_option("--codec", rec_codec, "raw or jpeg (default: jpeg where the device has it)");
+  record->add_option("--codec", rec_codec,
+                     "raw, jpeg (frame_NNNNNN.jpg) or h264 (one Annex-B file, stream.h264); default: jpeg where the "
+                     "device has it");
+  RecordCodec rec_settings;
+  record->add_option("--jpeg-quality", rec_settings.jpeg_quality, "jpeg: [1, 100]; 0 = the device's default (85)");
+  record->add_option("--h264-bitrate-kbps", rec_settings.h264_bitrate_kbps,
+                     "h264: the bitrate cap, kbit/s, [100, 100000]; 0 = the device's default (20000)");
+  record->add_option("--h264-vbv-kbit", rec_settings.h264_vbv_buffer_kbit,
+                     "h264: the VBV buffer, kbit, [10, 100000]; 0 = bitrate / 15");
+  record->add_option("--h264-refresh-frames", rec_settings.h264_refresh_frames,
+                     "h264: the intra-refresh period, frames, [2, 300]; 0 = 7");
 
   auto* credentials = app.add_subcommand(
       "credentials", "provision credentials (on the device, or with its store at hand): credentials create --role "
@@ -1067,7 +1129,7 @@ int main(int argc, char** argv) {
   if (*reset) return cmd_reset();
   if (*stats) return cmd_stats(watch, interval_ms, count);
   if (*snapshot) return cmd_snapshot(snap_file, snap_stream);
-  if (*record) return cmd_record(rec_dir, rec_frames, rec_stream, rec_codec);
+  if (*record) return cmd_record(rec_dir, rec_frames, rec_stream, rec_codec, rec_settings);
   if (*watch_cmd) {
     watch_limits.frozen_after = std::chrono::milliseconds(watch_frozen_ms);
     watch_limits.late_after = std::chrono::milliseconds(watch_late_ms);
