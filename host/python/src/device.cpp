@@ -733,10 +733,18 @@ void bind_device(py::module_& m) {
           },
           py::arg("stream") = "enhanced", py::arg("codec") = "raw", py::kw_only(), py::arg("timeout") = 5.0,
           py::arg("jpeg_quality") = 0, "The next Frame of a stream, once (Timeout if none comes in time).")
-      .def("close", &PyDevice::close,
-           "Disconnects (the SDK's threads stop; subscriptions end; frames stay valid). Idempotent.")
+      .def(
+          "close",
+          [](PyDevice& d) {
+            py::gil_scoped_release nogil;  // the SDK's threads are joined: other Python threads run meanwhile
+            d.close();
+          },
+          "Disconnects (the SDK's threads stop; subscriptions end; frames stay valid). Idempotent.")
       .def("__enter__", [](py::object self) { return self; })
-      .def("__exit__", [](PyDevice& d, py::args) { d.close(); })
+      .def("__exit__", [](PyDevice& d, py::args) {
+        py::gil_scoped_release nogil;
+        d.close();
+      })
       .def("__repr__", [](const PyDevice& d) {
         return "Device(" + d.uri() + (d.closed() ? ", closed" : "") + ")";
       });

@@ -225,7 +225,8 @@ def test_closed_device_raises_and_closes_once(daemon):
 @pytest.mark.parametrize("uri, error", [
     ("nonsense://x", depthcue.InvalidArgument),
     ("tcp://127.0.0.1", depthcue.InvalidArgument),
-    ("tcp://no-such-host.invalid:7530", depthcue.NotFound),
+    # NotFound where a resolver answers, Unavailable where none can be reached.
+    ("tcp://no-such-host.invalid:7530", (depthcue.NotFound, depthcue.Unavailable)),
 ])
 def test_connect_failures_raise(uri, error):
     with pytest.raises(error):
