@@ -57,6 +57,7 @@ from ._depthcue import (  # noqa: F401
     Subscription,
     SubscriptionStatistics,
     UsbCamera,
+    UsbWatcher,
     config_paths,
     connect,
     discover,

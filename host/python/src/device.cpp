@@ -317,6 +317,35 @@ py::array frame_array(py::object self_obj) {
   return a;
 }
 
+// USB hotplug as Python reads it: the SDK's watcher thread pushes, next() pops.
+class UsbEventQueue {
+ public:
+  void push(host::UsbCameraEventKind k, const host::UsbCamera& c) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (q_.size() >= EventQueue::kMaxEvents) q_.pop_front();
+    q_.emplace_back(k, c);
+    cv_.notify_all();
+  }
+  bool pop(std::pair<host::UsbCameraEventKind, host::UsbCamera>* out, milliseconds slice) {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait_for(lock, slice, [&] { return !q_.empty(); });
+    if (q_.empty()) return false;
+    *out = std::move(q_.front());
+    q_.pop_front();
+    return true;
+  }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::pair<host::UsbCameraEventKind, host::UsbCamera>> q_;
+};
+
+struct PyUsbWatcher {
+  std::shared_ptr<UsbEventQueue> queue = std::make_shared<UsbEventQueue>();
+  std::unique_ptr<host::UsbCameraWatcher> watcher;
+};
+
 struct Discovered {
   std::string uri, transport, model, name, protocol, reply_from;
   std::string serial, description, open_error;
@@ -873,6 +902,54 @@ void bind_device(py::module_& m) {
         return cams;
       },
       "Every depthcue camera attached over USB now (Unavailable in an SDK built without USB support).");
+
+  py::class_<PyUsbWatcher>(m, "UsbWatcher",
+                           "USB hotplug: depthcue cameras as they are plugged in and out. The SDK's "
+                           "watcher thread fills a queue (1024 at most, oldest dropped) that next() reads.")
+      .def(py::init([](bool report_present) {
+             auto w = std::make_unique<PyUsbWatcher>();
+             auto q = w->queue;
+             Status s;
+             {
+               py::gil_scoped_release nogil;
+               w->watcher = host::UsbCameraWatcher::start(
+                   [q](host::UsbCameraEventKind k, const host::UsbCamera& c) { q->push(k, c); }, report_present, &s);
+             }
+             if (!w->watcher) check(s.is_ok() ? Status(StatusCode::kInternal, "no USB watcher") : s);
+             return w;
+           }),
+           py::arg("report_present") = true,
+           "Starts watching; with report_present the cameras attached now come first as 'arrived'. "
+           "Raises Unavailable without USB support or hotplug (udev) here.")
+      .def(
+          "next",
+          [](PyUsbWatcher& self, std::optional<double> timeout_s) -> std::optional<py::tuple> {
+            if (!self.watcher) fail(StatusCode::kFailedPrecondition, "the USB watcher is closed");
+            const milliseconds total = timeout_s ? to_ms(*timeout_s, "timeout") : milliseconds(-1);
+            std::pair<host::UsbCameraEventKind, host::UsbCamera> e;
+            bool got = false;
+            auto q = self.queue;
+            wait_in_slices(total, [&](milliseconds slice) {
+              got = q->pop(&e, slice);
+              return got;
+            });
+            if (!got) return std::nullopt;
+            return py::make_tuple(std::string(host::to_string(e.first)), e.second);
+          },
+          py::arg("timeout") = py::none(),
+          "The next change as ('arrived' or 'left', UsbCamera), waiting at most `timeout` seconds "
+          "(None: until one comes) with the GIL released; None if none came.")
+      .def("close",
+           [](PyUsbWatcher& self) {
+             py::gil_scoped_release nogil;
+             self.watcher.reset();  // no callback runs after this
+           },
+           "Stops watching. Idempotent.")
+      .def("__enter__", [](py::object self) { return self; })
+      .def("__exit__", [](PyUsbWatcher& self, py::args) {
+        py::gil_scoped_release nogil;
+        self.watcher.reset();
+      });
 }
 
 }  // namespace depthcue::python

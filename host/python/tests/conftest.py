@@ -22,8 +22,9 @@ DEPTHCUED = os.environ.get("DEPTHCUED", "")
 class Daemon:
     """One depthcued process; start() waits for its ready file."""
 
-    def __init__(self, folder: pathlib.Path, extra=()):
+    def __init__(self, folder: pathlib.Path, extra=(), listen="tcp://127.0.0.1:0"):
         self.folder = folder
+        self.listen = listen
         self.config_dir = folder / "cfg"
         self.ready = folder / "ready.json"
         self.log = folder / "depthcued.log"
@@ -34,7 +35,7 @@ class Daemon:
 
     def start(self, timeout_s: float = 30.0) -> "Daemon":
         args = [DEPTHCUED, "--source", "synthetic", "--size", "160x120", "--fps", "20",
-                "--listen", "tcp://127.0.0.1:0", "--discovery-port", "0", "--ready-file", str(self.ready),
+                "--listen", self.listen, "--discovery-port", "0", "--ready-file", str(self.ready),
                 "--backend", "cpu", "--stereo", "none", "--config-dir", str(self.config_dir)] + self.extra
         with open(self.log, "wb") as log:
             self.proc = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT)

@@ -270,6 +270,15 @@ def test_usb_without_a_device_raises():
     except depthcue.Unavailable:
         cams = []
     assert isinstance(cams, list)
+    try:
+        watcher = depthcue.UsbWatcher(report_present=True)
+    except depthcue.Unavailable:  # no USB support or no hotplug here
+        return
+    with watcher:
+        assert watcher.next(timeout=0.2) is None  # nothing attached, nothing arrives
+    watcher.close()
+    with pytest.raises(depthcue.FailedPrecondition, match="closed"):
+        watcher.next(timeout=0)
 
 
 def test_discover_over_udp(daemon):

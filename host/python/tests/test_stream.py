@@ -277,3 +277,16 @@ def test_ctrl_c_interrupts_a_wait(daemon):
     out, err = p.communicate(timeout=30)
     assert p.returncode == 0, err
     assert out == "interrupted\n"
+
+
+def test_late_events(dev):
+    # Every frame is older than 1 ms on arrival (the device's own work takes
+    # longer): late is raised. New limits start every watch afresh.
+    dev.set_picture_watch(depthcue.PictureWatch(late_after_ms=1, late_clear_frames=1))
+    with dev.subscribe("enhanced", "jpeg") as sub:
+        e = wait_for_event(dev, "late", raised=True, subscription_id=sub.id)
+        assert e is not None, "no late event"
+        assert e.duration_ms > 1 and sub.late
+        dev.set_picture_watch(depthcue.PictureWatch(late_after_ms=10000, late_clear_frames=1))
+        assert sub.next(timeout=10) is not None and sub.next(timeout=10) is not None
+        assert not sub.late
