@@ -5,6 +5,7 @@
 
 #include "service_fixture.h"
 
+#include "depthcue/host/depthcue_c.h"
 #include "depthcue/host/device.h"
 #include "depthcue/stereo/calibration_file.h"
 
@@ -31,6 +32,32 @@ const std::string kCalib160 =
 std::string for_width(int w) {
   std::string s = kCalib160;
   return s.replace(s.find("width=160"), 9, "width=" + std::to_string(w));
+}
+
+// H.264 through the C ABI: access units in Annex-B form, the first with the SPS.
+TEST(HostCApi, H264FramesFromC) {
+  auto t = TestService::start();
+  ASSERT_TRUE(t);
+  depthcue_device* dev = nullptr;
+  ASSERT_EQ(DEPTHCUE_OK, depthcue_connect(t->uri.c_str(), &dev));
+  depthcue_subscription* sub = nullptr;
+  EXPECT_EQ(DEPTHCUE_INVALID_ARGUMENT, depthcue_subscribe(dev, DEPTHCUE_STREAM_ENHANCED, 4, 0.0f, 4, &sub))
+      << depthcue_last_error();
+  EXPECT_EQ(DEPTHCUE_INVALID_ARGUMENT,
+            depthcue_subscribe(dev, DEPTHCUE_STREAM_ENHANCED, DEPTHCUE_CODEC_H264, 10.0f, 4, &sub))  // rate != 0
+      << depthcue_last_error();
+  ASSERT_EQ(DEPTHCUE_OK, depthcue_subscribe(dev, DEPTHCUE_STREAM_ENHANCED, DEPTHCUE_CODEC_H264, 0.0f, 4, &sub))
+      << depthcue_last_error();
+  depthcue_frame f{};
+  ASSERT_EQ(DEPTHCUE_OK, depthcue_next_frame(sub, 10000, &f)) << depthcue_last_error();
+  EXPECT_EQ(DEPTHCUE_CODEC_H264, f.codec);
+  ASSERT_GT(f.size, 5u);
+  EXPECT_EQ(0, f.data[0]);
+  EXPECT_EQ(0, f.data[1]);
+  const std::size_t at = f.data[2] == 1 ? 3 : 4;  // after a 3- or 4-byte start code
+  EXPECT_EQ(7, f.data[at] & 0x1f) << "the SPS first; frame " << f.output_sequence << ", " << f.size << " bytes";
+  depthcue_unsubscribe(sub);
+  depthcue_disconnect(dev);
 }
 
 TEST(HostCApi, CalibrationFromC) {

@@ -84,7 +84,7 @@ void fill(const depthcue::host::Frame& f, depthcue_frame* out) {
 Status subscribe_options(int stream, int codec, float rate, proto::SubscribeOptions* o) {
   if (stream < 1 || stream > 3)
     return {StatusCode::kInvalidArgument, "stream = " + std::to_string(stream) + " is not a depthcue_stream"};
-  if (codec < 1 || codec > 2)
+  if (codec < 1 || codec > 3)
     return {StatusCode::kInvalidArgument, "codec = " + std::to_string(codec) + " is not a depthcue_codec"};
   o->stream = static_cast<proto::StreamKind>(stream);
   o->codec = static_cast<proto::Codec>(codec);

@@ -46,7 +46,11 @@ typedef enum depthcue_stream {
   DEPTHCUE_STREAM_RAW_LEFT = 3
 } depthcue_stream;
 
-typedef enum depthcue_codec { DEPTHCUE_CODEC_RAW = 1, DEPTHCUE_CODEC_JPEG = 2 } depthcue_codec;
+/* DEPTHCUE_CODEC_H264: each frame's data is one access unit, Annex-B (start codes);
+ * a subscription's frames in order are an H.264 stream (the first carries the SPS
+ * and PPS). The device's defaults (20000 kbit/s, 7-frame intra refresh); max_rate_fps
+ * must be 0. docs/PROTOCOL.md, "H.264". */
+typedef enum depthcue_codec { DEPTHCUE_CODEC_RAW = 1, DEPTHCUE_CODEC_JPEG = 2, DEPTHCUE_CODEC_H264 = 3 } depthcue_codec;
 
 typedef enum depthcue_pixel_format {
   DEPTHCUE_PIXEL_RGB8 = 1,          /* 3 bytes per pixel, R G B */
@@ -71,7 +75,7 @@ typedef struct depthcue_frame {
   uint32_t row_stride_bytes;      /* raw only; 0 for JPEG */
   uint64_t config_generation;
   uint64_t dropped_on_device;     /* frames this subscription lost on the device so far */
-  const uint8_t* data;            /* payload: raw rows or JPEG bytes */
+  const uint8_t* data;            /* payload: raw rows, JPEG bytes or an H.264 access unit */
   size_t size;
   int stale;                      /* 1: not live, the last good frame repeated while the camera is lost */
   /* Appended fields: the struct grew, so a program built against an older header must be rebuilt. */
