@@ -325,6 +325,63 @@ TEST(Adapter, FrameMetaRoundTripAndChecks) {
   EXPECT_EQ(StatusCode::kBadFormat, from_proto(p, &back, 1 << 20).code());
 }
 
+// H.264: the defaults resolved, the fields through the wire both ways, refusals
+// that name the field and the value as sent, and the fields ignored (0) with
+// another codec.
+TEST(Adapter, SubscribeOptionsH264) {
+  v1::SubscribeRequest r;
+  r.set_stream(v1::STREAM_KIND_ENHANCED);
+  r.set_codec(v1::CODEC_H264);
+  SubscribeOptions o;
+  std::string field;
+  ASSERT_TRUE(from_proto(r, &o, &field).is_ok());
+  EXPECT_EQ(Codec::kH264, o.codec);
+  EXPECT_EQ(kDefaultH264BitrateKbps, o.h264_bitrate_kbps);
+  EXPECT_EQ(kDefaultH264BitrateKbps / 15, o.h264_vbv_buffer_kbit);
+  EXPECT_EQ(kDefaultH264RefreshFrames, o.h264_refresh_frames);
+  o.h264_bitrate_kbps = 8000;
+  o.h264_vbv_buffer_kbit = 300;
+  o.h264_refresh_frames = 12;
+  v1::SubscribeRequest back;
+  to_proto(o, &back);
+  SubscribeOptions again;
+  ASSERT_TRUE(from_proto(back, &again, &field).is_ok());
+  EXPECT_EQ(8000, again.h264_bitrate_kbps);
+  EXPECT_EQ(300, again.h264_vbv_buffer_kbit);
+  EXPECT_EQ(12, again.h264_refresh_frames);
+
+  r.set_h264_refresh_frames(4294967295u);
+  EXPECT_EQ(StatusCode::kInvalidArgument, from_proto(r, &o, &field).code());
+  EXPECT_EQ("subscribe.h264_refresh_frames", field);
+  Status st = from_proto(r, &o, &field);
+  EXPECT_NE(std::string::npos, st.message().find("= 4294967295 is out of range [2, 300]")) << st.message();
+  r.set_h264_refresh_frames(0);
+  r.set_h264_vbv_buffer_kbit(9);
+  EXPECT_EQ(StatusCode::kInvalidArgument, from_proto(r, &o, &field).code());
+  EXPECT_EQ("subscribe.h264_vbv_buffer_kbit", field);
+  r.set_h264_vbv_buffer_kbit(0);
+  r.set_max_rate_fps(15);
+  EXPECT_EQ(StatusCode::kInvalidArgument, from_proto(r, &o, &field).code());
+  EXPECT_EQ("subscribe.max_rate_fps", field);
+  r.set_max_rate_fps(0);
+  r.set_stream(v1::STREAM_KIND_DISPARITY);
+  EXPECT_EQ(StatusCode::kInvalidArgument, from_proto(r, &o, &field).code());
+  EXPECT_EQ("subscribe.codec", field);
+
+  // JPEG: the H.264 fields, however odd, are ignored.
+  r.set_stream(v1::STREAM_KIND_ENHANCED);
+  r.set_codec(v1::CODEC_JPEG);
+  r.set_h264_bitrate_kbps(4294967295u);
+  r.set_h264_refresh_frames(1);
+  ASSERT_TRUE(from_proto(r, &o, &field).is_ok());
+  EXPECT_EQ(0, o.h264_bitrate_kbps);
+  EXPECT_EQ(0, o.h264_refresh_frames);
+  Codec c;
+  ASSERT_TRUE(parse_codec("h264", &c).is_ok());
+  EXPECT_EQ(Codec::kH264, c);
+  EXPECT_STREQ("h264", to_string(Codec::kH264));
+}
+
 TEST(Adapter, SubscribeOptionsDefaultsAndRanges) {
   v1::SubscribeRequest r;
   r.set_stream(v1::STREAM_KIND_ENHANCED);

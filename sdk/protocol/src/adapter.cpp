@@ -492,11 +492,30 @@ Status from_proto(const v1::SubscribeRequest& in, SubscribeOptions* out, std::st
   o.max_rate_fps = in.max_rate_fps();
   o.queue_depth = static_cast<int>(std::min<std::uint32_t>(in.queue_depth(), 1000));
   o.max_frames = in.max_frames();
-  // Clamped to int, still out of range where the wire value was.
-  constexpr std::uint32_t kIntMax = 0x7fffffff;
-  o.h264_bitrate_kbps = static_cast<int>(std::min(in.h264_bitrate_kbps(), kIntMax));
-  o.h264_vbv_buffer_kbit = static_cast<int>(std::min(in.h264_vbv_buffer_kbit(), kIntMax));
-  o.h264_refresh_frames = static_cast<int>(std::min(in.h264_refresh_frames(), kIntMax));
+  // normalise() checks ints; a wire value past int is refused here, as sent
+  // (the other codecs ignore these fields).
+  struct H264Field {
+    std::uint32_t wire;
+    int* out;
+    const char* path;
+    int lo, hi;
+  } h264_fields[] = {
+      {in.h264_bitrate_kbps(), &o.h264_bitrate_kbps, "subscribe.h264_bitrate_kbps", kMinH264BitrateKbps,
+       kMaxH264BitrateKbps},
+      {in.h264_vbv_buffer_kbit(), &o.h264_vbv_buffer_kbit, "subscribe.h264_vbv_buffer_kbit", kMinH264VbvBufferKbit,
+       kMaxH264VbvBufferKbit},
+      {in.h264_refresh_frames(), &o.h264_refresh_frames, "subscribe.h264_refresh_frames", kMinH264RefreshFrames,
+       kMaxH264RefreshFrames},
+  };
+  for (const H264Field& f : h264_fields) {
+    if (f.wire > 0x7fffffffu) {
+      if (o.codec == Codec::kH264)
+        return bad_field(field, f.path, std::string(f.path) + " = " + std::to_string(f.wire) + " is out of range [" +
+                                            std::to_string(f.lo) + ", " + std::to_string(f.hi) + "]");
+      continue;
+    }
+    *f.out = static_cast<int>(f.wire);
+  }
   Status s = normalise(&o, field);
   if (!s.is_ok()) return s;
   *out = o;
