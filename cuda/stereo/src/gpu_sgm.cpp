@@ -167,8 +167,12 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   const bool strip_fields = t.kernel != SweepKernel::kAuto || t.wta != WtaStage::kAuto ||
                             t.passes != PassOrder::kAuto || t.strip != 0 || t.strip_warps != 0 ||
                             t.lines_per_warp != 0 || !t.prefetch;
+  // A path-line field given (and no strip field) selects the path lines.
+  const bool line_fields = !t.dpx || t.lookahead != 0;
   if (t.aggregation == Aggregation::kAuto)
-    t.aggregation = strip_fields ? Aggregation::kStrips : auto_aggregation(params, width, height, sms);
+    t.aggregation = strip_fields ? Aggregation::kStrips
+                    : line_fields ? Aggregation::kPathLines
+                                  : auto_aggregation(params, width, height, sms);
   if (t.aggregation == Aggregation::kPathLines) {
     const char* field = t.kernel != SweepKernel::kAuto              ? "tuning.kernel"
                         : (t.wta != WtaStage::kAuto && t.wta != WtaStage::kSeparate) ? "tuning.wta"
@@ -187,6 +191,16 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   if (!t.dpx && !lines_design)
     return {StatusCode::kInvalidArgument,
             "tuning.dpx = false is a path-line setting: the strips take only true (set tuning.aggregation = kPathLines)"};
+  if (t.lookahead != 0 && !lines_design)
+    return {StatusCode::kInvalidArgument, "tuning.lookahead = " + std::to_string(t.lookahead) +
+                                              " is a path-line setting: the strips take only 0 (set tuning.aggregation = kPathLines)"};
+  if (t.lookahead < 0 || t.lookahead > 3)
+    return {StatusCode::kInvalidArgument,
+            "tuning.lookahead = " + std::to_string(t.lookahead) + " is not 0 (automatic) or in [1, 3]"};
+  if (!t.dpx && t.lookahead > 1)
+    return {StatusCode::kInvalidArgument, "tuning.lookahead = " + std::to_string(t.lookahead) +
+                                              " needs tuning.dpx = true (the step without DPX is built for 1 only)"};
+  if (lines_design && t.lookahead == 0) t.lookahead = 1;
   if (t.kernel != SweepKernel::kAuto && t.kernel != SweepKernel::kPixelWarps && t.kernel != SweepKernel::kLineGroups)
     return {StatusCode::kInvalidArgument,
             "tuning.kernel = " + std::to_string(static_cast<int>(t.kernel)) + " is not a SweepKernel"};
@@ -443,6 +457,7 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     la.adaptive = params_.adaptive_p2 ? 1 : 0;
     la.adaptive_scale = params_.adaptive_p2_scale;
     la.dpx = tuning_.dpx ? 1 : 0;
+    la.lookahead = tuning_.lookahead;
     la.census_left = census_l_;
     la.census_right = census_r_;
     la.grey = grey_;
