@@ -13,6 +13,7 @@
 
 #include <chrono>
 #include <string>
+#include <thread>
 
 #include "depthcue/status.h"
 
@@ -29,6 +30,33 @@ inline void check(const Status& s) {
 /// A duration given in seconds as Python passes it; negative, NaN or above a day
 /// is kInvalidArgument naming `what`.
 std::chrono::milliseconds to_ms(double seconds, const char* what);
+
+/// Releases the GIL for its scope, like py::gil_scoped_release, except at the
+/// interpreter's end: a thread (a daemon thread blocked in a wait) that would take
+/// the GIL back while Python finalizes would be ended by Python inside this
+/// destructor, which aborts the process; such a thread stays parked here instead,
+/// touching nothing, until the process exits.
+class NoGil {
+ public:
+  NoGil() : state_(PyEval_SaveThread()) {}
+  ~NoGil() {
+    if (finalizing())
+      for (;;) std::this_thread::sleep_for(std::chrono::hours(24));
+    PyEval_RestoreThread(state_);
+  }
+  NoGil(const NoGil&) = delete;
+  NoGil& operator=(const NoGil&) = delete;
+
+ private:
+  static bool finalizing() {
+#if PY_VERSION_HEX >= 0x030D0000
+    return Py_IsFinalizing() != 0;
+#else
+    return _Py_IsFinalizing() != 0;
+#endif
+  }
+  PyThreadState* state_;
+};
 
 /// Runs `f` without the GIL while waiting slices of at most 100 ms, checking for
 /// signals (Ctrl-C) between them: `f(slice)` returns true when it is done.
@@ -47,7 +75,7 @@ bool wait_in_slices(std::chrono::milliseconds total, F&& f) {
     }
     bool done;
     {
-      py::gil_scoped_release nogil;
+      NoGil nogil;
       done = f(slice);
     }
     if (done) return true;

@@ -19,6 +19,7 @@
 #include <condition_variable>
 #include <deque>
 #include <mutex>
+#include <set>
 
 #include "common.h"
 #include "depthcue/host/device.h"
@@ -88,13 +89,29 @@ class EventQueue {
   bool closed_ = false;
 };
 
+class PyDevice;
+// Every PyDevice alive, for the atexit handler that closes them before Python
+// finalizes: a Device that a (daemon) thread still holds at the end would keep
+// its SDK threads running into the process's exit.
+std::mutex g_live_mu;
+std::set<PyDevice*> g_live;
+
 // Thread-safety: every method may be called from any Python thread.
 class PyDevice {
  public:
   PyDevice(std::unique_ptr<host::Device> dev, std::string uri, std::shared_ptr<EventQueue> events)
-      : uri_(std::move(uri)), events_(std::move(events)), dev_(std::move(dev)) {}
+      : uri_(std::move(uri)), events_(std::move(events)), dev_(std::move(dev)) {
+    std::lock_guard<std::mutex> lock(g_live_mu);
+    g_live.insert(this);
+  }
   // The SDK's Device is destroyed with the GIL held: no SDK thread waits on Python.
-  ~PyDevice() { close(); }
+  ~PyDevice() {
+    {
+      std::lock_guard<std::mutex> lock(g_live_mu);
+      g_live.erase(this);
+    }
+    close();
+  }
 
   std::shared_ptr<host::Device> get() const {
     std::lock_guard<std::mutex> lock(mu_);
@@ -124,13 +141,21 @@ class PyDevice {
   std::shared_ptr<host::Device> dev_;
 };
 
+// Closes every Device still open (Python's atexit, before it finalizes): their
+// subscriptions end and every thread waiting on one wakes while Python still runs.
+void close_all_devices() {
+  NoGil nogil;
+  std::lock_guard<std::mutex> lock(g_live_mu);
+  for (PyDevice* d : g_live) d->close();
+}
+
 // Runs `f(device)` without the GIL and raises its Status.
 template <typename F>
 void call(const PyDevice& self, F&& f) {
   auto d = self.get();
   Status s;
   {
-    py::gil_scoped_release nogil;
+    NoGil nogil;
     s = f(*d);
   }
   check(s);
@@ -303,7 +328,7 @@ py::array frame_array(py::object self_obj) {
     auto img = std::make_unique<ImageU8>();
     Status s;
     {
-      py::gil_scoped_release nogil;
+      NoGil nogil;
       s = f.to_rgb(img.get());
     }
     check(s);
@@ -356,6 +381,7 @@ struct Discovered {
 }  // namespace
 
 void bind_device(py::module_& m) {
+  py::module_::import("atexit").attr("register")(py::cpp_function(&close_all_devices));
   // --- picture watch limits ---
   py::class_<host::PictureWatchOptions>(m, "PictureWatch",
                                         "Limits of the frozen, late and stalled events (docs/SDK.md); 0 switches "
@@ -436,7 +462,7 @@ void bind_device(py::module_& m) {
             const std::string p = fspath(path);
             Status s;
             {
-              py::gil_scoped_release nogil;
+              NoGil nogil;
               s = host::write_frame(f.frame, p);
             }
             check(s);
@@ -513,13 +539,13 @@ void bind_device(py::module_& m) {
       .def(
           "cancel",
           [](PySubscription& s) {
-            py::gil_scoped_release nogil;
+            NoGil nogil;
             s.sub->cancel();
           },
           "Ends the subscription now (its frames already received stay valid).")
       .def("__enter__", [](py::object self) { return self; })
       .def("__exit__", [](PySubscription& s, py::args) {
-        py::gil_scoped_release nogil;
+        NoGil nogil;
         s.sub->cancel();
       });
 
@@ -731,7 +757,7 @@ void bind_device(py::module_& m) {
             Status s;
             std::unique_ptr<host::Subscription> sub;
             {
-              py::gil_scoped_release nogil;
+              NoGil nogil;
               sub = d->subscribe(o, &s, host_queue_depth);
             }
             if (!sub) check(s.is_ok() ? Status(StatusCode::kInternal, "subscribe failed") : s);
@@ -765,13 +791,13 @@ void bind_device(py::module_& m) {
       .def(
           "close",
           [](PyDevice& d) {
-            py::gil_scoped_release nogil;  // the SDK's threads are joined: other Python threads run meanwhile
+            NoGil nogil;  // the SDK's threads are joined: other Python threads run meanwhile
             d.close();
           },
           "Disconnects (the SDK's threads stop; subscriptions end; frames stay valid). Idempotent.")
       .def("__enter__", [](py::object self) { return self; })
       .def("__exit__", [](PyDevice& d, py::args) {
-        py::gil_scoped_release nogil;
+        NoGil nogil;
         d.close();
       })
       .def("__repr__", [](const PyDevice& d) {
@@ -793,7 +819,7 @@ void bind_device(py::module_& m) {
         Status s;
         std::unique_ptr<host::Device> dev;
         {
-          py::gil_scoped_release nogil;
+          NoGil nogil;
           dev = host::Device::connect(uri, o, &s);
           // Before any event can come: from here on every event is queued.
           if (dev) dev->set_event_callback([events](const proto::Event& e) { events->push(e); });
@@ -836,7 +862,7 @@ void bind_device(py::module_& m) {
         std::vector<host::UsbCamera> cams;
         Status s, u;
         {
-          py::gil_scoped_release nogil;
+          NoGil nogil;
           s = proto::discover(addresses, static_cast<std::uint16_t>(port), wait, &found);
           if (usb && addresses.empty()) u = host::list_usb_cameras(&cams);
         }
@@ -895,7 +921,7 @@ void bind_device(py::module_& m) {
         std::vector<host::UsbCamera> cams;
         Status s;
         {
-          py::gil_scoped_release nogil;
+          NoGil nogil;
           s = host::list_usb_cameras(&cams);
         }
         check(s);
@@ -911,7 +937,7 @@ void bind_device(py::module_& m) {
              auto q = w->queue;
              Status s;
              {
-               py::gil_scoped_release nogil;
+               NoGil nogil;
                w->watcher = host::UsbCameraWatcher::start(
                    [q](host::UsbCameraEventKind k, const host::UsbCamera& c) { q->push(k, c); }, report_present, &s);
              }
@@ -941,13 +967,13 @@ void bind_device(py::module_& m) {
           "(None: until one comes) with the GIL released; None if none came.")
       .def("close",
            [](PyUsbWatcher& self) {
-             py::gil_scoped_release nogil;
+             NoGil nogil;
              self.watcher.reset();  // no callback runs after this
            },
            "Stops watching. Idempotent.")
       .def("__enter__", [](py::object self) { return self; })
       .def("__exit__", [](PyUsbWatcher& self, py::args) {
-        py::gil_scoped_release nogil;
+        NoGil nogil;
         self.watcher.reset();
       });
 }

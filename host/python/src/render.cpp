@@ -136,7 +136,7 @@ class Renderer {
                              static_cast<std::ptrdiff_t>(w)};
     Status s;
     {
-      py::gil_scoped_release nogil;
+      NoGil nogil;
       std::lock_guard<std::mutex> lock(mu_);
       s = pipeline_->configure(static_cast<int>(w), static_cast<int>(h));
       if (s.is_ok()) s = pipeline_->process(in, p, o, nullptr);
@@ -196,7 +196,7 @@ void bind_render(py::module_& m) {
         ImageU8 a = copy_of(rgb_arg(before, "before")), b = copy_of(rgb_arg(after, "after"));
         Status s;
         {
-          py::gil_scoped_release nogil;
+          NoGil nogil;
           s = host::write_side_by_side(a, b, p);
         }
         check(s);

@@ -3,6 +3,7 @@ against a real depthcued on loopback."""
 
 import gc
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -290,3 +291,91 @@ def test_late_events(dev):
         dev.set_picture_watch(depthcue.PictureWatch(late_after_ms=10000, late_clear_frames=1))
         assert sub.next(timeout=10) is not None and sub.next(timeout=10) is not None
         assert not sub.late
+
+
+def test_frames_and_arrays_are_released(dev):
+    import weakref
+
+    refs = []
+    with dev.subscribe("enhanced", "raw", max_frames=20) as sub:
+        for f in sub:
+            a, p = f.to_numpy(), f.payload
+            refs.append(weakref.ref(f))
+            assert a.base is f and p.base is f
+            del a, p, f
+    gc.collect()
+    assert len(refs) == 20 and all(r() is None for r in refs)
+
+
+def test_many_threads_and_a_close_in_the_middle(daemon):
+    # Threads hammer one Device while another closes it: every call either works
+    # or raises a depthcue error (FailedPrecondition once closed); nothing hangs.
+    import random
+
+    d = depthcue.connect(daemon.uri)
+    errors, unexpected = [], []
+    stop = threading.Event()
+
+    def worker(seed):
+        rng = random.Random(seed)
+        while not stop.is_set():
+            op = rng.randrange(6)
+            try:
+                if op == 0:
+                    d.get("focus.distance_m")
+                elif op == 1:
+                    d.set({"dof.aperture_mm": rng.uniform(1, 20)})
+                elif op == 2:
+                    d.statistics()
+                elif op == 3:
+                    with d.subscribe("enhanced", "jpeg", max_frames=2) as sub:
+                        for f in sub:
+                            f.to_numpy()
+                elif op == 4:
+                    d.next_event(timeout=0.01)
+                else:
+                    d.set("decomposition.levels=99")  # always refused
+            except depthcue.Error as e:
+                errors.append(type(e).__name__)
+            except Exception as e:  # noqa: BLE001 (anything else is a finding)
+                unexpected.append(repr(e))
+
+    threads = [threading.Thread(target=worker, args=(i,)) for i in range(6)]
+    for t in threads:
+        t.start()
+    deadline = time.monotonic() + 1.5
+    while time.monotonic() < deadline:
+        time.sleep(0.05)
+    d.close()
+    time.sleep(0.3)
+    stop.set()
+    for t in threads:
+        t.join(timeout=30)
+    assert not any(t.is_alive() for t in threads)
+    assert unexpected == []
+    assert "InvalidArgument" in errors and "FailedPrecondition" in errors
+
+
+def test_exiting_while_daemon_threads_wait_is_clean(daemon):
+    # Daemon threads blocked in waits when the interpreter ends: the devices are
+    # closed at exit (their waits end), and a thread that would take the GIL back
+    # while Python finalizes stays parked instead of aborting the process.
+    code = ("import depthcue, threading, time\n"
+            "dev = depthcue.connect('URI')\n"
+            "sub = dev.subscribe('enhanced', 'jpeg', max_rate_fps=0.01)\n"
+            "sub.next(timeout=10)\n"
+            "def stats():\n"
+            "    try:\n"
+            "        while True:\n"
+            "            dev.statistics()\n"
+            "    except depthcue.FailedPrecondition:\n"
+            "        pass\n"
+            "for f in (lambda: sub.next(), lambda: dev.next_event(), stats):\n"
+            "    threading.Thread(target=f, daemon=True).start()\n"
+            "time.sleep(0.3)\n"
+            "print('exiting')\n")
+    for _ in range(3):
+        p = run_python(code, daemon)
+        out, err = p.communicate(timeout=60)
+        assert p.returncode == 0, err
+        assert out == "exiting\n"
