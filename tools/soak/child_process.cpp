@@ -1,0 +1,144 @@
+#include "child_process.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+extern char** environ;
+
+namespace depthcue::soak {
+
+ChildProcess::~ChildProcess() { kill_hard(); }
+
+Status ChildProcess::start(const std::vector<std::string>& args, const std::string& log_file) {
+  if (args.empty()) return {StatusCode::kInvalidArgument, "no program to start"};
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 1, log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  // The child starts with no signal blocked, whatever the calling thread blocks.
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t none;
+  sigemptyset(&none);
+  posix_spawnattr_setsigmask(&attr, &none);
+  // The soak ignores SIGPIPE (its raw clients write to sockets the device may have
+  // closed); an ignored signal would stay ignored in the child.
+  sigset_t defaults;
+  sigemptyset(&defaults);
+  sigaddset(&defaults, SIGPIPE);
+  posix_spawnattr_setsigdefault(&attr, &defaults);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, args[0].c_str(), &fa, &attr, argv.data(), environ);
+  posix_spawnattr_destroy(&attr);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) return {StatusCode::kUnavailable, "cannot start " + args[0] + ": " + std::strerror(rc)};
+  pid_ = pid;
+  status_ = -1;
+  return Status::ok();
+}
+
+int ChildProcess::wait(std::chrono::milliseconds limit) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  for (;;) {
+    const pid_t pid = pid_.load();
+    if (pid <= 0) return status_;
+    int st = 0;
+    const pid_t r = ::waitpid(pid, &st, WNOHANG);
+    if (r == pid) {
+      status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+      pid_ = -1;
+      return status_;
+    }
+    if (r < 0 && errno != EINTR) {
+      pid_ = -1;
+      return status_;
+    }
+    if (std::chrono::steady_clock::now() >= end) return -1;
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+}
+
+bool ChildProcess::running() { return wait(std::chrono::milliseconds(0)) < 0 && pid_.load() > 0; }
+
+void ChildProcess::signal(int sig) {
+  if (const pid_t pid = pid_.load(); pid > 0) ::kill(pid, sig);
+}
+
+int ChildProcess::kill_hard() {
+  const pid_t pid = pid_.load();
+  if (pid <= 0) return status_;
+  ::kill(pid, SIGKILL);
+  int st = 0;
+  while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+  }
+  status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  pid_ = -1;
+  return status_;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+Status write_file(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << bytes;
+  out.close();
+  if (!out) return {StatusCode::kIoError, "cannot write " + path};
+  return Status::ok();
+}
+
+Status make_dirs(const std::string& path) {
+  std::string cur;
+  for (std::size_t i = 0; i <= path.size(); ++i) {
+    if ((i == path.size() || path[i] == '/') && !cur.empty() && ::mkdir(cur.c_str(), 0755) != 0 && errno != EEXIST)
+      return {StatusCode::kIoError, "cannot create " + cur + ": " + std::strerror(errno)};
+    if (i < path.size()) cur += path[i];
+  }
+  return Status::ok();
+}
+
+Status wait_ready(const std::string& path, ChildProcess& child, std::chrono::milliseconds limit,
+                  std::chrono::microseconds poll, ReadyFile* out) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  for (;;) {
+    // depthcued writes the file atomically (a temporary, then a rename): once it is
+    // there it is whole.
+    if (::access(path.c_str(), F_OK) == 0) {
+      const auto j = nlohmann::json::parse(read_file(path), nullptr, false);
+      if (!j.is_discarded() && j.contains("control_uris") && j["control_uris"].is_array()) {
+        out->control_uris.clear();
+        for (const auto& u : j["control_uris"])
+          if (u.is_string()) out->control_uris.push_back(u.get<std::string>());
+        out->pid = j.value("pid", 0L);
+        if (!out->control_uris.empty()) return Status::ok();
+      }
+    }
+    if (!child.running()) return {StatusCode::kUnavailable, "depthcued exited before it was ready"};
+    if (std::chrono::steady_clock::now() >= end)
+      return {StatusCode::kTimeout, "depthcued wrote no ready file " + path + " in " +
+                                        std::to_string(limit.count()) + " ms"};
+    std::this_thread::sleep_for(poll);
+  }
+}
+
+}  // namespace depthcue::soak
