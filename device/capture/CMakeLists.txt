@@ -12,7 +12,8 @@
 #                             aravis/), each of which defines its FrameSource adapter
 #                             as an object library (so that its self-registration is
 #                             never dropped by the linker) and touches nothing else.
-add_library(depthcue_capture STATIC src/frame_source.cpp src/frame_pacer.cpp src/test_pattern_source.cpp)
+add_library(depthcue_capture STATIC src/frame_source.cpp src/frame_pacer.cpp src/paced_source.cpp
+                                   src/test_pattern_source.cpp)
 target_include_directories(depthcue_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(depthcue_capture PUBLIC depthcue_sdk Threads::Threads PRIVATE depthcue_warnings depthcue_opt)
 add_library(depthcue::capture ALIAS depthcue_capture)

@@ -24,9 +24,9 @@ inline std::int64_t mono_ns() {
 /// passes; returns how many frames were seen. Losses (kUnavailable) are waited
 /// out; other errors fail the test.
 inline int collect(AravisStereoSource& source, std::chrono::steady_clock::duration limit,
-                   const std::function<bool(const StereoCapture&)>& on_frame) {
+                   const std::function<bool(const AravisStereoFrame&)>& on_frame) {
   const auto deadline = TestClock::now() + limit;
-  StereoCapture frame;
+  AravisStereoFrame frame;
   int n = 0;
   while (TestClock::now() < deadline) {
     const Status st = source.next_frame(&frame, milliseconds(200));
@@ -54,9 +54,9 @@ inline bool wait_for(std::chrono::steady_clock::duration limit, const std::funct
 }
 
 inline std::unique_ptr<AravisStereoSource> make_source(const AravisConfig& c) {
-  std::unique_ptr<AravisStereoSource> s;
-  const Status st = AravisStereoSource::create(c, &s);
-  EXPECT_TRUE(st.is_ok()) << st.to_string();
+  Status st;
+  auto s = AravisStereoSource::create(c, &st);
+  EXPECT_TRUE(s && st.is_ok()) << st.to_string();
   return s;
 }
 

@@ -35,7 +35,7 @@ class Pair : public ::testing::Test {
 
   // Checks every pair bit for bit; returns how many arrived.
   static int check_pairs(AravisStereoSource& src, int want, int* bad, std::set<int>* scenes) {
-    return collect(src, seconds(25), [&](const StereoCapture& f) {
+    return collect(src, seconds(25), [&](const AravisStereoFrame& f) {
       const int sl = which_scene(f.left, true, AravisPixelFormat::kRgb8);
       const int sr = which_scene(f.right, false, AravisPixelFormat::kRgb8);
       if (sl < 0 || sr < 0) ++*bad;
@@ -115,7 +115,7 @@ TEST_F(Pair, FramesWithoutAPartnerAreCountedAndDropped) {
   const Status st = src->start();
   ASSERT_TRUE(st.is_ok()) << st.to_string();
   int bad = 0;
-  const int n = collect(*src, seconds(25), [&](const StereoCapture& f) {
+  const int n = collect(*src, seconds(25), [&](const AravisStereoFrame& f) {
     if (which_scene(f.left, true, AravisPixelFormat::kRgb8) < 0 ||
         which_scene(f.right, false, AravisPixelFormat::kRgb8) < 0)
       ++bad;

@@ -92,7 +92,7 @@ class Recovery : public ::testing::Test {
 };
 
 int exact_frames(AravisStereoSource& src, int want, std::chrono::seconds limit, int* bad) {
-  return collect(src, limit, [&](const StereoCapture& f) {
+  return collect(src, limit, [&](const AravisStereoFrame& f) {
     const int sl = which_scene(f.left, true, AravisPixelFormat::kRgb8);
     if (sl < 0 || sl != which_scene(f.right, false, AravisPixelFormat::kRgb8)) ++*bad;
     return --want > 0;
@@ -114,7 +114,7 @@ TEST_F(Recovery, ACameraThatDiesMidStreamIsReportedAndPickedUpAgainWithItsSettin
   // The camera dies mid-stream.
   const auto t_kill = TestClock::now();
   cam.reset();
-  StereoCapture f;
+  AravisStereoFrame f;
   Status st;
   ASSERT_TRUE(wait_for(seconds(10), [&] {
     st = src->next_frame(&f, milliseconds(100));
@@ -170,7 +170,7 @@ TEST_F(Recovery, ACameraProcessKilledWithSigkillIsPickedUpAgain) {
   Status st;
   ASSERT_TRUE(wait_for(seconds(15), [&] { return (st = src->start()).is_ok(); })) << st.to_string();
   auto frames_ok = [&](int want) {
-    return collect(*src, seconds(15), [&](const StereoCapture& f) {
+    return collect(*src, seconds(15), [&](const AravisStereoFrame& f) {
       EXPECT_EQ(f.left.width(), 320);
       EXPECT_EQ(f.left.height(), 240);
       EXPECT_EQ(f.right.width(), 320);
@@ -209,7 +209,7 @@ TEST_F(Recovery, ThePairReportsWhichCameraWasLostAndRecoversBoth) {
   c.reconnect_interval_ms = 200;
   auto src = make_source(c);
   ASSERT_TRUE(src->start().is_ok());
-  ASSERT_GE(collect(*src, seconds(15), [](const StereoCapture& f) { return f.sequence < 3; }), 1);
+  ASSERT_GE(collect(*src, seconds(15), [](const AravisStereoFrame& f) { return f.sequence < 3; }), 1);
   right.reset();
   ASSERT_TRUE(wait_for(seconds(10), [&] { return src->state() == AravisState::kLost; }));
   const std::string reason = src->statistics().last_loss_reason;
@@ -218,7 +218,7 @@ TEST_F(Recovery, ThePairReportsWhichCameraWasLostAndRecoversBoth) {
   serve_view(*right, false, AravisPixelFormat::kMono8);
   ASSERT_TRUE(wait_for(seconds(20), [&] { return src->state() == AravisState::kStreaming; }));
   int bad = 0;
-  const int n = collect(*src, seconds(15), [&](const StereoCapture& f) {
+  const int n = collect(*src, seconds(15), [&](const AravisStereoFrame& f) {
     if (which_scene(f.left, true, AravisPixelFormat::kMono8) < 0 ||
         which_scene(f.right, false, AravisPixelFormat::kMono8) < 0)
       ++bad;
@@ -267,7 +267,7 @@ TEST_F(Recovery, AControlPrivilegeLeftByADeadClientIsWaitedFor) {
   EXPECT_GT(since_grab_ms, 8000.0) << "got control while the dead client still held it?";
   std::printf("[ privilege] control %.0f ms after the dead client took it (its lease: 9000 ms), %llu retries\n",
               since_grab_ms, static_cast<unsigned long long>(s.privilege_retries));
-  EXPECT_GE(collect(*src, seconds(10), [](const StereoCapture& f) { return f.sequence < 2; }), 1);
+  EXPECT_GE(collect(*src, seconds(10), [](const AravisStereoFrame& f) { return f.sequence < 2; }), 1);
   src->stop();
   // Given back on stop(): the next client gets it at once.
   GError* e = nullptr;

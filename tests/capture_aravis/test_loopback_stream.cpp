@@ -49,7 +49,7 @@ TEST_F(SideBySide, Rgb8FramesArriveBitExactWithTimestampsAndStatistics) {
   std::uint64_t last_seq = 0, last_id = 0;
   std::int64_t last_t = 0;
   int bad = 0;
-  const int n = collect(*src, seconds(20), [&](const StereoCapture& f) {
+  const int n = collect(*src, seconds(20), [&](const AravisStereoFrame& f) {
     const int sl = which_scene(f.left, true, AravisPixelFormat::kRgb8);
     const int sr = which_scene(f.right, false, AravisPixelFormat::kRgb8);
     if (sl < 0 || sl != sr) ++bad;
@@ -98,7 +98,7 @@ TEST_F(SideBySide, Rgb8FramesArriveBitExactWithTimestampsAndStatistics) {
               static_cast<unsigned long long>(s.frames_overwritten));
   src->stop();
   EXPECT_EQ(src->state(), AravisState::kStopped);
-  StereoCapture f;
+  AravisStereoFrame f;
   EXPECT_EQ(src->next_frame(&f, milliseconds(10)).code(), StatusCode::kFailedPrecondition);
 }
 
@@ -114,7 +114,7 @@ TEST_P(SideBySideFormat, EveryFormatArrivesExactlyAsServed) {
   ASSERT_TRUE(st.is_ok()) << st.to_string();
   std::set<int> scenes;
   int bad = 0;
-  const int n = collect(*src, seconds(15), [&](const StereoCapture& fr) {
+  const int n = collect(*src, seconds(15), [&](const AravisStereoFrame& fr) {
     const int sl = which_scene(fr.left, true, f), sr = which_scene(fr.right, false, f);
     if (sl < 0 || sl != sr) ++bad;
     scenes.insert(sl);
@@ -147,7 +147,7 @@ TEST_F(SideBySide, SixteenBitFrameIdsWrapWithoutABreak) {
   ASSERT_TRUE(st.is_ok()) << st.to_string();
   std::uint64_t first = 0, first_seq = 0, last = 0, last_seq = 0;
   int n = 0, bad = 0;
-  collect(*src, seconds(20), [&](const StereoCapture& f) {
+  collect(*src, seconds(20), [&](const AravisStereoFrame& f) {
     if (n++ == 0) {
       first = f.left_frame_id;
       first_seq = f.sequence;
@@ -186,7 +186,7 @@ TEST_F(SideBySide, SoftwareTriggerPacesTheCamera) {
   ASSERT_TRUE(st.is_ok()) << st.to_string();
   EXPECT_NE(src->description().find("software trigger"), std::string::npos);
   int bad = 0;
-  const int n = collect(*src, seconds(15), [&](const StereoCapture& f) {
+  const int n = collect(*src, seconds(15), [&](const AravisStereoFrame& f) {
     if (which_scene(f.left, true, AravisPixelFormat::kMono8) < 0) ++bad;
     return f.sequence < 8;
   });
@@ -260,7 +260,7 @@ TEST_F(SideBySide, StopGivesTheControlPrivilegeBack) {
   serve_side_by_side(cam, AravisPixelFormat::kMono8);
   auto src = make_source(config("REL01", AravisPixelFormat::kMono8));
   ASSERT_TRUE(src->start().is_ok());
-  EXPECT_GE(collect(*src, seconds(10), [](const StereoCapture& f) { return f.sequence < 2; }), 1);
+  EXPECT_GE(collect(*src, seconds(10), [](const AravisStereoFrame& f) { return f.sequence < 2; }), 1);
   src->stop();
   // Another client gets control at once (not after the 3 s heartbeat timeout).
   GError* e = nullptr;
@@ -270,7 +270,7 @@ TEST_F(SideBySide, StopGivesTheControlPrivilegeBack) {
   g_object_unref(other);
   // And the source can start again on the same camera.
   ASSERT_TRUE(src->start().is_ok());
-  EXPECT_GE(collect(*src, seconds(10), [](const StereoCapture& f) { return f.sequence < 2; }), 1);
+  EXPECT_GE(collect(*src, seconds(10), [](const AravisStereoFrame& f) { return f.sequence < 2; }), 1);
 }
 
 TEST_F(SideBySide, LostPacketsAreAskedForAgainAndIncompleteFramesNeverDelivered) {
@@ -286,7 +286,7 @@ TEST_F(SideBySide, LostPacketsAreAskedForAgainAndIncompleteFramesNeverDelivered)
     const Status st = src->start();
     ASSERT_TRUE(st.is_ok()) << st.to_string();
     int bad = 0, good = 0;
-    const int n = collect(*src, seconds(25), [&](const StereoCapture& f) {
+    const int n = collect(*src, seconds(25), [&](const AravisStereoFrame& f) {
       const int sl = which_scene(f.left, true, AravisPixelFormat::kRgb8);
       if (sl < 0 || sl != which_scene(f.right, false, AravisPixelFormat::kRgb8)) ++bad;
       ++good;

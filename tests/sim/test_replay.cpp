@@ -130,7 +130,8 @@ double warp_error(const StereoFrame& f, double k) {
 // --- the real datasets -----------------------------------------------------------------
 TEST(Replay, CommittedMiddleburyScenes) {
   std::unique_ptr<ReplaySource> r;
-  const Status st = ReplaySource::open(DEPTHCUE_TEST_DATA_DIR, &r);
+  Status st;
+  r = ReplaySource::open(DEPTHCUE_TEST_DATA_DIR, &st);
   ASSERT_TRUE(st.is_ok()) << st.to_string();
   ASSERT_EQ(r->size(), 2u);
   EXPECT_EQ(r->pair(0).name, "middlebury2003/cones");
@@ -155,7 +156,9 @@ TEST(Replay, ASceneFolderGivenDirectlyIsNamedAfterItself) {
   for (const std::string& dir : {std::string(DEPTHCUE_TEST_DATA_DIR) + "/middlebury2003/cones",
                                  std::string(DEPTHCUE_TEST_DATA_DIR) + "/middlebury2003/cones/"}) {
     std::unique_ptr<ReplaySource> r;
-    ASSERT_TRUE(ReplaySource::open(dir, &r).is_ok()) << dir;
+    Status st;
+    r = ReplaySource::open(dir, &st);
+    ASSERT_TRUE(r) << dir << ": " << st.to_string();
     ASSERT_EQ(r->size(), 1u);
     EXPECT_EQ(r->pair(0).name, "cones") << dir;
   }
@@ -165,7 +168,8 @@ TEST(Replay, SharedDatasetEveryLayoutAndScale) {
   const std::string dir = shared_stereo_dir();
   if (dir.empty()) GTEST_SKIP() << "the shared stereo data (../shared/data/stereo or $DEPTHCUE_STEREO_DATA) is absent";
   std::unique_ptr<ReplaySource> r;
-  const Status st = ReplaySource::open(dir, &r);
+  Status st;
+  r = ReplaySource::open(dir, &st);
   ASSERT_TRUE(st.is_ok()) << st.to_string();
   // name, width, max d, valid fraction (from the dataset README's table)
   struct Want {
@@ -213,7 +217,9 @@ TEST(Replay, KittiLayoutWith16BitGroundTruth) {
   // GT only for the first; value 0 = none, else d = v / 256.
   write_grey_png(d / "disp_occ_0" / "000000_10.png", 40, 30, 16, [](int x, int y) { return x == 0 ? 0 : 256 * x + y; });
   std::unique_ptr<ReplaySource> r;
-  ASSERT_TRUE(ReplaySource::open(t.str(), &r).is_ok());
+  Status st;
+  r = ReplaySource::open(t.str(), &st);
+  ASSERT_TRUE(r) << st.to_string();
   ASSERT_EQ(r->size(), 2u);
   EXPECT_EQ(r->pair(0).name, "kitti/training/000000_10");
   EXPECT_EQ(r->pair(0).layout, "kitti2015");
@@ -246,7 +252,8 @@ TEST(Replay, PlainFilesAndFoldersWithGroundTruth) {
   write_rgb(t.path() / "b" / "right" / "f2.jpg", 20, 10, 23);
   write_grey_png(t.path() / "b" / "disparity" / "f1.png", 20, 10, 8, [](int x, int) { return x; });
   std::unique_ptr<ReplaySource> r;
-  const Status st = ReplaySource::open(t.str(), &r);
+  Status st;
+  r = ReplaySource::open(t.str(), &st);
   ASSERT_TRUE(st.is_ok()) << st.to_string();
   ASSERT_EQ(r->size(), 3u);
   EXPECT_EQ(r->pair(0).name, "a/scene1");
@@ -286,7 +293,9 @@ TEST(Replay, MiddleburyNamesScalesAndHalfSizeGroundTruth) {
   write_rgb(t.path() / "aloe" / "aloeR.jpg", 1400, 6, 2);
   write_grey_png(t.path() / "aloe" / "disp1.png", 700, 3, 8, [](int x, int y) { return (4 * x + y) % 250; });
   std::unique_ptr<ReplaySource> r;
-  ASSERT_TRUE(ReplaySource::open(t.str(), &r).is_ok());
+  Status st;
+  r = ReplaySource::open(t.str(), &st);
+  ASSERT_TRUE(r) << st.to_string();
   ASSERT_EQ(r->size(), 4u);
   ASSERT_EQ(r->notes().size(), 1u);
   EXPECT_NE(r->notes()[0].find("info.txt"), std::string::npos);
@@ -313,7 +322,9 @@ TEST(Replay, StableOrderAndLooping) {
     write_rgb(t.path() / (std::string(s) + "_right.png"), 16, 8, s[0]);
   }
   std::unique_ptr<ReplaySource> r;
-  ASSERT_TRUE(ReplaySource::open(t.str(), &r, 10.0).is_ok());
+  Status st;
+  r = ReplaySource::open(t.str(), &st, 10.0);
+  ASSERT_TRUE(r) << st.to_string();
   ASSERT_EQ(r->size(), 3u);
   EXPECT_EQ(r->pair(0).name, "a");
   EXPECT_EQ(r->pair(1).name, "b");
@@ -331,26 +342,29 @@ TEST(Replay, StableOrderAndLooping) {
 // --- errors -----------------------------------------------------------------------------
 TEST(Replay, MissingOrEmptyFolders) {
   std::unique_ptr<ReplaySource> r;
-  Status st = ReplaySource::open("/nonexistent/depthcue/replay", &r);
+  Status st;
+  r = ReplaySource::open("/nonexistent/depthcue/replay", &st);
   EXPECT_EQ(st.code(), StatusCode::kNotFound);
   EXPECT_NE(st.message().find("/nonexistent/depthcue/replay"), std::string::npos);
   EXPECT_EQ(r, nullptr);
 
   TempDir t;
-  st = ReplaySource::open(t.str(), &r);
+  r = ReplaySource::open(t.str(), &st);
   EXPECT_EQ(st.code(), StatusCode::kNotFound);
   EXPECT_NE(st.message().find("no stereo pairs"), std::string::npos) << st.message();
   EXPECT_NE(st.message().find(t.str()), std::string::npos);
 
   write_text(t.path() / "notes.txt", "nothing here");
   write_rgb(t.path() / "photo.png", 8, 8, 0);  // a lone image is no pair
-  st = ReplaySource::open(t.str(), &r);
+  r = ReplaySource::open(t.str(), &st);
   EXPECT_EQ(st.code(), StatusCode::kNotFound);
 
-  st = ReplaySource::open((t.path() / "notes.txt").string(), &r);
+  r = ReplaySource::open((t.path() / "notes.txt").string(), &st);
   EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(st.message().find("not a folder"), std::string::npos);
-  EXPECT_EQ(ReplaySource::open(t.str(), &r, 0.0).code(), StatusCode::kInvalidArgument);
+  r = ReplaySource::open(t.str(), &st, 0.0);
+  EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(r, nullptr);
 }
 
 TEST(Replay, MissingRightImageIsNamed) {
@@ -366,7 +380,8 @@ TEST(Replay, MissingRightImageIsNamed) {
     if (std::string(c.left).rfind("kitti/", 0) == 0) fs::create_directories(t.path() / "kitti" / "image_3");
     if (std::string(c.left).rfind("f/", 0) == 0) fs::create_directories(t.path() / "f" / "right");
     std::unique_ptr<ReplaySource> r;
-    const Status st = ReplaySource::open(t.str(), &r);
+    Status st;
+    r = ReplaySource::open(t.str(), &st);
     EXPECT_EQ(st.code(), StatusCode::kNotFound) << c.left << ": " << st.to_string();
     EXPECT_NE(st.message().find((t.path() / c.expected_right).string()), std::string::npos) << st.message();
     EXPECT_NE(st.message().find("no right image"), std::string::npos) << st.message();
@@ -385,13 +400,15 @@ TEST(Replay, MismatchedSizesAndBadFilesFailTheRead) {
   write_rgb(t.path() / "d_left.png", 40, 30, 0);
   write_rgb(t.path() / "d_right.png", 40, 30, 0);
   std::unique_ptr<ReplaySource> r;
-  ASSERT_TRUE(ReplaySource::open(t.str(), &r).is_ok());
+  Status st;
+  r = ReplaySource::open(t.str(), &st);
+  ASSERT_TRUE(r) << st.to_string();
   ASSERT_EQ(r->size(), 4u);
   StereoFrame f;
   ASSERT_TRUE(r->read(3, f).is_ok());  // d: fine, and fills the frame
   ASSERT_FALSE(f.left.empty());
 
-  Status st = r->read(0, f);
+  st = r->read(0, f);
   EXPECT_EQ(st.code(), StatusCode::kBadFormat);
   EXPECT_NE(st.message().find("40x30"), std::string::npos) << st.message();
   EXPECT_NE(st.message().find("41x30"), std::string::npos) << st.message();

@@ -23,7 +23,8 @@ std::uint8_t texture(int u, int y, std::uint32_t salt) {
 }  // namespace
 
 TestPatternSource::TestPatternSource(const TestPatternConfig& c)
-    : cfg_(c), pacer_(c.fps > 0 ? c.fps : 1.0, FramePacer::Lateness::kSkipMissed) {
+    : PacedSource("test-pattern", "test-pattern frame", c.fps > 0 ? c.fps : 1.0, FramePacer::Lateness::kSkipMissed),
+      cfg_(c) {
   if (c.width < 16 || c.width > 8192)
     throw Error(StatusCode::kInvalidArgument, "test-pattern width = " + std::to_string(c.width) + " is out of range [16, 8192]");
   if (c.height < 16 || c.height > 8192)
@@ -53,32 +54,7 @@ SourceInfo TestPatternSource::info() const {
   return i;
 }
 
-Status TestPatternSource::start() {
-  if (started_) return {StatusCode::kFailedPrecondition, "test-pattern source is already started"};
-  started_ = true;
-  pacer_.start();
-  return Status::ok();
-}
-
-void TestPatternSource::stop() { started_ = false; }
-
-void TestPatternSource::interrupt() { pacer_.interrupt(); }
-
-Status TestPatternSource::next(CapturedFrame& f, std::chrono::milliseconds timeout) {
-  if (!started_) return {StatusCode::kFailedPrecondition, "test-pattern source is not started"};
-  std::uint64_t index = 0;
-  if (Status s = pacer_.wait(timeout, "test-pattern frame", &index); !s) return s;
-  f.capture_time_unix_ns = unix_now_ns();
-  f.capture_steady_ns = steady_now_ns();
-  const auto t = std::chrono::steady_clock::now();
-  render(index, f);
-  f.source_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-  f.sequence = index;
-  pacer_.advance();
-  return Status::ok();
-}
-
-void TestPatternSource::render(std::uint64_t index, CapturedFrame& f) const {
+Status TestPatternSource::make(std::uint64_t index, CapturedFrame& f) {
   const int w = cfg_.width, h = cfg_.height;
   f.left.resize(w, h, 3);
   f.right.resize(w, h, 3);
@@ -123,6 +99,7 @@ void TestPatternSource::render(std::uint64_t index, CapturedFrame& f) const {
       }
     }
   }
+  return Status::ok();
 }
 
 }  // namespace depthcue::capture

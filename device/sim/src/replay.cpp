@@ -85,10 +85,10 @@ Status ReplaySource::verify() const {
 
 #ifndef DEPTHCUE_SIM_WITH_REPLAY
 
-Status ReplaySource::open(const std::string& dir, std::unique_ptr<ReplaySource>* out, double fps) {
+std::unique_ptr<ReplaySource> ReplaySource::open(const std::string& dir, Status* status, double fps) {
   (void)fps;
-  out->reset();
-  return {StatusCode::kUnavailable, "replay:" + dir + ": this build has no image decoder (built without OpenCV)"};
+  *status = {StatusCode::kUnavailable, "replay:" + dir + ": this build has no image decoder (built without OpenCV)"};
+  return nullptr;
 }
 
 Status ReplaySource::Impl::load(const Entry&, StereoFrame&) const {
@@ -343,35 +343,38 @@ void upsample_disparity(const ImageF& in, int k, int w, int h, ImageF& out) {
 
 }  // namespace
 
-Status ReplaySource::open(const std::string& dir, std::unique_ptr<ReplaySource>* out, double fps) {
-  out->reset();
-  if (!(fps > 0.0 && fps <= 1000.0))
-    return {StatusCode::kInvalidArgument, "fps = " + std::to_string(fps) + " is out of range (0, 1000]"};
-  std::error_code ec;
-  const fs::path root(dir);
-  if (dir.empty() || !fs::exists(root, ec))
-    return {StatusCode::kNotFound, "replay: folder '" + dir + "' does not exist"};
-  if (!fs::is_directory(root, ec)) return {StatusCode::kInvalidArgument, "replay: '" + dir + "' is not a folder"};
-  auto impl = std::make_unique<Impl>();
-  impl->dir = dir;
-  impl->fps = fps;
-  try {
-    Scanner scanner(root, impl->entries, impl->notes);
-    if (Status st = scanner.run(); !st.is_ok()) return st;
-  } catch (const fs::filesystem_error& e) {
-    return {StatusCode::kIoError, std::string("replay: cannot list '") + dir + "': " + e.what()};
-  }
-  if (impl->entries.empty())
-    return {StatusCode::kNotFound,
-            "replay: no stereo pairs under '" + dir +
-                "' (looked for Middlebury scene folders: imL/imR, im2/im6, view1/view5, im0/im1, <stem>L/<stem>R; "
-                "KITTI image_2/ + image_3/ or colored_0/ + colored_1/; <stem>_left/<stem>_right files; "
-                "left/ + right/ folders)"};
-  std::stable_sort(impl->entries.begin(), impl->entries.end(),
-                   [](const Entry& a, const Entry& b) { return a.pub.name < b.pub.name; });
-  for (const Entry& e : impl->entries) impl->pairs.push_back(e.pub);
-  out->reset(new ReplaySource(std::move(impl)));
-  return Status::ok();
+std::unique_ptr<ReplaySource> ReplaySource::open(const std::string& dir, Status* status, double fps) {
+  std::unique_ptr<ReplaySource> out;
+  *status = [&]() -> Status {
+    if (!(fps > 0.0 && fps <= 1000.0))
+      return {StatusCode::kInvalidArgument, "fps = " + std::to_string(fps) + " is out of range (0, 1000]"};
+    std::error_code ec;
+    const fs::path root(dir);
+    if (dir.empty() || !fs::exists(root, ec))
+      return {StatusCode::kNotFound, "replay: folder '" + dir + "' does not exist"};
+    if (!fs::is_directory(root, ec)) return {StatusCode::kInvalidArgument, "replay: '" + dir + "' is not a folder"};
+    auto impl = std::make_unique<Impl>();
+    impl->dir = dir;
+    impl->fps = fps;
+    try {
+      Scanner scanner(root, impl->entries, impl->notes);
+      if (Status st = scanner.run(); !st.is_ok()) return st;
+    } catch (const fs::filesystem_error& e) {
+      return {StatusCode::kIoError, std::string("replay: cannot list '") + dir + "': " + e.what()};
+    }
+    if (impl->entries.empty())
+      return {StatusCode::kNotFound,
+              "replay: no stereo pairs under '" + dir +
+                  "' (looked for Middlebury scene folders: imL/imR, im2/im6, view1/view5, im0/im1, <stem>L/<stem>R; "
+                  "KITTI image_2/ + image_3/ or colored_0/ + colored_1/; <stem>_left/<stem>_right files; "
+                  "left/ + right/ folders)"};
+    std::stable_sort(impl->entries.begin(), impl->entries.end(),
+                     [](const Entry& a, const Entry& b) { return a.pub.name < b.pub.name; });
+    for (const Entry& e : impl->entries) impl->pairs.push_back(e.pub);
+    out.reset(new ReplaySource(std::move(impl)));
+    return Status::ok();
+  }();
+  return out;
 }
 
 Status ReplaySource::Impl::load(const Entry& e, StereoFrame& out) const {

@@ -176,7 +176,7 @@ class AravisFrameSource final : public FrameSource {
   bool pair() const { return source_->config().layout == capture::AravisLayout::kPair; }
 
   std::unique_ptr<capture::AravisStereoSource> source_;
-  capture::StereoCapture capture_;
+  capture::AravisStereoFrame capture_;
   std::uint64_t reported_losses_ = 0;
   mutable std::mutex stats_mu_;
   CaptureStatistics base_;  ///< the runs that ended (stop())
@@ -192,9 +192,8 @@ std::unique_ptr<FrameSource> make_aravis(const std::string& arg, const SourceOpt
   *status = capture::parse_aravis_config(arg, defaults, &config);
   if (!status->is_ok()) return nullptr;
   config.reconnect = false;  // the service's stop()/start() cycle reconnects
-  std::unique_ptr<capture::AravisStereoSource> source;
-  *status = capture::AravisStereoSource::create(config, &source);
-  if (!status->is_ok()) return nullptr;
+  auto source = capture::AravisStereoSource::create(config, status);
+  if (!source) return nullptr;
   return std::make_unique<AravisFrameSource>(std::move(source));
 }
 

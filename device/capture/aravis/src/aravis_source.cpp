@@ -116,7 +116,7 @@ struct AravisStereoSource::Impl {
   std::condition_variable cv;
   AravisState state = AravisState::kStopped;
   bool has_ready = false;
-  StereoCapture ready;
+  AravisStereoFrame ready;
   bool interrupted = false;
   std::string lost_reason;
   AravisStatistics stats;
@@ -134,7 +134,7 @@ struct AravisStereoSource::Impl {
   std::vector<StereoPairer::Pair> pair_out;
   std::vector<StereoPairer::Dropped> drop_out;
   MetaTable meta;
-  StereoCapture work;
+  AravisStereoFrame work;
   bool software_trigger = false;
   Clock::time_point next_trigger;
   Clock::duration trigger_period{};
@@ -155,7 +155,7 @@ struct AravisStereoSource::Impl {
   void handle(std::size_t ci, ArvBuffer* buf);
   void form_side_by_side(ArvBuffer* buf);
   void form_pair(ArvBuffer* l, ArvBuffer* r);
-  void publish(StereoCapture& frame);
+  void publish(AravisStereoFrame& frame);
   void lose(const std::string& reason);
   void check_loss();
   void update_stats();
@@ -360,7 +360,7 @@ Status AravisStereoSource::Impl::convert_view(ArvBuffer* buf, int x0, int width,
   return detail::convert_to_rgb(raw, x0, width, out);
 }
 
-void AravisStereoSource::Impl::publish(StereoCapture& frame) {
+void AravisStereoSource::Impl::publish(AravisStereoFrame& frame) {
   {
     std::lock_guard<std::mutex> lock(mu);
     if (has_ready) ++stats.frames_overwritten;
@@ -651,11 +651,10 @@ AravisStereoSource::AravisStereoSource(const AravisConfig& config) : impl_(std::
 
 AravisStereoSource::~AravisStereoSource() { stop(); }
 
-Status AravisStereoSource::create(const AravisConfig& config, std::unique_ptr<AravisStereoSource>* out) {
-  Status st = validate(config);
-  if (!st) return st;
-  out->reset(new AravisStereoSource(config));
-  return Status::ok();
+std::unique_ptr<AravisStereoSource> AravisStereoSource::create(const AravisConfig& config, Status* status) {
+  *status = validate(config);
+  if (!status->is_ok()) return nullptr;
+  return std::unique_ptr<AravisStereoSource>(new AravisStereoSource(config));
 }
 
 void AravisStereoSource::set_event_handler(std::function<void(const AravisEvent&)> handler) {
@@ -723,7 +722,7 @@ Status AravisStereoSource::start() {
   return Status::ok();
 }
 
-Status AravisStereoSource::next_frame(StereoCapture* out, std::chrono::milliseconds timeout) {
+Status AravisStereoSource::next_frame(AravisStereoFrame* out, std::chrono::milliseconds timeout) {
   Impl& m = *impl_;
   std::unique_lock<std::mutex> lock(m.mu);
   if (m.state == AravisState::kStopped) return {StatusCode::kFailedPrecondition, "aravis source is not started"};

@@ -4,17 +4,17 @@
 #include <chrono>
 #include <cstdio>
 
-#include "depthcue/capture/frame_pacer.h"
 #include "depthcue/capture/frame_source.h"
+#include "depthcue/capture/paced_source.h"
 #include "depthcue/sim/replay.h"
 
 namespace depthcue::capture {
 namespace {
 
-class ReplayFrameSource final : public FrameSource {
+class ReplayFrameSource final : public PacedSource {
  public:
   ReplayFrameSource(std::unique_ptr<sim::ReplaySource> r, double fps)
-      : replay_(std::move(r)), fps_(fps), pacer_(fps, FramePacer::Lateness::kKeepEvery) {
+      : PacedSource("replay", "pair", fps, FramePacer::Lateness::kKeepEvery), replay_(std::move(r)), fps_(fps) {
     // Describe it by its first pair (a mixed folder changes size from pair to pair;
     // the frame loop reconfigures when it does).
     sim::StereoFrame first;
@@ -42,25 +42,8 @@ class ReplayFrameSource final : public FrameSource {
     return i;
   }
 
-  Status start() override {
-    if (started_) return {StatusCode::kFailedPrecondition, "replay source is already started"};
-    started_ = true;
-    pacer_.start();
-    return Status::ok();
-  }
-
-  void stop() override { started_ = false; }
-
-  void interrupt() override { pacer_.interrupt(); }
-
-  Status next(CapturedFrame& f, std::chrono::milliseconds timeout) override {
-    if (!started_) return {StatusCode::kFailedPrecondition, "replay source is not started"};
-    using namespace std::chrono;
-    std::uint64_t index = 0;
-    if (Status w = pacer_.wait(timeout, "pair", &index); !w) return w;
-    f.capture_time_unix_ns = unix_now_ns();
-    f.capture_steady_ns = steady_now_ns();
-    const auto t = steady_clock::now();
+ private:
+  Status make(std::uint64_t index, CapturedFrame& f) override {
     frame_.left = std::move(f.left);
     frame_.right = std::move(f.right);
     frame_.ground_truth = std::move(f.ground_truth);
@@ -69,20 +52,14 @@ class ReplayFrameSource final : public FrameSource {
     f.right = std::move(frame_.right);
     f.ground_truth = std::move(frame_.ground_truth);
     if (!s.is_ok()) return {StatusCode::kUnavailable, "replay: " + s.message()};  // e.g. a file removed meanwhile
-    f.source_ms = duration<double, std::milli>(steady_clock::now() - t).count();
-    f.sequence = index;
-    pacer_.advance();
     return Status::ok();
   }
 
- private:
   std::unique_ptr<sim::ReplaySource> replay_;
   sim::StereoFrame frame_;
   double fps_;
   int width_ = 0, height_ = 0;
   bool has_gt_ = false;
-  bool started_ = false;
-  FramePacer pacer_;
 };
 
 std::unique_ptr<FrameSource> make_replay(const std::string& dir, const SourceOptions& o, Status* st) {
@@ -100,9 +77,9 @@ std::unique_ptr<FrameSource> make_replay(const std::string& dir, const SourceOpt
     *st = {StatusCode::kInvalidArgument, "replay: --fps " + std::to_string(o.fps) + " is out of range (0, 1000]"};
     return nullptr;
   }
-  std::unique_ptr<sim::ReplaySource> r;
-  Status s = sim::ReplaySource::open(dir, &r, o.fps);
-  if (s.is_ok()) s = r->verify();  // refuse a bad folder now, not at its first bad pair
+  Status s;
+  std::unique_ptr<sim::ReplaySource> r = sim::ReplaySource::open(dir, &s, o.fps);
+  if (r) s = r->verify();  // refuse a bad folder now, not at its first bad pair
   if (!s.is_ok()) {
     *st = s;  // the reader names the folder or file
     return nullptr;

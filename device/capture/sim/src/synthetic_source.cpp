@@ -18,8 +18,8 @@
 #include <string>
 #include <thread>
 
-#include "depthcue/capture/frame_pacer.h"
 #include "depthcue/capture/frame_source.h"
+#include "depthcue/capture/paced_source.h"
 #include "depthcue/sim/street_scene.h"
 #if DEPTHCUE_SOURCES_WITH_UNRECTIFIED
 #include "depthcue/sim/unrectified_scene.h"
@@ -28,18 +28,18 @@
 namespace depthcue::capture {
 namespace {
 
-class SyntheticSource final : public FrameSource {
+class SyntheticSource final : public PacedSource {
  public:
   SyntheticSource(const sim::StreetSceneConfig& c, bool still)
-      : scene_(std::make_unique<sim::StreetScene>(c)), still_(still),
-        pacer_(c.fps, FramePacer::Lateness::kSkipMissed) {}
+      : PacedSource("synthetic", "synthetic frame", c.fps, FramePacer::Lateness::kSkipMissed),
+        scene_(std::make_unique<sim::StreetScene>(c)), still_(still) {}
 #if DEPTHCUE_SOURCES_WITH_UNRECTIFIED
   /// The unrectified mode; writes the calibration to `calibration_path` (throws
   /// Error naming the path when it cannot). `remove_file`: delete it with the source.
   SyntheticSource(const sim::StreetSceneConfig& c, bool still, const std::string& calibration_path,
                   bool remove_file)
-      : raw_(std::make_unique<sim::UnrectifiedStreetScene>(c, raw_rig())), still_(still),
-        pacer_(c.fps, FramePacer::Lateness::kSkipMissed) {
+      : PacedSource("synthetic", "synthetic frame", c.fps, FramePacer::Lateness::kSkipMissed),
+        raw_(std::make_unique<sim::UnrectifiedStreetScene>(c, raw_rig())), still_(still) {
     if (Status s = raw_->write_calibration(calibration_path); !s)
       throw Error(s.code(), "calibration_out: cannot write the calibration: " + s.message());
     calibration_file_ = calibration_path;
@@ -98,25 +98,8 @@ class SyntheticSource final : public FrameSource {
     return i;
   }
 
-  Status start() override {
-    if (started_) return {StatusCode::kFailedPrecondition, "synthetic source is already started"};
-    started_ = true;
-    pacer_.start();
-    return Status::ok();
-  }
-
-  void stop() override { started_ = false; }
-
-  void interrupt() override { pacer_.interrupt(); }
-
-  Status next(CapturedFrame& f, std::chrono::milliseconds timeout) override {
-    if (!started_) return {StatusCode::kFailedPrecondition, "synthetic source is not started"};
-    using namespace std::chrono;
-    std::uint64_t index = 0;
-    if (Status w = pacer_.wait(timeout, "synthetic frame", &index); !w) return w;
-    f.capture_time_unix_ns = unix_now_ns();
-    f.capture_steady_ns = steady_now_ns();
-    const auto t = steady_clock::now();
+ private:
+  Status make(std::uint64_t index, CapturedFrame& f) override {
     const std::int64_t scene_index = still_ ? 0 : static_cast<std::int64_t>(index);
     // Render straight into the caller's buffers (swapped in and out: no copy).
 #if DEPTHCUE_SOURCES_WITH_UNRECTIFIED
@@ -139,13 +122,9 @@ class SyntheticSource final : public FrameSource {
       f.right = std::move(frame_.right);
       f.ground_truth = std::move(frame_.ground_truth);
     }
-    f.source_ms = duration<double, std::milli>(steady_clock::now() - t).count();
-    f.sequence = index;
-    pacer_.advance();
     return Status::ok();
   }
 
- private:
 #if DEPTHCUE_SOURCES_WITH_UNRECTIFIED
   static sim::RawRigConfig raw_rig() {
     sim::RawRigConfig r;
@@ -164,8 +143,6 @@ class SyntheticSource final : public FrameSource {
   sim::StereoFrame frame_;
   bool still_;
   std::thread prepare_;
-  bool started_ = false;
-  FramePacer pacer_;
   std::string calibration_file_;
   bool remove_file_ = false;
 };

@@ -12,8 +12,8 @@
 
 #include <memory>
 
-#include "depthcue/capture/frame_pacer.h"
 #include "depthcue/capture/frame_source.h"
+#include "depthcue/capture/paced_source.h"
 
 namespace depthcue::capture {
 
@@ -26,21 +26,15 @@ struct TestPatternConfig {
   float baseline_m = 0.1f;
 };
 
-class TestPatternSource final : public FrameSource {
+class TestPatternSource final : public PacedSource {
  public:
   /// Throws Error(kInvalidArgument) naming the bad field.
   explicit TestPatternSource(const TestPatternConfig& config);
   SourceInfo info() const override;
-  Status start() override;
-  Status next(CapturedFrame& frame, std::chrono::milliseconds timeout) override;
-  void interrupt() override;
-  void stop() override;
 
  private:
-  void render(std::uint64_t index, CapturedFrame& f) const;
+  Status make(std::uint64_t index, CapturedFrame& f) override;
   TestPatternConfig cfg_;
-  bool started_ = false;
-  FramePacer pacer_;
 };
 
 }  // namespace depthcue::capture

@@ -68,8 +68,9 @@ struct ReplayPair {
 class ReplaySource {
  public:
   /// Scans `dir` (see the file comment). `fps` only sets StereoFrame::scene_time_s
-  /// (index / fps), (0, 1000].
-  static Status open(const std::string& dir, std::unique_ptr<ReplaySource>* out, double fps = 30.0);
+  /// (index / fps), (0, 1000]. Null and *status set (naming the folder or file) when
+  /// it finds no pair or cannot read the folder.
+  static std::unique_ptr<ReplaySource> open(const std::string& dir, Status* status, double fps = 30.0);
 
   ~ReplaySource();
   ReplaySource(const ReplaySource&) = delete;

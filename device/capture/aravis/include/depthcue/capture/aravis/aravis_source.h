@@ -50,7 +50,7 @@
 namespace depthcue::capture {
 
 /// One stereo frame.
-struct StereoCapture {
+struct AravisStereoFrame {
   ImageU8 left;   ///< 8-bit RGB, 3 channels
   ImageU8 right;  ///< 8-bit RGB, 3 channels, the same size
   /// From 0 at start(), counted in camera frames (the left camera's frame ids):
@@ -129,8 +129,9 @@ std::vector<AravisCameraInfo> list_aravis_cameras();
 
 class AravisStereoSource {
  public:
-  /// Validates `config` (kInvalidArgument naming the field); nothing is opened.
-  static Status create(const AravisConfig& config, std::unique_ptr<AravisStereoSource>* out);
+  /// Validates `config`; nothing is opened. Null and *status kInvalidArgument naming
+  /// the field when it is bad.
+  static std::unique_ptr<AravisStereoSource> create(const AravisConfig& config, Status* status);
   ~AravisStereoSource();  ///< stop()
   AravisStereoSource(const AravisStereoSource&) = delete;
   AravisStereoSource& operator=(const AravisStereoSource&) = delete;
@@ -144,7 +145,7 @@ class AravisStereoSource {
   /// kTimeout: none yet; kUnavailable: the camera is lost (the message says why;
   /// frames come again once it is back); kAborted: interrupt(); kFailedPrecondition:
   /// not started.
-  Status next_frame(StereoCapture* out, std::chrono::milliseconds timeout);
+  Status next_frame(AravisStereoFrame* out, std::chrono::milliseconds timeout);
   /// Wakes a next_frame() waiting in another thread (it returns kAborted).
   void interrupt();
   /// Stops streaming and gives every camera's control privilege back (waits up
