@@ -69,7 +69,7 @@ if(DEPTHCUE_TESTS)
     return()
   endif()
   add_test(NAME python.pytest
-           COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+           COMMAND ${Python3_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set(env "PYTHONPATH=${PROJECT_BINARY_DIR}/python" "DEPTHCUE_BUILD_DIR=${PROJECT_BINARY_DIR}"
           "DEPTHCUE_CMAKE=${CMAKE_COMMAND}" "DEPTHCUE_PYTHON_INSTALL_DIR=${DEPTHCUE_PYTHON_INSTALL_DIR}")
   # depthcued (device/, configured before) and depthcue-ctl (tools/, after):

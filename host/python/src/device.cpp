@@ -118,14 +118,18 @@ class PyDevice {
     if (!dev_) fail(StatusCode::kFailedPrecondition, "the device " + uri_ + " is closed");
     return dev_;
   }
-  void close() {
+  /// Returns the SDK's Device as a weak pointer: it lives on while a call in
+  /// another thread still holds it, and is gone when that call returns.
+  std::weak_ptr<host::Device> close() {
     std::shared_ptr<host::Device> d;
     {
       std::lock_guard<std::mutex> lock(mu_);
       d.swap(dev_);
     }
+    std::weak_ptr<host::Device> w = d;
     d.reset();  // joins the SDK's threads (unless a call in another thread still holds it)
     events_->close();
+    return w;
   }
   bool closed() const {
     std::lock_guard<std::mutex> lock(mu_);
@@ -143,10 +147,20 @@ class PyDevice {
 
 // Closes every Device still open (Python's atexit, before it finalizes): their
 // subscriptions end and every thread waiting on one wakes while Python still runs.
+// A call that another thread had under way keeps its SDK Device until it returns:
+// wait for those too (bounded by the longest request, a connect's), so that no
+// SDK thread is left running into the process's exit.
 void close_all_devices() {
   NoGil nogil;
-  std::lock_guard<std::mutex> lock(g_live_mu);
-  for (PyDevice* d : g_live) d->close();
+  std::vector<std::weak_ptr<host::Device>> closing;
+  {
+    std::lock_guard<std::mutex> lock(g_live_mu);
+    for (PyDevice* d : g_live) closing.push_back(d->close());
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  for (const auto& w : closing)
+    while (!w.expired() && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(milliseconds(10));
 }
 
 // Runs `f(device)` without the GIL and raises its Status.
