@@ -224,9 +224,12 @@ TEST(V4l2Capture, CharacterDeviceThatIsNotV4l2) {
   EXPECT_TRUE(contains(s.message(), "not a V4L2 device")) << s.message();
 }
 
-TEST(V4l2Capture, MissingRightNodeClosesTheLeftToo) {
+// A left path that is no video device fails the start before the right node is
+// tried, and keeps nothing open. (A missing right node behind a real left one needs
+// a V4L2 driver: V4l2Vivid.MissingRightNodeClosesTheLeftToo, in the VM.)
+TEST(V4l2Capture, ALeftNodeThatIsNoVideoDeviceFailsTheStartAndKeepsNothingOpen) {
   V4l2StereoCapture cap(config_for("/dev/null", "/dev/depthcue-no-such-right"));
-  Status s = cap.start();  // the left fails first here; either way nothing stays open
+  Status s = cap.start();
   EXPECT_FALSE(s.is_ok());
   EXPECT_TRUE(cap.nodes().empty());
 }

@@ -224,13 +224,19 @@ TEST(V4l2Vivid, MissingNodeIsNotFound) {
   Status s = cap.start();
   EXPECT_EQ(s.code(), StatusCode::kNotFound);
   EXPECT_NE(s.message().find("/dev/video99"), std::string::npos) << s.message();
-  // And a missing right node of a pair that has a real left one.
+}
+
+// The right node is opened after a real left one: its failure closes the left too.
+TEST(V4l2Vivid, MissingRightNodeClosesTheLeftToo) {
+  REQUIRE_VM();
+  V4l2Config c;
   c.left_device = vivid_node(0);
+  ASSERT_FALSE(c.left_device.empty());
   c.right_device = "/dev/video98";
   c.width = 640;
   c.height = 480;
   V4l2StereoCapture pair(c);
-  s = pair.start();
+  Status s = pair.start();
   EXPECT_EQ(s.code(), StatusCode::kNotFound);
   EXPECT_NE(s.message().find("/dev/video98"), std::string::npos) << s.message();
   EXPECT_TRUE(pair.nodes().empty());  // the left node was closed again,
@@ -545,8 +551,10 @@ TEST(V4l2VividZLast, UnplugIsReportedAndTheSameSettingsComeBack) {
   while (s.is_ok() || s.code() == StatusCode::kTimeout) s = cap.next(f, 500ms);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(s.code(), StatusCode::kUnavailable) << s.to_string();
+  // Reported by the device's error (ENODEV), not by the 5 s silence timeout, whose
+  // message is "no frame for 5000 ms".
   EXPECT_NE(s.message().find("No such device"), std::string::npos) << s.message();
-  EXPECT_LT(ms, 4000.0) << "reported by the device error, not by the 5 s silence timeout: " << s.message();
+  EXPECT_EQ(s.message().find("no frame for"), std::string::npos) << s.message();
   EXPECT_EQ(cap.state(), V4l2StereoCapture::State::kLost);
   EXPECT_TRUE(cap.nodes().empty()) << "the lost node must be closed at once (vivid reconnects after that)";
   std::printf("unplug reported after %.0f ms: %s\n", ms, s.message().c_str());

@@ -2,7 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <atomic>
 #include <cstring>
+#include <fstream>
+#include <string>
 #include <thread>
 
 #include "depthcue/protocol/framing.h"
@@ -86,20 +92,46 @@ TEST(Tcp, PeerCloseIsAnOrderlyEnd) {
   EXPECT_TRUE(closed);
 }
 
+// True once thread `tid` of this process sleeps in a system call that waits on a
+// file descriptor (read, recv*, poll, select, epoll): blocked, not merely started.
+// Polls /proc/self/task/<tid>/syscall; false if it never gets there (a bound against
+// a hang, not a timing claim).
+bool blocked_on_a_descriptor(pid_t tid) {
+  const long waits[] = {SYS_read, SYS_recvfrom, SYS_recvmsg, SYS_poll, SYS_ppoll, SYS_select,
+                        SYS_pselect6, SYS_epoll_wait, SYS_epoll_pwait};
+  for (int i = 0; i < 20000; ++i) {
+    std::ifstream f("/proc/self/task/" + std::to_string(tid) + "/syscall");
+    long nr = -1;
+    if (f >> nr)
+      for (long w : waits)
+        if (nr == w) return true;
+    std::this_thread::sleep_for(milliseconds(1));
+  }
+  return false;
+}
+
 TEST(Tcp, ShutdownWakesABlockedReader) {
   Pair p = connect_pair();
+  std::atomic<pid_t> tid{0};
   Status result;
+  bool closed = false;
   std::thread t([&] {
+    tid = static_cast<pid_t>(::syscall(SYS_gettid));
     RecordReader r(*p.server, FramingLimits{});
     RecordHeader h;
-    bool closed = false;
     result = r.read_header(&h, milliseconds(60000), &closed);
-    if (result.is_ok() && closed) result = Status(StatusCode::kIoError, "closed");
   });
-  std::this_thread::sleep_for(milliseconds(50));
+  while (tid.load() == 0) std::this_thread::yield();
+  // Shut down only once the reader waits in the kernel: a shutdown before the read
+  // began would pass without waking anything.
+  const bool blocked = blocked_on_a_descriptor(tid.load());
   p.server->shutdown();
-  t.join();  // returns long before the 60 s timeout
-  EXPECT_FALSE(result.is_ok());
+  t.join();
+  ASSERT_TRUE(blocked) << "the reader never blocked on its socket";
+  // Woken by the shutdown: the end of the stream (or an error), never the read's own
+  // 60 s timeout, which is how a shutdown that does not wake the reader ends.
+  EXPECT_NE(StatusCode::kTimeout, result.code()) << result.to_string();
+  EXPECT_TRUE(closed || !result.is_ok()) << result.to_string();
 }
 
 TEST(Tcp, WriterToAPeerThatNeverReadsTimesOut) {

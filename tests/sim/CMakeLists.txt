@@ -15,7 +15,7 @@ if(TARGET depthcue_sim_unrectified)
     SOURCES test_unrectified_scene.cpp
     LIBS depthcue_sim_unrectified depthcue_stereo_all)
 endif()
-# The synthetic capture backend's unrectified mode (device/sources); only the
+# The synthetic capture backend's unrectified mode (device/capture/sim); only the
 # capture backends, not the service.
 if(TARGET depthcue_sim_unrectified AND TARGET depthcue_sim_sources)
   depthcue_add_gtest(depthcue_sim_unrectified_source_tests

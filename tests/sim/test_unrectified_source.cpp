@@ -1,4 +1,4 @@
-// The synthetic capture backend's unrectified mode (device/sources): what it
+// The synthetic capture backend's unrectified mode (device/capture/sim): what it
 // says about itself, the calibration file it writes, the frames it delivers, and
 // the refusals. (Here rather than in tests/device: it needs only the capture
 // backends, not the service.)
