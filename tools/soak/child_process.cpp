@@ -2,7 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,40 +14,69 @@
 #include <sstream>
 #include <thread>
 
-extern char** environ;
-
 namespace depthcue::soak {
 
 ChildProcess::~ChildProcess() { kill_hard(); }
 
 Status ChildProcess::start(const std::vector<std::string>& args, const std::string& log_file) {
   if (args.empty()) return {StatusCode::kInvalidArgument, "no program to start"};
+  // Everything the child needs is made before fork(): between fork() and exec() it
+  // calls only async-signal-safe functions (the soak has threads).
   std::vector<char*> argv;
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 1, log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  // The child starts with no signal blocked, whatever the calling thread blocks.
-  posix_spawnattr_t attr;
-  posix_spawnattr_init(&attr);
-  sigset_t none;
-  sigemptyset(&none);
-  posix_spawnattr_setsigmask(&attr, &none);
-  // The soak ignores SIGPIPE (its raw clients write to sockets the device may have
-  // closed); an ignored signal would stay ignored in the child.
-  sigset_t defaults;
-  sigemptyset(&defaults);
-  sigaddset(&defaults, SIGPIPE);
-  posix_spawnattr_setsigdefault(&attr, &defaults);
-  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, args[0].c_str(), &fa, &attr, argv.data(), environ);
-  posix_spawnattr_destroy(&attr);
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) return {StatusCode::kUnavailable, "cannot start " + args[0] + ": " + std::strerror(rc)};
+  const int log = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  const int null = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+  if (log < 0 || null < 0) {
+    const int e = errno;
+    if (log >= 0) ::close(log);
+    if (null >= 0) ::close(null);
+    return {StatusCode::kIoError, "cannot open " + log_file + ": " + std::strerror(e)};
+  }
+  int ready[2];
+  if (::pipe2(ready, O_CLOEXEC) != 0) {
+    ::close(log);
+    ::close(null);
+    return {StatusCode::kIoError, std::string("pipe: ") + std::strerror(errno)};
+  }
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    // The child dies with the soak (a timeout's SIGKILL, a crash), and starts with
+    // no signal blocked and SIGPIPE at its default (the soak ignores it).
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(127);
+    sigset_t none;
+    sigemptyset(&none);
+    ::sigprocmask(SIG_SETMASK, &none, nullptr);
+    ::signal(SIGPIPE, SIG_DFL);
+    ::dup2(null, 0);
+    ::dup2(log, 1);
+    ::dup2(log, 2);
+    ::execv(argv[0], argv.data());
+    const int e = errno;
+    (void)!::write(ready[1], &e, sizeof e);  // exec failed: tell the parent why
+    ::_exit(127);
+  }
+  const int fork_errno = errno;
+  ::close(ready[1]);
+  ::close(log);
+  ::close(null);
+  if (pid < 0) {
+    ::close(ready[0]);
+    return {StatusCode::kUnavailable, "cannot start " + args[0] + ": " + std::strerror(fork_errno)};
+  }
+  // The pipe closes at a successful exec (O_CLOEXEC) and carries errno otherwise.
+  int exec_errno = 0;
+  ssize_t n;
+  while ((n = ::read(ready[0], &exec_errno, sizeof exec_errno)) < 0 && errno == EINTR) {
+  }
+  ::close(ready[0]);
+  if (n == sizeof exec_errno) {
+    int st = 0;
+    ::waitpid(pid, &st, 0);
+    return {StatusCode::kUnavailable, "cannot start " + args[0] + ": " + std::strerror(exec_errno)};
+  }
   pid_ = pid;
   status_ = -1;
   return Status::ok();

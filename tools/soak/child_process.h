@@ -22,7 +22,9 @@ class ChildProcess {
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;
 
-  /// Starts args[0] (a path) with stdout and stderr appended to `log_file`.
+  /// Starts args[0] (a path) with stdout and stderr appended to `log_file`. The
+  /// child is SIGKILLed when the thread that started it ends (PR_SET_PDEATHSIG):
+  /// nothing of a soak outlives it, however it ends.
   Status start(const std::vector<std::string>& args, const std::string& log_file);
   bool running();
   /// Waits at most `limit` for the exit: its status (128 + signal when killed by
