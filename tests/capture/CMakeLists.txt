@@ -1,5 +1,5 @@
 # Tests of the capture backends in device/capture (v4l2/ and the shared pairing), label
-# capture (the Aravis backend's, in tests/capture_aravis, are labelled aravis):
+# capture (the Aravis backend's, in aravis/, are labelled aravis):
 #   depthcue_capture_pairing_tests  the stereo pairing shared by V4L2 and Aravis, host only (runs everywhere)
 #   depthcue_capture_pacer_tests    the clock of the test-pattern, synthetic and replay sources
 #   depthcue_capture_statistics_tests  capture counters into the service's statistics and the protocol
@@ -7,6 +7,8 @@
 #   depthcue_capture_v4l2_source_tests  the "v4l2" FrameSource registration (host)
 #   depthcue_capture_v4l2_vm_tests  real V4L2 drivers (vivid, v4l2loopback) inside the
 #                                   VM of tests/vm: CTest test vm.capture_v4l2, label vm
+depthcue_add_subdirectories(aravis)  # device/capture/aravis
+
 if(TARGET depthcue_capture_pairing)
   depthcue_add_gtest(depthcue_capture_pairing_tests
     SOURCES test_stereo_pairer.cpp

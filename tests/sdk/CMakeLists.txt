@@ -13,6 +13,12 @@ if(DEPTHCUE_HAVE_OPENCV)
     target_include_directories(depthcue_sdk_real_scene_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
   endif()
 endif()
+# The temporal disparity filter's CPU implementation (depthcue/temporal_filter.h); its
+# own binary, because it counts allocations. The CUDA twin's tests are in tests/cuda
+# (emulation and GPU parity).
+depthcue_add_gtest(depthcue_temporal_filter_tests
+  SOURCES test_temporal_filter.cpp
+  LIBS depthcue_sdk)
 # Focus on the nearest obstacle: its own binary, because it counts allocations.
 depthcue_add_gtest(depthcue_nearest_focus_tests
   SOURCES test_nearest_focus.cpp
@@ -24,3 +30,6 @@ depthcue_add_gtest(depthcue_bounded_queue_tests
   SOURCES test_bounded_queue.cpp
   LIBS depthcue_sdk
   LABELS concurrency)
+
+# The image-file I/O (sdk/core/src/io, and its OpenCV part sdk/core/src/cv in io/cv/).
+depthcue_add_subdirectories(io)

@@ -12,7 +12,7 @@
 
 #include <gtest/gtest.h>
 
-#include "../io/io_test_util.h"
+#include "../sdk/io/io_test_util.h"
 #include "depthcue/backends.h"
 #include "depthcue/io/cv/disparity_png.h"
 #include "depthcue/io/cv/image_file.h"

@@ -6,11 +6,11 @@
 #   depthcue_capture_aravis_source_tests    the "aravis" FrameSource of the device service
 #   depthcue_capture_aravis_service_tests   the device service with --source aravis:... and the host SDK
 if(NOT TARGET depthcue_capture_aravis)
-  message(STATUS "depthcue: skipping tests/capture_aravis: no Aravis capture backend in this build")
+  message(STATUS "depthcue: skipping tests/capture/aravis: no Aravis capture backend in this build")
   return()
 endif()
 if(NOT TARGET depthcue_sdk_cv)
-  message(STATUS "depthcue: skipping tests/capture_aravis: they read the Middlebury PNGs through OpenCV")
+  message(STATUS "depthcue: skipping tests/capture/aravis: they read the Middlebury PNGs through OpenCV")
   return()
 endif()
 set(aravis_src ${PROJECT_SOURCE_DIR}/device/capture/aravis/src)
