@@ -159,15 +159,16 @@ void fault_and_recover(device::ServiceOptions o, bool gpu) {
   tp.width = 320;  // wider than the default search range (128) for the GPU matcher
   tp.height = 96;
   Harness h(o, tp);
-  // Enhanced frames first.
+  // Enhanced frames first. How many plain ones come before depends on how long the
+  // processor takes to start (seconds in a sanitizer build): bounded in time.
   host::Frame f = h.next();
-  for (int i = 0; i < 200 && f.meta.plain; ++i) f = h.next();
+  for (const auto end = Clock::now() + std::chrono::seconds(60); f.meta.plain && Clock::now() < end;) f = h.next();
   ASSERT_FALSE(f.meta.plain);
   h.svc->inject_processing_fault();
   // The picture never stops: plain frames while the processor is rebuilt, then
   // enhanced ones again.
   int plain = 0, after = 0;
-  for (int i = 0; i < 400 && after < 3; ++i) {
+  for (const auto end = Clock::now() + std::chrono::seconds(60); Clock::now() < end && after < 3;) {
     f = h.next();
     if (f.meta.plain) ++plain;
     else if (plain > 0) ++after;

@@ -1,16 +1,31 @@
 /* The C ABI, used from C (this file is compiled as C99: the header must be C). */
+#include <pthread.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "depthcue/host/depthcue_c.h"
 
+/* Written by the SDK's callback thread, read by the test's: under the lock. */
 struct counter {
+  pthread_mutex_t mu;
   int frames;
 };
 
 static void on_frame(const depthcue_frame* f, void* user) {
   struct counter* c = (struct counter*)user;
-  if (f->size > 0 && f->width == 160) c->frames++;
+  if (f->size > 0 && f->width == 160) {
+    pthread_mutex_lock(&c->mu);
+    c->frames++;
+    pthread_mutex_unlock(&c->mu);
+  }
+}
+
+static int frames_counted(struct counter* c) {
+  int n;
+  pthread_mutex_lock(&c->mu);
+  n = c->frames;
+  pthread_mutex_unlock(&c->mu);
+  return n;
 }
 
 /* Returns 0 on success, or the number of the failed check. Writes the reason to why. */
@@ -21,8 +36,10 @@ int depthcue_c_api_test(const char* uri, char* why, size_t why_len) {
   depthcue_frame f;
   char buf[4096];
   size_t len = 0;
-  struct counter count = {0};
+  struct counter count;
   int i;
+  memset(&count, 0, sizeof count);
+  pthread_mutex_init(&count.mu, NULL);
 #define CHECK(n, cond)                                                          \
   do {                                                                          \
     if (!(cond)) {                                                              \
@@ -30,6 +47,7 @@ int depthcue_c_api_test(const char* uri, char* why, size_t why_len) {
       if (cbsub) depthcue_unsubscribe(cbsub);                                   \
       if (sub) depthcue_unsubscribe(sub);                                       \
       if (dev) depthcue_disconnect(dev);                                        \
+      pthread_mutex_destroy(&count.mu);                                         \
       return n;                                                                 \
     }                                                                           \
   } while (0)
@@ -58,8 +76,8 @@ int depthcue_c_api_test(const char* uri, char* why, size_t why_len) {
   CHECK(19, depthcue_subscribe_callback(dev, DEPTHCUE_STREAM_RAW_LEFT, DEPTHCUE_CODEC_RAW, 0.0f, on_frame, &count,
                                         &cbsub) == DEPTHCUE_OK);
   CHECK(20, depthcue_next_frame(cbsub, 10, &f) == DEPTHCUE_FAILED_PRECONDITION);
-  for (i = 0; i < 1000 && count.frames < 2; ++i) depthcue_next_frame(sub, 10, &f);
-  CHECK(21, count.frames >= 2);
+  for (i = 0; i < 1000 && frames_counted(&count) < 2; ++i) depthcue_next_frame(sub, 10, &f);
+  CHECK(21, frames_counted(&count) >= 2);
   CHECK(22, depthcue_get_statistics_json(dev, buf, sizeof buf, NULL) == DEPTHCUE_OK &&
                 strstr(buf, "frames_processed") != NULL);
   {
@@ -81,6 +99,7 @@ int depthcue_c_api_test(const char* uri, char* why, size_t why_len) {
   depthcue_disconnect(dev);
   dev = NULL;
   CHECK(24, depthcue_set(NULL, "a=b") == DEPTHCUE_INVALID_ARGUMENT);
+  pthread_mutex_destroy(&count.mu);
   return 0;
 #undef CHECK
 }

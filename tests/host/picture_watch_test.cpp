@@ -22,11 +22,11 @@ extern "C" int depthcue_c_api_events_test(const char* uri, char* why, size_t why
 namespace depthcue::testing {
 namespace {
 
-using Kind = proto::Event::Kind;
+using Kind = protocol::Event::Kind;
 constexpr std::int64_t kMs = 1'000'000;
 
-proto::FrameMeta frame(std::uint64_t seq, std::uint64_t hash, std::int64_t exposure_ns, bool stale = false) {
-  proto::FrameMeta m;
+protocol::FrameMeta frame(std::uint64_t seq, std::uint64_t hash, std::int64_t exposure_ns, bool stale = false) {
+  protocol::FrameMeta m;
   m.capture_sequence = seq;
   m.content_hash = hash;
   m.capture_time_unix_ns = exposure_ns;
@@ -34,7 +34,7 @@ proto::FrameMeta frame(std::uint64_t seq, std::uint64_t hash, std::int64_t expos
   return m;
 }
 
-int count(const std::vector<proto::Event>& ev, Kind k, bool raised) {
+int count(const std::vector<protocol::Event>& ev, Kind k, bool raised) {
   int n = 0;
   for (const auto& e : ev) n += e.kind == k && e.raised == raised;
   return n;
@@ -44,8 +44,8 @@ int count(const std::vector<proto::Event>& ev, Kind k, bool raised) {
 
 TEST(PictureWatch, FrozenNeedsTheFramesAndTheTimeThenClearsOnANewPicture) {
   host::PictureWatchOptions o;  // 3 frames spanning 500 ms
-  host::PictureWatch w(o, 7, proto::StreamKind::kEnhanced, 0, 0);
-  std::vector<proto::Event> ev;
+  host::PictureWatch w(o, 7, protocol::StreamKind::kEnhanced, 0, 0);
+  std::vector<protocol::Event> ev;
   // 30 fps, the same picture: raised at the first frame that is both the third
   // and 500 ms after the first of the run (frame 15 at 500 ms).
   int raised_at = -1;
@@ -64,7 +64,7 @@ TEST(PictureWatch, FrozenNeedsTheFramesAndTheTimeThenClearsOnANewPicture) {
   EXPECT_FALSE(w.frozen());
 
   // Slow frames: the time is there at once, the third frame is what counts.
-  host::PictureWatch slow(o, 1, proto::StreamKind::kEnhanced, 1, 0);
+  host::PictureWatch slow(o, 1, protocol::StreamKind::kEnhanced, 1, 0);
   ev.clear();
   slow.on_frame(frame(0, 5, 0), 0, 0, 0, &ev);
   slow.on_frame(frame(1, 5, 1000 * kMs), 0, 0, 1000 * kMs, &ev);
@@ -76,8 +76,8 @@ TEST(PictureWatch, FrozenNeedsTheFramesAndTheTimeThenClearsOnANewPicture) {
 TEST(PictureWatch, StaleAndUnhashedFramesAreNeverFrozen) {
   host::PictureWatchOptions o;
   o.frozen_after = std::chrono::milliseconds(0);
-  host::PictureWatch w(o, 1, proto::StreamKind::kEnhanced, 0, 0);
-  std::vector<proto::Event> ev;
+  host::PictureWatch w(o, 1, protocol::StreamKind::kEnhanced, 0, 0);
+  std::vector<protocol::Event> ev;
   // The device repeats its last good frame, marked stale, while the camera is lost.
   for (int i = 0; i < 10; ++i) w.on_frame(frame(5, 42, 0, true), 0, 0, i * kMs, &ev);
   // A device that does not hash (content_hash 0).
@@ -90,8 +90,8 @@ TEST(PictureWatch, StaleAndUnhashedFramesAreNeverFrozen) {
 
 TEST(PictureWatch, LateAboveTheLimitClearedAfterFramesOnTime) {
   host::PictureWatchOptions o;  // 200 ms, cleared after 3 on time
-  host::PictureWatch w(o, 1, proto::StreamKind::kEnhanced, 0, 0);
-  std::vector<proto::Event> ev;
+  host::PictureWatch w(o, 1, protocol::StreamKind::kEnhanced, 0, 0);
+  std::vector<protocol::Event> ev;
   int seq = 0;
   auto at = [&](std::int64_t age_ms) { w.on_frame(frame(seq, 1000 + seq, 0), age_ms * kMs, 0, seq * kMs, &ev), ++seq; };
   at(50);
@@ -118,13 +118,13 @@ TEST(PictureWatch, LateAboveTheLimitClearedAfterFramesOnTime) {
 
 TEST(PictureWatch, StalledByTheWatchdogWithoutAFrameClearedByTheNext) {
   host::PictureWatchOptions o;  // 500 ms
-  host::PictureWatch w(o, 3, proto::StreamKind::kRawLeft, 0, 0);
-  std::vector<proto::Event> ev;
+  host::PictureWatch w(o, 3, protocol::StreamKind::kRawLeft, 0, 0);
+  std::vector<protocol::Event> ev;
   w.check(0, 500 * kMs, "", &ev);
   EXPECT_TRUE(ev.empty()) << "at the limit: not yet";
   w.check(0, 501 * kMs, "the connection is reconnecting", &ev);
   ASSERT_EQ(1, count(ev, Kind::kStalled, true));
-  EXPECT_EQ(proto::StreamKind::kRawLeft, ev[0].stream);
+  EXPECT_EQ(protocol::StreamKind::kRawLeft, ev[0].stream);
   EXPECT_NE(std::string::npos, ev[0].text.find("reconnecting"));
   w.check(0, 900 * kMs, "", &ev);
   EXPECT_EQ(1, count(ev, Kind::kStalled, true)) << "raised once";
@@ -135,7 +135,7 @@ TEST(PictureWatch, StalledByTheWatchdogWithoutAFrameClearedByTheNext) {
   EXPECT_EQ(1, count(ev, Kind::kStalled, false));
   EXPECT_NEAR(1000.0, ev.back().duration_ms, 1e-6);
   // A subscription limited to 1 frame/s gets three of its intervals.
-  host::PictureWatch slow(o, 4, proto::StreamKind::kEnhanced, 1.0f, 0);
+  host::PictureWatch slow(o, 4, protocol::StreamKind::kEnhanced, 1.0f, 0);
   EXPECT_EQ(3000 * kMs, slow.stall_limit_ns());
   ev.clear();
   slow.check(0, 2000 * kMs, "", &ev);
@@ -234,10 +234,16 @@ class RepeatingSource final : public capture::FrameSource {
 
 struct EventLog {
   std::mutex mu;
-  std::vector<proto::Event> events;
+  std::vector<protocol::Event> events;
   std::vector<std::uint64_t> received_at;  // the subscription's frame count when each event came
-  const host::Subscription* sub = nullptr;
-  void add(const proto::Event& e) {
+  const host::Subscription* sub = nullptr;  // set and cleared through watch(), under mu
+  // The events come on the SDK's callback thread from the moment the callback is set,
+  // so the subscription they count against is handed over under the lock too.
+  void watch(const host::Subscription* s) {
+    std::lock_guard<std::mutex> lock(mu);
+    sub = s;
+  }
+  void add(const protocol::Event& e) {
     std::lock_guard<std::mutex> lock(mu);
     events.push_back(e);
     received_at.push_back(sub ? sub->received() : 0);
@@ -248,10 +254,11 @@ struct EventLog {
     for (const auto& e : events) n += e.kind == k && e.raised == raised;
     return n;
   }
-  proto::Event first(Kind k, bool raised, std::uint64_t* received = nullptr) {
+  // The first such event after `skip` of them.
+  protocol::Event first(Kind k, bool raised, std::uint64_t* received = nullptr, int skip = 0) {
     std::lock_guard<std::mutex> lock(mu);
     for (std::size_t i = 0; i < events.size(); ++i)
-      if (events[i].kind == k && events[i].raised == raised) {
+      if (events[i].kind == k && events[i].raised == raised && skip-- == 0) {
         if (received) *received = received_at[i];
         return events[i];
       }
@@ -274,15 +281,15 @@ struct Watched {
     Status s;
     dev = host::Device::connect(svc->uri, o, &s);
     if (!dev) throw std::runtime_error(s.to_string());
-    dev->set_event_callback([this](const proto::Event& e) { log.add(e); });
-    proto::SubscribeOptions so;
-    so.codec = proto::Codec::kRaw;
+    dev->set_event_callback([this](const protocol::Event& e) { log.add(e); });
+    protocol::SubscribeOptions so;
+    so.codec = protocol::Codec::kRaw;
     sub = dev->subscribe(so, &s, 4);
     if (!sub) throw std::runtime_error(s.to_string());
-    log.sub = sub.get();
+    log.watch(sub.get());
   }
   ~Watched() {
-    log.sub = nullptr;
+    log.watch(nullptr);
     sub.reset();
     dev.reset();
   }
@@ -336,9 +343,9 @@ TEST(PictureWatchDevice, ACameraThatRepeatsOneFrameIsFrozenAndComesBack) {
 
   repeat->store(true);
   ASSERT_TRUE(w.until([&] { return w.log.count(Kind::kFrozen, true) == 1; })) << "no frozen event";
-  const proto::Event e = w.log.first(Kind::kFrozen, true);
+  const protocol::Event e = w.log.first(Kind::kFrozen, true);
   EXPECT_EQ(w.sub->id(), e.subscription_id);
-  EXPECT_EQ(proto::StreamKind::kEnhanced, e.stream);
+  EXPECT_EQ(protocol::StreamKind::kEnhanced, e.stream);
   EXPECT_GE(e.duration_ms, 500.0);
   EXPECT_EQ(0u, e.event_sequence) << "raised by the SDK, not the device";
   EXPECT_TRUE(w.sub->frozen());
@@ -364,7 +371,7 @@ TEST(PictureWatchDevice, ASlowEncoderMakesFramesLate) {
   ASSERT_TRUE(w.sub->next(&f, milliseconds(10000)));
   w.svc->svc->inject_delays(milliseconds(0), milliseconds(400));
   ASSERT_TRUE(w.until([&] { return w.log.count(Kind::kLate, true) == 1; })) << "no late event";
-  const proto::Event e = w.log.first(Kind::kLate, true);
+  const protocol::Event e = w.log.first(Kind::kLate, true);
   EXPECT_GT(e.duration_ms, 200.0);
   EXPECT_NE(std::string::npos, e.text.find("after its exposure")) << e.text;
   EXPECT_TRUE(w.sub->late());
@@ -385,18 +392,23 @@ TEST(PictureWatchDevice, FramesThatStopAreStalledBeforeAnyFrameComes) {
   Watched w(moving_pattern(), limits);
   host::Frame f;
   ASSERT_TRUE(w.sub->next(&f, milliseconds(10000)));
-  EXPECT_EQ(0, w.log.count(Kind::kStalled, true));
+  // Where frames come slowly (a sanitizer build, a busy machine), the start may
+  // already have been stalled and cleared: count the events from a flowing stream.
+  ASSERT_TRUE(w.until([&] { return !w.sub->stalled(); }));
+  const int raised_before = w.log.count(Kind::kStalled, true);
+  const int cleared_before = w.log.count(Kind::kStalled, false);
+  ASSERT_EQ(raised_before, cleared_before);
   // The encoder stops for 4 s: no frame, and the watchdog says so meanwhile.
   w.svc->svc->inject_delays(milliseconds(0), milliseconds(4000));
-  ASSERT_TRUE(w.until([&] { return w.log.count(Kind::kStalled, true) == 1; })) << "no stalled event";
+  ASSERT_TRUE(w.until([&] { return w.log.count(Kind::kStalled, true) > raised_before; })) << "no stalled event";
   std::uint64_t at_raise = 0;
-  const proto::Event e = w.log.first(Kind::kStalled, true, &at_raise);
+  const protocol::Event e = w.log.first(Kind::kStalled, true, &at_raise, raised_before);
   EXPECT_GT(e.duration_ms, 300.0);
   EXPECT_TRUE(w.sub->stalled());
   w.svc->svc->inject_delays(milliseconds(0), milliseconds(0));
-  ASSERT_TRUE(w.until([&] { return w.log.count(Kind::kStalled, false) == 1; })) << "stalled never cleared";
+  ASSERT_TRUE(w.until([&] { return w.log.count(Kind::kStalled, false) > cleared_before; })) << "stalled never cleared";
   std::uint64_t at_clear = 0;
-  w.log.first(Kind::kStalled, false, &at_clear);
+  w.log.first(Kind::kStalled, false, &at_clear, cleared_before);
   EXPECT_GT(at_clear, at_raise) << "raised without a frame, cleared by one";
   EXPECT_FALSE(w.sub->stalled());
 }
