@@ -380,7 +380,9 @@ struct FillMedianCase {
     for (int y = 0; y < kH; ++y)
       for (int x = 0; x < kW; ++x)
         for (int c = 0; c < 3; ++c) host_rgb.at(x, y, c) = rgb.at(x, y, c);
-    cpu::sanitize_disparity(disp.cview(), sane);
+    // The frame is kW wide: the padding columns (0.0, a valid disparity) are not
+    // part of it.
+    cpu::sanitize_disparity(ImageView<const float>(disp.data(), kW, kH, 1, disp.stride()), sane);
   }
   FrameInput input() const {
     return {{d_rgb.get(), kW, kH, 3, rgb.stride()}, {d_disp.get(), kW, kH, 1, disp.stride()}};

@@ -332,16 +332,7 @@ void run_case(const Case& c) {
   pl.name = c.name + " [path lines]";
   run_one(pl);
   if (::testing::Test::HasFatalFailure()) return;
-  // The same step without Hopper's DPX instructions, and with the inputs of 2
-  // and 3 steps in flight, gives the same bits.
-  for (int la : {2, 3}) {
-    if (::testing::Test::HasFatalFailure()) return;
-    pl.tuning.lookahead = la;
-    pl.name = c.name + " [path lines, lookahead " + std::to_string(la) + "]";
-    run_one(pl);
-  }
-  if (::testing::Test::HasFatalFailure()) return;
-  pl.tuning.lookahead = 0;
+  // The same step without Hopper's DPX instructions gives the same bits.
   pl.tuning.dpx = false;
   pl.name = c.name + " [path lines, no DPX]";
   run_one(pl);
@@ -738,28 +729,6 @@ TEST(GpuParity, PathLineTuningErrorsNameTheField) {
   const Status sd = sgm.initialize(params(128, 0, 8), 64, 32, strips_no_dpx);
   EXPECT_EQ(sd.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(sd.to_string().find("tuning.dpx = false is a path-line setting"), std::string::npos) << sd.to_string();
-  // A path-line field alone selects the path lines; out of range, or with the
-  // strips, it is refused by name.
-  SweepTuning la;
-  la.lookahead = 2;
-  ASSERT_TRUE(sgm.initialize(params(128, 0, 8), 64, 32, la).is_ok());
-  EXPECT_EQ(sgm.tuning().aggregation, Aggregation::kPathLines);
-  EXPECT_EQ(sgm.tuning().lookahead, 2);
-  for (int bad : {-1, 4}) {
-    la.lookahead = bad;
-    const Status lr = sgm.initialize(params(128, 0, 8), 64, 32, la);
-    EXPECT_EQ(lr.code(), StatusCode::kInvalidArgument);
-    EXPECT_NE(lr.to_string().find("tuning.lookahead = " + std::to_string(bad) + " is not 0"), std::string::npos)
-        << lr.to_string();
-  }
-  la.lookahead = 2;
-  la.strip_warps = 2;
-  EXPECT_NE(sgm.initialize(params(128, 0, 8), 64, 32, la).to_string().find("tuning.lookahead = 2 is a path-line setting"),
-            std::string::npos);
-  la = SweepTuning{};
-  la.dpx = false;
-  la.lookahead = 3;
-  EXPECT_NE(sgm.initialize(params(128, 0, 8), 64, 32, la).to_string().find("needs tuning.dpx = true"), std::string::npos);
   b = t;
   b.aggregation = static_cast<Aggregation>(9);
   const Status r = sgm.initialize(params(128, 0, 8), 64, 32, b);

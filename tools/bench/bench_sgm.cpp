@@ -422,24 +422,21 @@ int run_sgm_designs(Context& ctx) {
       p.speckle_window = 0;
       const std::string cname = census == depthcue::stereo::CensusType::k9x7 ? "census 9x7" : "census cs9x7";
       // The path lines also without Hopper's DPX instructions (the formulation an
-      // sm_87 part runs) and with 1, 2 and 3 steps' inputs in flight, with the
-      // default census only.
-      const int variants = census == cs::SgmParams{}.census ? 6 : 2;
+      // sm_87 part runs), with the default census only.
+      const int variants = census == cs::SgmParams{}.census ? 3 : 2;
       for (int v = 0; v < variants; ++v) {
         const cs::Aggregation design = v == 0 ? cs::Aggregation::kStrips : cs::Aggregation::kPathLines;
         const bool lines = design == cs::Aggregation::kPathLines;
         cs::SweepTuning kt;
         kt.aggregation = design;
         kt.dpx = v != 2;
-        if (v >= 3) kt.lookahead = v - 2;
         cs::GpuSgm sgm;
         check_status(sgm.initialize(p, c.w, c.h, kt), "GpuSgm::initialize");
         Row row;
         row.suite = "sgm_designs";
         row.group = std::to_string(c.w) + "x" + std::to_string(c.h) + ", " + std::to_string(c.n) + " disp, " +
                     std::to_string(c.paths) + " paths";
-        row.name = std::string(lines ? "path lines" : "strips") + (kt.dpx ? "" : " no DPX") +
-                   (kt.lookahead ? " lookahead " + std::to_string(kt.lookahead) : "") + ", " + cname;
+        row.name = std::string(lines ? "path lines" : "strips") + (kt.dpx ? "" : " no DPX") + ", " + cname;
         row.width = c.w;
         row.height = c.h;
         row.t = time_sgm(ctx, sgm, f, c.w, c.h);

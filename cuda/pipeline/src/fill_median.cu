@@ -9,11 +9,15 @@
 //                           and the row says whether it had a valid pixel;
 //   fill_empty_rows_kernel  a row without a valid pixel copies the nearest row above
 //                           that had one, else the nearest below;
-//   fill_median_kernel      a thread a pixel: a hole takes px::fill_median_at (the
-//                           CPU's own function: integer weights, exact median), a
-//                           valid pixel its value; written to D_c (the d of c_levels).
+//   fill_median_kernel      a warp a row segment of 32 pixels: a valid pixel takes
+//                           its value, and the warp computes each hole's weighted
+//                           median together (px::fill_median_at's rule, its per-tap
+//                           loops over the lanes; integer sums, so the same bits);
+//                           written to D_c (the d of c_levels).
 //
-// host_emulation.h runs the same three bodies on the CPU.
+// host_emulation.h runs the first two bodies on the CPU, and for the third
+// px::fill_median_at itself, a thread a pixel (the GPU parity tests compare the
+// warp's form with cpu::fill_median bit for bit).
 #include "cuda_check.h"
 #include "depthcue/cuda/host_emulation.h"
 #include "depthcue/cuda/stages.h"
@@ -142,13 +146,91 @@ __global__ void __launch_bounds__(kFillThreads) fill_empty_rows_kernel(FillArgs 
   for (int x = static_cast<int>(threadIdx.x); x < a.g.width; x += kFillThreads) out[x] = in ? in[x] : px::kMissing;
 }
 
-__global__ void fill_median_kernel(FillArgs a) {
+// Taps a lane takes of the largest window: lane l takes taps l, l + 32, ...
+constexpr int kTapSlots = (kFillMedianMaxTaps + 31) / 32;
+
+// One warp a row segment of 32 pixels (the level kernels' block shape): a valid
+// pixel, or a hole without any valid tap value, takes its filled value; then the
+// warp computes each hole's weighted median together, the window's taps spread
+// over the lanes (their values as ordered bits and their weights in registers),
+// the total and every bisection step's sum by one warp reduction. It is
+// px::fill_median_at's rule (the smallest tap value whose taps at or below it
+// carry at least half of the total weight, found by bisection over the values'
+// bits) with the per-tap loops split over the lanes: the sums are of integers,
+// so the result is the same bit for bit, and no thread holds a window in local
+// memory or idles while a neighbour's hole is computed.
+__global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows) fill_median_kernel(FillArgs a) {
+  const int lane = static_cast<int>(threadIdx.x);
   const int x = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
   const int y = static_cast<int>(blockIdx.y * blockDim.y + threadIdx.y);
-  if (x >= a.g.width || y >= a.g.height) return;
-  float vals[kFillMedianMaxTaps];
-  std::int32_t wts[kFillMedianMaxTaps];
-  a.dc[static_cast<std::ptrdiff_t>(y) * a.g.pitch + x].d = refined_at(a, x, y, vals, wts);
+  if (y >= a.g.height) return;  // the warp's row: all or none of its lanes
+  const std::ptrdiff_t i = static_cast<std::ptrdiff_t>(y) * a.g.pitch + x;
+  const bool inside = x < a.g.width;
+  const float f = inside ? a.filled[i] : 0.0f;
+  const bool hole = inside && !px::is_valid_disparity(a.level0[i].d) && px::is_valid_disparity(f);
+  if (inside && !hole) a.dc[i].d = f;
+  unsigned holes = __ballot_sync(0xFFFFFFFFu, hole);
+  if (holes == 0u) return;
+
+  const int r = a.tables->radius, side = 2 * r + 1, taps = side * side;
+  const int W = a.g.width, H = a.g.height;
+  const int pitch = static_cast<int>(a.g.pitch);
+  const std::ptrdiff_t rs = a.rgb_stride;
+  while (holes != 0u) {
+    const int src = __ffs(holes) - 1;
+    holes &= holes - 1u;
+    const int px_ = __shfl_sync(0xFFFFFFFFu, x, src);
+    const std::uint8_t* c0 = a.rgb + static_cast<std::ptrdiff_t>(y) * rs + 3 * px_;
+    const int R = c0[0], G = c0[1], B = c0[2];
+    std::uint32_t bits[kTapSlots];
+    std::int32_t wts[kTapSlots];
+    std::int32_t total = 0;
+    std::uint32_t lo = 0xFFFFFFFFu, hi = 0;
+#pragma unroll
+    for (int k = 0; k < kTapSlots; ++k) {
+      const int t = lane + 32 * k;
+      bits[k] = 0;
+      wts[k] = 0;
+      if (t >= taps) continue;
+      const int dy = t / side - r, dx = t % side - r;
+      const int yy = y + dy, xx = px_ + dx;
+      if (yy < 0 || yy >= H || xx < 0 || xx >= W) continue;
+      const float v = a.filled[static_cast<std::ptrdiff_t>(yy) * pitch + xx];
+      if (!px::is_valid_disparity(v)) continue;
+      const std::uint8_t* c = a.rgb + static_cast<std::ptrdiff_t>(yy) * rs + 3 * xx;
+      const int dr = c[0] - R, dg = c[1] - G, db = c[2] - B;
+      const std::int32_t wt = a.tables->space[t] * a.tables->colour[(dr * dr + dg * dg + db * db) >> 4];
+      if (wt == 0) continue;
+      bits[k] = px::ordered_bits(v);
+      wts[k] = wt;
+      total += wt;
+      lo = bits[k] < lo ? bits[k] : lo;
+      hi = bits[k] > hi ? bits[k] : hi;
+    }
+    total = static_cast<std::int32_t>(__reduce_add_sync(0xFFFFFFFFu, static_cast<unsigned>(total)));
+    float out;
+    if (total == 0) {
+      out = __shfl_sync(0xFFFFFFFFu, f, src);  // no tap carries weight: the filled value
+    } else {
+      lo = __reduce_min_sync(0xFFFFFFFFu, lo);
+      hi = __reduce_max_sync(0xFFFFFFFFu, hi);
+      const std::int32_t half = total - total / 2;
+      while (lo < hi) {
+        const std::uint32_t mid = lo + (hi - lo) / 2;
+        std::int32_t sum = 0;
+#pragma unroll
+        for (int k = 0; k < kTapSlots; ++k) sum += wts[k] != 0 && bits[k] <= mid ? wts[k] : 0;
+        sum = static_cast<std::int32_t>(__reduce_add_sync(0xFFFFFFFFu, static_cast<unsigned>(sum)));
+        if (sum >= half) {
+          hi = mid;
+        } else {
+          lo = mid + 1;
+        }
+      }
+      out = px::bits_to_float(static_cast<std::int32_t>(lo));
+    }
+    if (lane == src) a.dc[i].d = out;
+  }
 }
 
 Status make_fill_args(PlaneGeometry g, const PixelLabD* level0, ImageView<const std::uint8_t> rgb,

@@ -34,7 +34,12 @@ constexpr WtaStage kDefaultWtaGroups = WtaStage::kSeparate;
 // faster than sequential ones in every main row of the benchmark up to 1280x720 at
 // 256 and 1920x1080 at 128 padded disparities (width x height x padded <= 2^28), and
 // 2-15 % slower at 1920x1080 / 256 (H100; docs/BENCHMARKS.md, "Concurrent passes").
+// Inside 16 SMs (an H100's green context, a Jetson Orin's size) the passes in
+// sequence were faster (1920x1080 / 128: 22.3 against 24.1 ms with 8 paths, 14.5
+// against 14.8 with 4): one pass alone fills so few SMs. Concurrent passes only
+// from kConcurrentMinSms (H100; BENCHMARKS.md, "The second design and SM partitions").
 constexpr double kConcurrentMaxValues = 268435456.0;  // 2^28 values of S
+constexpr int kConcurrentMinSms = 100;
 
 // The line groups' automatic shape (G lines a warp, warps a block), from the sweeps
 // of G 4 / 2 and 1-8 warps at every main row (H100; docs/BENCHMARKS.md, "Concurrent
@@ -168,7 +173,7 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
                             t.passes != PassOrder::kAuto || t.strip != 0 || t.strip_warps != 0 ||
                             t.lines_per_warp != 0 || !t.prefetch;
   // A path-line field given (and no strip field) selects the path lines.
-  const bool line_fields = !t.dpx || t.lookahead != 0;
+  const bool line_fields = !t.dpx;
   if (t.aggregation == Aggregation::kAuto)
     t.aggregation = strip_fields ? Aggregation::kStrips
                     : line_fields ? Aggregation::kPathLines
@@ -191,16 +196,6 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   if (!t.dpx && !lines_design)
     return {StatusCode::kInvalidArgument,
             "tuning.dpx = false is a path-line setting: the strips take only true (set tuning.aggregation = kPathLines)"};
-  if (t.lookahead != 0 && !lines_design)
-    return {StatusCode::kInvalidArgument, "tuning.lookahead = " + std::to_string(t.lookahead) +
-                                              " is a path-line setting: the strips take only 0 (set tuning.aggregation = kPathLines)"};
-  if (t.lookahead < 0 || t.lookahead > 3)
-    return {StatusCode::kInvalidArgument,
-            "tuning.lookahead = " + std::to_string(t.lookahead) + " is not 0 (automatic) or in [1, 3]"};
-  if (!t.dpx && t.lookahead > 1)
-    return {StatusCode::kInvalidArgument, "tuning.lookahead = " + std::to_string(t.lookahead) +
-                                              " needs tuning.dpx = true (the step without DPX is built for 1 only)"};
-  if (lines_design && t.lookahead == 0) t.lookahead = 1;
   if (t.kernel != SweepKernel::kAuto && t.kernel != SweepKernel::kPixelWarps && t.kernel != SweepKernel::kLineGroups)
     return {StatusCode::kInvalidArgument,
             "tuning.kernel = " + std::to_string(static_cast<int>(t.kernel)) + " is not a SweepKernel"};
@@ -237,7 +232,7 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
       return {StatusCode::kInvalidArgument,
               std::string("tuning.passes = ") + pass_name + " needs tuning.wta = kSeparate (or kAuto), not kFused"};
     if (t.passes == PassOrder::kAuto)
-      t.passes = groups && t.wta == WtaStage::kSeparate &&
+      t.passes = groups && t.wta == WtaStage::kSeparate && sms >= kConcurrentMinSms &&
                          static_cast<double>(width) * height * padded <= kConcurrentMaxValues
                      ? PassOrder::kConcurrent
                      : PassOrder::kSequential;
@@ -457,7 +452,6 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     la.adaptive = params_.adaptive_p2 ? 1 : 0;
     la.adaptive_scale = params_.adaptive_p2_scale;
     la.dpx = tuning_.dpx ? 1 : 0;
-    la.lookahead = tuning_.lookahead;
     la.census_left = census_l_;
     la.census_right = census_r_;
     la.grey = grey_;

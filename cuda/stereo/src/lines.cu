@@ -16,9 +16,9 @@
 // A step of a line at pixel (x, y): the left census of (x, y) (one value for the
 // warp) and the right census at x - dmin - k for the lane's DPL disparities k
 // (DPL consecutive values, the warp's together coalesced), the grey levels for
-// adaptive P2, then path_step() (path_step.cuh). The inputs of the next
-// LineArgs::lookahead steps are loaded before the current step is computed, so no
-// step waits for its loads where the warp has other steps to compute.
+// adaptive P2, then path_step() (path_step.cuh). The next step's inputs are
+// loaded before the current step is computed, so no step waits for its loads
+// where the warp has another step to compute.
 #include "depthcue/stereo/sgm_formulas.h"
 #include "path_step.cuh"
 #include "stereo_kernels.h"
@@ -83,11 +83,7 @@ __device__ __forceinline__ void load_step(const LineArgs& a, int x, int y, int k
   s.g = a.adaptive ? static_cast<int>(__ldg(a.grey + row + x)) : 0;
 }
 
-// LA: the steps whose inputs are in flight. The inputs of step t + LA are loaded
-// as step t starts, into the slot step t's inputs leave (a ring of LA slots, its
-// index a constant of the unrolled loop, so the ring stays in registers). LA = 1
-// loads one step ahead; more hides more of a load's latency for more registers.
-template <int DPL, bool H8, bool DPX, int LA>
+template <int DPL, bool H8, bool DPX>
 __global__ void __launch_bounds__(kLineWarps * 32) path_lines_kernel(LineArgs a) {
   __shared__ std::uint16_t p2tab[256];
   for (int i = threadIdx.x; i < 256; i += blockDim.x)
@@ -112,46 +108,40 @@ __global__ void __launch_bounds__(kLineWarps * 32) path_lines_kernel(LineArgs a)
   const std::ptrdiff_t step_px = static_cast<std::ptrdiff_t>(r.y) * W + r.x;
   std::size_t pix = static_cast<std::size_t>(y) * W + x;
 
-  StepIn<DPL> ring[LA];
-#pragma unroll
-  for (int u = 0; u < LA; ++u)
-    if (u < n) load_step<DPL>(a, x + u * r.x, y + u * r.y, k0, ring[u]);
+  StepIn<DPL> cur;
+  load_step<DPL>(a, x, y, k0, cur);
+  StepIn<DPL> next = cur;
   Vec<DPL> L{};
   std::uint32_t m = 0;
   int g_last = 0;
-  for (int t0 = 0; t0 < n; t0 += LA) {
+  for (int t = 0; t < n; ++t) {
+    if (t + 1 < n) load_step<DPL>(a, x + r.x, y + r.y, k0, next);
+    Vec<DPL> C;
 #pragma unroll
-    for (int u = 0; u < LA; ++u) {
-      const int t = t0 + u;
-      if (t >= n) break;
-      const StepIn<DPL> cur = ring[u];
-      if (t + LA < n) load_step<DPL>(a, x + LA * r.x, y + LA * r.y, k0, ring[u]);
-      Vec<DPL> C;
+    for (int h = 0; h < DPL / 2; ++h) {
+      std::uint32_t c2[2];
 #pragma unroll
-      for (int h = 0; h < DPL / 2; ++h) {
-        std::uint32_t c2[2];
-#pragma unroll
-        for (int e = 0; e < 2; ++e) {
-          const int j = 2 * h + e;
-          const int xr = x - a.dmin - (k0 + j);
-          const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
-          c2[e] = static_cast<std::uint32_t>(sgm::matching_cost(cur.cl, cur.cr[j], inside, a.max_cost));
-        }
-        C.w[h] = c2[0] | (c2[1] << 16);
+      for (int e = 0; e < 2; ++e) {
+        const int j = 2 * h + e;
+        const int xr = x - a.dmin - (k0 + j);
+        const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
+        c2[e] = static_cast<std::uint32_t>(sgm::matching_cost(cur.cl, cur.cr[j], inside, a.max_cost));
       }
-      std::uint32_t p2 = static_cast<std::uint32_t>(a.p2);
-      if (a.adaptive && t > 0) p2 = p2tab[cur.g > g_last ? cur.g - g_last : g_last - cur.g];
-      g_last = cur.g;
-      Vec<DPL> Ln;
-      std::uint32_t mn;
-      path_step<DPL, DPX>(L, m, t > 0, C, p1x2, p2, mask, lane, Ln, &mn);
-      store_h<DPL, H8>(out + (pix * DP + k0) * HB, Ln);
-      L = Ln;
-      m = mn;
-      x += r.x;
-      y += r.y;
-      pix = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(pix) + step_px);
+      C.w[h] = c2[0] | (c2[1] << 16);
     }
+    std::uint32_t p2 = static_cast<std::uint32_t>(a.p2);
+    if (a.adaptive && t > 0) p2 = p2tab[cur.g > g_last ? cur.g - g_last : g_last - cur.g];
+    g_last = cur.g;
+    Vec<DPL> Ln;
+    std::uint32_t mn;
+    path_step<DPL, DPX>(L, m, t > 0, C, p1x2, p2, mask, lane, Ln, &mn);
+    store_h<DPL, H8>(out + (pix * DP + k0) * HB, Ln);
+    L = Ln;
+    m = mn;
+    cur = next;
+    x += r.x;
+    y += r.y;
+    pix = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(pix) + step_px);
   }
 }
 
@@ -159,17 +149,10 @@ template <int DPL, bool H8>
 cudaError_t launch_dh(const LineArgs& a, cudaStream_t stream) {
   const int lines = a.first_line[a.paths];
   const int blocks = (lines + kLineWarps - 1) / kLineWarps;
-  if (!a.dpx) {
-    path_lines_kernel<DPL, H8, false, 1><<<blocks, kLineWarps * 32, 0, stream>>>(a);
-  } else if (a.lookahead == 1) {
-    path_lines_kernel<DPL, H8, true, 1><<<blocks, kLineWarps * 32, 0, stream>>>(a);
-  } else if (a.lookahead == 2) {
-    path_lines_kernel<DPL, H8, true, 2><<<blocks, kLineWarps * 32, 0, stream>>>(a);
-  } else if (a.lookahead == 3) {
-    path_lines_kernel<DPL, H8, true, 3><<<blocks, kLineWarps * 32, 0, stream>>>(a);
-  } else {
-    return cudaErrorInvalidValue;
-  }
+  if (a.dpx)
+    path_lines_kernel<DPL, H8, true><<<blocks, kLineWarps * 32, 0, stream>>>(a);
+  else
+    path_lines_kernel<DPL, H8, false><<<blocks, kLineWarps * 32, 0, stream>>>(a);
   return cudaGetLastError();
 }
 

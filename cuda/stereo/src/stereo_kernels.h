@@ -96,8 +96,7 @@ struct LineArgs {
   int p1 = 0, p2 = 0;
   int adaptive = 0, adaptive_scale = 16;
   int paths = 8;
-  int dpx = 1;              // 0: the path step without Hopper's DPX instructions (path_step.cuh; lookahead 1)
-  int lookahead = 1;        // steps whose inputs are loaded ahead, 1 to 3
+  int dpx = 1;              // 0: the path step without Hopper's DPX instructions (path_step.cuh)
   int slot_dir[8] = {};     // launch order: slot s holds direction slot_dir[s] (path_line_layout)
   int first_line[9] = {};   // the first line of slot s; first_line[paths] = all lines
   const std::uint64_t* census_left = nullptr;

@@ -128,11 +128,6 @@ struct SweepTuning {
   /// from plain packed 16-bit minima, to measure both on one card; the maps are the
   /// same. The strips take only true.
   bool dpx = true;
-  /// Path lines: the steps along a line whose inputs (censuses, grey level) are
-  /// loaded before the current step is computed, 1 to 3; 0 = automatic (the measured
-  /// choice). More hides more load latency for more registers a thread. With dpx =
-  /// false only 1. The strips take only 0.
-  int lookahead = 0;
 };
 
 class GpuSgm {
