@@ -18,6 +18,10 @@ using std::chrono::milliseconds;
 
 namespace {
 
+// How long a connection the device ends keeps reading what its peer still sends,
+// so that the close does not reset it (Connection::writer_main's end).
+constexpr milliseconds kCloseLinger{2000};
+
 std::string goodbye_message(proto::ResultCode code, const std::string& text) {
   v1::Goodbye g;
   proto::Result r;
@@ -610,9 +614,12 @@ bool Connection::authenticate(proto::RecordReader& reader, const v1::HelloAuth& 
 }
 
 void Connection::release_slot_if_done(std::atomic<bool>& mine) {
-  std::lock_guard<std::mutex> lock(mu_);
-  mine.store(true);
-  if (reader_done_.load() && writer_done_.load()) ticket_.release();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    mine.store(true);
+    if (reader_done_.load() && writer_done_.load()) ticket_.release();
+  }
+  cv_.notify_all();  // the writer may wait for the reader (writer_main's end)
 }
 
 void Connection::read_failed(const Status& s) {
@@ -692,9 +699,13 @@ void Connection::reader_main() {
       activate_pending();
     }
   }
+  bool device_ends = false;  // the device ends the connection while the peer may still send
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (!closing_) {
+    if (closing_) {
+      device_ends = true;
+      draining_ = true;
+    } else {
       closing_ = true;
       control_.clear();  // the peer is gone or said goodbye: nothing more to say
       control_bytes_ = 0;
@@ -702,6 +713,18 @@ void Connection::reader_main() {
   }
   cv_.notify_all();
   drop_subscriptions();
+  if (device_ends) {
+    // Read and discard until the peer ends its side (a client closes on the GOODBYE),
+    // the writer ends the stream, or the linger time passes (writer_main's end says why).
+    char sink[4096];
+    const auto until = Clock::now() + kCloseLinger;
+    for (auto now = Clock::now(); now < until; now = Clock::now()) {
+      const auto left = std::chrono::duration_cast<milliseconds>(until - now) + milliseconds(1);
+      std::size_t got = 0;
+      const Status s = stream_->read_some(sink, sizeof sink, left, &got);
+      if (!s.is_ok() || got == 0) break;
+    }
+  }
   release_slot_if_done(reader_done_);
 }
 
@@ -828,6 +851,7 @@ void Connection::writer_main() {
   }
   // Closing: say what is left, up to the goodbye (briefly: a peer that does not
   // read gets one second a record), then end the stream, which also wakes the reader.
+  bool said_goodbye = false;
   if (ok) {
     for (;;) {
       ControlRecord rec;
@@ -839,8 +863,26 @@ void Connection::writer_main() {
         control_bytes_ -= std::min(control_bytes_, rec.message.size());
       }
       if (!write_record(rec.type, rec.message, nullptr, 0, true)) break;
-      if (rec.type == MessageType::kGoodbye) break;
+      if (rec.type == MessageType::kGoodbye) {
+        said_goodbye = true;
+        break;
+      }
     }
+  }
+  // A TCP socket closed (or shut for reading) with input still coming ends in a
+  // reset, and the reset throws away what the peer has not yet received: the last
+  // responses and the GOODBYE that says why. That is the peer the device cuts for
+  // sending faster than it reads, or for a bad record. While the reader drains that
+  // input (it stopped reading requests), the device only half-closes after the
+  // GOODBYE and waits for the reader to see the peer's end, at most the linger time.
+  bool draining = false;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    draining = draining_;
+  }
+  if (said_goodbye && draining && stream_->shutdown_write()) {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait_for(lock, kCloseLinger, [&] { return reader_done_.load(); });
   }
   stream_->shutdown();
   {

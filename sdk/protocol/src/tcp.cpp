@@ -240,6 +240,8 @@ void TcpStream::shutdown() {
   ::shutdown(fd_, SHUT_RDWR);
 }
 
+bool TcpStream::shutdown_write() { return ::shutdown(fd_, SHUT_WR) == 0; }
+
 void TcpStream::set_receive_buffer(int bytes) {
   ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &bytes, sizeof bytes);
 }

@@ -276,6 +276,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::uint32_t next_sub_id_ = 1;
   bool frames_waiting_ = false;
   bool closing_ = false;
+  bool draining_ = false;  // the reader discards what the peer still sends (see writer_main's end)
   std::string client_name_;
   std::atomic<bool> ready_{false};
   std::atomic<bool> reader_done_{false}, writer_done_{false};

@@ -40,6 +40,10 @@ class ByteStream {
   virtual bool wait_writable(std::chrono::milliseconds timeout) = 0;
   /// Ends the stream both ways; blocked reads and writes return at once.
   virtual void shutdown() = 0;
+  /// Ends this side's sending after what was written (TCP: FIN after the data),
+  /// while reads go on until the peer ends its side. False where the transport has
+  /// no half close (shutdown() is then the only end). Called by the writer thread.
+  virtual bool shutdown_write() { return false; }
   /// A label for logs: "127.0.0.1:40312".
   virtual std::string peer() const = 0;
 };

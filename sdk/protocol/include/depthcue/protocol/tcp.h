@@ -53,6 +53,7 @@ class TcpStream final : public ByteStream {
   Status write_all(const ConstBuffer* buffers, int count, std::chrono::milliseconds timeout) override;
   bool wait_writable(std::chrono::milliseconds timeout) override;
   void shutdown() override;
+  bool shutdown_write() override;
   std::string peer() const override { return peer_; }
 
   /// The kernel's receive buffer size (SO_RCVBUF), e.g. for a test client that
