@@ -34,6 +34,10 @@ target_link_libraries(depthcue-soak-store-saver PRIVATE depthcue_protocol depthc
 target_link_options(depthcue-soak-store-saver PRIVATE -Wl,--as-needed)
 target_compile_definitions(depthcue-soak PRIVATE
   DEPTHCUE_SOAK_STORE_SAVER="$<TARGET_FILE:depthcue-soak-store-saver>")
+# A leak planted in depthcued (depthcue-soak --daemon-preload), to show that the
+# rule sees one: an fd and 256 KiB of heap per accepted connection.
+add_library(depthcue_soak_leak_shim MODULE leak_shim.cpp)
+target_link_libraries(depthcue_soak_leak_shim PRIVATE ${CMAKE_DL_LIBS} depthcue_warnings)
 # The soak starts both: building it builds them too.
 add_dependencies(depthcue-soak depthcued depthcue-soak-store-saver)
 

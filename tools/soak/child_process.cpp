@@ -14,17 +14,31 @@
 #include <sstream>
 #include <thread>
 
+extern char** environ;
+
 namespace depthcue::soak {
 
 ChildProcess::~ChildProcess() { kill_hard(); }
 
-Status ChildProcess::start(const std::vector<std::string>& args, const std::string& log_file) {
+Status ChildProcess::start(const std::vector<std::string>& args, const std::string& log_file,
+                           const std::vector<std::string>& extra_env) {
   if (args.empty()) return {StatusCode::kInvalidArgument, "no program to start"};
   // Everything the child needs is made before fork(): between fork() and exec() it
   // calls only async-signal-safe functions (the soak has threads).
   std::vector<char*> argv;
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
+  std::vector<char*> envp;
+  for (char** e = environ; *e; ++e) {
+    bool replaced = false;
+    for (const auto& x : extra_env) {
+      const std::size_t eq = x.find('=');
+      replaced = replaced || (eq != std::string::npos && std::strncmp(*e, x.c_str(), eq + 1) == 0);
+    }
+    if (!replaced) envp.push_back(*e);
+  }
+  for (const auto& x : extra_env) envp.push_back(const_cast<char*>(x.c_str()));
+  envp.push_back(nullptr);
   const int log = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
   const int null = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
   if (log < 0 || null < 0) {
@@ -53,7 +67,7 @@ Status ChildProcess::start(const std::vector<std::string>& args, const std::stri
     ::dup2(null, 0);
     ::dup2(log, 1);
     ::dup2(log, 2);
-    ::execv(argv[0], argv.data());
+    ::execve(argv[0], argv.data(), envp.data());
     const int e = errno;
     (void)!::write(ready[1], &e, sizeof e);  // exec failed: tell the parent why
     ::_exit(127);

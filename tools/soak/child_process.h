@@ -25,7 +25,9 @@ class ChildProcess {
   /// Starts args[0] (a path) with stdout and stderr appended to `log_file`. The
   /// child is SIGKILLed when the thread that started it ends (PR_SET_PDEATHSIG):
   /// nothing of a soak outlives it, however it ends.
-  Status start(const std::vector<std::string>& args, const std::string& log_file);
+  /// `extra_env`: NAME=VALUE entries added to (or replacing) this process's environment.
+  Status start(const std::vector<std::string>& args, const std::string& log_file,
+               const std::vector<std::string>& extra_env = {});
   bool running();
   /// Waits at most `limit` for the exit: its status (128 + signal when killed by
   /// one), or -1 if it still runs.

@@ -51,6 +51,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--fps", o.fps, "camera frame rate, [1, 60]")->check(CLI::Range(1, 60))->capture_default_str();
   app.add_option("--seed", o.seed, "seed of every random choice")->capture_default_str();
+  app.add_option("--daemon-preload", o.daemon_preload,
+                 "a library LD_PRELOADed into the device under test (depthcue_soak_leak_shim: a planted leak, to "
+                 "see the rule catch it)");
   app.add_flag("--host-loopback", host_loopback,
                "run on the host's own loopback instead of a network namespace of its own (UDP port 3956 and "
                "127.0.0.2-3 must be free)");

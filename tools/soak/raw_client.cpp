@@ -14,31 +14,30 @@
 namespace depthcue::soak {
 namespace {
 
-namespace proto = depthcue::protocol;
 using std::chrono::milliseconds;
 
 struct Conn {
-  std::unique_ptr<proto::TcpStream> stream;
-  std::unique_ptr<proto::RecordReader> reader;
-  std::unique_ptr<proto::RecordWriter> writer;
+  std::unique_ptr<protocol::TcpStream> stream;
+  std::unique_ptr<protocol::RecordReader> reader;
+  std::unique_ptr<protocol::RecordWriter> writer;
 };
 
 Status open(const std::string& uri, int receive_buffer, Conn* c) {
-  proto::TcpEndpoint ep;
-  if (Status s = proto::parse_tcp_uri(uri, &ep); !s.is_ok()) return s;
+  protocol::TcpEndpoint ep;
+  if (Status s = protocol::parse_tcp_uri(uri, &ep); !s.is_ok()) return s;
   Status s;
-  c->stream = proto::TcpStream::connect(ep, milliseconds(2000), &s);
+  c->stream = protocol::TcpStream::connect(ep, milliseconds(2000), &s);
   if (!c->stream) return s;
   if (receive_buffer > 0) c->stream->set_receive_buffer(receive_buffer);
-  c->reader = std::make_unique<proto::RecordReader>(*c->stream, proto::FramingLimits{});
-  c->writer = std::make_unique<proto::RecordWriter>(*c->stream, proto::FramingLimits{});
+  c->reader = std::make_unique<protocol::RecordReader>(*c->stream, protocol::FramingLimits{});
+  c->writer = std::make_unique<protocol::RecordWriter>(*c->stream, protocol::FramingLimits{});
   return Status::ok();
 }
 
 // Reads records until one of `type` (skipping the others).
-Status read_until(Conn& c, proto::MessageType type, std::string* message, milliseconds timeout) {
+Status read_until(Conn& c, protocol::MessageType type, std::string* message, milliseconds timeout) {
   for (int i = 0; i < 10000; ++i) {
-    proto::RecordHeader h;
+    protocol::RecordHeader h;
     bool closed = false;
     Status s = c.reader->read_header(&h, timeout, &closed);
     if (!s.is_ok()) return s;
@@ -52,26 +51,26 @@ Status read_until(Conn& c, proto::MessageType type, std::string* message, millis
       return Status::ok();
     }
   }
-  return {StatusCode::kTimeout, std::string("no ") + proto::to_string(type)};
+  return {StatusCode::kTimeout, std::string("no ") + protocol::to_string(type)};
 }
 
 Status hello_and_subscribe(Conn& c) {
   depthcue::v1::Hello h;
-  h.set_protocol_major(proto::kProtocolMajor);
-  h.set_protocol_minor(proto::kProtocolMinor);
+  h.set_protocol_major(protocol::kProtocolMajor);
+  h.set_protocol_minor(protocol::kProtocolMinor);
   h.set_client_name("depthcue-soak raw client");
-  Status s = c.writer->write(proto::MessageType::kHello, h.SerializeAsString(), nullptr, 0, milliseconds(2000));
+  Status s = c.writer->write(protocol::MessageType::kHello, h.SerializeAsString(), nullptr, 0, milliseconds(2000));
   if (!s.is_ok()) return s;
   std::string m;
-  if (s = read_until(c, proto::MessageType::kHelloReply, &m, milliseconds(5000)); !s.is_ok()) return s;
+  if (s = read_until(c, protocol::MessageType::kHelloReply, &m, milliseconds(5000)); !s.is_ok()) return s;
   depthcue::v1::Request r;
   r.set_request_id(1);
-  r.mutable_subscribe()->set_stream(proto::to_proto(proto::StreamKind::kEnhanced));
-  r.mutable_subscribe()->set_codec(proto::to_proto(proto::Codec::kRaw));
+  r.mutable_subscribe()->set_stream(protocol::to_proto(protocol::StreamKind::kEnhanced));
+  r.mutable_subscribe()->set_codec(protocol::to_proto(protocol::Codec::kRaw));
   r.mutable_subscribe()->set_queue_depth(1);
-  s = c.writer->write(proto::MessageType::kRequest, r.SerializeAsString(), nullptr, 0, milliseconds(2000));
+  s = c.writer->write(protocol::MessageType::kRequest, r.SerializeAsString(), nullptr, 0, milliseconds(2000));
   if (!s.is_ok()) return s;
-  if (s = read_until(c, proto::MessageType::kResponse, &m, milliseconds(5000)); !s.is_ok()) return s;
+  if (s = read_until(c, protocol::MessageType::kResponse, &m, milliseconds(5000)); !s.is_ok()) return s;
   depthcue::v1::Response resp;
   if (!resp.ParseFromString(m)) return {StatusCode::kBadFormat, "the subscribe response does not parse"};
   return Status::ok();
@@ -102,12 +101,12 @@ Status run_raw_client(const std::string& uri, RawBehaviour behaviour, millisecon
       std::this_thread::sleep_for(hold);
       return Status::ok();
     case RawBehaviour::kHalfHeader: {
-      proto::RecordHeader h;
-      h.type = proto::MessageType::kHello;
+      protocol::RecordHeader h;
+      h.type = protocol::MessageType::kHello;
       h.message_bytes = 8;
-      std::uint8_t bytes[proto::kRecordHeaderBytes];
-      proto::encode_record_header(h, bytes);
-      const proto::ConstBuffer b{bytes, 7};
+      std::uint8_t bytes[protocol::kRecordHeaderBytes];
+      protocol::encode_record_header(h, bytes);
+      const protocol::ConstBuffer b{bytes, 7};
       if (s = c.stream->write_all(&b, 1, milliseconds(2000)); !s.is_ok()) return s;
       std::this_thread::sleep_for(hold);
       return Status::ok();
@@ -115,7 +114,7 @@ Status run_raw_client(const std::string& uri, RawBehaviour behaviour, millisecon
     case RawBehaviour::kGarbage: {
       std::vector<std::uint8_t> junk(64 + rng() % 512);
       for (auto& x : junk) x = static_cast<std::uint8_t>(rng());
-      const proto::ConstBuffer b{junk.data(), junk.size()};
+      const protocol::ConstBuffer b{junk.data(), junk.size()};
       if (s = c.stream->write_all(&b, 1, milliseconds(2000)); !s.is_ok()) return s;
       // The device must close it (the magic is wrong); drain until it does.
       const auto end = std::chrono::steady_clock::now() + hold;
@@ -132,11 +131,11 @@ Status run_raw_client(const std::string& uri, RawBehaviour behaviour, millisecon
       // Into a frame: its FRAME record's header and a little of what follows.
       std::string m;
       for (int i = 0; i < 1000; ++i) {
-        proto::RecordHeader h;
+        protocol::RecordHeader h;
         bool closed = false;
         if (s = c.reader->read_header(&h, milliseconds(5000), &closed); !s.is_ok()) return s;
         if (closed) return {StatusCode::kIoError, "the device closed the connection"};
-        if (h.type == proto::MessageType::kFrame) break;
+        if (h.type == protocol::MessageType::kFrame) break;
         if (s = c.reader->read_message(h, &m, milliseconds(5000)); !s.is_ok()) return s;
         std::vector<std::uint8_t> payload(h.payload_bytes);
         if (s = c.reader->read_payload(h, payload.data(), milliseconds(5000)); !s.is_ok()) return s;

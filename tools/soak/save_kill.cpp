@@ -23,7 +23,6 @@
 namespace depthcue::soak {
 namespace {
 
-namespace proto = depthcue::protocol;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
@@ -327,8 +326,8 @@ class Loop {
     r_.sets_completed += sets;
     if (!temporaries(cfg_).empty()) ++r_.kills_inside_write;
 
-    proto::DeviceConfig c;
-    s = proto::persisted_config_from_json(read_file(config_json_), &c);
+    protocol::DeviceConfig c;
+    s = protocol::persisted_config_from_json(read_file(config_json_), &c);
     if (!s.is_ok())
       fail("try " + std::to_string(r_.tries) + ": config.json does not load: " + s.message());
     else if (!store_saver::is_focus_value(c.params.focus_distance_m))

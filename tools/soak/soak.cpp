@@ -31,7 +31,6 @@
 namespace depthcue::soak {
 namespace {
 
-namespace proto = depthcue::protocol;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
@@ -119,17 +118,17 @@ std::unique_ptr<host::Device> connect(const std::string& uri, const std::string&
 
 class KeepingUpClient {
  public:
-  KeepingUpClient(std::string name, proto::StreamKind stream, proto::Codec codec)
+  KeepingUpClient(std::string name, protocol::StreamKind stream, protocol::Codec codec)
       : name_(std::move(name)), stream_(stream), codec_(codec) {}
 
   Status start(const std::string& uri, Run& run) {
     Status s;
     dev_ = connect(uri, "depthcue-soak " + name_, false, &s);
     if (!dev_) return s;
-    proto::SubscribeOptions o;
+    protocol::SubscribeOptions o;
     o.stream = stream_;
     o.codec = codec_;
-    o.queue_depth = proto::kMaxQueueDepth;
+    o.queue_depth = protocol::kMaxQueueDepth;
     sub_ = dev_->subscribe(o, &s, 64);
     if (!sub_) return s;
     thread_ = std::thread([this, &run] { loop(run); });
@@ -158,8 +157,8 @@ class KeepingUpClient {
  private:
   void loop(Run& run) {
     r_.name = name_;
-    r_.stream = proto::to_string(stream_);
-    r_.codec = proto::to_string(codec_);
+    r_.stream = protocol::to_string(stream_);
+    r_.codec = protocol::to_string(codec_);
     host::Frame f;
     auto last = Clock::now();
     while (!run.stop) {
@@ -182,8 +181,8 @@ class KeepingUpClient {
   }
 
   std::string name_;
-  proto::StreamKind stream_;
-  proto::Codec codec_;
+  protocol::StreamKind stream_;
+  protocol::Codec codec_;
   std::unique_ptr<host::Device> dev_;
   std::unique_ptr<host::Subscription> sub_;
   std::thread thread_;
@@ -279,7 +278,7 @@ class ConfigChanger {
         case 6: {
           // A bad value: refused naming the field, and nothing changes.
           std::uint64_t before = 0, after = 0;
-          proto::DeviceConfig c;
+          protocol::DeviceConfig c;
           Status g = dev_->get_config(&c, &before);
           const Status s = dev_->set({"dof.aperture_mm=-1"});
           Status g2 = dev_->get_config(&c, &after);
@@ -293,9 +292,9 @@ class ConfigChanger {
         case 7: {
           // A conditional set made against an old generation: kAborted.
           std::uint64_t gen = 0;
-          proto::DeviceConfig c;
+          protocol::DeviceConfig c;
           if (!dev_->get_config(&c, &gen).is_ok() || gen < 2) break;
-          proto::ConfigUpdate up;
+          protocol::ConfigUpdate up;
           up.focus_distance_m(5.0f);
           up.if_generation = gen - 1;
           const Status s = dev_->set_config(up);
@@ -304,7 +303,7 @@ class ConfigChanger {
           break;
         }
         default: {
-          proto::Statistics st;
+          protocol::Statistics st;
           expect_ok(dev_->get_statistics(&st), "statistics", &counts_.reads);
           break;
         }
@@ -335,14 +334,14 @@ class ChurnWorker {
  private:
   milliseconds random_ms(int lo, int hi) { return milliseconds(lo + static_cast<int>(rng_() % (hi - lo + 1))); }
 
-  proto::SubscribeOptions random_options() {
-    proto::SubscribeOptions o;
+  protocol::SubscribeOptions random_options() {
+    protocol::SubscribeOptions o;
     switch (rng_() % 5) {
-      case 0: o.stream = proto::StreamKind::kEnhanced; o.codec = proto::Codec::kRaw; break;
-      case 1: o.stream = proto::StreamKind::kEnhanced; o.codec = proto::Codec::kJpeg; o.jpeg_quality = 70; break;
-      case 2: o.stream = proto::StreamKind::kRawLeft; o.codec = proto::Codec::kRaw; break;
-      case 3: o.stream = proto::StreamKind::kRawLeft; o.codec = proto::Codec::kJpeg; o.jpeg_quality = 70; break;
-      default: o.stream = proto::StreamKind::kDisparity; o.codec = proto::Codec::kRaw; break;
+      case 0: o.stream = protocol::StreamKind::kEnhanced; o.codec = protocol::Codec::kRaw; break;
+      case 1: o.stream = protocol::StreamKind::kEnhanced; o.codec = protocol::Codec::kJpeg; o.jpeg_quality = 70; break;
+      case 2: o.stream = protocol::StreamKind::kRawLeft; o.codec = protocol::Codec::kRaw; break;
+      case 3: o.stream = protocol::StreamKind::kRawLeft; o.codec = protocol::Codec::kJpeg; o.jpeg_quality = 70; break;
+      default: o.stream = protocol::StreamKind::kDisparity; o.codec = protocol::Codec::kRaw; break;
     }
     static const float rates[] = {0, 0, 2, 5};
     o.max_rate_fps = rates[rng_() % 4];
@@ -369,10 +368,10 @@ class ChurnWorker {
     tally_.add("connections");
     host::Frame f;
     const int action = static_cast<int>(rng_() % 6);
-    auto subscribe = [&](const proto::SubscribeOptions& o, int host_depth) {
+    auto subscribe = [&](const protocol::SubscribeOptions& o, int host_depth) {
       auto sub = dev->subscribe(o, &s, host_depth);
       if (!sub) {
-        errors_.add("subscribe " + std::string(proto::to_string(o.stream)) + ": " + s.to_string());
+        errors_.add("subscribe " + std::string(protocol::to_string(o.stream)) + ": " + s.to_string());
         tally_.add("subscribe_failed");
       }
       return sub;
@@ -390,7 +389,7 @@ class ChurnWorker {
       }
       case 1: {  // stall: subscribe, read nothing for seconds, then a little, then drop
         tally_.add("stall");
-        proto::SubscribeOptions o = random_options();
+        protocol::SubscribeOptions o = random_options();
         o.queue_depth = 1;
         o.max_frames = 0;
         if (auto sub = subscribe(o, 1)) {
@@ -402,15 +401,15 @@ class ChurnWorker {
       }
       case 2: {  // snapshots and statistics
         tally_.add("snapshot");
-        static const proto::StreamKind streams[] = {proto::StreamKind::kEnhanced, proto::StreamKind::kRawLeft,
-                                                    proto::StreamKind::kDisparity};
-        const Status r = dev->snapshot(streams[rng_() % 3], proto::Codec::kRaw, &f, milliseconds(5000));
+        static const protocol::StreamKind streams[] = {protocol::StreamKind::kEnhanced, protocol::StreamKind::kRawLeft,
+                                                    protocol::StreamKind::kDisparity};
+        const Status r = dev->snapshot(streams[rng_() % 3], protocol::Codec::kRaw, &f, milliseconds(5000));
         // A snapshot while the camera is lost is the stale frame; one the device has
         // none for yet times out: both are answers, not errors.
         if (r.is_ok()) tally_.add("snapshot_frames");
         else if (r.code() != StatusCode::kTimeout && r.code() != StatusCode::kUnavailable)
           errors_.add("snapshot: " + r.to_string());
-        proto::Statistics st;
+        protocol::Statistics st;
         if (const Status g = dev->get_statistics(&st); !g.is_ok()) errors_.add("statistics: " + g.to_string());
         break;
       }
@@ -518,12 +517,12 @@ class Monitor {
   }
   bool daemon_died() const { return died_; }
   // The last statistics read.
-  proto::Statistics last() const {
+  protocol::Statistics last() const {
     std::lock_guard<std::mutex> lock(mu_);
     return last_;
   }
   // Reads the statistics now (any thread).
-  bool statistics(proto::Statistics* out) {
+  bool statistics(protocol::Statistics* out) {
     if (!dev_->get_statistics(out).is_ok()) return false;
     std::lock_guard<std::mutex> lock(mu_);
     last_ = *out;
@@ -540,7 +539,7 @@ class Monitor {
         died_ = true;
         return;
       }
-      proto::Statistics st;
+      protocol::Statistics st;
       if (statistics(&st)) {
         row.connections = static_cast<int>(st.connections.size());
         row.frames_processed = st.frames_processed;
@@ -563,7 +562,7 @@ class Monitor {
   std::thread thread_;
   mutable std::mutex mu_;
   std::vector<SampleRow> rows_;
-  proto::Statistics last_;
+  protocol::Statistics last_;
   std::atomic<bool> died_{false};
 };
 
@@ -585,7 +584,7 @@ std::vector<std::string> camera_args(const SoakOptions& o) {
 CameraCycle lose_camera(Run& run, ChildProcess& camera, const SoakOptions& o, Monitor& mon) {
   CameraCycle c;
   c.killed_at_s = run.now_s();
-  proto::Statistics st;
+  protocol::Statistics st;
   mon.statistics(&st);
   const std::uint64_t processed_before = st.frames_processed;
   camera.kill_hard();
@@ -622,7 +621,7 @@ QuietPoint quiet_point(Run& run, Monitor& mon, pid_t pid, const char* name) {
   QuietPoint q;
   q.name = name;
   run.quiet = true;
-  proto::Statistics st;
+  protocol::Statistics st;
   q.reached = wait_for(seconds(30), [&] {
     return mon.statistics(&st) && static_cast<int>(st.connections.size()) == kFixedConnections && st.camera_connected;
   });
@@ -720,7 +719,9 @@ int run_soak(const SoakOptions& o) {
                       "--listen", "tcp://127.0.0.3:0", "--discovery-port", "off", "--config-dir", cfg,
                       "--ready-file", ready, "--backend", "cpu", "--stereo", "opencv"};
   ::unlink((o.out_dir + "/device/depthcued.log").c_str());
-  if (Status s = daemon.start(r.daemon_command, o.out_dir + "/device/depthcued.log"); !s.is_ok()) {
+  std::vector<std::string> daemon_env;
+  if (!o.daemon_preload.empty()) daemon_env.push_back("LD_PRELOAD=" + o.daemon_preload);
+  if (Status s = daemon.start(r.daemon_command, o.out_dir + "/device/depthcued.log", daemon_env); !s.is_ok()) {
     std::fprintf(stderr, "depthcue-soak: %s\n", s.message().c_str());
     return 1;
   }
@@ -743,11 +744,11 @@ int run_soak(const SoakOptions& o) {
   r.startup_origin = mon.device().info().config_origin;
   r.startup_corrupt_said = r.startup_origin.rfind("defaults (", 0) == 0 &&
                            r.startup_origin.find("unusable") != std::string::npos;
-  proto::Statistics st;
+  protocol::Statistics st;
   r.first_frame = wait_for(seconds(60), [&] { return mon.statistics(&st) && st.frames_processed > 0; });
 
-  KeepingUpClient keep_a("keeps-up enhanced raw", proto::StreamKind::kEnhanced, proto::Codec::kRaw);
-  KeepingUpClient keep_b("keeps-up raw-left jpeg", proto::StreamKind::kRawLeft, proto::Codec::kJpeg);
+  KeepingUpClient keep_a("keeps-up enhanced raw", protocol::StreamKind::kEnhanced, protocol::Codec::kRaw);
+  KeepingUpClient keep_b("keeps-up raw-left jpeg", protocol::StreamKind::kRawLeft, protocol::Codec::kJpeg);
   ConfigChanger changer;
   Errors setup_errors;
   for (const Status& s : {keep_a.start(rf.control_uris[0], run), keep_b.start(rf.control_uris[0], run),
@@ -830,8 +831,8 @@ int run_soak(const SoakOptions& o) {
   if (r.daemon_exit_status < 0) r.daemon_exit_status = daemon.kill_hard() + 1000;  // 1000 + : it had to be killed
   r.ready_file_removed = ::access(ready.c_str(), F_OK) != 0;
   {
-    proto::DeviceConfig c;
-    const Status s = proto::persisted_config_from_json(read_file(cfg + "/config.json"), &c);
+    protocol::DeviceConfig c;
+    const Status s = protocol::persisted_config_from_json(read_file(cfg + "/config.json"), &c);
     r.final_config_loads = s.is_ok();
     r.final_config_error = s.is_ok() ? "" : s.message();
   }

@@ -45,6 +45,9 @@ struct SoakOptions {
   int width = 160, height = 120, fps = 10;  ///< of each camera view (side by side)
   unsigned seed = 1;
   bool use_namespace = true;  ///< false: the host's own loopback (the fake camera's UDP 3956 must be free)
+  /// LD_PRELOADed into the device under test (the leak shim, to show the rule
+  /// sees a leak); empty: none.
+  std::string daemon_preload;
 };
 
 /// Runs the soak; the exit status: 0 every target met, 1 one missed, 77 it could

@@ -134,6 +134,7 @@ int write_report(const SoakResult& r) {
                   {"daemon_kills_required", o.daemon_kills_required}, {"width", o.width},
                   {"height", o.height}, {"fps", o.fps}, {"seed", o.seed}, {"namespace", o.use_namespace}};
   j["daemon_command"] = r.daemon_command;
+  j["daemon_preload"] = o.daemon_preload;
   j["elapsed_s"] = r.elapsed_s;
   j["windows"] = {{"warmup_s", w.warmup_s},
                   {"reference", {w.reference_begin_s, w.reference_end_s}},
@@ -249,6 +250,7 @@ int write_report(const SoakResult& r) {
     << o.depthcued << " (" << r.started_utc << " .. " << r.finished_utc << ", " << r.host << ", " << r.cores
     << " cores, load " << fmt("%.2f", r.load_at_start) << " at start, " << fmt("%.2f", r.load_at_end)
     << " at end)\n";
+  if (!o.daemon_preload.empty()) t << "the device under test ran with LD_PRELOAD=" << o.daemon_preload << "\n";
   t << "resources of depthcued, sampled every second (" << r.samples.size() << " samples; warm-up "
     << fmt("%.0f", w.warmup_s) << " s, reference window [" << fmt("%.0f", w.reference_begin_s) << ", "
     << fmt("%.0f", w.reference_end_s) << ") s, final window [" << fmt("%.0f", w.final_begin_s) << ", "
