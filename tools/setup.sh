@@ -16,6 +16,7 @@ PACKAGES=(
   libcli11-dev libspdlog-dev nlohmann-json3-dev libssl-dev
   libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev  # GStreamer plugin libgstdepthcue.so (host/gst: depthcuesrc)
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good  # its tests: gst-launch/inspect-1.0, appsink, jpegdec, videoconvert, multifilesink
+  gstreamer1.0-libav                # and avdec_h264, which decodes depthcuesrc codec=h264 in them
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-dev pybind11-dev python3-pybind11 python3-numpy  # Python bindings (host/python: the package depthcue)
   python3-pytest                    # their tests (CTest python.pytest)

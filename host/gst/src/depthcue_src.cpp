@@ -27,6 +27,9 @@ namespace host = depthcue::host;
 constexpr const char* kDefaultUri = "tcp://127.0.0.1:7530";
 /// Frames the SDK keeps for the element (latest wins): few, for a display's latency.
 constexpr int kHostQueueFrames = 2;
+/// H.264: more, since an access unit lost costs every picture up to the next
+/// intra refresh (the element then waits for one).
+constexpr int kHostQueueAccessUnits = 8;
 /// How often create() looks up from waiting for a frame (unlock, a failed connection).
 constexpr std::chrono::milliseconds kPollInterval{50};
 
@@ -118,6 +121,7 @@ struct State {
   // Streaming thread (start, stop, create, negotiate) only.
   std::unique_ptr<host::Subscription> sub;
   std::atomic<bool> flushing{false};
+  std::atomic<bool> reconnected{false};  // set by the connection callback: the next buffer is DISCONT
   GstCaps* caps = nullptr;  // the caps of the last frame pushed
   GstVideoInfo info;
   bool raw = false;
@@ -127,7 +131,8 @@ struct State {
   depthcue::gst::LatencyTracker latency;
   bool have_sequence = false;
   std::uint64_t last_output_sequence = 0;
-  std::uint64_t dropped_stale = 0, dropped_before_playing = 0;
+  bool need_keyframe = true;  // H.264: wait for an intra refresh before pushing
+  std::uint64_t dropped_stale = 0, dropped_before_playing = 0, dropped_before_keyframe = 0;
 };
 
 GstCaps* unix_reference_caps() {
@@ -201,6 +206,7 @@ void on_connection(GstDepthcueSrc* src, const std::string& uri, host::Connection
            "reconnecting", why);
       break;
     case host::ConnectionState::kConnected:
+      src->state->reconnected = true;
       post(src, GST_MESSAGE_INFO, GST_RESOURCE_ERROR, GST_RESOURCE_ERROR_READ,
            "Reconnected to the depthcue camera at " + uri + "; the stream resumes", {}, "reconnected");
       break;
@@ -374,7 +380,8 @@ gboolean src_start(GstBaseSrc* bs) {
   double fps = info.nominal_fps;
   if (so.max_rate_fps > 0 && (fps <= 0 || so.max_rate_fps < fps)) fps = so.max_rate_fps;
 
-  auto sub = dev->subscribe(so, &st, kHostQueueFrames);
+  const int host_queue = so.codec == proto::Codec::kH264 ? kHostQueueAccessUnits : kHostQueueFrames;
+  auto sub = dev->subscribe(so, &st, host_queue);
   if (!sub) {
     post_status_error(src, st, o.uri, "subscribe-failed");
     return FALSE;
@@ -392,10 +399,12 @@ gboolean src_start(GstBaseSrc* bs) {
   });
 
   s->fps = fps;
-  s->latency.reset(stats, fps, kHostQueueFrames + sub->options().queue_depth);
+  s->latency.reset(stats, fps, host_queue + sub->options().queue_depth);
   s->stamps.reset();
   s->have_sequence = false;
-  s->dropped_stale = s->dropped_before_playing = 0;
+  s->reconnected = false;
+  s->need_keyframe = true;
+  s->dropped_stale = s->dropped_before_playing = s->dropped_before_keyframe = 0;
   if (s->caps) gst_caps_unref(s->caps);
   s->caps = nullptr;
   s->sub = std::move(sub);
@@ -434,9 +443,9 @@ gboolean src_stop(GstBaseSrc* bs) {
   dev.reset();  // disconnects (unless a property change still holds it: then when it is done)
   if (s->caps) gst_caps_unref(s->caps);
   s->caps = nullptr;
-  GST_INFO_OBJECT(src, "stopped (%" G_GUINT64_FORMAT " stale frames and %" G_GUINT64_FORMAT
-                       " frames exposed before playing were dropped)",
-                  s->dropped_stale, s->dropped_before_playing);
+  GST_INFO_OBJECT(src, "stopped (dropped: %" G_GUINT64_FORMAT " stale frames, %" G_GUINT64_FORMAT
+                       " exposed before playing, %" G_GUINT64_FORMAT " H.264 access units before a keyframe)",
+                  s->dropped_stale, s->dropped_before_playing, s->dropped_before_keyframe);
   return TRUE;
 }
 
@@ -559,8 +568,23 @@ GstFlowReturn src_create(GstPushSrc* ps, GstBuffer** out) {
     const std::int64_t exposure_host = f.meta.capture_time_unix_ns + f.device_clock_offset_ns;
     age = now.host_unix_ns - exposure_host;
     const std::int64_t base = static_cast<std::int64_t>(gst_element_get_base_time(GST_ELEMENT(src)));
-    if (s->stamps.pts(depthcue::gst::exposure_pipeline_ns(now, exposure_host), base, &pts)) break;
-    ++s->dropped_before_playing;  // queued before PLAYING: it would be late at every sink
+    if (!s->stamps.pts(depthcue::gst::exposure_pipeline_ns(now, exposure_host), base, &pts)) {
+      ++s->dropped_before_playing;  // queued before PLAYING: it would be late at every sink
+      continue;
+    }
+    if (depthcue::gst::is_h264(f.meta.codec)) {
+      // An access unit refers to the ones before it: after a gap (frames dropped
+      // here or on the way, the start, a reconnection) a decoder can only start
+      // again where an intra refresh begins, so the element waits for one.
+      if ((s->have_sequence && f.meta.output_sequence != s->last_output_sequence + 1) || s->reconnected.load())
+        s->need_keyframe = true;
+      if (s->need_keyframe && !f.meta.keyframe) {
+        ++s->dropped_before_keyframe;
+        continue;
+      }
+      s->need_keyframe = false;
+    }
+    break;
   }
 
   if (!s->caps || !same_format(f.meta, s->caps_meta)) {
@@ -612,9 +636,10 @@ GstFlowReturn src_create(GstPushSrc* ps, GstBuffer** out) {
   if (depthcue::gst::is_h264(meta.codec) && !meta.keyframe) GST_BUFFER_FLAG_SET(buf, GST_BUFFER_FLAG_DELTA_UNIT);
   GST_BUFFER_OFFSET(buf) = meta.capture_sequence;
   GST_BUFFER_OFFSET_END(buf) = meta.capture_sequence + 1;
-  // A gap in the device's output sequence (frames dropped on the device or here,
-  // a reconnection) is a discontinuity.
-  if (!s->have_sequence || meta.output_sequence != s->last_output_sequence + 1)
+  // A gap in the device's output sequence (frames dropped on the device or here)
+  // and the first frame after a reconnection are discontinuities.
+  const bool after_reconnect = s->reconnected.exchange(false);
+  if (!s->have_sequence || meta.output_sequence != s->last_output_sequence + 1 || after_reconnect)
     GST_BUFFER_FLAG_SET(buf, GST_BUFFER_FLAG_DISCONT);
   s->have_sequence = true;
   s->last_output_sequence = meta.output_sequence;

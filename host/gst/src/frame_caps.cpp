@@ -6,7 +6,6 @@
 #include <vector>
 
 namespace depthcue::gst {
-namespace proto = depthcue::protocol;
 
 namespace {
 
@@ -17,11 +16,11 @@ void set_rate(GstCaps* caps, double fps) {
 }
 
 // The raw GStreamer format of a raw frame of this pixel format.
-GstVideoFormat raw_format(proto::PixelFormat f) {
+GstVideoFormat raw_format(protocol::PixelFormat f) {
   switch (f) {
-    case proto::PixelFormat::kRgb8: return GST_VIDEO_FORMAT_RGB;
-    case proto::PixelFormat::kGray8: return GST_VIDEO_FORMAT_GRAY8;
-    case proto::PixelFormat::kDisparityF32: return GST_VIDEO_FORMAT_GRAY16_LE;
+    case protocol::PixelFormat::kRgb8: return GST_VIDEO_FORMAT_RGB;
+    case protocol::PixelFormat::kGray8: return GST_VIDEO_FORMAT_GRAY8;
+    case protocol::PixelFormat::kDisparityF32: return GST_VIDEO_FORMAT_GRAY16_LE;
   }
   return GST_VIDEO_FORMAT_UNKNOWN;
 }
@@ -38,16 +37,16 @@ GstBuffer* wrap_payload(std::vector<std::uint8_t>* payload) {
 
 }  // namespace
 
-bool is_h264(proto::Codec c) { return c == proto::Codec::kH264; }
+bool is_h264(protocol::Codec c) { return c == protocol::Codec::kH264; }
 
-GstCaps* caps_for_choice(proto::StreamKind stream, proto::Codec codec, int width, int height, double fps) {
+GstCaps* caps_for_choice(protocol::StreamKind stream, protocol::Codec codec, int width, int height, double fps) {
   GstCaps* caps = nullptr;
-  if (codec == proto::Codec::kJpeg) {
+  if (codec == protocol::Codec::kJpeg) {
     caps = gst_caps_new_empty_simple("image/jpeg");
   } else if (is_h264(codec)) {
     caps = gst_caps_new_simple("video/x-h264", "stream-format", G_TYPE_STRING, "byte-stream", "alignment",
                                G_TYPE_STRING, "au", nullptr);
-  } else if (stream == proto::StreamKind::kDisparity) {
+  } else if (stream == protocol::StreamKind::kDisparity) {
     caps = gst_caps_new_simple("video/x-raw", "format", G_TYPE_STRING, "GRAY16_LE", nullptr);
   } else {
     // The enhanced and raw-left pictures are RGB on every device so far; GRAY8 is
@@ -60,20 +59,20 @@ GstCaps* caps_for_choice(proto::StreamKind stream, proto::Codec codec, int width
   return caps;
 }
 
-GstCaps* caps_for_frame(const proto::FrameMeta& meta, double fps, Status* status) {
+GstCaps* caps_for_frame(const protocol::FrameMeta& meta, double fps, Status* status) {
   GstCaps* caps = nullptr;
-  if (meta.codec == proto::Codec::kJpeg) {
+  if (meta.codec == protocol::Codec::kJpeg) {
     caps = gst_caps_new_empty_simple("image/jpeg");
   } else if (is_h264(meta.codec)) {
     caps = gst_caps_new_simple("video/x-h264", "stream-format", G_TYPE_STRING, "byte-stream", "alignment",
                                G_TYPE_STRING, "au", nullptr);
-  } else if (meta.codec == proto::Codec::kRaw && raw_format(meta.pixel_format) != GST_VIDEO_FORMAT_UNKNOWN) {
+  } else if (meta.codec == protocol::Codec::kRaw && raw_format(meta.pixel_format) != GST_VIDEO_FORMAT_UNKNOWN) {
     caps = gst_caps_new_simple("video/x-raw", "format", G_TYPE_STRING,
                                gst_video_format_to_string(raw_format(meta.pixel_format)), nullptr);
   } else {
     if (status)
-      *status = {StatusCode::kBadFormat, std::string("a frame of codec ") + proto::to_string(meta.codec) +
-                                             " and pixel format " + proto::to_string(meta.pixel_format) +
+      *status = {StatusCode::kBadFormat, std::string("a frame of codec ") + protocol::to_string(meta.codec) +
+                                             " and pixel format " + protocol::to_string(meta.pixel_format) +
                                              " has no GStreamer caps here"};
     return nullptr;
   }
@@ -92,15 +91,15 @@ std::uint16_t disparity_to_gray16(float d) {
 }
 
 GstBuffer* frame_to_buffer(host::Frame* frame, const GstVideoInfo* info, Status* status) {
-  const proto::FrameMeta& m = frame->meta;
-  if (m.codec != proto::Codec::kRaw) {
+  const protocol::FrameMeta& m = frame->meta;
+  if (m.codec != protocol::Codec::kRaw) {
     if (frame->payload.empty()) {
-      if (status) *status = {StatusCode::kBadFormat, std::string(proto::to_string(m.codec)) + " frame with no bytes"};
+      if (status) *status = {StatusCode::kBadFormat, std::string(protocol::to_string(m.codec)) + " frame with no bytes"};
       return nullptr;
     }
     return wrap_payload(&frame->payload);
   }
-  const std::size_t bpp = static_cast<std::size_t>(proto::bytes_per_pixel(m.pixel_format));
+  const std::size_t bpp = static_cast<std::size_t>(protocol::bytes_per_pixel(m.pixel_format));
   const std::size_t row = static_cast<std::size_t>(m.width_px) * bpp;
   const std::size_t stride = m.row_stride_bytes ? m.row_stride_bytes : row;
   const std::size_t h = static_cast<std::size_t>(m.height_px);
@@ -117,7 +116,7 @@ GstBuffer* frame_to_buffer(host::Frame* frame, const GstVideoInfo* info, Status*
     return nullptr;
   }
   const std::size_t out_stride = static_cast<std::size_t>(GST_VIDEO_INFO_PLANE_STRIDE(info, 0));
-  if (m.pixel_format != proto::PixelFormat::kDisparityF32 && stride == out_stride &&
+  if (m.pixel_format != protocol::PixelFormat::kDisparityF32 && stride == out_stride &&
       frame->payload.size() == GST_VIDEO_INFO_SIZE(info))
     return wrap_payload(&frame->payload);
 
@@ -132,7 +131,7 @@ GstBuffer* frame_to_buffer(host::Frame* frame, const GstVideoInfo* info, Status*
   for (std::size_t y = 0; y < h; ++y) {
     const std::uint8_t* src = frame->payload.data() + y * stride;
     std::uint8_t* dst = map.data + y * out_stride;
-    if (m.pixel_format == proto::PixelFormat::kDisparityF32) {
+    if (m.pixel_format == protocol::PixelFormat::kDisparityF32) {
       for (int x = 0; x < m.width_px; ++x) {
         float d;
         std::memcpy(&d, src + 4 * static_cast<std::size_t>(x), 4);

@@ -55,18 +55,11 @@ void LatencyTracker::reset(const proto::Statistics& device, double fps, int queu
   else if (device.device_latency_mean_ms > 0) min_ns_ = ms_to_ns(device.device_latency_mean_ms);
   else min_ns_ = period_ns_;
   max_ns_ = min_ns_ + period_ns_ * static_cast<std::uint64_t>(std::max(0, queued_frames_));
-  in_window_ = 0;
-  window_max_ns_ = 0;
 }
 
 bool LatencyTracker::observe(std::int64_t age_ns) {
-  window_max_ns_ = std::max(window_max_ns_, age_ns);
-  if (++in_window_ < kWindowFrames) return false;
-  const std::int64_t worst = window_max_ns_;
-  in_window_ = 0;
-  window_max_ns_ = 0;
-  if (worst <= 0 || static_cast<std::uint64_t>(worst) <= min_ns_) return false;
-  min_ns_ = ms_to_ns(worst / 1e6);
+  if (age_ns <= 0 || static_cast<std::uint64_t>(age_ns) <= min_ns_) return false;
+  min_ns_ = ms_to_ns(1.25 * static_cast<double>(age_ns) / 1e6);
   max_ns_ = min_ns_ + period_ns_ * static_cast<std::uint64_t>(std::max(0, queued_frames_));
   return true;
 }

@@ -31,16 +31,15 @@ Status effects_assignments(const std::string& text, std::vector<std::string>* ou
 /// frame it is what the device reports for its pipeline (exposure -> last byte
 /// sent, p99 over its statistics window), or, from a device that has sent no
 /// frame yet, its capture -> processed mean, or else one frame period. Once
-/// frames flow, the element measures each frame's age when it pushes it, and
-/// when a window of frames holds an age above the minimum, raises the minimum to
-/// it (rounded up to the millisecond) and posts a LATENCY message so that the
-/// pipeline re-reads it. It never lowers it while running: a latency that
-/// shrinks would make a sink drop the frames in between. The maximum is the
-/// minimum plus the frames the device and the SDK may queue for it, one frame
-/// period each.
+/// frames flow, the element measures each frame's age when it pushes it; an age
+/// above the minimum raises the minimum to 1.25 times that age (rounded up to
+/// the millisecond: the headroom keeps a jittery stream from raising it at
+/// every frame), and the element posts a LATENCY message so that the pipeline
+/// re-reads it. It never lowers it while running: a latency that shrinks would
+/// make a sink drop the frames in between. The maximum is the minimum plus the
+/// frames the device and the SDK may queue for it, one frame period each.
 class LatencyTracker {
  public:
-  static constexpr int kWindowFrames = 15;
   /// Starts from what the device reports (see above); `fps` <= 0: unknown.
   void reset(const protocol::Statistics& device, double fps, int queued_frames);
   /// One frame's age at push, ns. True: the minimum rose (post a LATENCY message).
@@ -51,8 +50,6 @@ class LatencyTracker {
  private:
   std::uint64_t min_ns_ = 0, max_ns_ = 0, period_ns_ = 0;
   int queued_frames_ = 0;
-  int in_window_ = 0;
-  std::int64_t window_max_ns_ = 0;
 };
 
 }  // namespace depthcue::gst
