@@ -42,17 +42,19 @@ target_link_libraries(depthcue_soak_leak_shim PRIVATE ${CMAKE_DL_LIBS} depthcue_
 add_dependencies(depthcue-soak depthcued depthcue-soak-store-saver)
 
 # The 60 s version: every fault and client kind once or more, the camera lost
-# once, up to 1000 kill -9 tries of the configuration store (at least 300, every
-# one passing), then
-# depthcued's own for the rest of the minute (at least 10 must have run). RUN_SERIAL:
-# its clients must keep up and its samples mean something only without other
-# tests competing for the two cores of a CI machine. Exit status 77 (no network
-# namespace or no aravis-tools here) is a skip.
+# once, up to 1000 kill -9 tries of the configuration store and, beside them,
+# depthcued's own for the whole minute; every try must pass, and at least 100 and
+# 5 must have run (floors that catch a loop that does not run: at a load average
+# of 20 here a minute made about 300 and 10; alone, a store try took about 80 ms
+# here, so a quiet machine should make the 1000).
+# RUN_SERIAL: its clients must keep up and its samples mean something only
+# without other tests competing for the two cores of a CI machine. Exit status 77
+# (no network namespace or no aravis-tools here) is a skip.
 find_program(DEPTHCUE_SOAK_FAKE_CAMERA arv-fake-gv-camera-0.8)
 if(DEPTHCUE_TESTS AND DEPTHCUE_SOAK_FAKE_CAMERA)
   add_test(NAME soak.60s
            COMMAND depthcue-soak --depthcued $<TARGET_FILE:depthcued> --fake-camera ${DEPTHCUE_SOAK_FAKE_CAMERA}
-                   --duration-s 60 --save-kills 1000 --save-kills-required 300 --daemon-kills-required 10
+                   --duration-s 60 --save-kills 1000 --save-kills-required 100 --daemon-kills-required 5
                    --out ${CMAKE_CURRENT_BINARY_DIR}/soak-60s)
   set_tests_properties(soak.60s PROPERTIES LABELS soak RUN_SERIAL TRUE TIMEOUT 240 SKIP_RETURN_CODE 77)
   # The sanitizer builds build only test programs (tests/CMakeLists.txt's aggregate targets).
