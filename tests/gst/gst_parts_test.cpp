@@ -39,6 +39,21 @@ TEST(GstExposureClock, TheFramesAgeIsTakenFromThePipelineClocksNow) {
   EXPECT_EQ(now.pipeline_ns, exposure_pipeline_ns(now, now.host_unix_ns + 300'000));
 }
 
+TEST(GstExposureClock, AHostileStampCannotOverflow) {
+  constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
+  constexpr std::int64_t kMin = std::numeric_limits<std::int64_t>::min();
+  EXPECT_EQ(kMax, exposure_host_unix_ns(kMax, 5));
+  EXPECT_EQ(kMin, exposure_host_unix_ns(kMin, -5));
+  const ClockPair now{5'000'000'000, 1'700'000'000'000'000'000};
+  EXPECT_EQ(kMax, frame_age_ns(now, kMin));  // exposed "at the dawn of time"
+  EXPECT_EQ(0, frame_age_ns(now, kMax));     // in the far future: now
+  EXPECT_LT(exposure_pipeline_ns(now, kMin), 0);  // before any base time: dropped
+  EXPECT_EQ(now.pipeline_ns, exposure_pipeline_ns(now, kMax));
+  ExposureTimestamps t;
+  std::int64_t pts = 0;
+  EXPECT_FALSE(t.pts(exposure_pipeline_ns(now, kMin), 0, &pts));
+}
+
 TEST(GstExposureClock, RunningTimesRiseAndFramesBeforeTheBaseTimeHaveNone) {
   ExposureTimestamps t;
   std::int64_t pts = -7;
@@ -281,6 +296,12 @@ TEST(GstSettings, LatencyStartsFromTheDevicesPipelineAndRisesToTheAgesSeen) {
   // Never lowered while running.
   for (int i = 0; i < 20; ++i) EXPECT_FALSE(t.observe(1'000'000));
   EXPECT_EQ(51'000'000u, t.min_ns());
+  // An age past a second is a broken timestamp, not a latency to hold every frame back by.
+  EXPECT_FALSE(t.observe(LatencyTracker::kMaxAgeNs + 1));
+  EXPECT_FALSE(t.observe(std::numeric_limits<std::int64_t>::max()));
+  EXPECT_EQ(51'000'000u, t.min_ns());
+  EXPECT_TRUE(t.observe(LatencyTracker::kMaxAgeNs));
+  EXPECT_EQ(1'250'000'000u, t.min_ns());
   t.reset(proto::Statistics(), 0, 4);  // nothing known at all
   EXPECT_EQ(0u, t.min_ns());
 }

@@ -565,8 +565,9 @@ GstFlowReturn src_create(GstPushSrc* ps, GstBuffer** out) {
     }
     const depthcue::gst::ClockPair now{static_cast<std::int64_t>(gst_clock_get_time(clock)), host_unix_now_ns()};
     gst_object_unref(clock);
-    const std::int64_t exposure_host = f.meta.capture_time_unix_ns + f.device_clock_offset_ns;
-    age = now.host_unix_ns - exposure_host;
+    const std::int64_t exposure_host =
+        depthcue::gst::exposure_host_unix_ns(f.meta.capture_time_unix_ns, f.device_clock_offset_ns);
+    age = depthcue::gst::frame_age_ns(now, exposure_host);
     const std::int64_t base = static_cast<std::int64_t>(gst_element_get_base_time(GST_ELEMENT(src)));
     if (!s->stamps.pts(depthcue::gst::exposure_pipeline_ns(now, exposure_host), base, &pts)) {
       ++s->dropped_before_playing;  // queued before PLAYING: it would be late at every sink

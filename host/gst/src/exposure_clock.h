@@ -28,6 +28,13 @@ struct ClockPair {
   std::int64_t host_unix_ns = 0;  ///< the host system clock (CLOCK_REALTIME), Unix ns
 };
 
+/// The frame's exposure on the host clock: the device's stamp plus the SDK's
+/// offset (Frame::device_clock_offset_ns), saturated at the int64 range (a
+/// broken or hostile device's stamp cannot overflow it).
+std::int64_t exposure_host_unix_ns(std::int64_t device_stamp_ns, std::int64_t offset_ns);
+/// The frame's age now: now.host_unix_ns - exposure, at least 0, saturated.
+std::int64_t frame_age_ns(const ClockPair& now, std::int64_t exposure_host_unix_ns);
+
 /// The pipeline clock time at which the frame was exposed: `now.pipeline_ns`
 /// minus the frame's age (now.host_unix_ns - exposure_host_unix_ns). An age
 /// below 0 (the offset estimate is short by the smallest transport time, or the

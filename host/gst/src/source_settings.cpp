@@ -58,7 +58,7 @@ void LatencyTracker::reset(const proto::Statistics& device, double fps, int queu
 }
 
 bool LatencyTracker::observe(std::int64_t age_ns) {
-  if (age_ns <= 0 || static_cast<std::uint64_t>(age_ns) <= min_ns_) return false;
+  if (age_ns <= 0 || age_ns > kMaxAgeNs || static_cast<std::uint64_t>(age_ns) <= min_ns_) return false;
   min_ns_ = ms_to_ns(1.25 * static_cast<double>(age_ns) / 1e6);
   max_ns_ = min_ns_ + period_ns_ * static_cast<std::uint64_t>(std::max(0, queued_frames_));
   return true;

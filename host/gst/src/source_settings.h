@@ -38,8 +38,12 @@ Status effects_assignments(const std::string& text, std::vector<std::string>* ou
 /// re-reads it. It never lowers it while running: a latency that shrinks would
 /// make a sink drop the frames in between. The maximum is the minimum plus the
 /// frames the device and the SDK may queue for it, one frame period each.
+/// An age above kMaxAgeNs is not taken for a latency (a broken or hostile
+/// device's timestamp would hold every frame of the pipeline back by it): the
+/// frame still goes out, stamped with it, and a syncing sink drops it as late.
 class LatencyTracker {
  public:
+  static constexpr std::int64_t kMaxAgeNs = 1'000'000'000;
   /// Starts from what the device reports (see above); `fps` <= 0: unknown.
   void reset(const protocol::Statistics& device, double fps, int queued_frames);
   /// One frame's age at push, ns. True: the minimum rose (post a LATENCY message).
