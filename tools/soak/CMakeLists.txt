@@ -52,9 +52,15 @@ add_dependencies(depthcue-soak depthcued depthcue-soak-store-saver)
 # (no network namespace or no aravis-tools here) is a skip.
 find_program(DEPTHCUE_SOAK_FAKE_CAMERA arv-fake-gv-camera-0.8)
 if(DEPTHCUE_TESTS AND DEPTHCUE_SOAK_FAKE_CAMERA)
+  set(_soak_floors --save-kills-required 100 --daemon-kills-required 5)
+  if(DEPTHCUE_SANITIZE)
+    # Every process runs several times slower under the sanitizers: any number of
+    # tries, each passing (and depthcued's leaks, if any, fail its clean stop).
+    set(_soak_floors --save-kills-required 1 --daemon-kills-required 1)
+  endif()
   add_test(NAME soak.60s
            COMMAND depthcue-soak --depthcued $<TARGET_FILE:depthcued> --fake-camera ${DEPTHCUE_SOAK_FAKE_CAMERA}
-                   --duration-s 60 --save-kills 1000 --save-kills-required 100 --daemon-kills-required 5
+                   --duration-s 60 --save-kills 1000 ${_soak_floors}
                    --out ${CMAKE_CURRENT_BINARY_DIR}/soak-60s)
   set_tests_properties(soak.60s PROPERTIES LABELS soak RUN_SERIAL TRUE TIMEOUT 240 SKIP_RETURN_CODE 77)
   # The sanitizer builds build only test programs (tests/CMakeLists.txt's aggregate targets).
