@@ -1,6 +1,6 @@
 # depthcue_cuda_stereo: our SGM on the GPU: census, the aggregation
 # (horizontal.cu's horizontal paths, then the forward and backward strip passes of
-# strip_line_groups.cu or strip_pixel_warps.cu; or the path lines, lines.cu),
+# strip_line_groups.cu; or the path lines, lines.cu),
 # winner-takes-all (wta.cu, or fused into the backward pass), the LR check / median pass, the bilinear remap,
 # and the `cuda` backend of depthcue::stereo (registered at start-up, see
 # sdk/stereo/CMakeLists.txt). One stage per .cu file. Free of OpenCV, protobuf and
@@ -12,7 +12,6 @@ add_library(depthcue_cuda_stereo STATIC
   src/cost.cu
   src/horizontal.cu
   src/strip_line_groups.cu
-  src/strip_pixel_warps.cu
   src/lines.cu
   src/wta.cu
   src/post.cu

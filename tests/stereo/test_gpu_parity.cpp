@@ -288,41 +288,36 @@ void run_one(const Case& c) {
   cudaFree(dc);
 }
 
-// Every case with both strip kernels (unless it names one): the pixel warps with
-// the case's launch shape, the line groups with its warps a block (the strip
-// width follows from them).
+// Every case with the strips (unless it names a design), the fused and the
+// separate WTA with the passes in sequence, then the separate WTA with the passes
+// side by side, each with the case's warps a block (the strip width follows from
+// them); and with the path lines.
 void run_case(const Case& c) {
-  if (c.tuning.kernel != SweepKernel::kAuto) {
+  if (c.tuning.aggregation != Aggregation::kAuto) {
     run_one(c);
     return;
   }
   for (WtaStage wta : {WtaStage::kFused, WtaStage::kSeparate}) {
     const std::string wn = wta == WtaStage::kFused ? ", fused WTA" : ", separate WTA";
-    Case pw = c;
-    pw.tuning.kernel = SweepKernel::kPixelWarps;
-    pw.tuning.wta = wta;
-    pw.name += " [pixel warps" + wn + "]";
-    run_one(pw);
-    if (::testing::Test::HasFatalFailure()) return;
     Case lg = c;
-    lg.tuning.kernel = SweepKernel::kLineGroups;
+    lg.tuning.aggregation = Aggregation::kStrips;
     lg.tuning.wta = wta;
     lg.tuning.strip = 0;
     lg.tuning.passes = PassOrder::kSequential;
-    lg.name += " [line groups" + wn + "]";
+    lg.name += " [strips" + wn + "]";
     run_one(lg);
     if (::testing::Test::HasFatalFailure()) return;
   }
   Case cc = c;
-  cc.tuning.kernel = SweepKernel::kLineGroups;
+  cc.tuning.aggregation = Aggregation::kStrips;
   cc.tuning.wta = WtaStage::kSeparate;
   cc.tuning.passes = PassOrder::kConcurrent;
   cc.tuning.strip = 0;
-  cc.name += " [line groups, separate WTA, concurrent passes]";
+  cc.name += " [strips, separate WTA, concurrent passes]";
   run_one(cc);
   if (::testing::Test::HasFatalFailure()) return;
   cc.tuning.passes = PassOrder::kConcurrentWithHorizontal;
-  cc.name = c.name + " [line groups, separate WTA, concurrent passes with the horizontal paths]";
+  cc.name = c.name + " [strips, separate WTA, concurrent passes with the horizontal paths]";
   run_one(cc);
   if (::testing::Test::HasFatalFailure()) return;
   // The path lines take no launch shape: the case's size and parameters.
@@ -377,12 +372,6 @@ TEST(GpuParity, ManyNarrowStripsAndHandOvers) {
   c4.tuning.strip = 3;
   c4.tuning.strip_warps = 2;
   run_case(c4);
-  // The strip rows' inputs straight from global memory instead of prefetched.
-  Case direct{"93x41 strip 5 no prefetch", 93, 41, params(64, 2, 8)};
-  direct.tuning.strip = 5;
-  direct.tuning.strip_warps = 2;
-  direct.tuning.prefetch = false;
-  run_case(direct);
   // Taller than wide: strips that start below the first row.
   Case tall{"37x90 strip 4", 37, 90, params(64, 0, 8)};
   tall.tuning.strip = 4;
@@ -412,7 +401,7 @@ TEST(GpuParity, LineGroupShapes) {
     for (int n : {64, 128, 256}) {
       Case c{"71x45 n" + std::to_string(n) + " line groups, warps " + std::to_string(warps), 71, 45,
              params(n, 0, 8)};
-      c.tuning.kernel = SweepKernel::kLineGroups;
+      c.tuning.aggregation = Aggregation::kStrips;
       c.tuning.strip_warps = warps;
       run_passes(c);
       if (HasFatalFailure()) return;
@@ -425,7 +414,7 @@ TEST(GpuParity, LineGroupShapes) {
         Case c{"83x39 n" + std::to_string(n) + " " + std::to_string(paths) + " paths, 2 lines a warp" +
                    (wta == WtaStage::kFused ? ", fused WTA" : ", separate WTA"),
                83, 39, params(n, 0, paths)};
-        c.tuning.kernel = SweepKernel::kLineGroups;
+        c.tuning.aggregation = Aggregation::kStrips;
         c.tuning.lines_per_warp = 2;
         c.tuning.strip_warps = 3;
         c.tuning.wta = wta;
@@ -439,12 +428,12 @@ TEST(GpuParity, LineGroupShapes) {
     }
   }
   Case tall{"29x97 n128 line groups, 3 warps", 29, 97, params(128, 1, 8)};
-  tall.tuning.kernel = SweepKernel::kLineGroups;
+  tall.tuning.aggregation = Aggregation::kStrips;
   tall.tuning.strip_warps = 3;
   run_passes(tall);
   if (HasFatalFailure()) return;
   Case four{"77x40 n128 4 paths line groups, 2 warps", 77, 40, params(128, 0, 4)};
-  four.tuning.kernel = SweepKernel::kLineGroups;
+  four.tuning.aggregation = Aggregation::kStrips;
   four.tuning.strip_warps = 2;
   run_passes(four);
 }
@@ -485,7 +474,7 @@ TEST(GpuParity, FramesBackToBackOnOneStreamEqualReference) {
     if (which < 0) {
       t.aggregation = Aggregation::kPathLines;
     } else {
-      t.kernel = SweepKernel::kLineGroups;
+      t.aggregation = Aggregation::kStrips;
       t.wta = WtaStage::kSeparate;
       t.passes = order;
     }
@@ -529,24 +518,21 @@ TEST(GpuParity, SeparateWtaOverwritingTheForwardSumEqualsReference) {
     DeviceCopy dl, dr;
     upload(L, &dl);
     upload(R, &dr);
-    for (int variant = 0; variant < 5; ++variant) {
-      const SweepKernel kernel = variant == 0 ? SweepKernel::kPixelWarps : SweepKernel::kLineGroups;
+    for (int variant = 1; variant < 5; ++variant) {
       SCOPED_TRACE(std::to_string(paths) + " paths, " +
-                   (variant == 0   ? "pixel warps"
-                    : variant == 1 ? "line groups"
-                    : variant == 2 ? "line groups, concurrent passes"
-                    : variant == 3 ? "line groups, concurrent passes with the horizontal paths"
+                   (variant == 1   ? "strips"
+                    : variant == 2 ? "strips, concurrent passes"
+                    : variant == 3 ? "strips, concurrent passes with the horizontal paths"
                                    : "path lines"));
       SweepTuning t;
       if (variant == 4) {
         t.aggregation = Aggregation::kPathLines;
       } else {
-        t.kernel = kernel;
+        t.aggregation = Aggregation::kStrips;
         t.wta = WtaStage::kSeparate;
         t.passes = variant == 1   ? PassOrder::kSequential
                    : variant == 2 ? PassOrder::kConcurrent
-                   : variant == 3 ? PassOrder::kConcurrentWithHorizontal
-                                  : PassOrder::kAuto;
+                                  : PassOrder::kConcurrentWithHorizontal;
       }
       GpuSgm sgm;
       ASSERT_TRUE(sgm.initialize(p, W, H, t).is_ok());
@@ -582,7 +568,7 @@ TEST(GpuParity, TwoInstancesOfDifferentSharedMemoryNeeds) {
   upload(L, &dl);
   upload(R, &dr);
   SweepTuning big;
-  big.kernel = SweepKernel::kLineGroups;
+  big.aggregation = Aggregation::kStrips;
   big.strip_warps = 8;
   SweepTuning small = big;
   small.strip_warps = 1;
@@ -603,7 +589,7 @@ TEST(GpuParity, LineGroupTuningErrorsNameTheField) {
   REQUIRE_GPU();
   GpuSgm sgm;
   SweepTuning t;
-  t.kernel = SweepKernel::kLineGroups;
+  t.aggregation = Aggregation::kStrips;
   t.strip_warps = 2;
   t.strip = 5;  // 128 disparities: 4 lines a warp, so only 8 (or 0) fits
   Status s = sgm.initialize(params(128, 0, 8), 64, 32, t);
@@ -612,7 +598,7 @@ TEST(GpuParity, LineGroupTuningErrorsNameTheField) {
   t.strip = 8;
   s = sgm.initialize(params(128, 0, 8), 64, 32, t);
   ASSERT_TRUE(s.is_ok()) << s.to_string();
-  EXPECT_EQ(sgm.tuning().kernel, SweepKernel::kLineGroups);
+  EXPECT_EQ(sgm.tuning().aggregation, Aggregation::kStrips);
   EXPECT_EQ(sgm.tuning().strip, 8);
   t.lines_per_warp = 3;
   s = sgm.initialize(params(128, 0, 8), 64, 32, t);
@@ -631,11 +617,7 @@ TEST(GpuParity, LineGroupTuningErrorsNameTheField) {
   ASSERT_TRUE(s.is_ok()) << s.to_string();
   EXPECT_EQ(sgm.tuning().strip_warps, 3);
   t.strip = 0;
-  t.kernel = static_cast<SweepKernel>(7);
-  s = sgm.initialize(params(128, 0, 8), 64, 32, t);
-  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(s.to_string().find("tuning.kernel = 7"), std::string::npos) << s.to_string();
-  // Concurrent passes need the line groups and the separate WTA, and name the field.
+  // Concurrent passes need the separate WTA, and name the field.
   // A refused tuning names the field and leaves the last good one in place.
   auto refused = [&](const SweepTuning& bad, const std::string& text) {
     const SweepTuning before = sgm.tuning();
@@ -643,37 +625,31 @@ TEST(GpuParity, LineGroupTuningErrorsNameTheField) {
     EXPECT_EQ(r.code(), StatusCode::kInvalidArgument) << text;
     EXPECT_NE(r.to_string().find(text), std::string::npos) << r.to_string();
     EXPECT_EQ(sgm.tuning().passes, before.passes) << text;
-    EXPECT_EQ(sgm.tuning().kernel, before.kernel) << text;
+    EXPECT_EQ(sgm.tuning().aggregation, before.aggregation) << text;
     EXPECT_EQ(sgm.tuning().strip_warps, before.strip_warps) << text;
   };
-  t.kernel = SweepKernel::kLineGroups;
+  t.aggregation = Aggregation::kStrips;
   t.passes = static_cast<PassOrder>(5);
   refused(t, "tuning.passes = 5");
   t.passes = PassOrder::kConcurrent;
   t.wta = WtaStage::kFused;
   refused(t, "tuning.passes = kConcurrent needs tuning.wta");
-  t.wta = WtaStage::kAuto;
-  t.kernel = SweepKernel::kPixelWarps;
-  refused(t, "tuning.passes = kConcurrent needs tuning.kernel");
   t.passes = PassOrder::kConcurrentWithHorizontal;
-  refused(t, "tuning.passes = kConcurrentWithHorizontal needs tuning.kernel");
-  t.kernel = SweepKernel::kLineGroups;
   t.wta = WtaStage::kFused;
   refused(t, "tuning.passes = kConcurrentWithHorizontal needs tuning.wta");
   t.wta = WtaStage::kAuto;
   t.passes = PassOrder::kConcurrent;
-  t.kernel = SweepKernel::kAuto;
+  t.aggregation = Aggregation::kAuto;
   s = sgm.initialize(params(128, 0, 8), 64, 32, t);
   ASSERT_TRUE(s.is_ok()) << s.to_string();
   EXPECT_EQ(sgm.tuning().passes, PassOrder::kConcurrent);
   EXPECT_EQ(sgm.tuning().wta, WtaStage::kSeparate);
-  EXPECT_EQ(sgm.tuning().kernel, SweepKernel::kLineGroups);
-  // Automatic: a resolved aggregation and, for the strips, kernel, WTA stage and
-  // pass order, never kAuto.
+  EXPECT_EQ(sgm.tuning().aggregation, Aggregation::kStrips) << "a strip field given selects the strips";
+  // Automatic: a resolved aggregation and, for the strips, WTA stage and pass
+  // order, never kAuto.
   ASSERT_TRUE(sgm.initialize(params(128, 0, 8), 64, 32).is_ok());
   EXPECT_NE(sgm.tuning().aggregation, Aggregation::kAuto);
   if (sgm.tuning().aggregation == Aggregation::kStrips) {
-    EXPECT_NE(sgm.tuning().kernel, SweepKernel::kAuto);
     EXPECT_NE(sgm.tuning().wta, WtaStage::kAuto);
     EXPECT_NE(sgm.tuning().passes, PassOrder::kAuto);
   }
@@ -699,9 +675,6 @@ TEST(GpuParity, PathLineTuningErrorsNameTheField) {
     EXPECT_EQ(sgm.tuning().aggregation, Aggregation::kPathLines) << "a refusal keeps the previous tuning";
   };
   SweepTuning b = t;
-  b.kernel = SweepKernel::kLineGroups;
-  refused(b, "tuning.kernel");
-  b = t;
   b.wta = WtaStage::kFused;
   refused(b, "tuning.wta");
   b = t;
@@ -716,9 +689,6 @@ TEST(GpuParity, PathLineTuningErrorsNameTheField) {
   b = t;
   b.lines_per_warp = 2;
   refused(b, "tuning.lines_per_warp");
-  b = t;
-  b.prefetch = false;
-  refused(b, "tuning.prefetch");
   b = t;
   b.dpx = false;
   EXPECT_TRUE(sgm.initialize(params(128, 0, 8), 64, 32, b).is_ok()) << "the path lines take dpx = false";

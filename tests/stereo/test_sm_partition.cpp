@@ -215,7 +215,7 @@ TEST_P(SmPartitionOf, SgmInsideGivesTheSameDisparitiesAsOutside) {
   params.num_disparities = 64;
   // The library's own choices, and the three-stream pass order (side streams).
   SweepTuning three_streams;
-  three_streams.kernel = SweepKernel::kLineGroups;
+  three_streams.aggregation = Aggregation::kStrips;
   three_streams.wta = WtaStage::kSeparate;
   three_streams.passes = PassOrder::kConcurrentWithHorizontal;
   for (const SweepTuning& tuning : {SweepTuning{}, three_streams}) {

@@ -2,14 +2,14 @@
 // device (census, the horizontal paths, the forward and backward strip passes
 // with winner-takes-all, LR check and median), at 640x480, 1280x720 and
 // 1920x1080 with 4 and 8 paths and 128 and 256 disparities, sub-pixel, LR check
-// and 3x3 median on, every row once with each variant of kVariants (pixel warps;
-// line groups with the strip passes one after the other, side by side, and side by
-// side with the horizontal paths; the automatic choice). DEPTHCUE_SGM_LINES /
+// and 3x3 median on, every row once with each variant of kVariants (the strips
+// with their passes one after the other, side by side, and side by side with the
+// horizontal paths; the automatic choice, which may be the path lines). DEPTHCUE_SGM_LINES /
 // _WARPS / _WTA change the main rows' line-group shape and where winner-takes-all
 // runs; DEPTHCUE_SGM_SWEEP=1 adds a sweep of the line-group shapes to every main
 // row. At 1920x1080 / 128 / 8 paths also the per-stage
-// split and a sweep of the launch shape (lines a strip X, warps a strip, lines a
-// warp, fused or separate WTA). The "paper ms" column of these rows holds libSGM's time
+// split and a sweep of the strips' launch shape (warps a strip, lines a warp,
+// fused or separate WTA). The "paper ms" column of these rows holds libSGM's time
 // for the same configuration on an H100 as published (docs/BENCHMARKS.md: 3.87 ms at 8 paths / 128,
 // 2.68 ms at 4 paths / 128, 6.53 ms at 8 paths / 256); libSGM itself runs beside this
 // program through tools/gpu/run_libsgm.sh, not inside it. Counted bytes: the fewest this algorithm moves (S_f written and read
@@ -142,22 +142,19 @@ std::string passes_name(cs::PassOrder o) {
                                                      : "auto passes";
 }
 
-// The main rows' strip kernels and pass orders: the pixel warps, the line groups
-// with the passes one after the other, side by side, and side by side with the
-// horizontal paths beside them; and the automatic choice.
+// The main rows' variants: the strips with the passes one after the other, side
+// by side, and side by side with the horizontal paths beside them; and what
+// GpuSgm chooses by itself (design, shape, WTA stage, pass order).
 struct Variant {
-  cs::SweepKernel kernel;
+  bool automatic;
   cs::PassOrder passes;
   const char* name;
 };
 constexpr Variant kVariants[] = {
-    {cs::SweepKernel::kPixelWarps, cs::PassOrder::kSequential, "pixel warps"},
-    {cs::SweepKernel::kLineGroups, cs::PassOrder::kSequential, "line groups"},
-    {cs::SweepKernel::kLineGroups, cs::PassOrder::kConcurrent, "line groups, concurrent passes"},
-    {cs::SweepKernel::kLineGroups, cs::PassOrder::kConcurrentWithHorizontal,
-     "line groups, concurrent passes and horizontal paths"},
-    // What GpuSgm chooses by itself (kernel, shape, WTA stage, pass order).
-    {cs::SweepKernel::kAuto, cs::PassOrder::kAuto, "automatic"},
+    {false, cs::PassOrder::kSequential, "strips"},
+    {false, cs::PassOrder::kConcurrent, "strips, concurrent passes"},
+    {false, cs::PassOrder::kConcurrentWithHorizontal, "strips, concurrent passes and horizontal paths"},
+    {true, cs::PassOrder::kAuto, "automatic"},
 };
 
 int run_sgm(Context& ctx) {
@@ -182,17 +179,17 @@ int run_sgm(Context& ctx) {
         p.adaptive_p2 = false;
         p.speckle_window = 0;
         for (const Variant& var : kVariants) {
-          const cs::SweepKernel kernel = var.kernel;
+          const bool first_variant = &var == &kVariants[0];
           const bool with_h = var.passes == cs::PassOrder::kConcurrentWithHorizontal;
           const bool concurrent = cs::passes_side_by_side(var.passes);
           cs::SweepTuning kt;
-          kt.kernel = kernel;
-          kt.passes = var.passes;
-          if (kernel == cs::SweepKernel::kLineGroups) {
+          if (!var.automatic) {
+            kt.aggregation = cs::Aggregation::kStrips;
+            kt.passes = var.passes;
             kt.lines_per_warp = int_from_env("DEPTHCUE_SGM_LINES");
             kt.strip_warps = int_from_env("DEPTHCUE_SGM_WARPS");
           }
-          kt.wta = concurrent || var.kernel == cs::SweepKernel::kAuto ? cs::WtaStage::kAuto : wta_from_env();
+          kt.wta = concurrent || var.automatic ? cs::WtaStage::kAuto : wta_from_env();
           const std::string kname = var.name;
           cs::GpuSgm sgm;
           check_status(sgm.initialize(p, w, h, kt), "GpuSgm::initialize");
@@ -206,8 +203,8 @@ int run_sgm(Context& ctx) {
           row.bytes = counted_bytes(w, h, sgm.padded_disparities());
           row.paper_ms = libsgm_ms(w, h, paths, n);
           const cs::SweepTuning t = sgm.tuning();
-          row.note = kname + ", " + wta_name(t.wta) + ", " + passes_name(t.passes) +
-                     (t.kernel == cs::SweepKernel::kLineGroups ? ", G " + std::to_string(t.lines_per_warp) : "") +
+          row.note = kname + (t.aggregation == cs::Aggregation::kPathLines ? ", path lines" : "") + ", " +
+                     wta_name(t.wta) + ", " + passes_name(t.passes) + ", G " + std::to_string(t.lines_per_warp) +
                      ", X " + std::to_string(t.strip) + ", warps " + std::to_string(t.strip_warps) + ", workspace " +
                      std::to_string(sgm.workspace_bytes() >> 20) + " MiB" +
                      (row.paper_ms >= 0 ? "; paper ms = libSGM on an H100, the earlier published figure" : "");
@@ -216,11 +213,11 @@ int run_sgm(Context& ctx) {
           // DEPTHCUE_SGM_SWEEP=1: the line groups' launch shapes at every main row (to
           // choose the automatic shape per size; the 1080p / 128 / 8 sweep below runs
           // anyway).
-          if (kernel == cs::SweepKernel::kLineGroups && sweep_all_from_env()) {
+          if (!var.automatic && sweep_all_from_env()) {
             for (const int lines : {0, 2}) {
               for (const int warps : {1, 2, 3, 4, 6, 8}) {
                 cs::SweepTuning tune;
-                tune.kernel = kernel;
+                tune.aggregation = cs::Aggregation::kStrips;
                 tune.passes = var.passes;
                 tune.lines_per_warp = lines;
                 tune.strip_warps = warps;
@@ -273,7 +270,6 @@ int run_sgm(Context& ctx) {
                                           run_concurrent ? "  stage: rest of the backward strips + WTA"
                                                      : "  stage: backward strips + WTA",
                                           "  stage: LR check + median"};
-            const bool first_kernel = kernel == cs::SweepKernel::kPixelWarps;
             const double px = static_cast<double>(w) * h;
             const double P = sgm.padded_disparities();
             const double stage_bytes[kStages] = {px * (2 + 16), px * 2.0 * P + px * 16, px * 3.0 * P + px * 16,
@@ -290,7 +286,7 @@ int run_sgm(Context& ctx) {
               ctx.report.add(sr);
             }
             // The extras on top, and the library's defaults (automatic kernel), once.
-            for (int extra = 0; extra < 3 && first_kernel; ++extra) {
+            for (int extra = 0; extra < 3 && first_variant; ++extra) {
               cs::SgmParams q = p;
               std::string what;
               if (extra == 0) {
@@ -317,31 +313,21 @@ int run_sgm(Context& ctx) {
               if (extra == 2) er.note = depthcue::stereo::describe(q);
               ctx.report.add(er);
             }
-            // Launch-shape sweep.
+            // Launch-shape sweep of the strips, with the variant's pass order.
             struct Shape {
-              int strip, warps;
-              bool prefetch;
-              int lines = 0;  // line groups: lines a warp (0 = default)
+              int warps;
+              int lines = 0;  // lines a warp (0 = default)
               cs::WtaStage wta = cs::WtaStage::kAuto;
             };
-            const std::vector<Shape> shapes =
-                first_kernel ? std::vector<Shape>{Shape{8, 8, true},   Shape{12, 12, true}, Shape{16, 16, true},
-                                                  Shape{16, 8, true},  Shape{23, 16, true}, Shape{32, 16, true},
-                                                  Shape{16, 16, false}, Shape{8, 8, true, 0, cs::WtaStage::kSeparate},
-                                                  Shape{16, 16, true, 0, cs::WtaStage::kSeparate}}
-                             : std::vector<Shape>{Shape{0, 1, true},    Shape{0, 2, true},    Shape{0, 3, true},
-                                                  Shape{0, 4, true},    Shape{0, 6, true},    Shape{0, 8, true},
-                                                  Shape{0, 1, true, 2}, Shape{0, 2, true, 2}, Shape{0, 3, true, 2},
-                                                  Shape{0, 4, true, 2}, Shape{0, 8, true, 2},
-                                                  Shape{0, 2, true, 2, cs::WtaStage::kFused}};
+            const Shape shapes[] = {Shape{1},    Shape{2},    Shape{3},    Shape{4},    Shape{6},
+                                    Shape{8},    Shape{1, 2}, Shape{2, 2}, Shape{3, 2}, Shape{4, 2},
+                                    Shape{8, 2}, Shape{2, 2, cs::WtaStage::kFused}};
             for (const Shape& sh : shapes) {
-              if (kernel == cs::SweepKernel::kAuto) break;  // the automatic row has no sweep of its own
+              if (var.automatic) break;  // the automatic row has no sweep of its own
               {
                 cs::SweepTuning tune;
-                tune.kernel = kernel;
-                tune.strip = sh.strip;
+                tune.aggregation = cs::Aggregation::kStrips;
                 tune.strip_warps = sh.warps;
-                tune.prefetch = sh.prefetch;
                 tune.lines_per_warp = sh.lines;
                 tune.wta = sh.wta;
                 tune.passes = var.passes;
@@ -351,11 +337,7 @@ int run_sgm(Context& ctx) {
                 tr.suite = "sgm";
                 tr.group = group + " tuning (8 paths, 128 disp)";
                 tr.name = kname + ", X " + std::to_string(s2.tuning().strip) + ", warps " + std::to_string(sh.warps) +
-                          (sh.prefetch ? "" : ", no prefetch") +
-                          (kernel == cs::SweepKernel::kLineGroups
-                               ? ", G " + std::to_string(s2.tuning().lines_per_warp)
-                               : std::string()) +
-                          ", " + wta_name(s2.tuning().wta);
+                          ", G " + std::to_string(s2.tuning().lines_per_warp) + ", " + wta_name(s2.tuning().wta);
                 tr.width = w;
                 tr.height = h;
                 tr.t = time_sgm(ctx, s2, f, w, h);

@@ -3,7 +3,7 @@
 # configure (preset gpu-machine), build the stereo GPU tests and depthcue-bench,
 # then the steps named in STEPS (default: all):
 #   tests      the GPU parity tests (tests.log)
-#   ncu        Nsight Compute on the horizontal, strip (pixel warps or line groups) and WTA kernels
+#   ncu        Nsight Compute on the horizontal, strip and WTA kernels
 #              at 1920x1080 / 128 / 8 paths:
 #              speed of light, scheduler and warp-state (stall reasons), memory,
 #              source counters (ncu.txt; the per-SASS-line stall samples in sass_*.csv)
@@ -103,9 +103,9 @@ fi
 if has ncu && [ -x "$BE" ] && command -v ncu >/dev/null; then
   say "ncu on the horizontal, strip and WTA kernels (1920x1080/128/8)"
   export DEPTHCUE_SGM_ONLY=1920x1080/128/8
-  # The line groups' (the default's) second frame: the pixel warps' three frames
-  # and the line groups' warm-up come first, four kernels a frame.
-  timeout "$(left 120)" ncu --clock-control none -k 'regex:strip_kernel|group_kernel|horizontal_kernel|wta_kernel' --launch-skip 16 --launch-count 4 \
+  # The first variant's (the strips, passes in sequence) second frame: its warm-up
+  # frame comes first, four kernels a frame.
+  timeout "$(left 120)" ncu --clock-control none -k 'regex:group_kernel|horizontal_kernel|wta_kernel' --launch-skip 4 --launch-count 4 \
       --section SpeedOfLight --section LaunchStats --section Occupancy --section SchedulerStats \
       --section WarpStateStats --section MemoryWorkloadAnalysis --section ComputeWorkloadAnalysis \
       --section SourceCounters -f -o "$OUT/sweep" "$BE" --suite sgm --reps 2 --warmup 1 >"$OUT/ncu_run.log" 2>&1

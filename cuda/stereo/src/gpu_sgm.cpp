@@ -22,15 +22,11 @@ int padded_for(int n) {
 // length + P2; adaptive P2 never exceeds P2).
 bool h_fits_8_bits(const SgmParams& p) { return depthcue::stereo::census_max_cost(p.census) + p.p2 <= 255; }
 
-// What SweepKernel::kAuto and WtaStage::kAuto pick: the line groups with the
-// separate winner-takes-all were faster than the pixel warps in all 12 main rows of
-// the benchmark, and the separate WTA faster than the fused one for both kernels
-// (H100; docs/BENCHMARKS.md, "Line groups and a separate winner-takes-all").
-constexpr SweepKernel kDefaultKernel = SweepKernel::kLineGroups;
-constexpr WtaStage kDefaultWtaPixelWarps = WtaStage::kSeparate;
-constexpr WtaStage kDefaultWtaGroups = WtaStage::kSeparate;
-// What PassOrder::kAuto picks for the line groups with the separate WTA (the only
-// combination that can run the passes side by side): concurrent passes were 1.2-1.6x
+// What WtaStage::kAuto picks: the separate winner-takes-all was faster than the
+// fused one (H100; docs/BENCHMARKS.md, "Line groups and a separate winner-takes-all").
+constexpr WtaStage kDefaultWta = WtaStage::kSeparate;
+// What PassOrder::kAuto picks with the separate WTA (the only stage that lets the
+// passes run side by side): concurrent passes were 1.2-1.6x
 // faster than sequential ones in every main row of the benchmark up to 1280x720 at
 // 256 and 1920x1080 at 128 padded disparities (width x height x padded <= 2^28), and
 // 2-15 % slower at 1920x1080 / 256 (H100; docs/BENCHMARKS.md, "Concurrent passes").
@@ -137,7 +133,7 @@ Status GpuSgm::can_implement(const SgmParams& params, int width, int height) {
   std::size_t optin = 0;
   if (Status s = device_limits(&sms, &optin); !s) return s;
   const int dpl = padded_for(params.num_disparities) / 32;
-  const std::size_t need = detail::strip_smem_bytes(false, dpl, 2);
+  const std::size_t need = detail::group_smem_bytes(false, dpl, 1, 2);  // the smallest strip block
   if (need > optin)
     return {StatusCode::kUnavailable, "cuda SGM: " + std::to_string(params.num_disparities) +
                                           " disparities need " + std::to_string(need) +
@@ -169,9 +165,8 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     return {StatusCode::kInvalidArgument,
             "tuning.aggregation = " + std::to_string(static_cast<int>(t.aggregation)) + " is not an Aggregation"};
   // A strip field given selects the strips; else what was measured to be faster.
-  const bool strip_fields = t.kernel != SweepKernel::kAuto || t.wta != WtaStage::kAuto ||
-                            t.passes != PassOrder::kAuto || t.strip != 0 || t.strip_warps != 0 ||
-                            t.lines_per_warp != 0 || !t.prefetch;
+  const bool strip_fields = t.wta != WtaStage::kAuto || t.passes != PassOrder::kAuto || t.strip != 0 ||
+                            t.strip_warps != 0 || t.lines_per_warp != 0;
   // A path-line field given (and no strip field) selects the path lines.
   const bool line_fields = !t.dpx;
   if (t.aggregation == Aggregation::kAuto)
@@ -179,13 +174,11 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
                     : line_fields ? Aggregation::kPathLines
                                   : auto_aggregation(params, width, height, sms);
   if (t.aggregation == Aggregation::kPathLines) {
-    const char* field = t.kernel != SweepKernel::kAuto              ? "tuning.kernel"
-                        : (t.wta != WtaStage::kAuto && t.wta != WtaStage::kSeparate) ? "tuning.wta"
+    const char* field = (t.wta != WtaStage::kAuto && t.wta != WtaStage::kSeparate) ? "tuning.wta"
                         : t.passes != PassOrder::kAuto              ? "tuning.passes"
                         : t.strip != 0                              ? "tuning.strip"
                         : t.strip_warps != 0                        ? "tuning.strip_warps"
                         : t.lines_per_warp != 0                     ? "tuning.lines_per_warp"
-                        : !t.prefetch                               ? "tuning.prefetch"
                                                                     : nullptr;
     if (field)
       return {StatusCode::kInvalidArgument,
@@ -196,9 +189,6 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   if (!t.dpx && !lines_design)
     return {StatusCode::kInvalidArgument,
             "tuning.dpx = false is a path-line setting: the strips take only true (set tuning.aggregation = kPathLines)"};
-  if (t.kernel != SweepKernel::kAuto && t.kernel != SweepKernel::kPixelWarps && t.kernel != SweepKernel::kLineGroups)
-    return {StatusCode::kInvalidArgument,
-            "tuning.kernel = " + std::to_string(static_cast<int>(t.kernel)) + " is not a SweepKernel"};
   if (t.wta != WtaStage::kAuto && t.wta != WtaStage::kFused && t.wta != WtaStage::kSeparate)
     return {StatusCode::kInvalidArgument,
             "tuning.wta = " + std::to_string(static_cast<int>(t.wta)) + " is not a WtaStage"};
@@ -209,78 +199,54 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   if (t.strip != 0 && (t.strip < 2 || t.strip > 64))
     return {StatusCode::kInvalidArgument,
             "tuning.strip = " + std::to_string(t.strip) + " is not 0 or in [2, 64]"};
-  // The strips' kernels, pass order and launch shape.
-  bool groups = false, concurrent = false;
+  // The strips' pass order and launch shape.
+  bool concurrent = false;
   const int lines = lines_of(params, width, height);
   if (!lines_design) {
-    if (t.kernel == SweepKernel::kAuto) t.kernel = kDefaultKernel;
-    groups = t.kernel == SweepKernel::kLineGroups;
-    const int max_warps = groups ? detail::group_max_warps() : detail::strip_max_warps();
+    const int max_warps = detail::group_max_warps();
     if (t.strip_warps < 0 || t.strip_warps > max_warps)
       return {StatusCode::kInvalidArgument, "tuning.strip_warps = " + std::to_string(t.strip_warps) +
-                                                " is out of range [0, " + std::to_string(max_warps) + "]" +
-                                                (groups ? " for line groups" : "")};
-    if (t.wta == WtaStage::kAuto) t.wta = groups ? kDefaultWtaGroups : kDefaultWtaPixelWarps;
-    // Concurrent passes: the backward pass must store S_b for the WTA kernel, and
-    // only the line groups can leave S_f out of their sum.
+                                                " is out of range [0, " + std::to_string(max_warps) + "]"};
+    if (t.wta == WtaStage::kAuto) t.wta = kDefaultWta;
+    // Concurrent passes: the backward pass must store S_b for the WTA kernel.
     const bool any_concurrent = passes_side_by_side(t.passes);
     const char* pass_name = t.passes == PassOrder::kConcurrent ? "kConcurrent" : "kConcurrentWithHorizontal";
-    if (any_concurrent && !groups)
-      return {StatusCode::kInvalidArgument, std::string("tuning.passes = ") + pass_name +
-                                                " needs tuning.kernel = kLineGroups (or kAuto), not kPixelWarps"};
     if (any_concurrent && t.wta != WtaStage::kSeparate)
       return {StatusCode::kInvalidArgument,
               std::string("tuning.passes = ") + pass_name + " needs tuning.wta = kSeparate (or kAuto), not kFused"};
     if (t.passes == PassOrder::kAuto)
-      t.passes = groups && t.wta == WtaStage::kSeparate && sms >= kConcurrentMinSms &&
+      t.passes = t.wta == WtaStage::kSeparate && sms >= kConcurrentMinSms &&
                          static_cast<double>(width) * height * padded <= kConcurrentMaxValues
                      ? PassOrder::kConcurrent
                      : PassOrder::kSequential;
     concurrent = passes_side_by_side(t.passes);
-    if (groups) {
-      // Line groups: G lines a warp and warps a block as measured (auto_group_shape);
-      // with only one of them given, G = group_lines_for() and as many warps a block
-      // as make one block a multiprocessor.
-      const int g0 = detail::group_lines_for(dpl);
-      if (t.lines_per_warp != 0 && t.lines_per_warp != g0 && t.lines_per_warp != 2)
-        return {StatusCode::kInvalidArgument, "tuning.lines_per_warp = " + std::to_string(t.lines_per_warp) +
-                                                  " is not 0, 2 or " + std::to_string(g0) + " (for " +
-                                                  std::to_string(padded) + " padded disparities)"};
-      if (t.lines_per_warp == 0 && t.strip == 0 && t.strip_warps == 0)
-        auto_group_shape(params.paths, dpl, lines, sms, concurrent, &t.lines_per_warp, &t.strip_warps);
-      if (t.lines_per_warp == 0) t.lines_per_warp = g0;
-      const int g = t.lines_per_warp;
-      // A strip width given alone sets the warps (strip / G).
-      if (t.strip_warps == 0 && t.strip != 0 && t.strip % g == 0 && t.strip / g <= detail::group_max_warps())
-        t.strip_warps = t.strip / g;
-      if (t.strip_warps == 0) t.strip_warps = std::clamp((lines + g * sms - 1) / (g * sms), 1, detail::group_max_warps());
-      if (t.strip != 0 && t.strip != g * t.strip_warps)
-        return {StatusCode::kInvalidArgument,
-                "tuning.strip = " + std::to_string(t.strip) + ": line-group strips are " + std::to_string(g) +
-                    " lines a warp x " + std::to_string(t.strip_warps) + " warps = " + std::to_string(g * t.strip_warps) +
-                    " lines (or 0)"};
-      t.strip = g * t.strip_warps;
-      if (std::max(detail::group_smem_bytes(true, dpl, t.strip_warps, g),
-                   detail::group_smem_bytes(false, dpl, t.strip_warps, g)) > optin)
-        return {StatusCode::kUnavailable, "cuda SGM: tuning.strip_warps = " + std::to_string(t.strip_warps) +
-                                              ": a line-group block of that many warps does not fit this device's "
-                                              "shared memory"};
-    } else {
-      if (t.lines_per_warp != 0)
-        return {StatusCode::kInvalidArgument, "tuning.lines_per_warp = " + std::to_string(t.lines_per_warp) +
-                                                  ": only the line-group kernel has lines per warp (use 0)"};
-      if (t.strip == 0)
-        t.strip = std::clamp((lines + sms - 1) / sms, 2, params.paths == 8 ? 8 : detail::strip_max_warps());
-      auto smem_of = [&](int strip) {
-        return std::max(detail::strip_smem_bytes(true, dpl, strip), detail::strip_smem_bytes(false, dpl, strip));
-      };
-      if (want.strip == 0)
-        while (t.strip > 2 && smem_of(t.strip) > optin) --t.strip;
-      if (smem_of(t.strip) > optin)
-        return {StatusCode::kUnavailable, "cuda SGM: a strip of " + std::to_string(t.strip) +
-                                              " lines does not fit this device's shared memory"};
-      if (t.strip_warps == 0) t.strip_warps = std::min(t.strip, detail::strip_max_warps());
-    }
+    // G lines a warp and warps a block as measured (auto_group_shape); with only
+    // one of them given, G = group_lines_for() and as many warps a block as make
+    // one block a multiprocessor.
+    const int g0 = detail::group_lines_for(dpl);
+    if (t.lines_per_warp != 0 && t.lines_per_warp != g0 && t.lines_per_warp != 2)
+      return {StatusCode::kInvalidArgument, "tuning.lines_per_warp = " + std::to_string(t.lines_per_warp) +
+                                                " is not 0, 2 or " + std::to_string(g0) + " (for " +
+                                                std::to_string(padded) + " padded disparities)"};
+    if (t.lines_per_warp == 0 && t.strip == 0 && t.strip_warps == 0)
+      auto_group_shape(params.paths, dpl, lines, sms, concurrent, &t.lines_per_warp, &t.strip_warps);
+    if (t.lines_per_warp == 0) t.lines_per_warp = g0;
+    const int g = t.lines_per_warp;
+    // A strip width given alone sets the warps (strip / G).
+    if (t.strip_warps == 0 && t.strip != 0 && t.strip % g == 0 && t.strip / g <= max_warps)
+      t.strip_warps = t.strip / g;
+    if (t.strip_warps == 0) t.strip_warps = std::clamp((lines + g * sms - 1) / (g * sms), 1, max_warps);
+    if (t.strip != 0 && t.strip != g * t.strip_warps)
+      return {StatusCode::kInvalidArgument,
+              "tuning.strip = " + std::to_string(t.strip) + ": strips are " + std::to_string(g) +
+                  " lines a warp x " + std::to_string(t.strip_warps) + " warps = " + std::to_string(g * t.strip_warps) +
+                  " lines (or 0)"};
+    t.strip = g * t.strip_warps;
+    if (std::max(detail::group_smem_bytes(true, dpl, t.strip_warps, g),
+                 detail::group_smem_bytes(false, dpl, t.strip_warps, g)) > optin)
+      return {StatusCode::kUnavailable, "cuda SGM: tuning.strip_warps = " + std::to_string(t.strip_warps) +
+                                            ": a strip block of that many warps does not fit this device's "
+                                            "shared memory"};
   }
   const int strips = lines_design ? 0 : (lines + t.strip - 1) / t.strip;
   const int entry = detail::sweep_entry_bytes(dpl);
@@ -358,15 +324,13 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   }
   smem_fwd_ = smem_bwd_ = 0;
   if (!lines_design) {
-    smem_fwd_ = groups ? detail::group_smem_bytes(true, dpl, t.strip_warps, t.lines_per_warp)
-                       : detail::strip_smem_bytes(true, dpl, t.strip);
-    smem_bwd_ = groups ? detail::group_smem_bytes(false, dpl, t.strip_warps, t.lines_per_warp)
-                       : detail::strip_smem_bytes(false, dpl, t.strip);
+    smem_fwd_ = detail::group_smem_bytes(true, dpl, t.strip_warps, t.lines_per_warp);
+    smem_bwd_ = detail::group_smem_bytes(false, dpl, t.strip_warps, t.lines_per_warp);
     // (Only ever raised: the limit is an attribute of the kernel, shared by every
     // GpuSgm of the process.)
     for (bool h8 : {false, true}) {
-      DC_STEREO_TRY(detail::strip_set_smem_limit(groups, true, dpl, eight, h8, smem_fwd_));
-      DC_STEREO_TRY(detail::strip_set_smem_limit(groups, false, dpl, eight, h8, smem_bwd_));
+      DC_STEREO_TRY(detail::group_strips_set_smem_limit(true, dpl, eight, h8, smem_fwd_));
+      DC_STEREO_TRY(detail::group_strips_set_smem_limit(false, dpl, eight, h8, smem_bwd_));
     }
   }
   params_ = params;
@@ -484,7 +448,6 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     a.strip = tuning_.strip;
     a.strips = strips_;
     a.strip_warps = tuning_.strip_warps;
-    a.prefetch = tuning_.prefetch ? 1 : 0;
     a.group_lines = tuning_.lines_per_warp;
     a.entry_bytes = entry_bytes_;
     a.census_left = census_l_;
@@ -499,7 +462,6 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     a.raw_conf = raw_conf_;
     a.right_key = right_key_;
     a.control = control_;
-    const bool groups = tuning_.kernel == SweepKernel::kLineGroups;
     const bool with_h = tuning_.passes == PassOrder::kConcurrentWithHorizontal;
     const bool concurrent = passes_side_by_side(tuning_.passes);
     const bool separate = tuning_.wta == WtaStage::kSeparate;
@@ -547,8 +509,8 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
       bw.handoff = handoff_b_;
       bw.sum = nullptr;
       bw.total = sum_b_;
-      DC_STEREO_LAUNCH(detail::launch_strips(groups, false, dpl, eight, h8, bw, smem_bwd_, side_), side_);
-      DC_STEREO_LAUNCH(detail::launch_strips(groups, true, dpl, eight, h8, a, smem_fwd_, stream), stream);
+      DC_STEREO_LAUNCH(detail::launch_group_strips(false, dpl, eight, h8, bw, smem_bwd_, side_), side_);
+      DC_STEREO_LAUNCH(detail::launch_group_strips(true, dpl, eight, h8, a, smem_fwd_, stream), stream);
       DC_STEREO_TRY(mark(3));
       DC_STEREO_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
       DC_STEREO_TRY(cudaEventRecord(join_, side_));
@@ -560,7 +522,7 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
         joiner.side[1] = nullptr;
       }
     } else {
-      DC_STEREO_LAUNCH(detail::launch_strips(groups, true, dpl, eight, h8, a, smem_fwd_, stream), stream);
+      DC_STEREO_LAUNCH(detail::launch_group_strips(true, dpl, eight, h8, a, smem_fwd_, stream), stream);
       DC_STEREO_TRY(mark(3));
       DC_STEREO_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
       a.control = control_ + 1;
@@ -569,7 +531,7 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
       // Separate WTA: the backward pass stores S (into the tests' dump, else over S_f,
       // each pixel's S_f being read before its S is written, by the same thread).
       a.total = separate ? (sum_dump_ ? sum_dump_ : sum_) : nullptr;
-      DC_STEREO_LAUNCH(detail::launch_strips(groups, false, dpl, eight, h8, a, smem_bwd_, stream), stream);
+      DC_STEREO_LAUNCH(detail::launch_group_strips(false, dpl, eight, h8, a, smem_bwd_, stream), stream);
     }
     if (separate) {
       detail::WtaArgs w = wta_args();

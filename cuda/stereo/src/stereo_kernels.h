@@ -25,7 +25,7 @@ cudaError_t launch_cost_volume(const std::uint64_t* cl, const std::uint64_t* cr,
 
 // The strip aggregation (strip_common.cuh explains the scheme): horizontal.cu
 // (the horizontal paths), then the forward and backward strip passes,
-// strip_line_groups.cu or strip_pixel_warps.cu.
+// strip_line_groups.cu.
 struct SweepArgs {
   int width = 0, height = 0;
   int dmin = 0, ndisp = 0, max_cost = 0;
@@ -33,7 +33,6 @@ struct SweepArgs {
   int adaptive = 0, adaptive_scale = 16;
   int uniqueness = 0, subpixel = 0;
   int strip = 2, strips = 1, strip_warps = 1;  // lines a strip, strips, warps a strip block
-  int prefetch = 1;                             // strip rows' inputs fetched two rows ahead (cp.async); 0 = direct
   int group_lines = 0;                          // line groups: lines a warp (G)
   int add_h = 1;                                // line groups: add the H path (0: wta.cu adds both)
   int entry_bytes = 0;                          // of one hand-over entry (strip boundary, row)
@@ -54,10 +53,6 @@ struct SweepArgs {
 };
 /// Bytes of one hand-over entry: three path vectors plus their minima.
 int sweep_entry_bytes(int dpl);
-/// Dynamic shared memory of one strip block of `strip` lines.
-std::size_t strip_smem_bytes(bool forward, int dpl, int strip);
-/// The most warps a strip block may have (its launch bound).
-int strip_max_warps();
 /// Lines a warp owns in the line-group kernels by default (G), for DPL
 /// disparities a lane; the kernels are also built for G = 2.
 int group_lines_for(int dpl);
@@ -67,24 +62,12 @@ int group_max_warps();
 std::size_t group_smem_bytes(bool forward, int dpl, int warps, int g);
 /// The horizontal paths of every row, both directions, into a.hpath (horizontal.cu).
 cudaError_t launch_horizontal(int dpl, bool h8, const SweepArgs& a, cudaStream_t stream);
-/// Raise a strip kernel's dynamic shared memory limit to `bytes`.
-cudaError_t pixel_strips_set_smem_limit(bool forward, int dpl, bool eight, bool h8, std::size_t bytes);
+/// Raises the strip kernels' dynamic shared memory limit to `bytes`.
 cudaError_t group_strips_set_smem_limit(bool forward, int dpl, bool eight, bool h8, std::size_t bytes);
-/// One pass over the strips: the pixel warps' strip_kernel, or the line groups'
-/// group_kernel, whose strips are a.group_lines * a.strip_warps lines.
-cudaError_t launch_pixel_strips(bool forward, int dpl, bool eight, bool h8, const SweepArgs& a, std::size_t smem,
-                                cudaStream_t stream);
+/// One pass over the strips (group_kernel), whose strips are a.group_lines *
+/// a.strip_warps lines.
 cudaError_t launch_group_strips(bool forward, int dpl, bool eight, bool h8, const SweepArgs& a, std::size_t smem,
                                 cudaStream_t stream);
-inline cudaError_t strip_set_smem_limit(bool groups, bool forward, int dpl, bool eight, bool h8, std::size_t bytes) {
-  return groups ? group_strips_set_smem_limit(forward, dpl, eight, h8, bytes)
-                : pixel_strips_set_smem_limit(forward, dpl, eight, h8, bytes);
-}
-inline cudaError_t launch_strips(bool groups, bool forward, int dpl, bool eight, bool h8, const SweepArgs& a,
-                                 std::size_t smem, cudaStream_t stream) {
-  return groups ? launch_group_strips(forward, dpl, eight, h8, a, smem, stream)
-                : launch_pixel_strips(forward, dpl, eight, h8, a, smem, stream);
-}
 /// right_best[i] = key[i] & 0xFFFF, or -1 where no left pixel reached it (wta.cu).
 cudaError_t launch_right_best(const std::uint32_t* key, std::int16_t* out, int n, cudaStream_t stream);
 

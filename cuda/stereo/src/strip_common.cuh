@@ -1,5 +1,5 @@
 // Private: what the strip aggregation's kernels share (horizontal.cu,
-// strip_pixel_warps.cu, strip_line_groups.cu; docs/STEREO.md, "Our SGM on the GPU"):
+// strip_line_groups.cu; docs/STEREO.md, "Our SGM on the GPU"):
 // the H volumes' loads, the tagged hand-over words between strips, the matching
 // costs of a pixel, the backward pass's winner-takes-all and right-view keys, and
 // the launchers' dispatch macros. Every path is combined into 16-bit sums as it is
@@ -15,9 +15,10 @@
 // 2. the forward strip pass: V, D1, D2 top to bottom, S_f = -> + V + D1 + D2.
 // 3. the backward strip pass: the mirror image, adds <- and S_f and runs
 //    winner-takes-all (or, with SweepArgs::total set, stores S for wta.cu).
-// The strip passes have two kernels (SweepTuning::kernel): strip_line_groups.cu
-// (each warp owns G consecutive lines, the default) and strip_pixel_warps.cu (one
-// warp per pixel of a strip row).
+// Both strip passes are strip_line_groups.cu's kernel: each warp owns G
+// consecutive lines of its strip. (A kernel with one warp per pixel of a strip row
+// was slower in every row measured, at 132 and at 16 SMs, and was removed;
+// docs/BENCHMARKS.md.)
 //
 // Hand-over without fences ("tagged words", like NCCL's LL protocol): every
 // transferred 32-bit word carries two 12-bit values (path costs and minima are
@@ -47,10 +48,8 @@ namespace {
 namespace sgm = depthcue::stereo::sgm;
 
 constexpr std::uint32_t kTagMask = 0xF000F000u;  // the tag bits of a transferred word
-constexpr int kStripThreads = 512;                // at most 16 warps a strip
 constexpr int kGroupThreads = 256;                // at most 8 warps a line-group block (255 registers a thread)
 constexpr int kHorizontalWarps = 4;               // rows a horizontal block
-constexpr int kPrefetchRows = 3;                  // strip-row prefetch buffers: rows v+1 and v+2 in flight
 
 // A hand-over entry (and a strip row slot): three path vectors of 32 * dpl 16-bit
 // values, then their minima in 16 bytes.

@@ -1,26 +1,26 @@
-// The strip passes with each warp owning G consecutive lines of its strip
-// (SweepKernel::kLineGroups, the default; strip_common.cuh explains the passes and
-// the hand-over between strips).
+// The strip passes, each warp owning G consecutive lines of its strip
+// (strip_common.cuh explains the passes and the hand-over between strips).
 #include "strip_common.cuh"
 
 namespace depthcue::cuda::stereo::detail {
 namespace {
 
-// ---- 2'./3'. The line groups ------------------------------------------------------
-// The same passes as strip_kernel with each warp owning G consecutive lines of
-// its block's strip instead of one pixel a row: a row's G pixels are updated by
-// the warp, their three path vectors kept in registers from row to row (a line's
-// V comes from the line before, D1 from two before, D2 from itself), so nothing
-// but the two lines a warp's right neighbour needs goes through shared memory
-// (one entry a warp and row, double-buffered, one __syncthreads a row), and the
-// strips' hand-over between blocks is strip_kernel's. A row is branch-free
-// phases over the G lines, so that their G x 3 independent path steps interleave.
-// Its inputs (the left census of the G pixels, the G + DPL - 1 right census words
-// a lane's disparities reach, the H path costs raw, backward S_f) are loaded into
-// registers one row ahead, after the hand-over loads: loads issued later are
-// answered later, and the hand-over is what the row waits for first
-// (docs/BENCHMARKS.md, "Line groups and a separate winner-takes-all"). Fewer warps than the pixel warps' design (a
-// warp per G lines), so latency hides less; G = 2 trades instructions for warps.
+// ---- The strip passes: line groups ----------------------------------------------
+// The forward pass walks each strip top to bottom, the backward pass bottom to top
+// (strip_common.cuh). Each warp owns G consecutive lines of its block's strip: a
+// row's G pixels are updated by the warp, their three path vectors kept in
+// registers from row to row (a line's V comes from the line before, D1 from two
+// before, D2 from itself), so nothing but the two lines a warp's right neighbour
+// needs goes through shared memory (one entry a warp and row, double-buffered, one
+// __syncthreads a row); between blocks, the last two lines of each row go to the
+// next strip through the global hand-over buffer (tagged words). A row is
+// branch-free phases over the G lines, so that their G x 3 independent path steps
+// interleave. Its inputs (the left census of the G pixels, the G + DPL - 1 right
+// census words a lane's disparities reach, the H path costs raw, backward S_f) are
+// loaded into registers one row ahead, after the hand-over loads: loads issued
+// later are answered later, and the hand-over is what the row waits for first
+// (docs/BENCHMARKS.md, "Line groups and a separate winner-takes-all"). G = 2 trades
+// instructions for warps.
 __host__ __device__ constexpr int group_lines(int dpl) { return dpl <= 2 ? 8 : (dpl == 4 ? 4 : 2); }
 
 struct GroupLayout {

@@ -22,15 +22,14 @@
 // passes run at the same time on two streams (neither waits for the other; each
 // fills only part of the GPU), the backward one storing S_b = <- + its three
 // paths, and the winner-takes-all kernel adds S_f + S_b. In the strip passes each warp owns a few consecutive
-// lines, their paths in registers (the default, SweepKernel::kLineGroups), or one
-// pixel of each strip row (kPixelWarps). Memory: 4 bytes per pixel
+// lines, their paths in registers. Memory: 4 bytes per pixel
 // and padded disparity (6 with 16-bit H volumes; 2 more with concurrent passes)
 // plus a strip hand-over buffer (two with concurrent passes) of about
 // 3 * 2 * strips / width bytes per pixel and disparity, never paths x pixels x
 // disparities.
 //
-// The second design, SweepTuning::aggregation = Aggregation::kPathLines (opt-in
-// until measured), aggregates every path on its own instead: one warp per path
+// The second design, SweepTuning::aggregation = Aggregation::kPathLines (the
+// automatic choice on large GPUs, auto_aggregation), aggregates every path on its own instead: one warp per path
 // line (a row, a column or a diagonal), all directions in one launch, each path's
 // costs into a volume of its own (1 or 2 bytes a value), which the
 // winner-takes-all kernel adds; 2 * paths bytes of traffic per pixel and padded
@@ -71,21 +70,14 @@ struct DeviceImage {
 enum class Aggregation {
   kAuto,       ///< the faster one as measured (docs/BENCHMARKS.md)
   kStrips,     ///< the paths combined as they are aggregated: the horizontal paths, then the forward
-               ///< and backward strip passes (the SweepKernel, WtaStage and PassOrder below)
+               ///< and backward strip passes (the WtaStage and PassOrder below)
   kPathLines,  ///< every path on its own, one warp per path line, all directions in one launch, a
                ///< volume per path (1 or 2 bytes a value); the WTA kernel adds the volumes
 };
 
-/// Which kernels run the forward and backward strip passes (docs/STEREO.md).
-enum class SweepKernel {
-  kAuto,        ///< the faster one as measured (docs/BENCHMARKS.md)
-  kPixelWarps,  ///< strip_kernel: one warp per pixel of a strip row, rows in shared memory
-  kLineGroups,  ///< group_kernel: each warp owns G consecutive lines, their paths in registers
-};
-
 /// Where winner-takes-all runs (docs/STEREO.md).
 enum class WtaStage {
-  kAuto,      ///< the faster one for the kernel as measured (docs/BENCHMARKS.md)
+  kAuto,      ///< the faster one as measured (docs/BENCHMARKS.md)
   kFused,     ///< in the backward pass, per pixel as its total S is known
   kSeparate,  ///< the backward pass stores S (over S_f); a kernel of its own chooses, a thread per pixel
 };
@@ -111,18 +103,15 @@ constexpr bool passes_side_by_side(PassOrder o) {
 struct SweepTuning {
   /// kPathLines takes none of the fields below (they must keep their defaults).
   Aggregation aggregation = Aggregation::kAuto;
-  SweepKernel kernel = SweepKernel::kAuto;
   WtaStage wta = WtaStage::kAuto;
   PassOrder passes = PassOrder::kAuto;
-  /// X: image lines (diagonals for 8 paths, columns for 4) a strip block, [2, 64]. Line
-  /// groups: always lines_per_warp x strip_warps; 0 or that value.
+  /// X: image lines (diagonals for 8 paths, columns for 4) a strip block: always
+  /// lines_per_warp x strip_warps; 0 or that value.
   int strip = 0;
-  int strip_warps = 0;  ///< warps a strip block: pixel warps [1, 16], warp w updates lines w, w + warps, ...;
-                        ///< line groups [1, 8]
-  /// Line groups: G, the lines a warp owns: 0 = 8, 4, 2, 2 for 64, 128, 256, 512 padded
+  int strip_warps = 0;  ///< warps a strip block, [1, 8]
+  /// G, the lines a warp owns: 0 = 8, 4, 2, 2 for 64, 128, 256, 512 padded
   /// disparities, or 2 (more warps, fewer lines each).
   int lines_per_warp = 0;
-  bool prefetch = true; ///< pixel warps: fetch a strip row's inputs two rows ahead into shared memory (cp.async)
   /// Path lines: the path step with Hopper's DPX instructions (`__viaddmin_u16x2`,
   /// `__vimin3_u16x2`; emulated by the compiler before sm_90). false: the same step
   /// from plain packed 16-bit minima, to measure both on one card; the maps are the
