@@ -11,6 +11,7 @@
 
 #include <pybind11/pybind11.h>
 
+#include <atomic>
 #include <chrono>
 #include <string>
 #include <thread>
@@ -31,18 +32,39 @@ inline void check(const Status& s) {
 /// is kInvalidArgument naming `what`.
 std::chrono::milliseconds to_ms(double seconds, const char* what);
 
-/// Releases the GIL for its scope, like py::gil_scoped_release, except at the
-/// interpreter's end: a thread (a daemon thread blocked in a wait) that would take
-/// the GIL back while Python finalizes would be ended by Python inside this
-/// destructor, which aborts the process; such a thread stays parked here instead,
-/// touching nothing, until the process exits.
+/// The interpreter's end. Python 3.11 ends a thread that takes the GIL back once
+/// it has begun to finalize, by unwinding it from inside the GIL's acquisition;
+/// from inside a destructor (a GIL guard's) that aborts the whole process. So the
+/// binding's atexit handler (device.cpp) sets `exiting`, closes every Device,
+/// and, with the GIL released, waits until no thread is inside a NoGil section:
+/// every waiting thread takes the GIL back while Python still runs. From then on
+/// NoGil keeps the GIL and waits poll once, so no thread leaves it again.
+struct ExitState {
+  std::atomic<bool> exiting{false};
+  std::atomic<int> inside{0};  ///< threads between a NoGil's release and its re-acquisition
+};
+inline ExitState g_exit;
+
+/// Releases the GIL for its scope, like py::gil_scoped_release, except once the
+/// interpreter is ending (above): then it keeps it. A thread that would still
+/// take the GIL back during finalization (one busy past the atexit handler's
+/// wait) stays parked instead, touching nothing, until the process exits.
 class NoGil {
  public:
-  NoGil() : state_(PyEval_SaveThread()) {}
+  NoGil() {
+    ++g_exit.inside;  // before the check: the atexit handler sets `exiting`, then waits for 0
+    if (g_exit.exiting.load()) {
+      --g_exit.inside;
+      return;
+    }
+    state_ = PyEval_SaveThread();
+  }
   ~NoGil() {
+    if (!state_) return;
     if (finalizing())
       for (;;) std::this_thread::sleep_for(std::chrono::hours(24));
     PyEval_RestoreThread(state_);
+    --g_exit.inside;
   }
   NoGil(const NoGil&) = delete;
   NoGil& operator=(const NoGil&) = delete;
@@ -55,12 +77,13 @@ class NoGil {
     return _Py_IsFinalizing() != 0;
 #endif
   }
-  PyThreadState* state_;
+  PyThreadState* state_ = nullptr;
 };
 
 /// Runs `f` without the GIL while waiting slices of at most 100 ms, checking for
 /// signals (Ctrl-C) between them: `f(slice)` returns true when it is done.
-/// Returns false when `total` (negative: forever) passed first.
+/// Returns false when `total` (negative: forever) passed first, and, once the
+/// interpreter is ending, after one poll.
 template <typename F>
 bool wait_in_slices(std::chrono::milliseconds total, F&& f) {
   using Clock = std::chrono::steady_clock;
@@ -73,6 +96,7 @@ bool wait_in_slices(std::chrono::milliseconds total, F&& f) {
       if (left.count() <= 0) slice = std::chrono::milliseconds(0);
       else if (left < slice) slice = left;
     }
+    if (g_exit.exiting.load()) return f(std::chrono::milliseconds(0));
     bool done;
     {
       NoGil nogil;

@@ -145,22 +145,29 @@ class PyDevice {
   std::shared_ptr<host::Device> dev_;
 };
 
-// Closes every Device still open (Python's atexit, before it finalizes): their
-// subscriptions end and every thread waiting on one wakes while Python still runs.
-// A call that another thread had under way keeps its SDK Device until it returns:
-// wait for those too (bounded by the longest request, a connect's), so that no
-// SDK thread is left running into the process's exit.
+// Python's atexit, before it finalizes (common.h, ExitState): closes every Device
+// still open (their subscriptions end, their waiters wake) and waits, without the
+// GIL, until every thread has left the binding's waits and every call another
+// thread had under way has let go of its SDK Device, so that no thread takes the
+// GIL back during finalization and no SDK thread runs into the process's exit.
+// Bounded at 10 s (a long render in another thread may outlast it).
 void close_all_devices() {
-  NoGil nogil;
+  g_exit.exiting.store(true);
+  PyThreadState* state = PyEval_SaveThread();
   std::vector<std::weak_ptr<host::Device>> closing;
   {
     std::lock_guard<std::mutex> lock(g_live_mu);
     for (PyDevice* d : g_live) closing.push_back(d->close());
   }
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  for (const auto& w : closing)
-    while (!w.expired() && std::chrono::steady_clock::now() < deadline)
-      std::this_thread::sleep_for(milliseconds(10));
+  auto done = [&] {
+    if (g_exit.inside.load() > 0) return false;
+    for (const auto& w : closing)
+      if (!w.expired()) return false;
+    return true;
+  };
+  while (!done() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(milliseconds(5));
+  PyEval_RestoreThread(state);
 }
 
 // Runs `f(device)` without the GIL and raises its Status.
@@ -186,17 +193,35 @@ struct PySubscription {
 // One assignment's value as the CLI's text: bool on/off as true/false, numbers as
 // Python prints them (nan, inf included: the device judges ranges), a list of
 // numbers comma-separated (contrast.gamma), a str as it is.
-std::string value_text(const std::string& path, const py::handle& v) {
+// A number's text: an int as it is, a float as Python prints it.
+bool number_text(const py::handle& v, std::string* out) {
+  if (py::isinstance<py::bool_>(v)) return false;
+  if (py::isinstance<py::int_>(v)) {
+    *out = py::str(py::int_(py::reinterpret_borrow<py::object>(v))).cast<std::string>();  // an IntEnum as its number
+    return true;
+  }
+  if (py::isinstance<py::float_>(v)) {
+    *out = py::repr(py::float_(py::reinterpret_borrow<py::object>(v))).cast<std::string>();
+    return true;
+  }
+  return false;
+}
+
+std::string value_text(const std::string& path, const py::handle& value) {
+  // numpy's scalars and arrays as the Python values they hold (tolist()).
+  py::object v = py::reinterpret_borrow<py::object>(value);
+  if (py::hasattr(v, "dtype") && py::hasattr(v, "tolist")) v = v.attr("tolist")();
+  std::string t;
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>() ? "true" : "false";
-  if (py::isinstance<py::int_>(v) || py::isinstance<py::float_>(v)) return py::repr(v).cast<std::string>();
+  if (number_text(v, &t)) return t;
   if (py::isinstance<py::str>(v)) return v.cast<std::string>();
   if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
     std::string out;
     for (const auto& x : v) {
-      if (!(py::isinstance<py::int_>(x) || py::isinstance<py::float_>(x)) || py::isinstance<py::bool_>(x))
+      if (!number_text(x, &t))
         throw py::type_error(path + ": a list value holds numbers only, not " +
                              py::str(py::type::of(x).attr("__name__")).cast<std::string>());
-      out += (out.empty() ? "" : ",") + py::repr(x).cast<std::string>();
+      out += (out.empty() ? "" : ",") + t;
     }
     return out;
   }

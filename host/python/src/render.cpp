@@ -22,7 +22,6 @@
 
 namespace depthcue::python {
 
-namespace proto = depthcue::protocol;
 
 namespace {
 
@@ -46,17 +45,17 @@ Params params_from(const py::object& params) {
     throw py::type_error("params: a {PATH: value} dict, a 'PATH=VALUE' str or a list of them, not " +
                          py::str(py::type::of(params).attr("__name__")).cast<std::string>());
   }
-  proto::ConfigUpdate u = parse_assignments(py::args(py::tuple(items)));
+  protocol::ConfigUpdate u = parse_assignments(py::args(py::tuple(items)));
   for (const auto& p : u.paths)
     if (device_only(p))
       fail(StatusCode::kInvalidArgument, "'" + p + "' is a setting of the device, not a rendering parameter");
-  if (u.paths.empty()) return proto::DeviceConfig{}.params;  // the defaults
+  if (u.paths.empty()) return protocol::DeviceConfig{}.params;  // the defaults
   v1::SetConfigRequest req;
-  proto::to_proto(u, &req);
-  proto::DeviceConfig next;
+  protocol::to_proto(u, &req);
+  protocol::DeviceConfig next;
   std::vector<std::string> changed;
   std::string field;
-  check(proto::apply_update(proto::DeviceConfig{}, req, &next, &changed, &field));
+  check(protocol::apply_update(protocol::DeviceConfig{}, req, &next, &changed, &field));
   return next.params;
 }
 

@@ -15,19 +15,18 @@
 
 namespace depthcue::python {
 
-namespace proto = depthcue::protocol;
 
-const char* event_kind_name(proto::Event::Kind k) {
+const char* event_kind_name(protocol::Event::Kind k) {
   switch (k) {
-    case proto::Event::Kind::kCameraLost: return "camera_lost";
-    case proto::Event::Kind::kCameraBack: return "camera_back";
-    case proto::Event::Kind::kConfigChanged: return "config_changed";
-    case proto::Event::Kind::kStreamState: return "stream_state";
-    case proto::Event::Kind::kProcessingFault: return "processing_fault";
-    case proto::Event::Kind::kProcessingRecovered: return "processing_recovered";
-    case proto::Event::Kind::kFrozen: return "frozen";
-    case proto::Event::Kind::kLate: return "late";
-    case proto::Event::Kind::kStalled: return "stalled";
+    case protocol::Event::Kind::kCameraLost: return "camera_lost";
+    case protocol::Event::Kind::kCameraBack: return "camera_back";
+    case protocol::Event::Kind::kConfigChanged: return "config_changed";
+    case protocol::Event::Kind::kStreamState: return "stream_state";
+    case protocol::Event::Kind::kProcessingFault: return "processing_fault";
+    case protocol::Event::Kind::kProcessingRecovered: return "processing_recovered";
+    case protocol::Event::Kind::kFrozen: return "frozen";
+    case protocol::Event::Kind::kLate: return "late";
+    case protocol::Event::Kind::kStalled: return "stalled";
   }
   return "unknown";
 }
@@ -41,127 +40,127 @@ namespace {
 template <typename T>
 std::vector<std::string> names(const std::vector<T>& v) {
   std::vector<std::string> out;
-  for (const auto& x : v) out.emplace_back(proto::to_string(x));
+  for (const auto& x : v) out.emplace_back(protocol::to_string(x));
   return out;
 }
 
 }  // namespace
 
 void bind_types(py::module_& m) {
-  py::class_<proto::StageTiming>(m, "StageTiming", "One device stage of a frame: its name and duration.")
-      .def_readonly("name", &proto::StageTiming::name)
-      .def_readonly("duration_us", &proto::StageTiming::duration_us, "microseconds")
-      .def_property_readonly("ms", [](const proto::StageTiming& s) { return s.duration_us / 1000.0; },
+  py::class_<protocol::StageTiming>(m, "StageTiming", "One device stage of a frame: its name and duration.")
+      .def_readonly("name", &protocol::StageTiming::name)
+      .def_readonly("duration_us", &protocol::StageTiming::duration_us, "microseconds")
+      .def_property_readonly("ms", [](const protocol::StageTiming& s) { return s.duration_us / 1000.0; },
                              "the duration in milliseconds")
-      .def("__repr__", [](const proto::StageTiming& s) {
+      .def("__repr__", [](const protocol::StageTiming& s) {
         return "StageTiming(" + s.name + ", " + std::to_string(s.duration_us) + " us)";
       });
 
-  py::class_<proto::FocusStatus>(m, "FocusStatus", "Where a frame is focused and why.")
-      .def_readonly("known", &proto::FocusStatus::known, "False: the device said nothing")
-      .def_property_readonly("reason", [](const proto::FocusStatus& f) { return std::string(to_string(f.reason)); },
+  py::class_<protocol::FocusStatus>(m, "FocusStatus", "Where a frame is focused and why.")
+      .def_readonly("known", &protocol::FocusStatus::known, "False: the device said nothing")
+      .def_property_readonly("reason", [](const protocol::FocusStatus& f) { return std::string(to_string(f.reason)); },
                              "'manual', 'start', 'nearest_obstacle', 'rate_limited', 'no_obstacle', 'no_disparity'")
-      .def_readonly("distance_m", &proto::FocusStatus::distance_m, "the focus plane z0, m")
-      .def_readonly("disparity_px", &proto::FocusStatus::disparity_px, "the focus plane as a disparity, px")
-      .def_readonly("obstacle_distance_m", &proto::FocusStatus::obstacle_distance_m,
+      .def_readonly("distance_m", &protocol::FocusStatus::distance_m, "the focus plane z0, m")
+      .def_readonly("disparity_px", &protocol::FocusStatus::disparity_px, "the focus plane as a disparity, px")
+      .def_readonly("obstacle_distance_m", &protocol::FocusStatus::obstacle_distance_m,
                     "nearest: the obstacle on the last map, m; 0 = none")
-      .def_readonly("ground_found", &proto::FocusStatus::ground_found, "nearest: the road plane was found")
-      .def("describe", &proto::FocusStatus::describe, "one line: '4.02 m (20.4 px): nearest obstacle ...'")
-      .def("__repr__", [](const proto::FocusStatus& f) { return "FocusStatus(" + f.describe() + ")"; });
+      .def_readonly("ground_found", &protocol::FocusStatus::ground_found, "nearest: the road plane was found")
+      .def("describe", &protocol::FocusStatus::describe, "one line: '4.02 m (20.4 px): nearest obstacle ...'")
+      .def("__repr__", [](const protocol::FocusStatus& f) { return "FocusStatus(" + f.describe() + ")"; });
 
-  py::class_<proto::FrameMeta>(m, "FrameHeader",
+  py::class_<protocol::FrameMeta>(m, "FrameHeader",
                                "Everything about one frame (the protocol's FrameHeader): sequence numbers, "
                                "timestamps (ns since the Unix epoch, device clock), size and format, the "
                                "configuration generation that made it, and each device stage's duration.")
-      .def_readonly("subscription_id", &proto::FrameMeta::subscription_id, "the device's id of the subscription")
-      .def_property_readonly("stream", [](const proto::FrameMeta& f) { return std::string(proto::to_string(f.stream)); },
+      .def_readonly("subscription_id", &protocol::FrameMeta::subscription_id, "the device's id of the subscription")
+      .def_property_readonly("stream", [](const protocol::FrameMeta& f) { return std::string(protocol::to_string(f.stream)); },
                              "'enhanced', 'disparity' or 'raw' (the raw left image)")
-      .def_readonly("capture_sequence", &proto::FrameMeta::capture_sequence)
-      .def_readonly("output_sequence", &proto::FrameMeta::output_sequence,
+      .def_readonly("capture_sequence", &protocol::FrameMeta::capture_sequence)
+      .def_readonly("output_sequence", &protocol::FrameMeta::output_sequence,
                     "contiguous on the device for this subscription: a gap is a loss")
-      .def_readonly("capture_time_unix_ns", &proto::FrameMeta::capture_time_unix_ns, "exposure, device clock")
-      .def_readonly("send_time_unix_ns", &proto::FrameMeta::send_time_unix_ns, "device clock")
-      .def_readonly("width_px", &proto::FrameMeta::width_px)
-      .def_readonly("height_px", &proto::FrameMeta::height_px)
+      .def_readonly("capture_time_unix_ns", &protocol::FrameMeta::capture_time_unix_ns, "exposure, device clock")
+      .def_readonly("send_time_unix_ns", &protocol::FrameMeta::send_time_unix_ns, "device clock")
+      .def_readonly("width_px", &protocol::FrameMeta::width_px)
+      .def_readonly("height_px", &protocol::FrameMeta::height_px)
       .def_property_readonly("pixel_format",
-                             [](const proto::FrameMeta& f) { return std::string(proto::to_string(f.pixel_format)); },
+                             [](const protocol::FrameMeta& f) { return std::string(protocol::to_string(f.pixel_format)); },
                              "'rgb8', 'gray8' or 'disparity_f32' (px, < 0 missing)")
-      .def_property_readonly("codec", [](const proto::FrameMeta& f) { return std::string(proto::to_string(f.codec)); },
+      .def_property_readonly("codec", [](const protocol::FrameMeta& f) { return std::string(protocol::to_string(f.codec)); },
                              "'raw', 'jpeg', ...")
-      .def_readonly("row_stride_bytes", &proto::FrameMeta::row_stride_bytes)
-      .def_readonly("payload_bytes", &proto::FrameMeta::payload_bytes)
-      .def_readonly("config_generation", &proto::FrameMeta::config_generation)
+      .def_readonly("row_stride_bytes", &protocol::FrameMeta::row_stride_bytes)
+      .def_readonly("payload_bytes", &protocol::FrameMeta::payload_bytes)
+      .def_readonly("config_generation", &protocol::FrameMeta::config_generation)
       .def_property_readonly("disparity_source",
-                             [](const proto::FrameMeta& f) { return std::string(proto::to_string(f.disparity_source)); },
+                             [](const protocol::FrameMeta& f) { return std::string(protocol::to_string(f.disparity_source)); },
                              "'ground_truth', 'matcher' or 'none'")
-      .def_readonly("stages", &proto::FrameMeta::stages, "list of StageTiming, in the device's order")
-      .def_readonly("subscription_dropped_frames", &proto::FrameMeta::subscription_dropped_frames,
+      .def_readonly("stages", &protocol::FrameMeta::stages, "list of StageTiming, in the device's order")
+      .def_readonly("subscription_dropped_frames", &protocol::FrameMeta::subscription_dropped_frames,
                     "frames the device dropped for this subscription so far")
-      .def_readonly("stale", &proto::FrameMeta::stale, "the last good frame repeated while the camera is lost")
-      .def_readonly("plain", &proto::FrameMeta::plain, "the plain camera picture, without depth cues")
+      .def_readonly("stale", &protocol::FrameMeta::stale, "the last good frame repeated while the camera is lost")
+      .def_readonly("plain", &protocol::FrameMeta::plain, "the plain camera picture, without depth cues")
       .def_property_readonly("plain_reason",
-                             [](const proto::FrameMeta& f) { return std::string(proto::to_string(f.plain_reason)); },
+                             [](const protocol::FrameMeta& f) { return std::string(protocol::to_string(f.plain_reason)); },
                              "'none', 'cold_start', 'fault', 'deadline', 'no_processor'")
-      .def_readonly("focus", &proto::FrameMeta::focus, "FocusStatus: where this frame is focused and why")
-      .def_readonly("content_hash", &proto::FrameMeta::content_hash,
+      .def_readonly("focus", &protocol::FrameMeta::focus, "FocusStatus: where this frame is focused and why")
+      .def_readonly("content_hash", &protocol::FrameMeta::content_hash,
                     "hash of a sample of the camera image as captured (0: not said)")
-      .def("to_dict", [](const proto::FrameMeta& f) { return json_to_python(proto::to_json(f)); },
+      .def("to_dict", [](const protocol::FrameMeta& f) { return json_to_python(protocol::to_json(f)); },
            "the header as the SDK's JSON form, parsed")
-      .def("__repr__", [](const proto::FrameMeta& f) {
-        return "FrameHeader(" + std::string(proto::to_string(f.stream)) + " " + std::to_string(f.width_px) + "x" +
-               std::to_string(f.height_px) + " " + proto::to_string(f.codec) + ", capture_sequence " +
+      .def("__repr__", [](const protocol::FrameMeta& f) {
+        return "FrameHeader(" + std::string(protocol::to_string(f.stream)) + " " + std::to_string(f.width_px) + "x" +
+               std::to_string(f.height_px) + " " + protocol::to_string(f.codec) + ", capture_sequence " +
                std::to_string(f.capture_sequence) + ")";
       });
 
   // --- statistics ---
-  py::class_<proto::StageStatistics>(m, "StageStatistics", "A device stage over the statistics window, ms.")
-      .def_readonly("name", &proto::StageStatistics::name)
-      .def_readonly("last_ms", &proto::StageStatistics::last_ms)
-      .def_readonly("mean_ms", &proto::StageStatistics::mean_ms)
-      .def_readonly("max_ms", &proto::StageStatistics::max_ms)
-      .def("__repr__", [](const proto::StageStatistics& s) {
+  py::class_<protocol::StageStatistics>(m, "StageStatistics", "A device stage over the statistics window, ms.")
+      .def_readonly("name", &protocol::StageStatistics::name)
+      .def_readonly("last_ms", &protocol::StageStatistics::last_ms)
+      .def_readonly("mean_ms", &protocol::StageStatistics::mean_ms)
+      .def_readonly("max_ms", &protocol::StageStatistics::max_ms)
+      .def("__repr__", [](const protocol::StageStatistics& s) {
         return "StageStatistics(" + s.name + ", mean " + std::to_string(s.mean_ms) + " ms)";
       });
-  py::class_<proto::SubscriptionStatistics>(m, "SubscriptionStatistics", "One subscription, as the device counts it.")
-      .def_readonly("subscription_id", &proto::SubscriptionStatistics::subscription_id)
+  py::class_<protocol::SubscriptionStatistics>(m, "SubscriptionStatistics", "One subscription, as the device counts it.")
+      .def_readonly("subscription_id", &protocol::SubscriptionStatistics::subscription_id)
       .def_property_readonly("stream",
-                             [](const proto::SubscriptionStatistics& s) { return std::string(proto::to_string(s.stream)); })
+                             [](const protocol::SubscriptionStatistics& s) { return std::string(protocol::to_string(s.stream)); })
       .def_property_readonly("codec",
-                             [](const proto::SubscriptionStatistics& s) { return std::string(proto::to_string(s.codec)); })
-      .def_readonly("frames_sent", &proto::SubscriptionStatistics::frames_sent)
-      .def_readonly("frames_dropped", &proto::SubscriptionStatistics::frames_dropped)
-      .def_readonly("bytes_sent", &proto::SubscriptionStatistics::bytes_sent)
-      .def_readonly("queued_frames", &proto::SubscriptionStatistics::queued_frames)
-      .def_readonly("queue_depth", &proto::SubscriptionStatistics::queue_depth);
-  py::class_<proto::ConnectionStatistics>(m, "ConnectionStatistics", "One client connection of the device.")
-      .def_readonly("peer", &proto::ConnectionStatistics::peer)
-      .def_readonly("client_name", &proto::ConnectionStatistics::client_name)
-      .def_readonly("connected_s", &proto::ConnectionStatistics::connected_s)
-      .def_readonly("subscriptions", &proto::ConnectionStatistics::subscriptions)
-      .def_readonly("queued_bytes", &proto::ConnectionStatistics::queued_bytes);
-  py::class_<proto::CaptureStreamStatistics>(m, "CaptureStreamStatistics", "A camera's stream counters.")
-      .def_readonly("role", &proto::CaptureStreamStatistics::role)
-      .def_readonly("name", &proto::CaptureStreamStatistics::name)
-      .def_readonly("frames_received", &proto::CaptureStreamStatistics::frames_received)
-      .def_readonly("frames_failed", &proto::CaptureStreamStatistics::frames_failed)
-      .def_readonly("frames_missing", &proto::CaptureStreamStatistics::frames_missing)
-      .def_readonly("frames_underrun", &proto::CaptureStreamStatistics::frames_underrun)
-      .def_readonly("frames_rejected", &proto::CaptureStreamStatistics::frames_rejected)
-      .def_readonly("frames_unpaired", &proto::CaptureStreamStatistics::frames_unpaired)
-      .def_readonly("packets_missing", &proto::CaptureStreamStatistics::packets_missing)
-      .def_readonly("packets_resent", &proto::CaptureStreamStatistics::packets_resent)
-      .def_readonly("resend_requests", &proto::CaptureStreamStatistics::resend_requests);
-  py::class_<proto::CaptureStatistics>(m, "CaptureStatistics", "The capture backend's counters and camera events.")
-      .def_readonly("source_kind", &proto::CaptureStatistics::source_kind)
-      .def_readonly("streams", &proto::CaptureStatistics::streams)
-      .def_readonly("pairs", &proto::CaptureStatistics::pairs)
-      .def_readonly("unpaired_left", &proto::CaptureStatistics::unpaired_left)
-      .def_readonly("unpaired_right", &proto::CaptureStatistics::unpaired_right)
-      .def_readonly("out_of_order", &proto::CaptureStatistics::out_of_order)
-      .def_readonly("max_pair_skew_us", &proto::CaptureStatistics::max_pair_skew_us)
-      .def_readonly("camera_lost", &proto::CaptureStatistics::camera_lost)
-      .def_readonly("camera_returned", &proto::CaptureStatistics::camera_returned);
-  using S = proto::Statistics;
+                             [](const protocol::SubscriptionStatistics& s) { return std::string(protocol::to_string(s.codec)); })
+      .def_readonly("frames_sent", &protocol::SubscriptionStatistics::frames_sent)
+      .def_readonly("frames_dropped", &protocol::SubscriptionStatistics::frames_dropped)
+      .def_readonly("bytes_sent", &protocol::SubscriptionStatistics::bytes_sent)
+      .def_readonly("queued_frames", &protocol::SubscriptionStatistics::queued_frames)
+      .def_readonly("queue_depth", &protocol::SubscriptionStatistics::queue_depth);
+  py::class_<protocol::ConnectionStatistics>(m, "ConnectionStatistics", "One client connection of the device.")
+      .def_readonly("peer", &protocol::ConnectionStatistics::peer)
+      .def_readonly("client_name", &protocol::ConnectionStatistics::client_name)
+      .def_readonly("connected_s", &protocol::ConnectionStatistics::connected_s)
+      .def_readonly("subscriptions", &protocol::ConnectionStatistics::subscriptions)
+      .def_readonly("queued_bytes", &protocol::ConnectionStatistics::queued_bytes);
+  py::class_<protocol::CaptureStreamStatistics>(m, "CaptureStreamStatistics", "A camera's stream counters.")
+      .def_readonly("role", &protocol::CaptureStreamStatistics::role)
+      .def_readonly("name", &protocol::CaptureStreamStatistics::name)
+      .def_readonly("frames_received", &protocol::CaptureStreamStatistics::frames_received)
+      .def_readonly("frames_failed", &protocol::CaptureStreamStatistics::frames_failed)
+      .def_readonly("frames_missing", &protocol::CaptureStreamStatistics::frames_missing)
+      .def_readonly("frames_underrun", &protocol::CaptureStreamStatistics::frames_underrun)
+      .def_readonly("frames_rejected", &protocol::CaptureStreamStatistics::frames_rejected)
+      .def_readonly("frames_unpaired", &protocol::CaptureStreamStatistics::frames_unpaired)
+      .def_readonly("packets_missing", &protocol::CaptureStreamStatistics::packets_missing)
+      .def_readonly("packets_resent", &protocol::CaptureStreamStatistics::packets_resent)
+      .def_readonly("resend_requests", &protocol::CaptureStreamStatistics::resend_requests);
+  py::class_<protocol::CaptureStatistics>(m, "CaptureStatistics", "The capture backend's counters and camera events.")
+      .def_readonly("source_kind", &protocol::CaptureStatistics::source_kind)
+      .def_readonly("streams", &protocol::CaptureStatistics::streams)
+      .def_readonly("pairs", &protocol::CaptureStatistics::pairs)
+      .def_readonly("unpaired_left", &protocol::CaptureStatistics::unpaired_left)
+      .def_readonly("unpaired_right", &protocol::CaptureStatistics::unpaired_right)
+      .def_readonly("out_of_order", &protocol::CaptureStatistics::out_of_order)
+      .def_readonly("max_pair_skew_us", &protocol::CaptureStatistics::max_pair_skew_us)
+      .def_readonly("camera_lost", &protocol::CaptureStatistics::camera_lost)
+      .def_readonly("camera_returned", &protocol::CaptureStatistics::camera_returned);
+  using S = protocol::Statistics;
   py::class_<S>(m, "Statistics", "The device's counters and timings (Device.statistics()).")
       .def_readonly("uptime_s", &S::uptime_s)
       .def_readonly("capture_fps", &S::capture_fps)
@@ -173,7 +172,7 @@ void bind_types(py::module_& m) {
       .def_readonly("stages", &S::stages, "list of StageStatistics")
       .def_readonly("device_latency_mean_ms", &S::device_latency_mean_ms)
       .def_readonly("config_generation", &S::config_generation)
-      .def_property_readonly("disparity_source", [](const S& s) { return std::string(proto::to_string(s.disparity_source)); })
+      .def_property_readonly("disparity_source", [](const S& s) { return std::string(protocol::to_string(s.disparity_source)); })
       .def_readonly("camera_connected", &S::camera_connected)
       .def_readonly("connections", &S::connections, "list of ConnectionStatistics")
       .def_readonly("frame_queue_bytes", &S::frame_queue_bytes)
@@ -192,14 +191,14 @@ void bind_types(py::module_& m) {
       .def_readonly("rectifying", &S::rectifying)
       .def_readonly("enhanced_ready", &S::enhanced_ready)
       .def_readonly("focus", &S::focus, "FocusStatus of the latest processed frame")
-      .def("to_dict", [](const S& s) { return json_to_python(proto::to_json(s)); })
+      .def("to_dict", [](const S& s) { return json_to_python(protocol::to_json(s)); })
       .def("__repr__", [](const S& s) {
         return "Statistics(frames_processed " + std::to_string(s.frames_processed) + ", processed_fps " +
                std::to_string(s.processed_fps) + ")";
       });
 
   // --- events ---
-  using E = proto::Event;
+  using E = protocol::Event;
   py::class_<E>(m, "Event",
                 "An event: from the device (camera_lost, camera_back, config_changed, stream_state, "
                 "processing_fault, processing_recovered) or from the SDK's picture watch (frozen, late, "
@@ -212,35 +211,35 @@ void bind_types(py::module_& m) {
       .def_readonly("paths", &E::paths, "config_changed: the paths that changed")
       .def_readonly("subscription_id", &E::subscription_id,
                     "stream_state: the device's id; frozen, late, stalled: Subscription.id")
-      .def_property_readonly("stream", [](const E& e) { return std::string(proto::to_string(e.stream)); })
-      .def_property_readonly("state", [](const E& e) { return std::string(proto::to_string(e.state)); },
+      .def_property_readonly("stream", [](const E& e) { return std::string(protocol::to_string(e.stream)); })
+      .def_property_readonly("state", [](const E& e) { return std::string(protocol::to_string(e.state)); },
                              "stream_state: 'started', 'stopped', 'ended', 'stalled', 'resumed'")
       .def_readonly("raised", &E::raised, "frozen, late, stalled: True raised, False cleared")
       .def_readonly("duration_ms", &E::duration_ms)
       .def("describe", &E::describe, "one line for logs")
-      .def("to_dict", [](const E& e) { return json_to_python(proto::to_json(e)); })
+      .def("to_dict", [](const E& e) { return json_to_python(protocol::to_json(e)); })
       .def("__repr__", [](const E& e) { return "Event(" + e.describe() + ")"; });
 
   // --- the device ---
-  py::class_<proto::DeviceIdentity>(m, "DeviceIdentity", "Who the device is: model, serial, firmware, name.")
-      .def_readonly("model", &proto::DeviceIdentity::model)
-      .def_readonly("serial", &proto::DeviceIdentity::serial)
-      .def_readonly("firmware_version", &proto::DeviceIdentity::firmware_version)
-      .def_readonly("name", &proto::DeviceIdentity::name);
-  py::class_<proto::Capabilities>(m, "Capabilities", "What the device can stream.")
-      .def_property_readonly("streams", [](const proto::Capabilities& c) { return names(c.streams); })
-      .def_property_readonly("codecs", [](const proto::Capabilities& c) { return names(c.codecs); })
-      .def_readonly("backends", &proto::Capabilities::backends)
-      .def_property_readonly("disparity_sources", [](const proto::Capabilities& c) { return names(c.disparity_sources); })
-      .def_readonly("max_message_bytes", &proto::Capabilities::max_message_bytes)
-      .def_readonly("max_chunk_bytes", &proto::Capabilities::max_chunk_bytes)
-      .def_readonly("max_frame_bytes", &proto::Capabilities::max_frame_bytes)
-      .def_readonly("max_subscriptions", &proto::Capabilities::max_subscriptions);
+  py::class_<protocol::DeviceIdentity>(m, "DeviceIdentity", "Who the device is: model, serial, firmware, name.")
+      .def_readonly("model", &protocol::DeviceIdentity::model)
+      .def_readonly("serial", &protocol::DeviceIdentity::serial)
+      .def_readonly("firmware_version", &protocol::DeviceIdentity::firmware_version)
+      .def_readonly("name", &protocol::DeviceIdentity::name);
+  py::class_<protocol::Capabilities>(m, "Capabilities", "What the device can stream.")
+      .def_property_readonly("streams", [](const protocol::Capabilities& c) { return names(c.streams); })
+      .def_property_readonly("codecs", [](const protocol::Capabilities& c) { return names(c.codecs); })
+      .def_readonly("backends", &protocol::Capabilities::backends)
+      .def_property_readonly("disparity_sources", [](const protocol::Capabilities& c) { return names(c.disparity_sources); })
+      .def_readonly("max_message_bytes", &protocol::Capabilities::max_message_bytes)
+      .def_readonly("max_chunk_bytes", &protocol::Capabilities::max_chunk_bytes)
+      .def_readonly("max_frame_bytes", &protocol::Capabilities::max_frame_bytes)
+      .def_readonly("max_subscriptions", &protocol::Capabilities::max_subscriptions);
   py::class_<CameraModel>(m, "CameraModel", "Disparity to distance: Z = focal_length_px * baseline_m / d.")
       .def_readonly("focal_length_px", &CameraModel::focal_length_px)
       .def_readonly("baseline_m", &CameraModel::baseline_m)
       .def_readonly("calibrated", &CameraModel::calibrated);
-  using I = proto::DeviceInfo;
+  using I = protocol::DeviceInfo;
   py::class_<I>(m, "DeviceInfo", "The device as it describes itself (Device.info, Device.get_info()).")
       .def_readonly("identity", &I::identity)
       .def_readonly("capabilities", &I::capabilities)
@@ -254,8 +253,8 @@ void bind_types(py::module_& m) {
       .def_readonly("nominal_fps", &I::nominal_fps)
       .def_readonly("config_origin", &I::config_origin)
       .def_property_readonly("protocol",
-                             [](const I& i) { return proto::version_string(i.protocol_major, i.protocol_minor); })
-      .def("to_dict", [](const I& i) { return json_to_python(proto::to_json(i)); })
+                             [](const I& i) { return protocol::version_string(i.protocol_major, i.protocol_minor); })
+      .def("to_dict", [](const I& i) { return json_to_python(protocol::to_json(i)); })
       .def("__repr__", [](const I& i) {
         return "DeviceInfo(" + i.identity.model + " '" + i.identity.name + "', " + std::to_string(i.width_px) + "x" +
                std::to_string(i.height_px) + ")";
@@ -302,7 +301,7 @@ void bind_types(py::module_& m) {
       "and key), Unavailable.");
 
   // --- configuration paths (the CLI's) ---
-  m.def("config_paths", &proto::config_leaf_paths,
+  m.def("config_paths", &protocol::config_leaf_paths,
         "Every leaf path of the configuration, in schema order ('focus.distance_m', ...).");
 }
 

@@ -53,6 +53,17 @@ def test_get_and_set_by_dotted_path(dev):
     assert "focus.distance_m" in depthcue.config_paths()
 
 
+def test_numpy_values_set_like_python_ones(dev):
+    import numpy as np
+
+    dev.set({"dof.aperture_mm": np.float32(9.5), "decomposition.levels": np.int64(4),
+             "contrast.gamma": np.array([1.25, 1.5], dtype=np.float32), "usm.enabled": np.bool_(False)})
+    assert dev.get("dof.aperture_mm") == 9.5 and dev.get("decomposition.levels") == 4
+    assert dev.get("contrast.gamma")[:2] == [1.25, 1.5] and dev.get("usm.enabled") is False
+    with pytest.raises(TypeError, match="contrast.gamma"):
+        dev.set({"contrast.gamma": np.array(["a", "b"])})
+
+
 def test_conditional_set(dev):
     config, gen = dev.get_config()
     assert config["focus"]["distance_m"] == dev.get("focus.distance_m")

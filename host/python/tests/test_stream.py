@@ -358,8 +358,8 @@ def test_many_threads_and_a_close_in_the_middle(daemon):
 
 def test_exiting_while_daemon_threads_wait_is_clean(daemon):
     # Daemon threads blocked in waits when the interpreter ends: the devices are
-    # closed at exit (their waits end), and a thread that would take the GIL back
-    # while Python finalizes stays parked instead of aborting the process.
+    # closed at exit and every waiting thread takes the GIL back before Python
+    # finalizes (Python would end it inside the binding's GIL guard: an abort).
     code = ("import depthcue, threading, time\n"
             "dev = depthcue.connect('URI')\n"
             "sub = dev.subscribe('enhanced', 'jpeg', max_rate_fps=0.01)\n"
@@ -374,8 +374,9 @@ def test_exiting_while_daemon_threads_wait_is_clean(daemon):
             "    threading.Thread(target=f, daemon=True).start()\n"
             "time.sleep(0.3)\n"
             "print('exiting')\n")
-    for _ in range(3):
-        p = run_python(code, daemon)
-        out, err = p.communicate(timeout=60)
-        assert p.returncode == 0, err
-        assert out == "exiting\n"
+    for _ in range(2):  # four at once: under load the threads are slow to leave (it aborted 1 run in 5)
+        runs = [run_python(code, daemon) for _ in range(4)]
+        for p in runs:
+            out, err = p.communicate(timeout=60)
+            assert p.returncode == 0, err
+            assert out == "exiting\n"
