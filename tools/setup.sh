@@ -12,7 +12,7 @@ PACKAGES=(
   libaravis-dev aravis-tools        # GigE Vision capture, fake camera in tests
   libusb-1.0-0-dev                  # USB transport (host side)
   libturbojpeg0-dev libjpeg-dev     # JPEG encode/decode
-  libx264-dev libavcodec-dev libswscale-dev  # H.264 stream codec: x264 encodes, libavcodec decodes, libswscale converts RGB <-> 4:2:0
+  libx264-dev libavcodec-dev libswscale-dev libyuv-dev  # H.264 stream codec: x264 encodes, libavcodec decodes, libyuv converts RGB <-> 4:2:0
   libcli11-dev libspdlog-dev nlohmann-json3-dev libssl-dev
   libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev  # GStreamer plugin libgstdepthcue.so (host/gst: depthcuesrc)
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good  # its tests: gst-launch/inspect-1.0, appsink, jpegdec, videoconvert, multifilesink

@@ -3,18 +3,19 @@
 add_library(depthcue_codec_annex_b INTERFACE)
 target_include_directories(depthcue_codec_annex_b INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
-# depthcue_codec_h264: H.264 encode (x264) and decode (libavcodec, libswscale).
+# depthcue_codec_h264: H.264 encode (x264) and decode (libavcodec), RGB <-> 4:2:0
+# through libyuv (libswscale for other decoded formats).
 # Its own library: a build without them keeps JPEG, and one without TurboJPEG
 # keeps H.264.
 if(DEPTHCUE_HAVE_H264)
   add_library(depthcue_codec_h264 STATIC src/h264.cpp)
   target_include_directories(depthcue_codec_h264 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(depthcue_codec_h264 PUBLIC depthcue_sdk depthcue_codec_annex_b PRIVATE PkgConfig::X264 PkgConfig::LIBAV
+  target_link_libraries(depthcue_codec_h264 PUBLIC depthcue_sdk depthcue_codec_annex_b PRIVATE PkgConfig::X264 PkgConfig::LIBAV depthcue_libyuv
                                             depthcue_warnings depthcue_opt)
   add_library(depthcue::codec_h264 ALIAS depthcue_codec_h264)
 else()
-  message(STATUS "depthcue: skipping depthcue_codec_h264 (sdk/codec): x264 or libavcodec not found "
-                 "(install libx264-dev libavcodec-dev libswscale-dev, see tools/setup.sh)")
+  message(STATUS "depthcue: skipping depthcue_codec_h264 (sdk/codec): x264, libavcodec or libyuv not found "
+                 "(install libx264-dev libavcodec-dev libswscale-dev libyuv-dev, see tools/setup.sh)")
 endif()
 
 # depthcue_codec: JPEG encode/decode through libjpeg-turbo's TurboJPEG API.

@@ -27,6 +27,7 @@
 #include <cstdio>
 #include <ctime>
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 #include <string>
 #include <thread>
 #include <vector>
@@ -385,6 +386,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-g2g", no_g2g, "the codec part only");
   app.add_flag("--json", json_only, "one JSON object, nothing else");
   CLI11_PARSE(app, argc, argv);
+  spdlog::set_level(spdlog::level::warn);  // the service's connection log would bury the numbers
   json out;
   out["cores"] = std::thread::hardware_concurrency();
   std::size_t pos = 0;

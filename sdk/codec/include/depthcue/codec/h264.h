@@ -9,7 +9,7 @@
 // the SPS and PPS are repeated at every refresh start (a "keyframe", with a
 // recovery-point SEI), so a decoder can join the stream at any keyframe. The
 // bitrate is capped by a VBV of `vbv_buffer_kbit`. Input is 8-bit RGB; the
-// encoder converts it to BT.601 limited-range 4:2:0 (libswscale), which the SPS
+// encoder converts it to BT.601 limited-range 4:2:0 (libyuv), which the SPS
 // states (VUI).
 //
 // The decoder takes access units (or any Annex-B bytes) in stream order and
