@@ -22,7 +22,6 @@
 
 namespace depthcue::python {
 
-
 namespace {
 
 // Configuration groups of the device alone: they mean nothing to one frame.

@@ -15,7 +15,6 @@
 
 namespace depthcue::python {
 
-
 const char* event_kind_name(protocol::Event::Kind k) {
   switch (k) {
     case protocol::Event::Kind::kCameraLost: return "camera_lost";
