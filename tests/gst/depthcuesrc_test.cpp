@@ -14,17 +14,35 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <fstream>
 #include <regex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "process.h"
 
 namespace depthcue::testing {
 namespace {
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+// gst-launch-1.0 and gst-inspect-1.0 are not built with sanitizers and cannot
+// load a plugin that is: the tests that run them skip in such a build.
+constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+#else
+constexpr bool kSanitized = false;
+#endif
+#define SKIP_IF_SANITIZED() \
+  if (kSanitized) GTEST_SKIP() << "the GStreamer tools cannot load a plugin built with sanitizers"
 
 const std::string kDaemon = DEPTHCUED_PATH;
 const std::string kCtl = DEPTHCUE_CTL_PATH;
@@ -262,6 +280,7 @@ class DepthcueSrc : public ::testing::Test {
 };
 
 TEST_F(DepthcueSrc, GstInspectListsTheElementItsPropertiesAndCaps) {
+  SKIP_IF_SANITIZED();
   const RunResult r = run_with_plugin({DEPTHCUE_GST_INSPECT, "depthcuesrc"}, dir_);
   ASSERT_EQ(0, r.status) << r.out << r.err;
   for (const char* s : {"depthcuesrc", "libgstdepthcue.so", "GstPushSrc", "uri", "stream", "codec", "focus-m",
@@ -456,6 +475,7 @@ TEST_F(DepthcueSrc, JpegDecodesDownstreamIntoRawVideo) {
 }
 
 TEST_F(DepthcueSrc, GstLaunchWritesTheFramesToFiles) {
+  SKIP_IF_SANITIZED();
   const std::string pattern = dir_.file("frame-%02d.jpg");
   const RunResult r = run_with_plugin({DEPTHCUE_GST_LAUNCH, "-q", "depthcuesrc", "uri=" + camera_.uri(),
                                        "num-buffers=5", "!", "multifilesink", "location=" + pattern},
@@ -483,6 +503,7 @@ TEST_F(DepthcueSrc, GstLaunchWritesTheFramesToFiles) {
 // decoder shows its first clean picture only once an intra refresh has run
 // through, and again after any access unit lost on a loaded machine).
 TEST_F(DepthcueSrc, TheDocumentedPipelinesRun) {
+  SKIP_IF_SANITIZED();
   std::vector<std::string> lines;
   for (const char* doc : {"/README.md", "/docs/SDK.md"}) {
     std::ifstream in(std::string(DEPTHCUE_SOURCE_DIR) + doc);
@@ -654,6 +675,33 @@ TEST_F(DepthcueSrc, ALostConnectionIsAWarningNotAnEosAndTheStreamResumes) {
   for (std::size_t i = 3; i < p.samples().size(); ++i)
     discont += GST_BUFFER_FLAG_IS_SET(gst_sample_get_buffer(p.samples()[i]), GST_BUFFER_FLAG_DISCONT);
   EXPECT_GE(discont, 1);
+}
+
+// One element started and stopped again and again (an application switching
+// its display on and off) streams every time, and a stop while frames flow
+// (with a property being set from another thread) neither hangs nor crashes.
+TEST_F(DepthcueSrc, StartsAndStopsAgainAndAgain) {
+  Pipeline p(src() + " ! appsink name=sink sync=false");
+  ASSERT_TRUE(p.ok());
+  GstElement* s = p.source();
+  std::atomic<bool> done{false};
+  std::thread setter([&] {
+    for (int i = 0; !done; ++i) {
+      g_object_set(s, "focus-m", 2.0 + (i % 5), nullptr);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  for (int round = 0; round < 4; ++round) {
+    SCOPED_TRACE(round);
+    const std::size_t had = p.samples().size();
+    ASSERT_NE(GST_STATE_CHANGE_FAILURE, p.play());
+    EXPECT_GE(p.pull(had + 3), had + 3) << p.errors();
+    ASSERT_EQ(GST_STATE_CHANGE_SUCCESS, gst_element_set_state(p.element(), GST_STATE_NULL));
+  }
+  done = true;
+  setter.join();
+  gst_object_unref(s);
+  EXPECT_EQ("", p.errors());
 }
 
 TEST_F(DepthcueSrc, CredentialsGiveTheRoleTheyHold) {

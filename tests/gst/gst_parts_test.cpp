@@ -26,6 +26,9 @@ class GstEnvironment : public ::testing::Environment {
   void SetUp() override {
     g_setenv("GST_REGISTRY", DEPTHCUE_GST_PLUGIN_DIR "/../gst-test-registry.bin", TRUE);
     g_setenv("GST_PLUGIN_PATH", DEPTHCUE_GST_PLUGIN_DIR, TRUE);
+    // Scan plugins in this process, not in gst-plugin-scanner: a plugin built
+    // under sanitizers loads only into a program built with them.
+    g_setenv("GST_REGISTRY_FORK", "no", TRUE);
     gst_init(nullptr, nullptr);
   }
 };
