@@ -3,4 +3,5 @@
 depthcue_add_subdirectories(
   usb        # depthcue_usb_uri, depthcue_usb_host: the libusb side of the USB transport
   sdk        # depthcue_host, depthcue_host_c
-  python)    # the Python package depthcue: pybind11 bindings of depthcue_host
+  python     # the Python package depthcue: pybind11 bindings of depthcue_host
+  gst)       # the GStreamer plugin libgstdepthcue.so (depthcuesrc) on depthcue_host

@@ -8,9 +8,8 @@ set(DEPTHCUE_GSTREAMER "AUTO" CACHE STRING "Build the GStreamer plugin (host/gst
 if(DEPTHCUE_GSTREAMER STREQUAL "OFF")
   return()
 endif()
-# host/sdk (depthcue_host) is configured after this folder; it exists wherever
-# depthcue_protocol does.
-if(NOT TARGET depthcue_protocol)
+# After host/sdk (host/CMakeLists.txt): depthcue_host exists wherever protobuf was found.
+if(NOT TARGET depthcue_host)
   depthcue_optional(DEPTHCUE_HAVE_GSTREAMER "${DEPTHCUE_GSTREAMER}" OFF "host/gst needs the host SDK (protobuf)")
   return()
 endif()
