@@ -13,7 +13,6 @@
 namespace depthcue::device {
 namespace {
 
-namespace proto = depthcue::protocol;
 
 class CountingSource final : public capture::FrameSource {
  public:
@@ -61,7 +60,7 @@ capture::CaptureStatistics sample() {
 
 TEST(CaptureStatistics, ASourceWithoutCountersReportsOnlyTheCameraEvents) {
   StatisticsCollector c;
-  proto::Statistics s;
+  protocol::Statistics s;
   c.snapshot(&s);
   EXPECT_TRUE(s.capture.source_kind.empty());
   EXPECT_TRUE(s.capture.streams.empty());
@@ -88,7 +87,7 @@ TEST(CaptureStatistics, TheSourcesCountersAppearInTheSnapshot) {
   CountingSource src;
   src.stats = sample();
   c.set_capture_source(&src, "aravis");
-  proto::Statistics s;
+  protocol::Statistics s;
   c.snapshot(&s);
   EXPECT_EQ(s.capture.source_kind, "aravis");
   ASSERT_EQ(s.capture.streams.size(), 2u);
@@ -125,7 +124,7 @@ TEST(CaptureStatistics, TheSourcesCountersAppearInTheSnapshot) {
 
 TEST(CaptureStatistics, CameraEventsAreCountedOncePerChange) {
   StatisticsCollector c;
-  proto::Statistics s;
+  protocol::Statistics s;
   // The source did not start: the frame loop says camera_lost ("did not start").
   c.set_camera_connected(false);
   c.snapshot(&s);
@@ -145,7 +144,7 @@ TEST(CaptureStatistics, CameraEventsAreCountedOncePerChange) {
 TEST(CaptureStatistics, AFirstSuccessfulStartIsNotAReturn) {
   StatisticsCollector c;
   c.set_camera_connected(true);
-  proto::Statistics s;
+  protocol::Statistics s;
   c.snapshot(&s);
   EXPECT_EQ(s.capture.camera_lost, 0u);
   EXPECT_EQ(s.capture.camera_returned, 0u);
@@ -158,17 +157,17 @@ TEST(CaptureStatistics, EveryFieldSurvivesTheProtocol) {
   c.set_capture_source(&src, "v4l2");
   c.set_camera_connected(false);
   c.set_camera_connected(true);
-  proto::Statistics s;
+  protocol::Statistics s;
   c.snapshot(&s);
   c.set_capture_source(nullptr, "");
   depthcue::v1::Statistics wire;
-  proto::to_proto(s, &wire);
+  protocol::to_proto(s, &wire);
   std::string bytes;
   ASSERT_TRUE(wire.SerializeToString(&bytes));
   depthcue::v1::Statistics parsed;
   ASSERT_TRUE(parsed.ParseFromString(bytes));
-  proto::Statistics back;
-  proto::from_proto(parsed, &back);
+  protocol::Statistics back;
+  protocol::from_proto(parsed, &back);
   const auto& a = s.capture;
   const auto& b = back.capture;
   EXPECT_EQ(b.source_kind, "v4l2");
@@ -194,7 +193,7 @@ TEST(CaptureStatistics, EveryFieldSurvivesTheProtocol) {
   EXPECT_EQ(b.camera_lost, 1u);
   EXPECT_EQ(b.camera_returned, 1u);
   // And the JSON that depthcue-ctl --json and the C API print names them.
-  const std::string json = proto::to_json(s);
+  const std::string json = protocol::to_json(s);
   for (const char* key : {"\"capture\"", "\"packets_missing\"", "\"resend_requests\"", "\"unpaired_left\"", "\"camera_lost\"",
                           "\"camera_returned\""})
     EXPECT_NE(json.find(key), std::string::npos) << key << " not in " << json;

@@ -111,7 +111,7 @@ TEST(CtlAuth, EveryAddressButLoopbackNeedsCredentials) {
     return run_env(a, dir, env);
   };
   std::string default_focus;
-  ASSERT_TRUE(proto::get_value_text(proto::DeviceConfig{}, "focus.distance_m", &default_focus).is_ok());
+  ASSERT_TRUE(protocol::get_value_text(protocol::DeviceConfig{}, "focus.distance_m", &default_focus).is_ok());
 
   // Without credentials, focus 3 exits non-zero naming the role, and nothing changes.
   r = ctl({"focus", "3"});

@@ -21,7 +21,7 @@ const std::string kDaemon = DEPTHCUED_PATH;
 // A default value as `get` prints it (the defaults are depthcue::Params').
 std::string default_text(const std::string& path) {
   std::string t;
-  EXPECT_TRUE(proto::get_value_text(proto::DeviceConfig{}, path, &t).is_ok());
+  EXPECT_TRUE(protocol::get_value_text(protocol::DeviceConfig{}, path, &t).is_ok());
   return t;
 }
 
@@ -488,7 +488,7 @@ TEST(CtlUnreachable, ExitsWith3AndOneLine) {
   std::uint16_t port;
   {
     Status s;
-    auto l = proto::TcpListener::listen({"127.0.0.1", 0}, &s);
+    auto l = protocol::TcpListener::listen({"127.0.0.1", 0}, &s);
     port = l->local_endpoint().port;
   }
   const RunResult r = run({kCtl, "--device", "tcp://127.0.0.1:" + std::to_string(port), "--json", "info"}, dir);

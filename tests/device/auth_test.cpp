@@ -18,20 +18,20 @@
 namespace depthcue::testing {
 namespace {
 
-using proto::Role;
+using protocol::Role;
 
 struct Keys {
-  proto::Credential viewer, installer;
+  protocol::Credential viewer, installer;
 };
 
 // A store with one viewer and one installer key; each also as a client's file.
 Keys provision(const TempDir& dir) {
   Keys k;
-  EXPECT_TRUE(proto::make_credential(Role::kViewer, "rear-display", &k.viewer).is_ok());
-  EXPECT_TRUE(proto::make_credential(Role::kInstaller, "technician", &k.installer).is_ok());
-  EXPECT_TRUE(proto::write_credentials_file(dir.file("credentials"), {k.viewer, k.installer}, "test store").is_ok());
-  EXPECT_TRUE(proto::write_credentials_file(dir.file("viewer.cred"), {k.viewer}, "").is_ok());
-  EXPECT_TRUE(proto::write_credentials_file(dir.file("installer.cred"), {k.installer}, "").is_ok());
+  EXPECT_TRUE(protocol::make_credential(Role::kViewer, "rear-display", &k.viewer).is_ok());
+  EXPECT_TRUE(protocol::make_credential(Role::kInstaller, "technician", &k.installer).is_ok());
+  EXPECT_TRUE(protocol::write_credentials_file(dir.file("credentials"), {k.viewer, k.installer}, "test store").is_ok());
+  EXPECT_TRUE(protocol::write_credentials_file(dir.file("viewer.cred"), {k.viewer}, "").is_ok());
+  EXPECT_TRUE(protocol::write_credentials_file(dir.file("installer.cred"), {k.installer}, "").is_ok());
   return k;
 }
 
@@ -46,7 +46,7 @@ std::unique_ptr<TestService> secured(const TempDir& dir, std::function<void(devi
   return TestService::start(std::move(cfg));
 }
 
-std::unique_ptr<host::Device> connect(const TestService& t, const std::optional<proto::Credential>& cred,
+std::unique_ptr<host::Device> connect(const TestService& t, const std::optional<protocol::Credential>& cred,
                                       Status* s) {
   host::ConnectOptions o;
   o.reconnect = false;
@@ -61,47 +61,47 @@ struct RawAuth {
   std::string device_nonce;
   std::string proof_sent;
   bool challenged = false;
-  proto::Result goodbye;
+  protocol::Result goodbye;
 };
-Status raw_authenticate(RawClient& c, const proto::Credential& cred, const std::string& client_nonce,
+Status raw_authenticate(RawClient& c, const protocol::Credential& cred, const std::string& client_nonce,
                         const std::string& replay_proof, RawAuth* out) {
   v1::Hello h;
-  h.set_protocol_major(proto::kProtocolMajor);
-  h.set_protocol_minor(proto::kProtocolMinor);
+  h.set_protocol_major(protocol::kProtocolMajor);
+  h.set_protocol_minor(protocol::kProtocolMinor);
   h.set_client_name("raw auth client");
   h.mutable_auth()->set_key_id(cred.key_id);
   h.mutable_auth()->set_client_nonce(client_nonce);
-  Status s = c.send(proto::MessageType::kHello, h.SerializeAsString());
+  Status s = c.send(protocol::MessageType::kHello, h.SerializeAsString());
   if (!s.is_ok()) return s;
   RawClient::Record r;
   bool closed = false;
   s = c.read(&r, milliseconds(5000), &closed);
   if (!s.is_ok() || closed) return s.is_ok() ? Status(StatusCode::kIoError, "closed") : s;
-  if (r.header.type == proto::MessageType::kAuthChallenge) {
+  if (r.header.type == protocol::MessageType::kAuthChallenge) {
     out->challenged = true;
     v1::AuthChallenge ch;
     EXPECT_TRUE(ch.ParseFromString(r.message));
     out->device_nonce = ch.device_nonce();
-    EXPECT_EQ(proto::kNonceBytes, out->device_nonce.size());
+    EXPECT_EQ(protocol::kNonceBytes, out->device_nonce.size());
     v1::AuthResponse ar;
-    out->proof_sent = replay_proof.empty() ? proto::auth_proof(cred.secret, proto::ProofSide::kClient, cred.key_id,
+    out->proof_sent = replay_proof.empty() ? protocol::auth_proof(cred.secret, protocol::ProofSide::kClient, cred.key_id,
                                                                client_nonce, ch.device_nonce(), ch.session_id())
                                            : replay_proof;
     ar.set_client_proof(out->proof_sent);
-    s = c.send(proto::MessageType::kAuthResponse, ar.SerializeAsString());
+    s = c.send(protocol::MessageType::kAuthResponse, ar.SerializeAsString());
     if (!s.is_ok()) return s;
     s = c.read(&r, milliseconds(5000), &closed);
     if (!s.is_ok() || closed) return s.is_ok() ? Status(StatusCode::kIoError, "closed") : s;
   }
-  if (r.header.type != proto::MessageType::kHelloReply)
-    return {StatusCode::kBadFormat, std::string("got ") + proto::to_string(r.header.type)};
+  if (r.header.type != protocol::MessageType::kHelloReply)
+    return {StatusCode::kBadFormat, std::string("got ") + protocol::to_string(r.header.type)};
   out->reply.ParseFromString(r.message);
   return Status::ok();
 }
 
 std::string nonce() {
   std::string n;
-  EXPECT_TRUE(proto::random_bytes(proto::kNonceBytes, &n).is_ok());
+  EXPECT_TRUE(protocol::random_bytes(protocol::kNonceBytes, &n).is_ok());
   return n;
 }
 
@@ -142,7 +142,7 @@ TEST(Auth, WithoutCredentialsAConnectionMayDoNothingAndNothingChanges) {
   ASSERT_TRUE(c->request(info, &resp).is_ok());
   EXPECT_TRUE(has(resp.result().message(), "get_info needs role viewer")) << resp.result().message();
   EXPECT_FALSE(resp.has_get_info());
-  ASSERT_TRUE(c->request(subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kRaw), &resp).is_ok());
+  ASSERT_TRUE(c->request(subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw), &resp).is_ok());
   EXPECT_EQ(v1::RESULT_CODE_PERMISSION_DENIED, resp.result().code());
   const auto after = t->svc->config().current();
   EXPECT_EQ(before->generation, after->generation) << "nothing changed";
@@ -155,7 +155,7 @@ TEST(Auth, WithoutCredentialsAConnectionMayDoNothingAndNothingChanges) {
   ASSERT_TRUE(inst->set_focus_distance_m(4.0f).is_ok());
   std::vector<RawClient::Record> others;
   ASSERT_TRUE(c->request(info, &resp, &others).is_ok());
-  for (const auto& r : others) EXPECT_NE(proto::MessageType::kEvent, r.header.type) << "an event reached it";
+  for (const auto& r : others) EXPECT_NE(protocol::MessageType::kEvent, r.header.type) << "an event reached it";
 }
 
 TEST(Auth, AViewerMayWatchButNotChange) {
@@ -171,12 +171,12 @@ TEST(Auth, AViewerMayWatchButNotChange) {
   ASSERT_TRUE(v) << s.to_string();
   EXPECT_EQ(Role::kViewer, v->role());
   EXPECT_FALSE(v->info().identity.serial.empty()) << "a viewer is told the identity";
-  proto::Statistics st;
+  protocol::Statistics st;
   EXPECT_TRUE(v->get_statistics(&st).is_ok());
-  proto::DeviceConfig c;
+  protocol::DeviceConfig c;
   EXPECT_TRUE(v->get_config(&c).is_ok());
   host::Frame f;
-  EXPECT_TRUE(v->snapshot(proto::StreamKind::kEnhanced, proto::Codec::kRaw, &f).is_ok());
+  EXPECT_TRUE(v->snapshot(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw, &f).is_ok());
   const auto gen = t->svc->config().current()->generation;
   s = v->set_focus_distance_m(3.0f);
   EXPECT_EQ(StatusCode::kPermissionDenied, s.code());
@@ -199,14 +199,14 @@ TEST(Auth, AWrongSecretOrAnUnknownKeyIsRefusedAtTheHandshake) {
   Keys keys = provision(dir);
   auto t = secured(dir);
   ASSERT_TRUE(t);
-  proto::Credential wrong = keys.installer;
+  protocol::Credential wrong = keys.installer;
   wrong.secret[0] ^= 1;
   Status s;
   EXPECT_FALSE(connect(*t, wrong, &s));
   EXPECT_EQ(StatusCode::kPermissionDenied, s.code()) << s.to_string();
   EXPECT_TRUE(has(s.message(), "credentials refused: key technician")) << s.message();
-  proto::Credential unknown;
-  ASSERT_TRUE(proto::make_credential(Role::kInstaller, "nobody", &unknown).is_ok());
+  protocol::Credential unknown;
+  ASSERT_TRUE(protocol::make_credential(Role::kInstaller, "nobody", &unknown).is_ok());
   EXPECT_FALSE(connect(*t, unknown, &s));
   EXPECT_EQ(StatusCode::kPermissionDenied, s.code());
   // The same words for both: they tell a prober nothing about which keys exist.
@@ -218,8 +218,8 @@ TEST(Auth, AWrongSecretOrAnUnknownKeyIsRefusedAtTheHandshake) {
   ASSERT_TRUE(raw_authenticate(*c, keys.installer, cn, "", &a).is_ok());
   EXPECT_EQ(v1::RESULT_CODE_OK, a.reply.result().code()) << a.reply.result().message();
   EXPECT_EQ("installer", a.reply.role());
-  EXPECT_TRUE(proto::proofs_equal(a.reply.device_proof(),
-                                  proto::auth_proof(keys.installer.secret, proto::ProofSide::kDevice, "technician",
+  EXPECT_TRUE(protocol::proofs_equal(a.reply.device_proof(),
+                                  protocol::auth_proof(keys.installer.secret, protocol::ProofSide::kDevice, "technician",
                                                     cn, a.device_nonce, a.reply.session_id(), "installer")));
 }
 
@@ -242,10 +242,10 @@ TEST(Auth, AReplayedHandshakeIsRefused) {
   EXPECT_EQ(v1::RESULT_CODE_PERMISSION_DENIED, replay.reply.result().code());
   EXPECT_EQ("none", replay.reply.role());
   EXPECT_TRUE(has(replay.reply.result().message(), "credentials refused")) << replay.reply.result().message();
-  proto::Result reason;
+  protocol::Result reason;
   bool ended = false;
   ASSERT_TRUE(c2->wait_goodbye(&reason, &ended).is_ok());
-  EXPECT_EQ(proto::ResultCode::kPermissionDenied, reason.code);
+  EXPECT_EQ(protocol::ResultCode::kPermissionDenied, reason.code);
   EXPECT_TRUE(ended) << "the device closes a connection whose credentials it refused";
 }
 
@@ -257,7 +257,7 @@ TEST(Auth, FailedAttemptsFromOnePeerAreHeldBackOthersAreNot) {
     o.server.auth.first_backoff = std::chrono::minutes(10);  // far beyond the test: no clock in the assertions
   });
   ASSERT_TRUE(t);
-  proto::Credential wrong = keys.installer;
+  protocol::Credential wrong = keys.installer;
   wrong.secret[5] ^= 0x40;
   Status s;
   for (int i = 0; i < 3; ++i) {
@@ -351,13 +351,13 @@ TEST(Auth, RotatedAndRevokedCredentialsApplyWithoutARestart) {
   ASSERT_TRUE(t);
   Status s;
   ASSERT_TRUE(connect(*t, keys.installer, &s)) << s.to_string();
-  proto::Credential rotated;
-  ASSERT_TRUE(proto::make_credential(Role::kInstaller, "technician", &rotated).is_ok());
-  ASSERT_TRUE(proto::write_credentials_file(dir.file("credentials"), {keys.viewer, rotated}, "").is_ok());
+  protocol::Credential rotated;
+  ASSERT_TRUE(protocol::make_credential(Role::kInstaller, "technician", &rotated).is_ok());
+  ASSERT_TRUE(protocol::write_credentials_file(dir.file("credentials"), {keys.viewer, rotated}, "").is_ok());
   EXPECT_FALSE(connect(*t, keys.installer, &s)) << "the old secret";
   EXPECT_EQ(StatusCode::kPermissionDenied, s.code());
   EXPECT_TRUE(connect(*t, rotated, &s)) << s.to_string();
-  ASSERT_TRUE(proto::write_credentials_file(dir.file("credentials"), {rotated}, "").is_ok());
+  ASSERT_TRUE(protocol::write_credentials_file(dir.file("credentials"), {rotated}, "").is_ok());
   EXPECT_FALSE(connect(*t, keys.viewer, &s)) << "revoked";
   // A store that others may read accepts nobody until it is fixed.
   ASSERT_EQ(0, ::chmod(dir.file("credentials").c_str(), 0644));

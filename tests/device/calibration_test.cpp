@@ -135,7 +135,7 @@ Status install(device::ConfigStore& s, const std::optional<stereo::StereoCalibra
   std::shared_ptr<const device::ConfigSnapshot> after;
   std::vector<std::string> changed;
   return s.update(
-      [&c](const proto::DeviceConfig& cur, proto::DeviceConfig* next, std::string*) {
+      [&c](const protocol::DeviceConfig& cur, protocol::DeviceConfig* next, std::string*) {
         *next = cur;
         next->calibration = c;
         return Status::ok();
@@ -185,7 +185,7 @@ TEST(CalibrationPersistence, ASavedCalibrationThatDoesNotFitIsDroppedAlone) {
     std::shared_ptr<const device::ConfigSnapshot> after;
     std::vector<std::string> changed;
     ASSERT_TRUE(s.update(
-                     [](const proto::DeviceConfig& cur, proto::DeviceConfig* next, std::string*) {
+                     [](const protocol::DeviceConfig& cur, protocol::DeviceConfig* next, std::string*) {
                        *next = cur;
                        next->params.focus_distance_m = 3.25f;
                        return Status::ok();
@@ -197,7 +197,7 @@ TEST(CalibrationPersistence, ASavedCalibrationThatDoesNotFitIsDroppedAlone) {
   // This camera is 160x120.
   device::ConfigStore s(dir.path());
   device::CalibrationFitCheck fit(160, 120);
-  s.set_validator([&fit](const proto::DeviceConfig& c, std::string* field) {
+  s.set_validator([&fit](const protocol::DeviceConfig& c, std::string* field) {
     return c.calibration ? fit.check(*c.calibration, field) : Status::ok();
   });
   s.load();

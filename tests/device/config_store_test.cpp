@@ -21,7 +21,7 @@ Status set_focus(ConfigStore& s, float m, const std::uint64_t* if_gen = nullptr,
   std::vector<std::string> c;
   std::string field;
   return s.update(
-      [m](const proto::DeviceConfig& cur, proto::DeviceConfig* next, std::string*) {
+      [m](const protocol::DeviceConfig& cur, protocol::DeviceConfig* next, std::string*) {
         *next = cur;
         next->params.focus_distance_m = m;
         return Status::ok();
@@ -64,7 +64,7 @@ TEST(ConfigStore, GenerationGrowsWithEveryChangeOnly) {
   std::shared_ptr<const ConfigSnapshot> after;
   ASSERT_TRUE(s.reset("test", &after).is_ok());
   EXPECT_EQ(3u, after->generation);
-  EXPECT_FLOAT_EQ(proto::DeviceConfig{}.params.focus_distance_m, after->config.params.focus_distance_m);
+  EXPECT_FLOAT_EQ(protocol::DeviceConfig{}.params.focus_distance_m, after->config.params.focus_distance_m);
 }
 
 TEST(ConfigStore, ConditionalSetRefusesAStaleGeneration) {
@@ -85,7 +85,7 @@ TEST(ConfigStore, ARefusedChangeLeavesEverythingAsItWas) {
   Status st = set_focus(s, -1.0f);
   EXPECT_EQ(StatusCode::kInvalidArgument, st.code());
   EXPECT_EQ(before, s.current()) << "the snapshot itself must be the same object";
-  s.set_validator([](const proto::DeviceConfig& c, std::string* field) {
+  s.set_validator([](const protocol::DeviceConfig& c, std::string* field) {
     *field = "focus.distance_m";
     return c.params.focus_distance_m > 50 ? Status(StatusCode::kUnavailable, "too far for this lens") : Status::ok();
   });
@@ -125,7 +125,7 @@ TEST(ConfigStore, TheRefinementAndTheTemporalFilterSurviveARestart) {
     std::vector<std::string> changed;
     std::string field;
     ASSERT_TRUE(s.update(
-                     [](const proto::DeviceConfig& cur, proto::DeviceConfig* n, std::string*) {
+                     [](const protocol::DeviceConfig& cur, protocol::DeviceConfig* n, std::string*) {
                        *n = cur;
                        n->params.refinement = Refinement::kPaper;
                        n->params.fill_median.radius = 4;
@@ -198,7 +198,7 @@ TEST_P(ConfigStoreCorrupt, ACorruptFileFallsBackToTheLastGoodOne) {
     std::vector<std::string> c;
     std::string f;
     ASSERT_TRUE(s.update(
-                     [](const proto::DeviceConfig& cur, proto::DeviceConfig* n, std::string*) {
+                     [](const protocol::DeviceConfig& cur, protocol::DeviceConfig* n, std::string*) {
                        *n = cur;
                        n->params.focus_distance_m = 4.25f;
                        n->params.aperture_mm = 8.0f;
@@ -237,7 +237,7 @@ TEST(ConfigStore, BothFilesCorruptMeansDefaultsAndSaysSo) {
   s.load();
   EXPECT_EQ(0u, s.origin().find("defaults")) << s.origin();
   EXPECT_NE(std::string::npos, s.origin().find("config.last-good.json is unusable")) << s.origin();
-  EXPECT_FLOAT_EQ(proto::DeviceConfig{}.params.focus_distance_m, s.current()->config.params.focus_distance_m);
+  EXPECT_FLOAT_EQ(protocol::DeviceConfig{}.params.focus_distance_m, s.current()->config.params.focus_distance_m);
   EXPECT_GE(s.load_warnings().size(), 2u);
 }
 
@@ -248,20 +248,20 @@ TEST(ConfigStore, AFileMissingKeysTakesTheDefaultsForThem) {
   s.load();
   EXPECT_EQ(0u, s.origin().find("saved")) << s.origin();
   EXPECT_FLOAT_EQ(12.0f, s.current()->config.params.focus_distance_m);
-  EXPECT_EQ(proto::DeviceConfig{}.params.levels, s.current()->config.params.levels);
+  EXPECT_EQ(protocol::DeviceConfig{}.params.levels, s.current()->config.params.levels);
 }
 
 TEST(ConfigStore, ASavedConfigurationThisDeviceCannotServeGivesDefaults) {
   TempDir dir;
   write_text(dir.file("config.json"), R"({"config": {"stereo": {"source": "DISPARITY_SOURCE_MATCHER"}}})");
   ConfigStore s(dir.path());
-  s.set_validator([](const proto::DeviceConfig& c, std::string* field) {
+  s.set_validator([](const protocol::DeviceConfig& c, std::string* field) {
     *field = "stereo.source";
-    return c.stereo.source == proto::DisparitySource::kMatcher ? Status(StatusCode::kUnavailable, "no matcher here")
+    return c.stereo.source == protocol::DisparitySource::kMatcher ? Status(StatusCode::kUnavailable, "no matcher here")
                                                                : Status::ok();
   });
   s.load();
-  EXPECT_EQ(proto::DisparitySource::kAuto, s.current()->config.stereo.source);
+  EXPECT_EQ(protocol::DisparitySource::kAuto, s.current()->config.stereo.source);
   EXPECT_NE(std::string::npos, s.origin().find("no matcher here")) << s.origin();
 }
 

@@ -108,7 +108,7 @@ TEST(Daemon, ASavedConfigurationSurvivesARestart) {
   ASSERT_TRUE(b.start(kDaemon, dir, {"--config-dir", cfg})) << b.log();
   auto dev = connect(b.uri());
   ASSERT_TRUE(dev);
-  proto::DeviceConfig c;
+  protocol::DeviceConfig c;
   ASSERT_TRUE(dev->get_config(&c).is_ok());
   EXPECT_FLOAT_EQ(2.75f, c.params.focus_distance_m);
   EXPECT_FALSE(c.params.effects.desaturation);

@@ -28,11 +28,11 @@ std::unique_ptr<TestService> moving_service() {
   return TestService::start(std::move(c));
 }
 
-proto::SubscribeOptions h264_options(int refresh_frames, int bitrate_kbps = 2000) {
-  proto::SubscribeOptions o;
-  o.stream = proto::StreamKind::kEnhanced;
-  o.codec = proto::Codec::kH264;
-  o.queue_depth = proto::kMaxQueueDepth;
+protocol::SubscribeOptions h264_options(int refresh_frames, int bitrate_kbps = 2000) {
+  protocol::SubscribeOptions o;
+  o.stream = protocol::StreamKind::kEnhanced;
+  o.codec = protocol::Codec::kH264;
+  o.queue_depth = protocol::kMaxQueueDepth;
   o.h264_bitrate_kbps = bitrate_kbps;
   o.h264_refresh_frames = refresh_frames;
   return o;
@@ -50,7 +50,7 @@ TEST(H264Stream, ASubscriptionStartsOnAKeyframeAndEveryFrameDecodes) {
   Status st;
   auto dev = host::Device::connect(t->uri, {}, &st);
   ASSERT_TRUE(dev) << st.to_string();
-  ASSERT_TRUE(dev->info().capabilities.has_codec(proto::Codec::kH264));
+  ASSERT_TRUE(dev->info().capabilities.has_codec(protocol::Codec::kH264));
   const int refresh = 5;
   auto sub = dev->subscribe(h264_options(refresh), &st, 64);
   ASSERT_TRUE(sub) << st.to_string();
@@ -61,7 +61,7 @@ TEST(H264Stream, ASubscriptionStartsOnAKeyframeAndEveryFrameDecodes) {
   std::uint64_t last_seq = 0;
   while (frames < 3 * refresh) {
     ASSERT_TRUE(sub->next(&f, milliseconds(10000))) << "frame " << frames;
-    EXPECT_EQ(proto::Codec::kH264, f.meta.codec);
+    EXPECT_EQ(protocol::Codec::kH264, f.meta.codec);
     EXPECT_EQ(320, f.meta.width_px);
     if (frames == 0) {
       EXPECT_TRUE(f.meta.keyframe) << "a subscription starts on a keyframe";
@@ -152,19 +152,19 @@ TEST(H264Stream, BadSettingsAreRefusedNamingTheField) {
   auto dev = host::Device::connect(t->uri, {}, &st);
   ASSERT_TRUE(dev) << st.to_string();
   struct Case {
-    void (*bend)(proto::SubscribeOptions&);
+    void (*bend)(protocol::SubscribeOptions&);
     const char* field;
   } cases[] = {
-      {[](proto::SubscribeOptions& o) { o.h264_bitrate_kbps = 99; }, "subscribe.h264_bitrate_kbps"},
-      {[](proto::SubscribeOptions& o) { o.h264_bitrate_kbps = 100001; }, "subscribe.h264_bitrate_kbps"},
-      {[](proto::SubscribeOptions& o) { o.h264_vbv_buffer_kbit = 5; }, "subscribe.h264_vbv_buffer_kbit"},
-      {[](proto::SubscribeOptions& o) { o.h264_refresh_frames = 1; }, "subscribe.h264_refresh_frames"},
-      {[](proto::SubscribeOptions& o) { o.h264_refresh_frames = 301; }, "subscribe.h264_refresh_frames"},
-      {[](proto::SubscribeOptions& o) { o.max_rate_fps = 10; }, "subscribe.max_rate_fps"},
-      {[](proto::SubscribeOptions& o) { o.stream = proto::StreamKind::kDisparity; }, "subscribe.codec"},
+      {[](protocol::SubscribeOptions& o) { o.h264_bitrate_kbps = 99; }, "subscribe.h264_bitrate_kbps"},
+      {[](protocol::SubscribeOptions& o) { o.h264_bitrate_kbps = 100001; }, "subscribe.h264_bitrate_kbps"},
+      {[](protocol::SubscribeOptions& o) { o.h264_vbv_buffer_kbit = 5; }, "subscribe.h264_vbv_buffer_kbit"},
+      {[](protocol::SubscribeOptions& o) { o.h264_refresh_frames = 1; }, "subscribe.h264_refresh_frames"},
+      {[](protocol::SubscribeOptions& o) { o.h264_refresh_frames = 301; }, "subscribe.h264_refresh_frames"},
+      {[](protocol::SubscribeOptions& o) { o.max_rate_fps = 10; }, "subscribe.max_rate_fps"},
+      {[](protocol::SubscribeOptions& o) { o.stream = protocol::StreamKind::kDisparity; }, "subscribe.codec"},
   };
   for (const auto& c : cases) {
-    proto::SubscribeOptions o = h264_options(7);
+    protocol::SubscribeOptions o = h264_options(7);
     c.bend(o);
     auto sub = dev->subscribe(o, &st, 4);
     EXPECT_FALSE(sub) << c.field;
@@ -172,7 +172,7 @@ TEST(H264Stream, BadSettingsAreRefusedNamingTheField) {
     EXPECT_NE(std::string::npos, st.message().find(c.field)) << st.message();
   }
   host::Frame f;
-  st = dev->snapshot(proto::StreamKind::kEnhanced, proto::Codec::kH264, &f, milliseconds(5000));
+  st = dev->snapshot(protocol::StreamKind::kEnhanced, protocol::Codec::kH264, &f, milliseconds(5000));
   EXPECT_EQ(StatusCode::kInvalidArgument, st.code()) << st.to_string();
   EXPECT_NE(std::string::npos, st.message().find("snapshot.codec")) << st.message();
 
@@ -191,7 +191,7 @@ TEST(H264Stream, BadSettingsAreRefusedNamingTheField) {
   EXPECT_TRUE(d) << st.to_string();
   // The service still streams to the accepted ones.
   EXPECT_TRUE(a->next(&f, milliseconds(10000)));
-  EXPECT_EQ(proto::Codec::kH264, f.meta.codec);
+  EXPECT_EQ(protocol::Codec::kH264, f.meta.codec);
 }
 
 }  // namespace

@@ -27,7 +27,7 @@ namespace {
 Status raw_response(RawClient& c, const v1::Request& req, std::uint64_t id, std::string* message) {
   v1::Request r = req;
   r.set_request_id(id);
-  Status s = c.send(proto::MessageType::kRequest, r.SerializeAsString());
+  Status s = c.send(protocol::MessageType::kRequest, r.SerializeAsString());
   if (!s.is_ok()) return s;
   for (int i = 0; i < 10000; ++i) {
     RawClient::Record rec;
@@ -35,7 +35,7 @@ Status raw_response(RawClient& c, const v1::Request& req, std::uint64_t id, std:
     s = c.read(&rec, milliseconds(10000), &closed);
     if (!s.is_ok()) return s;
     if (closed) return {StatusCode::kIoError, "closed before the response"};
-    if (rec.header.type == proto::MessageType::kResponse) {
+    if (rec.header.type == protocol::MessageType::kResponse) {
       *message = rec.message;
       return Status::ok();
     }
@@ -71,7 +71,7 @@ TEST(Hardening, AConfigFileThatIsNotUtf8LeavesEveryResponseParseable) {
   ASSERT_TRUE(raw_response(*client, get_info_request(), 1, &msg).is_ok());
   v1::Response resp;
   ASSERT_TRUE(resp.ParseFromString(msg)) << "GET_INFO response does not parse (" << msg.size() << " bytes)";
-  EXPECT_TRUE(proto::is_valid_utf8(resp.get_info().config_origin()));
+  EXPECT_TRUE(protocol::is_valid_utf8(resp.get_info().config_origin()));
   EXPECT_NE(std::string::npos, resp.get_info().config_origin().find("unusable")) << resp.get_info().config_origin();
 }
 
@@ -81,11 +81,11 @@ TEST(Hardening, AClientNameCutInsideACharacterLeavesStatisticsParseable) {
   auto named = RawClient::connect(t->port);
   ASSERT_TRUE(named);
   v1::Hello h;
-  h.set_protocol_major(proto::kProtocolMajor);
-  h.set_protocol_minor(proto::kProtocolMinor);
+  h.set_protocol_major(protocol::kProtocolMajor);
+  h.set_protocol_minor(protocol::kProtocolMinor);
   // 199 ASCII bytes and a 2-byte character: the device's 200-byte cut falls inside it.
   h.set_client_name(std::string(199, 'n') + "\xc3\xa9 and more");
-  ASSERT_TRUE(named->send(proto::MessageType::kHello, h.SerializeAsString()).is_ok());
+  ASSERT_TRUE(named->send(protocol::MessageType::kHello, h.SerializeAsString()).is_ok());
   named->start_heartbeats(milliseconds(100));
 
   auto other = RawClient::connect(t->port);
@@ -110,8 +110,8 @@ TEST(Hardening, AClientNameCutInsideACharacterLeavesStatisticsParseable) {
 
 v1::Hello hello_message() {
   v1::Hello h;
-  h.set_protocol_major(proto::kProtocolMajor);
-  h.set_protocol_minor(proto::kProtocolMinor);
+  h.set_protocol_major(protocol::kProtocolMajor);
+  h.set_protocol_minor(protocol::kProtocolMinor);
   h.set_client_name("trickling client");
   return h;
 }
@@ -135,15 +135,15 @@ TEST(Hardening, AHelloTrickledInIsCutAtTheHandshakeTimeout) {
   auto c = RawClient::connect(t->port);
   ASSERT_TRUE(c);
   // Each byte well within the idle timeout, the record far slower than the handshake timeout.
-  std::thread sender = trickle(*c, proto::encode_record(proto::MessageType::kHello, hello_message().SerializeAsString()),
+  std::thread sender = trickle(*c, protocol::encode_record(protocol::MessageType::kHello, hello_message().SerializeAsString()),
                                milliseconds(100));
-  proto::Result reason;
+  protocol::Result reason;
   bool ended = false;
   Status s = c->wait_goodbye(&reason, &ended);
   c->stream().shutdown();
   sender.join();
   ASSERT_TRUE(s.is_ok()) << s.to_string();
-  EXPECT_EQ(proto::ResultCode::kTimeout, reason.code);
+  EXPECT_EQ(protocol::ResultCode::kTimeout, reason.code);
   EXPECT_NE(std::string::npos, reason.message.find("handshake timeout")) << reason.message;
 }
 
@@ -160,15 +160,15 @@ TEST(Hardening, ARequestTrickledInIsCutAtTheRecordTimeout) {
   ASSERT_TRUE(c->hello(&hr).is_ok());
   v1::Request req = get_info_request();
   req.set_request_id(1);
-  std::thread sender = trickle(*c, proto::encode_record(proto::MessageType::kRequest, req.SerializeAsString()),
+  std::thread sender = trickle(*c, protocol::encode_record(protocol::MessageType::kRequest, req.SerializeAsString()),
                                milliseconds(100));
-  proto::Result reason;
+  protocol::Result reason;
   bool ended = false;
   Status s = c->wait_goodbye(&reason, &ended);
   c->stream().shutdown();
   sender.join();
   ASSERT_TRUE(s.is_ok()) << s.to_string();
-  EXPECT_EQ(proto::ResultCode::kTimeout, reason.code);
+  EXPECT_EQ(protocol::ResultCode::kTimeout, reason.code);
   EXPECT_NE(std::string::npos, reason.message.find("truncated record")) << reason.message;
 }
 
@@ -192,10 +192,10 @@ TEST(Hardening, OnePeerAddressCannotTakeEverySlot) {
   // A fourth from the same address is refused, naming the limit.
   auto extra = RawClient::connect(t->port);
   ASSERT_TRUE(extra);
-  proto::Result reason;
+  protocol::Result reason;
   bool ended = false;
   ASSERT_TRUE(extra->wait_goodbye(&reason, &ended).is_ok());
-  EXPECT_EQ(proto::ResultCode::kResourceExhausted, reason.code);
+  EXPECT_EQ(protocol::ResultCode::kResourceExhausted, reason.code);
   EXPECT_NE(std::string::npos, reason.message.find("per peer address")) << reason.message;
   // Another address still gets in.
   auto other = RawClient::connect_from("127.0.0.2", t->port);
@@ -220,10 +220,10 @@ TEST(Hardening, UnfinishedHandshakesHoldOnlyTheirOwnFewPlaces) {
   ASSERT_TRUE(eventually([&] { return t->svc->statistics().connections.size() == 2; }));
   auto third = RawClient::connect_from("127.0.0.5", t->port);
   ASSERT_TRUE(third);
-  proto::Result reason;
+  protocol::Result reason;
   bool ended = false;
   ASSERT_TRUE(third->wait_goodbye(&reason, &ended).is_ok());
-  EXPECT_EQ(proto::ResultCode::kResourceExhausted, reason.code);
+  EXPECT_EQ(protocol::ResultCode::kResourceExhausted, reason.code);
   EXPECT_NE(std::string::npos, reason.message.find("handshake")) << reason.message;
   // ...and once one of them leaves, a client that says HELLO gets an established slot.
   silent1->stream().shutdown();
@@ -281,23 +281,23 @@ TEST(Hardening, AClientThatDoesNotReadIsCutByTheBytesItLetsWait) {
   for (std::size_t i = 0; i < n; ++i) {
     v1::Request req = refused;
     req.set_request_id(i + 1);
-    const auto rec = proto::encode_record(proto::MessageType::kRequest, req.SerializeAsString());
+    const auto rec = protocol::encode_record(protocol::MessageType::kRequest, req.SerializeAsString());
     batch.append(rec.begin(), rec.end());
   }
   ASSERT_TRUE(c->send_bytes(std::vector<std::uint8_t>(batch.begin(), batch.end())).is_ok());
   // Only now read: what was queued, then the GOODBYE.
   std::this_thread::sleep_for(milliseconds(500));
-  proto::Result reason;
+  protocol::Result reason;
   bool ended = false;
   ASSERT_TRUE(c->wait_goodbye(&reason, &ended).is_ok());
-  EXPECT_EQ(proto::ResultCode::kResourceExhausted, reason.code);
+  EXPECT_EQ(protocol::ResultCode::kResourceExhausted, reason.code);
   EXPECT_NE(std::string::npos, reason.message.find("bytes of control records")) << reason.message;
 }
 
 // --- Distinct encodings -----------------------------------------------------------
 
 v1::Request jpeg_subscription(int quality) {
-  v1::Request r = subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kJpeg);
+  v1::Request r = subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kJpeg);
   r.mutable_subscribe()->set_jpeg_quality(static_cast<std::uint32_t>(quality));
   return r;
 }
@@ -307,7 +307,7 @@ TEST(Hardening, DistinctJpegQualitiesAreCappedAndSharedQualitiesAreNot) {
   cfg.adjust = [](device::ServiceOptions& o) { o.server.max_jpeg_outputs = 2; };
   auto t = TestService::start(std::move(cfg));
   ASSERT_TRUE(t);
-  if (!t->svc->info().capabilities.has_codec(proto::Codec::kJpeg)) GTEST_SKIP() << "a build without JPEG";
+  if (!t->svc->info().capabilities.has_codec(protocol::Codec::kJpeg)) GTEST_SKIP() << "a build without JPEG";
   auto a = RawClient::connect(t->port);
   auto b = RawClient::connect(t->port);
   ASSERT_TRUE(a && b);
@@ -344,8 +344,8 @@ TEST(Hardening, ARefusedSnapshotNamesTheSnapshotInItsText) {
   v1::HelloReply hr;
   ASSERT_TRUE(c->hello(&hr).is_ok());
   v1::Request r;
-  r.mutable_snapshot()->set_stream(proto::to_proto(proto::StreamKind::kDisparity));
-  r.mutable_snapshot()->set_codec(proto::to_proto(proto::Codec::kJpeg));
+  r.mutable_snapshot()->set_stream(protocol::to_proto(protocol::StreamKind::kDisparity));
+  r.mutable_snapshot()->set_codec(protocol::to_proto(protocol::Codec::kJpeg));
   v1::Response resp;
   ASSERT_TRUE(c->request(r, &resp).is_ok());
   EXPECT_NE(v1::RESULT_CODE_OK, resp.result().code());
@@ -488,8 +488,8 @@ TEST(Hardening, RefusalsQuoteTheValueAsItWasSent) {
   EXPECT_EQ("decomposition.levels", resp.result().field());
   EXPECT_NE(std::string::npos, resp.result().message().find("= 4294967295 is out of range")) << resp.result().message();
   // So does the text form depthcue-ctl sends it from.
-  proto::ConfigUpdate u;
-  const Status parsed = proto::parse_assignment("decomposition.levels=4294967295", &u);
+  protocol::ConfigUpdate u;
+  const Status parsed = protocol::parse_assignment("decomposition.levels=4294967295", &u);
   EXPECT_FALSE(parsed.is_ok());
   EXPECT_NE(std::string::npos, parsed.message().find("= 4294967295 is out of range")) << parsed.message();
   // Just above a bound: "= 1 is out of range [0, 1]" said nothing.
@@ -504,9 +504,9 @@ TEST(Hardening, RefusalsQuoteTheValueAsItWasSent) {
 TEST(Hardening, AFrameSharedByManyQueuesIsCountedOnceInTheQueueBytes) {
   device::StreamHub hub;
   std::vector<std::shared_ptr<device::Subscription>> subs;
-  proto::SubscribeOptions o;
+  protocol::SubscribeOptions o;
   o.queue_depth = 2;
-  ASSERT_TRUE(proto::normalise(&o).is_ok());
+  ASSERT_TRUE(protocol::normalise(&o).is_ok());
   for (std::uint32_t i = 1; i <= 10; ++i) {
     subs.push_back(std::make_shared<device::Subscription>(i, o, nullptr, nullptr, hub.accounting()));
     hub.add(subs.back());

@@ -15,7 +15,6 @@
 namespace depthcue::testing {
 namespace {
 
-namespace proto = depthcue::protocol;
 using std::chrono::milliseconds;
 
 constexpr int kW = 320, kH = 180;
@@ -38,8 +37,8 @@ TEST(NearestFocusService, FollowsThePushedBoxAndSaysWhereAndWhy) {
   ASSERT_TRUE(svc->start());
   auto dev = host::Device::connect(svc->endpoint().uri(), host::ConnectOptions{}, &s);
   ASSERT_TRUE(dev) << s.to_string();
-  proto::SubscribeOptions so;
-  so.codec = proto::Codec::kRaw;
+  protocol::SubscribeOptions so;
+  so.codec = protocol::Codec::kRaw;
   so.queue_depth = 4;
   auto sub = dev->subscribe(so, &s, 8);
   ASSERT_TRUE(sub) << s.to_string();
@@ -70,7 +69,7 @@ TEST(NearestFocusService, FollowsThePushedBoxAndSaysWhereAndWhy) {
 
   std::uint64_t gen = 0;
   ASSERT_TRUE(dev->set_focus_nearest().is_ok());
-  proto::DeviceConfig cfg;
+  protocol::DeviceConfig cfg;
   ASSERT_TRUE(dev->get_config(&cfg, &gen).is_ok());
   ASSERT_EQ(FocusMode::kNearest, cfg.params.focus_mode);
 
@@ -103,11 +102,11 @@ TEST(NearestFocusService, FollowsThePushedBoxAndSaysWhereAndWhy) {
   EXPECT_GE(checked_near, 3) << "frames checked while it rested at 3 m";
   EXPECT_GT(nearest_frames, 0);
   // The statistics say it too.
-  const proto::Statistics st = svc->statistics();
+  const protocol::Statistics st = svc->statistics();
   ASSERT_TRUE(st.focus.known);
   EXPECT_EQ(FocusReason::kNearestObstacle, st.focus.reason);
   EXPECT_NEAR(scene.box(1000).front_depth_m, st.focus.distance_m, 0.05 * scene.box(1000).front_depth_m);
-  proto::FocusStatus where;
+  protocol::FocusStatus where;
   Params settings;
   ASSERT_TRUE(dev->get_focus(&where, &settings).is_ok());
   EXPECT_EQ(FocusMode::kNearest, settings.focus_mode);
@@ -156,7 +155,7 @@ TEST(NearestFocusService, ABadRoiIsRefusedNamingTheFieldAndChangesNothing) {
     EXPECT_EQ(StatusCode::kInvalidArgument, r.code());
     EXPECT_NE(std::string::npos, r.message().find(c.says)) << r.message();
   }
-  proto::DeviceConfig after;
+  protocol::DeviceConfig after;
   ASSERT_TRUE(dev->get_config(&after).is_ok());
   EXPECT_EQ(FocusMode::kDistance, after.params.focus_mode) << "a refused update changed the mode";
   EXPECT_FLOAT_EQ(FocusRoi{}.w, after.params.focus_roi.w);

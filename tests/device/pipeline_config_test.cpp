@@ -17,7 +17,6 @@
 namespace depthcue::testing {
 namespace {
 
-namespace proto = depthcue::protocol;
 using std::chrono::milliseconds;
 
 class PipelineConfigService : public ::testing::Test {
@@ -43,9 +42,9 @@ class PipelineConfigService : public ::testing::Test {
     ASSERT_TRUE(dev_) << s.to_string();
     // Fewer levels and a search range the pattern needs (6 and 24 px): fast frames.
     ASSERT_TRUE(dev_->set({"decomposition.levels=2", "stereo.max_disparity_px=32", "stereo.source=matcher"}).is_ok());
-    proto::SubscribeOptions so;
-    so.stream = proto::StreamKind::kDisparity;
-    so.codec = proto::Codec::kRaw;
+    protocol::SubscribeOptions so;
+    so.stream = protocol::StreamKind::kDisparity;
+    so.codec = protocol::Codec::kRaw;
     so.queue_depth = 2;
     sub_ = dev_->subscribe(so, &s, 4);
     ASSERT_TRUE(sub_) << s.to_string();
@@ -57,7 +56,7 @@ class PipelineConfigService : public ::testing::Test {
   }
 
   std::uint64_t generation() {
-    proto::DeviceConfig c;
+    protocol::DeviceConfig c;
     std::uint64_t gen = 0;
     EXPECT_TRUE(dev_->get_config(&c, &gen).is_ok());
     return gen;
@@ -85,7 +84,7 @@ class PipelineConfigService : public ::testing::Test {
 TEST_F(PipelineConfigService, TemporalOffAndPaperRefinementChangeWhatTheFrameLoopRuns) {
   // The defaults: the matcher, the temporal filter, the fill median.
   host::Frame f = frame_of(generation());
-  EXPECT_EQ(proto::DisparitySource::kMatcher, f.meta.disparity_source);
+  EXPECT_EQ(protocol::DisparitySource::kMatcher, f.meta.disparity_source);
   EXPECT_GE(f.stage_ms("stereo"), 0.0);
   EXPECT_GE(f.stage_ms("temporal"), 0.0) << "the filter is on by default";
   EXPECT_GE(f.stage_ms("fill_median"), 0.0) << "the fill median is the default refinement";
@@ -124,7 +123,7 @@ TEST_F(PipelineConfigService, TemporalOffAndPaperRefinementChangeWhatTheFrameLoo
   ASSERT_TRUE(dev_->set_refinement(Refinement::kFillMedian, FillMedianParams{3, 10.0f, 4.0f}).is_ok());
   f = frame_of(generation());
   EXPECT_GE(f.stage_ms("fill_median"), 0.0);
-  proto::DeviceConfig c;
+  protocol::DeviceConfig c;
   ASSERT_TRUE(dev_->get_config(&c).is_ok());
   EXPECT_TRUE(c.temporal.enabled);
   EXPECT_FLOAT_EQ(0.5f, c.temporal.filter.a_max);
@@ -132,7 +131,7 @@ TEST_F(PipelineConfigService, TemporalOffAndPaperRefinementChangeWhatTheFrameLoo
   EXPECT_EQ(Refinement::kFillMedian, c.params.refinement);
   EXPECT_EQ(3, c.params.fill_median.radius);
   // The statistics list the filter's stage too.
-  const proto::Statistics st = svc_->statistics();
+  const protocol::Statistics st = svc_->statistics();
   bool temporal_stage = false;
   for (const auto& s : st.stages) temporal_stage = temporal_stage || s.name == "temporal";
   EXPECT_TRUE(temporal_stage);
@@ -154,7 +153,7 @@ TEST_F(PipelineConfigService, OutOfRangeValuesAreRefusedNamingTheFieldAndChangeN
   EXPECT_NE(std::string::npos, s.message().find("temporal.tau_image_levels2 = 0")) << s.message();
   // Nothing of it was applied (not even the switch that came with the bad value).
   EXPECT_EQ(gen, generation());
-  proto::DeviceConfig c;
+  protocol::DeviceConfig c;
   ASSERT_TRUE(dev_->get_config(&c).is_ok());
   EXPECT_TRUE(c.temporal.enabled);
   EXPECT_EQ(FillMedianParams{}.radius, c.params.fill_median.radius);

@@ -34,7 +34,6 @@
 
 namespace depthcue::testing {
 
-namespace proto = depthcue::protocol;
 using std::chrono::milliseconds;
 
 /// A temporary folder, removed (recursively, one level deep) at the end.
@@ -145,7 +144,7 @@ class TestService {
       std::shared_ptr<const device::ConfigSnapshot> after;
       const int levels = c.levels;
       s = t->svc->config().update(
-          [levels](const proto::DeviceConfig& cur, proto::DeviceConfig* next, std::string*) {
+          [levels](const protocol::DeviceConfig& cur, protocol::DeviceConfig* next, std::string*) {
             *next = cur;
             next->params.levels = levels;
             return Status::ok();
@@ -158,7 +157,7 @@ class TestService {
     if (c.wait_enhanced) {
       const auto t0 = std::chrono::steady_clock::now();
       while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
-        const proto::Statistics st = t->svc->statistics();
+        const protocol::Statistics st = t->svc->statistics();
         if (st.enhanced_ready) break;
         if (!st.camera_connected && std::chrono::steady_clock::now() - t0 > std::chrono::seconds(2)) break;
         std::this_thread::sleep_for(milliseconds(10));
@@ -183,14 +182,14 @@ class TestService {
 class RawClient {
  public:
   struct Record {
-    proto::RecordHeader header;
+    protocol::RecordHeader header;
     std::string message;
     std::vector<std::uint8_t> payload;
   };
 
   static std::unique_ptr<RawClient> connect(std::uint16_t port, int receive_buffer = 0) {
     Status s;
-    auto stream = proto::TcpStream::connect({"127.0.0.1", port}, milliseconds(2000), &s);
+    auto stream = protocol::TcpStream::connect({"127.0.0.1", port}, milliseconds(2000), &s);
     EXPECT_TRUE(s.is_ok()) << s.to_string();
     if (!stream) return nullptr;
     if (receive_buffer > 0) stream->set_receive_buffer(receive_buffer);
@@ -215,7 +214,7 @@ class RawClient {
       return nullptr;
     }
     return std::unique_ptr<RawClient>(
-        new RawClient(std::make_unique<proto::TcpStream>(fd, "127.0.0.1:" + std::to_string(port))));
+        new RawClient(std::make_unique<protocol::TcpStream>(fd, "127.0.0.1:" + std::to_string(port))));
   }
 
   ~RawClient() {
@@ -223,7 +222,7 @@ class RawClient {
     if (heartbeats_.joinable()) heartbeats_.join();
   }
 
-  proto::TcpStream& stream() { return *stream_; }
+  protocol::TcpStream& stream() { return *stream_; }
 
   /// Sends a HEARTBEAT every `interval` from a thread of its own, as a real client does.
   void start_heartbeats(milliseconds interval) {
@@ -232,18 +231,18 @@ class RawClient {
       const std::string msg = hb.SerializeAsString();
       while (!stop_heartbeats_) {
         std::this_thread::sleep_for(interval);
-        if (!send(proto::MessageType::kHeartbeat, msg).is_ok()) return;
+        if (!send(protocol::MessageType::kHeartbeat, msg).is_ok()) return;
       }
     });
   }
 
-  Status send(proto::MessageType t, const std::string& msg) {
+  Status send(protocol::MessageType t, const std::string& msg) {
     std::lock_guard<std::mutex> lock(send_mu_);
     return writer_.write(t, msg, nullptr, 0, milliseconds(2000));
   }
   Status send_bytes(const std::vector<std::uint8_t>& bytes) {
     std::lock_guard<std::mutex> lock(send_mu_);
-    proto::ConstBuffer b{bytes.data(), bytes.size()};
+    protocol::ConstBuffer b{bytes.data(), bytes.size()};
     return stream_->write_all(&b, 1, milliseconds(2000));
   }
   /// The next record (any type). *closed on an orderly end.
@@ -257,21 +256,21 @@ class RawClient {
   }
 
   /// HELLO, then the HELLO_REPLY.
-  Status hello(v1::HelloReply* reply, std::uint32_t major = proto::kProtocolMajor,
-               std::uint32_t minor = proto::kProtocolMinor) {
+  Status hello(v1::HelloReply* reply, std::uint32_t major = protocol::kProtocolMajor,
+               std::uint32_t minor = protocol::kProtocolMinor) {
     v1::Hello h;
     h.set_protocol_major(major);
     h.set_protocol_minor(minor);
     h.set_client_name("raw test client");
-    Status s = send(proto::MessageType::kHello, h.SerializeAsString());
+    Status s = send(protocol::MessageType::kHello, h.SerializeAsString());
     if (!s.is_ok()) return s;
     Record r;
     bool closed = false;
     s = read(&r, milliseconds(5000), &closed);
     if (!s.is_ok()) return s;
     if (closed) return {StatusCode::kIoError, "closed instead of HELLO_REPLY"};
-    if (r.header.type != proto::MessageType::kHelloReply)
-      return {StatusCode::kBadFormat, std::string("got ") + proto::to_string(r.header.type)};
+    if (r.header.type != protocol::MessageType::kHelloReply)
+      return {StatusCode::kBadFormat, std::string("got ") + protocol::to_string(r.header.type)};
     reply->ParseFromString(r.message);
     return Status::ok();
   }
@@ -280,7 +279,7 @@ class RawClient {
   /// passes (events, frames, heartbeats) into *others.
   Status request(v1::Request req, v1::Response* resp, std::vector<Record>* others = nullptr) {
     req.set_request_id(++next_id_);
-    Status s = send(proto::MessageType::kRequest, req.SerializeAsString());
+    Status s = send(protocol::MessageType::kRequest, req.SerializeAsString());
     if (!s.is_ok()) return s;
     for (int i = 0; i < 100000; ++i) {
       Record r;
@@ -288,7 +287,7 @@ class RawClient {
       s = read(&r, milliseconds(10000), &closed);
       if (!s.is_ok()) return s;
       if (closed) return {StatusCode::kIoError, "closed before the response"};
-      if (r.header.type == proto::MessageType::kResponse) {
+      if (r.header.type == protocol::MessageType::kResponse) {
         resp->ParseFromString(r.message);
         if (resp->request_id() == next_id_) return Status::ok();
       }
@@ -299,7 +298,7 @@ class RawClient {
 
   /// Reads until a GOODBYE (its reason) or the end; other records are skipped.
   /// *ended: the device then closed the connection.
-  Status wait_goodbye(proto::Result* reason, bool* ended) {
+  Status wait_goodbye(protocol::Result* reason, bool* ended) {
     *ended = false;
     bool got = false;
     for (int i = 0; i < 100000; ++i) {
@@ -311,10 +310,10 @@ class RawClient {
         return got ? Status::ok() : Status(StatusCode::kNotFound, "closed without a GOODBYE");
       }
       if (!s.is_ok()) return s;
-      if (r.header.type == proto::MessageType::kGoodbye) {
+      if (r.header.type == protocol::MessageType::kGoodbye) {
         v1::Goodbye g;
         g.ParseFromString(r.message);
-        *reason = proto::from_proto(g.reason());
+        *reason = protocol::from_proto(g.reason());
         got = true;
       }
     }
@@ -322,34 +321,34 @@ class RawClient {
   }
 
  private:
-  explicit RawClient(std::unique_ptr<proto::TcpStream> s)
-      : stream_(std::move(s)), reader_(*stream_, proto::FramingLimits{}), writer_(*stream_, proto::FramingLimits{}) {}
-  std::unique_ptr<proto::TcpStream> stream_;
-  proto::RecordReader reader_;
-  proto::RecordWriter writer_;
+  explicit RawClient(std::unique_ptr<protocol::TcpStream> s)
+      : stream_(std::move(s)), reader_(*stream_, protocol::FramingLimits{}), writer_(*stream_, protocol::FramingLimits{}) {}
+  std::unique_ptr<protocol::TcpStream> stream_;
+  protocol::RecordReader reader_;
+  protocol::RecordWriter writer_;
   std::mutex send_mu_;
   std::atomic<bool> stop_heartbeats_{false};
   std::thread heartbeats_;
   std::uint64_t next_id_ = 0;
 };
 
-inline v1::Request subscribe_request(proto::StreamKind stream, proto::Codec codec, int depth = 0) {
+inline v1::Request subscribe_request(protocol::StreamKind stream, protocol::Codec codec, int depth = 0) {
   v1::Request r;
-  r.mutable_subscribe()->set_stream(proto::to_proto(stream));
-  r.mutable_subscribe()->set_codec(proto::to_proto(codec));
+  r.mutable_subscribe()->set_stream(protocol::to_proto(stream));
+  r.mutable_subscribe()->set_codec(protocol::to_proto(codec));
   r.mutable_subscribe()->set_queue_depth(static_cast<std::uint32_t>(depth));
   return r;
 }
 
 inline v1::Request set_request(const std::vector<std::string>& assignments, const std::uint64_t* if_gen = nullptr) {
-  proto::ConfigUpdate u;
+  protocol::ConfigUpdate u;
   for (const auto& a : assignments) {
     // Also unknown paths must reach the device: bypass parse_assignment for them.
-    if (!proto::parse_assignment(a, &u).is_ok()) u.paths.push_back(a.substr(0, a.find('=')));
+    if (!protocol::parse_assignment(a, &u).is_ok()) u.paths.push_back(a.substr(0, a.find('=')));
   }
   if (if_gen) u.if_generation = *if_gen;
   v1::Request r;
-  proto::to_proto(u, r.mutable_set_config());
+  protocol::to_proto(u, r.mutable_set_config());
   return r;
 }
 
@@ -364,11 +363,11 @@ inline Status read_frame(RawClient& c, v1::FrameHeader* header, std::vector<std:
     Status s = c.read(&r, timeout, &closed);
     if (!s.is_ok()) return s;
     if (closed) return {StatusCode::kIoError, "closed"};
-    if (r.header.type == proto::MessageType::kFrame) {
+    if (r.header.type == protocol::MessageType::kFrame) {
       header->ParseFromString(r.message);
       *payload = std::move(r.payload);
       in_frame = true;
-    } else if (r.header.type == proto::MessageType::kFrameData && in_frame) {
+    } else if (r.header.type == protocol::MessageType::kFrameData && in_frame) {
       payload->insert(payload->end(), r.payload.begin(), r.payload.end());
     } else {
       continue;

@@ -9,7 +9,7 @@
 namespace depthcue::testing {
 namespace {
 
-using proto::MessageType;
+using protocol::MessageType;
 
 // A connected client after its handshake; it sends heartbeats (as every real
 // client does) unless `quiet`.
@@ -42,10 +42,10 @@ TEST(Service, HandshakeDescribesTheDevice) {
   v1::HelloReply reply;
   auto c = ready_client(*t, &reply);
   ASSERT_TRUE(c);
-  EXPECT_EQ(proto::kProtocolMajor, reply.protocol_major());
+  EXPECT_EQ(protocol::kProtocolMajor, reply.protocol_major());
   EXPECT_EQ("depthcue-sim", reply.identity().model());
   EXPECT_FALSE(reply.identity().serial().empty());
-  EXPECT_EQ(proto::kSoftwareVersion, reply.identity().firmware_version());
+  EXPECT_EQ(protocol::kSoftwareVersion, reply.identity().firmware_version());
   EXPECT_GT(reply.capabilities().max_message_bytes(), 0u);
   EXPECT_GT(reply.heartbeat_interval_ms(), 0u);
   EXPECT_GT(reply.idle_timeout_ms(), reply.heartbeat_interval_ms());
@@ -64,9 +64,9 @@ TEST(Service, ANewerClientMinorIsAccepted) {
   ASSERT_TRUE(t);
   auto c = RawClient::connect(t->port);
   v1::HelloReply reply;
-  ASSERT_TRUE(c->hello(&reply, proto::kProtocolMajor, proto::kProtocolMinor + 5).is_ok());
+  ASSERT_TRUE(c->hello(&reply, protocol::kProtocolMajor, protocol::kProtocolMinor + 5).is_ok());
   EXPECT_EQ(v1::RESULT_CODE_OK, reply.result().code());
-  EXPECT_EQ(proto::kProtocolMinor, reply.protocol_minor());  // the device says what it speaks
+  EXPECT_EQ(protocol::kProtocolMinor, reply.protocol_minor());  // the device says what it speaks
   v1::Request req;
   req.mutable_get_config();
   v1::Response resp;
@@ -79,14 +79,14 @@ TEST(Service, AnUnknownMajorIsRefusedWithAClearReason) {
   ASSERT_TRUE(t);
   auto c = RawClient::connect(t->port);
   v1::HelloReply reply;
-  ASSERT_TRUE(c->hello(&reply, proto::kProtocolMajor + 1, 0).is_ok());
+  ASSERT_TRUE(c->hello(&reply, protocol::kProtocolMajor + 1, 0).is_ok());
   EXPECT_EQ(v1::RESULT_CODE_VERSION_MISMATCH, reply.result().code());
   EXPECT_NE(std::string::npos, reply.result().message().find("protocol version 2.0 is not supported")) << reply.result().message();
   EXPECT_NE(std::string::npos, reply.result().message().find("1.0")) << reply.result().message();
-  proto::Result reason;
+  protocol::Result reason;
   bool ended = false;
   ASSERT_TRUE(c->wait_goodbye(&reason, &ended).is_ok());
-  EXPECT_EQ(proto::ResultCode::kVersionMismatch, reason.code);
+  EXPECT_EQ(protocol::ResultCode::kVersionMismatch, reason.code);
   EXPECT_TRUE(ended);
   // The device still serves others.
   EXPECT_TRUE(ready_client(*t));
@@ -99,10 +99,10 @@ TEST(Service, TheFirstRecordMustBeHello) {
   v1::Request req;
   req.mutable_get_info();
   ASSERT_TRUE(c->send(MessageType::kRequest, req.SerializeAsString()).is_ok());
-  proto::Result reason;
+  protocol::Result reason;
   bool ended = false;
   ASSERT_TRUE(c->wait_goodbye(&reason, &ended).is_ok());
-  EXPECT_EQ(proto::ResultCode::kFailedPrecondition, reason.code);
+  EXPECT_EQ(protocol::ResultCode::kFailedPrecondition, reason.code);
   EXPECT_NE(std::string::npos, reason.message.find("HELLO")) << reason.message;
   EXPECT_TRUE(ended);
 }
@@ -114,7 +114,7 @@ TEST(Service, SetFocusThenFramesCarryTheNewGenerationAndADifferentImage) {
   ASSERT_TRUE(t);
   auto c = ready_client(*t);
   v1::Response resp;
-  ASSERT_TRUE(c->request(subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kRaw, 4), &resp).is_ok());
+  ASSERT_TRUE(c->request(subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw, 4), &resp).is_ok());
   ASSERT_EQ(v1::RESULT_CODE_OK, resp.result().code()) << resp.result().message();
   v1::FrameHeader before;
   std::vector<std::uint8_t> before_px;
@@ -146,7 +146,7 @@ TEST(Service, InvalidValuesAreRefusedNamingTheFieldAndTheStreamGoesOn) {
   ASSERT_TRUE(t);
   auto c = ready_client(*t);
   v1::Response resp;
-  ASSERT_TRUE(c->request(subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kRaw, 4), &resp).is_ok());
+  ASSERT_TRUE(c->request(subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw, 4), &resp).is_ok());
   v1::Request get;
   get.mutable_get_config();
   ASSERT_TRUE(c->request(get, &resp).is_ok());
@@ -219,7 +219,7 @@ TEST(Service, ASetThatChangesNothingKeepsTheGeneration) {
   const std::uint64_t g0 = generation_of(*c);
   v1::Response resp;
   std::string now;
-  ASSERT_TRUE(proto::get_value_text(t->svc->config().current()->config, "focus.distance_m", &now).is_ok());
+  ASSERT_TRUE(protocol::get_value_text(t->svc->config().current()->config, "focus.distance_m", &now).is_ok());
   ASSERT_TRUE(c->request(set_request({"focus.distance_m=" + now}), &resp).is_ok());  // the value it has
   EXPECT_EQ(v1::RESULT_CODE_OK, resp.result().code());
   EXPECT_EQ(g0, resp.set_config().generation());
@@ -259,7 +259,7 @@ TEST(Service, EventsAreNumberedInOrderAcrossKinds) {
   auto c = ready_client(*t);
   std::vector<RawClient::Record> seen;
   v1::Response resp;
-  ASSERT_TRUE(c->request(subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kRaw, 1), &resp, &seen).is_ok());
+  ASSERT_TRUE(c->request(subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw, 1), &resp, &seen).is_ok());
   const std::uint32_t id = resp.subscribe().subscription_id();
   ASSERT_TRUE(c->request(set_request({"usm.rho_l_per_px=4"}), &resp, &seen).is_ok());
   v1::Request u;
@@ -291,14 +291,14 @@ TEST(Service, SubscribeRefusalsNameTheField) {
   ASSERT_TRUE(t);
   auto c = ready_client(*t);
   v1::Response resp;
-  ASSERT_TRUE(c->request(subscribe_request(proto::StreamKind::kDisparity, proto::Codec::kJpeg), &resp).is_ok());
+  ASSERT_TRUE(c->request(subscribe_request(protocol::StreamKind::kDisparity, protocol::Codec::kJpeg), &resp).is_ok());
   EXPECT_EQ(v1::RESULT_CODE_INVALID_ARGUMENT, resp.result().code());
   EXPECT_EQ("subscribe.codec", resp.result().field());
-  v1::Request r = subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kRaw);
+  v1::Request r = subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw);
   r.mutable_subscribe()->set_queue_depth(99);
   ASSERT_TRUE(c->request(r, &resp).is_ok());
   EXPECT_EQ("subscribe.queue_depth", resp.result().field());
-  r = subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kRaw);
+  r = subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw);
   r.mutable_subscribe()->set_stream(static_cast<v1::StreamKind>(42));
   ASSERT_TRUE(c->request(r, &resp).is_ok());
   EXPECT_EQ("subscribe.stream", resp.result().field());
@@ -357,7 +357,7 @@ struct BadBytes {
   const char* name;
   std::function<std::vector<std::uint8_t>()> bytes;
   bool then_close;            // the client closes right after (a truncated message)
-  proto::ResultCode expect;   // the goodbye's code (when the client stays)
+  protocol::ResultCode expect;   // the goodbye's code (when the client stays)
   const char* says;
 };
 
@@ -365,44 +365,44 @@ class ServiceBadBytes : public ::testing::TestWithParam<int> {};
 
 std::vector<BadBytes> bad_bytes_cases() {
   return {
-      {"malformed bytes", [] { return std::vector<std::uint8_t>(64, 0xA5); }, false, proto::ResultCode::kBadFormat, "magic"},
+      {"malformed bytes", [] { return std::vector<std::uint8_t>(64, 0xA5); }, false, protocol::ResultCode::kBadFormat, "magic"},
       {"oversized length prefix",
        [] {
-         proto::RecordHeader h;
+         protocol::RecordHeader h;
          h.type = MessageType::kRequest;
          h.message_bytes = 0x7fffffff;
-         std::vector<std::uint8_t> b(proto::kRecordHeaderBytes);
-         proto::encode_record_header(h, b.data());
+         std::vector<std::uint8_t> b(protocol::kRecordHeaderBytes);
+         protocol::encode_record_header(h, b.data());
          return b;
        },
-       false, proto::ResultCode::kBadFormat, "exceeds the limit"},
+       false, protocol::ResultCode::kBadFormat, "exceeds the limit"},
       {"unknown message type",
        [] {
-         auto b = proto::encode_record(MessageType::kRequest, "x");
+         auto b = protocol::encode_record(MessageType::kRequest, "x");
          b[5] = 200;
          return b;
        },
-       false, proto::ResultCode::kBadFormat, "unknown message type 200"},
+       false, protocol::ResultCode::kBadFormat, "unknown message type 200"},
       {"a request that does not parse",
-       [] { return proto::encode_record(MessageType::kRequest, std::string("\xff\xff\xff\xff\x0f", 5)); }, false,
-       proto::ResultCode::kBadFormat, "does not parse"},
+       [] { return protocol::encode_record(MessageType::kRequest, std::string("\xff\xff\xff\xff\x0f", 5)); }, false,
+       protocol::ResultCode::kBadFormat, "does not parse"},
       {"a record a client must not send",
-       [] { return proto::encode_record(MessageType::kFrame, "hdr"); }, false,
-       proto::ResultCode::kFailedPrecondition, "does not send FRAME"},
+       [] { return protocol::encode_record(MessageType::kFrame, "hdr"); }, false,
+       protocol::ResultCode::kFailedPrecondition, "does not send FRAME"},
       {"a truncated message, then silence",
        [] {
-         auto b = proto::encode_record(MessageType::kRequest, std::string(100, 'x'));
-         b.resize(proto::kRecordHeaderBytes + 40);
+         auto b = protocol::encode_record(MessageType::kRequest, std::string(100, 'x'));
+         b.resize(protocol::kRecordHeaderBytes + 40);
          return b;
        },
-       false, proto::ResultCode::kTimeout, "truncated"},
+       false, protocol::ResultCode::kTimeout, "truncated"},
       {"a truncated message, then close",
        [] {
-         auto b = proto::encode_record(MessageType::kRequest, std::string(100, 'x'));
-         b.resize(proto::kRecordHeaderBytes + 40);
+         auto b = protocol::encode_record(MessageType::kRequest, std::string(100, 'x'));
+         b.resize(protocol::kRecordHeaderBytes + 40);
          return b;
        },
-       true, proto::ResultCode::kOk, ""},
+       true, protocol::ResultCode::kOk, ""},
   };
 }
 
@@ -412,18 +412,18 @@ TEST_P(ServiceBadBytes, ClosesOnlyThatConnectionWithAnError) {
   ServiceConfig cfg;
   // Only the "truncated, then silence" case waits for the idle timeout; the others
   // keep the default, so that a starved bystander is never closed for silence.
-  if (k.expect == proto::ResultCode::kTimeout) cfg.idle_timeout_ms = 1000;
+  if (k.expect == protocol::ResultCode::kTimeout) cfg.idle_timeout_ms = 1000;
   auto t = TestService::start(std::move(cfg));
   ASSERT_TRUE(t);
   auto bystander = ready_client(*t);
   v1::Response resp;
-  ASSERT_TRUE(bystander->request(subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kRaw, 8), &resp).is_ok());
+  ASSERT_TRUE(bystander->request(subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw, 8), &resp).is_ok());
   auto bad = ready_client(*t, nullptr, 0, /*quiet=*/true);
   ASSERT_TRUE(bad->send_bytes(k.bytes()).is_ok());
   if (k.then_close) {
     bad.reset();
   } else {
-    proto::Result reason;
+    protocol::Result reason;
     bool ended = false;
     ASSERT_TRUE(bad->wait_goodbye(&reason, &ended).is_ok());
     EXPECT_EQ(k.expect, reason.code) << reason.message;
@@ -453,7 +453,7 @@ TEST(Service, ASilentClientIsClosedAfterTheIdleTimeoutAndGetsHeartbeats) {
   ASSERT_TRUE(t);
   auto c = ready_client(*t, nullptr, 0, /*quiet=*/true);
   int heartbeats = 0;
-  proto::Result reason;
+  protocol::Result reason;
   bool goodbye = false;
   for (int i = 0; i < 1000; ++i) {
     RawClient::Record r;
@@ -464,13 +464,13 @@ TEST(Service, ASilentClientIsClosedAfterTheIdleTimeoutAndGetsHeartbeats) {
     if (r.header.type == MessageType::kGoodbye) {
       v1::Goodbye g;
       g.ParseFromString(r.message);
-      reason = proto::from_proto(g.reason());
+      reason = protocol::from_proto(g.reason());
       goodbye = true;
     }
   }
   EXPECT_GE(heartbeats, 1);
   ASSERT_TRUE(goodbye);
-  EXPECT_EQ(proto::ResultCode::kTimeout, reason.code);
+  EXPECT_EQ(protocol::ResultCode::kTimeout, reason.code);
   EXPECT_NE(std::string::npos, reason.message.find("idle timeout")) << reason.message;
 }
 
@@ -519,11 +519,11 @@ TEST(Service, AClientThatNeverReadsLosesFramesWhileAnotherGetsEveryOne) {
   // The sleeper: two raw streams, a tiny receive buffer, and it never reads.
   auto sleeper = ready_client(*t, nullptr, 4096);
   v1::Response resp;
-  ASSERT_TRUE(sleeper->request(subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kRaw, 1), &resp).is_ok());
-  ASSERT_TRUE(sleeper->request(subscribe_request(proto::StreamKind::kRawLeft, proto::Codec::kRaw, 1), &resp).is_ok());
+  ASSERT_TRUE(sleeper->request(subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw, 1), &resp).is_ok());
+  ASSERT_TRUE(sleeper->request(subscribe_request(protocol::StreamKind::kRawLeft, protocol::Codec::kRaw, 1), &resp).is_ok());
   // The reader takes every frame as it comes.
   auto reader = ready_client(*t);
-  ASSERT_TRUE(reader->request(subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kRaw, 16), &resp).is_ok());
+  ASSERT_TRUE(reader->request(subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw, 16), &resp).is_ok());
   v1::FrameHeader h;
   std::vector<std::uint8_t> px;
   ASSERT_TRUE(read_frame(*reader, &h, &px).is_ok());
@@ -578,10 +578,10 @@ TEST(Service, AClientDisconnectingMidFrameHarmsNoOne) {
   ASSERT_TRUE(t);
   auto other = ready_client(*t);
   v1::Response resp;
-  ASSERT_TRUE(other->request(subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kJpeg, 8), &resp).is_ok());
+  ASSERT_TRUE(other->request(subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kJpeg, 8), &resp).is_ok());
   for (int round = 0; round < 3; ++round) {
     auto c = ready_client(*t);
-    ASSERT_TRUE(c->request(subscribe_request(proto::StreamKind::kRawLeft, proto::Codec::kRaw, 2), &resp).is_ok());
+    ASSERT_TRUE(c->request(subscribe_request(protocol::StreamKind::kRawLeft, protocol::Codec::kRaw, 2), &resp).is_ok());
     RawClient::Record r;
     bool closed = false;
     do {
@@ -618,7 +618,7 @@ TEST(Service, ControlRepliesOvertakeFrameData) {
   ASSERT_TRUE(t);
   auto c = ready_client(*t, nullptr, 65536);
   v1::Response resp;
-  ASSERT_TRUE(c->request(subscribe_request(proto::StreamKind::kRawLeft, proto::Codec::kRaw, 1), &resp).is_ok());
+  ASSERT_TRUE(c->request(subscribe_request(protocol::StreamKind::kRawLeft, protocol::Codec::kRaw, 1), &resp).is_ok());
   RawClient::Record r;
   bool closed = false;
   do {
@@ -653,10 +653,10 @@ TEST(Service, TooManySubscriptionsAreRefused) {
   auto c = ready_client(*t);
   v1::Response resp;
   for (int i = 0; i < 8; ++i) {
-    ASSERT_TRUE(c->request(subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kRaw, 1), &resp).is_ok());
+    ASSERT_TRUE(c->request(subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw, 1), &resp).is_ok());
     ASSERT_EQ(v1::RESULT_CODE_OK, resp.result().code());
   }
-  ASSERT_TRUE(c->request(subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kRaw, 1), &resp).is_ok());
+  ASSERT_TRUE(c->request(subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw, 1), &resp).is_ok());
   EXPECT_EQ(v1::RESULT_CODE_UNAVAILABLE, resp.result().code());
   EXPECT_NE(std::string::npos, resp.result().message().find("too many subscriptions"));
 }
@@ -700,7 +700,7 @@ TEST(Service, CameraLostAndBackAreEventsAndTheStreamResumes) {
   ASSERT_TRUE(t);
   auto c = ready_client(*t);
   v1::Response resp;
-  ASSERT_TRUE(c->request(subscribe_request(proto::StreamKind::kEnhanced, proto::Codec::kRaw, 2), &resp).is_ok());
+  ASSERT_TRUE(c->request(subscribe_request(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw, 2), &resp).is_ok());
   v1::FrameHeader h;
   std::vector<std::uint8_t> px;
   ASSERT_TRUE(read_frame(*c, &h, &px).is_ok());
@@ -780,8 +780,8 @@ TEST(Service, CameraLostAndBackAreEventsAndTheStreamResumes) {
 TEST(Service, DiscoveryFindsTheService) {
   auto t = TestService::start();
   ASSERT_TRUE(t);
-  std::vector<proto::DiscoveredDevice> found;
-  ASSERT_TRUE(proto::discover({"127.0.0.1:" + std::to_string(t->svc->discovery_port())}, 0, milliseconds(500), &found)
+  std::vector<protocol::DiscoveredDevice> found;
+  ASSERT_TRUE(protocol::discover({"127.0.0.1:" + std::to_string(t->svc->discovery_port())}, 0, milliseconds(500), &found)
                   .is_ok());
   ASSERT_EQ(1u, found.size());
   EXPECT_EQ(t->uri, found[0].control_uri);
@@ -799,7 +799,7 @@ TEST(Service, StatisticsCountFramesAndStages) {
   const auto st = t->svc->statistics();
   EXPECT_GE(st.frames_captured, st.frames_processed);
   EXPECT_EQ("cpu", st.backend);
-  EXPECT_EQ(proto::DisparitySource::kGroundTruth, st.disparity_source);
+  EXPECT_EQ(protocol::DisparitySource::kGroundTruth, st.disparity_source);
   EXPECT_TRUE(st.camera_connected);
   std::vector<std::string> names;
   for (const auto& s : st.stages) names.push_back(s.name);

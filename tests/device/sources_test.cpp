@@ -165,7 +165,7 @@ TEST(FrameSources, TheStereoMatcherFeedsThePipeline) {
   ASSERT_TRUE(svc->start().is_ok());
   // The first frames may be plain pictures (the processor is made off the frame
   // path); then the matcher's disparity feeds every frame.
-  ASSERT_TRUE(eventually([&] { return svc->statistics().disparity_source == proto::DisparitySource::kMatcher; },
+  ASSERT_TRUE(eventually([&] { return svc->statistics().disparity_source == protocol::DisparitySource::kMatcher; },
                          milliseconds(30000)));
   EXPECT_EQ("opencv", svc->statistics().matcher);
   EXPECT_TRUE(svc->statistics().enhanced_ready);

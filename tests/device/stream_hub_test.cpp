@@ -7,7 +7,6 @@
 namespace depthcue::device {
 namespace {
 
-namespace proto = depthcue::protocol;
 using Clock = Subscription::Clock;
 
 OutputFramePtr frame(std::uint64_t seq, std::size_t bytes) {
@@ -17,8 +16,8 @@ OutputFramePtr frame(std::uint64_t seq, std::size_t bytes) {
   return f;
 }
 
-std::shared_ptr<Subscription> make_sub(StreamHub& hub, proto::SubscribeOptions o, int* wakes = nullptr) {
-  EXPECT_TRUE(proto::normalise(&o).is_ok());
+std::shared_ptr<Subscription> make_sub(StreamHub& hub, protocol::SubscribeOptions o, int* wakes = nullptr) {
+  EXPECT_TRUE(protocol::normalise(&o).is_ok());
   auto s = std::make_shared<Subscription>(1, o, [wakes] { if (wakes) ++*wakes; }, nullptr, hub.accounting());
   hub.add(s);
   return s;
@@ -26,7 +25,7 @@ std::shared_ptr<Subscription> make_sub(StreamHub& hub, proto::SubscribeOptions o
 
 TEST(StreamHub, ASlowSubscriberKeepsOnlyTheLatestFrames) {
   StreamHub hub;
-  proto::SubscribeOptions o;
+  protocol::SubscribeOptions o;
   o.queue_depth = 2;
   int wakes = 0;
   auto s = make_sub(hub, o, &wakes);
@@ -52,11 +51,11 @@ TEST(StreamHub, ASlowSubscriberKeepsOnlyTheLatestFrames) {
 
 TEST(StreamHub, SubscribersOfOneStreamShareOneEncodedFrame) {
   StreamHub hub;
-  proto::SubscribeOptions o;
+  protocol::SubscribeOptions o;
   auto a = make_sub(hub, o);
   auto b = make_sub(hub, o);
-  proto::SubscribeOptions j;
-  j.codec = proto::Codec::kJpeg;
+  protocol::SubscribeOptions j;
+  j.codec = protocol::Codec::kJpeg;
   j.jpeg_quality = 70;
   auto c = make_sub(hub, j);
   const auto keys = hub.wanted(Clock::now());
@@ -72,7 +71,7 @@ TEST(StreamHub, SubscribersOfOneStreamShareOneEncodedFrame) {
 
 TEST(StreamHub, RateLimitAndMaxFrames) {
   StreamHub hub;
-  proto::SubscribeOptions o;
+  protocol::SubscribeOptions o;
   o.max_rate_fps = 10;
   o.queue_depth = 16;
   auto s = make_sub(hub, o);
@@ -84,9 +83,9 @@ TEST(StreamHub, RateLimitAndMaxFrames) {
     hub.publish({{s->key(), frame(static_cast<std::uint64_t>(i), 1)}}, t);
   }
   EXPECT_EQ(10, offered);
-  proto::SubscribeOptions m;
+  protocol::SubscribeOptions m;
   m.max_frames = 2;
-  auto once = std::make_shared<Subscription>(2, [&] { proto::normalise(&m); return m; }(), nullptr, nullptr,
+  auto once = std::make_shared<Subscription>(2, [&] { protocol::normalise(&m); return m; }(), nullptr, nullptr,
                                              hub.accounting());
   for (int i = 0; i < 5; ++i)
     if (once->due(Clock::now())) once->offer(frame(static_cast<std::uint64_t>(i), 1), Clock::now());
@@ -100,7 +99,7 @@ TEST(StreamHub, RateLimitAndMaxFrames) {
 
 TEST(StreamHub, CancelReleasesTheWaitingFrames) {
   StreamHub hub;
-  proto::SubscribeOptions o;
+  protocol::SubscribeOptions o;
   o.queue_depth = 4;
   auto s = make_sub(hub, o);
   for (int i = 0; i < 4; ++i) hub.publish({{s->key(), frame(static_cast<std::uint64_t>(i), 500)}}, Clock::now());
@@ -119,7 +118,7 @@ TEST(StreamHub, CancelReleasesTheWaitingFrames) {
 // frame once; one added during the stall gets it at once; a resume ends it.
 TEST(StreamHub, StallOffersTheLastFrameMarkedStale) {
   StreamHub hub;
-  proto::SubscribeOptions o;
+  protocol::SubscribeOptions o;
   o.queue_depth = 4;
   auto a = make_sub(hub, o);
   const OutputKey k = a->key();
@@ -128,7 +127,7 @@ TEST(StreamHub, StallOffersTheLastFrameMarkedStale) {
   OutputFramePtr f;
   ASSERT_TRUE(a->take(&f));
   EXPECT_FALSE(f->meta.stale);
-  hub.broadcast_state(proto::StreamStateKind::kStalled, "camera lost: test");
+  hub.broadcast_state(protocol::StreamStateKind::kStalled, "camera lost: test");
   EXPECT_TRUE(hub.stalled());
   ASSERT_TRUE(a->take(&f));
   EXPECT_TRUE(f->meta.stale);
@@ -136,18 +135,18 @@ TEST(StreamHub, StallOffersTheLastFrameMarkedStale) {
   EXPECT_EQ(100u, f->payload.size());
   EXPECT_FALSE(a->take(&f)) << "one stale frame per stall";
   // A snapshot (max_frames 1) during the stall is answered and ends.
-  proto::SubscribeOptions snap = o;
+  protocol::SubscribeOptions snap = o;
   snap.max_frames = 1;
   auto b = make_sub(hub, snap);
   ASSERT_TRUE(b->take(&f));
   EXPECT_TRUE(f->meta.stale);
   EXPECT_TRUE(b->finished());
   // Another output has no last frame: nothing is offered (and nothing invented).
-  proto::SubscribeOptions d = o;
-  d.stream = proto::StreamKind::kDisparity;
+  protocol::SubscribeOptions d = o;
+  d.stream = protocol::StreamKind::kDisparity;
   auto c = make_sub(hub, d);
   EXPECT_FALSE(c->take(&f));
-  hub.broadcast_state(proto::StreamStateKind::kResumed, "camera back");
+  hub.broadcast_state(protocol::StreamStateKind::kResumed, "camera back");
   EXPECT_FALSE(hub.stalled());
   auto e = make_sub(hub, o);
   EXPECT_FALSE(e->take(&f)) << "no stale frame once resumed";
@@ -162,14 +161,14 @@ TEST(StreamHub, StallOffersTheLastFrameMarkedStale) {
 // one is all that follows.
 TEST(StreamHub, AStallDropsTheFramesStillQueued) {
   StreamHub hub;
-  proto::SubscribeOptions o;
+  protocol::SubscribeOptions o;
   o.queue_depth = 4;
   auto a = make_sub(hub, o);
   const OutputKey k = a->key();
   const auto now = Clock::now();
   for (std::uint64_t i = 0; i < 3; ++i) hub.publish({{k, frame(10 + i, 100)}}, now + std::chrono::seconds(i));
   EXPECT_EQ(300u, a->queued_bytes());
-  hub.broadcast_state(proto::StreamStateKind::kStalled, "camera lost: test");
+  hub.broadcast_state(protocol::StreamStateKind::kStalled, "camera lost: test");
   OutputFramePtr f;
   ASSERT_TRUE(a->take(&f));
   EXPECT_TRUE(f->meta.stale) << "no live frame after the stall";
@@ -183,10 +182,10 @@ TEST(StreamHub, AStallDropsTheFramesStillQueued) {
 // The hub keeps the last frame only of outputs a current subscription wants.
 TEST(StreamHub, LastFramesOfOutputsNobodyWantsAreReleased) {
   StreamHub hub;
-  proto::SubscribeOptions raw;
+  protocol::SubscribeOptions raw;
   auto a = make_sub(hub, raw);
-  proto::SubscribeOptions jpeg;
-  jpeg.codec = proto::Codec::kJpeg;
+  protocol::SubscribeOptions jpeg;
+  jpeg.codec = protocol::Codec::kJpeg;
   jpeg.jpeg_quality = 70;
   auto j = make_sub(hub, jpeg);
   const auto now = Clock::now();
@@ -200,7 +199,7 @@ TEST(StreamHub, LastFramesOfOutputsNobodyWantsAreReleased) {
   hub.remove(j.get());
   hub.publish({{a->key(), frame(2, 10)}}, now + std::chrono::seconds(1));
   EXPECT_EQ(jf.use_count(), 1) << "the JPEG frame nobody subscribes to any more is released";
-  hub.broadcast_state(proto::StreamStateKind::kStalled, "camera lost: test");
+  hub.broadcast_state(protocol::StreamStateKind::kStalled, "camera lost: test");
   auto j2 = make_sub(hub, jpeg);
   EXPECT_FALSE(j2->take(&f)) << "no stale frame of a released output";
 }

@@ -13,13 +13,12 @@
 #include "depthcue/protocol/adapter.h"
 #include "fuzz_check.h"
 
-namespace proto = depthcue::protocol;
 namespace v1 = depthcue::v1;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  proto::ConfigUpdate update;
-  const proto::DeviceConfig defaults;
+  depthcue::protocol::ConfigUpdate update;
+  const depthcue::protocol::DeviceConfig defaults;
   std::size_t start = 0;
   for (int lines = 0; lines < 4 && start <= text.size(); ++lines) {
     const std::size_t nl = text.find('\n', start);
@@ -28,12 +27,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // As `get PATH` reads it.
     const std::string path = eq == std::string::npos ? line : line.substr(0, eq);
     std::string value;
-    const depthcue::Status g = proto::get_value_text(defaults, path, &value);
-    DEPTHCUE_FUZZ_CHECK(g.is_ok() == (path.empty() || proto::is_config_path(path)),
+    const depthcue::Status g = depthcue::protocol::get_value_text(defaults, path, &value);
+    DEPTHCUE_FUZZ_CHECK(g.is_ok() == (path.empty() || depthcue::protocol::is_config_path(path)),
                         "get and is_config_path agree on '" + path + "'");
-    if (proto::parse_assignment(line, &update).is_ok()) {
-      DEPTHCUE_FUZZ_CHECK(proto::is_config_path(path), "an assigned path is a configuration path: " + path);
-      DEPTHCUE_FUZZ_CHECK(proto::get_value_text(update.values, path, &value).is_ok(),
+    if (depthcue::protocol::parse_assignment(line, &update).is_ok()) {
+      DEPTHCUE_FUZZ_CHECK(depthcue::protocol::is_config_path(path), "an assigned path is a configuration path: " + path);
+      DEPTHCUE_FUZZ_CHECK(depthcue::protocol::get_value_text(update.values, path, &value).is_ok(),
                           "an assigned path reads back: " + path);
     }
     if (nl == std::string::npos) break;
@@ -42,11 +41,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (update.paths.empty()) return 0;
   // The request depthcue-ctl sends, as the device applies it.
   v1::SetConfigRequest req;
-  proto::to_proto(update, &req);
-  proto::DeviceConfig next;
+  depthcue::protocol::to_proto(update, &req);
+  depthcue::protocol::DeviceConfig next;
   std::vector<std::string> changed;
   std::string field;
-  if (proto::apply_update(defaults, req, &next, &changed, &field).is_ok())
-    DEPTHCUE_FUZZ_CHECK(proto::validate(next, &field).is_ok(), "an accepted update validates");
+  if (depthcue::protocol::apply_update(defaults, req, &next, &changed, &field).is_ok())
+    DEPTHCUE_FUZZ_CHECK(depthcue::protocol::validate(next, &field).is_ok(), "an accepted update validates");
   return 0;
 }

@@ -15,15 +15,14 @@
 #include "fuzz_check.h"
 #include "protocol/memory_stream.h"
 
-namespace proto = depthcue::protocol;
 namespace v1 = depthcue::v1;
-using proto::MessageType;
+using depthcue::protocol::MessageType;
 
 namespace {
 
 // Small limits: the same checks, with sizes the fuzzer reaches.
-proto::FramingLimits small_limits() {
-  proto::FramingLimits l;
+depthcue::protocol::FramingLimits small_limits() {
+  depthcue::protocol::FramingLimits l;
   l.max_message_bytes = 4096;
   l.max_chunk_bytes = 4096;
   l.max_frame_bytes = 1 << 16;
@@ -34,26 +33,26 @@ void parse_message(MessageType type, const std::string& msg) {
   switch (type) {
     case MessageType::kResponse: {
       v1::Response r;
-      if (r.ParseFromString(msg) && r.has_result()) (void)proto::from_proto(r.result());
+      if (r.ParseFromString(msg) && r.has_result()) (void)depthcue::protocol::from_proto(r.result());
       break;
     }
     case MessageType::kEvent: {
       v1::Event e;
-      proto::Event ev;
-      if (e.ParseFromString(msg)) (void)proto::from_proto(e, &ev);
+      depthcue::protocol::Event ev;
+      if (e.ParseFromString(msg)) (void)depthcue::protocol::from_proto(e, &ev);
       break;
     }
     case MessageType::kHelloReply: {
       v1::HelloReply r;
       if (r.ParseFromString(msg)) {
-        proto::Capabilities c;
-        proto::from_proto(r.capabilities(), &c);
+        depthcue::protocol::Capabilities c;
+        depthcue::protocol::from_proto(r.capabilities(), &c);
       }
       break;
     }
     case MessageType::kGoodbye: {
       v1::Goodbye g;
-      if (g.ParseFromString(msg)) (void)proto::from_proto(g.reason());
+      if (g.ParseFromString(msg)) (void)depthcue::protocol::from_proto(g.reason());
       break;
     }
     case MessageType::kDiscoveryReply: {
@@ -74,7 +73,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const proto::FramingLimits limits = small_limits();
+  const depthcue::protocol::FramingLimits limits = small_limits();
   if (size == 0) return 0;
   const std::size_t chunk = 1 + data[0] % 16;
   ++data;
@@ -82,25 +81,25 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   // As one datagram.
   {
-    proto::RecordHeader h;
+    depthcue::protocol::RecordHeader h;
     std::string msg;
-    if (proto::decode_record(data, size, limits, &h, &msg).is_ok()) {
+    if (depthcue::protocol::decode_record(data, size, limits, &h, &msg).is_ok()) {
       DEPTHCUE_FUZZ_CHECK(msg.size() == h.message_bytes, "datagram message size");
-      DEPTHCUE_FUZZ_CHECK(proto::kRecordHeaderBytes + h.message_bytes + h.payload_bytes == size,
+      DEPTHCUE_FUZZ_CHECK(depthcue::protocol::kRecordHeaderBytes + h.message_bytes + h.payload_bytes == size,
                           "datagram sizes add up");
       parse_message(h.type, msg);
     }
   }
 
   // As a stream.
-  proto::testing::MemoryStream stream(std::vector<std::uint8_t>(data, data + size), chunk);
-  proto::RecordReader reader(stream, limits);
-  proto::FrameAssembler assembler;
+  depthcue::protocol::testing::MemoryStream stream(std::vector<std::uint8_t>(data, data + size), chunk);
+  depthcue::protocol::RecordReader reader(stream, limits);
+  depthcue::protocol::FrameAssembler assembler;
   std::uint64_t frame_bytes = 0;
   // MemoryStream never waits, but the reader reads nothing with no time left.
   const std::chrono::milliseconds t(1000);
   for (;;) {
-    proto::RecordHeader h;
+    depthcue::protocol::RecordHeader h;
     bool closed = false;
     if (!reader.read_header(&h, t, &closed).is_ok() || closed) break;
     DEPTHCUE_FUZZ_CHECK(h.message_bytes <= limits.max_message_bytes, "message limit");
@@ -112,8 +111,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (h.type == MessageType::kFrame) {
         v1::FrameHeader fh;
         if (!fh.ParseFromString(msg)) break;
-        proto::FrameMeta meta;
-        if (!proto::from_proto(fh, &meta, limits.max_frame_bytes).is_ok()) break;
+        depthcue::protocol::FrameMeta meta;
+        if (!depthcue::protocol::from_proto(fh, &meta, limits.max_frame_bytes).is_ok()) break;
         if (!assembler.begin(meta.payload_bytes, limits.max_frame_bytes).is_ok()) break;
         frame_bytes = meta.payload_bytes;
         DEPTHCUE_FUZZ_CHECK(frame_bytes <= limits.max_frame_bytes, "frame limit");

@@ -15,21 +15,20 @@
 #include "depthcue/protocol/adapter.h"
 #include "fuzz_check.h"
 
-namespace proto = depthcue::protocol;
 namespace v1 = depthcue::v1;
 
 namespace {
 
-void check_round_trip(const proto::DeviceConfig& c) {
+void check_round_trip(const depthcue::protocol::DeviceConfig& c) {
   v1::Configuration again;
-  proto::to_proto(c, &again);
-  proto::DeviceConfig back;
+  depthcue::protocol::to_proto(c, &again);
+  depthcue::protocol::DeviceConfig back;
   std::string field;
-  const depthcue::Status s = proto::from_proto(again, &back, &field);
+  const depthcue::Status s = depthcue::protocol::from_proto(again, &back, &field);
   DEPTHCUE_FUZZ_CHECK(s.is_ok(), "an accepted configuration converts back: " + s.message());
-  const depthcue::Status v = proto::validate(back, &field);
+  const depthcue::Status v = depthcue::protocol::validate(back, &field);
   DEPTHCUE_FUZZ_CHECK(v.is_ok(), "an accepted configuration validates after a round trip: " + v.message());
-  const std::vector<std::string> changed = proto::changed_paths(c, back);
+  const std::vector<std::string> changed = depthcue::protocol::changed_paths(c, back);
   DEPTHCUE_FUZZ_CHECK(changed.empty(), "a round trip changes " + (changed.empty() ? "" : changed.front()));
 }
 
@@ -51,78 +50,78 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     case 0: {  // GetConfigResponse / SetConfigResponse / ResetConfigResponse's config (host side)
       v1::Configuration m;
       if (!m.ParseFromArray(bytes, n)) return 0;
-      proto::DeviceConfig c;
-      if (!proto::from_proto(m, &c, &field).is_ok()) return 0;
-      if (!proto::validate(c, &field).is_ok()) return 0;
+      depthcue::protocol::DeviceConfig c;
+      if (!depthcue::protocol::from_proto(m, &c, &field).is_ok()) return 0;
+      if (!depthcue::protocol::validate(c, &field).is_ok()) return 0;
       check_round_trip(c);
-      (void)proto::to_json(c, false);
+      (void)depthcue::protocol::to_json(c, false);
       break;
     }
     case 1: {  // SetConfig (device side)
       v1::SetConfigRequest m;
       if (!m.ParseFromArray(bytes, n)) return 0;
-      proto::DeviceConfig next;
+      depthcue::protocol::DeviceConfig next;
       std::vector<std::string> changed;
-      const proto::DeviceConfig current;
-      if (!proto::apply_update(current, m, &next, &changed, &field).is_ok()) return 0;
-      DEPTHCUE_FUZZ_CHECK(proto::validate(next, &field).is_ok(), "an accepted SetConfig validates");
+      const depthcue::protocol::DeviceConfig current;
+      if (!depthcue::protocol::apply_update(current, m, &next, &changed, &field).is_ok()) return 0;
+      DEPTHCUE_FUZZ_CHECK(depthcue::protocol::validate(next, &field).is_ok(), "an accepted SetConfig validates");
       check_round_trip(next);
       break;
     }
     case 2: {  // Subscribe (device side)
       v1::SubscribeRequest m;
       if (!m.ParseFromArray(bytes, n)) return 0;
-      proto::SubscribeOptions o;
-      if (proto::from_proto(m, &o, &field).is_ok()) (void)proto::normalise(&o, &field);
+      depthcue::protocol::SubscribeOptions o;
+      if (depthcue::protocol::from_proto(m, &o, &field).is_ok()) (void)depthcue::protocol::normalise(&o, &field);
       break;
     }
     case 3: {  // FRAME header (host side)
       v1::FrameHeader m;
       if (!m.ParseFromArray(bytes, n)) return 0;
-      proto::FrameMeta meta;
-      if (proto::from_proto(m, &meta, std::uint64_t{256} << 20).is_ok()) {
+      depthcue::protocol::FrameMeta meta;
+      if (depthcue::protocol::from_proto(m, &meta, std::uint64_t{256} << 20).is_ok()) {
         DEPTHCUE_FUZZ_CHECK(meta.payload_bytes <= (std::uint64_t{256} << 20), "frame limit");
-        (void)proto::to_json(meta);
+        (void)depthcue::protocol::to_json(meta);
       }
       break;
     }
     case 4: {  // EVENT (host side)
       v1::Event m;
       if (!m.ParseFromArray(bytes, n)) return 0;
-      proto::Event e;
-      if (proto::from_proto(m, &e).is_ok()) (void)proto::to_json(e);
+      depthcue::protocol::Event e;
+      if (depthcue::protocol::from_proto(m, &e).is_ok()) (void)depthcue::protocol::to_json(e);
       break;
     }
     case 5: {  // a Result in any reply
       v1::Result m;
       if (!m.ParseFromArray(bytes, n)) return 0;
-      (void)proto::to_status(proto::from_proto(m));
+      (void)depthcue::protocol::to_status(depthcue::protocol::from_proto(m));
       break;
     }
     case 6: {  // GetInfo (host side)
       v1::GetInfoResponse m;
       if (!m.ParseFromArray(bytes, n)) return 0;
-      proto::DeviceInfo info;
-      proto::from_proto(m, &info);
-      (void)proto::to_json(info);
+      depthcue::protocol::DeviceInfo info;
+      depthcue::protocol::from_proto(m, &info);
+      (void)depthcue::protocol::to_json(info);
       break;
     }
     case 7: {  // GetStatistics (host side)
       v1::Statistics m;
       if (!m.ParseFromArray(bytes, n)) return 0;
-      proto::Statistics s;
-      proto::from_proto(m, &s);
-      (void)proto::to_json(s);
+      depthcue::protocol::Statistics s;
+      depthcue::protocol::from_proto(m, &s);
+      (void)depthcue::protocol::to_json(s);
       break;
     }
     case 8: {  // HELLO_REPLY (host side)
       v1::HelloReply m;
       if (!m.ParseFromArray(bytes, n)) return 0;
-      proto::Capabilities c;
-      proto::from_proto(m.capabilities(), &c);
-      proto::DeviceIdentity id;
-      proto::from_proto(m.identity(), &id);
-      (void)proto::from_proto(m.result());
+      depthcue::protocol::Capabilities c;
+      depthcue::protocol::from_proto(m.capabilities(), &c);
+      depthcue::protocol::DeviceIdentity id;
+      depthcue::protocol::from_proto(m.identity(), &id);
+      (void)depthcue::protocol::from_proto(m.result());
       break;
     }
   }

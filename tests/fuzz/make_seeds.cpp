@@ -26,11 +26,10 @@
 #include "depthcue/stereo/calibration.h"
 #include "depthcue/usb/wire.h"
 
-namespace proto = depthcue::protocol;
 namespace v1 = depthcue::v1;
 namespace io = depthcue::io;
 using Bytes = std::vector<std::uint8_t>;
-using proto::MessageType;
+using depthcue::protocol::MessageType;
 
 namespace {
 
@@ -102,10 +101,10 @@ const char* kKitti =
 
 // A small configuration that differs from the defaults in several groups, with
 // a calibration.
-proto::DeviceConfig sample_config() {
-  proto::DeviceConfig c;
+depthcue::protocol::DeviceConfig sample_config() {
+  depthcue::protocol::DeviceConfig c;
   c.params.levels = 4;
-  c.stereo.source = proto::DisparitySource::kGroundTruth;
+  c.stereo.source = depthcue::protocol::DisparitySource::kGroundTruth;
   c.stereo.max_disparity_px = 64;
   depthcue::stereo::StereoCalibration cal;
   must(depthcue::stereo::parse_middlebury_calibration(kMiddlebury, "calib.txt", &cal), "calibration");
@@ -118,7 +117,7 @@ proto::DeviceConfig sample_config() {
 void framing() {
   const std::string t = "fuzz_framing";
   auto rec = [](MessageType type, const google::protobuf::Message& m, const Bytes& payload = {}) {
-    return proto::encode_record(type, m.SerializeAsString(), payload.empty() ? nullptr : payload.data(),
+    return depthcue::protocol::encode_record(type, m.SerializeAsString(), payload.empty() ? nullptr : payload.data(),
                                 payload.size());
   };
   Bytes stream;
@@ -126,39 +125,39 @@ void framing() {
   v1::HelloReply hr;
   hr.mutable_result()->set_code(v1::RESULT_CODE_OK);
   hr.set_protocol_major(1);
-  proto::Capabilities caps;
-  caps.streams = {proto::StreamKind::kEnhanced, proto::StreamKind::kDisparity};
-  caps.codecs = {proto::Codec::kRaw, proto::Codec::kJpeg};
+  depthcue::protocol::Capabilities caps;
+  caps.streams = {depthcue::protocol::StreamKind::kEnhanced, depthcue::protocol::StreamKind::kDisparity};
+  caps.codecs = {depthcue::protocol::Codec::kRaw, depthcue::protocol::Codec::kJpeg};
   caps.max_message_bytes = 4096;
-  proto::to_proto(caps, hr.mutable_capabilities());
+  depthcue::protocol::to_proto(caps, hr.mutable_capabilities());
   add(rec(MessageType::kHelloReply, hr));
   v1::Response resp;
   resp.set_request_id(7);
   resp.mutable_result()->set_code(v1::RESULT_CODE_OK);
-  proto::to_proto(sample_config(), resp.mutable_get_config()->mutable_config());
+  depthcue::protocol::to_proto(sample_config(), resp.mutable_get_config()->mutable_config());
   add(rec(MessageType::kResponse, resp));
   // A 4x2 grey frame in two parts: 5 bytes with the FRAME, 3 in a FRAME_DATA.
-  proto::FrameMeta meta;
+  depthcue::protocol::FrameMeta meta;
   meta.subscription_id = 1;
   meta.width_px = 4;
   meta.height_px = 2;
-  meta.pixel_format = proto::PixelFormat::kGray8;
+  meta.pixel_format = depthcue::protocol::PixelFormat::kGray8;
   meta.row_stride_bytes = 4;
   meta.payload_bytes = 8;
-  meta.disparity_source = proto::DisparitySource::kGroundTruth;
+  meta.disparity_source = depthcue::protocol::DisparitySource::kGroundTruth;
   v1::FrameHeader fh;
-  proto::to_proto(meta, &fh);
+  depthcue::protocol::to_proto(meta, &fh);
   add(rec(MessageType::kFrame, fh, {1, 2, 3, 4, 5}));
   v1::Heartbeat hb;
   hb.set_time_unix_ns(1);
   add(rec(MessageType::kHeartbeat, hb));
-  add(proto::encode_record(MessageType::kFrameData, "", Bytes{6, 7, 8}.data(), 3));
-  proto::Event ev;
-  ev.kind = proto::Event::Kind::kConfigChanged;
+  add(depthcue::protocol::encode_record(MessageType::kFrameData, "", Bytes{6, 7, 8}.data(), 3));
+  depthcue::protocol::Event ev;
+  ev.kind = depthcue::protocol::Event::Kind::kConfigChanged;
   ev.generation = 2;
   ev.paths = {"focus.distance_m"};
   v1::Event e;
-  proto::to_proto(ev, &e);
+  depthcue::protocol::to_proto(ev, &e);
   add(rec(MessageType::kEvent, e));
   v1::Goodbye bye;
   bye.mutable_reason()->set_code(v1::RESULT_CODE_OK);
@@ -170,10 +169,10 @@ void framing() {
   const Bytes again = rec(MessageType::kFrame, fh, {1, 2, 3, 4, 5, 6, 7, 8});
   broken.insert(broken.end(), again.begin(), again.end());
   put_with(t, "frame_during_frame", 4, broken.data(), broken.size());
-  const Bytes orphan = proto::encode_record(MessageType::kFrameData, "", Bytes{1, 2}.data(), 2);
+  const Bytes orphan = depthcue::protocol::encode_record(MessageType::kFrameData, "", Bytes{1, 2}.data(), 2);
   put_with(t, "frame_data_without_frame", 7, orphan.data(), orphan.size());
   Bytes overrun = rec(MessageType::kFrame, fh, {1, 2, 3, 4, 5, 6});
-  const Bytes tail = proto::encode_record(MessageType::kFrameData, "", Bytes{7, 8, 9, 10}.data(), 4);
+  const Bytes tail = depthcue::protocol::encode_record(MessageType::kFrameData, "", Bytes{7, 8, 9, 10}.data(), 4);
   overrun.insert(overrun.end(), tail.begin(), tail.end());
   put_with(t, "frame_data_overruns", 5, overrun.data(), overrun.size());
   put_with(t, "session_chunk16", 15, stream.data(), stream.size());
@@ -191,81 +190,81 @@ void adapter() {
     put_with(t, name, static_cast<std::uint8_t>(kind), s.data(), s.size());
   };
   v1::Configuration conf;
-  proto::to_proto(proto::DeviceConfig{}, &conf);
+  depthcue::protocol::to_proto(depthcue::protocol::DeviceConfig{}, &conf);
   add("0_configuration_defaults", 0, conf);
-  proto::to_proto(sample_config(), &conf);
+  depthcue::protocol::to_proto(sample_config(), &conf);
   add("0_configuration_calibrated", 0, conf);
-  proto::ConfigUpdate u;
+  depthcue::protocol::ConfigUpdate u;
   u.focus_distance_m(3).aperture_mm(8).contrast_gains({1.2f, 1.1f, 1.0f, 1.0f, 1.0f});
   v1::SetConfigRequest set;
-  proto::to_proto(u, &set);
+  depthcue::protocol::to_proto(u, &set);
   add("1_set_config", 1, set);
-  proto::ConfigUpdate cu;
+  depthcue::protocol::ConfigUpdate cu;
   cu.calibration(sample_config().calibration);
-  proto::to_proto(cu, &set);
+  depthcue::protocol::to_proto(cu, &set);
   add("1_set_calibration", 1, set);
   v1::SubscribeRequest sub;
-  proto::SubscribeOptions so;
-  so.stream = proto::StreamKind::kEnhanced;
-  so.codec = proto::Codec::kJpeg;
+  depthcue::protocol::SubscribeOptions so;
+  so.stream = depthcue::protocol::StreamKind::kEnhanced;
+  so.codec = depthcue::protocol::Codec::kJpeg;
   so.jpeg_quality = 90;
   so.max_rate_fps = 10;
-  proto::to_proto(so, &sub);
+  depthcue::protocol::to_proto(so, &sub);
   add("2_subscribe", 2, sub);
-  proto::FrameMeta meta;
+  depthcue::protocol::FrameMeta meta;
   meta.subscription_id = 3;
   meta.width_px = 16;
   meta.height_px = 8;
   meta.row_stride_bytes = 48;
   meta.payload_bytes = 384;
-  meta.disparity_source = proto::DisparitySource::kMatcher;
+  meta.disparity_source = depthcue::protocol::DisparitySource::kMatcher;
   meta.stages = {{"sgm", 1200}, {"eaaw", 800}};
   meta.focus.known = true;
   meta.focus.distance_m = 4;
   v1::FrameHeader fh;
-  proto::to_proto(meta, &fh);
+  depthcue::protocol::to_proto(meta, &fh);
   add("3_frame_header", 3, fh);
-  proto::Event ev;
-  ev.kind = proto::Event::Kind::kStreamState;
+  depthcue::protocol::Event ev;
+  ev.kind = depthcue::protocol::Event::Kind::kStreamState;
   ev.subscription_id = 3;
-  ev.state = proto::StreamStateKind::kStalled;
+  ev.state = depthcue::protocol::StreamStateKind::kStalled;
   ev.text = "the subscriber does not read";
   v1::Event e;
-  proto::to_proto(ev, &e);
+  depthcue::protocol::to_proto(ev, &e);
   add("4_event_stream_state", 4, e);
   v1::Result r;
-  proto::to_proto(proto::Result{proto::ResultCode::kInvalidArgument, "focus.distance_m = -1 is out of range",
+  depthcue::protocol::to_proto(depthcue::protocol::Result{depthcue::protocol::ResultCode::kInvalidArgument, "focus.distance_m = -1 is out of range",
                                 "focus.distance_m"},
                   &r);
   add("5_result", 5, r);
-  proto::DeviceInfo info;
+  depthcue::protocol::DeviceInfo info;
   info.identity = {"depthcue-sim", "SIM-0001", "0.1.0", "bench"};
   info.source = "synthetic 64x32";
   info.width_px = 64;
   info.height_px = 32;
   v1::GetInfoResponse gi;
-  proto::to_proto(info, &gi);
+  depthcue::protocol::to_proto(info, &gi);
   add("6_get_info", 6, gi);
-  proto::Statistics st;
+  depthcue::protocol::Statistics st;
   st.frames_processed = 10;
   st.stages = {{"sgm", 1, 2, 3}};
-  proto::ConnectionStatistics cs;
+  depthcue::protocol::ConnectionStatistics cs;
   cs.peer = "127.0.0.1:1";
   cs.subscriptions.push_back({});
   st.connections.push_back(cs);
   v1::Statistics sm;
-  proto::to_proto(st, &sm);
+  depthcue::protocol::to_proto(st, &sm);
   add("7_statistics", 7, sm);
   v1::HelloReply hr;
   hr.mutable_result()->set_code(v1::RESULT_CODE_OK);
-  proto::to_proto(info.identity, hr.mutable_identity());
+  depthcue::protocol::to_proto(info.identity, hr.mutable_identity());
   add("8_hello_reply", 8, hr);
 }
 
 void config_json() {
   const std::string t = "fuzz_config_json";
-  put(t, "defaults.json", proto::persisted_config_to_json(proto::DeviceConfig{}, "2024-01-01T00:00:00Z"));
-  put(t, "calibrated.json", proto::persisted_config_to_json(sample_config(), "2024-01-01T00:00:00Z"));
+  put(t, "defaults.json", depthcue::protocol::persisted_config_to_json(depthcue::protocol::DeviceConfig{}, "2024-01-01T00:00:00Z"));
+  put(t, "calibrated.json", depthcue::protocol::persisted_config_to_json(sample_config(), "2024-01-01T00:00:00Z"));
   // Missing keys take the defaults.
   put(t, "partial.json", std::string("{\"format_version\": 1, \"config\": {\"focus\": {\"distance_m\": 3}}}\n"));
   // Regression: nesting deeper than the reader allows (32 levels). At 150000 levels
@@ -281,13 +280,13 @@ void assignment() {
   const std::string t = "fuzz_assignment";
   // Every leaf as `get` prints it: PATH=VALUE lines that `set` takes back, four
   // to a file (the target reads four lines).
-  const proto::DeviceConfig c;
+  const depthcue::protocol::DeviceConfig c;
   std::string four;
   int lines = 0, files = 0;
-  for (const auto& path : proto::config_leaf_paths()) {
+  for (const auto& path : depthcue::protocol::config_leaf_paths()) {
     if (path.rfind("calibration", 0) == 0) continue;
     std::string v;
-    must(proto::get_value_text(c, path, &v), "get_value_text");
+    must(depthcue::protocol::get_value_text(c, path, &v), "get_value_text");
     four += path + "=" + v + "\n";
     if (++lines == 4) {
       put(t, "leaves_" + std::to_string(files++) + ".txt", four);

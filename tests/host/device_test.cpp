@@ -46,12 +46,12 @@ TEST(HostDevice, NewerMinorConnectsOtherMajorIsRefused) {
   auto t = TestService::start();
   ASSERT_TRUE(t);
   host::ConnectOptions o;
-  o.protocol_minor = proto::kProtocolMinor + 3;
+  o.protocol_minor = protocol::kProtocolMinor + 3;
   auto d = connect(t->uri, o);
   ASSERT_TRUE(d);
   EXPECT_EQ(ConnectionState::kConnected, d->state());
-  EXPECT_EQ(proto::kProtocolMajor, d->info().protocol_major);
-  o.protocol_major = proto::kProtocolMajor + 1;
+  EXPECT_EQ(protocol::kProtocolMajor, d->info().protocol_major);
+  o.protocol_major = protocol::kProtocolMajor + 1;
   Status s;
   auto bad = Device::connect(t->uri, o, &s);
   EXPECT_FALSE(bad);
@@ -66,11 +66,11 @@ TEST(HostDevice, InfoDescribesTheDevice) {
   ASSERT_TRUE(d);
   const auto i = d->info();
   EXPECT_EQ("depthcue-sim", i.identity.model);
-  EXPECT_EQ(proto::kSoftwareVersion, i.identity.firmware_version);
+  EXPECT_EQ(protocol::kSoftwareVersion, i.identity.firmware_version);
   EXPECT_EQ(160, i.width_px);
   EXPECT_TRUE(i.source_is_test);
   EXPECT_EQ("cpu", i.backend);
-  EXPECT_TRUE(i.capabilities.has_codec(proto::Codec::kRaw));
+  EXPECT_TRUE(i.capabilities.has_codec(protocol::Codec::kRaw));
   EXPECT_EQ(3u, i.capabilities.streams.size());
 }
 
@@ -80,7 +80,7 @@ TEST(HostDevice, TypedSettersChangeTheConfiguration) {
   auto d = connect(t->uri);
   ASSERT_TRUE(d);
   std::uint64_t g0 = 0;
-  proto::DeviceConfig c;
+  protocol::DeviceConfig c;
   ASSERT_TRUE(d->get_config(&c, &g0).is_ok());
   ASSERT_TRUE(d->set_focus_distance_m(3.5f).is_ok());
   ASSERT_TRUE(d->set_aperture_mm(4.6f).is_ok());
@@ -107,7 +107,7 @@ TEST(HostDevice, TypedSettersChangeTheConfiguration) {
   std::uint64_t g2 = 0;
   ASSERT_TRUE(d->reset(&g2).is_ok());
   ASSERT_TRUE(d->get_config(&c).is_ok());
-  EXPECT_FLOAT_EQ(proto::DeviceConfig{}.params.focus_distance_m, c.params.focus_distance_m);
+  EXPECT_FLOAT_EQ(protocol::DeviceConfig{}.params.focus_distance_m, c.params.focus_distance_m);
 }
 
 TEST(HostDevice, RefusalsNameTheFieldAndChangeNothing) {
@@ -115,7 +115,7 @@ TEST(HostDevice, RefusalsNameTheFieldAndChangeNothing) {
   ASSERT_TRUE(t);
   auto d = connect(t->uri);
   ASSERT_TRUE(d);
-  proto::DeviceConfig before;
+  protocol::DeviceConfig before;
   std::uint64_t g0 = 0;
   ASSERT_TRUE(d->get_config(&before, &g0).is_ok());
   struct Case {
@@ -136,11 +136,11 @@ TEST(HostDevice, RefusalsNameTheFieldAndChangeNothing) {
   }
   Status s = d->set({"focus.distance_m=far"});  // refused before it is sent
   EXPECT_EQ(StatusCode::kInvalidArgument, s.code());
-  proto::DeviceConfig after;
+  protocol::DeviceConfig after;
   std::uint64_t g1 = 0;
   ASSERT_TRUE(d->get_config(&after, &g1).is_ok());
   EXPECT_EQ(g0, g1);
-  EXPECT_TRUE(proto::changed_paths(before, after).empty());
+  EXPECT_TRUE(protocol::changed_paths(before, after).empty());
 }
 
 TEST(HostDevice, ConditionalSetAndEvents) {
@@ -150,16 +150,16 @@ TEST(HostDevice, ConditionalSetAndEvents) {
   auto b = connect(t->uri);
   ASSERT_TRUE(a && b);
   std::mutex mu;
-  std::vector<proto::Event> seen;
-  b->set_event_callback([&](const proto::Event& e) {
+  std::vector<protocol::Event> seen;
+  b->set_event_callback([&](const protocol::Event& e) {
     std::lock_guard<std::mutex> lock(mu);
     seen.push_back(e);
   });
-  proto::DeviceConfig c;
+  protocol::DeviceConfig c;
   std::uint64_t g = 0;
   ASSERT_TRUE(a->get_config(&c, &g).is_ok());
   ASSERT_TRUE(b->set_focus_distance_m(9.0f).is_ok());
-  proto::ConfigUpdate u;
+  protocol::ConfigUpdate u;
   u.focus_distance_m(1.0f);
   u.if_generation = g;
   Status s = a->set_config(u);
@@ -168,7 +168,7 @@ TEST(HostDevice, ConditionalSetAndEvents) {
   EXPECT_TRUE(eventually([&] {
     std::lock_guard<std::mutex> lock(mu);
     for (const auto& e : seen)
-      if (e.kind == proto::Event::Kind::kConfigChanged && !e.paths.empty() && e.paths[0] == "dof.aperture_mm")
+      if (e.kind == protocol::Event::Kind::kConfigChanged && !e.paths.empty() && e.paths[0] == "dof.aperture_mm")
         return true;
     return false;
   }));
@@ -179,14 +179,14 @@ TEST(HostDevice, QueueAndCallbackSubscriptions) {
   ASSERT_TRUE(t);
   auto d = connect(t->uri);
   ASSERT_TRUE(d);
-  proto::SubscribeOptions o;
+  protocol::SubscribeOptions o;
   Status s;
   auto q = d->subscribe(o, &s);
   ASSERT_TRUE(q) << s.to_string();
   std::atomic<int> called{0};
   std::atomic<std::uint64_t> last_seq{0};
-  proto::SubscribeOptions r;
-  r.stream = proto::StreamKind::kRawLeft;
+  protocol::SubscribeOptions r;
+  r.stream = protocol::StreamKind::kRawLeft;
   auto cb = d->subscribe(r, [&](const host::Frame& f) {
     last_seq = f.meta.output_sequence;
     ++called;
@@ -197,7 +197,7 @@ TEST(HostDevice, QueueAndCallbackSubscriptions) {
   // Past the cold-start plain pictures (no depth-cue stages in their headers).
   for (int i = 0; i < 300 && f.meta.plain; ++i) ASSERT_TRUE(q->next(&f, milliseconds(10000)));
   ASSERT_FALSE(f.meta.plain);
-  EXPECT_EQ(proto::StreamKind::kEnhanced, f.meta.stream);
+  EXPECT_EQ(protocol::StreamKind::kEnhanced, f.meta.stream);
   EXPECT_EQ(160 * 120 * 3, static_cast<int>(f.payload.size()));
   EXPECT_GE(f.stage_ms("recompose"), 0.0);
   EXPECT_GE(f.stage_ms("capture"), 0.0);
@@ -213,7 +213,7 @@ TEST(HostDevice, QueueAndCallbackSubscriptions) {
   ASSERT_TRUE(q->next(&f, milliseconds(10000)));
   ASSERT_TRUE(q->next(&f, milliseconds(10000)));
   EXPECT_LE(called.load(), after_cancel + 1);  // at most one already in delivery
-  proto::SubscribeOptions bad;
+  protocol::SubscribeOptions bad;
   bad.queue_depth = 99;
   EXPECT_FALSE(d->subscribe(bad, &s));
   EXPECT_EQ(StatusCode::kInvalidArgument, s.code());
@@ -225,16 +225,16 @@ TEST(HostDevice, SnapshotsOfEveryStream) {
   auto d = connect(t->uri);
   ASSERT_TRUE(d);
   host::Frame f;
-  ASSERT_TRUE(d->snapshot(proto::StreamKind::kDisparity, proto::Codec::kRaw, &f).is_ok());
+  ASSERT_TRUE(d->snapshot(protocol::StreamKind::kDisparity, protocol::Codec::kRaw, &f).is_ok());
   ImageF disp;
   ASSERT_TRUE(f.to_disparity(&disp).is_ok());
   EXPECT_NEAR(6.0f, disp.at(2, 2), 0.5f);  // the test pattern's background
   EXPECT_FALSE(f.to_rgb(nullptr).is_ok());
-  ASSERT_TRUE(d->snapshot(proto::StreamKind::kRawLeft, proto::Codec::kRaw, &f).is_ok());
-  EXPECT_EQ(proto::StreamKind::kRawLeft, f.meta.stream);
-  if (d->info().capabilities.has_codec(proto::Codec::kJpeg)) {
-    ASSERT_TRUE(d->snapshot(proto::StreamKind::kEnhanced, proto::Codec::kJpeg, &f, milliseconds(10000), 90).is_ok());
-    EXPECT_EQ(proto::Codec::kJpeg, f.meta.codec);
+  ASSERT_TRUE(d->snapshot(protocol::StreamKind::kRawLeft, protocol::Codec::kRaw, &f).is_ok());
+  EXPECT_EQ(protocol::StreamKind::kRawLeft, f.meta.stream);
+  if (d->info().capabilities.has_codec(protocol::Codec::kJpeg)) {
+    ASSERT_TRUE(d->snapshot(protocol::StreamKind::kEnhanced, protocol::Codec::kJpeg, &f, milliseconds(10000), 90).is_ok());
+    EXPECT_EQ(protocol::Codec::kJpeg, f.meta.codec);
     EXPECT_EQ(0xFF, f.payload[0]);
     EXPECT_EQ(0xD8, f.payload[1]);
     ImageU8 img;
@@ -244,7 +244,7 @@ TEST(HostDevice, SnapshotsOfEveryStream) {
   }
   // Files by extension.
   TempDir dir;
-  ASSERT_TRUE(d->snapshot(proto::StreamKind::kEnhanced, proto::Codec::kRaw, &f).is_ok());
+  ASSERT_TRUE(d->snapshot(protocol::StreamKind::kEnhanced, protocol::Codec::kRaw, &f).is_ok());
   ASSERT_TRUE(host::write_frame(f, dir.file("a.ppm")).is_ok());
   EXPECT_EQ("P6", read_text(dir.file("a.ppm")).substr(0, 2));
   EXPECT_EQ(StatusCode::kInvalidArgument, host::write_frame(f, dir.file("a.pfm")).code());
@@ -257,7 +257,7 @@ TEST(HostDevice, StatisticsListThisClient) {
   ASSERT_TRUE(t);
   auto d = connect(t->uri);
   ASSERT_TRUE(d);
-  proto::Statistics st;
+  protocol::Statistics st;
   ASSERT_TRUE(eventually([&] { return d->get_statistics(&st).is_ok() && st.frames_processed > 0; }));
   ASSERT_EQ(1u, st.connections.size());
   EXPECT_EQ("sdk test", st.connections[0].client_name);
@@ -275,7 +275,7 @@ TEST(HostDevice, ReconnectsAfterADeviceRestartAndSubscriptionsResume) {
     if (s == ConnectionState::kReconnecting) ++lost;
     if (s == ConnectionState::kConnected) ++back;
   });
-  proto::SubscribeOptions o;
+  protocol::SubscribeOptions o;
   o.queue_depth = 4;
   Status s;
   auto sub = d->subscribe(o, &s, 64);
@@ -291,7 +291,7 @@ TEST(HostDevice, ReconnectsAfterADeviceRestartAndSubscriptionsResume) {
   // A request made during the outage waits for the connection to come back.
   Status during;
   std::thread waiter([&] {
-    proto::DeviceConfig c;
+    protocol::DeviceConfig c;
     during = d->get_config(&c);
   });
   std::this_thread::sleep_for(milliseconds(300));
@@ -313,9 +313,9 @@ TEST(HostDevice, ReconnectsAfterADeviceRestartAndSubscriptionsResume) {
   EXPECT_TRUE(eventually([&] { return back.load() == 1; }));  // the reconnect (the callback came after the first)
   EXPECT_FALSE(sub->ended());
   // The new device has its own (default) configuration; the SDK does not replay sets.
-  proto::DeviceConfig c;
+  protocol::DeviceConfig c;
   ASSERT_TRUE(d->get_config(&c).is_ok());
-  EXPECT_FLOAT_EQ(proto::DeviceConfig{}.params.focus_distance_m, c.params.focus_distance_m);
+  EXPECT_FLOAT_EQ(protocol::DeviceConfig{}.params.focus_distance_m, c.params.focus_distance_m);
   std::printf("[ reconnect ] device back -> SDK connected in %.0f ms, first frame of the restored subscription "
               "after %.0f ms (backoff 100 ms doubling to 1 s)\n",
               reconnect_ms, resume_ms);
@@ -328,14 +328,14 @@ TEST(HostDevice, WithoutReconnectALostConnectionFailsFast) {
   o.reconnect = false;
   auto d = connect(t->uri, o);
   ASSERT_TRUE(d);
-  proto::SubscribeOptions so;
+  protocol::SubscribeOptions so;
   Status s;
   auto sub = d->subscribe(so, &s);
   ASSERT_TRUE(sub);
   t.reset();
   ASSERT_TRUE(eventually([&] { return d->state() == ConnectionState::kFailed; }));
   EXPECT_NE(std::string::npos, d->last_error().find("shutting down")) << d->last_error();
-  proto::DeviceConfig c;
+  protocol::DeviceConfig c;
   s = d->get_config(&c);
   EXPECT_EQ(StatusCode::kFailedPrecondition, s.code()) << s.to_string();
   EXPECT_TRUE(eventually([&] { return sub->ended(); }));
@@ -350,7 +350,7 @@ TEST(HostDevice, DestroyingTheDeviceWithLiveSubscriptionsIsSafe) {
   ASSERT_TRUE(t);
   auto d = connect(t->uri);
   ASSERT_TRUE(d);
-  proto::SubscribeOptions o;
+  protocol::SubscribeOptions o;
   Status s;
   std::atomic<int> n{0};
   auto a = d->subscribe(o, [&](const host::Frame&) { ++n; }, &s);

@@ -19,16 +19,16 @@ using nlohmann::json;
 const std::string kBench = DEPTHCUE_CAMERA_BENCH_PATH;
 const std::string kDaemon = DEPTHCUED_PATH;
 
-proto::FrameMeta meta(std::uint64_t capture_seq, std::uint64_t output_seq, std::int64_t capture_ns,
+protocol::FrameMeta meta(std::uint64_t capture_seq, std::uint64_t output_seq, std::int64_t capture_ns,
                       std::uint32_t stereo_us) {
-  proto::FrameMeta m;
+  protocol::FrameMeta m;
   m.capture_sequence = capture_seq;
   m.output_sequence = output_seq;
   m.capture_time_unix_ns = capture_ns;
   m.send_time_unix_ns = capture_ns + 1'000'000;
   m.width_px = 64;
   m.height_px = 48;
-  m.codec = proto::Codec::kJpeg;
+  m.codec = protocol::Codec::kJpeg;
   m.stages = {{"capture", 100}, {"stereo", stereo_us}};
   return m;
 }

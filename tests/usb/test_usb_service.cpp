@@ -26,7 +26,6 @@
 namespace {
 
 using namespace depthcue;
-namespace proto = depthcue::protocol;
 using std::chrono::milliseconds;
 
 std::unique_ptr<device::Service> make_service(const std::string& listen, std::vector<std::string> also,
@@ -77,7 +76,7 @@ TEST(UsbService, AUsbListenerWithoutItsFunctionFsFailsTheStartAndClosesTheOthers
   Status s;
   std::uint16_t port = 0;
   {
-    auto l = proto::TcpListener::listen({"127.0.0.1", 0}, &s);
+    auto l = protocol::TcpListener::listen({"127.0.0.1", 0}, &s);
     ASSERT_NE(l, nullptr) << s.to_string();
     port = l->local_endpoint().port;  // free a moment ago: the service's TCP listener takes it
   }
@@ -93,7 +92,7 @@ TEST(UsbService, AUsbListenerWithoutItsFunctionFsFailsTheStartAndClosesTheOthers
     EXPECT_EQ(s.code(), StatusCode::kUnavailable) << s.to_string();
   }
   EXPECT_TRUE(svc->control_uris().empty());
-  auto c = proto::TcpStream::connect({"127.0.0.1", port}, milliseconds(1000), &s);
+  auto c = protocol::TcpStream::connect({"127.0.0.1", port}, milliseconds(1000), &s);
   EXPECT_EQ(c, nullptr) << "the TCP listener opened before the failure is closed again";
 }
 
@@ -116,12 +115,12 @@ TEST(UsbService, EveryListenAddressIsServedAndClientsSeeOneDevice) {
   EXPECT_EQ(b->info().identity.serial, "CAM-USB-TEST");
   std::uint64_t gen = 0;
   ASSERT_TRUE(a->set({"focus.distance_m=4"}, &gen).is_ok());
-  proto::DeviceConfig c;
+  protocol::DeviceConfig c;
   std::uint64_t gen_b = 0;
   ASSERT_TRUE(b->get_config(&c, &gen_b).is_ok());
   EXPECT_EQ(gen_b, gen) << "one configuration behind both listeners";
   EXPECT_FLOAT_EQ(c.params.focus_distance_m, 4.0f);
-  proto::Statistics st;
+  protocol::Statistics st;
   ASSERT_TRUE(b->get_statistics(&st).is_ok());
   EXPECT_EQ(st.connections.size(), 2u) << "both clients counted by one server";
   svc->stop();
@@ -132,8 +131,8 @@ TEST(UsbService, EveryListenAddressIsServedAndClientsSeeOneDevice) {
 // function takes).
 class CountingAcceptor final : public device::StreamAcceptor {
  public:
-  explicit CountingAcceptor(std::unique_ptr<proto::TcpListener> l) : l_(std::move(l)) {}
-  std::unique_ptr<proto::ByteStream> accept(milliseconds timeout, Status* status) override {
+  explicit CountingAcceptor(std::unique_ptr<protocol::TcpListener> l) : l_(std::move(l)) {}
+  std::unique_ptr<protocol::ByteStream> accept(milliseconds timeout, Status* status) override {
     auto s = l_->accept(timeout, status);
     if (s) ++accepted;
     return s;
@@ -143,18 +142,18 @@ class CountingAcceptor final : public device::StreamAcceptor {
   std::atomic<int> accepted{0};
 
  private:
-  std::unique_ptr<proto::TcpListener> l_;
+  std::unique_ptr<protocol::TcpListener> l_;
 };
 
 class InfoHandler final : public device::RequestHandler {
  public:
   void handle(const v1::Request& req, device::Connection&, v1::Response* resp) override {
     if (req.has_get_info()) {
-      proto::DeviceInfo i;
+      protocol::DeviceInfo i;
       i.identity.serial = "ACCEPTOR-1";
-      proto::to_proto(i, resp->mutable_get_info());
+      protocol::to_proto(i, resp->mutable_get_info());
     }
-    proto::to_proto(proto::to_result(Status::ok()), resp->mutable_result());
+    protocol::to_proto(protocol::to_result(Status::ok()), resp->mutable_result());
   }
 };
 
@@ -168,7 +167,7 @@ TEST(UsbService, AControlServerServesConnectionsFromAnyStreamAcceptor) {
   so.access = device::AccessPolicy::kOpen;
   device::ControlServer server(so, hub, handler, hs);
   Status s;
-  auto l = proto::TcpListener::listen({"127.0.0.1", 0}, &s);
+  auto l = protocol::TcpListener::listen({"127.0.0.1", 0}, &s);
   ASSERT_NE(l, nullptr) << s.to_string();
   const std::string uri = l->local_endpoint().uri();
   auto acceptor = std::make_unique<CountingAcceptor>(std::move(l));
@@ -186,7 +185,7 @@ TEST(UsbService, AControlServerServesConnectionsFromAnyStreamAcceptor) {
   EXPECT_EQ(raw->accepted.load(), 1);
   EXPECT_EQ(server.connection_count(), 1u);
   server.stop();  // shuts the acceptor down and destroys it
-  EXPECT_EQ(server.start(proto::TcpEndpoint{"127.0.0.1", 0}).code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(server.start(protocol::TcpEndpoint{"127.0.0.1", 0}).code(), StatusCode::kFailedPrecondition);
 }
 
 TEST(UsbSdk, UsbAddressesAreParsedAndAMissingDeviceIsNamed) {

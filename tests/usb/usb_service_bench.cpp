@@ -36,7 +36,6 @@
 namespace {
 
 using namespace depthcue;
-namespace proto = depthcue::protocol;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
@@ -52,7 +51,7 @@ std::int64_t unix_ns() {
 class UsbAcceptor final : public device::StreamAcceptor {
  public:
   explicit UsbAcceptor(std::unique_ptr<usb::GadgetListener> l) : l_(std::move(l)) {}
-  std::unique_ptr<proto::ByteStream> accept(milliseconds timeout, Status* status) override {
+  std::unique_ptr<protocol::ByteStream> accept(milliseconds timeout, Status* status) override {
     return l_->accept(timeout, status);
   }
   void shutdown() override { l_->shutdown(); }
@@ -72,11 +71,11 @@ struct Result {
 Result run(bool over_usb, int width, int height, double seconds) {
   Result r;
   device::StreamHub hub;
-  proto::DeviceInfo info;
+  protocol::DeviceInfo info;
   info.identity.model = "usb-bench";
   info.identity.serial = kSerial;
-  info.capabilities.codecs = {proto::Codec::kRaw};
-  info.capabilities.streams = {proto::StreamKind::kEnhanced};
+  info.capabilities.codecs = {protocol::Codec::kRaw};
+  info.capabilities.streams = {protocol::StreamKind::kEnhanced};
   device::StreamOnlyHandler handler(info, "the USB service bench");
   device::HandshakeInfo hs;
   hs.identity = info.identity;
@@ -98,7 +97,7 @@ Result run(bool over_usb, int width, int height, double seconds) {
     s = server.start(std::make_unique<UsbAcceptor>(std::move(l)));
     uri = std::string("usb://serial/") + kSerial;
   } else {
-    s = server.start(proto::TcpEndpoint{"127.0.0.1", 0});
+    s = server.start(protocol::TcpEndpoint{"127.0.0.1", 0});
     uri = server.endpoint().uri();
   }
   if (!s.is_ok()) {
@@ -124,9 +123,9 @@ Result run(bool over_usb, int width, int height, double seconds) {
   std::mutex mu;
   std::vector<double> lat;
   std::atomic<std::uint64_t> got{0};
-  proto::SubscribeOptions o;
-  o.stream = proto::StreamKind::kEnhanced;
-  o.codec = proto::Codec::kRaw;
+  protocol::SubscribeOptions o;
+  o.stream = protocol::StreamKind::kEnhanced;
+  o.codec = protocol::Codec::kRaw;
   auto sub = dev->subscribe(o, [&](const host::Frame& f) {
     {
       std::lock_guard<std::mutex> lock(mu);
@@ -150,9 +149,9 @@ Result run(bool over_usb, int width, int height, double seconds) {
     while (got.load() < seq && Clock::now() < wait_end) std::this_thread::sleep_for(milliseconds(1));
     if (got.load() < seq) break;  // a frame did not arrive in 10 s
     auto f = std::make_shared<device::OutputFrame>();
-    f->meta.stream = proto::StreamKind::kEnhanced;
-    f->meta.codec = proto::Codec::kRaw;
-    f->meta.pixel_format = proto::PixelFormat::kRgb8;
+    f->meta.stream = protocol::StreamKind::kEnhanced;
+    f->meta.codec = protocol::Codec::kRaw;
+    f->meta.pixel_format = protocol::PixelFormat::kRgb8;
     f->meta.width_px = width;
     f->meta.height_px = height;
     f->meta.row_stride_bytes = static_cast<std::uint32_t>(width * 3);
@@ -162,7 +161,7 @@ Result run(bool over_usb, int width, int height, double seconds) {
     f->meta.payload_bytes = static_cast<std::uint32_t>(payload.size());
     const auto now = Clock::now();
     for (const auto& k : hub.wanted(now))
-      if (k.codec == proto::Codec::kRaw) hub.publish({{k, f}}, now);
+      if (k.codec == protocol::Codec::kRaw) hub.publish({{k, f}}, now);
     ++seq;
   }
   const auto drain = Clock::now() + milliseconds(10000);

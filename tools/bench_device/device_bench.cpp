@@ -25,7 +25,6 @@
 
 namespace {
 using namespace depthcue;
-namespace proto = depthcue::protocol;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
@@ -129,8 +128,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "connect: %s\n", s.to_string().c_str());
     return 1;
   }
-  proto::SubscribeOptions so;
-  so.codec = dev->info().capabilities.has_codec(proto::Codec::kJpeg) ? proto::Codec::kJpeg : proto::Codec::kRaw;
+  protocol::SubscribeOptions so;
+  so.codec = dev->info().capabilities.has_codec(protocol::Codec::kJpeg) ? protocol::Codec::kJpeg : protocol::Codec::kRaw;
   so.queue_depth = 4;
   auto sub = dev->subscribe(so, &s, 16);
   if (!sub) {
@@ -157,7 +156,7 @@ int main(int argc, char** argv) {
     transport_ms.push_back(f.transport_ms());
     e2e_ms.push_back(f.end_to_end_ms());
   }
-  proto::Statistics stats;
+  protocol::Statistics stats;
   (void)dev->get_statistics(&stats);
   sub.reset();
   dev.reset();
@@ -191,7 +190,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   std::printf("depthcued at %s, backend %s, %s source, %d frames after %d warm-up (enhanced stream as %s)\n",
-              size.c_str(), stats.backend.c_str(), source.c_str(), frames, warmup, proto::to_string(so.codec));
+              size.c_str(), stats.backend.c_str(), source.c_str(), frames, warmup, protocol::to_string(so.codec));
   std::printf("  %-22s %9s %9s %9s\n", "stage", "mean ms", "p50 ms", "max ms");
   for (const auto& n : order) {
     const Stat x = stat(per_stage[n]);

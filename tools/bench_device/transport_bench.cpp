@@ -47,7 +47,6 @@
 namespace {
 
 using namespace depthcue;
-namespace proto = depthcue::protocol;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
@@ -86,12 +85,12 @@ struct RunResult {
 };
 
 // One run through the real server and SDK.
-RunResult run_sdk(const std::string& name, const std::vector<std::uint8_t>& payload, proto::Codec codec, int width,
+RunResult run_sdk(const std::string& name, const std::vector<std::uint8_t>& payload, protocol::Codec codec, int width,
                   int height, int clients, double fps, double seconds) {
   device::StreamHub hub;
-  proto::DeviceInfo info;
+  protocol::DeviceInfo info;
   info.identity.model = "bench";
-  info.capabilities.codecs = {proto::Codec::kRaw, proto::Codec::kJpeg};
+  info.capabilities.codecs = {protocol::Codec::kRaw, protocol::Codec::kJpeg};
   device::StreamOnlyHandler handler(info, "the transport bench");
   device::ServerOptions so;
   device::HandshakeInfo hs;
@@ -119,8 +118,8 @@ RunResult run_sdk(const std::string& name, const std::vector<std::uint8_t>& payl
       std::fprintf(stderr, "connect: %s\n", s.to_string().c_str());
       return r;
     }
-    proto::SubscribeOptions o;
-    o.stream = proto::StreamKind::kEnhanced;
+    protocol::SubscribeOptions o;
+    o.stream = protocol::StreamKind::kEnhanced;
     o.codec = codec;
     auto sub = d->subscribe(o, [&, i](const host::Frame& f) {
       std::lock_guard<std::mutex> lock(mu);
@@ -158,12 +157,12 @@ RunResult run_sdk(const std::string& name, const std::vector<std::uint8_t>& payl
     }
     // Like the frame loop: a new frame object per frame, its payload written anew.
     auto f = std::make_shared<device::OutputFrame>();
-    f->meta.stream = proto::StreamKind::kEnhanced;
+    f->meta.stream = protocol::StreamKind::kEnhanced;
     f->meta.codec = codec;
-    f->meta.pixel_format = proto::PixelFormat::kRgb8;
+    f->meta.pixel_format = protocol::PixelFormat::kRgb8;
     f->meta.width_px = width;
     f->meta.height_px = height;
-    f->meta.row_stride_bytes = codec == proto::Codec::kRaw ? static_cast<std::uint32_t>(width * 3) : 0;
+    f->meta.row_stride_bytes = codec == protocol::Codec::kRaw ? static_cast<std::uint32_t>(width * 3) : 0;
     f->meta.output_sequence = seq;
     f->meta.capture_time_unix_ns = unix_ns();
     f->payload = payload;
@@ -329,13 +328,13 @@ int main(int argc, char** argv) {
 
   std::vector<RunResult> runs;
   runs.push_back(run_plain_tcp("anchor: plain TCP, raw", raw, seconds));
-  runs.push_back(run_sdk("depthcue, raw, closed loop", raw, proto::Codec::kRaw, w, h, 1, 0, seconds));
+  runs.push_back(run_sdk("depthcue, raw, closed loop", raw, protocol::Codec::kRaw, w, h, 1, 0, seconds));
   runs.push_back(run_plain_tcp("anchor: plain TCP, JPEG", jpeg, seconds));
-  runs.push_back(run_sdk("depthcue, JPEG, closed loop", jpeg, proto::Codec::kJpeg, w, h, 1, 0, seconds));
-  runs.push_back(run_sdk("depthcue, raw, 30 fps", raw, proto::Codec::kRaw, w, h, 1, 30, seconds));
-  runs.push_back(run_sdk("depthcue, JPEG, 30 fps", jpeg, proto::Codec::kJpeg, w, h, 1, 30, seconds));
-  runs.push_back(run_sdk("depthcue, JPEG, 4 clients x 30 fps", jpeg, proto::Codec::kJpeg, w, h, 4, 30, seconds));
-  runs.push_back(run_sdk("depthcue, raw, 4 clients x 30 fps", raw, proto::Codec::kRaw, w, h, 4, 30, seconds));
+  runs.push_back(run_sdk("depthcue, JPEG, closed loop", jpeg, protocol::Codec::kJpeg, w, h, 1, 0, seconds));
+  runs.push_back(run_sdk("depthcue, raw, 30 fps", raw, protocol::Codec::kRaw, w, h, 1, 30, seconds));
+  runs.push_back(run_sdk("depthcue, JPEG, 30 fps", jpeg, protocol::Codec::kJpeg, w, h, 1, 30, seconds));
+  runs.push_back(run_sdk("depthcue, JPEG, 4 clients x 30 fps", jpeg, protocol::Codec::kJpeg, w, h, 4, 30, seconds));
+  runs.push_back(run_sdk("depthcue, raw, 4 clients x 30 fps", raw, protocol::Codec::kRaw, w, h, 4, 30, seconds));
 
   if (json_out) {
     nlohmann::json j;

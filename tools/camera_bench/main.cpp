@@ -50,7 +50,6 @@
 namespace {
 
 using namespace depthcue;
-namespace proto = depthcue::protocol;
 using camera_bench::Json;
 using std::chrono::milliseconds;
 
@@ -172,8 +171,8 @@ int main(int argc, char** argv) {
   if (!(seconds >= 0) || !(warmup_s >= 0)) return usage("--seconds and --warmup-s must be >= 0");
   if (!(connect_timeout_s > 0) || !(first_frame_timeout_s > 0))
     return usage("--connect-timeout-s and --first-frame-timeout-s must be > 0");
-  proto::Codec codec;
-  if (Status s = proto::parse_codec(codec_name, &codec); !s.is_ok()) return usage("--codec: " + s.message());
+  protocol::Codec codec;
+  if (Status s = protocol::parse_codec(codec_name, &codec); !s.is_ok()) return usage("--codec: " + s.message());
   const bool t0_given = t0_ns != 0;
   if (!t0_given) t0_ns = start_ns;
 
@@ -231,20 +230,20 @@ int main(int argc, char** argv) {
     return finish(kUnreachable, "cannot connect to " + uri + " within " + seconds_text(connect_timeout_s) + " (" +
                                     std::to_string(attempts) + " attempts): " + st.to_string());
   }
-  const proto::DeviceInfo info = dev->info();
-  j["device"] = Json::parse(proto::to_json(info), nullptr, false);
-  if (codec == proto::Codec::kJpeg && !info.capabilities.has_codec(proto::Codec::kJpeg))
+  const protocol::DeviceInfo info = dev->info();
+  j["device"] = Json::parse(protocol::to_json(info), nullptr, false);
+  if (codec == protocol::Codec::kJpeg && !info.capabilities.has_codec(protocol::Codec::kJpeg))
     return finish(kOther, "the device offers no JPEG (a build without libjpeg-turbo): use --codec raw");
 
   // --- subscribe (callback mode: the receive time is the SDK's, our thread only waits) ---
   std::mutex mu;
   std::condition_variable cv;
   std::vector<std::unique_ptr<Stream>> streams;
-  auto add_stream = [&](proto::StreamKind kind) -> Status {
+  auto add_stream = [&](protocol::StreamKind kind) -> Status {
     auto s = std::make_unique<Stream>();
-    s->name = proto::to_string(kind);
-    if (kind == proto::StreamKind::kRawLeft) s->name = "raw_left";
-    proto::SubscribeOptions o;
+    s->name = protocol::to_string(kind);
+    if (kind == protocol::StreamKind::kRawLeft) s->name = "raw_left";
+    protocol::SubscribeOptions o;
     o.stream = kind;
     o.codec = codec;
     o.jpeg_quality = jpeg_quality;
@@ -265,9 +264,9 @@ int main(int argc, char** argv) {
     streams.push_back(std::move(s));
     return Status();
   };
-  if (Status e = add_stream(proto::StreamKind::kEnhanced); !e.is_ok()) return finish(kOther, e.message());
+  if (Status e = add_stream(protocol::StreamKind::kEnhanced); !e.is_ok()) return finish(kOther, e.message());
   if (raw_left)
-    if (Status e = add_stream(proto::StreamKind::kRawLeft); !e.is_ok()) return finish(kOther, e.message());
+    if (Status e = add_stream(protocol::StreamKind::kRawLeft); !e.is_ok()) return finish(kOther, e.message());
   camera_bench::StreamTally& enh = streams.front()->tally;
 
   // --- wait: the first frame, the first frame with depth cues, then the window ---
@@ -324,9 +323,9 @@ int main(int argc, char** argv) {
   }
 
   // --- the device's own view, then the report ---
-  proto::Statistics stats;
+  protocol::Statistics stats;
   if (Status e = dev->get_statistics(&stats); e.is_ok())
-    j["statistics"] = Json::parse(proto::to_json(stats), nullptr, false);
+    j["statistics"] = Json::parse(protocol::to_json(stats), nullptr, false);
   else
     j["statistics_error"] = e.to_string();
   for (auto& s : streams) s->sub->cancel();  // no callback runs after this

@@ -44,7 +44,6 @@
 namespace {
 
 using namespace depthcue;
-namespace proto = depthcue::protocol;
 using nlohmann::json;
 
 enum Exit { kOk = 0, kOther = 1, kUsage = 2, kUnreachable = 3, kRefused = 4, kLocalFile = 5 };
@@ -63,7 +62,7 @@ int fail(Exit code, const std::string& message, StatusCode status = StatusCode::
   if (g.json) {
     json e = {{"ok", false},
               {"command", g.command},
-              {"error", {{"code", proto::to_string(proto::to_result(Status(status, "")).code)}, {"message", message}, {"exit", code}}}};
+              {"error", {{"code", protocol::to_string(protocol::to_result(Status(status, "")).code)}, {"message", message}, {"exit", code}}}};
     std::printf("%s\n", e.dump().c_str());
   }
   return code;
@@ -82,8 +81,8 @@ json parse(const std::string& s) { return json::parse(s); }
 // cannot be used is a local file error (exit 5).
 bool take_credentials(host::ConnectOptions* o, int* rc) {
   if (g.credentials.empty()) return true;
-  proto::Credential c;
-  Status s = proto::read_credential_file(g.credentials, &c);
+  protocol::Credential c;
+  Status s = protocol::read_credential_file(g.credentials, &c);
   if (!s.is_ok()) {
     *rc = fail(kLocalFile, "--credentials: " + s.message(), s.code());
     return false;
@@ -114,8 +113,8 @@ std::unique_ptr<host::Device> connect_or_fail(int* rc) {
 }
 
 // The value at a dotted path of the configuration's JSON, typed.
-json json_at(const proto::DeviceConfig& c, const std::string& path) {
-  json j = parse(proto::to_json(c, false));
+json json_at(const protocol::DeviceConfig& c, const std::string& path) {
+  json j = parse(protocol::to_json(c, false));
   std::size_t start = 0;
   while (start < path.size()) {
     const auto dot = path.find('.', start);
@@ -136,9 +135,9 @@ std::string fmt_ms(double v) {
 
 // ---------------------------------------------------------------------------
 int cmd_discover(int timeout_ms, const std::vector<std::string>& addresses, int port, bool usb_only) {
-  std::vector<proto::DiscoveredDevice> found;
+  std::vector<protocol::DiscoveredDevice> found;
   if (!usb_only) {
-    Status s = proto::discover(addresses, static_cast<std::uint16_t>(port), std::chrono::milliseconds(timeout_ms), &found);
+    Status s = protocol::discover(addresses, static_cast<std::uint16_t>(port), std::chrono::milliseconds(timeout_ms), &found);
     if (!s.is_ok()) return fail(s.code() == StatusCode::kInvalidArgument ? kUsage : kOther, s.message(), s.code());
   }
   // Cameras attached over USB (none probed with --address: those are network probes).
@@ -169,7 +168,7 @@ int cmd_discover(int timeout_ms, const std::vector<std::string>& addresses, int 
       list.push_back({{"model", d.identity.model},  // discovery tells no serial number or firmware (info does)
                       {"name", d.identity.name},
                       {"control_uri", d.control_uri},
-                      {"protocol", proto::version_string(d.protocol_major, d.protocol_minor)},
+                      {"protocol", protocol::version_string(d.protocol_major, d.protocol_minor)},
                       {"reply_from", d.reply_from}});
     json out = {{"ok", true}, {"devices", list}, {"usb_devices", ulist}};
     if (!usb_note.empty()) out["usb_note"] = usb_note;
@@ -178,7 +177,7 @@ int cmd_discover(int timeout_ms, const std::vector<std::string>& addresses, int 
     if (found.empty() && !usb_only) std::printf("no device answered within %d ms\n", timeout_ms);
     for (const auto& d : found)
       std::printf("%s  %s  \"%s\"  protocol %s\n", d.control_uri.c_str(), d.identity.model.c_str(),
-                  d.identity.name.c_str(), proto::version_string(d.protocol_major, d.protocol_minor).c_str());
+                  d.identity.name.c_str(), protocol::version_string(d.protocol_major, d.protocol_minor).c_str());
     if (addresses.empty() && usb.empty() && usb_note.empty()) std::printf("no depthcue camera attached over USB\n");
     for (const auto& c : usb)
       std::printf("%s  %s%s\n", c.uri.c_str(), c.description.c_str(),
@@ -191,24 +190,24 @@ int cmd_info() {
   int rc = 0;
   auto dev = connect_or_fail(&rc);
   if (!dev) return rc;
-  proto::DeviceInfo i;
+  protocol::DeviceInfo i;
   Status s = dev->get_info(&i);  // a connection without a role is refused, naming the role
   if (!s.is_ok()) return fail_request(*dev, s);
   if (g.json) {
-    json j = parse(proto::to_json(i));
+    json j = parse(protocol::to_json(i));
     print_json({{"ok", true}, {"info", j}});
     return kOk;
   }
   std::printf("model:        %s\nserial:       %s\nname:         %s\nfirmware:     %s\nprotocol:     %s\n",
               i.identity.model.c_str(), i.identity.serial.c_str(), i.identity.name.c_str(),
-              i.identity.firmware_version.c_str(), proto::version_string(i.protocol_major, i.protocol_minor).c_str());
+              i.identity.firmware_version.c_str(), protocol::version_string(i.protocol_major, i.protocol_minor).c_str());
   std::printf("source:       %s%s\nsize:         %dx%d @ %.3g fps\nbackend:      %s\n", i.source.c_str(),
               i.source_is_test ? " (test source)" : "", i.width_px, i.height_px, i.nominal_fps, i.backend.c_str());
   std::printf("camera model: f = %.6g px, B = %.6g m (%s)\n", i.camera.focal_length_px, i.camera.baseline_m,
               i.camera_from_source ? "from the source" : (i.camera.calibrated ? "configured, calibrated" : "default pair"));
   std::string codecs, streams;
-  for (auto c : i.capabilities.codecs) codecs += std::string(codecs.empty() ? "" : ", ") + proto::to_string(c);
-  for (auto s : i.capabilities.streams) streams += std::string(streams.empty() ? "" : ", ") + proto::to_string(s);
+  for (auto c : i.capabilities.codecs) codecs += std::string(codecs.empty() ? "" : ", ") + protocol::to_string(c);
+  for (auto s : i.capabilities.streams) streams += std::string(streams.empty() ? "" : ", ") + protocol::to_string(s);
   std::printf("streams:      %s\ncodecs:       %s\nconfig:       %s\n", streams.c_str(), codecs.c_str(),
               i.config_origin.c_str());
   return kOk;
@@ -218,41 +217,41 @@ int cmd_get(const std::string& key) {
   int rc = 0;
   auto dev = connect_or_fail(&rc);
   if (!dev) return rc;
-  proto::DeviceConfig c;
+  protocol::DeviceConfig c;
   std::uint64_t gen = 0;
   Status s = dev->get_config(&c, &gen);
   if (!s.is_ok()) return fail_request(*dev, s);
-  if (!key.empty() && !proto::is_config_path(key)) {
+  if (!key.empty() && !protocol::is_config_path(key)) {
     std::string t;
-    Status e = proto::get_value_text(c, key, &t);
+    Status e = protocol::get_value_text(c, key, &t);
     return fail(kUsage, e.message(), e.code());
   }
   if (g.json) {
-    if (key.empty()) print_json({{"ok", true}, {"generation", gen}, {"config", parse(proto::to_json(c, false))}});
+    if (key.empty()) print_json({{"ok", true}, {"generation", gen}, {"config", parse(protocol::to_json(c, false))}});
     else print_json({{"ok", true}, {"generation", gen}, {"path", key}, {"value", json_at(c, key)}});
     return kOk;
   }
-  if (!key.empty() && proto::is_config_path(key)) {
+  if (!key.empty() && protocol::is_config_path(key)) {
     bool leaf = false;
-    for (const auto& p : proto::config_leaf_paths()) leaf = leaf || p == key;
+    for (const auto& p : protocol::config_leaf_paths()) leaf = leaf || p == key;
     if (leaf) {
       std::string t;
-      (void)proto::get_value_text(c, key, &t);
+      (void)protocol::get_value_text(c, key, &t);
       std::printf("%s\n", t.c_str());
       return kOk;
     }
   }
   bool any = false;
-  for (const auto& p : proto::config_leaf_paths()) {
+  for (const auto& p : protocol::config_leaf_paths()) {
     if (!key.empty() && p.compare(0, key.size() + 1, key + ".") != 0) continue;
     std::string t;
-    (void)proto::get_value_text(c, p, &t);
+    (void)protocol::get_value_text(c, p, &t);
     std::printf("%s = %s\n", p.c_str(), t.c_str());
     any = true;
   }
   if (!any) {  // a field inside a whole value (calibration.left.fx)
     std::string t;
-    (void)proto::get_value_text(c, key, &t);
+    (void)protocol::get_value_text(c, key, &t);
     std::printf("%s\n", t.c_str());
     return kOk;
   }
@@ -260,8 +259,8 @@ int cmd_get(const std::string& key) {
   return kOk;
 }
 
-int apply(host::Device& dev, const proto::ConfigUpdate& u) {
-  proto::DeviceConfig after;
+int apply(host::Device& dev, const protocol::ConfigUpdate& u) {
+  protocol::DeviceConfig after;
   std::uint64_t gen = 0;
   std::vector<std::string> changed;
   Status s = dev.set_config(u, &after, &gen, &changed);
@@ -274,7 +273,7 @@ int apply(host::Device& dev, const proto::ConfigUpdate& u) {
     std::string list;
     for (const auto& p : changed) {
       std::string t;
-      (void)proto::get_value_text(after, p, &t);
+      (void)protocol::get_value_text(after, p, &t);
       list += (list.empty() ? "" : ", ") + p + " = " + t;
     }
     std::printf("generation %llu: %s\n", static_cast<unsigned long long>(gen), list.c_str());
@@ -283,9 +282,9 @@ int apply(host::Device& dev, const proto::ConfigUpdate& u) {
 }
 
 int cmd_set(const std::vector<std::string>& assignments, long long if_generation) {
-  proto::ConfigUpdate u;
+  protocol::ConfigUpdate u;
   for (const auto& a : assignments) {
-    Status s = proto::parse_assignment(a, &u);
+    Status s = protocol::parse_assignment(a, &u);
     if (!s.is_ok()) return fail(kUsage, s.message(), s.code());
   }
   if (if_generation >= 0) u.if_generation = static_cast<std::uint64_t>(if_generation);
@@ -316,14 +315,14 @@ int cmd_focus_show() {
   int rc = 0;
   auto dev = connect_or_fail(&rc);
   if (!dev) return rc;
-  proto::FocusStatus where;
+  protocol::FocusStatus where;
   Params p;
   Status s = dev->get_focus(&where, &p);
   if (!s.is_ok()) return fail_request(*dev, s);
-  proto::DeviceConfig c;
+  protocol::DeviceConfig c;
   c.params = p;
   std::string mode;
-  (void)proto::get_value_text(c, "focus.mode", &mode);
+  (void)protocol::get_value_text(c, "focus.mode", &mode);
   if (g.json) {
     json status = nullptr;
     if (where.known)
@@ -354,7 +353,7 @@ int cmd_focus(const std::string& what, const std::string& roi_text, bool roi_giv
     if (roi_given) return fail(kUsage, "--roi goes with focus nearest", StatusCode::kInvalidArgument);
     return cmd_focus_show();
   }
-  proto::ConfigUpdate u;
+  protocol::ConfigUpdate u;
   if (what == "nearest") {
     std::optional<FocusRoi> roi;
     if (roi_given) {
@@ -367,9 +366,9 @@ int cmd_focus(const std::string& what, const std::string& roi_text, bool roi_giv
     u.focus_nearest(roi);
   } else {
     if (roi_given) return fail(kUsage, "--roi goes with focus nearest", StatusCode::kInvalidArgument);
-    Status s = proto::parse_assignment("focus.distance_m=" + what, &u);
+    Status s = protocol::parse_assignment("focus.distance_m=" + what, &u);
     if (!s.is_ok()) return fail(kUsage, "METRES '" + what + "' is not a number (nor nearest or show)", s.code());
-    s = proto::parse_assignment("focus.mode=distance", &u);
+    s = protocol::parse_assignment("focus.mode=distance", &u);
     if (!s.is_ok()) return fail(kOther, s.message(), s.code());
   }
   int rc = 0;
@@ -383,7 +382,7 @@ int cmd_effect(const std::string& name, const std::string& state) {
   if (state == "on") on = true;
   else if (state == "off") on = false;
   else return fail(kUsage, "effect state '" + state + "' is not on or off", StatusCode::kInvalidArgument);
-  proto::ConfigUpdate u;
+  protocol::ConfigUpdate u;
   u.effect(name, on);  // an unknown effect goes to the device, which names it
   int rc = 0;
   auto dev = connect_or_fail(&rc);
@@ -450,9 +449,9 @@ void print_calibration(const stereo::StereoCalibration& c) {
 
 json calibration_json(const std::optional<stereo::StereoCalibration>& c) {
   if (!c) return nullptr;
-  proto::DeviceConfig d;
+  protocol::DeviceConfig d;
   d.calibration = c;
-  return parse(proto::to_json(d, false))["calibration"];
+  return parse(protocol::to_json(d, false))["calibration"];
 }
 
 int cmd_calibration_show() {
@@ -528,11 +527,11 @@ int cmd_calibration_load(const std::string& file, bool no_save) {
 
 int cmd_calibration_clear(bool no_save) { return install_calibration(std::nullopt, !no_save, json::object()); }
 
-void print_stats(const proto::Statistics& st) {
+void print_stats(const protocol::Statistics& st) {
   std::printf("uptime %.1f s | capture %.1f fps | processed %.1f fps | device latency %s ms | backend %s | "
               "disparity %s | camera %s | generation %llu\n",
               st.uptime_s, st.capture_fps, st.processed_fps, fmt_ms(st.device_latency_mean_ms).c_str(),
-              st.backend.c_str(), proto::to_string(st.disparity_source), st.camera_connected ? "connected" : "LOST",
+              st.backend.c_str(), protocol::to_string(st.disparity_source), st.camera_connected ? "connected" : "LOST",
               static_cast<unsigned long long>(st.config_generation));
   std::printf("frames: captured %llu, processed %llu, dropped before processing %llu, failed %llu, dropped for "
               "slow clients %llu; queued %llu bytes (max %llu)\n",
@@ -573,7 +572,7 @@ void print_stats(const proto::Statistics& st) {
     std::printf("  client %s \"%s\" (%.0f s)\n", c.peer.c_str(), c.client_name.c_str(), c.connected_s);
     for (const auto& s : c.subscriptions)
       std::printf("    subscription %u %s/%s: sent %llu, dropped %llu, queued %u/%u\n", s.subscription_id,
-                  proto::to_string(s.stream), proto::to_string(s.codec), static_cast<unsigned long long>(s.frames_sent),
+                  protocol::to_string(s.stream), protocol::to_string(s.codec), static_cast<unsigned long long>(s.frames_sent),
                   static_cast<unsigned long long>(s.frames_dropped), s.queued_frames, s.queue_depth);
   }
 }
@@ -584,11 +583,11 @@ int cmd_stats(bool watch, int interval_ms, int count) {
   if (!dev) return rc;
   for (int i = 0; watch ? (count <= 0 || i < count) : i < 1; ++i) {
     if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(interval_ms));
-    proto::Statistics st;
+    protocol::Statistics st;
     Status s = dev->get_statistics(&st);
     if (!s.is_ok()) return fail_request(*dev, s);
     if (g.json) {
-      print_json({{"ok", true}, {"statistics", parse(proto::to_json(st))}});
+      print_json({{"ok", true}, {"statistics", parse(protocol::to_json(st))}});
     } else {
       if (watch) std::printf("---\n");
       print_stats(st);
@@ -599,13 +598,13 @@ int cmd_stats(bool watch, int interval_ms, int count) {
 }
 
 int cmd_snapshot(const std::string& file, const std::string& stream_name) {
-  proto::StreamKind stream;
-  Status s = proto::parse_stream_kind(stream_name, &stream);
+  protocol::StreamKind stream;
+  Status s = protocol::parse_stream_kind(stream_name, &stream);
   if (!s.is_ok()) return fail(kUsage, s.message(), s.code());
   int rc = 0;
   auto dev = connect_or_fail(&rc);
   if (!dev) return rc;
-  proto::Codec codec;
+  protocol::Codec codec;
   s = host::choose_frame_format(file, stream, dev->info().capabilities, &codec);
   if (!s.is_ok()) return fail(kUsage, s.message(), s.code());
   host::Frame f;
@@ -613,10 +612,10 @@ int cmd_snapshot(const std::string& file, const std::string& stream_name) {
   if (!s.is_ok()) return fail_request(*dev, s);
   s = host::write_frame(f, file);
   if (!s.is_ok()) return fail(kLocalFile, s.message(), s.code());
-  if (g.json) print_json({{"ok", true}, {"file", file}, {"frame", parse(proto::to_json(f.meta))}});
+  if (g.json) print_json({{"ok", true}, {"file", file}, {"frame", parse(protocol::to_json(f.meta))}});
   else
-    std::printf("wrote %s: %s %dx%d %s, frame %llu, generation %llu%s\n", file.c_str(), proto::to_string(stream),
-                f.meta.width_px, f.meta.height_px, proto::to_string(f.meta.codec),
+    std::printf("wrote %s: %s %dx%d %s, frame %llu, generation %llu%s\n", file.c_str(), protocol::to_string(stream),
+                f.meta.width_px, f.meta.height_px, protocol::to_string(f.meta.codec),
                 static_cast<unsigned long long>(f.meta.output_sequence),
                 static_cast<unsigned long long>(f.meta.config_generation),
                 f.meta.stale ? " (STALE: the camera is lost; this is the last good frame)" : "");
@@ -633,8 +632,8 @@ struct RecordCodec {
 
 int cmd_record(const std::string& dir, int frames, const std::string& stream_name, const std::string& codec_name,
                const RecordCodec& rc_codec) {
-  proto::StreamKind stream;
-  Status s = proto::parse_stream_kind(stream_name, &stream);
+  protocol::StreamKind stream;
+  Status s = protocol::parse_stream_kind(stream_name, &stream);
   if (!s.is_ok()) return fail(kUsage, s.message(), s.code());
   if (frames < 1 || frames > 1000000) return fail(kUsage, "--frames must be in [1, 1000000]", StatusCode::kInvalidArgument);
   struct stat st {};
@@ -643,24 +642,24 @@ int cmd_record(const std::string& dir, int frames, const std::string& stream_nam
   int rc = 0;
   auto dev = connect_or_fail(&rc);
   if (!dev) return rc;
-  proto::SubscribeOptions o;
+  protocol::SubscribeOptions o;
   o.stream = stream;
-  o.queue_depth = proto::kMaxQueueDepth;
-  if (stream == proto::StreamKind::kDisparity) {
-    o.codec = proto::Codec::kRaw;
+  o.queue_depth = protocol::kMaxQueueDepth;
+  if (stream == protocol::StreamKind::kDisparity) {
+    o.codec = protocol::Codec::kRaw;
   } else if (codec_name.empty()) {
-    o.codec = dev->info().capabilities.has_codec(proto::Codec::kJpeg) ? proto::Codec::kJpeg : proto::Codec::kRaw;
-  } else if (!(s = proto::parse_codec(codec_name, &o.codec)).is_ok()) {
+    o.codec = dev->info().capabilities.has_codec(protocol::Codec::kJpeg) ? protocol::Codec::kJpeg : protocol::Codec::kRaw;
+  } else if (!(s = protocol::parse_codec(codec_name, &o.codec)).is_ok()) {
     return fail(kUsage, s.message(), s.code());
   }
   o.jpeg_quality = rc_codec.jpeg_quality;
   o.h264_bitrate_kbps = rc_codec.h264_bitrate_kbps;
   o.h264_vbv_buffer_kbit = rc_codec.h264_vbv_buffer_kbit;
   o.h264_refresh_frames = rc_codec.h264_refresh_frames;
-  const bool h264 = o.codec == proto::Codec::kH264;
-  if (h264 && !dev->info().capabilities.has_codec(proto::Codec::kH264))
+  const bool h264 = o.codec == protocol::Codec::kH264;
+  if (h264 && !dev->info().capabilities.has_codec(protocol::Codec::kH264))
     return fail(kUsage, "--codec h264: the device does not offer H.264 (a build without x264)", StatusCode::kUnavailable);
-  const std::string ext = stream == proto::StreamKind::kDisparity ? ".pfm" : (o.codec == proto::Codec::kJpeg ? ".jpg" : ".ppm");
+  const std::string ext = stream == protocol::StreamKind::kDisparity ? ".pfm" : (o.codec == protocol::Codec::kJpeg ? ".jpg" : ".ppm");
   // H.264: one Annex-B file of every access unit in order (the device starts the
   // subscription on a keyframe with its SPS and PPS, so the file plays from its
   // first byte), written as stream.h264.part and renamed when complete.
@@ -686,7 +685,7 @@ int cmd_record(const std::string& dir, int frames, const std::string& stream_nam
       return fail(kUnreachable, "no frame for " + std::to_string(g.timeout_ms) + " ms after " + std::to_string(got) +
                                     " frames (" + dev->last_error() + ")",
                   StatusCode::kTimeout);
-    json line = parse(proto::to_json(f.meta));
+    json line = parse(protocol::to_json(f.meta));
     if (h264) {
       if (std::fwrite(f.payload.data(), 1, f.payload.size(), h264_file) != f.payload.size())
         return fail(kLocalFile, h264_path + ".part: write failed: " + std::strerror(errno), StatusCode::kIoError);
@@ -730,17 +729,17 @@ int cmd_record(const std::string& dir, int frames, const std::string& stream_nam
   return kOk;
 }
 
-const char* event_name(proto::Event::Kind k) {
+const char* event_name(protocol::Event::Kind k) {
   switch (k) {
-    case proto::Event::Kind::kCameraLost: return "camera_lost";
-    case proto::Event::Kind::kCameraBack: return "camera_back";
-    case proto::Event::Kind::kConfigChanged: return "config_changed";
-    case proto::Event::Kind::kStreamState: return "stream_state";
-    case proto::Event::Kind::kProcessingFault: return "processing_fault";
-    case proto::Event::Kind::kProcessingRecovered: return "processing_recovered";
-    case proto::Event::Kind::kFrozen: return "frozen";
-    case proto::Event::Kind::kLate: return "late";
-    case proto::Event::Kind::kStalled: return "stalled";
+    case protocol::Event::Kind::kCameraLost: return "camera_lost";
+    case protocol::Event::Kind::kCameraBack: return "camera_back";
+    case protocol::Event::Kind::kConfigChanged: return "config_changed";
+    case protocol::Event::Kind::kStreamState: return "stream_state";
+    case protocol::Event::Kind::kProcessingFault: return "processing_fault";
+    case protocol::Event::Kind::kProcessingRecovered: return "processing_recovered";
+    case protocol::Event::Kind::kFrozen: return "frozen";
+    case protocol::Event::Kind::kLate: return "late";
+    case protocol::Event::Kind::kStalled: return "stalled";
   }
   return "?";
 }
@@ -749,8 +748,8 @@ const char* event_name(proto::Event::Kind k) {
 // SDK's picture watch (frozen, late, stalled), then a summary of the frames.
 int cmd_watch(const std::string& stream_name, double duration_s, const host::PictureWatchOptions& limits,
               float rate_fps) {
-  proto::StreamKind stream;
-  Status s = proto::parse_stream_kind(stream_name, &stream);
+  protocol::StreamKind stream;
+  Status s = protocol::parse_stream_kind(stream_name, &stream);
   if (!s.is_ok()) return fail(kUsage, s.message(), s.code());
   if (!(s = host::validate(limits)).is_ok()) return fail(kUsage, s.message(), s.code());
   if (duration_s < 0 || duration_s > 86400)
@@ -769,11 +768,11 @@ int cmd_watch(const std::string& stream_name, double duration_s, const host::Pic
   if (!take_credentials(&o, &rc)) return rc;
   auto dev = host::Device::connect(g.device, o, &s);
   if (!dev) return fail_connect(s);
-  dev->set_event_callback([&](const proto::Event& e) {
+  dev->set_event_callback([&](const protocol::Event& e) {
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::lock_guard<std::mutex> lock(mu);
-    const bool watch_kind = e.kind == proto::Event::Kind::kFrozen || e.kind == proto::Event::Kind::kLate ||
-                            e.kind == proto::Event::Kind::kStalled;
+    const bool watch_kind = e.kind == protocol::Event::Kind::kFrozen || e.kind == protocol::Event::Kind::kLate ||
+                            e.kind == protocol::Event::Kind::kStalled;
     counts[std::string(event_name(e.kind)) + (watch_kind && !e.raised ? "_cleared" : "")]++;
     if (g.json) {
       json j = {{"event", event_name(e.kind)}, {"t_s", t}, {"time_unix_ns", e.time_unix_ns},
@@ -781,7 +780,7 @@ int cmd_watch(const std::string& stream_name, double duration_s, const host::Pic
       if (watch_kind) {
         j["raised"] = e.raised;
         j["subscription_id"] = e.subscription_id;
-        j["stream"] = proto::to_string(e.stream);
+        j["stream"] = protocol::to_string(e.stream);
         j["duration_ms"] = e.duration_ms;
       }
       print_json(j);
@@ -790,18 +789,18 @@ int cmd_watch(const std::string& stream_name, double duration_s, const host::Pic
     }
     std::fflush(stdout);
   });
-  proto::SubscribeOptions so;
+  protocol::SubscribeOptions so;
   so.stream = stream;
-  so.codec = stream != proto::StreamKind::kDisparity && dev->info().capabilities.has_codec(proto::Codec::kJpeg)
-                 ? proto::Codec::kJpeg
-                 : proto::Codec::kRaw;
+  so.codec = stream != protocol::StreamKind::kDisparity && dev->info().capabilities.has_codec(protocol::Codec::kJpeg)
+                 ? protocol::Codec::kJpeg
+                 : protocol::Codec::kRaw;
   so.max_rate_fps = rate_fps;
   auto sub = dev->subscribe(so, &s, 8);
   if (!sub) return fail_request(*dev, s);
   if (!g.json) {
     std::printf("watching %s (%s) of %s: frozen after %d frames / %lld ms, late above %lld ms, stalled after %lld ms "
                 "(0 = off), device clock %s%s\n",
-                proto::to_string(stream), proto::to_string(so.codec), g.device.c_str(), limits.frozen_frames,
+                protocol::to_string(stream), protocol::to_string(so.codec), g.device.c_str(), limits.frozen_frames,
                 static_cast<long long>(limits.frozen_after.count()), static_cast<long long>(limits.late_after.count()),
                 static_cast<long long>(limits.stalled_after.count()), host::to_string(limits.clock),
                 duration_s > 0 ? "" : "; until interrupted");
@@ -819,7 +818,7 @@ int cmd_watch(const std::string& stream_name, double duration_s, const host::Pic
     ++frames;
     plain += f.meta.plain;
     stale += f.meta.stale;
-    deadline += f.meta.plain_reason == proto::PlainReason::kDeadline;
+    deadline += f.meta.plain_reason == protocol::PlainReason::kDeadline;
     if (!f.meta.stale) max_age_ms = std::max(max_age_ms, f.age_ms());
   }
   const std::uint64_t dropped = sub->dropped_on_host();
@@ -852,14 +851,14 @@ const char* kStoreComment =
     "depthcue credentials store: the credentials depthcued accepts, one per line: KEY_ID ROLE SECRET.\n"
     "Keep it secret (mode 0600). Change it with depthcue-ctl credentials create|rotate|revoke.";
 
-std::string client_comment(const proto::Credential& c) {
-  return "depthcue credential " + c.key_id + " (role " + proto::to_string(c.role) +
+std::string client_comment(const protocol::Credential& c) {
+  return "depthcue credential " + c.key_id + " (role " + protocol::to_string(c.role) +
          "). Keep it secret (mode 0600).\nUse: depthcue-ctl --credentials FILE ... or DEPTHCUE_CREDENTIALS=FILE";
 }
 
 // The store's credentials; a missing store is empty when `may_be_missing`.
-int read_store(const std::string& store, bool may_be_missing, std::vector<proto::Credential>* list) {
-  Status s = proto::read_credentials_file(store, list);
+int read_store(const std::string& store, bool may_be_missing, std::vector<protocol::Credential>* list) {
+  Status s = protocol::read_credentials_file(store, list);
   if (s.code() == StatusCode::kNotFound && may_be_missing) {
     list->clear();
     return kOk;
@@ -868,28 +867,28 @@ int read_store(const std::string& store, bool may_be_missing, std::vector<proto:
   return kOk;
 }
 
-int write_files(const proto::Credential& c, const std::string& out, const std::string& store,
-                const std::vector<proto::Credential>& list) {
+int write_files(const protocol::Credential& c, const std::string& out, const std::string& store,
+                const std::vector<protocol::Credential>& list) {
   // The client's file first: a store that names a secret nobody holds is harmless.
-  Status s = proto::write_credentials_file(out, {c}, client_comment(c));
+  Status s = protocol::write_credentials_file(out, {c}, client_comment(c));
   if (!s.is_ok()) return fail(kLocalFile, "--out: " + s.message(), s.code());
-  s = proto::write_credentials_file(store, list, kStoreComment);
+  s = protocol::write_credentials_file(store, list, kStoreComment);
   if (!s.is_ok()) return fail(kLocalFile, "--store: " + s.message(), s.code());
   return kOk;
 }
 
 int cmd_credentials_create(const std::string& role_text, const std::string& key_id, const std::string& out,
                            const std::string& store, bool force) {
-  proto::Role role;
-  if (!proto::parse_role(role_text, &role).is_ok() || role == proto::Role::kNone)
+  protocol::Role role;
+  if (!protocol::parse_role(role_text, &role).is_ok() || role == protocol::Role::kNone)
     return fail(kUsage, "--role '" + role_text + "' is not viewer or installer", StatusCode::kInvalidArgument);
   struct stat st {};
   if (!force && ::lstat(out.c_str(), &st) == 0)
     return fail(kLocalFile, "--out: " + out + " exists (--force replaces it)", StatusCode::kFailedPrecondition);
-  std::vector<proto::Credential> list;
+  std::vector<protocol::Credential> list;
   if (int rc = read_store(store, true, &list); rc != kOk) return rc;
-  proto::Credential c;
-  Status s = proto::make_credential(role, key_id, &c);
+  protocol::Credential c;
+  Status s = protocol::make_credential(role, key_id, &c);
   if (!s.is_ok()) return fail(kUsage, "--key-id: " + s.message(), s.code());
   for (const auto& e : list)
     if (e.key_id == c.key_id)
@@ -899,44 +898,44 @@ int cmd_credentials_create(const std::string& role_text, const std::string& key_
   list.push_back(c);
   if (int rc = write_files(c, out, store, list); rc != kOk) return rc;
   if (g.json)
-    print_json({{"ok", true}, {"key_id", c.key_id}, {"role", proto::to_string(role)}, {"out", out}, {"store", store},
+    print_json({{"ok", true}, {"key_id", c.key_id}, {"role", protocol::to_string(role)}, {"out", out}, {"store", store},
                 {"credentials", list.size()}});
   else
     std::printf("created %s (role %s): the client's file is %s (mode 0600); %s holds %zu credential%s\n",
-                c.key_id.c_str(), proto::to_string(role), out.c_str(), store.c_str(), list.size(),
+                c.key_id.c_str(), protocol::to_string(role), out.c_str(), store.c_str(), list.size(),
                 list.size() == 1 ? "" : "s");
   return kOk;
 }
 
 int cmd_credentials_rotate(const std::string& key_id, const std::string& out, const std::string& store) {
-  std::vector<proto::Credential> list;
+  std::vector<protocol::Credential> list;
   if (int rc = read_store(store, false, &list); rc != kOk) return rc;
   auto it = std::find_if(list.begin(), list.end(), [&](const auto& e) { return e.key_id == key_id; });
   if (it == list.end())
     return fail(kUsage, "key " + key_id + " is not in " + store + " (credentials list names them)",
                 StatusCode::kNotFound);
-  proto::Credential c;
-  Status s = proto::make_credential(it->role, key_id, &c);
+  protocol::Credential c;
+  Status s = protocol::make_credential(it->role, key_id, &c);
   if (!s.is_ok()) return fail(kOther, s.message(), s.code());
   *it = c;
   if (int rc = write_files(c, out, store, list); rc != kOk) return rc;
   if (g.json)
-    print_json({{"ok", true}, {"key_id", key_id}, {"role", proto::to_string(c.role)}, {"out", out}, {"store", store}});
+    print_json({{"ok", true}, {"key_id", key_id}, {"role", protocol::to_string(c.role)}, {"out", out}, {"store", store}});
   else
     std::printf("rotated %s (role %s): the new secret is in %s; the old one is refused from the next connection on\n",
-                key_id.c_str(), proto::to_string(c.role), out.c_str());
+                key_id.c_str(), protocol::to_string(c.role), out.c_str());
   return kOk;
 }
 
 int cmd_credentials_revoke(const std::string& key_id, const std::string& store) {
-  std::vector<proto::Credential> list;
+  std::vector<protocol::Credential> list;
   if (int rc = read_store(store, false, &list); rc != kOk) return rc;
   const auto before = list.size();
   list.erase(std::remove_if(list.begin(), list.end(), [&](const auto& e) { return e.key_id == key_id; }), list.end());
   if (list.size() == before)
     return fail(kUsage, "key " + key_id + " is not in " + store + " (credentials list names them)",
                 StatusCode::kNotFound);
-  Status s = proto::write_credentials_file(store, list, kStoreComment);
+  Status s = protocol::write_credentials_file(store, list, kStoreComment);
   if (!s.is_ok()) return fail(kLocalFile, "--store: " + s.message(), s.code());
   if (g.json) print_json({{"ok", true}, {"key_id", key_id}, {"store", store}, {"credentials", list.size()}});
   else std::printf("revoked %s: refused from the next connection on; %s holds %zu\n", key_id.c_str(), store.c_str(),
@@ -945,23 +944,23 @@ int cmd_credentials_revoke(const std::string& key_id, const std::string& store) 
 }
 
 int cmd_credentials_list(const std::string& store) {
-  std::vector<proto::Credential> list;
+  std::vector<protocol::Credential> list;
   if (int rc = read_store(store, false, &list); rc != kOk) return rc;
   if (g.json) {
     json a = json::array();
-    for (const auto& c : list) a.push_back({{"key_id", c.key_id}, {"role", proto::to_string(c.role)}});
+    for (const auto& c : list) a.push_back({{"key_id", c.key_id}, {"role", protocol::to_string(c.role)}});
     print_json({{"ok", true}, {"store", store}, {"credentials", a}});
     return kOk;
   }
   std::printf("%s: %zu credential%s (secrets not shown)\n", store.c_str(), list.size(), list.size() == 1 ? "" : "s");
-  for (const auto& c : list) std::printf("  %s  %s\n", c.key_id.c_str(), proto::to_string(c.role));
+  for (const auto& c : list) std::printf("  %s  %s\n", c.key_id.c_str(), protocol::to_string(c.role));
   return kOk;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"depthcue-ctl " + std::string(proto::kSoftwareVersion) + ": configure and inspect a depthcue camera"};
+  CLI::App app{"depthcue-ctl " + std::string(protocol::kSoftwareVersion) + ": configure and inspect a depthcue camera"};
   app.require_subcommand(1);
   app.fallthrough();  // global options (--json, --device) also after the command
   const char* env = std::getenv("DEPTHCUE_DEVICE");
@@ -978,7 +977,7 @@ int main(int argc, char** argv) {
   app.add_flag("--json", g.json, "print the result (or the error) as one JSON object");
   app.add_option("--timeout-ms", g.timeout_ms, "request and frame timeout")->capture_default_str()->check(CLI::Range(100, 600000));
 
-  int discover_timeout = 1000, discover_port = proto::kDefaultDiscoveryPort;
+  int discover_timeout = 1000, discover_port = protocol::kDefaultDiscoveryPort;
   std::vector<std::string> discover_addresses;
   bool discover_usb_only = false;
   auto* discover = app.add_subcommand("discover", "find cameras by UDP broadcast (or at --address) and attached over USB");

@@ -59,7 +59,6 @@ extern char** environ;
 namespace {
 
 using namespace depthcue;
-namespace proto = depthcue::protocol;
 using Clock = std::chrono::steady_clock;
 
 std::atomic<bool> g_interrupted{false};
@@ -290,13 +289,13 @@ int main(int argc, char** argv) {
   const auto info = dev->info();
   std::printf("demo: connected to %s: %s %s, %s, backend %s\n", uri.c_str(), info.identity.model.c_str(),
               info.identity.serial.c_str(), info.source.c_str(), info.backend.c_str());
-  dev->set_event_callback([](const proto::Event& e) {
-    if (e.kind != proto::Event::Kind::kStreamState) std::printf("demo: event: %s\n", e.describe().c_str());
+  dev->set_event_callback([](const protocol::Event& e) {
+    if (e.kind != protocol::Event::Kind::kStreamState) std::printf("demo: event: %s\n", e.describe().c_str());
   });
   // The ball rolls 10 to 20 m away: focus on it first, on the near kerb later.
   if (Status f = dev->set_focus_distance_m(15.0f); !f.is_ok()) return fail("set focus: " + f.to_string());
 
-  const bool jpeg = info.capabilities.has_codec(proto::Codec::kJpeg);
+  const bool jpeg = info.capabilities.has_codec(protocol::Codec::kJpeg);
   const std::string ext = jpeg ? ".jpg" : ".ppm";
   HostStats hs;
   std::mutex pair_mu;
@@ -306,12 +305,12 @@ int main(int argc, char** argv) {
   int saved = 0;
   std::string save_error;
 
-  proto::SubscribeOptions eo;
-  eo.stream = proto::StreamKind::kEnhanced;
-  eo.codec = jpeg ? proto::Codec::kJpeg : proto::Codec::kRaw;
+  protocol::SubscribeOptions eo;
+  eo.stream = protocol::StreamKind::kEnhanced;
+  eo.codec = jpeg ? protocol::Codec::kJpeg : protocol::Codec::kRaw;
   eo.queue_depth = 4;
-  proto::SubscribeOptions ro = eo;
-  ro.stream = proto::StreamKind::kRawLeft;
+  protocol::SubscribeOptions ro = eo;
+  ro.stream = protocol::StreamKind::kRawLeft;
   auto on_raw = [&](const host::Frame& f) {
     std::lock_guard<std::mutex> lock(pair_mu);
     raw_by_seq[f.meta.output_sequence] = f;
@@ -359,7 +358,7 @@ int main(int argc, char** argv) {
   bool moved = false;
   std::uint64_t last_enh = 0;
   auto t_last = t0;
-  proto::Statistics st;
+  protocol::Statistics st;
   while (!g_interrupted.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1000));
     const double t = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -367,7 +366,7 @@ int main(int argc, char** argv) {
     if (!moved && t >= duration_s / 2) {
       moved = true;
       std::uint64_t gen = 0;
-      proto::ConfigUpdate u;
+      protocol::ConfigUpdate u;
       u.focus_distance_m(6.0f);
       if (Status f = dev->set_config(u, nullptr, &gen); f.is_ok())
         std::printf("demo: focus -> 6 m (configuration generation %llu)\n", static_cast<unsigned long long>(gen));
@@ -428,7 +427,7 @@ int main(int argc, char** argv) {
     }
   }
   host::Frame disp;
-  if (rc == 0 && dev->snapshot(proto::StreamKind::kDisparity, proto::Codec::kRaw, &disp).is_ok() &&
+  if (rc == 0 && dev->snapshot(protocol::StreamKind::kDisparity, protocol::Codec::kRaw, &disp).is_ok() &&
       host::write_frame(disp, out + "/disparity.pfm").is_ok())
     std::printf("demo: wrote %s/disparity.pfm (refined disparity, px)\n", out.c_str());
   if (!save_error.empty()) std::printf("demo: saving frames: %s\n", save_error.c_str());
@@ -437,7 +436,7 @@ int main(int argc, char** argv) {
     std::printf("demo: stereo matcher %s%s, disparity from %s, bad-2.0 against the ground truth %s\n",
                 st.matcher.empty() ? "none" : st.matcher.c_str(),
                 st.rectifying ? " on the rectified pair" : " (frames not rectified)",
-                proto::to_string(st.disparity_source),
+                protocol::to_string(st.disparity_source),
                 st.disparity_bad2_percent < 0 ? "unknown" : (std::to_string(st.disparity_bad2_percent).substr(0, 5) + " %").c_str());
   }
   if (first_frame_ns.load() > 0)
@@ -451,7 +450,7 @@ int main(int argc, char** argv) {
       so.unrectified = !rectified_camera;
       so.calibration_out = work + "/demo-calibration.yaml";
       double bad2 = -1;
-      Status m = matched_beside_truth(out, so, st.matcher, proto::StereoSettings{}.max_disparity_px, &bad2);
+      Status m = matched_beside_truth(out, so, st.matcher, protocol::StereoSettings{}.max_disparity_px, &bad2);
       if (m)
         std::printf("demo: wrote %s/matched_disparity.pfm beside %s/ground_truth.pfm%s (first frame, %s matcher "
                     "here: bad-2.0 %.1f %%)\n",
@@ -463,7 +462,7 @@ int main(int argc, char** argv) {
   }
   std::printf("demo: wrote %d enhanced frames (%s/enhanced_*%s)\n", saved, out.c_str(), ext.c_str());
   {
-    nlohmann::json summary = nlohmann::json::parse(proto::to_json(st));
+    nlohmann::json summary = nlohmann::json::parse(protocol::to_json(st));
     summary["demo"] = {{"uri", uri},
                        {"size", size},
                        {"duration_s", duration_s},

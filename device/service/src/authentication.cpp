@@ -10,7 +10,6 @@
 
 namespace depthcue::device {
 
-namespace proto = depthcue::protocol;
 using SteadyClock = std::chrono::steady_clock;
 
 const char* to_string(AccessPolicy p) {
@@ -52,9 +51,9 @@ void CredentialStore::refresh_locked() {
   if (read_once_ && st.st_ino == ino_ && static_cast<std::uint64_t>(st.st_size) == size_ && mtime == mtime_ns_ &&
       ctime == ctime_ns_)
     return;
-  std::vector<proto::Credential> list;
-  state_ = proto::read_credentials_file(path_, &list);
-  list_ = state_.is_ok() ? std::move(list) : std::vector<proto::Credential>{};
+  std::vector<protocol::Credential> list;
+  state_ = protocol::read_credentials_file(path_, &list);
+  list_ = state_.is_ok() ? std::move(list) : std::vector<protocol::Credential>{};
   read_once_ = true;
   ino_ = st.st_ino;
   size_ = static_cast<std::uint64_t>(st.st_size);
@@ -62,7 +61,7 @@ void CredentialStore::refresh_locked() {
   ctime_ns_ = ctime;
 }
 
-bool CredentialStore::find(const std::string& key_id, proto::Credential* out, std::string* why) {
+bool CredentialStore::find(const std::string& key_id, protocol::Credential* out, std::string* why) {
   std::lock_guard<std::mutex> lock(mu_);
   refresh_locked();
   if (!state_.is_ok()) {
@@ -146,12 +145,12 @@ int AuthThrottle::failures(const std::string& peer) const {
 // ---------------------------------------------------------------------------
 // Roles of requests
 
-proto::Role required_role(const v1::Request& r) {
+protocol::Role required_role(const v1::Request& r) {
   switch (r.command_case()) {
     case v1::Request::kSetConfig:
     case v1::Request::kSaveConfig:
     case v1::Request::kResetConfig:
-      return proto::Role::kInstaller;
+      return protocol::Role::kInstaller;
     case v1::Request::kGetInfo:
     case v1::Request::kGetConfig:
     case v1::Request::kGetStatistics:
@@ -161,7 +160,7 @@ proto::Role required_role(const v1::Request& r) {
     case v1::Request::COMMAND_NOT_SET:
       break;
   }
-  return proto::Role::kViewer;
+  return protocol::Role::kViewer;
 }
 
 const char* command_name(const v1::Request& r) {
@@ -180,14 +179,14 @@ const char* command_name(const v1::Request& r) {
   return "request";
 }
 
-Status role_refusal(const v1::Request& r, proto::Role have) {
-  const proto::Role need = required_role(r);
-  std::string text = std::string(command_name(r)) + " needs role " + proto::to_string(need) + "; this connection ";
-  if (have == proto::Role::kNone)
+Status role_refusal(const v1::Request& r, protocol::Role have) {
+  const protocol::Role need = required_role(r);
+  std::string text = std::string(command_name(r)) + " needs role " + protocol::to_string(need) + "; this connection ";
+  if (have == protocol::Role::kNone)
     text += "is unauthenticated and has no role (this listener needs credentials: depthcue-ctl --credentials FILE, "
             "or DEPTHCUE_CREDENTIALS=FILE)";
   else
-    text += std::string("is ") + proto::to_string(have) + " (credentials of role " + proto::to_string(need) +
+    text += std::string("is ") + protocol::to_string(have) + " (credentials of role " + protocol::to_string(need) +
             " are needed)";
   return {StatusCode::kPermissionDenied, text};
 }

@@ -17,7 +17,6 @@
 
 namespace depthcue::device {
 
-namespace proto = depthcue::protocol;
 
 namespace {
 
@@ -145,7 +144,7 @@ int ConfigStore::remove_stale_temporaries() {
 void ConfigStore::load() {
   std::vector<std::string> warnings;
   std::string origin;
-  proto::DeviceConfig loaded;
+  protocol::DeviceConfig loaded;
   // Saves cut short (kill -9 between the temporary file and its rename) leave
   // their temporary files behind; nothing else writes them, so at start-up
   // they are stale.
@@ -157,7 +156,7 @@ void ConfigStore::load() {
   } else {
     std::string text;
     Status s = read_text(config_path(), &text);
-    if (s.is_ok()) s = proto::persisted_config_from_json(text, &loaded);
+    if (s.is_ok()) s = protocol::persisted_config_from_json(text, &loaded);
     if (s.is_ok()) {
       origin = "saved (" + config_path() + ")";
     } else {
@@ -172,12 +171,12 @@ void ConfigStore::load() {
       }
       std::string lg;
       Status l = read_text(last_good_path(), &lg);
-      if (l.is_ok()) l = proto::persisted_config_from_json(lg, &loaded);
+      if (l.is_ok()) l = protocol::persisted_config_from_json(lg, &loaded);
       if (l.is_ok()) {
         origin = "last-good (" + why + "; using " + last_good_path() + ")";
         if (s.code() != StatusCode::kNotFound) warnings.push_back("using the last good configuration " + last_good_path());
       } else {
-        loaded = proto::DeviceConfig{};
+        loaded = protocol::DeviceConfig{};
         if (exists(last_good_path())) {
           warnings.push_back(last_good_path() + " is unusable too: " + l.message());
           origin = "defaults (" + why + "; " + last_good_path() + " is unusable: " + l.message() + ")";
@@ -210,7 +209,7 @@ void ConfigStore::load() {
     if (!v.is_ok()) {
       warnings.push_back("the loaded configuration is refused here (" + v.message() + "): using the defaults");
       origin = "defaults (loaded configuration refused: " + v.message() + ")";
-      loaded = proto::DeviceConfig{};
+      loaded = protocol::DeviceConfig{};
     }
   }
   auto snap = std::make_shared<ConfigSnapshot>();
@@ -249,10 +248,10 @@ void ConfigStore::set_listener(Listener l) {
   listener_ = std::move(l);
 }
 
-void ConfigStore::swap_in(const proto::DeviceConfig& next, std::vector<std::string>* changed,
+void ConfigStore::swap_in(const protocol::DeviceConfig& next, std::vector<std::string>* changed,
                           std::shared_ptr<const ConfigSnapshot>* result) {
   // Called with mu_ held.
-  std::vector<std::string> paths = proto::changed_paths(current_->config, next);
+  std::vector<std::string> paths = protocol::changed_paths(current_->config, next);
   if (!paths.empty()) {
     auto snap = std::make_shared<ConfigSnapshot>();
     snap->config = next;
@@ -278,10 +277,10 @@ Status ConfigStore::update(const Change& change, const std::uint64_t* if_generat
                                         ", the change was made against " + std::to_string(*if_generation) +
                                         ": read it again and retry"};
     }
-    proto::DeviceConfig next;
+    protocol::DeviceConfig next;
     std::string f;
     Status s = change(current_->config, &next, &f);
-    if (s.is_ok()) s = proto::validate(next, &f);
+    if (s.is_ok()) s = protocol::validate(next, &f);
     if (s.is_ok() && validator_) s = validator_(next, &f);
     if (!s.is_ok()) {
       if (field) *field = f;
@@ -302,10 +301,10 @@ Status ConfigStore::reset(const std::string& changed_by, std::shared_ptr<const C
   std::vector<std::string> changed;
   std::string field;
   return update(
-      [](const proto::DeviceConfig& current, proto::DeviceConfig* next, std::string*) {
+      [](const protocol::DeviceConfig& current, protocol::DeviceConfig* next, std::string*) {
         // The calibration belongs to the camera, not to the settings a reset
         // undoes: it stays (a `calibration` update without a value removes it).
-        *next = proto::DeviceConfig{};
+        *next = protocol::DeviceConfig{};
         next->calibration = current.calibration;
         return Status::ok();
       },
@@ -317,14 +316,14 @@ Status ConfigStore::save(std::string* path, std::uint64_t* generation) {
     return {StatusCode::kFailedPrecondition, "this device has no config folder (start depthcued with --config-dir)"};
   std::lock_guard<std::mutex> one_at_a_time(save_mu_);
   const auto snap = current();
-  const std::string json = proto::persisted_config_to_json(snap->config, utc_now_rfc3339());
+  const std::string json = protocol::persisted_config_to_json(snap->config, utc_now_rfc3339());
   Status s = write_file_durably(config_path(), json);
   if (!s.is_ok()) return s;
   // Read it back before it becomes the last good copy.
   std::string back;
-  proto::DeviceConfig check;
+  protocol::DeviceConfig check;
   s = read_text(config_path(), &back);
-  if (s.is_ok()) s = proto::persisted_config_from_json(back, &check);
+  if (s.is_ok()) s = protocol::persisted_config_from_json(back, &check);
   if (!s.is_ok()) return {StatusCode::kIoError, config_path() + " does not read back: " + s.message()};
   s = write_file_durably(last_good_path(), json);
   if (!s.is_ok()) return s;

@@ -19,7 +19,6 @@
 
 namespace depthcue::device {
 
-namespace proto = depthcue::protocol;
 using Clock = std::chrono::steady_clock;
 
 static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
@@ -150,7 +149,7 @@ FrameLoop::~FrameLoop() {
   stats_.set_capture_source(nullptr, "");  // before source_ goes
 }
 
-void FrameLoop::emit(proto::Event e) {
+void FrameLoop::emit(protocol::Event e) {
   e.time_unix_ns = capture::unix_now_ns();
   if (events_) events_(std::move(e));
 }
@@ -232,8 +231,8 @@ void FrameLoop::capture_main() {
   bool was_connected = connected_.load();
   std::string lost_reason = "the source did not start";
   if (!was_connected) {
-    proto::Event e;
-    e.kind = proto::Event::Kind::kCameraLost;
+    protocol::Event e;
+    e.kind = protocol::Event::Kind::kCameraLost;
     e.text = lost_reason;
     emit(e);
   }
@@ -258,11 +257,11 @@ void FrameLoop::capture_main() {
         was_connected = true;
         stats_.set_camera_connected(true);
         spdlog::info("camera back: {}", info_.description);
-        proto::Event e;
-        e.kind = proto::Event::Kind::kCameraBack;
+        protocol::Event e;
+        e.kind = protocol::Event::Kind::kCameraBack;
         e.text = info_.description;
         emit(e);
-        hub_.broadcast_state(proto::StreamStateKind::kResumed, "camera back");
+        hub_.broadcast_state(protocol::StreamStateKind::kResumed, "camera back");
       }
       stats_.frame_captured();
       in_flight_.fetch_add(1);
@@ -289,8 +288,8 @@ void FrameLoop::capture_main() {
       was_connected = false;
       stats_.set_camera_connected(false);
       spdlog::warn("camera lost: {}", reason);
-      proto::Event e;
-      e.kind = proto::Event::Kind::kCameraLost;
+      protocol::Event e;
+      e.kind = protocol::Event::Kind::kCameraLost;
       e.text = reason;
       emit(e);
       // The frames still in flight are live: they go out before the streams are
@@ -298,7 +297,7 @@ void FrameLoop::capture_main() {
       const auto until = Clock::now() + std::chrono::seconds(2);
       while (in_flight_.load() > 0 && !stop_.load() && Clock::now() < until)
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
-      hub_.broadcast_state(proto::StreamStateKind::kStalled, "camera lost: " + reason);
+      hub_.broadcast_state(protocol::StreamStateKind::kStalled, "camera lost: " + reason);
     }
   }
 }
@@ -337,10 +336,10 @@ void FrameLoop::init_main() {
       warm.right.fill(128);
       FrameWork w;
       w.frame = &warm;
-      w.disparity = *p->matcher() ? proto::DisparitySource::kMatcher : proto::DisparitySource::kNone;
+      w.disparity = *p->matcher() ? protocol::DisparitySource::kMatcher : protocol::DisparitySource::kNone;
       w.max_disparity_px = g.max_disparity_px;
       FrameResult r;
-      std::vector<proto::StageTiming> st;
+      std::vector<protocol::StageTiming> st;
       s = p->process(w, &r, &st);
     }
     if (p && s) {
@@ -358,8 +357,8 @@ void FrameLoop::init_main() {
     init_failed_.store(true);
     if (++init_failures_ == 1) {
       spdlog::error("frame processor ({}): {}: sending the plain picture, retrying", factory_.describe, s.message());
-      proto::Event e;
-      e.kind = proto::Event::Kind::kProcessingFault;
+      protocol::Event e;
+      e.kind = protocol::Event::Kind::kProcessingFault;
       e.text = "the depth-cue processing cannot start: " + s.message() + " (plain picture until it can)";
       emit(e);
     }
@@ -382,7 +381,7 @@ void FrameLoop::process_main() {
 }
 
 void FrameLoop::apply_config(const ConfigSnapshot& snap, int width, int height) {
-  const proto::DeviceConfig& cfg = snap.config;
+  const protocol::DeviceConfig& cfg = snap.config;
   FrameGeometry g = geometry_;
   g.width = width;
   g.height = height;
@@ -427,7 +426,7 @@ void FrameLoop::apply_config(const ConfigSnapshot& snap, int width, int height) 
   stats_.set_rectifying(static_cast<bool>(geometry_.maps));
 }
 
-bool FrameLoop::resolve_focus(Params* p, proto::FocusStatus* st) {
+bool FrameLoop::resolve_focus(Params* p, protocol::FocusStatus* st) {
   const double fb = static_cast<double>(p->camera.focal_length_px) * p->camera.baseline_m;
   st->known = true;
   if (p->focus_mode != FocusMode::kNearest) {
@@ -464,8 +463,8 @@ void FrameLoop::on_fault(const Status& s) {
   spdlog::error("frame processor ({}): {}: falling back to the plain picture and re-initialising",
                 processor_ ? processor_->kind() : "?", s.message());
   stats_.processing_fault(gpu);
-  proto::Event e;
-  e.kind = proto::Event::Kind::kProcessingFault;
+  protocol::Event e;
+  e.kind = protocol::Event::Kind::kProcessingFault;
   e.text = std::string(gpu ? "GPU fault: " : "processing fault: ") + s.message() +
            " (plain picture while the processing is re-initialised)";
   emit(e);
@@ -484,12 +483,12 @@ void FrameLoop::on_fault(const Status& s) {
 void FrameLoop::process_one(capture::CapturedFrame* f) {
   const std::int64_t start_ns = capture::steady_now_ns();
   const auto snap = config_.current();
-  const proto::DeviceConfig& cfg = snap->config;
+  const protocol::DeviceConfig& cfg = snap->config;
   const int w = f->left.width(), h = f->left.height();
   // The camera's picture as captured, before any stage touches it.
   const std::uint64_t content_hash = content_sample_hash(f->left.cview());
 
-  std::vector<proto::StageTiming> stages;
+  std::vector<protocol::StageTiming> stages;
   stages.reserve(FrameTimings::kMaxStages + 8);
   stages.push_back({"capture", to_us(f->source_ms)});
   stages.push_back({"queue", to_us(ms_between(f->capture_steady_ns, start_ns) - f->source_ms)});
@@ -547,8 +546,8 @@ void FrameLoop::process_one(capture::CapturedFrame* f) {
       recovering_ = false;
       stats_.processing_recovered();
       spdlog::info("frame processor back: enhanced frames again");
-      proto::Event e;
-      e.kind = proto::Event::Kind::kProcessingRecovered;
+      protocol::Event e;
+      e.kind = protocol::Event::Kind::kProcessingRecovered;
       e.text = std::string("enhanced frames again (") + processor_->kind() + " path re-initialised)";
       emit(e);
     }
@@ -556,26 +555,26 @@ void FrameLoop::process_one(capture::CapturedFrame* f) {
 
   // Disparity: the matcher, the source's ground truth, or none.
   const bool matcher = processor_ && *processor_->matcher() != '\0';
-  proto::DisparitySource want = cfg.stereo.source;
+  protocol::DisparitySource want = cfg.stereo.source;
   const bool has_pair = !f->right.empty() && f->right.width() == w && f->right.height() == h;
   const bool has_gt = !f->ground_truth.empty() && f->ground_truth.width() == w && f->ground_truth.height() == h;
-  if (want == proto::DisparitySource::kAuto)
-    want = (matcher && has_pair) ? proto::DisparitySource::kMatcher
-                                 : (has_gt ? proto::DisparitySource::kGroundTruth : proto::DisparitySource::kNone);
-  proto::DisparitySource used = want;
+  if (want == protocol::DisparitySource::kAuto)
+    want = (matcher && has_pair) ? protocol::DisparitySource::kMatcher
+                                 : (has_gt ? protocol::DisparitySource::kGroundTruth : protocol::DisparitySource::kNone);
+  protocol::DisparitySource used = want;
   std::string note;
-  if (used == proto::DisparitySource::kMatcher && processor_ && !(matcher && has_pair)) {
+  if (used == protocol::DisparitySource::kMatcher && processor_ && !(matcher && has_pair)) {
     note = matcher ? "the source delivers no right image" : "no stereo matcher is running";
-    used = has_gt ? proto::DisparitySource::kGroundTruth : proto::DisparitySource::kNone;
+    used = has_gt ? protocol::DisparitySource::kGroundTruth : protocol::DisparitySource::kNone;
   }
-  if (used == proto::DisparitySource::kGroundTruth && !has_gt) {
+  if (used == protocol::DisparitySource::kGroundTruth && !has_gt) {
     note = "the source has no ground truth";
-    used = proto::DisparitySource::kNone;
+    used = protocol::DisparitySource::kNone;
   }
   if (note != last_disparity_note_) {
     if (!note.empty())
-      spdlog::warn("disparity: {} wanted, but {}: using {}", proto::to_string(cfg.stereo.source), note,
-                   proto::to_string(used));
+      spdlog::warn("disparity: {} wanted, but {}: using {}", protocol::to_string(cfg.stereo.source), note,
+                   protocol::to_string(used));
     last_disparity_note_ = note;
   }
 
@@ -583,8 +582,8 @@ void FrameLoop::process_one(capture::CapturedFrame* f) {
   std::vector<OutputKey> wanted = hub_.wanted(wanted_at);
   bool want_refined = false, want_left = false;
   for (const auto& k : wanted) {
-    want_refined = want_refined || k.stream == proto::StreamKind::kDisparity;
-    want_left = want_left || k.stream == proto::StreamKind::kRawLeft;
+    want_refined = want_refined || k.stream == protocol::StreamKind::kDisparity;
+    want_left = want_left || k.stream == protocol::StreamKind::kRawLeft;
   }
   Job* job = &slot->job;
   *job = Job();
@@ -599,17 +598,17 @@ void FrameLoop::process_one(capture::CapturedFrame* f) {
     params.camera = rectified_camera_;
   else if (info_.calibration)
     params.camera = *info_.calibration;
-  proto::FocusStatus focus;
+  protocol::FocusStatus focus;
   const bool nearest = resolve_focus(&params, &focus);
 
   bool enhanced = false;
-  proto::PlainReason reason = !factory_.make ? proto::PlainReason::kNoProcessor
-                              : (recovering_ || init_failed_.load()) ? proto::PlainReason::kFault
-                                                                     : proto::PlainReason::kColdStart;
+  protocol::PlainReason reason = !factory_.make ? protocol::PlainReason::kNoProcessor
+                              : (recovering_ || init_failed_.load()) ? protocol::PlainReason::kFault
+                                                                     : protocol::PlainReason::kColdStart;
   if (processor_ && watched && Clock::now() >= exposure + options_.deadline) {
     // Already past the deadline before it starts (a long wait for the processor
     // or a slot): the plain picture at once.
-    reason = proto::PlainReason::kDeadline;
+    reason = protocol::PlainReason::kDeadline;
   } else if (processor_) {
     if (inject_fault_.exchange(false)) processor_->inject_fault();
     sleep_unless_stopping(inject_enhance_ms_.load());
@@ -623,7 +622,7 @@ void FrameLoop::process_one(capture::CapturedFrame* f) {
     // Mode nearest measures every frame's refined map (for the next frame's focus).
     work.want_refined = want_refined || nearest;
     work.want_rectified_left = want_left && geometry_.maps != nullptr;
-    work.want_matched = used == proto::DisparitySource::kMatcher && has_gt && options_.quality_every > 0 &&
+    work.want_matched = used == protocol::DisparitySource::kMatcher && has_gt && options_.quality_every > 0 &&
                         matched_frames_++ % static_cast<std::uint64_t>(options_.quality_every) == 0;
     const std::size_t n = stages.size();
     Status s = processor_->process(work, &slot->result, &stages);
@@ -640,7 +639,7 @@ void FrameLoop::process_one(capture::CapturedFrame* f) {
     } else {
       stages.resize(n);
       on_fault(s);
-      reason = proto::PlainReason::kFault;
+      reason = protocol::PlainReason::kFault;
     }
   }
   last_focus_status_ = focus;
@@ -676,16 +675,16 @@ void FrameLoop::process_one(capture::CapturedFrame* f) {
     job->plain_reason = reason;
     job->has_rectified_left = want_left && geometry_.maps != nullptr;
   }
-  stats_.set_disparity_source(job->plain ? proto::DisparitySource::kNone : used);
+  stats_.set_disparity_source(job->plain ? protocol::DisparitySource::kNone : used);
   stats_.set_focus(focus);
 
-  proto::FrameMeta& base = job->base;
+  protocol::FrameMeta& base = job->base;
   base.capture_sequence = f->sequence;
   base.capture_time_unix_ns = f->capture_time_unix_ns;
   base.width_px = w;
   base.height_px = h;
   base.config_generation = snap->generation;
-  base.disparity_source = job->plain ? proto::DisparitySource::kNone : used;
+  base.disparity_source = job->plain ? protocol::DisparitySource::kNone : used;
   base.plain = job->plain;
   base.plain_reason = job->plain_reason;
   base.content_hash = content_hash;
@@ -696,7 +695,7 @@ void FrameLoop::process_one(capture::CapturedFrame* f) {
 }
 
 Status FrameLoop::make_plain(const capture::CapturedFrame& f, const stereo::RectificationMaps* maps, Slot* slot,
-                             bool want_left, std::vector<proto::StageTiming>* stages) {
+                             bool want_left, std::vector<protocol::StageTiming>* stages) {
   const auto t = Clock::now();
   const int w = f.left.width(), h = f.left.height();
   ImageU8& out = slot->result.enhanced;
@@ -717,7 +716,7 @@ Status FrameLoop::make_plain(const capture::CapturedFrame& f, const stereo::Rect
 
 void FrameLoop::publish_job(Job* job) {
   std::lock_guard<std::mutex> lock(out_mu_);
-  if (job->plain_reason == proto::PlainReason::kDeadline) {
+  if (job->plain_reason == protocol::PlainReason::kDeadline) {
     if (!missing_deadline_)
       spdlog::warn("frame {}: the enhancement missed its deadline ({} ms after exposure): plain picture",
                    job->base.capture_sequence, static_cast<long long>(options_.deadline.count()));
@@ -744,8 +743,8 @@ void FrameLoop::failsafe_publish(const capture::CapturedFrame& f, const PlainCon
   const auto wanted_at = Clock::now();
   std::vector<OutputKey> wanted = hub_.wanted(wanted_at);
   bool want_left = false;
-  for (const auto& k : wanted) want_left = want_left || k.stream == proto::StreamKind::kRawLeft;
-  std::vector<proto::StageTiming> stages;
+  for (const auto& k : wanted) want_left = want_left || k.stream == protocol::StreamKind::kRawLeft;
+  std::vector<protocol::StageTiming> stages;
   stages.push_back({"capture", to_us(f.source_ms)});
   stages.push_back({"queue", to_us(ms_between(f.capture_steady_ns, start_ns) - f.source_ms)});
   Status s = make_plain(f, ctx.maps.get(), slot, want_left, &stages);
@@ -763,18 +762,18 @@ void FrameLoop::failsafe_publish(const capture::CapturedFrame& f, const PlainCon
   job->wanted_at = wanted_at;
   job->capture_steady_ns = f.capture_steady_ns;
   job->plain = true;
-  job->plain_reason = proto::PlainReason::kDeadline;
+  job->plain_reason = protocol::PlainReason::kDeadline;
   job->has_rectified_left = want_left;  // the raw stream is the plain picture (rectified where the maps are)
-  stats_.set_disparity_source(proto::DisparitySource::kNone);
-  proto::FrameMeta& base = job->base;
+  stats_.set_disparity_source(protocol::DisparitySource::kNone);
+  protocol::FrameMeta& base = job->base;
   base.capture_sequence = f.sequence;
   base.capture_time_unix_ns = f.capture_time_unix_ns;
   base.width_px = f.left.width();
   base.height_px = f.left.height();
   base.config_generation = ctx.generation;
-  base.disparity_source = proto::DisparitySource::kNone;
+  base.disparity_source = protocol::DisparitySource::kNone;
   base.plain = true;
-  base.plain_reason = proto::PlainReason::kDeadline;
+  base.plain_reason = protocol::PlainReason::kDeadline;
   base.content_hash = content_sample_hash(f.left.cview());
   base.focus = ctx.focus;
   base.stages = std::move(stages);
@@ -860,28 +859,28 @@ void FrameLoop::encode_main() {
     std::vector<std::pair<OutputKey, OutputFramePtr>> outputs;
     double encode_ms_total = 0;
     for (const auto& k : job->wanted) {
-      if (k.stream == proto::StreamKind::kDisparity && !job->has_refined) continue;  // plain: no disparity
+      if (k.stream == protocol::StreamKind::kDisparity && !job->has_refined) continue;  // plain: no disparity
       auto o = std::make_shared<OutputFrame>();
       o->meta = job->base;
       o->meta.stream = k.stream;
       o->meta.codec = k.codec;
       const auto t_enc = Clock::now();
       ImageView<const std::uint8_t> image = r.enhanced.cview();
-      if (k.stream == proto::StreamKind::kRawLeft)
+      if (k.stream == protocol::StreamKind::kRawLeft)
         image = job->has_rectified_left || !job->frame ? r.rectified_left.cview() : job->frame->left.cview();
       const char* stage = "encode";
-      if (k.stream == proto::StreamKind::kDisparity) {
-        o->meta.pixel_format = proto::PixelFormat::kDisparityF32;
+      if (k.stream == protocol::StreamKind::kDisparity) {
+        o->meta.pixel_format = protocol::PixelFormat::kDisparityF32;
         o->meta.row_stride_bytes = static_cast<std::uint32_t>(w * 4);
         pack_rows<float>(r.refined.cview(), o->payload);
         stage = "pack";
-      } else if (k.codec == proto::Codec::kRaw) {
-        o->meta.pixel_format = proto::PixelFormat::kRgb8;
+      } else if (k.codec == protocol::Codec::kRaw) {
+        o->meta.pixel_format = protocol::PixelFormat::kRgb8;
         o->meta.row_stride_bytes = static_cast<std::uint32_t>(w * 3);
         pack_rows<std::uint8_t>(image, o->payload);
         stage = "pack";
-      } else if (k.codec == proto::Codec::kH264) {
-        o->meta.pixel_format = proto::PixelFormat::kRgb8;
+      } else if (k.codec == protocol::Codec::kH264) {
+        o->meta.pixel_format = protocol::PixelFormat::kRgb8;
         o->meta.row_stride_bytes = 0;
 #if defined(DEPTHCUE_WITH_H264)
         Encoders::H264Output* slot = nullptr;
@@ -900,7 +899,7 @@ void FrameLoop::encode_main() {
         continue;  // not offered: capabilities list no H.264 in this build
 #endif
       } else {
-        o->meta.pixel_format = proto::PixelFormat::kRgb8;
+        o->meta.pixel_format = protocol::PixelFormat::kRgb8;
         o->meta.row_stride_bytes = 0;
 #if defined(DEPTHCUE_WITH_CODEC)
         Status e = encoders_->jpeg.encode(image, k.jpeg_quality, o->payload);
@@ -933,11 +932,11 @@ void FrameLoop::encode_main() {
       const double bad = stereo::bad_rate(r.matched, job->frame->ground_truth, 2.0f);
       stats_.set_disparity_quality(bad < 0 ? -1.0 : 100.0 * bad);
     }
-    std::vector<proto::StageTiming> stages = std::move(job->base.stages);
+    std::vector<protocol::StageTiming> stages = std::move(job->base.stages);
     stages.push_back({"encode", to_us(encode_ms_total)});
     const double latency = ms_between(job->capture_steady_ns, capture::steady_now_ns());
     stats_.frame_processed(stages, latency, job->plain);
-    if (job->plain_reason == proto::PlainReason::kDeadline) stats_.frame_deadline_missed();
+    if (job->plain_reason == protocol::PlainReason::kDeadline) stats_.frame_deadline_missed();
     in_flight_.fetch_sub(1);
     // The job lives in its slot: once the slot is back, the fail-safe or the
     // processing thread may take it and overwrite the job, so its frame is read first.

@@ -21,7 +21,6 @@
 
 namespace depthcue::device {
 
-namespace proto = depthcue::protocol;
 using Clock = std::chrono::steady_clock;
 
 namespace {
@@ -71,13 +70,13 @@ class HostProcessor final : public FrameProcessor {
     return Status::ok();
   }
 
-  Status process(const FrameWork& w, FrameResult* out, std::vector<proto::StageTiming>* stages) override {
+  Status process(const FrameWork& w, FrameResult* out, std::vector<protocol::StageTiming>* stages) override {
     if (fault_) {
       fault_ = false;
       return {StatusCode::kInternal, "host path: injected fault"};
     }
     const capture::CapturedFrame& f = *w.frame;
-    const bool pair = w.disparity == proto::DisparitySource::kMatcher;
+    const bool pair = w.disparity == protocol::DisparitySource::kMatcher;
     if (pair && !matcher_) return {StatusCode::kFailedPrecondition, "host path: no stereo matcher"};
     // Rectify (both views only where the matcher needs the right one).
     auto t = Clock::now();
@@ -111,7 +110,7 @@ class HostProcessor final : public FrameProcessor {
         stage = "temporal";
       }
       temporal_on_ = w.temporal;
-    } else if (w.disparity == proto::DisparitySource::kGroundTruth) {
+    } else if (w.disparity == protocol::DisparitySource::kGroundTruth) {
       disparity = f.ground_truth.cview();
     } else {
       if (none_.width() != f.left.width() || none_.height() != f.left.height()) {
@@ -177,17 +176,17 @@ class GpuProcessor final : public FrameProcessor {
     return Status::ok();
   }
 
-  Status process(const FrameWork& w, FrameResult* out, std::vector<proto::StageTiming>* stages) override {
+  Status process(const FrameWork& w, FrameResult* out, std::vector<protocol::StageTiming>* stages) override {
     const capture::CapturedFrame& f = *w.frame;
     const int width = f.left.width(), height = f.left.height();
     cuda::camera::GpuFrameInput in;
     in.left = f.left.cview();
     cuda::camera::DisparityMode mode = cuda::camera::DisparityMode::kNone;
-    if (w.disparity == proto::DisparitySource::kMatcher) {
+    if (w.disparity == protocol::DisparitySource::kMatcher) {
       if (!matcher_) return {StatusCode::kFailedPrecondition, "GPU path: no stereo matcher"};
       mode = cuda::camera::DisparityMode::kMatcher;
       in.right = f.right.cview();
-    } else if (w.disparity == proto::DisparitySource::kGroundTruth) {
+    } else if (w.disparity == protocol::DisparitySource::kGroundTruth) {
       mode = cuda::camera::DisparityMode::kGiven;
       in.disparity = f.ground_truth.cview();
     }

@@ -21,7 +21,6 @@
 
 namespace depthcue::device {
 
-namespace proto = depthcue::protocol;
 
 namespace {
 
@@ -30,7 +29,7 @@ namespace {
 class UsbAcceptor final : public StreamAcceptor {
  public:
   explicit UsbAcceptor(std::unique_ptr<usb::GadgetListener> l) : listener_(std::move(l)) {}
-  std::unique_ptr<proto::ByteStream> accept(std::chrono::milliseconds timeout, Status* status) override {
+  std::unique_ptr<protocol::ByteStream> accept(std::chrono::milliseconds timeout, Status* status) override {
     return listener_->accept(timeout, status);
   }
   void shutdown() override { listener_->shutdown(); }
@@ -90,8 +89,8 @@ Status check_listen_address(const std::string& spec) {
                                       "(device/usb needs linux/usb/functionfs.h and linux/aio_abi.h)"};
 #endif
   }
-  proto::TcpEndpoint ep;
-  Status s = proto::parse_tcp_uri(spec, &ep, true);
+  protocol::TcpEndpoint ep;
+  Status s = protocol::parse_tcp_uri(spec, &ep, true);
   if (!s.is_ok())
     return {s.code(), s.message() + (built_with_usb() ? " (a listen address is tcp://HOST:PORT, usb or usb:FFS_DIR)"
                                                       : " (a listen address is tcp://HOST:PORT)")};
@@ -105,11 +104,11 @@ protocol::DeviceIdentity default_identity(const capture::SourceInfo& source) {
   for (const char* p = host; *p; ++p) h = (h ^ static_cast<unsigned char>(*p)) * 16777619u;
   char serial[32];
   std::snprintf(serial, sizeof serial, "SIM-%08X", h);
-  proto::DeviceIdentity id;
+  protocol::DeviceIdentity id;
   const bool simulated = source.is_test || source.kind == "synthetic" || source.kind == "replay";
   id.model = simulated ? "depthcue-sim" : "depthcue-" + source.kind;
   id.serial = serial;
-  id.firmware_version = proto::kSoftwareVersion;
+  id.firmware_version = protocol::kSoftwareVersion;
   id.name = host;
   return id;
 }
@@ -127,7 +126,7 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
   // simulated scene's set-up): both delay the first picture.
   ProcessorChoice choice;
   choice.backend = options.backend;
-  choice.max_disparity_px = proto::StereoSettings{}.max_disparity_px;
+  choice.max_disparity_px = protocol::StereoSettings{}.max_disparity_px;
   struct Checked {
     ProcessorChoice choice;
     ProcessorFactory factory;
@@ -166,17 +165,17 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
 
   // The device's own check of every candidate configuration.
   auto fit = std::make_shared<CalibrationFitCheck>(svc->source_info_.width, svc->source_info_.height);
-  svc->config_.set_validator([has_stereo, has_gt, fit](const proto::DeviceConfig& c, std::string* field) {
+  svc->config_.set_validator([has_stereo, has_gt, fit](const protocol::DeviceConfig& c, std::string* field) {
     if (c.calibration) {
       if (Status s = fit->check(*c.calibration, field); !s.is_ok()) return s;
     }
-    if (c.stereo.source == proto::DisparitySource::kMatcher && !has_stereo) {
+    if (c.stereo.source == protocol::DisparitySource::kMatcher && !has_stereo) {
       *field = "stereo.source";
       return Status(StatusCode::kUnavailable,
                     "stereo.source = matcher: no stereo matcher is running (start depthcued with --stereo auto, "
                     "opencv, reference or cuda)");
     }
-    if (c.stereo.source == proto::DisparitySource::kGroundTruth && !has_gt) {
+    if (c.stereo.source == protocol::DisparitySource::kGroundTruth && !has_gt) {
       *field = "stereo.source";
       return Status(StatusCode::kUnavailable, "stereo.source = ground_truth: this source has no ground truth");
     }
@@ -198,7 +197,7 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
     std::string field;
     if (s.is_ok())
       s = svc->config_.update(
-          [&cal](const proto::DeviceConfig& cur, proto::DeviceConfig* next, std::string*) {
+          [&cal](const protocol::DeviceConfig& cur, protocol::DeviceConfig* next, std::string*) {
             *next = cur;
             next->calibration = cal;
             return Status::ok();
@@ -220,19 +219,19 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
   if (!options.identity.model.empty()) h.identity.model = options.identity.model;
   if (!options.identity.serial.empty()) h.identity.serial = options.identity.serial;
   if (!options.identity.name.empty()) h.identity.name = options.identity.name;
-  h.capabilities.streams = {proto::StreamKind::kEnhanced, proto::StreamKind::kDisparity, proto::StreamKind::kRawLeft};
-  h.capabilities.codecs = {proto::Codec::kRaw};
+  h.capabilities.streams = {protocol::StreamKind::kEnhanced, protocol::StreamKind::kDisparity, protocol::StreamKind::kRawLeft};
+  h.capabilities.codecs = {protocol::Codec::kRaw};
 #if defined(DEPTHCUE_WITH_CODEC)
-  h.capabilities.codecs.push_back(proto::Codec::kJpeg);
+  h.capabilities.codecs.push_back(protocol::Codec::kJpeg);
 #endif
 #if defined(DEPTHCUE_WITH_H264)
-  h.capabilities.codecs.push_back(proto::Codec::kH264);
+  h.capabilities.codecs.push_back(protocol::Codec::kH264);
 #endif
   h.capabilities.backends = {"cpu"};
   if (built_with_cuda()) h.capabilities.backends.push_back("cuda");
-  h.capabilities.disparity_sources = {proto::DisparitySource::kAuto};
-  if (has_gt) h.capabilities.disparity_sources.push_back(proto::DisparitySource::kGroundTruth);
-  if (has_stereo) h.capabilities.disparity_sources.push_back(proto::DisparitySource::kMatcher);
+  h.capabilities.disparity_sources = {protocol::DisparitySource::kAuto};
+  if (has_gt) h.capabilities.disparity_sources.push_back(protocol::DisparitySource::kGroundTruth);
+  if (has_stereo) h.capabilities.disparity_sources.push_back(protocol::DisparitySource::kMatcher);
   h.capabilities.max_message_bytes = options.server.limits.max_message_bytes;
   h.capabilities.max_chunk_bytes = options.server.limits.max_chunk_bytes;
   h.capabilities.max_frame_bytes = options.server.limits.max_frame_bytes;
@@ -258,15 +257,15 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
   Service* raw = svc.get();
   svc->loop_ = std::make_unique<FrameLoop>(
       std::move(source), std::move(factory), svc->config_, svc->hub_, svc->stats_,
-      [raw](proto::Event e) { raw->server_->broadcast(e); }, options.frame_loop);
-  svc->hub_.set_sent_listener([raw](const proto::FrameMeta& m) {
+      [raw](protocol::Event e) { raw->server_->broadcast(e); }, options.frame_loop);
+  svc->hub_.set_sent_listener([raw](const protocol::FrameMeta& m) {
     if (m.capture_time_unix_ns > 0 && !m.stale) raw->stats_.frame_sent((capture::unix_now_ns() - m.capture_time_unix_ns) / 1e6);
   });
   svc->config_.set_listener([raw](const ConfigSnapshot& snap, const std::vector<std::string>& paths,
                                   const std::string& who) {
     peer_log(spdlog::level::info, "configuration generation {} by {}: {} changed", snap.generation, who, paths.size());
-    proto::Event e;
-    e.kind = proto::Event::Kind::kConfigChanged;
+    protocol::Event e;
+    e.kind = protocol::Event::Kind::kConfigChanged;
     e.generation = snap.generation;
     e.paths = paths;
     e.text = who;
@@ -285,7 +284,7 @@ Status Service::start() {
     if (Status s = check_listen_address(spec); !s.is_ok()) return s;
   }
   bool have_tcp = false;
-  proto::TcpEndpoint ep;  // the first TCP listener's, for discovery
+  protocol::TcpEndpoint ep;  // the first TCP listener's, for discovery
   std::vector<std::string> uris;
   for (const auto& spec : specs) {
     Status s;
@@ -305,8 +304,8 @@ Status Service::start() {
       uris.push_back(usb_serial_uri(handshake_.identity.serial));
 #endif
     } else {
-      proto::TcpEndpoint at, bound;
-      s = proto::parse_tcp_uri(spec, &at, true);
+      protocol::TcpEndpoint at, bound;
+      s = protocol::parse_tcp_uri(spec, &at, true);
       std::unique_ptr<StreamAcceptor> a;
       if (s.is_ok()) a = make_tcp_acceptor(at, &s, &bound);
       if (a) {
@@ -332,7 +331,7 @@ Status Service::start() {
     spdlog::info("{}", notes_.back());
   } else if (options_.discovery_port >= 0) {
     Status d;
-    discovery_ = proto::DiscoveryResponder::start(ep.host, static_cast<std::uint16_t>(options_.discovery_port),
+    discovery_ = protocol::DiscoveryResponder::start(ep.host, static_cast<std::uint16_t>(options_.discovery_port),
                                                   handshake_.identity, ep.host, ep.port, &d);
     if (!discovery_) {
       spdlog::warn("discovery off: {}", d.message());
@@ -360,14 +359,14 @@ void Service::stop() {
   loop_->stop();  // waits for the frame being processed, if any
 }
 
-proto::TcpEndpoint Service::endpoint() const { return tcp_endpoint_; }
+protocol::TcpEndpoint Service::endpoint() const { return tcp_endpoint_; }
 
 std::vector<std::string> Service::listeners() const { return server_->listeners(); }
 
 std::uint16_t Service::discovery_port() const { return discovery_ ? discovery_->port() : 0; }
 
-proto::DeviceInfo Service::info() const {
-  proto::DeviceInfo d;
+protocol::DeviceInfo Service::info() const {
+  protocol::DeviceInfo d;
   d.identity = handshake_.identity;
   d.capabilities = handshake_.capabilities;
   d.source = source_info_.description;
@@ -383,13 +382,13 @@ proto::DeviceInfo Service::info() const {
   d.height_px = source_info_.height;
   d.nominal_fps = source_info_.nominal_fps;
   d.config_origin = config_.origin();
-  d.protocol_major = proto::kProtocolMajor;
-  d.protocol_minor = proto::kProtocolMinor;
+  d.protocol_major = protocol::kProtocolMajor;
+  d.protocol_minor = protocol::kProtocolMinor;
   return d;
 }
 
-proto::Statistics Service::statistics() const {
-  proto::Statistics s;
+protocol::Statistics Service::statistics() const {
+  protocol::Statistics s;
   stats_.snapshot(&s);
   s.config_generation = config_.current()->generation;
   s.connections = server_->statistics();
@@ -402,7 +401,7 @@ proto::Statistics Service::statistics() const {
 
 namespace {
 void set_result(v1::Response* resp, const Status& s, const std::string& field = {}) {
-  proto::to_proto(proto::to_result(s, field), resp->mutable_result());
+  protocol::to_proto(protocol::to_result(s, field), resp->mutable_result());
 }
 }  // namespace
 
@@ -410,13 +409,13 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
   const std::string who = conn.peer() + (conn.client_name().empty() ? "" : " (" + conn.client_name() + ")");
   switch (req.command_case()) {
     case v1::Request::kGetInfo: {
-      proto::to_proto(info(), resp->mutable_get_info());
+      protocol::to_proto(info(), resp->mutable_get_info());
       set_result(resp, Status::ok());
       return;
     }
     case v1::Request::kGetConfig: {
       const auto snap = config_.current();
-      proto::to_proto(snap->config, resp->mutable_get_config()->mutable_config());
+      protocol::to_proto(snap->config, resp->mutable_get_config()->mutable_config());
       resp->mutable_get_config()->set_generation(snap->generation);
       set_result(resp, Status::ok());
       return;
@@ -428,9 +427,9 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
       std::vector<std::string> changed;
       std::string field;
       Status s = config_.update(
-          [&set](const proto::DeviceConfig& cur, proto::DeviceConfig* next, std::string* f) {
+          [&set](const protocol::DeviceConfig& cur, protocol::DeviceConfig* next, std::string* f) {
             std::vector<std::string> ch;
-            return proto::apply_update(cur, set, next, &ch, f);
+            return protocol::apply_update(cur, set, next, &ch, f);
           },
           set.has_if_generation() ? &gen : nullptr, who, &after, &changed, &field);
       if (!s.is_ok()) {
@@ -439,7 +438,7 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
         return;
       }
       auto* r = resp->mutable_set_config();
-      proto::to_proto(after->config, r->mutable_config());
+      protocol::to_proto(after->config, r->mutable_config());
       r->set_generation(after->generation);
       for (const auto& p : changed) r->add_changed_paths(p);
       set_result(resp, Status::ok());
@@ -467,23 +466,23 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
         set_result(resp, s);
         return;
       }
-      proto::to_proto(after->config, resp->mutable_reset_config()->mutable_config());
+      protocol::to_proto(after->config, resp->mutable_reset_config()->mutable_config());
       resp->mutable_reset_config()->set_generation(after->generation);
       set_result(resp, Status::ok());
       return;
     }
     case v1::Request::kGetStatistics: {
-      proto::to_proto(statistics(), resp->mutable_get_statistics()->mutable_statistics());
+      protocol::to_proto(statistics(), resp->mutable_get_statistics()->mutable_statistics());
       set_result(resp, Status::ok());
       return;
     }
     case v1::Request::kSubscribe:
     case v1::Request::kSnapshot: {
-      proto::SubscribeOptions o;
+      protocol::SubscribeOptions o;
       std::string field;
       Status s;
       if (req.command_case() == v1::Request::kSubscribe) {
-        s = proto::from_proto(req.subscribe(), &o, &field);
+        s = protocol::from_proto(req.subscribe(), &o, &field);
       } else {
         v1::SubscribeRequest sr;
         sr.set_stream(req.snapshot().stream());
@@ -491,9 +490,9 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
         sr.set_jpeg_quality(req.snapshot().jpeg_quality());
         sr.set_queue_depth(1);
         sr.set_max_frames(1);
-        s = proto::from_proto(sr, &o, &field);
+        s = protocol::from_proto(sr, &o, &field);
         if (!field.empty()) field = "snapshot" + field.substr(field.find('.'));
-        if (s.is_ok() && o.codec == proto::Codec::kH264) {
+        if (s.is_ok() && o.codec == protocol::Codec::kH264) {
           field = "snapshot.codec";
           s = {StatusCode::kInvalidArgument,
                "snapshot.codec = h264 is not offered: one frame of an H.264 stream is no picture (use jpeg or raw)"};
@@ -502,8 +501,8 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
       if (s.is_ok() && !handshake_.capabilities.has_codec(o.codec)) {
         field = req.command_case() == v1::Request::kSubscribe ? "subscribe.codec" : "snapshot.codec";
         s = {StatusCode::kUnavailable,
-             field + " = " + proto::to_string(o.codec) + ": this build has no " +
-                 (o.codec == proto::Codec::kH264 ? "H.264 codec (x264, libavcodec)" : "JPEG codec (libjpeg-turbo)")};
+             field + " = " + protocol::to_string(o.codec) + ": this build has no " +
+                 (o.codec == protocol::Codec::kH264 ? "H.264 codec (x264, libavcodec)" : "JPEG codec (libjpeg-turbo)")};
       }
       std::uint32_t id = 0;
       if (s.is_ok()) s = conn.subscribe(o, &id, &field);
@@ -519,8 +518,8 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
         set_result(resp, s, field);
         return;
       }
-      peer_log(spdlog::level::info, "[{}] subscription {}: {} {}{}", conn.peer(), id, proto::to_string(o.stream),
-                   proto::to_string(o.codec), o.max_frames == 1 ? " (snapshot)" : "");
+      peer_log(spdlog::level::info, "[{}] subscription {}: {} {}{}", conn.peer(), id, protocol::to_string(o.stream),
+                   protocol::to_string(o.codec), o.max_frames == 1 ? " (snapshot)" : "");
       if (req.command_case() == v1::Request::kSubscribe) resp->mutable_subscribe()->set_subscription_id(id);
       else resp->mutable_snapshot()->set_subscription_id(id);
       set_result(resp, Status::ok());

@@ -31,7 +31,6 @@ namespace {
 
 using depthcue::Status;
 using depthcue::StatusCode;
-namespace proto = depthcue::protocol;
 
 thread_local std::string g_last_error;
 
@@ -81,13 +80,13 @@ void fill(const depthcue::host::Frame& f, depthcue_frame* out) {
   out->age_ms = f.age_ms();
 }
 
-Status subscribe_options(int stream, int codec, float rate, proto::SubscribeOptions* o) {
+Status subscribe_options(int stream, int codec, float rate, depthcue::protocol::SubscribeOptions* o) {
   if (stream < 1 || stream > 3)
     return {StatusCode::kInvalidArgument, "stream = " + std::to_string(stream) + " is not a depthcue_stream"};
   if (codec < 1 || codec > 3)
     return {StatusCode::kInvalidArgument, "codec = " + std::to_string(codec) + " is not a depthcue_codec"};
-  o->stream = static_cast<proto::StreamKind>(stream);
-  o->codec = static_cast<proto::Codec>(codec);
+  o->stream = static_cast<depthcue::protocol::StreamKind>(stream);
+  o->codec = static_cast<depthcue::protocol::Codec>(codec);
   o->max_rate_fps = rate;
   return Status::ok();
 }
@@ -133,7 +132,7 @@ depthcue_status depthcue_connect_with_credentials(const char* uri, const char* c
 
 const char* depthcue_role(depthcue_device* device) {
   if (!device) return "none";
-  return proto::to_string(device->dev->role());
+  return depthcue::protocol::to_string(device->dev->role());
 }
 
 void depthcue_disconnect(depthcue_device* device) { delete device; }
@@ -144,25 +143,25 @@ int depthcue_is_connected(depthcue_device* device) {
 
 depthcue_status depthcue_get_info_json(depthcue_device* device, char* buf, size_t cap, size_t* len) {
   if (!device) return null_arg("device");
-  return put_text(proto::to_json(device->dev->info()), buf, cap, len);
+  return put_text(depthcue::protocol::to_json(device->dev->info()), buf, cap, len);
 }
 
 depthcue_status depthcue_get_statistics_json(depthcue_device* device, char* buf, size_t cap, size_t* len) {
   if (!device) return null_arg("device");
-  proto::Statistics st;
+  depthcue::protocol::Statistics st;
   Status s = device->dev->get_statistics(&st);
   if (!s.is_ok()) return fail(s);
-  return put_text(proto::to_json(st), buf, cap, len);
+  return put_text(depthcue::protocol::to_json(st), buf, cap, len);
 }
 
 depthcue_status depthcue_get(depthcue_device* device, const char* path, char* buf, size_t cap, size_t* len) {
   if (!device) return null_arg("device");
   if (!path) return null_arg("path");
-  proto::DeviceConfig c;
+  depthcue::protocol::DeviceConfig c;
   Status s = device->dev->get_config(&c);
   if (!s.is_ok()) return fail(s);
   std::string text;
-  s = proto::get_value_text(c, path, &text);
+  s = depthcue::protocol::get_value_text(c, path, &text);
   if (!s.is_ok()) return fail(s);
   return put_text(text, buf, cap, len);
 }
@@ -222,7 +221,7 @@ depthcue_status depthcue_subscribe(depthcue_device* device, int stream, int code
   if (!device) return null_arg("device");
   if (!out) return null_arg("out");
   *out = nullptr;
-  proto::SubscribeOptions o;
+  depthcue::protocol::SubscribeOptions o;
   Status s = subscribe_options(stream, codec, max_rate_fps, &o);
   if (!s.is_ok()) return fail(s);
   auto sub = device->dev->subscribe(o, &s, host_queue_depth);
@@ -240,7 +239,7 @@ depthcue_status depthcue_subscribe_callback(depthcue_device* device, int stream,
   if (!out) return null_arg("out");
   if (!callback) return null_arg("callback");
   *out = nullptr;
-  proto::SubscribeOptions o;
+  depthcue::protocol::SubscribeOptions o;
   Status s = subscribe_options(stream, codec, max_rate_fps, &o);
   if (!s.is_ok()) return fail(s);
   auto sub = device->dev->subscribe(
@@ -283,7 +282,7 @@ depthcue_status depthcue_set_event_callback(depthcue_device* device, depthcue_ev
     device->dev->set_event_callback(nullptr);
     return fail(Status::ok());
   }
-  device->dev->set_event_callback([callback, user](const proto::Event& e) {
+  device->dev->set_event_callback([callback, user](const depthcue::protocol::Event& e) {
     const std::string description = e.describe();
     depthcue_event ce;
     ce.kind = static_cast<int>(e.kind) + 1;

@@ -10,7 +10,7 @@
 namespace depthcue::host {
 
 // ---------------------------------------------------------------------------
-Status DeviceImpl::open_stream(std::unique_ptr<proto::ByteStream>* out) {
+Status DeviceImpl::open_stream(std::unique_ptr<protocol::ByteStream>* out) {
   Status s;
 #if defined(DEPTHCUE_WITH_USB)
   if (target_.usb) {
@@ -24,33 +24,33 @@ Status DeviceImpl::open_stream(std::unique_ptr<proto::ByteStream>* out) {
     return Status::ok();
   }
 #endif
-  auto stream = proto::TcpStream::connect(target_.tcp, opt_.connect_timeout, &s);
+  auto stream = protocol::TcpStream::connect(target_.tcp, opt_.connect_timeout, &s);
   if (!stream) return s;
   *out = std::move(stream);
   return Status::ok();
 }
 
-Status DeviceImpl::open(std::unique_ptr<proto::ByteStream>* out, v1::HelloReply* reply) {
-  std::unique_ptr<proto::ByteStream> stream;
+Status DeviceImpl::open(std::unique_ptr<protocol::ByteStream>* out, v1::HelloReply* reply) {
+  std::unique_ptr<protocol::ByteStream> stream;
   Status s = open_stream(&stream);
   if (!s.is_ok()) return s;
   v1::Hello hello;
   hello.set_protocol_major(opt_.protocol_major);
   hello.set_protocol_minor(opt_.protocol_minor);
   hello.set_client_name(opt_.client_name);
-  const proto::Credential* cred = opt_.credentials ? &*opt_.credentials : nullptr;
+  const protocol::Credential* cred = opt_.credentials ? &*opt_.credentials : nullptr;
   std::string client_nonce;
   if (cred) {
-    s = proto::random_bytes(proto::kNonceBytes, &client_nonce);
+    s = protocol::random_bytes(protocol::kNonceBytes, &client_nonce);
     if (!s.is_ok()) return s;
     hello.mutable_auth()->set_key_id(cred->key_id);
     hello.mutable_auth()->set_client_nonce(client_nonce);
   }
-  proto::RecordWriter w(*stream, opt_.limits);
+  protocol::RecordWriter w(*stream, opt_.limits);
   s = w.write(MessageType::kHello, hello.SerializeAsString(), nullptr, 0, opt_.connect_timeout);
   if (!s.is_ok()) return s;
-  proto::RecordReader r(*stream, opt_.limits);
-  proto::RecordHeader h;
+  protocol::RecordReader r(*stream, opt_.limits);
+  protocol::RecordHeader h;
   std::string msg;
   auto next_record = [&]() -> Status {
     bool closed = false;
@@ -66,12 +66,12 @@ Status DeviceImpl::open(std::unique_ptr<proto::ByteStream>* out, v1::HelloReply*
   if (cred && h.type == MessageType::kAuthChallenge) {
     // The device's challenge: prove the secret without sending it.
     v1::AuthChallenge ch;
-    if (!ch.ParseFromString(msg) || ch.device_nonce().size() != proto::kNonceBytes)
+    if (!ch.ParseFromString(msg) || ch.device_nonce().size() != protocol::kNonceBytes)
       return {StatusCode::kBadFormat, uri_ + " sent an AUTH_CHALLENGE that does not parse"};
     device_nonce = ch.device_nonce();
     session_id = ch.session_id();
     v1::AuthResponse ar;
-    ar.set_client_proof(proto::auth_proof(cred->secret, proto::ProofSide::kClient, cred->key_id, client_nonce,
+    ar.set_client_proof(protocol::auth_proof(cred->secret, protocol::ProofSide::kClient, cred->key_id, client_nonce,
                                           device_nonce, session_id));
     s = w.write(MessageType::kAuthResponse, ar.SerializeAsString(), nullptr, 0, opt_.connect_timeout);
     if (!s.is_ok()) return s;
@@ -84,16 +84,16 @@ Status DeviceImpl::open(std::unique_ptr<proto::ByteStream>* out, v1::HelloReply*
     return {StatusCode::kUnavailable, uri_ + " refused the connection: " + g.reason().message()};
   }
   if (h.type != MessageType::kHelloReply || !reply->ParseFromString(msg))
-    return {StatusCode::kBadFormat, uri_ + " answered the handshake with " + proto::to_string(h.type)};
-  const proto::Result res = proto::from_proto(reply->result());
-  if (res.code == proto::ResultCode::kVersionMismatch)
+    return {StatusCode::kBadFormat, uri_ + " answered the handshake with " + protocol::to_string(h.type)};
+  const protocol::Result res = protocol::from_proto(reply->result());
+  if (res.code == protocol::ResultCode::kVersionMismatch)
     return {StatusCode::kFailedPrecondition, uri_ + " refused the handshake: " + res.message};
-  if (!res.ok()) return {proto::to_status(res).code(), uri_ + " refused the handshake: " + res.message};
+  if (!res.ok()) return {protocol::to_status(res).code(), uri_ + " refused the handshake: " + res.message};
   if (cred) {
     // The device proves it knows the secret too, and that the role is the one it granted.
     if (device_nonce.empty() || reply->session_id() != session_id ||
-        !proto::proofs_equal(reply->device_proof(),
-                             proto::auth_proof(cred->secret, proto::ProofSide::kDevice, cred->key_id, client_nonce,
+        !protocol::proofs_equal(reply->device_proof(),
+                             protocol::auth_proof(cred->secret, protocol::ProofSide::kDevice, cred->key_id, client_nonce,
                                                device_nonce, session_id, reply->role())))
       return {StatusCode::kPermissionDenied,
               uri_ + " did not prove that it knows the secret of key " + cred->key_id +
@@ -103,7 +103,7 @@ Status DeviceImpl::open(std::unique_ptr<proto::ByteStream>* out, v1::HelloReply*
   return Status::ok();
 }
 
-void DeviceImpl::adopt(std::unique_ptr<proto::ByteStream> stream, const v1::HelloReply& reply) {
+void DeviceImpl::adopt(std::unique_ptr<protocol::ByteStream> stream, const v1::HelloReply& reply) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (stop_) {  // shut down while this connection was being made: drop it
@@ -126,13 +126,13 @@ void DeviceImpl::adopt(std::unique_ptr<proto::ByteStream> stream, const v1::Hell
       std::lock_guard<std::mutex> l2(send_mu_);
       stream_epoch_ = epoch_;
     }
-    proto::from_proto(reply.identity(), &info_.identity);
-    proto::from_proto(reply.capabilities(), &info_.capabilities);
+    protocol::from_proto(reply.identity(), &info_.identity);
+    protocol::from_proto(reply.capabilities(), &info_.capabilities);
     info_.protocol_major = reply.protocol_major();
     info_.protocol_minor = reply.protocol_minor();
     // A device that names no role has none of the roles' checks: everything is allowed.
-    role_ = proto::Role::kInstaller;
-    if (!reply.role().empty() && !proto::parse_role(reply.role(), &role_).is_ok()) role_ = proto::Role::kNone;
+    role_ = protocol::Role::kInstaller;
+    if (!reply.role().empty() && !protocol::parse_role(reply.role(), &role_).is_ok()) role_ = protocol::Role::kNone;
     state_ = ConnectionState::kConnected;
     cb = conn_cb_;
   }
@@ -142,7 +142,7 @@ void DeviceImpl::adopt(std::unique_ptr<proto::ByteStream> stream, const v1::Hell
 }
 
 Status DeviceImpl::connect_first() {
-  std::unique_ptr<proto::ByteStream> stream;
+  std::unique_ptr<protocol::ByteStream> stream;
   v1::HelloReply reply;
   Status s = open(&stream, &reply);
   if (!s.is_ok()) return s;
@@ -161,14 +161,14 @@ Status DeviceImpl::connect_first() {
   watchdog_thread_ = std::thread([this] { watchdog_main(); });
   if (target_.usb && opt_.reconnect) start_usb_monitor();
   // The rest of the device description (not told to a connection without a role).
-  if (role() == proto::Role::kNone) return Status::ok();
+  if (role() == protocol::Role::kNone) return Status::ok();
   v1::Request req;
   req.mutable_get_info();
   v1::Response resp;
   s = call(req, &resp);
   if (!s.is_ok()) return s;
   std::lock_guard<std::mutex> lock(mu_);
-  proto::from_proto(resp.get_info(), &info_);
+  protocol::from_proto(resp.get_info(), &info_);
   return Status::ok();
 }
 
@@ -187,7 +187,7 @@ void DeviceImpl::shutdown() {
       v1::Goodbye g;
       g.mutable_reason()->set_code(v1::RESULT_CODE_OK);
       g.mutable_reason()->set_message("client closing");
-      proto::RecordWriter w(*stream_, opt_.limits);
+      protocol::RecordWriter w(*stream_, opt_.limits);
       (void)w.write(MessageType::kGoodbye, g.SerializeAsString(), nullptr, 0, milliseconds(200));
       stream_->shutdown();
     }
@@ -254,7 +254,7 @@ Status DeviceImpl::send(MessageType t, const std::string& msg, std::uint64_t epo
   std::lock_guard<std::mutex> lock(send_mu_);
   if (!stream_ || (epoch != 0 && epoch != stream_epoch_))
     return {StatusCode::kUnavailable, "not connected to " + uri_};
-  proto::RecordWriter w(*stream_, opt_.limits);
+  protocol::RecordWriter w(*stream_, opt_.limits);
   Status s = w.write(t, msg, nullptr, 0, opt_.request_timeout);
   if (s.is_ok()) last_send_ns_.store(unix_now_ns());
   else stream_->shutdown();  // the reader notices and reconnects
@@ -304,7 +304,7 @@ Status DeviceImpl::call(v1::Request& req, v1::Response* resp, milliseconds timeo
     return {StatusCode::kTimeout, "no response from " + uri_ + " within " + std::to_string(timeout.count()) + " ms"};
   }
   *resp = future.get();
-  return proto::to_status(proto::from_proto(resp->result()));
+  return protocol::to_status(protocol::from_proto(resp->result()));
 }
 
 // ---------------------------------------------------------------------------
@@ -330,7 +330,7 @@ void DeviceImpl::io_main() {
         usb_arrived_ = false;
       }
       backoff = std::min(backoff * 2, opt_.backoff_max);
-      std::unique_ptr<proto::ByteStream> stream;
+      std::unique_ptr<protocol::ByteStream> stream;
       v1::HelloReply reply;
       Status s = open(&stream, &reply);
       if (s.is_ok()) {
@@ -358,7 +358,7 @@ void DeviceImpl::io_main() {
 }
 
 std::string DeviceImpl::read_loop() {
-  proto::ByteStream* stream = nullptr;
+  protocol::ByteStream* stream = nullptr;
   milliseconds idle{10000}, heartbeat{1000};
   {
     std::lock_guard<std::mutex> lock(send_mu_);
@@ -367,8 +367,8 @@ std::string DeviceImpl::read_loop() {
     heartbeat = heartbeat_;
   }
   if (!stream) return "no connection";
-  proto::RecordReader reader(*stream, opt_.limits);
-  proto::FrameAssembler assembler;
+  protocol::RecordReader reader(*stream, opt_.limits);
+  protocol::FrameAssembler assembler;
   Frame pending_frame;
   auto last_rx = Clock::now();
   const milliseconds tick = std::min(heartbeat / 2, milliseconds(250));
@@ -383,7 +383,7 @@ std::string DeviceImpl::read_loop() {
       hb.set_time_unix_ns(unix_now_ns());
       (void)send(MessageType::kHeartbeat, hb.SerializeAsString(), 0);
     }
-    proto::RecordHeader h;
+    protocol::RecordHeader h;
     bool closed = false;
     const std::uint64_t before = reader.bytes_read();
     Status s = reader.read_header(&h, tick, &closed, idle);
@@ -431,7 +431,7 @@ std::string DeviceImpl::read_loop() {
           if (!fh.ParseFromString(msg)) return "FRAME header from " + uri_ + " does not parse";
           clock_.sample(fh.send_time_unix_ns(), header_unix_ns, header_steady_ns);
           Frame f;
-          s = proto::from_proto(fh, &f.meta, opt_.limits.max_frame_bytes);
+          s = protocol::from_proto(fh, &f.meta, opt_.limits.max_frame_bytes);
           if (s.is_ok()) s = assembler.begin(f.meta.payload_bytes, opt_.limits.max_frame_bytes);
           if (!s.is_ok()) return "bad frame from " + uri_ + ": " + s.message();
           pending_frame = std::move(f);
@@ -461,15 +461,15 @@ std::string DeviceImpl::read_loop() {
       case MessageType::kGoodbye: {
         v1::Goodbye g;
         g.ParseFromString(msg);
-        const proto::Result r = proto::from_proto(g.reason());
-        if (r.code == proto::ResultCode::kVersionMismatch) {
+        const protocol::Result r = protocol::from_proto(g.reason());
+        if (r.code == protocol::ResultCode::kVersionMismatch) {
           std::lock_guard<std::mutex> lock(mu_);
           state_ = ConnectionState::kFailed;
         }
         return uri_ + " said goodbye: " + r.message;
       }
       default:
-        return std::string("unexpected ") + proto::to_string(h.type) + " record from " + uri_;
+        return std::string("unexpected ") + protocol::to_string(h.type) + " record from " + uri_;
     }
   }
 }
@@ -524,7 +524,7 @@ void DeviceImpl::refresh_info_async() {
     auto self = weak.lock();
     if (!self || !r.has_get_info()) return;
     std::lock_guard<std::mutex> lock(self->mu_);
-    proto::from_proto(r.get_info(), &self->info_);
+    protocol::from_proto(r.get_info(), &self->info_);
   }, nullptr);
 }
 
@@ -537,7 +537,7 @@ void DeviceImpl::restore_subscriptions() {
   for (auto& s : subs) {
     if (!s->active.load() || s->ended.load()) continue;
     v1::Request req;
-    proto::to_proto(s->options, req.mutable_subscribe());
+    protocol::to_proto(s->options, req.mutable_subscribe());
     std::weak_ptr<SubscriptionState> ws = s;
     (void)send_request(req, [ws](const v1::Response& r) {
       auto st = ws.lock();
@@ -556,7 +556,7 @@ void DeviceImpl::deliver(Frame&& f) {
   }
   if (!target) return;  // a subscription just cancelled
   target->received.fetch_add(1);
-  std::vector<proto::Event> events;
+  std::vector<protocol::Event> events;
   {
     std::lock_guard<std::mutex> lock(target->watch_mu);
     if (target->watch) {
@@ -568,7 +568,7 @@ void DeviceImpl::deliver(Frame&& f) {
   raise(events);
 }
 
-void DeviceImpl::raise(std::vector<proto::Event>& events) {
+void DeviceImpl::raise(std::vector<protocol::Event>& events) {
   if (events.empty()) return;
   EventCallback cb;
   {
@@ -596,7 +596,7 @@ void DeviceImpl::watchdog_main() {
       if (state_ != ConnectionState::kConnected)
         why = std::string("the connection is ") + to_string(state_) + (last_error_.empty() ? "" : ": " + last_error_);
     }
-    std::vector<proto::Event> events;
+    std::vector<protocol::Event> events;
     const std::int64_t unix_ns = unix_now_ns(), steady_ns = steady_now_ns();
     for (auto& s : subs) {
       if (s->ended.load()) continue;
@@ -630,20 +630,20 @@ Status DeviceImpl::set_picture_watch(const PictureWatchOptions& o) {
 }
 
 void DeviceImpl::on_event(const v1::Event& pe) {
-  proto::Event e;
-  if (!proto::from_proto(pe, &e).is_ok()) return;  // a kind from a newer minor: ignored
+  protocol::Event e;
+  if (!protocol::from_proto(pe, &e).is_ok()) return;  // a kind from a newer minor: ignored
   EventCallback cb;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (e.kind == proto::Event::Kind::kStreamState &&
-        (e.state == proto::StreamStateKind::kStalled || e.state == proto::StreamStateKind::kResumed)) {
+    if (e.kind == protocol::Event::Kind::kStreamState &&
+        (e.state == protocol::StreamStateKind::kStalled || e.state == protocol::StreamStateKind::kResumed)) {
       for (auto& s : subs_) {
         if (s->server_id.load() != e.subscription_id) continue;
         std::lock_guard<std::mutex> l2(s->watch_mu);
-        s->device_stalled = e.state == proto::StreamStateKind::kStalled ? (e.text.empty() ? "stalled" : e.text) : "";
+        s->device_stalled = e.state == protocol::StreamStateKind::kStalled ? (e.text.empty() ? "stalled" : e.text) : "";
       }
     }
-    if (e.kind == proto::Event::Kind::kStreamState && e.state == proto::StreamStateKind::kEnded) {
+    if (e.kind == protocol::Event::Kind::kStreamState && e.state == protocol::StreamStateKind::kEnded) {
       for (auto& s : subs_) {
         if (s->server_id.load() == e.subscription_id) {
           s->ended.store(true);

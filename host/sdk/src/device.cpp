@@ -22,9 +22,9 @@ const char* to_string(ConnectionState s) {
 // Frame
 
 Status Frame::to_rgb(ImageU8* out) const {
-  if (meta.pixel_format != proto::PixelFormat::kRgb8)
-    return {StatusCode::kInvalidArgument, std::string("frame is ") + proto::to_string(meta.pixel_format) + ", not rgb8"};
-  if (meta.codec == proto::Codec::kRaw) {
+  if (meta.pixel_format != protocol::PixelFormat::kRgb8)
+    return {StatusCode::kInvalidArgument, std::string("frame is ") + protocol::to_string(meta.pixel_format) + ", not rgb8"};
+  if (meta.codec == protocol::Codec::kRaw) {
     out->resize(meta.width_px, meta.height_px, 3);
     const std::size_t row = static_cast<std::size_t>(meta.width_px) * 3;
     if (payload.size() < row * static_cast<std::size_t>(meta.height_px))
@@ -32,7 +32,7 @@ Status Frame::to_rgb(ImageU8* out) const {
     for (int y = 0; y < meta.height_px; ++y) std::memcpy(out->row(y), payload.data() + row * y, row);
     return Status::ok();
   }
-  if (meta.codec == proto::Codec::kH264)
+  if (meta.codec == protocol::Codec::kH264)
     return {StatusCode::kFailedPrecondition,
             "an H.264 frame is no picture alone (it refers to the frames before it): decode the subscription's "
             "frames in order with host::FrameDecoder"};
@@ -45,7 +45,7 @@ Status Frame::to_rgb(ImageU8* out) const {
 }
 
 Status Frame::to_disparity(ImageF* out) const {
-  if (meta.pixel_format != proto::PixelFormat::kDisparityF32 || meta.codec != proto::Codec::kRaw)
+  if (meta.pixel_format != protocol::PixelFormat::kDisparityF32 || meta.codec != protocol::Codec::kRaw)
     return {StatusCode::kInvalidArgument, "frame is not a raw disparity frame"};
   out->resize(meta.width_px, meta.height_px, 1);
   const std::size_t row = static_cast<std::size_t>(meta.width_px) * 4;
@@ -84,7 +84,7 @@ std::unique_ptr<Device> Device::connect(const std::string& uri, const ConnectOpt
     return nullptr;
 #endif
   } else {
-    st = proto::parse_tcp_uri(uri, &target.tcp);
+    st = protocol::parse_tcp_uri(uri, &target.tcp);
     if (!st.is_ok()) {
       st = {st.code(), st.message() + " (a device address is tcp://HOST:PORT, usb://VID:PID or usb://serial/SERIAL)"};
       return nullptr;
@@ -94,8 +94,8 @@ std::unique_ptr<Device> Device::connect(const std::string& uri, const ConnectOpt
   if (!st.is_ok()) return nullptr;
   ConnectOptions o = options;
   if (!o.credentials && !o.credentials_file.empty()) {
-    proto::Credential c;
-    st = proto::read_credential_file(o.credentials_file, &c);
+    protocol::Credential c;
+    st = protocol::read_credential_file(o.credentials_file, &c);
     if (!st.is_ok()) {
       st = {st.code(), "credentials: " + st.message()};
       return nullptr;
@@ -113,99 +113,99 @@ std::unique_ptr<Device> Device::connect(const std::string& uri, const ConnectOpt
 
 Device::~Device() { impl_->shutdown(); }
 
-proto::DeviceInfo Device::info() const { return impl_->info(); }
-proto::Role Device::role() const { return impl_->role(); }
+protocol::DeviceInfo Device::info() const { return impl_->info(); }
+protocol::Role Device::role() const { return impl_->role(); }
 
-Status Device::get_info(proto::DeviceInfo* out) {
+Status Device::get_info(protocol::DeviceInfo* out) {
   v1::Request req;
   req.mutable_get_info();
   v1::Response resp;
   Status s = impl_->call(req, &resp);
   if (!s.is_ok()) return s;
-  proto::from_proto(resp.get_info(), out);
+  protocol::from_proto(resp.get_info(), out);
   return Status::ok();
 }
 ConnectionState Device::state() const { return impl_->state(); }
 std::string Device::last_error() const { return impl_->last_error(); }
 std::uint64_t Device::reconnects() const { return impl_->reconnects(); }
 
-Status Device::get_config(proto::DeviceConfig* out, std::uint64_t* generation) {
+Status Device::get_config(protocol::DeviceConfig* out, std::uint64_t* generation) {
   v1::Request req;
   req.mutable_get_config();
   v1::Response resp;
   Status s = impl_->call(req, &resp);
   if (!s.is_ok()) return s;
-  s = proto::from_proto(resp.get_config().config(), out);
+  s = protocol::from_proto(resp.get_config().config(), out);
   if (s.is_ok() && generation) *generation = resp.get_config().generation();
   return s;
 }
 
-Status Device::set_config(const proto::ConfigUpdate& update, proto::DeviceConfig* after, std::uint64_t* generation,
+Status Device::set_config(const protocol::ConfigUpdate& update, protocol::DeviceConfig* after, std::uint64_t* generation,
                           std::vector<std::string>* changed) {
   v1::Request req;
-  proto::to_proto(update, req.mutable_set_config());
+  protocol::to_proto(update, req.mutable_set_config());
   v1::Response resp;
   Status s = impl_->call(req, &resp);
   if (!s.is_ok()) return s;
-  if (after) s = proto::from_proto(resp.set_config().config(), after);
+  if (after) s = protocol::from_proto(resp.set_config().config(), after);
   if (generation) *generation = resp.set_config().generation();
   if (changed) changed->assign(resp.set_config().changed_paths().begin(), resp.set_config().changed_paths().end());
   return s;
 }
 
 Status Device::set(const std::vector<std::string>& assignments, std::uint64_t* generation) {
-  proto::ConfigUpdate u;
+  protocol::ConfigUpdate u;
   for (const auto& a : assignments) {
-    Status s = proto::parse_assignment(a, &u);
+    Status s = protocol::parse_assignment(a, &u);
     if (!s.is_ok()) return s;
   }
   return set_config(u, nullptr, generation);
 }
 
-Status Device::set_focus_distance_m(float m) { return set_config(proto::ConfigUpdate().focus_distance_m(m)); }
-Status Device::set_focus_disparity_px(float px) { return set_config(proto::ConfigUpdate().focus_disparity_px(px)); }
+Status Device::set_focus_distance_m(float m) { return set_config(protocol::ConfigUpdate().focus_distance_m(m)); }
+Status Device::set_focus_disparity_px(float px) { return set_config(protocol::ConfigUpdate().focus_disparity_px(px)); }
 Status Device::set_focus_nearest(const std::optional<FocusRoi>& roi) {
-  return set_config(proto::ConfigUpdate().focus_nearest(roi));
+  return set_config(protocol::ConfigUpdate().focus_nearest(roi));
 }
-Status Device::set_focus_roi(const FocusRoi& roi) { return set_config(proto::ConfigUpdate().focus_roi(roi)); }
-Status Device::set_nearest_focus(const NearestFocus& s) { return set_config(proto::ConfigUpdate().nearest_focus(s)); }
-Status Device::get_focus(proto::FocusStatus* where, Params* settings) {
+Status Device::set_focus_roi(const FocusRoi& roi) { return set_config(protocol::ConfigUpdate().focus_roi(roi)); }
+Status Device::set_nearest_focus(const NearestFocus& s) { return set_config(protocol::ConfigUpdate().nearest_focus(s)); }
+Status Device::get_focus(protocol::FocusStatus* where, Params* settings) {
   if (settings) {
-    proto::DeviceConfig c;
+    protocol::DeviceConfig c;
     if (Status s = get_config(&c); !s.is_ok()) return s;
     *settings = c.params;
   }
-  proto::Statistics st;
+  protocol::Statistics st;
   if (Status s = get_statistics(&st); !s.is_ok()) return s;
   *where = st.focus;
   return Status::ok();
 }
-Status Device::set_effect(const std::string& effect, bool on) { return set_config(proto::ConfigUpdate().effect(effect, on)); }
-Status Device::set_aperture_mm(float mm) { return set_config(proto::ConfigUpdate().aperture_mm(mm)); }
-Status Device::set_contrast_gains(const std::vector<float>& g) { return set_config(proto::ConfigUpdate().contrast_gains(g)); }
-Status Device::set_usm_strength(float rho) { return set_config(proto::ConfigUpdate().usm_strength(rho)); }
-Status Device::set_desaturation_xi(float xi) { return set_config(proto::ConfigUpdate().desaturation_xi(xi)); }
-Status Device::set_levels(int n) { return set_config(proto::ConfigUpdate().levels(n)); }
+Status Device::set_effect(const std::string& effect, bool on) { return set_config(protocol::ConfigUpdate().effect(effect, on)); }
+Status Device::set_aperture_mm(float mm) { return set_config(protocol::ConfigUpdate().aperture_mm(mm)); }
+Status Device::set_contrast_gains(const std::vector<float>& g) { return set_config(protocol::ConfigUpdate().contrast_gains(g)); }
+Status Device::set_usm_strength(float rho) { return set_config(protocol::ConfigUpdate().usm_strength(rho)); }
+Status Device::set_desaturation_xi(float xi) { return set_config(protocol::ConfigUpdate().desaturation_xi(xi)); }
+Status Device::set_levels(int n) { return set_config(protocol::ConfigUpdate().levels(n)); }
 Status Device::set_refinement(Refinement mode, const std::optional<FillMedianParams>& fill_median) {
-  return set_config(proto::ConfigUpdate().refinement(mode, fill_median));
+  return set_config(protocol::ConfigUpdate().refinement(mode, fill_median));
 }
 Status Device::set_temporal_filter(bool on, const std::optional<TemporalFilterParams>& filter) {
-  return set_config(proto::ConfigUpdate().temporal(on, filter));
+  return set_config(protocol::ConfigUpdate().temporal(on, filter));
 }
 
 Status Device::get_calibration(std::optional<stereo::StereoCalibration>* out, std::uint64_t* generation) {
-  proto::DeviceConfig c;
+  protocol::DeviceConfig c;
   Status s = get_config(&c, generation);
   if (s.is_ok()) *out = c.calibration;
   return s;
 }
 
 Status Device::set_calibration(const stereo::StereoCalibration& calibration, std::uint64_t* generation) {
-  return set_config(proto::ConfigUpdate().calibration(calibration), nullptr, generation);
+  return set_config(protocol::ConfigUpdate().calibration(calibration), nullptr, generation);
 }
 
 Status Device::clear_calibration(std::uint64_t* generation) {
-  return set_config(proto::ConfigUpdate().calibration(std::nullopt), nullptr, generation);
+  return set_config(protocol::ConfigUpdate().calibration(std::nullopt), nullptr, generation);
 }
 
 Status Device::save(std::string* path) {
@@ -226,16 +226,16 @@ Status Device::reset(std::uint64_t* generation) {
   return s;
 }
 
-Status Device::get_statistics(proto::Statistics* out) {
+Status Device::get_statistics(protocol::Statistics* out) {
   v1::Request req;
   req.mutable_get_statistics();
   v1::Response resp;
   Status s = impl_->call(req, &resp);
-  if (s.is_ok()) proto::from_proto(resp.get_statistics().statistics(), out);
+  if (s.is_ok()) protocol::from_proto(resp.get_statistics().statistics(), out);
   return s;
 }
 
-std::unique_ptr<Subscription> Device::subscribe(const proto::SubscribeOptions& options, Status* status,
+std::unique_ptr<Subscription> Device::subscribe(const protocol::SubscribeOptions& options, Status* status,
                                                 int host_queue_depth) {
   Status local;
   Status& st = status ? *status : local;
@@ -249,7 +249,7 @@ std::unique_ptr<Subscription> Device::subscribe(const proto::SubscribeOptions& o
   return std::unique_ptr<Subscription>(new Subscription(impl_, s));
 }
 
-std::unique_ptr<Subscription> Device::subscribe(const proto::SubscribeOptions& options, FrameCallback callback,
+std::unique_ptr<Subscription> Device::subscribe(const protocol::SubscribeOptions& options, FrameCallback callback,
                                                 Status* status) {
   Status local;
   Status& st = status ? *status : local;
@@ -262,9 +262,9 @@ std::unique_ptr<Subscription> Device::subscribe(const proto::SubscribeOptions& o
   return std::unique_ptr<Subscription>(new Subscription(impl_, s));
 }
 
-Status Device::snapshot(proto::StreamKind stream, proto::Codec codec, Frame* out, milliseconds timeout,
+Status Device::snapshot(protocol::StreamKind stream, protocol::Codec codec, Frame* out, milliseconds timeout,
                         int jpeg_quality) {
-  proto::SubscribeOptions o;
+  protocol::SubscribeOptions o;
   o.stream = stream;
   o.codec = codec;
   o.jpeg_quality = jpeg_quality;
@@ -275,7 +275,7 @@ Status Device::snapshot(proto::StreamKind stream, proto::Codec codec, Frame* out
   if (!state) return s;
   auto sub = std::unique_ptr<Subscription>(new Subscription(impl_, state));
   if (!sub->next(out, timeout))
-    return {StatusCode::kTimeout, std::string("no ") + proto::to_string(stream) + " frame within " +
+    return {StatusCode::kTimeout, std::string("no ") + protocol::to_string(stream) + " frame within " +
                                       std::to_string(timeout.count()) + " ms"};
   return Status::ok();
 }

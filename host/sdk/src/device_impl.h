@@ -36,8 +36,7 @@
 
 namespace depthcue::host {
 
-namespace proto = depthcue::protocol;
-using proto::MessageType;
+using protocol::MessageType;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
@@ -50,10 +49,10 @@ inline std::int64_t steady_now_ns() {
 }
 
 struct SubscriptionState {
-  SubscriptionState(std::uint32_t id, const proto::SubscribeOptions& o, int depth)
+  SubscriptionState(std::uint32_t id, const protocol::SubscribeOptions& o, int depth)
       : client_id(id), options(o), queue(static_cast<std::size_t>(std::max(depth, 1)), OverflowPolicy::kDropOldest) {}
   const std::uint32_t client_id;
-  proto::SubscribeOptions options;
+  protocol::SubscribeOptions options;
   std::atomic<std::uint32_t> server_id{0};
   std::atomic<bool> active{false};     // subscribed once: restored after a reconnect
   std::atomic<bool> ended{false};
@@ -74,7 +73,7 @@ struct SubscriptionState {
 // address. Every reconnection opens the same kind of stream.
 struct Target {
   bool usb = false;
-  proto::TcpEndpoint tcp;
+  protocol::TcpEndpoint tcp;
 #if defined(DEPTHCUE_WITH_USB)
   usb::UsbAddress usb_address;
 #endif
@@ -92,15 +91,15 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
   Status call(v1::Request& req, v1::Response* resp, milliseconds timeout);
   Status call(v1::Request& req, v1::Response* resp) { return call(req, resp, opt_.request_timeout); }
 
-  std::shared_ptr<SubscriptionState> add_subscription(const proto::SubscribeOptions& o, int depth, FrameCallback cb,
+  std::shared_ptr<SubscriptionState> add_subscription(const protocol::SubscribeOptions& o, int depth, FrameCallback cb,
                                                       Status* status, bool snapshot = false);
   void cancel_subscription(const std::shared_ptr<SubscriptionState>& s);
 
-  proto::DeviceInfo info() const {
+  protocol::DeviceInfo info() const {
     std::lock_guard<std::mutex> lock(mu_);
     return info_;
   }
-  proto::Role role() const {
+  protocol::Role role() const {
     std::lock_guard<std::mutex> lock(mu_);
     return role_;
   }
@@ -129,9 +128,9 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
 
  private:
   using Done = std::function<void(const v1::Response&)>;
-  Status open(std::unique_ptr<proto::ByteStream>* stream, v1::HelloReply* reply);
-  Status open_stream(std::unique_ptr<proto::ByteStream>* stream);
-  void adopt(std::unique_ptr<proto::ByteStream> stream, const v1::HelloReply& reply);
+  Status open(std::unique_ptr<protocol::ByteStream>* stream, v1::HelloReply* reply);
+  Status open_stream(std::unique_ptr<protocol::ByteStream>* stream);
+  void adopt(std::unique_ptr<protocol::ByteStream> stream, const v1::HelloReply& reply);
   void start_usb_monitor();
   void io_main();
   std::string read_loop();  // returns why the connection ended
@@ -145,7 +144,7 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
   void post(std::function<void()> fn);
   void watchdog_main();
   /// Hands the picture watch's events to the event callback.
-  void raise(std::vector<proto::Event>& events);
+  void raise(std::vector<protocol::Event>& events);
 
   const std::string uri_;
   const Target target_;
@@ -155,8 +154,8 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
   std::condition_variable cv_;       // state changes, shutdown
   ConnectionState state_ = ConnectionState::kReconnecting;
   std::string last_error_;
-  proto::DeviceInfo info_;
-  proto::Role role_ = proto::Role::kNone;
+  protocol::DeviceInfo info_;
+  protocol::Role role_ = protocol::Role::kNone;
   std::uint64_t epoch_ = 0;          // connection number; 0 = none
   std::map<std::uint64_t, std::pair<std::uint64_t, Done>> pending_;  // id -> (epoch, done)
   std::uint64_t next_request_id_ = 1;
@@ -169,7 +168,7 @@ class DeviceImpl : public std::enable_shared_from_this<DeviceImpl> {
   bool usb_arrived_ = false;         // hotplug: a matching USB device came: retry now
 
   std::mutex send_mu_;               // the stream pointer and writes
-  std::unique_ptr<proto::ByteStream> stream_;
+  std::unique_ptr<protocol::ByteStream> stream_;
   std::string usb_port_;             // the USB device behind stream_ (bus-port path), "" if none
   std::uint64_t stream_epoch_ = 0;
   std::atomic<std::int64_t> last_send_ns_{0};

@@ -8,10 +8,9 @@
 
 namespace depthcue::host {
 
-namespace proto = depthcue::protocol;
 
 std::vector<codec::NalUnit> h264_nal_units(const Frame& f) {
-  if (f.meta.codec != proto::Codec::kH264) return {};
+  if (f.meta.codec != protocol::Codec::kH264) return {};
   return codec::split_annex_b(f.payload.data(), f.payload.size());
 }
 
@@ -32,10 +31,10 @@ void FrameDecoder::reset() {
 
 Status FrameDecoder::decode(const Frame& f, ImageU8* rgb, bool* got_picture) {
   *got_picture = false;
-  if (f.meta.pixel_format != proto::PixelFormat::kRgb8)
+  if (f.meta.pixel_format != protocol::PixelFormat::kRgb8)
     return {StatusCode::kInvalidArgument,
-            std::string("frame is ") + proto::to_string(f.meta.pixel_format) + ", not rgb8 (disparity: Frame::to_disparity)"};
-  if (f.meta.codec != proto::Codec::kH264) {
+            std::string("frame is ") + protocol::to_string(f.meta.pixel_format) + ", not rgb8 (disparity: Frame::to_disparity)"};
+  if (f.meta.codec != protocol::Codec::kH264) {
     Status s = f.to_rgb(rgb);
     if (s.is_ok()) {
       *got_picture = true;

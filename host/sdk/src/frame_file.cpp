@@ -15,7 +15,6 @@
 
 namespace depthcue::host {
 
-namespace proto = depthcue::protocol;
 
 namespace {
 bool is_jpeg(const std::string& ext) { return ext == ".jpg" || ext == ".jpeg"; }
@@ -39,25 +38,25 @@ Status write_rgb(const ImageU8& img, const std::string& path) {
 }
 }  // namespace
 
-Status choose_frame_format(const std::string& path, proto::StreamKind stream, const proto::Capabilities& device,
-                           proto::Codec* codec) {
+Status choose_frame_format(const std::string& path, protocol::StreamKind stream, const protocol::Capabilities& device,
+                           protocol::Codec* codec) {
   const std::string ext = io::lower_extension(path);
   if (ext == ".pfm") {
-    if (stream != proto::StreamKind::kDisparity)
+    if (stream != protocol::StreamKind::kDisparity)
       return {StatusCode::kInvalidArgument, path + ": .pfm holds disparity: use --stream disparity"};
-    *codec = proto::Codec::kRaw;
+    *codec = protocol::Codec::kRaw;
     return Status::ok();
   }
   if (ext != ".ppm" && ext != ".png" && !is_jpeg(ext))
     return {StatusCode::kInvalidArgument, path + ": unknown extension '" + ext + "' (use .jpg, .ppm, .png or .pfm)"};
-  if (stream == proto::StreamKind::kDisparity)
+  if (stream == protocol::StreamKind::kDisparity)
     return {StatusCode::kInvalidArgument, path + ": the disparity stream is written as .pfm"};
 #if !defined(DEPTHCUE_WITH_CV)
   if (ext == ".png") return {StatusCode::kUnavailable, path + ": this SDK was built without OpenCV: no PNG"};
 #endif
-  *codec = is_jpeg(ext) && device.has_codec(proto::Codec::kJpeg) ? proto::Codec::kJpeg : proto::Codec::kRaw;
+  *codec = is_jpeg(ext) && device.has_codec(protocol::Codec::kJpeg) ? protocol::Codec::kJpeg : protocol::Codec::kRaw;
 #if !defined(DEPTHCUE_WITH_CV) && !defined(DEPTHCUE_WITH_CODEC)
-  if (is_jpeg(ext) && *codec == proto::Codec::kRaw)
+  if (is_jpeg(ext) && *codec == protocol::Codec::kRaw)
     return {StatusCode::kUnavailable, path + ": the device sends no JPEG and this SDK cannot encode it"};
 #endif
   return Status::ok();
@@ -65,7 +64,7 @@ Status choose_frame_format(const std::string& path, proto::StreamKind stream, co
 
 Status write_frame(const Frame& f, const std::string& path) {
   const std::string ext = io::lower_extension(path);
-  if (f.meta.pixel_format == proto::PixelFormat::kDisparityF32) {
+  if (f.meta.pixel_format == protocol::PixelFormat::kDisparityF32) {
     if (ext != ".pfm") return {StatusCode::kInvalidArgument, path + ": a disparity frame is written as .pfm"};
     ImageF d;
     Status s = f.to_disparity(&d);
@@ -73,7 +72,7 @@ Status write_frame(const Frame& f, const std::string& path) {
     return io::write_pfm(path, d.cview());
   }
   if (ext == ".pfm") return {StatusCode::kInvalidArgument, path + ": .pfm holds disparity, this is an image frame"};
-  if (f.meta.codec == proto::Codec::kJpeg && is_jpeg(ext))
+  if (f.meta.codec == protocol::Codec::kJpeg && is_jpeg(ext))
     return io::write_file_atomically(path, f.payload.data(), f.payload.size());
   ImageU8 rgb;
   Status s = f.to_rgb(&rgb);

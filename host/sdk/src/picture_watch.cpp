@@ -5,7 +5,6 @@
 
 namespace depthcue::host {
 
-namespace proto = depthcue::protocol;
 
 const char* to_string(DeviceClock c) { return c == DeviceClock::kEstimated ? "estimated" : "synchronised"; }
 
@@ -64,16 +63,16 @@ void DeviceClockEstimator::reset() { *this = DeviceClockEstimator(); }
 
 // ---------------------------------------------------------------------------
 PictureWatch::PictureWatch(const PictureWatchOptions& options, std::uint32_t subscription_id,
-                           proto::StreamKind stream, float max_rate_fps, std::int64_t start_steady_ns)
+                           protocol::StreamKind stream, float max_rate_fps, std::int64_t start_steady_ns)
     : o_(options), id_(subscription_id), stream_(stream), last_live_steady_ns_(start_steady_ns) {
   stall_limit_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(o_.stalled_after).count();
   if (max_rate_fps > 0 && stall_limit_ns_ > 0)
     stall_limit_ns_ = std::max(stall_limit_ns_, static_cast<std::int64_t>(3e9 / max_rate_fps));
 }
 
-proto::Event PictureWatch::event(proto::Event::Kind kind, bool raised, double ms, std::int64_t host_unix_ns,
+protocol::Event PictureWatch::event(protocol::Event::Kind kind, bool raised, double ms, std::int64_t host_unix_ns,
                                  std::string text) const {
-  proto::Event e;
+  protocol::Event e;
   e.kind = kind;
   e.raised = raised;
   e.duration_ms = ms;
@@ -84,10 +83,10 @@ proto::Event PictureWatch::event(proto::Event::Kind kind, bool raised, double ms
   return e;
 }
 
-void PictureWatch::on_frame(const proto::FrameMeta& m, std::int64_t age_ns, std::int64_t host_unix_ns,
-                            std::int64_t steady_ns, std::vector<proto::Event>* out) {
+void PictureWatch::on_frame(const protocol::FrameMeta& m, std::int64_t age_ns, std::int64_t host_unix_ns,
+                            std::int64_t steady_ns, std::vector<protocol::Event>* out) {
   if (m.stale) return;  // not live: the camera is lost (the device said so); see the class comment
-  using Kind = proto::Event::Kind;
+  using Kind = protocol::Event::Kind;
   // stalled
   const double gap_ms = (steady_ns - last_live_steady_ns_) / 1e6;
   last_live_steady_ns_ = steady_ns;
@@ -144,13 +143,13 @@ void PictureWatch::on_frame(const proto::FrameMeta& m, std::int64_t age_ns, std:
 }
 
 void PictureWatch::check(std::int64_t host_unix_ns, std::int64_t steady_ns, const std::string& why,
-                         std::vector<proto::Event>* out) {
+                         std::vector<protocol::Event>* out) {
   if (stall_limit_ns_ <= 0 || stalled_) return;
   const std::int64_t gap = steady_ns - last_live_steady_ns_;
   if (gap <= stall_limit_ns_) return;
   stalled_ = true;
   const double gap_ms = gap / 1e6;
-  out->push_back(event(proto::Event::Kind::kStalled, true, gap_ms, host_unix_ns,
+  out->push_back(event(protocol::Event::Kind::kStalled, true, gap_ms, host_unix_ns,
                        "no frame for " + ms_text(gap_ms) + " (limit " + ms_text(stall_limit_ns_ / 1e6) + ")" +
                            (why.empty() ? "" : ": " + why)));
 }

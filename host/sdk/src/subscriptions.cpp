@@ -3,11 +3,11 @@
 
 namespace depthcue::host {
 
-std::shared_ptr<SubscriptionState> DeviceImpl::add_subscription(const proto::SubscribeOptions& o, int depth,
+std::shared_ptr<SubscriptionState> DeviceImpl::add_subscription(const protocol::SubscribeOptions& o, int depth,
                                                                 FrameCallback cb, Status* status, bool snapshot) {
-  proto::SubscribeOptions opts = o;
+  protocol::SubscribeOptions opts = o;
   std::string field;
-  *status = proto::normalise(&opts, &field);
+  *status = protocol::normalise(&opts, &field);
   if (!status->is_ok()) return nullptr;
   std::shared_ptr<SubscriptionState> s;
   {
@@ -21,11 +21,11 @@ std::shared_ptr<SubscriptionState> DeviceImpl::add_subscription(const proto::Sub
   }
   v1::Request req;
   if (snapshot) {
-    req.mutable_snapshot()->set_stream(proto::to_proto(opts.stream));
-    req.mutable_snapshot()->set_codec(proto::to_proto(opts.codec));
+    req.mutable_snapshot()->set_stream(protocol::to_proto(opts.stream));
+    req.mutable_snapshot()->set_codec(protocol::to_proto(opts.codec));
     req.mutable_snapshot()->set_jpeg_quality(static_cast<std::uint32_t>(opts.jpeg_quality));
   } else {
-    proto::to_proto(opts, req.mutable_subscribe());
+    protocol::to_proto(opts, req.mutable_subscribe());
   }
   // The id is set in the io thread as the response arrives, before any frame of it
   // (the device sends the response first), and before a disconnect could restore it.
@@ -48,7 +48,7 @@ std::shared_ptr<SubscriptionState> DeviceImpl::add_subscription(const proto::Sub
   v1::Response resp;
   if (sent.is_ok() && future.wait_until(deadline) == std::future_status::ready) {
     resp = future.get();
-    *status = proto::to_status(proto::from_proto(resp.result()));
+    *status = protocol::to_status(protocol::from_proto(resp.result()));
   } else {
     *status = sent.is_ok() ? Status(StatusCode::kTimeout, "no response to subscribe from " + uri_) : sent;
   }
@@ -106,7 +106,7 @@ Subscription::Subscription(std::shared_ptr<DeviceImpl> device, std::shared_ptr<S
 Subscription::~Subscription() { cancel(); }
 
 bool Subscription::next(Frame* out, milliseconds timeout) { return state_->queue.pop(out, timeout); }
-const proto::SubscribeOptions& Subscription::options() const { return state_->options; }
+const protocol::SubscribeOptions& Subscription::options() const { return state_->options; }
 bool Subscription::ended() const { return state_->ended.load(); }
 std::uint64_t Subscription::dropped_on_host() const { return state_->queue.dropped(); }
 std::uint64_t Subscription::received() const { return state_->received.load(); }

@@ -24,23 +24,22 @@ namespace depthcue::capture {
 namespace {
 
 using namespace testing_util;
-namespace proto = depthcue::protocol;
 
 struct EventLog {
   std::mutex mu;
-  std::vector<proto::Event> events;
-  int count(proto::Event::Kind k) {
+  std::vector<protocol::Event> events;
+  int count(protocol::Event::Kind k) {
     std::lock_guard<std::mutex> lock(mu);
     int n = 0;
     for (const auto& e : events) n += e.kind == k;
     return n;
   }
   // How many subscriptions got a stream-state event of this kind.
-  std::size_t subscriptions_in(proto::StreamStateKind state) {
+  std::size_t subscriptions_in(protocol::StreamStateKind state) {
     std::lock_guard<std::mutex> lock(mu);
     std::set<std::uint32_t> ids;
     for (const auto& e : events)
-      if (e.kind == proto::Event::Kind::kStreamState && e.state == state) ids.insert(e.subscription_id);
+      if (e.kind == protocol::Event::Kind::kStreamState && e.state == state) ids.insert(e.subscription_id);
     return ids.size();
   }
 };
@@ -72,7 +71,7 @@ std::unique_ptr<ServiceAndClient> start_service(const std::string& source, milli
   t->dev = host::Device::connect(t->svc->endpoint().uri(), {}, st);
   if (!t->dev) return nullptr;
   ServiceAndClient* raw = t.get();
-  t->dev->set_event_callback([raw](const proto::Event& e) {
+  t->dev->set_event_callback([raw](const protocol::Event& e) {
     std::lock_guard<std::mutex> lock(raw->log.mu);
     raw->log.events.push_back(e);
   });
@@ -82,7 +81,7 @@ std::unique_ptr<ServiceAndClient> start_service(const std::string& source, milli
 // Which Middlebury left view a raw-left frame is, bit for bit (-1: none).
 int raw_left_scene(const host::Frame& f) {
   const Scenes& s = middlebury();
-  if (f.meta.codec != proto::Codec::kRaw || f.meta.pixel_format != proto::PixelFormat::kRgb8) return -1;
+  if (f.meta.codec != protocol::Codec::kRaw || f.meta.pixel_format != protocol::PixelFormat::kRgb8) return -1;
   for (int i = 0; i < 2; ++i) {
     const ImageU8& v = s.left[i];
     if (f.meta.width_px != v.width() || f.meta.height_px != v.height()) continue;
@@ -110,12 +109,12 @@ TEST(AravisServiceEndToEnd, StreamsToTheHostSdkAndSurvivesTheCameraDying) {
   EventLog& log = t->log;
   EXPECT_TRUE(dev->set_levels(2).is_ok());  // fewer levels: quicker frames on a busy 2-core machine
 
-  proto::SubscribeOptions raw;
-  raw.stream = proto::StreamKind::kRawLeft;
+  protocol::SubscribeOptions raw;
+  raw.stream = protocol::StreamKind::kRawLeft;
   auto raw_sub = dev->subscribe(raw, &st);
   ASSERT_NE(raw_sub, nullptr) << st.to_string();
-  proto::SubscribeOptions enh;
-  enh.stream = proto::StreamKind::kEnhanced;
+  protocol::SubscribeOptions enh;
+  enh.stream = protocol::StreamKind::kEnhanced;
   auto enh_sub = dev->subscribe(enh, &st);
   ASSERT_NE(enh_sub, nullptr) << st.to_string();
 
@@ -139,19 +138,19 @@ TEST(AravisServiceEndToEnd, StreamsToTheHostSdkAndSurvivesTheCameraDying) {
     EXPECT_EQ(enhanced, 2) << when;
   };
   frames_flow("before the loss");
-  proto::Statistics s;
+  protocol::Statistics s;
   ASSERT_TRUE(dev->get_statistics(&s).is_ok());
   EXPECT_TRUE(s.camera_connected);
 
   cam.reset();  // the camera dies
-  EXPECT_TRUE(wait_for(seconds(15), [&] { return log.count(proto::Event::Kind::kCameraLost) >= 1; }))
+  EXPECT_TRUE(wait_for(seconds(15), [&] { return log.count(protocol::Event::Kind::kCameraLost) >= 1; }))
       << "no camera_lost event";
   ASSERT_TRUE(dev->get_statistics(&s).is_ok());
   EXPECT_FALSE(s.camera_connected);
   // Each stream is told it stalled; what was queued before the loss drains, then
   // each stream gets the last good frame once more, marked stale, and no live frame
   // comes while the camera is gone (the last picture is never passed off as live).
-  EXPECT_TRUE(wait_for(seconds(5), [&] { return log.subscriptions_in(proto::StreamStateKind::kStalled) >= 2; }))
+  EXPECT_TRUE(wait_for(seconds(5), [&] { return log.subscriptions_in(protocol::StreamStateKind::kStalled) >= 2; }))
       << "not both streams were told STALLED";
   auto drain = [](auto& sub, const char* name) {
     host::Frame f;
@@ -168,10 +167,10 @@ TEST(AravisServiceEndToEnd, StreamsToTheHostSdkAndSurvivesTheCameraDying) {
 
   cam = std::make_unique<FakeCamera>("127.0.0.1", "E2E01");  // it comes back with its default settings
   serve_side_by_side(*cam, AravisPixelFormat::kRgb8);
-  EXPECT_TRUE(wait_for(seconds(30), [&] { return log.count(proto::Event::Kind::kCameraBack) >= 1; }))
+  EXPECT_TRUE(wait_for(seconds(30), [&] { return log.count(protocol::Event::Kind::kCameraBack) >= 1; }))
       << "no camera_back event";
   frames_flow("after the camera came back");
-  EXPECT_GE(log.subscriptions_in(proto::StreamStateKind::kResumed), 2u) << "not both streams were told RESUMED";
+  EXPECT_GE(log.subscriptions_in(protocol::StreamStateKind::kResumed), 2u) << "not both streams were told RESUMED";
   ASSERT_TRUE(dev->get_statistics(&s).is_ok());
   EXPECT_TRUE(s.camera_connected);
 }
@@ -197,8 +196,8 @@ TEST(AravisServiceEndToEnd, CaptureCountersReachTheSdkAndSurviveTheCameraDying) 
   auto& dev = t->dev;
   EventLog& log = t->log;
 
-  proto::Statistics s;
-  auto stream = [&]() -> const proto::CaptureStreamStatistics& { return s.capture.streams.at(0); };
+  protocol::Statistics s;
+  auto stream = [&]() -> const protocol::CaptureStreamStatistics& { return s.capture.streams.at(0); };
   // Lost packets are counted where they fall: wait (bounded) until a frame has failed
   // and Aravis has asked for a packet again (a lost trailing packet only times the
   // frame out, so one failed frame is not always a request).
@@ -228,16 +227,16 @@ TEST(AravisServiceEndToEnd, CaptureCountersReachTheSdkAndSurviveTheCameraDying) 
   // discovery and register/memory reads and writes only): requests go out, nothing
   // comes back. If this fails, it answers now: assert recovered packets instead.
   EXPECT_EQ(stream().packets_resent, 0u);
-  const proto::Statistics before = s;
+  const protocol::Statistics before = s;
 
   cam.reset();  // the camera dies
   ASSERT_TRUE(wait_for(seconds(20), [&] {
     return dev->get_statistics(&s).is_ok() && s.capture.camera_lost >= 1 && !s.camera_connected;
   })) << "camera_lost not counted";
   // The statistics change just before the event is sent: wait for it too.
-  EXPECT_TRUE(wait_for(seconds(5), [&] { return log.count(proto::Event::Kind::kCameraLost) >= 1; }))
+  EXPECT_TRUE(wait_for(seconds(5), [&] { return log.count(protocol::Event::Kind::kCameraLost) >= 1; }))
       << "camera_lost counted but no camera_lost event";
-  auto expect_not_below = [&](const proto::Statistics& a, const proto::Statistics& b, const char* when) {
+  auto expect_not_below = [&](const protocol::Statistics& a, const protocol::Statistics& b, const char* when) {
     ASSERT_EQ(a.capture.streams.size(), b.capture.streams.size()) << when;
     const auto &x = a.capture.streams[0], &y = b.capture.streams[0];
     EXPECT_GE(x.frames_received, y.frames_received) << when;
@@ -250,7 +249,7 @@ TEST(AravisServiceEndToEnd, CaptureCountersReachTheSdkAndSurviveTheCameraDying) 
     EXPECT_GE(a.capture.camera_returned, b.capture.camera_returned) << when;
   };
   expect_not_below(s, before, "while the camera is lost");
-  const proto::Statistics lost = s;
+  const protocol::Statistics lost = s;
 
   cam = std::make_unique<FakeCamera>("127.0.0.1", "STAT01");  // back, lossless now
   serve_side_by_side(*cam, AravisPixelFormat::kRgb8);
@@ -258,7 +257,7 @@ TEST(AravisServiceEndToEnd, CaptureCountersReachTheSdkAndSurviveTheCameraDying) 
     return dev->get_statistics(&s).is_ok() && s.capture.camera_returned >= 1 && s.camera_connected &&
            s.capture.streams.size() == 1 && stream().frames_received > lost.capture.streams[0].frames_received + 3;
   })) << "camera_returned not counted, or no new frame counted after the return";
-  EXPECT_TRUE(wait_for(seconds(5), [&] { return log.count(proto::Event::Kind::kCameraBack) >= 1; }))
+  EXPECT_TRUE(wait_for(seconds(5), [&] { return log.count(protocol::Event::Kind::kCameraBack) >= 1; }))
       << "camera_returned counted but no camera_back event";
   expect_not_below(s, lost, "after the camera came back");
   EXPECT_EQ(s.capture.camera_lost, 1u);
