@@ -636,8 +636,15 @@ void AravisStereoSource::Impl::run() {
       next_trigger += trigger_period;
       if (next_trigger < Clock::now()) next_trigger = Clock::now() + trigger_period;  // fell behind: do not burst
     }
+    // At most one round of each camera's buffers a pass: a camera that fills them
+    // faster than they are converted (a slow build, a loaded machine) must neither
+    // keep this loop from seeing stop() and a loss nor starve the other camera.
     for (std::size_t i = 0; i < cams.size(); ++i)
-      while (ArvBuffer* b = cams[i].conn->try_pop()) handle(i, b);
+      for (int k = 0; k < cfg.buffers; ++k) {
+        ArvBuffer* b = cams[i].conn->try_pop();
+        if (b == nullptr) break;
+        handle(i, b);
+      }
     update_stats();
     check_loss();
   }
