@@ -110,20 +110,30 @@ struct Loop {
     if (!sub.next(&f, milliseconds(20000))) throw std::runtime_error("no frame within 20 s");
     return f;
   }
+  // Plain frames come until the processor has started (seconds in a sanitizer
+  // build): bounded in time, not in frames.
+  static host::Frame next_enhanced(host::Subscription& sub) {
+    host::Frame f = next(sub);
+    for (const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+         f.meta.plain && std::chrono::steady_clock::now() < end;)
+      f = next(sub);
+    return f;
+  }
   host::Frame first_enhanced() {
-    host::Frame f = next(*enhanced);
-    for (int i = 0; i < 400 && f.meta.plain; ++i) f = next(*enhanced);
+    host::Frame f = next_enhanced(*enhanced);
     if (f.meta.plain) throw std::runtime_error("no enhanced frame");
     return f;
   }
 };
 
 TEST(FrameDeadline, AStalledEnhancementSendsThePlainPictureInItsPlace) {
-  Loop l(milliseconds(100));
+  // A deadline the enhancement of this small picture meets even in a sanitizer
+  // build on a busy machine (where it takes over 100 ms), far below the stall.
+  Loop l(milliseconds(500));
   host::Frame f = l.first_enhanced();
   EXPECT_EQ(proto::PlainReason::kNone, f.meta.plain_reason);
-  // Each enhancement now waits 1.5 s before it starts: far past the deadline.
-  l.svc->inject_delays(milliseconds(1500), milliseconds(0));
+  // Each enhancement now waits 3 s before it starts: far past the deadline.
+  l.svc->inject_delays(milliseconds(3000), milliseconds(0));
   std::map<std::uint64_t, std::uint64_t> hash_of;  // output_sequence -> content_hash, enhanced stream
   std::uint64_t last_out = f.meta.output_sequence, last_cap = f.meta.capture_sequence;
   int deadline_plain = 0;
@@ -142,15 +152,8 @@ TEST(FrameDeadline, AStalledEnhancementSendsThePlainPictureInItsPlace) {
   }
   // The picture went on at the camera's pace while every enhancement was stuck.
   EXPECT_GE(deadline_plain, 20);
-  l.svc->inject_delays(milliseconds(0), milliseconds(0));
-  f = Loop::next(*l.enhanced);
-  for (int i = 0; i < 400 && f.meta.plain; ++i) f = Loop::next(*l.enhanced);
-  EXPECT_FALSE(f.meta.plain) << "no enhanced frame after the stall";
-  const proto::Statistics st = l.svc->statistics();
-  EXPECT_GE(st.frames_deadline_missed, 20u);
-  EXPECT_GE(st.frames_plain, st.frames_deadline_missed);
-  EXPECT_EQ(0u, st.frames_failed);
-  // Every stream carries the camera picture's hash of the same frame.
+  // Every stream carries the camera picture's hash of the same frame (compared while
+  // the raw stream's queue still holds frames of the stall).
   int compared = 0;
   host::Frame r;
   while (l.raw->next(&r, milliseconds(0))) {
@@ -160,6 +163,13 @@ TEST(FrameDeadline, AStalledEnhancementSendsThePlainPictureInItsPlace) {
     ++compared;
   }
   EXPECT_GT(compared, 0);
+  l.svc->inject_delays(milliseconds(0), milliseconds(0));
+  f = Loop::next_enhanced(*l.enhanced);
+  EXPECT_FALSE(f.meta.plain) << "no enhanced frame after the stall";
+  const proto::Statistics st = l.svc->statistics();
+  EXPECT_GE(st.frames_deadline_missed, 20u);
+  EXPECT_GE(st.frames_plain, st.frames_deadline_missed);
+  EXPECT_EQ(0u, st.frames_failed);
 }
 
 TEST(FrameDeadline, WithoutADeadlineASlowEnhancementIsWaitedFor) {
