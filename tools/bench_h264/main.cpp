@@ -227,6 +227,12 @@ json codec_run(int w, int h, const Settings& set) {
                          {"encode_max_ms", percentile(run.enc_ms, 100)},
                          {"encode_cpu_p50_ms", percentile(run.enc_cpu_ms, 50)},
                          {"encode_cpu_p99_ms", percentile(run.enc_cpu_ms, 99)},
+                         // The stream's one IDR frame (and x264's first call) apart: what every later frame costs.
+                         {"encode_first_ms", run.enc_ms.front()},
+                         {"encode_first_cpu_ms", run.enc_cpu_ms.front()},
+                         {"encode_after_first_p99_ms", percentile({run.enc_ms.begin() + 1, run.enc_ms.end()}, 99)},
+                         {"encode_after_first_cpu_p99_ms",
+                          percentile({run.enc_cpu_ms.begin() + 1, run.enc_cpu_ms.end()}, 99)},
                          {"decode_p50_ms", percentile(run.dec_ms, 50)},
                          {"decode_p99_ms", percentile(run.dec_ms, 99)},
                          {"pictures", run.pictures}});
