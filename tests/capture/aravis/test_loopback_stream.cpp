@@ -113,12 +113,14 @@ TEST_P(SideBySideFormat, EveryFormatArrivesExactlyAsServed) {
   const Status st = src->start();
   ASSERT_TRUE(st.is_ok()) << st.to_string();
   std::set<int> scenes;
-  int bad = 0;
+  int bad = 0, seen = 0;
+  // At least 3 frames: where conversion is slower than the camera (a sanitizer
+  // build), frames are skipped and the sequence passes 5 after fewer.
   const int n = collect(*src, seconds(15), [&](const AravisStereoFrame& fr) {
     const int sl = which_scene(fr.left, true, f), sr = which_scene(fr.right, false, f);
     if (sl < 0 || sl != sr) ++bad;
     scenes.insert(sl);
-    return scenes.size() < 2 || fr.sequence < 5;
+    return ++seen < 3 || scenes.size() < 2 || fr.sequence < 5;
   });
   EXPECT_GE(n, 3);
   EXPECT_EQ(bad, 0);
