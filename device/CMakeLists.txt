@@ -6,4 +6,5 @@ depthcue_add_subdirectories(
   usb        # depthcue_usb_device: the FunctionFS side of the USB transport
   backends   # depthcue_stereo_all, depthcue_pipeline_all: every backend of this build
   service    # depthcue_device: the service as a library
+  web        # depthcue_web: the set-up page (an HTTP client of the service through the host SDK)
   daemon)    # depthcued

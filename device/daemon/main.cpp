@@ -23,6 +23,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <vector>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -34,6 +35,9 @@
 #include "depthcue/device/service.h"
 #include "depthcue/protocol/tcp.h"
 #include "depthcue/protocol/version.h"
+#ifdef DEPTHCUE_WITH_WEB
+#include "depthcue/web/web_server.h"
+#endif
 
 namespace {
 
@@ -103,6 +107,7 @@ int main(int argc, char** argv) {
   bool no_config = false;
   std::string credentials_file;
   bool allow_unauthenticated = false, require_credentials = false;
+  std::string web;
 
   CLI::App app{"depthcued " + std::string(protocol::kSoftwareVersion) +
                ": the depthcue device service (capture, stereo, depth cues, streaming, control)"};
@@ -160,6 +165,9 @@ int main(int argc, char** argv) {
   app.add_option("--serial", o.identity.serial, "serial number in the identity (default: derived from the host name)");
   app.add_option("--ready-file", ready_file,
                  "when listening, write {\"control_uri\": ..., \"control_uris\": [...], \"discovery_port\": ..., \"pid\": ...} here");
+  app.add_option("--web", web,
+                 "serve the set-up page (docs/SETUP_PAGE.md) at tcp://HOST:PORT (port 0: any free port); off by "
+                 "default; a non-loopback HOST needs --allow-unauthenticated (the page has no log-in yet)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -221,6 +229,24 @@ int main(int argc, char** argv) {
   o.server.access = allow_unauthenticated ? device::AccessPolicy::kOpen
                     : require_credentials ? device::AccessPolicy::kRequired
                                           : device::AccessPolicy::kOpenOnLoopback;
+  // The set-up page works through a control connection of its own, on a private
+  // loopback listener: loopback HTTP gets what a loopback control client gets.
+  std::string web_host;
+  if (!web.empty()) {
+#ifdef DEPTHCUE_WITH_WEB
+    int web_port = 0;
+    if (Status s = web::parse_web_address(web, &web_host, &web_port); !s.is_ok()) return usage("--web: " + s.message());
+    if (require_credentials)
+      return usage("--web: the set-up page has no log-in yet, so it cannot serve with --require-credentials");
+    if (!web::is_loopback_host(web_host) && !allow_unauthenticated)
+      return usage("--web: " + web_host +
+                   " is not a loopback address: the set-up page has no log-in yet, so serving it there needs "
+                   "--allow-unauthenticated (docs/SECURITY.md)");
+    o.also_listen.push_back("tcp://127.0.0.1:0");
+#else
+    return usage("--web: this build has no set-up page (cpp-httplib was not found)");
+#endif
+  }
   if (credentials_file.empty() && !no_config) credentials_file = o.config_dir + "/credentials";
   o.credentials_file = credentials_file;
   if (no_config) {
@@ -250,6 +276,20 @@ int main(int argc, char** argv) {
                    for (const auto& l : svc->listeners()) all += (all.empty() ? "" : ", ") + l;
                    return all;
                  }());
+#ifdef DEPTHCUE_WITH_WEB
+  std::unique_ptr<web::WebServer> page;
+  if (!web.empty()) {
+    web::WebOptions wo;
+    wo.address = web;
+    wo.device_uri = svc->control_uris().back();
+    page = web::WebServer::start(wo, &s);
+    if (!page) {
+      svc->stop();
+      return fail("cannot start the set-up page: " + s.message());
+    }
+    spdlog::info("set-up page at {}", page->url());
+  }
+#endif
   const auto info = svc->info();
   std::string serving;
   for (const auto& l : svc->listeners()) serving += (serving.empty() ? "" : ", ") + l;
@@ -272,7 +312,11 @@ int main(int argc, char** argv) {
     for (const auto& u : uris) list += std::string(list.empty() ? "" : ", ") + "\"" + u + "\"";
     const std::string json = "{\"control_uri\": \"" + uris.front() + "\", \"control_uris\": [" + list +
                              "], \"discovery_port\": " + std::to_string(svc->discovery_port()) +
-                             ", \"pid\": " + std::to_string(::getpid()) + "}\n";
+                             ", \"pid\": " + std::to_string(::getpid()) +
+#ifdef DEPTHCUE_WITH_WEB
+                             (page ? ", \"web_url\": \"" + page->url() + "\"" : std::string()) +
+#endif
+                             "}\n";
     if (Status w = device::write_file_durably(ready_file, json); !w.is_ok())
       spdlog::warn("--ready-file: {}", w.message());
   }
@@ -280,6 +324,9 @@ int main(int argc, char** argv) {
   int sig = 0;
   sigwait(&sigs, &sig);
   spdlog::info("{}: stopping", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+#ifdef DEPTHCUE_WITH_WEB
+  if (page) page->stop();
+#endif
   svc->stop();
   // The ready file says a device is listening: no longer true.
   if (!ready_file.empty()) ::unlink(ready_file.c_str());

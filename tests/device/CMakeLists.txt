@@ -52,3 +52,12 @@ depthcue_add_gtest(depthcue_pipeline_config_service_tests
   SOURCES pipeline_config_test.cpp
   LIBS depthcue_host depthcue_device depthcue_frame_sources
   LABELS device)
+# The set-up page (depthcued --web) over real HTTP: python3's urllib against the
+# real depthcued, checked with depthcue-ctl (docs/SETUP_PAGE.md).
+find_package(Python3 COMPONENTS Interpreter QUIET)
+if(TARGET depthcue_web AND TARGET depthcued AND TARGET depthcue-ctl AND Python3_Interpreter_FOUND)
+  add_test(NAME web.setup_page
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/web_test.py $<TARGET_FILE:depthcued>
+                   $<TARGET_FILE:depthcue-ctl>)
+  set_tests_properties(web.setup_page PROPERTIES LABELS "device;web" TIMEOUT 300)
+endif()
