@@ -156,6 +156,60 @@ TEST(StreamHub, StallOffersTheLastFrameMarkedStale) {
   EXPECT_EQ(8u, f->meta.output_sequence);
 }
 
+// H.264: a subscription is offered nothing before its output's first keyframe
+// (not counted against max_frames), then every frame; a stall offers no stale
+// repeat (an access unit sent twice is no picture); subscriptions with other
+// H.264 settings want another output.
+TEST(StreamHub, H264StartsOnAKeyframeAndIsNeverRepeatedStale) {
+  StreamHub hub;
+  protocol::SubscribeOptions o;
+  o.codec = protocol::Codec::kH264;
+  o.queue_depth = 16;
+  o.max_frames = 3;
+  int stalls = 0;
+  protocol::SubscribeOptions norm = o;
+  ASSERT_TRUE(protocol::normalise(&norm).is_ok());
+  auto a = std::make_shared<Subscription>(
+      1, norm, [] {},
+      [&](protocol::StreamStateKind st, const std::string&) { stalls += st == protocol::StreamStateKind::kStalled; },
+      hub.accounting());
+  hub.add(a);
+  protocol::SubscribeOptions other = o;
+  other.h264_bitrate_kbps = 5000;
+  auto b = make_sub(hub, other);
+  EXPECT_FALSE(a->key() == b->key());
+  EXPECT_EQ(2u, hub.wanted(Clock::now()).size());
+  const OutputKey k = a->key();
+  auto at = [](std::uint64_t seq, bool key) {
+    auto f = std::make_shared<OutputFrame>();
+    f->meta.output_sequence = seq;
+    f->meta.keyframe = key;
+    f->payload.assign(50, 1);
+    return OutputFramePtr(f);
+  };
+  const auto now = Clock::now();
+  hub.publish({{k, at(0, false)}}, now);
+  hub.publish({{k, at(1, false)}}, now);
+  OutputFramePtr f;
+  EXPECT_FALSE(a->take(&f)) << "nothing before a keyframe";
+  EXPECT_TRUE(a->wants_more());
+  hub.publish({{k, at(2, true)}}, now);
+  hub.publish({{k, at(3, false)}}, now);
+  ASSERT_TRUE(a->take(&f));
+  EXPECT_EQ(2u, f->meta.output_sequence);
+  ASSERT_TRUE(a->take(&f));
+  EXPECT_EQ(3u, f->meta.output_sequence);
+  hub.broadcast_state(protocol::StreamStateKind::kStalled, "camera lost: test");
+  EXPECT_EQ(1, stalls);
+  EXPECT_FALSE(a->take(&f)) << "no stale H.264 frame";
+  hub.broadcast_state(protocol::StreamStateKind::kResumed, "camera back");
+  hub.publish({{k, at(4, false)}}, now);
+  ASSERT_TRUE(a->take(&f));
+  EXPECT_EQ(4u, f->meta.output_sequence);
+  EXPECT_FALSE(a->wants_more()) << "max_frames counts the frames from the keyframe on";
+  EXPECT_FALSE(b->take(&f)) << "other settings: another output";
+}
+
 // Frames still queued at a stall would reach the client after the STALLED record
 // (control goes first): they are dropped, counted, and the stale copy of the last
 // one is all that follows.
