@@ -19,12 +19,23 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// A moving test pattern and no depth-cue processor: every frame is the plain
+// picture, so the frames come at the camera's rate even where the enhancement
+// would be slow (a sanitizer build on a busy machine); the H.264 path is the
+// same for plain and enhanced frames.
 std::unique_ptr<TestService> moving_service() {
   ServiceConfig c;
   c.width = 320;
   c.height = 240;
   c.fps = 20;
   c.still = false;  // a moving picture: P-frames with motion, not copies
+  c.wait_enhanced = false;
+  c.adjust = [](device::ServiceOptions& o) {
+    o.wrap_processors = [](device::ProcessorFactory f) {
+      f.make = nullptr;
+      return f;
+    };
+  };
   return TestService::start(std::move(c));
 }
 
