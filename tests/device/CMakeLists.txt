@@ -59,5 +59,5 @@ if(TARGET depthcue_web AND TARGET depthcued AND TARGET depthcue-ctl AND Python3_
   add_test(NAME web.setup_page
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/web_test.py $<TARGET_FILE:depthcued>
                    $<TARGET_FILE:depthcue-ctl>)
-  set_tests_properties(web.setup_page PROPERTIES LABELS "device;web" TIMEOUT 300)
+  set_tests_properties(web.setup_page PROPERTIES LABELS web TIMEOUT 300)
 endif()

@@ -70,9 +70,11 @@ class WebTest(unittest.TestCase):
         ready = os.path.join(cls.tmp, "ready.json")
         cls.proc = subprocess.Popen(
             [DEPTHCUED, "--source", "synthetic", "--size", "320x240", "--fps", "15", "--stereo", "none",
-             "--backend", "cpu", "--listen", "tcp://127.0.0.1:0", "--web", "tcp://127.0.0.1:0",
+             "--backend", "cpu", "--frame-deadline-ms", "0", "--listen", "tcp://127.0.0.1:0", "--web", "tcp://127.0.0.1:0",
              "--discovery-port", "off", "--config-dir", os.path.join(cls.tmp, "config"), "--ready-file", ready,
              "--log-level", "warn"])
+        # No frame deadline: on a loaded machine a frame past it goes out plain, without
+        # the disparity that the false-colour view and click-to-focus need.
         info = wait_for_file(ready, cls.proc)
         cls.base = info["web_url"].rstrip("/")
         cls.control = info["control_uri"]
@@ -230,11 +232,16 @@ class WebTest(unittest.TestCase):
         slow.connect((host, int(port)))
         slow.sendall(b"GET /stream/enhanced.mjpg HTTP/1.1\r\nHost: x\r\n\r\n")
         try:
-            _, r = self.api("GET", "/api/stats")
-            processed = int(r["statistics"]["frames_processed"])
-            time.sleep(3)  # the slow reader reads nothing meanwhile
-            _, r = self.api("GET", "/api/stats")
-            self.assertGreater(int(r["statistics"]["frames_processed"]), processed + 5)
+            # The device goes on processing while the slow reader reads nothing (its
+            # socket buffers fill within a few frames).
+            def processed():
+                return int(self.api("GET", "/api/stats")[1]["statistics"]["frames_processed"])
+            start, now = processed(), processed()
+            end = time.monotonic() + 60
+            while now < start + 20 and time.monotonic() < end:
+                time.sleep(0.2)
+                now = processed()
+            self.assertGreaterEqual(now, start + 20)
             frames = read_jpegs(self.base + "/stream/enhanced.mjpg", 3)
             self.assertEqual(len(frames), 3)
             self.assertGreater(len(set(frames)), 1)

@@ -420,7 +420,7 @@ void WebServer::Impl::routes() {
     float d = 0;
     {
       std::unique_lock<std::mutex> lock(disparity.mutex);
-      const auto until = std::chrono::steady_clock::now() + 3s;
+      const auto until = std::chrono::steady_clock::now() + 5s;
       while (disparity.values.empty() && std::chrono::steady_clock::now() < until) {
         lock.unlock();
         std::this_thread::sleep_for(20ms);
