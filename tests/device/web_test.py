@@ -225,6 +225,41 @@ class WebTest(unittest.TestCase):
         self.assertEqual(after["config"], before["config"])
         self.assertEqual(self.request("GET", "/")[0], 200)
 
+    def raw_request(self, text):
+        """Sends one request as bytes; the status code of the answer."""
+        host, port = self.base[len("http://"):].rsplit(":", 1)
+        with socket.create_connection((host, int(port)), timeout=30) as s:
+            s.sendall(text.replace(b"PORT", port.encode()))
+            answer = b""
+            while b"\r\n" not in answer:
+                chunk = s.recv(4096)
+                if not chunk:
+                    break
+                answer += chunk
+        return int(answer.split(b" ")[1])
+
+    def test_cross_site_requests_are_refused(self):
+        self.assertEqual(self.api("POST", "/api/set", {"focus.distance_m": 6.5})[0], 200)
+        body = b'{"focus.distance_m": 2}'
+        length = str(len(body)).encode()
+        # Another site's page (its Origin), a plain form's content type, a rebound DNS name.
+        self.assertEqual(self.raw_request(b"POST /api/set HTTP/1.1\r\nHost: 127.0.0.1:PORT\r\nOrigin: http://evil.example"
+                                          b"\r\nContent-Type: application/json\r\nContent-Length: " + length +
+                                          b"\r\n\r\n" + body), 403)
+        self.assertEqual(self.raw_request(b"POST /api/set HTTP/1.1\r\nHost: 127.0.0.1:PORT\r\n"
+                                          b"Content-Type: text/plain\r\nContent-Length: " + length +
+                                          b"\r\n\r\n" + body), 415)
+        self.assertEqual(self.raw_request(b"POST /api/set HTTP/1.1\r\nHost: evil.example:PORT\r\n"
+                                          b"Content-Type: application/json\r\nContent-Length: " + length +
+                                          b"\r\n\r\n" + body), 403)
+        self.assertEqual(self.raw_request(b"GET /api/config HTTP/1.1\r\nHost: evil.example\r\n\r\n"), 403)
+        self.assertEqual(float(self.ctl_get("focus.distance_m")), 6.5)
+        # The page's own origin is let through.
+        self.assertEqual(self.raw_request(b"POST /api/set HTTP/1.1\r\nHost: 127.0.0.1:PORT\r\nOrigin: http://127.0.0.1:PORT"
+                                          b"\r\nContent-Type: application/json\r\nContent-Length: " + length +
+                                          b"\r\n\r\n" + body), 200)
+        self.assertEqual(float(self.ctl_get("focus.distance_m")), 2.0)
+
     def test_slow_mjpeg_reader_does_not_stall_the_device(self):
         host, port = self.base[len("http://"):].rsplit(":", 1)
         slow = socket.socket()

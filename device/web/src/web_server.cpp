@@ -299,7 +299,49 @@ struct WebServer::Impl {
   void routes();
 };
 
+// The host part of a Host header or of an origin's authority: "[::1]:8080" -> "::1".
+static std::string host_of(const std::string& authority) {
+  if (!authority.empty() && authority.front() == '[') {
+    const auto end = authority.find(']');
+    return end == std::string::npos ? authority : authority.substr(1, end - 1);
+  }
+  const auto colon = authority.find(':');
+  return colon == std::string::npos ? authority : authority.substr(0, colon);
+}
+
 void WebServer::Impl::routes() {
+  // Before any route: what a browser may be made to send by another site.
+  //  - DNS rebinding: a page of another site whose name resolves to 127.0.0.1
+  //    would reach a loopback server as a same-origin page; its requests carry
+  //    that name as Host, so a loopback server answers only a loopback Host.
+  //  - Cross-site requests: a POST from another origin is refused (its Origin
+  //    header names it), and a POST must be application/json, which no plain
+  //    HTML form can send and a cross-origin script only after a CORS preflight
+  //    that this server never grants.
+  server.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+    const std::string asked = host_of(req.get_header_value("Host"));
+    if (is_loopback_host(host) && !is_loopback_host(asked)) {
+      reply(res, 403, {{"ok", false}, {"error", "Host '" + asked + "' is not this loopback server's"}});
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (req.method != "GET" && req.method != "HEAD") {
+      if (req.has_header("Origin")) {
+        const std::string origin = req.get_header_value("Origin");
+        const auto scheme = origin.find("://");
+        if (scheme == std::string::npos || origin.substr(scheme + 3) != req.get_header_value("Host")) {
+          reply(res, 403, {{"ok", false}, {"error", "a request from the origin '" + origin + "' is refused"}});
+          return httplib::Server::HandlerResponse::Handled;
+        }
+      }
+      const std::string type = req.get_header_value("Content-Type");
+      if (type.rfind("application/json", 0) != 0) {
+        reply(res, 415, {{"ok", false}, {"error", "the body must be application/json"}});
+        return httplib::Server::HandlerResponse::Handled;
+      }
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+
   server.Get("/", [](const httplib::Request&, httplib::Response& res) {
     res.set_header("Cache-Control", "no-store");
     res.set_content(kIndexHtml, "text/html; charset=utf-8");
