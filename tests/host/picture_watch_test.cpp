@@ -365,14 +365,17 @@ TEST(PictureWatchDevice, ACameraThatRepeatsOneFrameIsFrozenAndComesBack) {
 TEST(PictureWatchDevice, ASlowEncoderMakesFramesLate) {
   host::PictureWatchOptions limits;
   limits.frozen_frames = 0;
-  limits.stalled_after = milliseconds(0);  // 400 ms a frame is not a stall here
-  Watched w(moving_pattern(), limits);     // late above the default 200 ms
+  limits.stalled_after = milliseconds(0);  // 1.6 s a frame is not a stall here
+  // Late above 800 ms, not the default 200: in a sanitizer build on a busy machine the
+  // pipeline alone takes frames past 200 ms, and they would never be on time again.
+  limits.late_after = milliseconds(800);
+  Watched w(moving_pattern(), limits);
   host::Frame f;
   ASSERT_TRUE(w.sub->next(&f, milliseconds(10000)));
-  w.svc->svc->inject_delays(milliseconds(0), milliseconds(400));
+  w.svc->svc->inject_delays(milliseconds(0), milliseconds(1600));
   ASSERT_TRUE(w.until([&] { return w.log.count(Kind::kLate, true) == 1; })) << "no late event";
   const protocol::Event e = w.log.first(Kind::kLate, true);
-  EXPECT_GT(e.duration_ms, 200.0);
+  EXPECT_GT(e.duration_ms, 800.0);
   EXPECT_NE(std::string::npos, e.text.find("after its exposure")) << e.text;
   EXPECT_TRUE(w.sub->late());
   w.svc->svc->inject_delays(milliseconds(0), milliseconds(0));
