@@ -162,6 +162,12 @@ class WebTest(unittest.TestCase):
         self.assertEqual(code, 200, near)
         self.assertEqual(self.ctl_get("focus.mode"), "disparity")
         self.assertAlmostEqual(float(self.ctl_get("focus.disparity_px")), near["disparity_px"], places=3)
+        # The road just below the camera is a few metres away (the ground truth of the synthetic street).
+        self.assertLess(near["distance_m"], 10)
+        code, scale = self.api("GET", "/api/disparity_scale")
+        self.assertEqual(code, 200, scale)
+        self.assertGreater(scale["top_px"], 0)
+        self.assertGreater(scale["focal_baseline_px_m"], 0)
         code, far = self.api("POST", "/api/focus_at", {"x": 0.5, "y": 0.5})
         if code == 200:
             self.assertGreater(near["disparity_px"], 2 * far["disparity_px"])

@@ -49,6 +49,8 @@ struct LatestDisparity {
   int width = 0, height = 0;
   std::vector<float> values;  // row-major, width * height
   std::uint64_t sequence = 0;
+  float colour_top_px = 0;       // the disparity shown as the nearest colour (red)
+  float focal_baseline_px_m = 0;  // z = fB / d, from the frame's focus report; 0: unknown
 };
 
 // A false colour of t in [0, 1] (near = red, far = blue), the usual "jet" ramp.
@@ -243,6 +245,10 @@ struct WebServer::Impl {
           if (encoder->encode(rgb.view(), 80, out).is_ok())
             publish(disparity_jpeg, std::string(out.begin(), out.end()));
           std::lock_guard<std::mutex> keep(disparity.mutex);
+          disparity.colour_top_px = top;
+          const auto& focus = frame.meta.focus;
+          if (focus.known && focus.distance_m > 0 && focus.disparity_px > 0)
+            disparity.focal_baseline_px_m = focus.distance_m * focus.disparity_px;
           disparity.width = w;
           disparity.height = h;
           disparity.values = std::move(values);
@@ -459,7 +465,7 @@ void WebServer::Impl::routes() {
       return reply(res, 400,
                    {{"ok", false}, {"field", "y"}, {"error", "y = " + body["y"].dump() + " is out of range [0, 1]"}});
     if (Status s = ensure_disparity(); !s.is_ok()) return reply_error(res, s);
-    float d = 0;
+    float d = 0, fb = 0;
     {
       std::unique_lock<std::mutex> lock(disparity.mutex);
       const auto until = std::chrono::steady_clock::now() + 5s;
@@ -483,9 +489,23 @@ void WebServer::Impl::routes() {
       auto mid = window.begin() + static_cast<std::ptrdiff_t>(window.size() / 2);
       std::nth_element(window.begin(), mid, window.end());
       d = *mid;
+      fb = disparity.focal_baseline_px_m;
     }
     if (Status s = device->set_focus_disparity_px(d); !s.is_ok()) return reply_error(res, s);
-    reply(res, 200, {{"ok", true}, {"disparity_px", d}});
+    json body_out = {{"ok", true}, {"disparity_px", d}};
+    if (fb > 0) body_out["distance_m"] = fb / d;
+    reply(res, 200, body_out);
+  });
+
+  // The false-colour view's scale: red is top_px, blue 0 (far); with the camera
+  // model's f·B (from the frames' focus reports), a disparity d is fB / d metres.
+  server.Get("/api/disparity_scale", [this](const httplib::Request&, httplib::Response& res) {
+    if (Status s = ensure_disparity(); !s.is_ok()) return reply_error(res, s);
+    std::lock_guard<std::mutex> lock(disparity.mutex);
+    if (disparity.values.empty()) return reply(res, 503, {{"ok", false}, {"error", "no disparity frame yet"}});
+    json out = {{"ok", true}, {"top_px", disparity.colour_top_px}};
+    if (disparity.focal_baseline_px_m > 0) out["focal_baseline_px_m"] = disparity.focal_baseline_px_m;
+    reply(res, 200, out);
   });
 
   auto stream = [this](LatestFrame& f, protocol::StreamKind kind, bool mjpeg) {
