@@ -155,6 +155,9 @@ class WebTest(unittest.TestCase):
         fields = {f["path"]: f for f in r["fields"]}
         self.assertEqual(fields["focus.distance_m"]["unit"], "m")
         self.assertEqual(fields["focus.distance_m"]["type"], "number")
+        # The range is the validation's own (its refusal text states the same).
+        self.assertEqual(fields["focus.distance_m"]["range"], "(0, 10000]")
+        self.assertEqual(fields["focus.roi.x"]["range"], "[0, 1]")
 
     def test_click_to_focus_near(self):
         # The road at the bottom of the picture is near; the middle (the end of the street) far.

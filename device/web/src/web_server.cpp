@@ -11,6 +11,7 @@
 #include <cstring>
 #include <ctime>
 #include <mutex>
+#include <regex>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 #include <thread>
@@ -66,7 +67,7 @@ std::string unit_of(const std::string& path) {
   static const std::pair<const char*, const char*> kSuffixes[] = {
       {"_m", "m"},     {"_mm", "mm"}, {"_px", "px"},   {"_ms", "ms"},     {"_s", "s"},
       {"_fps", "fps"}, {"_pct", "%"}, {"_deg", "deg"}, {"_per_px", "1/px"}, {"_m_per_s", "m/s"},
-      {"_px2", "px^2"}, {"_levels", "levels"}, {"_dioptres_per_s", "dioptres/s"}, {"_kbps", "kbit/s"}};
+      {"_px2", "px^2"}, {"_px_per_mm", "px/mm"}, {"_levels2", "levels^2"}, {"_levels", "levels"}, {"_dioptres_per_s", "dioptres/s"}, {"_kbps", "kbit/s"}};
   std::string best;
   std::size_t best_len = 0;
   for (const auto& [suffix, unit] : kSuffixes) {
@@ -89,6 +90,29 @@ std::string field_named(const std::string& message, const std::vector<std::strin
       if (message.find(p) != std::string::npos && p.size() > best.size()) best = p;
   }
   return best;
+}
+
+// The range of a numeric field as the validation states it: the bracketed part
+// of its refusal of a value beyond any range ("focus.distance_m = 1e+30 is out of
+// range (0, 10000]" -> "(0, 10000]"). Run here on a copy, through the device's
+// own apply_update: nothing is sent, nothing changes. "" when no probe is refused
+// with a range (no bound, or one that depends on other fields).
+std::string range_of(const protocol::DeviceConfig& c, const std::string& path) {
+  static const std::regex kRange(R"([\[(]\s*-?[0-9.e+inf]+\s*,\s*-?[0-9.e+inf]+\s*[\])])");
+  for (const char* probe : {"1e30", "-1e30", "2147483647", "-2147483647"}) {
+    protocol::ConfigUpdate u;
+    if (!protocol::parse_assignment(path + "=" + probe, &u).is_ok()) continue;
+    v1::SetConfigRequest req;
+    protocol::to_proto(u, &req);
+    protocol::DeviceConfig next;
+    std::vector<std::string> changed;
+    std::string field;
+    const Status s = protocol::apply_update(c, req, &next, &changed, &field);
+    std::smatch m;
+    const bool names_it = field == path || s.message().rfind(path + " ", 0) == 0;
+    if (!s.is_ok() && names_it && std::regex_search(s.message(), m, kRange)) return m.str();
+  }
+  return "";
 }
 
 int http_status_of(const Status& s) {
@@ -367,7 +391,7 @@ void WebServer::Impl::routes() {
   });
 
   // The fields, in schema order, with their value (as `depthcue-ctl get` prints
-  // it), JSON type and unit.
+  // it), JSON type, unit and, for numbers, range.
   server.Get("/api/schema", [this](const httplib::Request&, httplib::Response& res) {
     protocol::DeviceConfig c;
     std::uint64_t gen = 0;
@@ -379,7 +403,9 @@ void WebServer::Impl::routes() {
       json v = parse_or_string(text);
       const char* type = v.is_boolean() ? "bool" : v.is_number() ? "number" : v.is_array() ? "list" : "text";
       if (v.is_string() && (text == "on" || text == "off")) type = "bool";
-      fields.push_back({{"path", path}, {"value", v}, {"type", type}, {"unit", unit_of(path)}});
+      json field = {{"path", path}, {"value", v}, {"type", type}, {"unit", unit_of(path)}};
+      if (v.is_number()) field["range"] = range_of(c, path);
+      fields.push_back(field);
     }
     reply(res, 200, {{"ok", true}, {"generation", gen}, {"fields", fields}});
   });
