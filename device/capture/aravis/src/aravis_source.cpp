@@ -175,9 +175,10 @@ Status AravisStereoSource::Impl::connect_all() {
   if (pair && ids[0] == ids[1])
     return {StatusCode::kInvalidArgument, "aravis.left and aravis.right are the same camera (" + ids[0] + ")"};
   for (std::size_t i = 0; i < cams.size(); ++i) {
-    Status st = detail::CameraConnection::open(ids[i], cams[i].role, cfg.privilege_wait_ms, waker, &stop_requested,
-                                               &cams[i].conn);
-    if (!st) return st;
+    Status st;
+    cams[i].conn = detail::CameraConnection::open(ids[i], cams[i].role, cfg.privilege_wait_ms, waker, &stop_requested,
+                                                  &st);
+    if (!cams[i].conn) return st;
     cams[i].own.device_id = ids[i];
     cams[i].own.privilege_retries += cams[i].conn->privilege_retries();
   }

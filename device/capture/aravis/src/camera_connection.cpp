@@ -193,48 +193,52 @@ Status CameraConnection::fail(StatusCode code, const std::string& what) const {
   return {code, camera_label(role_) + " " + device_id_ + ": " + what};
 }
 
-Status CameraConnection::open(const std::string& device_id, const std::string& role, int privilege_wait_ms,
-                              std::shared_ptr<CameraWaker> waker, const std::atomic<bool>* cancel,
-                              std::unique_ptr<CameraConnection>* out) {
-  std::unique_ptr<CameraConnection> c(new CameraConnection);
-  c->device_id_ = device_id;
-  c->role_ = role;
-  c->link_ = std::make_shared<Link>();
-  c->link_->waker = std::move(waker);
-  {
-    std::lock_guard<std::mutex> lock(aravis_system_mutex());
-    GError* e = nullptr;
-    c->camera_ = arv_camera_new(device_id.c_str(), &e);
-    if (c->camera_ == nullptr) return c->fail(StatusCode::kUnavailable, "cannot be opened: " + take(e));
-  }
-  ArvDevice* device = arv_camera_get_device(c->camera_);
-  c->is_gv_ = arv_camera_is_gv_device(c->camera_);
-  if (c->is_gv_) {
-    // arv_camera_new asked for control once. A client that died keeps the
-    // privilege until the camera's heartbeat timeout: ask again until then.
-    ArvGvDevice* gv = ARV_GV_DEVICE(device);
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(privilege_wait_ms);
-    while (!arv_gv_device_is_controller(gv)) {
-      if (std::chrono::steady_clock::now() >= deadline)
-        return c->fail(StatusCode::kUnavailable,
-                       "another client holds its control privilege (asked again for " +
-                           std::to_string(privilege_wait_ms) + " ms, " +
-                           std::to_string(c->privilege_retries_) + " times)");
-      if (cancel != nullptr && cancel->load()) return c->fail(StatusCode::kAborted, "opening was cancelled");
-      std::this_thread::sleep_for(std::chrono::milliseconds(250));
-      ++c->privilege_retries_;
+std::unique_ptr<CameraConnection> CameraConnection::open(const std::string& device_id, const std::string& role,
+                                                         int privilege_wait_ms, std::shared_ptr<CameraWaker> waker,
+                                                         const std::atomic<bool>* cancel, Status* status) {
+  std::unique_ptr<CameraConnection> out;
+  *status = [&]() -> Status {
+    std::unique_ptr<CameraConnection> c(new CameraConnection);
+    c->device_id_ = device_id;
+    c->role_ = role;
+    c->link_ = std::make_shared<Link>();
+    c->link_->waker = std::move(waker);
+    {
+      std::lock_guard<std::mutex> lock(aravis_system_mutex());
       GError* e = nullptr;
-      arv_gv_device_take_control(gv, &e);
-      g_clear_error(&e);
+      c->camera_ = arv_camera_new(device_id.c_str(), &e);
+      if (c->camera_ == nullptr) return c->fail(StatusCode::kUnavailable, "cannot be opened: " + take(e));
     }
-  }
-  {
-    std::lock_guard<std::mutex> lock(control_lost_mutex());
-    c->lost_handler_ = g_signal_connect_data(device, "control-lost", G_CALLBACK(on_control_lost),
-                                             new LinkRef{c->link_}, delete_link_ref_closure, GConnectFlags(0));
-  }
-  *out = std::move(c);
-  return Status::ok();
+    ArvDevice* device = arv_camera_get_device(c->camera_);
+    c->is_gv_ = arv_camera_is_gv_device(c->camera_);
+    if (c->is_gv_) {
+      // arv_camera_new asked for control once. A client that died keeps the
+      // privilege until the camera's heartbeat timeout: ask again until then.
+      ArvGvDevice* gv = ARV_GV_DEVICE(device);
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(privilege_wait_ms);
+      while (!arv_gv_device_is_controller(gv)) {
+        if (std::chrono::steady_clock::now() >= deadline)
+          return c->fail(StatusCode::kUnavailable,
+                         "another client holds its control privilege (asked again for " +
+                             std::to_string(privilege_wait_ms) + " ms, " +
+                             std::to_string(c->privilege_retries_) + " times)");
+        if (cancel != nullptr && cancel->load()) return c->fail(StatusCode::kAborted, "opening was cancelled");
+        std::this_thread::sleep_for(std::chrono::milliseconds(250));
+        ++c->privilege_retries_;
+        GError* e = nullptr;
+        arv_gv_device_take_control(gv, &e);
+        g_clear_error(&e);
+      }
+    }
+    {
+      std::lock_guard<std::mutex> lock(control_lost_mutex());
+      c->lost_handler_ = g_signal_connect_data(device, "control-lost", G_CALLBACK(on_control_lost),
+                                               new LinkRef{c->link_}, delete_link_ref_closure, GConnectFlags(0));
+    }
+    out = std::move(c);
+    return Status::ok();
+  }();
+  return out;
 }
 
 CameraConnection::~CameraConnection() {

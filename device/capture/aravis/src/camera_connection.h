@@ -99,10 +99,10 @@ class CameraConnection {
   /// asking again every 250 ms for up to `privilege_wait_ms` while another client
   /// holds it (kUnavailable after that; kAborted as soon as `*cancel` is set).
   /// `role` ("left", "right", "camera") starts every message. Takes the system
-  /// mutex while opening.
-  static Status open(const std::string& device_id, const std::string& role, int privilege_wait_ms,
-                     std::shared_ptr<CameraWaker> waker, const std::atomic<bool>* cancel,
-                     std::unique_ptr<CameraConnection>* out);
+  /// mutex while opening. Null and *status set on failure.
+  static std::unique_ptr<CameraConnection> open(const std::string& device_id, const std::string& role,
+                                                int privilege_wait_ms, std::shared_ptr<CameraWaker> waker,
+                                                const std::atomic<bool>* cancel, Status* status);
 
   bool is_gv() const { return is_gv_; }
   bool software_trigger_supported() const;

@@ -118,8 +118,9 @@ Status V4l2StereoCapture::open_nodes() {
     rq.format = config_.format;
     rq.fps = config_.fps;
     rq.buffers = config_.buffers;
-    Status s = V4l2Node::open(rq, &node_[i]);
-    if (!s.is_ok()) return s;
+    Status s;
+    node_[i] = V4l2Node::open(rq, &s);
+    if (!node_[i]) return s;
   }
   for (auto& n : node_) {
     if (!n) continue;

@@ -32,8 +32,8 @@ class V4l2Node {
   };
 
   /// QUERYCAP, ENUM_FMT, S_FMT, S_PARM, REQBUFS, QUERYBUF + mmap, QBUF of every buffer.
-  /// Errors as V4l2StereoCapture::start() documents.
-  static Status open(const Request& request, std::unique_ptr<V4l2Node>* out);
+  /// Null and *status set on failure, as V4l2StereoCapture::start() documents.
+  static std::unique_ptr<V4l2Node> open(const Request& request, Status* status);
   ~V4l2Node();
   V4l2Node(const V4l2Node&) = delete;
   V4l2Node& operator=(const V4l2Node&) = delete;
