@@ -15,6 +15,7 @@ PACKAGES=(
   libx264-dev libavcodec-dev libswscale-dev libyuv-dev  # H.264 stream codec: x264 encodes, libavcodec decodes, libyuv converts RGB <-> 4:2:0
   libcli11-dev libspdlog-dev nlohmann-json3-dev libssl-dev
   libcpp-httplib-dev                # the set-up page of depthcued --web (device/web: cpp-httplib HTTP server)
+  chromium chromium-driver python3-selenium  # its browser test (CTest web.browser: headless Chromium through chromedriver)
   libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev  # GStreamer plugin libgstdepthcue.so (host/gst: depthcuesrc)
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good  # its tests: gst-launch/inspect-1.0, appsink, jpegdec, videoconvert, multifilesink
   gstreamer1.0-libav                # and avdec_h264, which decodes depthcuesrc codec=h264 in them

@@ -60,4 +60,20 @@ if(TARGET depthcue_web AND TARGET depthcued AND TARGET depthcue-ctl AND Python3_
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/web_test.py $<TARGET_FILE:depthcued>
                    $<TARGET_FILE:depthcue-ctl>)
   set_tests_properties(web.setup_page PROPERTIES LABELS web TIMEOUT 300)
+  # The page in a real browser: Debian's headless chromium through chromedriver
+  # and python3-selenium (Debian's python3, where selenium is installed); the
+  # screenshot it writes is docs/images/setup_page.png.
+  find_program(DEPTHCUE_CHROMEDRIVER chromedriver)
+  find_program(DEPTHCUE_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(DEPTHCUE_CHROMEDRIVER AND DEPTHCUE_DEBIAN_PYTHON3)
+    execute_process(COMMAND ${DEPTHCUE_DEBIAN_PYTHON3} -c "import selenium" RESULT_VARIABLE no_selenium
+                    OUTPUT_QUIET ERROR_QUIET)
+    if(no_selenium EQUAL 0)
+      add_test(NAME web.browser
+               COMMAND ${DEPTHCUE_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/web_browser_test.py
+                       $<TARGET_FILE:depthcued> $<TARGET_FILE:depthcue-ctl> ${DEPTHCUE_CHROMEDRIVER}
+                       ${CMAKE_CURRENT_BINARY_DIR}/setup_page.png)
+      set_tests_properties(web.browser PROPERTIES LABELS "web;browser" TIMEOUT 300)
+    endif()
+  endif()
 endif()

@@ -54,7 +54,7 @@ struct LatestDisparity {
   float focal_baseline_px_m = 0;  // z = fB / d, from the frame's focus report; 0: unknown
 };
 
-// A false colour of t in [0, 1] (near = red, far = blue), the usual "jet" ramp.
+// A false colour of t in [0, 1], the usual "jet" ramp: 0 dark blue, 1 dark red.
 void false_colour(float t, std::uint8_t* rgb) {
   auto ramp = [](float x) { return static_cast<std::uint8_t>(std::clamp(x, 0.0f, 1.0f) * 255.0f + 0.5f); };
   rgb[0] = ramp(1.5f - std::fabs(4.0f * t - 3.0f));
@@ -262,7 +262,7 @@ struct WebServer::Impl {
               if (!std::isfinite(d) || d <= 0) {
                 px[0] = px[1] = px[2] = 0;
               } else {
-                false_colour(1.0f - std::min(d / top, 1.0f), px);
+                false_colour(std::min(d / top, 1.0f), px);  // near (large d) red
               }
             }
           std::vector<std::uint8_t> out;
