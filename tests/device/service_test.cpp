@@ -510,9 +510,10 @@ TEST(Service, AClientThatNeverReadsLosesFramesWhileAnotherGetsEveryOne) {
   cfg.height = 192;
   cfg.fps = 30;
   // The sleeper must still be connected when the statistics are read: on a busy
-  // machine the 30 frames below take longer than the default 3 s send-stall /
-  // idle timeout, which would close it and take its counters with it.
-  cfg.idle_timeout_ms = 60000;
+  // machine the 30 frames below take longer than the default send-stall / idle
+  // timeout, which would close it and take its counters with it (under tsan on a
+  // loaded machine they took over 60 s).
+  cfg.idle_timeout_ms = 600000;
   auto t = TestService::start(std::move(cfg));
   ASSERT_TRUE(t);
   const std::uint64_t frame_bytes = 256 * 192 * 3;
