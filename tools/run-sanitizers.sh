@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Builds the tests under the sanitizers and runs them (docs/SECURITY.md, "Sanitizers"):
 #   asan  AddressSanitizer + UndefinedBehaviorSanitizer: the unit and integration tests
-#         (every CTest test but the VM, GPU, fuzz, soak and Python ones), in build-asan
+#         (every CTest test but the VM, GPU, fuzz and Python ones), in build-asan
 #   tsan  ThreadSanitizer: the service, host SDK, protocol, stream hub and capture
 #         tests (labels device, host, protocol, capture, aravis, concurrency), in build-tsan
 # Each is a configure, build and test preset of CMakePresets.json. With --ci, the test
 # presets asan-ci and tsan-ci: what CI runs (.ci/run) within its time budget, the same
-# less the depthcue-ctl end-to-end tests under asan and the protocol tests under tsan
-# (and tsan builds only what its tests need).
+# less the depthcue-ctl end-to-end tests and the soak under asan and the protocol tests
+# (and a few slow ones) under tsan; tsan-ci builds only what its tests need.
 # Any finding fails the run: ASan, UBSan and TSan stop the process at the first report
 # (halt_on_error) with a non-zero exit status, LeakSanitizer exits non-zero at the end.
 #   tools/run-sanitizers.sh                  # both
