@@ -1,5 +1,5 @@
 // Private: the launchers of the stereo kernels (one stage per .cu file) and the
-// argument blocks they share with gpu_sgm.cu.
+// argument blocks they share with gpu_sgm.cpp.
 #pragma once
 
 #include <cuda_runtime_api.h>

@@ -70,8 +70,8 @@ DC_HD int popcount64(std::uint64_t v) {
 /// carry a surface's disparity from where it matches into the band where its match
 /// has left the right image, the winner there lies outside, and the left-right check
 /// leaves the pixel to the refinement's fill from the surface beside it. The census
-/// length itself (the old rule) made any wrong disparity inside the image cheaper
-/// than the true one outside, so the band took far values that passed the check
+/// length itself as that cost would make any wrong disparity inside the image
+/// cheaper than the true one outside, so the band would take far values that pass the check
 /// (docs/STEREO_EVAL.md, "The left border's band").
 DC_HD int outside_cost(int max_cost) { return max_cost / 3; }
 
