@@ -109,9 +109,11 @@ TEST_F(CameraBench, MeasuresARunningDaemon) {
   Daemon d;
   ASSERT_TRUE(d.start(kDaemon, dir_, {"--no-config"})) << d.log();
   const std::string out = dir_.file("report.json");
+  // The limit only guards against a hang: a sanitizer build on a busy machine took
+  // over the default 30 s to start, connect and run its 1.7 s.
   const RunResult r = run({kBench, "--device", d.uri(), "--seconds", "1.5", "--warmup-s", "0.2", "--raw-left",
                            "--t0-unix-ns", "1", "--json", out},
-                          dir_);
+                          dir_, std::chrono::milliseconds(180000));
   EXPECT_EQ(0, d.stop());
   ASSERT_EQ(0, r.status) << r.err;
   const json j = report(out);
