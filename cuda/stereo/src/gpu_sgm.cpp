@@ -151,14 +151,8 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   const int dpl = padded / 32;
   const bool eight = params.paths == 8;
 
-  // Launch shape: one warp per line (a warp with two lines doubles the row's
-  // critical path). 4 paths: all strips are as long, so as many strips as there
-  // are multiprocessors and never more (the last ones would wait for a second
-  // wave), at most 16 lines. 8 paths: 8 lines, the fastest of the shapes measured
-  // at 1920x1080 (docs/BENCHMARKS.md; narrower strips are more of them, two
-  // blocks a multiprocessor, each with fewer warps contending per row), fewer
-  // where the image has fewer than 8 lines per multiprocessor, so that every
-  // multiprocessor gets a strip. Then what fits shared memory.
+  // The design, then (strips) the pass order and the launch shape, each as given
+  // or as measured (the constants and auto_group_shape above).
   SweepTuning t = want;
   if (t.aggregation != Aggregation::kAuto && t.aggregation != Aggregation::kStrips &&
       t.aggregation != Aggregation::kPathLines)
