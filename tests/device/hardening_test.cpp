@@ -92,7 +92,15 @@ TEST(Hardening, AClientNameCutInsideACharacterLeavesStatisticsParseable) {
   ASSERT_TRUE(other);
   v1::HelloReply hr;
   ASSERT_TRUE(other->hello(&hr).is_ok());
-  ASSERT_TRUE(eventually([&] { return t->svc->statistics().connections.size() == 2; }));
+  // Both connected and the named one's HELLO taken (a slow build may answer the
+  // other's handshake first).
+  ASSERT_TRUE(eventually([&] {
+    const auto conns = t->svc->statistics().connections;
+    if (conns.size() != 2) return false;
+    for (const auto& c : conns)
+      if (c.client_name.rfind("nnn", 0) == 0) return true;
+    return false;
+  }));
   std::string msg;
   ASSERT_TRUE(raw_response(*other, get_statistics_request(), 1, &msg).is_ok());
   v1::Response resp;
