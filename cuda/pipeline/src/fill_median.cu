@@ -199,7 +199,7 @@ __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows) fill_
       if (!px::is_valid_disparity(v)) continue;
       const std::uint8_t* c = a.rgb + static_cast<std::ptrdiff_t>(yy) * rs + 3 * xx;
       const int dr = c[0] - R, dg = c[1] - G, db = c[2] - B;
-      const std::int32_t wt = a.tables->space[t] * a.tables->colour[(dr * dr + dg * dg + db * db) >> 4];
+      const std::int32_t wt = px::fill_median_weight(a.tables->space, a.tables->colour, t, dr, dg, db);
       if (wt == 0) continue;
       bits[k] = px::ordered_bits(v);
       wts[k] = wt;
@@ -219,7 +219,7 @@ __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows) fill_
         const std::uint32_t mid = lo + (hi - lo) / 2;
         std::int32_t sum = 0;
 #pragma unroll
-        for (int k = 0; k < kTapSlots; ++k) sum += wts[k] != 0 && bits[k] <= mid ? wts[k] : 0;
+        for (int k = 0; k < kTapSlots; ++k) sum += bits[k] <= mid ? wts[k] : 0;  // empty slots weigh 0
         sum = static_cast<std::int32_t>(__reduce_add_sync(0xFFFFFFFFu, static_cast<unsigned>(sum)));
         if (sum >= half) {
           hi = mid;

@@ -61,6 +61,13 @@ DC_HD std::uint32_t ordered_bits(float v) {
 #endif
 }
 
+/// The weight of tap `tap` ((dy + r) * (2r + 1) + (dx + r)) whose colour differs
+/// from the centre's by (dr, dg, db): the one formula of the CPU and the GPU.
+DC_HD std::int32_t fill_median_weight(const std::int32_t* space, const std::int32_t* colour, int tap, int dr, int dg,
+                                      int db) {
+  return space[tap] * colour[(dr * dr + dg * dg + db * db) >> 4];
+}
+
 /// The weighted median of hole pixel (x, y) (see the file comment): `filled` the
 /// background-filled map (row stride in floats), `rgb` the 8-bit RGB image (row
 /// stride in bytes, 3 channels). Returns filled(x, y) where no tap carries weight.
@@ -84,7 +91,7 @@ DC_HD float fill_median_at(const float* filled, int filled_stride, const std::ui
       const float v = frow[xx];
       if (!is_valid_disparity(v)) continue;
       const int dr = crow[3 * xx] - R, dg = crow[3 * xx + 1] - G, db = crow[3 * xx + 2] - B;
-      const std::int32_t wt = space[(dy + r) * (2 * r + 1) + (dx + r)] * colour[(dr * dr + dg * dg + db * db) >> 4];
+      const std::int32_t wt = fill_median_weight(space, colour, (dy + r) * (2 * r + 1) + (dx + r), dr, dg, db);
       if (wt == 0) continue;
       vals[n] = v;
       wts[n] = wt;
