@@ -4,6 +4,7 @@
 depthcue_add_subdirectories(
   core       # depthcue_sdk (+ depthcue_sdk_cv): images, Params, the CPU reference, file I/O
   stereo     # depthcue_stereo (+ depthcue_stereo_cv): calibration, rectification, SGM reference
+  calib      # depthcue_calib: stereo calibration in the field from chessboard views (OpenCV)
   codec      # depthcue_codec: JPEG
   usb        # depthcue_usb_wire: the USB transport's wire contract
   protocol   # depthcue_protocol: framing, transports, the domain types, the adapter

@@ -27,7 +27,7 @@ add_library(depthcue::sim ALIAS depthcue_sim)
 # that undoes it (depthcue/sim/unrectified_scene.h). The sampling and the
 # rectification maps use OpenCV (depthcue_stereo_cv): built only with it.
 if(TARGET depthcue_stereo_cv)
-  add_library(depthcue_sim_unrectified STATIC src/unrectified_scene.cpp)
+  add_library(depthcue_sim_unrectified STATIC src/unrectified_scene.cpp src/calibration_board.cpp)
   target_link_libraries(depthcue_sim_unrectified PUBLIC depthcue_sim depthcue_stereo_cv
                         PRIVATE depthcue_warnings depthcue_opt)
   target_compile_options(depthcue_sim_unrectified PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
