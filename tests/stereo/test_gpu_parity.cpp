@@ -327,9 +327,16 @@ void run_case(const Case& c) {
   pl.name = c.name + " [path lines]";
   run_one(pl);
   if (::testing::Test::HasFatalFailure()) return;
-  // The same step without Hopper's DPX instructions gives the same bits.
+  // The same step without Hopper's DPX instructions, and the 8-bit step (where it
+  // is exact: 128 padded disparities or more and census length + P2 <= 255; the
+  // 16-bit one elsewhere), give the same bits.
   pl.tuning.dpx = false;
   pl.name = c.name + " [path lines, no DPX]";
+  run_one(pl);
+  if (::testing::Test::HasFatalFailure()) return;
+  pl.tuning.dpx = true;
+  pl.tuning.byte_step = true;
+  pl.name = c.name + " [path lines, 8-bit step]";
   run_one(pl);
 }
 
@@ -699,6 +706,17 @@ TEST(GpuParity, PathLineTuningErrorsNameTheField) {
   const Status sd = sgm.initialize(params(128, 0, 8), 64, 32, strips_no_dpx);
   EXPECT_EQ(sd.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(sd.to_string().find("tuning.dpx = false is a path-line setting"), std::string::npos) << sd.to_string();
+  b = t;
+  b.byte_step = true;
+  EXPECT_TRUE(sgm.initialize(params(128, 0, 8), 64, 32, b).is_ok()) << "the path lines take byte_step = true";
+  EXPECT_TRUE(sgm.tuning().byte_step);
+  SweepTuning strips_8;
+  strips_8.aggregation = Aggregation::kStrips;
+  strips_8.byte_step = true;
+  const Status s8 = sgm.initialize(params(128, 0, 8), 64, 32, strips_8);
+  EXPECT_EQ(s8.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s8.to_string().find("tuning.byte_step = true is a path-line setting"), std::string::npos)
+      << s8.to_string();
   b = t;
   b.aggregation = static_cast<Aggregation>(9);
   const Status r = sgm.initialize(params(128, 0, 8), 64, 32, b);

@@ -403,22 +403,22 @@ int run_sgm_designs(Context& ctx) {
       p.adaptive_p2 = false;
       p.speckle_window = 0;
       const std::string cname = census == depthcue::stereo::CensusType::k9x7 ? "census 9x7" : "census cs9x7";
-      // The path lines also without Hopper's DPX instructions (the formulation an
-      // sm_87 part runs), with the default census only.
+      // The path lines also with the 8-bit step (where it is exact), with the
+      // default census only.
       const int variants = census == cs::SgmParams{}.census ? 3 : 2;
       for (int v = 0; v < variants; ++v) {
         const cs::Aggregation design = v == 0 ? cs::Aggregation::kStrips : cs::Aggregation::kPathLines;
         const bool lines = design == cs::Aggregation::kPathLines;
         cs::SweepTuning kt;
         kt.aggregation = design;
-        kt.dpx = v != 2;
+        kt.byte_step = v == 2;
         cs::GpuSgm sgm;
         check_status(sgm.initialize(p, c.w, c.h, kt), "GpuSgm::initialize");
         Row row;
         row.suite = "sgm_designs";
         row.group = std::to_string(c.w) + "x" + std::to_string(c.h) + ", " + std::to_string(c.n) + " disp, " +
                     std::to_string(c.paths) + " paths";
-        row.name = std::string(lines ? "path lines" : "strips") + (kt.dpx ? "" : " no DPX") + ", " + cname;
+        row.name = std::string(lines ? "path lines" : "strips") + (kt.byte_step ? " 8-bit step" : "") + ", " + cname;
         row.width = c.w;
         row.height = c.h;
         row.t = time_sgm(ctx, sgm, f, c.w, c.h);

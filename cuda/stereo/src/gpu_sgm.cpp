@@ -162,7 +162,7 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   const bool strip_fields = t.wta != WtaStage::kAuto || t.passes != PassOrder::kAuto || t.strip != 0 ||
                             t.strip_warps != 0 || t.lines_per_warp != 0;
   // A path-line field given (and no strip field) selects the path lines.
-  const bool line_fields = !t.dpx;
+  const bool line_fields = !t.dpx || t.byte_step;
   if (t.aggregation == Aggregation::kAuto)
     t.aggregation = strip_fields ? Aggregation::kStrips
                     : line_fields ? Aggregation::kPathLines
@@ -183,6 +183,10 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
   if (!t.dpx && !lines_design)
     return {StatusCode::kInvalidArgument,
             "tuning.dpx = false is a path-line setting: the strips take only true (set tuning.aggregation = kPathLines)"};
+  if (t.byte_step && !lines_design)
+    return {StatusCode::kInvalidArgument,
+            "tuning.byte_step = true is a path-line setting: the strips take only false (set tuning.aggregation = "
+            "kPathLines)"};
   if (t.wta != WtaStage::kAuto && t.wta != WtaStage::kFused && t.wta != WtaStage::kSeparate)
     return {StatusCode::kInvalidArgument,
             "tuning.wta = " + std::to_string(static_cast<int>(t.wta)) + " is not a WtaStage"};
@@ -410,6 +414,7 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     la.adaptive = params_.adaptive_p2 ? 1 : 0;
     la.adaptive_scale = params_.adaptive_p2_scale;
     la.dpx = tuning_.dpx ? 1 : 0;
+    la.u8 = tuning_.byte_step ? 1 : 0;
     la.census_left = census_l_;
     la.census_right = census_r_;
     la.grey = grey_;

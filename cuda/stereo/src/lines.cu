@@ -16,9 +16,14 @@
 // A step of a line at pixel (x, y): the left census of (x, y) (one value for the
 // warp) and the right census at x - dmin - k for the lane's DPL disparities k
 // (DPL consecutive values, the warp's together coalesced), the grey levels for
-// adaptive P2, then path_step() (path_step.cuh). The next step's inputs are
+// adaptive P2, then path_step() (path_step.cuh), or path_step_u8() on four bytes a
+// word where every path cost fits a byte and a lane holds four disparities or
+// more. Away from the row's ends every disparity's right pixel exists, and the
+// step skips the per-disparity bounds. The next step's inputs are
 // loaded before the current step is computed, so no step waits for its loads
 // where the warp has another step to compute.
+#include <type_traits>
+
 #include "depthcue/stereo/sgm_formulas.h"
 #include "path_step.cuh"
 #include "stereo_kernels.h"
@@ -62,29 +67,60 @@ __device__ __forceinline__ void line_start(int dx, int dy, int W, int H, int i, 
   *n = nx < ny ? nx : ny;
 }
 
-// What a step reads from global memory.
+// What a step reads from global memory. `inside`: every right pixel of the warp's
+// DP disparities (the padded ones too) lies inside the right image, which holds
+// for all but the first dmin + DP - 1 and the last -dmin columns of a row: one test
+// for the warp (x is the same in every lane) instead of one a disparity, and the
+// costs then need no outside case.
 template <int DPL>
 struct StepIn {
   std::uint64_t cl;
   std::uint64_t cr[DPL];
   int g;
+  bool inside;
 };
 
+// pix = y * W + x, kept by the caller from step to step.
 template <int DPL>
-__device__ __forceinline__ void load_step(const LineArgs& a, int x, int y, int k0, StepIn<DPL>& s) {
+__device__ __forceinline__ void load_step(const LineArgs& a, int x, std::size_t pix, int k0, StepIn<DPL>& s) {
+  constexpr int DP = 32 * DPL;
   const int W = a.width;
-  const std::size_t row = static_cast<std::size_t>(y) * W;
-  s.cl = __ldg(a.census_left + row + x);
+  s.cl = __ldg(a.census_left + pix);
+  const int xr0 = x - a.dmin - k0;  // the lane's first right pixel; then xr0 - j
+  s.inside = x - a.dmin - (DP - 1) >= 0 && x - a.dmin < W;
+  const std::uint64_t* right = a.census_right + (static_cast<std::ptrdiff_t>(pix) - a.dmin - k0);
+  if (s.inside) {
 #pragma unroll
-  for (int j = 0; j < DPL; ++j) {
-    const int xr = x - a.dmin - (k0 + j);
-    s.cr[j] = static_cast<unsigned>(xr) < static_cast<unsigned>(W) ? __ldg(a.census_right + row + xr) : 0ull;
+    for (int j = 0; j < DPL; ++j) s.cr[j] = __ldg(right - j);
+  } else {
+#pragma unroll
+    for (int j = 0; j < DPL; ++j)
+      s.cr[j] = static_cast<unsigned>(xr0 - j) < static_cast<unsigned>(W) ? __ldg(right - j) : 0ull;
   }
-  s.g = a.adaptive ? static_cast<int>(__ldg(a.grey + row + x)) : 0;
+  s.g = a.adaptive ? static_cast<int>(__ldg(a.grey + pix)) : 0;
 }
 
-template <int DPL, bool H8, bool DPX>
+// The step's DPL matching costs, each at most the census length.
+template <int DPL>
+__device__ __forceinline__ void step_costs(const LineArgs& a, const StepIn<DPL>& s, int x, int k0,
+                                           std::uint32_t (&c)[DPL]) {
+  if (s.inside) {
+#pragma unroll
+    for (int j = 0; j < DPL; ++j) c[j] = static_cast<std::uint32_t>(sgm::matching_cost(s.cl, s.cr[j], true, a.max_cost));
+  } else {
+#pragma unroll
+    for (int j = 0; j < DPL; ++j) {
+      const int xr = x - a.dmin - (k0 + j);
+      const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(a.width);
+      c[j] = static_cast<std::uint32_t>(sgm::matching_cost(s.cl, s.cr[j], inside, a.max_cost));
+    }
+  }
+}
+
+// U8: the 8-bit step (path_step_u8; only with H8 and DPL >= 4), else the 16-bit one.
+template <int DPL, bool H8, bool DPX, bool U8>
 __global__ void __launch_bounds__(kLineWarps * 32) path_lines_kernel(LineArgs a) {
+  static_assert(!U8 || (H8 && DPL >= 4), "the 8-bit step stores bytes, four disparities a word");
   __shared__ std::uint16_t p2tab[256];
   for (int i = threadIdx.x; i < 256; i += blockDim.x)
     p2tab[i] = static_cast<std::uint16_t>(a.adaptive ? sgm::adaptive_p2(a.p1, a.p2, a.adaptive_scale, i) : a.p2);
@@ -101,47 +137,62 @@ __global__ void __launch_bounds__(kLineWarps * 32) path_lines_kernel(LineArgs a)
   line_start(r.x, r.y, W, H, line - a.first_line[slot], &x, &y, &n);
 
   constexpr int DP = 32 * DPL, HB = H8 ? 1 : 2;
+  using V = std::conditional_t<U8, Vec8<DPL>, Vec<DPL>>;
   const int lane = static_cast<int>(threadIdx.x & 31), k0 = lane * DPL;
-  const Vec<DPL> mask = pad_mask<DPL>(k0, a.ndisp);
-  const std::uint32_t p1x2 = static_cast<std::uint32_t>(a.p1) * 0x10001u;
+  V mask;
+  if constexpr (U8)
+    mask = pad_mask8<DPL>(k0, a.ndisp);
+  else
+    mask = pad_mask<DPL>(k0, a.ndisp);
+  const std::uint32_t p1x = static_cast<std::uint32_t>(a.p1) * (U8 ? 0x01010101u : 0x10001u);
   unsigned char* out = a.volume[d];
   const std::ptrdiff_t step_px = static_cast<std::ptrdiff_t>(r.y) * W + r.x;
   std::size_t pix = static_cast<std::size_t>(y) * W + x;
 
   StepIn<DPL> cur;
-  load_step<DPL>(a, x, y, k0, cur);
+  load_step<DPL>(a, x, pix, k0, cur);
   StepIn<DPL> next = cur;
-  Vec<DPL> L{};
+  V L{};
   std::uint32_t m = 0;
   int g_last = 0;
   for (int t = 0; t < n; ++t) {
-    if (t + 1 < n) load_step<DPL>(a, x + r.x, y + r.y, k0, next);
-    Vec<DPL> C;
-#pragma unroll
-    for (int h = 0; h < DPL / 2; ++h) {
-      std::uint32_t c2[2];
-#pragma unroll
-      for (int e = 0; e < 2; ++e) {
-        const int j = 2 * h + e;
-        const int xr = x - a.dmin - (k0 + j);
-        const bool inside = static_cast<unsigned>(xr) < static_cast<unsigned>(W);
-        c2[e] = static_cast<std::uint32_t>(sgm::matching_cost(cur.cl, cur.cr[j], inside, a.max_cost));
-      }
-      C.w[h] = c2[0] | (c2[1] << 16);
-    }
+    const std::size_t pix_next = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(pix) + step_px);
+    if (t + 1 < n) load_step<DPL>(a, x + r.x, pix_next, k0, next);
+    std::uint32_t c[DPL];
+    step_costs<DPL>(a, cur, x, k0, c);
     std::uint32_t p2 = static_cast<std::uint32_t>(a.p2);
     if (a.adaptive && t > 0) p2 = p2tab[cur.g > g_last ? cur.g - g_last : g_last - cur.g];
     g_last = cur.g;
-    Vec<DPL> Ln;
+    V C, Ln;
     std::uint32_t mn;
-    path_step<DPL, DPX>(L, m, t > 0, C, p1x2, p2, mask, lane, Ln, &mn);
-    store_h<DPL, H8>(out + (pix * DP + k0) * HB, Ln);
+    if constexpr (U8) {
+#pragma unroll
+      for (int i = 0; i < DPL / 4; ++i)
+        C.w[i] = c[4 * i] | (c[4 * i + 1] << 8) | (c[4 * i + 2] << 16) | (c[4 * i + 3] << 24);
+      path_step_u8<DPL>(L, m, t > 0, C, p1x, p2, mask, lane, Ln, &mn);
+      // The bytes are the volume's layout already (byte j = disparity k0 + j).
+      unsigned char* o = out + pix * DP + k0;
+      if constexpr (DPL == 4) {
+        *reinterpret_cast<std::uint32_t*>(o) = Ln.w[0];
+      } else if constexpr (DPL == 8) {
+        *reinterpret_cast<uint2*>(o) = make_uint2(Ln.w[0], Ln.w[1]);
+      } else {
+#pragma unroll
+        for (int q = 0; q < DPL / 16; ++q)
+          reinterpret_cast<uint4*>(o)[q] = make_uint4(Ln.w[4 * q], Ln.w[4 * q + 1], Ln.w[4 * q + 2], Ln.w[4 * q + 3]);
+      }
+    } else {
+#pragma unroll
+      for (int h = 0; h < DPL / 2; ++h) C.w[h] = c[2 * h] | (c[2 * h + 1] << 16);
+      path_step<DPL, DPX>(L, m, t > 0, C, p1x, p2, mask, lane, Ln, &mn);
+      store_h<DPL, H8>(out + (pix * DP + k0) * HB, Ln);
+    }
     L = Ln;
     m = mn;
     cur = next;
     x += r.x;
     y += r.y;
-    pix = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(pix) + step_px);
+    pix = pix_next;
   }
 }
 
@@ -149,10 +200,16 @@ template <int DPL, bool H8>
 cudaError_t launch_dh(const LineArgs& a, cudaStream_t stream) {
   const int lines = a.first_line[a.paths];
   const int blocks = (lines + kLineWarps - 1) / kLineWarps;
+  if constexpr (H8 && DPL >= 4) {
+    if (a.u8) {
+      path_lines_kernel<DPL, true, true, true><<<blocks, kLineWarps * 32, 0, stream>>>(a);
+      return cudaGetLastError();
+    }
+  }
   if (a.dpx)
-    path_lines_kernel<DPL, H8, true><<<blocks, kLineWarps * 32, 0, stream>>>(a);
+    path_lines_kernel<DPL, H8, true, false><<<blocks, kLineWarps * 32, 0, stream>>>(a);
   else
-    path_lines_kernel<DPL, H8, false><<<blocks, kLineWarps * 32, 0, stream>>>(a);
+    path_lines_kernel<DPL, H8, false, false><<<blocks, kLineWarps * 32, 0, stream>>>(a);
   return cudaGetLastError();
 }
 

@@ -120,6 +120,70 @@ __device__ __forceinline__ void path_step(const Vec<DPL>& prev, std::uint32_t pr
   *out_min = __reduce_min_sync(kFull, lo < hi ? lo : hi);
 }
 
+// The same step on four 8-bit costs a word (DPL >= 4; word i holds disparities
+// k0 + 4i .. k0 + 4i + 3, byte j the j-th): exact wherever every path cost fits a
+// byte, i.e. census length + P2 <= 255 (h_fits_8_bits). Then P(k) <= 255 and
+// m + P2 <= 255 (m, the predecessor's minimum, is at most the census length), so
+// a neighbour's P(k +- 1) + P1 that saturates at 255 is never below the minimum
+// of the other two terms, and the minimum t is what 16 bits give; t >= m in every
+// byte and t - m + C <= P2 + census length, so neither the subtraction nor the
+// addition crosses a byte. Padded disparities and the missing neighbours are 0xFF.
+// Half the words of the 16-bit step, and no DPX instruction (Hopper has none for
+// bytes).
+template <int DPL>
+struct Vec8 {
+  std::uint32_t w[DPL / 4];
+};
+
+template <int DPL>
+__device__ __forceinline__ void path_step_u8(const Vec8<DPL>& prev, std::uint32_t prev_min, bool valid,
+                                             const Vec8<DPL>& cost, std::uint32_t p1x4, std::uint32_t p2,
+                                             const Vec8<DPL>& mask, int lane, Vec8<DPL>& out,
+                                             std::uint32_t* out_min) {
+  static_assert(DPL >= 4 && DPL % 4 == 0, "four disparities a word");
+  constexpr int NW = DPL / 4;
+  std::uint32_t P[NW];
+#pragma unroll
+  for (int i = 0; i < NW; ++i) P[i] = valid ? prev.w[i] : 0u;
+  const std::uint32_t m = valid ? prev_min : 0u;
+  std::uint32_t left = __shfl_up_sync(kFull, P[NW - 1], 1);
+  std::uint32_t right = __shfl_down_sync(kFull, P[0], 1);
+  if (lane == 0) left = 0xFFFFFFFFu;
+  if (lane == 31) right = 0xFFFFFFFFu;
+  const std::uint32_t mp2 = (m + p2) * 0x01010101u;
+  const std::uint32_t m4 = m * 0x01010101u;
+  std::uint32_t mn = 0xFFFFFFFFu;
+#pragma unroll
+  for (int i = 0; i < NW; ++i) {
+    const std::uint32_t lo = i == 0 ? left : P[i - 1];
+    const std::uint32_t hi = i == NW - 1 ? right : P[i + 1];
+    const std::uint32_t qm = __byte_perm(lo, P[i], 0x6543);  // P(k - 1) for the word's four k
+    const std::uint32_t qp = __byte_perm(P[i], hi, 0x4321);  // P(k + 1)
+    const std::uint32_t t =
+        __vminu4(__vminu4(P[i], mp2), __vminu4(__vaddus4(qm, p1x4), __vaddus4(qp, p1x4)));
+    std::uint32_t L = t - m4 + cost.w[i];
+    L |= mask.w[i];
+    out.w[i] = L;
+    mn = __vminu4(mn, L);
+  }
+  mn = __vminu4(mn, mn >> 16);
+  mn = __vminu4(mn, mn >> 8);
+  *out_min = __reduce_min_sync(kFull, mn & 0xFFu);
+}
+
+template <int DPL>
+__device__ __forceinline__ Vec8<DPL> pad_mask8(int k0, int D) {
+  Vec8<DPL> mask;
+#pragma unroll
+  for (int i = 0; i < DPL / 4; ++i) {
+    std::uint32_t v = 0;
+#pragma unroll
+    for (int j = 0; j < 4; ++j) v |= (k0 + 4 * i + j >= D ? 0xFFu : 0u) << (8 * j);
+    mask.w[i] = v;
+  }
+  return mask;
+}
+
 template <int DPL>
 __device__ __forceinline__ Vec<DPL> pad_mask(int k0, int D) {
   Vec<DPL> mask;

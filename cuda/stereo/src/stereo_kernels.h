@@ -80,6 +80,7 @@ struct LineArgs {
   int adaptive = 0, adaptive_scale = 16;
   int paths = 8;
   int dpx = 1;              // 0: the path step without Hopper's DPX instructions (path_step.cuh)
+  int u8 = 1;               // the 8-bit step where h8 and 4+ disparities a lane (path_step_u8); 0: 16-bit
   int slot_dir[8] = {};     // launch order: slot s holds direction slot_dir[s] (path_line_layout)
   int first_line[9] = {};   // the first line of slot s; first_line[paths] = all lines
   const std::uint64_t* census_left = nullptr;

@@ -117,6 +117,12 @@ struct SweepTuning {
   /// from plain packed 16-bit minima, to measure both on one card; the maps are the
   /// same. The strips take only true.
   bool dpx = true;
+  /// Path lines: the path step on four 8-bit costs a word (`__vminu4`, saturating
+  /// byte adds) wherever it is exact, i.e. every path cost fits a byte (census
+  /// length + P2 <= 255) and a lane holds four disparities or more (128 padded or
+  /// more); elsewhere, and with false, the 16-bit step (with or without DPX). The
+  /// maps are the same. The strips take only false.
+  bool byte_step = false;
 };
 
 class GpuSgm {
