@@ -14,6 +14,8 @@ PACKAGES=(
   libturbojpeg0-dev libjpeg-dev     # JPEG encode/decode
   libx264-dev libavcodec-dev libswscale-dev libyuv-dev  # H.264 stream codec: x264 encodes, libavcodec decodes, libyuv converts RGB <-> 4:2:0
   libcli11-dev libspdlog-dev nlohmann-json3-dev libssl-dev
+  libsystemd-dev                    # depthcued's sd_notify: Type=notify readiness, status and watchdog pings (device/service)
+  lintian mmdebstrap                # the Debian packages' checks and their clean-root test (tools/package.sh, tools/ci-deb.sh)
   libcpp-httplib-dev                # the set-up page of depthcued --web (device/web: cpp-httplib HTTP server)
   chromium chromium-driver python3-selenium  # its browser test (CTest web.browser: headless Chromium through chromedriver)
   libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev  # GStreamer plugin libgstdepthcue.so (host/gst: depthcuesrc)

@@ -11,6 +11,11 @@
 // installer, from --credentials-file), unless --allow-unauthenticated opens them
 // all (logged as a warning); --require-credentials closes loopback too.
 //
+// Under a service manager (NOTIFY_SOCKET set: the Type=notify unit of
+// device/systemd) it says READY=1 once it listens and the first frame is out (or
+// the camera is found missing), keeps a STATUS line, pings the watchdog only while
+// the frame loop turns (systemd_notifier.h), and says STOPPING=1 when it stops.
+//
 // Runs until SIGTERM or SIGINT, then stops cleanly (every client gets a GOODBYE).
 // Exit status: 0 after a clean stop, 2 for a bad command line, 1 when the service
 // cannot start (the reason is logged in one line).
@@ -33,6 +38,7 @@
 #include "depthcue/capture/frame_source.h"
 #include "depthcue/device/peer_log.h"
 #include "depthcue/device/service.h"
+#include "depthcue/device/systemd_notifier.h"
 #include "depthcue/protocol/tcp.h"
 #include "depthcue/protocol/version.h"
 #ifdef DEPTHCUE_WITH_WEB
@@ -259,6 +265,11 @@ int main(int argc, char** argv) {
   spdlog::info("depthcued {} (protocol {}), source {}, backend {}, stereo {}", protocol::kSoftwareVersion,
                protocol::version_string(protocol::kProtocolMajor, protocol::kProtocolMinor), o.source, backend,
                o.stereo);
+  device::SystemdNotifier notifier;
+  if (notifier.wanted_but_unavailable())
+    spdlog::warn("NOTIFY_SOCKET is set, but this build has no libsystemd: the service manager is not told that "
+                 "depthcued is ready (a Type=notify unit times out) and gets no watchdog pings");
+  notifier.status("starting");
   Status s;
   auto svc = device::Service::create(o, nullptr, &s);
   if (!svc) return fail("cannot create the service: " + s.message());
@@ -322,8 +333,28 @@ int main(int argc, char** argv) {
   }
 
   int sig = 0;
-  sigwait(&sigs, &sig);
+  if (notifier.enabled()) {
+    // READY=1 once the first frame is out, or the camera is found missing (the
+    // service then serves and waits for it). A frame loop that hangs before either
+    // never says ready, and the manager's start timeout restarts it.
+    notifier.status("serving " + serving + "; waiting for the first frame");
+    const timespec step{0, 20 * 1000 * 1000};
+    while (sig <= 0) {
+      const device::FrameLoopProgress p = svc->frame_loop_progress();
+      if (p.frames_published > 0 || !p.camera_connected) break;
+      sig = sigtimedwait(&sigs, nullptr, &step);
+    }
+    if (sig <= 0) {
+      const device::FrameLoopProgress p = svc->frame_loop_progress();
+      notifier.ready("serving " + serving + "; " + device::SystemdNotifier::describe(p, std::chrono::hours(1)));
+      spdlog::info("service manager told: ready ({})", p.frames_published > 0 ? "first frame out" : "camera missing");
+      notifier.start_watchdog([&svc] { return svc->frame_loop_progress(); }, "serving " + serving);
+      sig = 0;
+    }
+  }
+  if (sig <= 0) sigwait(&sigs, &sig);
   spdlog::info("{}: stopping", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+  notifier.stopping(std::string("stopping (") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ")");
 #ifdef DEPTHCUE_WITH_WEB
   if (page) page->stop();
 #endif

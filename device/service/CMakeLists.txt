@@ -21,7 +21,8 @@ add_library(depthcue_device STATIC
   src/frame_processor.cpp
   src/service.cpp
   src/statistics.cpp
-  src/stream_hub.cpp)
+  src/stream_hub.cpp
+  src/systemd_notifier.cpp)
 target_include_directories(depthcue_device PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(depthcue_device
   PUBLIC depthcue_protocol depthcue_capture depthcue_backends depthcue_sdk spdlog::spdlog
@@ -59,5 +60,19 @@ if(TARGET depthcue_usb_device)
   target_link_libraries(depthcue_device PRIVATE depthcue_usb_device)
   target_compile_definitions(depthcue_device PRIVATE DEPTHCUE_WITH_USB=1)
   message(STATUS "depthcue: depthcued can listen on USB (FunctionFS)")
+endif()
+# The service manager's notify protocol (Type=notify, the watchdog) through
+# libsystemd (Debian's libsystemd-dev); without it depthcued cannot run under the
+# Type=notify unit of device/systemd, and says so when NOTIFY_SOCKET is set.
+if(PkgConfig_FOUND)
+  pkg_check_modules(LIBSYSTEMD QUIET IMPORTED_TARGET libsystemd)
+endif()
+if(LIBSYSTEMD_FOUND)
+  target_link_libraries(depthcue_device PRIVATE PkgConfig::LIBSYSTEMD)
+  target_compile_definitions(depthcue_device PRIVATE DEPTHCUE_WITH_SYSTEMD=1)
+  set(DEPTHCUE_HAVE_SYSTEMD ON CACHE INTERNAL "libsystemd found (sd_notify, the watchdog)")
+else()
+  set(DEPTHCUE_HAVE_SYSTEMD OFF CACHE INTERNAL "libsystemd found (sd_notify, the watchdog)")
+  message(STATUS "depthcue: depthcued without libsystemd: no Type=notify readiness or watchdog pings")
 endif()
 add_library(depthcue::device ALIAS depthcue_device)

@@ -77,3 +77,16 @@ if(TARGET depthcue_web AND TARGET depthcued AND TARGET depthcue-ctl AND Python3_
     endif()
   endif()
 endif()
+# The service manager's notify protocol and watchdog (Type=notify, WatchdogSec)
+# against a real notify socket: depthcued spawned as systemd starts it, and the
+# in-process service with a stalled enhancement.
+if(TARGET depthcued)
+  depthcue_add_gtest(depthcue_watchdog_tests
+    SOURCES watchdog_test.cpp
+    LIBS depthcue_device depthcue_frame_sources
+    LABELS "device;watchdog")
+  if(TARGET depthcue_watchdog_tests)
+    target_compile_definitions(depthcue_watchdog_tests PRIVATE DEPTHCUED_PATH="$<TARGET_FILE:depthcued>")
+    add_dependencies(depthcue_watchdog_tests depthcued)
+  endif()
+endif()

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 
 #include "depthcue/capture/test_pattern_source.h"
 
@@ -38,13 +39,24 @@ FrameSourceRegistry& FrameSourceRegistry::instance() {
 FrameSourceRegistry::FrameSourceRegistry() {
   // The test pattern lives in this library, so it is always there.
   entries_.push_back(
-      {"test-pattern", "test-pattern        a tiny moving pattern with exact disparity (a test source)",
+      {"test-pattern",
+       "test-pattern[:hang-after=N]  a tiny moving pattern with exact disparity (a test source); hang-after: next() "
+       "hangs after N frames, as a driver that never returns (tests of the service watchdog)",
        [](const std::string& arg, const SourceOptions& o, Status* st) -> std::unique_ptr<FrameSource> {
-         if (!arg.empty()) {
-           *st = {StatusCode::kInvalidArgument, "test-pattern takes no argument (got '" + arg + "')"};
-           return nullptr;
-         }
          TestPatternConfig c;
+         if (!arg.empty()) {
+           const std::string key = "hang-after=";
+           char* end = nullptr;
+           const char* digits = arg.c_str() + key.size();
+           const unsigned long long n =
+               arg.compare(0, key.size(), key) == 0 && *digits >= '0' && *digits <= '9' ? std::strtoull(digits, &end, 10) : 0;
+           if (!end || *end != '\0' || n > 1000000000ull) {
+             *st = {StatusCode::kInvalidArgument,
+                    "test-pattern: '" + arg + "' is not hang-after=N with N a number of frames in [0, 1e9]"};
+             return nullptr;
+           }
+           c.hang_after_frames = static_cast<std::int64_t>(n);
+         }
          c.width = o.width;
          c.height = o.height;
          c.fps = o.fps;

@@ -16,7 +16,10 @@ Status PacedSource::start() {
 
 void PacedSource::stop() { started_ = false; }
 
-void PacedSource::interrupt() { pacer_.interrupt(); }
+void PacedSource::interrupt() {
+  pacer_.interrupt();
+  interrupted();
+}
 
 Status PacedSource::next(CapturedFrame& f, std::chrono::milliseconds timeout) {
   if (!started_) return {StatusCode::kFailedPrecondition, name_ + " source is not started"};

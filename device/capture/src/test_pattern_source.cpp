@@ -37,8 +37,8 @@ SourceInfo TestPatternSource::info() const {
   SourceInfo i;
   i.kind = "test-pattern";
   char buf[160];
-  std::snprintf(buf, sizeof buf, "TEST SOURCE: moving pattern %dx%d @ %.3g fps%s", cfg_.width, cfg_.height, cfg_.fps,
-                cfg_.still ? ", still" : "");
+  std::snprintf(buf, sizeof buf, "TEST SOURCE: moving pattern %dx%d @ %.3g fps%s%s", cfg_.width, cfg_.height, cfg_.fps,
+                cfg_.still ? ", still" : "", cfg_.hang_after_frames >= 0 ? ", hangs after its first frames" : "");
   i.description = buf;
   i.width = cfg_.width;
   i.height = cfg_.height;
@@ -54,7 +54,21 @@ SourceInfo TestPatternSource::info() const {
   return i;
 }
 
+void TestPatternSource::interrupted() {
+  std::lock_guard<std::mutex> lock(hang_mu_);
+  hang_woken_ = true;
+  hang_cv_.notify_all();
+}
+
 Status TestPatternSource::make(std::uint64_t index, CapturedFrame& f) {
+  if (cfg_.hang_after_frames >= 0 && made_ >= cfg_.hang_after_frames) {
+    // The injected hang: no timeout, only interrupt() ends it.
+    std::unique_lock<std::mutex> lock(hang_mu_);
+    hang_cv_.wait(lock, [this] { return hang_woken_; });
+    hang_woken_ = false;
+    return {StatusCode::kAborted, "test-pattern: interrupted in its injected hang"};
+  }
+  ++made_;
   const int w = cfg_.width, h = cfg_.height;
   f.left.resize(w, h, 3);
   f.right.resize(w, h, 3);

@@ -154,6 +154,27 @@ void FrameLoop::emit(protocol::Event e) {
   if (events_) events_(std::move(e));
 }
 
+void FrameLoop::beat(Beat b) { beats_ns_[b].store(capture::steady_now_ns(), std::memory_order_relaxed); }
+
+FrameLoopProgress FrameLoop::progress() const {
+  static constexpr const char* kNames[kBeats] = {"capture", "processing", "encode", "fail-safe"};
+  FrameLoopProgress p;
+  p.running = running_.load();
+  p.frames_published = frames_published_.load();
+  p.camera_connected = connected_.load();
+  p.enhanced_ready = ready_flag_.load();
+  if (!p.running) return p;
+  const std::int64_t now = capture::steady_now_ns();
+  for (int i = 0; i < kBeats; ++i) {
+    const std::chrono::nanoseconds since(now - beats_ns_[i].load(std::memory_order_relaxed));
+    if (since > p.stuck_for) {
+      p.stuck_for = since;
+      p.stuck_thread = kNames[i];
+    }
+  }
+  return p;
+}
+
 void FrameLoop::pin_buffers(FrameProcessor& p) {
   for (const auto& [data, bytes] : pin_list_) p.pin(data, bytes);
 }
@@ -185,6 +206,9 @@ Status FrameLoop::start() {
     enhancing_taken_ = false;
     failsafe_busy_ = false;
   }
+  for (int i = 0; i < kBeats; ++i) beat(static_cast<Beat>(i));
+  frames_published_.store(0);
+  running_.store(true);
   init_thread_ = std::thread([this] { init_main(); });
   failsafe_thread_ = std::thread([this] { failsafe_main(); });
   capture_thread_ = std::thread([this] { capture_main(); });
@@ -195,6 +219,7 @@ Status FrameLoop::start() {
 
 void FrameLoop::stop() {
   const bool was_stopping = stop_.exchange(true);
+  running_.store(false);
   if (!was_stopping) {
     source_->interrupt();
     ready_.close();
@@ -213,7 +238,10 @@ void FrameLoop::stop() {
 bool FrameLoop::restart_source(std::chrono::milliseconds* backoff) {
   // Sleep in small steps so that stop() is prompt.
   const auto until = Clock::now() + *backoff;
-  while (!stop_.load() && Clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  while (!stop_.load() && Clock::now() < until) {
+    beat(kCaptureBeat);  // waiting for the camera is a turn
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
   if (stop_.load()) return false;
   *backoff = std::min(*backoff * 2, options_.max_backoff);
   source_->stop();
@@ -237,6 +265,7 @@ void FrameLoop::capture_main() {
     emit(e);
   }
   while (!stop_.load()) {
+    beat(kCaptureBeat);
     if (!connected_.load()) {
       if (!restart_source(&backoff)) continue;
       last_frame = Clock::now();
@@ -295,8 +324,10 @@ void FrameLoop::capture_main() {
       // The frames still in flight are live: they go out before the streams are
       // told they stalled (and get the stale copy), never after.
       const auto until = Clock::now() + std::chrono::seconds(2);
-      while (in_flight_.load() > 0 && !stop_.load() && Clock::now() < until)
+      while (in_flight_.load() > 0 && !stop_.load() && Clock::now() < until) {
+        beat(kCaptureBeat);
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
       hub_.broadcast_state(protocol::StreamStateKind::kStalled, "camera lost: " + reason);
     }
   }
@@ -374,6 +405,7 @@ void FrameLoop::init_main() {
 
 void FrameLoop::process_main() {
   while (!stop_.load()) {
+    beat(kProcessBeat);
     capture::CapturedFrame* f = nullptr;
     if (!ready_.pop(&f, std::chrono::milliseconds(200))) continue;
     process_one(f);
@@ -499,7 +531,10 @@ void FrameLoop::process_one(capture::CapturedFrame* f) {
   // An output slot: waits while the encoder still holds the others (back-pressure:
   // the capture queue then replaces frames, counted as dropped).
   Slot* slot = nullptr;
-  while (!slot && !stop_.load()) free_slots_.pop(&slot, std::chrono::milliseconds(200));
+  while (!slot && !stop_.load()) {
+    beat(kProcessBeat);  // waiting for the encoder (its own beat says whether it turns)
+    free_slots_.pop(&slot, std::chrono::milliseconds(200));
+  }
   if (!slot) {
     in_flight_.fetch_sub(1);
     free_.push(f);
@@ -738,6 +773,32 @@ void FrameLoop::publish_job(Job* job) {
   }
 }
 
+namespace {
+// The raw left and right views side by side (RGB8 both; a grey view is spread
+// over the three channels).
+void side_by_side(ImageView<const std::uint8_t> l, ImageView<const std::uint8_t> r, ImageU8* out) {
+  const int w = l.width, h = l.height;
+  out->resize(w + r.width, std::max(h, r.height), 3);
+  for (int y = 0; y < out->height(); ++y) {
+    std::uint8_t* row = out->row(y);
+    for (int half = 0; half < 2; ++half) {
+      const auto& v = half == 0 ? l : r;
+      std::uint8_t* dst = row + static_cast<std::ptrdiff_t>(half == 0 ? 0 : w) * 3;
+      if (y >= v.height) {
+        std::memset(dst, 0, static_cast<std::size_t>(v.width) * 3);
+        continue;
+      }
+      const std::uint8_t* src = v.row(y);
+      if (v.channels == 3) {
+        std::memcpy(dst, src, static_cast<std::size_t>(v.width) * 3);
+      } else {
+        for (int x = 0; x < v.width; ++x) dst[3 * x] = dst[3 * x + 1] = dst[3 * x + 2] = src[x * v.channels];
+      }
+    }
+  }
+}
+}  // namespace
+
 void FrameLoop::failsafe_publish(const capture::CapturedFrame& f, const PlainContext& ctx, Slot* slot) {
   const std::int64_t start_ns = capture::steady_now_ns();
   const auto wanted_at = Clock::now();
@@ -748,6 +809,13 @@ void FrameLoop::failsafe_publish(const capture::CapturedFrame& f, const PlainCon
   stages.push_back({"capture", to_us(f.source_ms)});
   stages.push_back({"queue", to_us(ms_between(f.capture_steady_ns, start_ns) - f.source_ms)});
   Status s = make_plain(f, ctx.maps.get(), slot, want_left, &stages);
+  // The raw pair from this frame, copied now: the frame goes back before encoding.
+  bool want_pair = false;
+  for (const auto& k : wanted) want_pair = want_pair || k.stream == protocol::StreamKind::kRawPair;
+  if (want_pair && !f.right.empty())
+    side_by_side(f.left.cview(), f.right.cview(), &slot->result.raw_pair);
+  else
+    slot->result.raw_pair.resize(0, 0, 3);
   if (!s) {
     spdlog::error("plain picture: {}", s.message());
     stats_.frame_failed();
@@ -784,12 +852,14 @@ void FrameLoop::failsafe_publish(const capture::CapturedFrame& f, const PlainCon
 void FrameLoop::failsafe_main() {
   std::unique_lock<std::mutex> lock(out_mu_);
   while (!stop_.load()) {
+    beat(kFailsafeBeat);
     if (!enhancing_ || enhancing_taken_) {
       out_cv_.wait_for(lock, std::chrono::milliseconds(200));
       continue;
     }
     if (Clock::now() < enhancing_deadline_) {
-      out_cv_.wait_until(lock, enhancing_deadline_);
+      // In steps of at most 200 ms: every turn is a beat, however long the deadline.
+      out_cv_.wait_until(lock, std::min(enhancing_deadline_, Clock::now() + std::chrono::milliseconds(200)));
       continue;
     }
     // Past the deadline and still enhancing: this frame goes out plain.
@@ -798,6 +868,7 @@ void FrameLoop::failsafe_main() {
     auto still_late = [&] { return enhancing_ == late && !stop_.load(); };
     Slot* slot = nullptr;
     while (!slot && still_late()) {
+      beat(kFailsafeBeat);
       lock.unlock();
       free_slots_.pop(&slot, std::chrono::milliseconds(20));
       lock.lock();
@@ -816,6 +887,7 @@ void FrameLoop::failsafe_main() {
     out_cv_.notify_all();
     // While the enhancement is still busy, every newer frame goes out plain too.
     while (still_late()) {
+      beat(kFailsafeBeat);
       slot = nullptr;
       lock.unlock();
       free_slots_.pop(&slot, std::chrono::milliseconds(20));
@@ -847,7 +919,9 @@ void FrameLoop::sleep_unless_stopping(std::int64_t ms) {
 }
 
 void FrameLoop::encode_main() {
+  ImageU8 raw_pair;  // the raw pair's side-by-side picture, reused (resized only when the size changes)
   while (true) {
+    beat(kEncodeBeat);
     Job* job = nullptr;
     if (!to_encode_.pop(&job, std::chrono::milliseconds(200))) {
       if (stop_.load()) return;
@@ -860,6 +934,9 @@ void FrameLoop::encode_main() {
     double encode_ms_total = 0;
     for (const auto& k : job->wanted) {
       if (k.stream == protocol::StreamKind::kDisparity && !job->has_refined) continue;  // plain: no disparity
+      // The raw pair: from the captured frame, or the fail-safe path's copy.
+      const bool pair_from_frame = job->frame && !job->frame->right.empty();
+      if (k.stream == protocol::StreamKind::kRawPair && !pair_from_frame && r.raw_pair.width() == 0) continue;
       auto o = std::make_shared<OutputFrame>();
       o->meta = job->base;
       o->meta.stream = k.stream;
@@ -868,6 +945,11 @@ void FrameLoop::encode_main() {
       ImageView<const std::uint8_t> image = r.enhanced.cview();
       if (k.stream == protocol::StreamKind::kRawLeft)
         image = job->has_rectified_left || !job->frame ? r.rectified_left.cview() : job->frame->left.cview();
+      if (k.stream == protocol::StreamKind::kRawPair) {
+        if (pair_from_frame) side_by_side(job->frame->left.cview(), job->frame->right.cview(), &raw_pair);
+        image = pair_from_frame ? raw_pair.cview() : r.raw_pair.cview();
+        o->meta.width_px = static_cast<std::uint32_t>(image.width);
+      }
       const char* stage = "encode";
       if (k.stream == protocol::StreamKind::kDisparity) {
         o->meta.pixel_format = protocol::PixelFormat::kDisparityF32;
@@ -876,7 +958,7 @@ void FrameLoop::encode_main() {
         stage = "pack";
       } else if (k.codec == protocol::Codec::kRaw) {
         o->meta.pixel_format = protocol::PixelFormat::kRgb8;
-        o->meta.row_stride_bytes = static_cast<std::uint32_t>(w * 3);
+        o->meta.row_stride_bytes = static_cast<std::uint32_t>(image.width * 3);
         pack_rows<std::uint8_t>(image, o->payload);
         stage = "pack";
       } else if (k.codec == protocol::Codec::kH264) {
@@ -927,6 +1009,7 @@ void FrameLoop::encode_main() {
     for (auto& e : h264) e.used = false;
 #endif
     hub_.publish(outputs, job->wanted_at);
+    frames_published_.fetch_add(1);
     if (job->has_matched && job->frame) {
       // The matcher's bad-2.0 over every pixel with ground truth (a rejected pixel is bad).
       const double bad = stereo::bad_rate(r.matched, job->frame->ground_truth, 2.0f);

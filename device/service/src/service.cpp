@@ -387,6 +387,10 @@ protocol::DeviceInfo Service::info() const {
   return d;
 }
 
+FrameLoopProgress Service::frame_loop_progress() const {
+  return loop_ ? loop_->progress() : FrameLoopProgress{};
+}
+
 protocol::Statistics Service::statistics() const {
   protocol::Statistics s;
   stats_.snapshot(&s);

@@ -34,6 +34,9 @@ class PacedSource : public FrameSource {
   /// Makes frame `index` into `frame`, reusing its buffers. On an error next()
   /// returns it and the same index is due again.
   virtual Status make(std::uint64_t index, CapturedFrame& frame) = 0;
+  /// Called by interrupt() (from any thread) after the pacer is woken: a make()
+  /// that waits on something of its own wakes it here. Default: nothing.
+  virtual void interrupted() {}
 
  private:
   const std::string name_;

@@ -74,6 +74,21 @@ namespace depthcue::device {
 /// 16505's 200 ms for encoding, transport and display.
 constexpr std::chrono::milliseconds kDefaultFrameDeadline{150};
 
+/// Whether the frame loop's threads are turning, for a supervisor (the service
+/// manager's watchdog, systemd_notifier.h). Each of the capture, processing,
+/// encode and fail-safe threads stamps the steady clock at every turn of its loop,
+/// waits with a timeout included (waiting for a frame, a slot or the camera is
+/// progress); a thread inside one step (a source's next() that does not return, a
+/// frame's enhancement that never ends, an encoder that hangs) stamps nothing.
+struct FrameLoopProgress {
+  bool running = false;                       ///< false before start() and after stop()
+  std::chrono::nanoseconds stuck_for{0};      ///< the longest time one thread has been in one step
+  const char* stuck_thread = "";              ///< that thread: "capture", "processing", "encode", "fail-safe"
+  std::uint64_t frames_published = 0;         ///< frames handed to the stream hub since start()
+  bool camera_connected = false;
+  bool enhanced_ready = false;                ///< frames are enhanced (else plain pictures)
+};
+
 struct FrameLoopOptions {
   std::chrono::milliseconds lost_after{2000};  ///< no frame for this long = camera lost
   std::chrono::milliseconds max_backoff{2000};
@@ -110,6 +125,8 @@ class FrameLoop {
   bool camera_connected() const { return connected_.load(); }
   /// True while the processor is ready (frames are enhanced).
   bool enhanced_ready() const { return ready_flag_.load(); }
+  /// The threads' progress (thread-safe; see FrameLoopProgress).
+  FrameLoopProgress progress() const;
   /// Tests: the processor's next frame fails as a device fault does.
   void inject_fault() { inject_fault_.store(true); }
   /// Tests: from the next frame on, every enhancement waits `enhancement` before
@@ -173,6 +190,9 @@ class FrameLoop {
   bool restart_source(std::chrono::milliseconds* backoff);
   void emit(protocol::Event e);
   void pin_buffers(FrameProcessor& p);
+  /// The threads whose turns progress() watches, and a turn of one.
+  enum Beat { kCaptureBeat, kProcessBeat, kEncodeBeat, kFailsafeBeat, kBeats };
+  void beat(Beat b);
 
   std::unique_ptr<capture::FrameSource> source_;
   ProcessorFactory factory_;
@@ -207,6 +227,9 @@ class FrameLoop {
   std::atomic<bool> inject_fault_{false};
   std::atomic<std::int64_t> inject_enhance_ms_{0}, inject_encode_ms_{0};
   std::atomic<bool> init_failed_{false};  // the init thread's last attempt failed (plain reason kFault)
+  std::atomic<bool> running_{false};      // between start() and stop()
+  std::atomic<std::int64_t> beats_ns_[kBeats] = {};  // each thread's last turn, steady clock
+  std::atomic<std::uint64_t> frames_published_{0};
 
   // The deadline: the frame processing is enhancing, watched by the fail-safe.
   std::mutex out_mu_;

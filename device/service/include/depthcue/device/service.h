@@ -97,6 +97,9 @@ class Service : public RequestHandler {
   std::uint16_t discovery_port() const;
   protocol::DeviceInfo info() const;
   protocol::Statistics statistics() const;
+  /// The frame loop's threads' progress, for the service manager's watchdog
+  /// (FrameLoopProgress; `running` false before start() and after stop()).
+  FrameLoopProgress frame_loop_progress() const;
   ConfigStore& config() { return config_; }
   /// One line per notable fact of the start-up (backend fallback, config origin), for the log.
   const std::vector<std::string>& notes() const { return notes_; }
