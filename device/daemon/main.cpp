@@ -41,6 +41,7 @@
 #include "depthcue/device/systemd_notifier.h"
 #include "depthcue/protocol/tcp.h"
 #include "depthcue/protocol/version.h"
+#include "depthcue/version.h"
 #ifdef DEPTHCUE_WITH_WEB
 #include "depthcue/web/web_server.h"
 #endif
@@ -117,6 +118,7 @@ int main(int argc, char** argv) {
 
   CLI::App app{"depthcued " + std::string(protocol::kSoftwareVersion) +
                ": the depthcue device service (capture, stereo, depth cues, streaming, control)"};
+  app.set_version_flag("--version", std::string("depthcued ") + DEPTHCUE_VERSION_STRING, "print the version and exit");
   std::string sources_help = "capture source:";
   for (const auto& u : capture::FrameSourceRegistry::instance().usages()) sources_help += "\n  " + u;
   app.add_option("--source", o.source, sources_help)->capture_default_str();

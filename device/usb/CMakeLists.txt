@@ -26,4 +26,6 @@ target_link_libraries(depthcue_usb_device
   PUBLIC depthcue_usb_wire depthcue_protocol depthcue_sdk Threads::Threads
   PRIVATE depthcue_warnings depthcue_opt)
 add_library(depthcue::usb_device ALIAS depthcue_usb_device)
-install(PROGRAMS depthcue-usb-gadget.sh DESTINATION bin)
+# The installed copy carries the project version (its --version).
+configure_file(depthcue-usb-gadget.sh ${CMAKE_CURRENT_BINARY_DIR}/depthcue-usb-gadget.sh @ONLY)
+install(PROGRAMS ${CMAKE_CURRENT_BINARY_DIR}/depthcue-usb-gadget.sh DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT device)

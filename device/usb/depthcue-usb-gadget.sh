@@ -7,6 +7,7 @@
 #   depthcue-usb-gadget.sh unbind   [options]   unbind it: the host sees an unplug
 #   depthcue-usb-gadget.sh teardown [options]   undo setup (stop the serving process first)
 #   depthcue-usb-gadget.sh status   [options]
+#   depthcue-usb-gadget.sh --version           the project version
 #
 # Options (defaults in brackets):
 #   --gadget NAME        configfs gadget name                          [depthcue]
@@ -29,12 +30,16 @@
 # depthcue function to an existing gadget with --gadget NAME.
 # Exit status: 0 done, 1 failed (the message names the step), 2 bad usage.
 set -eu
+# The project version; the build writes it into the copy it installs
+# (device/usb/CMakeLists.txt).
+VERSION="@PROJECT_VERSION@"
 
 CMD="${1:-}"
 [ $# -gt 0 ] && shift
 case "$CMD" in
   setup|bind|unbind|teardown|status) ;;
-  -h|--help) sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  -h|--help) sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  --version) echo "depthcue-usb-gadget.sh $VERSION"; exit 0 ;;
   *) echo "depthcue-usb-gadget: unknown command '$CMD' (setup, bind, unbind, teardown, status; --help)" >&2; exit 2 ;;
 esac
 GADGET=depthcue
@@ -48,7 +53,7 @@ PRODUCT="depthcue stereo camera"
 MAX_POWER=250
 UDC=auto
 
-usage() { sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; }
 die() { echo "depthcue-usb-gadget: $*" >&2; exit 1; }
 
 while [ $# -gt 0 ]; do

@@ -10,6 +10,10 @@ if(OpenMP_CXX_FOUND)
   target_link_libraries(depthcue_sdk PUBLIC OpenMP::OpenMP_CXX)
 endif()
 add_library(depthcue::sdk ALIAS depthcue_sdk)
+# depthcue/version.h: the project version (version.h.in), generated into the build
+# tree; every library and program reaches it through depthcue_sdk.
+configure_file(version.h.in ${PROJECT_BINARY_DIR}/generated/include/depthcue/version.h @ONLY)
+target_include_directories(depthcue_sdk PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated/include>)
 # The temporal filter gives the CUDA kernel's bits: no floating-point contraction
 # (temporal_filter_formulas.h).
 set_source_files_properties(src/temporal_filter.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

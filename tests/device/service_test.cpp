@@ -2,6 +2,7 @@
 // configuration changes and refusals, bad bytes, slow and vanishing clients,
 // control priority, idle timeout, camera lost and back.
 #include <fstream>
+#include <map>
 #include <sys/socket.h>
 
 #include "service_fixture.h"
@@ -57,6 +58,42 @@ TEST(Service, HandshakeDescribesTheDevice) {
   EXPECT_TRUE(resp.get_info().source_is_test());
   EXPECT_EQ(160u, resp.get_info().width_px());
   EXPECT_TRUE(resp.get_info().camera_from_source());
+}
+
+// HELLO.sdk_version: the device shows each client's in its statistics, cut to
+// kMaxSdkVersionBytes on a character boundary; a client that sends none (older
+// than the field) shows none.
+TEST(Service, TheClientsSdkVersionIsShownCutOnACharacterBoundary) {
+  auto t = TestService::start();
+  ASSERT_TRUE(t);
+  auto older = RawClient::connect(t->port);
+  v1::HelloReply reply;
+  ASSERT_TRUE(older->hello(&reply).is_ok());  // no sdk_version
+  auto c = RawClient::connect(t->port);
+  v1::Hello h;
+  h.set_protocol_major(protocol::kProtocolMajor);
+  h.set_protocol_minor(protocol::kProtocolMinor);
+  h.set_client_name("long version");
+  // 63 bytes, then a 2-byte character across the 64-byte limit, then more.
+  h.set_sdk_version(std::string(63, '7') + "\xc3\xa9" + std::string(100, '8'));
+  ASSERT_TRUE(c->send(protocol::MessageType::kHello, h.SerializeAsString()).is_ok());
+  RawClient::Record r;
+  bool closed = false;
+  ASSERT_TRUE(c->read(&r, milliseconds(5000), &closed).is_ok());
+  ASSERT_FALSE(closed);
+  ASSERT_EQ(protocol::MessageType::kHelloReply, r.header.type);
+  v1::Request req;
+  req.mutable_get_statistics();
+  v1::Response resp;
+  ASSERT_TRUE(c->request(req, &resp).is_ok());
+  std::map<std::string, std::string> versions;
+  for (const auto& conn : resp.get_statistics().statistics().connections())
+    versions[conn.client_name()] = conn.sdk_version();
+  ASSERT_EQ(1u, versions.count("long version"));
+  EXPECT_EQ(std::string(63, '7'), versions["long version"]);
+  ASSERT_EQ(1u, versions.count("raw test client"));
+  EXPECT_EQ("", versions["raw test client"]);
+  static_assert(device::kMaxSdkVersionBytes == 64, "the test's 64-byte limit");
 }
 
 TEST(Service, ANewerClientMinorIsAccepted) {

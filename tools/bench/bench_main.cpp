@@ -22,6 +22,7 @@
 
 #include "bench.h"
 #include "depthcue/cuda/stereo/sm_partition.h"
+#include "depthcue/version.h"
 
 namespace depthcue::bench {
 namespace {
@@ -46,7 +47,7 @@ std::string utc_now() {
 int usage(const char* argv0, int rc) {
   std::fprintf(rc ? stderr : stdout,
                "usage: %s [--suite NAME|all] [--json FILE] [--reps N] [--warmup N] [--levels N]\n"
-               "          [--sizes WxH[,WxH...]] [--sms N] [--quick] [--list]\n"
+               "          [--sizes WxH[,WxH...]] [--sms N] [--quick] [--list] [--version]\n"
                "  --sms N   run inside a green context of about N SMs (rounded up by the driver)\n"
                "Suites:\n",
                argv0);
@@ -195,6 +196,9 @@ int main(int argc, char** argv) {
       opt.quick = true;
     } else if (a == "--list" || a == "--help" || a == "-h") {
       return usage(argv[0], 0);
+    } else if (a == "--version") {
+      std::printf("depthcue-bench %s\n", DEPTHCUE_VERSION_STRING);
+      return 0;
     } else {
       std::fprintf(stderr, "error: unknown option '%s'\n", a.c_str());
       return usage(argv[0], 2);

@@ -46,6 +46,7 @@
 #include "camera_report.h"
 #include "depthcue/host/device.h"
 #include "depthcue/protocol/adapter.h"
+#include "depthcue/version.h"
 
 namespace {
 
@@ -130,6 +131,8 @@ int main(int argc, char** argv) {
   bool raw_left = false, until_enhanced = false, want_port = false;
 
   CLI::App app{"depthcue-camera-bench: a headless host-SDK client that measures a running depthcued end to end"};
+  app.set_version_flag("--version", std::string("depthcue-camera-bench ") + DEPTHCUE_VERSION_STRING,
+                       "print the version and exit");
   app.add_option("--device", uri, "the device's address (default $DEPTHCUE_DEVICE, else tcp://127.0.0.1:7530)")
       ->capture_default_str();
   app.add_option("--seconds", seconds, "measured window after the warm-up, s")->capture_default_str();

@@ -40,6 +40,7 @@
 #include "depthcue/protocol/discovery.h"
 #include "depthcue/protocol/tcp.h"
 #include "depthcue/stereo/calibration_file.h"
+#include "depthcue/version.h"
 
 namespace {
 
@@ -569,7 +570,8 @@ void print_stats(const protocol::Statistics& st) {
     std::printf("  %-18s %10s %10s %10s\n", s.name.c_str(), fmt_ms(s.last_ms).c_str(), fmt_ms(s.mean_ms).c_str(),
                 fmt_ms(s.max_ms).c_str());
   for (const auto& c : st.connections) {
-    std::printf("  client %s \"%s\" (%.0f s)\n", c.peer.c_str(), c.client_name.c_str(), c.connected_s);
+    std::printf("  client %s \"%s\" SDK %s (%.0f s)\n", c.peer.c_str(), c.client_name.c_str(),
+                c.sdk_version.empty() ? "unknown" : c.sdk_version.c_str(), c.connected_s);
     for (const auto& s : c.subscriptions)
       std::printf("    subscription %u %s/%s: sent %llu, dropped %llu, queued %u/%u\n", s.subscription_id,
                   protocol::to_string(s.stream), protocol::to_string(s.codec), static_cast<unsigned long long>(s.frames_sent),
@@ -1140,6 +1142,7 @@ int main(int argc, char** argv) {
     g.command = "credentials " + credentials->get_subcommands().front()->get_name();
     if (*cred_create) return cmd_credentials_create(cred_role, cred_key_id, cred_out, cred_store, cred_force);
     if (*cred_rotate) return cmd_credentials_rotate(cred_key_id, cred_out, cred_store);
+  app.set_version_flag("--version", std::string("depthcue-ctl ") + DEPTHCUE_VERSION_STRING, "print the version and exit");
     if (*cred_revoke) return cmd_credentials_revoke(cred_key_id, cred_store);
     if (*cred_list) return cmd_credentials_list(cred_store);
   }
@@ -1151,3 +1154,5 @@ int main(int argc, char** argv) {
   }
   return fail(kUsage, "no command", StatusCode::kInvalidArgument);
 }
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);

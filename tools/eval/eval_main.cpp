@@ -44,6 +44,7 @@
 #include "depthcue/stereo/refine.h"
 #include "depthcue/stereo/stereo_matcher.h"
 #include "depthcue/stereo/metrics.h"
+#include "depthcue/version.h"
 
 namespace depthcue::eval {
 namespace {
@@ -70,12 +71,13 @@ const char* kUsage =
     "                  background, fill_wm (default: the library's, RefineParams{}.mode);\n"
     "                  one mode: map `refined`, several: `refined_<mode>`\n"
     "  --render-fidelity  also render the left image with the CPU pipeline from each map\n"
-    "                  and from the GT and compare the pictures (PSNR, CIE76 dE)\n";
+    "                  and from the GT and compare the pictures (PSNR, CIE76 dE)\n"
+    "  --version       print the version and exit\n";
 
 struct Options {
   std::string data, scenes, refine = stereo::to_string(stereo::RefineParams{}.mode);
   std::vector<std::string> backends;
-  bool json = false, render_fidelity = false;
+  bool json = false, render_fidelity = false, version = false;
 };
 
 std::vector<std::string> split(const std::string& s) {
@@ -99,6 +101,9 @@ std::string parse(int argc, char** argv, Options* o, bool* help) {
     std::string err, v;
     if (a == "--help" || a == "-h") {
       *help = true;
+      return "";
+    } else if (a == "--version") {
+      o->version = true;
       return "";
     } else if (a == "--data") {
       err = value(&o->data);
@@ -262,6 +267,10 @@ int run(int argc, char** argv) {
   }
   if (help) {
     std::printf("%s", kUsage);
+    return kExitOk;
+  }
+  if (o.version) {
+    std::printf("depthcue-eval %s\n", DEPTHCUE_VERSION_STRING);
     return kExitOk;
   }
   std::vector<stereo::RefineParams> refines;

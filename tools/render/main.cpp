@@ -29,6 +29,7 @@
 #include "depthcue/io/middlebury_calib.h"
 #include "depthcue/pixel_formulas.h"
 #include "depthcue/stereo/stereo_matcher.h"
+#include "depthcue/version.h"
 #include "render_options.h"
 
 namespace depthcue::render {
@@ -97,6 +98,7 @@ int run(int argc, char** argv) {
                "masking and depth-based desaturation of one stereo frame (docs/RENDER.md).",
                "depthcue-render"};
   app.footer("Exit codes: 0 success, 1 runtime error (a file, the backend, an output), 2 usage error.");
+  app.set_version_flag("--version", std::string("depthcue-render ") + DEPTHCUE_VERSION_STRING, "print the version and exit");
   Options o;
   add_options(app, o);
   try {

@@ -430,6 +430,7 @@ proto::ConnectionStatistics Connection::statistics() const {
   }
   return c;
 }
+  c.sdk_version = sdk_version_;
 
 bool Connection::read_handshake(proto::RecordReader& reader) {
   // The whole handshake (HELLO, and with credentials AUTH_RESPONSE) within the
@@ -531,10 +532,12 @@ bool Connection::read_handshake(proto::RecordReader& reader) {
     client_name_ = proto::valid_utf8(hello.client_name(), kMaxClientNameBytes);
   }
   role_.store(static_cast<int>(role));
-  peer_log(spdlog::level::info, "[{}] handshake: {} speaks protocol {}, role {}{}", peer_, client_name(),
+  peer_log(spdlog::level::info, "[{}] handshake: {} (SDK {}) speaks protocol {}, role {}{}", peer_, client_name(),
+           sdk_version_.empty() ? "unknown" : sdk_version_,
            proto::version_string(hello.protocol_major(), hello.protocol_minor()), proto::to_string(role),
            hello.has_auth() ? " (key " + hello.auth().key_id() + ")" : "");
   ready_.store(true);
+    sdk_version_ = proto::valid_utf8(hello.sdk_version(), kMaxSdkVersionBytes);
   return true;
 }
 

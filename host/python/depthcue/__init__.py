@@ -34,6 +34,7 @@ from ._errors import (  # noqa: F401  (the exception classes come first: the mod
 from ._depthcue import (  # noqa: F401
     BUILT_WITH_CUDA,
     PROTOCOL_VERSION,
+    __version__,
     Calibration,
     CameraIntrinsics,
     CameraModel,

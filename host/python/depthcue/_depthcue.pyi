@@ -10,6 +10,7 @@ import numpy.typing as npt
 _Path = Union[str, bytes, os.PathLike]
 _Assignment = Union[str, Mapping[str, Union[bool, int, float, str, Sequence[float]]]]
 
+__version__: str
 PROTOCOL_VERSION: str
 BUILT_WITH_CUDA: bool
 
@@ -114,6 +115,8 @@ class ConnectionStatistics:
     def peer(self) -> str: ...
     @property
     def client_name(self) -> str: ...
+    @property
+    def sdk_version(self) -> str: ...
     @property
     def connected_s(self) -> float: ...
     @property

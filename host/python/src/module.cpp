@@ -7,6 +7,7 @@
 
 #include "common.h"
 #include "depthcue/protocol/version.h"
+#include "depthcue/version.h"
 
 namespace depthcue::python {
 
@@ -63,6 +64,8 @@ PYBIND11_MODULE(_depthcue, m) {
       PyErr_SetString(cls.ptr(), e.what());
     }
   });
+  // The project version, the same as every program's --version and the SDK's.
+  m.attr("__version__") = DEPTHCUE_VERSION_STRING;
   m.attr("PROTOCOL_VERSION") = depthcue::protocol::version_string(depthcue::protocol::kProtocolMajor,
                                                                    depthcue::protocol::kProtocolMinor);
   bind_types(m);

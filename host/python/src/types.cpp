@@ -134,6 +134,8 @@ void bind_types(py::module_& m) {
   py::class_<protocol::ConnectionStatistics>(m, "ConnectionStatistics", "One client connection of the device.")
       .def_readonly("peer", &protocol::ConnectionStatistics::peer)
       .def_readonly("client_name", &protocol::ConnectionStatistics::client_name)
+      .def_readonly("sdk_version", &protocol::ConnectionStatistics::sdk_version,
+                    "The client's host SDK version from its handshake (empty: an older client).")
       .def_readonly("connected_s", &protocol::ConnectionStatistics::connected_s)
       .def_readonly("subscriptions", &protocol::ConnectionStatistics::subscriptions)
       .def_readonly("queued_bytes", &protocol::ConnectionStatistics::queued_bytes);

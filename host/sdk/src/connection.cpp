@@ -38,6 +38,7 @@ Status DeviceImpl::open(std::unique_ptr<protocol::ByteStream>* out, v1::HelloRep
   hello.set_protocol_major(opt_.protocol_major);
   hello.set_protocol_minor(opt_.protocol_minor);
   hello.set_client_name(opt_.client_name);
+  hello.set_sdk_version(protocol::kSoftwareVersion);
   const protocol::Credential* cred = opt_.credentials ? &*opt_.credentials : nullptr;
   std::string client_nonce;
   if (cred) {

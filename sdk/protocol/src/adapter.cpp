@@ -622,6 +622,7 @@ void to_proto(const Statistics& s, v1::Statistics* out) {
       ps->set_stream(to_proto(sub.stream));
       ps->set_codec(to_proto(sub.codec));
       ps->set_frames_sent(sub.frames_sent);
+    pc->set_sdk_version(c.sdk_version);
       ps->set_frames_dropped(sub.frames_dropped);
       ps->set_bytes_sent(sub.bytes_sent);
       ps->set_queued_frames(sub.queued_frames);
@@ -695,6 +696,7 @@ void from_proto(const v1::Statistics& in, Statistics* out) {
       from_proto(ps.stream(), &sub.stream);
       from_proto(ps.codec(), &sub.codec);
       sub.frames_sent = ps.frames_sent();
+    c.sdk_version = pc.sdk_version();
       sub.frames_dropped = ps.frames_dropped();
       sub.bytes_sent = ps.bytes_sent();
       sub.queued_frames = ps.queued_frames();

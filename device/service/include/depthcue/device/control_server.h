@@ -102,6 +102,9 @@ class RequestHandler {
 /// The longest client name (HELLO.client_name) the device keeps, in bytes; a
 /// longer one is cut on a UTF-8 character boundary.
 constexpr std::size_t kMaxClientNameBytes = 200;
+/// The longest SDK version (HELLO.sdk_version) the device keeps, in bytes; cut
+/// like the client name.
+constexpr std::size_t kMaxSdkVersionBytes = 64;
 
 struct ServerOptions {
   protocol::FramingLimits limits;
@@ -278,6 +281,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   bool closing_ = false;
   bool draining_ = false;  // the reader discards what the peer still sends (see writer_main's end)
   std::string client_name_;
+  std::string sdk_version_;  // HELLO.sdk_version, cut to kMaxSdkVersionBytes; under mu_
   std::atomic<bool> ready_{false};
   std::atomic<bool> reader_done_{false}, writer_done_{false};
   std::thread reader_, writer_;

@@ -280,6 +280,7 @@ struct ConnectionStatistics {
   std::uint64_t queued_bytes = 0;
 };
 
+  std::string sdk_version;  ///< the client's host SDK version from its HELLO; empty: an older client
 /// A camera's (or V4L2 node's) stream counters (v1.CaptureStreamStatistics).
 struct CaptureStreamStatistics {
   std::string role;   ///< "left", "right", "camera"

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "depthcue/status.h"
+#include "depthcue/version.h"
 
 namespace depthcue::protocol {
 
@@ -15,8 +16,9 @@ namespace depthcue::protocol {
 constexpr std::uint32_t kProtocolMajor = 1;
 constexpr std::uint32_t kProtocolMinor = 0;
 
-/// The depthcued / SDK version (the firmware version in the device identity).
-constexpr const char* kSoftwareVersion = "0.1.0";
+/// The depthcued / SDK version, the project's (depthcue/version.h): the firmware
+/// version in the device identity and the client's Hello.sdk_version.
+constexpr const char* kSoftwareVersion = DEPTHCUE_VERSION_STRING;
 
 /// The handshake rule, applied by the device to a client's Hello: the same major
 /// is accepted whatever the minors (the session uses min(minor, kProtocolMinor));
