@@ -20,3 +20,24 @@ foreach(label ${_depthcue_test_labels})
   add_custom_target(depthcue_tests_${label})
   add_dependencies(depthcue_tests_${label} ${_depthcue_label_tests})
 endforeach()
+
+# depthcue_tests_unit_integration: the unit and integration tests, what CI runs
+# under ASan + UBSan (the test preset asan-ci): every test executable but those of
+# the labels below, the end-to-end tests of programs (ctl, gst, soak), those of a
+# machine CI does not have (vm, gpu), and those with a build of their own (fuzz,
+# python). A test of one of these labels that another test program also needs is
+# still built through that program's dependencies.
+set(_depthcue_not_unit_integration ctl gst soak vm gpu fuzz python)
+set(_depthcue_left_out "")
+foreach(label ${_depthcue_not_unit_integration})
+  get_property(_depthcue_label_tests GLOBAL PROPERTY DEPTHCUE_TEST_EXECUTABLES_${label})
+  list(APPEND _depthcue_left_out ${_depthcue_label_tests})
+endforeach()
+set(_depthcue_unit_integration ${_depthcue_tests})
+if(_depthcue_left_out)
+  list(REMOVE_ITEM _depthcue_unit_integration ${_depthcue_left_out})
+endif()
+add_custom_target(depthcue_tests_unit_integration)
+if(_depthcue_unit_integration)
+  add_dependencies(depthcue_tests_unit_integration ${_depthcue_unit_integration})
+endif()

@@ -4,37 +4,43 @@
 #         (every CTest test but the VM, GPU, fuzz and Python ones), in build-asan
 #   tsan  ThreadSanitizer: the service, host SDK, protocol, stream hub and capture
 #         tests (labels device, host, protocol, capture, aravis, concurrency), in build-tsan
-# Each is a configure, build and test preset of CMakePresets.json. With --ci, the test
-# presets asan-ci and tsan-ci: what CI runs (.ci/run) within its time budget, the same
-# less the depthcue-ctl end-to-end tests and the soak under asan and the protocol tests
-# (and a few slow ones) under tsan; tsan-ci builds only what its tests need.
+# Each is a configure, build and test preset of CMakePresets.json. With --ci, the build
+# and test presets asan-ci and tsan-ci: what CI runs (.ci/run) within its time budget,
+# the same less the depthcue-ctl end-to-end tests and the soak under asan and the
+# protocol tests (and a few slow ones) under tsan; each builds only what its tests need.
 # Any finding fails the run: ASan, UBSan and TSan stop the process at the first report
 # (halt_on_error) with a non-zero exit status, LeakSanitizer exits non-zero at the end.
 #   tools/run-sanitizers.sh                  # both
 #   tools/run-sanitizers.sh --ci             # both, as CI runs them
 #   tools/run-sanitizers.sh tsan [-R Hub]    # one, extra ctest arguments after it
+#   tools/run-sanitizers.sh --ci --build     # only the set-up and builds (--test: only the tests)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash tools/setup.sh
+source tools/ci-step.sh
 suffix=""
-if [ "${1:-}" = --ci ]; then
-  suffix="-ci"
+phase=all
+while [ "$#" -gt 0 ]; do
+  case "$1" in
+    --ci) suffix="-ci" ;;
+    --build | --test) phase=${1#--} ;;
+    *) break ;;
+  esac
   shift
-fi
+done
 presets=(asan tsan)
 if [ "$#" -gt 0 ] && { [ "$1" = asan ] || [ "$1" = tsan ]; }; then
   presets=("$1")
   shift
 fi
+[ "$phase" != test ] && ci_step setup bash tools/setup.sh
 for preset in "${presets[@]}"; do
-  start=$(date +%s)
-  cmake --preset "$preset"
-  # Only the test executables (and the programs they start): the build presets name
-  # the aggregate targets of tests/CMakeLists.txt (tsan-ci: fewer of them).
-  build="$preset"
-  [ "$preset$suffix" = tsan-ci ] && build=tsan-ci
-  cmake --build --preset "$build" -j "$(nproc)"
-  built=$(date +%s)
-  ctest --preset "$preset$suffix" "$@"
-  echo "sanitizers: $preset$suffix: build $((built - start)) s, tests $(($(date +%s) - built)) s"
+  if [ "$phase" != test ]; then
+    ci_step "$preset-configure" cmake --preset "$preset"
+    # Only the test executables (and the programs they start): the build presets name
+    # the aggregate targets of tests/CMakeLists.txt (the -ci ones: fewer of them).
+    ci_step "$preset$suffix-build" cmake --build --preset "$preset$suffix" -j "$(nproc)"
+  fi
+  if [ "$phase" != build ]; then
+    ci_step "$preset$suffix-tests" ctest --preset "$preset$suffix" "$@"
+  fi
 done
