@@ -3,8 +3,9 @@
 # client of the service on a loopback control connection: the page is embedded in
 # the binary at configure time (page/index.html becomes a C++ string), so an
 # installed depthcued needs no share folder and always serves its own page.
-# It links depthcue_host (host/, configured after device/: a target named here
-# resolves when the build is generated).
+# It links depthcue_host_static (host/, configured after device/: a target named
+# here resolves when the build is generated): depthcued carries its own copy of the
+# SDK and needs no host library installed.
 find_package(PkgConfig QUIET)
 if(PkgConfig_FOUND)
   pkg_check_modules(CPP_HTTPLIB IMPORTED_TARGET cpp-httplib)
@@ -25,5 +26,5 @@ configure_file(page/web_page.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/web_page.cpp @ON
 add_library(depthcue_web STATIC src/web_server.cpp ${CMAKE_CURRENT_BINARY_DIR}/web_page.cpp)
 target_include_directories(depthcue_web PUBLIC include)
 target_link_libraries(depthcue_web PUBLIC depthcue_sdk
-                                   PRIVATE depthcue_host depthcue_protocol depthcue_codec PkgConfig::CPP_HTTPLIB
+                                   PRIVATE depthcue_host_static depthcue_protocol depthcue_codec PkgConfig::CPP_HTTPLIB
                                            nlohmann_json::nlohmann_json spdlog::spdlog depthcue_warnings)

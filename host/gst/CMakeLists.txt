@@ -32,10 +32,10 @@ set_target_properties(depthcue_gst_parts PROPERTIES CXX_VISIBILITY_PRESET hidden
 add_library(gstdepthcue MODULE src/plugin.cpp src/depthcue_src.cpp)
 target_link_libraries(gstdepthcue PRIVATE depthcue_gst_parts depthcue_host PkgConfig::GSTREAMER
                                           depthcue_warnings depthcue_opt)
-target_compile_definitions(gstdepthcue PRIVATE DEPTHCUE_VERSION="${PROJECT_VERSION}")
-# Only the plugin's entry point is exported: the SDK, protobuf's generated code
-# and the static libraries inside stay private to it, so an application that
-# links its own copies loads the plugin without clashes.
+# The host SDK, with the protocol and its generated code, is libdepthcue_host.so,
+# shared with an application that links it too (one copy of the schema in the
+# process). Only the plugin's entry point is exported: its own code and the static
+# libraries inside (the element's parts, the core) stay private to it.
 set_target_properties(gstdepthcue PROPERTIES
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/gstreamer-1.0)
@@ -45,5 +45,6 @@ if(NOT DEPTHCUE_FUZZ AND NOT DEPTHCUE_SANITIZE)
   # the build); not under sanitizers, whose runtime the executable brings.
   target_link_options(gstdepthcue PRIVATE -Wl,--no-undefined)
 endif()
-include(GNUInstallDirs)  # with prefix /usr on Debian: /usr/lib/<multiarch>/gstreamer-1.0, GStreamer's own
-install(TARGETS gstdepthcue LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/gstreamer-1.0)
+# With prefix /usr on Debian: /usr/lib/<multiarch>/gstreamer-1.0, GStreamer's own.
+install(TARGETS gstdepthcue LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/gstreamer-1.0 COMPONENT gst)
+depthcue_install_rpath(gstdepthcue ${CMAKE_INSTALL_LIBDIR}/gstreamer-1.0)

@@ -50,14 +50,17 @@ pybind11_add_module(depthcue_python MODULE NO_EXTRAS
 set_target_properties(depthcue_python PROPERTIES OUTPUT_NAME _depthcue LIBRARY_OUTPUT_DIRECTORY ${pkg_dir})
 # Every pipeline backend this build has (device/backends: the CPU one, and CUDA's
 # where built), for render(backend=...).
-target_link_libraries(depthcue_python PRIVATE depthcue_host depthcue_pipeline_all depthcue_protocol depthcue_warnings
-                                              depthcue_opt)
+# The protocol comes with the host SDK (libdepthcue_host.so carries it; a second
+# copy in the module would register the schema twice in a process that also loads
+# the GStreamer plugin or the C ABI).
+target_link_libraries(depthcue_python PRIVATE depthcue_host depthcue_pipeline_all depthcue_warnings depthcue_opt)
 set(pkg_files __init__.py _errors.py _depthcue.pyi py.typed)
 foreach(f ${pkg_files})
   configure_file(depthcue/${f} ${pkg_dir}/${f} COPYONLY)
 endforeach()
 list(TRANSFORM pkg_files PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/depthcue/)
 install(TARGETS depthcue_python LIBRARY DESTINATION ${DEPTHCUE_PYTHON_INSTALL_DIR}/depthcue COMPONENT python)
+depthcue_install_rpath(depthcue_python ${DEPTHCUE_PYTHON_INSTALL_DIR}/depthcue)
 install(FILES ${pkg_files} DESTINATION ${DEPTHCUE_PYTHON_INSTALL_DIR}/depthcue COMPONENT python)
 
 # The pytest suite (host/python/tests) against a real depthcued on loopback, the

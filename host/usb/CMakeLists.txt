@@ -25,4 +25,7 @@ target_link_libraries(depthcue_usb_host
   PUBLIC depthcue_usb_uri depthcue_usb_wire depthcue_protocol depthcue_sdk Threads::Threads
   PRIVATE PkgConfig::LIBUSB depthcue_warnings depthcue_opt)
 add_library(depthcue::usb_host ALIAS depthcue_usb_host)
-install(FILES 70-depthcue.rules DESTINATION lib/udev/rules.d)
+# The rule is the host's (it lets the host SDK open a camera without root): it goes
+# with the host library. udev reads lib/udev/rules.d under the prefix /usr (not
+# lib/<multiarch>).
+install(FILES 70-depthcue.rules DESTINATION lib/udev/rules.d COMPONENT host)

@@ -35,3 +35,7 @@ add_library(depthcue_proto STATIC ${gen_sources} ${gen_headers})
 target_include_directories(depthcue_proto SYSTEM PUBLIC ${gen_root} ${Protobuf_INCLUDE_DIRS})
 target_link_libraries(depthcue_proto PUBLIC protobuf::libprotobuf)
 add_library(depthcue::proto ALIAS depthcue_proto)
+# The schema (for integrators who speak the protocol themselves: protoc
+# -I<prefix>/include) and the generated headers the host SDK's headers include.
+install(FILES ${proto_files} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/depthcue/v1 COMPONENT host-dev)
+install(FILES ${gen_headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/depthcue/v1 COMPONENT host-dev)

@@ -2,6 +2,8 @@
 # library), for the host SDK in every build.
 add_library(depthcue_codec_annex_b INTERFACE)
 target_include_directories(depthcue_codec_annex_b INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Part of the host SDK's API (depthcue/host/frame_decoder.h): installed with it.
+install(FILES include/depthcue/codec/annex_b.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/depthcue/codec COMPONENT host-dev)
 
 # depthcue_codec_h264: H.264 encode (x264) and decode (libavcodec), RGB <-> 4:2:0
 # through libyuv (libswscale for other decoded formats).

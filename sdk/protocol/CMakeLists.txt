@@ -31,3 +31,6 @@ target_link_libraries(depthcue_protocol
   PUBLIC depthcue_sdk depthcue_stereo depthcue_proto Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto depthcue_warnings)
 add_library(depthcue::protocol ALIAS depthcue_protocol)
+# Its headers are the host SDK's (depthcue/host/device.h includes them): installed with it.
+install(DIRECTORY include/depthcue/protocol DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/depthcue COMPONENT host-dev
+        FILES_MATCHING PATTERN "*.h")

@@ -12,7 +12,7 @@ depthcue_add_gtest(depthcue_device_tests
 # Authenticated control with roles: the service, the SDK and the C ABI together.
 depthcue_add_gtest(depthcue_auth_tests
   SOURCES auth_test.cpp
-  LIBS depthcue_host depthcue_device depthcue_frame_sources
+  LIBS depthcue_host depthcue_host_c depthcue_device depthcue_frame_sources
   LABELS device)
 depthcue_add_gtest(depthcue_daemon_tests
   SOURCES daemon_test.cpp

@@ -1,10 +1,9 @@
 # Tests of the GStreamer source element depthcuesrc (host/gst): its pure parts,
 # and pipelines (in process with gst_parse_launch, and gst-launch-1.0 /
 # gst-inspect-1.0 as programs) against a real depthcued process on loopback.
-# The program calls none of the SDK's connection code (the plugin carries it,
-# and a second copy of the protocol's generated code in one process aborts):
-# it asks the device through depthcue-ctl. It links the static libraries for
-# their headers only; nothing of them that it does not call ends up in it.
+# The pipeline program asks the device through depthcue-ctl. It links the static
+# libraries for their headers only; nothing of them that it does not call ends up
+# in it.
 if(NOT TARGET gstdepthcue OR NOT TARGET depthcue-ctl)
   return()
 endif()
@@ -29,4 +28,19 @@ if(TARGET depthcue_gst_tests)
     DEPTHCUE_GST_LAUNCH="${DEPTHCUE_GST_LAUNCH}"
     DEPTHCUE_GST_INSPECT="${DEPTHCUE_GST_INSPECT}")
   add_dependencies(depthcue_gst_tests depthcued depthcue-ctl gstdepthcue)
+endif()
+
+# The SDK, the C ABI and the plugin in one process (an application that configures
+# the camera through the SDK and shows it through depthcuesrc): one copy of the
+# protocol's schema, in libdepthcue_host.so.
+depthcue_add_gtest(depthcue_gst_sdk_tests
+  SOURCES sdk_and_plugin_test.cpp
+  LIBS depthcue_host depthcue_host_c depthcue_device PkgConfig::GSTREAMER_APP
+  LABELS gst)
+if(TARGET depthcue_gst_sdk_tests)
+  target_include_directories(depthcue_gst_sdk_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/device)
+  target_compile_definitions(depthcue_gst_sdk_tests PRIVATE
+    DEPTHCUED_PATH="$<TARGET_FILE:depthcued>"
+    DEPTHCUE_GST_PLUGIN_DIR="$<TARGET_FILE_DIR:gstdepthcue>")
+  add_dependencies(depthcue_gst_sdk_tests depthcued gstdepthcue)
 endif()

@@ -4,10 +4,9 @@
 // caps, rising timestamps, the buffer count, the latency, the messages of a
 // lost connection, and what the element's properties do to the device.
 //
-// This program holds no copy of the host SDK's connection code: the plugin
-// carries one, and protobuf registers the protocol's schema once per process
-// (a second copy aborts: docs/SDK.md, "GStreamer"). It asks the device through
-// depthcue-ctl instead.
+// It asks the device through depthcue-ctl, another process, as a field
+// installer would; the SDK and the plugin in one process are
+// sdk_and_plugin_test.cpp.
 #include <gst/app/gstappsink.h>
 #include <gst/gst.h>
 #include <gst/video/video.h>

@@ -5,7 +5,7 @@ if(NOT TARGET depthcue_protocol OR NOT TARGET spdlog::spdlog)
 endif()
 depthcue_add_gtest(depthcue_host_tests
   SOURCES device_test.cpp c_api_test.cpp c_api_test.c picture_watch_test.cpp c_api_events_test.c
-  LIBS depthcue_host depthcue_device depthcue_frame_sources
+  LIBS depthcue_host depthcue_host_c depthcue_device depthcue_frame_sources
   LABELS host)
 if(TARGET depthcue_host_tests)
   target_include_directories(depthcue_host_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/device)

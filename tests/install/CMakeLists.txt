@@ -1,6 +1,9 @@
-# The version (label install; tools/run-tests.sh runs it, so CI does):
+# The install and the version (label install; tools/run-tests.sh runs them, so CI does):
 #   install.versions  every program of the build answers --version with the project
 #                     version (taken from CMake here, not written into the test)
+#   install.consumer  cmake --install into a temporary prefix, programs built outside
+#                     the project against it (C++ and C, find_package and pkg-config)
+#                     run against the installed depthcued (install_test.sh)
 set(programs "")
 foreach(t depthcued depthcue-ctl depthcue-render depthcue-eval depthcue-camera-bench depthcue-bench)
   if(TARGET ${t})
@@ -15,3 +18,23 @@ if(programs)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_versions.sh ${PROJECT_VERSION} ${programs})
   set_tests_properties(install.versions PROPERTIES LABELS install TIMEOUT 120)
 endif()
+
+if(NOT TARGET depthcue_host OR NOT TARGET depthcue_host_c OR NOT TARGET depthcued OR NOT TARGET depthcue-ctl)
+  message(STATUS "depthcue: no install.consumer test (needs the host SDK, depthcued and depthcue-ctl)")
+  return()
+endif()
+find_program(DEPTHCUE_PKG_CONFIG pkg-config)
+find_program(DEPTHCUE_READELF readelf)
+find_program(DEPTHCUE_NM nm)
+if(NOT DEPTHCUE_PKG_CONFIG OR NOT DEPTHCUE_READELF OR NOT DEPTHCUE_NM)
+  message(STATUS "depthcue: no install.consumer test (needs pkg-config, readelf and nm)")
+  return()
+endif()
+if(DEPTHCUE_SANITIZE OR DEPTHCUE_FUZZ)
+  # The installed programs need the sanitizer runtime the consumers would not bring.
+  return()
+endif()
+add_test(NAME install.consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh)
+set_tests_properties(install.consumer PROPERTIES
+  LABELS install TIMEOUT 300
+  ENVIRONMENT "BUILD_DIR=${PROJECT_BINARY_DIR};SOURCE_DIR=${PROJECT_SOURCE_DIR};WORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work;VERSION=${PROJECT_VERSION};SOVERSION=${DEPTHCUE_SOVERSION};LIBDIR=${CMAKE_INSTALL_LIBDIR};PYTHON_DIR=${DEPTHCUE_PYTHON_INSTALL_DIR};CMAKE=${CMAKE_COMMAND};GENERATOR=${CMAKE_GENERATOR};CC=${CMAKE_C_COMPILER};CXX=${CMAKE_CXX_COMPILER}")

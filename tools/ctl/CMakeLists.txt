@@ -4,9 +4,11 @@ if(NOT TARGET depthcue_host OR NOT TARGET CLI11::CLI11 OR NOT TARGET nlohmann_js
   return()
 endif()
 add_executable(depthcue-ctl main.cpp)
-target_link_libraries(depthcue-ctl PRIVATE depthcue_host depthcue_protocol CLI11::CLI11 nlohmann_json::nlohmann_json
+# The protocol comes with the host SDK (libdepthcue_host.so carries it).
+target_link_libraries(depthcue-ctl PRIVATE depthcue_host CLI11::CLI11 nlohmann_json::nlohmann_json
                                    depthcue_warnings)
-install(TARGETS depthcue-ctl RUNTIME DESTINATION bin)
+install(TARGETS depthcue-ctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)
+depthcue_install_rpath(depthcue-ctl ${CMAKE_INSTALL_BINDIR})
 # OpenCV FileStorage calibrations (`calibration load FILE.yml`) where the build has OpenCV.
 if(TARGET depthcue_stereo_cv)
   target_link_libraries(depthcue-ctl PRIVATE depthcue_stereo_cv)

@@ -15,6 +15,7 @@ add_executable(depthcue-eval eval_main.cpp)
 target_link_libraries(depthcue-eval PRIVATE depthcue_eval_lib depthcue_stereo_all depthcue_warnings depthcue_opt)
 # json_escape from depthcue-bench's header-only statistics (tools/bench/bench_stats.h).
 target_include_directories(depthcue-eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../bench)
+install(TARGETS depthcue-eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)
 
 if(TARGET depthcue_sdk_cv)
   add_executable(depthcue-stereo-convert convert_main.cpp)

@@ -12,4 +12,4 @@ endif()
 add_executable(depthcue-render main.cpp render_options.cpp)
 target_link_libraries(depthcue-render PRIVATE depthcue_sdk_cv depthcue::pipeline_all depthcue::stereo_all CLI11::CLI11
                       depthcue_warnings depthcue_opt)
-install(TARGETS depthcue-render RUNTIME DESTINATION bin)
+install(TARGETS depthcue-render RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)

@@ -78,9 +78,12 @@ def test_import_without_numpy():
 @pytest.mark.skipif(not os.environ.get("DEPTHCUE_BUILD_DIR"), reason="needs DEPTHCUE_BUILD_DIR (CTest sets it)")
 def test_install_into_a_prefix(tmp_path):
     cmake = os.environ.get("DEPTHCUE_CMAKE", "cmake")
-    r = subprocess.run([cmake, "--install", os.environ["DEPTHCUE_BUILD_DIR"], "--component", "python",
-                        "--prefix", str(tmp_path)], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
+    # The package and the host SDK's library it links (libdepthcue_host.so, component
+    # host), as the Debian package python3-depthcue depends on libdepthcue-host.
+    for component in ("host", "python"):
+        r = subprocess.run([cmake, "--install", os.environ["DEPTHCUE_BUILD_DIR"], "--component", component,
+                            "--prefix", str(tmp_path)], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
     site = tmp_path / os.environ.get("DEPTHCUE_PYTHON_INSTALL_DIR", "lib/python3/dist-packages")
     env = dict(os.environ, PYTHONPATH=str(site))
     r = subprocess.run([sys.executable, "-c", "import depthcue; print(depthcue.__file__); "
