@@ -160,6 +160,9 @@ int main(int argc, char** argv) {
   app.add_flag("--pushed-box", o.source_options.pushed_box,
                "synthetic source only: a box slides into the lower middle of the picture at 7 m and is pushed to "
                "3 m (the nearest obstacle for focus mode nearest; docs/SIMULATION.md)");
+  app.add_flag("--calibration-board", o.source_options.calibration_board,
+               "synthetic source with --unrectified only: a chessboard held in front of the rig at a new pose every "
+               "14 frames, for depthcue-ctl calibrate (docs/FIELD.md)");
   app.add_option("--discovery-port", discovery, "UDP discovery port, 0 = any free port, off = no discovery")
       ->capture_default_str();
   app.add_option("--heartbeat-ms", heartbeat_ms, "heartbeat interval, [100, 60000] ms")->capture_default_str();
@@ -175,7 +178,8 @@ int main(int argc, char** argv) {
                  "when listening, write {\"control_uri\": ..., \"control_uris\": [...], \"discovery_port\": ..., \"pid\": ...} here");
   app.add_option("--web", web,
                  "serve the set-up page (docs/SETUP_PAGE.md) at tcp://HOST:PORT (port 0: any free port); off by "
-                 "default; a non-loopback HOST needs --allow-unauthenticated (the page has no log-in yet)");
+                 "default; on a non-loopback HOST its peers log in with the device's credentials (viewer: view, "
+                 "installer: change; docs/SECURITY.md) unless --allow-unauthenticated");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -201,6 +205,8 @@ int main(int argc, char** argv) {
     o.source_options.width = w;
     o.source_options.height = h;
   }
+  if (o.source_options.calibration_board && !o.source_options.unrectified)
+    return usage("--calibration-board needs --unrectified (a calibration is made from the raw pair)");
   if (o.source_options.unrectified || o.source_options.pushed_box) {
     capture::SourceSpec spec;
     const char* flag = o.source_options.unrectified ? "--unrectified" : "--pushed-box";
@@ -244,12 +250,12 @@ int main(int argc, char** argv) {
 #ifdef DEPTHCUE_WITH_WEB
     int web_port = 0;
     if (Status s = web::parse_web_address(web, &web_host, &web_port); !s.is_ok()) return usage("--web: " + s.message());
+    // The page works through a private loopback control listener, which
+    // --require-credentials would close to the page's own connection too.
     if (require_credentials)
-      return usage("--web: the set-up page has no log-in yet, so it cannot serve with --require-credentials");
-    if (!web::is_loopback_host(web_host) && !allow_unauthenticated)
-      return usage("--web: " + web_host +
-                   " is not a loopback address: the set-up page has no log-in yet, so serving it there needs "
-                   "--allow-unauthenticated (docs/SECURITY.md)");
+      return usage("--web: the set-up page's own control connection is on a loopback listener, which "
+                   "--require-credentials closes: serve the page on a network address instead (its peers log in "
+                   "with the device's credentials; docs/SECURITY.md)");
     o.also_listen.push_back("tcp://127.0.0.1:0");
 #else
     return usage("--web: this build has no set-up page (cpp-httplib was not found)");
@@ -294,6 +300,10 @@ int main(int argc, char** argv) {
   if (!web.empty()) {
     web::WebOptions wo;
     wo.address = web;
+    // As a control listener's access: a loopback address is open, a network one
+    // needs a log-in with the device's credentials (unless --allow-unauthenticated).
+    wo.login_required = !allow_unauthenticated && !web::is_loopback_host(web_host);
+    wo.credentials_file = credentials_file;
     wo.device_uri = svc->control_uris().back();
     page = web::WebServer::start(wo, &s);
     if (!page) {

@@ -11,7 +11,7 @@ if(PkgConfig_FOUND)
   pkg_check_modules(CPP_HTTPLIB IMPORTED_TARGET cpp-httplib)
 endif()
 if(NOT TARGET PkgConfig::CPP_HTTPLIB OR NOT TARGET depthcue_protocol OR NOT TARGET depthcue_codec
-   OR NOT TARGET nlohmann_json::nlohmann_json)
+   OR NOT TARGET nlohmann_json::nlohmann_json OR NOT TARGET depthcue_device)
   message(STATUS "depthcue: skipping depthcue_web (the set-up page): needs cpp-httplib "
                  "(libcpp-httplib-dev, see tools/setup.sh), TurboJPEG and the protocol")
   return()
@@ -26,5 +26,11 @@ configure_file(page/web_page.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/web_page.cpp @ON
 add_library(depthcue_web STATIC src/web_server.cpp ${CMAKE_CURRENT_BINARY_DIR}/web_page.cpp)
 target_include_directories(depthcue_web PUBLIC include)
 target_link_libraries(depthcue_web PUBLIC depthcue_sdk
-                                   PRIVATE depthcue_host_static depthcue_protocol depthcue_codec PkgConfig::CPP_HTTPLIB
+                                   PRIVATE depthcue_host_static depthcue_protocol depthcue_codec PkgConfig::CPP_HTTPLIB depthcue_device
                                            nlohmann_json::nlohmann_json spdlog::spdlog depthcue_warnings)
+# The calibration wizard's calibrator (depthcue_calib, OpenCV): without it the
+# wizard's routes say the build has none.
+if(TARGET depthcue_calib)
+  target_link_libraries(depthcue_web PRIVATE depthcue_calib)
+  target_compile_definitions(depthcue_web PRIVATE DEPTHCUE_WEB_WITH_CALIB=1)
+endif()

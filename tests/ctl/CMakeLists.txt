@@ -17,3 +17,15 @@ if(TARGET depthcue_ctl_tests)
     target_compile_definitions(depthcue_ctl_tests PRIVATE DEPTHCUE_WITH_VIDEOIO=1)
   endif()
 endif()
+# calibrate and calibration rollback against the synthetic rig's chessboard
+# (needs depthcue-ctl's calibrate: depthcue_calib, OpenCV).
+if(TARGET depthcue_ctl_tests AND TARGET depthcue_calib)
+  depthcue_add_gtest(depthcue_ctl_calibrate_tests
+    SOURCES ctl_calibrate_test.cpp
+    LIBS depthcue_protocol depthcue_device nlohmann_json::nlohmann_json
+    LABELS ctl calib)
+  target_include_directories(depthcue_ctl_calibrate_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/device)
+  target_compile_definitions(depthcue_ctl_calibrate_tests PRIVATE DEPTHCUE_CTL_PATH="$<TARGET_FILE:depthcue-ctl>"
+                                                                  DEPTHCUED_PATH="$<TARGET_FILE:depthcued>")
+  add_dependencies(depthcue_ctl_calibrate_tests depthcue-ctl depthcued)
+endif()

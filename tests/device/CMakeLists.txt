@@ -60,6 +60,12 @@ if(TARGET depthcue_web AND TARGET depthcued AND TARGET depthcue-ctl AND Python3_
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/web_test.py $<TARGET_FILE:depthcued>
                    $<TARGET_FILE:depthcue-ctl>)
   set_tests_properties(web.setup_page PROPERTIES LABELS web TIMEOUT 300)
+  # Roles for HTTP peers (log-in with the device's credentials) and the
+  # calibration wizard, on a network address (docs/SECURITY.md, docs/FIELD.md).
+  add_test(NAME web.roles
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/web_roles_test.py $<TARGET_FILE:depthcued>
+                   $<TARGET_FILE:depthcue-ctl>)
+  set_tests_properties(web.roles PROPERTIES LABELS "web;calib" TIMEOUT 300)
   # The page in a real browser: Debian's headless chromium through chromedriver
   # and python3-selenium (Debian's python3, where selenium is installed); the
   # screenshot it writes is docs/images/setup_page.png.

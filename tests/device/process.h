@@ -105,15 +105,19 @@ inline RunResult run(const std::vector<std::string>& args, const TempDir& dir,
 /// Starts depthcued (test-pattern, loopback, free port) and waits for its ready file.
 class Daemon {
  public:
-  bool start(const std::string& exe, const TempDir& dir, const std::vector<std::string>& extra = {}) {
+  /// `source`: the source's options (the 160x120 test pattern at 20 fps by default).
+  bool start(const std::string& exe, const TempDir& dir, const std::vector<std::string>& extra = {},
+             const std::vector<std::string>& source = {"--source", "test-pattern", "--size", "160x120", "--fps",
+                                                       "20"}) {
     static int serial = 0;  // every start in this process gets its own files
     ++serial;
     ready_ = dir.file("ready-" + std::to_string(serial) + ".json");
     log_ = dir.file("depthcued-" + std::to_string(serial) + ".log");
     ::unlink(ready_.c_str());
-    std::vector<std::string> args = {exe, "--source", "test-pattern", "--size", "160x120", "--fps", "20",
-                                     "--listen", "tcp://127.0.0.1:0", "--discovery-port", "0", "--ready-file", ready_,
-                                     "--backend", "cpu"};
+    std::vector<std::string> args = {exe};
+    args.insert(args.end(), source.begin(), source.end());
+    args.insert(args.end(), {"--listen", "tcp://127.0.0.1:0", "--discovery-port", "0", "--ready-file", ready_,
+                             "--backend", "cpu"});
     args.insert(args.end(), extra.begin(), extra.end());
     if (!p_.start(args, dir.file("depthcued.out"), log_)) return false;
     if (!eventually([&] { return exists(ready_) || !alive(); }, std::chrono::milliseconds(20000))) return false;

@@ -295,13 +295,5 @@ class WebTest(unittest.TestCase):
             slow.close()
 
 
-class WebRefusedAddressTest(unittest.TestCase):
-    def test_network_address_needs_allow_unauthenticated(self):
-        p = subprocess.run([DEPTHCUED, "--no-config", "--listen", "tcp://127.0.0.1:0", "--discovery-port", "off",
-                            "--web", "tcp://0.0.0.0:0"], capture_output=True, text=True, timeout=60)
-        self.assertEqual(p.returncode, 2, p.stderr)
-        self.assertIn("--web", p.stderr)
-
-
 if __name__ == "__main__":
     unittest.main(argv=[sys.argv[0], "-v"])

@@ -13,3 +13,8 @@ depthcue_install_rpath(depthcue-ctl ${CMAKE_INSTALL_BINDIR})
 if(TARGET depthcue_stereo_cv)
   target_link_libraries(depthcue-ctl PRIVATE depthcue_stereo_cv)
 endif()
+# `calibrate`: field calibration from chessboard views (depthcue_calib, OpenCV).
+if(TARGET depthcue_calib)
+  target_link_libraries(depthcue-ctl PRIVATE depthcue_calib)
+  target_compile_definitions(depthcue-ctl PRIVATE DEPTHCUE_CTL_WITH_CALIB=1)
+endif()

@@ -40,6 +40,10 @@
 #include "depthcue/protocol/discovery.h"
 #include "depthcue/protocol/tcp.h"
 #include "depthcue/stereo/calibration_file.h"
+#if DEPTHCUE_CTL_WITH_CALIB
+#include "depthcue/calib/stereo_calibrator.h"
+#include "depthcue/stereo/calibration_cv.h"
+#endif
 #include "depthcue/version.h"
 
 namespace {
@@ -476,11 +480,11 @@ int cmd_calibration_show() {
   return kOk;
 }
 
-// Installs (or, with no calibration, removes) and saves unless told not to.
-int install_calibration(const std::optional<stereo::StereoCalibration>& c, bool save, json result) {
-  int rc = 0;
-  auto dev = connect_or_fail(&rc);
-  if (!dev) return rc;
+// Installs (or, with no calibration, removes) on `dev` and saves unless told not
+// to. The device keeps the calibration it replaces (previous_calibration) for
+// `calibration rollback`.
+int install_calibration_on(host::Device* dev, const std::optional<stereo::StereoCalibration>& c, bool save,
+                           json result) {
   std::uint64_t gen = 0;
   Status s = c ? dev->set_calibration(*c, &gen) : dev->clear_calibration(&gen);
   if (!s.is_ok()) return fail_request(*dev, s);
@@ -509,6 +513,181 @@ int install_calibration(const std::optional<stereo::StereoCalibration>& c, bool 
   else std::printf("not saved (--no-save): `depthcue-ctl save` keeps it across restarts\n");
   return kOk;
 }
+
+int install_calibration(const std::optional<stereo::StereoCalibration>& c, bool save, json result) {
+  int rc = 0;
+  auto dev = connect_or_fail(&rc);
+  if (!dev) return rc;
+  return install_calibration_on(dev.get(), c, save, std::move(result));
+}
+
+// Installs the calibration the last installation replaced (the device keeps it
+// as previous_calibration; Device::rollback_calibration), and saves.
+int cmd_calibration_rollback(bool no_save) {
+  int rc = 0;
+  auto dev = connect_or_fail(&rc);
+  if (!dev) return rc;
+  std::optional<stereo::StereoCalibration> now;
+  std::uint64_t gen = 0;
+  Status s = dev->rollback_calibration(&now, &gen);
+  if (s.code() == StatusCode::kFailedPrecondition) return fail(kOther, s.message(), s.code());
+  if (!s.is_ok()) return fail_request(*dev, s);
+  std::string path;
+  if (!no_save) {
+    s = dev->save(&path);
+    if (!s.is_ok())
+      return fail_request(*dev, Status(s.code(), "rolled back (generation " + std::to_string(gen) +
+                                                     ") but not saved: " + s.message()));
+  }
+  if (g.json) {
+    print_json({{"ok", true}, {"generation", gen}, {"saved", !no_save}, {"calibration", calibration_json(now)}});
+    return kOk;
+  }
+  std::printf("rolled back to calibration %s (generation %llu); `calibration rollback` again undoes it\n",
+              now ? now->source.c_str() : "(none)", static_cast<unsigned long long>(gen));
+  if (!no_save) std::printf("saved to %s (on the device)\n", path.c_str());
+  return kOk;
+}
+
+#if DEPTHCUE_CTL_WITH_CALIB
+struct CalibrateArgs {
+  int views = 20;
+  std::string board = "9x6";
+  double square_mm = 40.0;
+  double max_edge_px = 3.0;
+  double min_change = 0.1;
+  int interval_ms = 250;
+  int max_captures = 0;  // 0: 10 x views
+  std::string out;
+  bool no_install = false, no_save = false;
+};
+
+// The coverage grid as text: '#' a cell with corners, '.' one without.
+std::string coverage_text(const std::vector<int>& cells, int cols, int rows) {
+  std::string t;
+  for (int y = 0; y < rows; ++y) {
+    t += "    ";
+    for (int x = 0; x < cols; ++x) t += cells[static_cast<std::size_t>(y) * cols + x] > 0 ? '#' : '.';
+    t += '\n';
+  }
+  return t;
+}
+
+json coverage_json(const calib::Coverage& c) {
+  return {{"cols", c.cols}, {"rows", c.rows}, {"left", c.left}, {"right", c.right},
+          {"left_fraction", c.left_fraction}, {"right_fraction", c.right_fraction}};
+}
+
+// Captures views of a chessboard from the device's raw pair (snapshots),
+// refusing blurred and repeated ones, calibrates (depthcue_calib, the same code
+// as the set-up page's wizard), and installs the result.
+int cmd_calibrate(const CalibrateArgs& a) {
+  calib::BoardSpec board;
+  {
+    char x = 0;
+    if (std::sscanf(a.board.c_str(), "%d%c%d", &board.inner_cols, &x, &board.inner_rows) != 3 || (x != 'x' && x != 'X'))
+      return fail(kUsage, "--board '" + a.board + "' is not COLSxROWS (inner corners, e.g. 9x6)",
+                  StatusCode::kInvalidArgument);
+  }
+  board.square_m = a.square_mm / 1000.0;
+  calib::CalibratorOptions opt;
+  opt.max_edge_width_px = a.max_edge_px;
+  opt.min_pose_change = a.min_change;
+  opt.min_views = a.views;
+  Status s = calib::validate(board);
+  if (s.is_ok()) s = calib::validate(opt);
+  if (!s.is_ok()) {
+    std::string m = s.message();
+    // The options' names as the command line spells them.
+    if (m.rfind("options.min_views", 0) == 0) m = "--views" + m.substr(17);
+    else if (m.rfind("options.max_edge_width_px", 0) == 0) m = "--max-edge-px" + m.substr(25);
+    else if (m.rfind("options.min_pose_change", 0) == 0) m = "--min-change" + m.substr(23);
+    else if (m.rfind("board.square_m", 0) == 0) m = "--square-mm = " + fmt_num(a.square_mm) + " is out of range (0, 1000] mm";
+    else if (m.rfind("board.", 0) == 0) m = "--board: " + m;
+    return fail(kUsage, m, StatusCode::kInvalidArgument);
+  }
+  const int max_captures = a.max_captures > 0 ? a.max_captures : 10 * a.views;
+  int rc = 0;
+  auto dev = connect_or_fail(&rc);
+  if (!dev) return rc;
+  std::unique_ptr<calib::StereoCalibrator> cal;
+  std::map<std::string, int> refused;
+  int captures = 0;
+  ImageU8 pair;
+  while ((!cal || cal->views() < a.views) && captures < max_captures) {
+    if (captures > 0) std::this_thread::sleep_for(std::chrono::milliseconds(a.interval_ms));
+    host::Frame f;
+    s = dev->snapshot(protocol::StreamKind::kRawPair, protocol::Codec::kRaw, &f,
+                      std::chrono::milliseconds(std::max(g.timeout_ms, 1000)));
+    if (!s.is_ok()) return fail_request(*dev, Status(s.code(), "snapshot of the raw pair: " + s.message()));
+    ++captures;
+    s = f.to_rgb(&pair);
+    if (!s.is_ok()) return fail(kOther, "the raw pair: " + s.message(), s.code());
+    if (!cal) {
+      cal = calib::StereoCalibrator::create(board, opt, pair.width() / 2, pair.height(), &s);
+      if (!cal) return fail(kOther, "the raw pair (" + std::to_string(pair.width()) + "x" +
+                                        std::to_string(pair.height()) + "): " + s.message(), s.code());
+    }
+    calib::ViewResult r;
+    s = cal->add_side_by_side(pair.cview(), &r);
+    if (!s.is_ok()) return fail(kOther, s.message(), s.code());
+    if (r.verdict != calib::ViewVerdict::kAccepted) ++refused[calib::to_string(r.verdict)];
+    if (!g.json) {
+      const calib::Coverage c = cal->coverage();
+      std::printf("capture %3d: %-60s views %d/%d, coverage %.0f %% / %.0f %%\n", captures, r.reason.c_str(),
+                  cal->views(), a.views, 100 * c.left_fraction, 100 * c.right_fraction);
+      std::fflush(stdout);
+    }
+  }
+  if (!cal || cal->views() < a.views) {
+    std::string why;
+    for (const auto& [k, n] : refused) why += (why.empty() ? "" : ", ") + std::to_string(n) + " " + k;
+    return fail(kOther,
+                std::to_string(cal ? cal->views() : 0) + " of " + std::to_string(a.views) + " views accepted in " +
+                    std::to_string(captures) + " captures (refused: " + (why.empty() ? "none" : why) +
+                    "): show the board at more poses, or raise --max-captures",
+                StatusCode::kFailedPrecondition);
+  }
+  calib::CalibrationResult res;
+  s = cal->calibrate(&res);
+  if (!s.is_ok()) return fail(kOther, s.message(), s.code());
+  const calib::Coverage cov = cal->coverage();
+  if (!a.out.empty()) {
+    s = stereo::write_opencv_calibration(a.out, res.calibration);
+    if (!s.is_ok()) return fail(kLocalFile, "--out: " + s.message(), s.code());
+  }
+  json result = {{"views", res.views},
+                 {"captures", captures},
+                 {"refused", refused},
+                 {"rms_px", res.rms_px},
+                 {"epipolar_rms_px", res.epipolar_rms_px},
+                 {"epipolar_max_px", res.epipolar_max_px},
+                 {"rectified_focal_length_px", res.rectified_focal_length_px},
+                 {"baseline_m", res.calibration.baseline_m()},
+                 {"coverage", coverage_json(cov)},
+                 {"calibration", calibration_json(res.calibration)},
+                 {"installed", !a.no_install}};
+  if (!a.out.empty()) result["out"] = a.out;
+  if (!g.json) {
+    std::printf("calibrated: %s\n", calib::summary(res).c_str());
+    std::printf("coverage, left (%.0f %%):\n%s", 100 * cov.left_fraction,
+                coverage_text(cov.left, cov.cols, cov.rows).c_str());
+    std::printf("coverage, right (%.0f %%):\n%s", 100 * cov.right_fraction,
+                coverage_text(cov.right, cov.cols, cov.rows).c_str());
+    if (!a.out.empty()) std::printf("written to %s\n", a.out.c_str());
+  }
+  if (a.no_install) {
+    if (g.json) {
+      result["ok"] = true;
+      print_json(result);
+    } else {
+      std::printf("not installed (--no-install)\n");
+    }
+    return kOk;
+  }
+  return install_calibration_on(dev.get(), res.calibration, !a.no_save, std::move(result));
+}
+#endif
 
 int cmd_calibration_load(const std::string& file, bool no_save) {
   stereo::StereoCalibration c;
@@ -963,6 +1142,7 @@ int cmd_credentials_list(const std::string& store) {
 
 int main(int argc, char** argv) {
   CLI::App app{"depthcue-ctl " + std::string(protocol::kSoftwareVersion) + ": configure and inspect a depthcue camera"};
+  app.set_version_flag("--version", std::string("depthcue-ctl ") + DEPTHCUE_VERSION_STRING, "print the version and exit");
   app.require_subcommand(1);
   app.fallthrough();  // global options (--json, --device) also after the command
   const char* env = std::getenv("DEPTHCUE_DEVICE");
@@ -1024,7 +1204,8 @@ int main(int argc, char** argv) {
   snapshot->add_option("FILE", snap_file, "output file; its extension picks the format")->required();
   snapshot->add_option("--stream", snap_stream, "enhanced, disparity or raw")->capture_default_str();
   auto* calibration = app.add_subcommand(
-      "calibration", "the stereo calibration on the device: calibration show | load FILE [--no-save] | clear [--no-save]");
+      "calibration", "the stereo calibration on the device: calibration show | load FILE [--no-save] | clear [--no-save] | "
+      "rollback [--no-save]");
   calibration->require_subcommand(1);
   calibration->fallthrough();
   auto* cal_show = calibration->add_subcommand("show", "print the installed calibration (\"none installed\" if none)");
@@ -1037,6 +1218,34 @@ int main(int argc, char** argv) {
   cal_load->add_flag("--no-save", cal_load_no_save, "install it without saving (lost at the device's restart)");
   auto* cal_clear = calibration->add_subcommand("clear", "remove the installed calibration and save the configuration");
   cal_clear->add_flag("--no-save", cal_clear_no_save, "remove it without saving");
+  bool cal_rollback_no_save = false;
+  auto* cal_rollback = calibration->add_subcommand(
+      "rollback", "install again the calibration that the last installation replaced (the device keeps it) and save");
+  cal_rollback->add_flag("--no-save", cal_rollback_no_save, "roll back without saving");
+#if DEPTHCUE_CTL_WITH_CALIB
+  CalibrateArgs cal_args;
+  auto* calibrate = app.add_subcommand(
+      "calibrate", "calibrate the stereo pair from views of a chessboard held in front of it (the device's raw "
+                   "pair), refusing blurred and repeated views, and install the result (docs/FIELD.md)");
+  calibrate->add_option("--views", cal_args.views, "views to collect, [3, 1000]")->capture_default_str();
+  calibrate->add_option("--board", cal_args.board, "the board's inner corners, COLSxROWS")->capture_default_str();
+  calibrate->add_option("--square-mm", cal_args.square_mm, "the board's square side, mm")->capture_default_str();
+  calibrate->add_option("--max-edge-px", cal_args.max_edge_px,
+                        "refuse a view whose board edges are wider than this (blurred), px")
+      ->capture_default_str();
+  calibrate->add_option("--min-change", cal_args.min_change,
+                        "refuse a view whose board moved by less than this fraction of its size (a repeat)")
+      ->capture_default_str();
+  calibrate->add_option("--interval-ms", cal_args.interval_ms, "between captures, ms")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 60000));
+  calibrate->add_option("--max-captures", cal_args.max_captures, "give up after this many captures (0: 10 x --views)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100000));
+  calibrate->add_option("--out", cal_args.out, "also write the calibration to this OpenCV YAML/XML file");
+  calibrate->add_flag("--no-install", cal_args.no_install, "do not install it on the device");
+  calibrate->add_flag("--no-save", cal_args.no_save, "install it without saving");
+#endif
   std::string rec_dir, rec_stream = "enhanced", rec_codec;
   int rec_frames = 0;
   auto* record = app.add_subcommand("record", "save N consecutive frames: record DIR --frames N");
@@ -1113,6 +1322,8 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
     g.command = app.get_subcommands().empty() ? "usage" : app.get_subcommands().front()->get_name();
     std::string what = e.what();
@@ -1142,7 +1353,6 @@ int main(int argc, char** argv) {
     g.command = "credentials " + credentials->get_subcommands().front()->get_name();
     if (*cred_create) return cmd_credentials_create(cred_role, cred_key_id, cred_out, cred_store, cred_force);
     if (*cred_rotate) return cmd_credentials_rotate(cred_key_id, cred_out, cred_store);
-  app.set_version_flag("--version", std::string("depthcue-ctl ") + DEPTHCUE_VERSION_STRING, "print the version and exit");
     if (*cred_revoke) return cmd_credentials_revoke(cred_key_id, cred_store);
     if (*cred_list) return cmd_credentials_list(cred_store);
   }
@@ -1151,8 +1361,13 @@ int main(int argc, char** argv) {
     if (*cal_show) return cmd_calibration_show();
     if (*cal_load) return cmd_calibration_load(cal_file, cal_load_no_save);
     if (*cal_clear) return cmd_calibration_clear(cal_clear_no_save);
+    if (*cal_rollback) return cmd_calibration_rollback(cal_rollback_no_save);
   }
+#if DEPTHCUE_CTL_WITH_CALIB
+  if (*calibrate) {
+    g.command = "calibrate";
+    return cmd_calibrate(cal_args);
+  }
+#endif
   return fail(kUsage, "no command", StatusCode::kInvalidArgument);
 }
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);

@@ -306,6 +306,7 @@ Status ConfigStore::reset(const std::string& changed_by, std::shared_ptr<const C
         // undoes: it stays (a `calibration` update without a value removes it).
         *next = protocol::DeviceConfig{};
         next->calibration = current.calibration;
+        next->previous_calibration = current.previous_calibration;
         return Status::ok();
       },
       nullptr, changed_by, result, &changed, &field);

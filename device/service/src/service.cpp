@@ -220,6 +220,8 @@ std::unique_ptr<Service> Service::create(const ServiceOptions& options, std::uni
   if (!options.identity.serial.empty()) h.identity.serial = options.identity.serial;
   if (!options.identity.name.empty()) h.identity.name = options.identity.name;
   h.capabilities.streams = {protocol::StreamKind::kEnhanced, protocol::StreamKind::kDisparity, protocol::StreamKind::kRawLeft};
+  // The unrectified pair (field calibration's views) where the source has a right view.
+  if (svc->source_info_.stereo) h.capabilities.streams.push_back(protocol::StreamKind::kRawPair);
   h.capabilities.codecs = {protocol::Codec::kRaw};
 #if defined(DEPTHCUE_WITH_CODEC)
   h.capabilities.codecs.push_back(protocol::Codec::kJpeg);
@@ -507,6 +509,11 @@ void Service::handle(const v1::Request& req, Connection& conn, v1::Response* res
         s = {StatusCode::kUnavailable,
              field + " = " + protocol::to_string(o.codec) + ": this build has no " +
                  (o.codec == protocol::Codec::kH264 ? "H.264 codec (x264, libavcodec)" : "JPEG codec (libjpeg-turbo)")};
+      }
+      if (s.is_ok() && o.stream == protocol::StreamKind::kRawPair && !source_info_.stereo) {
+        field = req.command_case() == v1::Request::kSubscribe ? "subscribe.stream" : "snapshot.stream";
+        s = {StatusCode::kUnavailable, field + " = raw_pair: this source (" + source_info_.description +
+                                           ") delivers no right view"};
       }
       std::uint32_t id = 0;
       if (s.is_ok()) s = conn.subscribe(o, &id, &field);

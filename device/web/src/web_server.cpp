@@ -10,7 +10,9 @@
 #include <condition_variable>
 #include <cstring>
 #include <ctime>
+#include <map>
 #include <mutex>
+#include <optional>
 #include <regex>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -18,9 +20,14 @@
 #include <vector>
 
 #include "depthcue/codec/jpeg.h"
+#include "depthcue/device/authentication.h"
+#include "depthcue/protocol/auth.h"
 #include "depthcue/host/device.h"
 #include "depthcue/protocol/adapter.h"
 #include "depthcue/protocol/tcp.h"
+#if DEPTHCUE_WEB_WITH_CALIB
+#include "depthcue/calib/stereo_calibrator.h"
+#endif
 
 namespace depthcue::web {
 
@@ -199,6 +206,45 @@ struct WebServer::Impl {
   LatestDisparity disparity;
   std::unique_ptr<host::Subscription> disparity_subscription;
 
+  // The calibration wizard's session (one for the page: the device has one
+  // camera pair); its views come from snapshots of the raw pair.
+  struct Wizard {
+    std::mutex mutex;
+#if DEPTHCUE_WEB_WITH_CALIB
+    calib::BoardSpec board;
+    calib::CalibratorOptions options;
+    std::unique_ptr<calib::StereoCalibrator> calibrator;
+    std::optional<calib::CalibrationResult> result;
+#endif
+    bool active = false;
+    int views = 20;
+    int captures = 0;
+    std::map<std::string, int> refused;
+    json log = json::array();  // the last verdicts, newest last
+  } wizard;
+  void calibration_routes();
+
+  // Log-ins (WebOptions::login_required): sessions by their cookie's token, and
+  // the challenges handed out and not yet answered (one use each, 30 s).
+  struct Session {
+    protocol::Role role = protocol::Role::kNone;
+    std::string key_id, peer;
+    std::chrono::steady_clock::time_point last;
+  };
+  struct Challenge {
+    std::string key_id, client_nonce, peer;
+    std::uint64_t session_id = 0;
+    std::chrono::steady_clock::time_point made;
+  };
+  std::mutex auth_mutex;
+  std::map<std::string, Session> sessions;      // token (hex) -> session
+  std::map<std::string, Challenge> challenges;  // device nonce (hex) -> challenge
+  std::unique_ptr<device::CredentialStore> store;
+  std::unique_ptr<device::AuthThrottle> throttle;
+  /// The role of the request's peer, and who it is for messages.
+  protocol::Role role_of(const httplib::Request& req, std::string* key_id);
+  void login_routes();
+
   static void publish(LatestFrame& f, std::string jpeg) {
     {
       std::lock_guard<std::mutex> lock(f.mutex);
@@ -369,6 +415,29 @@ void WebServer::Impl::routes() {
         return httplib::Server::HandlerResponse::Handled;
       }
     }
+    // Roles: the page itself and logging in are anyone's; every other GET is a
+    // viewer's; every other request changes something and is an installer's.
+    const bool free = req.path == "/" || req.path == "/api/session" || req.path == "/api/login" ||
+                      req.path == "/api/login/challenge" || req.path == "/api/logout";
+    if (!free) {
+      const bool reading = req.method == "GET" || req.method == "HEAD";
+      const protocol::Role need = reading ? protocol::Role::kViewer : protocol::Role::kInstaller;
+      std::string key_id;
+      const protocol::Role have = role_of(req, &key_id);
+      if (!protocol::role_allows(have, need)) {
+        const std::string what = req.method + " " + req.path;
+        const std::string text =
+            what + " needs role " + protocol::to_string(need) + "; " +
+            (have == protocol::Role::kNone
+                 ? "this browser has not logged in and has no role (log in with a credential of role " +
+                       std::string(protocol::to_string(need)) + ": the page's Log in, docs/SECURITY.md)"
+                 : "this session (key " + key_id + ") is " + protocol::to_string(have) +
+                       " (a credential of role " + protocol::to_string(need) + " is needed)");
+        reply(res, 403, {{"ok", false}, {"error", text}, {"code", "PERMISSION_DENIED"},
+                         {"needed_role", protocol::to_string(need)}, {"role", protocol::to_string(have)}});
+        return httplib::Server::HandlerResponse::Handled;
+      }
+    }
     return httplib::Server::HandlerResponse::Unhandled;
   });
 
@@ -398,6 +467,9 @@ void WebServer::Impl::routes() {
     if (Status s = device->get_config(&c, &gen); !s.is_ok()) return reply_error(res, s);
     json fields = json::array();
     for (const auto& path : protocol::config_leaf_paths()) {
+      // The calibrations are whole values, installed by the wizard or a file,
+      // never typed into a control.
+      if (path == "calibration" || path == "previous_calibration") continue;
       std::string text;
       if (!protocol::get_value_text(c, path, &text).is_ok()) continue;
       json v = parse_or_string(text);
@@ -466,7 +538,7 @@ void WebServer::Impl::routes() {
     if (Status s = protocol::persisted_config_from_json(req.body, &c); !s.is_ok()) return reply_error(res, s);
     std::vector<std::string> assignments;
     for (const auto& path : protocol::config_leaf_paths()) {
-      if (path == "calibration" || path.rfind("calibration.", 0) == 0) continue;
+      if (path == "calibration" || path.rfind("calibration.", 0) == 0 || path == "previous_calibration") continue;
       std::string text;
       if (protocol::get_value_text(c, path, &text).is_ok()) assignments.push_back(path + "=" + text);
     }
@@ -551,6 +623,378 @@ void WebServer::Impl::routes() {
   server.Get("/stream/enhanced.jpg", stream(enhanced, protocol::StreamKind::kEnhanced, false));
   server.Get("/stream/raw.jpg", stream(raw, protocol::StreamKind::kRawLeft, false));
   server.Get("/stream/disparity.jpg", stream(disparity_jpeg, protocol::StreamKind::kDisparity, false));
+  calibration_routes();
+  login_routes();
+}
+
+namespace {
+constexpr const char* kSessionCookie = "depthcue_session";
+constexpr auto kChallengeLife = 30s;
+constexpr std::size_t kMaxChallenges = 256, kMaxSessions = 64;
+
+bool from_hex(const std::string& hex, std::size_t bytes, std::string* out) {
+  if (hex.size() != 2 * bytes) return false;
+  out->clear();
+  for (std::size_t i = 0; i < hex.size(); i += 2) {
+    int v = 0;
+    for (int k = 0; k < 2; ++k) {
+      const char c = hex[i + k];
+      const int d = c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10 : c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
+      if (d < 0) return false;
+      v = v * 16 + d;
+    }
+    out->push_back(static_cast<char>(v));
+  }
+  return true;
+}
+
+std::string cookie_value(const httplib::Request& req, const std::string& name) {
+  const std::string all = req.get_header_value("Cookie");
+  std::size_t at = 0;
+  while (at < all.size()) {
+    const std::size_t end = std::min(all.find(';', at), all.size());
+    std::string part = all.substr(at, end - at);
+    const std::size_t b = part.find_first_not_of(' ');
+    part = b == std::string::npos ? "" : part.substr(b);
+    if (part.rfind(name + "=", 0) == 0) return part.substr(name.size() + 1);
+    at = end + 1;
+  }
+  return "";
+}
+}  // namespace
+
+protocol::Role WebServer::Impl::role_of(const httplib::Request& req, std::string* key_id) {
+  if (!options.login_required) return protocol::Role::kInstaller;
+  const std::string token = cookie_value(req, kSessionCookie);
+  if (token.empty()) return protocol::Role::kNone;
+  std::lock_guard<std::mutex> lock(auth_mutex);
+  auto it = sessions.find(token);
+  if (it == sessions.end()) return protocol::Role::kNone;
+  const auto now = std::chrono::steady_clock::now();
+  // A session ends when idle; it belongs to the address that logged in.
+  if (now - it->second.last > std::chrono::seconds(options.session_idle_s)) {
+    sessions.erase(it);
+    return protocol::Role::kNone;
+  }
+  if (it->second.peer != req.remote_addr) return protocol::Role::kNone;
+  it->second.last = now;
+  *key_id = it->second.key_id;
+  return it->second.role;
+}
+
+// Logging in (docs/SECURITY.md, "The set-up page"): the control protocol's
+// challenge-response, the page's script in the client's place. The secret never
+// leaves the browser; the device proves it knows it too; the session's token is
+// a random cookie (HttpOnly, SameSite=Strict) bound to the peer's address.
+void WebServer::Impl::login_routes() {
+  server.Get("/api/session", [this](const httplib::Request& req, httplib::Response& res) {
+    std::string key_id;
+    const protocol::Role role = role_of(req, &key_id);
+    json out = {{"ok", true}, {"login_required", options.login_required}, {"role", protocol::to_string(role)}};
+    if (!key_id.empty()) out["key_id"] = key_id;
+    reply(res, 200, out);
+  });
+  server.Post("/api/login/challenge", [this](const httplib::Request& req, httplib::Response& res) {
+    if (!options.login_required)
+      return reply(res, 409, {{"ok", false}, {"error", "this page needs no log-in: every peer is an installer"}});
+    const json body = json::parse(req.body, nullptr, false);
+    if (body.is_discarded() || !body.is_object() || !body.contains("key_id") || !body["key_id"].is_string() ||
+        !body.contains("client_nonce") || !body["client_nonce"].is_string())
+      return reply(res, 400, {{"ok", false}, {"error", "the body is not {\"key_id\": ..., \"client_nonce\": 64 hex digits}"}});
+    const std::string key_id = body["key_id"].get<std::string>();
+    if (Status s = protocol::check_key_id(key_id); !s.is_ok())
+      return reply(res, 400, {{"ok", false}, {"field", "key_id"}, {"error", s.message()}});
+    std::string client_nonce, device_nonce, sid;
+    if (!from_hex(body["client_nonce"].get<std::string>(), 32, &client_nonce))
+      return reply(res, 400, {{"ok", false}, {"field", "client_nonce"}, {"error", "client_nonce is not 64 hex digits (32 random bytes)"}});
+    if (Status s = throttle->check(req.remote_addr); !s.is_ok())
+      return reply(res, 403, {{"ok", false}, {"error", s.message()}, {"code", "PERMISSION_DENIED"}});
+    if (!protocol::random_bytes(32, &device_nonce).is_ok() || !protocol::random_bytes(8, &sid).is_ok())
+      return reply(res, 503, {{"ok", false}, {"error", "no random bytes"}});
+    Challenge c;
+    c.key_id = key_id;
+    c.client_nonce = client_nonce;
+    c.peer = req.remote_addr;
+    for (int i = 0; i < 8; ++i) c.session_id |= static_cast<std::uint64_t>(static_cast<unsigned char>(sid[i])) << (8 * i);
+    c.made = std::chrono::steady_clock::now();
+    {
+      std::lock_guard<std::mutex> lock(auth_mutex);
+      for (auto it = challenges.begin(); it != challenges.end();)
+        it = c.made - it->second.made > kChallengeLife ? challenges.erase(it) : std::next(it);
+      if (challenges.size() >= kMaxChallenges)
+        return reply(res, 503, {{"ok", false}, {"error", "too many log-ins under way: try again in 30 s"}});
+      challenges[protocol::to_hex(device_nonce)] = c;
+    }
+    reply(res, 200, {{"ok", true}, {"device_nonce", protocol::to_hex(device_nonce)}, {"session_id", protocol::to_hex(sid)}});
+  });
+  server.Post("/api/login", [this](const httplib::Request& req, httplib::Response& res) {
+    if (!options.login_required)
+      return reply(res, 409, {{"ok", false}, {"error", "this page needs no log-in: every peer is an installer"}});
+    const json body = json::parse(req.body, nullptr, false);
+    auto text_of = [&](const char* k) {
+      return body.is_object() && body.contains(k) && body[k].is_string() ? body[k].get<std::string>() : std::string();
+    };
+    const std::string key_id = text_of("key_id"), dn_hex = text_of("device_nonce");
+    std::string client_nonce, proof;
+    if (key_id.empty() || dn_hex.empty() || !from_hex(text_of("client_nonce"), 32, &client_nonce) ||
+        !from_hex(text_of("client_proof"), 32, &proof))
+      return reply(res, 400, {{"ok", false}, {"error", "the body is not {\"key_id\", \"client_nonce\", \"device_nonce\", "
+                                                       "\"client_proof\"} (hex)"}});
+    if (Status s = throttle->check(req.remote_addr); !s.is_ok())
+      return reply(res, 403, {{"ok", false}, {"error", s.message()}, {"code", "PERMISSION_DENIED"}});
+    Challenge c;
+    {
+      std::lock_guard<std::mutex> lock(auth_mutex);
+      auto it = challenges.find(dn_hex);
+      const bool fresh = it != challenges.end() && std::chrono::steady_clock::now() - it->second.made <= kChallengeLife;
+      if (it != challenges.end()) {
+        c = it->second;
+        challenges.erase(it);  // one answer per challenge, right or wrong
+      }
+      if (!fresh || c.key_id != key_id || c.client_nonce != client_nonce || c.peer != req.remote_addr)
+        return reply(res, 403, {{"ok", false}, {"code", "PERMISSION_DENIED"},
+                                {"error", "no such challenge (each is answered once, within 30 s, by the peer "
+                                          "that asked, for its key and nonce): ask for a new one"}});
+    }
+    std::string device_nonce;
+    from_hex(dn_hex, 32, &device_nonce);
+    protocol::Credential cred;
+    const bool known = store->find(key_id, &cred);
+    // An unknown key is checked like a known one, against a random stand-in
+    // secret: neither the time nor the answer tells which keys exist.
+    std::string secret = cred.secret;
+    if (!known && !protocol::random_bytes(protocol::kSecretBytes, &secret).is_ok()) secret.assign(32, '\0');
+    const std::string expected =
+        protocol::auth_proof(secret, protocol::ProofSide::kClient, key_id, client_nonce, device_nonce, c.session_id);
+    if (!protocol::proofs_equal(expected, proof) || !known) {
+      throttle->failed(req.remote_addr);
+      spdlog::warn("set-up page: log-in from {} with key {} refused", req.remote_addr, key_id);
+      return reply(res, 403, {{"ok", false}, {"code", "PERMISSION_DENIED"},
+                              {"error", "key " + key_id + " is unknown to this device or the proof does not match its secret"}});
+    }
+    throttle->succeeded(req.remote_addr);
+    std::string token;
+    if (!protocol::random_bytes(32, &token).is_ok()) return reply(res, 503, {{"ok", false}, {"error", "no random bytes"}});
+    token = protocol::to_hex(token);
+    {
+      std::lock_guard<std::mutex> lock(auth_mutex);
+      while (sessions.size() >= kMaxSessions) {  // the least recently used goes
+        auto oldest = sessions.begin();
+        for (auto it = sessions.begin(); it != sessions.end(); ++it)
+          if (it->second.last < oldest->second.last) oldest = it;
+        sessions.erase(oldest);
+      }
+      sessions[token] = {cred.role, key_id, req.remote_addr, std::chrono::steady_clock::now()};
+    }
+    spdlog::info("set-up page: {} logged in with key {} ({})", req.remote_addr, key_id, protocol::to_string(cred.role));
+    res.set_header("Set-Cookie", std::string(kSessionCookie) + "=" + token + "; Path=/; HttpOnly; SameSite=Strict");
+    const std::string role = protocol::to_string(cred.role);
+    reply(res, 200, {{"ok", true}, {"role", role}, {"key_id", key_id},
+                     {"device_proof", protocol::to_hex(protocol::auth_proof(cred.secret, protocol::ProofSide::kDevice, key_id,
+                                                                            client_nonce, device_nonce, c.session_id, role))}});
+  });
+  server.Post("/api/logout", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::string token = cookie_value(req, kSessionCookie);
+    {
+      std::lock_guard<std::mutex> lock(auth_mutex);
+      sessions.erase(token);
+    }
+    res.set_header("Set-Cookie", std::string(kSessionCookie) + "=; Path=/; HttpOnly; SameSite=Strict; Max-Age=0");
+    reply(res, 200, {{"ok", true}});
+  });
+}
+
+namespace {
+// {"save": bool} (or an empty body: true).
+bool save_flag(const std::string& body, bool* save) {
+  if (body.empty()) return true;
+  const json j = json::parse(body, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return false;
+  for (const auto& [key, v] : j.items())
+    if (key != "save" || !v.is_boolean()) return false;
+  if (j.contains("save")) *save = j["save"].get<bool>();
+  return true;
+}
+
+json calibration_json(const std::optional<stereo::StereoCalibration>& c) {
+  if (!c) return nullptr;
+  protocol::DeviceConfig d;
+  d.calibration = c;
+  return json::parse(protocol::to_json(d, false))["calibration"];
+}
+}  // namespace
+
+// The calibration wizard (docs/FIELD.md): the same calibrator as depthcue-ctl
+// calibrate (depthcue_calib). POST /api/calibration/start {board, square_mm,
+// views, max_edge_px, min_change}, /capture, /run, /install {save}, /rollback
+// {save}; GET /api/calibration (the session's state).
+void WebServer::Impl::calibration_routes() {
+  auto state = [this]() {  // wizard.mutex held
+    json s = {{"ok", true}, {"active", wizard.active}, {"views_needed", wizard.views}, {"captures", wizard.captures},
+              {"refused", wizard.refused}, {"log", wizard.log}};
+#if DEPTHCUE_WEB_WITH_CALIB
+    s["available"] = true;
+    if (wizard.calibrator) {
+      const calib::Coverage c = wizard.calibrator->coverage();
+      s["views"] = wizard.calibrator->views();
+      s["coverage"] = {{"cols", c.cols}, {"rows", c.rows}, {"left", c.left}, {"right", c.right},
+                       {"left_fraction", c.left_fraction}, {"right_fraction", c.right_fraction}};
+    } else {
+      s["views"] = 0;
+    }
+    s["board"] = {{"inner_cols", wizard.board.inner_cols}, {"inner_rows", wizard.board.inner_rows},
+                  {"square_mm", wizard.board.square_m * 1000.0}};
+    if (wizard.result) {
+      const auto& r = *wizard.result;
+      s["result"] = {{"rms_px", r.rms_px}, {"epipolar_rms_px", r.epipolar_rms_px},
+                     {"epipolar_max_px", r.epipolar_max_px}, {"baseline_m", r.calibration.baseline_m()},
+                     {"rectified_focal_length_px", r.rectified_focal_length_px}, {"views", r.views},
+                     {"summary", calib::summary(r)}, {"calibration", calibration_json(r.calibration)}};
+    }
+#else
+    s["available"] = false;
+#endif
+    return s;
+  };
+  server.Get("/api/calibration", [this, state](const httplib::Request&, httplib::Response& res) {
+    std::lock_guard<std::mutex> lock(wizard.mutex);
+    reply(res, 200, state());
+  });
+#if DEPTHCUE_WEB_WITH_CALIB
+  server.Post("/api/calibration/start", [this, state](const httplib::Request& req, httplib::Response& res) {
+    json body = json::parse(req.body.empty() ? "{}" : req.body, nullptr, false);
+    if (body.is_discarded() || !body.is_object())
+      return reply(res, 400, {{"ok", false}, {"error", "the body is not a JSON object"}});
+    calib::BoardSpec board;
+    calib::CalibratorOptions opt;
+    int views = 20;
+    // Each known key must be a number of its kind; unknown keys are refused by name.
+    for (const auto& [key, v] : body.items()) {
+      if (!v.is_number())
+        return reply(res, 400, {{"ok", false}, {"field", key}, {"error", key + " = " + v.dump() + " is not a number"}});
+      const bool integral = v.is_number_integer() || v.is_number_unsigned();
+      if ((key == "inner_cols" || key == "inner_rows" || key == "views") && !integral)
+        return reply(res, 400, {{"ok", false}, {"field", key}, {"error", key + " = " + v.dump() + " is not a whole number"}});
+      if (key == "inner_cols") board.inner_cols = static_cast<int>(std::clamp<std::int64_t>(v.get<std::int64_t>(), -1, 100000));
+      else if (key == "inner_rows") board.inner_rows = static_cast<int>(std::clamp<std::int64_t>(v.get<std::int64_t>(), -1, 100000));
+      else if (key == "views") views = static_cast<int>(std::clamp<std::int64_t>(v.get<std::int64_t>(), -1, 100000));
+      else if (key == "square_mm") board.square_m = v.get<double>() / 1000.0;
+      else if (key == "max_edge_px") opt.max_edge_width_px = v.get<double>();
+      else if (key == "min_change") opt.min_pose_change = v.get<double>();
+      else
+        return reply(res, 400, {{"ok", false}, {"field", key},
+                                {"error", key + " is not a calibration setting (inner_cols, inner_rows, square_mm, "
+                                                "views, max_edge_px, min_change)"}});
+    }
+    opt.min_views = views;
+    Status s = calib::validate(board);
+    if (s.is_ok()) s = calib::validate(opt);
+    if (!s.is_ok()) {
+      // The message names the library's field; the body's key is what the page sent.
+      std::string m = s.message(), field;
+      for (const auto& [lib, key] : std::vector<std::pair<std::string, std::string>>{
+               {"board.inner_cols", "inner_cols"}, {"board.inner_rows", "inner_rows"}, {"board.square_m", "square_mm"},
+               {"options.min_views", "views"}, {"options.max_edge_width_px", "max_edge_px"},
+               {"options.min_pose_change", "min_change"}})
+        if (m.rfind(lib, 0) == 0) {
+          field = key;
+          m = key == "square_mm" ? "square_mm = " + body["square_mm"].dump() + " is out of range (0, 1000] mm"
+                                 : key + m.substr(lib.size());
+        }
+      json out = {{"ok", false}, {"error", m}, {"code", to_string(s.code())}};
+      if (!field.empty()) out["field"] = field;
+      return reply(res, 400, out);
+    }
+    std::lock_guard<std::mutex> lock(wizard.mutex);
+    wizard.board = board;
+    wizard.options = opt;
+    wizard.views = views;
+    wizard.calibrator.reset();  // made at the first capture, for the raw pair's size
+    wizard.result.reset();
+    wizard.captures = 0;
+    wizard.refused.clear();
+    wizard.log = json::array();
+    wizard.active = true;
+    reply(res, 200, state());
+  });
+  server.Post("/api/calibration/capture", [this, state](const httplib::Request&, httplib::Response& res) {
+    std::lock_guard<std::mutex> lock(wizard.mutex);
+    if (!wizard.active)
+      return reply(res, 409, {{"ok", false}, {"error", "no calibration started (POST /api/calibration/start)"}});
+    host::Frame f;
+    Status s = device->snapshot(protocol::StreamKind::kRawPair, protocol::Codec::kRaw, &f, 5s);
+    ImageU8 pair;
+    if (s.is_ok()) s = f.to_rgb(&pair);
+    if (!s.is_ok()) return reply_error(res, Status(s.code(), "snapshot of the raw pair: " + s.message()));
+    if (!wizard.calibrator) {
+      wizard.calibrator =
+          calib::StereoCalibrator::create(wizard.board, wizard.options, pair.width() / 2, pair.height(), &s);
+      if (!wizard.calibrator) return reply_error(res, s);
+    }
+    calib::ViewResult r;
+    if (s = wizard.calibrator->add_side_by_side(pair.cview(), &r); !s.is_ok()) return reply_error(res, s);
+    ++wizard.captures;
+    if (r.verdict != calib::ViewVerdict::kAccepted) ++wizard.refused[calib::to_string(r.verdict)];
+    wizard.log.push_back({{"capture", wizard.captures}, {"verdict", calib::to_string(r.verdict)}, {"reason", r.reason}});
+    if (wizard.log.size() > 40) wizard.log.erase(wizard.log.begin());
+    json out = state();
+    out["verdict"] = calib::to_string(r.verdict);
+    out["reason"] = r.reason;
+    reply(res, 200, out);
+  });
+  server.Post("/api/calibration/run", [this, state](const httplib::Request&, httplib::Response& res) {
+    std::lock_guard<std::mutex> lock(wizard.mutex);
+    if (!wizard.calibrator)
+      return reply(res, 409, {{"ok", false}, {"error", "no views captured (POST /api/calibration/capture)"}});
+    calib::CalibrationResult r;
+    if (Status s = wizard.calibrator->calibrate(&r); !s.is_ok())
+      return reply(res, s.code() == StatusCode::kFailedPrecondition ? 409 : 500,
+                   {{"ok", false}, {"error", s.message()}, {"code", to_string(s.code())}});
+    wizard.result = r;
+    reply(res, 200, state());
+  });
+#endif
+  // Installing and rolling back change the device: the protocol's own validation
+  // decides (a calibration for another camera size is refused naming the field).
+  server.Post("/api/calibration/install", [this](const httplib::Request& req, httplib::Response& res) {
+    bool save = true;
+    if (!save_flag(req.body, &save))
+      return reply(res, 400, {{"ok", false}, {"field", "save"}, {"error", "the body is not {\"save\": true|false}"}});
+    std::optional<stereo::StereoCalibration> c;
+    {
+      std::lock_guard<std::mutex> lock(wizard.mutex);
+#if DEPTHCUE_WEB_WITH_CALIB
+      if (wizard.result) c = wizard.result->calibration;
+#endif
+    }
+    if (!c) return reply(res, 409, {{"ok", false}, {"error", "no calibration computed (POST /api/calibration/run)"}});
+    std::uint64_t gen = 0;
+    if (Status s = device->set_calibration(*c, &gen); !s.is_ok()) return reply_error(res, s);
+    std::string path;
+    if (save)
+      if (Status s = device->save(&path); !s.is_ok())
+        return reply_error(res, Status(s.code(), "installed (generation " + std::to_string(gen) +
+                                                     ") but not saved: " + s.message()));
+    json out = {{"ok", true}, {"generation", gen}, {"saved", save}};
+    if (save) out["path"] = path;
+    reply(res, 200, out);
+  });
+  server.Post("/api/calibration/rollback", [this](const httplib::Request& req, httplib::Response& res) {
+    bool save = true;
+    if (!save_flag(req.body, &save))
+      return reply(res, 400, {{"ok", false}, {"field", "save"}, {"error", "the body is not {\"save\": true|false}"}});
+    std::optional<stereo::StereoCalibration> now;
+    std::uint64_t gen = 0;
+    if (Status s = device->rollback_calibration(&now, &gen); !s.is_ok()) {
+      if (s.code() == StatusCode::kFailedPrecondition)
+        return reply(res, 409, {{"ok", false}, {"error", s.message()}, {"field", "previous_calibration"}});
+      return reply_error(res, s);
+    }
+    std::string path;
+    if (save)
+      if (Status s = device->save(&path); !s.is_ok()) return reply_error(res, s);
+    reply(res, 200, {{"ok", true}, {"generation", gen}, {"saved", save}, {"calibration", calibration_json(now)}});
+  });
 }
 
 WebServer::WebServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -573,6 +1017,20 @@ std::unique_ptr<WebServer> WebServer::start(const WebOptions& options, Status* s
         Status(s.code(), "the set-up page cannot reach the service at " + options.device_uri + ": " + s.message());
     return nullptr;
   }
+  if (options.session_idle_s < 10 || options.session_idle_s > 86400) {
+    *status = Status(StatusCode::kInvalidArgument, "session_idle_s = " + std::to_string(options.session_idle_s) +
+                                                       " is out of range [10, 86400] s");
+    return nullptr;
+  }
+  impl->store = std::make_unique<device::CredentialStore>(options.credentials_file);
+  if (options.login_required) {
+    const Status loaded = impl->store->load();
+    if (loaded.code() == StatusCode::kPermissionDenied || loaded.code() == StatusCode::kBadFormat) {
+      *status = Status(loaded.code(), "the set-up page's log-in: " + loaded.message());
+      return nullptr;
+    }
+  }
+  impl->throttle = std::make_unique<device::AuthThrottle>(device::AuthLimits{});
   auto& srv = impl->server;
   srv.set_payload_max_length(options.max_body_bytes);
   srv.set_read_timeout(5, 0);

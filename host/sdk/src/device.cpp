@@ -208,6 +208,23 @@ Status Device::clear_calibration(std::uint64_t* generation) {
   return set_config(protocol::ConfigUpdate().calibration(std::nullopt), nullptr, generation);
 }
 
+Status Device::rollback_calibration(std::optional<stereo::StereoCalibration>* rolled_back,
+                                    std::uint64_t* generation) {
+  protocol::DeviceConfig c;
+  std::uint64_t gen = 0;
+  if (Status s = get_config(&c, &gen); !s.is_ok()) return s;
+  if (!c.previous_calibration)
+    return {StatusCode::kFailedPrecondition,
+            "previous_calibration: none on the device (it keeps the calibration that the last installation "
+            "replaced; nothing was installed over another one)"};
+  protocol::ConfigUpdate u;
+  u.calibration(c.previous_calibration);
+  u.if_generation = gen;
+  if (Status s = set_config(u, nullptr, generation); !s.is_ok()) return s;
+  if (rolled_back) *rolled_back = c.previous_calibration;
+  return Status::ok();
+}
+
 Status Device::save(std::string* path) {
   v1::Request req;
   req.mutable_save_config();

@@ -216,6 +216,24 @@ Status StereoCalibrator::add_view(ImageView<const std::uint8_t> left, ImageView<
   return Status::ok();
 }
 
+Status StereoCalibrator::add_side_by_side(ImageView<const std::uint8_t> pair, ViewResult* result) {
+  const Impl& m = *impl_;
+  if (pair.width != 2 * m.width || pair.height != m.height)
+    return bad("pair", " image is " + std::to_string(pair.width) + "x" + std::to_string(pair.height) +
+                           ", the calibration's raw pair is " + std::to_string(2 * m.width) + "x" +
+                           std::to_string(m.height) + " (left and right side by side)");
+  const ImageView<const std::uint8_t> left(pair.data, m.width, m.height, pair.channels, pair.stride);
+  const ImageView<const std::uint8_t> right(pair.data + static_cast<std::ptrdiff_t>(m.width) * pair.channels, m.width,
+                                            m.height, pair.channels, pair.stride);
+  return add_view(left, right, result);
+}
+
+std::string summary(const CalibrationResult& r) {
+  return "RMS " + num(r.rms_px, 3) + " px, rectified epipolar error " + num(r.epipolar_rms_px, 3) + " px RMS (max " +
+         num(r.epipolar_max_px, 2) + "), f " + num(r.calibration.left.fx, 1) + " / " + num(r.calibration.right.fx, 1) +
+         " px, baseline " + num(r.calibration.baseline_m(), 4) + " m, " + std::to_string(r.views) + " views";
+}
+
 Coverage StereoCalibrator::coverage() const {
   const Impl& m = *impl_;
   Coverage c;

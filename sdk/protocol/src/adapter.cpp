@@ -32,7 +32,8 @@ v1::DisparitySource to_proto(DisparitySource s) {
   return static_cast<v1::DisparitySource>(static_cast<int>(s));
 }
 bool from_proto(v1::StreamKind in, StreamKind* out) {
-  if (in != v1::STREAM_KIND_ENHANCED && in != v1::STREAM_KIND_DISPARITY && in != v1::STREAM_KIND_RAW_LEFT)
+  if (in != v1::STREAM_KIND_ENHANCED && in != v1::STREAM_KIND_DISPARITY && in != v1::STREAM_KIND_RAW_LEFT &&
+      in != v1::STREAM_KIND_RAW_PAIR)
     return false;
   *out = static_cast<StreamKind>(static_cast<int>(in));
   return true;
@@ -191,6 +192,7 @@ void to_proto(const DeviceConfig& c, v1::Configuration* out) {
   tf->set_max_hold_frames(static_cast<std::uint32_t>(std::max(c.temporal.filter.max_hold_frames, 0)));
   tf->set_confirm_frames(static_cast<std::uint32_t>(std::max(c.temporal.filter.confirm_frames, 0)));
   if (c.calibration) to_proto(*c.calibration, out->mutable_calibration());
+  if (c.previous_calibration) to_proto(*c.previous_calibration, out->mutable_previous_calibration());
 }
 
 Status from_proto(const v1::Configuration& in, DeviceConfig* out, std::string* field) {
@@ -283,6 +285,12 @@ Status from_proto(const v1::Configuration& in, DeviceConfig* out, std::string* f
     stereo::StereoCalibration cal;
     if (Status s = from_proto(in.calibration(), &cal, field); !s.is_ok()) return s;
     c.calibration = std::move(cal);
+  }
+  if (in.has_previous_calibration()) {
+    stereo::StereoCalibration cal;
+    if (Status s = from_proto(in.previous_calibration(), &cal, field); !s.is_ok())
+      return rename_calibration_field(s, "previous_calibration", field);
+    c.previous_calibration = std::move(cal);
   }
   *out = c;
   if (field) field->clear();
@@ -614,6 +622,7 @@ void to_proto(const Statistics& s, v1::Statistics* out) {
     auto* pc = out->add_connections();
     pc->set_peer(c.peer);
     pc->set_client_name(c.client_name);
+    pc->set_sdk_version(c.sdk_version);
     pc->set_connected_s(c.connected_s);
     pc->set_queued_bytes(c.queued_bytes);
     for (const auto& sub : c.subscriptions) {
@@ -622,7 +631,6 @@ void to_proto(const Statistics& s, v1::Statistics* out) {
       ps->set_stream(to_proto(sub.stream));
       ps->set_codec(to_proto(sub.codec));
       ps->set_frames_sent(sub.frames_sent);
-    pc->set_sdk_version(c.sdk_version);
       ps->set_frames_dropped(sub.frames_dropped);
       ps->set_bytes_sent(sub.bytes_sent);
       ps->set_queued_frames(sub.queued_frames);
@@ -688,6 +696,7 @@ void from_proto(const v1::Statistics& in, Statistics* out) {
     ConnectionStatistics c;
     c.peer = pc.peer();
     c.client_name = pc.client_name();
+    c.sdk_version = pc.sdk_version();
     c.connected_s = pc.connected_s();
     c.queued_bytes = pc.queued_bytes();
     for (const auto& ps : pc.subscriptions()) {
@@ -696,7 +705,6 @@ void from_proto(const v1::Statistics& in, Statistics* out) {
       from_proto(ps.stream(), &sub.stream);
       from_proto(ps.codec(), &sub.codec);
       sub.frames_sent = ps.frames_sent();
-    c.sdk_version = pc.sdk_version();
       sub.frames_dropped = ps.frames_dropped();
       sub.bytes_sent = ps.bytes_sent();
       sub.queued_frames = ps.queued_frames();

@@ -37,6 +37,16 @@ inline Status bad_field(std::string* field, const std::string& path, const std::
   return {StatusCode::kInvalidArgument, msg};
 }
 
+// A calibration's refusal (which names "calibration...") for one kept at another
+// path ("previous_calibration"): the field and the text's leading path name it.
+inline Status rename_calibration_field(const Status& s, const std::string& path, std::string* field) {
+  const std::string from = "calibration";
+  std::string text = s.message();
+  if (text.rfind(from, 0) == 0) text = path + text.substr(from.size());
+  if (field) *field = (field->rfind(from, 0) == 0) ? path + field->substr(from.size()) : path;
+  return {s.code(), text};
+}
+
 /// The shortest text (%g, 6 to 9 digits) that reads back as the same float.
 inline std::string format_float(double v) {
   if (std::isnan(v)) return "nan";

@@ -48,6 +48,24 @@ constexpr const char* kCalibrationHint =
 bool is_calibration_path(const std::string& path) {
   return path == "calibration" || path.rfind("calibration.", 0) == 0;
 }
+bool is_previous_calibration_path(const std::string& path) {
+  return path == "previous_calibration" || path.rfind("previous_calibration.", 0) == 0;
+}
+
+// Whether two optional calibrations are the same value (both absent, or equal
+// in every field as the protocol carries them).
+bool same_calibration_value(const std::optional<stereo::StereoCalibration>& a,
+                            const std::optional<stereo::StereoCalibration>& b) {
+  if (a.has_value() != b.has_value()) return false;
+  if (!a) return true;
+  DeviceConfig da, db;
+  da.calibration = a;
+  db.calibration = b;
+  v1::Configuration pa, pb;
+  to_proto(da, &pa);
+  to_proto(db, &pb);
+  return pa.calibration().SerializeAsString() == pb.calibration().SerializeAsString();
+}
 
 void collect_leaves(const pb::Descriptor* d, const std::string& prefix, std::vector<std::string>* out) {
   for (int i = 0; i < d->field_count(); ++i) {
@@ -189,6 +207,10 @@ Status apply_update(const DeviceConfig& current, const v1::SetConfigRequest& req
     if (path.rfind("calibration.", 0) == 0)
       return bad_field(field, bounded_text(path, kMaxResultFieldBytes),
                        quoted_path(path) + ": the calibration is replaced whole (name 'calibration' in the update mask)");
+    if (is_previous_calibration_path(path))
+      return bad_field(field, bounded_text(path, kMaxResultFieldBytes),
+                       quoted_path(path) + " is kept by the device (the calibration the last change of 'calibration' "
+                                           "replaced): roll back by installing it (depthcue-ctl calibration rollback)");
   }
   v1::Configuration merged;
   to_proto(current, &merged);
@@ -199,6 +221,8 @@ Status apply_update(const DeviceConfig& current, const v1::SetConfigRequest& req
   DeviceConfig n;
   Status s = from_proto(merged, &n, field);
   if (!s.is_ok()) return s;
+  // A new calibration keeps the one it replaces, for a rollback.
+  if (!same_calibration_value(current.calibration, n.calibration)) n.previous_calibration = current.calibration;
   s = validate(n, field);
   if (!s.is_ok()) return s;
   if (changed) *changed = changed_paths(current, n);
@@ -212,7 +236,7 @@ Status parse_assignment(const std::string& assignment, ConfigUpdate* update) {
     return {StatusCode::kInvalidArgument, "'" + assignment + "' is not KEY=VALUE (e.g. focus.distance_m=3)"};
   const std::string path = assignment.substr(0, eq);
   const std::string value = assignment.substr(eq + 1);
-  if (is_calibration_path(path))
+  if (is_calibration_path(path) || is_previous_calibration_path(path))
     return {StatusCode::kInvalidArgument, "'" + path + "' cannot be set as text: " + kCalibrationHint};
   std::vector<const pb::FieldDescriptor*> fds;
   if (!resolve_path(path, &fds))
@@ -303,7 +327,7 @@ Status get_value_text(const DeviceConfig& c, const std::string& path, std::strin
   std::vector<const pb::FieldDescriptor*> fds;
   if (!resolve_path(path, &fds))
     return {StatusCode::kNotFound, quoted_path(path) + " is not a configuration field (groups: " + group_names() + ")"};
-  if (is_calibration_path(path) && !c.calibration) {
+  if ((is_calibration_path(path) && !c.calibration) || (is_previous_calibration_path(path) && !c.previous_calibration)) {
     *text = "none";
     return Status::ok();
   }

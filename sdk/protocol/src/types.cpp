@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "adapter_internal.h"
+
 namespace depthcue::protocol {
 
 const char* to_string(StreamKind s) {
@@ -12,6 +14,7 @@ const char* to_string(StreamKind s) {
     case StreamKind::kEnhanced: return "enhanced";
     case StreamKind::kDisparity: return "disparity";
     case StreamKind::kRawLeft: return "raw";
+    case StreamKind::kRawPair: return "raw_pair";
   }
   return "?";
 }
@@ -83,8 +86,9 @@ Status parse_stream_kind(const std::string& t, StreamKind* out) {
   if (t == "enhanced") *out = StreamKind::kEnhanced;
   else if (t == "disparity") *out = StreamKind::kDisparity;
   else if (t == "raw" || t == "raw_left") *out = StreamKind::kRawLeft;
+  else if (t == "raw_pair") *out = StreamKind::kRawPair;
   else
-    return {StatusCode::kInvalidArgument, "stream '" + t + "' is not one of enhanced, disparity, raw"};
+    return {StatusCode::kInvalidArgument, "stream '" + t + "' is not one of enhanced, disparity, raw, raw_pair"};
   return Status::ok();
 }
 
@@ -389,7 +393,11 @@ Status validate(const DeviceConfig& c, std::string* field) {
     return {StatusCode::kInvalidArgument, "stereo.max_disparity_px = " + std::to_string(s.max_disparity_px) +
                                               " is out of range [16, 512] or not a multiple of 16"};
   }
-  if (c.calibration) return validate_calibration(*c.calibration, field);
+  if (c.calibration)
+    if (Status v = validate_calibration(*c.calibration, field); !v.is_ok()) return v;
+  if (c.previous_calibration)
+    if (Status v = validate_calibration(*c.previous_calibration, field); !v.is_ok())
+      return adapter_internal::rename_calibration_field(v, "previous_calibration", field);
   if (field) field->clear();
   return Status::ok();
 }
@@ -422,13 +430,16 @@ Status normalise(SubscribeOptions* o, std::string* field) {
     return Status{StatusCode::kInvalidArgument, msg};
   };
   if (o->stream != StreamKind::kEnhanced && o->stream != StreamKind::kDisparity &&
-      o->stream != StreamKind::kRawLeft)
-    return bad("subscribe.stream", "subscribe.stream is not one of enhanced, disparity, raw");
+      o->stream != StreamKind::kRawLeft && o->stream != StreamKind::kRawPair)
+    return bad("subscribe.stream", "subscribe.stream is not one of enhanced, disparity, raw, raw_pair");
   if (o->codec != Codec::kRaw && o->codec != Codec::kJpeg && o->codec != Codec::kH264)
     return bad("subscribe.codec", "subscribe.codec is not one of raw, jpeg, h264");
   if (o->stream == StreamKind::kDisparity && o->codec != Codec::kRaw)
     return bad("subscribe.codec", std::string("subscribe.codec = ") + to_string(o->codec) +
                                       " is not offered for the disparity stream (float px; use raw)");
+  if (o->stream == StreamKind::kRawPair && o->codec == Codec::kH264)
+    return bad("subscribe.codec", "subscribe.codec = h264 is not offered for the raw_pair stream (calibration "
+                                  "views: use raw or jpeg)");
   if (o->jpeg_quality == 0) o->jpeg_quality = kDefaultJpegQuality;
   if (o->jpeg_quality < 1 || o->jpeg_quality > 100)
     return bad("subscribe.jpeg_quality",

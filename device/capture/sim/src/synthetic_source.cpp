@@ -17,11 +17,13 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "depthcue/capture/frame_source.h"
 #include "depthcue/capture/paced_source.h"
 #include "depthcue/sim/street_scene.h"
 #if DEPTHCUE_SOURCES_WITH_UNRECTIFIED
+#include "depthcue/sim/calibration_board.h"
 #include "depthcue/sim/unrectified_scene.h"
 #endif
 
@@ -37,13 +39,14 @@ class SyntheticSource final : public PacedSource {
   /// The unrectified mode; writes the calibration to `calibration_path` (throws
   /// Error naming the path when it cannot). `remove_file`: delete it with the source.
   SyntheticSource(const sim::StreetSceneConfig& c, bool still, const std::string& calibration_path,
-                  bool remove_file)
+                  bool remove_file, bool board)
       : PacedSource("synthetic", "synthetic frame", c.fps, FramePacer::Lateness::kSkipMissed),
         raw_(std::make_unique<sim::UnrectifiedStreetScene>(c, raw_rig())), still_(still) {
     if (Status s = raw_->write_calibration(calibration_path); !s)
       throw Error(s.code(), "calibration_out: cannot write the calibration: " + s.message());
     calibration_file_ = calibration_path;
     remove_file_ = remove_file;
+    if (board) board_poses_ = sim::calibration_poses(*raw_, board_, board_sequence_.poses);
   }
 #endif
   ~SyntheticSource() override {
@@ -75,7 +78,10 @@ class SyntheticSource final : public PacedSource {
     std::snprintf(buf, sizeof buf, "synthetic street scene %dx%d @ %.3g fps, seed %llu%s%s%s", c.width, c.height,
                   c.fps, static_cast<unsigned long long>(c.seed), still_ ? ", still" : "",
                   c.box.enabled ? ", pushed box" : "",
-                  unrectified() ? ", unrectified (raw pair: distortion, rotation, offset)" : "");
+                  unrectified() ? (has_board() ? ", unrectified (raw pair: distortion, rotation, offset), with a "
+                                                 "calibration chessboard"
+                                               : ", unrectified (raw pair: distortion, rotation, offset)")
+                                : "");
     i.description = buf;
     i.width = c.width;
     i.height = c.height;
@@ -108,6 +114,14 @@ class SyntheticSource final : public PacedSource {
       raw_frame_.right = std::move(f.right);
       raw_frame_.ground_truth = std::move(f.ground_truth);
       raw_->render(scene_index, raw_frame_);
+      if (has_board()) {
+        // The board moves on whether or not the street does (--still freezes the street only).
+        sim::BoardPose pose;
+        double blur = 0;
+        bool held = false;
+        sim::board_in_frame(board_sequence_, board_poses_, static_cast<std::int64_t>(index), &pose, &blur, &held);
+        (void)sim::draw_calibration_board(*raw_, board_, pose, blur, &raw_frame_);
+      }
       f.left = std::move(raw_frame_.left);
       f.right = std::move(raw_frame_.right);
       f.ground_truth = std::move(raw_frame_.ground_truth);
@@ -132,11 +146,16 @@ class SyntheticSource final : public PacedSource {
     return r;
   }
   bool unrectified() const { return raw_ != nullptr; }
+  bool has_board() const { return !board_poses_.empty(); }
   const sim::StreetSceneConfig& config() const { return raw_ ? raw_->config() : scene_->config(); }
   std::unique_ptr<sim::UnrectifiedStreetScene> raw_;
   sim::UnrectifiedFrame raw_frame_;
+  sim::ChessboardConfig board_;
+  sim::BoardSequence board_sequence_;
+  std::vector<sim::BoardPose> board_poses_;  // empty: no board
 #else
   bool unrectified() const { return false; }
+  bool has_board() const { return false; }
   const sim::StreetSceneConfig& config() const { return scene_->config(); }
 #endif
   std::unique_ptr<sim::StreetScene> scene_;
@@ -172,6 +191,12 @@ std::unique_ptr<FrameSource> make_synthetic(const std::string& arg, const Source
     return nullptr;
   }
 #endif
+  if (o.calibration_board && !o.unrectified) {
+    *st = {StatusCode::kInvalidArgument,
+           "synthetic source: calibration_board needs the unrectified mode (unrectified = true): a calibration "
+           "is made from the raw pair"};
+    return nullptr;
+  }
   if (!o.unrectified && !o.calibration_out.empty()) {
     *st = {StatusCode::kInvalidArgument,
            "synthetic source: calibration_out is only written in the unrectified mode (unrectified = true)"};
@@ -192,7 +217,8 @@ std::unique_ptr<FrameSource> make_synthetic(const std::string& arg, const Source
 #if DEPTHCUE_SOURCES_WITH_UNRECTIFIED
     if (o.unrectified) {
       const bool temp = o.calibration_out.empty();
-      s = std::make_unique<SyntheticSource>(c, o.still, temp ? default_calibration_path() : o.calibration_out, temp);
+      s = std::make_unique<SyntheticSource>(c, o.still, temp ? default_calibration_path() : o.calibration_out, temp,
+                                            o.calibration_board);
     }
 #endif
     if (!s) s = std::make_unique<SyntheticSource>(c, o.still);
@@ -209,7 +235,7 @@ std::unique_ptr<FrameSource> make_synthetic(const std::string& arg, const Source
 
 DEPTHCUE_REGISTER_FRAME_SOURCE("synthetic",
                                "synthetic           the simulated street scene (--size, --fps, --seed, --still, "
-                               "--unrectified, --pushed-box)",
+                               "--unrectified, --pushed-box, --calibration-board)",
                                make_synthetic);
 
 }  // namespace depthcue::capture

@@ -165,6 +165,11 @@ struct SourceOptions {
   /// towards the camera (sim::PushedBoxConfig's defaults; docs/SIMULATION.md): the
   /// nearest obstacle of the focus mode nearest's test.
   bool pushed_box = false;
+  /// synthetic with unrectified: a 9 x 6 chessboard (40 mm squares) held in front
+  /// of the rig, at a new pose every 14 frames (held still for 10, blurred while
+  /// it moves for 4: sim::BoardSequence), for a field calibration's views
+  /// (docs/FIELD.md). The ground truth does not know the board.
+  bool calibration_board = false;
 };
 
 /// "KIND" or "KIND:ARGUMENT" (e.g. "replay:/data/kitti2015/training").

@@ -57,6 +57,9 @@ struct FrameWork {
 struct FrameResult {
   ImageU8 enhanced;        ///< 8-bit sRGB, 3 channels
   ImageU8 rectified_left;  ///< only with want_rectified_left
+  /// The unrectified pair side by side, copied by the fail-safe path when a
+  /// raw_pair stream is wanted (its frame goes back at once); 0 wide otherwise.
+  ImageU8 raw_pair;
   ImageF refined;          ///< only with want_refined
   ImageF matched;          ///< only with want_matched and kMatcher
 };

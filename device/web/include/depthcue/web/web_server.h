@@ -28,6 +28,18 @@ struct WebOptions {
   int max_streams = 8;
   /// The largest request body accepted (a configuration upload), bytes.
   std::size_t max_body_bytes = 256 * 1024;
+  /// Roles for HTTP peers (docs/SECURITY.md, "The set-up page"). false: every
+  /// peer is an installer (a loopback address, or --allow-unauthenticated).
+  /// true: a peer has no role until it logs in with a credential of the device's
+  /// store (the protocol's HMAC challenge-response, done by the page's script:
+  /// POST /api/login/challenge, then /api/login); viewing needs a viewer's,
+  /// changing an installer's.
+  bool login_required = false;
+  /// The device's credential store (protocol/auth.h's format, mode 0600), re-read
+  /// when it changes.
+  std::string credentials_file;
+  /// A log-in's session ends after this long without a request, [10, 86400] s.
+  int session_idle_s = 1800;
 };
 
 /// Parses tcp://HOST:PORT into host and port (kInvalidArgument naming the text).

@@ -247,6 +247,14 @@ class Device {
   Status set_calibration(const stereo::StereoCalibration& calibration, std::uint64_t* generation = nullptr);
   /// Removes the installed calibration (no change if there is none). Not saved until save().
   Status clear_calibration(std::uint64_t* generation = nullptr);
+  /// Installs again the calibration that the last change of the calibration
+  /// replaced (the device keeps it as previous_calibration; the one it replaces
+  /// becomes the previous one, so a second rollback undoes the first), only if
+  /// nobody changed the configuration in between (else kAborted). *rolled_back:
+  /// the calibration now installed. kFailedPrecondition naming
+  /// previous_calibration when the device keeps none. Not saved until save().
+  Status rollback_calibration(std::optional<stereo::StereoCalibration>* rolled_back = nullptr,
+                              std::uint64_t* generation = nullptr);
   /// Saves the running configuration on the device; *path = where.
   Status save(std::string* path = nullptr);
   /// Replaces the running configuration by the defaults (not saved); the

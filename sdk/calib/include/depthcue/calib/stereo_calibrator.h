@@ -100,6 +100,9 @@ class StereoCalibrator {
   /// keeps it if accepted. kInvalidArgument naming "left" or "right" for an image
   /// of another size or channel count; a refused view is no error.
   Status add_view(ImageView<const std::uint8_t> left, ImageView<const std::uint8_t> right, ViewResult* result);
+  /// The same for the device's raw pair stream (left and right side by side, 2 x
+  /// width): kInvalidArgument naming "pair" for another size.
+  Status add_side_by_side(ImageView<const std::uint8_t> pair, ViewResult* result);
 
   int views() const;
   Coverage coverage() const;
@@ -119,6 +122,10 @@ class StereoCalibrator {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// One line for people: "RMS 0.08 px, rectified epipolar error 0.08 px RMS
+/// (max 0.43), f 458.2 / 455.8 px, baseline 0.1200 m, 20 views".
+std::string summary(const CalibrationResult& r);
 
 /// The rectified epipolar error of `calibration` on point pairs (raw left and
 /// right pixel positions of the same points): RMS and max of |y_left - y_right|

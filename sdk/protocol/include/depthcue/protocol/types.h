@@ -19,7 +19,8 @@
 
 namespace depthcue::protocol {
 
-enum class StreamKind : int { kEnhanced = 1, kDisparity = 2, kRawLeft = 3 };
+/// kRawPair: the unrectified left and right views side by side (2 x width).
+enum class StreamKind : int { kEnhanced = 1, kDisparity = 2, kRawLeft = 3, kRawPair = 4 };
 /// kH264: one Annex-B access unit per frame (common.proto, CODEC_H264).
 enum class Codec : int { kRaw = 1, kJpeg = 2, kH264 = 3 };
 enum class PixelFormat : int { kRgb8 = 1, kGray8 = 2, kDisparityF32 = 3 };
@@ -31,7 +32,7 @@ enum class DisparitySource : int {
   kNone = 4,         ///< reported only: no disparity at all (the frame renders in focus)
 };
 
-const char* to_string(StreamKind s);   ///< "enhanced", "disparity", "raw"
+const char* to_string(StreamKind s);   ///< "enhanced", "disparity", "raw", "raw_pair"
 const char* to_string(Codec c);        ///< "raw", "jpeg", "h264"
 const char* to_string(PixelFormat f);  ///< "rgb8", "gray8", "disparity_f32"
 const char* to_string(DisparitySource s);  ///< "auto", "ground_truth", "matcher", "none"
@@ -66,6 +67,10 @@ struct DeviceConfig {
   /// The stereo pair's calibration (path "calibration", replaced whole); no value
   /// = none installed. An unrectified one makes the device remap every frame.
   std::optional<stereo::StereoCalibration> calibration;
+  /// The calibration the last change of `calibration` replaced (path
+  /// "previous_calibration"), kept for a rollback; set only by apply_update, never
+  /// by a client's update. No value = none.
+  std::optional<stereo::StereoCalibration> previous_calibration;
 };
 
 /// Checks every field (depthcue::validate for the parameters and for the temporal
@@ -275,12 +280,12 @@ struct SubscriptionStatistics {
 struct ConnectionStatistics {
   std::string peer;
   std::string client_name;
+  std::string sdk_version;  ///< the client's host SDK version from its HELLO; empty: an older client
   double connected_s = 0;
   std::vector<SubscriptionStatistics> subscriptions;
   std::uint64_t queued_bytes = 0;
 };
 
-  std::string sdk_version;  ///< the client's host SDK version from its HELLO; empty: an older client
 /// A camera's (or V4L2 node's) stream counters (v1.CaptureStreamStatistics).
 struct CaptureStreamStatistics {
   std::string role;   ///< "left", "right", "camera"
