@@ -13,7 +13,8 @@ endforeach()
 if(TARGET depthcue_usb_device)
   list(APPEND programs "depthcue-usb-gadget.sh=${PROJECT_BINARY_DIR}/device/usb/depthcue-usb-gadget.sh")
 endif()
-if(programs)
+# Not in the sanitizer and fuzz builds: they build the tests, not every program.
+if(programs AND NOT DEPTHCUE_SANITIZE AND NOT DEPTHCUE_FUZZ)
   add_test(NAME install.versions
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_versions.sh ${PROJECT_VERSION} ${programs})
   set_tests_properties(install.versions PROPERTIES LABELS install TIMEOUT 120)
@@ -31,7 +32,8 @@ if(NOT DEPTHCUE_PKG_CONFIG OR NOT DEPTHCUE_READELF OR NOT DEPTHCUE_NM)
   return()
 endif()
 if(DEPTHCUE_SANITIZE OR DEPTHCUE_FUZZ)
-  # The installed programs need the sanitizer runtime the consumers would not bring.
+  # Those builds build the tests, not every program an install needs, and the
+  # installed libraries would need the sanitizer runtime the consumers do not bring.
   return()
 endif()
 add_test(NAME install.consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh)
