@@ -29,6 +29,7 @@ include(DepthcueOptions)   # warnings, helpers (depthcue_add_subdirectories)
 include(DepthcueDeps)      # finds OpenCV, protobuf, Aravis, ... and CUDA
 include(DepthcueFuzz)      # DEPTHCUE_FUZZ: instrumentation flags for every target
 include(DepthcueSanitizers) # DEPTHCUE_SANITIZE: ASan + UBSan or TSan for every target
+include(DepthcueCross)     # cross builds: the tests run through the emulator (label qemu)
 include(DepthcueInstallDirs) # GNUInstallDirs, depthcue_install_rpath
 
 if(DEPTHCUE_TESTS)

@@ -43,6 +43,10 @@ function(depthcue_add_gtest name)
   if(NOT DEPTHCUE_HAVE_GTEST)
     return()
   endif()
+  # A cross build runs the chosen ones through its emulator (cmake/DepthcueCross.cmake).
+  if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR AND name IN_LIST DEPTHCUE_EMULATOR_TESTS)
+    list(APPEND T_LABELS qemu)
+  endif()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main depthcue_warnings)
   # For the aggregate targets of tests/CMakeLists.txt (depthcue_tests, depthcue_tests_<label>):
@@ -56,8 +60,17 @@ function(depthcue_add_gtest name)
     DEPTHCUE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DEPTHCUE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
   set(props "")
-  if(T_LABELS)
+  list(LENGTH T_LABELS n_labels)
+  if(n_labels EQUAL 1)
     set(props PROPERTIES LABELS "${T_LABELS}")
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 ${props})
+  if(n_labels GREATER 1)
+    # gtest_discover_tests splits a list-valued property into separate arguments (only
+    # the first label would stay): CTest reads this file after the discovered tests
+    # (their names are in ${name}_TESTS) and gives them every label.
+    set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+    file(WRITE ${labels_file} "if(${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${T_LABELS}\")\nendif()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_file})
+  endif()
 endfunction()

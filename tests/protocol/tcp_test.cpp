@@ -97,8 +97,18 @@ TEST(Tcp, PeerCloseIsAnOrderlyEnd) {
 // Polls /proc/self/task/<tid>/syscall; false if it never gets there (a bound against
 // a hang, not a timing claim).
 bool blocked_on_a_descriptor(pid_t tid) {
-  const long waits[] = {SYS_read, SYS_recvfrom, SYS_recvmsg, SYS_poll, SYS_ppoll, SYS_select,
-                        SYS_pselect6, SYS_epoll_wait, SYS_epoll_pwait};
+  // aarch64 has only the p- and _pwait forms (no poll, select, epoll_wait).
+  const long waits[] = {SYS_read, SYS_recvfrom, SYS_recvmsg, SYS_ppoll, SYS_pselect6, SYS_epoll_pwait,
+#ifdef SYS_poll
+                        SYS_poll,
+#endif
+#ifdef SYS_select
+                        SYS_select,
+#endif
+#ifdef SYS_epoll_wait
+                        SYS_epoll_wait,
+#endif
+  };
   for (int i = 0; i < 20000; ++i) {
     std::ifstream f("/proc/self/task/" + std::to_string(tid) + "/syscall");
     long nr = -1;

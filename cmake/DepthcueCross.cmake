@@ -1,0 +1,32 @@
+# Cross builds (CMAKE_CROSSCOMPILING, e.g. the preset `arm64` with
+# cmake/toolchains/aarch64-linux-gnu.cmake): which test executables CTest runs through
+# the emulator (CMAKE_CROSSCOMPILING_EMULATOR, qemu-user). They get the CTest label
+# `qemu`, and so the aggregate target depthcue_tests_qemu (tests/CMakeLists.txt) that
+# builds only them and what they link.
+#
+# The list is a subset that runs in-process: tests that start another program of this
+# build (depthcued, depthcue-ctl, a preloaded library) or a Python script would have the
+# kernel exec an aarch64 file, which needs binfmt_misc; these are left out. So are the
+# components this build has not (OpenCV, H.264, Aravis, GStreamer, Python: see
+# docs/ARCHITECTURE.md, "Build variants").
+set(DEPTHCUE_EMULATOR_TESTS
+    depthcue_sdk_tests                      # core: params, per-pixel formulas, the CPU reference pipeline
+    depthcue_temporal_filter_tests
+    depthcue_bounded_queue_tests            # the thread hand-over of device and SDK
+    depthcue_protocol_tests                 # framing, adapter, TCP on loopback, discovery, auth
+    depthcue_codec_tests                    # JPEG (TurboJPEG)
+    depthcue_sim_tests                      # the synthetic camera
+    depthcue_device_tests                   # the service over loopback with the simulated camera
+    depthcue_host_tests                     # the host SDK and its C ABI against an in-process device
+    depthcue_usb_unit_tests                 # the USB wire format and usb:// addresses
+    CACHE STRING "Test executables a cross build runs through CMAKE_CROSSCOMPILING_EMULATOR (label qemu)")
+
+if(CMAKE_CROSSCOMPILING)
+  if(CMAKE_CROSSCOMPILING_EMULATOR)
+    message(STATUS "depthcue: cross build for ${CMAKE_SYSTEM_PROCESSOR}; tests run through "
+                   "${CMAKE_CROSSCOMPILING_EMULATOR} (label qemu: ${DEPTHCUE_EMULATOR_TESTS})")
+  else()
+    message(STATUS "depthcue: cross build for ${CMAKE_SYSTEM_PROCESSOR} without an emulator "
+                   "(qemu-user not found): the tests are built, CTest cannot run them here")
+  endif()
+endif()
