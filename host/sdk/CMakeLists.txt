@@ -23,6 +23,8 @@ add_library(depthcue_host_objects OBJECT
   src/device.cpp src/connection.cpp src/subscriptions.cpp src/usb_cameras.cpp
   src/frame_file.cpp src/picture_watch.cpp src/frame_decoder.cpp)
 target_include_directories(depthcue_host_objects PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Hidden but for what the headers mark DEPTHCUE_HOST_API (depthcue/host/export.h).
+set_target_properties(depthcue_host_objects PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_link_libraries(depthcue_host_objects PUBLIC depthcue_protocol depthcue_sdk depthcue_codec_annex_b Threads::Threads
                                             PRIVATE depthcue_warnings depthcue_opt)
 if(TARGET depthcue_codec)
@@ -73,10 +75,11 @@ target_include_directories(depthcue_host SYSTEM PUBLIC
   $<BUILD_INTERFACE:$<TARGET_PROPERTY:depthcue_proto,INTERFACE_INCLUDE_DIRECTORIES>>)
 target_link_libraries(depthcue_host PUBLIC depthcue_sdk protobuf::libprotobuf Threads::Threads
                                            $<BUILD_INTERFACE:depthcue_stereo>)
-# Exported: every symbol that names depthcue (the namespaces depthcue::host, ::protocol,
-# ::v1 and the core's, their type information, the schema's descriptor tables);
-# hidden: the third-party code linked in (nlohmann_json, the std:: instantiations of
-# other types). exports.map says why the pattern is that wide.
+# Exported: of the SDK's own code, what its headers mark DEPTHCUE_HOST_API (its
+# sources are compiled hidden); of the archives linked in, every symbol that names
+# depthcue (the protocol, ::v1 and the core's, their type information, the schema's
+# descriptor tables); hidden: the third-party code linked in (nlohmann_json, the std::
+# instantiations of other types). exports.map says why that pattern is wide.
 target_link_options(depthcue_host PRIVATE "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/exports.map")
 set_target_properties(depthcue_host PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${DEPTHCUE_SOVERSION}

@@ -53,6 +53,7 @@
 #include <string>
 #include <vector>
 
+#include "depthcue/host/export.h"
 #include "depthcue/host/picture_watch.h"
 #include "depthcue/image.h"
 #include "depthcue/protocol/auth.h"
@@ -93,10 +94,10 @@ enum class ConnectionState {
   kFailed,        ///< gave up (protocol major mismatch, or reconnect off)
   kClosed,        ///< the Device is being destroyed
 };
-const char* to_string(ConnectionState s);
+DEPTHCUE_HOST_API const char* to_string(ConnectionState s);
 
 /// One received frame: its header (everything about it) and its bytes.
-struct Frame {
+struct DEPTHCUE_HOST_API Frame {
   protocol::FrameMeta meta;
   /// Raw: rows of meta.row_stride_bytes (RGB8 or float32 disparity); JPEG: the file
   /// bytes; H.264: one access unit, Annex-B (frame_decoder.h).
@@ -128,7 +129,7 @@ class DeviceImpl;
 struct SubscriptionState;
 
 /// A live subscription. Destroying it unsubscribes.
-class Subscription {
+class DEPTHCUE_HOST_API Subscription {
  public:
   ~Subscription();
   Subscription(const Subscription&) = delete;
@@ -167,7 +168,7 @@ using FrameCallback = std::function<void(const Frame&)>;
 using EventCallback = std::function<void(const protocol::Event&)>;
 using ConnectionCallback = std::function<void(ConnectionState, const std::string& reason)>;
 
-class Device {
+class DEPTHCUE_HOST_API Device {
  public:
   /// Connects and performs the handshake; null with *status on failure:
   /// kUnavailable (refused, unreachable; over USB also: in use by another host
@@ -308,10 +309,10 @@ struct UsbCamera {
 
 /// Every depthcue camera attached now, in a stable order (bus, then port).
 /// kUnavailable in an SDK built without USB support.
-Status list_usb_cameras(std::vector<UsbCamera>* out);
+DEPTHCUE_HOST_API Status list_usb_cameras(std::vector<UsbCamera>* out);
 
 enum class UsbCameraEventKind { kArrived, kLeft };
-const char* to_string(UsbCameraEventKind k);  ///< "arrived", "left"
+DEPTHCUE_HOST_API const char* to_string(UsbCameraEventKind k);  ///< "arrived", "left"
 using UsbCameraCallback = std::function<void(UsbCameraEventKind, const UsbCamera&)>;
 
 class UsbCameraWatcherImpl;
@@ -320,7 +321,7 @@ class UsbCameraWatcherImpl;
 /// it needs udev running, as every desktop and most embedded systems have).
 /// Thread-safety: the callback runs on the watcher's own thread, one event at a
 /// time, in order; it may call anything except the watcher's destructor.
-class UsbCameraWatcher {
+class DEPTHCUE_HOST_API UsbCameraWatcher {
  public:
   /// With `report_present`, the cameras attached now come first as kArrived.
   /// A camera is reported leaving only once the watcher has seen it arrive, so

@@ -38,9 +38,9 @@ namespace depthcue::host {
 
 /// The NAL units of an H.264 frame's payload (views into f.payload, valid while
 /// the frame lives); empty for other codecs.
-std::vector<codec::NalUnit> h264_nal_units(const Frame& f);
+DEPTHCUE_HOST_API std::vector<codec::NalUnit> h264_nal_units(const Frame& f);
 
-class FrameDecoder {
+class DEPTHCUE_HOST_API FrameDecoder {
  public:
   FrameDecoder();
   ~FrameDecoder();

@@ -20,10 +20,10 @@ namespace depthcue::host {
 /// Checks that `path`'s extension is one of the above and fits `stream`.
 /// *codec receives what to ask the device for (JPEG for .jpg when the device
 /// offers it, else raw).
-Status choose_frame_format(const std::string& path, protocol::StreamKind stream,
+DEPTHCUE_HOST_API Status choose_frame_format(const std::string& path, protocol::StreamKind stream,
                            const protocol::Capabilities& device, protocol::Codec* codec);
-Status write_frame(const Frame& frame, const std::string& path);
+DEPTHCUE_HOST_API Status write_frame(const Frame& frame, const std::string& path);
 /// Two RGB images side by side (before | after), written like write_frame.
-Status write_side_by_side(const ImageU8& left, const ImageU8& right, const std::string& path);
+DEPTHCUE_HOST_API Status write_side_by_side(const ImageU8& left, const ImageU8& right, const std::string& path);
 
 }  // namespace depthcue::host

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "depthcue/host/export.h"
 #include "depthcue/protocol/types.h"
 #include "depthcue/status.h"
 
@@ -46,7 +47,7 @@ enum class DeviceClock {
   /// exposure time is taken as it is.
   kSynchronised,
 };
-const char* to_string(DeviceClock c);  ///< "estimated", "synchronised"
+DEPTHCUE_HOST_API const char* to_string(DeviceClock c);  ///< "estimated", "synchronised"
 
 struct PictureWatchOptions {
   /// frozen: at least this many consecutive live frames with the same content
@@ -66,7 +67,7 @@ struct PictureWatchOptions {
 
 /// kInvalidArgument naming the field ("picture_watch.frozen_frames = 1 is out of
 /// range [2, 10000] (0 = off)") for a value out of the ranges above.
-Status validate(const PictureWatchOptions& o);
+DEPTHCUE_HOST_API Status validate(const PictureWatchOptions& o);
 
 /// The offset of the device's clock from the host's: every device timestamp that
 /// the host receives (a frame's send time, a heartbeat's time) was stamped
@@ -75,7 +76,7 @@ Status validate(const PictureWatchOptions& o);
 /// that clock drift is followed) is the estimate: offset plus the smallest
 /// transport time of a small record. Samples are taken when a record's header
 /// arrives, before its payload, so a frame's size does not add to them.
-class DeviceClockEstimator {
+class DEPTHCUE_HOST_API DeviceClockEstimator {
  public:
   static constexpr std::int64_t kWindowNs = 10'000'000'000;  ///< one half of the window
   /// `device_unix_ns`: a device timestamp; `host_unix_ns`: when it arrived (host
@@ -95,7 +96,7 @@ class DeviceClockEstimator {
 
 /// One subscription's watch: the rules above on what it is told, no threads and
 /// no clock of its own (the Device feeds it frames, their ages and the time).
-class PictureWatch {
+class DEPTHCUE_HOST_API PictureWatch {
  public:
   /// `subscription_id` and `stream` go into its events; `max_rate_fps` (0 =
   /// every frame) stretches the stall limit to three of its frame intervals.
