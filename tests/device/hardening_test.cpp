@@ -5,13 +5,16 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <spdlog/sinks/base_sink.h>
 #include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <condition_variable>
 #include <future>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -300,6 +303,108 @@ TEST(Hardening, AClientThatDoesNotReadIsCutByTheBytesItLetsWait) {
   ASSERT_TRUE(c->wait_goodbye(&reason, &ended).is_ok());
   EXPECT_EQ(protocol::ResultCode::kResourceExhausted, reason.code);
   EXPECT_NE(std::string::npos, reason.message.find("bytes of control records")) << reason.message;
+}
+
+// Lines the default logger writes, until one holds `text` (thread-safe: a test
+// waits for a line that the service's threads log). Peer lines are not rate-limited
+// meanwhile; the previous logger and rate come back at the end.
+class LogLineWaiter : public spdlog::sinks::base_sink<std::mutex> {
+ public:
+  explicit LogLineWaiter(std::string text) : text_(std::move(text)) {}
+  bool wait(milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return seen_cv_.wait_for(lock, timeout, [&] { return seen_; });
+  }
+
+ protected:
+  void sink_it_(const spdlog::details::log_msg& m) override {
+    if (std::string_view(m.payload.data(), m.payload.size()).find(text_) != std::string_view::npos) {
+      seen_ = true;
+      seen_cv_.notify_all();
+    }
+  }
+  void flush_() override {}
+
+ private:
+  const std::string text_;
+  bool seen_ = false;
+  std::condition_variable seen_cv_;
+};
+
+class WaitForLogLine {
+ public:
+  explicit WaitForLogLine(std::string text)
+      : sink_(std::make_shared<LogLineWaiter>(std::move(text))), previous_(spdlog::default_logger()) {
+    auto logger = std::make_shared<spdlog::logger>("waited", sink_);
+    logger->set_level(spdlog::level::info);
+    spdlog::set_default_logger(logger);
+    device::peer_log_limiter().set_rate(1e9, 1e9);
+  }
+  ~WaitForLogLine() {
+    spdlog::set_default_logger(previous_);
+    device::peer_log_limiter().set_rate(20, 200);
+  }
+  bool wait(milliseconds timeout) { return sink_->wait(timeout); }
+
+ private:
+  std::shared_ptr<LogLineWaiter> sink_;
+  std::shared_ptr<spdlog::logger> previous_;
+};
+
+// The same cut, with the client reading nothing until the device has cut it: the
+// device decides while its socket is full, that is while its writer waits to send
+// a response. The writer used to take that wait's end for the end of the
+// connection and closed without the rest and the GOODBYE; as it happened to the
+// test above whenever its client slept past the cut (a loaded machine, ASan).
+TEST(Hardening, AClientCutWhileItsSocketIsFullStillGetsTheRestAndTheGoodbye) {
+  WaitForLogLine cut("closing: the client does not read");
+  ServiceConfig cfg;
+  cfg.adjust = [](device::ServiceOptions& o) { o.server.control_queue_bytes = 8 * 1024; };
+  auto t = TestService::start(std::move(cfg));
+  ASSERT_TRUE(t);
+  auto c = RawClient::connect(t->port, 4096);
+  ASSERT_TRUE(c);
+  v1::HelloReply hr;
+  ASSERT_TRUE(c->hello(&hr).is_ok());
+  v1::Request refused;
+  refused.mutable_set_config()->mutable_update_mask()->add_paths(std::string(128, 'q'));
+  std::string batch;
+  for (std::size_t i = 0; i < 1000; ++i) {
+    v1::Request req = refused;
+    req.set_request_id(i + 1);
+    const auto rec = protocol::encode_record(protocol::MessageType::kRequest, req.SerializeAsString());
+    batch.append(rec.begin(), rec.end());
+  }
+  ASSERT_TRUE(c->send_bytes(std::vector<std::uint8_t>(batch.begin(), batch.end())).is_ok());
+  ASSERT_TRUE(cut.wait(milliseconds(120000))) << "the device never cut the client";
+  std::uint64_t last_id = 0;
+  bool in_order = true;
+  bool goodbye = false;
+  protocol::Result reason;
+  for (;;) {
+    RawClient::Record rec;
+    bool closed = false;
+    const Status s = c->read(&rec, milliseconds(10000), &closed);
+    if (closed || (!s.is_ok() && s.code() == StatusCode::kIoError)) break;
+    ASSERT_TRUE(s.is_ok()) << s.message();
+    if (rec.header.type == protocol::MessageType::kResponse) {
+      v1::Response r;
+      ASSERT_TRUE(r.ParseFromString(rec.message));
+      // None is lost or reordered: the one whose wait the cut ended comes next.
+      in_order = in_order && r.request_id() == last_id + 1;
+      last_id = r.request_id();
+    }
+    if (rec.header.type == protocol::MessageType::kGoodbye) {
+      v1::Goodbye g;
+      ASSERT_TRUE(g.ParseFromString(rec.message));
+      reason = protocol::from_proto(g.reason());
+      goodbye = true;
+    }
+  }
+  ASSERT_TRUE(goodbye) << "closed without a GOODBYE after the response to request " << last_id;
+  EXPECT_EQ(protocol::ResultCode::kResourceExhausted, reason.code);
+  EXPECT_TRUE(in_order) << "a response was lost or reordered (the last: " << last_id << ")";
+  EXPECT_GT(last_id, 0u);
 }
 
 // --- Distinct encodings -----------------------------------------------------------

@@ -424,13 +424,13 @@ proto::ConnectionStatistics Connection::statistics() const {
   c.connected_s = std::chrono::duration<double>(Clock::now() - connected_at_).count();
   std::lock_guard<std::mutex> lock(mu_);
   c.client_name = client_name_;
+  c.sdk_version = sdk_version_;
   for (const auto& s : subs_) {
     c.subscriptions.push_back(s->statistics());
     c.queued_bytes += s->queued_bytes();
   }
   return c;
 }
-  c.sdk_version = sdk_version_;
 
 bool Connection::read_handshake(proto::RecordReader& reader) {
   // The whole handshake (HELLO, and with credentials AUTH_RESPONSE) within the
@@ -530,6 +530,7 @@ bool Connection::read_handshake(proto::RecordReader& reader) {
     std::lock_guard<std::mutex> lock(mu_);
     // Cut on a character boundary: statistics() sends it to every client.
     client_name_ = proto::valid_utf8(hello.client_name(), kMaxClientNameBytes);
+    sdk_version_ = proto::valid_utf8(hello.sdk_version(), kMaxSdkVersionBytes);
   }
   role_.store(static_cast<int>(role));
   peer_log(spdlog::level::info, "[{}] handshake: {} (SDK {}) speaks protocol {}, role {}{}", peer_, client_name(),
@@ -537,7 +538,6 @@ bool Connection::read_handshake(proto::RecordReader& reader) {
            proto::version_string(hello.protocol_major(), hello.protocol_minor()), proto::to_string(role),
            hello.has_auth() ? " (key " + hello.auth().key_id() + ")" : "");
   ready_.store(true);
-    sdk_version_ = proto::valid_utf8(hello.sdk_version(), kMaxSdkVersionBytes);
   return true;
 }
 
@@ -745,6 +745,10 @@ void Connection::writer_main() {
     std::lock_guard<std::mutex> lock(mu_);
     return closing_;
   };
+  // Set when a wait for the socket ended because the connection started closing
+  // (the records left and the GOODBYE are then still sent, below), not because the
+  // transport failed or the peer took nothing for the send-stall timeout.
+  bool interrupted_by_closing = false;
   auto write_record = [&](MessageType t, const std::string& msg, const std::uint8_t* p, std::size_t n,
                           bool lingering = false) {
     // Wait until the socket takes data (it holds at most ~128 KiB unsent).
@@ -752,7 +756,10 @@ void Connection::writer_main() {
     const bool goodbye = lingering || t == MessageType::kGoodbye;
     const auto stall_deadline = Clock::now() + (goodbye ? milliseconds(1000) : options_.send_stall_timeout);
     while (!stream_->wait_writable(milliseconds(50))) {
-      if (!goodbye && closing_now()) return false;
+      if (!goodbye && closing_now()) {
+        interrupted_by_closing = true;
+        return false;
+      }
       if (Clock::now() > stall_deadline) {
         if (goodbye) return false;
         fail(proto::ResultCode::kTimeout, "the client accepted no data for " +
@@ -805,6 +812,15 @@ void Connection::writer_main() {
     }
     if (have_control) {
       ok = write_record(rec.type, rec.message, nullptr, 0);
+      if (!ok && interrupted_by_closing) {
+        // Not sent: it goes first in what the closing says where the device ends the
+        // connection (its GOODBYE is queued); a peer that ended it hears nothing more.
+        std::lock_guard<std::mutex> lock(mu_);
+        if (!control_.empty()) {
+          control_bytes_ += rec.message.size();
+          control_.push_front(std::move(rec));
+        }
+      }
       continue;
     }
     if (frame) {
@@ -854,8 +870,11 @@ void Connection::writer_main() {
   }
   // Closing: say what is left, up to the goodbye (briefly: a peer that does not
   // read gets one second a record), then end the stream, which also wakes the reader.
+  // A record whose wait the closing cut short does not stop this: the device cuts a
+  // client that does not read while its socket is full, that is while the writer
+  // waits, and that client must still learn why.
   bool said_goodbye = false;
-  if (ok) {
+  if (ok || interrupted_by_closing) {
     for (;;) {
       ControlRecord rec;
       {
