@@ -54,6 +54,8 @@ endif()
 # The CMake package (find_package(depthcue)), its version file and the C ABI's
 # pkg-config file, after every folder has added its install() rules.
 include(DepthcueInstall)
+# The Debian packages (cpack -G DEB, tools/package.sh): one per install component.
+include(Packaging)
 message(STATUS "depthcue: CUDA=${DEPTHCUE_HAVE_CUDA} OpenCV=${DEPTHCUE_HAVE_OPENCV} "
                "protobuf=${DEPTHCUE_HAVE_PROTOBUF} Aravis=${DEPTHCUE_HAVE_ARAVIS} "
                "libusb=${DEPTHCUE_HAVE_LIBUSB} GTest=${DEPTHCUE_HAVE_GTEST} "

@@ -7,4 +7,5 @@ depthcue_add_subdirectories(
   backends   # depthcue_stereo_all, depthcue_pipeline_all: every backend of this build
   service    # depthcue_device: the service as a library
   web        # depthcue_web: the set-up page (an HTTP client of the service through the host SDK)
-  daemon)    # depthcued
+  daemon     # depthcued
+  systemd)   # its units, udev rules and maintainer scripts (no targets)

@@ -20,6 +20,11 @@
 #   --manufacturer TEXT  [depthcue]      --product TEXT  [depthcue stereo camera]
 #   --max-power MA       bMaxPower in mA                                       [250]
 #   --udc NAME|auto      for bind: which UDC (auto: the first in /sys/class/udc)
+#   --owner USER         for setup: the FunctionFS files (ep0, the endpoints) belong to
+#                        USER and its group, mode 0600, so that a service running as
+#                        USER serves them (depthcue-usb-gadget.service: depthcue)  [root]
+#   --if-set-up          for bind and unbind: without the gadget, say so and exit 0
+#                        (depthcued.service runs them whether USB is used or not)
 #
 # setup is idempotent (existing attributes are rewritten). The gadget can only be
 # bound once a process has written the function's descriptors to ep0: the process
@@ -34,11 +39,14 @@ set -eu
 # (device/usb/CMakeLists.txt).
 VERSION="@PROJECT_VERSION@"
 
+# The comment block at the top of this file, without its "# ".
+usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1' "$0" | sed 's/^# \{0,1\}//'; }
+
 CMD="${1:-}"
 [ $# -gt 0 ] && shift
 case "$CMD" in
   setup|bind|unbind|teardown|status) ;;
-  -h|--help) sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  -h|--help) usage; exit 0 ;;
   --version) echo "depthcue-usb-gadget.sh $VERSION"; exit 0 ;;
   *) echo "depthcue-usb-gadget: unknown command '$CMD' (setup, bind, unbind, teardown, status; --help)" >&2; exit 2 ;;
 esac
@@ -52,8 +60,10 @@ MANUFACTURER=depthcue
 PRODUCT="depthcue stereo camera"
 MAX_POWER=250
 UDC=auto
+OWNER=""
+IF_SET_UP=0
 
-usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; }
+
 die() { echo "depthcue-usb-gadget: $*" >&2; exit 1; }
 
 while [ $# -gt 0 ]; do
@@ -68,6 +78,8 @@ while [ $# -gt 0 ]; do
     --product) PRODUCT="$2"; shift 2 ;;
     --max-power) MAX_POWER="$2"; shift 2 ;;
     --udc) UDC="$2"; shift 2 ;;
+    --owner) OWNER="$2"; shift 2 ;;
+    --if-set-up) IF_SET_UP=1; shift ;;
     -h|--help) usage; exit 0 ;;
     *) echo "depthcue-usb-gadget: unknown argument '$1'" >&2; usage >&2; exit 2 ;;
   esac
@@ -85,6 +97,20 @@ configfs_root() {
   fi
   echo "$root"
 }
+# bind/unbind --if-set-up: nothing to do without a gadget (USB not used here).
+if [ "$IF_SET_UP" = 1 ] && { [ "$CMD" = bind ] || [ "$CMD" = unbind ]; }; then
+  root=$(awk '$3 == "configfs" { print $2; exit }' /proc/mounts)
+  if [ -z "$root" ] || [ ! -d "$root/usb_gadget/$GADGET" ]; then
+    echo "depthcue-usb-gadget: no gadget $GADGET set up: nothing to $CMD"
+    exit 0
+  fi
+fi
+MOUNT_OPTS=""
+if [ -n "$OWNER" ]; then
+  uid=$(id -u "$OWNER" 2>/dev/null) || { echo "depthcue-usb-gadget: --owner: no user '$OWNER'" >&2; exit 2; }
+  gid=$(id -g "$OWNER")
+  MOUNT_OPTS="-o uid=$uid,gid=$gid,rmode=0750,fmode=0600"
+fi
 CFG=$(configfs_root)
 if [ ! -d "$CFG/usb_gadget" ]; then
   modprobe libcomposite 2>/dev/null || true
@@ -120,7 +146,9 @@ case "$CMD" in
     [ -e "$G/configs/c.1/ffs.$FUNC" ] || ln -s "$G/functions/ffs.$FUNC" "$G/configs/c.1/" \
       || die "linking ffs.$FUNC into configs/c.1 failed"
     mkdir -p "$FFS_DIR"
-    is_mounted "$FFS_DIR" || mount -t functionfs "$FUNC" "$FFS_DIR" || die "mount -t functionfs $FUNC $FFS_DIR failed"
+    # shellcheck disable=SC2086 # MOUNT_OPTS is empty or "-o LIST"
+    is_mounted "$FFS_DIR" || mount -t functionfs $MOUNT_OPTS "$FUNC" "$FFS_DIR" \
+      || die "mount -t functionfs $MOUNT_OPTS $FUNC $FFS_DIR failed"
     echo "depthcue-usb-gadget: gadget $G ($VID:$PID serial '$SERIAL'), FunctionFS at $FFS_DIR"
     ;;
   bind)
