@@ -17,7 +17,6 @@
 namespace depthcue::testing {
 namespace {
 
-namespace proto = depthcue::protocol;
 using std::chrono::milliseconds;
 
 // --- the content hash --------------------------------------------------------------
@@ -90,12 +89,12 @@ struct Loop {
     co.client_name = "frame-deadline-test";
     dev = host::Device::connect(svc->endpoint().uri(), co, &s);
     if (!dev) throw std::runtime_error(s.to_string());
-    proto::SubscribeOptions so;
-    so.codec = proto::Codec::kRaw;
+    protocol::SubscribeOptions so;
+    so.codec = protocol::Codec::kRaw;
     so.queue_depth = 8;
     enhanced = dev->subscribe(so, &s, 64);
     if (!enhanced) throw std::runtime_error(s.to_string());
-    so.stream = proto::StreamKind::kRawLeft;
+    so.stream = protocol::StreamKind::kRawLeft;
     raw = dev->subscribe(so, &s, 64);
     if (!raw) throw std::runtime_error(s.to_string());
   }
@@ -131,7 +130,7 @@ TEST(FrameDeadline, AStalledEnhancementSendsThePlainPictureInItsPlace) {
   // build on a busy machine (where it takes over 100 ms), far below the stall.
   Loop l(milliseconds(500));
   host::Frame f = l.first_enhanced();
-  EXPECT_EQ(proto::PlainReason::kNone, f.meta.plain_reason);
+  EXPECT_EQ(protocol::PlainReason::kNone, f.meta.plain_reason);
   // Each enhancement now waits 3 s before it starts: far past the deadline.
   l.svc->inject_delays(milliseconds(3000), milliseconds(0));
   std::map<std::uint64_t, std::uint64_t> hash_of;  // output_sequence -> content_hash, enhanced stream
@@ -145,9 +144,9 @@ TEST(FrameDeadline, AStalledEnhancementSendsThePlainPictureInItsPlace) {
     last_cap = f.meta.capture_sequence;
     hash_of[f.meta.output_sequence] = f.meta.content_hash;
     if (f.meta.plain) {
-      EXPECT_EQ(proto::PlainReason::kDeadline, f.meta.plain_reason) << "frame " << f.meta.output_sequence;
-      EXPECT_EQ(proto::DisparitySource::kNone, f.meta.disparity_source);
-      deadline_plain += f.meta.plain_reason == proto::PlainReason::kDeadline;
+      EXPECT_EQ(protocol::PlainReason::kDeadline, f.meta.plain_reason) << "frame " << f.meta.output_sequence;
+      EXPECT_EQ(protocol::DisparitySource::kNone, f.meta.disparity_source);
+      deadline_plain += f.meta.plain_reason == protocol::PlainReason::kDeadline;
     }
   }
   // The picture went on at the camera's pace while every enhancement was stuck.
@@ -166,7 +165,7 @@ TEST(FrameDeadline, AStalledEnhancementSendsThePlainPictureInItsPlace) {
   l.svc->inject_delays(milliseconds(0), milliseconds(0));
   f = Loop::next_enhanced(*l.enhanced);
   EXPECT_FALSE(f.meta.plain) << "no enhanced frame after the stall";
-  const proto::Statistics st = l.svc->statistics();
+  const protocol::Statistics st = l.svc->statistics();
   EXPECT_GE(st.frames_deadline_missed, 20u);
   EXPECT_GE(st.frames_plain, st.frames_deadline_missed);
   EXPECT_EQ(0u, st.frames_failed);

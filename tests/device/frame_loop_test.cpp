@@ -20,7 +20,6 @@
 namespace depthcue::testing {
 namespace {
 
-namespace proto = depthcue::protocol;
 using std::chrono::milliseconds;
 using Clock = std::chrono::steady_clock;
 
@@ -47,7 +46,7 @@ class SlowProcessor final : public device::FrameProcessor {
   void pin(const void* d, std::size_t n) override { inner_->pin(d, n); }
   void inject_fault() override { inner_->inject_fault(); }
   Status process(const device::FrameWork& w, device::FrameResult* out,
-                 std::vector<proto::StageTiming>* stages) override {
+                 std::vector<protocol::StageTiming>* stages) override {
     std::this_thread::sleep_for(delay_);
     return inner_->process(w, out, stages);
   }
@@ -62,7 +61,7 @@ struct Harness {
   std::unique_ptr<host::Device> dev;
   std::unique_ptr<host::Subscription> sub;
   std::mutex mu;
-  std::vector<proto::Event> events;
+  std::vector<protocol::Event> events;
 
   Harness(device::ServiceOptions o, capture::TestPatternConfig tp) {
     o.listen = "tcp://127.0.0.1:0";
@@ -75,12 +74,12 @@ struct Harness {
     co.client_name = "frame-loop-test";
     dev = host::Device::connect(svc->endpoint().uri(), co, &s);
     if (!dev) throw std::runtime_error(s.to_string());
-    dev->set_event_callback([this](const proto::Event& e) {
+    dev->set_event_callback([this](const protocol::Event& e) {
       std::lock_guard<std::mutex> lock(mu);
       events.push_back(e);
     });
-    proto::SubscribeOptions so;
-    so.codec = proto::Codec::kRaw;
+    protocol::SubscribeOptions so;
+    so.codec = protocol::Codec::kRaw;
     so.queue_depth = 4;
     sub = dev->subscribe(so, &s, 8);
     if (!sub) throw std::runtime_error(s.to_string());
@@ -90,7 +89,7 @@ struct Harness {
     dev.reset();
     if (svc) svc->stop();
   }
-  int count(proto::Event::Kind k) {
+  int count(protocol::Event::Kind k) {
     std::lock_guard<std::mutex> lock(mu);
     int n = 0;
     for (const auto& e : events) n += e.kind == k;
@@ -135,9 +134,9 @@ TEST(FrameLoop, ColdStartSendsThePlainPictureUntilTheProcessorIsReady) {
   for (int i = 0; i < 3; ++i) {
     host::Frame f = h.next();
     EXPECT_TRUE(f.meta.plain) << "frame " << i << " before the processor is ready";
-    EXPECT_EQ(proto::DisparitySource::kNone, f.meta.disparity_source);
+    EXPECT_EQ(protocol::DisparitySource::kNone, f.meta.disparity_source);
   }
-  proto::Statistics st = h.svc->statistics();
+  protocol::Statistics st = h.svc->statistics();
   EXPECT_FALSE(st.enhanced_ready);
   EXPECT_GE(st.frames_plain, 3u);
   go.set_value();
@@ -151,7 +150,7 @@ TEST(FrameLoop, ColdStartSendsThePlainPictureUntilTheProcessorIsReady) {
   ASSERT_FALSE(f.meta.plain) << "no enhanced frame after the processor was released";
   for (int i = 0; i < 5; ++i) EXPECT_FALSE(h.next().meta.plain) << "a plain frame after the switch";
   EXPECT_TRUE(h.svc->statistics().enhanced_ready);
-  EXPECT_EQ(proto::DisparitySource::kGroundTruth, f.meta.disparity_source);
+  EXPECT_EQ(protocol::DisparitySource::kGroundTruth, f.meta.disparity_source);
 }
 
 void fault_and_recover(device::ServiceOptions o, bool gpu) {
@@ -174,20 +173,21 @@ void fault_and_recover(device::ServiceOptions o, bool gpu) {
     else if (plain > 0) ++after;
   }
   EXPECT_GE(plain, 1) << "no plain frame after the fault";
-  EXPECT_TRUE(eventually([&] { return h.count(proto::Event::Kind::kProcessingFault) >= 1; }, milliseconds(5000)));
+  EXPECT_TRUE(eventually([&] { return h.count(protocol::Event::Kind::kProcessingFault) >= 1; }, milliseconds(5000)));
   EXPECT_EQ(gpu ? 1u : 0u, h.svc->statistics().gpu_faults);
   if (gpu && after < 3) {
     // The picture went on (plain frames); was the GPU refused to this process?
     std::lock_guard<std::mutex> lock(h.mu);
     for (const auto& e : h.events)
-      if (e.kind == proto::Event::Kind::kProcessingFault && e.text.find("busy or unavailable") != std::string::npos)
+      if (e.kind == protocol::Event::Kind::kProcessingFault && e.text.find("busy or unavailable") != std::string::npos)
         GTEST_SKIP() << "fault reported and the plain picture kept (" << plain
                      << " plain frames), but this machine gives a faulted process no new CUDA context: " << e.text;
   }
   EXPECT_EQ(3, after) << "no enhanced frames after the recovery";
-  EXPECT_EQ(1, h.count(proto::Event::Kind::kProcessingFault));
-  EXPECT_TRUE(eventually([&] { return h.count(proto::Event::Kind::kProcessingRecovered) == 1; }, milliseconds(5000)));
-  const proto::Statistics st = h.svc->statistics();
+  EXPECT_EQ(1, h.count(protocol::Event::Kind::kProcessingFault));
+  EXPECT_TRUE(
+      eventually([&] { return h.count(protocol::Event::Kind::kProcessingRecovered) == 1; }, milliseconds(5000)));
+  const protocol::Statistics st = h.svc->statistics();
   EXPECT_TRUE(st.enhanced_ready);
   EXPECT_GE(st.frames_plain, 1u);
   EXPECT_EQ(gpu ? 1u : 0u, st.gpu_recoveries);
@@ -235,7 +235,7 @@ TEST(FrameLoop, ASlowProcessorDropsAtCaptureAndKeepsTheOrder) {
     last_cap = f.meta.capture_sequence;
   }
   EXPECT_GT(gaps, 0) << "a camera 4x faster than processing must lose frames at capture";
-  const proto::Statistics st = h.svc->statistics();
+  const protocol::Statistics st = h.svc->statistics();
   EXPECT_GT(st.frames_dropped_before_processing, 0u);
   // Bounded: what was captured is processed, dropped, or among the few in flight
   // (capture 1, ready 1, processing 1, waiting 1, encoding 1).
@@ -274,10 +274,10 @@ TEST(FrameLoop, RectifyingTheUnrectifiedCameraIsWhatMakesTheDepthRight) {
   ASSERT_TRUE(svc) << s.to_string();
   ASSERT_TRUE(svc->start());
   ASSERT_TRUE(eventually([&] { return svc->statistics().disparity_bad2_percent >= 0; }, milliseconds(60000)));
-  proto::Statistics st = svc->statistics();
+  protocol::Statistics st = svc->statistics();
   EXPECT_TRUE(st.rectifying);
   EXPECT_EQ("opencv", st.matcher);
-  EXPECT_EQ(proto::DisparitySource::kMatcher, st.disparity_source);
+  EXPECT_EQ(protocol::DisparitySource::kMatcher, st.disparity_source);
   const double rectified = st.disparity_bad2_percent;
   bool has_rectify = false;
   for (const auto& x : st.stages) has_rectify = has_rectify || (x.name == "rectify" && x.mean_ms > 0);

@@ -43,7 +43,6 @@
 
 namespace {
 using namespace depthcue;
-namespace proto = depthcue::protocol;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 using nlohmann::json;
@@ -94,9 +93,9 @@ struct Settings {
   int frames = 90;
   /// The codec part encodes each frame at every one of these; the first is the
   /// glass-to-glass run's.
-  std::vector<int> bitrates_kbps = {proto::kDefaultH264BitrateKbps};
+  std::vector<int> bitrates_kbps = {protocol::kDefaultH264BitrateKbps};
   int vbv_kbit = 0;
-  int refresh = proto::kDefaultH264RefreshFrames;
+  int refresh = protocol::kDefaultH264RefreshFrames;
   int threads = 0;
   int jpeg_quality = 90;
   double g2g_seconds = 10;
@@ -278,8 +277,8 @@ json g2g_run(int w, int h, const Settings& set) {
     r["error"] = st.to_string();
     return r;
   }
-  proto::SubscribeOptions so;
-  so.codec = proto::Codec::kH264;
+  protocol::SubscribeOptions so;
+  so.codec = protocol::Codec::kH264;
   so.h264_bitrate_kbps = set.bitrates_kbps.front();
   so.h264_vbv_buffer_kbit = set.vbv_kbit;
   so.h264_refresh_frames = set.refresh;
@@ -348,7 +347,7 @@ json g2g_run(int w, int h, const Settings& set) {
     encode_ms.push_back(f.stage_ms("encode"));
   }
   joiner.join();
-  proto::Statistics stats;
+  protocol::Statistics stats;
   (void)dev->get_statistics(&stats);
   sub.reset();
   dev.reset();
