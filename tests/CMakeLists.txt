@@ -41,3 +41,10 @@ add_custom_target(depthcue_tests_unit_integration)
 if(_depthcue_unit_integration)
   add_dependencies(depthcue_tests_unit_integration ${_depthcue_unit_integration})
 endif()
+# The programs the scripted tests start (web.*: depthcued and depthcue-ctl), which no
+# test program of the set might otherwise need.
+foreach(program depthcued depthcue-ctl)
+  if(TARGET ${program})
+    add_dependencies(depthcue_tests_unit_integration ${program})
+  endif()
+endforeach()
