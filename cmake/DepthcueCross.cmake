@@ -8,14 +8,16 @@
 # build (depthcued, depthcue-ctl, a preloaded library) or a Python script would have the
 # kernel exec an aarch64 file, which needs binfmt_misc; these are left out. So are the
 # components this build has not (OpenCV, H.264, Aravis, GStreamer, Python: see
-# docs/ARCHITECTURE.md, "Build variants").
+# docs/ARCHITECTURE.md, "Build variants"), and the synthetic camera's own tests
+# (depthcue_sim_tests: CPU-bound renders, a fifth of the emulated run's time; the device
+# tests run the simulated camera through the service). The test preset arm64 leaves out
+# a few more cases by name (CMakePresets.json, and the reasons in "Build variants").
 set(DEPTHCUE_EMULATOR_TESTS
     depthcue_sdk_tests                      # core: params, per-pixel formulas, the CPU reference pipeline
     depthcue_temporal_filter_tests
     depthcue_bounded_queue_tests            # the thread hand-over of device and SDK
     depthcue_protocol_tests                 # framing, adapter, TCP on loopback, discovery, auth
     depthcue_codec_tests                    # JPEG (TurboJPEG)
-    depthcue_sim_tests                      # the synthetic camera
     depthcue_device_tests                   # the service over loopback with the simulated camera
     depthcue_host_tests                     # the host SDK and its C ABI against an in-process device
     depthcue_usb_unit_tests                 # the USB wire format and usb:// addresses

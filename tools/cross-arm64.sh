@@ -9,7 +9,8 @@
 # without it, everything the preset configures.
 #   tools/cross-arm64.sh                        the whole aarch64 build and its tests
 #   tools/cross-arm64.sh test -- -R Service     only tests, only some
-# DEPTHCUE_SKIP_SETUP=1 skips the packages phase (a machine that has them).
+# DEPTHCUE_SKIP_SETUP=1 skips the packages phase (a machine that has them);
+# DEPTHCUE_JOBS=N builds with N jobs (default: one a core).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -88,5 +89,5 @@ if wants packages && [ "${DEPTHCUE_SKIP_SETUP:-0}" != 1 ]; then
 fi
 
 if wants configure; then cmake --preset arm64; fi
-if wants build; then cmake --build --preset "$build_preset" -j "$(nproc)"; fi
+if wants build; then cmake --build --preset "$build_preset" -j "${DEPTHCUE_JOBS:-$(nproc)}"; fi
 if wants test; then ctest --preset arm64 "${ctest_args[@]}"; fi

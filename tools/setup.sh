@@ -28,6 +28,9 @@ PACKAGES=(
   iproute2                          # network namespaces for multi-camera tests
   qemu-system-x86 busybox-static cpio kmod v4l-utils  # VM tests (tests/vm): Debian's kernel under TCG, real V4L2
 )
+# The aarch64 cross build's packages (the cross compilers, qemu-user, arm64 -dev
+# packages) are tools/cross-arm64.sh's: they need the dpkg architecture arm64, which
+# only that build adds.
 
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
