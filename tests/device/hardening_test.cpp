@@ -273,29 +273,41 @@ TEST(Hardening, ARefusalDoesNotEchoALongPathBack) {
   EXPECT_LT(msg.size(), 8192u);
 }
 
-TEST(Hardening, AClientThatDoesNotReadIsCutByTheBytesItLetsWait) {
-  ServiceConfig cfg;
-  cfg.adjust = [](device::ServiceOptions& o) { o.server.control_queue_bytes = 8 * 1024; };
-  auto t = TestService::start(std::move(cfg));
-  ASSERT_TRUE(t);
-  auto c = RawClient::connect(t->port, 4096);
-  ASSERT_TRUE(c);
-  v1::HelloReply hr;
-  ASSERT_TRUE(c->hello(&hr).is_ok());
-  // Fewer requests than the 1024 records the queue takes, more bytes than its
-  // 8 KiB, the socket's unsent 128 KiB and the small receive buffer together:
-  // refusals of a 128-byte path (quoted whole, twice: some 400 bytes a response).
-  const std::size_t n = 1000;
+// Fewer requests than the 1024 records the control queue takes, more bytes than an
+// 8 KiB queue, the socket's unsent 128 KiB and a small receive buffer together:
+// refusals of a 128-byte path (quoted whole, twice: some 400 bytes a response),
+// request ids 1 to 1000, as one run of bytes.
+std::vector<std::uint8_t> refused_requests() {
   v1::Request refused;
   refused.mutable_set_config()->mutable_update_mask()->add_paths(std::string(128, 'q'));
-  std::string batch;
-  for (std::size_t i = 0; i < n; ++i) {
+  std::vector<std::uint8_t> batch;
+  for (std::size_t i = 0; i < 1000; ++i) {
     v1::Request req = refused;
     req.set_request_id(i + 1);
     const auto rec = protocol::encode_record(protocol::MessageType::kRequest, req.SerializeAsString());
-    batch.append(rec.begin(), rec.end());
+    batch.insert(batch.end(), rec.begin(), rec.end());
   }
-  ASSERT_TRUE(c->send_bytes(std::vector<std::uint8_t>(batch.begin(), batch.end())).is_ok());
+  return batch;
+}
+
+// A service whose control queue takes 8 KiB, and a client with a 4 KiB receive
+// buffer that has sent refused_requests() and read nothing yet.
+void start_a_client_that_does_not_read(std::unique_ptr<TestService>* t, std::unique_ptr<RawClient>* c) {
+  ServiceConfig cfg;
+  cfg.adjust = [](device::ServiceOptions& o) { o.server.control_queue_bytes = 8 * 1024; };
+  *t = TestService::start(std::move(cfg));
+  ASSERT_TRUE(*t);
+  *c = RawClient::connect((*t)->port, 4096);
+  ASSERT_TRUE(*c);
+  v1::HelloReply hr;
+  ASSERT_TRUE((*c)->hello(&hr).is_ok());
+  ASSERT_TRUE((*c)->send_bytes(refused_requests()).is_ok());
+}
+
+TEST(Hardening, AClientThatDoesNotReadIsCutByTheBytesItLetsWait) {
+  std::unique_ptr<TestService> t;
+  std::unique_ptr<RawClient> c;
+  ASSERT_NO_FATAL_FAILURE(start_a_client_that_does_not_read(&t, &c));
   // Only now read: what was queued, then the GOODBYE.
   std::this_thread::sleep_for(milliseconds(500));
   protocol::Result reason;
@@ -352,30 +364,15 @@ class WaitForLogLine {
 };
 
 // The same cut, with the client reading nothing until the device has cut it: the
-// device decides while its socket is full, that is while its writer waits to send
-// a response. The writer used to take that wait's end for the end of the
-// connection and closed without the rest and the GOODBYE; as it happened to the
-// test above whenever its client slept past the cut (a loaded machine, ASan).
+// device decides while its socket is full, when its writer may be waiting for the
+// socket to take a response. A writer whose wait the closing ended used to take that
+// for the end of the connection and close without the rest and the GOODBYE (none
+// lost here, in order, with the GOODBYE last).
 TEST(Hardening, AClientCutWhileItsSocketIsFullStillGetsTheRestAndTheGoodbye) {
   WaitForLogLine cut("closing: the client does not read");
-  ServiceConfig cfg;
-  cfg.adjust = [](device::ServiceOptions& o) { o.server.control_queue_bytes = 8 * 1024; };
-  auto t = TestService::start(std::move(cfg));
-  ASSERT_TRUE(t);
-  auto c = RawClient::connect(t->port, 4096);
-  ASSERT_TRUE(c);
-  v1::HelloReply hr;
-  ASSERT_TRUE(c->hello(&hr).is_ok());
-  v1::Request refused;
-  refused.mutable_set_config()->mutable_update_mask()->add_paths(std::string(128, 'q'));
-  std::string batch;
-  for (std::size_t i = 0; i < 1000; ++i) {
-    v1::Request req = refused;
-    req.set_request_id(i + 1);
-    const auto rec = protocol::encode_record(protocol::MessageType::kRequest, req.SerializeAsString());
-    batch.append(rec.begin(), rec.end());
-  }
-  ASSERT_TRUE(c->send_bytes(std::vector<std::uint8_t>(batch.begin(), batch.end())).is_ok());
+  std::unique_ptr<TestService> t;
+  std::unique_ptr<RawClient> c;
+  ASSERT_NO_FATAL_FAILURE(start_a_client_that_does_not_read(&t, &c));
   ASSERT_TRUE(cut.wait(milliseconds(120000))) << "the device never cut the client";
   std::uint64_t last_id = 0;
   bool in_order = true;
