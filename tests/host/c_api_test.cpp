@@ -36,6 +36,9 @@ std::string for_width(int w) {
 
 // H.264 through the C ABI: access units in Annex-B form, the first with the SPS.
 TEST(HostCApi, H264FramesFromC) {
+#ifndef DEPTHCUE_TEST_HAVE_H264
+  GTEST_SKIP() << "this build has no H.264 encoder (x264, libavcodec and libyuv)";
+#endif
   auto t = TestService::start();
   ASSERT_TRUE(t);
   depthcue_device* dev = nullptr;
