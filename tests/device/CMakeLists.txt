@@ -78,7 +78,7 @@ if(TARGET depthcue_web AND TARGET depthcued AND TARGET depthcue-ctl AND Python3_
       add_test(NAME web.browser
                COMMAND ${DEPTHCUE_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/web_browser_test.py
                        $<TARGET_FILE:depthcued> $<TARGET_FILE:depthcue-ctl> ${DEPTHCUE_CHROMEDRIVER}
-                       ${CMAKE_CURRENT_BINARY_DIR}/setup_page.png)
+                       ${CMAKE_CURRENT_BINARY_DIR}/setup_page.png ${CMAKE_CURRENT_BINARY_DIR}/calibration_wizard.png)
       set_tests_properties(web.browser PROPERTIES LABELS "web;browser" TIMEOUT 300)
     endif()
   endif()

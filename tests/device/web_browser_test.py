@@ -8,7 +8,13 @@ the near road focuses near, and that an invalid value shows the field's error
 next to the control while nothing changes. Writes the page's screenshot to
 SCREENSHOT (docs/images/setup_page.png is one).
 
-usage: web_browser_test.py DEPTHCUED DEPTHCUE_CTL CHROMEDRIVER SCREENSHOT
+With WIZARD_SCREENSHOT: on a network address (its peers must log in), the page's
+script logs in with an installer's credential (its SHA-256/HMAC against the
+device's), then the calibration wizard captures views of the synthetic rig's
+chessboard and calibrates; its screenshot goes to WIZARD_SCREENSHOT
+(docs/images/calibration_wizard.png is one).
+
+usage: web_browser_test.py DEPTHCUED DEPTHCUE_CTL CHROMEDRIVER SCREENSHOT [WIZARD_SCREENSHOT]
 """
 import json
 import os
@@ -25,6 +31,7 @@ from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
 
 DEPTHCUED, CTL, CHROMEDRIVER, SCREENSHOT = sys.argv[1:5]
+WIZARD_SCREENSHOT = sys.argv[5] if len(sys.argv) > 5 else ""
 
 
 def wait(predicate, seconds=30, what="the condition"):
@@ -116,6 +123,68 @@ class BrowserTest(unittest.TestCase):
         metres = float(message.split("(")[1].split(" m")[0])
         self.assertLess(metres, 10, message)
         self.assertGreater(float(self.ctl_get("focus.disparity_px")), 5)
+
+
+@unittest.skipUnless(WIZARD_SCREENSHOT, "no WIZARD_SCREENSHOT given")
+class WizardBrowserTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="depthcue-wizard-")
+        store = os.path.join(cls.tmp, "credentials")
+        cred = os.path.join(cls.tmp, "tech.cred")
+        subprocess.run([CTL, "credentials", "create", "--role", "installer", "--key-id", "tech", "--store", store,
+                        "--out", cred], check=True, capture_output=True, timeout=30)
+        with open(cred) as f:
+            cls.credential = [l for l in f.read().splitlines() if l.strip() and not l.startswith("#")][0]
+        ready = os.path.join(cls.tmp, "ready.json")
+        cls.proc = subprocess.Popen(
+            [DEPTHCUED, "--source", "synthetic", "--unrectified", "--calibration-board", "--size", "640x360",
+             "--fps", "30", "--stereo", "none", "--backend", "cpu", "--frame-deadline-ms", "0",
+             "--listen", "tcp://127.0.0.1:0", "--web", "tcp://0.0.0.0:0", "--credentials-file", store,
+             "--discovery-port", "off", "--no-config", "--ready-file", ready, "--log-level", "warn"])
+        wait(lambda: os.path.exists(ready) and os.path.getsize(ready) > 0, 60, "the ready file")
+        with open(ready) as f:
+            info = json.load(f)
+        cls.url = "http://127.0.0.1:" + info["web_url"].rstrip("/").rsplit(":", 1)[1] + "/"
+        cls.control_uri = info["control_uri"]
+        options = webdriver.ChromeOptions()
+        for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                  "--window-size=1400,1000", "--user-data-dir=" + os.path.join(cls.tmp, "profile")):
+            options.add_argument(a)
+        cls.browser = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+        cls.browser.get(cls.url)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.browser.quit()
+        cls.proc.terminate()
+        if cls.proc.wait(timeout=30) != 0:
+            raise RuntimeError("depthcued did not stop cleanly")
+
+    def test_log_in_then_calibrate(self):
+        b = self.browser
+        wait(lambda: "not logged in" in b.find_element(By.ID, "whoami").text, 30, "the log-in prompt")
+        b.find_element(By.ID, "credline").send_keys(self.credential)
+        b.find_element(By.ID, "login").click()
+        wait(lambda: "logged in as tech (installer)" in b.find_element(By.ID, "loginmsg").text, 30,
+             "the page's log-in (its HMAC matches the device's)")
+        wait(lambda: b.find_elements(By.CSS_SELECTOR, "input[data-path='focus.distance_m']"), 30, "the controls")
+        views = b.find_element(By.ID, "cal_views")
+        views.send_keys(Keys.CONTROL, "a")
+        views.send_keys("6")
+        b.find_element(By.ID, "cal_start").click()
+        wait(lambda: "views 0 of 6" in b.find_element(By.ID, "calstate").text, 30, "the wizard started")
+        b.find_element(By.ID, "cal_auto").click()
+        wait(lambda: "views 6 of 6" in b.find_element(By.ID, "calstate").text, 240, "six views accepted")
+        b.find_element(By.ID, "cal_run").click()
+        state = wait(lambda: "Calibrated" in b.find_element(By.ID, "calstate").text and
+                     b.find_element(By.ID, "calstate").text, 60, "the calibration")
+        self.assertIn("rectified epipolar error", state)
+        wait(lambda: b.execute_script("return document.getElementById('cal_view').naturalWidth") > 0, 30,
+             "the last view")
+        b.execute_script("[...document.querySelectorAll('h2')].find(h => h.textContent === 'Calibration')"
+                         ".scrollIntoView()")
+        b.save_screenshot(WIZARD_SCREENSHOT)
 
 
 if __name__ == "__main__":

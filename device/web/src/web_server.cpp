@@ -221,6 +221,7 @@ struct WebServer::Impl {
     int captures = 0;
     std::map<std::string, int> refused;
     json log = json::array();  // the last verdicts, newest last
+    std::string last_view_jpeg;  // the last captured raw pair, for the page
   } wizard;
   void calibration_routes();
 
@@ -860,6 +861,13 @@ void WebServer::Impl::calibration_routes() {
     std::lock_guard<std::mutex> lock(wizard.mutex);
     reply(res, 200, state());
   });
+  // The last captured raw pair (left and right side by side), as JPEG.
+  server.Get("/api/calibration/view.jpg", [this](const httplib::Request&, httplib::Response& res) {
+    std::lock_guard<std::mutex> lock(wizard.mutex);
+    if (wizard.last_view_jpeg.empty()) return reply(res, 404, {{"ok", false}, {"error", "no view captured yet"}});
+    res.set_header("Cache-Control", "no-store");
+    res.set_content(wizard.last_view_jpeg, "image/jpeg");
+  });
 #if DEPTHCUE_WEB_WITH_CALIB
   server.Post("/api/calibration/start", [this, state](const httplib::Request& req, httplib::Response& res) {
     json body = json::parse(req.body.empty() ? "{}" : req.body, nullptr, false);
@@ -933,6 +941,11 @@ void WebServer::Impl::calibration_routes() {
     }
     calib::ViewResult r;
     if (s = wizard.calibrator->add_side_by_side(pair.cview(), &r); !s.is_ok()) return reply_error(res, s);
+    {
+      codec::JpegEncoder jpeg;
+      std::vector<std::uint8_t> bytes;
+      if (jpeg.encode(pair.cview(), 80, bytes).is_ok()) wizard.last_view_jpeg.assign(bytes.begin(), bytes.end());
+    }
     ++wizard.captures;
     if (r.verdict != calib::ViewVerdict::kAccepted) ++wizard.refused[calib::to_string(r.verdict)];
     wizard.log.push_back({{"capture", wizard.captures}, {"verdict", calib::to_string(r.verdict)}, {"reason", r.reason}});

@@ -492,7 +492,8 @@ Status from_proto(const v1::SubscribeRequest& in, SubscribeOptions* out, std::st
   SubscribeOptions o;
   if (!from_proto(in.stream(), &o.stream))
     return bad_field(field, "subscribe.stream",
-                     "subscribe.stream = " + std::to_string(in.stream()) + " is not one of enhanced, disparity, raw");
+                     "subscribe.stream = " + std::to_string(in.stream()) +
+                         " is not one of enhanced, disparity, raw, raw_pair");
   if (!from_proto(in.codec(), &o.codec))
     return bad_field(field, "subscribe.codec",
                      "subscribe.codec = " + std::to_string(in.codec()) + " is not one of raw, jpeg, h264");
