@@ -1,6 +1,7 @@
 // Census transform of both views (one thread per pixel, a shared-memory tile
 // with the window's halo, the image edge replicated) and the left view's 8-bit
-// intensity for adaptive P2. The bit order is sgm_formulas.h's.
+// intensity for adaptive P2. The bit order is sgm_formulas.h's. The right census
+// also in three shifted copies for the path lines (stereo_kernels.h).
 #include "depthcue/stereo/sgm_formulas.h"
 #include "stereo_kernels.h"
 
@@ -28,7 +29,7 @@ template <PixelType T>
 __global__ void __launch_bounds__(kTx* kTy)
     census_kernel(const std::uint8_t* left, std::size_t left_pitch, const std::uint8_t* right,
                   std::size_t right_pitch, int width, int height, int census_type, std::uint64_t* census_left,
-                  std::uint64_t* census_right, std::uint8_t* grey_left) {
+                  std::uint64_t* census_right, std::uint8_t* grey_left, int right_copies, std::size_t copy_stride) {
   __shared__ std::uint32_t tile[kTy + 2 * kRy][kTx + 2 * kRx];
   const bool is_left = blockIdx.z == 0;
   const std::uint8_t* src = is_left ? left : right;
@@ -51,7 +52,7 @@ __global__ void __launch_bounds__(kTx* kTy)
     census_left[i] = c;
     grey_left[i] = static_cast<std::uint8_t>(sgm::intensity8(tile[cy][cx], T == PixelType::kGrey16));
   } else {
-    census_right[i] = c;
+    for (int s = 0; s < right_copies; ++s) census_right[s * copy_stride + i + s] = c;
   }
 }
 
@@ -59,7 +60,9 @@ __global__ void __launch_bounds__(kTx* kTy)
 
 cudaError_t launch_census(const void* left, std::size_t left_pitch, const void* right, std::size_t right_pitch,
                           PixelType type, int width, int height, int census_type, std::uint64_t* census_left,
-                          std::uint64_t* census_right, std::uint8_t* grey_left, cudaStream_t stream) {
+                          std::uint64_t* census_right, std::uint8_t* grey_left, int right_copies,
+                          std::size_t copy_stride, cudaStream_t stream) {
+  if (right_copies != 1 && right_copies != 2 && right_copies != 4) return cudaErrorInvalidValue;
   const dim3 block(kTx, kTy);
   const dim3 grid((width + kTx - 1) / kTx, (height + kTy - 1) / kTy, 2);
   const auto* l = static_cast<const std::uint8_t*>(left);
@@ -67,15 +70,15 @@ cudaError_t launch_census(const void* left, std::size_t left_pitch, const void* 
   switch (type) {
     case PixelType::kGrey8:
       census_kernel<PixelType::kGrey8><<<grid, block, 0, stream>>>(l, left_pitch, r, right_pitch, width, height,
-                                                                   census_type, census_left, census_right, grey_left);
+                                                                   census_type, census_left, census_right, grey_left, right_copies, copy_stride);
       break;
     case PixelType::kGrey16:
       census_kernel<PixelType::kGrey16><<<grid, block, 0, stream>>>(l, left_pitch, r, right_pitch, width, height,
-                                                                    census_type, census_left, census_right, grey_left);
+                                                                    census_type, census_left, census_right, grey_left, right_copies, copy_stride);
       break;
     case PixelType::kRgb8:
       census_kernel<PixelType::kRgb8><<<grid, block, 0, stream>>>(l, left_pitch, r, right_pitch, width, height,
-                                                                  census_type, census_left, census_right, grey_left);
+                                                                  census_type, census_left, census_right, grey_left, right_copies, copy_stride);
       break;
   }
   return cudaGetLastError();

@@ -262,7 +262,10 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
       off = align_up(off + bytes, 256);
       return o;
     };
-    const std::size_t o_cl = take(px * 8), o_cr = take(px * 8), o_grey = take(px);
+    // The path lines read the right census from four shifted copies (aligned loads).
+    const std::size_t o_cl = take(px * 8),
+                      o_cr = take(lines_design ? detail::census_copy_stride(px) * 8 * 4 : px * 8),
+                      o_grey = take(px);
     const std::size_t vol = px * padded * hbytes;  // one path's volume
     const std::size_t o_sum = take(lines_design ? 0 : px * padded * 2);
     const std::size_t o_sum_b = take(concurrent ? px * padded * 2 : 0);
@@ -380,9 +383,11 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   };
   DC_STEREO_TRY(mark(0));
   DC_STEREO_TRY(cudaMemsetAsync(control_, 0, 2 * sizeof(int), stream));
+  const bool lines = tuning_.aggregation == Aggregation::kPathLines;
+  const std::size_t copy_stride = detail::census_copy_stride(static_cast<std::size_t>(width_) * height_);
   DC_STEREO_LAUNCH(detail::launch_census(left.data, left.pitch_bytes, right.data, right.pitch_bytes, left.type,
                                          width_, height_, static_cast<int>(params_.census), census_l_, census_r_,
-                                         grey_, stream),
+                                         grey_, lines ? (dpl >= 4 ? 4 : 2) : 1, copy_stride, stream),
                    stream);
   DC_STEREO_TRY(mark(1));
   const bool h8 = hbytes_ == 1 || h_fits_8_bits(params_);
@@ -417,6 +422,7 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     la.u8 = tuning_.byte_step ? 1 : 0;
     la.census_left = census_l_;
     la.census_right = census_r_;
+    la.census_copy_stride = copy_stride;
     la.grey = grey_;
     detail::path_line_layout(params_.paths, width_, height_, &la);
     for (int d = 0; d < params_.paths; ++d) la.volume[d] = pathvol_[d];

@@ -70,8 +70,13 @@ __device__ __forceinline__ void line_start(int dx, int dy, int W, int H, int i, 
 // What a step reads from global memory. `inside`: every right pixel of the warp's
 // DP disparities (the padded ones too) lies inside the right image, which holds
 // for all but the first dmin + DP - 1 and the last -dmin columns of a row: one test
-// for the warp (x is the same in every lane) instead of one a disparity, and the
-// costs then need no outside case.
+// for the warp (x is the same in every lane) instead of one a disparity, the costs
+// then need no outside case, and the lane's values come in 128-bit loads from the
+// census copy that holds them aligned (launch_census). The warp's values span
+// 256 DPL bytes and each load instruction touches 2 DPL cache lines of it: DPL
+// 64-bit loads cost 2 DPL^2 L1 wavefronts a step, DPL / 2 128-bit ones half that.
+// The L1 was the path-line kernel's limit (95 % of its throughput at 1080p / 128 /
+// 8 with the 64-bit loads, H200, Nsight Compute).
 template <int DPL>
 struct StepIn {
   std::uint64_t cl;
@@ -90,8 +95,19 @@ __device__ __forceinline__ void load_step(const LineArgs& a, int x, std::size_t 
   s.inside = x - a.dmin - (DP - 1) >= 0 && x - a.dmin < W;
   const std::uint64_t* right = a.census_right + (static_cast<std::ptrdiff_t>(pix) - a.dmin - k0);
   if (s.inside) {
+    // The lane's DPL values are consecutive, lowest at i = pix - dmin - k0 - (DPL - 1);
+    // copy (-i) mod 4 holds them 32-byte aligned (DPL >= 4), copy i mod 2 16-byte
+    // aligned (DPL = 2: then every lane of the warp reads the same copy): DPL / 2
+    // loads of 128 bits.
+    const std::ptrdiff_t i = static_cast<std::ptrdiff_t>(pix) - a.dmin - k0 - (DPL - 1);
+    const int sh = DPL >= 4 ? static_cast<int>(-i & 3) : static_cast<int>(i & 1);
+    const auto* v = reinterpret_cast<const ulonglong2*>(a.census_right + sh * a.census_copy_stride + i + sh);
 #pragma unroll
-    for (int j = 0; j < DPL; ++j) s.cr[j] = __ldg(right - j);
+    for (int q = 0; q < DPL / 2; ++q) {
+      const ulonglong2 e = __ldg(v + q);
+      s.cr[DPL - 1 - 2 * q] = e.x;  // value i + 2q is disparity k0 + DPL - 1 - 2q
+      s.cr[DPL - 2 - 2 * q] = e.y;
+    }
   } else {
 #pragma unroll
     for (int j = 0; j < DPL; ++j)

@@ -14,10 +14,19 @@ namespace depthcue::cuda::stereo::detail {
 using depthcue::stereo::PixelType;
 
 // census.cu: census of both views (blockIdx.z: 0 left, 1 right) and the left
-// view's 8-bit intensity for adaptive P2. Outputs dense (row = width).
+// view's 8-bit intensity for adaptive P2. Outputs dense (row = width). With
+// right_copies = 4 (or 2) the right census is written four (two) times, copy s at
+// census_right + s * copy_stride shifted by s values (value i at index i + s), so
+// that a run of values starting anywhere lies 32-byte (16-byte) aligned in one of
+// the copies (the path lines' 128-bit loads); copy 0 is the plain layout.
+// copy_stride: a multiple of 4 values, at least width * height + 3.
 cudaError_t launch_census(const void* left, std::size_t left_pitch, const void* right, std::size_t right_pitch,
                           PixelType type, int width, int height, int census_type, std::uint64_t* census_left,
-                          std::uint64_t* census_right, std::uint8_t* grey_left, cudaStream_t stream);
+                          std::uint64_t* census_right, std::uint8_t* grey_left, int right_copies,
+                          std::size_t copy_stride, cudaStream_t stream);
+
+/// The copy stride of launch_census for frames of `pixels` pixels.
+inline std::size_t census_copy_stride(std::size_t pixels) { return (pixels + 3 + 3) / 4 * 4; }
 
 // cost.cu (tests): the cost volume.
 cudaError_t launch_cost_volume(const std::uint64_t* cl, const std::uint64_t* cr, int width, int height, int dmin,
@@ -84,7 +93,8 @@ struct LineArgs {
   int slot_dir[8] = {};     // launch order: slot s holds direction slot_dir[s] (path_line_layout)
   int first_line[9] = {};   // the first line of slot s; first_line[paths] = all lines
   const std::uint64_t* census_left = nullptr;
-  const std::uint64_t* census_right = nullptr;
+  const std::uint64_t* census_right = nullptr;  // launch_census's four shifted copies
+  std::size_t census_copy_stride = 0;
   const std::uint8_t* grey = nullptr;
   unsigned char* volume[8] = {};  // path d's costs L, (y * width + x) * padded + k, 1 or 2 bytes a value
 };
