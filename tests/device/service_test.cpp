@@ -1,6 +1,7 @@
 // The device service over real loopback sockets: handshake and versions,
 // configuration changes and refusals, bad bytes, slow and vanishing clients,
 // control priority, idle timeout, camera lost and back.
+#include <atomic>
 #include <fstream>
 #include <map>
 #include <sys/socket.h>
@@ -511,24 +512,58 @@ TEST(Service, ASilentClientIsClosedAfterTheIdleTimeoutAndGetsHeartbeats) {
   EXPECT_NE(std::string::npos, reason.message.find("idle timeout")) << reason.message;
 }
 
+// A clock that moves only when the test moves it, and counts how often it was read.
+class ManualClock {
+ public:
+  std::chrono::steady_clock::time_point now() {
+    reads_.fetch_add(1);
+    return base_ + std::chrono::nanoseconds(elapsed_ns_.load());
+  }
+  void advance(milliseconds d) { elapsed_ns_.fetch_add(std::chrono::nanoseconds(d).count()); }
+  int reads() const { return reads_.load(); }
+
+ private:
+  const std::chrono::steady_clock::time_point base_ = std::chrono::steady_clock::now();
+  std::atomic<std::int64_t> elapsed_ns_{0};
+  std::atomic<int> reads_{0};
+};
+
 TEST(Service, HeartbeatsKeepAQuietClientConnected) {
+  // The idle timeout is counted on the test's clock (ServerOptions::idle_clock):
+  // however late this thread or the device's runs, the device sees the idle times
+  // below and no others.
+  auto clock = std::make_shared<ManualClock>();
   ServiceConfig cfg;
-  cfg.idle_timeout_ms = 600;
-  cfg.heartbeat_ms = 100;
+  cfg.idle_timeout_ms = 4000;  // on the test's clock; in real time it only bounds the handshake
+  cfg.adjust = [clock](device::ServiceOptions& o) { o.server.idle_clock = [clock] { return clock->now(); }; };
   auto t = TestService::start(std::move(cfg));
   ASSERT_TRUE(t);
   auto c = ready_client(*t, nullptr, 0, /*quiet=*/true);
+  ASSERT_TRUE(c);
   v1::Heartbeat hb;
-  // Three idle timeouts' worth of heartbeats only.
-  for (int i = 0; i < 18; ++i) {
+  // Three idle timeouts' worth of heartbeats only, one each quarter of it. The
+  // clock moves on once the device has read it after the heartbeat went out
+  // (its wait after the heartbeat, or the check just before it takes it): so no
+  // wait of the device ever spans more than two quarters.
+  for (int i = 0; i < 12; ++i) {
+    clock->advance(milliseconds(1000));
+    const int reads = clock->reads();
     ASSERT_TRUE(c->send(MessageType::kHeartbeat, hb.SerializeAsString()).is_ok());
-    std::this_thread::sleep_for(milliseconds(100));
+    ASSERT_TRUE(eventually([&] { return clock->reads() > reads; })) << "the device did not read its clock again";
   }
   v1::Request g;
   g.mutable_get_info();
   v1::Response resp;
   ASSERT_TRUE(c->request(g, &resp).is_ok());
   EXPECT_EQ(v1::RESULT_CODE_OK, resp.result().code());
+  // Without heartbeats, the same client is closed for silence once the clock
+  // passes the idle timeout: it was the heartbeats that kept it.
+  clock->advance(milliseconds(4001));
+  protocol::Result reason;
+  bool ended = false;
+  ASSERT_TRUE(c->wait_goodbye(&reason, &ended).is_ok());
+  EXPECT_EQ(protocol::ResultCode::kTimeout, reason.code) << reason.message;
+  EXPECT_NE(std::string::npos, reason.message.find("idle timeout")) << reason.message;
 }
 
 // --- slow and vanishing clients ------------------------------------------------

@@ -45,6 +45,11 @@ class TcpAcceptor final : public StreamAcceptor {
   std::unique_ptr<proto::TcpListener> listener_;
 };
 
+// Nothing began within the wait (the idle timeout), not a record cut short.
+bool is_idle_timeout(const Status& s) {
+  return s.code() == StatusCode::kTimeout && s.message().rfind("truncated", 0) != 0;
+}
+
 }  // namespace
 
 std::unique_ptr<StreamAcceptor> make_tcp_acceptor(const proto::TcpEndpoint& at, Status* status,
@@ -626,7 +631,7 @@ void Connection::release_slot_if_done(std::atomic<bool>& mine) {
 }
 
 void Connection::read_failed(const Status& s) {
-  if (s.code() == StatusCode::kTimeout && s.message().rfind("truncated", 0) != 0) {
+  if (is_idle_timeout(s)) {
     fail(proto::ResultCode::kTimeout,
          "nothing received for " + std::to_string(options_.idle_timeout.count()) + " ms (idle timeout)");
   } else if (s.code() == StatusCode::kTimeout) {
@@ -643,11 +648,24 @@ void Connection::read_failed(const Status& s) {
 void Connection::reader_main() {
   proto::RecordReader reader(*stream_, options_.limits);
   reader.set_record_timeout(options_.record_timeout);
+  const auto idle_now = [this] { return options_.idle_clock ? options_.idle_clock() : Clock::now(); };
+  // The next record's header, or the idle timeout counted on idle_now() from the
+  // start of the wait (ServerOptions::idle_clock).
+  const auto next_header = [&](proto::RecordHeader* h, bool* closed) {
+    const auto since = idle_now();
+    for (;;) {
+      const auto left = options_.idle_timeout - std::chrono::duration_cast<milliseconds>(idle_now() - since);
+      Status s = reader.read_header(h, std::max(left, milliseconds(1)), closed);
+      if (*closed || !is_idle_timeout(s) || idle_now() - since >= options_.idle_timeout) return s;
+      std::lock_guard<std::mutex> lock(mu_);
+      if (closing_) return s;
+    }
+  };
   if (read_handshake(reader)) {
     for (;;) {
       proto::RecordHeader h;
       bool closed = false;
-      Status s = reader.read_header(&h, options_.idle_timeout, &closed);
+      Status s = next_header(&h, &closed);
       {
         std::lock_guard<std::mutex> lock(mu_);
         if (closing_) break;

@@ -110,6 +110,11 @@ struct ServerOptions {
   protocol::FramingLimits limits;
   std::chrono::milliseconds heartbeat_interval{1000};
   std::chrono::milliseconds idle_timeout{10000};      ///< nothing received for this long: close
+  /// The clock the idle timeout is counted on; empty: std::chrono::steady_clock.
+  /// The socket is waited on for what this clock says is left of the timeout (at
+  /// least 1 ms), and again while it says the timeout has not passed: a test's
+  /// clock decides when a quiet peer is idle, whatever the scheduling.
+  std::function<std::chrono::steady_clock::time_point()> idle_clock;
   std::chrono::milliseconds send_stall_timeout{10000};  ///< peer accepts no bytes for this long: close
   /// The whole HELLO must have arrived this long after the connection was accepted.
   std::chrono::milliseconds handshake_timeout{5000};
