@@ -4,7 +4,7 @@
 #   tools/package.sh [BUILD] [--no-build] [--no-lintian]      (BUILD: default build)
 # The build is configured for the prefix /usr first where it is not (the packages'
 # layout: libraries in /usr/lib/<multiarch> without a run path, /etc/default/depthcued),
-# then built (everything: cpack installs every component; --no-build when the caller
+# and set back to its own prefix when this script ends, then built (everything: cpack installs every component; --no-build when the caller
 # built what the packages hold), then cpack -G DEB writes one .deb per install
 # component. lintian (where installed) runs on each; any error fails this script,
 # warnings are printed. The findings the packages keep are overridden, each with its
@@ -29,8 +29,16 @@ BUILD=$(cd "$BUILD" && pwd)
 
 prefix=$(sed -n 's/^CMAKE_INSTALL_PREFIX:[A-Z]*=//p' "$BUILD/CMakeCache.txt")
 if [ "$prefix" != /usr ]; then
-  echo "package.sh: configuring $BUILD for the prefix /usr (was ${prefix:-unset})"
+  echo "package.sh: configuring $BUILD for the prefix /usr (was ${prefix:-unset}) while it packages"
   cmake "$BUILD" -DCMAKE_INSTALL_PREFIX=/usr > "$BUILD/package-configure.log"
+  # The build goes back to its prefix afterwards, also on failure: `cmake --install
+  # BUILD --prefix P` (the install test) needs the run paths a /usr build leaves out.
+  # The prefix changes no build rule, so neither step rebuilds anything.
+  restore_prefix() {
+    cmake "$BUILD" -DCMAKE_INSTALL_PREFIX="${prefix:-/usr/local}" >> "$BUILD/package-configure.log" ||
+      echo "package.sh: could not set $BUILD's prefix back to ${prefix:-/usr/local}" >&2
+  }
+  trap restore_prefix EXIT
 fi
 if [ "$BUILD_IT" = 1 ]; then
   cmake --build "$BUILD" -j "$(nproc)"

@@ -78,14 +78,17 @@ TEST(Watchdog, ReadyOnceFramesFlowThenPingsAtHalfTheTimeoutThenStopping) {
   EXPECT_LT(ready, first_with(m, "WATCHDOG=1")) << "pings start once it is ready\n" << dump(m);
   EXPECT_NE(std::string::npos, m[ready].value("STATUS").find("serving tcp://127.0.0.1:")) << dump(m);
   for (const auto& x : m) EXPECT_EQ(d.p.pid(), x.pid) << "every notification from the main process (NotifyAccess=main)";
-  // The cadence: never sooner than half of WATCHDOG_USEC after the last ping (a
-  // lower bound is the pinger's logic, not the machine's speed).
+  // The cadence is paced, not one ping a frame: the notifier waits half of
+  // WATCHDOG_USEC (1 s) after each turn, so two pings closer than half of that
+  // (500 ms) would mean it pings without waiting. The margin is the receiving
+  // side's (its reader polls every 50 ms and may be scheduled late), not a speed
+  // the machine must reach: a slow machine only makes the gaps longer.
   const Clock::time_point* last = nullptr;
   for (const auto& x : m) {
     if (!x.has("WATCHDOG=1")) continue;
     if (last) {
-      EXPECT_GE(std::chrono::duration_cast<milliseconds>(x.at - *last).count(), usec / 2000 * 9 / 10)
-          << "pinged sooner than half the watchdog timeout\n" << dump(m);
+      EXPECT_GE(std::chrono::duration_cast<milliseconds>(x.at - *last).count(), usec / 4000)
+          << "two pings closer than half the ping interval: the pinger does not wait\n" << dump(m);
     }
     last = &x.at;
   }

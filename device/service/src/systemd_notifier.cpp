@@ -124,9 +124,9 @@ void SystemdNotifier::watchdog_main(Probe probe, std::string prefix) {
       ++pings_;
     }
     lock.lock();
-    // Never sooner than one interval after the last turn (a spurious wake-up waits again).
-    next += interval;
-    if (next < Clock::now()) next = Clock::now() + interval;
+    // The next turn one interval after this one's end (a spurious wake-up waits
+    // again): no two pings closer than the interval, however late a turn ran.
+    next = Clock::now() + interval;
     cv_.wait_until(lock, next, [this] { return stop_; });
   }
 }
