@@ -135,7 +135,7 @@ def main():
                 common + ["--disparity", gt, "--disparity-scale", str(scale), "--out", gt_png],
             ]
             for r in runs:
-                p = subprocess.run([args.render] + r, capture_output=True, text=True)
+                p = subprocess.run([args.render] + r, capture_output=True, text=True, timeout=600)
                 if p.returncode != 0:
                     sys.exit(f"render_against_gt.py: {name}: depthcue-render failed ({p.returncode}): "
                              f"{p.stderr.strip()[-400:]}")
