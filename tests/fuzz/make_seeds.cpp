@@ -284,7 +284,7 @@ void assignment() {
   std::string four;
   int lines = 0, files = 0;
   for (const auto& path : depthcue::protocol::config_leaf_paths()) {
-    if (path.rfind("calibration", 0) == 0) continue;
+    if (path.rfind("calibration", 0) == 0 || path.rfind("previous_calibration", 0) == 0) continue;
     std::string v;
     must(depthcue::protocol::get_value_text(c, path, &v), "get_value_text");
     four += path + "=" + v + "\n";

@@ -34,7 +34,7 @@ TEST(Adapter, EveryParamsFieldHasItsOwnPath) {
   EXPECT_GE(leaves.size(), 22u);
   for (const auto& path : leaves) {
     // The calibration is one value, installed whole (CalibrationConfig tests).
-    if (path == "calibration") continue;
+    if (path == "calibration" || path == "previous_calibration") continue;
     std::string value;
     if (path == "focus.mode") value = "disparity";
     else if (path == "stereo.source") value = "ground_truth";

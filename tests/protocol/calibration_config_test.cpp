@@ -151,15 +151,79 @@ TEST(CalibrationConfig, AnUpdateInstallsReplacesAndClearsIt) {
   ASSERT_TRUE(apply(next, ConfigUpdate().focus_distance_m(2), &after_focus, &field, &changed).is_ok());
   ASSERT_TRUE(after_focus.calibration.has_value());
   expect_same(*next.calibration, *after_focus.calibration);
-  // An update naming it without a value removes it.
+  // An update naming it without a value removes it (and keeps it as the previous one).
   DeviceConfig cleared;
   ASSERT_TRUE(apply(after_focus, ConfigUpdate().calibration(std::nullopt), &cleared, &field, &changed).is_ok());
   EXPECT_FALSE(cleared.calibration.has_value());
-  EXPECT_EQ(std::vector<std::string>{"calibration"}, changed);
+  EXPECT_EQ((std::vector<std::string>{"calibration", "previous_calibration"}), changed);
   // A full replacement carries it.
   DeviceConfig full;
   ASSERT_TRUE(apply(DeviceConfig{}, ConfigUpdate().all(next), &full, &field, &changed).is_ok());
   EXPECT_TRUE(full.calibration.has_value());
+}
+
+// The device keeps the calibration an update replaced (previous_calibration),
+// for a rollback; clients cannot set it; it persists and its refusals name it.
+TEST(CalibrationConfig, AChangeKeepsThePreviousOneWhichClientsCannotSet) {
+  DeviceConfig none, first, second, focus, cleared;
+  std::string field;
+  std::vector<std::string> changed;
+  ASSERT_TRUE(apply(none, ConfigUpdate().calibration(raw_pair()), &first, &field, &changed).is_ok()) << field;
+  EXPECT_FALSE(first.previous_calibration.has_value());  // nothing was installed before
+  stereo::StereoCalibration other = raw_pair();
+  other.left.fx = 250;
+  other.source = "field";
+  ASSERT_TRUE(apply(first, ConfigUpdate().calibration(other), &second, &field, &changed).is_ok()) << field;
+  ASSERT_TRUE(second.previous_calibration.has_value());
+  expect_same(raw_pair(), *second.previous_calibration);
+  EXPECT_EQ((std::vector<std::string>{"calibration", "previous_calibration"}), changed);
+  // Another change keeps both; installing the same one again changes nothing.
+  ASSERT_TRUE(apply(second, ConfigUpdate().focus_distance_m(2), &focus, &field, &changed).is_ok());
+  ASSERT_TRUE(focus.previous_calibration.has_value());
+  expect_same(raw_pair(), *focus.previous_calibration);
+  DeviceConfig same;
+  ASSERT_TRUE(apply(second, ConfigUpdate().calibration(other), &same, &field, &changed).is_ok());
+  EXPECT_TRUE(changed.empty());
+  // Rolling back is installing the previous one: the replaced one becomes the previous.
+  DeviceConfig back;
+  ASSERT_TRUE(apply(second, ConfigUpdate().calibration(second.previous_calibration), &back, &field, &changed).is_ok());
+  expect_same(raw_pair(), *back.calibration);
+  expect_same(other, *back.previous_calibration);
+  // Clearing keeps the cleared one.
+  ASSERT_TRUE(apply(second, ConfigUpdate().calibration(std::nullopt), &cleared, &field, &changed).is_ok());
+  EXPECT_FALSE(cleared.calibration.has_value());
+  expect_same(other, *cleared.previous_calibration);
+  // A client naming it is refused, naming it; so is a text assignment.
+  v1::SetConfigRequest req;
+  {
+    DeviceConfig with;
+    with.calibration = raw_pair();
+    v1::Configuration pc;
+    to_proto(with, &pc);
+    *req.mutable_config()->mutable_previous_calibration() = pc.calibration();
+  }
+  req.mutable_update_mask()->add_paths("previous_calibration");
+  DeviceConfig next;
+  Status s = apply_update(second, req, &next, &changed, &field);
+  EXPECT_EQ(StatusCode::kInvalidArgument, s.code());
+  EXPECT_EQ("previous_calibration", field);
+  EXPECT_NE(std::string::npos, s.message().find("kept by the device")) << s.message();
+  ConfigUpdate u;
+  EXPECT_FALSE(parse_assignment("previous_calibration=none", &u).is_ok());
+  std::string text;
+  ASSERT_TRUE(get_value_text(first, "previous_calibration", &text).is_ok());
+  EXPECT_EQ("none", text);
+  // It persists, and a bad one names its own path.
+  DeviceConfig read;
+  ASSERT_TRUE(persisted_config_from_json(persisted_config_to_json(second, "1970-01-01T00:00:00Z"), &read).is_ok());
+  ASSERT_TRUE(read.previous_calibration.has_value());
+  expect_same(raw_pair(), *read.previous_calibration);
+  DeviceConfig bad = second;
+  bad.previous_calibration->left.fx = -1;
+  field.clear();
+  s = validate(bad, &field);
+  EXPECT_EQ("previous_calibration.left.fx", field);
+  EXPECT_EQ(0u, s.message().rfind("previous_calibration.left.fx", 0)) << s.message();
 }
 
 TEST(CalibrationConfig, AFieldInsideItCannotBeUpdatedAlone) {
