@@ -24,6 +24,15 @@ if [ "${1:-}" = --in-root ]; then
   }
   fail() { echo "clean-root: FAILED: $*" >&2; exit 1; }
   in_root() { chroot "$ROOT" "$@"; }
+  # A failed check must not leave depthcued running in the root (mmdebstrap could
+  # then not unmount its /proc and /dev): whatever ends this hook kills it.
+  pid=""
+  kill_daemon() {
+    if [ -n "$pid" ] && kill -0 "$pid" 2> /dev/null; then kill -KILL "$pid" 2> /dev/null || true; fi
+    jobs -p | xargs -r kill -KILL 2> /dev/null || true
+    wait 2> /dev/null || true
+  }
+  trap kill_daemon EXIT
   unit=$(in_root sh -c 'ls /usr/lib/systemd/system/depthcued.service /lib/systemd/system/depthcued.service 2>/dev/null | head -1')
   [ -n "$unit" ] || fail "no depthcued.service installed"
 
@@ -93,7 +102,8 @@ if [ "${1:-}" = --in-root ]; then
 
   start_daemon
   step "depthcued runs as $user (pid $pid) at $uri"
-  ctl info | sed 's/^/  /' | head -5
+  ctl info > "$ROOT/tmp/info.txt"
+  sed 's/^/  /' "$ROOT/tmp/info.txt" | head -5
   ctl set focus.distance_m=3.5 > /dev/null || fail "depthcue-ctl set"
   ctl save > /dev/null || fail "depthcue-ctl save"
   [ "$(in_root stat -c %U /var/lib/depthcue/config.json)" = depthcue ] || fail "config.json is not the service user's"
@@ -173,11 +183,15 @@ done
 echo "clean-root: mmdebstrap $SUITE (variant apt), then apt in it installs $(ls "$work"/*.deb | wc -l) local packages"
 # --format=null: the root is thrown away after the hooks. force-unsafe-io: dpkg
 # does not fsync every file of a root that is thrown away.
-mmdebstrap --variant=apt --mode=auto --format=null --dpkgopt=force-unsafe-io \
+# As root (mmdebstrap's root mode; tools/setup.sh's sudo where CI is not root).
+SUDO=""
+[ "$(id -u)" = 0 ] || SUDO=sudo
+self="$(cd "$(dirname "$0")" && pwd)/$(basename "$0")"
+$SUDO mmdebstrap --variant=apt --mode=auto --format=null --dpkgopt=force-unsafe-io \
   --aptopt='Acquire::Languages "none"' --aptopt='Acquire::Retries "3"' \
-  --customize-hook="mkdir -p \"\$1/tmp/debs\" && cp $work/*.deb \"\$1/tmp/debs/\"" \
+  --customize-hook="mkdir -p \"\$1/tmp/debs\" && cp \"$work\"/*.deb \"\$1/tmp/debs/\"" \
   --customize-hook="echo \"clean-root: [\$(((\$(date +%s%N) - $t_start) / 1000000000)) s] the root is made; apt installs the packages\"" \
   --customize-hook='chroot "$1" sh -c "apt-get install -y -q --no-install-recommends /tmp/debs/*.deb"' \
-  --customize-hook="$(cd "$(dirname "$0")" && pwd)/$(basename "$0") --in-root \"\$1\" $t_start" \
+  --customize-hook="\"$self\" --in-root \"\$1\" $t_start" \
   "$SUITE" /dev/null
 echo "clean-root: passed"
