@@ -15,6 +15,37 @@ if(NOT GSTREAMER_APP_FOUND OR NOT DEPTHCUE_GST_LAUNCH OR NOT DEPTHCUE_GST_INSPEC
                  "not found: gstreamer1.0-tools, libgstreamer-plugins-base1.0-dev)")
   return()
 endif()
+# One registry for every gst test, built once before them (gst_registry_setup.cpp):
+# a test process that found it fresh would scan every installed plugin itself,
+# slowly, and under ASan LeakSanitizer would report GLib's arrays of that scan.
+set(DEPTHCUE_GST_TEST_REGISTRY ${CMAKE_CURRENT_BINARY_DIR}/gst-test-registry.bin)
+add_executable(depthcue_gst_registry_setup gst_registry_setup.cpp)
+target_link_libraries(depthcue_gst_registry_setup PRIVATE PkgConfig::GSTREAMER_APP depthcue_warnings)
+target_compile_definitions(depthcue_gst_registry_setup PRIVATE
+  DEPTHCUE_GST_PLUGIN_DIR="$<TARGET_FILE_DIR:gstdepthcue>"
+  DEPTHCUE_GST_REGISTRY="${DEPTHCUE_GST_TEST_REGISTRY}")
+add_dependencies(depthcue_gst_registry_setup gstdepthcue)
+set_property(GLOBAL APPEND PROPERTY DEPTHCUE_TEST_EXECUTABLES depthcue_gst_registry_setup)
+set_property(GLOBAL APPEND PROPERTY DEPTHCUE_TEST_EXECUTABLES_gst depthcue_gst_registry_setup)
+add_test(NAME gst.registry COMMAND depthcue_gst_registry_setup)
+set_tests_properties(gst.registry PROPERTIES FIXTURES_SETUP gst_registry LABELS gst)
+if(DEPTHCUE_SANITIZE STREQUAL "address")
+  # The scan makes GLib's quark table outgrow its array twice (2048, then 4096
+  # interned strings), and GLib leaves each old array allocated on purpose, for
+  # readers that hold no lock: LeakSanitizer reports them (16 and 32 KiB from
+  # g_malloc). Only this program, which runs no code of ours but the plugin's
+  # registration, goes without leak checks; the tests, with the registry cached,
+  # keep them (one that loads gst-libav still grows the table: docs/SECURITY.md).
+  set_tests_properties(gst.registry PROPERTIES ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
+endif()
+# The discovered tests of both programs need it (their names are known only when
+# CTest reads the discovery's files, after which this one is read).
+set(_gst_fixture_file ${CMAKE_CURRENT_BINARY_DIR}/gst_registry_fixture.cmake)
+file(WRITE ${_gst_fixture_file}
+  "foreach(_t IN LISTS depthcue_gst_tests_TESTS depthcue_gst_sdk_tests_TESTS)\n"
+  "  set_tests_properties(\"\${_t}\" PROPERTIES FIXTURES_REQUIRED gst_registry)\n"
+  "endforeach()\n")
+
 depthcue_add_gtest(depthcue_gst_tests
   SOURCES gst_parts_test.cpp depthcuesrc_test.cpp
   LIBS depthcue_gst_parts depthcue_device PkgConfig::GSTREAMER_APP
@@ -26,7 +57,8 @@ if(TARGET depthcue_gst_tests)
     DEPTHCUE_CTL_PATH="$<TARGET_FILE:depthcue-ctl>"
     DEPTHCUE_GST_PLUGIN_DIR="$<TARGET_FILE_DIR:gstdepthcue>"
     DEPTHCUE_GST_LAUNCH="${DEPTHCUE_GST_LAUNCH}"
-    DEPTHCUE_GST_INSPECT="${DEPTHCUE_GST_INSPECT}")
+    DEPTHCUE_GST_INSPECT="${DEPTHCUE_GST_INSPECT}"
+    DEPTHCUE_GST_REGISTRY="${DEPTHCUE_GST_TEST_REGISTRY}")
   add_dependencies(depthcue_gst_tests depthcued depthcue-ctl gstdepthcue)
 endif()
 
@@ -41,6 +73,8 @@ if(TARGET depthcue_gst_sdk_tests)
   target_include_directories(depthcue_gst_sdk_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/device)
   target_compile_definitions(depthcue_gst_sdk_tests PRIVATE
     DEPTHCUED_PATH="$<TARGET_FILE:depthcued>"
-    DEPTHCUE_GST_PLUGIN_DIR="$<TARGET_FILE_DIR:gstdepthcue>")
+    DEPTHCUE_GST_PLUGIN_DIR="$<TARGET_FILE_DIR:gstdepthcue>"
+    DEPTHCUE_GST_REGISTRY="${DEPTHCUE_GST_TEST_REGISTRY}")
   add_dependencies(depthcue_gst_sdk_tests depthcued gstdepthcue)
 endif()
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_gst_fixture_file})

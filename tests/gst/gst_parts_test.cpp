@@ -18,13 +18,13 @@ namespace {
 
 namespace proto = depthcue::protocol;
 
-// GStreamer for every test of this program (the pipeline tests too): a registry
-// of its own beside the build (not the user's cache), and the plugin from the
-// build tree.
+// GStreamer for every test of this program (the pipeline tests too): the gst
+// tests' registry in the build tree (not the user's cache; CTest's fixture
+// gst_registry builds it first), and the plugin from the build tree.
 class GstEnvironment : public ::testing::Environment {
  public:
   void SetUp() override {
-    g_setenv("GST_REGISTRY", DEPTHCUE_GST_PLUGIN_DIR "/../gst-test-registry.bin", TRUE);
+    g_setenv("GST_REGISTRY", DEPTHCUE_GST_REGISTRY, TRUE);
     g_setenv("GST_PLUGIN_PATH", DEPTHCUE_GST_PLUGIN_DIR, TRUE);
     // Scan plugins in this process, not in gst-plugin-scanner: a plugin built
     // under sanitizers loads only into a program built with them.

@@ -57,7 +57,7 @@ TEST(SdkAndPlugin, AnApplicationThatLinksTheSdkLoadsThePluginAndBothStream) {
 
   // Then GStreamer loads the plugin into this process (the registry is scanned
   // here, not in gst-plugin-scanner: that is where the second copy aborted).
-  g_setenv("GST_REGISTRY", dir.file("registry.bin").c_str(), TRUE);
+  g_setenv("GST_REGISTRY", DEPTHCUE_GST_REGISTRY, TRUE);  // the gst tests' registry, built before them
   g_setenv("GST_PLUGIN_PATH", DEPTHCUE_GST_PLUGIN_DIR, TRUE);
   g_setenv("GST_REGISTRY_FORK", "no", TRUE);
   gst_init(nullptr, nullptr);
