@@ -71,7 +71,10 @@ TEST(HostDevice, InfoDescribesTheDevice) {
   EXPECT_TRUE(i.source_is_test);
   EXPECT_EQ("cpu", i.backend);
   EXPECT_TRUE(i.capabilities.has_codec(protocol::Codec::kRaw));
-  EXPECT_EQ(3u, i.capabilities.streams.size());
+  // Every stream kind the device serves: enhanced, disparity, raw left and the raw pair.
+  const std::vector<protocol::StreamKind> kinds = {protocol::StreamKind::kEnhanced, protocol::StreamKind::kDisparity,
+                                                   protocol::StreamKind::kRawLeft, protocol::StreamKind::kRawPair};
+  EXPECT_EQ(kinds, i.capabilities.streams);
 }
 
 TEST(HostDevice, TypedSettersChangeTheConfiguration) {

@@ -18,6 +18,10 @@ depthcue_add_gtest(depthcue_stereo_tests
 depthcue_add_gtest(depthcue_calibration_file_tests
   SOURCES test_calibration_file.cpp
   LIBS depthcue_stereo_all)
+if(TARGET depthcue_calibration_file_tests AND TARGET depthcue_stereo_cv)
+  # The FileStorage case writes its file with OpenCV (write_opencv_calibration).
+  target_compile_definitions(depthcue_calibration_file_tests PRIVATE DEPTHCUE_TEST_WITH_OPENCV=1)
+endif()
 if(TARGET depthcue_stereo_cv)
   depthcue_add_gtest(depthcue_stereo_cv_tests
     SOURCES test_stereo_cv.cpp

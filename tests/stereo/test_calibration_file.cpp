@@ -148,6 +148,7 @@ TEST_F(CalibrationFile, OpenCvFileStorageByExtensionAndByContent) {
     EXPECT_NE(std::string::npos, s.message().find(yml)) << s.message();
     return;
   }
+#if defined(DEPTHCUE_TEST_WITH_OPENCV)
   ASSERT_TRUE(write_opencv_calibration(yml, raw).is_ok());
   files_.push_back(yml);
   CalibrationFormat f;
@@ -174,6 +175,9 @@ TEST_F(CalibrationFile, OpenCvFileStorageByExtensionAndByContent) {
   EXPECT_EQ(StatusCode::kBadFormat, s.code());
   EXPECT_NE(std::string::npos, s.message().find("missing key T")) << s.message();
   EXPECT_NE(std::string::npos, s.message().find(no_t)) << s.message();
+#else
+  ADD_FAILURE() << "the library reads OpenCV calibration files, but this test was built without OpenCV";
+#endif
 }
 
 TEST_F(CalibrationFile, AFifoOrADeviceIsRefusedAtOnceAndASymlinkIsFollowed) {
