@@ -16,28 +16,8 @@
 namespace depthcue::sim {
 namespace {
 
-using Mat3 = std::array<double, 9>;  // row-major
+using detail::Mat3;
 using Vec3 = std::array<double, 3>;
-
-// Rodrigues' formula with the deterministic sin/cos.
-Mat3 rotation(double rx, double ry, double rz) {
-  const double t = std::sqrt(rx * rx + ry * ry + rz * rz);
-  if (t == 0.0) return {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  const double kx = rx / t, ky = ry / t, kz = rz / t;
-  double s = 0, c = 0;
-  detail::det_sincos(t, s, c);
-  const double v = 1.0 - c;
-  return {c + kx * kx * v,      kx * ky * v - kz * s, kx * kz * v + ky * s,
-          ky * kx * v + kz * s, c + ky * ky * v,      ky * kz * v - kx * s,
-          kz * kx * v - ky * s, kz * ky * v + kx * s, c + kz * kz * v};
-}
-
-Mat3 mul(const Mat3& a, const Mat3& b) {
-  Mat3 r{};
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) r[i * 3 + j] = a[i * 3] * b[j] + a[i * 3 + 1] * b[3 + j] + a[i * 3 + 2] * b[6 + j];
-  return r;
-}
 
 // The board's plane and the rig's ideal geometry, for tracing rays.
 struct Geometry {
@@ -49,7 +29,7 @@ struct Geometry {
   int cols = 0, rows = 0;
 
   Geometry(const UnrectifiedStreetScene& scene, const ChessboardConfig& b, const BoardPose& p) {
-    r = rotation(p.rx, p.ry, p.rz);
+    r = detail::rodrigues(p.rx, p.ry, p.rz);
     t = {p.tx, p.ty, p.tz};
     f = scene.ideal_focal_length_px();
     const StereoCamera cam = scene.ideal_scene().camera();
@@ -278,8 +258,9 @@ std::vector<BoardPose> calibration_poses(const UnrectifiedStreetScene& scene, co
     double sd = 0, cd = 0, sr = 0, cr = 0;
     detail::det_sincos(dir, sd, cd);
     detail::det_sincos(k * 1.3, sr, cr);
-    const Mat3 rx = rotation(tilt * cd, 0, 0), ry = rotation(0, tilt * sd, 0), rz = rotation(0, 0, 10.0 * kDeg * sr);
-    const Mat3 r = mul(rz, mul(ry, rx));
+    const Mat3 rx = detail::rodrigues(tilt * cd, 0, 0), ry = detail::rodrigues(0, tilt * sd, 0),
+               rz = detail::rodrigues(0, 0, 10.0 * kDeg * sr);
+    const Mat3 r = detail::mat3_mul(rz, detail::mat3_mul(ry, rx));
     cv::Matx33d m(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8]);
     cv::Vec3d rv;
     cv::Rodrigues(m, rv);

@@ -8,6 +8,7 @@
 // machine and not on another.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -116,6 +117,31 @@ inline int clampi(int v, int lo, int hi) { return v < lo ? lo : v > hi ? hi : v;
 inline float smooth01(float t) {
   t = clampf(t, 0.0f, 1.0f);
   return t * t * (3.0f - 2.0f * t);
+}
+
+// --- 3x3 rotations (the unrectified rig and the calibration board) ----------
+using Mat3 = std::array<double, 9>;  // row-major
+
+inline Mat3 mat3_mul(const Mat3& a, const Mat3& b) {
+  Mat3 r{};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r[i * 3 + j] = a[i * 3] * b[j] + a[i * 3 + 1] * b[3 + j] + a[i * 3 + 2] * b[6 + j];
+  return r;
+}
+inline Mat3 mat3_transpose(const Mat3& a) { return {a[0], a[3], a[6], a[1], a[4], a[7], a[2], a[5], a[8]}; }
+
+// The rotation of the rotation vector (rx, ry, rz) by Rodrigues' formula with the
+// deterministic sin/cos (same bytes on every machine).
+inline Mat3 rodrigues(double rx, double ry, double rz) {
+  const double t = std::sqrt(rx * rx + ry * ry + rz * rz);
+  if (t == 0.0) return {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  const double kx = rx / t, ky = ry / t, kz = rz / t;
+  double s = 0, c = 0;
+  det_sincos(t, s, c);
+  const double v = 1.0 - c;
+  return {c + kx * kx * v,      kx * ky * v - kz * s, kx * kz * v + ky * s,
+          ky * kx * v + kz * s, c + ky * ky * v,      ky * kz * v - kx * s,
+          kz * kx * v - ky * s, kz * ky * v + kx * s, c + kz * kz * v};
 }
 
 }  // namespace depthcue::sim::detail

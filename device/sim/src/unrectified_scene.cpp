@@ -19,33 +19,12 @@
 namespace depthcue::sim {
 namespace {
 
-using Mat3 = std::array<double, 9>;  // row-major
+using detail::Mat3;
 
 // The automatic focal length of StreetScene (a 70 degree horizontal field of
 // view, its literal for tan 35 degrees), rounded to float as StreetScene keeps it.
 constexpr double kTan35 = 0.70020753820970976591;
 constexpr double kDegToRad = detail::kPi / 180.0;
-
-Mat3 mul(const Mat3& a, const Mat3& b) {
-  Mat3 r{};
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) r[i * 3 + j] = a[i * 3] * b[j] + a[i * 3 + 1] * b[3 + j] + a[i * 3 + 2] * b[6 + j];
-  return r;
-}
-Mat3 transpose(const Mat3& a) { return {a[0], a[3], a[6], a[1], a[4], a[7], a[2], a[5], a[8]}; }
-
-// Rodrigues' formula with the deterministic sin/cos (same bytes on every machine).
-Mat3 rotation(double rx, double ry, double rz) {
-  const double t = std::sqrt(rx * rx + ry * ry + rz * rz);
-  if (t == 0.0) return {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  const double kx = rx / t, ky = ry / t, kz = rz / t;
-  double s = 0, c = 0;
-  detail::det_sincos(t, s, c);
-  const double v = 1.0 - c;
-  return {c + kx * kx * v,      kx * ky * v - kz * s, kx * kz * v + ky * s,
-          ky * kx * v + kz * s, c + ky * ky * v,      ky * kz * v - kx * s,
-          kz * kx * v - ky * s, kz * ky * v + kx * s, c + kz * kz * v};
-}
 
 // One raw camera: intrinsics (OpenCV pixel coordinates) and Q (X_raw = Q X_ideal).
 struct RawCamera {
@@ -298,7 +277,7 @@ UnrectifiedStreetScene::UnrectifiedStreetScene(const StreetSceneConfig& output, 
     c.p1 = rc[i]->p1;
     c.p2 = rc[i]->p2;
     c.k3 = rc[i]->k3;
-    c.q = i == 0 ? rotation(-vx, -vy, -vz) : rotation(vx, vy, vz);
+    c.q = i == 0 ? detail::rodrigues(-vx, -vy, -vz) : detail::rodrigues(vx, vy, vz);
   }
 
   // Every raw pixel's ray, relative to the canvas centre; the canvas is then made
@@ -388,7 +367,7 @@ UnrectifiedStreetScene::UnrectifiedStreetScene(const StreetSceneConfig& output, 
     in[i]->cy = c.cy;
     in[i]->distortion = {c.k1, c.k2, c.p1, c.p2, c.k3};
   }
-  cal.rotation = mul(m->cam[1].q, transpose(m->cam[0].q));
+  cal.rotation = detail::mat3_mul(m->cam[1].q, detail::mat3_transpose(m->cam[0].q));
   const double b = output.baseline_m;
   cal.translation_m = {-b * m->cam[1].q[0], -b * m->cam[1].q[3], -b * m->cam[1].q[6]};
   cal.rectified = false;
