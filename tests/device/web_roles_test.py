@@ -26,19 +26,9 @@ import unittest
 import urllib.error
 import urllib.request
 
+from web_common import wait_for_file  # this folder: the script's own, first on sys.path
+
 DEPTHCUED, CTL = sys.argv[1], sys.argv[2]
-
-
-def wait_for_file(path, proc, seconds=60):
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        if os.path.exists(path) and os.path.getsize(path) > 0:
-            with open(path) as f:
-                return json.load(f)
-        if proc.poll() is not None:
-            raise RuntimeError("depthcued exited with %d" % proc.returncode)
-        time.sleep(0.05)
-    raise RuntimeError("depthcued did not write its ready file")
 
 
 def proof(secret, side, key_id, client_nonce, device_nonce, session_id, role=""):
