@@ -59,18 +59,22 @@ function(depthcue_add_gtest name)
   target_compile_definitions(${name} PRIVATE
     DEPTHCUE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DEPTHCUE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
-  set(props "")
-  list(LENGTH T_LABELS n_labels)
-  if(n_labels EQUAL 1)
-    set(props PROPERTIES LABELS "${T_LABELS}")
-  endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 ${props})
-  if(n_labels GREATER 1)
-    # gtest_discover_tests splits a list-valued property into separate arguments (only
-    # the first label would stay): CTest reads this file after the discovered tests
-    # (their names are in ${name}_TESTS) and gives them every label.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(T_LABELS)
+    # The labels are set here, not through gtest_discover_tests' PROPERTIES: that splits
+    # a list-valued property into separate arguments (only the first label would stay),
+    # and it gives none to the ${name}_NOT_BUILT placeholder that CTest runs (and fails)
+    # when the executable is absent. A build preset that builds only some labels' tests
+    # (asan-ci, tsan-ci) leaves the others unbuilt, and its test preset leaves out those
+    # labels: the placeholder must carry them to be left out too. CTest reads this file
+    # after the discovered tests (their names are in ${name}_TESTS).
     set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
-    file(WRITE ${labels_file} "if(${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${T_LABELS}\")\nendif()\n")
+    file(WRITE ${labels_file}
+         "if(${name}_TESTS)\n"
+         "  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${T_LABELS}\")\n"
+         "elseif(NOT DEFINED ${name}_TESTS)\n"
+         "  set_tests_properties(${name}_NOT_BUILT PROPERTIES LABELS \"${T_LABELS}\")\n"
+         "endif()\n")
     set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_file})
   endif()
 endfunction()

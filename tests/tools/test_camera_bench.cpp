@@ -125,7 +125,12 @@ TEST_F(CameraBench, MeasuresARunningDaemon) {
     EXPECT_EQ("jpeg", st["codec"]) << s;
     EXPECT_GE(st["window"]["frames"].get<int>(), 5) << s;  // 20 fps for 1.5 s
     EXPECT_GT(st["window"]["fps"].get<double>(), 0) << s;
-    EXPECT_EQ(0, st["frames_lost"]) << s;
+    // A frame may be lost only where someone said so: the device's drops for this
+    // subscription (a client slower than the stream; an ASan build on a busy machine
+    // is one) or the SDK's drops on the host. A loss without either is a defect.
+    EXPECT_LE(st["frames_lost"].get<std::uint64_t>(),
+              st["subscription_dropped_frames"].get<std::uint64_t>() + st["dropped_on_host"].get<std::uint64_t>())
+        << s << ": " << st.dump();
     EXPECT_GT(st["window"]["latency_ms"]["p50"].get<double>(), 0) << s;
     EXPECT_GT(st["window"]["payload_bytes"]["p50"].get<double>(), 0) << s;
   }
