@@ -289,22 +289,38 @@ TEST(CudaKernelEmulation, RecomposeMatchesCpuForEveryEffectCombination) {
 
 
 TEST(CudaKernelEmulation, FillMedianMatchesCpuExactly) {
-  // The three kernels' bodies (rows in 256 chunks with thread 0's scan, the empty
-  // rows, the per-pixel median) against cpu::fill_median, bit for bit: an odd width
-  // that leaves the last chunks short or empty, many holes, rows with no valid
-  // pixel at the top, in the middle and at the bottom, and the LR band at the left.
-  for (const int w : {kW, 700}) {
-    SCOPED_TRACE("width " + std::to_string(w));
+  // The three kernels' bodies (rows in 256 chunks and the scan of their bounds, the empty
+  // rows, the median search over the gathered window) against cpu::fill_median,
+  // bit for bit: an odd width that leaves the last chunks short or empty, many
+  // holes, rows with no valid pixel at the top, in the middle and at the bottom,
+  // and the LR band at the left; the smallest, the default and the largest window,
+  // and once with every valid disparity off the layers' values by a different
+  // fraction (many distinct values a window, so the search takes its longest).
+  struct Case {
+    int w;
+    FillMedianParams f;
+    bool jitter;
+  };
+  for (const Case k : {Case{kW, FillMedianParams{}, false}, Case{700, FillMedianParams{}, false},
+                       Case{kW, FillMedianParams{1, 8.0f, 6.0f}, false}, Case{kW, FillMedianParams{8, 30.0f, 4.0f}, true},
+                       Case{kW, FillMedianParams{}, true}}) {
+    const int w = k.w;
+    const FillMedianParams f = k.f;
+    SCOPED_TRACE("width " + std::to_string(w) + ", radius " + std::to_string(f.radius) +
+                 (k.jitter ? ", jittered values" : ""));
     const int h = 61;
     ImageU8 rgb = pattern_rgb(w, h, 9u);
     ImageF disp = layered_disparity(w, h, 4, 0.35f);
+    if (k.jitter)
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          if (disp.at(x, y) >= 0.0f) disp.at(x, y) += static_cast<float>((x * 7919 + y * 104729) % 1000) * 1e-3f;
     for (int x = 0; x < w; ++x) disp.at(x, 0) = disp.at(x, 30) = disp.at(x, 31) = disp.at(x, h - 1) = -1.0f;
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < 20; ++x) disp.at(x, y) = -1.0f;
     HostLevels levels(w, h, 2);
     ASSERT_TRUE(emulation::srgb8_to_lab(rgb.cview(), disp.cview(), levels.geometry(), levels.level(0)));
     FillMedianTables tables;
-    const FillMedianParams f;
     make_fill_median_tables(f.radius, f.sigma_color, f.sigma_space, &tables);
     std::vector<float> filled(static_cast<std::size_t>(levels.geometry().pitch) * h, NAN);
     std::vector<int> row_has(static_cast<std::size_t>(h), -7);

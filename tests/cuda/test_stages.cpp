@@ -427,7 +427,12 @@ TEST(CudaFillMedian, MatchesCpuExactlyAfterTheJointPass) {
   ASSERT_TRUE(gpu.configure(kW, kH));
   const FillMedianCase c(5, 3, true);
   const FrameInput in = c.input();
-  for (const FillMedianParams f : {FillMedianParams{}, FillMedianParams{3, 20.0f, 2.0f}}) {
+  // Every slot count the kernel is instantiated for (radius 1-2: 1 a lane, 3: 2,
+  // 4: 3, 5: 4, 6: 6, 7: 7, 8: 10).
+  for (const FillMedianParams f :
+       {FillMedianParams{}, FillMedianParams{3, 20.0f, 2.0f}, FillMedianParams{1, 8.0f, 6.0f},
+        FillMedianParams{4, 8.0f, 6.0f}, FillMedianParams{5, 12.0f, 3.0f}, FillMedianParams{7, 8.0f, 6.0f},
+        FillMedianParams{8, 30.0f, 4.0f}}) {
     SCOPED_TRACE("radius " + std::to_string(f.radius));
     Params p;
     p.fill_median = f;

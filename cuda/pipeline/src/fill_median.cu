@@ -2,8 +2,9 @@
 // depthcue/fill_median.h), three kernels:
 //
 //   fill_rows_kernel        one block a row: each thread takes a chunk of the row,
-//                           finds its first and last valid pixel, thread 0 scans
-//                           the chunks' bounds, then each thread fills its chunk's
+//                           finds its first and last valid pixel, warp scans give
+//                           each chunk the bounds around it (the emulation: one
+//                           loop, scan_chunks), then each thread fills its chunk's
 //                           holes from the nearest valid pixels left and right (the
 //                           farther one inside the row, the one there is at its ends)
 //                           and the row says whether it had a valid pixel;
@@ -15,14 +16,22 @@
 //                           loops over the lanes; integer sums, so the same bits);
 //                           written to D_c (the d of c_levels).
 //
-// host_emulation.h runs the first two bodies on the CPU, and for the third
-// px::fill_median_at itself, a thread a pixel (the GPU parity tests compare the
-// warp's form with cpu::fill_median bit for bit).
+// The median is found by median_search (below): px::fill_median_at's bisection
+// over the values' bits, cut in four instead of two a step and its bounds moved
+// onto tap values after each, which takes 3-5 steps where the bisection takes
+// 20-23 (1080p, radius 6) and gives the same value (the smallest tap value whose
+// taps at or below it carry half of the weight is one number, however it is
+// searched for).
+//
+// host_emulation.h runs the first two bodies on the CPU, and for the third the
+// same gathering and median_search over the whole window as one lane (the GPU
+// parity tests compare the warp's form with cpu::fill_median bit for bit).
 #include "cuda_check.h"
 #include "depthcue/cuda/host_emulation.h"
 #include "depthcue/cuda/stages.h"
 #include "depthcue/fill_median.h"
 #include "depthcue/pixel_formulas.h"
+#include "level_map.cuh"  // DC_UNROLL
 #include "stage_common.h"
 
 namespace depthcue::cuda {
@@ -36,6 +45,7 @@ struct FillArgs {
   const std::uint8_t* rgb = nullptr;
   std::ptrdiff_t rgb_stride = 0;  // bytes
   const FillMedianTables* tables = nullptr;
+  int radius = 0;  // tables->radius, known to the host (the tables may be in device memory)
   float* filled = nullptr;  // g.pitch floats a row
   int* row_has = nullptr;   // g.height
   PixelLabD* dc = nullptr;  // c_levels: its d receives D_c
@@ -92,7 +102,8 @@ DC_HD void fill_chunk(const FillArgs& a, int y, int t, int prev, int next) {
   }
 }
 
-// Thread 0's scan over the chunks' bounds: prev[t] = the last valid index before
+// The scan over the chunks' bounds in one loop (the host emulation's form of
+// scan_chunks_block): prev[t] = the last valid index before
 // chunk t, next[t] = the first after it (-1: none); returns whether the row has one.
 DC_HD bool scan_chunks(const int* first, const int* last, int* prev, int* next) {
   int p = -1;
@@ -117,22 +128,169 @@ DC_HD int source_row(const int* row_has, int height, int y) {
   return -1;
 }
 
-DC_HD float refined_at(const FillArgs& a, int x, int y, float* vals, std::int32_t* wts) {
+// The weighted median of one hole from its taps, spread over the lanes of a warp
+// (N slots a lane) or held by one thread (N the whole window): the smallest
+// ordered value t with S(t) = (the weights of the taps <= t) >= half, in bits.
+// `lo` and `hi` are the least and greatest tap value, S(hi) = total >= half.
+// Each step tests three thresholds at once (their sums are independent, so a
+// warp's three reductions overlap) and keeps the quarter of [lo, hi] that holds
+// t; then lo and hi move onto the least and greatest tap value inside, since t
+// is a tap value (S only steps there), which ends the search as soon as one
+// value is left. Empty slots weigh 0 and are skipped. Warp gives the sums,
+// minima and maxima over the lanes (the identity for one thread).
+template <int N, class Warp>
+DC_HD std::uint32_t median_search(const std::uint32_t* bits, const std::int32_t* wts, std::int32_t half,
+                                  std::uint32_t lo, std::uint32_t hi, const Warp& warp) {
+  while (lo < hi) {
+    const std::uint32_t m2 = lo + (hi - lo) / 2;  // lo <= m1 <= m2 <= m3 < hi
+    const std::uint32_t m1 = lo + (m2 - lo) / 2, m3 = m2 + (hi - m2) / 2;
+    std::int32_t s1 = 0, s2 = 0, s3 = 0;
+    DC_UNROLL
+    for (int k = 0; k < N; ++k) {
+      s1 += bits[k] <= m1 ? wts[k] : 0;
+      s2 += bits[k] <= m2 ? wts[k] : 0;
+      s3 += bits[k] <= m3 ? wts[k] : 0;
+    }
+    s1 = warp.sum(s1);
+    s2 = warp.sum(s2);
+    s3 = warp.sum(s3);
+    if (s1 >= half) {
+      hi = m1;
+    } else if (s2 >= half) {
+      lo = m1 + 1;
+      hi = m2;
+    } else if (s3 >= half) {
+      lo = m2 + 1;
+      hi = m3;
+    } else {
+      lo = m3 + 1;
+    }
+    if (lo >= hi) break;
+    std::uint32_t nlo = 0xFFFFFFFFu, nhi = 0;
+    DC_UNROLL
+    for (int k = 0; k < N; ++k) {
+      const bool in = wts[k] > 0 && bits[k] >= lo && bits[k] <= hi;
+      nlo = in && bits[k] < nlo ? bits[k] : nlo;
+      nhi = in && bits[k] > nhi ? bits[k] : nhi;
+    }
+    lo = warp.min(nlo);
+    hi = warp.max(nhi);
+  }
+  return lo;
+}
+
+// One thread is its own warp: the host emulation's median_search.
+struct OneThread {
+  DC_HD std::int32_t sum(std::int32_t v) const { return v; }
+  DC_HD std::uint32_t min(std::uint32_t v) const { return v; }
+  DC_HD std::uint32_t max(std::uint32_t v) const { return v; }
+};
+
+// A thread's slots of the window of radius r: slot k is tap first + step * k
+// (row-major, (dy + r) * (2r + 1) + (dx + r)) at offset (dy[k], dx[k]) with
+// space weight sw[k]; a slot past the window gets an offset outside any frame.
+// The same for every hole a thread gathers, so computed once.
+constexpr int kNoTap = 1 << 20;
+template <int N>
+DC_HD void slot_taps(const FillArgs& a, int first, int step, int* dy, int* dx, std::int32_t* sw) {
+  const int r = a.radius, side = 2 * r + 1, taps = side * side;
+  DC_UNROLL
+  for (int k = 0; k < N; ++k) {
+    const int t = first + step * k;
+    const bool in = t < taps;
+    dy[k] = in ? t / side - r : kNoTap;
+    dx[k] = in ? t % side - r : kNoTap;
+    sw[k] = in ? a.tables->space[t] : 0;
+  }
+}
+
+// Hole (x, y)'s taps in a thread's slots (slot_taps): a slot outside the frame,
+// on an invalid filled value or of weight 0 weighs 0. Adds the weights to *total
+// and widens [*lo, *hi] over the weighted values.
+template <int N>
+DC_HD void gather_taps(const FillArgs& a, int x, int y, const int* dy, const int* dx, const std::int32_t* sw,
+                       std::uint32_t* bits, std::int32_t* wts, std::int32_t* total, std::uint32_t* lo,
+                       std::uint32_t* hi) {
+  const std::ptrdiff_t rs = a.rgb_stride;
+  const std::uint8_t* c0 = a.rgb + static_cast<std::ptrdiff_t>(y) * rs + 3 * x;
+  const int R = c0[0], G = c0[1], B = c0[2];
+  DC_UNROLL
+  for (int k = 0; k < N; ++k) {
+    bits[k] = 0;
+    wts[k] = 0;
+    const int yy = y + dy[k], xx = x + dx[k];
+    if (yy < 0 || yy >= a.g.height || xx < 0 || xx >= a.g.width) continue;
+    const float v = a.filled[static_cast<std::ptrdiff_t>(yy) * a.g.pitch + xx];
+    if (!px::is_valid_disparity(v)) continue;
+    const std::uint8_t* c = a.rgb + static_cast<std::ptrdiff_t>(yy) * rs + 3 * xx;
+    const std::int32_t wt = px::fill_median_weight(sw[k], a.tables->colour, c[0] - R, c[1] - G, c[2] - B);
+    if (wt == 0) continue;
+    bits[k] = px::ordered_bits(v);
+    wts[k] = wt;
+    *total += wt;
+    *lo = bits[k] < *lo ? bits[k] : *lo;
+    *hi = bits[k] > *hi ? bits[k] : *hi;
+  }
+}
+
+// The host emulation's D_c at (x, y): the whole window in one thread's slots
+// (slot_taps<kFillMedianMaxTaps>(a, 0, 1, ...), tap k in slot k).
+float refined_at(const FillArgs& a, int x, int y, const int* dy, const int* dx, const std::int32_t* sw,
+                 std::uint32_t* bits, std::int32_t* wts) {
   const std::ptrdiff_t i = static_cast<std::ptrdiff_t>(y) * a.g.pitch + x;
   const float f = a.filled[i];
   if (px::is_valid_disparity(a.level0[i].d) || !px::is_valid_disparity(f)) return f;
-  return px::fill_median_at(a.filled, static_cast<int>(a.g.pitch), a.rgb, static_cast<int>(a.rgb_stride), a.g.width,
-                            a.g.height, x, y, a.tables->space, a.tables->colour, a.tables->radius, vals, wts);
+  std::int32_t total = 0;
+  std::uint32_t lo = 0xFFFFFFFFu, hi = 0;
+  gather_taps<kFillMedianMaxTaps>(a, x, y, dy, dx, sw, bits, wts, &total, &lo, &hi);
+  if (total == 0) return f;
+  return px::bits_to_float(
+      static_cast<std::int32_t>(median_search<kFillMedianMaxTaps>(bits, wts, total - total / 2, lo, hi, OneThread{})));
+}
+
+// scan_chunks' result for thread t of the block, by warp scans instead of one
+// thread's loop: the valid indices grow with t, so the last valid index before
+// chunk t is the greatest `last` of the chunks before it (-1 is below any), and
+// the first after it the least `first` after it. Returns whether the row has one.
+__device__ bool scan_chunks_block(int t, int first, int last, int* prev, int* next) {
+  constexpr int kWarps = kFillThreads / 32;
+  constexpr int kNone = 0x7FFFFFFF;
+  __shared__ int warp_last[kWarps], warp_first[kWarps];
+  const int lane = t & 31, w = t >> 5;
+  int upto = last;                      // the greatest last of lanes <= this one
+  int from = first >= 0 ? first : kNone;  // the least first of lanes >= this one
+  DC_UNROLL
+  for (int o = 1; o < 32; o <<= 1) {
+    const int u = __shfl_up_sync(0xFFFFFFFFu, upto, o);
+    const int f = __shfl_down_sync(0xFFFFFFFFu, from, o);
+    if (lane >= o) upto = u > upto ? u : upto;
+    if (lane + o < 32) from = f < from ? f : from;
+  }
+  if (lane == 31) warp_last[w] = upto;
+  if (lane == 0) warp_first[w] = from;
+  __syncthreads();
+  int before = __shfl_up_sync(0xFFFFFFFFu, upto, 1), after = __shfl_down_sync(0xFFFFFFFFu, from, 1);
+  if (lane == 0) before = -1;
+  if (lane == 31) after = kNone;
+  bool any = false;
+  DC_UNROLL
+  for (int i = 0; i < kWarps; ++i) {
+    if (i < w) before = warp_last[i] > before ? warp_last[i] : before;
+    if (i > w) after = warp_first[i] < after ? warp_first[i] : after;
+    any = any || warp_last[i] >= 0;
+  }
+  *prev = before;
+  *next = after == kNone ? -1 : after;
+  return any;
 }
 
 __global__ void __launch_bounds__(kFillThreads) fill_rows_kernel(FillArgs a) {
-  __shared__ int first[kFillThreads], last[kFillThreads], prev[kFillThreads], next[kFillThreads];
   const int y = static_cast<int>(blockIdx.x), t = static_cast<int>(threadIdx.x);
-  chunk_bounds(a, y, t, &first[t], &last[t]);
-  __syncthreads();
-  if (t == 0) a.row_has[y] = scan_chunks(first, last, prev, next) ? 1 : 0;
-  __syncthreads();
-  fill_chunk(a, y, t, prev[t], next[t]);
+  int first, last, prev, next;
+  chunk_bounds(a, y, t, &first, &last);
+  const bool any = scan_chunks_block(t, first, last, &prev, &next);
+  if (t == 0) a.row_has[y] = any ? 1 : 0;
+  fill_chunk(a, y, t, prev, next);
 }
 
 __global__ void __launch_bounds__(kFillThreads) fill_empty_rows_kernel(FillArgs a) {
@@ -146,19 +304,27 @@ __global__ void __launch_bounds__(kFillThreads) fill_empty_rows_kernel(FillArgs 
   for (int x = static_cast<int>(threadIdx.x); x < a.g.width; x += kFillThreads) out[x] = in ? in[x] : px::kMissing;
 }
 
-// Taps a lane takes of the largest window: lane l takes taps l, l + 32, ...
-constexpr int kTapSlots = (kFillMedianMaxTaps + 31) / 32;
+// The lanes of a warp: sums, minima and maxima by one warp reduction each.
+struct FullWarp {
+  __device__ std::int32_t sum(std::int32_t v) const {
+    return static_cast<std::int32_t>(__reduce_add_sync(0xFFFFFFFFu, static_cast<unsigned>(v)));
+  }
+  __device__ std::uint32_t min(std::uint32_t v) const { return __reduce_min_sync(0xFFFFFFFFu, v); }
+  __device__ std::uint32_t max(std::uint32_t v) const { return __reduce_max_sync(0xFFFFFFFFu, v); }
+};
+
+// Slots a lane needs for radius r: lane l takes taps l, l + 32, ...
+constexpr int tap_slots(int r) { return ((2 * r + 1) * (2 * r + 1) + 31) / 32; }
 
 // One warp a row segment of 32 pixels (the level kernels' block shape): a valid
 // pixel, or a hole without any valid tap value, takes its filled value; then the
 // warp computes each hole's weighted median together, the window's taps spread
-// over the lanes (their values as ordered bits and their weights in registers),
-// the total and every bisection step's sum by one warp reduction. It is
-// px::fill_median_at's rule (the smallest tap value whose taps at or below it
-// carry at least half of the total weight, found by bisection over the values'
-// bits) with the per-tap loops split over the lanes: the sums are of integers,
-// so the result is the same bit for bit, and no thread holds a window in local
-// memory or idles while a neighbour's hole is computed.
+// over the lanes (their values as ordered bits and their weights in registers,
+// kSlots a lane: the kernel is instantiated for each slot count a radius needs),
+// the total and every search step's sums by warp reductions. The sums are of
+// integers, so the result is px::fill_median_at's bit for bit, and no thread
+// holds a window in local memory or idles while a neighbour's hole is computed.
+template <int kSlots>
 __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows) fill_median_kernel(FillArgs a) {
   const int lane = static_cast<int>(threadIdx.x);
   const int x = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
@@ -170,74 +336,47 @@ __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows) fill_
   const bool hole = inside && !px::is_valid_disparity(a.level0[i].d) && px::is_valid_disparity(f);
   if (inside && !hole) a.dc[i].d = f;
   unsigned holes = __ballot_sync(0xFFFFFFFFu, hole);
-  if (holes == 0u) return;
-
-  const int r = a.tables->radius, side = 2 * r + 1, taps = side * side;
-  const int W = a.g.width, H = a.g.height;
-  const int pitch = static_cast<int>(a.g.pitch);
-  const std::ptrdiff_t rs = a.rgb_stride;
+  const FullWarp warp;
+  int dy[kSlots], dx[kSlots];
+  std::int32_t sw[kSlots];
+  slot_taps<kSlots>(a, lane, 32, dy, dx, sw);
   while (holes != 0u) {
     const int src = __ffs(holes) - 1;
     holes &= holes - 1u;
-    const int px_ = __shfl_sync(0xFFFFFFFFu, x, src);
-    const std::uint8_t* c0 = a.rgb + static_cast<std::ptrdiff_t>(y) * rs + 3 * px_;
-    const int R = c0[0], G = c0[1], B = c0[2];
-    std::uint32_t bits[kTapSlots];
-    std::int32_t wts[kTapSlots];
+    const int hx = __shfl_sync(0xFFFFFFFFu, x, src);
+    std::uint32_t bits[kSlots];
+    std::int32_t wts[kSlots];
     std::int32_t total = 0;
     std::uint32_t lo = 0xFFFFFFFFu, hi = 0;
-#pragma unroll
-    for (int k = 0; k < kTapSlots; ++k) {
-      const int t = lane + 32 * k;
-      bits[k] = 0;
-      wts[k] = 0;
-      if (t >= taps) continue;
-      const int dy = t / side - r, dx = t % side - r;
-      const int yy = y + dy, xx = px_ + dx;
-      if (yy < 0 || yy >= H || xx < 0 || xx >= W) continue;
-      const float v = a.filled[static_cast<std::ptrdiff_t>(yy) * pitch + xx];
-      if (!px::is_valid_disparity(v)) continue;
-      const std::uint8_t* c = a.rgb + static_cast<std::ptrdiff_t>(yy) * rs + 3 * xx;
-      const int dr = c[0] - R, dg = c[1] - G, db = c[2] - B;
-      const std::int32_t wt = px::fill_median_weight(a.tables->space, a.tables->colour, t, dr, dg, db);
-      if (wt == 0) continue;
-      bits[k] = px::ordered_bits(v);
-      wts[k] = wt;
-      total += wt;
-      lo = bits[k] < lo ? bits[k] : lo;
-      hi = bits[k] > hi ? bits[k] : hi;
-    }
-    total = static_cast<std::int32_t>(__reduce_add_sync(0xFFFFFFFFu, static_cast<unsigned>(total)));
+    gather_taps<kSlots>(a, hx, y, dy, dx, sw, bits, wts, &total, &lo, &hi);
+    total = warp.sum(total);
     float out;
     if (total == 0) {
       out = __shfl_sync(0xFFFFFFFFu, f, src);  // no tap carries weight: the filled value
     } else {
-      lo = __reduce_min_sync(0xFFFFFFFFu, lo);
-      hi = __reduce_max_sync(0xFFFFFFFFu, hi);
-      const std::int32_t half = total - total / 2;
-      while (lo < hi) {
-        const std::uint32_t mid = lo + (hi - lo) / 2;
-        std::int32_t sum = 0;
-#pragma unroll
-        for (int k = 0; k < kTapSlots; ++k) sum += bits[k] <= mid ? wts[k] : 0;  // empty slots weigh 0
-        sum = static_cast<std::int32_t>(__reduce_add_sync(0xFFFFFFFFu, static_cast<unsigned>(sum)));
-        if (sum >= half) {
-          hi = mid;
-        } else {
-          lo = mid + 1;
-        }
-      }
-      out = px::bits_to_float(static_cast<std::int32_t>(lo));
+      const std::uint32_t t = median_search<kSlots>(bits, wts, total - total / 2, warp.min(lo), warp.max(hi), warp);
+      out = px::bits_to_float(static_cast<std::int32_t>(t));
     }
     if (lane == src) a.dc[i].d = out;
   }
 }
 
+template <int kSlots>
+void launch_median(const FillArgs& a, cudaStream_t stream) {
+  const dim3 block(detail::kLevelCols, detail::kLevelRows);
+  const dim3 grid((a.g.width + block.x - 1) / block.x, (a.g.height + block.y - 1) / block.y);
+  fill_median_kernel<kSlots><<<grid, block, 0, stream>>>(a);
+}
+
 Status make_fill_args(PlaneGeometry g, const PixelLabD* level0, ImageView<const std::uint8_t> rgb,
-                      const FillMedianTables* tables, float* filled, int* row_has, PixelLabD* dc, FillArgs* a) {
+                      const FillMedianTables* tables, int radius, float* filled, int* row_has, PixelLabD* dc,
+                      FillArgs* a) {
   if (Status s = detail::check_geometry(g, "fill_median"); !s) return s;
   if (!level0) return detail::null_plane("fill_median", "level0");
   if (!tables) return detail::null_plane("fill_median", "tables");
+  if (radius < 1 || radius > kFillMedianMaxRadius)
+    return {StatusCode::kInvalidArgument, "fill_median: radius " + std::to_string(radius) + " is outside [1, " +
+                                              std::to_string(kFillMedianMaxRadius) + "]"};
   if (!filled) return detail::null_plane("fill_median", "filled");
   if (!row_has) return detail::null_plane("fill_median", "row_has");
   if (!dc) return detail::null_plane("fill_median", "the refined level");
@@ -249,6 +388,7 @@ Status make_fill_args(PlaneGeometry g, const PixelLabD* level0, ImageView<const 
   a->rgb = rgb.data;
   a->rgb_stride = rgb.stride;
   a->tables = tables;
+  a->radius = radius;
   a->filled = filled;
   a->row_has = row_has;
   a->dc = dc;
@@ -258,17 +398,24 @@ Status make_fill_args(PlaneGeometry g, const PixelLabD* level0, ImageView<const 
 }  // namespace
 
 Status launch_fill_median(PlaneGeometry g, const PixelLabD* level0, ImageView<const std::uint8_t> rgb,
-                          const FillMedianTables* tables, float* filled, int* row_has, PixelLabD* dc,
+                          const FillMedianTables* tables, int radius, float* filled, int* row_has, PixelLabD* dc,
                           cudaStream_t stream) {
   FillArgs a;
-  if (Status s = make_fill_args(g, level0, rgb, tables, filled, row_has, dc, &a); !s) return s;
+  if (Status s = make_fill_args(g, level0, rgb, tables, radius, filled, row_has, dc, &a); !s) return s;
   fill_rows_kernel<<<g.height, kFillThreads, 0, stream>>>(a);
   DC_CUDA_LAUNCHED("fill_rows_kernel", stream);
   fill_empty_rows_kernel<<<g.height, kFillThreads, 0, stream>>>(a);
   DC_CUDA_LAUNCHED("fill_empty_rows_kernel", stream);
-  const dim3 block(detail::kLevelCols, detail::kLevelRows);
-  const dim3 grid((g.width + block.x - 1) / block.x, (g.height + block.y - 1) / block.y);
-  fill_median_kernel<<<grid, block, 0, stream>>>(a);
+  static_assert(tap_slots(kFillMedianMaxRadius) == 10, "a case below for each slot count");
+  switch (tap_slots(radius)) {
+    case 1: launch_median<1>(a, stream); break;   // radius 1 (9 taps), 2 (25)
+    case 2: launch_median<2>(a, stream); break;   // radius 3 (49)
+    case 3: launch_median<3>(a, stream); break;   // radius 4 (81)
+    case 4: launch_median<4>(a, stream); break;   // radius 5 (121)
+    case 6: launch_median<6>(a, stream); break;   // radius 6 (169)
+    case 7: launch_median<7>(a, stream); break;   // radius 7 (225)
+    default: launch_median<10>(a, stream); break;  // radius 8 (289)
+  }
   DC_CUDA_LAUNCHED("fill_median_kernel", stream);
   return Status::ok();
 }
@@ -276,8 +423,9 @@ Status launch_fill_median(PlaneGeometry g, const PixelLabD* level0, ImageView<co
 Status emulation::fill_median(PlaneGeometry g, const PixelLabD* level0, ImageView<const std::uint8_t> rgb,
                               const FillMedianTables* tables, float* filled, int* row_has, PixelLabD* dc) {
   FillArgs a;
-  if (Status s = make_fill_args(g, level0, rgb, tables, filled, row_has, dc, &a); !s) return s;
-  // fill_rows_kernel, block by block: the threads' bounds, thread 0's scan, the chunks.
+  if (Status s = make_fill_args(g, level0, rgb, tables, tables ? tables->radius : 0, filled, row_has, dc, &a); !s)
+    return s;
+  // fill_rows_kernel, block by block: the threads' bounds, the scan (one loop), the chunks.
   int first[kFillThreads], last[kFillThreads], prev[kFillThreads], next[kFillThreads];
   for (int y = 0; y < g.height; ++y) {
     for (int t = 0; t < kFillThreads; ++t) chunk_bounds(a, y, t, &first[t], &last[t]);
@@ -292,10 +440,14 @@ Status emulation::fill_median(PlaneGeometry g, const PixelLabD* level0, ImageVie
     for (int x = 0; x < g.width; ++x) out[x] = src >= 0 ? filled[static_cast<std::ptrdiff_t>(src) * g.pitch + x] : px::kMissing;
   }
   // fill_median_kernel.
-  float vals[kFillMedianMaxTaps];
+  int dy[kFillMedianMaxTaps], dx[kFillMedianMaxTaps];
+  std::int32_t sw[kFillMedianMaxTaps];
+  slot_taps<kFillMedianMaxTaps>(a, 0, 1, dy, dx, sw);
+  std::uint32_t bits[kFillMedianMaxTaps];
   std::int32_t wts[kFillMedianMaxTaps];
   for (int y = 0; y < g.height; ++y)
-    for (int x = 0; x < g.width; ++x) dc[static_cast<std::ptrdiff_t>(y) * g.pitch + x].d = refined_at(a, x, y, vals, wts);
+    for (int x = 0; x < g.width; ++x)
+      dc[static_cast<std::ptrdiff_t>(y) * g.pitch + x].d = refined_at(a, x, y, dy, dx, sw, bits, wts);
   return Status::ok();
 }
 

@@ -261,7 +261,8 @@ Status GpuDepthCue::enqueue_frame(const FrameInput& in, const Params& p, const F
   if (p.refinement == Refinement::kFillMedian) {
     // D_c from the fill median instead of the joint pass (udisp_[0] is free until
     // the unweighted disparity pass writes it).
-    if (Status s = launch_fill_median(geom_, lab_[0], in.rgb, fill_tables_, udisp_[0], row_has_, lab_[p.levels], stream);
+    if (Status s = launch_fill_median(geom_, lab_[0], in.rgb, fill_tables_, p.fill_median.radius, udisp_[0], row_has_,
+                                      lab_[p.levels], stream);
         !s)
       return s;
   }
@@ -388,7 +389,8 @@ Status GpuDepthCue::enqueue_fill_median(const FrameInput& in, const Params& p, c
   if (p.levels < 1 || p.levels > kMaxLevels)
     return {StatusCode::kInvalidArgument, "fill_median: levels out of range"};
   if (Status s = upload_fill_median_tables(p, stream); !s) return s;
-  return launch_fill_median(geom_, lab_[0], in.rgb, fill_tables_, udisp_[0], row_has_, lab_[p.levels], stream);
+  return launch_fill_median(geom_, lab_[0], in.rgb, fill_tables_, p.fill_median.radius, udisp_[0], row_has_,
+                            lab_[p.levels], stream);
 }
 
 Status GpuDepthCue::stage_times(StageTimes* out) const {

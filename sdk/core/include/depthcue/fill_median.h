@@ -61,11 +61,17 @@ DC_HD std::uint32_t ordered_bits(float v) {
 #endif
 }
 
-/// The weight of tap `tap` ((dy + r) * (2r + 1) + (dx + r)) whose colour differs
-/// from the centre's by (dr, dg, db): the one formula of the CPU and the GPU.
+/// The weight of a tap whose space weight is `space_weight` (the space table's
+/// entry) and whose colour differs from the centre's by (dr, dg, db): the one
+/// formula of the CPU and the GPU.
+DC_HD std::int32_t fill_median_weight(std::int32_t space_weight, const std::int32_t* colour, int dr, int dg, int db) {
+  return space_weight * colour[(dr * dr + dg * dg + db * db) >> 4];
+}
+
+/// The same for tap `tap` ((dy + r) * (2r + 1) + (dx + r)) of the space table.
 DC_HD std::int32_t fill_median_weight(const std::int32_t* space, const std::int32_t* colour, int tap, int dr, int dg,
                                       int db) {
-  return space[tap] * colour[(dr * dr + dg * dg + db * db) >> 4];
+  return fill_median_weight(space[tap], colour, dr, dg, db);
 }
 
 /// The weighted median of hole pixel (x, y) (see the file comment): `filled` the

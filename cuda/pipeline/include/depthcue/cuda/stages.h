@@ -123,8 +123,10 @@ Status launch_recompose(PlaneGeometry g, const RecomposeLevels& levels, const Pa
 /// a row) as scratch, then the colour-weighted median over the holes guided by the
 /// 8-bit input image `rgb`, with `tables` (device memory, make_fill_median_tables'
 /// values), into the d of `dc` (c_levels, whose L, a, b it leaves alone).
+/// `radius` is the tables' radius ([1, kFillMedianMaxRadius]), which the host
+/// needs to choose the kernel and cannot read from device memory.
 Status launch_fill_median(PlaneGeometry g, const PixelLabD* level0, ImageView<const std::uint8_t> rgb,
-                          const FillMedianTables* tables, float* filled, int* row_has, PixelLabD* dc,
+                          const FillMedianTables* tables, int radius, float* filled, int* row_has, PixelLabD* dc,
                           cudaStream_t stream);
 
 }  // namespace depthcue::cuda
