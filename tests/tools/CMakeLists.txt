@@ -18,6 +18,17 @@ if(TARGET depthcue-eval)
   endif()
 endif()
 
+# tools/bench/bench_stats.h, header-only (depthcue-bench itself needs CUDA): the
+# timing summary, and its JSON escaping held to nlohmann-json's output.
+if(TARGET nlohmann_json::nlohmann_json)
+  depthcue_add_gtest(depthcue_bench_stats_tests
+    SOURCES test_bench_stats.cpp
+    LIBS nlohmann_json::nlohmann_json)
+  if(TARGET depthcue_bench_stats_tests)
+    target_include_directories(depthcue_bench_stats_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools/bench)
+  endif()
+endif()
+
 if(TARGET depthcue-render)
   depthcue_add_gtest(depthcue_render_tests
     SOURCES test_render.cpp
