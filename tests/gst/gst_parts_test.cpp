@@ -16,8 +16,6 @@
 namespace depthcue::gst {
 namespace {
 
-namespace proto = depthcue::protocol;
-
 // GStreamer for every test of this program (the pipeline tests too): the gst
 // tests' registry in the build tree (not the user's cache; CTest's fixture
 // gst_registry builds it first), and the plugin from the build tree.
@@ -95,48 +93,50 @@ std::string caps_text(GstCaps* c) {
   return t;
 }
 
-proto::FrameMeta meta(proto::Codec codec, proto::PixelFormat f, int w, int h) {
-  proto::FrameMeta m;
+protocol::FrameMeta meta(protocol::Codec codec, protocol::PixelFormat f, int w, int h) {
+  protocol::FrameMeta m;
   m.codec = codec;
   m.pixel_format = f;
   m.width_px = w;
   m.height_px = h;
-  m.row_stride_bytes = codec == proto::Codec::kRaw ? static_cast<std::uint32_t>(w * proto::bytes_per_pixel(f)) : 0;
+  m.row_stride_bytes =
+      codec == protocol::Codec::kRaw ? static_cast<std::uint32_t>(w * protocol::bytes_per_pixel(f)) : 0;
   return m;
 }
 
 TEST(GstFrameCaps, EachFormatHasItsCaps) {
   Status st;
   EXPECT_EQ("image/jpeg, width=(int)640, height=(int)480, pixel-aspect-ratio=(fraction)1/1, framerate=(fraction)30/1",
-            caps_text(caps_for_frame(meta(proto::Codec::kJpeg, proto::PixelFormat::kRgb8, 640, 480), 30, &st)));
+            caps_text(caps_for_frame(meta(protocol::Codec::kJpeg, protocol::PixelFormat::kRgb8, 640, 480), 30, &st)));
   EXPECT_EQ("video/x-raw, format=(string)RGB, width=(int)161, height=(int)9, pixel-aspect-ratio=(fraction)1/1, "
             "framerate=(fraction)0/1",
-            caps_text(caps_for_frame(meta(proto::Codec::kRaw, proto::PixelFormat::kRgb8, 161, 9), 0, &st)));
+            caps_text(caps_for_frame(meta(protocol::Codec::kRaw, protocol::PixelFormat::kRgb8, 161, 9), 0, &st)));
   EXPECT_EQ("video/x-raw, format=(string)GRAY16_LE, width=(int)32, height=(int)16, "
             "pixel-aspect-ratio=(fraction)1/1, framerate=(fraction)20/1",
-            caps_text(caps_for_frame(meta(proto::Codec::kRaw, proto::PixelFormat::kDisparityF32, 32, 16), 20, &st)));
+            caps_text(
+                caps_for_frame(meta(protocol::Codec::kRaw, protocol::PixelFormat::kDisparityF32, 32, 16), 20, &st)));
   EXPECT_EQ("video/x-raw, format=(string)GRAY8, width=(int)8, height=(int)8, pixel-aspect-ratio=(fraction)1/1, "
             "framerate=(fraction)2997/100",
-            caps_text(caps_for_frame(meta(proto::Codec::kRaw, proto::PixelFormat::kGray8, 8, 8), 29.97, &st)));
+            caps_text(caps_for_frame(meta(protocol::Codec::kRaw, protocol::PixelFormat::kGray8, 8, 8), 29.97, &st)));
   // A raw frame of a pixel format this element does not know has none.
-  proto::FrameMeta odd = meta(proto::Codec::kRaw, proto::PixelFormat::kRgb8, 8, 8);
-  odd.pixel_format = static_cast<proto::PixelFormat>(77);
+  protocol::FrameMeta odd = meta(protocol::Codec::kRaw, protocol::PixelFormat::kRgb8, 8, 8);
+  odd.pixel_format = static_cast<protocol::PixelFormat>(77);
   EXPECT_EQ(nullptr, caps_for_frame(odd, 0, &st));
   EXPECT_EQ(StatusCode::kBadFormat, st.code());
   // Every caps it makes is within the pad template's.
   GstCaps* tmpl = gst_caps_from_string(DEPTHCUE_GST_SRC_CAPS);
   ASSERT_NE(nullptr, tmpl);
-  for (auto f : {proto::PixelFormat::kRgb8, proto::PixelFormat::kGray8, proto::PixelFormat::kDisparityF32}) {
-    GstCaps* c = caps_for_frame(meta(proto::Codec::kRaw, f, 1920, 1080), 60, &st);
+  for (auto f : {protocol::PixelFormat::kRgb8, protocol::PixelFormat::kGray8, protocol::PixelFormat::kDisparityF32}) {
+    GstCaps* c = caps_for_frame(meta(protocol::Codec::kRaw, f, 1920, 1080), 60, &st);
     EXPECT_TRUE(gst_caps_is_subset(c, tmpl)) << caps_text(gst_caps_ref(c));
     gst_caps_unref(c);
   }
-  GstCaps* j = caps_for_choice(proto::StreamKind::kEnhanced, proto::Codec::kJpeg, 1280, 720, 30);
+  GstCaps* j = caps_for_choice(protocol::StreamKind::kEnhanced, protocol::Codec::kJpeg, 1280, 720, 30);
   EXPECT_TRUE(gst_caps_is_subset(j, tmpl));
   gst_caps_unref(j);
   gst_caps_unref(tmpl);
   EXPECT_EQ("video/x-raw, format=(string)GRAY16_LE",
-            caps_text(caps_for_choice(proto::StreamKind::kDisparity, proto::Codec::kRaw, 0, 0, 0)));
+            caps_text(caps_for_choice(protocol::StreamKind::kDisparity, protocol::Codec::kRaw, 0, 0, 0)));
 }
 
 GstVideoInfo video_info(GstVideoFormat f, int w, int h) {
@@ -147,7 +147,7 @@ GstVideoInfo video_info(GstVideoFormat f, int w, int h) {
 
 TEST(GstFrameCaps, RawRowsWithGStreamersStrideAreHandedOverWithoutACopy) {
   host::Frame f;
-  f.meta = meta(proto::Codec::kRaw, proto::PixelFormat::kRgb8, 4, 3);  // 12-byte rows: GStreamer's stride too
+  f.meta = meta(protocol::Codec::kRaw, protocol::PixelFormat::kRgb8, 4, 3);  // 12-byte rows: GStreamer's stride too
   for (int i = 0; i < 36; ++i) f.payload.push_back(static_cast<std::uint8_t>(i + 1));
   const std::uint8_t* bytes = f.payload.data();
   const GstVideoInfo info = video_info(GST_VIDEO_FORMAT_RGB, 4, 3);
@@ -165,7 +165,7 @@ TEST(GstFrameCaps, RawRowsWithGStreamersStrideAreHandedOverWithoutACopy) {
 
 TEST(GstFrameCaps, RawRowsOfAnotherStrideAreCopiedRowByRow) {
   host::Frame f;
-  f.meta = meta(proto::Codec::kRaw, proto::PixelFormat::kRgb8, 5, 2);  // 15-byte rows; GStreamer's are 16
+  f.meta = meta(protocol::Codec::kRaw, protocol::PixelFormat::kRgb8, 5, 2);  // 15-byte rows; GStreamer's are 16
   for (int i = 0; i < 30; ++i) f.payload.push_back(static_cast<std::uint8_t>(100 + i));
   const GstVideoInfo info = video_info(GST_VIDEO_FORMAT_RGB, 5, 2);
   ASSERT_EQ(16, GST_VIDEO_INFO_PLANE_STRIDE(&info, 0));
@@ -186,7 +186,7 @@ TEST(GstFrameCaps, RawRowsOfAnotherStrideAreCopiedRowByRow) {
 
 TEST(GstFrameCaps, DisparityIsConvertedToGray16LittleEndian) {
   host::Frame f;
-  f.meta = meta(proto::Codec::kRaw, proto::PixelFormat::kDisparityF32, 3, 2);
+  f.meta = meta(protocol::Codec::kRaw, protocol::PixelFormat::kDisparityF32, 3, 2);
   const float d[6] = {0.5f, -1.0f, 100.25f, std::nanf(""), 7.0f, 300.0f};
   f.payload.resize(sizeof d);
   std::memcpy(f.payload.data(), d, sizeof d);
@@ -210,7 +210,7 @@ TEST(GstFrameCaps, DisparityIsConvertedToGray16LittleEndian) {
 
 TEST(GstFrameCaps, AShortPayloadOrAnotherFormatThanNegotiatedIsRefused) {
   host::Frame f;
-  f.meta = meta(proto::Codec::kRaw, proto::PixelFormat::kRgb8, 4, 3);
+  f.meta = meta(protocol::Codec::kRaw, protocol::PixelFormat::kRgb8, 4, 3);
   f.payload.assign(35, 1);
   GstVideoInfo info = video_info(GST_VIDEO_FORMAT_RGB, 4, 3);
   Status st;
@@ -222,14 +222,14 @@ TEST(GstFrameCaps, AShortPayloadOrAnotherFormatThanNegotiatedIsRefused) {
   EXPECT_EQ(nullptr, frame_to_buffer(&f, &info, &st));
   EXPECT_EQ(StatusCode::kInternal, st.code());
   host::Frame j;
-  j.meta = meta(proto::Codec::kJpeg, proto::PixelFormat::kRgb8, 4, 3);
+  j.meta = meta(protocol::Codec::kJpeg, protocol::PixelFormat::kRgb8, 4, 3);
   EXPECT_EQ(nullptr, frame_to_buffer(&j, nullptr, &st));
   EXPECT_EQ(StatusCode::kBadFormat, st.code());
 }
 
 TEST(GstFrameCaps, AJpegIsHandedOverAsItCame) {
   host::Frame f;
-  f.meta = meta(proto::Codec::kJpeg, proto::PixelFormat::kRgb8, 4, 3);
+  f.meta = meta(protocol::Codec::kJpeg, protocol::PixelFormat::kRgb8, 4, 3);
   f.payload = {0xff, 0xd8, 0xff, 0xe0, 0x00, 0xff, 0xd9};
   const std::uint8_t* bytes = f.payload.data();
   Status st;
@@ -277,7 +277,7 @@ TEST(GstSettings, AnUnknownEffectIsRefusedNamingItBounded) {
 }
 
 TEST(GstSettings, LatencyStartsFromTheDevicesPipelineAndRisesToTheAgesSeen) {
-  proto::Statistics s;
+  protocol::Statistics s;
   LatencyTracker t;
   t.reset(s, 20, 4);  // nothing reported: one frame period
   EXPECT_EQ(50'000'000u, t.min_ns());
@@ -305,7 +305,7 @@ TEST(GstSettings, LatencyStartsFromTheDevicesPipelineAndRisesToTheAgesSeen) {
   EXPECT_EQ(51'000'000u, t.min_ns());
   EXPECT_TRUE(t.observe(LatencyTracker::kMaxAgeNs));
   EXPECT_EQ(1'250'000'000u, t.min_ns());
-  t.reset(proto::Statistics(), 0, 4);  // nothing known at all
+  t.reset(protocol::Statistics(), 0, 4);  // nothing known at all
   EXPECT_EQ(0u, t.min_ns());
 }
 

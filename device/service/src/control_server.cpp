@@ -11,8 +11,7 @@
 
 namespace depthcue::device {
 
-namespace proto = depthcue::protocol;
-using proto::MessageType;
+using protocol::MessageType;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
@@ -22,19 +21,19 @@ namespace {
 // so that the close does not reset it (Connection::writer_main's end).
 constexpr milliseconds kCloseLinger{2000};
 
-std::string goodbye_message(proto::ResultCode code, const std::string& text) {
+std::string goodbye_message(protocol::ResultCode code, const std::string& text) {
   v1::Goodbye g;
-  proto::Result r;
+  protocol::Result r;
   r.code = code;
   r.message = text;
-  proto::to_proto(r, g.mutable_reason());
-  return proto::serialize_for_peer(&g);
+  protocol::to_proto(r, g.mutable_reason());
+  return protocol::serialize_for_peer(&g);
 }
 
 class TcpAcceptor final : public StreamAcceptor {
  public:
-  explicit TcpAcceptor(std::unique_ptr<proto::TcpListener> l) : listener_(std::move(l)) {}
-  std::unique_ptr<proto::ByteStream> accept(milliseconds timeout, Status* status) override {
+  explicit TcpAcceptor(std::unique_ptr<protocol::TcpListener> l) : listener_(std::move(l)) {}
+  std::unique_ptr<protocol::ByteStream> accept(milliseconds timeout, Status* status) override {
     return listener_->accept(timeout, status);
   }
   void shutdown() override { listener_->shutdown(); }
@@ -42,7 +41,7 @@ class TcpAcceptor final : public StreamAcceptor {
   bool loopback() const override { return is_loopback_host(listener_->local_endpoint().host); }
 
  private:
-  std::unique_ptr<proto::TcpListener> listener_;
+  std::unique_ptr<protocol::TcpListener> listener_;
 };
 
 // Nothing began within the wait (the idle timeout), not a record cut short.
@@ -52,9 +51,9 @@ bool is_idle_timeout(const Status& s) {
 
 }  // namespace
 
-std::unique_ptr<StreamAcceptor> make_tcp_acceptor(const proto::TcpEndpoint& at, Status* status,
-                                                  proto::TcpEndpoint* bound) {
-  auto l = proto::TcpListener::listen(at, status);
+std::unique_ptr<StreamAcceptor> make_tcp_acceptor(const protocol::TcpEndpoint& at, Status* status,
+                                                  protocol::TcpEndpoint* bound) {
+  auto l = protocol::TcpListener::listen(at, status);
   if (!l) return nullptr;
   if (bound) *bound = l->local_endpoint();
   return std::make_unique<TcpAcceptor>(std::move(l));
@@ -75,9 +74,9 @@ ControlServer::ControlServer(ServerOptions options, StreamHub& hub, RequestHandl
 
 ControlServer::~ControlServer() { stop(); }
 
-Status ControlServer::start(const proto::TcpEndpoint& listen) {
+Status ControlServer::start(const protocol::TcpEndpoint& listen) {
   Status s;
-  proto::TcpEndpoint bound;
+  protocol::TcpEndpoint bound;
   auto a = make_tcp_acceptor(listen, &s, &bound);
   if (!a) return s;
   s = start(std::move(a));
@@ -123,8 +122,8 @@ void ControlServer::stop() {
     std::lock_guard<std::mutex> lock(mu_);
     all = connections_;
   }
-  proto::Result bye;
-  bye.code = proto::ResultCode::kUnavailable;
+  protocol::Result bye;
+  bye.code = protocol::ResultCode::kUnavailable;
   bye.message = "device shutting down";
   for (auto& c : all) c->close(bye);
   const auto deadline = Clock::now() + milliseconds(1500);
@@ -151,8 +150,8 @@ void ControlServer::accept_main(StreamAcceptor& acceptor, bool credentials_requi
     ConnectionSlots::Ticket ticket;
     if (Status admit = slots_.admit(peer_address(stream->peer()), &ticket); !admit.is_ok()) {
       peer_log(spdlog::level::warn, "refusing {}: {}", stream->peer(), admit.message());
-      proto::RecordWriter w(*stream, options_.limits);
-      (void)w.write(MessageType::kGoodbye, goodbye_message(proto::ResultCode::kResourceExhausted, admit.message()),
+      protocol::RecordWriter w(*stream, options_.limits);
+      (void)w.write(MessageType::kGoodbye, goodbye_message(protocol::ResultCode::kResourceExhausted, admit.message()),
                     nullptr, 0, milliseconds(200));
       stream->shutdown();
       continue;
@@ -180,8 +179,8 @@ void ControlServer::reap(bool all) {
   for (auto& c : done) c->join();
 }
 
-void ControlServer::broadcast(const proto::Event& event) {
-  proto::Event e = event;
+void ControlServer::broadcast(const protocol::Event& event) {
+  protocol::Event e = event;
   e.event_sequence = event_sequence_.fetch_add(1) + 1;
   std::vector<std::shared_ptr<Connection>> all;
   {
@@ -190,16 +189,16 @@ void ControlServer::broadcast(const proto::Event& event) {
   }
   // A connection without a role learns nothing, events included.
   for (auto& c : all)
-    if (c->ready() && c->role() != proto::Role::kNone) c->send_event(e);
+    if (c->ready() && c->role() != protocol::Role::kNone) c->send_event(e);
 }
 
-std::vector<proto::ConnectionStatistics> ControlServer::statistics() const {
+std::vector<protocol::ConnectionStatistics> ControlServer::statistics() const {
   std::vector<std::shared_ptr<Connection>> all;
   {
     std::lock_guard<std::mutex> lock(mu_);
     all = connections_;
   }
-  std::vector<proto::ConnectionStatistics> out;
+  std::vector<protocol::ConnectionStatistics> out;
   for (auto& c : all)
     if (!c->finished()) out.push_back(c->statistics());
   return out;
@@ -215,7 +214,7 @@ std::size_t ControlServer::connection_count() const {
 // ===========================================================================
 // Connection
 
-Connection::Connection(std::unique_ptr<proto::ByteStream> stream, const ServerOptions& options, StreamHub& hub,
+Connection::Connection(std::unique_ptr<protocol::ByteStream> stream, const ServerOptions& options, StreamHub& hub,
                        RequestHandler& handler, const HandshakeInfo& handshake, std::uint64_t session_id,
                        std::atomic<std::uint64_t>& event_sequence, ConnectionSlots& slots,
                        ConnectionSlots::Ticket ticket, AuthThrottle& throttle, bool credentials_required)
@@ -233,8 +232,8 @@ Connection::Connection(std::unique_ptr<proto::ByteStream> stream, const ServerOp
       peer_(stream_->peer()) {}
 
 Connection::~Connection() {
-  proto::Result r;
-  r.code = proto::ResultCode::kUnavailable;
+  protocol::Result r;
+  r.code = protocol::ResultCode::kUnavailable;
   r.message = "connection destroyed";
   close(r);
   join();
@@ -256,7 +255,7 @@ std::string Connection::client_name() const {
   return client_name_;
 }
 
-void Connection::close(const proto::Result& reason) {
+void Connection::close(const protocol::Result& reason) {
   std::vector<std::shared_ptr<Subscription>> subs;
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -270,7 +269,7 @@ void Connection::close(const proto::Result& reason) {
   for (auto& s : subs) s->cancel();
 }
 
-void Connection::mark_closing_locked(const proto::Result& reason) {
+void Connection::mark_closing_locked(const protocol::Result& reason) {
   closing_ = true;
   // The goodbye goes out even when the control queue is full.
   control_.push_back({MessageType::kGoodbye, goodbye_message(reason.code, reason.message)});
@@ -279,9 +278,9 @@ void Connection::mark_closing_locked(const proto::Result& reason) {
 
 void Connection::abort() { stream_->shutdown(); }
 
-void Connection::fail(proto::ResultCode code, const std::string& message) {
+void Connection::fail(protocol::ResultCode code, const std::string& message) {
   peer_log(spdlog::level::warn, "[{}] closing: {}", peer_, message);
-  proto::Result r;
+  protocol::Result r;
   r.code = code;
   r.message = message;
   close(r);
@@ -312,8 +311,8 @@ bool Connection::enqueue_control(MessageType type, std::string message) {
       cv_.notify_all();
       return true;
     }
-    proto::Result r;
-    r.code = proto::ResultCode::kResourceExhausted;
+    protocol::Result r;
+    r.code = protocol::ResultCode::kResourceExhausted;
     r.message = control_.size() >= options_.control_queue_records
                     ? "the client does not read: " + std::to_string(options_.control_queue_records) +
                           " control records are waiting"
@@ -327,16 +326,16 @@ bool Connection::enqueue_control(MessageType type, std::string message) {
   return false;
 }
 
-void Connection::send_event(const proto::Event& event) {
+void Connection::send_event(const protocol::Event& event) {
   v1::Event e;
-  proto::to_proto(event, &e);
-  enqueue_control(MessageType::kEvent, proto::serialize_for_peer(&e));
+  protocol::to_proto(event, &e);
+  enqueue_control(MessageType::kEvent, protocol::serialize_for_peer(&e));
 }
 
-void Connection::stream_state_event(std::uint32_t id, proto::StreamKind stream, proto::StreamStateKind state,
+void Connection::stream_state_event(std::uint32_t id, protocol::StreamKind stream, protocol::StreamStateKind state,
                                     const std::string& reason) {
-  proto::Event e;
-  e.kind = proto::Event::Kind::kStreamState;
+  protocol::Event e;
+  e.kind = protocol::Event::Kind::kStreamState;
   e.subscription_id = id;
   e.stream = stream;
   e.state = state;
@@ -348,7 +347,7 @@ void Connection::stream_state_event(std::uint32_t id, proto::StreamKind stream, 
   send_event(e);
 }
 
-Status Connection::subscribe(const proto::SubscribeOptions& options, std::uint32_t* id, std::string* field) {
+Status Connection::subscribe(const protocol::SubscribeOptions& options, std::uint32_t* id, std::string* field) {
   std::shared_ptr<Subscription> s;
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -367,15 +366,16 @@ Status Connection::subscribe(const proto::SubscribeOptions& options, std::uint32
         c->cv_.notify_all();
       }
     };
-    const proto::StreamKind kind = options.stream;
-    auto on_state = [weak, sid, kind](proto::StreamStateKind st, const std::string& why) {
+    const protocol::StreamKind kind = options.stream;
+    auto on_state = [weak, sid, kind](protocol::StreamStateKind st, const std::string& why) {
       if (auto c = weak.lock()) c->stream_state_event(sid, kind, st, why);
     };
     s = std::make_shared<Subscription>(sid, options, wake, on_state, hub_.accounting());
   }
   // The hub's cap on distinct encodings (outside this connection's lock: the hub's lock comes first).
   if (Status r = hub_.reserve(s, options_.max_jpeg_outputs, options_.max_h264_outputs); !r.is_ok()) {
-    if (field) *field = options.codec == proto::Codec::kH264 ? "subscribe.h264_bitrate_kbps" : "subscribe.jpeg_quality";
+    if (field)
+      *field = options.codec == protocol::Codec::kH264 ? "subscribe.h264_bitrate_kbps" : "subscribe.jpeg_quality";
     return r;
   }
   {
@@ -401,7 +401,7 @@ void Connection::activate_pending() {
   for (auto& s : pending) {
     // STARTED first: while the camera is lost, add() tells STALLED and offers the
     // last frame marked stale.
-    stream_state_event(s->id(), s->options().stream, proto::StreamStateKind::kStarted, "");
+    stream_state_event(s->id(), s->options().stream, protocol::StreamStateKind::kStarted, "");
     hub_.add(s);
   }
 }
@@ -419,12 +419,12 @@ Status Connection::unsubscribe(std::uint32_t id) {
   }
   s->cancel();
   hub_.remove(s.get());
-  stream_state_event(id, s->options().stream, proto::StreamStateKind::kStopped, "unsubscribed");
+  stream_state_event(id, s->options().stream, protocol::StreamStateKind::kStopped, "unsubscribed");
   return Status::ok();
 }
 
-proto::ConnectionStatistics Connection::statistics() const {
-  proto::ConnectionStatistics c;
+protocol::ConnectionStatistics Connection::statistics() const {
+  protocol::ConnectionStatistics c;
   c.peer = peer_;
   c.connected_s = std::chrono::duration<double>(Clock::now() - connected_at_).count();
   std::lock_guard<std::mutex> lock(mu_);
@@ -437,70 +437,70 @@ proto::ConnectionStatistics Connection::statistics() const {
   return c;
 }
 
-bool Connection::read_handshake(proto::RecordReader& reader) {
+bool Connection::read_handshake(protocol::RecordReader& reader) {
   // The whole handshake (HELLO, and with credentials AUTH_RESPONSE) within the
   // handshake timeout of the accept (or the idle timeout, if shorter), however
   // its bytes come.
   const milliseconds hs = std::min(options_.handshake_timeout, options_.idle_timeout);
   reader.set_deadline(connected_at_ + hs);
   const std::string no_hello = "no complete HELLO within " + std::to_string(hs.count()) + " ms (handshake timeout)";
-  proto::RecordHeader h;
+  protocol::RecordHeader h;
   bool closed = false;
   Status s = reader.read_header(&h, hs, &closed);
   if (closed) return false;
   if (!s.is_ok()) {
-    fail(s.code() == StatusCode::kTimeout ? proto::ResultCode::kTimeout : proto::ResultCode::kBadFormat,
+    fail(s.code() == StatusCode::kTimeout ? protocol::ResultCode::kTimeout : protocol::ResultCode::kBadFormat,
          s.code() == StatusCode::kTimeout ? no_hello : s.message());
     return false;
   }
   if (h.type != MessageType::kHello) {
-    fail(proto::ResultCode::kFailedPrecondition,
-         std::string("the first record must be HELLO, got ") + proto::to_string(h.type));
+    fail(protocol::ResultCode::kFailedPrecondition,
+         std::string("the first record must be HELLO, got ") + protocol::to_string(h.type));
     return false;
   }
   std::string msg;
   s = reader.read_message(h, &msg, hs);
   if (!s.is_ok()) {
-    fail(s.code() == StatusCode::kTimeout ? proto::ResultCode::kTimeout : proto::ResultCode::kBadFormat,
+    fail(s.code() == StatusCode::kTimeout ? protocol::ResultCode::kTimeout : protocol::ResultCode::kBadFormat,
          s.code() == StatusCode::kTimeout ? no_hello : s.message());
     return false;
   }
   v1::Hello hello;
   if (!hello.ParseFromString(msg)) {
-    fail(proto::ResultCode::kBadFormat, "HELLO message does not parse");
+    fail(protocol::ResultCode::kBadFormat, "HELLO message does not parse");
     return false;
   }
   v1::HelloReply reply;
-  reply.set_protocol_major(proto::kProtocolMajor);
-  reply.set_protocol_minor(proto::kProtocolMinor);
-  proto::to_proto(handshake_.capabilities, reply.mutable_capabilities());
+  reply.set_protocol_major(protocol::kProtocolMajor);
+  reply.set_protocol_minor(protocol::kProtocolMinor);
+  protocol::to_proto(handshake_.capabilities, reply.mutable_capabilities());
   reply.set_heartbeat_interval_ms(static_cast<std::uint32_t>(options_.heartbeat_interval.count()));
   reply.set_idle_timeout_ms(static_cast<std::uint32_t>(options_.idle_timeout.count()));
   reply.set_session_id(session_id_);
   reply.set_credentials_required(credentials_required_);
-  Status v = proto::check_peer_version(hello.protocol_major(), hello.protocol_minor());
-  proto::Result r;
+  Status v = protocol::check_peer_version(hello.protocol_major(), hello.protocol_minor());
+  protocol::Result r;
   if (!v.is_ok()) {
-    r.code = proto::ResultCode::kVersionMismatch;
+    r.code = protocol::ResultCode::kVersionMismatch;
     r.message = v.message();
     r.field = "hello.protocol_major";
   }
   // The role: by the credentials, or the listener's for a connection without them.
-  proto::Role role = credentials_required_ ? proto::Role::kNone : proto::Role::kInstaller;
+  protocol::Role role = credentials_required_ ? protocol::Role::kNone : protocol::Role::kInstaller;
   std::string device_proof;
   if (v.is_ok() && hello.has_auth() &&
       !authenticate(reader, hello.auth(), hs - std::chrono::duration_cast<milliseconds>(Clock::now() - connected_at_),
                     &role, &device_proof, &r)) {
-    if (r.code == proto::ResultCode::kTimeout) {  // no AUTH_RESPONSE: like no HELLO
+    if (r.code == protocol::ResultCode::kTimeout) {  // no AUTH_RESPONSE: like no HELLO
       fail(r.code, r.message);
       return false;
     }
-    proto::to_proto(r, reply.mutable_result());
-    reply.set_role(proto::to_string(proto::Role::kNone));
-    proto::DeviceIdentity anonymous;
+    protocol::to_proto(r, reply.mutable_result());
+    reply.set_role(protocol::to_string(protocol::Role::kNone));
+    protocol::DeviceIdentity anonymous;
     anonymous.model = handshake_.identity.model;
-    proto::to_proto(anonymous, reply.mutable_identity());
-    enqueue_control(MessageType::kHelloReply, proto::serialize_for_peer(&reply));
+    protocol::to_proto(anonymous, reply.mutable_identity());
+    enqueue_control(MessageType::kHelloReply, protocol::serialize_for_peer(&reply));
     fail(r.code, r.message);
     return false;
   }
@@ -509,115 +509,116 @@ bool Connection::read_handshake(proto::RecordReader& reader) {
   Status slot;
   if (v.is_ok()) {
     std::lock_guard<std::mutex> lock(mu_);
-    slot = slots_.establish(&ticket_, proto::to_string(role));
+    slot = slots_.establish(&ticket_, protocol::to_string(role));
   }
   if (!slot.is_ok()) {
-    r.code = proto::ResultCode::kResourceExhausted;
+    r.code = protocol::ResultCode::kResourceExhausted;
     r.message = slot.message();
   }
   // A connection without a role learns the model and the name only (as discovery does).
-  proto::DeviceIdentity identity = handshake_.identity;
-  if (role == proto::Role::kNone) identity.serial.clear(), identity.firmware_version.clear();
-  proto::to_proto(identity, reply.mutable_identity());
-  reply.set_role(proto::to_string(role));
+  protocol::DeviceIdentity identity = handshake_.identity;
+  if (role == protocol::Role::kNone) identity.serial.clear(), identity.firmware_version.clear();
+  protocol::to_proto(identity, reply.mutable_identity());
+  reply.set_role(protocol::to_string(role));
   if (!device_proof.empty()) reply.set_device_proof(device_proof);
-  proto::to_proto(r, reply.mutable_result());
-  enqueue_control(MessageType::kHelloReply, proto::serialize_for_peer(&reply));
+  protocol::to_proto(r, reply.mutable_result());
+  enqueue_control(MessageType::kHelloReply, protocol::serialize_for_peer(&reply));
   if (!v.is_ok()) {
-    fail(proto::ResultCode::kVersionMismatch, v.message());
+    fail(protocol::ResultCode::kVersionMismatch, v.message());
     return false;
   }
   if (!slot.is_ok()) {
-    fail(proto::ResultCode::kResourceExhausted, slot.message());
+    fail(protocol::ResultCode::kResourceExhausted, slot.message());
     return false;
   }
   {
     std::lock_guard<std::mutex> lock(mu_);
     // Cut on a character boundary: statistics() sends it to every client.
-    client_name_ = proto::valid_utf8(hello.client_name(), kMaxClientNameBytes);
-    sdk_version_ = proto::valid_utf8(hello.sdk_version(), kMaxSdkVersionBytes);
+    client_name_ = protocol::valid_utf8(hello.client_name(), kMaxClientNameBytes);
+    sdk_version_ = protocol::valid_utf8(hello.sdk_version(), kMaxSdkVersionBytes);
   }
   role_.store(static_cast<int>(role));
   peer_log(spdlog::level::info, "[{}] handshake: {} (SDK {}) speaks protocol {}, role {}{}", peer_, client_name(),
            sdk_version_.empty() ? "unknown" : sdk_version_,
-           proto::version_string(hello.protocol_major(), hello.protocol_minor()), proto::to_string(role),
+           protocol::version_string(hello.protocol_major(), hello.protocol_minor()), protocol::to_string(role),
            hello.has_auth() ? " (key " + hello.auth().key_id() + ")" : "");
   ready_.store(true);
   return true;
 }
 
-bool Connection::authenticate(proto::RecordReader& reader, const v1::HelloAuth& auth, milliseconds timeout,
-                              proto::Role* role, std::string* device_proof, proto::Result* refused) {
+bool Connection::authenticate(protocol::RecordReader& reader, const v1::HelloAuth& auth, milliseconds timeout,
+                              protocol::Role* role, std::string* device_proof, protocol::Result* refused) {
   const std::string addr = peer_address(peer_);
-  auto refuse = [&](proto::ResultCode code, const std::string& text, const std::string& field = {}) {
+  auto refuse = [&](protocol::ResultCode code, const std::string& text, const std::string& field = {}) {
     refused->code = code;
     refused->message = text;
     refused->field = field;
     return false;
   };
-  if (Status t = throttle_.check(addr); !t.is_ok()) return refuse(proto::ResultCode::kPermissionDenied, t.message());
-  if (Status k = proto::check_key_id(auth.key_id()); !k.is_ok()) {
+  if (Status t = throttle_.check(addr); !t.is_ok()) return refuse(protocol::ResultCode::kPermissionDenied, t.message());
+  if (Status k = protocol::check_key_id(auth.key_id()); !k.is_ok()) {
     throttle_.failed(addr);
-    return refuse(proto::ResultCode::kPermissionDenied, "credentials refused: " + k.message(), "hello.auth.key_id");
+    return refuse(protocol::ResultCode::kPermissionDenied, "credentials refused: " + k.message(), "hello.auth.key_id");
   }
-  if (auth.client_nonce().size() != proto::kNonceBytes) {
+  if (auth.client_nonce().size() != protocol::kNonceBytes) {
     throttle_.failed(addr);
-    return refuse(proto::ResultCode::kPermissionDenied,
+    return refuse(protocol::ResultCode::kPermissionDenied,
                   "credentials refused: hello.auth.client_nonce is " + std::to_string(auth.client_nonce().size()) +
-                      " bytes, not " + std::to_string(proto::kNonceBytes),
+                      " bytes, not " + std::to_string(protocol::kNonceBytes),
                   "hello.auth.client_nonce");
   }
   // A fresh nonce of the device's: a proof recorded on another connection is worthless here.
   std::string device_nonce;
-  if (Status rb = proto::random_bytes(proto::kNonceBytes, &device_nonce); !rb.is_ok())
-    return refuse(proto::ResultCode::kInternal, rb.message());
+  if (Status rb = protocol::random_bytes(protocol::kNonceBytes, &device_nonce); !rb.is_ok())
+    return refuse(protocol::ResultCode::kInternal, rb.message());
   v1::AuthChallenge challenge;
   challenge.set_device_nonce(device_nonce);
   challenge.set_session_id(session_id_);
   enqueue_control(MessageType::kAuthChallenge, challenge.SerializeAsString());
   const std::string late = "no AUTH_RESPONSE within the handshake timeout";
-  if (timeout <= milliseconds(0)) return refuse(proto::ResultCode::kTimeout, late);
-  proto::RecordHeader h;
+  if (timeout <= milliseconds(0)) return refuse(protocol::ResultCode::kTimeout, late);
+  protocol::RecordHeader h;
   bool closed = false;
   Status s = reader.read_header(&h, timeout, &closed);
   if (closed || (!s.is_ok() && s.code() == StatusCode::kIoError))
-    return refuse(proto::ResultCode::kTimeout, "closed during the handshake");
-  if (!s.is_ok()) return refuse(proto::ResultCode::kTimeout, s.code() == StatusCode::kTimeout ? late : s.message());
+    return refuse(protocol::ResultCode::kTimeout, "closed during the handshake");
+  if (!s.is_ok()) return refuse(protocol::ResultCode::kTimeout, s.code() == StatusCode::kTimeout ? late : s.message());
   std::string msg;
   if (h.type == MessageType::kAuthResponse) s = reader.read_message(h, &msg, timeout);
-  if (!s.is_ok()) return refuse(proto::ResultCode::kTimeout, s.code() == StatusCode::kTimeout ? late : s.message());
+  if (!s.is_ok()) return refuse(protocol::ResultCode::kTimeout, s.code() == StatusCode::kTimeout ? late : s.message());
   v1::AuthResponse response;
   if (h.type != MessageType::kAuthResponse || !response.ParseFromString(msg)) {
     throttle_.failed(addr);
-    return refuse(proto::ResultCode::kPermissionDenied,
+    return refuse(protocol::ResultCode::kPermissionDenied,
                   std::string("credentials refused: the answer to AUTH_CHALLENGE must be AUTH_RESPONSE, got ") +
-                      proto::to_string(h.type));
+                      protocol::to_string(h.type));
   }
   // The proof is computed and compared whether the key exists or not (a random
   // secret stands in), in constant time: the answer's timing says nothing of
   // which keys exist or how close a guess came.
-  proto::Credential cred;
+  protocol::Credential cred;
   std::string why;
   const bool known = options_.credentials && options_.credentials->find(auth.key_id(), &cred, &why);
   if (!options_.credentials) why = "no credentials are provisioned on this device";
   std::string secret = cred.secret;
-  if (!known && !proto::random_bytes(proto::kSecretBytes, &secret).is_ok()) secret.assign(proto::kSecretBytes, '\0');
-  const std::string expected = proto::auth_proof(secret, proto::ProofSide::kClient, auth.key_id(), auth.client_nonce(),
-                                                 device_nonce, session_id_);
-  const bool good = proto::proofs_equal(expected, response.client_proof()) && known;
+  if (!known && !protocol::random_bytes(protocol::kSecretBytes, &secret).is_ok())
+    secret.assign(protocol::kSecretBytes, '\0');
+  const std::string expected = protocol::auth_proof(secret, protocol::ProofSide::kClient, auth.key_id(),
+                                                    auth.client_nonce(), device_nonce, session_id_);
+  const bool good = protocol::proofs_equal(expected, response.client_proof()) && known;
   if (!good) {
     throttle_.failed(addr);
     peer_log(spdlog::level::warn, "[{}] credentials refused for key {}: {} ({} failed attempts from {})", peer_,
              auth.key_id(), known ? "the proof does not match the key's secret" : why, throttle_.failures(addr), addr);
-    return refuse(proto::ResultCode::kPermissionDenied,
+    return refuse(protocol::ResultCode::kPermissionDenied,
                   "credentials refused: key " + auth.key_id() +
                       " is unknown to this device or the proof does not match its secret (a rotated or revoked "
                       "credential?)");
   }
   throttle_.succeeded(addr);
   *role = cred.role;
-  *device_proof = proto::auth_proof(cred.secret, proto::ProofSide::kDevice, auth.key_id(), auth.client_nonce(),
-                                    device_nonce, session_id_, proto::to_string(cred.role));
+  *device_proof = protocol::auth_proof(cred.secret, protocol::ProofSide::kDevice, auth.key_id(), auth.client_nonce(),
+                                       device_nonce, session_id_, protocol::to_string(cred.role));
   return true;
 }
 
@@ -632,26 +633,26 @@ void Connection::release_slot_if_done(std::atomic<bool>& mine) {
 
 void Connection::read_failed(const Status& s) {
   if (is_idle_timeout(s)) {
-    fail(proto::ResultCode::kTimeout,
+    fail(protocol::ResultCode::kTimeout,
          "nothing received for " + std::to_string(options_.idle_timeout.count()) + " ms (idle timeout)");
   } else if (s.code() == StatusCode::kTimeout) {
-    fail(proto::ResultCode::kTimeout, s.message());  // a record that stopped half-way
+    fail(protocol::ResultCode::kTimeout, s.message());  // a record that stopped half-way
   } else if (s.code() == StatusCode::kIoError) {
     // The peer is gone: nobody to say goodbye to. A record cut short is logged as such.
     if (s.message().find("closed after") != std::string::npos) peer_log(spdlog::level::warn, "[{}] {}", peer_, s.message());
     else peer_log(spdlog::level::info, "[{}] {}", peer_, s.message());
   } else {
-    fail(proto::ResultCode::kBadFormat, s.message());
+    fail(protocol::ResultCode::kBadFormat, s.message());
   }
 }
 
 void Connection::reader_main() {
-  proto::RecordReader reader(*stream_, options_.limits);
+  protocol::RecordReader reader(*stream_, options_.limits);
   reader.set_record_timeout(options_.record_timeout);
   const auto idle_now = [this] { return options_.idle_clock ? options_.idle_clock() : Clock::now(); };
   // The next record's header, or the idle timeout counted on idle_now() from the
   // start of the wait (ServerOptions::idle_clock).
-  const auto next_header = [&](proto::RecordHeader* h, bool* closed) {
+  const auto next_header = [&](protocol::RecordHeader* h, bool* closed) {
     const auto since = idle_now();
     for (;;) {
       const auto left = options_.idle_timeout - std::chrono::duration_cast<milliseconds>(idle_now() - since);
@@ -663,7 +664,7 @@ void Connection::reader_main() {
   };
   if (read_handshake(reader)) {
     for (;;) {
-      proto::RecordHeader h;
+      protocol::RecordHeader h;
       bool closed = false;
       Status s = next_header(&h, &closed);
       {
@@ -690,33 +691,34 @@ void Connection::reader_main() {
         break;
       }
       if (h.type != MessageType::kRequest) {
-        fail(proto::ResultCode::kFailedPrecondition,
-             std::string("a client does not send ") + proto::to_string(h.type) + " records");
+        fail(protocol::ResultCode::kFailedPrecondition,
+             std::string("a client does not send ") + protocol::to_string(h.type) + " records");
         break;
       }
       v1::Request req;
       if (!req.ParseFromString(msg)) {
-        fail(proto::ResultCode::kBadFormat, "REQUEST message does not parse (" + std::to_string(msg.size()) + " bytes)");
+        fail(protocol::ResultCode::kBadFormat,
+             "REQUEST message does not parse (" + std::to_string(msg.size()) + " bytes)");
         break;
       }
       v1::Response resp;
       resp.set_request_id(req.request_id());
       if (req.command_case() == v1::Request::COMMAND_NOT_SET) {
-        proto::Result r;
-        r.code = proto::ResultCode::kInvalidArgument;
+        protocol::Result r;
+        r.code = protocol::ResultCode::kInvalidArgument;
         r.message = "request has no command (unknown to this device, protocol " +
-                    proto::version_string(proto::kProtocolMajor, proto::kProtocolMinor) + ")";
+                    protocol::version_string(protocol::kProtocolMajor, protocol::kProtocolMinor) + ")";
         r.field = "request.command";
-        proto::to_proto(r, resp.mutable_result());
-      } else if (!proto::role_allows(role(), required_role(req))) {
+        protocol::to_proto(r, resp.mutable_result());
+      } else if (!protocol::role_allows(role(), required_role(req))) {
         // Refused before the handler sees it: nothing changes.
         const Status no = role_refusal(req, role());
         peer_log(spdlog::level::info, "[{}] {} refused: {}", peer_, command_name(req), no.message());
-        proto::to_proto(proto::to_result(no, "request.command"), resp.mutable_result());
+        protocol::to_proto(protocol::to_result(no, "request.command"), resp.mutable_result());
       } else {
         handler_.handle(req, *this, &resp);
       }
-      if (!enqueue_control(MessageType::kResponse, proto::serialize_for_peer(&resp))) break;
+      if (!enqueue_control(MessageType::kResponse, protocol::serialize_for_peer(&resp))) break;
       activate_pending();
     }
   }
@@ -750,7 +752,7 @@ void Connection::reader_main() {
 }
 
 void Connection::writer_main() {
-  proto::RecordWriter writer(*stream_, options_.limits);
+  protocol::RecordWriter writer(*stream_, options_.limits);
   const std::uint32_t chunk = std::min(options_.frame_chunk_bytes, options_.limits.max_chunk_bytes);
   OutputFramePtr frame;                  // being sent
   std::shared_ptr<Subscription> frame_sub;
@@ -780,14 +782,14 @@ void Connection::writer_main() {
       }
       if (Clock::now() > stall_deadline) {
         if (goodbye) return false;
-        fail(proto::ResultCode::kTimeout, "the client accepted no data for " +
-                                              std::to_string(options_.send_stall_timeout.count()) + " ms");
+        fail(protocol::ResultCode::kTimeout,
+             "the client accepted no data for " + std::to_string(options_.send_stall_timeout.count()) + " ms");
         return false;
       }
     }
     Status s = writer.write(t, msg, p, n, goodbye ? milliseconds(1000) : options_.send_stall_timeout);
     if (!s.is_ok()) {
-      if (s.code() == StatusCode::kTimeout) fail(proto::ResultCode::kTimeout, s.message());
+      if (s.code() == StatusCode::kTimeout) fail(protocol::ResultCode::kTimeout, s.message());
       else peer_log(spdlog::level::info, "[{}] send: {}", peer_, s.message());
       return false;
     }
@@ -845,15 +847,15 @@ void Connection::writer_main() {
       const std::size_t total = frame->payload.size();
       const std::size_t n = std::min<std::size_t>(chunk, total - frame_offset);
       if (frame_offset == 0) {
-        proto::FrameMeta m = frame->meta;
+        protocol::FrameMeta m = frame->meta;
         m.subscription_id = frame_sub->id();
         m.subscription_dropped_frames = frame_sub->dropped();
         m.send_time_unix_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                                   std::chrono::system_clock::now().time_since_epoch())
                                   .count();
         v1::FrameHeader hdr;
-        proto::to_proto(m, &hdr);
-        ok = write_record(MessageType::kFrame, proto::serialize_for_peer(&hdr), frame->payload.data(), n);
+        protocol::to_proto(m, &hdr);
+        ok = write_record(MessageType::kFrame, protocol::serialize_for_peer(&hdr), frame->payload.data(), n);
       } else {
         ok = write_record(MessageType::kFrameData, std::string(), frame->payload.data() + frame_offset, n);
       }
@@ -871,7 +873,7 @@ void Connection::writer_main() {
           }
           frame_sub->cancel();
           hub_.remove(frame_sub.get());
-          stream_state_event(id, kind, proto::StreamStateKind::kEnded, "max_frames delivered");
+          stream_state_event(id, kind, protocol::StreamStateKind::kEnded, "max_frames delivered");
         }
         frame.reset();
         frame_sub.reset();

@@ -20,9 +20,7 @@ GST_DEBUG_CATEGORY_STATIC(depthcue_src_debug);
 
 namespace {
 
-namespace dc = depthcue;
-namespace proto = depthcue::protocol;
-namespace host = depthcue::host;
+using namespace depthcue;
 
 constexpr const char* kDefaultUri = "tcp://127.0.0.1:7530";
 /// Frames the SDK keeps for the element (latest wins): few, for a display's latency.
@@ -125,7 +123,7 @@ struct State {
   GstCaps* caps = nullptr;  // the caps of the last frame pushed
   GstVideoInfo info;
   bool raw = false;
-  proto::FrameMeta caps_meta;  // the format fields that made `caps`
+  protocol::FrameMeta caps_meta;  // the format fields that made `caps`
   double fps = 0;
   depthcue::gst::ExposureTimestamps stamps;
   depthcue::gst::LatencyTracker latency;
@@ -145,13 +143,13 @@ std::int64_t host_unix_now_ns() {
       .count();
 }
 
-gint resource_code(const dc::Status& s) {
+gint resource_code(const Status& s) {
   switch (s.code()) {
-    case dc::StatusCode::kPermissionDenied: return GST_RESOURCE_ERROR_NOT_AUTHORIZED;
-    case dc::StatusCode::kInvalidArgument: return GST_RESOURCE_ERROR_SETTINGS;
-    case dc::StatusCode::kNotFound: return GST_RESOURCE_ERROR_NOT_FOUND;
-    case dc::StatusCode::kUnavailable:
-    case dc::StatusCode::kTimeout: return GST_RESOURCE_ERROR_OPEN_READ;
+    case StatusCode::kPermissionDenied: return GST_RESOURCE_ERROR_NOT_AUTHORIZED;
+    case StatusCode::kInvalidArgument: return GST_RESOURCE_ERROR_SETTINGS;
+    case StatusCode::kNotFound: return GST_RESOURCE_ERROR_NOT_FOUND;
+    case StatusCode::kUnavailable:
+    case StatusCode::kTimeout: return GST_RESOURCE_ERROR_OPEN_READ;
     default: return GST_RESOURCE_ERROR_FAILED;
   }
 }
@@ -182,20 +180,20 @@ void post(GstDepthcueSrc* src, GstMessageType type, GQuark domain, gint code, co
                                         __LINE__, details);
 }
 
-void post_status_error(GstDepthcueSrc* src, const dc::Status& s, const std::string& uri, const char* event) {
+void post_status_error(GstDepthcueSrc* src, const Status& s, const std::string& uri, const char* event) {
   post(src, GST_MESSAGE_ERROR, GST_RESOURCE_ERROR, resource_code(s), s.message(), "depthcue camera " + uri, event,
        s.to_string());
 }
 
 // focus-m and effects on a connected device, as one update each; the first refusal.
-dc::Status apply_controls(host::Device* dev, double focus_m, const std::string& effects) {
+Status apply_controls(host::Device* dev, double focus_m, const std::string& effects) {
   std::vector<std::string> assignments;
-  if (dc::Status s = depthcue::gst::effects_assignments(effects, &assignments); !s.is_ok()) return s;
+  if (Status s = depthcue::gst::effects_assignments(effects, &assignments); !s.is_ok()) return s;
   if (focus_m >= 0)
-    if (dc::Status s = dev->set_focus_distance_m(static_cast<float>(focus_m)); !s.is_ok()) return s;
+    if (Status s = dev->set_focus_distance_m(static_cast<float>(focus_m)); !s.is_ok()) return s;
   if (!assignments.empty())
-    if (dc::Status s = dev->set(assignments); !s.is_ok()) return s;
-  return dc::Status::ok();
+    if (Status s = dev->set(assignments); !s.is_ok()) return s;
+  return Status::ok();
 }
 
 void on_connection(GstDepthcueSrc* src, const std::string& uri, host::ConnectionState st, const std::string& why) {
@@ -219,8 +217,8 @@ void on_connection(GstDepthcueSrc* src, const std::string& uri, host::Connection
   }
 }
 
-void on_event(GstDepthcueSrc* src, const proto::Event& e) {
-  using K = proto::Event::Kind;
+void on_event(GstDepthcueSrc* src, const protocol::Event& e) {
+  using K = protocol::Event::Kind;
   const char* name = nullptr;
   switch (e.kind) {
     case K::kCameraLost: name = "camera-lost"; break;
@@ -280,7 +278,7 @@ void set_property(GObject* object, guint id, const GValue* value, GParamSpec* ps
   if (dev && control) {
     // Applied now, outside the lock (a request to the device); a refusal is a
     // WARNING: the stream goes on with the device's settings.
-    const dc::Status st = apply_controls(dev.get(), focus, effects);
+    const Status st = apply_controls(dev.get(), focus, effects);
     if (!st.is_ok())
       post(src, GST_MESSAGE_WARNING, GST_RESOURCE_ERROR, resource_code(st), st.message(), "depthcue camera " + uri,
            "setting-refused", st.to_string());
@@ -322,27 +320,27 @@ gboolean src_start(GstBaseSrc* bs) {
     std::lock_guard<std::mutex> lock(s->mu);
     o = s->settings;
   }
-  proto::SubscribeOptions so;
-  if (dc::Status st = proto::parse_stream_kind(stream_name(o.stream), &so.stream); !st.is_ok()) {
+  protocol::SubscribeOptions so;
+  if (Status st = protocol::parse_stream_kind(stream_name(o.stream), &so.stream); !st.is_ok()) {
     post_status_error(src, st, o.uri, "bad-setting");
     return FALSE;
   }
-  if (dc::Status st = proto::parse_codec(codec_name(o.codec), &so.codec); !st.is_ok()) {
+  if (Status st = protocol::parse_codec(codec_name(o.codec), &so.codec); !st.is_ok()) {
     post(src, GST_MESSAGE_ERROR, GST_RESOURCE_ERROR, GST_RESOURCE_ERROR_SETTINGS,
          std::string("codec ") + codec_name(o.codec) + " is not supported by this host SDK: " + st.message(), {},
          "bad-setting", st.to_string());
     return FALSE;
   }
-  so.jpeg_quality = so.codec == proto::Codec::kJpeg ? o.jpeg_quality : 0;
+  so.jpeg_quality = so.codec == protocol::Codec::kJpeg ? o.jpeg_quality : 0;
   so.max_rate_fps = static_cast<float>(o.max_rate_fps);
   std::string field;
-  if (dc::Status st = proto::normalise(&so, &field); !st.is_ok()) {
+  if (Status st = protocol::normalise(&so, &field); !st.is_ok()) {
     post_status_error(src, st, o.uri, "bad-setting");
     return FALSE;
   }
   // focus-m and effects are checked before connecting, so a typo costs no connection.
   std::vector<std::string> effects;
-  if (dc::Status st = depthcue::gst::effects_assignments(o.effects, &effects); !st.is_ok()) {
+  if (Status st = depthcue::gst::effects_assignments(o.effects, &effects); !st.is_ok()) {
     post_status_error(src, st, o.uri, "bad-setting");
     return FALSE;
   }
@@ -354,18 +352,19 @@ gboolean src_start(GstBaseSrc* bs) {
   co.credentials_file = o.credentials_file;
   if (co.credentials_file.empty())
     if (const char* env = std::getenv("DEPTHCUE_CREDENTIALS")) co.credentials_file = env;
-  dc::Status st;
+  Status st;
   std::unique_ptr<host::Device> dev = host::Device::connect(o.uri, co, &st);
   if (!dev) {
     post_status_error(src, st, o.uri, "connect-failed");
     return FALSE;
   }
-  const proto::DeviceInfo info = dev->info();
+  const protocol::DeviceInfo info = dev->info();
   if (!info.capabilities.codecs.empty() && !info.capabilities.has_codec(so.codec)) {
     std::string offered;
-    for (proto::Codec c : info.capabilities.codecs) offered += std::string(offered.empty() ? "" : ", ") + proto::to_string(c);
+    for (protocol::Codec c : info.capabilities.codecs)
+      offered += std::string(offered.empty() ? "" : ", ") + protocol::to_string(c);
     post(src, GST_MESSAGE_ERROR, GST_RESOURCE_ERROR, GST_RESOURCE_ERROR_SETTINGS,
-         std::string("the depthcue camera at ") + o.uri + " does not offer codec " + proto::to_string(so.codec) +
+         std::string("the depthcue camera at ") + o.uri + " does not offer codec " + protocol::to_string(so.codec) +
              " (it offers " + offered + ")",
          {}, "bad-setting");
     return FALSE;
@@ -374,13 +373,14 @@ gboolean src_start(GstBaseSrc* bs) {
     post_status_error(src, st, o.uri, "setting-refused");
     return FALSE;
   }
-  proto::Statistics stats;
-  if (!dev->get_statistics(&stats).is_ok()) stats = proto::Statistics();  // the latency falls back to the frame period
+  protocol::Statistics stats;
+  // Without statistics the latency falls back to the frame period.
+  if (!dev->get_statistics(&stats).is_ok()) stats = protocol::Statistics();
 
   double fps = info.nominal_fps;
   if (so.max_rate_fps > 0 && (fps <= 0 || so.max_rate_fps < fps)) fps = so.max_rate_fps;
 
-  const int host_queue = so.codec == proto::Codec::kH264 ? kHostQueueAccessUnits : kHostQueueFrames;
+  const int host_queue = so.codec == protocol::Codec::kH264 ? kHostQueueAccessUnits : kHostQueueFrames;
   auto sub = dev->subscribe(so, &st, host_queue);
   if (!sub) {
     post_status_error(src, st, o.uri, "subscribe-failed");
@@ -393,7 +393,7 @@ gboolean src_start(GstBaseSrc* bs) {
     std::lock_guard<std::mutex> lock(target->mu);
     if (target->src) on_connection(target->src, uri, cs, why);
   });
-  dev->set_event_callback([target](const proto::Event& e) {
+  dev->set_event_callback([target](const protocol::Event& e) {
     std::lock_guard<std::mutex> lock(target->mu);
     if (target->src) on_event(target->src, e);
   });
@@ -409,7 +409,7 @@ gboolean src_start(GstBaseSrc* bs) {
   s->caps = nullptr;
   s->sub = std::move(sub);
   GST_INFO_OBJECT(src, "connected to %s (%s, %dx%d at %.2f fps, role %s); %s %s; latency %.1f ms", uri.c_str(),
-                  info.identity.model.c_str(), info.width_px, info.height_px, fps, proto::to_string(dev->role()),
+                  info.identity.model.c_str(), info.width_px, info.height_px, fps, protocol::to_string(dev->role()),
                   stream_name(o.stream), codec_name(o.codec), s->latency.min_ns() / 1e6);
   std::lock_guard<std::mutex> lock(s->mu);
   s->device = std::shared_ptr<host::Device>(dev.release());
@@ -482,14 +482,14 @@ GstCaps* src_get_caps(GstBaseSrc* bs, GstCaps* filter) {
       o = s->settings;
       dev = s->device;
     }
-    proto::StreamKind stream;
-    proto::Codec codec;
-    if (proto::parse_stream_kind(stream_name(o.stream), &stream).is_ok() &&
-        proto::parse_codec(codec_name(o.codec), &codec).is_ok()) {
+    protocol::StreamKind stream;
+    protocol::Codec codec;
+    if (protocol::parse_stream_kind(stream_name(o.stream), &stream).is_ok() &&
+        protocol::parse_codec(codec_name(o.codec), &codec).is_ok()) {
       int w = 0, h = 0;
       double fps = 0;
       if (dev) {
-        const proto::DeviceInfo info = dev->info();
+        const protocol::DeviceInfo info = dev->info();
         w = info.width_px;
         h = info.height_px;
         fps = info.nominal_fps;
@@ -520,7 +520,7 @@ gboolean src_query(GstBaseSrc* bs, GstQuery* query) {
   return GST_BASE_SRC_CLASS(gst_depthcue_src_parent_class)->query(bs, query);
 }
 
-bool same_format(const proto::FrameMeta& a, const proto::FrameMeta& b) {
+bool same_format(const protocol::FrameMeta& a, const protocol::FrameMeta& b) {
   return a.width_px == b.width_px && a.height_px == b.height_px && a.codec == b.codec &&
          a.pixel_format == b.pixel_format;
 }
@@ -589,13 +589,13 @@ GstFlowReturn src_create(GstPushSrc* ps, GstBuffer** out) {
   }
 
   if (!s->caps || !same_format(f.meta, s->caps_meta)) {
-    dc::Status st;
+    Status st;
     GstCaps* caps = depthcue::gst::caps_for_frame(f.meta, s->fps, &st);
     if (!caps) {
       post(src, GST_MESSAGE_ERROR, GST_STREAM_ERROR, GST_STREAM_ERROR_FORMAT, st.message(), {}, "bad-frame");
       return GST_FLOW_NOT_NEGOTIATED;
     }
-    s->raw = f.meta.codec == proto::Codec::kRaw;
+    s->raw = f.meta.codec == protocol::Codec::kRaw;
     if (s->raw && !gst_video_info_from_caps(&s->info, caps)) {
       gst_caps_unref(caps);
       post(src, GST_MESSAGE_ERROR, GST_STREAM_ERROR, GST_STREAM_ERROR_FORMAT, "the frame's raw caps do not parse", {},
@@ -620,8 +620,8 @@ GstFlowReturn src_create(GstPushSrc* ps, GstBuffer** out) {
     s->caps_meta = f.meta;
   }
 
-  const proto::FrameMeta meta = f.meta;  // frame_to_buffer may take the payload
-  dc::Status st;
+  const protocol::FrameMeta meta = f.meta;  // frame_to_buffer may take the payload
+  Status st;
   GstBuffer* buf = depthcue::gst::frame_to_buffer(&f, s->raw ? &s->info : nullptr, &st);
   if (!buf) {
     post(src, GST_MESSAGE_ERROR, GST_STREAM_ERROR, GST_STREAM_ERROR_FORMAT, st.message(), {}, "bad-frame");

@@ -5,7 +5,6 @@
 #include <set>
 
 namespace depthcue::gst {
-namespace proto = depthcue::protocol;
 
 Status effects_assignments(const std::string& text, std::vector<std::string>* out) {
   out->clear();
@@ -20,7 +19,7 @@ Status effects_assignments(const std::string& text, std::vector<std::string>* ou
     }
   }
   if (names.empty()) return Status::ok();
-  const auto& known = proto::effect_names();
+  const auto& known = protocol::effect_names();
   std::string list;
   for (const auto& k : known) list += k + ", ";
   std::set<std::string> on;
@@ -48,7 +47,7 @@ namespace {
 std::uint64_t ms_to_ns(double ms) { return static_cast<std::uint64_t>(std::ceil(ms)) * 1000000ull; }
 }  // namespace
 
-void LatencyTracker::reset(const proto::Statistics& device, double fps, int queued_frames) {
+void LatencyTracker::reset(const protocol::Statistics& device, double fps, int queued_frames) {
   period_ns_ = fps > 0 && std::isfinite(fps) ? static_cast<std::uint64_t>(1e9 / fps) : 0;
   queued_frames_ = queued_frames;
   if (device.exposure_to_sent_p99_ms > 0) min_ns_ = ms_to_ns(device.exposure_to_sent_p99_ms);

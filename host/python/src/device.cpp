@@ -32,7 +32,6 @@
 
 namespace depthcue::python {
 
-namespace proto = depthcue::protocol;
 using std::chrono::milliseconds;
 
 namespace {
@@ -48,7 +47,7 @@ std::string fspath(const py::object& o) {
 class EventQueue {
  public:
   static constexpr std::size_t kMaxEvents = 1024;  // as the SDK's own callback queue: oldest dropped
-  void push(const proto::Event& e) {
+  void push(const protocol::Event& e) {
     std::lock_guard<std::mutex> lock(mu_);
     if (closed_) return;
     if (q_.size() >= kMaxEvents) {
@@ -59,7 +58,7 @@ class EventQueue {
     cv_.notify_all();
   }
   // Waits at most `slice`; true with *out, or false (none, or closed and empty).
-  bool pop(proto::Event* out, milliseconds slice) {
+  bool pop(protocol::Event* out, milliseconds slice) {
     std::unique_lock<std::mutex> lock(mu_);
     cv_.wait_for(lock, slice, [&] { return !q_.empty() || closed_; });
     if (q_.empty()) return false;
@@ -84,7 +83,7 @@ class EventQueue {
  private:
   std::mutex mu_;
   std::condition_variable cv_;
-  std::deque<proto::Event> q_;
+  std::deque<protocol::Event> q_;
   std::uint64_t dropped_ = 0;
   bool closed_ = false;
 };
@@ -233,16 +232,16 @@ std::string value_text(const std::string& path, const py::handle& value) {
 
 /// The assignments of Device.set() and render() ("PATH=VALUE" strings and
 /// {PATH: value} mappings) as one update, parsed as the CLI parses them.
-proto::ConfigUpdate parse_assignments(const py::args& assignments) {
-  proto::ConfigUpdate u;
+protocol::ConfigUpdate parse_assignments(const py::args& assignments) {
+  protocol::ConfigUpdate u;
   for (const auto& a : assignments) {
     if (py::isinstance<py::str>(a)) {
-      check(proto::parse_assignment(a.cast<std::string>(), &u));
+      check(protocol::parse_assignment(a.cast<std::string>(), &u));
     } else if (py::isinstance<py::dict>(a)) {
       for (const auto& kv : a.cast<py::dict>()) {
         if (!py::isinstance<py::str>(kv.first)) throw py::type_error("a configuration path must be a str");
         const std::string path = kv.first.cast<std::string>();
-        check(proto::parse_assignment(path + "=" + value_text(path, kv.second), &u));
+        check(protocol::parse_assignment(path + "=" + value_text(path, kv.second), &u));
       }
     } else {
       throw py::type_error("an assignment is a 'PATH=VALUE' str or a {PATH: value} dict, not " +
@@ -256,7 +255,7 @@ namespace {
 
 namespace pb = google::protobuf;
 
-py::object typed(const py::handle& j, const pb::FieldDescriptor* f, const proto::DeviceConfig& c,
+py::object typed(const py::handle& j, const pb::FieldDescriptor* f, const protocol::DeviceConfig& c,
                  const std::string& path);
 
 // The configuration's JSON (protobuf's mapping, as `depthcue-ctl get --json`
@@ -264,7 +263,7 @@ py::object typed(const py::handle& j, const pb::FieldDescriptor* f, const proto:
 // (JSON prints 5.0 as 5), a 64-bit integer an int (JSON has it as a string), an
 // enumeration the name set() takes ("distance", as get_value_text gives it, not
 // JSON's "FOCUS_MODE_DISTANCE").
-py::object typed_message(const py::handle& j, const pb::Descriptor* d, const proto::DeviceConfig& c,
+py::object typed_message(const py::handle& j, const pb::Descriptor* d, const protocol::DeviceConfig& c,
                          const std::string& prefix) {
   if (!py::isinstance<py::dict>(j)) return py::reinterpret_borrow<py::object>(j);
   py::dict out;
@@ -277,7 +276,7 @@ py::object typed_message(const py::handle& j, const pb::Descriptor* d, const pro
   return std::move(out);
 }
 
-py::object typed_scalar(const py::handle& v, const pb::FieldDescriptor* f, const proto::DeviceConfig& c,
+py::object typed_scalar(const py::handle& v, const pb::FieldDescriptor* f, const protocol::DeviceConfig& c,
                         const std::string& path) {
   switch (f->cpp_type()) {
     case pb::FieldDescriptor::CPPTYPE_FLOAT:
@@ -291,7 +290,7 @@ py::object typed_scalar(const py::handle& v, const pb::FieldDescriptor* f, const
     case pb::FieldDescriptor::CPPTYPE_ENUM:
       if (!f->is_repeated()) {
         std::string text;
-        if (proto::get_value_text(c, path, &text).is_ok()) return py::str(text);
+        if (protocol::get_value_text(c, path, &text).is_ok()) return py::str(text);
       }
       break;
     default:
@@ -300,7 +299,7 @@ py::object typed_scalar(const py::handle& v, const pb::FieldDescriptor* f, const
   return py::reinterpret_borrow<py::object>(v);
 }
 
-py::object typed(const py::handle& j, const pb::FieldDescriptor* f, const proto::DeviceConfig& c,
+py::object typed(const py::handle& j, const pb::FieldDescriptor* f, const protocol::DeviceConfig& c,
                  const std::string& path) {
   const bool message = f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE;
   if (f->is_repeated() && py::isinstance<py::list>(j)) {
@@ -312,15 +311,15 @@ py::object typed(const py::handle& j, const pb::FieldDescriptor* f, const proto:
   return message ? typed_message(j, f->message_type(), c, path) : typed_scalar(j, f, c, path);
 }
 
-py::object config_dict(const proto::DeviceConfig& c) {
-  return typed_message(json_to_python(proto::to_json(c, false)), v1::Configuration::descriptor(), c, "");
+py::object config_dict(const protocol::DeviceConfig& c) {
+  return typed_message(json_to_python(protocol::to_json(c, false)), v1::Configuration::descriptor(), c, "");
 }
 
 // The value at `path` of a configuration (a leaf, a group as a dict, None for
 // an absent calibration); an unknown path raises NotFound naming it.
-py::object value_at(const proto::DeviceConfig& c, const std::string& path) {
+py::object value_at(const protocol::DeviceConfig& c, const std::string& path) {
   std::string text;
-  check(proto::get_value_text(c, path, &text));
+  check(protocol::get_value_text(c, path, &text));
   py::object j = config_dict(c);
   std::size_t start = 0;
   while (start < path.size()) {
@@ -337,33 +336,33 @@ py::object value_at(const proto::DeviceConfig& c, const std::string& path) {
 py::array frame_array(py::object self_obj) {
   PyFrame& self = self_obj.cast<PyFrame&>();
   const host::Frame& f = self.frame;
-  const proto::FrameMeta& m = f.meta;
+  const protocol::FrameMeta& m = f.meta;
   const py::ssize_t h = m.height_px, w = m.width_px;
   py::array a;
-  if (m.codec == proto::Codec::kRaw) {
+  if (m.codec == protocol::Codec::kRaw) {
     const py::ssize_t stride = m.row_stride_bytes;
-    const int bpp = proto::bytes_per_pixel(m.pixel_format);
+    const int bpp = protocol::bytes_per_pixel(m.pixel_format);
     if (h > 0 && static_cast<std::size_t>((h - 1) * stride + w * bpp) > f.payload.size())
       fail(StatusCode::kInternal, "frame " + std::to_string(m.output_sequence) + ": its payload (" +
                                       std::to_string(f.payload.size()) + " bytes) is smaller than its header says");
     void* data = const_cast<std::uint8_t*>(f.payload.data());
     switch (m.pixel_format) {
-      case proto::PixelFormat::kRgb8:
+      case protocol::PixelFormat::kRgb8:
         a = py::array(py::dtype::of<std::uint8_t>(), {h, w, py::ssize_t(3)}, {stride, py::ssize_t(3), py::ssize_t(1)},
                       data, self_obj);
         break;
-      case proto::PixelFormat::kGray8:
+      case protocol::PixelFormat::kGray8:
         a = py::array(py::dtype::of<std::uint8_t>(), {h, w}, {stride, py::ssize_t(1)}, data, self_obj);
         break;
-      case proto::PixelFormat::kDisparityF32:
+      case protocol::PixelFormat::kDisparityF32:
         a = py::array(py::dtype::of<float>(), {h, w}, {stride, py::ssize_t(4)}, data, self_obj);
         break;
     }
   } else {
     // An encoded frame: decoded by the SDK into an image this array then owns.
-    if (m.stream == proto::StreamKind::kDisparity)
-      fail(StatusCode::kInvalidArgument, "a disparity frame is raw only; this one's codec is " +
-                                             std::string(proto::to_string(m.codec)));
+    if (m.stream == protocol::StreamKind::kDisparity)
+      fail(StatusCode::kInvalidArgument,
+           "a disparity frame is raw only; this one's codec is " + std::string(protocol::to_string(m.codec)));
     auto img = std::make_unique<ImageU8>();
     Status s;
     {
@@ -456,7 +455,7 @@ void bind_device(py::module_& m) {
       "One received frame: its header and its bytes. payload gives the bytes as they came (raw "
       "rows, or the JPEG file), to_numpy() (and numpy.asarray(frame)) the image. A Frame owns its "
       "bytes: it and its arrays stay valid after its subscription ended and its device closed.")
-      .def_property_readonly("header", [](PyFrame& f) -> const proto::FrameMeta& { return f.frame.meta; },
+      .def_property_readonly("header", [](PyFrame& f) -> const protocol::FrameMeta& { return f.frame.meta; },
                              py::return_value_policy::reference_internal, "FrameHeader")
       .def_property_readonly(
           "payload",
@@ -511,8 +510,8 @@ void bind_device(py::module_& m) {
           "(disparity). All or nothing; errors name the file.")
       .def("__repr__", [](const PyFrame& f) {
         const auto& h = f.frame.meta;
-        return "Frame(" + std::string(proto::to_string(h.stream)) + " " + std::to_string(h.width_px) + "x" +
-               std::to_string(h.height_px) + " " + proto::to_string(h.codec) + ", capture_sequence " +
+        return "Frame(" + std::string(protocol::to_string(h.stream)) + " " + std::to_string(h.width_px) + "x" +
+               std::to_string(h.height_px) + " " + protocol::to_string(h.codec) + ", capture_sequence " +
                std::to_string(h.capture_sequence) + ", " + std::to_string(f.frame.payload.size()) + " bytes)";
       });
 
@@ -566,8 +565,8 @@ void bind_device(py::module_& m) {
           [](const PySubscription& s) {
             const auto& o = s.sub->options();
             py::dict d;
-            d["stream"] = proto::to_string(o.stream);
-            d["codec"] = proto::to_string(o.codec);
+            d["stream"] = protocol::to_string(o.stream);
+            d["codec"] = protocol::to_string(o.codec);
             d["jpeg_quality"] = o.jpeg_quality;
             d["max_rate_fps"] = o.max_rate_fps;
             d["queue_depth"] = o.queue_depth;
@@ -599,13 +598,14 @@ void bind_device(py::module_& m) {
                              "DeviceInfo as last seen (handshake and get_info at connect and reconnect)")
       .def("get_info",
            [](const PyDevice& self) {
-             proto::DeviceInfo i;
+             protocol::DeviceInfo i;
              call(self, [&](host::Device& d) { return d.get_info(&i); });
              return i;
            },
            "Asks the device now (PermissionDenied for a connection without a role).")
-      .def_property_readonly("role", [](const PyDevice& d) { return std::string(proto::to_string(d.get()->role())); },
-                             "'installer', 'viewer' or 'none': what this connection may do")
+      .def_property_readonly(
+          "role", [](const PyDevice& d) { return std::string(protocol::to_string(d.get()->role())); },
+          "'installer', 'viewer' or 'none': what this connection may do")
       .def_property_readonly("state", [](const PyDevice& d) { return std::string(host::to_string(d.get()->state())); },
                              "'connected', 'reconnecting', 'failed' or 'closed'")
       .def_property_readonly("last_error", [](const PyDevice& d) { return d.get()->last_error(); })
@@ -614,7 +614,7 @@ void bind_device(py::module_& m) {
       .def(
           "get",
           [](const PyDevice& self, const std::string& path) {
-            proto::DeviceConfig c;
+            protocol::DeviceConfig c;
             call(self, [&](host::Device& d) { return d.get_config(&c); });
             if (path.empty()) return config_dict(c);
             return value_at(c, path);
@@ -628,7 +628,7 @@ void bind_device(py::module_& m) {
       .def(
           "get_config",
           [](const PyDevice& self) {
-            proto::DeviceConfig c;
+            protocol::DeviceConfig c;
             std::uint64_t gen = 0;
             call(self, [&](host::Device& d) { return d.get_config(&c, &gen); });
             return py::make_tuple(config_dict(c), gen);
@@ -637,12 +637,12 @@ void bind_device(py::module_& m) {
       .def(
           "set",
           [](const PyDevice& self, const py::args& assignments, std::optional<std::uint64_t> if_generation) {
-            proto::ConfigUpdate u = parse_assignments(assignments);
+            protocol::ConfigUpdate u = parse_assignments(assignments);
             if (u.paths.empty()) fail(StatusCode::kInvalidArgument, "set: no assignment given");
             if (if_generation) u.if_generation = *if_generation;
             std::uint64_t gen = 0;
             std::vector<std::string> changed;
-            proto::DeviceConfig after;
+            protocol::DeviceConfig after;
             call(self, [&](host::Device& d) { return d.set_config(u, &after, &gen, &changed); });
             py::dict r;
             r["generation"] = gen;
@@ -676,7 +676,7 @@ void bind_device(py::module_& m) {
       .def(
           "get_focus",
           [](const PyDevice& self) {
-            proto::FocusStatus f;
+            protocol::FocusStatus f;
             call(self, [&](host::Device& d) { return d.get_focus(&f); });
             return f;
           },
@@ -743,18 +743,18 @@ void bind_device(py::module_& m) {
       .def(
           "statistics",
           [](const PyDevice& self) {
-            proto::Statistics s;
+            protocol::Statistics s;
             call(self, [&](host::Device& d) { return d.get_statistics(&s); });
             return s;
           },
           "The device's Statistics (the GIL is released while waiting for them).")
       .def(
           "next_event",
-          [](PyDevice& self, std::optional<double> timeout_s) -> std::optional<proto::Event> {
+          [](PyDevice& self, std::optional<double> timeout_s) -> std::optional<protocol::Event> {
             if (self.closed())
               fail(StatusCode::kFailedPrecondition, "the device " + self.uri() + " is closed");
             const milliseconds total = timeout_s ? to_ms(*timeout_s, "timeout") : milliseconds(-1);
-            proto::Event e;
+            protocol::Event e;
             bool got = false;
             EventQueue& q = self.events();
             wait_in_slices(total, [&](milliseconds slice) {
@@ -782,9 +782,9 @@ void bind_device(py::module_& m) {
           "subscribe",
           [](const PyDevice& self, const std::string& stream, const std::string& codec, int jpeg_quality,
              float max_rate_fps, int queue_depth, std::uint32_t max_frames, int host_queue_depth) {
-            proto::SubscribeOptions o;
-            check(proto::parse_stream_kind(stream, &o.stream));
-            check(proto::parse_codec(codec, &o.codec));
+            protocol::SubscribeOptions o;
+            check(protocol::parse_stream_kind(stream, &o.stream));
+            check(protocol::parse_codec(codec, &o.codec));
             o.jpeg_quality = jpeg_quality;
             o.max_rate_fps = max_rate_fps;
             o.queue_depth = queue_depth;
@@ -816,10 +816,10 @@ void bind_device(py::module_& m) {
           "snapshot",
           [](const PyDevice& self, const std::string& stream, const std::string& codec, double timeout_s,
              int jpeg_quality) {
-            proto::StreamKind k;
-            proto::Codec c;
-            check(proto::parse_stream_kind(stream, &k));
-            check(proto::parse_codec(codec, &c));
+            protocol::StreamKind k;
+            protocol::Codec c;
+            check(protocol::parse_stream_kind(stream, &k));
+            check(protocol::parse_codec(codec, &c));
             const milliseconds t = to_ms(timeout_s, "timeout");
             auto f = std::make_shared<PyFrame>();
             call(self, [&](host::Device& d) { return d.snapshot(k, c, &f->frame, t, jpeg_quality); });
@@ -861,7 +861,7 @@ void bind_device(py::module_& m) {
           NoGil nogil;
           dev = host::Device::connect(uri, o, &s);
           // Before any event can come: from here on every event is queued.
-          if (dev) dev->set_event_callback([events](const proto::Event& e) { events->push(e); });
+          if (dev) dev->set_event_callback([events](const protocol::Event& e) { events->push(e); });
         }
         if (!dev) check(s.is_ok() ? Status(StatusCode::kInternal, "connect failed") : s);
         return std::make_unique<PyDevice>(std::move(dev), uri, events);
@@ -897,12 +897,12 @@ void bind_device(py::module_& m) {
         if (port < 1 || port > 65535)
           fail(StatusCode::kInvalidArgument, "discover.port = " + std::to_string(port) + " is out of range [1, 65535]");
         const milliseconds wait = to_ms(timeout_s, "timeout");
-        std::vector<proto::DiscoveredDevice> found;
+        std::vector<protocol::DiscoveredDevice> found;
         std::vector<host::UsbCamera> cams;
         Status s, u;
         {
           NoGil nogil;
-          s = proto::discover(addresses, static_cast<std::uint16_t>(port), wait, &found);
+          s = protocol::discover(addresses, static_cast<std::uint16_t>(port), wait, &found);
           if (usb && addresses.empty()) u = host::list_usb_cameras(&cams);
         }
         check(s);
@@ -915,9 +915,10 @@ void bind_device(py::module_& m) {
           r.transport = "tcp";
           r.model = d.identity.model;
           r.name = d.identity.name;
-          r.protocol = proto::version_string(d.protocol_major, d.protocol_minor);
+          r.protocol = protocol::version_string(d.protocol_major, d.protocol_minor);
           r.reply_from = d.reply_from;
-          r.description = d.control_uri + "  " + d.identity.model + "  \"" + d.identity.name + "\"  protocol " + r.protocol;
+          r.description =
+              d.control_uri + "  " + d.identity.model + "  \"" + d.identity.name + "\"  protocol " + r.protocol;
           out.push_back(std::move(r));
         }
         for (const auto& c : cams) {
