@@ -1,6 +1,7 @@
 #include "depthcue/protocol/adapter.h"
 
 #include <gtest/gtest.h>
+#include <google/protobuf/descriptor.h>
 
 #include <cmath>
 #include <limits>
@@ -441,6 +442,25 @@ TEST(Adapter, EventsRoundTrip) {
   EXPECT_NE(std::string::npos, back.describe().find("generation 9"));
   v1::Event none;
   EXPECT_EQ(StatusCode::kBadFormat, from_proto(none, &back).code());
+}
+
+// An event's name is its field in the schema's `oneof kind` where a device sends it,
+// and the SDK's own three are named as the CLI and the Python bindings print them.
+TEST(Adapter, EventKindNamesAreTheSchemaFieldNames) {
+  for (Event::Kind k : {Event::Kind::kCameraLost, Event::Kind::kCameraBack, Event::Kind::kConfigChanged,
+                        Event::Kind::kStreamState, Event::Kind::kProcessingFault,
+                        Event::Kind::kProcessingRecovered}) {
+    Event e;
+    e.kind = k;
+    v1::Event p;
+    to_proto(e, &p);
+    const auto* field = p.GetDescriptor()->FindFieldByNumber(static_cast<int>(p.kind_case()));
+    ASSERT_NE(field, nullptr) << to_string(k);
+    EXPECT_EQ(field->name(), to_string(k));
+  }
+  EXPECT_STREQ("frozen", to_string(Event::Kind::kFrozen));
+  EXPECT_STREQ("late", to_string(Event::Kind::kLate));
+  EXPECT_STREQ("stalled", to_string(Event::Kind::kStalled));
 }
 
 // The frozen / late / fail-safe fields: the content hash (all 64 bits), why a frame

@@ -910,21 +910,6 @@ int cmd_record(const std::string& dir, int frames, const std::string& stream_nam
   return kOk;
 }
 
-const char* event_name(protocol::Event::Kind k) {
-  switch (k) {
-    case protocol::Event::Kind::kCameraLost: return "camera_lost";
-    case protocol::Event::Kind::kCameraBack: return "camera_back";
-    case protocol::Event::Kind::kConfigChanged: return "config_changed";
-    case protocol::Event::Kind::kStreamState: return "stream_state";
-    case protocol::Event::Kind::kProcessingFault: return "processing_fault";
-    case protocol::Event::Kind::kProcessingRecovered: return "processing_recovered";
-    case protocol::Event::Kind::kFrozen: return "frozen";
-    case protocol::Event::Kind::kLate: return "late";
-    case protocol::Event::Kind::kStalled: return "stalled";
-  }
-  return "?";
-}
-
 // Subscribes to a stream and prints every event as it comes: the device's and the
 // SDK's picture watch (frozen, late, stalled), then a summary of the frames.
 int cmd_watch(const std::string& stream_name, double duration_s, const host::PictureWatchOptions& limits,
@@ -954,9 +939,9 @@ int cmd_watch(const std::string& stream_name, double duration_s, const host::Pic
     std::lock_guard<std::mutex> lock(mu);
     const bool watch_kind = e.kind == protocol::Event::Kind::kFrozen || e.kind == protocol::Event::Kind::kLate ||
                             e.kind == protocol::Event::Kind::kStalled;
-    counts[std::string(event_name(e.kind)) + (watch_kind && !e.raised ? "_cleared" : "")]++;
+    counts[std::string(protocol::to_string(e.kind)) + (watch_kind && !e.raised ? "_cleared" : "")]++;
     if (g.json) {
-      json j = {{"event", event_name(e.kind)}, {"t_s", t}, {"time_unix_ns", e.time_unix_ns},
+      json j = {{"event", protocol::to_string(e.kind)}, {"t_s", t}, {"time_unix_ns", e.time_unix_ns},
                 {"description", e.describe()}, {"text", e.text}};
       if (watch_kind) {
         j["raised"] = e.raised;

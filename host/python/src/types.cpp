@@ -15,21 +15,6 @@
 
 namespace depthcue::python {
 
-const char* event_kind_name(protocol::Event::Kind k) {
-  switch (k) {
-    case protocol::Event::Kind::kCameraLost: return "camera_lost";
-    case protocol::Event::Kind::kCameraBack: return "camera_back";
-    case protocol::Event::Kind::kConfigChanged: return "config_changed";
-    case protocol::Event::Kind::kStreamState: return "stream_state";
-    case protocol::Event::Kind::kProcessingFault: return "processing_fault";
-    case protocol::Event::Kind::kProcessingRecovered: return "processing_recovered";
-    case protocol::Event::Kind::kFrozen: return "frozen";
-    case protocol::Event::Kind::kLate: return "late";
-    case protocol::Event::Kind::kStalled: return "stalled";
-  }
-  return "unknown";
-}
-
 py::object json_to_python(const std::string& json) {
   return py::module_::import("json").attr("loads")(json);  // the import is a lookup in sys.modules
 }
@@ -204,7 +189,7 @@ void bind_types(py::module_& m) {
                 "An event: from the device (camera_lost, camera_back, config_changed, stream_state, "
                 "processing_fault, processing_recovered) or from the SDK's picture watch (frozen, late, "
                 "stalled: raised once when each starts and once, with raised False, when it clears).")
-      .def_property_readonly("kind", [](const E& e) { return std::string(event_kind_name(e.kind)); })
+      .def_property_readonly("kind", [](const E& e) { return std::string(protocol::to_string(e.kind)); })
       .def_readonly("event_sequence", &E::event_sequence, "the device's; 0 for the SDK's own events")
       .def_readonly("time_unix_ns", &E::time_unix_ns)
       .def_readonly("text", &E::text)

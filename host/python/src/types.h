@@ -8,8 +8,6 @@
 
 namespace depthcue::python {
 
-/// "camera_lost", "frozen", ... (the CLI's names).
-const char* event_kind_name(protocol::Event::Kind k);
 /// json.loads(json).
 py::object json_to_python(const std::string& json);
 /// The assignments of Device.set() and render(): "PATH=VALUE" strs and {PATH:

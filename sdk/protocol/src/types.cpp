@@ -63,6 +63,20 @@ const char* to_string(StreamStateKind k) {
   }
   return "?";
 }
+const char* to_string(Event::Kind k) {
+  switch (k) {
+    case Event::Kind::kCameraLost: return "camera_lost";
+    case Event::Kind::kCameraBack: return "camera_back";
+    case Event::Kind::kConfigChanged: return "config_changed";
+    case Event::Kind::kStreamState: return "stream_state";
+    case Event::Kind::kProcessingFault: return "processing_fault";
+    case Event::Kind::kProcessingRecovered: return "processing_recovered";
+    case Event::Kind::kFrozen: return "frozen";
+    case Event::Kind::kLate: return "late";
+    case Event::Kind::kStalled: return "stalled";
+  }
+  return "?";
+}
 const char* to_string(ResultCode c) {
   switch (c) {
     case ResultCode::kOk: return "ok";

@@ -378,6 +378,10 @@ struct Event {
   double duration_ms = 0;
   std::string describe() const;      ///< one line for logs and the CLI
 };
+/// "camera_lost", "camera_back", "config_changed", "stream_state", "processing_fault",
+/// "processing_recovered", "frozen", "late", "stalled": the names the CLI's JSON and
+/// the Python bindings give an event.
+const char* to_string(Event::Kind k);
 
 /// A result as the protocol carries it: a code (the protocol has a few more than
 /// StatusCode: generation and version mismatch), a message and the field at fault.
