@@ -3,6 +3,13 @@
 # lost and back; corrupt config files; saves cut short by kill -9), judged by its
 # RSS, fds and threads (docs/BENCHMARKS.md, "Soak"). CTest runs a 60 s version
 # (label soak).
+
+# The network namespace of its own, a library without dependencies: the Aravis
+# loopback tests (tests/capture/aravis) enter theirs with it too.
+add_library(depthcue_loopback_namespace STATIC loopback_namespace.cpp)
+target_include_directories(depthcue_loopback_namespace PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(depthcue_loopback_namespace PRIVATE depthcue_warnings)
+
 if(NOT TARGET depthcue_host OR NOT TARGET depthcued OR NOT TARGET CLI11::CLI11
    OR NOT TARGET nlohmann_json::nlohmann_json)
   message(STATUS "depthcue: skipping depthcue-soak (needs the host SDK, depthcued, CLI11 and nlohmann_json)")
@@ -11,14 +18,14 @@ endif()
 add_library(depthcue_soak_lib STATIC
   child_process.cpp
   growth.cpp
-  loopback_namespace.cpp
   proc_stats.cpp
   raw_client.cpp
   save_kill.cpp
   soak.cpp
   soak_report.cpp)
 target_include_directories(depthcue_soak_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(depthcue_soak_lib PUBLIC depthcue_host depthcue_protocol nlohmann_json::nlohmann_json
+target_link_libraries(depthcue_soak_lib PUBLIC depthcue_host depthcue_protocol depthcue_loopback_namespace
+                                               nlohmann_json::nlohmann_json
                                         PRIVATE depthcue_warnings)
 add_executable(depthcue-soak main.cpp)
 target_link_libraries(depthcue-soak PRIVATE depthcue_soak_lib CLI11::CLI11 depthcue_warnings)

@@ -31,7 +31,7 @@ find_program(DEPTHCUE_ARV_FAKE_GV_CAMERA arv-fake-gv-camera-0.8)
 depthcue_add_gtest(depthcue_capture_aravis_loopback_tests
   SOURCES loopback_env.cpp fake_camera.cpp test_loopback_stream.cpp test_loopback_pair.cpp
           test_loopback_recovery.cpp
-  LIBS depthcue_capture_aravis depthcue_sdk_cv PkgConfig::ARAVIS
+  LIBS depthcue_capture_aravis depthcue_sdk_cv PkgConfig::ARAVIS depthcue_loopback_namespace
   LABELS aravis loopback)
 if(TARGET depthcue_capture_aravis_loopback_tests)
   target_include_directories(depthcue_capture_aravis_loopback_tests PRIVATE ${aravis_src})
@@ -44,7 +44,7 @@ endif()
 if(TARGET depthcue_aravis_frame_source)
   depthcue_add_gtest(depthcue_capture_aravis_source_tests
     SOURCES loopback_env.cpp fake_camera.cpp test_frame_source.cpp
-    LIBS depthcue_frame_sources depthcue_capture_aravis depthcue_sdk_cv PkgConfig::ARAVIS
+    LIBS depthcue_frame_sources depthcue_capture_aravis depthcue_sdk_cv PkgConfig::ARAVIS depthcue_loopback_namespace
     LABELS aravis loopback)
   if(TARGET depthcue_capture_aravis_source_tests)
     target_include_directories(depthcue_capture_aravis_source_tests PRIVATE ${aravis_src})
@@ -56,7 +56,7 @@ if(TARGET depthcue_aravis_frame_source AND TARGET depthcue_device AND TARGET dep
   depthcue_add_gtest(depthcue_capture_aravis_service_tests
     SOURCES loopback_env.cpp fake_camera.cpp test_service_e2e.cpp
     LIBS depthcue_device depthcue_frame_sources depthcue_host depthcue_capture_aravis depthcue_sdk_cv
-         PkgConfig::ARAVIS
+         PkgConfig::ARAVIS depthcue_loopback_namespace
     LABELS aravis loopback)
   if(TARGET depthcue_capture_aravis_service_tests)
     target_include_directories(depthcue_capture_aravis_service_tests PRIVATE ${aravis_src})
