@@ -6,16 +6,10 @@
 #include <cmath>
 #include <limits>
 
+#include "apply_update.h"
+
 namespace depthcue::protocol {
 namespace {
-
-Status apply(const DeviceConfig& cur, const ConfigUpdate& u, DeviceConfig* next, std::string* field,
-             std::vector<std::string>* changed = nullptr) {
-  v1::SetConfigRequest req;
-  to_proto(u, &req);
-  std::vector<std::string> ch;
-  return apply_update(cur, req, next, changed ? changed : &ch, field);
-}
 
 TEST(Adapter, DefaultConfigurationRoundTripsExactly) {
   DeviceConfig c;

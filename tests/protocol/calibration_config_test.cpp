@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "depthcue/protocol/adapter.h"
+#include "apply_update.h"
 
 namespace depthcue::protocol {
 namespace {
@@ -45,13 +46,6 @@ void expect_same(const stereo::StereoCalibration& a, const stereo::StereoCalibra
   EXPECT_EQ(a.translation_m, b.translation_m);
   EXPECT_EQ(a.rectified, b.rectified);
   EXPECT_EQ(a.source, b.source);
-}
-
-Status apply(const DeviceConfig& cur, const ConfigUpdate& u, DeviceConfig* next, std::string* field,
-             std::vector<std::string>* changed) {
-  v1::SetConfigRequest req;
-  to_proto(u, &req);
-  return apply_update(cur, req, next, changed, field);
 }
 
 TEST(CalibrationConfig, RoundTripsThroughTheProtoExactly) {

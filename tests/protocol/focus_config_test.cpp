@@ -8,16 +8,10 @@
 #include <limits>
 
 #include "depthcue/protocol/adapter.h"
+#include "apply_update.h"
 
 namespace depthcue::protocol {
 namespace {
-
-Status apply(const DeviceConfig& cur, const ConfigUpdate& u, DeviceConfig* next, std::string* field) {
-  v1::SetConfigRequest req;
-  to_proto(u, &req);
-  std::vector<std::string> changed;
-  return apply_update(cur, req, next, &changed, field);
-}
 
 TEST(FocusConfig, NearestModeRoiAndSettingsRoundTrip) {
   DeviceConfig c;

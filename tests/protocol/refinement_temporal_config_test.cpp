@@ -11,17 +11,10 @@
 #include <utility>
 
 #include "depthcue/protocol/adapter.h"
+#include "apply_update.h"
 
 namespace depthcue::protocol {
 namespace {
-
-Status apply(const DeviceConfig& cur, const ConfigUpdate& u, DeviceConfig* next, std::string* field,
-             std::vector<std::string>* changed = nullptr) {
-  v1::SetConfigRequest req;
-  to_proto(u, &req);
-  std::vector<std::string> c;
-  return apply_update(cur, req, next, changed ? changed : &c, field);
-}
 
 DeviceConfig non_default() {
   DeviceConfig c;
