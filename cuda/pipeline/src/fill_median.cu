@@ -1,13 +1,13 @@
 // The refined disparity of Refinement::kFillMedian on the GPU (cpu::fill_median,
 // depthcue/fill_median.h), three kernels:
 //
-//   fill_rows_kernel        one block a row: each thread takes a chunk of the row,
-//                           finds its first and last valid pixel, warp scans give
-//                           each chunk the bounds around it (the emulation: one
-//                           loop, scan_chunks), then each thread fills its chunk's
-//                           holes from the nearest valid pixels left and right (the
-//                           farther one inside the row, the one there is at its ends)
-//                           and the row says whether it had a valid pixel;
+//   fill_rows_kernel        one block a row, in tiles of 256 pixels (a pixel a
+//                           thread, so the loads coalesce): a block scan gives
+//                           each pixel the last valid pixel at or left of it, a
+//                           second from the right the first at or right of it,
+//                           and a hole takes the farther of the two inside the
+//                           row, the one there is at its ends (background_fill's
+//                           rule, fill_value); the row says whether it had one;
 //   fill_empty_rows_kernel  a row without a valid pixel copies the nearest row above
 //                           that had one, else the nearest below;
 //   fill_median_kernel      a warp a row segment of 32 pixels: a valid pixel takes
@@ -23,9 +23,10 @@
 // taps at or below it carry half of the weight is one number, however it is
 // searched for).
 //
-// host_emulation.h runs the first two bodies on the CPU, and for the third the
-// same gathering and median_search over the whole window as one lane (the GPU
-// parity tests compare the warp's form with cpu::fill_median bit for bit).
+// host_emulation.h runs the same rules on the CPU: the row fill's scans as one
+// loop each with fill_value, the empty rows' body, and for the median the same
+// gathering and median_search over the whole window as one lane (the GPU parity
+// tests compare the kernels' forms with cpu::fill_median bit for bit).
 #include "cuda_check.h"
 #include "depthcue/cuda/host_emulation.h"
 #include "depthcue/cuda/stages.h"
@@ -51,72 +52,15 @@ struct FillArgs {
   PixelLabD* dc = nullptr;  // c_levels: its d receives D_c
 };
 
-// A hole's value before the next valid pixel to its right is known.
-constexpr float kNoNext = -2.0f;
+// A side without a valid pixel in the row.
+constexpr float kNoValue = -2.0f;
 
-DC_HD int chunk_size(int width) { return (width + kFillThreads - 1) / kFillThreads; }
-
-// Thread t's chunk of row y: its first and last valid index (-1: none).
-DC_HD void chunk_bounds(const FillArgs& a, int y, int t, int* first, int* last) {
-  const int c = chunk_size(a.g.width), x0 = t * c, x1 = x0 + c < a.g.width ? x0 + c : a.g.width;
-  const PixelLabD* row = a.level0 + static_cast<std::ptrdiff_t>(y) * a.g.pitch;
-  *first = -1;
-  *last = -1;
-  for (int x = x0; x < x1; ++x)
-    if (px::is_valid_disparity(row[x].d)) {
-      if (*first < 0) *first = x;
-      *last = x;
-    }
-}
-
-// Fills thread t's chunk given the last valid index before it (prev) and the
-// first after it (next), -1 for none: right to left the next valid value, then
-// left to right the hole's value (background_fill's rule).
-DC_HD void fill_chunk(const FillArgs& a, int y, int t, int prev, int next) {
-  const int c = chunk_size(a.g.width), x0 = t * c, x1 = x0 + c < a.g.width ? x0 + c : a.g.width;
-  const PixelLabD* row = a.level0 + static_cast<std::ptrdiff_t>(y) * a.g.pitch;
-  float* out = a.filled + static_cast<std::ptrdiff_t>(y) * a.g.pitch;
-  float nv = next >= 0 ? row[next].d : kNoNext;
-  for (int x = x1 - 1; x >= x0; --x) {
-    const float d = row[x].d;
-    if (px::is_valid_disparity(d)) {
-      nv = d;
-    } else {
-      out[x] = nv;
-    }
-  }
-  float pv = prev >= 0 ? row[prev].d : kNoNext;
-  for (int x = x0; x < x1; ++x) {
-    const float d = row[x].d;
-    if (px::is_valid_disparity(d)) {
-      out[x] = d;
-      pv = d;
-      continue;
-    }
-    const float n = out[x];
-    if (pv != kNoNext) {
-      out[x] = n != kNoNext ? (pv < n ? pv : n) : pv;
-    } else {
-      out[x] = n != kNoNext ? n : px::kMissing;
-    }
-  }
-}
-
-// The scan over the chunks' bounds in one loop (the host emulation's form of
-// scan_chunks_block): prev[t] = the last valid index before
-// chunk t, next[t] = the first after it (-1: none); returns whether the row has one.
-DC_HD bool scan_chunks(const int* first, const int* last, int* prev, int* next) {
-  int p = -1;
-  for (int t = 0; t < kFillThreads; ++t) {
-    prev[t] = p;
-    if (last[t] >= 0) p = last[t];
-  }
-  int n = -1;
-  for (int t = kFillThreads - 1; t >= 0; --t) {
-    next[t] = n;
-    if (first[t] >= 0) n = first[t];
-  }
-  return p >= 0;
+// A pixel's filled value from its own disparity d and the nearest valid ones to
+// its left and right (kNoValue: none): background_fill's rule.
+DC_HD float fill_value(float d, float left, float right) {
+  if (px::is_valid_disparity(d)) return d;
+  if (left != kNoValue) return right != kNoValue ? (left < right ? left : right) : left;
+  return right != kNoValue ? right : px::kMissing;
 }
 
 // The nearest row with a valid pixel above y, else below; -1 if none.
@@ -128,16 +72,21 @@ DC_HD int source_row(const int* row_has, int height, int y) {
   return -1;
 }
 
+// A slot without a tap: above every tap value (the non-negative floats' bits are
+// at most 0x7F800000), of weight 0.
+constexpr std::uint32_t kEmptySlot = 0xFFFFFFFFu;
+
 // The weighted median of one hole from its taps, spread over the lanes of a warp
 // (N slots a lane) or held by one thread (N the whole window): the smallest
 // ordered value t with S(t) = (the weights of the taps <= t) >= half, in bits.
 // `lo` and `hi` are the least and greatest tap value, S(hi) = total >= half.
 // Each step tests three thresholds at once (their sums are independent, so a
 // warp's three reductions overlap) and keeps the quarter of [lo, hi] that holds
-// t; then lo and hi move onto the least and greatest tap value inside, since t
+// t; then the bound that moved goes onto the nearest tap value inside, since t
 // is a tap value (S only steps there), which ends the search as soon as one
-// value is left. Empty slots weigh 0 and are skipped. Warp gives the sums,
-// minima and maxima over the lanes (the identity for one thread).
+// value is left. Empty slots (kEmptySlot, weight 0) lie above every bound.
+// Warp gives the sums, minima and maxima over the lanes (the identity for one
+// thread).
 template <int N, class Warp>
 DC_HD std::uint32_t median_search(const std::uint32_t* bits, const std::int32_t* wts, std::int32_t half,
                                   std::uint32_t lo, std::uint32_t hi, const Warp& warp) {
@@ -154,8 +103,11 @@ DC_HD std::uint32_t median_search(const std::uint32_t* bits, const std::int32_t*
     s1 = warp.sum(s1);
     s2 = warp.sum(s2);
     s3 = warp.sum(s3);
+    // Which bounds moved: lo stays a tap value while only hi moves, and so on.
+    bool new_lo = true, new_hi = true;
     if (s1 >= half) {
       hi = m1;
+      new_lo = false;
     } else if (s2 >= half) {
       lo = m1 + 1;
       hi = m2;
@@ -164,17 +116,21 @@ DC_HD std::uint32_t median_search(const std::uint32_t* bits, const std::int32_t*
       hi = m3;
     } else {
       lo = m3 + 1;
+      new_hi = false;
     }
     if (lo >= hi) break;
-    std::uint32_t nlo = 0xFFFFFFFFu, nhi = 0;
-    DC_UNROLL
-    for (int k = 0; k < N; ++k) {
-      const bool in = wts[k] > 0 && bits[k] >= lo && bits[k] <= hi;
-      nlo = in && bits[k] < nlo ? bits[k] : nlo;
-      nhi = in && bits[k] > nhi ? bits[k] : nhi;
+    if (new_lo) {
+      std::uint32_t v = kEmptySlot;
+      DC_UNROLL
+      for (int k = 0; k < N; ++k) v = bits[k] >= lo && bits[k] < v ? bits[k] : v;
+      lo = warp.min(v);
     }
-    lo = warp.min(nlo);
-    hi = warp.max(nhi);
+    if (new_hi) {
+      std::uint32_t v = 0;
+      DC_UNROLL
+      for (int k = 0; k < N; ++k) v = bits[k] <= hi && bits[k] > v ? bits[k] : v;
+      hi = warp.max(v);
+    }
   }
   return lo;
 }
@@ -187,43 +143,44 @@ struct OneThread {
 };
 
 // A thread's slots of the window of radius r: slot k is tap first + step * k
-// (row-major, (dy + r) * (2r + 1) + (dx + r)) at offset (dy[k], dx[k]) with
-// space weight sw[k]; a slot past the window gets an offset outside any frame.
-// The same for every hole a thread gathers, so computed once.
-constexpr int kNoTap = 1 << 20;
+// (row-major, (dy + r) * (2r + 1) + (dx + r)), its offset packed as
+// (dy + 128) << 16 | (dx + 128) (the same for every hole a thread gathers, so
+// computed once); a slot past the window gets kNoTap.
+constexpr int kNoTap = -1;
+DC_HD int tap_dy(int off) { return (off >> 16) - 128; }
+DC_HD int tap_dx(int off) { return (off & 0xFFFF) - 128; }
 template <int N>
-DC_HD void slot_taps(const FillArgs& a, int first, int step, int* dy, int* dx, std::int32_t* sw) {
+DC_HD void slot_taps(const FillArgs& a, int first, int step, int* off) {
   const int r = a.radius, side = 2 * r + 1, taps = side * side;
   DC_UNROLL
   for (int k = 0; k < N; ++k) {
     const int t = first + step * k;
-    const bool in = t < taps;
-    dy[k] = in ? t / side - r : kNoTap;
-    dx[k] = in ? t % side - r : kNoTap;
-    sw[k] = in ? a.tables->space[t] : 0;
+    off[k] = t < taps ? (t / side - r + 128) << 16 | (t % side - r + 128) : kNoTap;
   }
 }
 
-// Hole (x, y)'s taps in a thread's slots (slot_taps): a slot outside the frame,
-// on an invalid filled value or of weight 0 weighs 0. Adds the weights to *total
-// and widens [*lo, *hi] over the weighted values.
+// Hole (x, y)'s taps in a thread's slots (slot_taps): a slot outside the window
+// or the frame, on an invalid filled value or of weight 0 is empty (kEmptySlot,
+// weight 0). Adds the weights to *total and widens [*lo, *hi] over the weighted
+// values.
 template <int N>
-DC_HD void gather_taps(const FillArgs& a, int x, int y, const int* dy, const int* dx, const std::int32_t* sw,
-                       std::uint32_t* bits, std::int32_t* wts, std::int32_t* total, std::uint32_t* lo,
-                       std::uint32_t* hi) {
+DC_HD void gather_taps(const FillArgs& a, int x, int y, int first, int step, const int* off, std::uint32_t* bits,
+                       std::int32_t* wts, std::int32_t* total, std::uint32_t* lo, std::uint32_t* hi) {
   const std::ptrdiff_t rs = a.rgb_stride;
   const std::uint8_t* c0 = a.rgb + static_cast<std::ptrdiff_t>(y) * rs + 3 * x;
   const int R = c0[0], G = c0[1], B = c0[2];
   DC_UNROLL
   for (int k = 0; k < N; ++k) {
-    bits[k] = 0;
+    bits[k] = kEmptySlot;
     wts[k] = 0;
-    const int yy = y + dy[k], xx = x + dx[k];
+    if (off[k] == kNoTap) continue;
+    const int yy = y + tap_dy(off[k]), xx = x + tap_dx(off[k]);
     if (yy < 0 || yy >= a.g.height || xx < 0 || xx >= a.g.width) continue;
     const float v = a.filled[static_cast<std::ptrdiff_t>(yy) * a.g.pitch + xx];
     if (!px::is_valid_disparity(v)) continue;
     const std::uint8_t* c = a.rgb + static_cast<std::ptrdiff_t>(yy) * rs + 3 * xx;
-    const std::int32_t wt = px::fill_median_weight(sw[k], a.tables->colour, c[0] - R, c[1] - G, c[2] - B);
+    const std::int32_t wt =
+        px::fill_median_weight(a.tables->space, a.tables->colour, first + step * k, c[0] - R, c[1] - G, c[2] - B);
     if (wt == 0) continue;
     bits[k] = px::ordered_bits(v);
     wts[k] = wt;
@@ -235,62 +192,93 @@ DC_HD void gather_taps(const FillArgs& a, int x, int y, const int* dy, const int
 
 // The host emulation's D_c at (x, y): the whole window in one thread's slots
 // (slot_taps<kFillMedianMaxTaps>(a, 0, 1, ...), tap k in slot k).
-float refined_at(const FillArgs& a, int x, int y, const int* dy, const int* dx, const std::int32_t* sw,
-                 std::uint32_t* bits, std::int32_t* wts) {
+float refined_at(const FillArgs& a, int x, int y, const int* off, std::uint32_t* bits, std::int32_t* wts) {
   const std::ptrdiff_t i = static_cast<std::ptrdiff_t>(y) * a.g.pitch + x;
   const float f = a.filled[i];
   if (px::is_valid_disparity(a.level0[i].d) || !px::is_valid_disparity(f)) return f;
   std::int32_t total = 0;
   std::uint32_t lo = 0xFFFFFFFFu, hi = 0;
-  gather_taps<kFillMedianMaxTaps>(a, x, y, dy, dx, sw, bits, wts, &total, &lo, &hi);
+  gather_taps<kFillMedianMaxTaps>(a, x, y, 0, 1, off, bits, wts, &total, &lo, &hi);
   if (total == 0) return f;
   return px::bits_to_float(
       static_cast<std::int32_t>(median_search<kFillMedianMaxTaps>(bits, wts, total - total / 2, lo, hi, OneThread{})));
 }
 
-// scan_chunks' result for thread t of the block, by warp scans instead of one
-// thread's loop: the valid indices grow with t, so the last valid index before
-// chunk t is the greatest `last` of the chunks before it (-1 is below any), and
-// the first after it the least `first` after it. Returns whether the row has one.
-__device__ bool scan_chunks_block(int t, int first, int last, int* prev, int* next) {
-  constexpr int kWarps = kFillThreads / 32;
-  constexpr int kNone = 0x7FFFFFFF;
-  __shared__ int warp_last[kWarps], warp_first[kWarps];
-  const int lane = t & 31, w = t >> 5;
-  int upto = last;                      // the greatest last of lanes <= this one
-  int from = first >= 0 ? first : kNone;  // the least first of lanes >= this one
+// Block scans of one int a thread, thread order = pixel order: the greatest of
+// threads <= t (prefix) or the least of threads >= t (suffix), and the whole
+// tile's (*all). `agg` is shared scratch of a value a warp.
+constexpr int kFillWarps = kFillThreads / 32;
+__device__ int block_prefix_max(int v, int* agg, int* all) {
+  const int lane = static_cast<int>(threadIdx.x) & 31, w = static_cast<int>(threadIdx.x) >> 5;
   DC_UNROLL
   for (int o = 1; o < 32; o <<= 1) {
-    const int u = __shfl_up_sync(0xFFFFFFFFu, upto, o);
-    const int f = __shfl_down_sync(0xFFFFFFFFu, from, o);
-    if (lane >= o) upto = u > upto ? u : upto;
-    if (lane + o < 32) from = f < from ? f : from;
+    const int u = __shfl_up_sync(0xFFFFFFFFu, v, o);
+    if (lane >= o) v = u > v ? u : v;
   }
-  if (lane == 31) warp_last[w] = upto;
-  if (lane == 0) warp_first[w] = from;
+  if (lane == 31) agg[w] = v;
   __syncthreads();
-  int before = __shfl_up_sync(0xFFFFFFFFu, upto, 1), after = __shfl_down_sync(0xFFFFFFFFu, from, 1);
-  if (lane == 0) before = -1;
-  if (lane == 31) after = kNone;
-  bool any = false;
+  int a = agg[0];
   DC_UNROLL
-  for (int i = 0; i < kWarps; ++i) {
-    if (i < w) before = warp_last[i] > before ? warp_last[i] : before;
-    if (i > w) after = warp_first[i] < after ? warp_first[i] : after;
-    any = any || warp_last[i] >= 0;
+  for (int i = 0; i < kFillWarps; ++i) {
+    if (i < w) v = agg[i] > v ? agg[i] : v;
+    a = agg[i] > a ? agg[i] : a;
   }
-  *prev = before;
-  *next = after == kNone ? -1 : after;
-  return any;
+  __syncthreads();  // agg is written again by the next scan
+  *all = a;
+  return v;
+}
+__device__ int block_suffix_min(int v, int* agg, int* all) {
+  const int lane = static_cast<int>(threadIdx.x) & 31, w = static_cast<int>(threadIdx.x) >> 5;
+  DC_UNROLL
+  for (int o = 1; o < 32; o <<= 1) {
+    const int u = __shfl_down_sync(0xFFFFFFFFu, v, o);
+    if (lane + o < 32) v = u < v ? u : v;
+  }
+  if (lane == 0) agg[w] = v;
+  __syncthreads();
+  int a = agg[0];
+  DC_UNROLL
+  for (int i = 0; i < kFillWarps; ++i) {
+    if (i > w) v = agg[i] < v ? agg[i] : v;
+    a = agg[i] < a ? agg[i] : a;
+  }
+  __syncthreads();
+  *all = a;
+  return v;
 }
 
 __global__ void __launch_bounds__(kFillThreads) fill_rows_kernel(FillArgs a) {
-  const int y = static_cast<int>(blockIdx.x), t = static_cast<int>(threadIdx.x);
-  int first, last, prev, next;
-  chunk_bounds(a, y, t, &first, &last);
-  const bool any = scan_chunks_block(t, first, last, &prev, &next);
-  if (t == 0) a.row_has[y] = any ? 1 : 0;
-  fill_chunk(a, y, t, prev, next);
+  __shared__ int agg[kFillWarps];
+  constexpr int kNone = 0x7FFFFFFF;
+  const int y = static_cast<int>(blockIdx.x), t = static_cast<int>(threadIdx.x), W = a.g.width;
+  const PixelLabD* row = a.level0 + static_cast<std::ptrdiff_t>(y) * a.g.pitch;
+  float* out = a.filled + static_cast<std::ptrdiff_t>(y) * a.g.pitch;
+  // Left to right: the last valid index at or before x (-1: none); its value
+  // goes to out[x] for now.
+  int carry = -1;
+  for (int x0 = 0; x0 < W; x0 += kFillThreads) {
+    const int x = x0 + t;
+    int v = x < W && px::is_valid_disparity(row[x].d) ? x : -1;
+    int tile;
+    v = block_prefix_max(v, agg, &tile);
+    v = v > carry ? v : carry;
+    if (x < W) out[x] = v >= 0 ? row[v].d : kNoValue;
+    carry = tile > carry ? tile : carry;
+  }
+  if (t == 0) a.row_has[y] = carry >= 0 ? 1 : 0;
+  // Right to left, tile by tile (each thread the same pixels as above, so it
+  // reads back only what it wrote): the first valid index at or after x.
+  carry = kNone;
+  for (int x0 = (W - 1) / kFillThreads * kFillThreads; x0 >= 0; x0 -= kFillThreads) {
+    const int x = x0 + t;
+    const float d = x < W ? row[x].d : px::kMissing;
+    int v = x < W && px::is_valid_disparity(d) ? x : kNone;
+    int tile;
+    v = block_suffix_min(v, agg, &tile);
+    v = v < carry ? v : carry;
+    if (x < W) out[x] = fill_value(d, out[x], v != kNone ? row[v].d : kNoValue);
+    carry = tile < carry ? tile : carry;
+  }
 }
 
 __global__ void __launch_bounds__(kFillThreads) fill_empty_rows_kernel(FillArgs a) {
@@ -316,7 +304,7 @@ struct FullWarp {
 // Slots a lane needs for radius r: lane l takes taps l, l + 32, ...
 constexpr int tap_slots(int r) { return ((2 * r + 1) * (2 * r + 1) + 31) / 32; }
 
-// One warp a row segment of 32 pixels (the level kernels' block shape): a valid
+// One warp a row segment of 32 pixels (kMedianRows of them a block): a valid
 // pixel, or a hole without any valid tap value, takes its filled value; then the
 // warp computes each hole's weighted median together, the window's taps spread
 // over the lanes (their values as ordered bits and their weights in registers,
@@ -324,8 +312,21 @@ constexpr int tap_slots(int r) { return ((2 * r + 1) * (2 * r + 1) + 31) / 32; }
 // the total and every search step's sums by warp reductions. The sums are of
 // integers, so the result is px::fill_median_at's bit for bit, and no thread
 // holds a window in local memory or idles while a neighbour's hole is computed.
+// Rows of a block of the median kernel, a warp a row segment. Fewer than the
+// level kernels' 8, so that a warp that finishes early (few holes) is held less
+// by a busy one of its block: the holes are uneven (stereo shadows come in bands
+// of columns). Measured on an H100 at 1080p: 4 rows 1.4 % faster than 8 or 2,
+// 1 row 10 % slower (fewer warps an SM: 32 blocks at most).
+constexpr int kMedianRows = 4;
+constexpr int kMedianThreads = 32 * kMedianRows;
+
+// Blocks an SM keeps of the kernel for kSlots: the registers capped so that 40
+// warps fit where the slots leave room (48 a thread, no spill up to 6 slots),
+// fewer for the larger windows (7 slots: 64 registers, 10: 80).
+constexpr int median_min_blocks(int slots) { return (slots <= 6 ? 40 : (slots <= 7 ? 32 : 24)) / kMedianRows; }
+
 template <int kSlots>
-__global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows) fill_median_kernel(FillArgs a) {
+__global__ void __launch_bounds__(kMedianThreads, median_min_blocks(kSlots)) fill_median_kernel(FillArgs a) {
   const int lane = static_cast<int>(threadIdx.x);
   const int x = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
   const int y = static_cast<int>(blockIdx.y * blockDim.y + threadIdx.y);
@@ -337,9 +338,8 @@ __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows) fill_
   if (inside && !hole) a.dc[i].d = f;
   unsigned holes = __ballot_sync(0xFFFFFFFFu, hole);
   const FullWarp warp;
-  int dy[kSlots], dx[kSlots];
-  std::int32_t sw[kSlots];
-  slot_taps<kSlots>(a, lane, 32, dy, dx, sw);
+  int off[kSlots];
+  slot_taps<kSlots>(a, lane, 32, off);
   while (holes != 0u) {
     const int src = __ffs(holes) - 1;
     holes &= holes - 1u;
@@ -348,7 +348,7 @@ __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows) fill_
     std::int32_t wts[kSlots];
     std::int32_t total = 0;
     std::uint32_t lo = 0xFFFFFFFFu, hi = 0;
-    gather_taps<kSlots>(a, hx, y, dy, dx, sw, bits, wts, &total, &lo, &hi);
+    gather_taps<kSlots>(a, hx, y, lane, 32, off, bits, wts, &total, &lo, &hi);
     total = warp.sum(total);
     float out;
     if (total == 0) {
@@ -363,7 +363,7 @@ __global__ void __launch_bounds__(detail::kLevelCols * detail::kLevelRows) fill_
 
 template <int kSlots>
 void launch_median(const FillArgs& a, cudaStream_t stream) {
-  const dim3 block(detail::kLevelCols, detail::kLevelRows);
+  const dim3 block(32, kMedianRows);
   const dim3 grid((a.g.width + block.x - 1) / block.x, (a.g.height + block.y - 1) / block.y);
   fill_median_kernel<kSlots><<<grid, block, 0, stream>>>(a);
 }
@@ -425,12 +425,23 @@ Status emulation::fill_median(PlaneGeometry g, const PixelLabD* level0, ImageVie
   FillArgs a;
   if (Status s = make_fill_args(g, level0, rgb, tables, tables ? tables->radius : 0, filled, row_has, dc, &a); !s)
     return s;
-  // fill_rows_kernel, block by block: the threads' bounds, the scan (one loop), the chunks.
-  int first[kFillThreads], last[kFillThreads], prev[kFillThreads], next[kFillThreads];
+  // fill_rows_kernel, row by row: the nearest valid value to the left of each
+  // pixel, then to the right, and fill_value (the kernel's scans, one loop each).
   for (int y = 0; y < g.height; ++y) {
-    for (int t = 0; t < kFillThreads; ++t) chunk_bounds(a, y, t, &first[t], &last[t]);
-    row_has[y] = scan_chunks(first, last, prev, next) ? 1 : 0;
-    for (int t = 0; t < kFillThreads; ++t) fill_chunk(a, y, t, prev[t], next[t]);
+    const PixelLabD* row = level0 + static_cast<std::ptrdiff_t>(y) * g.pitch;
+    float* out = filled + static_cast<std::ptrdiff_t>(y) * g.pitch;
+    float left = kNoValue;
+    for (int x = 0; x < g.width; ++x) {
+      if (px::is_valid_disparity(row[x].d)) left = row[x].d;
+      out[x] = left;
+    }
+    row_has[y] = left != kNoValue ? 1 : 0;
+    float right = kNoValue;
+    for (int x = g.width - 1; x >= 0; --x) {
+      const float d = row[x].d;
+      if (px::is_valid_disparity(d)) right = d;
+      out[x] = fill_value(d, out[x], right);
+    }
   }
   // fill_empty_rows_kernel: sources are rows that had a valid pixel, never copied ones.
   for (int y = 0; y < g.height; ++y) {
@@ -440,14 +451,13 @@ Status emulation::fill_median(PlaneGeometry g, const PixelLabD* level0, ImageVie
     for (int x = 0; x < g.width; ++x) out[x] = src >= 0 ? filled[static_cast<std::ptrdiff_t>(src) * g.pitch + x] : px::kMissing;
   }
   // fill_median_kernel.
-  int dy[kFillMedianMaxTaps], dx[kFillMedianMaxTaps];
-  std::int32_t sw[kFillMedianMaxTaps];
-  slot_taps<kFillMedianMaxTaps>(a, 0, 1, dy, dx, sw);
+  int off[kFillMedianMaxTaps];
+  slot_taps<kFillMedianMaxTaps>(a, 0, 1, off);
   std::uint32_t bits[kFillMedianMaxTaps];
   std::int32_t wts[kFillMedianMaxTaps];
   for (int y = 0; y < g.height; ++y)
     for (int x = 0; x < g.width; ++x)
-      dc[static_cast<std::ptrdiff_t>(y) * g.pitch + x].d = refined_at(a, x, y, dy, dx, sw, bits, wts);
+      dc[static_cast<std::ptrdiff_t>(y) * g.pitch + x].d = refined_at(a, x, y, off, bits, wts);
   return Status::ok();
 }
 
