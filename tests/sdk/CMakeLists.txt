@@ -3,7 +3,7 @@
 # everywhere; the real-scene tests need OpenCV to read the PNGs in tests/data.
 depthcue_add_gtest(depthcue_sdk_tests
   SOURCES test_params.cpp test_pixel_formulas.cpp test_atrous.cpp test_disparity_refinement.cpp
-          test_recompose.cpp test_pipeline.cpp test_fill_median.cpp
+          test_recompose.cpp test_pipeline.cpp test_fill_median.cpp test_parse_number.cpp
   LIBS depthcue_sdk depthcue_backends)
 if(DEPTHCUE_HAVE_OPENCV)
   depthcue_add_gtest(depthcue_sdk_real_scene_tests

@@ -1,7 +1,6 @@
 // depthcue-render: option declarations and their checks. See render_options.h.
 #include "render_options.h"
 
-#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -13,6 +12,7 @@
 #include "depthcue/io/cv/disparity_png.h"
 #include "depthcue/io/cv/image_file.h"
 #include "depthcue/io/file.h"
+#include "depthcue/parse_number.h"
 
 namespace depthcue::render {
 namespace {
@@ -52,16 +52,6 @@ std::string parse_effects(const std::string& text, EffectSwitches* e) {
   }
   if (n == 0) return "--effects: empty list; give dof,contrast,usm,desat, a part of it, or none";
   return "";
-}
-
-bool parse_number(const std::string& t, double* v) {
-  if (t.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
-  const double r = std::strtod(t.c_str(), &end);
-  if (end != t.c_str() + t.size() || errno == ERANGE) return false;
-  *v = r;
-  return true;
 }
 
 }  // namespace

@@ -64,6 +64,10 @@ TEST(AravisConfig, BadArgumentsNameTheKey) {
   expect_error("camera=A,colour=red", "unknown key 'colour'");
   expect_error("camera=A,width=12x", "width='12x' is not an integer");
   expect_error("camera=A,fps=fast", "fps='fast' is not a number");
+  expect_error("camera=A,gain=nan", "gain='nan' is not a number");
+  expect_error("camera=A,exposure_us=inf", "exposure_us='inf' is not a number");
+  expect_error("camera=A,fps=30 ", "fps='30 ' is not a number");
+  expect_error("camera=A,width=99999999999999999999", "is not an integer");
   expect_error("camera=A,format=yuv422", "format='yuv422'");
   expect_error("camera=A,trigger=hardware", "trigger='hardware'");
   expect_error("camera=A,resend=sometimes", "resend='sometimes'");

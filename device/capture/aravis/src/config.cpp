@@ -1,10 +1,10 @@
 #include "depthcue/capture/aravis/config.h"
 
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <vector>
+
+#include "depthcue/parse_number.h"
 
 namespace depthcue::capture {
 namespace {
@@ -28,26 +28,6 @@ Status range_double(const char* field, double v, double lo, double hi) {
     return {StatusCode::kInvalidArgument,
             std::string("aravis.") + field + " = " + num(v) + " is out of range [" + num(lo) + ", " + num(hi) + "]"};
   return Status::ok();
-}
-
-bool parse_long(const std::string& s, long long* v) {
-  if (s.empty()) return false;
-  errno = 0;
-  char* end = nullptr;
-  const long long r = std::strtoll(s.c_str(), &end, 10);
-  if (errno != 0 || end == nullptr || *end != '\0') return false;
-  *v = r;
-  return true;
-}
-
-bool parse_double(const std::string& s, double* v) {
-  if (s.empty()) return false;
-  errno = 0;
-  char* end = nullptr;
-  const double r = std::strtod(s.c_str(), &end);
-  if (errno != 0 || end == nullptr || *end != '\0' || !std::isfinite(r)) return false;
-  *v = r;
-  return true;
 }
 
 }  // namespace
@@ -208,7 +188,7 @@ Status parse_aravis_config(const std::string& text, const AravisConfig& defaults
     } else if (key == "width" || key == "height" || key == "packet_size" || key == "socket_buffer" ||
                key == "tolerance_us" || key == "buffers" || key == "loss_timeout_ms" || key == "reconnect_ms" ||
                key == "privilege_wait_ms") {
-      if (!parse_long(value, &n) || n < -(1LL << 31) || n > (1LL << 31) - 1) return bad("an integer");
+      if (!parse_integer(value, &n) || n < -(1LL << 31) || n > (1LL << 31) - 1) return bad("an integer");
       const int v = static_cast<int>(n);
       if (key == "width") c.width_px = v;
       else if (key == "height") c.height_px = v;
@@ -220,7 +200,7 @@ Status parse_aravis_config(const std::string& text, const AravisConfig& defaults
       else if (key == "reconnect_ms") c.reconnect_interval_ms = v;
       else c.privilege_wait_ms = v;
     } else if (key == "fps" || key == "exposure_us" || key == "gain") {
-      if (!parse_double(value, &d)) return bad("a number");
+      if (!parse_number(value, &d) || !std::isfinite(d)) return bad("a number");
       if (key == "fps") c.frame_rate_hz = d;
       else if (key == "exposure_us") c.exposure_us = d;
       else c.gain = d;

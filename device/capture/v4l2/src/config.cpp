@@ -2,11 +2,11 @@
 
 #include <linux/videodev2.h>
 
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <vector>
+
+#include "depthcue/parse_number.h"
 
 namespace depthcue::capture::v4l2 {
 
@@ -56,26 +56,6 @@ std::string num(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%g", v);
   return b;
-}
-
-bool parse_int(const std::string& s, long long lo, long long hi, long long* out) {
-  if (s.empty()) return false;
-  errno = 0;
-  char* end = nullptr;
-  const long long v = std::strtoll(s.c_str(), &end, 10);
-  if (errno != 0 || end == nullptr || *end != '\0' || v < lo || v > hi) return false;
-  *out = v;
-  return true;
-}
-
-bool parse_double(const std::string& s, double* out) {
-  if (s.empty()) return false;
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (errno != 0 || end == nullptr || *end != '\0' || !std::isfinite(v)) return false;
-  *out = v;
-  return true;
 }
 
 }  // namespace
@@ -141,13 +121,15 @@ Status parse_v4l2_argument(const std::string& argument, V4l2Config* config) {
       else if (value == "mjpeg" || value == "mjpg") c.format = PixelFormat::kMjpeg;
       else return bad("v4l2 format=" + value + " is not supported (supported: yuyv, grey, mjpeg)");
     } else if (key == "width" || key == "height" || key == "buffers" || key == "pending") {
-      if (!parse_int(value, 0, 1'000'000, &iv)) return bad("v4l2 " + key + "=" + value + " is not a whole number");
+      if (!parse_integer(value, &iv) || iv < 0 || iv > 1'000'000)
+        return bad("v4l2 " + key + "=" + value + " is not a whole number");
       if (key == "width") c.width = static_cast<int>(iv);
       else if (key == "height") c.height = static_cast<int>(iv);
       else if (key == "buffers") c.buffers = static_cast<int>(iv);
       else c.max_pending = static_cast<int>(iv);
     } else if (key == "fps" || key == "tolerance_ms" || key == "loss_ms") {
-      if (!parse_double(value, &dv) || dv < 0 || dv > 1e7) return bad("v4l2 " + key + "=" + value + " is not a number >= 0");
+      if (!parse_number(value, &dv) || !std::isfinite(dv) || dv < 0 || dv > 1e7)
+        return bad("v4l2 " + key + "=" + value + " is not a number >= 0");
       if (key == "fps") c.fps = dv;
       else if (key == "tolerance_ms") c.pair_tolerance = std::chrono::microseconds(std::llround(dv * 1000.0));
       else c.loss_timeout = std::chrono::milliseconds(std::llround(dv));

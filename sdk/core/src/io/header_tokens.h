@@ -1,11 +1,9 @@
 // Private: a tokenizer for the text headers of PFM and Netpbm files.
 #pragma once
 
-#include <cerrno>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -66,17 +64,6 @@ inline bool parse_count(const std::string& t, std::int64_t* v) {
     if (c < '0' || c > '9') return false;
     r = r * 10 + (c - '0');
   }
-  *v = r;
-  return true;
-}
-
-/// A floating-point number that uses the whole token (strtod syntax).
-inline bool parse_real(const std::string& t, double* v) {
-  if (t.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
-  const double r = std::strtod(t.c_str(), &end);
-  if (end != t.c_str() + t.size() || errno == ERANGE) return false;
   *v = r;
   return true;
 }

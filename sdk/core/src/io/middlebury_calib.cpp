@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "depthcue/io/file.h"
+#include "depthcue/parse_number.h"
 #include "header_tokens.h"
 
 namespace depthcue::io {
@@ -42,7 +43,7 @@ bool parse_matrix(const std::string& v, double m[9]) {
     std::string t;
     int n = 0;
     while (in >> t) {
-      if (n == 3 || !detail::parse_real(t, &m[k]) || !std::isfinite(m[k])) return false;
+      if (n == 3 || !parse_number(t, &m[k]) || !std::isfinite(m[k])) return false;
       ++n;
       ++k;
     }
@@ -85,7 +86,7 @@ Status parse_middlebury_calib(const std::string& text, const std::string& name, 
     return name + ":" + std::to_string(kv[key].second) + ": ";
   };
   auto number = [&](const std::string& key, double* v) -> Status {
-    if (!detail::parse_real(kv[key].first, v) || !std::isfinite(*v))
+    if (!parse_number(kv[key].first, v) || !std::isfinite(*v))
       return {StatusCode::kBadFormat,
               where(key) + key + " = '" + detail::printable(kv[key].first) + "' is not a number"};
     return Status::ok();

@@ -6,6 +6,7 @@
 
 #include "depthcue/io/file.h"
 #include "depthcue/io/image_limits.h"
+#include "depthcue/parse_number.h"
 #include "header_tokens.h"
 
 namespace depthcue::io {
@@ -40,7 +41,7 @@ Status decode_pfm(const std::uint8_t* data, std::size_t size, const std::string&
     return bad(name, "PFM height '" + detail::printable(t) + "' is not a positive integer");
   if (Status s = check_image_size(name, "PFM image", w, h); !s) return s;
   double scale = 0;
-  if (!tok.next(&t) || !detail::parse_real(t, &scale) || !std::isfinite(scale) || scale == 0.0)
+  if (!tok.next(&t) || !parse_number(t, &scale) || !std::isfinite(scale) || scale == 0.0)
     return bad(name, "PFM scale '" + detail::printable(t) +
                          "' is not a non-zero number (its sign gives the byte order)");
   if (!tok.skip_one_space()) return bad(name, "PFM header does not end with a whitespace byte");
