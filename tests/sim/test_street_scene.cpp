@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "depthcue/sim/street_scene.h"
+#include "same_bytes.h"
 
 namespace depthcue::sim {
 namespace {
@@ -21,15 +22,6 @@ StreetSceneConfig small_config(int w = 480, int h = 270) {
   c.width = w;
   c.height = h;
   return c;
-}
-
-template <class T>
-bool same_bytes(const Image<T>& a, const Image<T>& b) {
-  if (a.width() != b.width() || a.height() != b.height() || a.channels() != b.channels()) return false;
-  for (int y = 0; y < a.height(); ++y)
-    if (std::memcmp(a.row(y), b.row(y), sizeof(T) * static_cast<std::size_t>(a.width()) * a.channels()) != 0)
-      return false;
-  return true;
 }
 
 bool same_frame(const StereoFrame& a, const StereoFrame& b) {

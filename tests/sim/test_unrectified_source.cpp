@@ -78,9 +78,9 @@ TEST(UnrectifiedSource, WritesItsCalibrationAndDeliversRawFramesWithRectifiedGro
     sim::UnrectifiedStreetScene scene(c);
     sim::UnrectifiedFrame expect;
     scene.render(static_cast<std::int64_t>(f.sequence), expect);
-    EXPECT_TRUE(sim::test_unrectified::same_bytes(f.left, expect.left));
-    EXPECT_TRUE(sim::test_unrectified::same_bytes(f.right, expect.right));
-    EXPECT_TRUE(sim::test_unrectified::same_bytes(f.ground_truth, expect.ground_truth));
+    EXPECT_TRUE(sim::same_bytes(f.left, expect.left));
+    EXPECT_TRUE(sim::same_bytes(f.right, expect.right));
+    EXPECT_TRUE(sim::same_bytes(f.ground_truth, expect.ground_truth));
     // The ground truth fits the frames once they are rectified with the file.
     sim::UnrectifiedFrame got;
     got.left = std::move(f.left);

@@ -12,17 +12,9 @@
 
 #include "depthcue/sim/unrectified_scene.h"
 #include "depthcue/stereo/rectification_cv.h"
+#include "same_bytes.h"
 
 namespace depthcue::sim::test_unrectified {
-
-template <class T>
-bool same_bytes(const Image<T>& a, const Image<T>& b) {
-  if (a.width() != b.width() || a.height() != b.height() || a.channels() != b.channels()) return false;
-  for (int y = 0; y < a.height(); ++y)
-    if (std::memcmp(a.row(y), b.row(y), sizeof(T) * static_cast<std::size_t>(a.width()) * a.channels()) != 0)
-      return false;
-  return true;
-}
 
 inline ImageU8 remap(const ImageU8& in, const ImageF& mx, const ImageF& my) {
   stereo::StereoBuffer out;
