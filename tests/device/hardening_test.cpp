@@ -346,7 +346,9 @@ class LogLineWaiter : public spdlog::sinks::base_sink<std::mutex> {
 class WaitForLogLine {
  public:
   explicit WaitForLogLine(std::string text)
-      : sink_(std::make_shared<LogLineWaiter>(std::move(text))), previous_(spdlog::default_logger()) {
+      : sink_(std::make_shared<LogLineWaiter>(std::move(text))),
+        previous_(spdlog::default_logger()),
+        previous_rate_(device::peer_log_limiter().rate()) {
     auto logger = std::make_shared<spdlog::logger>("waited", sink_);
     logger->set_level(spdlog::level::info);
     spdlog::set_default_logger(logger);
@@ -354,13 +356,14 @@ class WaitForLogLine {
   }
   ~WaitForLogLine() {
     spdlog::set_default_logger(previous_);
-    device::peer_log_limiter().set_rate(20, 200);
+    device::peer_log_limiter().set_rate(previous_rate_.per_s, previous_rate_.burst);
   }
   bool wait(milliseconds timeout) { return sink_->wait(timeout); }
 
  private:
   std::shared_ptr<LogLineWaiter> sink_;
   std::shared_ptr<spdlog::logger> previous_;
+  device::LogRateLimiter::Rate previous_rate_;
 };
 
 // The same cut, with the client reading nothing until the device has cut it: the
@@ -475,7 +478,8 @@ TEST(Hardening, LogEscapeKeepsCharactersAndEscapesControlsAndStrayBytes) {
 // tight rate for peer-caused lines; restores both at the end.
 class CapturedLog {
  public:
-  CapturedLog(double per_s, double burst) : previous_(spdlog::default_logger()) {
+  CapturedLog(double per_s, double burst)
+      : previous_(spdlog::default_logger()), previous_rate_(device::peer_log_limiter().rate()) {
     auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(out_);
     auto logger = std::make_shared<spdlog::logger>("captured", sink);
     logger->set_formatter(device::make_escaping_formatter("%l %v"));
@@ -485,7 +489,7 @@ class CapturedLog {
   }
   ~CapturedLog() {
     spdlog::set_default_logger(previous_);
-    device::peer_log_limiter().set_rate(20, 200);
+    device::peer_log_limiter().set_rate(previous_rate_.per_s, previous_rate_.burst);
   }
   std::vector<std::string> lines() {
     spdlog::default_logger()->flush();
@@ -498,7 +502,27 @@ class CapturedLog {
  private:
   std::ostringstream out_;
   std::shared_ptr<spdlog::logger> previous_;
+  device::LogRateLimiter::Rate previous_rate_;
 };
+
+TEST(Hardening, TheLogRateLimiterSaysItsRateAndRefillsOnAChange) {
+  device::LogRateLimiter l(0.0, 2.0);  // no refill: two lines, then none
+  EXPECT_EQ(0.0, l.rate().per_s);
+  EXPECT_EQ(2.0, l.rate().burst);
+  std::uint64_t suppressed = 0;
+  EXPECT_TRUE(l.admit(&suppressed));
+  EXPECT_TRUE(l.admit(&suppressed));
+  EXPECT_FALSE(l.admit(&suppressed));
+  EXPECT_FALSE(l.admit(&suppressed));
+  l.set_rate(0.0, 1.0);  // a full bucket of the new size; the refused lines reported once
+  EXPECT_EQ(1.0, l.rate().burst);
+  EXPECT_TRUE(l.admit(&suppressed));
+  EXPECT_EQ(2u, suppressed);
+  EXPECT_FALSE(l.admit(&suppressed));
+  // The process's limiter starts at (and every test here leaves it at) its default.
+  EXPECT_EQ(device::kPeerLogRate.per_s, device::peer_log_limiter().rate().per_s);
+  EXPECT_EQ(device::kPeerLogRate.burst, device::peer_log_limiter().rate().burst);
+}
 
 TEST(Hardening, RefusedPathsNeitherForgeLogLinesNorFloodTheLog) {
   auto t = TestService::start();

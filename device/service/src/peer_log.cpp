@@ -83,6 +83,11 @@ void LogRateLimiter::set_rate(double per_s, double burst) {
   at_ = std::chrono::steady_clock::now();
 }
 
+LogRateLimiter::Rate LogRateLimiter::rate() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return {per_s_, burst_};
+}
+
 bool LogRateLimiter::admit(std::uint64_t* suppressed) {
   std::lock_guard<std::mutex> lock(mu_);
   const auto now = std::chrono::steady_clock::now();
@@ -100,7 +105,7 @@ bool LogRateLimiter::admit(std::uint64_t* suppressed) {
 }
 
 LogRateLimiter& peer_log_limiter() {
-  static LogRateLimiter limiter(20, 200);
+  static LogRateLimiter limiter(kPeerLogRate.per_s, kPeerLogRate.burst);
   return limiter;
 }
 

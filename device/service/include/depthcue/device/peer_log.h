@@ -38,20 +38,28 @@ std::unique_ptr<spdlog::formatter> make_escaping_formatter(const std::string& pa
 /// A token bucket for log lines.
 class LogRateLimiter {
  public:
+  /// The rate of a limiter: lines a second, and the burst (the bucket's size).
+  struct Rate {
+    double per_s;
+    double burst;
+  };
   LogRateLimiter(double per_s, double burst);
   /// Whether one more line may be logged now; *suppressed: the lines refused
   /// since the last one admitted (0 if none), reported once.
   bool admit(std::uint64_t* suppressed);
+  /// Sets the rate and fills the bucket.
   void set_rate(double per_s, double burst);
+  Rate rate() const;
 
  private:
-  std::mutex mu_;
+  mutable std::mutex mu_;
   double per_s_, burst_, tokens_;
   std::chrono::steady_clock::time_point at_;
   std::uint64_t suppressed_ = 0;
 };
 
-/// The process's limiter for peer-caused lines.
+/// The process's limiter for peer-caused lines, at kPeerLogRate to begin with.
+inline constexpr LogRateLimiter::Rate kPeerLogRate{20, 200};
 LogRateLimiter& peer_log_limiter();
 
 /// spdlog::log() through peer_log_limiter().
