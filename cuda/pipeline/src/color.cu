@@ -9,7 +9,7 @@
 #include <atomic>
 #include <string>
 
-#include "cuda_check.h"
+#include "depthcue/cuda/cuda_check.h"
 #include "depthcue/cuda/host_emulation.h"
 #include "depthcue/cuda/stages.h"
 #include "depthcue/pixel_formulas.h"

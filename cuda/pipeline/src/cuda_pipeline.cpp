@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "cuda_check.h"
+#include "depthcue/cuda/cuda_check.h"
 #include "depthcue/cuda/gpu_depth_cue.h"
 
 namespace depthcue::cuda {

@@ -26,7 +26,7 @@
 // host_emulation.h runs the first two bodies on the CPU, and for the third the
 // same gathering and median_search over the whole window as one lane (the GPU
 // parity tests compare the warp's form with cpu::fill_median bit for bit).
-#include "cuda_check.h"
+#include "depthcue/cuda/cuda_check.h"
 #include "depthcue/cuda/host_emulation.h"
 #include "depthcue/cuda/stages.h"
 #include "depthcue/fill_median.h"

@@ -7,7 +7,7 @@
 #include <cstring>
 #include <string>
 
-#include "cuda_check.h"
+#include "depthcue/cuda/cuda_check.h"
 #include "depthcue/fill_median.h"
 #include "depthcue/pixel_formulas.h"
 #include "stage_common.h"

@@ -37,7 +37,7 @@
 
 #include <cmath>
 
-#include "cuda_check.h"
+#include "depthcue/cuda/cuda_check.h"
 #include "depthcue/cuda/host_emulation.h"
 #include "depthcue/cuda/stages.h"
 #include "depthcue/pixel_formulas.h"

@@ -18,7 +18,7 @@
 // the refined disparity) written.
 #include <cuda_runtime.h>
 
-#include "cuda_check.h"
+#include "depthcue/cuda/cuda_check.h"
 #include "depthcue/cuda/host_emulation.h"
 #include "depthcue/cuda/stages.h"
 #include "depthcue/pixel_formulas.h"

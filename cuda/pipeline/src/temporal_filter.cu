@@ -14,7 +14,7 @@
 #include <cstring>
 #include <string>
 
-#include "cuda_check.h"
+#include "depthcue/cuda/cuda_check.h"
 #include "depthcue/cuda/gpu_temporal_filter.h"
 #include "depthcue/temporal_filter_formulas.h"
 

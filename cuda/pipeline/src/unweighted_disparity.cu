@@ -13,7 +13,7 @@
 // Blocks whose taps all lie inside the image skip the bounds checks.
 #include <cuda_runtime.h>
 
-#include "cuda_check.h"
+#include "depthcue/cuda/cuda_check.h"
 #include "depthcue/cuda/host_emulation.h"
 #include "depthcue/cuda/stages.h"
 #include "depthcue/pixel_formulas.h"

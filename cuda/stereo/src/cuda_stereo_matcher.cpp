@@ -2,7 +2,7 @@
 #include <chrono>
 #include <cstring>
 
-#include "cuda_check.h"
+#include "depthcue/cuda/cuda_check.h"
 #include "depthcue/cuda/stereo/gpu_sgm.h"
 #include "depthcue/stereo/stereo_matcher.h"
 
@@ -29,26 +29,26 @@ class CudaMatcher final : public StereoMatcher {
     if (Status s = depthcue::stereo::check_outputs(left, disparity, confidence, "cuda"); !s) return s;
     if (Status s = prepare(left.width, left.height, left.type); !s) return s;
     const std::size_t row = static_cast<std::size_t>(left.width) * depthcue::stereo::bytes_per_pixel(left.type);
-    DC_STEREO_TRY(cudaMemcpy2DAsync(in_[0], in_pitch_, left.data, left.stride_bytes, row, left.height,
-                                    cudaMemcpyHostToDevice, stream_));
-    DC_STEREO_TRY(cudaMemcpy2DAsync(in_[1], in_pitch_, right.data, right.stride_bytes, row, right.height,
-                                    cudaMemcpyHostToDevice, stream_));
-    DC_STEREO_TRY(cudaEventRecord(ev_[0], stream_));
+    DC_CUDA_TRY(cudaMemcpy2DAsync(in_[0], in_pitch_, left.data, left.stride_bytes, row, left.height,
+                                  cudaMemcpyHostToDevice, stream_));
+    DC_CUDA_TRY(cudaMemcpy2DAsync(in_[1], in_pitch_, right.data, right.stride_bytes, row, right.height,
+                                  cudaMemcpyHostToDevice, stream_));
+    DC_CUDA_TRY(cudaEventRecord(ev_[0], stream_));
     const DeviceImage l{in_[0], in_pitch_, left.width, left.height, left.type};
     const DeviceImage r{in_[1], in_pitch_, right.width, right.height, right.type};
     if (Status s = sgm_.run(l, r, out_[0], out_pitch_, confidence.empty() ? nullptr : out_[1], out_pitch_, stream_);
         !s)
       return s;
-    DC_STEREO_TRY(cudaEventRecord(ev_[1], stream_));
-    DC_STEREO_TRY(cudaMemcpy2DAsync(disparity.data, disparity.stride * sizeof(float), out_[0], out_pitch_,
-                                    left.width * sizeof(float), left.height, cudaMemcpyDeviceToHost, stream_));
+    DC_CUDA_TRY(cudaEventRecord(ev_[1], stream_));
+    DC_CUDA_TRY(cudaMemcpy2DAsync(disparity.data, disparity.stride * sizeof(float), out_[0], out_pitch_,
+                                  left.width * sizeof(float), left.height, cudaMemcpyDeviceToHost, stream_));
     if (!confidence.empty())
-      DC_STEREO_TRY(cudaMemcpy2DAsync(confidence.data, confidence.stride * sizeof(float), out_[1], out_pitch_,
-                                      left.width * sizeof(float), left.height, cudaMemcpyDeviceToHost, stream_));
-    DC_STEREO_TRY(cudaStreamSynchronize(stream_));
+      DC_CUDA_TRY(cudaMemcpy2DAsync(confidence.data, confidence.stride * sizeof(float), out_[1], out_pitch_,
+                                    left.width * sizeof(float), left.height, cudaMemcpyDeviceToHost, stream_));
+    DC_CUDA_TRY(cudaStreamSynchronize(stream_));
     if (timings) {
       float ms = 0;
-      DC_STEREO_TRY(cudaEventElapsedTime(&ms, ev_[0], ev_[1]));
+      DC_CUDA_TRY(cudaEventElapsedTime(&ms, ev_[0], ev_[1]));
       timings->device_ms = ms;
       timings->total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     }
@@ -58,9 +58,9 @@ class CudaMatcher final : public StereoMatcher {
  private:
   Status prepare(int width, int height, PixelType type) {
     if (!stream_) {
-      DC_STEREO_TRY(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking));
-      DC_STEREO_TRY(cudaEventCreate(&ev_[0]));
-      DC_STEREO_TRY(cudaEventCreate(&ev_[1]));
+      DC_CUDA_TRY(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking));
+      DC_CUDA_TRY(cudaEventCreate(&ev_[0]));
+      DC_CUDA_TRY(cudaEventCreate(&ev_[1]));
     }
     if (sgm_.width() != width || sgm_.height() != height) {
       if (Status s = sgm_.initialize(params_, width, height); !s) return s;
@@ -68,12 +68,12 @@ class CudaMatcher final : public StereoMatcher {
     const std::size_t row = static_cast<std::size_t>(width) * depthcue::stereo::bytes_per_pixel(type);
     if (width != io_w_ || height != io_h_ || row > in_row_) {
       free_io();
-      DC_STEREO_TRY(cudaMallocPitch(&in_[0], &in_pitch_, static_cast<std::size_t>(width) * 3, height));
-      DC_STEREO_TRY(cudaMallocPitch(&in_[1], &in_pitch_, static_cast<std::size_t>(width) * 3, height));
+      DC_CUDA_TRY(cudaMallocPitch(&in_[0], &in_pitch_, static_cast<std::size_t>(width) * 3, height));
+      DC_CUDA_TRY(cudaMallocPitch(&in_[1], &in_pitch_, static_cast<std::size_t>(width) * 3, height));
       void* o = nullptr;
-      DC_STEREO_TRY(cudaMallocPitch(&o, &out_pitch_, static_cast<std::size_t>(width) * sizeof(float), height));
+      DC_CUDA_TRY(cudaMallocPitch(&o, &out_pitch_, static_cast<std::size_t>(width) * sizeof(float), height));
       out_[0] = static_cast<float*>(o);
-      DC_STEREO_TRY(cudaMallocPitch(&o, &out_pitch_, static_cast<std::size_t>(width) * sizeof(float), height));
+      DC_CUDA_TRY(cudaMallocPitch(&o, &out_pitch_, static_cast<std::size_t>(width) * sizeof(float), height));
       out_[1] = static_cast<float*>(o);
       io_w_ = width;
       io_h_ = height;

@@ -3,7 +3,7 @@
 
 #include <algorithm>
 
-#include "cuda_check.h"
+#include "depthcue/cuda/cuda_check.h"
 #include "depthcue/cuda/stereo/sm_partition.h"
 #include "stereo_kernels.h"
 
@@ -90,14 +90,14 @@ Status device_limits(int* sms, std::size_t* smem_optin) {
                                           (e != cudaSuccess ? cudaGetErrorString(e) : "none found") + ")"};
   }
   int dev = 0;
-  DC_STEREO_TRY(cudaGetDevice(&dev));
+  DC_CUDA_TRY(cudaGetDevice(&dev));
   int v = 0;
-  DC_STEREO_TRY(cudaDeviceGetAttribute(&v, cudaDevAttrMultiProcessorCount, dev));
+  DC_CUDA_TRY(cudaDeviceGetAttribute(&v, cudaDevAttrMultiProcessorCount, dev));
   // Inside an SM partition (a green context) the launch shapes are sized for the
   // partition's multiprocessors, not the device's.
   const int in_context = current_sm_count();
   *sms = in_context > 0 ? std::min(in_context, v) : v;
-  DC_STEREO_TRY(cudaDeviceGetAttribute(&v, cudaDevAttrMaxSharedMemoryPerBlockOptin, dev));
+  DC_CUDA_TRY(cudaDeviceGetAttribute(&v, cudaDevAttrMaxSharedMemoryPerBlockOptin, dev));
   *smem_optin = static_cast<std::size_t>(v);
   return Status::ok();
 }
@@ -279,7 +279,7 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     const std::size_t o_ctrl = take(2 * sizeof(int));
     const std::size_t o_best = take(px * 2), o_disp = take(px * 4), o_conf = take(px * 4), o_rb = take(px * 2);
     const std::size_t o_acc = take(px), o_lab = take(px * 4), o_size = take(px * 4), o_med = take(px * 4);
-    DC_STEREO_TRY(cudaMalloc(&block_, off));
+    DC_CUDA_TRY(cudaMalloc(&block_, off));
     auto* b = static_cast<unsigned char*>(block_);
     census_l_ = reinterpret_cast<std::uint64_t*>(b + o_cl);
     census_r_ = reinterpret_cast<std::uint64_t*>(b + o_cr);
@@ -307,9 +307,9 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     // does not wait for the host, and run()'s stream may be non-blocking, so
     // without the wait the zeroing could land after the first sweep's tagged words
     // and leave a strip polling for words that never come (the watchdog's trap).
-    if (hand_bytes > 0) DC_STEREO_TRY(cudaMemsetAsync(handoff_, 0, hand_bytes, cudaStreamLegacy));
-    if (hand_bytes > 0 && concurrent) DC_STEREO_TRY(cudaMemsetAsync(handoff_b_, 0, hand_bytes, cudaStreamLegacy));
-    if (hand_bytes > 0) DC_STEREO_TRY(cudaStreamSynchronize(cudaStreamLegacy));
+    if (hand_bytes > 0) DC_CUDA_TRY(cudaMemsetAsync(handoff_, 0, hand_bytes, cudaStreamLegacy));
+    if (hand_bytes > 0 && concurrent) DC_CUDA_TRY(cudaMemsetAsync(handoff_b_, 0, hand_bytes, cudaStreamLegacy));
+    if (hand_bytes > 0) DC_CUDA_TRY(cudaStreamSynchronize(cudaStreamLegacy));
   }
   if (concurrent) {
     // The backward pass's and the horizontal paths' streams and the forks and
@@ -317,11 +317,11 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     // stream does not serialise them). Each one on its own, so that a failed
     // creation is retried by the next initialize(). They belong to the device
     // current at their creation: a GpuSgm stays on one device.
-    if (!side_) DC_STEREO_TRY(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking));
-    if (!side2_) DC_STEREO_TRY(cudaStreamCreateWithFlags(&side2_, cudaStreamNonBlocking));
-    if (!fork_) DC_STEREO_TRY(cudaEventCreateWithFlags(&fork_, cudaEventDisableTiming));
-    if (!join_) DC_STEREO_TRY(cudaEventCreateWithFlags(&join_, cudaEventDisableTiming));
-    if (!join2_) DC_STEREO_TRY(cudaEventCreateWithFlags(&join2_, cudaEventDisableTiming));
+    if (!side_) DC_CUDA_TRY(cudaStreamCreateWithFlags(&side_, cudaStreamNonBlocking));
+    if (!side2_) DC_CUDA_TRY(cudaStreamCreateWithFlags(&side2_, cudaStreamNonBlocking));
+    if (!fork_) DC_CUDA_TRY(cudaEventCreateWithFlags(&fork_, cudaEventDisableTiming));
+    if (!join_) DC_CUDA_TRY(cudaEventCreateWithFlags(&join_, cudaEventDisableTiming));
+    if (!join2_) DC_CUDA_TRY(cudaEventCreateWithFlags(&join2_, cudaEventDisableTiming));
   }
   smem_fwd_ = smem_bwd_ = 0;
   if (!lines_design) {
@@ -330,8 +330,8 @@ Status GpuSgm::initialize(const SgmParams& params, int width, int height, const 
     // (Only ever raised: the limit is an attribute of the kernel, shared by every
     // GpuSgm of the process.)
     for (bool h8 : {false, true}) {
-      DC_STEREO_TRY(detail::group_strips_set_smem_limit(true, dpl, eight, h8, smem_fwd_));
-      DC_STEREO_TRY(detail::group_strips_set_smem_limit(false, dpl, eight, h8, smem_bwd_));
+      DC_CUDA_TRY(detail::group_strips_set_smem_limit(true, dpl, eight, h8, smem_fwd_));
+      DC_CUDA_TRY(detail::group_strips_set_smem_limit(false, dpl, eight, h8, smem_bwd_));
     }
   }
   params_ = params;
@@ -381,15 +381,15 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   auto mark = [&](int i) -> cudaError_t {
     return stage_events_ ? cudaEventRecord(stage_events_[i], stream) : cudaSuccess;
   };
-  DC_STEREO_TRY(mark(0));
-  DC_STEREO_TRY(cudaMemsetAsync(control_, 0, 2 * sizeof(int), stream));
+  DC_CUDA_TRY(mark(0));
+  DC_CUDA_TRY(cudaMemsetAsync(control_, 0, 2 * sizeof(int), stream));
   const bool lines = tuning_.aggregation == Aggregation::kPathLines;
   const std::size_t copy_stride = detail::census_copy_stride(static_cast<std::size_t>(width_) * height_);
-  DC_STEREO_LAUNCH(detail::launch_census(left.data, left.pitch_bytes, right.data, right.pitch_bytes, left.type,
-                                         width_, height_, static_cast<int>(params_.census), census_l_, census_r_,
-                                         grey_, lines ? (dpl >= 4 ? 4 : 2) : 1, copy_stride, stream),
-                   stream);
-  DC_STEREO_TRY(mark(1));
+  DC_CUDA_TRY_LAUNCH(detail::launch_census(left.data, left.pitch_bytes, right.data, right.pitch_bytes, left.type,
+                                           width_, height_, static_cast<int>(params_.census), census_l_, census_r_,
+                                           grey_, lines ? (dpl >= 4 ? 4 : 2) : 1, copy_stride, stream),
+                     stream);
+  DC_CUDA_TRY(mark(1));
   const bool h8 = hbytes_ == 1 || h_fits_8_bits(params_);
   // The winner-takes-all kernel's arguments both designs share; each adds what it sums.
   auto wta_args = [&] {
@@ -426,17 +426,17 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
     la.grey = grey_;
     detail::path_line_layout(params_.paths, width_, height_, &la);
     for (int d = 0; d < params_.paths; ++d) la.volume[d] = pathvol_[d];
-    DC_STEREO_LAUNCH(detail::launch_path_lines(dpl, h8, la, stream), stream);
-    DC_STEREO_TRY(mark(2));
-    DC_STEREO_TRY(mark(3));
-    DC_STEREO_TRY(cudaMemsetAsync(right_key_, 0xFF, static_cast<std::size_t>(width_) * height_ * 4, stream));
+    DC_CUDA_TRY_LAUNCH(detail::launch_path_lines(dpl, h8, la, stream), stream);
+    DC_CUDA_TRY(mark(2));
+    DC_CUDA_TRY(mark(3));
+    DC_CUDA_TRY(cudaMemsetAsync(right_key_, 0xFF, static_cast<std::size_t>(width_) * height_ * 4, stream));
     detail::WtaArgs w = wta_args();
     for (int d = 0; d < params_.paths; ++d) w.paths[d] = pathvol_[d];
     w.npaths = params_.paths;
     w.hbytes = h8 ? 1 : 2;
     path_bytes_ = w.hbytes;
     w.dump = sum_dump_;
-    DC_STEREO_LAUNCH(detail::launch_wta(padded_, w, stream), stream);
+    DC_CUDA_TRY_LAUNCH(detail::launch_wta(padded_, w, stream), stream);
   } else {
     detail::SweepArgs a;
     a.width = width_;
@@ -489,23 +489,23 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
       // The horizontal paths on a stream of their own beside the strips, which then
       // leave them out (the WTA adds both volumes). Launched before the strips: after
       // them was slower in the median at 1080p (docs/BENCHMARKS.md).
-      DC_STEREO_TRY(cudaEventRecord(fork_, stream));
-      DC_STEREO_TRY(cudaStreamWaitEvent(side2_, fork_, 0));
+      DC_CUDA_TRY(cudaEventRecord(fork_, stream));
+      DC_CUDA_TRY(cudaStreamWaitEvent(side2_, fork_, 0));
       joiner.side[1] = side2_;
       joiner.join[1] = join2_;
-      DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, a, side2_), side2_);
+      DC_CUDA_TRY_LAUNCH(detail::launch_horizontal(dpl, h8, a, side2_), side2_);
       a.add_h = 0;
     } else {
-      DC_STEREO_LAUNCH(detail::launch_horizontal(dpl, h8, a, stream), stream);
+      DC_CUDA_TRY_LAUNCH(detail::launch_horizontal(dpl, h8, a, stream), stream);
     }
-    DC_STEREO_TRY(mark(2));
+    DC_CUDA_TRY(mark(2));
     a.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
     if (concurrent) {
       // Fork: the backward pass on the side stream, after the horizontal paths (or
       // beside them), with its own ticket, tags and hand-over buffer, storing S_b
       // (the WTA adds S_f); join before the WTA.
-      DC_STEREO_TRY(cudaEventRecord(fork_, stream));
-      DC_STEREO_TRY(cudaStreamWaitEvent(side_, fork_, 0));
+      DC_CUDA_TRY(cudaEventRecord(fork_, stream));
+      DC_CUDA_TRY(cudaStreamWaitEvent(side_, fork_, 0));
       joiner.side[0] = side_;
       joiner.join[0] = join_;
       detail::SweepArgs bw = a;
@@ -514,29 +514,29 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
       bw.handoff = handoff_b_;
       bw.sum = nullptr;
       bw.total = sum_b_;
-      DC_STEREO_LAUNCH(detail::launch_group_strips(false, dpl, eight, h8, bw, smem_bwd_, side_), side_);
-      DC_STEREO_LAUNCH(detail::launch_group_strips(true, dpl, eight, h8, a, smem_fwd_, stream), stream);
-      DC_STEREO_TRY(mark(3));
-      DC_STEREO_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
-      DC_STEREO_TRY(cudaEventRecord(join_, side_));
-      DC_STEREO_TRY(cudaStreamWaitEvent(stream, join_, 0));
+      DC_CUDA_TRY_LAUNCH(detail::launch_group_strips(false, dpl, eight, h8, bw, smem_bwd_, side_), side_);
+      DC_CUDA_TRY_LAUNCH(detail::launch_group_strips(true, dpl, eight, h8, a, smem_fwd_, stream), stream);
+      DC_CUDA_TRY(mark(3));
+      DC_CUDA_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
+      DC_CUDA_TRY(cudaEventRecord(join_, side_));
+      DC_CUDA_TRY(cudaStreamWaitEvent(stream, join_, 0));
       joiner.side[0] = nullptr;
       if (with_h) {
-        DC_STEREO_TRY(cudaEventRecord(join2_, side2_));
-        DC_STEREO_TRY(cudaStreamWaitEvent(stream, join2_, 0));
+        DC_CUDA_TRY(cudaEventRecord(join2_, side2_));
+        DC_CUDA_TRY(cudaStreamWaitEvent(stream, join2_, 0));
         joiner.side[1] = nullptr;
       }
     } else {
-      DC_STEREO_LAUNCH(detail::launch_group_strips(true, dpl, eight, h8, a, smem_fwd_, stream), stream);
-      DC_STEREO_TRY(mark(3));
-      DC_STEREO_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
+      DC_CUDA_TRY_LAUNCH(detail::launch_group_strips(true, dpl, eight, h8, a, smem_fwd_, stream), stream);
+      DC_CUDA_TRY(mark(3));
+      DC_CUDA_TRY(cudaMemsetAsync(right_key_, 0xFF, px * 4, stream));
       a.control = control_ + 1;
       a.tag_base = static_cast<int>((sweep_epoch_++ * 37u) & 0x7Fu);
       a.sum_dump = sum_dump_;
       // Separate WTA: the backward pass stores S (into the tests' dump, else over S_f,
       // each pixel's S_f being read before its S is written, by the same thread).
       a.total = separate ? (sum_dump_ ? sum_dump_ : sum_) : nullptr;
-      DC_STEREO_LAUNCH(detail::launch_group_strips(false, dpl, eight, h8, a, smem_bwd_, stream), stream);
+      DC_CUDA_TRY_LAUNCH(detail::launch_group_strips(false, dpl, eight, h8, a, smem_bwd_, stream), stream);
     }
     if (separate) {
       detail::WtaArgs w = wta_args();
@@ -548,12 +548,12 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
         w.hpath[1] = hpath_[1];
         w.hbytes = h8 ? 1 : 2;
       }
-      DC_STEREO_LAUNCH(detail::launch_wta(padded_, w, stream), stream);
+      DC_CUDA_TRY_LAUNCH(detail::launch_wta(padded_, w, stream), stream);
     }
   }
   const std::size_t px = static_cast<std::size_t>(width_) * height_;
-  DC_STEREO_LAUNCH(detail::launch_right_best(right_key_, right_best_, static_cast<int>(px), stream), stream);
-  DC_STEREO_TRY(mark(4));
+  DC_CUDA_TRY_LAUNCH(detail::launch_right_best(right_key_, right_best_, static_cast<int>(px), stream), stream);
+  DC_CUDA_TRY(mark(4));
   detail::PostArgs p;
   p.width = width_;
   p.height = height_;
@@ -575,8 +575,8 @@ Status GpuSgm::run(const DeviceImage& left, const DeviceImage& right, float* dis
   p.disparity_pitch = disparity_pitch;
   p.confidence = confidence;
   p.confidence_pitch = confidence_pitch;
-  DC_STEREO_LAUNCH(detail::launch_post(p, stream), stream);
-  DC_STEREO_TRY(mark(5));
+  DC_CUDA_TRY_LAUNCH(detail::launch_post(p, stream), stream);
+  DC_CUDA_TRY(mark(5));
   return Status::ok();
 }
 
@@ -598,9 +598,9 @@ GpuSgm::Intermediates GpuSgm::intermediates() const {
 Status compute_cost_volume(const std::uint64_t* census_left, const std::uint64_t* census_right, int width,
                            int height, int min_disparity, int n, int max_cost, std::uint8_t* cost,
                            cudaStream_t stream) {
-  DC_STEREO_LAUNCH(detail::launch_cost_volume(census_left, census_right, width, height, min_disparity, n, max_cost,
-                                              cost, stream),
-                   stream);
+  DC_CUDA_TRY_LAUNCH(detail::launch_cost_volume(census_left, census_right, width, height, min_disparity, n, max_cost,
+                                                cost, stream),
+                     stream);
   return Status::ok();
 }
 
@@ -608,9 +608,9 @@ Status remap_bilinear(const DeviceImage& in, const float* map_x, const float* ma
                       void* out, std::size_t out_pitch, int out_width, int out_height, cudaStream_t stream) {
   if (!in.data || in.width < 1 || in.height < 1 || !map_x || !map_y || !out || out_width < 1 || out_height < 1)
     return {StatusCode::kInvalidArgument, "cuda remap: empty input, maps or output"};
-  DC_STEREO_LAUNCH(detail::launch_remap(in.data, in.pitch_bytes, in.type, in.width, in.height, map_x, map_y,
-                                        map_pitch, out, out_pitch, out_width, out_height, stream),
-                   stream);
+  DC_CUDA_TRY_LAUNCH(detail::launch_remap(in.data, in.pitch_bytes, in.type, in.width, in.height, map_x, map_y,
+                                          map_pitch, out, out_pitch, out_width, out_height, stream),
+                     stream);
   return Status::ok();
 }
 
