@@ -10,7 +10,7 @@
 #                          each registered from its own static initialiser.
 #   depthcue_pipeline_all  the pipeline backends: the CPU reference (built into
 #                          depthcue_backends) and "cuda" (cuda/pipeline), which
-#                          src/cuda_pipeline_backend.cpp registers.
+#                          registers itself from its own static initialiser.
 #
 # A backend library's registration object is kept in programs that link the static
 # library by an INTERFACE link option --undefined=<symbol> (GNU ld, gold and lld).
@@ -27,11 +27,6 @@ add_library(depthcue::stereo_all ALIAS depthcue_stereo_all)
 add_library(depthcue_pipeline_all INTERFACE)
 target_link_libraries(depthcue_pipeline_all INTERFACE depthcue_backends)
 if(TARGET depthcue_cuda_pipeline)
-  add_library(depthcue_cuda_pipeline_backend STATIC src/cuda_pipeline_backend.cpp)
-  target_link_libraries(depthcue_cuda_pipeline_backend PUBLIC depthcue_backends depthcue_cuda_pipeline
-                        PRIVATE depthcue_warnings)
-  target_link_options(depthcue_cuda_pipeline_backend INTERFACE
-                      "LINKER:--undefined=depthcue_pipeline_cuda_backend")
-  target_link_libraries(depthcue_pipeline_all INTERFACE depthcue_cuda_pipeline_backend)
+  target_link_libraries(depthcue_pipeline_all INTERFACE depthcue_cuda_pipeline)
 endif()
 add_library(depthcue::pipeline_all ALIAS depthcue_pipeline_all)

@@ -1,11 +1,12 @@
-// The CUDA backend behind DepthCuePipeline: host frames in and out. See
-// depthcue/cuda/cuda_pipeline.h.
+// The CUDA backend behind DepthCuePipeline: host frames in and out (see
+// depthcue/cuda/cuda_pipeline.h), registered as the `cuda` backend of make_pipeline.
 #include "depthcue/cuda/cuda_pipeline.h"
 
 #include <cuda_runtime_api.h>
 
 #include <string>
 
+#include "depthcue/backends.h"
 #include "depthcue/cuda/cuda_check.h"
 #include "depthcue/cuda/gpu_depth_cue.h"
 
@@ -152,3 +153,12 @@ std::unique_ptr<DepthCuePipeline> make_cuda_pipeline(Status* why) {
 }
 
 }  // namespace depthcue::cuda
+
+// Kept in every program that links depthcue_cuda_pipeline by
+// `-Wl,--undefined=depthcue_pipeline_cuda_backend` (CMake), as cuda/stereo keeps
+// its matcher's registration.
+extern "C" {
+extern const bool depthcue_pipeline_cuda_backend;
+const bool depthcue_pipeline_cuda_backend =
+    depthcue::register_pipeline_backend(depthcue::Backend::kCuda, &depthcue::cuda::make_cuda_pipeline);
+}
