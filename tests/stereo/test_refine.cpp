@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "depthcue/cpu_reference.h"
+#include "depthcue/fill_median.h"
 #include "depthcue/pixel_formulas.h"
 #include "depthcue/stereo/refine.h"
 
@@ -75,7 +77,8 @@ double bad(const ImageF& d, const ImageF& t, float thr) {
 
 TEST(Refine, EveryModeIsDenseOnTheScene) {
   Scene s = scene();
-  for (RefineMode m : {RefineMode::kPaper, RefineMode::kBackground, RefineMode::kFillWeightedMedian}) {
+  for (RefineMode m : {RefineMode::kPaper, RefineMode::kBackground, RefineMode::kFillWeightedMedian,
+                       RefineMode::kFillMedian, RefineMode::kFillMedianAll}) {
     RefineParams p;
     p.mode = m;
     ImageF out;
@@ -102,6 +105,126 @@ TEST(Refine, WeightedMedianKeepsValidPixelsAndFollowsColour) {
   // too here (both neighbours are 20); the shadow is background for both.
   EXPECT_LE(bad(wm, s.truth, 1.0f), bad(bg, s.truth, 1.0f));
   EXPECT_EQ(bad(wm, s.truth, 1.0f), 0.0);
+}
+
+// fill_median_all is the fill median followed by px::fill_median_at over every pixel,
+// pass after pass: the definition the GPU twin must reproduce bit for bit.
+TEST(Refine, MedianOverEveryPixelIsTheFillMedianThenThePerPixelMedianPerPass) {
+  Scene s = scene();
+  // Sub-pixel noise on both surfaces, so that the passes have something to change.
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 64; ++x)
+      if (s.raw.at(x, y) >= 0) s.raw.at(x, y) += 0.25f * static_cast<float>((x * 7 + y * 13) % 5 - 2);
+  RefineParams p;
+  p.mode = RefineMode::kFillMedianAll;
+  FillMedianTables t;
+  make_fill_median_tables(p.pipeline.fill_median.radius, p.pipeline.fill_median.sigma_color,
+                          p.pipeline.fill_median.sigma_space, &t);
+  ImageF filled, want;
+  cpu::fill_median(s.rgb.cview(), s.raw.cview(), t, &filled, &want);
+  for (int passes = 1; passes <= 3; ++passes) {
+    p.all_passes = passes;
+    ImageF next(64, 48);
+    float vals[kFillMedianMaxTaps];
+    std::int32_t wts[kFillMedianMaxTaps];
+    for (int y = 0; y < 48; ++y)
+      for (int x = 0; x < 64; ++x)
+        next.at(x, y) = px::fill_median_at(want.row(0), static_cast<int>(want.stride()), s.rgb.cview().data,
+                                           static_cast<int>(s.rgb.stride()), 64, 48, x, y, t.space, t.colour,
+                                           t.radius, vals, wts);
+    want = ImageF::copy_of(next.cview());
+    ImageF got;
+    ASSERT_TRUE(refine_disparity(s.rgb.cview(), s.raw.cview(), p, &got).is_ok());
+    int changed = 0;
+    for (int y = 0; y < 48; ++y)
+      for (int x = 0; x < 64; ++x) {
+        ASSERT_EQ(got.at(x, y), want.at(x, y)) << passes << " passes at " << x << "," << y;
+        changed += s.raw.at(x, y) >= 0 && got.at(x, y) != s.raw.at(x, y);
+      }
+    EXPECT_GT(changed, 100) << "valid pixels are filtered too";
+  }
+}
+
+// An outline the matcher put 2 px into the background (foreground fattening) moves
+// back onto the colour edge; an isolated wrong pixel takes its surface's value.
+TEST(Refine, MedianOverEveryPixelMovesAnOutlineOntoTheColourEdge) {
+  Scene s = scene();
+  for (int y = 12; y < 36; ++y)
+    for (int x = 44; x < 46; ++x) s.raw.at(x, y) = 20.0f;  // fattened right outline
+  s.raw.at(10, 40) = 30.0f;                              // a lone mismatch on the background
+  RefineParams fm, all;
+  all.mode = RefineMode::kFillMedianAll;
+  all.all_passes = 1;
+  ImageF a, b;
+  ASSERT_TRUE(refine_disparity(s.rgb.cview(), s.raw.cview(), fm, &a).is_ok());
+  ASSERT_TRUE(refine_disparity(s.rgb.cview(), s.raw.cview(), all, &b).is_ok());
+  EXPECT_EQ(a.at(44, 20), 20.0f) << "the fill median keeps valid pixels";
+  EXPECT_EQ(a.at(10, 40), 30.0f);
+  for (int y = 12; y < 36; ++y) {
+    EXPECT_EQ(b.at(44, y), 5.0f) << y;
+    EXPECT_EQ(b.at(45, y), 5.0f) << y;
+    EXPECT_EQ(b.at(43, y), 20.0f) << y;
+  }
+  EXPECT_EQ(b.at(10, 40), 5.0f);
+  EXPECT_LT(bad(b, s.truth, 0.5f), bad(a, s.truth, 0.5f));
+}
+
+// min_confidence makes raw pixels of low matcher confidence holes before the fill.
+TEST(Refine, LowConfidencePixelsAreHoles) {
+  Scene s = scene();
+  ImageF conf(64, 48);
+  conf.fill(0.9f);
+  // A foreground-valued blob on the background that the matcher was unsure of.
+  for (int y = 0; y < 11; ++y)
+    for (int x = 2; x < 20; ++x) {
+      s.raw.at(x, y) = 20.0f;
+      conf.at(x, y) = 0.05f;
+    }
+  RefineParams p;
+  p.mode = RefineMode::kFillMedianAll;
+  p.all_passes = 1;
+  ImageF kept, rejected;
+  ASSERT_TRUE(refine_disparity(s.rgb.cview(), s.raw.cview(), conf.cview(), p, &kept).is_ok());
+  p.min_confidence = 0.1f;
+  ASSERT_TRUE(refine_disparity(s.rgb.cview(), s.raw.cview(), conf.cview(), p, &rejected).is_ok());
+  EXPECT_EQ(kept.at(10, 5), 20.0f) << "without min_confidence the blob stays";
+  for (int y = 0; y < 11; ++y)
+    for (int x = 2; x < 20; ++x) ASSERT_EQ(rejected.at(x, y), 5.0f) << x << "," << y;
+  // Confident pixels are unaffected by the threshold.
+  EXPECT_EQ(rejected.at(30, 30), 20.0f);
+}
+
+TEST(Refine, MedianOverEveryPixelRefusals) {
+  Scene s = scene();
+  RefineParams p;
+  p.mode = RefineMode::kFillMedianAll;
+  ImageF out;
+  for (int passes : {0, 9, -1}) {
+    p.all_passes = passes;
+    const Status st = refine_disparity(s.rgb.cview(), s.raw.cview(), p, &out);
+    EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
+    EXPECT_NE(st.message().find("all_passes"), std::string::npos) << st.message();
+  }
+  p = {};
+  p.mode = RefineMode::kFillMedianAll;
+  for (float c : {-0.1f, 1.0f, NAN}) {
+    p.min_confidence = c;
+    const Status st = refine_disparity(s.rgb.cview(), s.raw.cview(), p, &out);
+    EXPECT_NE(st.message().find("min_confidence"), std::string::npos) << st.message();
+  }
+  p.min_confidence = 0.2f;
+  Status st = refine_disparity(s.rgb.cview(), s.raw.cview(), p, &out);
+  EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message().find("confidence map"), std::string::npos) << st.message();
+  ImageF small(10, 10), two(64, 48, 2);
+  st = refine_disparity(s.rgb.cview(), s.raw.cview(), small.cview(), p, &out);
+  EXPECT_NE(st.message().find("confidence (10x10x1)"), std::string::npos) << st.message();
+  st = refine_disparity(s.rgb.cview(), s.raw.cview(), two.cview(), p, &out);
+  EXPECT_NE(st.message().find("confidence (64x48x2)"), std::string::npos) << st.message();
+  RefineMode m;
+  ASSERT_TRUE(parse_refine_mode("fill_median_all", &m).is_ok());
+  EXPECT_EQ(m, RefineMode::kFillMedianAll);
+  EXPECT_STREQ(to_string(RefineMode::kFillMedianAll), "fill_median_all");
 }
 
 TEST(Refine, ParseAndValidate) {

@@ -2,7 +2,7 @@
 // stereo datasets and measures the maps against the ground truth (docs/STEREO.md).
 //
 //   depthcue-eval --data DIR [--scenes a,b] --backend LIST [--json] [--refine MODES]
-//                 [--render-fidelity]
+//                 [--render-fidelity] [--dump DIR] [--all-passes N] [--min-confidence C]
 //
 // For every scene and backend: raw (the backend's output; a missing pixel counts
 // as an error), filled (the raw map, holes filled by the background fill of
@@ -17,6 +17,8 @@
 // density and the time of the stage that made it; with --render-fidelity also
 // how far the CPU pipeline's picture rendered from the map is from the one
 // rendered from the GT (render_fidelity.h: PSNR, mean dE, share of dE > 10).
+// With --dump, every map is also written to DIR as PFM (px, inf = missing), with the
+// backend's confidence, the GT and the left image, for analysis outside this tool.
 // A Markdown table (percentages) on stdout, or with --json a list of records
 // (fractions, except the fields named _percent and _db). A progress line on stderr.
 //
@@ -31,6 +33,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <memory>
@@ -43,6 +46,8 @@
 #include "render_fidelity.h"
 #include "depthcue/stereo/refine.h"
 #include "depthcue/stereo/stereo_matcher.h"
+#include "depthcue/io/pfm.h"
+#include "depthcue/io/pnm.h"
 #include "depthcue/stereo/metrics.h"
 #include "depthcue/version.h"
 
@@ -61,23 +66,32 @@ constexpr int kExitOk = 0, kExitRuntime = 1, kExitUsage = 2;
 
 const char* kUsage =
     "usage: depthcue-eval --data DIR [--scenes a,b] --backend LIST [--json] [--refine MODES]\n"
-    "                     [--render-fidelity]\n"
+    "                     [--render-fidelity] [--dump DIR] [--all-passes N] [--min-confidence C]\n"
     "  --data DIR      a folder laid out like shared/data/stereo (docs/STEREO.md)\n"
     "  --scenes a,b    scenes by name (middlebury2003/cones), last component (cones)\n"
     "                  or dataset (kitti2015); default: all\n"
     "  --backend LIST  comma-separated stereo backends, e.g. cuda,reference,opencv\n"
     "  --json          print JSON records instead of the Markdown table\n"
     "  --refine MODES  comma-separated refinements of the raw map: fill_median, paper,\n"
-    "                  background, fill_wm (default: the library's, RefineParams{}.mode);\n"
+    "                  background, fill_wm, fill_median_all (default: the library's,\n"
+    "                  RefineParams{}.mode);\n"
     "                  one mode: map `refined`, several: `refined_<mode>`\n"
     "  --render-fidelity  also render the left image with the CPU pipeline from each map\n"
     "                  and from the GT and compare the pictures (PSNR, CIE76 dE)\n"
+    "  --dump DIR      also write every map, the raw map's confidence, the GT (PFM, px,\n"
+    "                  inf = missing) and the left image (PPM) to the existing folder DIR\n"
+    "                  as <scene>_<backend>_<map>.pfm (scene's '/' as '_')\n"
+    "  --all-passes N  fill_median_all: passes over every pixel (RefineParams::all_passes)\n"
+    "  --min-confidence C  fill_median_all: raw pixels of lower matcher confidence are\n"
+    "                  holes (RefineParams::min_confidence; the backend's confidence map)\n"
     "  --version       print the version and exit\n";
 
 struct Options {
-  std::string data, scenes, refine = stereo::to_string(stereo::RefineParams{}.mode);
+  std::string data, scenes, dump, refine = stereo::to_string(stereo::RefineParams{}.mode);
   std::vector<std::string> backends;
   bool json = false, render_fidelity = false, version = false;
+  int all_passes = stereo::RefineParams{}.all_passes;
+  float min_confidence = stereo::RefineParams{}.min_confidence;
 };
 
 std::vector<std::string> split(const std::string& s) {
@@ -120,6 +134,21 @@ std::string parse(int argc, char** argv, Options* o, bool* help) {
       if (err.empty() && split(o->refine).empty()) err = "--refine needs at least one mode";
     } else if (a == "--render-fidelity") {
       o->render_fidelity = true;
+    } else if (a == "--dump") {
+      err = value(&o->dump);
+    } else if (a == "--all-passes" || a == "--min-confidence") {
+      err = value(&v);
+      char* end = nullptr;
+      const double x = err.empty() ? std::strtod(v.c_str(), &end) : 0;
+      if (err.empty() && (end == v.c_str() || *end != '\0')) err = a + " needs a number, not \"" + v + "\"";
+      if (err.empty() && a == "--all-passes") {
+        if (!(x == std::floor(x) && x >= 1 && x <= 8))
+          err = "--all-passes " + v + " is not an integer in [1, 8]";
+        else
+          o->all_passes = static_cast<int>(x);
+      } else if (err.empty()) {
+        o->min_confidence = static_cast<float>(x);
+      }
     } else {
       err = "unknown option " + a;
     }
@@ -230,6 +259,26 @@ void border_band(const Scene& s, Image<std::uint8_t>* band) {
     }
 }
 
+// --dump: `d` as PFM (missing -> inf, the Middlebury convention) at DIR/<stem>.pfm.
+bool dump_map(const std::string& dir, const std::string& stem, const ImageF& d) {
+  if (dir.empty()) return true;
+  ImageF out = ImageF::copy_of(d.cview());
+  for (int y = 0; y < out.height(); ++y)
+    for (int x = 0; x < out.width(); ++x)
+      if (!(out.at(x, y) >= 0) || !std::isfinite(out.at(x, y))) out.at(x, y) = INFINITY;
+  if (Status s = io::write_pfm(dir + "/" + stem + ".pfm", out.cview()); !s) {
+    std::fprintf(stderr, "\ndepthcue-eval: --dump: %s\n", s.to_string().c_str());
+    return false;
+  }
+  return true;
+}
+
+std::string scene_tag(const std::string& name) {
+  std::string t = name;
+  std::replace(t.begin(), t.end(), '/', '_');
+  return t;
+}
+
 Record measure(const Scene& s, SceneReference& ref, const std::string& backend, const std::string& map,
                const ImageF& d, double ms) {
   Record r;
@@ -276,6 +325,12 @@ int run(int argc, char** argv) {
   std::vector<stereo::RefineParams> refines;
   for (const std::string& m : split(o.refine)) {
     stereo::RefineParams r;
+    r.all_passes = o.all_passes;
+    r.min_confidence = o.min_confidence;
+    if (Status s = stereo::validate(r); !s) {
+      std::fprintf(stderr, "depthcue-eval: %s\n%s", s.message().c_str(), kUsage);
+      return kExitUsage;
+    }
     if (Status s = stereo::parse_refine_mode(m, &r.mode); !s) {
       std::fprintf(stderr, "depthcue-eval: --refine: %s\n%s", s.message().c_str(), kUsage);
       return kExitUsage;
@@ -321,6 +376,14 @@ int run(int argc, char** argv) {
       ++failures;
     }
     border_band(scene, &ref.border_band);
+    if (!o.dump.empty()) {
+      bool ok = dump_map(o.dump, scene_tag(info.name) + "_gt", scene.gt);
+      if (Status s = io::write_pnm(o.dump + "/" + scene_tag(info.name) + "_left.ppm", scene.left.cview()); !s) {
+        std::fprintf(stderr, "%sdepthcue-eval: --dump: %s\n", tty ? "\n" : "", s.to_string().c_str());
+        ok = false;
+      }
+      if (!ok) ++failures;
+    }
     if (o.render_fidelity) {
       const auto t0 = std::chrono::steady_clock::now();
       if (Status s = renderer.set_scene(scene.left.cview(), scene.gt.cview()); s) {
@@ -344,29 +407,33 @@ int run(int argc, char** argv) {
       auto m = stereo::make_stereo_matcher(b, p, &s);
       const stereo::StereoImage L = stereo::StereoImage::from(scene.left.cview());
       const stereo::StereoImage R = stereo::StereoImage::from(scene.right.cview());
-      ImageF raw;
+      ImageF raw, confidence;
       stereo::MatchTimings t;
+      const bool want_confidence = !o.dump.empty() || o.min_confidence > 0;
       if (m) s = m->prepare(scene.left.width(), scene.left.height());
       // cuda: one untimed frame first (module loading, first-touch of the workspace).
       if (m && s.is_ok() && b == "cuda") s = m->compute(L, R, &raw);
-      if (m && s.is_ok()) s = m->compute(L, R, &raw, nullptr, &t);
+      if (m && s.is_ok()) s = m->compute(L, R, &raw, want_confidence ? &confidence : nullptr, &t);
       if (!m || !s.is_ok()) {
         std::fprintf(stderr, "%sdepthcue-eval: %s %s: %s\n", tty ? "\n" : "", info.name.c_str(), b.c_str(),
                      s.to_string().c_str());
         ++failures;
         continue;
       }
+      const std::string stem = scene_tag(info.name) + "_" + b + "_";
+      if (!dump_map(o.dump, stem + "raw", raw) || !dump_map(o.dump, stem + "confidence", confidence)) ++failures;
       records.push_back(measure(scene, ref, b, "raw", raw, t.total_ms));
       auto t0 = std::chrono::steady_clock::now();
       ImageF filled;
       stereo::background_fill(raw.cview(), &filled);
       records.push_back(measure(scene, ref, b, "filled", filled, ms_since(t0)));
+      if (!dump_map(o.dump, stem + "filled", filled)) ++failures;
       for (const stereo::RefineParams& refine : refines) {
         const std::string map =
             refines.size() == 1 ? std::string("refined") : std::string("refined_") + stereo::to_string(refine.mode);
         t0 = std::chrono::steady_clock::now();
         ImageF refined;
-        s = stereo::refine_disparity(scene.left.cview(), raw.cview(), refine, &refined);
+        s = stereo::refine_disparity(scene.left.cview(), raw.cview(), confidence.cview(), refine, &refined);
         if (!s.is_ok()) {
           std::fprintf(stderr, "%sdepthcue-eval: %s %s %s: %s\n", tty ? "\n" : "", info.name.c_str(), b.c_str(),
                        map.c_str(), s.to_string().c_str());
@@ -374,6 +441,7 @@ int run(int argc, char** argv) {
           continue;
         }
         records.push_back(measure(scene, ref, b, map, refined, ms_since(t0)));
+        if (!dump_map(o.dump, stem + map, refined)) ++failures;
       }
     }
     render_ms += ref.render_ms;

@@ -23,6 +23,16 @@
 //                  the colour-weighted median then moves hole pixels onto the
 //                  surface their colour belongs to (mismatches in low texture,
 //                  thin structures) and removes the fill's streaks.
+//   fill_median_all  fill_median, then `all_passes` passes of the same weighted median
+//                  (px::fill_median_at, the same tables) over every pixel, valid ones
+//                  included: pass k reads the whole map of pass k - 1. It moves
+//                  outlines the matcher misplaced onto the colour edges and replaces
+//                  sub-pixel noise and isolated mismatches by a value of their
+//                  surface. With `min_confidence` > 0 and the matcher's confidence
+//                  map, raw pixels below it are holes before the fill. Not the
+//                  pipeline's D_c (its GPU twin computes fill_median); measured in
+//                  docs/STEREO_EVAL.md, "Render fidelity against the code the target
+//                  was set on".
 // Every mode returns a map of the input's size with px::kMissing only where
 // nothing can be filled (an all-missing frame).
 //
@@ -39,9 +49,15 @@
 
 namespace depthcue::stereo {
 
-enum class RefineMode : int { kPaper = 0, kBackground = 1, kFillWeightedMedian = 2, kFillMedian = 3 };
+enum class RefineMode : int {
+  kPaper = 0,
+  kBackground = 1,
+  kFillWeightedMedian = 2,
+  kFillMedian = 3,
+  kFillMedianAll = 4,
+};
 const char* to_string(RefineMode m);
-/// "fill_median", "paper", "background", "fill_wm"; anything else is kInvalidArgument naming it.
+/// "fill_median", "paper", "background", "fill_wm", "fill_median_all"; anything else is kInvalidArgument naming it.
 Status parse_refine_mode(std::string_view text, RefineMode* out);
 
 struct RefineParams {
@@ -55,6 +71,12 @@ struct RefineParams {
   float wm_sigma_color = 8.0f;
   /// fill_wm: distance scale, px, (0, 100].
   float wm_sigma_space = 9.0f;
+  /// fill_median_all: passes of the weighted median over every pixel, [1, 8].
+  int all_passes = 1;
+  /// fill_median_all: raw pixels whose matcher confidence (StereoMatcher::compute's,
+  /// [0, 1]) is below this become holes first; [0, 1), 0 = off. Needs the
+  /// confidence map when > 0.
+  float min_confidence = 0.0f;
 };
 /// The first bad field as kInvalidArgument (modes paper and fill_median also check `pipeline`).
 Status validate(const RefineParams& p);
@@ -67,5 +89,9 @@ void background_fill(ImageView<const float> raw, ImageF* filled);
 /// Errors: kInvalidArgument for bad parameters or sizes.
 Status refine_disparity(ImageView<const std::uint8_t> rgb, ImageView<const float> raw, const RefineParams& p,
                         ImageF* refined);
+/// The same with the matcher's confidence map (`raw`'s size, one channel; may be
+/// empty, which only mode fill_median_all with min_confidence > 0 refuses).
+Status refine_disparity(ImageView<const std::uint8_t> rgb, ImageView<const float> raw,
+                        ImageView<const float> confidence, const RefineParams& p, ImageF* refined);
 
 }  // namespace depthcue::stereo
