@@ -208,13 +208,24 @@ struct WebServer::Impl {
 
   // The calibration wizard's session (one for the page: the device has one
   // camera pair); its views come from snapshots of the raw pair.
+  // Two locks: `mutex` guards the state the page polls and is held only for short
+  // reads and updates; `work` is held by the long steps (the 5 s snapshot and the
+  // view's detection of /capture, stereoCalibrate of /run) and by /start, which
+  // replaces the calibrator; only a holder of `work` touches the calibrator. A
+  // step that finds `work` taken is refused as busy (409), so the page's polls
+  // never wait for a calibration.
   struct Wizard {
     std::mutex mutex;
+    std::mutex work;
 #if DEPTHCUE_WEB_WITH_CALIB
     calib::BoardSpec board;
     calib::CalibratorOptions options;
-    std::unique_ptr<calib::StereoCalibrator> calibrator;
+    std::unique_ptr<calib::StereoCalibrator> calibrator;  // `work` held
     std::optional<calib::CalibrationResult> result;
+    // The calibrator's views and coverage as of the last capture, for the page.
+    bool has_calibrator = false;
+    int calibrator_views = 0;
+    calib::Coverage coverage{};
 #endif
     bool active = false;
     int views = 20;
@@ -823,6 +834,14 @@ json calibration_json(const std::optional<stereo::StereoCalibration>& c) {
   d.calibration = c;
   return json::parse(protocol::to_json(d, false))["calibration"];
 }
+
+#if DEPTHCUE_WEB_WITH_CALIB
+// A wizard step refused because another (a capture, a calibration) is running.
+void reply_busy(httplib::Response& res) {
+  reply(res, 409, {{"ok", false}, {"busy", true},
+                   {"error", "a capture or calibration is in progress; try again when it has answered"}});
+}
+#endif
 }  // namespace
 
 // The calibration wizard (docs/FIELD.md): the same calibrator as depthcue-ctl
@@ -835,9 +854,9 @@ void WebServer::Impl::calibration_routes() {
               {"refused", wizard.refused}, {"log", wizard.log}};
 #if DEPTHCUE_WEB_WITH_CALIB
     s["available"] = true;
-    if (wizard.calibrator) {
-      const calib::Coverage c = wizard.calibrator->coverage();
-      s["views"] = wizard.calibrator->views();
+    if (wizard.has_calibrator) {
+      const calib::Coverage& c = wizard.coverage;
+      s["views"] = wizard.calibrator_views;
       s["coverage"] = {{"cols", c.cols}, {"rows", c.rows}, {"left", c.left}, {"right", c.right},
                        {"left_fraction", c.left_fraction}, {"right_fraction", c.right_fraction}};
     } else {
@@ -913,11 +932,16 @@ void WebServer::Impl::calibration_routes() {
       if (!field.empty()) out["field"] = field;
       return reply(res, 400, out);
     }
+    std::unique_lock<std::mutex> work(wizard.work, std::try_to_lock);
+    if (!work.owns_lock()) return reply_busy(res);
     std::lock_guard<std::mutex> lock(wizard.mutex);
     wizard.board = board;
     wizard.options = opt;
     wizard.views = views;
     wizard.calibrator.reset();  // made at the first capture, for the raw pair's size
+    wizard.has_calibrator = false;
+    wizard.calibrator_views = 0;
+    wizard.coverage = {};
     wizard.result.reset();
     wizard.captures = 0;
     wizard.refused.clear();
@@ -926,26 +950,39 @@ void WebServer::Impl::calibration_routes() {
     reply(res, 200, state());
   });
   server.Post("/api/calibration/capture", [this, state](const httplib::Request&, httplib::Response& res) {
-    std::lock_guard<std::mutex> lock(wizard.mutex);
-    if (!wizard.active)
-      return reply(res, 409, {{"ok", false}, {"error", "no calibration started (POST /api/calibration/start)"}});
+    std::unique_lock<std::mutex> work(wizard.work, std::try_to_lock);
+    if (!work.owns_lock()) return reply_busy(res);
+    calib::BoardSpec board;
+    calib::CalibratorOptions options;
+    {
+      std::lock_guard<std::mutex> lock(wizard.mutex);
+      if (!wizard.active)
+        return reply(res, 409, {{"ok", false}, {"error", "no calibration started (POST /api/calibration/start)"}});
+      board = wizard.board;
+      options = wizard.options;
+    }
     host::Frame f;
     Status s = device->snapshot(protocol::StreamKind::kRawPair, protocol::Codec::kRaw, &f, 5s);
     ImageU8 pair;
     if (s.is_ok()) s = f.to_rgb(&pair);
     if (!s.is_ok()) return reply_error(res, Status(s.code(), "snapshot of the raw pair: " + s.message()));
     if (!wizard.calibrator) {
-      wizard.calibrator =
-          calib::StereoCalibrator::create(wizard.board, wizard.options, pair.width() / 2, pair.height(), &s);
+      wizard.calibrator = calib::StereoCalibrator::create(board, options, pair.width() / 2, pair.height(), &s);
       if (!wizard.calibrator) return reply_error(res, s);
     }
     calib::ViewResult r;
     if (s = wizard.calibrator->add_side_by_side(pair.cview(), &r); !s.is_ok()) return reply_error(res, s);
+    std::string view_jpeg;
     {
       codec::JpegEncoder jpeg;
       std::vector<std::uint8_t> bytes;
-      if (jpeg.encode(pair.cview(), 80, bytes).is_ok()) wizard.last_view_jpeg.assign(bytes.begin(), bytes.end());
+      if (jpeg.encode(pair.cview(), 80, bytes).is_ok()) view_jpeg.assign(bytes.begin(), bytes.end());
     }
+    std::lock_guard<std::mutex> lock(wizard.mutex);
+    if (!view_jpeg.empty()) wizard.last_view_jpeg = std::move(view_jpeg);
+    wizard.has_calibrator = true;
+    wizard.calibrator_views = wizard.calibrator->views();
+    wizard.coverage = wizard.calibrator->coverage();
     ++wizard.captures;
     if (r.verdict != calib::ViewVerdict::kAccepted) ++wizard.refused[calib::to_string(r.verdict)];
     wizard.log.push_back({{"capture", wizard.captures}, {"verdict", calib::to_string(r.verdict)}, {"reason", r.reason}});
@@ -956,13 +993,15 @@ void WebServer::Impl::calibration_routes() {
     reply(res, 200, out);
   });
   server.Post("/api/calibration/run", [this, state](const httplib::Request&, httplib::Response& res) {
-    std::lock_guard<std::mutex> lock(wizard.mutex);
+    std::unique_lock<std::mutex> work(wizard.work, std::try_to_lock);
+    if (!work.owns_lock()) return reply_busy(res);
     if (!wizard.calibrator)
       return reply(res, 409, {{"ok", false}, {"error", "no views captured (POST /api/calibration/capture)"}});
     calib::CalibrationResult r;
     if (Status s = wizard.calibrator->calibrate(&r); !s.is_ok())
       return reply(res, s.code() == StatusCode::kFailedPrecondition ? 409 : 500,
                    {{"ok", false}, {"error", s.message()}, {"code", to_string(s.code())}});
+    std::lock_guard<std::mutex> lock(wizard.mutex);
     wizard.result = r;
     reply(res, 200, state());
   });
