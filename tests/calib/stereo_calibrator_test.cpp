@@ -136,9 +136,13 @@ TEST(FieldCalibration, RecoversTheSyntheticRigAndKeepsTheMatchersAccuracy) {
       sim::UnrectifiedFrame blurred;
       blurred.left = ImageU8::copy_of(street.left.cview());
       blurred.right = ImageU8::copy_of(street.right.cview());
-      ASSERT_TRUE(sim::draw_calibration_board(scene, board, poses[1], 2.5, &blurred));
+      // A blur of sigma 1.5 px keeps the board detectable (sharp edges measure
+      // 1.7-2.0 px here, this one about 4.5, over the 3.0 allowed): the view is
+      // refused as blurred, not as having no board.
+      ASSERT_TRUE(sim::draw_calibration_board(scene, board, poses[1], 1.5, &blurred));
       ASSERT_TRUE(cal->add_view(blurred.left.cview(), blurred.right.cview(), &r).is_ok());
-      EXPECT_TRUE(r.verdict == ViewVerdict::kBlurred || r.verdict == ViewVerdict::kNoBoard) << r.reason;
+      EXPECT_EQ(r.verdict, ViewVerdict::kBlurred) << r.reason;
+      EXPECT_NE(r.reason.find("hold it still"), std::string::npos) << r.reason;
       std::printf("blurred view: %s (%s)\n", to_string(r.verdict), r.reason.c_str());
       // The street alone has no board.
       ASSERT_TRUE(cal->add_view(street.left.cview(), street.right.cview(), &r).is_ok());
