@@ -146,6 +146,15 @@ case "$CMD" in
     [ -e "$G/configs/c.1/ffs.$FUNC" ] || ln -s "$G/functions/ffs.$FUNC" "$G/configs/c.1/" \
       || die "linking ffs.$FUNC into configs/c.1 failed"
     mkdir -p "$FFS_DIR"
+    # Mounted already (set up by hand, or by an earlier setup without --owner) but
+    # owned by someone else than --owner asks: mount it again with the owner, or
+    # the serving process (depthcued as its user) cannot open ep0. FunctionFS does
+    # not list its mount options in /proc/mounts, so ep0's owner tells.
+    if [ -n "$OWNER" ] && is_mounted "$FFS_DIR" && [ "$(stat -c %u "$FFS_DIR/ep0" 2>/dev/null)" != "$uid" ]; then
+      [ -z "$(bound_udc)" ] || die "FunctionFS at $FFS_DIR is not owned by $OWNER and $GADGET is bound to $(bound_udc): stop the serving process and run $0 unbind first"
+      umount "$FFS_DIR" || die "FunctionFS at $FFS_DIR is not owned by $OWNER and cannot be unmounted: is a process (depthcued) still holding it?"
+      echo "depthcue-usb-gadget: FunctionFS at $FFS_DIR was not owned by $OWNER: mounted again"
+    fi
     # shellcheck disable=SC2086 # MOUNT_OPTS is empty or "-o LIST"
     is_mounted "$FFS_DIR" || mount -t functionfs $MOUNT_OPTS "$FUNC" "$FFS_DIR" \
       || die "mount -t functionfs $MOUNT_OPTS $FUNC $FFS_DIR failed"

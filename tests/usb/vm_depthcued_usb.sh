@@ -145,5 +145,15 @@ if strip(a) != strip(b):
     print("USB:", json.dumps(strip(a), sort_keys=True)); print("TCP:", json.dumps(strip(b), sort_keys=True)); sys.exit(1)
 EOF
 say "depthcue-ctl gives the same configuration, identity and set/get output over USB and TCP"
+# setup --owner on the FunctionFS mounted above without one (root's ep0) mounts it
+# again for that user, once the gadget is unbound; a second run leaves it alone.
+[ "$(stat -c %u "$FFS/ep0")" = 0 ] || fail "ep0 is not root's before setup --owner: $(stat -c %u "$FFS/ep0")"
+sh "$GADGET_SH" unbind || fail "gadget unbind"
+sh "$GADGET_SH" setup --owner nobody > "$T/owner.out" 2>&1 || fail "setup --owner nobody: $(cat "$T/owner.out")"
+grep -q "mounted again" "$T/owner.out" || fail "setup --owner nobody did not mount FunctionFS again: $(cat "$T/owner.out")"
+[ "$(stat -c %u "$FFS/ep0")" = "$(id -u nobody)" ] || fail "ep0 is owned by $(stat -c %u "$FFS/ep0") after setup --owner nobody, not $(id -u nobody)"
+sh "$GADGET_SH" setup --owner nobody > "$T/owner2.out" 2>&1 || fail "setup --owner nobody again: $(cat "$T/owner2.out")"
+! grep -q "mounted again" "$T/owner2.out" || fail "a second setup --owner nobody mounted FunctionFS again"
+say "setup --owner mounts a FunctionFS owned by someone else again, for the owner"
 sh "$GADGET_SH" teardown || fail "gadget teardown"
 say "OK"
