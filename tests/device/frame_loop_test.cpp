@@ -273,7 +273,12 @@ TEST(FrameLoop, RectifyingTheUnrectifiedCameraIsWhatMakesTheDepthRight) {
   if (!svc && s.code() == StatusCode::kUnavailable) GTEST_SKIP() << s.message();
   ASSERT_TRUE(svc) << s.to_string();
   ASSERT_TRUE(svc->start());
-  ASSERT_TRUE(eventually([&] { return svc->statistics().disparity_bad2_percent >= 0; }, milliseconds(60000)));
+  // The waits below are for events (a quality sample, the calibration cleared, three
+  // frames); their limits only guard against a hang: under TSan on a loaded machine
+  // fewer than 3 frames came in the 60 s this test once allowed (the frame processor's
+  // start, then OpenCV's SGBM and the instrumented pipeline at 480x272).
+  const milliseconds hang_guard(300000);
+  ASSERT_TRUE(eventually([&] { return svc->statistics().disparity_bad2_percent >= 0; }, hang_guard));
   protocol::Statistics st = svc->statistics();
   EXPECT_TRUE(st.rectifying);
   EXPECT_EQ("opencv", st.matcher);
@@ -288,9 +293,9 @@ TEST(FrameLoop, RectifyingTheUnrectifiedCameraIsWhatMakesTheDepthRight) {
   ASSERT_TRUE(dev) << s.to_string();
   ASSERT_TRUE(dev->clear_calibration());
   // Wait for samples of frames matched without rectification.
-  ASSERT_TRUE(eventually([&] { return !svc->statistics().rectifying; }, milliseconds(20000)));
+  ASSERT_TRUE(eventually([&] { return !svc->statistics().rectifying; }, hang_guard));
   const std::uint64_t at = svc->statistics().frames_processed;
-  ASSERT_TRUE(eventually([&] { return svc->statistics().frames_processed >= at + 3; }, milliseconds(60000)));
+  ASSERT_TRUE(eventually([&] { return svc->statistics().frames_processed >= at + 3; }, hang_guard));
   const double raw = svc->statistics().disparity_bad2_percent;
   std::printf("[ bad-2.0 ] 480x272 unrectified synthetic camera, opencv: rectified %.2f %%, raw %.2f %%\n",
               rectified, raw);

@@ -687,6 +687,16 @@ TEST(Service, ControlRepliesOvertakeFrameData) {
   cfg.height = 1440;
   cfg.levels = 1;
   cfg.fps = 5;
+  // No depth-cue processor: the raw stream does not need one, and enhancing pictures
+  // this large is what made the test take minutes in a sanitizer build (a frame took
+  // seconds to leave the frame loop); the framing of the raw frames is the same.
+  cfg.wait_enhanced = false;
+  cfg.adjust = [](device::ServiceOptions& o) {
+    o.wrap_processors = [](device::ProcessorFactory f) {
+      f.make = nullptr;
+      return f;
+    };
+  };
   auto t = TestService::start(std::move(cfg));
   ASSERT_TRUE(t);
   auto c = ready_client(*t, nullptr, 65536);

@@ -45,6 +45,19 @@ file(WRITE ${_gst_fixture_file}
   "foreach(_t IN LISTS depthcue_gst_tests_TESTS depthcue_gst_sdk_tests_TESTS)\n"
   "  set_tests_properties(\"\${_t}\" PROPERTIES FIXTURES_REQUIRED gst_registry)\n"
   "endforeach()\n")
+if(DEPTHCUE_SANITIZE STREQUAL "address")
+  # This test's decoder loads gst-libav, which grows GLib's quark table past its first
+  # array; GLib leaves that array allocated on purpose. Its stack reaches the library
+  # constructor that made it (what tools/sanitizers/lsan.supp names, the asan test
+  # presets' LSAN_OPTIONS) only with full unwinding, slower, so for this test alone.
+  file(APPEND ${_gst_fixture_file}
+    "foreach(_t IN LISTS depthcue_gst_tests_TESTS)\n"
+    "  if(_t STREQUAL \"DepthcueSrc.H264AccessUnitsThatADecoderDownstreamShows\")\n"
+    "    set_tests_properties(\"\${_t}\" PROPERTIES\n"
+    "      ENVIRONMENT_MODIFICATION \"ASAN_OPTIONS=string_append::fast_unwind_on_malloc=0\")\n"
+    "  endif()\n"
+    "endforeach()\n")
+endif()
 
 depthcue_add_gtest(depthcue_gst_tests
   SOURCES gst_parts_test.cpp depthcuesrc_test.cpp

@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -62,7 +63,13 @@ class Camera {
                                      "--listen", listen, "--discovery-port", "0", "--ready-file", ready_,
                                      "--backend", "cpu", "--config-dir", dir.file("cfg")};
     args.insert(args.end(), extra.begin(), extra.end());
-    if (!p_.start(args, dir.file("gst-depthcued.out"), log_)) return false;
+    // The H.264 test runs with AddressSanitizer's full unwinding on malloc
+    // (tests/gst/CMakeLists.txt); depthcued keeps the fast one, many times cheaper
+    // (with it the camera did not start within 20 s on a loaded machine).
+    std::vector<std::string> env;
+    if (const char* asan = std::getenv("ASAN_OPTIONS"))
+      env.push_back(std::string("ASAN_OPTIONS=") + asan + ":fast_unwind_on_malloc=1");
+    if (!p_.start(args, dir.file("gst-depthcued.out"), log_, env)) return false;
     if (!eventually([&] { return exists(ready_) || p_.wait(std::chrono::milliseconds(0)) >= 0; },
                     std::chrono::milliseconds(20000)))
       return false;
@@ -259,8 +266,15 @@ std::vector<std::string> split_words(const std::string& line) {
 
 class DepthcueSrc : public ::testing::Test {
  protected:
-  void SetUp() override { ASSERT_TRUE(camera_.start(dir_)) << camera_.log(); }
-  void TearDown() override { EXPECT_EQ(0, camera_.stop()); }
+  void SetUp() override {
+    camera_started_ = true;
+    ASSERT_TRUE(camera_.start(dir_, "tcp://127.0.0.1:0", camera_options())) << camera_.log();
+  }
+  // depthcued's options beyond Camera's.
+  virtual std::vector<std::string> camera_options() const { return {}; }
+  void TearDown() override {
+    if (camera_started_) EXPECT_EQ(0, camera_.stop()) << camera_.log();
+  }
 
   std::string src(const std::string& props = "") const {
     return "depthcuesrc name=src uri=" + camera_.uri() + (props.empty() ? "" : " " + props);
@@ -276,10 +290,20 @@ class DepthcueSrc : public ::testing::Test {
 
   TempDir dir_;
   Camera camera_;
+  bool camera_started_ = false;
 };
 
-TEST_F(DepthcueSrc, GstInspectListsTheElementItsPropertiesAndCaps) {
-  SKIP_IF_SANITIZED();
+// The tests that run gst-launch-1.0 or gst-inspect-1.0: in a sanitizer build they
+// skip before a camera is started for them.
+class DepthcueSrcTools : public DepthcueSrc {
+ protected:
+  void SetUp() override {
+    SKIP_IF_SANITIZED();
+    DepthcueSrc::SetUp();
+  }
+};
+
+TEST_F(DepthcueSrcTools, GstInspectListsTheElementItsPropertiesAndCaps) {
   const RunResult r = run_with_plugin({DEPTHCUE_GST_INSPECT, "depthcuesrc"}, dir_);
   ASSERT_EQ(0, r.status) << r.out << r.err;
   for (const char* s : {"depthcuesrc", "libgstdepthcue.so", "GstPushSrc", "uri", "stream", "codec", "focus-m",
@@ -411,11 +435,23 @@ TEST_F(DepthcueSrc, RawRgbOfTheEnhancedAndTheLeftPicture) {
   }
 }
 
-TEST_F(DepthcueSrc, TheDisparityIsGray16InSixteenthsOfAPixel) {
+// A disparity comes only with an enhanced frame; a frame whose enhancement misses
+// the frame deadline (150 ms from exposure) goes out as the plain picture, which
+// has none. A sanitizer build on a loaded machine missed it with every frame, so
+// the stream stayed empty: this camera has no deadline, and each frame is
+// enhanced however long it takes.
+class DepthcueSrcWithoutDeadline : public DepthcueSrc {
+ protected:
+  std::vector<std::string> camera_options() const override { return {"--frame-deadline-ms", "0"}; }
+};
+
+TEST_F(DepthcueSrcWithoutDeadline, TheDisparityIsGray16InSixteenthsOfAPixel) {
   Pipeline p(src("stream=disparity codec=raw num-buffers=3") + " ! appsink name=sink sync=false");
   ASSERT_TRUE(p.ok());
   ASSERT_NE(GST_STATE_CHANGE_FAILURE, p.play());
-  ASSERT_EQ(3u, p.pull(3)) << p.errors();
+  // The first three enhanced frames, after the frame processor is made (off the
+  // frame path: seconds in a sanitizer build); the limit only guards against a hang.
+  ASSERT_EQ(3u, p.pull(3, std::chrono::milliseconds(180000))) << p.errors() << camera_.log();
   GstVideoInfo info;
   ASSERT_TRUE(gst_video_info_from_caps(&info, gst_sample_get_caps(p.samples()[0])));
   EXPECT_EQ(GST_VIDEO_FORMAT_GRAY16_LE, GST_VIDEO_INFO_FORMAT(&info));
@@ -473,8 +509,7 @@ TEST_F(DepthcueSrc, JpegDecodesDownstreamIntoRawVideo) {
   expect_rising_timestamps(p.samples());
 }
 
-TEST_F(DepthcueSrc, GstLaunchWritesTheFramesToFiles) {
-  SKIP_IF_SANITIZED();
+TEST_F(DepthcueSrcTools, GstLaunchWritesTheFramesToFiles) {
   const std::string pattern = dir_.file("frame-%02d.jpg");
   const RunResult r = run_with_plugin({DEPTHCUE_GST_LAUNCH, "-q", "depthcuesrc", "uri=" + camera_.uri(),
                                        "num-buffers=5", "!", "multifilesink", "location=" + pattern},
@@ -501,8 +536,7 @@ TEST_F(DepthcueSrc, GstLaunchWritesTheFramesToFiles) {
 // here) and num-buffers (to end: 20, 1 s at 20 fps; for H.264 60, as a
 // decoder shows its first clean picture only once an intra refresh has run
 // through, and again after any access unit lost on a loaded machine).
-TEST_F(DepthcueSrc, TheDocumentedPipelinesRun) {
-  SKIP_IF_SANITIZED();
+TEST_F(DepthcueSrcTools, TheDocumentedPipelinesRun) {
   std::vector<std::string> lines;
   for (const char* doc : {"/README.md", "/docs/SDK.md"}) {
     std::ifstream in(std::string(DEPTHCUE_SOURCE_DIR) + doc);
@@ -652,7 +686,7 @@ TEST_F(DepthcueSrc, ALostConnectionIsAWarningNotAnEosAndTheStreamResumes) {
   ASSERT_NE(GST_STATE_CHANGE_FAILURE, p.play());
   ASSERT_EQ(3u, p.pull(3)) << p.errors();
   const std::string port = camera_.uri().substr(camera_.uri().rfind(':') + 1);
-  ASSERT_EQ(0, camera_.stop());
+  ASSERT_EQ(0, camera_.stop()) << camera_.log();
   ASSERT_TRUE(eventually(
       [&] {
         p.drain();
