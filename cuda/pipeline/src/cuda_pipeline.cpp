@@ -33,10 +33,9 @@ class CudaPipeline final : public DepthCuePipeline {
 
   const char* name() const override { return "cuda"; }
 
-  Status configure(int width, int height) override {
-    if (width <= 0 || height <= 0)
-      return {StatusCode::kInvalidArgument, "frame size " + std::to_string(width) + "x" +
-                                                std::to_string(height) + " must be positive"};
+
+ protected:
+  Status allocate(int width, int height) override {
     if (width == width_ && height == height_) return Status::ok();
     DC_CUDA_TRY(cudaStreamSynchronize(stream_));
     free_buffers();
@@ -56,11 +55,7 @@ class CudaPipeline final : public DepthCuePipeline {
     return Status::ok();
   }
 
-  Status process(const FrameInput& in, const Params& params, const FrameOutput& out,
-                 FrameTimings* timings) override {
-    if (Status s = validate(params); !s) return s;
-    if (Status s = check_frame(in, out); !s) return s;
-    if (timings) timings->clear();
+  Status run(const FrameInput& in, const Params& params, const FrameOutput& out, FrameTimings* timings) override {
     const int w = in.rgb.width, h = in.rgb.height;
     if (w != width_ || h != height_) {
       if (Status s = configure(w, h); !s) return s;

@@ -1,5 +1,4 @@
 // The `cuda` stereo backend: host images in, host maps out, GpuSgm in between.
-#include <chrono>
 #include <cstring>
 
 #include "depthcue/cuda/cuda_check.h"
@@ -22,11 +21,10 @@ class CudaMatcher final : public StereoMatcher {
 
   Status prepare(int width, int height) override { return prepare(width, height, PixelType::kGrey8); }
 
-  Status compute(const StereoImage& left, const StereoImage& right, ImageView<float> disparity,
-                 ImageView<float> confidence, MatchTimings* timings) override {
-    const auto t0 = std::chrono::steady_clock::now();
-    if (Status s = depthcue::stereo::check_stereo_pair(left, right, "cuda"); !s) return s;
-    if (Status s = depthcue::stereo::check_outputs(left, disparity, confidence, "cuda"); !s) return s;
+
+ protected:
+  Status match(const StereoImage& left, const StereoImage& right, ImageView<float> disparity,
+               ImageView<float> confidence, double* device_ms) override {
     if (Status s = prepare(left.width, left.height, left.type); !s) return s;
     const std::size_t row = static_cast<std::size_t>(left.width) * depthcue::stereo::bytes_per_pixel(left.type);
     DC_CUDA_TRY(cudaMemcpy2DAsync(in_[0], in_pitch_, left.data, left.stride_bytes, row, left.height,
@@ -46,12 +44,9 @@ class CudaMatcher final : public StereoMatcher {
       DC_CUDA_TRY(cudaMemcpy2DAsync(confidence.data, confidence.stride * sizeof(float), out_[1], out_pitch_,
                                     left.width * sizeof(float), left.height, cudaMemcpyDeviceToHost, stream_));
     DC_CUDA_TRY(cudaStreamSynchronize(stream_));
-    if (timings) {
-      float ms = 0;
-      DC_CUDA_TRY(cudaEventElapsedTime(&ms, ev_[0], ev_[1]));
-      timings->device_ms = ms;
-      timings->total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    }
+    float ms = 0;
+    DC_CUDA_TRY(cudaEventElapsedTime(&ms, ev_[0], ev_[1]));
+    *device_ms = ms;
     return Status::ok();
   }
 

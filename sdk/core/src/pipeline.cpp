@@ -64,6 +64,21 @@ Status check_frame(const FrameInput& in, const FrameOutput& out) {
   return Status::ok();
 }
 
+Status DepthCuePipeline::configure(int width, int height) {
+  if (width <= 0 || height <= 0)
+    return {StatusCode::kInvalidArgument,
+            "frame size " + std::to_string(width) + "x" + std::to_string(height) + " must be positive"};
+  return allocate(width, height);
+}
+
+Status DepthCuePipeline::process(const FrameInput& in, const Params& params, const FrameOutput& out,
+                                 FrameTimings* timings) {
+  if (Status s = validate(params); !s) return s;
+  if (Status s = check_frame(in, out); !s) return s;
+  if (timings) timings->clear();
+  return run(in, params, out, timings);
+}
+
 namespace {
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
@@ -74,20 +89,15 @@ class CpuPipeline final : public DepthCuePipeline {
  public:
   const char* name() const override { return "cpu"; }
 
-  Status configure(int width, int height) override {
-    if (width <= 0 || height <= 0)
-      return {StatusCode::kInvalidArgument, "frame size must be positive"};
+ protected:
+  Status allocate(int width, int height) override {
     lab_.resize(width, height);
     out_lab_.resize(width, height);
     disparity_.resize(width, height);
     return Status::ok();
   }
 
-  Status process(const FrameInput& in, const Params& params, const FrameOutput& out,
-                 FrameTimings* timings) override {
-    if (Status s = validate(params); !s) return s;
-    if (Status s = check_frame(in, out); !s) return s;
-    if (timings) timings->clear();
+  Status run(const FrameInput& in, const Params& params, const FrameOutput& out, FrameTimings* timings) override {
     auto t0 = std::chrono::steady_clock::now();
     cpu::srgb8_to_lab(in.rgb, lab_);
     cpu::sanitize_disparity(in.disparity, disparity_);

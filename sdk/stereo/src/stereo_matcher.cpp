@@ -26,20 +26,15 @@ class ReferenceMatcher final : public StereoMatcher {
   const char* name() const override { return "reference"; }
   const SgmParams& params() const override { return params_; }
   Status prepare(int, int) override { return Status::ok(); }
-  Status compute(const StereoImage& left, const StereoImage& right, ImageView<float> disparity,
-                 ImageView<float> confidence, MatchTimings* timings) override {
-    const auto t0 = std::chrono::steady_clock::now();
-    if (Status s = check_stereo_pair(left, right, "reference"); !s) return s;
-    if (Status s = check_outputs(left, disparity, confidence, "reference"); !s) return s;
+
+ protected:
+  Status match(const StereoImage& left, const StereoImage& right, ImageView<float> disparity,
+               ImageView<float> confidence, double*) override {
     ImageF d, c;
     if (Status s = ref::compute(left, right, params_, &d, confidence.empty() ? nullptr : &c); !s) return s;
     for (int y = 0; y < left.height; ++y) {
       std::copy_n(d.row(y), left.width, disparity.row(y));
       if (!confidence.empty()) std::copy_n(c.row(y), left.width, confidence.row(y));
-    }
-    if (timings) {
-      timings->total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      timings->device_ms = 0;
     }
     return Status::ok();
   }
@@ -49,6 +44,20 @@ class ReferenceMatcher final : public StereoMatcher {
 };
 
 }  // namespace
+
+Status StereoMatcher::compute(const StereoImage& left, const StereoImage& right, ImageView<float> disparity,
+                              ImageView<float> confidence, MatchTimings* timings) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (Status s = check_stereo_pair(left, right, name()); !s) return s;
+  if (Status s = check_outputs(left, disparity, confidence, name()); !s) return s;
+  double device_ms = 0;
+  if (Status s = match(left, right, disparity, confidence, &device_ms); !s) return s;
+  if (timings) {
+    timings->total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    timings->device_ms = device_ms;
+  }
+  return Status::ok();
+}
 
 Status StereoMatcher::compute(const StereoImage& left, const StereoImage& right, ImageF* disparity,
                               ImageF* confidence, MatchTimings* timings) {

@@ -70,12 +70,21 @@ class DepthCuePipeline {
   virtual const char* name() const = 0;
   /// Allocates the work buffers for frames of width x height (any levels up to
   /// kMaxLevels). process() on frames of this size never allocates. Calling it
-  /// again with another size reallocates.
-  virtual Status configure(int width, int height) = 0;
-  /// Processes one frame. Checks the parameters (validate()) and the sizes first;
-  /// on error nothing is written. `timings` may be null.
-  virtual Status process(const FrameInput& in, const Params& params, const FrameOutput& out,
-                         FrameTimings* timings) = 0;
+  /// again with another size reallocates. Refuses a size that is not positive
+  /// (kInvalidArgument), then allocate() does the backend's part.
+  Status configure(int width, int height);
+  /// Processes one frame. Every backend's prologue is here: the parameters
+  /// (validate()) and the frame (check_frame()) are checked first, and on error
+  /// nothing is written; `timings` (may be null) is cleared; then run() does the
+  /// work.
+  Status process(const FrameInput& in, const Params& params, const FrameOutput& out, FrameTimings* timings);
+
+ protected:
+  /// configure()'s work for a positive size.
+  virtual Status allocate(int width, int height) = 0;
+  /// process()'s work on checked parameters and a checked frame; `timings` is
+  /// null or cleared.
+  virtual Status run(const FrameInput& in, const Params& params, const FrameOutput& out, FrameTimings* timings) = 0;
 };
 
 /// The CPU reference backend: rows processed in parallel on all cores (OpenMP).

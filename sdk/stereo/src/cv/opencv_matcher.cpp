@@ -4,8 +4,6 @@
 
 #include <algorithm>
 
-#include <chrono>
-
 #include "depthcue/pixel_formulas.h"
 #include "depthcue/stereo/stereo_matcher.h"
 
@@ -19,11 +17,10 @@ class OpencvMatcher final : public StereoMatcher {
   const SgmParams& params() const override { return params_; }
   Status prepare(int, int) override { return Status::ok(); }
 
-  Status compute(const StereoImage& left, const StereoImage& right, ImageView<float> disparity,
-                 ImageView<float> confidence, MatchTimings* timings) override {
-    const auto t0 = std::chrono::steady_clock::now();
-    if (Status s = check_stereo_pair(left, right, "opencv"); !s) return s;
-    if (Status s = check_outputs(left, disparity, confidence, "opencv"); !s) return s;
+
+ protected:
+  Status match(const StereoImage& left, const StereoImage& right, ImageView<float> disparity,
+               ImageView<float> confidence, double*) override {
     const int type = left.type == PixelType::kGrey16 ? CV_16UC1 : (left.type == PixelType::kRgb8 ? CV_8UC3 : CV_8UC1);
     cv::Mat l(left.height, left.width, type, const_cast<void*>(left.data), static_cast<std::size_t>(left.stride_bytes));
     cv::Mat r(right.height, right.width, type, const_cast<void*>(right.data),
@@ -82,10 +79,6 @@ class OpencvMatcher final : public StereoMatcher {
         d[x] = ok ? v : px::kMissing;
         if (c) c[x] = ok ? 1.0f : 0.0f;  // SGBM reports no confidence: accepted = 1
       }
-    }
-    if (timings) {
-      timings->total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      timings->device_ms = 0;
     }
     return Status::ok();
   }

@@ -50,12 +50,20 @@ class StereoMatcher {
   /// Computes the left view's disparity. `disparity` (and `confidence` unless it
   /// is empty) must have the images' size and one channel. Errors (the outputs are
   /// then untouched): kInvalidArgument for images of the wrong size or type,
-  /// kInternal for a library or device failure.
-  virtual Status compute(const StereoImage& left, const StereoImage& right, ImageView<float> disparity,
-                         ImageView<float> confidence, MatchTimings* timings = nullptr) = 0;
+  /// kInternal for a library or device failure. Every backend's prologue is here:
+  /// the pair (check_stereo_pair) and the outputs (check_outputs) are checked,
+  /// naming the backend, and the call is timed; then match() does the work.
+  Status compute(const StereoImage& left, const StereoImage& right, ImageView<float> disparity,
+                 ImageView<float> confidence, MatchTimings* timings = nullptr);
   /// Convenience: resizes *disparity (and *confidence if not null) first.
   Status compute(const StereoImage& left, const StereoImage& right, ImageF* disparity,
                  ImageF* confidence = nullptr, MatchTimings* timings = nullptr);
+
+ protected:
+  /// The backend's work on a checked pair and checked outputs (compute()).
+  /// *device_ms: the GPU's time for it, where the backend measures one (else left 0).
+  virtual Status match(const StereoImage& left, const StereoImage& right, ImageView<float> disparity,
+                       ImageView<float> confidence, double* device_ms) = 0;
 };
 
 using StereoMatcherFactory = std::unique_ptr<StereoMatcher> (*)(const SgmParams& params, Status* status);
