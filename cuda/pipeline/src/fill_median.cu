@@ -339,8 +339,8 @@ constexpr int tap_slots(int r) { return ((2 * r + 1) * (2 * r + 1) + 31) / 32; }
 // Rows of a block of the median kernel, a warp a row segment. Fewer than the
 // level kernels' 8, so that a warp that finishes early (few holes) is held less
 // by a busy one of its block: the holes are uneven (stereo shadows come in bands
-// of columns). Measured on an H100 at 1080p: 4 rows 1.4 % faster than 8 or 2,
-// 1 row 10 % slower (fewer warps an SM: 32 blocks at most).
+// of columns). 4 was the fastest of 1, 2, 4 and 8 (docs/BENCHMARKS.md, "The fill
+// median's search, its registers and its blocks").
 constexpr int kMedianRows = 4;
 constexpr int kMedianThreads = 32 * kMedianRows;
 
