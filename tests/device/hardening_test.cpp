@@ -381,11 +381,15 @@ TEST(Hardening, AClientCutWhileItsSocketIsFullStillGetsTheRestAndTheGoodbye) {
   bool in_order = true;
   bool goodbye = false;
   protocol::Result reason;
+  std::string end;  // how the stream ended: an orderly close, or the read's error
   for (;;) {
     RawClient::Record rec;
     bool closed = false;
     const Status s = c->read(&rec, milliseconds(10000), &closed);
-    if (closed || (!s.is_ok() && s.code() == StatusCode::kIoError)) break;
+    if (closed || (!s.is_ok() && s.code() == StatusCode::kIoError)) {
+      end = closed ? "closed in order" : s.message();
+      break;
+    }
     ASSERT_TRUE(s.is_ok()) << s.message();
     if (rec.header.type == protocol::MessageType::kResponse) {
       v1::Response r;
@@ -401,7 +405,8 @@ TEST(Hardening, AClientCutWhileItsSocketIsFullStillGetsTheRestAndTheGoodbye) {
       goodbye = true;
     }
   }
-  ASSERT_TRUE(goodbye) << "closed without a GOODBYE after the response to request " << last_id;
+  ASSERT_TRUE(goodbye) << "closed without a GOODBYE after the response to request " << last_id << " (" << end
+                       << ")";
   EXPECT_EQ(protocol::ResultCode::kResourceExhausted, reason.code);
   EXPECT_TRUE(in_order) << "a response was lost or reordered (the last: " << last_id << ")";
   EXPECT_GT(last_id, 0u);
