@@ -271,6 +271,13 @@ void Connection::close(const protocol::Result& reason) {
 
 void Connection::mark_closing_locked(const protocol::Result& reason) {
   closing_ = true;
+  // The device ends the connection, so the peer may still be sending: the reader
+  // drains what comes (it leaves its loop at the next record or the peer's end) and
+  // the writer half-closes after the GOODBYE and waits for it (writer_main's end).
+  // Set here, not when the reader has left its loop: a writer that sends the
+  // GOODBYE first would otherwise close the socket on unread input, and the reset
+  // would throw away the last responses and the GOODBYE.
+  draining_ = true;
   // The goodbye goes out even when the control queue is full.
   control_.push_back({MessageType::kGoodbye, goodbye_message(reason.code, reason.message)});
   control_bytes_ += control_.back().message.size();

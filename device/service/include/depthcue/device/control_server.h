@@ -284,7 +284,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::uint32_t next_sub_id_ = 1;
   bool frames_waiting_ = false;
   bool closing_ = false;
-  bool draining_ = false;  // the reader discards what the peer still sends (see writer_main's end)
+  bool draining_ = false;  // the device ends it: the reader discards what the peer still sends (writer_main's end)
   std::string client_name_;
   std::string sdk_version_;  // HELLO.sdk_version, cut to kMaxSdkVersionBytes; under mu_
   std::atomic<bool> ready_{false};
