@@ -67,7 +67,9 @@ function(depthcue_add_gtest name)
     # when the executable is absent. A build preset that builds only some labels' tests
     # (asan-ci, tsan-ci) leaves the others unbuilt, and its test preset leaves out those
     # labels: the placeholder must carry them to be left out too. CTest reads this file
-    # after the discovered tests (their names are in ${name}_TESTS).
+    # after the discovered tests (their names are in ${name}_TESTS: gtest_discover_tests'
+    # default TEST_LIST, and its default placeholder name; a TEST_LIST, TEST_PREFIX or
+    # TEST_SUFFIX argument above would have to be followed here).
     set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
     file(WRITE ${labels_file}
          "if(${name}_TESTS)\n"

@@ -150,9 +150,11 @@ case "$CMD" in
     # owned by someone else than --owner asks: mount it again with the owner, or
     # the serving process (depthcued as its user) cannot open ep0. FunctionFS does
     # not list its mount options in /proc/mounts, so ep0's owner tells.
-    if [ -n "$OWNER" ] && is_mounted "$FFS_DIR" && [ "$(stat -c %u "$FFS_DIR/ep0" 2>/dev/null)" != "$uid" ]; then
+    if [ -n "$OWNER" ] && is_mounted "$FFS_DIR" && [ "$(stat -c %u:%g "$FFS_DIR/ep0" 2>/dev/null)" != "$uid:$gid" ]; then
       [ -z "$(bound_udc)" ] || die "FunctionFS at $FFS_DIR is not owned by $OWNER and $GADGET is bound to $(bound_udc): stop the serving process and run $0 unbind first"
-      umount "$FFS_DIR" || die "FunctionFS at $FFS_DIR is not owned by $OWNER and cannot be unmounted: is a process (depthcued) still holding it?"
+      while is_mounted "$FFS_DIR"; do  # every FunctionFS mounted there (mounts can stack)
+        umount "$FFS_DIR" || die "FunctionFS at $FFS_DIR is not owned by $OWNER and cannot be unmounted: is a process (depthcued) still holding it?"
+      done
       echo "depthcue-usb-gadget: FunctionFS at $FFS_DIR was not owned by $OWNER: mounted again"
     fi
     # shellcheck disable=SC2086 # MOUNT_OPTS is empty or "-o LIST"

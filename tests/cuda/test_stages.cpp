@@ -427,8 +427,8 @@ TEST(CudaFillMedian, MatchesCpuExactlyAfterTheJointPass) {
   ASSERT_TRUE(gpu.configure(kW, kH));
   const FillMedianCase c(5, 3, true);
   const FrameInput in = c.input();
-  // Every slot count the kernel is instantiated for (radius 1-2: 1 a lane, 3: 2,
-  // 4: 3, 5: 4, 6: 6, 7: 7, 8: 10).
+  // Every kernel the stage launches (radius 1-2: 1 slot a lane, 3: 2, 4: 3, 5: 4,
+  // 6: 6; 7 and 8: the 10-slot kernel).
   for (const FillMedianParams f :
        {FillMedianParams{}, FillMedianParams{3, 20.0f, 2.0f}, FillMedianParams{1, 8.0f, 6.0f},
         FillMedianParams{4, 8.0f, 6.0f}, FillMedianParams{5, 12.0f, 3.0f}, FillMedianParams{7, 8.0f, 6.0f},

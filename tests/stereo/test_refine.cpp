@@ -210,6 +210,7 @@ TEST(Refine, MedianOverEveryPixelRefusals) {
   for (float c : {-0.1f, 1.0f, NAN}) {
     p.min_confidence = c;
     const Status st = refine_disparity(s.rgb.cview(), s.raw.cview(), p, &out);
+    EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
     EXPECT_NE(st.message().find("min_confidence"), std::string::npos) << st.message();
   }
   p.min_confidence = 0.2f;
@@ -218,8 +219,10 @@ TEST(Refine, MedianOverEveryPixelRefusals) {
   EXPECT_NE(st.message().find("confidence map"), std::string::npos) << st.message();
   ImageF small(10, 10), two(64, 48, 2);
   st = refine_disparity(s.rgb.cview(), s.raw.cview(), small.cview(), p, &out);
+  EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(st.message().find("confidence (10x10x1)"), std::string::npos) << st.message();
   st = refine_disparity(s.rgb.cview(), s.raw.cview(), two.cview(), p, &out);
+  EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(st.message().find("confidence (64x48x2)"), std::string::npos) << st.message();
   RefineMode m;
   ASSERT_TRUE(parse_refine_mode("fill_median_all", &m).is_ok());

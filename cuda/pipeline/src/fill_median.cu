@@ -128,8 +128,9 @@ DC_HD int source_row(const int* row_has, int height, int y) {
   return -1;
 }
 
-// A slot without a tap: above every tap value (the non-negative floats' bits are
-// at most 0x7F800000), of weight 0.
+// A slot without a tap: above every tap value (a finite non-negative float's bits
+// are at most 0x7F7FFFFF; a -0.0 tap, 0x80000000, sorts above them in the CPU's
+// order and the GPU's alike, and still below this), of weight 0.
 constexpr std::uint32_t kEmptySlot = 0xFFFFFFFFu;
 
 // The weighted median of one hole from its taps, spread over the lanes of a warp
@@ -346,8 +347,8 @@ constexpr int kMedianThreads = 32 * kMedianRows;
 
 // Blocks an SM keeps of the kernel for kSlots: the registers capped so that 40
 // warps fit where the slots leave room (48 a thread, no spill up to 6 slots),
-// fewer for the larger windows (7 slots: 64 registers, 10: 80).
-constexpr int median_min_blocks(int slots) { return (slots <= 6 ? 40 : (slots <= 7 ? 32 : 24)) / kMedianRows; }
+// fewer for the largest windows (10 slots: 80 registers).
+constexpr int median_min_blocks(int slots) { return (slots <= 6 ? 40 : 24) / kMedianRows; }
 
 template <int kSlots>
 __global__ void __launch_bounds__(kMedianThreads, median_min_blocks(kSlots)) fill_median_kernel(FillArgs a) {
@@ -430,15 +431,22 @@ Status launch_fill_median(PlaneGeometry g, const PixelLabD* level0, ImageView<co
   DC_CUDA_LAUNCHED("fill_rows_kernel", stream);
   fill_empty_rows_kernel<<<g.height, kFillThreads, 0, stream>>>(a);
   DC_CUDA_LAUNCHED("fill_empty_rows_kernel", stream);
-  static_assert(tap_slots(kFillMedianMaxRadius) == 10, "a case below for each slot count");
+  // Slots a lane for each radius make_fill_args lets through, and the kernel each runs.
+  static_assert(tap_slots(1) == 1 && tap_slots(2) == 1 && tap_slots(3) == 2 && tap_slots(4) == 3 &&
+                    tap_slots(5) == 4 && tap_slots(6) == 6 && tap_slots(7) == 8 && tap_slots(8) == 10 &&
+                    kFillMedianMaxRadius == 8,
+                "a case below for each radius");
   switch (tap_slots(radius)) {
     case 1: launch_median<1>(a, stream); break;   // radius 1 (9 taps), 2 (25)
     case 2: launch_median<2>(a, stream); break;   // radius 3 (49)
     case 3: launch_median<3>(a, stream); break;   // radius 4 (81)
     case 4: launch_median<4>(a, stream); break;   // radius 5 (121)
     case 6: launch_median<6>(a, stream); break;   // radius 6 (169)
-    case 7: launch_median<7>(a, stream); break;   // radius 7 (225)
-    default: launch_median<10>(a, stream); break;  // radius 8 (289)
+    case 8:                                       // radius 7 (225): the 10-slot kernel, 2 empty
+    case 10: launch_median<10>(a, stream); break;  // radius 8 (289)
+    default:
+      return {StatusCode::kInternal, "fill_median: no kernel for " + std::to_string(tap_slots(radius)) +
+                                         " slots a lane (radius " + std::to_string(radius) + ")"};
   }
   DC_CUDA_LAUNCHED("fill_median_kernel", stream);
   return Status::ok();
