@@ -238,6 +238,45 @@ class WebRolesTest(unittest.TestCase):
         self.assertEqual(code, 200, r)
         self.assertEqual(json.loads(self.ctl("--json", "calibration", "show"))["calibration"], truth)
 
+    def test_wizard_refuses_a_second_step_while_one_runs(self):
+        # A capture holds the wizard (its snapshot and the board's detection); meanwhile
+        # the state answers, says busy, and a second step is refused at once as busy.
+        # The window is a capture's length, so a capture that ends before this client
+        # sees it running is tried again (a bounded number of times, then it fails).
+        import threading
+        b, other = Browser(self.base), Browser(self.base)
+        self.assertEqual(b.login(self.tech[0], self.tech[2])[0], 200)
+        self.assertEqual(other.login(self.tech[0], self.tech[2])[0], 200)
+        code, r = b.api("POST", "/api/calibration/start", {"inner_cols": 9, "inner_rows": 6, "square_mm": 40,
+                                                           "views": 8})
+        self.assertEqual(code, 200, r)
+        self.assertFalse(r["busy"], r)
+        seen = None
+        for _ in range(50):
+            first = {}
+            t = threading.Thread(target=lambda: first.update(zip(("code", "r"),
+                                                                 b.api("POST", "/api/calibration/capture", {}))))
+            t.start()
+            while t.is_alive() and seen is None:
+                code, s = other.api("GET", "/api/calibration")
+                self.assertEqual(code, 200, s)
+                if s["busy"]:
+                    code, r = other.api("POST", "/api/calibration/capture", {})
+                    if t.is_alive():  # still the first capture's window
+                        seen = (code, r)
+            t.join(timeout=120)
+            self.assertFalse(t.is_alive(), "the first capture did not answer")
+            self.assertEqual(first["code"], 200, first)
+            if seen:
+                break
+        self.assertIsNotNone(seen, "never saw a capture running in 50 tries")
+        code, r = seen
+        self.assertEqual(code, 409, r)
+        self.assertTrue(r["busy"], r)
+        self.assertIn("in progress", r["error"])
+        code, s = other.api("GET", "/api/calibration")
+        self.assertFalse(s["busy"], s)
+
     def test_zz_failed_log_ins_are_held_back(self):
         # Last (the names sort it so): it leaves this peer held back.
         b = Browser(self.base)

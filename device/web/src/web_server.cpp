@@ -217,6 +217,7 @@ struct WebServer::Impl {
   struct Wizard {
     std::mutex mutex;
     std::mutex work;
+    std::atomic<bool> working{false};  // `work` is held: the page's state says "busy"
 #if DEPTHCUE_WEB_WITH_CALIB
     calib::BoardSpec board;
     calib::CalibratorOptions options;
@@ -836,6 +837,15 @@ json calibration_json(const std::optional<stereo::StereoCalibration>& c) {
 }
 
 #if DEPTHCUE_WEB_WITH_CALIB
+// Marks a wizard step as running while it holds the work lock.
+struct Working {
+  explicit Working(std::atomic<bool>& flag) : flag_(flag) { flag_.store(true); }
+  ~Working() { flag_.store(false); }
+  Working(const Working&) = delete;
+  Working& operator=(const Working&) = delete;
+  std::atomic<bool>& flag_;
+};
+
 // A wizard step refused because another (a capture, a calibration) is running.
 void reply_busy(httplib::Response& res) {
   reply(res, 409, {{"ok", false}, {"busy", true},
@@ -849,9 +859,11 @@ void reply_busy(httplib::Response& res) {
 // views, max_edge_px, min_change}, /capture, /run, /install {save}, /rollback
 // {save}; GET /api/calibration (the session's state).
 void WebServer::Impl::calibration_routes() {
-  auto state = [this]() {  // wizard.mutex held
+  // wizard.mutex held; in_step: for the reply of the step that holds the work lock
+  // (it is not busy with another).
+  auto state = [this](bool in_step = false) {
     json s = {{"ok", true}, {"active", wizard.active}, {"views_needed", wizard.views}, {"captures", wizard.captures},
-              {"refused", wizard.refused}, {"log", wizard.log}};
+              {"refused", wizard.refused}, {"log", wizard.log}, {"busy", !in_step && wizard.working.load()}};
 #if DEPTHCUE_WEB_WITH_CALIB
     s["available"] = true;
     if (wizard.has_calibrator) {
@@ -934,6 +946,7 @@ void WebServer::Impl::calibration_routes() {
     }
     std::unique_lock<std::mutex> work(wizard.work, std::try_to_lock);
     if (!work.owns_lock()) return reply_busy(res);
+    const Working working(wizard.working);
     std::lock_guard<std::mutex> lock(wizard.mutex);
     wizard.board = board;
     wizard.options = opt;
@@ -947,19 +960,20 @@ void WebServer::Impl::calibration_routes() {
     wizard.refused.clear();
     wizard.log = json::array();
     wizard.active = true;
-    reply(res, 200, state());
+    reply(res, 200, state(true));
   });
   server.Post("/api/calibration/capture", [this, state](const httplib::Request&, httplib::Response& res) {
     std::unique_lock<std::mutex> work(wizard.work, std::try_to_lock);
     if (!work.owns_lock()) return reply_busy(res);
+    const Working working(wizard.working);
     calib::BoardSpec board;
-    calib::CalibratorOptions options;
+    calib::CalibratorOptions calib_options;
     {
       std::lock_guard<std::mutex> lock(wizard.mutex);
       if (!wizard.active)
         return reply(res, 409, {{"ok", false}, {"error", "no calibration started (POST /api/calibration/start)"}});
       board = wizard.board;
-      options = wizard.options;
+      calib_options = wizard.options;
     }
     host::Frame f;
     Status s = device->snapshot(protocol::StreamKind::kRawPair, protocol::Codec::kRaw, &f, 5s);
@@ -967,7 +981,7 @@ void WebServer::Impl::calibration_routes() {
     if (s.is_ok()) s = f.to_rgb(&pair);
     if (!s.is_ok()) return reply_error(res, Status(s.code(), "snapshot of the raw pair: " + s.message()));
     if (!wizard.calibrator) {
-      wizard.calibrator = calib::StereoCalibrator::create(board, options, pair.width() / 2, pair.height(), &s);
+      wizard.calibrator = calib::StereoCalibrator::create(board, calib_options, pair.width() / 2, pair.height(), &s);
       if (!wizard.calibrator) return reply_error(res, s);
     }
     calib::ViewResult r;
@@ -987,7 +1001,7 @@ void WebServer::Impl::calibration_routes() {
     if (r.verdict != calib::ViewVerdict::kAccepted) ++wizard.refused[calib::to_string(r.verdict)];
     wizard.log.push_back({{"capture", wizard.captures}, {"verdict", calib::to_string(r.verdict)}, {"reason", r.reason}});
     if (wizard.log.size() > 40) wizard.log.erase(wizard.log.begin());
-    json out = state();
+    json out = state(true);
     out["verdict"] = calib::to_string(r.verdict);
     out["reason"] = r.reason;
     reply(res, 200, out);
@@ -995,6 +1009,7 @@ void WebServer::Impl::calibration_routes() {
   server.Post("/api/calibration/run", [this, state](const httplib::Request&, httplib::Response& res) {
     std::unique_lock<std::mutex> work(wizard.work, std::try_to_lock);
     if (!work.owns_lock()) return reply_busy(res);
+    const Working working(wizard.working);
     if (!wizard.calibrator)
       return reply(res, 409, {{"ok", false}, {"error", "no views captured (POST /api/calibration/capture)"}});
     calib::CalibrationResult r;
@@ -1003,7 +1018,7 @@ void WebServer::Impl::calibration_routes() {
                    {{"ok", false}, {"error", s.message()}, {"code", to_string(s.code())}});
     std::lock_guard<std::mutex> lock(wizard.mutex);
     wizard.result = r;
-    reply(res, 200, state());
+    reply(res, 200, state(true));
   });
 #endif
   // Installing and rolling back change the device: the protocol's own validation
