@@ -262,8 +262,10 @@ class WebRolesTest(unittest.TestCase):
                 self.assertEqual(code, 200, s)
                 if s["busy"]:
                     code, r = other.api("POST", "/api/calibration/capture", {})
-                    if t.is_alive():  # still the first capture's window
+                    if code == 409:
                         seen = (code, r)
+                    else:  # the first capture ended in between: this one ran instead
+                        self.assertEqual(code, 200, r)
             t.join(timeout=120)
             self.assertFalse(t.is_alive(), "the first capture did not answer")
             self.assertEqual(first["code"], 200, first)
