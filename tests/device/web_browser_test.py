@@ -16,7 +16,6 @@ chessboard and calibrates; its screenshot goes to WIZARD_SCREENSHOT
 
 usage: web_browser_test.py DEPTHCUED DEPTHCUE_CTL CHROMEDRIVER SCREENSHOT [WIZARD_SCREENSHOT]
 """
-import json
 import os
 import subprocess
 import sys
@@ -29,6 +28,8 @@ from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
+
+from web_common import wait_for_file  # this folder: the script's own, first on sys.path
 
 DEPTHCUED, CTL, CHROMEDRIVER, SCREENSHOT = sys.argv[1:5]
 WIZARD_SCREENSHOT = sys.argv[5] if len(sys.argv) > 5 else ""
@@ -44,6 +45,17 @@ def wait(predicate, seconds=30, what="the condition"):
     raise AssertionError("timed out waiting for " + what)
 
 
+def open_browser(tmp, url):
+    """Headless Chromium (its profile in tmp) showing url."""
+    options = webdriver.ChromeOptions()
+    for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+              "--window-size=1400,1000", "--user-data-dir=" + os.path.join(tmp, "profile")):
+        options.add_argument(a)
+    browser = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+    browser.get(url)
+    return browser
+
+
 class BrowserTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -54,16 +66,9 @@ class BrowserTest(unittest.TestCase):
              "--backend", "cpu", "--frame-deadline-ms", "0", "--listen", "tcp://127.0.0.1:0", "--web",
              "tcp://127.0.0.1:0", "--discovery-port", "off", "--no-config", "--ready-file", ready,
              "--log-level", "warn"])
-        wait(lambda: os.path.exists(ready) and os.path.getsize(ready) > 0, 60, "the ready file")
-        with open(ready) as f:
-            info = json.load(f)
+        info = wait_for_file(ready, cls.proc)
         cls.url, cls.control_uri = info["web_url"], info["control_uri"]
-        options = webdriver.ChromeOptions()
-        for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                  "--window-size=1400,1000", "--user-data-dir=" + os.path.join(cls.tmp, "profile")):
-            options.add_argument(a)
-        cls.browser = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
-        cls.browser.get(cls.url)
+        cls.browser = open_browser(cls.tmp, cls.url)
         # The controls are built from the schema once the page has loaded.
         wait(lambda: cls.browser.find_elements(By.CSS_SELECTOR, "input[data-path='focus.distance_m']"), 30,
              "the focus control")
@@ -142,17 +147,10 @@ class WizardBrowserTest(unittest.TestCase):
              "--fps", "30", "--stereo", "none", "--backend", "cpu", "--frame-deadline-ms", "0",
              "--listen", "tcp://127.0.0.1:0", "--web", "tcp://0.0.0.0:0", "--credentials-file", store,
              "--discovery-port", "off", "--no-config", "--ready-file", ready, "--log-level", "warn"])
-        wait(lambda: os.path.exists(ready) and os.path.getsize(ready) > 0, 60, "the ready file")
-        with open(ready) as f:
-            info = json.load(f)
+        info = wait_for_file(ready, cls.proc)
         cls.url = "http://127.0.0.1:" + info["web_url"].rstrip("/").rsplit(":", 1)[1] + "/"
         cls.control_uri = info["control_uri"]
-        options = webdriver.ChromeOptions()
-        for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                  "--window-size=1400,1000", "--user-data-dir=" + os.path.join(cls.tmp, "profile")):
-            options.add_argument(a)
-        cls.browser = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
-        cls.browser.get(cls.url)
+        cls.browser = open_browser(cls.tmp, cls.url)
 
     @classmethod
     def tearDownClass(cls):

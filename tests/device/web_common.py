@@ -1,4 +1,4 @@
-"""What the set-up page's scripted tests share (web_test.py, web_roles_test.py)."""
+"""What the set-up page's scripted tests share (web_test.py, web_roles_test.py, web_browser_test.py)."""
 import json
 import os
 import time
