@@ -44,9 +44,11 @@ class CudaMatcher final : public StereoMatcher {
       DC_CUDA_TRY(cudaMemcpy2DAsync(confidence.data, confidence.stride * sizeof(float), out_[1], out_pitch_,
                                     left.width * sizeof(float), left.height, cudaMemcpyDeviceToHost, stream_));
     DC_CUDA_TRY(cudaStreamSynchronize(stream_));
-    float ms = 0;
-    DC_CUDA_TRY(cudaEventElapsedTime(&ms, ev_[0], ev_[1]));
-    *device_ms = ms;
+    if (device_ms) {
+      float ms = 0;
+      DC_CUDA_TRY(cudaEventElapsedTime(&ms, ev_[0], ev_[1]));
+      *device_ms = ms;
+    }
     return Status::ok();
   }
 

@@ -51,7 +51,7 @@ Status StereoMatcher::compute(const StereoImage& left, const StereoImage& right,
   if (Status s = check_stereo_pair(left, right, name()); !s) return s;
   if (Status s = check_outputs(left, disparity, confidence, name()); !s) return s;
   double device_ms = 0;
-  if (Status s = match(left, right, disparity, confidence, &device_ms); !s) return s;
+  if (Status s = match(left, right, disparity, confidence, timings ? &device_ms : nullptr); !s) return s;
   if (timings) {
     timings->total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     timings->device_ms = device_ms;

@@ -61,7 +61,8 @@ class StereoMatcher {
 
  protected:
   /// The backend's work on a checked pair and checked outputs (compute()).
-  /// *device_ms: the GPU's time for it, where the backend measures one (else left 0).
+  /// *device_ms (null when the caller wants no timings): the GPU's time for it, where
+  /// the backend measures one (else left 0).
   virtual Status match(const StereoImage& left, const StereoImage& right, ImageView<float> disparity,
                        ImageView<float> confidence, double* device_ms) = 0;
 };
