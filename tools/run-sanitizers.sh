@@ -41,6 +41,11 @@ for preset in "${presets[@]}"; do
     ci_step "$preset$suffix-build" cmake --build --preset "$preset$suffix" -j "$(nproc)"
   fi
   if [ "$phase" != build ]; then
-    ci_step "$preset$suffix-tests" ctest --preset "$preset$suffix" "$@"
+    # A failure ends with why each failed test failed (tools/ci-test-digest.sh).
+    ci_step "$preset$suffix-tests" ctest --preset "$preset$suffix" "$@" || {
+      rc=$?
+      bash tools/ci-test-digest.sh "build-$preset"
+      exit "$rc"
+    }
   fi
 done

@@ -15,5 +15,6 @@ if [ "$phase" != test ]; then
 fi
 if [ "$phase" != build ]; then
   # GPU tests skip themselves where no GPU is present; everything else must pass.
-  ci_step main-tests ctest --preset default "$@"
+  # A failure ends with why each failed test failed (tools/ci-test-digest.sh).
+  ci_step main-tests ctest --preset default "$@" || { rc=$?; bash tools/ci-test-digest.sh build; exit "$rc"; }
 fi

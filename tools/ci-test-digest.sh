@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# After a failed ctest run: for each failed test, the lines of its output that say
+# why (gtest's failure lines and the few after each, sanitizer reports' first and
+# SUMMARY lines, the test's own "[ stats" lines), at most 14 a test and 6 tests, each
+# line prefixed "ci: why ". A CI log is often read from its end: there the summary
+# ctest prints names the failed tests but not what failed in them.
+#   tools/ci-test-digest.sh BUILD_DIR
+set -uo pipefail
+dir=${1:?build directory}
+failed="$dir/Testing/Temporary/LastTestsFailed.log"
+log="$dir/Testing/Temporary/LastTest.log"
+[ -s "$failed" ] && [ -r "$log" ] || exit 0
+n=0
+while IFS= read -r entry; do
+  name=${entry#*:}
+  n=$((n + 1))
+  if [ "$n" -gt 6 ]; then
+    echo "ci: why: $(($(wc -l < "$failed") - 6)) more failed tests (their output is above)"
+    break
+  fi
+  echo "ci: why $name:"
+  # The test's output in LastTest.log: after "N/M Testing: NAME", from "Output:" to "<end of output>".
+  awk -v name="$name" '
+    $0 ~ /^[0-9]+\/[0-9]+ Testing: / { sub(/^[0-9]+\/[0-9]+ Testing: /, ""); inside = ($0 == name); out = 0; next }
+    /^<end of output>$/ { inside = 0; out = 0; next }
+    inside && !out && /^Output:$/ { out = 1; getline; next }
+    !out { next }
+    / Failure$|^\[ stats|ERROR: (Address|Leak|Thread|UndefinedBehavior)Sanitizer|WARNING: ThreadSanitizer|^SUMMARY: |runtime error:|Segmentation fault|Aborted|terminate called/ { left = 4; print; next }
+    left > 0 && !/^\s*$/ { left--; print }
+  ' "$log" | head -n 14 | sed 's/^/ci: why   /'
+done < "$failed"
