@@ -10,6 +10,8 @@ dir=${1:?build directory}
 failed="$dir/Testing/Temporary/LastTestsFailed.log"
 log="$dir/Testing/Temporary/LastTest.log"
 [ -s "$failed" ] && [ -r "$log" ] || exit 0
+# ctest leaves the list of an earlier run in place when nothing failed in this one.
+[ $(($(stat -c %Y "$log") - $(stat -c %Y "$failed"))) -le 60 ] || exit 0
 n=0
 while IFS= read -r entry; do
   name=${entry#*:}
