@@ -91,5 +91,6 @@ fi
 if wants configure; then cmake --preset arm64; fi
 if wants build; then cmake --build --preset "$build_preset" -j "${DEPTHCUE_JOBS:-$(nproc)}"; fi
 if wants test; then
+  bash tools/seed-ctest-costs.sh arm64 build-arm64  # the longest tests first
   ctest --preset arm64 "${ctest_args[@]}" || { rc=$?; bash tools/ci-test-digest.sh build-arm64; exit "$rc"; }
 fi

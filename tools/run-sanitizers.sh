@@ -41,6 +41,7 @@ for preset in "${presets[@]}"; do
     ci_step "$preset$suffix-build" cmake --build --preset "$preset$suffix" -j "$(nproc)"
   fi
   if [ "$phase" != build ]; then
+    bash tools/seed-ctest-costs.sh "$preset" "build-$preset"  # the longest tests first
     # A failure ends with why each failed test failed (tools/ci-test-digest.sh).
     ci_step "$preset$suffix-tests" ctest --preset "$preset$suffix" "$@" || {
       rc=$?

@@ -15,6 +15,7 @@ if [ "$phase" != test ]; then
 fi
 if [ "$phase" != build ]; then
   # GPU tests skip themselves where no GPU is present; everything else must pass.
+  bash tools/seed-ctest-costs.sh default build  # the longest tests first (a fresh clone has no costs)
   # A failure ends with why each failed test failed (tools/ci-test-digest.sh).
   ci_step main-tests ctest --preset default "$@" || { rc=$?; bash tools/ci-test-digest.sh build; exit "$rc"; }
 fi
