@@ -5,7 +5,8 @@
 # CPU the tests leave while they wait on sockets, clocks and child processes.
 # Each build's output goes to build-ci/NAME.log; build-ci/NAME.done or
 # build-ci/NAME.failed says how it ended (a failed build ends this script).
-#   tools/ci-builds.sh        # asan-build, tsan-build, fuzz-build
+#   tools/ci-builds.sh        # asan-build, tsan-build, fuzz-build, arm64-build
+# (arm64-build: only where .ci/run installed its packages, tools/ci-arm64.sh packages).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p build-ci
@@ -26,3 +27,7 @@ build() {
 build asan-build bash tools/run-sanitizers.sh --ci --build asan
 build tsan-build bash tools/run-sanitizers.sh --ci --build tsan
 build fuzz-build bash tools/run-fuzz.sh --build
+case " ${DEPTHCUE_CI_SKIP:-} " in
+  *" arm64 "*) ;;
+  *) build arm64-build bash tools/ci-arm64.sh build ;;
+esac
