@@ -170,8 +170,14 @@ TEST(AravisFrameSource, APairReportsEachCameraAndThePairing) {
   ASSERT_TRUE((st = src->start()).is_ok()) << st.to_string();
   capture::CapturedFrame f;
   int frames = 0;
-  const bool counted = wait_for(seconds(25), [&] {
-    if (src->next(f, milliseconds(200)).is_ok()) ++frames;
+  Status last_error;  // the last next() that was neither a frame nor a timeout (a loss)
+  // The wait ends as soon as the counters are there (about 2 s on a quiet machine);
+  // its bound leaves a sanitizer build on a loaded 2-core machine, where most frames of
+  // both cameras can come incomplete, time for two complete pairs.
+  const bool counted = wait_for(seconds(60), [&] {
+    const Status n = src->next(f, milliseconds(200));
+    if (n.is_ok()) ++frames;
+    else if (n.code() != StatusCode::kTimeout) last_error = n;
     return src->statistics(&cs) && cs.streams.size() == 2 && frames >= 2 && cs.unpaired_left >= 3 &&
            cs.streams[1].frames_failed > 0;
   });
@@ -181,7 +187,8 @@ TEST(AravisFrameSource, APairReportsEachCameraAndThePairing) {
               static_cast<unsigned long long>(cs.unpaired_right),
               static_cast<unsigned long long>(cs.streams.size() == 2 ? cs.streams[1].frames_failed : 0),
               static_cast<unsigned long long>(cs.streams.size() == 2 ? cs.streams[1].packets_missing : 0));
-  ASSERT_TRUE(counted) << "no unpaired left frames and failed right frames counted within 25 s";
+  ASSERT_TRUE(counted) << "not 2 pairs, 3 unpaired left frames and a failed right frame within 60 s: "
+                       << describe_statistics(*src) << "; last error: " << last_error.to_string();
   EXPECT_EQ(cs.streams[0].name, "Aravis-Fake-FSL01");
   EXPECT_EQ(cs.streams[1].name, "Aravis-Fake-FSR01");
   EXPECT_EQ(cs.streams[0].frames_unpaired, cs.unpaired_left);
