@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # After a failed ctest run: for each failed test, the lines of its output that say
 # why (gtest's failure lines and the few after each, sanitizer reports' first and
-# SUMMARY lines, the test's own "[ stats" lines), at most 14 a test and 6 tests, each
-# line prefixed "ci: why ". A CI log is often read from its end: there the summary
+# SUMMARY lines, Python's errors, the test's own "[ stats" lines; for a test with none,
+# a timeout: its last 4 lines), at most 14 a test and 6 tests, each line prefixed
+# "ci: why ". A CI log is often read from its end: there the summary
 # ctest prints names the failed tests but not what failed in them.
 #   tools/ci-test-digest.sh BUILD_DIR
 set -uo pipefail
@@ -27,7 +28,9 @@ while IFS= read -r entry; do
     /^<end of output>$/ { inside = 0; out = 0; next }
     inside && !out && /^Output:$/ { out = 1; getline; next }
     !out { next }
-    / Failure$|^\[ stats|ERROR: (Address|Leak|Thread|UndefinedBehavior)Sanitizer|WARNING: ThreadSanitizer|^SUMMARY: |runtime error:|Segmentation fault|Aborted|terminate called/ { left = 4; print; next }
-    left > 0 && !/^\s*$/ { left--; print }
+    / Failure$|^\[ stats|ERROR: (Address|Leak|Thread|UndefinedBehavior)Sanitizer|WARNING: ThreadSanitizer|^SUMMARY: |runtime error:|Segmentation fault|Aborted|terminate called|Error|FAIL/ { left = 4; shown++; print; next }
+    left > 0 && !/^\s*$/ { left--; print; next }
+    !/^\s*$/ { tail[++n % 4] = $0 }
+    END { if (!shown) for (i = n - 3; i <= n; i++) if (i > 0) print "(last output) " tail[i % 4] }
   ' "$log" | head -n 14 | sed 's/^/ci: why   /'
 done < "$failed"

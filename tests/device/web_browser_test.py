@@ -25,6 +25,7 @@ import unittest
 
 from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.remote.remote_connection import RemoteConnection
 from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
@@ -45,14 +46,23 @@ def wait(predicate, seconds=30, what="the condition"):
     raise AssertionError("timed out waiting for " + what)
 
 
+# Every command to chromedriver (starting Chromium among them) answers within this, or
+# the test fails saying which: Selenium 4.8 waits without a bound by default, and a
+# Chromium that never came up held the test until CTest's timeout, with nothing said.
+RemoteConnection.set_timeout(120)
+
+
 def open_browser(tmp, url):
     """Headless Chromium (its profile in tmp) showing url."""
     options = webdriver.ChromeOptions()
     for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
               "--window-size=1400,1000", "--user-data-dir=" + os.path.join(tmp, "profile")):
         options.add_argument(a)
+    print("browser: starting Chromium for %s" % url, file=sys.stderr, flush=True)
     browser = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+    browser.set_page_load_timeout(60)
     browser.get(url)
+    print("browser: the page has loaded", file=sys.stderr, flush=True)
     return browser
 
 
