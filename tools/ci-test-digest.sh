@@ -29,8 +29,8 @@ while IFS= read -r entry; do
     inside && !out && /^Output:$/ { out = 1; getline; next }
     !out { next }
     / Failure$|^\[ stats|ERROR: (Address|Leak|Thread|UndefinedBehavior)Sanitizer|WARNING: ThreadSanitizer|^SUMMARY: |runtime error:|Segmentation fault|Aborted|terminate called|Error|FAIL/ { left = 4; shown++; print; next }
-    left > 0 && !/^\s*$/ { left--; print; next }
-    !/^\s*$/ { tail[++n % 4] = $0 }
+    left > 0 && !/^[ \t\r]*$/ { left--; print; next }
+    !/^[ \t\r]*$/ { tail[++n % 4] = $0 }
     END { if (!shown) for (i = n - 3; i <= n; i++) if (i > 0) print "(last output) " tail[i % 4] }
   ' "$log" | head -n 14 | sed 's/^/ci: why   /'
 done < "$failed"
