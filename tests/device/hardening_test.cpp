@@ -412,31 +412,6 @@ TEST(Hardening, AClientCutWhileItsSocketIsFullStillGetsTheRestAndTheGoodbye) {
   EXPECT_GT(last_id, 0u);
 }
 
-// A client that finished its handshake and then sends nothing, without closing: the
-// device's stop finds its reader waiting for a record. The reader sees the closing
-// within its next slice and ends, so the stop does not have to cut the connection
-// 1.5 s later (it did while the reader waited out the idle timeout), and the client
-// still gets the GOODBYE and then the end of the stream.
-TEST(Hardening, ASilentClientThatKeepsItsSocketOpenDoesNotHoldUpTheStop) {
-  ServiceConfig cfg;
-  cfg.idle_timeout_ms = 60000;  // far beyond the stop's 1.5 s: only the closing can end the wait
-  auto t = TestService::start(std::move(cfg));
-  ASSERT_TRUE(t);
-  auto c = RawClient::connect(t->port);
-  ASSERT_TRUE(c);
-  v1::HelloReply hr;
-  ASSERT_TRUE(c->hello(&hr).is_ok());
-  ASSERT_EQ(v1::RESULT_CODE_OK, hr.result().code());
-  t->svc->stop();
-  EXPECT_EQ(0u, t->svc->connections_cut_at_stop());
-  protocol::Result reason;
-  bool ended = false;
-  ASSERT_TRUE(c->wait_goodbye(&reason, &ended).is_ok());
-  EXPECT_TRUE(ended);
-  EXPECT_EQ(protocol::ResultCode::kUnavailable, reason.code);
-  EXPECT_EQ("device shutting down", reason.message);
-}
-
 // --- Distinct encodings -----------------------------------------------------------
 
 v1::Request jpeg_subscription(int quality) {

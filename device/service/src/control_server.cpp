@@ -20,10 +20,6 @@ namespace {
 // How long a connection the device ends keeps reading what its peer still sends,
 // so that the close does not reset it (Connection::writer_main's end).
 constexpr milliseconds kCloseLinger{2000};
-// How often a reader waiting for its peer's next record looks whether the device is
-// ending the connection: a silent peer would otherwise keep it in that wait until the
-// idle timeout, and the connection's end (and ControlServer::stop()) with it.
-constexpr milliseconds kClosingCheck{100};
 
 std::string goodbye_message(protocol::ResultCode code, const std::string& text) {
   v1::Goodbye g;
@@ -116,8 +112,8 @@ std::vector<std::string> ControlServer::listeners() const {
   return listener_names_;
 }
 
-std::size_t ControlServer::stop() {
-  if (stop_.exchange(true)) return 0;
+void ControlServer::stop() {
+  if (stop_.exchange(true)) return;
   for (auto& a : acceptors_) a->shutdown();
   for (auto& t : accept_threads_)
     if (t.joinable()) t.join();
@@ -134,16 +130,13 @@ std::size_t ControlServer::stop() {
   const auto deadline = Clock::now() + kStopWait;
   for (auto& c : all)
     while (!c->finished() && Clock::now() < deadline) std::this_thread::sleep_for(milliseconds(10));
-  std::size_t cut = 0;
   for (auto& c : all)
     if (!c->finished()) {
       peer_log(spdlog::level::warn, "[{}] had not ended {} ms after the GOODBYE; cut", c->peer(), kStopWait.count());
       c->abort();
-      ++cut;
     }
   reap(true);
   acceptors_.clear();  // closes the listeners (a USB function detaches: the host sees an unplug)
-  return cut;
 }
 
 void ControlServer::accept_main(StreamAcceptor& acceptor, bool credentials_required) {
@@ -668,25 +661,16 @@ void Connection::reader_main() {
   protocol::RecordReader reader(*stream_, options_.limits);
   reader.set_record_timeout(options_.record_timeout);
   const auto idle_now = [this] { return options_.idle_clock ? options_.idle_clock() : Clock::now(); };
-  // Set when the device's closing found this reader between records, with none of
-  // the peer's input begun: then the drain below takes only what is already there.
-  bool idle_at_close = false;
   // The next record's header, or the idle timeout counted on idle_now() from the
-  // start of the wait (ServerOptions::idle_clock). The wait for a header's first byte
-  // goes in slices of kClosingCheck, each followed by a look at closing_; once a
-  // header has begun, the rest of it has what was left of the idle timeout.
+  // start of the wait (ServerOptions::idle_clock).
   const auto next_header = [&](protocol::RecordHeader* h, bool* closed) {
     const auto since = idle_now();
     for (;;) {
-      const auto left = std::max(
-          options_.idle_timeout - std::chrono::duration_cast<milliseconds>(idle_now() - since), milliseconds(1));
-      Status s = reader.read_header(h, std::min(left, kClosingCheck), closed, left);
+      const auto left = options_.idle_timeout - std::chrono::duration_cast<milliseconds>(idle_now() - since);
+      Status s = reader.read_header(h, std::max(left, milliseconds(1)), closed);
       if (*closed || !is_idle_timeout(s) || idle_now() - since >= options_.idle_timeout) return s;
       std::lock_guard<std::mutex> lock(mu_);
-      if (closing_) {
-        idle_at_close = true;
-        return s;
-      }
+      if (closing_) return s;
     }
   };
   if (read_handshake(reader)) {
@@ -766,14 +750,10 @@ void Connection::reader_main() {
   if (device_ends) {
     // Read and discard until the peer ends its side (a client closes on the GOODBYE),
     // the writer ends the stream, or the linger time passes (writer_main's end says why).
-    // A reader the closing found idle between records was not behind on the peer's
-    // input: it discards only what is already there (waits of 0 ms), so that a silent
-    // peer that keeps its socket open does not hold the connection for the linger time.
     char sink[4096];
     const auto until = Clock::now() + kCloseLinger;
     for (auto now = Clock::now(); now < until; now = Clock::now()) {
-      const auto left =
-          idle_at_close ? milliseconds(0) : std::chrono::duration_cast<milliseconds>(until - now) + milliseconds(1);
+      const auto left = std::chrono::duration_cast<milliseconds>(until - now) + milliseconds(1);
       std::size_t got = 0;
       const Status s = stream_->read_some(sink, sizeof sink, left, &got);
       if (!s.is_ok() || got == 0) break;

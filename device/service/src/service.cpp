@@ -357,7 +357,7 @@ void Service::stop() {
   if (!started_ || stopped_) return;
   stopped_ = true;
   discovery_.reset();
-  cut_at_stop_ = server_->stop();
+  server_->stop();
   loop_->stop();  // waits for the frame being processed, if any
 }
 

@@ -169,9 +169,7 @@ class ControlServer {
   /// access policy applied to it).
   bool requires_credentials(const StreamAcceptor& acceptor) const;
   /// Says GOODBYE ("device shutting down") to every client, closes, joins.
-  /// A connection that has not ended 1.5 s later is cut (logged as a warning):
-  /// returns how many were.
-  std::size_t stop();
+  void stop();
   /// The first TCP listener's bound address (empty host and port 0 when none).
   protocol::TcpEndpoint endpoint() const { return endpoint_; }
   /// describe() of every listener, in the order they were started.

@@ -78,9 +78,6 @@ class Service : public RequestHandler {
   /// USB serial (usb://serial/SERIAL finds it).
   Status start();
   void stop();
-  /// How many connections the stop() had to cut because they had not ended 1.5 s
-  /// after their GOODBYE (ControlServer::stop()); 0 before it.
-  std::size_t connections_cut_at_stop() const { return cut_at_stop_; }
   /// Tests: the processor's next frame fails as a device fault does (on the GPU
   /// path a trapping kernel); the service falls back to the plain picture and
   /// re-initialises (docs/DEVICE.md, "GPU faults").
@@ -117,7 +114,6 @@ class Service : public RequestHandler {
   StatisticsCollector stats_;
   std::unique_ptr<FrameLoop> loop_;
   std::unique_ptr<ControlServer> server_;
-  std::size_t cut_at_stop_ = 0;
   std::unique_ptr<protocol::DiscoveryResponder> discovery_;
   HandshakeInfo handshake_;
   capture::SourceInfo source_info_;
