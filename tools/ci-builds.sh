@@ -29,5 +29,5 @@ build tsan-build bash tools/run-sanitizers.sh --ci --build tsan
 build fuzz-build bash tools/run-fuzz.sh --build
 case " ${DEPTHCUE_CI_SKIP:-} " in
   *" arm64 "*) ;;
-  *) build arm64-build bash tools/ci-arm64.sh build ;;
+  *) [ -e build-ci/arm64-packages.failed ] || build arm64-build bash tools/ci-arm64.sh build ;;
 esac

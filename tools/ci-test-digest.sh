@@ -23,9 +23,16 @@ while IFS= read -r entry; do
   fi
   echo "ci: why $name:"
   # The test's output in LastTest.log: after "N/M Testing: NAME", from "Output:" to "<end of output>".
-  awk -v name="$name" '
+  name="$name" awk '
+    BEGIN { name = ENVIRON["name"] }
     $0 ~ /^[0-9]+\/[0-9]+ Testing: / { sub(/^[0-9]+\/[0-9]+ Testing: /, ""); inside = ($0 == name); out = 0; next }
-    /^<end of output>$/ { inside = 0; out = 0; next }
+    # CTest writes the marker right after the output: glued to its last line when a
+    # test was killed mid-line (a timeout).
+    /<end of output>$/ {
+      if (out) { sub(/<end of output>$/, ""); if ($0 !~ /^[ \t\r]*$/) tail[++n % 4] = $0 }
+      inside = 0; out = 0; next
+    }
+    out && /^\[  FAILED  \]|FAILED TESTS?$/ { next }
     inside && !out && /^Output:$/ { out = 1; getline; next }
     !out { next }
     / Failure$|^\[ stats|ERROR: (Address|Leak|Thread|UndefinedBehavior)Sanitizer|WARNING: ThreadSanitizer|^SUMMARY: |runtime error:|Segmentation fault|Aborted|terminate called|Error|FAIL/ { left = 4; shown++; print; next }
