@@ -187,7 +187,7 @@ TEST(AravisFrameSource, APairReportsEachCameraAndThePairing) {
               static_cast<unsigned long long>(cs.unpaired_right),
               static_cast<unsigned long long>(cs.streams.size() == 2 ? cs.streams[1].frames_failed : 0),
               static_cast<unsigned long long>(cs.streams.size() == 2 ? cs.streams[1].packets_missing : 0));
-  ASSERT_TRUE(counted) << "not 2 pairs, 3 unpaired left frames and a failed right frame within 60 s: "
+  ASSERT_TRUE(counted) << "not 2 frames (pairs), 3 unpaired left frames and a failed right frame within 60 s: "
                        << describe_statistics(*src) << "; last error: " << last_error.to_string();
   EXPECT_EQ(cs.streams[0].name, "Aravis-Fake-FSL01");
   EXPECT_EQ(cs.streams[1].name, "Aravis-Fake-FSR01");
