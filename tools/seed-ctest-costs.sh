@@ -6,6 +6,8 @@
 # fresh clone (CI) runs the VM, web and ctl tests, which come last and take minutes,
 # as the tail of the run with one job slot busy. A directory with its own cost data
 # keeps it (CTest updates that after every run); only the order of the tests changes.
+# Left out of default.txt: vm.depthcued_usb, which must run alone (PROCESSORS 2,
+# tests/usb/CMakeLists.txt): without a cost it comes at the end, where it is alone.
 #   tools/seed-ctest-costs.sh NAME BUILD_DIR
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -52,10 +52,14 @@ if(TARGET depthcue_host AND TARGET depthcued AND TARGET depthcue-ctl)
   target_link_options(depthcue_usb_sdk_client PRIVATE -Wl,--as-needed)
   # depthcued listens on usb:/dev/usb-ffs/depthcue behind dummy_hcd; the script
   # prints its steps and the SDK's frame rates (e2e_usb.txt in the run folder).
+  # It runs the CPU pipeline at 10 fps inside the emulated machine: alone it takes
+  # about 200 s; beside the heaviest other tests on 2 cores it ran past 540 s. So it
+  # runs alone (PROCESSORS 2), and tools/ctest-costs/default.txt leaves it out, which
+  # puts it at the end of a fresh run instead of in the middle of the heaviest tests.
   depthcue_add_vm_test(NAME vm.depthcued_usb
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/in_vm.sh run sh ${CMAKE_CURRENT_SOURCE_DIR}/vm_depthcued_usb.sh
             $<TARGET_FILE:depthcued> $<TARGET_FILE:depthcue-ctl> $<TARGET_FILE:depthcue_usb_sdk_client>
-    GROUPS usb ENV DCUSB_SPEED=high TIMEOUT 540)
+    GROUPS usb ENV DCUSB_SPEED=high TIMEOUT 540 PROCESSORS 2)
 endif()
 
 # The integration's parts that need no USB stack: listen addresses, several

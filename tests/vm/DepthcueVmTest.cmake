@@ -50,7 +50,7 @@ function(_depthcue_vm_setup_test)
 endfunction()
 
 function(depthcue_add_vm_test)
-  cmake_parse_arguments(V "" "NAME;GROUPS;APPEND;TIMEOUT" "COMMAND;ENV" ${ARGN})
+  cmake_parse_arguments(V "" "NAME;GROUPS;APPEND;TIMEOUT;PROCESSORS" "COMMAND;ENV" ${ARGN})
   if(NOT DEPTHCUE_VM_ENABLED)
     return()
   endif()
@@ -78,4 +78,9 @@ function(depthcue_add_vm_test)
   # (and the pacing of the tests' cameras with them).
   set_tests_properties(${V_NAME} PROPERTIES FIXTURES_REQUIRED depthcue_vm LABELS vm TIMEOUT ${ctest_timeout}
                        RESOURCE_LOCK depthcue_vm_qemu)
+  # PROCESSORS N: CTest counts the test as N of its -j slots (2: alone on the default
+  # test preset's 2), for a VM whose emulated programs keep the pace of real time.
+  if(V_PROCESSORS)
+    set_tests_properties(${V_NAME} PROPERTIES PROCESSORS ${V_PROCESSORS})
+  endif()
 endfunction()
