@@ -557,11 +557,32 @@ TEST(Service, HeartbeatsKeepAQuietClientConnected) {
   ASSERT_TRUE(c->request(g, &resp).is_ok());
   EXPECT_EQ(v1::RESULT_CODE_OK, resp.result().code());
   // Without heartbeats, the same client is closed for silence once the clock
-  // passes the idle timeout: it was the heartbeats that kept it.
-  clock->advance(milliseconds(4001));
+  // passes the idle timeout: it was the heartbeats that kept it. The device starts
+  // counting that silence when it goes back to waiting after the response, which on
+  // a loaded machine can come after the test's advance: then it waits for a clock
+  // that no longer moves. So the clock moves on by a whole idle timeout again after
+  // every 8 s of real time without the GOODBYE (the device looks at its clock at
+  // least every 4 s, its idle timeout in real time), at most 5 times.
   protocol::Result reason;
-  bool ended = false;
-  ASSERT_TRUE(c->wait_goodbye(&reason, &ended).is_ok());
+  bool goodbye = false, ended = false;
+  for (int round = 0; round < 5 && !goodbye && !ended; ++round) {
+    clock->advance(milliseconds(4001));
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(8);
+    while (!goodbye && !ended && std::chrono::steady_clock::now() < until) {
+      RawClient::Record r;
+      bool closed = false;
+      const Status s = c->read(&r, milliseconds(10000), &closed);  // the device's heartbeats come every 300 ms
+      if (closed || !s.is_ok()) {
+        ended = true;
+      } else if (r.header.type == MessageType::kGoodbye) {
+        v1::Goodbye g;
+        ASSERT_TRUE(g.ParseFromString(r.message));
+        reason = protocol::from_proto(g.reason());
+        goodbye = true;
+      }
+    }
+  }
+  ASSERT_TRUE(goodbye) << (ended ? "the connection ended without a GOODBYE" : "no GOODBYE after 5 idle timeouts");
   EXPECT_EQ(protocol::ResultCode::kTimeout, reason.code) << reason.message;
   EXPECT_NE(std::string::npos, reason.message.find("idle timeout")) << reason.message;
 }
