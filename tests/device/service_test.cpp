@@ -565,6 +565,7 @@ TEST(Service, HeartbeatsKeepAQuietClientConnected) {
   // least every 4 s, its idle timeout in real time), at most 5 times.
   protocol::Result reason;
   bool goodbye = false, ended = false;
+  std::string end;  // how the stream ended without a GOODBYE: closed, or the read's error
   for (int round = 0; round < 5 && !goodbye && !ended; ++round) {
     clock->advance(milliseconds(4001));
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(8);
@@ -574,6 +575,7 @@ TEST(Service, HeartbeatsKeepAQuietClientConnected) {
       const Status s = c->read(&r, milliseconds(10000), &closed);  // the device's heartbeats come every 300 ms
       if (closed || !s.is_ok()) {
         ended = true;
+        end = closed ? "closed" : s.to_string();
       } else if (r.header.type == MessageType::kGoodbye) {
         v1::Goodbye g;
         ASSERT_TRUE(g.ParseFromString(r.message));
@@ -582,7 +584,8 @@ TEST(Service, HeartbeatsKeepAQuietClientConnected) {
       }
     }
   }
-  ASSERT_TRUE(goodbye) << (ended ? "the connection ended without a GOODBYE" : "no GOODBYE after 5 idle timeouts");
+  ASSERT_TRUE(goodbye) << (ended ? "the connection ended without a GOODBYE (" + end + ")"
+                                 : std::string("no GOODBYE after 5 idle timeouts"));
   EXPECT_EQ(protocol::ResultCode::kTimeout, reason.code) << reason.message;
   EXPECT_NE(std::string::npos, reason.message.find("idle timeout")) << reason.message;
 }
