@@ -36,8 +36,23 @@ function(depthcue_add_subdirectories)
   endforeach()
 endfunction()
 
+# How CTest runs a GoogleTest program: one CTest test per gtest case (OFF, the
+# default), or the program's cases in a few processes (ON, the sanitizer presets).
+# Under ASan or TSan a process costs about 0.4-0.5 s of CPU before its first case
+# (relocations, the shadow memory, LeakSanitizer's scan at exit), about 390 s of
+# CI's CPU over the asan-ci tests' 785 cases; in shards the cases of one shard run
+# one after the other in one process, as they do when the program is run by hand.
+option(DEPTHCUE_TEST_SHARDS "Run each GoogleTest program as a few CTest shards instead of one test a case" OFF)
+
 # depthcue_add_gtest(NAME SOURCES... LIBS ... [LABELS ...])
-# A GoogleTest executable registered with CTest (one CTest test per gtest case).
+# A GoogleTest executable registered with CTest: one CTest test per gtest case, or
+# with DEPTHCUE_TEST_SHARDS on, DEPTHCUE_TEST_SHARDS_<NAME> tests (1 when that is
+# unset; tests/CMakeLists.txt sets it for the long programs) named
+# NAME.shard-I-of-N, each running the cases gtest gives shard I (GTEST_TOTAL_SHARDS,
+# GTEST_SHARD_INDEX). The names of the tests are in ${NAME}_TESTS in the caller's
+# scope in shard mode (in per-case mode CTest learns them only from the discovery).
+# A case left out by name is left out through GTEST_FILTER (the test presets' env),
+# which both modes honour.
 function(depthcue_add_gtest name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   if(NOT DEPTHCUE_HAVE_GTEST)
@@ -59,6 +74,33 @@ function(depthcue_add_gtest name)
   target_compile_definitions(${name} PRIVATE
     DEPTHCUE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DEPTHCUE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+  if(DEPTHCUE_TEST_SHARDS)
+    set(shards 1)
+    if(DEFINED DEPTHCUE_TEST_SHARDS_${name})
+      set(shards ${DEPTHCUE_TEST_SHARDS_${name}})
+    endif()
+    if(NOT shards MATCHES "^[1-9][0-9]*$")
+      message(FATAL_ERROR "DEPTHCUE_TEST_SHARDS_${name} is '${shards}': expected a count of at least 1")
+    endif()
+    set(names "")
+    math(EXPR last "${shards} - 1")
+    foreach(i RANGE ${last})
+      math(EXPR shown "${i} + 1")
+      set(test ${name}.shard-${shown}-of-${shards})
+      # An executable that this build does not make (a build preset of fewer targets)
+      # fails as "not found"; its labels leave it out of the test presets that leave
+      # out its label, as the per-case placeholder does.
+      add_test(NAME ${test} COMMAND ${name})
+      set_tests_properties(${test} PROPERTIES
+        ENVIRONMENT "GTEST_TOTAL_SHARDS=${shards};GTEST_SHARD_INDEX=${i}")
+      if(T_LABELS)
+        set_tests_properties(${test} PROPERTIES LABELS "${T_LABELS}")
+      endif()
+      list(APPEND names ${test})
+    endforeach()
+    set(${name}_TESTS ${names} PARENT_SCOPE)
+    return()
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
   if(T_LABELS)
     # The labels are set here, not through gtest_discover_tests' PROPERTIES: that splits

@@ -1,3 +1,21 @@
+# Shards of the long test programs when DEPTHCUE_TEST_SHARDS is on (the sanitizer
+# presets; cmake/DepthcueOptions.cmake): about 40 s of the slower sanitizer's time a
+# shard (the per-case costs that tools/ctest-costs/asan.txt and tsan.txt came from),
+# and never more shards than cases. Every other program is one shard.
+set(DEPTHCUE_TEST_SHARDS_depthcue_device_tests 18)
+set(DEPTHCUE_TEST_SHARDS_depthcue_host_tests 8)
+set(DEPTHCUE_TEST_SHARDS_depthcue_gst_tests 8)
+set(DEPTHCUE_TEST_SHARDS_depthcue_capture_aravis_loopback_tests 6)
+set(DEPTHCUE_TEST_SHARDS_depthcue_daemon_tests 4)
+set(DEPTHCUE_TEST_SHARDS_depthcue_frame_loop_tests 3)
+set(DEPTHCUE_TEST_SHARDS_depthcue_auth_tests 3)
+set(DEPTHCUE_TEST_SHARDS_depthcue_stereo_tests 3)
+set(DEPTHCUE_TEST_SHARDS_depthcue_render_tests 3)
+foreach(_program capture_aravis_service capture_aravis_unit sim sdk focus_track pipeline_config_service protocol
+                 sim_unrectified)
+  set(DEPTHCUE_TEST_SHARDS_depthcue_${_program}_tests 2)
+endforeach()
+
 # Each test folder has its own CMakeLists.txt; none uses another's targets, so their
 # order does not matter.
 depthcue_add_subdirectories()

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # After a failed ctest run: for each failed test, the lines of its output that say
 # why (gtest's failure lines and the few after each, sanitizer reports' first and
-# SUMMARY lines, Python's errors, the test's own "[ stats" lines; for a test with none,
-# a timeout: its last 4 lines), at most 14 a test and 6 tests, each line prefixed
+# SUMMARY lines, Python's errors, the test's own "[ stats" lines, the failed cases of a
+# shard; for a test with none, a timeout: the last case it started and its last 4
+# lines), at most 14 a test and 6 tests, each line prefixed
 # "ci: why ". A CI log is often read from its end: there the summary
 # ctest prints names the failed tests but not what failed in them.
 #   tools/ci-test-digest.sh BUILD_DIR
@@ -32,12 +33,21 @@ while IFS= read -r entry; do
       if (out) { sub(/<end of output>$/, ""); if ($0 !~ /^[ \t\r]*$/) tail[++n % 4] = $0 }
       inside = 0; out = 0; next
     }
+    # A shard runs many cases: name the failed ones (the result line, with its time;
+    # the summary repeats them without) and remember the last one started (a hang).
+    out && /^\[  FAILED  \] .* \([0-9]+ ms\)[ \t\r]*$/ { left = 0; shown++; print; next }
+    out && /^\[ RUN      \] / { run = $0 }
     out && /^\[  FAILED  \]|FAILED TESTS?$/ { next }
     inside && !out && /^Output:$/ { out = 1; getline; next }
     !out { next }
     / Failure$|^\[ stats|ERROR: (Address|Leak|Thread|UndefinedBehavior)Sanitizer|WARNING: ThreadSanitizer|^SUMMARY: |runtime error:|Segmentation fault|Aborted|terminate called|Error|FAIL/ { left = 4; shown++; print; next }
     left > 0 && !/^[ \t\r]*$/ { left--; print; next }
     !/^[ \t\r]*$/ { tail[++n % 4] = $0 }
-    END { if (!shown) for (i = n - 3; i <= n; i++) if (i > 0) print "(last output) " tail[i % 4] }
+    END {
+      if (!shown) {
+        if (run != "") print "(last case started) " run
+        for (i = n - 3; i <= n; i++) if (i > 0) print "(last output) " tail[i % 4]
+      }
+    }
   ' "$log" | head -n 14 | sed 's/^/ci: why   /'
 done < "$failed"

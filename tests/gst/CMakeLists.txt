@@ -90,4 +90,16 @@ if(TARGET depthcue_gst_sdk_tests)
     DEPTHCUE_GST_REGISTRY="${DEPTHCUE_GST_TEST_REGISTRY}")
   add_dependencies(depthcue_gst_sdk_tests depthcued gstdepthcue)
 endif()
-set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_gst_fixture_file})
+if(DEPTHCUE_TEST_SHARDS)
+  # Shards (the sanitizer presets): the tests' names are known here. Which shard
+  # holds the libav test is gtest's choice, so every shard of its program unwinds
+  # fully under ASan.
+  set_tests_properties(${depthcue_gst_tests_TESTS} ${depthcue_gst_sdk_tests_TESTS} PROPERTIES
+    FIXTURES_REQUIRED gst_registry)
+  if(DEPTHCUE_SANITIZE STREQUAL "address")
+    set_tests_properties(${depthcue_gst_tests_TESTS} PROPERTIES
+      ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::fast_unwind_on_malloc=0")
+  endif()
+else()
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_gst_fixture_file})
+endif()

@@ -18,7 +18,9 @@
 # Environment (defaults in brackets): TARBALL [.carry/libsgm-src.tar.xz];
 # LIBSGM_SRC (an unpacked libSGM folder, used instead of TARBALL); ARCH [90]
 # (CMAKE_CUDA_ARCHITECTURES); JOBS [16]; REPS [30]; WARMUP [5]; BENCH_ARGS (more
-# driver arguments, e.g. "--census default --config 1920x1080/128/8"); KEEP [0;
+# driver arguments, e.g. "--census default --config 1920x1080/128/8"); WAIT_FOR (a
+# file: the run waits until it exists, at most T_WAIT [600] s, so that libSGM builds
+# beside the caller's own timed runs and is timed on an idle GPU); KEEP [0;
 # 1 keeps the work folder in /tmp); T_UNPACK [60], T_CONFIGURE [180], T_BUILD
 # [420], T_RUN [300] (seconds).
 set -euo pipefail
@@ -98,6 +100,13 @@ step configure "$T_CONFIGURE" cmake -S "$ROOT/tools/gpu/libsgm_bench" -B "$WORK/
   -DCMAKE_BUILD_TYPE=Release -DCMAKE_CUDA_ARCHITECTURES="$ARCH" -DCMAKE_CUDA_COMPILER="$CUDACXX" \
   -DLIBSGM_SOURCE_DIR="$WORK/libSGM"
 step build "$T_BUILD" cmake --build "$WORK/build" -j "$JOBS"
+if [ -n "${WAIT_FOR:-}" ]; then
+  # Built beside the caller's own timed runs; timed only once the GPU is the driver's alone.
+  say "waiting for $WAIT_FOR before the run (at most ${T_WAIT:-600}s)"
+  waited=0
+  while [ ! -e "$WAIT_FOR" ] && [ "$waited" -lt "${T_WAIT:-600}" ]; do sleep 1; waited=$((waited + 1)); done
+  [ -e "$WAIT_FOR" ] || { say "FAILED: $WAIT_FOR did not appear"; exit 124; }
+fi
 # shellcheck disable=SC2086  # BENCH_ARGS is a list of words
 step run "$T_RUN" "$WORK/build/libsgm-bench" --reps "$REPS" --warmup "$WARMUP" --json "$JSON" ${BENCH_ARGS:-}
 say "done: $JSON, $LOG"
