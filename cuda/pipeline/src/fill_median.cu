@@ -1,13 +1,13 @@
 // The refined disparity of Refinement::kFillMedian on the GPU (cpu::fill_median,
 // depthcue/fill_median.h), three kernels:
 //
-//   fill_rows_kernel        one block a row: each thread takes a chunk of the row,
-//                           finds its first and last valid pixel, warp scans give
-//                           each chunk the bounds around it (the emulation: one
-//                           loop, scan_chunks), then each thread fills its chunk's
-//                           holes from the nearest valid pixels left and right (the
-//                           farther one inside the row, the one there is at its ends)
-//                           and the row says whether it had a valid pixel;
+//   fill_rows_kernel        one block a row, in tiles of 256 pixels (a pixel a
+//                           thread, so the loads coalesce): a block scan gives
+//                           each pixel the last valid pixel at or left of it, a
+//                           second from the right the first at or right of it,
+//                           and a hole takes the farther of the two inside the
+//                           row, the one there is at its ends (background_fill's
+//                           rule, fill_value); the row says whether it had one;
 //   fill_empty_rows_kernel  a row without a valid pixel copies the nearest row above
 //                           that had one, else the nearest below;
 //   fill_median_kernel      a warp a row segment of 32 pixels: a valid pixel takes
@@ -23,9 +23,10 @@
 // taps at or below it carry half of the weight is one number, however it is
 // searched for).
 //
-// host_emulation.h runs the first two bodies on the CPU, and for the third the
-// same gathering and median_search over the whole window as one lane (the GPU
-// parity tests compare the warp's form with cpu::fill_median bit for bit).
+// host_emulation.h runs the same rules on the CPU: the row fill's scans as one
+// loop each with fill_value, the empty rows' body, and for the median the same
+// gathering and median_search over the whole window as one lane (the GPU parity
+// tests compare the kernels' forms with cpu::fill_median bit for bit).
 #include "depthcue/cuda/cuda_check.h"
 #include "depthcue/cuda/host_emulation.h"
 #include "depthcue/cuda/stages.h"
@@ -51,72 +52,15 @@ struct FillArgs {
   PixelLabD* dc = nullptr;  // c_levels: its d receives D_c
 };
 
-// A hole's value before the next valid pixel to its right is known.
-constexpr float kNoNext = -2.0f;
+// A side without a valid pixel in the row.
+constexpr float kNoValue = -2.0f;
 
-DC_HD int chunk_size(int width) { return (width + kFillThreads - 1) / kFillThreads; }
-
-// Thread t's chunk of row y: its first and last valid index (-1: none).
-DC_HD void chunk_bounds(const FillArgs& a, int y, int t, int* first, int* last) {
-  const int c = chunk_size(a.g.width), x0 = t * c, x1 = x0 + c < a.g.width ? x0 + c : a.g.width;
-  const PixelLabD* row = a.level0 + static_cast<std::ptrdiff_t>(y) * a.g.pitch;
-  *first = -1;
-  *last = -1;
-  for (int x = x0; x < x1; ++x)
-    if (px::is_valid_disparity(row[x].d)) {
-      if (*first < 0) *first = x;
-      *last = x;
-    }
-}
-
-// Fills thread t's chunk given the last valid index before it (prev) and the
-// first after it (next), -1 for none: right to left the next valid value, then
-// left to right the hole's value (background_fill's rule).
-DC_HD void fill_chunk(const FillArgs& a, int y, int t, int prev, int next) {
-  const int c = chunk_size(a.g.width), x0 = t * c, x1 = x0 + c < a.g.width ? x0 + c : a.g.width;
-  const PixelLabD* row = a.level0 + static_cast<std::ptrdiff_t>(y) * a.g.pitch;
-  float* out = a.filled + static_cast<std::ptrdiff_t>(y) * a.g.pitch;
-  float nv = next >= 0 ? row[next].d : kNoNext;
-  for (int x = x1 - 1; x >= x0; --x) {
-    const float d = row[x].d;
-    if (px::is_valid_disparity(d)) {
-      nv = d;
-    } else {
-      out[x] = nv;
-    }
-  }
-  float pv = prev >= 0 ? row[prev].d : kNoNext;
-  for (int x = x0; x < x1; ++x) {
-    const float d = row[x].d;
-    if (px::is_valid_disparity(d)) {
-      out[x] = d;
-      pv = d;
-      continue;
-    }
-    const float n = out[x];
-    if (pv != kNoNext) {
-      out[x] = n != kNoNext ? (pv < n ? pv : n) : pv;
-    } else {
-      out[x] = n != kNoNext ? n : px::kMissing;
-    }
-  }
-}
-
-// The scan over the chunks' bounds in one loop (the host emulation's form of
-// scan_chunks_block): prev[t] = the last valid index before
-// chunk t, next[t] = the first after it (-1: none); returns whether the row has one.
-DC_HD bool scan_chunks(const int* first, const int* last, int* prev, int* next) {
-  int p = -1;
-  for (int t = 0; t < kFillThreads; ++t) {
-    prev[t] = p;
-    if (last[t] >= 0) p = last[t];
-  }
-  int n = -1;
-  for (int t = kFillThreads - 1; t >= 0; --t) {
-    next[t] = n;
-    if (first[t] >= 0) n = first[t];
-  }
-  return p >= 0;
+// A pixel's filled value from its own disparity d and the nearest valid ones to
+// its left and right (kNoValue: none): background_fill's rule.
+DC_HD float fill_value(float d, float left, float right) {
+  if (px::is_valid_disparity(d)) return d;
+  if (left != kNoValue) return right != kNoValue ? (left < right ? left : right) : left;
+  return right != kNoValue ? right : px::kMissing;
 }
 
 // The nearest row with a valid pixel above y, else below; -1 if none.
@@ -261,49 +205,81 @@ float refined_at(const FillArgs& a, int x, int y, const int* off, std::uint32_t*
       static_cast<std::int32_t>(median_search<kFillMedianMaxTaps>(bits, wts, total - total / 2, lo, hi, OneThread{})));
 }
 
-// scan_chunks' result for thread t of the block, by warp scans instead of one
-// thread's loop: the valid indices grow with t, so the last valid index before
-// chunk t is the greatest `last` of the chunks before it (-1 is below any), and
-// the first after it the least `first` after it. Returns whether the row has one.
-__device__ bool scan_chunks_block(int t, int first, int last, int* prev, int* next) {
-  constexpr int kWarps = kFillThreads / 32;
-  constexpr int kNone = 0x7FFFFFFF;
-  __shared__ int warp_last[kWarps], warp_first[kWarps];
-  const int lane = t & 31, w = t >> 5;
-  int upto = last;                      // the greatest last of lanes <= this one
-  int from = first >= 0 ? first : kNone;  // the least first of lanes >= this one
+// Block scans of one int a thread, thread order = pixel order: the greatest of
+// threads <= t (prefix) or the least of threads >= t (suffix), and the whole
+// tile's (*all). `agg` is shared scratch of a value a warp.
+constexpr int kFillWarps = kFillThreads / 32;
+__device__ int block_prefix_max(int v, int* agg, int* all) {
+  const int lane = static_cast<int>(threadIdx.x) & 31, w = static_cast<int>(threadIdx.x) >> 5;
   DC_UNROLL
   for (int o = 1; o < 32; o <<= 1) {
-    const int u = __shfl_up_sync(0xFFFFFFFFu, upto, o);
-    const int f = __shfl_down_sync(0xFFFFFFFFu, from, o);
-    if (lane >= o) upto = u > upto ? u : upto;
-    if (lane + o < 32) from = f < from ? f : from;
+    const int u = __shfl_up_sync(0xFFFFFFFFu, v, o);
+    if (lane >= o) v = u > v ? u : v;
   }
-  if (lane == 31) warp_last[w] = upto;
-  if (lane == 0) warp_first[w] = from;
+  if (lane == 31) agg[w] = v;
   __syncthreads();
-  int before = __shfl_up_sync(0xFFFFFFFFu, upto, 1), after = __shfl_down_sync(0xFFFFFFFFu, from, 1);
-  if (lane == 0) before = -1;
-  if (lane == 31) after = kNone;
-  bool any = false;
+  int a = agg[0];
   DC_UNROLL
-  for (int i = 0; i < kWarps; ++i) {
-    if (i < w) before = warp_last[i] > before ? warp_last[i] : before;
-    if (i > w) after = warp_first[i] < after ? warp_first[i] : after;
-    any = any || warp_last[i] >= 0;
+  for (int i = 0; i < kFillWarps; ++i) {
+    if (i < w) v = agg[i] > v ? agg[i] : v;
+    a = agg[i] > a ? agg[i] : a;
   }
-  *prev = before;
-  *next = after == kNone ? -1 : after;
-  return any;
+  __syncthreads();  // agg is written again by the next scan
+  *all = a;
+  return v;
+}
+__device__ int block_suffix_min(int v, int* agg, int* all) {
+  const int lane = static_cast<int>(threadIdx.x) & 31, w = static_cast<int>(threadIdx.x) >> 5;
+  DC_UNROLL
+  for (int o = 1; o < 32; o <<= 1) {
+    const int u = __shfl_down_sync(0xFFFFFFFFu, v, o);
+    if (lane + o < 32) v = u < v ? u : v;
+  }
+  if (lane == 0) agg[w] = v;
+  __syncthreads();
+  int a = agg[0];
+  DC_UNROLL
+  for (int i = 0; i < kFillWarps; ++i) {
+    if (i > w) v = agg[i] < v ? agg[i] : v;
+    a = agg[i] < a ? agg[i] : a;
+  }
+  __syncthreads();
+  *all = a;
+  return v;
 }
 
 __global__ void __launch_bounds__(kFillThreads) fill_rows_kernel(FillArgs a) {
-  const int y = static_cast<int>(blockIdx.x), t = static_cast<int>(threadIdx.x);
-  int first, last, prev, next;
-  chunk_bounds(a, y, t, &first, &last);
-  const bool any = scan_chunks_block(t, first, last, &prev, &next);
-  if (t == 0) a.row_has[y] = any ? 1 : 0;
-  fill_chunk(a, y, t, prev, next);
+  __shared__ int agg[kFillWarps];
+  constexpr int kNone = 0x7FFFFFFF;
+  const int y = static_cast<int>(blockIdx.x), t = static_cast<int>(threadIdx.x), W = a.g.width;
+  const PixelLabD* row = a.level0 + static_cast<std::ptrdiff_t>(y) * a.g.pitch;
+  float* out = a.filled + static_cast<std::ptrdiff_t>(y) * a.g.pitch;
+  // Left to right: the last valid index at or before x (-1: none); its value
+  // goes to out[x] for now.
+  int carry = -1;
+  for (int x0 = 0; x0 < W; x0 += kFillThreads) {
+    const int x = x0 + t;
+    int v = x < W && px::is_valid_disparity(row[x].d) ? x : -1;
+    int tile;
+    v = block_prefix_max(v, agg, &tile);
+    v = v > carry ? v : carry;
+    if (x < W) out[x] = v >= 0 ? row[v].d : kNoValue;
+    carry = tile > carry ? tile : carry;
+  }
+  if (t == 0) a.row_has[y] = carry >= 0 ? 1 : 0;
+  // Right to left, tile by tile (each thread the same pixels as above, so it
+  // reads back only what it wrote): the first valid index at or after x.
+  carry = kNone;
+  for (int x0 = (W - 1) / kFillThreads * kFillThreads; x0 >= 0; x0 -= kFillThreads) {
+    const int x = x0 + t;
+    const float d = x < W ? row[x].d : px::kMissing;
+    int v = x < W && px::is_valid_disparity(d) ? x : kNone;
+    int tile;
+    v = block_suffix_min(v, agg, &tile);
+    v = v < carry ? v : carry;
+    if (x < W) out[x] = fill_value(d, out[x], v != kNone ? row[v].d : kNoValue);
+    carry = tile < carry ? tile : carry;
+  }
 }
 
 __global__ void __launch_bounds__(kFillThreads) fill_empty_rows_kernel(FillArgs a) {
@@ -457,12 +433,23 @@ Status emulation::fill_median(PlaneGeometry g, const PixelLabD* level0, ImageVie
   FillArgs a;
   if (Status s = make_fill_args(g, level0, rgb, tables, tables ? tables->radius : 0, filled, row_has, dc, &a); !s)
     return s;
-  // fill_rows_kernel, block by block: the threads' bounds, the scan (one loop), the chunks.
-  int first[kFillThreads], last[kFillThreads], prev[kFillThreads], next[kFillThreads];
+  // fill_rows_kernel, row by row: the nearest valid value to the left of each
+  // pixel, then to the right, and fill_value (the kernel's scans, one loop each).
   for (int y = 0; y < g.height; ++y) {
-    for (int t = 0; t < kFillThreads; ++t) chunk_bounds(a, y, t, &first[t], &last[t]);
-    row_has[y] = scan_chunks(first, last, prev, next) ? 1 : 0;
-    for (int t = 0; t < kFillThreads; ++t) fill_chunk(a, y, t, prev[t], next[t]);
+    const PixelLabD* row = level0 + static_cast<std::ptrdiff_t>(y) * g.pitch;
+    float* out = filled + static_cast<std::ptrdiff_t>(y) * g.pitch;
+    float left = kNoValue;
+    for (int x = 0; x < g.width; ++x) {
+      if (px::is_valid_disparity(row[x].d)) left = row[x].d;
+      out[x] = left;
+    }
+    row_has[y] = left != kNoValue ? 1 : 0;
+    float right = kNoValue;
+    for (int x = g.width - 1; x >= 0; --x) {
+      const float d = row[x].d;
+      if (px::is_valid_disparity(d)) right = d;
+      out[x] = fill_value(d, out[x], right);
+    }
   }
   // fill_empty_rows_kernel: sources are rows that had a valid pixel, never copied ones.
   for (int y = 0; y < g.height; ++y) {
