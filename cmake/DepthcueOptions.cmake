@@ -40,7 +40,7 @@ endfunction()
 # default), or the program's cases in a few processes (ON, the sanitizer presets).
 # Under ASan or TSan a process costs about 0.4-0.5 s of CPU before its first case
 # (relocations, the shadow memory, LeakSanitizer's scan at exit), about 390 s of
-# CI's CPU over the asan-ci tests' 785 cases; in shards the cases of one shard run
+# CI's CPU over the asan-ci tests' 784 cases; in shards the cases of one shard run
 # one after the other in one process, as they do when the program is run by hand.
 option(DEPTHCUE_TEST_SHARDS "Run each GoogleTest program as a few CTest shards instead of one test a case" OFF)
 
@@ -51,8 +51,12 @@ option(DEPTHCUE_TEST_SHARDS "Run each GoogleTest program as a few CTest shards i
 # NAME.shard-I-of-N, each running the cases gtest gives shard I (GTEST_TOTAL_SHARDS,
 # GTEST_SHARD_INDEX). The names of the tests are in ${NAME}_TESTS in the caller's
 # scope in shard mode (in per-case mode CTest learns them only from the discovery).
-# A case left out by name is left out through GTEST_FILTER (the test presets' env),
-# which both modes honour.
+# In shard mode a case is left out by name through GTEST_FILTER (the test presets'
+# environment); per case, each test's own --gtest_filter overrides that variable, so
+# a per-case preset leaves a case out by CTest's name filter instead (as arm64 does).
+# The cases of a shard share one process: a case that leaves a thread running or
+# the environment changed meets the next one (a LeakSanitizer report at exit names
+# no case), as when the program is run by hand.
 function(depthcue_add_gtest name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   if(NOT DEPTHCUE_HAVE_GTEST)

@@ -1,19 +1,17 @@
 # Shards of the long test programs when DEPTHCUE_TEST_SHARDS is on (the sanitizer
 # presets; cmake/DepthcueOptions.cmake): about 40 s of the slower sanitizer's time a
-# shard (the per-case costs that tools/ctest-costs/asan.txt and tsan.txt came from),
-# and never more shards than cases. Every other program is one shard.
-set(DEPTHCUE_TEST_SHARDS_depthcue_device_tests 18)
-set(DEPTHCUE_TEST_SHARDS_depthcue_host_tests 8)
-set(DEPTHCUE_TEST_SHARDS_depthcue_gst_tests 8)
-set(DEPTHCUE_TEST_SHARDS_depthcue_capture_aravis_loopback_tests 6)
-set(DEPTHCUE_TEST_SHARDS_depthcue_daemon_tests 4)
-set(DEPTHCUE_TEST_SHARDS_depthcue_frame_loop_tests 3)
-set(DEPTHCUE_TEST_SHARDS_depthcue_auth_tests 3)
-set(DEPTHCUE_TEST_SHARDS_depthcue_stereo_tests 3)
-set(DEPTHCUE_TEST_SHARDS_depthcue_render_tests 3)
-foreach(_program capture_aravis_service capture_aravis_unit sim sdk focus_track pipeline_config_service protocol
-                 sim_unrectified)
-  set(DEPTHCUE_TEST_SHARDS_depthcue_${_program}_tests 2)
+# shard, from the per-case costs of the full asan and tsan runs before the shards
+# (the shards' own are in tools/ctest-costs), and never more shards than cases.
+# Every other program is one shard; -DDEPTHCUE_TEST_SHARDS_<program>=N overrides.
+foreach(_entry device:18 host:8 gst:8 ctl:8 capture_aravis_loopback:6 daemon:4 frame_loop:3 auth:3 stereo:3
+               render:3 capture_aravis_service:2 capture_aravis_unit:2 sim:2 sdk:2 focus_track:2
+               pipeline_config_service:2 protocol:2 sim_unrectified:2 ctl_calibrate:2)
+  string(REPLACE ":" ";" _entry "${_entry}")
+  list(GET _entry 0 _program)
+  list(GET _entry 1 _shards)
+  if(NOT DEFINED DEPTHCUE_TEST_SHARDS_depthcue_${_program}_tests)
+    set(DEPTHCUE_TEST_SHARDS_depthcue_${_program}_tests ${_shards})
+  endif()
 endforeach()
 
 # Each test folder has its own CMakeLists.txt; none uses another's targets, so their

@@ -2,8 +2,9 @@
 # After a failed ctest run: for each failed test, the lines of its output that say
 # why (gtest's failure lines and the few after each, sanitizer reports' first and
 # SUMMARY lines, Python's errors, the test's own "[ stats" lines, the failed cases of a
-# shard; for a test with none, a timeout: the last case it started and its last 4
-# lines), at most 14 a test and 6 tests, each line prefixed
+# shard and first the case it was in when its output ended (a hang, a sanitizer's
+# abort); for a test with nothing else, its last 4 lines), at most 14 a test and 6
+# tests, each line prefixed
 # "ci: why ". A CI log is often read from its end: there the summary
 # ctest prints names the failed tests but not what failed in them.
 #   tools/ci-test-digest.sh BUILD_DIR
@@ -25,6 +26,9 @@ while IFS= read -r entry; do
   echo "ci: why $name:"
   # The test's output in LastTest.log: after "N/M Testing: NAME", from "Output:" to "<end of output>".
   name="$name" awk '
+    # What a case prints is held until its result: dropped if it passed.
+    function keep(line) { if (run != "") held[++nh] = line; else kept[++nk] = line }
+    function flush(   i) { for (i = 1; i <= nh; i++) kept[++nk] = held[i]; nh = 0 }
     BEGIN { name = ENVIRON["name"] }
     $0 ~ /^[0-9]+\/[0-9]+ Testing: / { sub(/^[0-9]+\/[0-9]+ Testing: /, ""); inside = ($0 == name); out = 0; next }
     # CTest writes the marker right after the output: glued to its last line when a
@@ -33,21 +37,24 @@ while IFS= read -r entry; do
       if (out) { sub(/<end of output>$/, ""); if ($0 !~ /^[ \t\r]*$/) tail[++n % 4] = $0 }
       inside = 0; out = 0; next
     }
-    # A shard runs many cases: name the failed ones (the result line, with its time;
-    # the summary repeats them without) and remember the last one started (a hang).
-    out && /^\[  FAILED  \] .* \([0-9]+ ms\)[ \t\r]*$/ { left = 0; shown++; print; next }
-    out && /^\[ RUN      \] / { run = $0 }
-    out && /^\[  FAILED  \]|FAILED TESTS?$/ { next }
     inside && !out && /^Output:$/ { out = 1; getline; next }
     !out { next }
-    / Failure$|^\[ stats|ERROR: (Address|Leak|Thread|UndefinedBehavior)Sanitizer|WARNING: ThreadSanitizer|^SUMMARY: |runtime error:|Segmentation fault|Aborted|terminate called|Error|FAIL/ { left = 4; shown++; print; next }
-    left > 0 && !/^[ \t\r]*$/ { left--; print; next }
+    # A shard runs many cases: the case in progress (a report or a hang inside it has
+    # no result line after it), and the failed ones by their result line (with its
+    # time; the summary repeats them without). A passing case adds nothing, whatever
+    # its name.
+    /^\[ RUN      \] / { flush(); run = $0; sub(/^\[ RUN      \] /, "", run); left = 0; next }
+    /^\[       OK \] |^\[  SKIPPED \] / { run = ""; nh = 0; left = 0; next }
+    /^\[  FAILED  \] .* \([0-9]+ ms\)[ \t\r]*$/ { flush(); run = ""; left = 0; keep($0); next }
+    /^\[  FAILED  \]|FAILED TESTS?$/ { next }
+    / Failure$|^\[ stats|ERROR: (Address|Leak|Thread|UndefinedBehavior)Sanitizer|WARNING: ThreadSanitizer|^SUMMARY: |runtime error:|Segmentation fault|Aborted|terminate called|Error|FAIL/ { left = 4; keep($0); next }
+    left > 0 && !/^[ \t\r]*$/ { left--; keep($0); next }
     !/^[ \t\r]*$/ { tail[++n % 4] = $0 }
     END {
-      if (!shown) {
-        if (run != "") print "(last case started) " run
-        for (i = n - 3; i <= n; i++) if (i > 0) print "(last output) " tail[i % 4]
-      }
+      if (run != "") print "(in case, unfinished) " run
+      flush()
+      for (i = 1; i <= nk; i++) print kept[i]
+      if (!nk) for (i = n - 3; i <= n; i++) if (i > 0) print "(last output) " tail[i % 4]
     }
   ' "$log" | head -n 14 | sed 's/^/ci: why   /'
 done < "$failed"

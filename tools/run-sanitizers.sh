@@ -12,7 +12,7 @@
 # (halt_on_error) with a non-zero exit status, LeakSanitizer exits non-zero at the end.
 #   tools/run-sanitizers.sh                  # both
 #   tools/run-sanitizers.sh --ci             # both, as CI runs them
-#   tools/run-sanitizers.sh tsan [-R Hub]    # one, extra ctest arguments after it
+#   tools/run-sanitizers.sh tsan [-R device]   # one, extra ctest arguments after it (tests are shards: GTEST_FILTER=StreamHub.* picks cases)
 #   tools/run-sanitizers.sh --ci --build     # only the set-up and builds (--test: only the tests)
 set -euo pipefail
 cd "$(dirname "$0")/.."

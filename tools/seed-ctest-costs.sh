@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Gives a build directory that has run no tests yet CTest's cost data of an earlier
-# run (tools/ctest-costs/NAME.txt: "test runs seconds" lines, the tests of 2 s or more
-# in the build NAME on the 2-core development machine), so that `ctest -j N` starts
+# run (tools/ctest-costs/NAME.txt: "test runs seconds" lines, in the build NAME on
+# the 2-core development machine: default.txt the tests of 2 s or more, asan.txt and
+# tsan.txt every shard of an asan-ci or tsan-ci run), so that `ctest -j N` starts
 # the longest tests first instead of in the order they were declared. Without it a
 # fresh clone (CI) runs the VM, web and ctl tests, which come last and take minutes,
 # as the tail of the run with one job slot busy. A directory with its own cost data

@@ -289,9 +289,9 @@ TEST(CudaKernelEmulation, RecomposeMatchesCpuForEveryEffectCombination) {
 
 
 TEST(CudaKernelEmulation, FillMedianMatchesCpuExactly) {
-  // The three kernels' rules (the row fill in tiles of 256 pixels, the empty
-  // rows, the median search over the gathered window) against cpu::fill_median,
-  // bit for bit: an odd width that leaves the last tile short, many
+  // The three kernels' rules (the row fill's nearest valid pixels each way and
+  // fill_value, the empty rows, the median search over the gathered window) against
+  // cpu::fill_median, bit for bit (the row fill's tiles are the GPU test's): an odd width, many
   // holes, rows with no valid pixel at the top, in the middle and at the bottom,
   // and the LR band at the left; the smallest, the default and the largest window,
   // and once with every valid disparity off the layers' values by a different

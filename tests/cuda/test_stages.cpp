@@ -363,29 +363,37 @@ TEST(CudaRecompose, EveryEffectCombinationAndLevelCountMatchesCpu) {
 // padded by `rgb_pad` / `disp_pad` pixels), 35 % holes, optionally row 7 without a
 // valid pixel; and cpu::fill_median's map for a window.
 struct FillMedianCase {
+  int w, h;
   ImageU8 rgb, host_rgb;
   ImageF disp, sane;
   DeviceBuffer<std::uint8_t> d_rgb;
   DeviceBuffer<float> d_disp;
-  FillMedianCase(int rgb_pad, int disp_pad, bool empty_row)
-      : rgb(padded_copy(pattern_rgb(kW, kH, 23), rgb_pad, std::uint8_t{0})),
-        host_rgb(kW, kH, 3),
-        disp(padded_copy(layered_disparity(kW, kH, 23, 0.35f), disp_pad, 0.0f)),
-        d_rgb(rgb.stride() * kH),
-        d_disp(disp.stride() * kH) {
+  FillMedianCase(int rgb_pad, int disp_pad, bool empty_row, int width = kW, int height = kH)
+      : w(width),
+        h(height),
+        rgb(padded_copy(pattern_rgb(w, h, 23), rgb_pad, std::uint8_t{0})),
+        host_rgb(w, h, 3),
+        disp(padded_copy(layered_disparity(w, h, 23, 0.35f), disp_pad, 0.0f)),
+        d_rgb(rgb.stride() * h),
+        d_disp(disp.stride() * h) {
     if (empty_row)
-      for (int x = 0; x < kW; ++x) disp.at(x, 7) = -1.0f;
-    DC_CUDA_OK(cudaMemcpy(d_rgb.get(), rgb.data(), rgb.stride() * kH, cudaMemcpyHostToDevice));
-    DC_CUDA_OK(cudaMemcpy(d_disp.get(), disp.data(), disp.stride() * kH * 4, cudaMemcpyHostToDevice));
-    for (int y = 0; y < kH; ++y)
-      for (int x = 0; x < kW; ++x)
+      for (int x = 0; x < w; ++x) disp.at(x, 7) = -1.0f;
+    upload();
+  }
+  // Copies disp (and rgb) to the device and sanitises the host's copy again: after
+  // a test has changed disp.
+  void upload() {
+    DC_CUDA_OK(cudaMemcpy(d_rgb.get(), rgb.data(), rgb.stride() * h, cudaMemcpyHostToDevice));
+    DC_CUDA_OK(cudaMemcpy(d_disp.get(), disp.data(), disp.stride() * h * 4, cudaMemcpyHostToDevice));
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
         for (int c = 0; c < 3; ++c) host_rgb.at(x, y, c) = rgb.at(x, y, c);
-    // The frame is kW wide: the padding columns (0.0, a valid disparity) are not
+    // The frame is w wide: the padding columns (0.0, a valid disparity) are not
     // part of it.
-    cpu::sanitize_disparity(ImageView<const float>(disp.data(), kW, kH, 1, disp.stride()), sane);
+    cpu::sanitize_disparity(ImageView<const float>(disp.data(), w, h, 1, disp.stride()), sane);
   }
   FrameInput input() const {
-    return {{d_rgb.get(), kW, kH, 3, rgb.stride()}, {d_disp.get(), kW, kH, 1, disp.stride()}};
+    return {{d_rgb.get(), w, h, 3, rgb.stride()}, {d_disp.get(), w, h, 1, disp.stride()}};
   }
   ImageF reference(const FillMedianParams& f) const {
     FillMedianTables tables;
@@ -416,6 +424,39 @@ TEST(CudaFillMedian, MatchesCpuExactlyWithAndWithoutRowPaddingAndAnEmptyRow) {
       const auto diff = compare_planes(c.reference(p.fill_median), got, 0.0);
       EXPECT_EQ(diff.over, 0) << "worst at (" << diff.worst_x << ", " << diff.worst_y << ")";
     }
+}
+
+TEST(CudaFillMedian, MatchesCpuExactlyAtTheRowFillsTileWidths) {
+  // The row fill works in tiles of 256 pixels a block, carrying the nearest valid
+  // pixel from tile to tile: widths below, at and just past one and two tiles, and
+  // rows whose only valid pixel is the first or the last (the carry across every
+  // tile, either way), against cpu::fill_median bit for bit.
+  DC_REQUIRE_GPU();
+  GpuDepthCue& gpu = *shared_gpu();
+  for (const int w : {200, 256, 257, 512, 513}) {
+    SCOPED_TRACE("width " + std::to_string(w));
+    const int h = 40;
+    FillMedianCase c(0, 2, true, w, h);
+    for (int x = 0; x < w; ++x) {
+      c.disp.at(x, 3) = x == 0 ? 12.5f : -1.0f;
+      c.disp.at(x, 5) = x == w - 1 ? 30.25f : -1.0f;
+      c.disp.at(x, 9) = x == 0 || x == w - 1 ? 8.0f + static_cast<float>(x % 7) : -1.0f;
+    }
+    c.upload();
+    ASSERT_TRUE(gpu.configure(w, h));
+    const FrameInput in = c.input();
+    Params p;
+    ASSERT_TRUE(gpu.enqueue_to_lab(in, nullptr));
+    ASSERT_TRUE(gpu.enqueue_fill_median(in, p, nullptr));
+    sync();
+    ImageF got;
+    (void)download_level(gpu.image_level(p.levels), gpu.geometry(), &got);
+    const ImageF ref = c.reference(p.fill_median);
+    const auto diff = compare_planes(ref, got, 0.0);
+    EXPECT_EQ(diff.over, 0) << "worst at (" << diff.worst_x << ", " << diff.worst_y << "): cpu "
+                            << (diff.worst_x >= 0 ? ref.at(diff.worst_x, diff.worst_y) : 0.0f) << ", gpu "
+                            << (diff.worst_x >= 0 ? got.at(diff.worst_x, diff.worst_y) : 0.0f);
+  }
 }
 
 TEST(CudaFillMedian, MatchesCpuExactlyAfterTheJointPass) {

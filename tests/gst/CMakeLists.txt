@@ -38,27 +38,6 @@ if(DEPTHCUE_SANITIZE STREQUAL "address")
   # keep them (one that loads gst-libav still grows the table: docs/SECURITY.md).
   set_tests_properties(gst.registry PROPERTIES ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
 endif()
-# The discovered tests of both programs need it (their names are known only when
-# CTest reads the discovery's files, after which this one is read).
-set(_gst_fixture_file ${CMAKE_CURRENT_BINARY_DIR}/gst_registry_fixture.cmake)
-file(WRITE ${_gst_fixture_file}
-  "foreach(_t IN LISTS depthcue_gst_tests_TESTS depthcue_gst_sdk_tests_TESTS)\n"
-  "  set_tests_properties(\"\${_t}\" PROPERTIES FIXTURES_REQUIRED gst_registry)\n"
-  "endforeach()\n")
-if(DEPTHCUE_SANITIZE STREQUAL "address")
-  # This test's decoder loads gst-libav, which grows GLib's quark table past its first
-  # array; GLib leaves that array allocated on purpose. Its stack reaches the library
-  # constructor that made it (what tools/sanitizers/lsan.supp names, the asan test
-  # presets' LSAN_OPTIONS) only with full unwinding, slower, so for this test alone.
-  file(APPEND ${_gst_fixture_file}
-    "foreach(_t IN LISTS depthcue_gst_tests_TESTS)\n"
-    "  if(_t STREQUAL \"DepthcueSrc.H264AccessUnitsThatADecoderDownstreamShows\")\n"
-    "    set_tests_properties(\"\${_t}\" PROPERTIES\n"
-    "      ENVIRONMENT_MODIFICATION \"ASAN_OPTIONS=string_append::fast_unwind_on_malloc=0\")\n"
-    "  endif()\n"
-    "endforeach()\n")
-endif()
-
 depthcue_add_gtest(depthcue_gst_tests
   SOURCES gst_parts_test.cpp depthcuesrc_test.cpp
   LIBS depthcue_gst_parts depthcue_device PkgConfig::GSTREAMER_APP
@@ -93,7 +72,7 @@ endif()
 if(DEPTHCUE_TEST_SHARDS)
   # Shards (the sanitizer presets): the tests' names are known here. Which shard
   # holds the libav test is gtest's choice, so every shard of its program unwinds
-  # fully under ASan.
+  # fully under ASan (slower allocations for the program's other cases too).
   set_tests_properties(${depthcue_gst_tests_TESTS} ${depthcue_gst_sdk_tests_TESTS} PROPERTIES
     FIXTURES_REQUIRED gst_registry)
   if(DEPTHCUE_SANITIZE STREQUAL "address")
@@ -101,5 +80,25 @@ if(DEPTHCUE_TEST_SHARDS)
       ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::fast_unwind_on_malloc=0")
   endif()
 else()
+  # The discovered tests of both programs need it (their names are known only when
+  # CTest reads the discovery's files, after which this one is read).
+  set(_gst_fixture_file ${CMAKE_CURRENT_BINARY_DIR}/gst_registry_fixture.cmake)
+  file(WRITE ${_gst_fixture_file}
+    "foreach(_t IN LISTS depthcue_gst_tests_TESTS depthcue_gst_sdk_tests_TESTS)\n"
+    "  set_tests_properties(\"\${_t}\" PROPERTIES FIXTURES_REQUIRED gst_registry)\n"
+    "endforeach()\n")
+  if(DEPTHCUE_SANITIZE STREQUAL "address")
+    # This test's decoder loads gst-libav, which grows GLib's quark table past its first
+    # array; GLib leaves that array allocated on purpose. Its stack reaches the library
+    # constructor that made it (what tools/sanitizers/lsan.supp names, the asan test
+    # presets' LSAN_OPTIONS) only with full unwinding, slower, so for this test alone.
+    file(APPEND ${_gst_fixture_file}
+      "foreach(_t IN LISTS depthcue_gst_tests_TESTS)\n"
+      "  if(_t STREQUAL \"DepthcueSrc.H264AccessUnitsThatADecoderDownstreamShows\")\n"
+      "    set_tests_properties(\"\${_t}\" PROPERTIES\n"
+      "      ENVIRONMENT_MODIFICATION \"ASAN_OPTIONS=string_append::fast_unwind_on_malloc=0\")\n"
+      "  endif()\n"
+      "endforeach()\n")
+  endif()
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_gst_fixture_file})
 endif()

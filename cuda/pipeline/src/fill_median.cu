@@ -2,7 +2,7 @@
 // depthcue/fill_median.h), three kernels:
 //
 //   fill_rows_kernel        one block a row, in tiles of 256 pixels (a pixel a
-//                           thread, so the loads coalesce): a block scan gives
+//                           thread, so a warp reads one contiguous run): a block scan gives
 //                           each pixel the last valid pixel at or left of it, a
 //                           second from the right the first at or right of it,
 //                           and a hole takes the farther of the two inside the
@@ -23,10 +23,12 @@
 // taps at or below it carry half of the weight is one number, however it is
 // searched for).
 //
-// host_emulation.h runs the same rules on the CPU: the row fill's scans as one
-// loop each with fill_value, the empty rows' body, and for the median the same
-// gathering and median_search over the whole window as one lane (the GPU parity
-// tests compare the kernels' forms with cpu::fill_median bit for bit).
+// host_emulation.h runs the same rules on the CPU: the row fill as one loop each
+// way with fill_value (not the kernel's tiles and block scans, which only the GPU
+// parity tests check, at widths around one and two tiles among them), the empty
+// rows' body, and for the median the same gathering and median_search over the
+// whole window as one lane (the GPU parity tests compare the kernels with
+// cpu::fill_median bit for bit).
 #include "depthcue/cuda/cuda_check.h"
 #include "depthcue/cuda/host_emulation.h"
 #include "depthcue/cuda/stages.h"
@@ -59,7 +61,9 @@ constexpr float kNoValue = -2.0f;
 // its left and right (kNoValue: none): background_fill's rule.
 DC_HD float fill_value(float d, float left, float right) {
   if (px::is_valid_disparity(d)) return d;
-  if (left != kNoValue) return right != kNoValue ? (left < right ? left : right) : left;
+  // On a tie the left one, as std::min(left, right) in background_fill (they differ
+  // only for -0.0 against 0.0).
+  if (left != kNoValue) return right != kNoValue ? (right < left ? right : left) : left;
   return right != kNoValue ? right : px::kMissing;
 }
 
