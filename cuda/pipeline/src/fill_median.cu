@@ -10,7 +10,8 @@
 //                           rule, fill_value); the row says whether it had one;
 //   fill_empty_rows_kernel  a row without a valid pixel copies the nearest row above
 //                           that had one, else the nearest below;
-//   fill_median_kernel      a warp a row segment of 32 pixels: a valid pixel takes
+//   fill_median_kernel      a warp a row segment of 32 pixels at a time, taken from
+//                           a counter until none is left: a valid pixel takes
 //                           its value, and the warp computes each hole's weighted
 //                           median together (px::fill_median_at's rule, its per-tap
 //                           loops over the lanes; integer sums, so the same bits);
@@ -50,7 +51,7 @@ struct FillArgs {
   const FillMedianTables* tables = nullptr;
   int radius = 0;  // tables->radius, known to the host (the tables may be in device memory)
   float* filled = nullptr;  // g.pitch floats a row
-  int* row_has = nullptr;   // g.height
+  int* row_has = nullptr;   // g.height flags, then the median kernel's work counter
   PixelLabD* dc = nullptr;  // c_levels: its d receives D_c
 };
 
@@ -271,6 +272,9 @@ __global__ void __launch_bounds__(kFillThreads) fill_rows_kernel(FillArgs a) {
     carry = tile > carry ? tile : carry;
   }
   if (t == 0) a.row_has[y] = carry >= 0 ? 1 : 0;
+  // The median kernel's work counter starts at 0 (it runs after this kernel on the
+  // same stream, so a reset here needs no launch of its own).
+  if (t == 0 && y == 0) a.row_has[a.g.height] = 0;
   // Right to left, tile by tile (each thread the same pixels as above, so it
   // reads back only what it wrote): the first valid index at or after x.
   carry = kNone;
@@ -309,7 +313,7 @@ struct FullWarp {
 // Slots a lane needs for radius r: lane l takes taps l, l + 32, ...
 constexpr int tap_slots(int r) { return ((2 * r + 1) * (2 * r + 1) + 31) / 32; }
 
-// One warp a row segment of 32 pixels (kMedianRows of them a block): a valid
+// One warp a row segment of 32 pixels (median_segment): a valid
 // pixel, or a hole without any valid tap value, takes its filled value; then the
 // warp computes each hole's weighted median together, the window's taps spread
 // over the lanes (their values as ordered bits and their weights in registers,
@@ -317,11 +321,10 @@ constexpr int tap_slots(int r) { return ((2 * r + 1) * (2 * r + 1) + 31) / 32; }
 // the total and every search step's sums by warp reductions. The sums are of
 // integers, so the result is px::fill_median_at's bit for bit, and no thread
 // holds a window in local memory or idles while a neighbour's hole is computed.
-// Rows of a block of the median kernel, a warp a row segment. Fewer than the
-// level kernels' 8, so that a warp that finishes early (few holes) is held less
-// by a busy one of its block: the holes are uneven (stereo shadows come in bands
-// of columns). 4 was the fastest of 1, 2, 4 and 8 (docs/BENCHMARKS.md, "The fill
-// median's search, its registers and its blocks").
+// Warps a block of the median kernel (each takes its own segments, so a block's
+// warps no longer wait for each other; 4 was the fastest of 1, 2, 4 and 8 when each
+// block had a fixed 4 x 32 pixels: docs/BENCHMARKS.md, "The fill median's search,
+// its registers and its blocks").
 constexpr int kMedianRows = 4;
 constexpr int kMedianThreads = 32 * kMedianRows;
 
@@ -330,12 +333,11 @@ constexpr int kMedianThreads = 32 * kMedianRows;
 // fewer for the largest windows (10 slots: 80 registers).
 constexpr int median_min_blocks(int slots) { return (slots <= 6 ? 40 : 24) / kMedianRows; }
 
+// One segment of 32 pixels of row y starting at x0, a warp's work.
 template <int kSlots>
-__global__ void __launch_bounds__(kMedianThreads, median_min_blocks(kSlots)) fill_median_kernel(FillArgs a) {
+__device__ void median_segment(const FillArgs& a, int x0, int y, const int* off) {
   const int lane = static_cast<int>(threadIdx.x);
-  const int x = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
-  const int y = static_cast<int>(blockIdx.y * blockDim.y + threadIdx.y);
-  if (y >= a.g.height) return;  // the warp's row: all or none of its lanes
+  const int x = x0 + lane;
   const std::ptrdiff_t i = static_cast<std::ptrdiff_t>(y) * a.g.pitch + x;
   const bool inside = x < a.g.width;
   const float f = inside ? a.filled[i] : 0.0f;
@@ -343,12 +345,10 @@ __global__ void __launch_bounds__(kMedianThreads, median_min_blocks(kSlots)) fil
   if (inside && !hole) a.dc[i].d = f;
   unsigned holes = __ballot_sync(0xFFFFFFFFu, hole);
   const FullWarp warp;
-  int off[kSlots];
-  slot_taps<kSlots>(a, lane, 32, off);
   while (holes != 0u) {
     const int src = __ffs(holes) - 1;
     holes &= holes - 1u;
-    const int hx = __shfl_sync(0xFFFFFFFFu, x, src);
+    const int hx = x0 + src;
     std::uint32_t bits[kSlots];
     std::int32_t wts[kSlots];
     std::int32_t total = 0;
@@ -366,11 +366,45 @@ __global__ void __launch_bounds__(kMedianThreads, median_min_blocks(kSlots)) fil
   }
 }
 
+// The warps take the row segments in raster order from a counter
+// (row_has[height], zeroed by fill_rows_kernel) until none is left, so a warp that
+// finishes early takes the next segment instead of waiting for the busiest warp
+// of its block (the holes are uneven: stereo shadows come in bands of columns).
+template <int kSlots>
+__global__ void __launch_bounds__(kMedianThreads, median_min_blocks(kSlots)) fill_median_kernel(FillArgs a) {
+  const int lane = static_cast<int>(threadIdx.x);
+  const int per_row = (a.g.width + 31) / 32;
+  const int segments = per_row * a.g.height;
+  int* counter = a.row_has + a.g.height;
+  int off[kSlots];
+  slot_taps<kSlots>(a, lane, 32, off);
+  for (;;) {
+    int seg = 0;
+    if (lane == 0) seg = atomicAdd(counter, 1);
+    seg = __shfl_sync(0xFFFFFFFFu, seg, 0);
+    if (seg >= segments) return;  // the whole warp: seg is the same in every lane
+    median_segment<kSlots>(a, (seg % per_row) * 32, seg / per_row, off);
+  }
+}
+
 template <int kSlots>
 void launch_median(const FillArgs& a, cudaStream_t stream) {
-  const dim3 block(32, kMedianRows);
-  const dim3 grid((a.g.width + block.x - 1) / block.x, (a.g.height + block.y - 1) / block.y);
-  fill_median_kernel<kSlots><<<grid, block, 0, stream>>>(a);
+  // Enough resident warps to fill the device (they loop over the segments); no
+  // more blocks than segments need. A failed query leaves one block an SM's worth
+  // of guesses: still correct, as any grid is.
+  int dev = 0, sms = 0, blocks_per_sm = 0;
+  if (cudaGetDevice(&dev) != cudaSuccess || cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, dev) != cudaSuccess ||
+      cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks_per_sm, fill_median_kernel<kSlots>, kMedianThreads, 0) !=
+          cudaSuccess) {
+    (void)cudaGetLastError();
+    sms = 1;
+    blocks_per_sm = 1;
+  }
+  const long long segments = static_cast<long long>((a.g.width + 31) / 32) * a.g.height;
+  const long long wanted = (segments + kMedianRows - 1) / kMedianRows;
+  const long long resident = static_cast<long long>(blocks_per_sm) * sms;
+  const int grid = static_cast<int>(wanted < resident ? wanted : resident);
+  fill_median_kernel<kSlots><<<grid > 0 ? grid : 1, dim3(32, kMedianRows), 0, stream>>>(a);
 }
 
 Status make_fill_args(PlaneGeometry g, const PixelLabD* level0, ImageView<const std::uint8_t> rgb,

@@ -137,7 +137,8 @@ Status GpuDepthCue::configure(int width, int height) {
   constexpr int kLevelPlanes = (kMaxLevels + 1) + kMaxLevels;  // c_0..c_8, g_1..g_8
   // The planes, then the fill-median's row flags and weight tables.
   const std::size_t planes = pixels * (kLevelPlanes * sizeof(PixelLabD) + 2 * sizeof(float));
-  const std::size_t rows_bytes = (static_cast<std::size_t>(height) * sizeof(int) + 255) / 256 * 256;
+  // A flag a row and the fill median's work counter (launch_fill_median's scratch).
+  const std::size_t rows_bytes = (static_cast<std::size_t>(height + 1) * sizeof(int) + 255) / 256 * 256;
   const std::size_t bytes = planes + rows_bytes + sizeof(FillMedianTables);
   const cudaError_t e = cudaMalloc(&arena_, bytes);
   if (e != cudaSuccess) {

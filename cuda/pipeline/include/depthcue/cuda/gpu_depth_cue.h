@@ -130,7 +130,7 @@ class GpuDepthCue {
   PixelLabD* lab_[kMaxLevels + 1] = {};    // c_0..c_N with D_0..D_N
   PixelLabD* gauss_[kMaxLevels + 1] = {};  // g_1..g_N (g_0 = c_0)
   float* udisp_[2] = {};                   // U ping-pong (udisp_[0] also the fill median's fill)
-  int* row_has_ = nullptr;                 // fill median: a flag a row
+  int* row_has_ = nullptr;                 // fill median: a flag a row and its work counter
   FillMedianTables* fill_tables_ = nullptr;         // fill median: device tables
   std::unique_ptr<FillMedianTables> fill_host_;     // ... and their host copy
   FillMedianParams fill_for_{};                     // the window they are for

@@ -120,7 +120,7 @@ Status launch_recompose(PlaneGeometry g, const RecomposeLevels& levels, const Pa
 
 /// Refinement::kFillMedian (cpu::fill_median): the background fill of D_0 (the d
 /// of level0, sanitised) into `filled` (g's pitch, floats) with `row_has` (one int
-/// a row) as scratch, then the colour-weighted median over the holes guided by the
+/// a row and one more, g.height + 1) as scratch, then the colour-weighted median over the holes guided by the
 /// 8-bit input image `rgb`, with `tables` (device memory, make_fill_median_tables'
 /// values), into the d of `dc` (c_levels, whose L, a, b it leaves alone).
 /// `radius` is the tables' radius ([1, kFillMedianMaxRadius]), which the host
