@@ -4,9 +4,11 @@
 # arm64 (build-arm64, cmake/toolchains/aarch64-linux-gnu.cmake), builds, and runs the
 # tests of the label qemu through qemu-user (no binfmt_misc needed).
 #   tools/cross-arm64.sh [--ci] [packages] [configure] [build] [test] [-- CTEST_ARGS]
-# The phases named, in that order; none named: all four. --ci builds only what the
-# qemu tests need, plus depthcued and depthcue-ctl (the build preset arm64-ci);
-# without it, everything the preset configures.
+# The phases named, in that order; none named: all four. --ci configures CI's subset
+# of the qemu tests (DEPTHCUE_EMULATOR_CI_TESTS, cmake/DepthcueCross.cmake: the
+# libraries' tests, not the service's and the host SDK's) and builds only what they
+# need, plus depthcued and depthcue-ctl (the build preset arm64-ci); without it, every
+# qemu test and everything the preset configures.
 #   tools/cross-arm64.sh                        the whole aarch64 build and its tests
 #   tools/cross-arm64.sh test -- -R Service     only tests, only some
 # DEPTHCUE_SKIP_SETUP=1 skips the packages phase (a machine that has them);
@@ -15,11 +17,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 build_preset=arm64
+configure_args=(-DDEPTHCUE_EMULATOR_TESTS_SUBSET=all)  # every qemu test (cmake/DepthcueCross.cmake)
 phases=()
 ctest_args=()
 while [ $# -gt 0 ]; do
   case "$1" in
-    --ci) build_preset=arm64-ci ;;
+    --ci) build_preset=arm64-ci; configure_args=(-DDEPTHCUE_EMULATOR_TESTS_SUBSET=ci) ;;
     packages|configure|build|test) phases+=("$1") ;;
     --) shift; ctest_args=("$@"); break ;;
     *) echo "cross-arm64: unknown argument '$1' (--ci, packages, configure, build, test, -- CTEST_ARGS)" >&2; exit 2 ;;
@@ -88,7 +91,7 @@ if wants packages && [ "${DEPTHCUE_SKIP_SETUP:-0}" != 1 ]; then
   fi
 fi
 
-if wants configure; then cmake --preset arm64; fi
+if wants configure; then cmake --preset arm64 "${configure_args[@]}"; fi
 if wants build; then cmake --build --preset "$build_preset" -j "${DEPTHCUE_JOBS:-$(nproc)}"; fi
 if wants test; then
   bash tools/seed-ctest-costs.sh arm64 build-arm64  # the longest tests first

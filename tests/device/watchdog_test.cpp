@@ -112,14 +112,18 @@ TEST(Watchdog, PingsStopWhenTheCaptureThreadHangsAndItStillStopsOnSigterm) {
   // 40 frames (2 s at 20 fps), then the source's next() never returns: the capture
   // thread is stuck, as in a camera driver that hangs in its dequeue.
   ASSERT_TRUE(d.start("test-pattern:hang-after=40", usec));
-  ASSERT_TRUE(d.wait_for([](const Messages& m) { return first_status_containing(m, "frame loop stuck") >= 0; },
+  // The capture thread's hang, whatever came before it: on a loaded machine under a
+  // sanitizer one enhancement can outlast the 1.4 s a step may take, and the
+  // watchdog then rightly reports the processing thread for a while (the pings
+  // resume when that step ends); the capture hang never ends.
+  const std::string capture_stuck = "frame loop stuck: the capture thread has been in one step";
+  ASSERT_TRUE(d.wait_for([&](const Messages& m) { return first_status_containing(m, capture_stuck) >= 0; },
                          milliseconds(90000)))
       << dump(d.socket.messages()) << d.log();
   Messages m = d.socket.messages();
   ASSERT_GE(first_with(m, "READY=1"), 0) << dump(m);
   EXPECT_GE(count_with(m, "WATCHDOG=1"), 1) << "it pinged while the frames flowed\n" << dump(m);
-  const int stuck = first_status_containing(m, "frame loop stuck");
-  EXPECT_NE(std::string::npos, m[stuck].value("STATUS").find("the capture thread has been in one step")) << dump(m);
+  const int stuck = first_status_containing(m, capture_stuck);
   EXPECT_FALSE(m[stuck].has("WATCHDOG=1")) << dump(m);
   // The hang lasts for ever: no ping comes after it was seen, however long one waits
   // (four intervals here; the manager would have killed it after two).
@@ -194,13 +198,20 @@ TEST(ServiceWatchdog, AStalledEnhancementStopsThePingsWhileThePlainPictureFlows)
   ASSERT_TRUE(eventually([&] { return count_with(socket.messages(), "WATCHDOG=1") >= 3; }, milliseconds(60000)));
 
   // Every enhancement from the next frame on waits 60 s (longer than the test):
-  // the processing thread is stuck in one step.
+  // the processing thread is stuck in one step. Only what comes after this counts:
+  // on a loaded machine under a sanitizer one enhancement before it can outlast the
+  // 0.5 s a step may take here, which the watchdog reports until that step ends.
+  const std::size_t before = socket.messages().size();
   svc->inject_delays(milliseconds(60000), milliseconds(0));
-  ASSERT_TRUE(eventually([&] { return first_status_containing(socket.messages(), "frame loop stuck") >= 0; },
-                         milliseconds(60000)))
+  const auto stuck_after = [&](const Messages& m) {
+    for (std::size_t i = before; i < m.size(); ++i)
+      if (m[i].value("STATUS").find("frame loop stuck") != std::string::npos) return static_cast<int>(i);
+    return -1;
+  };
+  ASSERT_TRUE(eventually([&] { return stuck_after(socket.messages()) >= 0; }, milliseconds(60000)))
       << dump(socket.messages());
   Messages m = socket.messages();
-  const int stuck = first_status_containing(m, "frame loop stuck");
+  const int stuck = stuck_after(m);
   EXPECT_NE(std::string::npos, m[stuck].value("STATUS").find("the processing thread")) << dump(m);
   const std::uint64_t frames_at_stuck = svc->frame_loop_progress().frames_published;
   const std::uint64_t pings_at_stuck = notifier.pings_sent();
