@@ -2,9 +2,10 @@
 # CI's aarch64 steps (.ci/run): the cross build and its qemu-user tests
 # (tools/cross-arm64.sh, docs/ARCHITECTURE.md "Build variants"), as three timed steps
 # (tools/ci-step.sh): the packages (the arm64 architecture, the cross compilers,
-# qemu-user, the arm64 -dev packages), the build (configure, then only the targets
-# the tests of the label qemu need plus depthcued and depthcue-ctl: the build preset
-# arm64-ci) and the tests (ctest --preset arm64, through qemu-aarch64).
+# qemu-user, the arm64 -dev packages), the build (configure with CI's subset of the
+# qemu tests, the libraries', then only the targets they need plus depthcued and
+# depthcue-ctl: the build preset arm64-ci) and the tests (ctest --preset arm64,
+# through qemu-aarch64).
 #   tools/ci-arm64.sh                       # all three, one after the other
 #   tools/ci-arm64.sh packages|build|tests  # one: .ci/run installs the packages before the
 #                                           # tests start, builds beside them

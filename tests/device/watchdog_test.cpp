@@ -113,7 +113,7 @@ TEST(Watchdog, PingsStopWhenTheCaptureThreadHangsAndItStillStopsOnSigterm) {
   // thread is stuck, as in a camera driver that hangs in its dequeue.
   ASSERT_TRUE(d.start("test-pattern:hang-after=40", usec));
   // The capture thread's hang, whatever came before it: on a loaded machine under a
-  // sanitizer one enhancement can outlast the 1.4 s a step may take, and the
+  // sanitizer one enhancement can outlast the 1 s a step may take, and the
   // watchdog then rightly reports the processing thread for a while (the pings
   // resume when that step ends); the capture hang never ends.
   const std::string capture_stuck = "frame loop stuck: the capture thread has been in one step";
@@ -201,17 +201,29 @@ TEST(ServiceWatchdog, AStalledEnhancementStopsThePingsWhileThePlainPictureFlows)
   // the processing thread is stuck in one step. Only what comes after this counts:
   // on a loaded machine under a sanitizer one enhancement before it can outlast the
   // 0.5 s a step may take here, which the watchdog reports until that step ends.
+  // A slow step still running at the injection is reported too, and the pings come
+  // back when it ends, before the injected one is reported: the stall's report is the
+  // first after the last ping, once a second has passed with no ping after it.
   const std::size_t before = socket.messages().size();
   svc->inject_delays(milliseconds(60000), milliseconds(0));
-  const auto stuck_after = [&](const Messages& m) {
+  const auto stuck_after_last_ping = [&](const Messages& m) {
+    std::size_t from = before;
     for (std::size_t i = before; i < m.size(); ++i)
+      if (m[i].has("WATCHDOG=1")) from = i + 1;
+    for (std::size_t i = from; i < m.size(); ++i)
       if (m[i].value("STATUS").find("frame loop stuck") != std::string::npos) return static_cast<int>(i);
     return -1;
   };
-  ASSERT_TRUE(eventually([&] { return stuck_after(socket.messages()) >= 0; }, milliseconds(60000)))
+  ASSERT_TRUE(eventually(
+      [&] {
+        const Messages now = socket.messages();
+        const int s = stuck_after_last_ping(now);
+        return s >= 0 && Clock::now() - now[static_cast<std::size_t>(s)].at > milliseconds(1000);
+      },
+      milliseconds(60000)))
       << dump(socket.messages());
   Messages m = socket.messages();
-  const int stuck = stuck_after(m);
+  const int stuck = stuck_after_last_ping(m);
   EXPECT_NE(std::string::npos, m[stuck].value("STATUS").find("the processing thread")) << dump(m);
   const std::uint64_t frames_at_stuck = svc->frame_loop_progress().frames_published;
   const std::uint64_t pings_at_stuck = notifier.pings_sent();

@@ -313,14 +313,6 @@ struct FullWarp {
 // Slots a lane needs for radius r: lane l takes taps l, l + 32, ...
 constexpr int tap_slots(int r) { return ((2 * r + 1) * (2 * r + 1) + 31) / 32; }
 
-// One warp a row segment of 32 pixels (median_segment): a valid
-// pixel, or a hole without any valid tap value, takes its filled value; then the
-// warp computes each hole's weighted median together, the window's taps spread
-// over the lanes (their values as ordered bits and their weights in registers,
-// kSlots a lane: the kernel is instantiated for each slot count a radius needs),
-// the total and every search step's sums by warp reductions. The sums are of
-// integers, so the result is px::fill_median_at's bit for bit, and no thread
-// holds a window in local memory or idles while a neighbour's hole is computed.
 // Warps a block of the median kernel (each takes its own segments, so a block's
 // warps no longer wait for each other; 4 was the fastest of 1, 2, 4 and 8 when each
 // block had a fixed 4 x 32 pixels: docs/BENCHMARKS.md, "The fill median's search,
@@ -333,9 +325,16 @@ constexpr int kMedianThreads = 32 * kMedianRows;
 // fewer for the largest windows (10 slots: 80 registers).
 constexpr int median_min_blocks(int slots) { return (slots <= 6 ? 40 : 24) / kMedianRows; }
 
-// One segment of 32 pixels of row y starting at x0, a warp's work.
+// One warp a row segment of 32 pixels (this function: the segment of row y from x0): a valid
+// pixel, or a hole without any valid tap value, takes its filled value; then the
+// warp computes each hole's weighted median together, the window's taps spread
+// over the lanes (their values as ordered bits and their weights in registers,
+// kSlots a lane: the kernel is instantiated for each slot count a radius needs),
+// the total and every search step's sums by warp reductions. The sums are of
+// integers, so the result is px::fill_median_at's bit for bit, and no thread
+// holds a window in local memory or idles while a neighbour's hole is computed.
 template <int kSlots>
-__device__ void median_segment(const FillArgs& a, int x0, int y, const int* off) {
+__device__ __forceinline__ void median_segment(const FillArgs& a, int x0, int y, const int* off) {
   const int lane = static_cast<int>(threadIdx.x);
   const int x = x0 + lane;
   const std::ptrdiff_t i = static_cast<std::ptrdiff_t>(y) * a.g.pitch + x;
@@ -390,19 +389,20 @@ __global__ void __launch_bounds__(kMedianThreads, median_min_blocks(kSlots)) fil
 template <int kSlots>
 void launch_median(const FillArgs& a, cudaStream_t stream) {
   // Enough resident warps to fill the device (they loop over the segments); no
-  // more blocks than segments need. A failed query leaves one block an SM's worth
-  // of guesses: still correct, as any grid is.
-  int dev = 0, sms = 0, blocks_per_sm = 0;
-  if (cudaGetDevice(&dev) != cudaSuccess || cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, dev) != cudaSuccess ||
-      cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks_per_sm, fill_median_kernel<kSlots>, kMedianThreads, 0) !=
-          cudaSuccess) {
-    (void)cudaGetLastError();
-    sms = 1;
-    blocks_per_sm = 1;
-  }
+  // more blocks than segments need. Any grid is correct; where the queries fail,
+  // a block for every 4 segments (each warp then takes about one).
   const long long segments = static_cast<long long>((a.g.width + 31) / 32) * a.g.height;
   const long long wanted = (segments + kMedianRows - 1) / kMedianRows;
-  const long long resident = static_cast<long long>(blocks_per_sm) * sms;
+  long long resident = wanted;
+  int dev = 0, sms = 0, blocks_per_sm = 0;
+  if (cudaGetDevice(&dev) == cudaSuccess && cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, dev) == cudaSuccess &&
+      cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks_per_sm, fill_median_kernel<kSlots>, kMedianThreads, 0) ==
+          cudaSuccess &&
+      sms > 0 && blocks_per_sm > 0) {
+    resident = static_cast<long long>(blocks_per_sm) * sms;
+  } else {
+    (void)cudaGetLastError();
+  }
   const int grid = static_cast<int>(wanted < resident ? wanted : resident);
   fill_median_kernel<kSlots><<<grid > 0 ? grid : 1, dim3(32, kMedianRows), 0, stream>>>(a);
 }

@@ -138,7 +138,7 @@ Status GpuDepthCue::configure(int width, int height) {
   // The planes, then the fill-median's row flags and weight tables.
   const std::size_t planes = pixels * (kLevelPlanes * sizeof(PixelLabD) + 2 * sizeof(float));
   // A flag a row and the fill median's work counter (launch_fill_median's scratch).
-  const std::size_t rows_bytes = (static_cast<std::size_t>(height + 1) * sizeof(int) + 255) / 256 * 256;
+  const std::size_t rows_bytes = ((static_cast<std::size_t>(height) + 1) * sizeof(int) + 255) / 256 * 256;
   const std::size_t bytes = planes + rows_bytes + sizeof(FillMedianTables);
   const cudaError_t e = cudaMalloc(&arena_, bytes);
   if (e != cudaSuccess) {

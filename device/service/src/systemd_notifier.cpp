@@ -99,6 +99,7 @@ void SystemdNotifier::watchdog_main(Probe probe, std::string prefix) {
                  static_cast<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(interval).count()));
   std::string last_status;
   bool stuck = false;
+  std::string stuck_thread;  // the thread the last "stuck" log named
   auto next = Clock::now();
   std::unique_lock<std::mutex> lock(mu_);
   while (!stop_) {
@@ -107,11 +108,14 @@ void SystemdNotifier::watchdog_main(Probe probe, std::string prefix) {
     const bool now_stuck = p.running && p.stuck_for >= interval;
     std::string text;
     if (watchdog_.count() > 0 && !now_stuck) text = "WATCHDOG=1\n";
-    if (now_stuck && !stuck)
+    // Logged when the loop gets stuck, and again when another thread becomes the one
+    // stuck longest (a slow enhancement first, then a capture that hangs for good).
+    if (now_stuck && (!stuck || p.stuck_thread != stuck_thread)) {
       spdlog::error("watchdog: the frame loop's {} thread has been in one step for {:.1f} s: no more pings, the "
                     "service manager restarts the service when WatchdogSec runs out",
                     p.stuck_thread, std::chrono::duration<double>(p.stuck_for).count());
-    else if (!now_stuck && stuck)
+      stuck_thread = p.stuck_thread;
+    } else if (!now_stuck && stuck)
       spdlog::warn("watchdog: the frame loop turns again: pings resume");
     stuck = now_stuck;
     const std::string status = prefix + "; " + describe(p, interval);

@@ -32,6 +32,7 @@ Status unweighted_masked_level(PlaneGeometry g, int level, FloatPlane in, float*
 Status recompose(PlaneGeometry g, const RecomposeLevels& levels, const Params& p,
                  ImageView<std::uint8_t> rgb_out, ImageView<float> refined_out, PixelLabD* lab_out);
 
+// row_has: g.height ints (the GPU's work counter after them is not used here).
 Status fill_median(PlaneGeometry g, const PixelLabD* level0, ImageView<const std::uint8_t> rgb,
                    const FillMedianTables* tables, float* filled, int* row_has, PixelLabD* dc);
 
