@@ -404,6 +404,18 @@ struct FillMedianCase {
   }
 };
 
+// The stage alone on the case's inputs (to_lab, then the fill median), for a GPU
+// configured to the case's size: the refined map it leaves in the finest level.
+ImageF run_fill_median(GpuDepthCue& gpu, const FillMedianCase& c, const Params& p) {
+  const FrameInput in = c.input();
+  EXPECT_TRUE(gpu.enqueue_to_lab(in, nullptr));
+  EXPECT_TRUE(gpu.enqueue_fill_median(in, p, nullptr));
+  sync();
+  ImageF got;
+  (void)download_level(gpu.image_level(p.levels), gpu.geometry(), &got);
+  return got;
+}
+
 TEST(CudaFillMedian, MatchesCpuExactlyWithAndWithoutRowPaddingAndAnEmptyRow) {
   // The same stage with the inputs' row padding and the row without a valid pixel
   // each on or off, to tell which one the GPU handles unlike the CPU.
@@ -414,13 +426,8 @@ TEST(CudaFillMedian, MatchesCpuExactlyWithAndWithoutRowPaddingAndAnEmptyRow) {
     for (const bool empty_row : {false, true}) {
       SCOPED_TRACE("pad " + std::to_string(pad) + (empty_row ? ", an empty row" : ", no empty row"));
       const FillMedianCase c(pad, pad, empty_row);
-      const FrameInput in = c.input();
       Params p;
-      ASSERT_TRUE(gpu.enqueue_to_lab(in, nullptr));
-      ASSERT_TRUE(gpu.enqueue_fill_median(in, p, nullptr));
-      sync();
-      ImageF got;
-      (void)download_level(gpu.image_level(p.levels), gpu.geometry(), &got);
+      const ImageF got = run_fill_median(gpu, c, p);
       const auto diff = compare_planes(c.reference(p.fill_median), got, 0.0);
       EXPECT_EQ(diff.over, 0) << "worst at (" << diff.worst_x << ", " << diff.worst_y << ")";
     }
@@ -444,13 +451,8 @@ TEST(CudaFillMedian, MatchesCpuExactlyAtTheRowFillsTileWidths) {
     }
     c.upload();
     ASSERT_TRUE(gpu.configure(w, h));
-    const FrameInput in = c.input();
     Params p;
-    ASSERT_TRUE(gpu.enqueue_to_lab(in, nullptr));
-    ASSERT_TRUE(gpu.enqueue_fill_median(in, p, nullptr));
-    sync();
-    ImageF got;
-    (void)download_level(gpu.image_level(p.levels), gpu.geometry(), &got);
+    const ImageF got = run_fill_median(gpu, c, p);
     const ImageF ref = c.reference(p.fill_median);
     const auto diff = compare_planes(ref, got, 0.0);
     EXPECT_EQ(diff.over, 0) << "worst at (" << diff.worst_x << ", " << diff.worst_y << "): cpu "

@@ -56,16 +56,12 @@ struct FillArgs {
 };
 
 // A side without a valid pixel in the row.
-constexpr float kNoValue = -2.0f;
+constexpr float kNoValue = px::kNoFillValue;
 
 // A pixel's filled value from its own disparity d and the nearest valid ones to
-// its left and right (kNoValue: none): background_fill's rule.
+// its left and right (kNoValue: none): d where valid, else background_fill's rule.
 DC_HD float fill_value(float d, float left, float right) {
-  if (px::is_valid_disparity(d)) return d;
-  // On a tie the left one, as std::min(left, right) in background_fill (they differ
-  // only for -0.0 against 0.0).
-  if (left != kNoValue) return right != kNoValue ? (right < left ? right : left) : left;
-  return right != kNoValue ? right : px::kMissing;
+  return px::is_valid_disparity(d) ? d : px::background_fill_hole(left, right);
 }
 
 // The nearest row with a valid pixel above y, else below; -1 if none.

@@ -46,14 +46,16 @@ void background_fill(ImageView<const float> raw, ImageF* filled, std::vector<cha
     for (int x = first + 1; x <= last; ++x) {
       if (!px::is_valid_disparity(o[x])) continue;
       if (x > prev + 1) {
-        const float v = std::min(o[prev], o[x]);
+        const float v = px::background_fill_hole(o[prev], o[x]);
         for (int i = prev + 1; i < x; ++i) o[i] = v;
       }
       prev = x;
     }
     // Row ends: the nearest valid value.
-    for (int x = 0; x < first; ++x) o[x] = o[first];
-    for (int x = last + 1; x < w; ++x) o[x] = o[last];
+    const float before = px::background_fill_hole(px::kNoFillValue, o[first]);
+    const float after = px::background_fill_hole(o[last], px::kNoFillValue);
+    for (int x = 0; x < first; ++x) o[x] = before;
+    for (int x = last + 1; x < w; ++x) o[x] = after;
   }
   // Rows with nothing valid take the nearest filled row above, else below.
   int last_good = -1;

@@ -61,6 +61,19 @@ DC_HD std::uint32_t ordered_bits(float v) {
 #endif
 }
 
+/// A side of a hole without a valid pixel in its row (background_fill_hole).
+constexpr float kNoFillValue = -2.0f;
+
+/// Background fill's value for a hole whose nearest valid disparities to the left
+/// and right in its row are `left` and `right` (kNoFillValue: none that side): the
+/// smaller (farther) of the two, the left one on a tie (they differ only for -0.0
+/// against 0.0); the one there is at a row's ends; px::kMissing in a row with
+/// none. The one rule of the CPU and the GPU.
+DC_HD float background_fill_hole(float left, float right) {
+  if (left != kNoFillValue) return right != kNoFillValue ? (right < left ? right : left) : left;
+  return right != kNoFillValue ? right : kMissing;
+}
+
 /// The weight of a tap whose space weight is `space_weight` (the space table's
 /// entry) and whose colour differs from the centre's by (dr, dg, db): the one
 /// formula of the CPU and the GPU.
