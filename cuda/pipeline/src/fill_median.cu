@@ -389,15 +389,24 @@ void launch_median(const FillArgs& a, cudaStream_t stream) {
   // a block for every 4 segments (each warp then takes about one).
   const long long segments = static_cast<long long>((a.g.width + 31) / 32) * a.g.height;
   const long long wanted = (segments + kMedianRows - 1) / kMedianRows;
+  // The blocks an SM holds depend on the kernel and the architecture only: asked
+  // once (0 where the query fails), not every frame.
+  static const int blocks_per_sm = [] {
+    int n = 0;
+    if (cudaOccupancyMaxActiveBlocksPerMultiprocessor(&n, fill_median_kernel<kSlots>, kMedianThreads, 0) != cudaSuccess) {
+      (void)cudaGetLastError();
+      n = 0;
+    }
+    return n;
+  }();
   long long resident = wanted;
-  int dev = 0, sms = 0, blocks_per_sm = 0;
-  if (cudaGetDevice(&dev) == cudaSuccess && cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, dev) == cudaSuccess &&
-      cudaOccupancyMaxActiveBlocksPerMultiprocessor(&blocks_per_sm, fill_median_kernel<kSlots>, kMedianThreads, 0) ==
-          cudaSuccess &&
-      sms > 0 && blocks_per_sm > 0) {
-    resident = static_cast<long long>(blocks_per_sm) * sms;
-  } else {
-    (void)cudaGetLastError();
+  if (blocks_per_sm > 0) {
+    int dev = 0, sms = 0;
+    if (cudaGetDevice(&dev) == cudaSuccess && cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, dev) == cudaSuccess) {
+      if (sms > 0) resident = static_cast<long long>(blocks_per_sm) * sms;
+    } else {
+      (void)cudaGetLastError();
+    }
   }
   const int grid = static_cast<int>(wanted < resident ? wanted : resident);
   fill_median_kernel<kSlots><<<grid > 0 ? grid : 1, dim3(32, kMedianRows), 0, stream>>>(a);
