@@ -661,8 +661,11 @@ TEST(Service, AClientThatNeverReadsLosesFramesWhileAnotherGetsEveryOne) {
   std::printf("[ memory ] %d frames: RSS %ld -> %ld KiB, queue high-water %llu bytes, sleeper lost %llu\n", n, rss0,
               rss1, static_cast<unsigned long long>(st.frame_queue_bytes_max),
               static_cast<unsigned long long>(sleeper_drops));
-#if !defined(__SANITIZE_ADDRESS__)
-  // (Not under AddressSanitizer: its quarantine keeps freed memory mapped on purpose.)
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+  // Not under the sanitizers, which the queue bound above still holds to: ASan's
+  // quarantine keeps freed memory mapped on purpose, and TSan's allocator recycles
+  // chunks per thread and maps shadow for every heap page it hands out for the first
+  // time (CI's TSan run saw 4.1 MiB here, with the queues at their bound).
   EXPECT_LT(rss1 - rss0, 4 * 1024) << "RSS grew by " << (rss1 - rss0) << " KiB";
 #endif
 }
