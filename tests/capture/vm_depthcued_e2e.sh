@@ -14,8 +14,10 @@ OUT=${DCVM_OUT:-/tmp}
 T="${TMPDIR:-/tmp}/e2e"
 mkdir -p "$T"
 PORT=7600
-# Small views: the service runs the CPU pipeline on every frame, under emulation.
-SIZE=192x160
+# Small views and one thread (OMP_NUM_THREADS): the service runs the CPU pipeline on
+# every frame, under emulation (some 50-80 times slower than on the host), and must
+# leave the guest's second CPU to the feeder and the client.
+SIZE=96x80
 CLIENT="$CLIENTBIN tcp://127.0.0.1:$PORT"
 FPID="" DPID=""
 up() { cut -d' ' -f1 /proc/uptime; }
@@ -42,7 +44,7 @@ start_feed() {
 
 start_feed
 say "feeder running"
-"$DAEMON" --source v4l2:/dev/video10,/dev/video11,format=grey,width=${SIZE%x*},height=${SIZE#*x},fps=10,tolerance_ms=20,loss_ms=1500 \
+OMP_NUM_THREADS=1 "$DAEMON" --source v4l2:/dev/video10,/dev/video11,format=grey,width=${SIZE%x*},height=${SIZE#*x},fps=10,tolerance_ms=20,loss_ms=1500 \
   --listen tcp://127.0.0.1:$PORT --no-config --discovery-port off --backend cpu \
   --ready-file "$T/daemon.json" > "$T/daemon.log" 2>&1 &
 DPID=$!

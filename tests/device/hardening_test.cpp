@@ -567,6 +567,42 @@ TEST(Hardening, RefusedPathsNeitherForgeLogLinesNorFloodTheLog) {
   EXPECT_LE(refused, 20 + static_cast<int>(elapsed_s) + 1) << n << " refusals in " << elapsed_s << " s";
 }
 
+// A peer that says nothing after its HELLO and never closes. When the device ends
+// the connection (here: it stops), the GOODBYE and the half close reach the peer's
+// kernel at once, and once the peer has acknowledged them the device closes without
+// waiting for the peer's end. Before, the reader of such a peer saw the closing only
+// at the end of the close linger (2 s), so stop(), which waits 1.5 s, cut it and
+// logged the cut.
+TEST(Hardening, StopDoesNotWaitForASilentPeerThatHasEverything) {
+  auto t = TestService::start();
+  ASSERT_TRUE(t);
+  auto silent = RawClient::connect(t->port);
+  ASSERT_TRUE(silent);
+  v1::HelloReply hr;
+  ASSERT_TRUE(silent->hello(&hr).is_ok());
+  ASSERT_EQ(v1::RESULT_CODE_OK, hr.result().code()) << hr.result().message();
+  ASSERT_TRUE(eventually([&] { return t->svc->statistics().connections.size() == 1; }));
+  std::vector<std::string> lines;
+  {
+    CapturedLog log(1e9, 1e9);
+    t->svc->stop();
+    lines = log.lines();
+  }
+  bool disconnected = false;
+  for (const auto& l : lines) {
+    EXPECT_EQ(std::string::npos, l.find("had not ended")) << l;
+    disconnected = disconnected || l.find("disconnected (session") != std::string::npos;
+  }
+  EXPECT_TRUE(disconnected) << "the connection did not end inside stop()";
+  // And the peer has what it was told, then the end.
+  protocol::Result reason;
+  bool ended = false;
+  ASSERT_TRUE(silent->wait_goodbye(&reason, &ended).is_ok());
+  EXPECT_TRUE(ended);
+  EXPECT_EQ(protocol::ResultCode::kUnavailable, reason.code);
+  EXPECT_EQ("device shutting down", reason.message);
+}
+
 // --- Files ---------------------------------------------------------------------------
 
 TEST(Hardening, StaleTemporaryFilesOfInterruptedSavesAreRemovedAtStartUp) {

@@ -222,6 +222,28 @@ TEST(HostDevice, QueueAndCallbackSubscriptions) {
   EXPECT_EQ(StatusCode::kInvalidArgument, s.code());
 }
 
+// Frames that came in after the last next() and before cancel() are not handed out
+// after it: the application asked for the end.
+TEST(HostDevice, CancelDropsTheFramesNotYetTaken) {
+  auto t = TestService::start();
+  ASSERT_TRUE(t);
+  auto d = connect(t->uri);
+  ASSERT_TRUE(d);
+  protocol::SubscribeOptions o;
+  o.queue_depth = 4;
+  Status s;
+  auto q = d->subscribe(o, &s);
+  ASSERT_TRUE(q) << s.to_string();
+  host::Frame f;
+  ASSERT_TRUE(q->next(&f, milliseconds(10000)));
+  const std::uint64_t taken = q->received();
+  // More frames arrive and wait in the queue, untaken.
+  ASSERT_TRUE(eventually([&] { return q->received() >= taken + 2; }));
+  q->cancel();
+  EXPECT_TRUE(q->ended());
+  EXPECT_FALSE(q->next(&f, milliseconds(100)));
+}
+
 TEST(HostDevice, SnapshotsOfEveryStream) {
   auto t = TestService::start();
   ASSERT_TRUE(t);

@@ -52,8 +52,9 @@ if(TARGET depthcue_host AND TARGET depthcued AND TARGET depthcue-ctl)
   target_link_options(depthcue_usb_sdk_client PRIVATE -Wl,--as-needed)
   # depthcued listens on usb:/dev/usb-ffs/depthcue behind dummy_hcd; the script
   # prints its steps and the SDK's frame rates (e2e_usb.txt in the run folder).
-  # It runs the CPU pipeline at 10 fps inside the emulated machine: alone it takes
-  # about 200 s; beside the heaviest other tests on 2 cores it ran past 540 s. So it
+  # It runs the CPU pipeline inside the emulated machine (small frames, one thread:
+  # about 2 minutes alone, docs/BENCHMARKS.md); beside the heaviest other tests on 2
+  # cores it ran past its limit. So it
   # runs alone (PROCESSORS 2), and tools/ctest-costs/default.txt leaves it out, which
   # puts it at the end of a fresh run instead of in the middle of the heaviest tests.
   depthcue_add_vm_test(NAME vm.depthcued_usb

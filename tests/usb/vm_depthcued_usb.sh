@@ -22,7 +22,11 @@ SERIAL=DCUSB-E2E-1
 USB="usb://serial/$SERIAL"
 FFS=/dev/usb-ffs/depthcue
 G=/sys/kernel/config/usb_gadget/depthcue
-SIZE=160x120   # the service runs the CPU pipeline on every frame, under emulation
+# The service runs the CPU pipeline on every frame, under emulation, where it is
+# some 50-80 times slower than on the host: small frames at 5 fps and one thread
+# (OMP_NUM_THREADS), so that it leaves the guest's second CPU to depthcue-ctl and the
+# SDK client, whose every start (some 210 libraries to load) takes seconds there.
+SIZE=96x64
 DPID=""
 up() { cut -d' ' -f1 /proc/uptime; }
 say() { echo "e2e: [$(up)s] $*"; }
@@ -39,7 +43,7 @@ wait_for() {  # wait_for SECONDS DESCRIPTION COMMAND...
 }
 start_daemon() {  # start_daemon LISTEN
   rm -f "$T/daemon.json"
-  "$DAEMON" --source synthetic --size $SIZE --fps 10 --backend cpu --no-config --discovery-port off \
+  OMP_NUM_THREADS=1 "$DAEMON" --source synthetic --size $SIZE --fps 5 --backend cpu --no-config --discovery-port off \
     --serial $SERIAL --listen "$1" --ready-file "$T/daemon.json" --credentials-file "$T/credentials" \
     >> "$T/daemon.log" 2>&1 &
   DPID=$!

@@ -928,14 +928,27 @@ void Connection::writer_main() {
   // sending faster than it reads, or for a bad record. While the reader drains that
   // input (it stopped reading requests), the device only half-closes after the
   // GOODBYE and waits for the reader to see the peer's end, at most the linger time.
+  // The wait ends early once the peer has acknowledged everything, the GOODBYE and
+  // the half close included: a reset can no longer take away what it received. That
+  // is the peer that sends nothing and never closes, whose reader would otherwise
+  // see the closing only at the linger's end (and which would hold its slot, and
+  // ControlServer::stop(), that long). A peer still behind in reading has
+  // unacknowledged bytes and gets the whole linger.
   bool draining = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
     draining = draining_;
   }
   if (said_goodbye && draining && stream_->shutdown_write()) {
+    constexpr milliseconds kDeliveryPoll{10};
+    const auto until = Clock::now() + kCloseLinger;
     std::unique_lock<std::mutex> lock(mu_);
-    cv_.wait_for(lock, kCloseLinger, [&] { return reader_done_.load(); });
+    while (!reader_done_.load() && !stream_->peer_has_everything()) {
+      const auto now = Clock::now();
+      if (now >= until) break;
+      cv_.wait_for(lock, std::min<Clock::duration>(kDeliveryPoll, until - now),
+                   [&] { return reader_done_.load(); });
+    }
   }
   stream_->shutdown();
   {

@@ -580,7 +580,8 @@ void bind_device(py::module_& m) {
             NoGil nogil;
             s.sub->cancel();
           },
-          "Ends the subscription now (its frames already received stay valid).")
+          "Ends the subscription now: next() returns None from then on (frames received and not yet "
+          "taken are dropped); the frames already taken stay valid.")
       .def("__enter__", [](py::object self) { return self; })
       .def("__exit__", [](PySubscription& s, py::args) {
         NoGil nogil;

@@ -93,7 +93,11 @@ void DeviceImpl::cancel_subscription(const std::shared_ptr<SubscriptionState>& s
     (void)send_request(req, [](const v1::Response&) {}, nullptr);  // no need to wait
   }
   s->ended.store(true);
+  // Ended now: what arrived and was not taken is dropped, so next() says "ended"
+  // at once instead of handing out frames that came after the cancel was asked for.
+  // (A subscription the device ends, max_frames delivered, keeps its last frames.)
   s->queue.close();
+  s->queue.clear();
   if (s->delivery.joinable() && s->delivery.get_id() != std::this_thread::get_id()) s->delivery.join();
 }
 

@@ -5,7 +5,9 @@
 #include <netdb.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
+#include <linux/sockios.h>
 #include <poll.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <sys/uio.h>
 #include <unistd.h>
@@ -241,6 +243,13 @@ void TcpStream::shutdown() {
 }
 
 bool TcpStream::shutdown_write() { return ::shutdown(fd_, SHUT_WR) == 0; }
+
+bool TcpStream::peer_has_everything() {
+  // SIOCOUTQ: the bytes written and not yet acknowledged, the FIN of a half close
+  // included (Linux counts it in the send sequence).
+  int unacknowledged = 0;
+  return ::ioctl(fd_, SIOCOUTQ, &unacknowledged) == 0 && unacknowledged == 0;
+}
 
 void TcpStream::set_receive_buffer(int bytes) {
   ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &bytes, sizeof bytes);

@@ -153,7 +153,9 @@ class DEPTHCUE_HOST_API Subscription {
   bool frozen() const;
   bool late() const;
   bool stalled() const;
-  /// Ends the subscription now (also done by the destructor).
+  /// Ends the subscription now (also done by the destructor): frames received and
+  /// not yet taken by next() are dropped, and a callback gets no more after the one
+  /// it may be running.
   void cancel();
 
  private:

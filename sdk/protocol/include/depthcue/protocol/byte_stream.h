@@ -44,6 +44,11 @@ class ByteStream {
   /// while reads go on until the peer ends its side. False where the transport has
   /// no half close (shutdown() is then the only end). Called by the writer thread.
   virtual bool shutdown_write() { return false; }
+  /// After shutdown_write(): true once the peer has acknowledged every byte
+  /// written and the end (TCP: the send queue, SIOCOUTQ, is empty). What a peer has
+  /// acknowledged is in its receive buffer and survives a later reset; false while
+  /// anything is unacknowledged, and where the transport cannot tell.
+  virtual bool peer_has_everything() { return false; }
   /// A label for logs: "127.0.0.1:40312".
   virtual std::string peer() const = 0;
 };

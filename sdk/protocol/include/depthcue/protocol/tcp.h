@@ -54,6 +54,7 @@ class TcpStream final : public ByteStream {
   bool wait_writable(std::chrono::milliseconds timeout) override;
   void shutdown() override;
   bool shutdown_write() override;
+  bool peer_has_everything() override;
   std::string peer() const override { return peer_; }
 
   /// The kernel's receive buffer size (SO_RCVBUF), e.g. for a test client that
