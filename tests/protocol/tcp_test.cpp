@@ -157,6 +157,47 @@ TEST(Tcp, WriterToAPeerThatNeverReadsTimesOut) {
   EXPECT_EQ(StatusCode::kTimeout, s.code());
 }
 
+// What the device's close and the SDK's writer rely on: once the peer's kernel has
+// acknowledged the bytes and the half close (peer_has_everything, without the peer
+// reading anything), the sender may close; the peer's later writes then meet a
+// reset and fail, and what had arrived before is still read, then the end.
+TEST(Tcp, WhatArrivedBeforeAResetIsStillReadAfterTheWriteFails) {
+  Pair p = connect_pair();
+  const std::string bye = "goodbye: stopping";
+  ConstBuffer b{bye.data(), bye.size()};
+  ASSERT_TRUE(p.server->write_all(&b, 1, milliseconds(2000)).is_ok());
+  ASSERT_TRUE(p.server->shutdown_write());
+  bool acknowledged = false;
+  for (int i = 0; i < 5000 && !acknowledged; ++i) {  // a bound against a hang, not a timing claim
+    acknowledged = p.server->peer_has_everything();
+    if (!acknowledged) std::this_thread::sleep_for(milliseconds(1));
+  }
+  ASSERT_TRUE(acknowledged) << "the client's kernel never acknowledged the bytes and the FIN";
+  p.server.reset();  // closed: the client's next bytes draw a reset
+
+  EXPECT_TRUE(p.client->reader_sees_write_errors());
+  Status w;
+  const char x = 'x';
+  for (int i = 0; i < 5000 && w.is_ok(); ++i) {  // the first write goes out, a later one fails
+    ConstBuffer one{&x, 1};
+    w = p.client->write_all(&one, 1, milliseconds(1000));
+    if (w.is_ok()) std::this_thread::sleep_for(milliseconds(1));
+  }
+  ASSERT_EQ(StatusCode::kIoError, w.code()) << w.to_string();
+
+  std::string got;
+  Status r;
+  for (;;) {
+    char buf[64];
+    std::size_t n = 0;
+    r = p.client->read_some(buf, sizeof buf, milliseconds(5000), &n);
+    if (!r.is_ok() || n == 0) break;
+    got.append(buf, n);
+  }
+  EXPECT_EQ(bye, got);
+  EXPECT_NE(StatusCode::kTimeout, r.code()) << "the reader did not see the end: " << r.to_string();
+}
+
 TEST(Tcp, ConnectionRefusedSaysSo) {
   Status s;
   auto l = TcpListener::listen({"127.0.0.1", 0}, &s);

@@ -65,6 +65,29 @@ TEST(BoundedQueue, CloseStillDrainsWhatIsLeft) {
   EXPECT_FALSE(q.pop(&v, milliseconds(0)));
 }
 
+TEST(BoundedQueue, CloseAndClearLeavesNothingToTakeAndWakesWaiters) {
+  BoundedQueue<int> q(4, OverflowPolicy::kDropOldest);
+  std::atomic<bool> waiter_got{false};
+  std::thread waiter([&] {
+    int v;
+    if (q.pop(&v, std::chrono::seconds(60))) waiter_got = true;
+  });
+  std::this_thread::sleep_for(milliseconds(30));
+  q.close_and_clear();
+  waiter.join();  // woken long before 60 s, with nothing
+  EXPECT_FALSE(waiter_got.load());
+
+  BoundedQueue<int> full(4, OverflowPolicy::kDropOldest);
+  for (int i = 0; i < 3; ++i) full.push(i);
+  full.close_and_clear();
+  int v = -1;
+  EXPECT_FALSE(full.pop(&v, milliseconds(0)));
+  EXPECT_EQ(-1, v);
+  EXPECT_EQ(0u, full.size());
+  EXPECT_TRUE(full.closed());
+  EXPECT_FALSE(full.push(9).accepted);
+}
+
 TEST(BoundedQueue, ManyProducersNeverExceedTheCapacity) {
   BoundedQueue<int> q(3, OverflowPolicy::kDropOldest);
   std::vector<std::thread> producers;

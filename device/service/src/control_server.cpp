@@ -928,12 +928,14 @@ void Connection::writer_main() {
   // sending faster than it reads, or for a bad record. While the reader drains that
   // input (it stopped reading requests), the device only half-closes after the
   // GOODBYE and waits for the reader to see the peer's end, at most the linger time.
-  // The wait ends early once the peer has acknowledged everything, the GOODBYE and
-  // the half close included: a reset can no longer take away what it received. That
-  // is the peer that sends nothing and never closes, whose reader would otherwise
-  // see the closing only at the linger's end (and which would hold its slot, and
-  // ControlServer::stop(), that long). A peer still behind in reading has
-  // unacknowledged bytes and gets the whole linger.
+  // The wait ends early once the peer's kernel has acknowledged everything, the
+  // GOODBYE and the half close included: what it acknowledged is in its receive
+  // buffer, and a reset (a later write of the peer's meeting the closed socket)
+  // can no longer take it away on Linux. That is the peer that sends nothing and
+  // never closes, whose reader would otherwise see the closing only at the
+  // linger's end (and which would hold its slot, and ControlServer::stop(), that
+  // long). A peer whose receive buffer is full has unacknowledged bytes and gets
+  // the whole linger.
   bool draining = false;
   {
     std::lock_guard<std::mutex> lock(mu_);

@@ -257,8 +257,14 @@ Status DeviceImpl::send(MessageType t, const std::string& msg, std::uint64_t epo
     return {StatusCode::kUnavailable, "not connected to " + uri_};
   protocol::RecordWriter w(*stream_, opt_.limits);
   Status s = w.write(t, msg, nullptr, 0, opt_.request_timeout);
-  if (s.is_ok()) last_send_ns_.store(unix_now_ns());
-  else stream_->shutdown();  // the reader notices and reconnects
+  if (s.is_ok()) {
+    last_send_ns_.store(unix_now_ns());
+  } else if (s.code() == StatusCode::kTimeout || !stream_->reader_sees_write_errors()) {
+    stream_->shutdown();  // the reader notices and reconnects
+  }
+  // Otherwise (TCP: the device reset or closed the connection) the reader reads what
+  // arrived before the error, a GOODBYE with the device's reason included, then
+  // meets the error itself and reconnects; a shutdown() here would throw that away.
   return s;
 }
 

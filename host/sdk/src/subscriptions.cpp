@@ -93,11 +93,11 @@ void DeviceImpl::cancel_subscription(const std::shared_ptr<SubscriptionState>& s
     (void)send_request(req, [](const v1::Response&) {}, nullptr);  // no need to wait
   }
   s->ended.store(true);
-  // Ended now: what arrived and was not taken is dropped, so next() says "ended"
-  // at once instead of handing out frames that came after the cancel was asked for.
-  // (A subscription the device ends, max_frames delivered, keeps its last frames.)
-  s->queue.close();
-  s->queue.clear();
+  // Ended now: what arrived and was not taken is dropped, in the same step as the
+  // close, so neither next() nor the callback thread gets a frame after the cancel
+  // (a subscription the device ends, max_frames delivered, keeps its last frames
+  // for next() until it is cancelled).
+  s->queue.close_and_clear();
   if (s->delivery.joinable() && s->delivery.get_id() != std::this_thread::get_id()) s->delivery.join();
 }
 

@@ -9,7 +9,8 @@
 //                  must not be lost silently (the caller reacts, e.g. closes a
 //                  connection whose client does not read its control replies).
 // close() wakes every waiter: pop() then drains what is left and returns false
-// once the queue is empty; push() after close() is refused.
+// once the queue is empty; push() after close() is refused. close_and_clear()
+// drops what is left in the same step.
 //
 // Thread-safety: thread-safe; any number of producers and consumers.
 #pragma once
@@ -77,6 +78,18 @@ class BoundedQueue {
     {
       std::lock_guard<std::mutex> lock(mu_);
       closed_ = true;
+    }
+    cv_.notify_all();
+  }
+
+  /// close() and clear() in one step: no waiter woken by the close can take an
+  /// item first (a cancelled consumer gets nothing that was waiting).
+  void close_and_clear() {
+    std::deque<T> dropped;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      closed_ = true;
+      dropped.swap(items_);
     }
     cv_.notify_all();
   }

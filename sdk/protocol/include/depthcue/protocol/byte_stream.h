@@ -45,10 +45,16 @@ class ByteStream {
   /// no half close (shutdown() is then the only end). Called by the writer thread.
   virtual bool shutdown_write() { return false; }
   /// After shutdown_write(): true once the peer has acknowledged every byte
-  /// written and the end (TCP: the send queue, SIOCOUTQ, is empty). What a peer has
-  /// acknowledged is in its receive buffer and survives a later reset; false while
-  /// anything is unacknowledged, and where the transport cannot tell.
+  /// written and the end (TCP: the send queue, SIOCOUTQ, is empty). What a peer's
+  /// kernel has acknowledged is in its receive buffer (read or not) and, on Linux,
+  /// survives a later reset; false while anything is unacknowledged, and where the
+  /// transport cannot tell.
   virtual bool peer_has_everything() { return false; }
+  /// True where a failed write (the peer reset or closed the connection) leaves the
+  /// stream in an error state that read_some() reaches by itself, after returning
+  /// what had arrived before it (TCP). The writer may then leave the end to the
+  /// reader instead of calling shutdown(), which would throw that data away.
+  virtual bool reader_sees_write_errors() const { return false; }
   /// A label for logs: "127.0.0.1:40312".
   virtual std::string peer() const = 0;
 };

@@ -55,6 +55,7 @@ class TcpStream final : public ByteStream {
   void shutdown() override;
   bool shutdown_write() override;
   bool peer_has_everything() override;
+  bool reader_sees_write_errors() const override { return true; }
   std::string peer() const override { return peer_; }
 
   /// The kernel's receive buffer size (SO_RCVBUF), e.g. for a test client that
