@@ -310,7 +310,7 @@ void Connection::drop_subscriptions() {
   }
 }
 
-bool Connection::enqueue_control(MessageType type, std::string message) {
+bool Connection::enqueue_control(MessageType type, std::string message, bool mark_ready) {
   // May run inside a hub callback (stream-state events): takes only this lock.
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -319,6 +319,7 @@ bool Connection::enqueue_control(MessageType type, std::string message) {
         control_bytes_ + message.size() <= options_.control_queue_bytes) {
       control_bytes_ += message.size();
       control_.push_back({type, std::move(message)});
+      if (mark_ready) ready_.store(true);
       cv_.notify_all();
       return true;
     }
@@ -533,13 +534,10 @@ bool Connection::read_handshake(protocol::RecordReader& reader) {
   reply.set_role(protocol::to_string(role));
   if (!device_proof.empty()) reply.set_device_proof(device_proof);
   protocol::to_proto(r, reply.mutable_result());
-  enqueue_control(MessageType::kHelloReply, protocol::serialize_for_peer(&reply));
-  if (!v.is_ok()) {
-    fail(protocol::ResultCode::kVersionMismatch, v.message());
-    return false;
-  }
-  if (!slot.is_ok()) {
-    fail(protocol::ResultCode::kResourceExhausted, slot.message());
+  if (!v.is_ok() || !slot.is_ok()) {
+    enqueue_control(MessageType::kHelloReply, protocol::serialize_for_peer(&reply));
+    if (!v.is_ok()) fail(protocol::ResultCode::kVersionMismatch, v.message());
+    else fail(protocol::ResultCode::kResourceExhausted, slot.message());
     return false;
   }
   {
@@ -549,11 +547,14 @@ bool Connection::read_handshake(protocol::RecordReader& reader) {
     sdk_version_ = protocol::valid_utf8(hello.sdk_version(), kMaxSdkVersionBytes);
   }
   role_.store(static_cast<int>(role));
+  // Ready as the reply enters the queue, in one step: an event broadcast once the
+  // client can have its reply reaches it (a configuration change another client
+  // makes right after this handshake), and none is queued before the reply.
+  if (!enqueue_control(MessageType::kHelloReply, protocol::serialize_for_peer(&reply), true)) return false;
   peer_log(spdlog::level::info, "[{}] handshake: {} (SDK {}) speaks protocol {}, role {}{}", peer_, client_name(),
            sdk_version_.empty() ? "unknown" : sdk_version_,
            protocol::version_string(hello.protocol_major(), hello.protocol_minor()), protocol::to_string(role),
            hello.has_auth() ? " (key " + hello.auth().key_id() + ")" : "");
-  ready_.store(true);
   return true;
 }
 

@@ -249,7 +249,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
   /// the device's proof, or false with the refusal in *refused.
   bool authenticate(protocol::RecordReader& reader, const v1::HelloAuth& auth, std::chrono::milliseconds timeout,
                     protocol::Role* role, std::string* device_proof, protocol::Result* refused);
-  bool enqueue_control(protocol::MessageType type, std::string message);
+  // mark_ready: the connection becomes ready (events reach it) in the same step
+  // as the record enters the queue, under the lock events are queued with.
+  bool enqueue_control(protocol::MessageType type, std::string message, bool mark_ready = false);
   void fail(protocol::ResultCode code, const std::string& message);
   void mark_closing_locked(const protocol::Result& reason);
   void read_failed(const Status& s);
