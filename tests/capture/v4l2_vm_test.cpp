@@ -104,11 +104,12 @@ std::vector<WriterOutput> loop_pair_outputs(std::uint32_t fourcc, std::vector<st
 // The caller allows one such pair in a run. The writer's views of a tick are queued
 // within about a millisecond, and the next tick's at least half a period after, so on
 // a real machine the capture's timestamp pairing (8 ms tolerance) cannot mix ticks;
-// inside the emulated VM on a loaded 2-core host, one pair of 16 once came out of two
-// neighbouring ticks (left of tick 1, right of tick 0), and why is not known: that run
-// printed no timestamps, which this check now does. The pairing rule itself is held
-// exactly by the StereoPairer unit tests; here every view must still be a written
-// frame, whole, and at most one pair of a run may mix ticks.
+// inside the emulated VM on a loaded 2-core host a pair can come out of two
+// neighbouring ticks (the left of one, the right of the one before), for a reason not
+// known yet: the check prints the pair's timestamps and sequence numbers to find it
+// (docs/CAPTURE.md). The pairing rule itself is held exactly by the StereoPairer unit
+// tests; here every view must still be a written frame, whole, and at most one pair
+// of a run may mix ticks.
 std::uint64_t check_raw_pair(const PacedWriter& w, const V4l2StereoFrame& f, int* mispaired) {
   const auto l = testing::packed(f.left.image.cview());
   const auto r = testing::packed(f.right.image.cview());
