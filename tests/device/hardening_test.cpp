@@ -570,9 +570,9 @@ TEST(Hardening, RefusedPathsNeitherForgeLogLinesNorFloodTheLog) {
 // A peer that says nothing after its HELLO and never closes. When the device ends
 // the connection (here: it stops), the GOODBYE and the half close reach the peer's
 // kernel at once, and once the peer has acknowledged them the device closes without
-// waiting for the peer's end. Before, the reader of such a peer saw the closing only
-// at the end of the close linger (2 s), so stop(), which waits 1.5 s, cut it and
-// logged the cut.
+// waiting for the peer's end. Without that, the reader of such a peer would see the
+// closing only at the end of the close linger (2 s), so stop(), which waits 1.5 s,
+// would cut it and log the cut.
 TEST(Hardening, StopDoesNotWaitForASilentPeerThatHasEverything) {
   auto t = TestService::start();
   ASSERT_TRUE(t);

@@ -665,7 +665,7 @@ TEST(Service, AClientThatNeverReadsLosesFramesWhileAnotherGetsEveryOne) {
   // Not under the sanitizers, which the queue bound above still holds to: ASan's
   // quarantine keeps freed memory mapped on purpose, and TSan's allocator recycles
   // chunks per thread and maps shadow for every heap page it hands out for the first
-  // time (CI's TSan run saw 4.1 MiB here, with the queues at their bound).
+  // time: the process grows by a few MiB with the queues at their bound.
   EXPECT_LT(rss1 - rss0, 4 * 1024) << "RSS grew by " << (rss1 - rss0) << " KiB";
 #endif
 }
