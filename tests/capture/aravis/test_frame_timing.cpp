@@ -74,6 +74,65 @@ TEST(FrameIdUnwrapper, ManyWrapsStayMonotonic) {
   EXPECT_GT(lost, 0u);
 }
 
+TEST(FrameIdUnwrapper, ACameraThatRestartsItsCountIsFollowedAfterThreeFrames) {
+  FrameIdUnwrapper u;
+  for (std::uint64_t raw = 30000; raw <= 30010; ++raw) u.next(raw);
+  // The camera starts again at 1: older than 30010, so stale at first.
+  EXPECT_TRUE(u.next(1).stale);
+  EXPECT_TRUE(u.next(2).stale);
+  const auto r = u.next(4);  // one lost in between still counts up
+  EXPECT_FALSE(r.stale);
+  EXPECT_TRUE(r.restarted);
+  EXPECT_EQ(r.id, 30011u) << "the unwrapped id keeps counting up across the restart";
+  EXPECT_EQ(r.missing, 0u);
+  EXPECT_EQ(u.restarts(), 1u);
+  const auto n = u.next(5);
+  EXPECT_FALSE(n.stale);
+  EXPECT_FALSE(n.restarted);
+  EXPECT_EQ(n.id, 30012u);
+  EXPECT_EQ(n.missing, 0u);
+  EXPECT_EQ(u.next(8).missing, 2u);
+  // The count kept across reset() (a reconnection), which starts afresh.
+  u.reset();
+  EXPECT_EQ(u.next(7).id, 7u);
+  EXPECT_EQ(u.restarts(), 1u);
+}
+
+TEST(FrameIdUnwrapper, RepeatedLateOrScatteredIdsAreNoRestart) {
+  FrameIdUnwrapper u;
+  u.next(1000);
+  // Repeats and late ids between the good ones: each run of stale ids is short.
+  for (std::uint64_t raw : {1001u, 1001u, 1002u, 998u, 999u, 1003u, 1003u, 1003u, 1004u}) u.next(raw);
+  EXPECT_EQ(u.restarts(), 0u) << "a repeated id does not count up";
+  // Old ids that do not count up among themselves: stale however many.
+  for (std::uint64_t raw : {10u, 500u, 20u, 600u, 30u, 30u, 30u}) {
+    EXPECT_TRUE(u.next(raw).stale) << raw;
+  }
+  // Ids that jump more than four at a time are no count either.
+  for (std::uint64_t raw : {100u, 110u, 120u, 130u}) EXPECT_TRUE(u.next(raw).stale) << raw;
+  EXPECT_EQ(u.restarts(), 0u);
+  const auto r = u.next(1005);
+  EXPECT_FALSE(r.stale);
+  EXPECT_EQ(r.id, 1005u);
+  EXPECT_EQ(r.missing, 0u);
+}
+
+TEST(FrameIdUnwrapper, WideIdsThatRestartAreFollowed) {
+  FrameIdUnwrapper u;
+  u.next(5'000'000);
+  u.next(5'000'001);
+  EXPECT_TRUE(u.next(3).stale);
+  EXPECT_TRUE(u.next(4).stale);
+  const auto r = u.next(5);
+  EXPECT_TRUE(r.restarted);
+  EXPECT_EQ(r.id, 5'000'002u);
+  const auto n = u.next(9);
+  EXPECT_FALSE(n.stale);
+  EXPECT_EQ(n.id, 5'000'006u);
+  EXPECT_EQ(n.missing, 3u);
+  EXPECT_TRUE(u.next(9).stale);
+}
+
 TEST(FrameIdUnwrapper, ACameraThatSendsZeroIsFollowed) {
   FrameIdUnwrapper u;
   u.next(65534);

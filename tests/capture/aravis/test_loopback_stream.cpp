@@ -90,12 +90,15 @@ TEST_F(SideBySide, Rgb8FramesArriveBitExactWithTimestampsAndStatistics) {
   EXPECT_GE(c.frames_completed + 1, static_cast<std::uint64_t>(n));  // the snapshot may lag one frame
   EXPECT_GE(s.frames_formed, static_cast<std::uint64_t>(n));
   EXPECT_EQ(s.frames_delivered, static_cast<std::uint64_t>(n));
-  EXPECT_EQ(s.losses, 0u);
+  EXPECT_EQ(s.losses, 0u) << s.last_loss_reason;
   EXPECT_EQ(c.frames_rejected, 0u);
-  std::printf("[ stats    ] %d frames delivered, %llu completed, %llu failed, %llu missing packets, %llu overwritten\n", n,
-              static_cast<unsigned long long>(c.frames_completed), static_cast<unsigned long long>(c.frames_failed),
-              static_cast<unsigned long long>(c.packets_missing),
-              static_cast<unsigned long long>(s.frames_overwritten));
+  std::printf("[ stats    ] %d frames delivered, %llu completed, %llu failed, %llu rejected, %llu missing packets, "
+              "%llu resent, %llu ids missing, %llu overwritten, %llu losses%s%s\n",
+              n, static_cast<unsigned long long>(c.frames_completed), static_cast<unsigned long long>(c.frames_failed),
+              static_cast<unsigned long long>(c.frames_rejected), static_cast<unsigned long long>(c.packets_missing),
+              static_cast<unsigned long long>(c.packets_resent), static_cast<unsigned long long>(c.frame_ids_missing),
+              static_cast<unsigned long long>(s.frames_overwritten), static_cast<unsigned long long>(s.losses),
+              s.losses ? ": " : "", s.last_loss_reason.c_str());
   src->stop();
   EXPECT_EQ(src->state(), AravisState::kStopped);
   AravisStereoFrame f;
@@ -176,6 +179,49 @@ TEST_F(SideBySide, SixteenBitFrameIdsWrapWithoutABreak) {
   EXPECT_LT(s.frame_ids_missing, (last - first) / 10) << "the wrap must not look like lost frames";
 }
 
+TEST_F(SideBySide, IncompleteFramesNeverMoveTheFrameIds) {
+  // An incomplete frame whose leader packet was lost carries no frame id of its
+  // own: Aravis leaves the buffer's earlier one, 0 in a buffer not used before.
+  // Near the 16-bit wrap (this camera starts at 65401) a 0 taken as the next id
+  // would put every later id behind it and reject frame after frame.
+  FakeCamera cam("127.0.0.1", "LEAD01");
+  ASSERT_TRUE(cam.running());
+  const int w = 32, h = 16;  // one payload packet: leader, payload, trailer
+  std::vector<std::uint8_t> a(2 * w * h, 10), b(2 * w * h, 200);
+  cam.serve(a, b, AravisPixelFormat::kMono8, 2 * w, h);
+  cam.set_lost_ratio(0.25);  // a leader in a quarter of the frames
+  AravisConfig c = config("LEAD01", AravisPixelFormat::kMono8);
+  c.width_px = w;
+  c.height_px = h;
+  c.frame_rate_hz = 100;
+  c.buffers = 32;  // the first 32 frames are all in fresh buffers
+  c.packet_resend = AravisPacketResend::kNever;
+  c.loss_timeout_ms = 10000;
+  auto src = make_source(c);
+  ASSERT_TRUE(src->start().is_ok());
+  int n = 0, bad = 0;
+  std::uint64_t last_id = 0;
+  collect(*src, seconds(20), [&](const AravisStereoFrame& f) {
+    ++n;
+    const std::uint64_t raw = f.left_frame_id <= 65535 ? f.left_frame_id : f.left_frame_id - 65535;
+    if (f.left.at(0, 0, 0) != (raw % 2 == 0 ? 10 : 200)) ++bad;
+    EXPECT_GT(f.left_frame_id, last_id);
+    last_id = f.left_frame_id;
+    return src->statistics().cameras[0].frames_failed < 8 || f.left_frame_id < 65401 + 40;
+  });
+  const auto s = src->statistics().cameras[0];
+  std::printf("[ stats    ] %d delivered, %llu completed, %llu failed, %llu rejected, %llu ids missing, "
+              "%llu id restarts, last id %llu\n",
+              n, static_cast<unsigned long long>(s.frames_completed), static_cast<unsigned long long>(s.frames_failed),
+              static_cast<unsigned long long>(s.frames_rejected), static_cast<unsigned long long>(s.frame_ids_missing),
+              static_cast<unsigned long long>(s.frame_id_restarts), static_cast<unsigned long long>(last_id));
+  EXPECT_GE(s.frames_failed, 8u);
+  EXPECT_GE(n, 5);
+  EXPECT_EQ(bad, 0) << "frame content does not match its (unwrapped) frame id";
+  EXPECT_EQ(s.frames_rejected, 0u) << s.last_reject_reason;
+  EXPECT_EQ(s.frame_id_restarts, 0u);
+}
+
 TEST_F(SideBySide, SoftwareTriggerPacesTheCamera) {
   FakeCamera cam("127.0.0.1", "TRIG01");
   ASSERT_TRUE(cam.running());
@@ -254,6 +300,45 @@ TEST_F(SideBySide, SettingsTheCameraRefusesAreErrorsNamingTheField) {
     EXPECT_NE(st.message().find("'NOSUCHCAM' not found"), std::string::npos) << st.message();
     EXPECT_NE(st.message().find("Aravis-Fake-REF01"), std::string::npos) << "lists what was found: " << st.message();
   }
+}
+
+TEST_F(SideBySide, FramesNotAsConfiguredAreRejectedAndTheLossSaysWhy) {
+  FakeCamera cam("127.0.0.1", "REJ01");
+  ASSERT_TRUE(cam.running());
+  serve_side_by_side(cam, AravisPixelFormat::kRgb8);
+  AravisConfig c = config("REJ01", AravisPixelFormat::kRgb8);
+  c.loss_timeout_ms = 800;
+  c.reconnect_interval_ms = 200;
+  auto src = make_source(c);
+  ASSERT_TRUE(src->start().is_ok());
+  ASSERT_GE(collect(*src, seconds(10), [](const AravisStereoFrame& f) { return f.sequence < 2; }), 1);
+  // Something else switches the camera to Mono8 mid-stream: its frames are
+  // complete but not what was configured.
+  cam.write_register(ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT, ARV_PIXEL_FORMAT_MONO_8);
+  ASSERT_TRUE(wait_for(seconds(10), [&] { return src->statistics().losses == 1; }));
+  const AravisStatistics lost = src->statistics();
+  const auto& l = lost.cameras[0];
+  EXPECT_GT(l.frames_rejected, 0u);
+  EXPECT_EQ(l.last_reject_reason, "mono8 900x375, configured rgb8 900x375");
+  EXPECT_NE(lost.last_loss_reason.find("camera Aravis-Fake-REJ01: no usable frame for "), std::string::npos)
+      << lost.last_loss_reason;
+  EXPECT_NE(lost.last_loss_reason.find(" complete but rejected, the latest: mono8 900x375, configured rgb8 900x375)"),
+            std::string::npos)
+      << lost.last_loss_reason;
+  // The camera streamed on all along; the reconnection stops it, writes every
+  // setting again and starts it: exact RGB8 pairs once more.
+  ASSERT_TRUE(wait_for(seconds(20), [&] { return src->state() == AravisState::kStreaming; }))
+      << src->statistics().last_loss_reason;
+  int bad = 0, k = 0;
+  const int n = collect(*src, seconds(15), [&](const AravisStereoFrame& f) {
+    const int sl = which_scene(f.left, true, AravisPixelFormat::kRgb8);
+    if (sl < 0 || sl != which_scene(f.right, false, AravisPixelFormat::kRgb8)) ++bad;
+    return ++k < 3;
+  });
+  EXPECT_EQ(n, 3);
+  EXPECT_EQ(bad, 0);
+  EXPECT_EQ(cam.read_register(ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT), ARV_PIXEL_FORMAT_RGB_8_PACKED);
+  EXPECT_EQ(src->statistics().recoveries, 1u);
 }
 
 TEST_F(SideBySide, StopGivesTheControlPrivilegeBack) {

@@ -104,6 +104,9 @@ struct AravisStereoSource::Impl {
     DeviceClockMapper clock;
     std::int64_t last_good_ns = 0;     ///< host time of the latest complete frame
     std::uint64_t failed_since_good = 0;
+    std::uint64_t rejected_since_good = 0;
+    std::uint64_t failed_since_id = 0;  ///< incomplete frames since the latest id followed
+    std::string last_reject;           ///< why the latest rejected frame was
     detail::StreamCounters done;       ///< counters of the connections already released
     AravisCameraStatistics own;        ///< the backend's own counters (role, ids, ...)
   };
@@ -153,6 +156,11 @@ struct AravisStereoSource::Impl {
   void release_all(bool wait);
   void run();
   void handle(std::size_t ci, ArvBuffer* buf);
+  /// Why a complete frame cannot be used ("" if it can): a stale id, not an image,
+  /// not the configured format or size.
+  std::string unusable(const Cam& cam, ArvBuffer* buf, bool stale, std::uint64_t raw_id,
+                       std::uint64_t raw_before) const;
+  void reject(Cam& cam, std::string why);
   void form_side_by_side(ArvBuffer* buf);
   void form_pair(ArvBuffer* l, ArvBuffer* r);
   void publish(AravisStereoFrame& frame);
@@ -271,6 +279,8 @@ Status AravisStereoSource::Impl::connect_all() {
     c.clock.reset();
     c.last_good_ns = now;
     c.failed_since_good = 0;
+    c.rejected_since_good = 0;
+    c.failed_since_id = 0;
     c.own.packet_socket_disabled = c.conn->packet_socket_disabled();
     c.own.packet_resend = c.conn->packet_resend();
     c.own.packet_size_bytes = c.conn->packet_size();
@@ -379,7 +389,7 @@ void AravisStereoSource::Impl::form_side_by_side(ArvBuffer* buf) {
   Status st = convert_view(buf, 0, w, &work.left);
   if (st) st = convert_view(buf, w, w, &work.right);
   if (!st) {
-    ++cams[0].own.frames_rejected;
+    reject(cams[0], "not converted: " + st.message());
     return;
   }
   if (!seq_started) {
@@ -402,12 +412,12 @@ void AravisStereoSource::Impl::form_pair(ArvBuffer* l, ArvBuffer* r) {
   const auto t0 = Clock::now();
   Status st = convert_view(l, 0, arv_buffer_get_image_width(l), &work.left);
   if (!st) {
-    ++cams[0].own.frames_rejected;
+    reject(cams[0], "not converted: " + st.message());
     return;
   }
   st = convert_view(r, 0, arv_buffer_get_image_width(r), &work.right);
   if (!st) {
-    ++cams[1].own.frames_rejected;
+    reject(cams[1], "not converted: " + st.message());
     return;
   }
   if (!seq_started) {
@@ -435,22 +445,53 @@ void AravisStereoSource::Impl::form_pair(ArvBuffer* l, ArvBuffer* r) {
   publish(work);
 }
 
+void AravisStereoSource::Impl::reject(Cam& cam, std::string why) {
+  ++cam.own.frames_rejected;
+  ++cam.rejected_since_good;
+  cam.last_reject = std::move(why);
+}
+
+std::string AravisStereoSource::Impl::unusable(const Cam& cam, ArvBuffer* buf, bool stale, std::uint64_t raw_id,
+                                               std::uint64_t raw_before) const {
+  if (stale)
+    return "frame id " + std::to_string(raw_id) + " after " + std::to_string(raw_before) + " (repeated or older)";
+  const ArvBufferPayloadType payload = arv_buffer_get_payload_type(buf);
+  if (payload != ARV_BUFFER_PAYLOAD_TYPE_IMAGE) return "payload type " + std::to_string(payload) + ", not an image";
+  const auto& conn = *cam.conn;
+  const std::uint32_t arv_format = arv_buffer_get_image_pixel_format(buf);
+  const AravisPixelFormat format = detail::from_arv_pixel_format(arv_format);
+  const int w = arv_buffer_get_image_width(buf), h = arv_buffer_get_image_height(buf);
+  if (format != conn.pixel_format() || w != conn.region_width() || h != conn.region_height()) {
+    char hex[32];
+    std::snprintf(hex, sizeof hex, "pixel format 0x%08x", static_cast<unsigned>(arv_format));
+    const std::string got = format != AravisPixelFormat::kCurrent ? to_string(format) : hex;
+    return got + " " + std::to_string(w) + "x" + std::to_string(h) + ", configured " +
+           to_string(conn.pixel_format()) + " " + std::to_string(conn.region_width()) + "x" +
+           std::to_string(conn.region_height());
+  }
+  return "";
+}
+
 void AravisStereoSource::Impl::handle(std::size_t ci, ArvBuffer* buf) {
   Cam& cam = cams[ci];
-  const auto result = cam.ids.next(arv_buffer_get_frame_id(buf));
-  if (!result.stale) cam.own.frame_ids_missing += result.missing;
   if (arv_buffer_get_status(buf) != ARV_BUFFER_STATUS_SUCCESS) {
+    // Its frame id is not to be trusted: Aravis sets it from the leader packet,
+    // and one whose leader was lost carries the buffer's earlier id (0 if the
+    // buffer was never used), which near the 16-bit wrap looks like the next id.
     ++cam.failed_since_good;  // counted by Aravis (n_failures)
+    ++cam.failed_since_id;
     cam.conn->give_back(buf);
     return;
   }
-  const auto& conn = *cam.conn;
-  const bool usable = !result.stale && arv_buffer_get_payload_type(buf) == ARV_BUFFER_PAYLOAD_TYPE_IMAGE &&
-                      detail::from_arv_pixel_format(arv_buffer_get_image_pixel_format(buf)) == conn.pixel_format() &&
-                      arv_buffer_get_image_width(buf) == conn.region_width() &&
-                      arv_buffer_get_image_height(buf) == conn.region_height();
-  if (!usable) {
-    ++cam.own.frames_rejected;
+  const std::uint64_t raw_id = arv_buffer_get_frame_id(buf);
+  const std::uint64_t raw_before = cam.ids.last_raw();
+  const auto result = cam.ids.next(raw_id);
+  // The ids between two complete frames, less the incomplete ones received.
+  if (!result.stale) cam.own.frame_ids_missing += result.missing - std::min(result.missing, cam.failed_since_id);
+  cam.failed_since_id = result.stale ? cam.failed_since_id : 0;
+  const std::string why = unusable(cam, buf, result.stale, raw_id, raw_before);
+  if (!why.empty()) {
+    reject(cam, why);
     cam.conn->give_back(buf);
     return;
   }
@@ -469,6 +510,7 @@ void AravisStereoSource::Impl::handle(std::size_t ci, ArvBuffer* buf) {
   m.arrival_ns = arrival;
   cam.last_good_ns = now;
   cam.failed_since_good = 0;
+  cam.rejected_since_good = 0;
   meta.put(buf, m);
 
   if (!pairer) {
@@ -538,9 +580,16 @@ void AravisStereoSource::Impl::check_loss() {
       return;
     }
     if (now - c.last_good_ns > loss_timeout_ns) {
-      lose(detail::camera_label(c.role) + " " + c.own.device_id + ": no complete frame for " +
-           std::to_string((now - c.last_good_ns) / 1'000'000) + " ms" +
-           (c.failed_since_good > 0 ? " (" + std::to_string(c.failed_since_good) + " incomplete)" : ""));
+      // Complete frames that were rejected are said apart from incomplete ones:
+      // they name a camera that streams but not what it was asked for.
+      std::string counts;
+      if (c.failed_since_good > 0) counts = std::to_string(c.failed_since_good) + " incomplete";
+      if (c.rejected_since_good > 0)
+        counts += (counts.empty() ? "" : ", ") + std::to_string(c.rejected_since_good) +
+                  " complete but rejected, the latest: " + c.last_reject;
+      lose(detail::camera_label(c.role) + " " + c.own.device_id + ": " +
+           (c.rejected_since_good > 0 ? "no usable frame for " : "no complete frame for ") +
+           std::to_string((now - c.last_good_ns) / 1'000'000) + " ms" + (counts.empty() ? "" : " (" + counts + ")"));
       return;
     }
   }
@@ -569,6 +618,8 @@ void AravisStereoSource::Impl::update_stats() {
     s.resend_requests = k.resend_requests;
     s.frame_ids_missing = c.own.frame_ids_missing;
     s.frames_rejected = c.own.frames_rejected;
+    s.last_reject_reason = c.last_reject;
+    s.frame_id_restarts = c.ids.restarts();  // reset() keeps the count: it spans reconnections
     s.frames_unpaired = c.own.frames_unpaired;
     s.triggers = c.own.triggers;
     s.privilege_retries = c.own.privilege_retries;

@@ -4,7 +4,38 @@
 
 namespace depthcue::capture {
 
+std::uint64_t FrameIdUnwrapper::forward_steps(std::uint64_t from, std::uint64_t to) const {
+  if (wide_ || to > 0xFFFFu || from > 0xFFFFu) return to > from && to - from < 0x8000u ? to - from : 0;
+  const std::uint64_t delta = (to - from) & 0xFFFFu;
+  return delta != 0 && delta < 0x8000u ? delta : 0;
+}
+
 FrameIdUnwrapper::Result FrameIdUnwrapper::next(std::uint64_t raw) {
+  Result r = next_in_count(raw);
+  if (!r.stale) {
+    stale_run_ = 0;
+    return r;
+  }
+  // A run of stale ids that count up among themselves (up to three lost frames
+  // between two of them) is a new count: follow it.
+  const std::uint64_t step = stale_run_ > 0 ? forward_steps(stale_raw_, raw) : 0;
+  stale_run_ = step >= 1 && step <= 4 ? stale_run_ + 1 : 1;
+  stale_raw_ = raw;
+  if (stale_run_ < kRestartRun) return r;
+  stale_run_ = 0;
+  ++restarts_;
+  if (raw > 0xFFFFu) wide_ = true;
+  if (raw == 0) zero_used_ = true;
+  last_raw_ = raw;
+  ++last_id_;
+  r.id = last_id_;
+  r.missing = 0;  // unknown across a restart
+  r.stale = false;
+  r.restarted = true;
+  return r;
+}
+
+FrameIdUnwrapper::Result FrameIdUnwrapper::next_in_count(std::uint64_t raw) {
   Result r;
   if (!started_) {
     started_ = true;

@@ -6,7 +6,7 @@
 // or splits side-by-side frames, converts them to 8-bit RGB and hands the newest
 // stereo frame over (latest frame wins: a frame the reader did not take in time
 // is counted and replaced). In software-trigger mode it also paces the
-// triggers. It watches every camera: one that sends no complete frame for
+// triggers. It watches every camera: one that sends no usable frame for
 // loss_timeout_ms, or whose heartbeat says it lost control, makes the source
 // "lost" (an event, a statistic, next_frame() answers kUnavailable); the thread
 // then looks for the camera again every reconnect_interval_ms and, when it
@@ -95,7 +95,10 @@ struct AravisCameraStatistics {
   std::uint64_t resend_requests = 0;   ///< resend requests sent
   // The backend's:
   std::uint64_t frame_ids_missing = 0; ///< gaps in the frame ids (16-bit wrap handled)
-  std::uint64_t frames_rejected = 0;   ///< complete but not the configured format or size
+  std::uint64_t frames_rejected = 0;   ///< complete but unusable: a repeated or older id, not an image,
+                                       ///< not the configured format or size
+  std::string last_reject_reason;      ///< why the latest rejected frame was (empty: none)
+  std::uint64_t frame_id_restarts = 0; ///< the camera restarted its frame ids and was followed
   std::uint64_t frames_unpaired = 0;   ///< pair: dropped without a partner within the tolerance
   std::uint64_t triggers = 0;          ///< software triggers sent
   std::uint64_t privilege_retries = 0; ///< control privilege asked for again at open

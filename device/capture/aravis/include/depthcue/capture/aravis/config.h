@@ -104,7 +104,7 @@ struct AravisConfig {
   int pair_tolerance_us = 2000;
   /// Frame buffers per camera, [3, 64].
   int buffers = 8;
-  /// A camera with no complete frame for this long is lost, in ms; 0 = automatic:
+  /// A camera with no usable frame for this long is lost, in ms; 0 = automatic:
   /// the larger of 1000 ms and 5 frame periods. [0, 600000].
   int loss_timeout_ms = 0;
   /// After a loss, how often to look for the camera again, in ms, [50, 60000].

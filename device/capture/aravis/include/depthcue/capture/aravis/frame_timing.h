@@ -5,7 +5,12 @@
 // they go 65534, 65535, 1, 2, ... (Aravis's fake camera starts at 65401, so
 // they wrap within seconds); a camera seen sending id 0 is taken not to reserve
 // it. Ids wider than 16 bits (GigE Vision 2 extended
-// ids, USB3 Vision) are taken as they are.
+// ids, USB3 Vision) are taken as they are. A repeated or older id is stale and
+// its frame ignored; but kRestartRun stale ids in a row that count up among
+// themselves are a camera that restarted its count (a reset, or an acquisition
+// restarted behind our back): the unwrapper follows it from the last of them on,
+// the unwrapped id still counting up, instead of ignoring every frame until the
+// count passes the old one (up to 32767 frames at 16 bits, forever with wide ids).
 //
 // DeviceClockMapper puts a camera's timestamps (its own clock, ns, any epoch)
 // on the host's CLOCK_MONOTONIC: offset = the smallest (host arrival - device
@@ -32,13 +37,32 @@ class FrameIdUnwrapper {
     std::uint64_t id = 0;       ///< the unwrapped id (the first id seen is kept as it is)
     std::uint64_t missing = 0;  ///< ids skipped since the previous one (frames never received)
     bool stale = false;         ///< a repeated or older id than the last one: ignore the frame
+    bool restarted = false;     ///< the camera restarted its count; this frame is the first of the new one
   };
+  /// Stale ids in a row, counting up, that make a restart.
+  static constexpr int kRestartRun = 3;
+
   Result next(std::uint64_t raw_id);
-  void reset() { started_ = false; }
+  void reset() {
+    started_ = false;
+    stale_run_ = 0;
+  }
   bool started() const { return started_; }
+  /// The latest raw id followed (0 before the first).
+  std::uint64_t last_raw() const { return started_ ? last_raw_ : 0; }
+  /// Times the camera was followed onto a new count.
+  std::uint64_t restarts() const { return restarts_; }
 
  private:
+  /// 1 .. 0x7FFF steps from `from` to `to` in the current id width; 0 if not forward.
+  std::uint64_t forward_steps(std::uint64_t from, std::uint64_t to) const;
+  /// next() without the restart rule.
+  Result next_in_count(std::uint64_t raw_id);
+
   bool started_ = false;
+  int stale_run_ = 0;           ///< stale ids in a row, each one step on from the one before
+  std::uint64_t stale_raw_ = 0; ///< the latest of them
+  std::uint64_t restarts_ = 0;
   bool wide_ = false;           ///< ids above 16 bits were seen: no wrapping
   bool zero_used_ = false;      ///< the camera sent id 0 (it does not reserve it)
   std::uint64_t last_raw_ = 0;
