@@ -98,6 +98,44 @@ TEST(FrameIdUnwrapper, ACameraThatRestartsItsCountIsFollowedAfterThreeFrames) {
   EXPECT_EQ(u.restarts(), 1u);
 }
 
+TEST(FrameIdUnwrapper, IncompleteFramesAreNotMissingFrames) {
+  FrameIdUnwrapper u;
+  u.next(100);
+  u.note_incomplete();
+  u.note_incomplete();
+  auto r = u.next(104);  // 101..103 skipped, two of them arrived incomplete
+  EXPECT_EQ(r.id, 104u);
+  EXPECT_EQ(r.missing, 1u);
+  r = u.next(106);  // the notes were used up by the frame before
+  EXPECT_EQ(r.missing, 1u);
+  for (int i = 0; i < 3; ++i) u.note_incomplete();
+  r = u.next(107);  // more incomplete frames than ids skipped: none missing, never less
+  EXPECT_EQ(r.missing, 0u);
+  EXPECT_EQ(r.id, 107u);
+  // Across the wrap, with id 0 reserved.
+  FrameIdUnwrapper w;
+  w.next(65534);
+  w.note_incomplete();
+  EXPECT_EQ(w.next(2).missing, 1u);  // 65535 and 1 skipped, one of them incomplete
+  // A reset forgets the notes.
+  w.note_incomplete();
+  w.reset();
+  w.next(10);
+  EXPECT_EQ(w.next(12).missing, 1u);
+}
+
+TEST(FrameIdUnwrapper, ARestartIsFollowedThroughIncompleteFrames) {
+  FrameIdUnwrapper u;
+  for (std::uint64_t raw = 30000; raw <= 30010; ++raw) u.next(raw);
+  EXPECT_TRUE(u.next(1).stale);
+  for (int i = 0; i < 4; ++i) u.note_incomplete();  // a lossy link: four incomplete frames
+  EXPECT_TRUE(u.next(7).stale);                     // 6 on: more than 4, but 4 arrived incomplete
+  const auto r = u.next(8);
+  EXPECT_TRUE(r.restarted);
+  EXPECT_EQ(r.id, 30011u);
+  EXPECT_EQ(u.next(10).missing, 1u);
+}
+
 TEST(FrameIdUnwrapper, RepeatedLateOrScatteredIdsAreNoRestart) {
   FrameIdUnwrapper u;
   u.next(1000);

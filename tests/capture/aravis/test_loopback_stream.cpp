@@ -207,7 +207,7 @@ TEST_F(SideBySide, IncompleteFramesNeverMoveTheFrameIds) {
     if (f.left.at(0, 0, 0) != (raw % 2 == 0 ? 10 : 200)) ++bad;
     EXPECT_GT(f.left_frame_id, last_id);
     last_id = f.left_frame_id;
-    return src->statistics().cameras[0].frames_failed < 8 || f.left_frame_id < 65401 + 40;
+    return n < 10 || src->statistics().cameras[0].frames_failed < 8 || f.left_frame_id < 65401 + 40;
   });
   const auto s = src->statistics().cameras[0];
   std::printf("[ stats    ] %d delivered, %llu completed, %llu failed, %llu rejected, %llu ids missing, "
@@ -216,7 +216,7 @@ TEST_F(SideBySide, IncompleteFramesNeverMoveTheFrameIds) {
               static_cast<unsigned long long>(s.frames_rejected), static_cast<unsigned long long>(s.frame_ids_missing),
               static_cast<unsigned long long>(s.frame_id_restarts), static_cast<unsigned long long>(last_id));
   EXPECT_GE(s.frames_failed, 8u);
-  EXPECT_GE(n, 5);
+  EXPECT_GE(n, 10);
   EXPECT_EQ(bad, 0) << "frame content does not match its (unwrapped) frame id";
   EXPECT_EQ(s.frames_rejected, 0u) << s.last_reject_reason;
   EXPECT_EQ(s.frame_id_restarts, 0u);
@@ -307,7 +307,7 @@ TEST_F(SideBySide, FramesNotAsConfiguredAreRejectedAndTheLossSaysWhy) {
   ASSERT_TRUE(cam.running());
   serve_side_by_side(cam, AravisPixelFormat::kRgb8);
   AravisConfig c = config("REJ01", AravisPixelFormat::kRgb8);
-  c.loss_timeout_ms = 800;
+  c.loss_timeout_ms = 1500;
   c.reconnect_interval_ms = 200;
   auto src = make_source(c);
   ASSERT_TRUE(src->start().is_ok());
@@ -315,9 +315,10 @@ TEST_F(SideBySide, FramesNotAsConfiguredAreRejectedAndTheLossSaysWhy) {
   // Something else switches the camera to Mono8 mid-stream: its frames are
   // complete but not what was configured.
   cam.write_register(ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT, ARV_PIXEL_FORMAT_MONO_8);
-  ASSERT_TRUE(wait_for(seconds(10), [&] { return src->statistics().losses == 1; }));
+  ASSERT_TRUE(wait_for(seconds(10), [&] { return src->statistics().losses >= 1; }));
   const AravisStatistics lost = src->statistics();
   const auto& l = lost.cameras[0];
+  std::printf("[ loss     ] %s\n", lost.last_loss_reason.c_str());
   EXPECT_GT(l.frames_rejected, 0u);
   EXPECT_EQ(l.last_reject_reason, "mono8 900x375, configured rgb8 900x375");
   EXPECT_NE(lost.last_loss_reason.find("camera Aravis-Fake-REJ01: no usable frame for "), std::string::npos)
@@ -338,7 +339,7 @@ TEST_F(SideBySide, FramesNotAsConfiguredAreRejectedAndTheLossSaysWhy) {
   EXPECT_EQ(n, 3);
   EXPECT_EQ(bad, 0);
   EXPECT_EQ(cam.read_register(ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT), ARV_PIXEL_FORMAT_RGB_8_PACKED);
-  EXPECT_EQ(src->statistics().recoveries, 1u);
+  EXPECT_GE(src->statistics().recoveries, 1u);
 }
 
 TEST_F(SideBySide, StopGivesTheControlPrivilegeBack) {

@@ -77,6 +77,19 @@ TEST(PixelConvert, BadWindowsAndShortFramesAreErrors) {
             StatusCode::kInvalidArgument);  // odd start column breaks the mosaic's phase
 }
 
+TEST(PixelConvert, CheckFrameNamesWhatCannotBeConverted) {
+  std::vector<std::uint8_t> bytes(100);
+  EXPECT_TRUE(detail::check_frame(raw_of(bytes, 10, 10, AravisPixelFormat::kMono8)).is_ok());
+  const Status short_frame = detail::check_frame(raw_of(bytes, 10, 10, AravisPixelFormat::kRgb8));
+  EXPECT_EQ(short_frame.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(short_frame.message(), "frame of 10x10 px needs more than its 100 bytes");
+  EXPECT_FALSE(detail::check_frame(raw_of(bytes, 10, 10, AravisPixelFormat::kMono8, 11)).is_ok()) << "row padding";
+  EXPECT_FALSE(detail::check_frame(raw_of(bytes, 10, 10, AravisPixelFormat::kCurrent)).is_ok());
+  RawFrame none = raw_of(bytes, 10, 10, AravisPixelFormat::kMono8);
+  none.data = nullptr;
+  EXPECT_EQ(detail::check_frame(none).message(), "frame of 10x10 px has no image data");
+}
+
 class Bayer : public ::testing::TestWithParam<AravisPixelFormat> {};
 
 TEST_P(Bayer, DemosaicKeepsEverySampleAndNeverBleedsAcrossTheSeam) {

@@ -105,7 +105,6 @@ struct AravisStereoSource::Impl {
     std::int64_t last_good_ns = 0;     ///< host time of the latest complete frame
     std::uint64_t failed_since_good = 0;
     std::uint64_t rejected_since_good = 0;
-    std::uint64_t failed_since_id = 0;  ///< incomplete frames since the latest id followed
     std::string last_reject;           ///< why the latest rejected frame was
     detail::StreamCounters done;       ///< counters of the connections already released
     AravisCameraStatistics own;        ///< the backend's own counters (role, ids, ...)
@@ -280,7 +279,6 @@ Status AravisStereoSource::Impl::connect_all() {
     c.last_good_ns = now;
     c.failed_since_good = 0;
     c.rejected_since_good = 0;
-    c.failed_since_id = 0;
     c.own.packet_socket_disabled = c.conn->packet_socket_disabled();
     c.own.packet_resend = c.conn->packet_resend();
     c.own.packet_size_bytes = c.conn->packet_size();
@@ -356,7 +354,9 @@ void AravisStereoSource::Impl::release_all(bool wait) {
   for (auto& c : stats.cameras) c.connected = false;
 }
 
-Status AravisStereoSource::Impl::convert_view(ArvBuffer* buf, int x0, int width, ImageU8* out) {
+namespace {
+
+detail::RawFrame raw_frame_of(ArvBuffer* buf) {
   size_t size = 0;
   const void* data = arv_buffer_get_image_data(buf, &size);
   gint xpad = 0, ypad = 0;
@@ -368,7 +368,13 @@ Status AravisStereoSource::Impl::convert_view(ArvBuffer* buf, int x0, int width,
   raw.height = arv_buffer_get_image_height(buf);
   raw.format = detail::from_arv_pixel_format(arv_buffer_get_image_pixel_format(buf));
   raw.stride = static_cast<std::ptrdiff_t>(raw.width) * detail::bytes_per_pixel(raw.format) + xpad;
-  return detail::convert_to_rgb(raw, x0, width, out);
+  return raw;
+}
+
+}  // namespace
+
+Status AravisStereoSource::Impl::convert_view(ArvBuffer* buf, int x0, int width, ImageU8* out) {
+  return detail::convert_to_rgb(raw_frame_of(buf), x0, width, out);
 }
 
 void AravisStereoSource::Impl::publish(AravisStereoFrame& frame) {
@@ -469,6 +475,9 @@ std::string AravisStereoSource::Impl::unusable(const Cam& cam, ArvBuffer* buf, b
            to_string(conn.pixel_format()) + " " + std::to_string(conn.region_width()) + "x" +
            std::to_string(conn.region_height());
   }
+  // Checked here, before the frame counts as usable, so that a camera whose
+  // frames cannot be converted is lost like one that sends none.
+  if (Status st = detail::check_frame(raw_frame_of(buf)); !st) return st.message();
   return "";
 }
 
@@ -479,16 +488,14 @@ void AravisStereoSource::Impl::handle(std::size_t ci, ArvBuffer* buf) {
     // and one whose leader was lost carries the buffer's earlier id (0 if the
     // buffer was never used), which near the 16-bit wrap looks like the next id.
     ++cam.failed_since_good;  // counted by Aravis (n_failures)
-    ++cam.failed_since_id;
+    cam.ids.note_incomplete();
     cam.conn->give_back(buf);
     return;
   }
   const std::uint64_t raw_id = arv_buffer_get_frame_id(buf);
   const std::uint64_t raw_before = cam.ids.last_raw();
   const auto result = cam.ids.next(raw_id);
-  // The ids between two complete frames, less the incomplete ones received.
-  if (!result.stale) cam.own.frame_ids_missing += result.missing - std::min(result.missing, cam.failed_since_id);
-  cam.failed_since_id = result.stale ? cam.failed_since_id : 0;
+  if (!result.stale) cam.own.frame_ids_missing += result.missing;
   const std::string why = unusable(cam, buf, result.stale, raw_id, raw_before);
   if (!why.empty()) {
     reject(cam, why);

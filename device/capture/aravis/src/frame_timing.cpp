@@ -14,12 +14,14 @@ FrameIdUnwrapper::Result FrameIdUnwrapper::next(std::uint64_t raw) {
   Result r = next_in_count(raw);
   if (!r.stale) {
     stale_run_ = 0;
+    r.missing -= std::min(r.missing, incomplete_);
+    incomplete_ = 0;
     return r;
   }
-  // A run of stale ids that count up among themselves (up to three lost frames
-  // between two of them) is a new count: follow it.
+  // A run of stale ids that count up among themselves (up to three frames lost
+  // between two of them, and the incomplete ones received) is a new count: follow it.
   const std::uint64_t step = stale_run_ > 0 ? forward_steps(stale_raw_, raw) : 0;
-  stale_run_ = step >= 1 && step <= 4 ? stale_run_ + 1 : 1;
+  stale_run_ = step >= 1 && step <= 4 + incomplete_ ? stale_run_ + 1 : 1;
   stale_raw_ = raw;
   if (stale_run_ < kRestartRun) return r;
   stale_run_ = 0;
@@ -30,6 +32,7 @@ FrameIdUnwrapper::Result FrameIdUnwrapper::next(std::uint64_t raw) {
   ++last_id_;
   r.id = last_id_;
   r.missing = 0;  // unknown across a restart
+  incomplete_ = 0;
   r.stale = false;
   r.restarted = true;
   return r;

@@ -13,18 +13,26 @@ int bytes_per_pixel(AravisPixelFormat f) { return f == AravisPixelFormat::kRgb8 
 
 bool bayer_supported() { return DEPTHCUE_ARAVIS_HAVE_OPENCV != 0; }
 
-Status convert_to_rgb(const RawFrame& src, int x0, int width, ImageU8* out) {
-  const int bpp = bytes_per_pixel(src.format);
+Status check_frame(const RawFrame& src) {
   if (src.format == AravisPixelFormat::kCurrent)
     return {StatusCode::kInvalidArgument, "frame has no pixel format"};
-  if (src.data == nullptr || src.width <= 0 || src.height <= 0 || x0 < 0 || width <= 0 || x0 + width > src.width)
-    return {StatusCode::kInvalidArgument, "view [" + std::to_string(x0) + ", " + std::to_string(x0 + width) +
-                                              ") is outside the " + std::to_string(src.width) + " px wide frame"};
+  if (src.data == nullptr || src.width <= 0 || src.height <= 0)
+    return {StatusCode::kInvalidArgument, "frame of " + std::to_string(src.width) + "x" + std::to_string(src.height) +
+                                              " px has no image data"};
+  const int bpp = bytes_per_pixel(src.format);
   if (src.stride < static_cast<std::ptrdiff_t>(src.width) * bpp ||
       static_cast<std::size_t>(src.stride) * static_cast<std::size_t>(src.height - 1) +
               static_cast<std::size_t>(src.width) * bpp > src.size)
     return {StatusCode::kInvalidArgument, "frame of " + std::to_string(src.width) + "x" + std::to_string(src.height) +
                                               " px needs more than its " + std::to_string(src.size) + " bytes"};
+  return Status::ok();
+}
+
+Status convert_to_rgb(const RawFrame& src, int x0, int width, ImageU8* out) {
+  if (Status st = check_frame(src); !st) return st;
+  if (x0 < 0 || width <= 0 || x0 + width > src.width)
+    return {StatusCode::kInvalidArgument, "view [" + std::to_string(x0) + ", " + std::to_string(x0 + width) +
+                                              ") is outside the " + std::to_string(src.width) + " px wide frame"};
   out->resize(width, src.height, 3);
   const int h = src.height;
   switch (src.format) {

@@ -32,6 +32,10 @@ int bytes_per_pixel(AravisPixelFormat f);
 /// Whether this build can demosaic Bayer frames (it has OpenCV).
 bool bayer_supported();
 
+/// Whether `src` can be converted at all: a known format, data, and as many bytes
+/// as its size and stride need. kInvalidArgument naming what is wrong otherwise.
+Status check_frame(const RawFrame& src);
+
 /// Converts columns [x0, x0 + width) of `src` into `out`: 8-bit RGB, 3 channels,
 /// `width` x src.height (resized only when the size changes). A Bayer x0 must be
 /// even (the mosaic's phase). Errors: kInvalidArgument for a window outside the

@@ -113,7 +113,7 @@ struct CaptureStreamStatistics {
   std::uint64_t frames_missing = 0;    ///< never arrived at all: gaps in the frame ids (Aravis, 16-bit wrap
                                        ///< handled) or in the driver's sequence numbers (V4L2)
   std::uint64_t frames_underrun = 0;   ///< Aravis: lost for want of a free buffer
-  std::uint64_t frames_rejected = 0;   ///< Aravis: complete but unusable (stale id, not the configured format or size)
+  std::uint64_t frames_rejected = 0;   ///< Aravis: complete but unusable (stale id, not an image, not the configured format or size, short)
   std::uint64_t frames_unpaired = 0;   ///< two cameras: dropped without a partner within the tolerance
   std::uint64_t packets_missing = 0;   ///< GigE Vision: stream packets that never arrived
   std::uint64_t packets_resent = 0;    ///< GigE Vision: packets that arrived after a resend request

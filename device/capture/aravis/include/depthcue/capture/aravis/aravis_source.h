@@ -94,10 +94,11 @@ struct AravisCameraStatistics {
   std::uint64_t packets_resent = 0;    ///< GVSP packets that arrived after a resend request
   std::uint64_t resend_requests = 0;   ///< resend requests sent
   // The backend's:
-  std::uint64_t frame_ids_missing = 0; ///< gaps in the frame ids (16-bit wrap handled)
+  std::uint64_t frame_ids_missing = 0; ///< frames never received: gaps between complete frames' ids less
+                                       ///< the incomplete frames between them (16-bit wrap handled)
   std::uint64_t frames_rejected = 0;   ///< complete but unusable: a repeated or older id, not an image,
-                                       ///< not the configured format or size
-  std::string last_reject_reason;      ///< why the latest rejected frame was (empty: none)
+                                       ///< not the configured format or size, fewer bytes than its size needs
+  std::string last_reject_reason;      ///< why the latest rejected frame was (empty: none yet; kept after a recovery)
   std::uint64_t frame_id_restarts = 0; ///< the camera restarted its frame ids and was followed
   std::uint64_t frames_unpaired = 0;   ///< pair: dropped without a partner within the tolerance
   std::uint64_t triggers = 0;          ///< software triggers sent

@@ -5,12 +5,18 @@
 // they go 65534, 65535, 1, 2, ... (Aravis's fake camera starts at 65401, so
 // they wrap within seconds); a camera seen sending id 0 is taken not to reserve
 // it. Ids wider than 16 bits (GigE Vision 2 extended
-// ids, USB3 Vision) are taken as they are. A repeated or older id is stale and
+// ids, USB3 Vision) are taken as they are. Only complete frames' ids are
+// followed; incomplete ones are only noted. A repeated or older id is stale and
 // its frame ignored; but kRestartRun stale ids in a row that count up among
-// themselves are a camera that restarted its count (a reset, or an acquisition
-// restarted behind our back): the unwrapper follows it from the last of them on,
-// the unwrapped id still counting up, instead of ignoring every frame until the
-// count passes the old one (up to 32767 frames at 16 bits, forever with wide ids).
+// themselves (at most 4 apart, plus the incomplete frames between them) are a
+// camera that restarted its count (a reset, or an acquisition restarted behind
+// our back): the unwrapper follows it from the last of them on, the unwrapped id
+// still counting up, instead of ignoring every frame until the count passes the
+// old one (up to 32767 frames at 16 bits, forever with wide ids). Limits: a
+// 16-bit count that restarts less than 32768 ids behind the old one is a jump
+// forward to this rule (counted as missing frames), and Aravis itself drops a
+// frame fewer than 100 ids behind its latest (a "late frame"), so such a restart
+// never reaches the unwrapper and ends in the loss timeout.
 //
 // DeviceClockMapper puts a camera's timestamps (its own clock, ns, any epoch)
 // on the host's CLOCK_MONOTONIC: offset = the smallest (host arrival - device
@@ -35,17 +41,24 @@ class FrameIdUnwrapper {
  public:
   struct Result {
     std::uint64_t id = 0;       ///< the unwrapped id (the first id seen is kept as it is)
-    std::uint64_t missing = 0;  ///< ids skipped since the previous one (frames never received)
+    std::uint64_t missing = 0;  ///< ids skipped since the previous one, less the incomplete frames
+                                ///< noted in between: frames never received
     bool stale = false;         ///< a repeated or older id than the last one: ignore the frame
     bool restarted = false;     ///< the camera restarted its count; this frame is the first of the new one
   };
   /// Stale ids in a row, counting up, that make a restart.
   static constexpr int kRestartRun = 3;
 
+  /// The id of a complete frame.
   Result next(std::uint64_t raw_id);
+  /// An incomplete frame arrived. Its id is not to be trusted (Aravis takes it from
+  /// the leader packet, which may be the one lost), so it is only counted: it is
+  /// no frame missing, and a restarted count may be that much further on.
+  void note_incomplete() { ++incomplete_; }
   void reset() {
     started_ = false;
     stale_run_ = 0;
+    incomplete_ = 0;
   }
   bool started() const { return started_; }
   /// The latest raw id followed (0 before the first).
@@ -60,7 +73,8 @@ class FrameIdUnwrapper {
   Result next_in_count(std::uint64_t raw_id);
 
   bool started_ = false;
-  int stale_run_ = 0;           ///< stale ids in a row, each one step on from the one before
+  std::uint64_t incomplete_ = 0; ///< incomplete frames since the latest id followed
+  int stale_run_ = 0;           ///< stale ids in a row, each a few steps on from the one before
   std::uint64_t stale_raw_ = 0; ///< the latest of them
   std::uint64_t restarts_ = 0;
   bool wide_ = false;           ///< ids above 16 bits were seen: no wrapping
