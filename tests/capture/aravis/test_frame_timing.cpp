@@ -136,6 +136,19 @@ TEST(FrameIdUnwrapper, ARestartIsFollowedThroughIncompleteFrames) {
   EXPECT_EQ(u.next(10).missing, 1u);
 }
 
+TEST(FrameIdUnwrapper, ASixteenBitRestartFromTheUpperHalfReadsAsAJumpForward) {
+  // The limit the header states: 40000 -> 1 is 25537 ids on, modulo 65536.
+  FrameIdUnwrapper u;
+  u.next(39999);
+  u.next(40000);
+  const auto r = u.next(1);
+  EXPECT_FALSE(r.stale);
+  EXPECT_FALSE(r.restarted);
+  EXPECT_EQ(r.missing, 65535u - 40000u);  // 40001..65535 skipped, 0 reserved
+  EXPECT_EQ(u.next(2).missing, 0u);
+  EXPECT_EQ(u.restarts(), 0u);
+}
+
 TEST(FrameIdUnwrapper, RepeatedLateOrScatteredIdsAreNoRestart) {
   FrameIdUnwrapper u;
   u.next(1000);

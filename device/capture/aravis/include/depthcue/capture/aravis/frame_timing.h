@@ -13,8 +13,9 @@
 // our back): the unwrapper follows it from the last of them on, the unwrapped id
 // still counting up, instead of ignoring every frame until the count passes the
 // old one (up to 32767 frames at 16 bits, forever with wide ids). Limits: a
-// 16-bit count that restarts less than 32768 ids behind the old one is a jump
-// forward to this rule (counted as missing frames), and Aravis itself drops a
+// 16-bit count that restarts more than 32767 ids behind the old one (from 40000
+// to 1, say) is, modulo 65536, a jump forward (counted as missing frames), and
+// Aravis itself drops a
 // frame fewer than 100 ids behind its latest (a "late frame"), so such a restart
 // never reaches the unwrapper and ends in the loss timeout.
 //
