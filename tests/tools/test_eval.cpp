@@ -19,6 +19,7 @@
 #include "depthcue/io/pnm.h"
 #include "depthcue/pixel_formulas.h"
 #include "render_fidelity.h"
+#include "sgm_overrides.h"
 
 #if defined(DEPTHCUE_EVAL_TESTS_JSON)
 #include <nlohmann/json.hpp>
@@ -205,6 +206,63 @@ TEST(FidelityRenderer, RejectsAGroundTruthOfAnotherSizeOrWithoutValues) {
   EXPECT_EQ(r.measure(s.gt.cview(), &c).code(), StatusCode::kFailedPrecondition);
 }
 
+// --- --sgm: our SGM's parameters from the command line ----------------------
+
+TEST(SgmOverrides, SetsEveryKeyInOrder) {
+  stereo::SgmParams p;
+  ASSERT_EQ(apply_sgm_overrides("p1=10,p2=300,adaptive_p2=0,adaptive_p2_scale=8,u=7,lr_check=0,lr_max_diff=3,"
+                                "speckle_window=50,speckle_range=2,median=off,subpixel=false,paths=4,census=cs9x7",
+                                &p),
+            "");
+  EXPECT_EQ(p.p1, 10);
+  EXPECT_EQ(p.p2, 300);
+  EXPECT_FALSE(p.adaptive_p2);
+  EXPECT_EQ(p.adaptive_p2_scale, 8);
+  EXPECT_EQ(p.uniqueness_ratio, 7);
+  EXPECT_FALSE(p.lr_check);
+  EXPECT_EQ(p.lr_max_diff, 3);
+  EXPECT_EQ(p.speckle_window, 50);
+  EXPECT_EQ(p.speckle_range, 2);
+  EXPECT_FALSE(p.median);
+  EXPECT_FALSE(p.subpixel);
+  EXPECT_EQ(p.paths, 4);
+  EXPECT_EQ(p.census, stereo::CensusType::kCenterSymmetric9x7);
+  // The later pair wins; the long name of `u` is the same field; empty items are skipped.
+  ASSERT_EQ(apply_sgm_overrides("p2=200,,p2=250,uniqueness_ratio=9,", &p), "");
+  EXPECT_EQ(p.p2, 250);
+  EXPECT_EQ(p.uniqueness_ratio, 9);
+  // Every key the header lists is taken.
+  for (const std::string& k : sgm_field_keys()) {
+    stereo::SgmParams q;
+    const std::string v = k == "census" ? "9x7" : k == "paths" ? "8" : k == "p2" ? "120" : "1";
+    EXPECT_EQ(set_sgm_field(&q, k, v), "") << k;
+  }
+}
+
+TEST(SgmOverrides, EmptyListLeavesTheDefaults) {
+  stereo::SgmParams p;
+  ASSERT_EQ(apply_sgm_overrides("", &p), "");
+  EXPECT_EQ(stereo::describe(p), stereo::describe(stereo::SgmParams{}));
+}
+
+TEST(SgmOverrides, AnErrorNamesTheKeyOrTheField) {
+  struct Case {
+    const char* list;
+    const char* names;  // a piece the message must contain
+  };
+  for (const Case& c : {Case{"q2=1", "unknown key q2"}, Case{"p2", "expected key=value"},
+                        Case{"p2=x", "p2: not an integer"}, Case{"p2=12abc", "p2: not an integer"},
+                        Case{"p1=99999999999", "p1: not an integer"}, Case{"census=5x5", "census"},
+                        Case{"median=2", "median"}, Case{"num_disparities=64", "unknown key num_disparities"},
+                        // Range checks are stereo::validate's, which names the field.
+                        Case{"p2=5000", "p2"}, Case{"paths=5", "paths"}, Case{"p1=200,p2=100", "p2"},
+                        Case{"u=100", "uniqueness_ratio"}}) {
+    stereo::SgmParams p;
+    const std::string e = apply_sgm_overrides(c.list, &p);
+    EXPECT_NE(e.find(c.names), std::string::npos) << c.list << " -> \"" << e << "\"";
+  }
+}
+
 // --- the executable end to end ---------------------------------------------
 
 struct RunResult {
@@ -218,10 +276,11 @@ std::string quote(const std::string& s) {
   return q + "'";
 }
 
-RunResult eval(const std::vector<std::string>& args) {
+// stdout, or stdout and stderr together with `with_stderr`.
+RunResult eval(const std::vector<std::string>& args, bool with_stderr = false) {
   std::string cmd = quote(DEPTHCUE_EVAL_EXE);
   for (const auto& a : args) cmd += " " + quote(a);
-  cmd += " 2>/dev/null";
+  cmd += with_stderr ? " 2>&1" : " 2>/dev/null";
   RunResult r;
   FILE* p = ::popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -274,6 +333,47 @@ TEST_F(EvalData, MarkdownTableHasTheEdgeColumnAndTheRenderColumnsOnRequest) {
 TEST_F(EvalData, UsageErrors) {
   EXPECT_EQ(eval({"--data", root_, "--backend", "reference", "--refine", "sharpen"}).code, 2);
   EXPECT_EQ(eval({"--data", root_, "--backend", "reference", "--refine", ","}).code, 2);
+  RunResult r = eval({"--data", root_, "--backend", "reference", "--sgm", "p2=5000"}, true);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--sgm: p2"), std::string::npos) << r.out;
+  r = eval({"--data", root_, "--backend", "reference", "--sgm", "p3=1"}, true);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--sgm: unknown key p3"), std::string::npos) << r.out;
+  EXPECT_EQ(eval({"--data", root_, "--backend", "reference", "--sgm"}).code, 2);
+}
+
+TEST_F(EvalData, SgmOverridesReachTheMatcherAndTheTableSaysSo) {
+  RunResult base = eval({"--data", root_, "--backend", "reference"});
+  ASSERT_EQ(base.code, 0) << base.out;
+  EXPECT_EQ(base.out.find("our SGM:"), std::string::npos) << base.out;
+  // Without the left-right check and the speckle filter the raw map keeps pixels that
+  // the defaults reject (the square's occluded outline), so its row differs.
+  RunResult r = eval({"--data", root_, "--backend", "reference", "--sgm", "lr_check=0,speckle_window=0"});
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("our SGM: SgmParams{} with lr_check=0,speckle_window=0"), std::string::npos) << r.out;
+  auto raw_row = [](const std::string& out) {
+    const std::size_t hit = out.find("| reference | raw |");
+    if (hit == std::string::npos) return std::string();
+    const std::size_t a = out.rfind('\n', hit) + 1;  // the whole line, from its scene cell
+    return out.substr(a, out.find('\n', hit) - a);
+  };
+  ASSERT_FALSE(raw_row(base.out).empty()) << base.out;
+  ASSERT_FALSE(raw_row(r.out).empty()) << r.out;
+  // The density column (cells: scene, backend, map, 7 errors, density) differs.
+  auto density = [](const std::string& row) {
+    std::vector<std::string> cells;
+    std::size_t a = 0;
+    while ((a = row.find('|', a)) != std::string::npos) {
+      const std::size_t b = row.find('|', a + 1);
+      if (b == std::string::npos) break;
+      cells.push_back(row.substr(a + 1, b - a - 1));
+      a = b;
+    }
+    return cells.size() > 10 ? std::stod(cells[10]) : -1.0;
+  };
+  const double d0 = density(raw_row(base.out)), d1 = density(raw_row(r.out));
+  ASSERT_GT(d0, 0) << raw_row(base.out);
+  EXPECT_GT(d1, d0) << raw_row(base.out) << "\n" << raw_row(r.out);
 }
 
 #if defined(DEPTHCUE_EVAL_TESTS_JSON)

@@ -3,7 +3,7 @@
 # OpenCV (the GPU machine: PPM/PGM/PFM data only); with OpenCV it reads the
 # datasets' PNG/JPEG files as they are. depthcue-stereo-convert (OpenCV) writes
 # the portable copy of a data folder.
-add_library(depthcue_eval_lib STATIC dataset.cpp render_fidelity.cpp)
+add_library(depthcue_eval_lib STATIC dataset.cpp render_fidelity.cpp sgm_overrides.cpp)
 target_include_directories(depthcue_eval_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(depthcue_eval_lib PUBLIC depthcue_stereo depthcue_sdk PRIVATE depthcue_warnings depthcue_opt)
 if(TARGET depthcue_sdk_cv)

@@ -3,6 +3,7 @@
 //
 //   depthcue-eval --data DIR [--scenes a,b] --backend LIST [--json] [--refine MODES]
 //                 [--render-fidelity] [--dump DIR] [--all-passes N] [--min-confidence C]
+//                 [--sgm key=value,...]
 //
 // For every scene and backend: raw (the backend's output; a missing pixel counts
 // as an error), filled (the raw map, holes filled by the background fill of
@@ -44,6 +45,7 @@
 #include "bench_stats.h"
 #include "dataset.h"
 #include "render_fidelity.h"
+#include "sgm_overrides.h"
 #include "depthcue/stereo/refine.h"
 #include "depthcue/stereo/stereo_matcher.h"
 #include "depthcue/io/pfm.h"
@@ -67,6 +69,7 @@ constexpr int kExitOk = 0, kExitRuntime = 1, kExitUsage = 2;
 const char* kUsage =
     "usage: depthcue-eval --data DIR [--scenes a,b] --backend LIST [--json] [--refine MODES]\n"
     "                     [--render-fidelity] [--dump DIR] [--all-passes N] [--min-confidence C]\n"
+    "                     [--sgm key=value,...]\n"
     "  --data DIR      a folder laid out like shared/data/stereo (docs/STEREO.md)\n"
     "  --scenes a,b    scenes by name (middlebury2003/cones), last component (cones)\n"
     "                  or dataset (kitti2015); default: all\n"
@@ -84,6 +87,10 @@ const char* kUsage =
     "  --all-passes N  fill_median_all: passes over every pixel (RefineParams::all_passes)\n"
     "  --min-confidence C  fill_median_all: raw pixels of lower matcher confidence are\n"
     "                  holes (RefineParams::min_confidence; the backend's confidence map)\n"
+    "  --sgm LIST      our SGM's parameters changed from SgmParams{} for every scene, e.g.\n"
+    "                  p2=200,adaptive_p2_scale=8 (keys: the SgmParams fields p1 p2 adaptive_p2\n"
+    "                  adaptive_p2_scale uniqueness_ratio|u lr_check lr_max_diff speckle_window\n"
+    "                  speckle_range median subpixel paths census); the opencv backend ignores it\n"
     "  --version       print the version and exit\n";
 
 struct Options {
@@ -92,6 +99,8 @@ struct Options {
   bool json = false, render_fidelity = false, version = false;
   int all_passes = stereo::RefineParams{}.all_passes;
   float min_confidence = stereo::RefineParams{}.min_confidence;
+  std::string sgm;            ///< --sgm as given ("" = none)
+  stereo::SgmParams sgm_params;  ///< SgmParams{} with --sgm applied; num_disparities per scene
 };
 
 std::vector<std::string> split(const std::string& s) {
@@ -136,6 +145,12 @@ std::string parse(int argc, char** argv, Options* o, bool* help) {
       o->render_fidelity = true;
     } else if (a == "--dump") {
       err = value(&o->dump);
+    } else if (a == "--sgm") {
+      err = value(&o->sgm);
+      if (err.empty()) {
+        o->sgm_params = stereo::SgmParams{};
+        if (std::string e = apply_sgm_overrides(o->sgm, &o->sgm_params); !e.empty()) err = "--sgm: " + e;
+      }
     } else if (a == "--all-passes" || a == "--min-confidence") {
       err = value(&v);
       char* end = nullptr;
@@ -204,10 +219,11 @@ void print_json(const std::vector<Record>& rs) {
   std::printf("]\n");
 }
 
-void print_markdown(const std::vector<Record>& rs, const std::string& refine, bool render) {
-  std::printf("Errors in %% (a missing pixel counts as an error); refine mode(s) %s; edge bad-2 = bad-2.0 "
+void print_markdown(const std::vector<Record>& rs, const std::string& refine, const std::string& sgm, bool render) {
+  const std::string sgm_note = sgm.empty() ? "" : "; our SGM: SgmParams{} with " + sgm;
+  std::printf("Errors in %% (a missing pixel counts as an error); refine mode(s) %s%s; edge bad-2 = bad-2.0 "
               "within 3 px of a GT depth jump > 2 px; border bad-2 = bad-2.0 left of column max GT disparity; ms = wall time of the stage.%s\n\n",
-              refine.c_str(),
+              refine.c_str(), sgm_note.c_str(),
               render ? " Render: the CPU pipeline's picture from the map against the one from the GT "
                        "(PSNR dB, mean CIE76 dE, % of pixels with dE > 10)."
                      : "");
@@ -401,7 +417,7 @@ int run(int argc, char** argv) {
                    info.name.c_str(), b.c_str(), scene.left.width(), scene.left.height(), info.num_disparities,
                    tty ? "" : "\n");
       std::fflush(stderr);
-      stereo::SgmParams p;
+      stereo::SgmParams p = o.sgm_params;
       p.num_disparities = info.num_disparities;
       Status s;
       auto m = stereo::make_stereo_matcher(b, p, &s);
@@ -453,7 +469,7 @@ int run(int argc, char** argv) {
   if (o.json)
     print_json(records);
   else
-    print_markdown(records, o.refine, o.render_fidelity);
+    print_markdown(records, o.refine, o.sgm, o.render_fidelity);
   return failures ? kExitRuntime : kExitOk;
 }
 

@@ -7,7 +7,14 @@ a binary built from any commit: that is what it is for (the render fidelity of a
 state of the code, which has no depthcue-eval --render-fidelity).
 
   tools/eval/render_against_gt.py --render BUILD/tools/render/depthcue-render \
-      --data ../shared/data/stereo [--scenes Art,cones] [--json out.json] [-- extra render options]
+      --data ../shared/data/stereo [--scenes Art,cones] [--json out.json] \
+      [--truth-render OTHER/depthcue-render] [-- extra render options]
+
+--truth-render renders the ground truth with another binary than the stereo backend's
+map: the old code's picture from our SGM against today's picture from the GT, one fixed
+reference picture for both. Every record also gives the three figures over the pixels
+where the GT is defined only (`gt_*`): elsewhere the GT's render shows the pipeline's
+fill of the GT's holes, which is no truth (Tsukuba's 20.7 % frame).
 
 Settings per scene: the reference backend, depthcue-eval's disparity range for the
 scene, the focus at the median of the ground truth's valid disparities (depthcue-eval's
@@ -80,15 +87,24 @@ def lab(rgb8):
     return np.stack([116 * f[..., 1] - 16, 500 * (f[..., 0] - f[..., 1]), 200 * (f[..., 1] - f[..., 2])], -1)
 
 
-def compare(a_path, b_path):
+def compare(a_path, b_path, mask):
+    """PSNR, mean dE and the share above dE 10 over every pixel, and (gt_*) over `mask`."""
     a = np.asarray(Image.open(a_path).convert("RGB"))
     b = np.asarray(Image.open(b_path).convert("RGB"))
     if a.shape != b.shape:
         raise ValueError(f"{a_path} is {a.shape}, {b_path} is {b.shape}")
-    mse = ((a.astype(np.float64) - b.astype(np.float64)) ** 2).mean()
+    if mask.shape != a.shape[:2]:
+        raise ValueError(f"the GT is {mask.shape}, the renders {a.shape[:2]}")
+    se = ((a.astype(np.float64) - b.astype(np.float64)) ** 2).mean(-1)
     de = np.sqrt(((lab(a) - lab(b)) ** 2).sum(-1))
-    psnr = float("inf") if mse == 0 else 10 * np.log10(255.0 ** 2 / mse)
-    return {"psnr_db": psnr, "de_mean": float(de.mean()), "de_over10_percent": float(100 * (de > 10).mean())}
+    rec = {}
+    for prefix, sel in (("", np.ones_like(mask)), ("gt_", mask)):
+        mse = se[sel].mean()
+        rec[prefix + "psnr_db"] = float("inf") if mse == 0 else float(10 * np.log10(255.0 ** 2 / mse))
+        rec[prefix + "de_mean"] = float(de[sel].mean())
+        rec[prefix + "de_over10_percent"] = float(100 * (de[sel] > 10).mean())
+    rec["gt_pixels_percent"] = float(100 * mask.mean())
+    return rec
 
 
 def halve(src, dst):
@@ -106,6 +122,7 @@ def main():
     ap.add_argument("--scenes", default="", help="comma-separated substrings of scene names (default: all)")
     ap.add_argument("--json", default="", help="write the records here too")
     ap.add_argument("--keep", default="", help="keep the renders in this folder")
+    ap.add_argument("--truth-render", default="", help="render the ground truth with this binary instead")
     ap.add_argument("extra", nargs="*", help="more depthcue-render options (after --)")
     args = ap.parse_args()
     wanted = [s for s in args.scenes.split(",") if s]
@@ -130,20 +147,23 @@ def main():
             gt_png = os.path.join(out_dir, f"{tag}_gt.png")
             common = ["--left", left, "--focus-disparity", f"{focus:.6g}", "--backend", "cpu"] + args.extra
             runs = [
-                common + ["--right", right, "--stereo-backend", "reference", "--num-disparities", str(ndisp),
-                          "--out", sgm_png],
-                common + ["--disparity", gt, "--disparity-scale", str(scale), "--out", gt_png],
+                (args.render, common + ["--right", right, "--stereo-backend", "reference",
+                                        "--num-disparities", str(ndisp), "--out", sgm_png]),
+                (args.truth_render or args.render,
+                 common + ["--disparity", gt, "--disparity-scale", str(scale), "--out", gt_png]),
             ]
-            for r in runs:
-                p = subprocess.run([args.render] + r, capture_output=True, text=True, timeout=600)
+            for binary, r in runs:
+                p = subprocess.run([binary] + r, capture_output=True, text=True, timeout=600)
                 if p.returncode != 0:
                     sys.exit(f"render_against_gt.py: {name}: depthcue-render failed ({p.returncode}): "
                              f"{p.stderr.strip()[-400:]}")
             rec = {"scene": name, "focus_disparity": focus, "num_disparities": ndisp}
-            rec.update(compare(sgm_png, gt_png))
+            rec.update(compare(sgm_png, gt_png, np.isfinite(disp)))
             records.append(rec)
-            print(f"{name:28s} focus {focus:6.2f}  PSNR {rec['psnr_db']:6.2f} dB  mean dE {rec['de_mean']:5.2f}"
-                  f"  dE>10 {rec['de_over10_percent']:5.2f} %", flush=True)
+            print(f"{name:28s} focus {focus:6.2f}  PSNR {rec['psnr_db']:6.2f} dB  mean dE {rec['de_mean']:5.3f}"
+                  f"  dE>10 {rec['de_over10_percent']:5.2f} %  |  GT pixels ({rec['gt_pixels_percent']:5.1f} %):"
+                  f" {rec['gt_psnr_db']:6.2f} dB  {rec['gt_de_mean']:5.3f}  {rec['gt_de_over10_percent']:5.2f} %",
+                  flush=True)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(records, f, indent=1)

@@ -58,6 +58,7 @@
 #include <vector>
 
 #include "dataset.h"
+#include "sgm_overrides.h"
 #include "depthcue/stereo/metrics.h"
 #include "depthcue/stereo/refine.h"
 #include "depthcue/stereo/sgm_formulas.h"
@@ -111,38 +112,22 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
+// The harness-only keys here; every SgmParams key through the shared parser
+// (tools/eval/sgm_overrides.h), which depthcue-eval's --sgm uses too.
 std::string set_field(Variant* v, const std::string& key, const std::string& val) {
-  stereo::SgmParams& p = v->p;
-  if (key == "census") {
-    if (val == "9x7") p.census = stereo::CensusType::k9x7;
-    else if (val == "cs9x7") p.census = stereo::CensusType::kCenterSymmetric9x7;
-    else return "census must be 9x7 or cs9x7";
-    return "";
-  }
   if (key == "lr_mode") {
     if (val == "spec") v->lr = LrMode::kSpec;
     else if (val == "winner") v->lr = LrMode::kWinner;
     else return "lr_mode must be spec or winner";
     return "";
   }
-  int x = 0;
-  if (!parse_int(val, &x)) return key + ": not an integer: " + val;
-  if (key == "p1") p.p1 = x;
-  else if (key == "p2") p.p2 = x;
-  else if (key == "adaptive_p2") p.adaptive_p2 = x != 0;
-  else if (key == "adaptive_p2_scale") p.adaptive_p2_scale = x;
-  else if (key == "uniqueness_ratio" || key == "u") p.uniqueness_ratio = x;
-  else if (key == "lr_check") p.lr_check = x != 0;
-  else if (key == "lr_max_diff") p.lr_max_diff = x;
-  else if (key == "speckle_window") p.speckle_window = x;
-  else if (key == "speckle_range") p.speckle_range = x;
-  else if (key == "median") p.median = x != 0;
-  else if (key == "subpixel") p.subpixel = x != 0;
-  else if (key == "paths") p.paths = x;
-  else if (key == "ndisp_add") v->ndisp_add = x;
-  else if (key == "uniq_exclude") v->uniq_exclude = x;
-  else return "unknown key " + key;
-  return "";
+  if (key == "ndisp_add" || key == "uniq_exclude") {
+    int x = 0;
+    if (!parse_int(val, &x)) return key + ": not an integer: " + val;
+    (key == "ndisp_add" ? v->ndisp_add : v->uniq_exclude) = x;
+    return "";
+  }
+  return eval::set_sgm_field(&v->p, key, val);
 }
 
 std::string parse_variant(const std::string& arg, Variant* v) {
