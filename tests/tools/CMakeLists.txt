@@ -13,7 +13,9 @@ if(TARGET depthcue-eval)
   if(TARGET depthcue_eval_tests)
     target_compile_definitions(depthcue_eval_tests PRIVATE
       DEPTHCUE_EVAL_EXE="$<TARGET_FILE:depthcue-eval>"
-      $<$<TARGET_EXISTS:nlohmann_json::nlohmann_json>:DEPTHCUE_EVAL_TESTS_JSON=1>)
+      $<$<TARGET_EXISTS:nlohmann_json::nlohmann_json>:DEPTHCUE_EVAL_TESTS_JSON=1>
+      # The opencv backend (StereoSGBM) is registered where depthcue_stereo_cv is built.
+      $<$<TARGET_EXISTS:depthcue_stereo_cv>:DEPTHCUE_EVAL_TESTS_OPENCV=1>)
     add_dependencies(depthcue_eval_tests depthcue-eval)
   endif()
 endif()

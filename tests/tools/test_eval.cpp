@@ -239,6 +239,20 @@ TEST(SgmOverrides, SetsEveryKeyInOrder) {
   }
 }
 
+TEST(SgmOverrides, FlagsTurnOnAsWellAsOff) {
+  for (const char* on : {"1", "true", "on"}) {
+    stereo::SgmParams p;
+    p.adaptive_p2 = p.lr_check = p.median = p.subpixel = false;
+    const std::string v(on);
+    ASSERT_EQ(apply_sgm_overrides("adaptive_p2=" + v + ",lr_check=" + v + ",median=" + v + ",subpixel=" + v, &p), "")
+        << on;
+    EXPECT_TRUE(p.adaptive_p2) << on;
+    EXPECT_TRUE(p.lr_check) << on;
+    EXPECT_TRUE(p.median) << on;
+    EXPECT_TRUE(p.subpixel) << on;
+  }
+}
+
 TEST(SgmOverrides, EmptyListLeavesTheDefaults) {
   stereo::SgmParams p;
   ASSERT_EQ(apply_sgm_overrides("", &p), "");
@@ -251,12 +265,14 @@ TEST(SgmOverrides, AnErrorNamesTheKeyOrTheField) {
     const char* names;  // a piece the message must contain
   };
   for (const Case& c : {Case{"q2=1", "unknown key q2"}, Case{"p2", "expected key=value"},
-                        Case{"p2=x", "p2: not an integer"}, Case{"p2=12abc", "p2: not an integer"},
-                        Case{"p1=99999999999", "p1: not an integer"}, Case{"census=5x5", "census"},
-                        Case{"median=2", "median"}, Case{"num_disparities=64", "unknown key num_disparities"},
+                        Case{"=5", "expected key=value"}, Case{"p2=x", "p2: not an integer"},
+                        Case{"p2=12abc", "p2: not an integer"}, Case{"p2= 5", "p2: not an integer"},
+                        Case{"p1=99999999999", "p1: not an integer"}, Case{"census=5x5", "census: must be"},
+                        Case{"median=2", "median: must be"}, Case{"num_disparities=64", "unknown key num_disparities"},
                         // Range checks are stereo::validate's, which names the field.
-                        Case{"p2=5000", "p2"}, Case{"paths=5", "paths"}, Case{"p1=200,p2=100", "p2"},
-                        Case{"u=100", "uniqueness_ratio"}}) {
+                        Case{"p2=5000", "p2 = 5000 is out of range"}, Case{"paths=5", "paths = 5"},
+                        Case{"p1=200,p2=100", "p2 = 100 is out of range"},
+                        Case{"u=100", "uniqueness_ratio = 100"}}) {
     stereo::SgmParams p;
     const std::string e = apply_sgm_overrides(c.list, &p);
     EXPECT_NE(e.find(c.names), std::string::npos) << c.list << " -> \"" << e << "\"";
@@ -375,6 +391,29 @@ TEST_F(EvalData, SgmOverridesReachTheMatcherAndTheTableSaysSo) {
   ASSERT_GT(d0, 0) << raw_row(base.out);
   EXPECT_GT(d1, d0) << raw_row(base.out) << "\n" << raw_row(r.out);
 }
+
+#if defined(DEPTHCUE_EVAL_TESTS_OPENCV)
+// StereoSGBM is the baseline: --sgm must not reach it (it reads SgmParams' paths and
+// LR-check fields too).
+TEST_F(EvalData, SgmOverridesLeaveTheOpencvBaselineAlone) {
+  auto rows = [](const std::string& out) {
+    // Every opencv row without its last cell (ms, a wall time).
+    std::string kept;
+    for (std::size_t a = out.find("| opencv |"); a != std::string::npos; a = out.find("| opencv |", a + 1)) {
+      const std::size_t start = out.rfind('\n', a) + 1, end = out.find('\n', a);
+      const std::string line = out.substr(start, end - start);
+      kept += line.substr(0, line.rfind('|', line.size() - 2)) + "\n";
+    }
+    return kept;
+  };
+  RunResult base = eval({"--data", root_, "--backend", "opencv"});
+  ASSERT_EQ(base.code, 0) << base.out;
+  RunResult r = eval({"--data", root_, "--backend", "opencv", "--sgm", "paths=4,lr_check=0,lr_max_diff=0"});
+  ASSERT_EQ(r.code, 0) << r.out;
+  ASSERT_FALSE(rows(base.out).empty()) << base.out;
+  EXPECT_EQ(rows(base.out), rows(r.out));
+}
+#endif
 
 #if defined(DEPTHCUE_EVAL_TESTS_JSON)
 TEST_F(EvalData, JsonRecordsCarryEdgeBad2AlwaysAndRenderFieldsWithTheOption) {

@@ -417,7 +417,9 @@ int run(int argc, char** argv) {
                    info.name.c_str(), b.c_str(), scene.left.width(), scene.left.height(), info.num_disparities,
                    tty ? "" : "\n");
       std::fflush(stderr);
-      stereo::SgmParams p = o.sgm_params;
+      // --sgm is our SGM's: StereoSGBM keeps its baseline settings (it reads paths and
+      // the LR check's fields of SgmParams too).
+      stereo::SgmParams p = b == "opencv" ? stereo::SgmParams{} : o.sgm_params;
       p.num_disparities = info.num_disparities;
       Status s;
       auto m = stereo::make_stereo_matcher(b, p, &s);

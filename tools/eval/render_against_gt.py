@@ -157,7 +157,8 @@ def main():
                 if p.returncode != 0:
                     sys.exit(f"render_against_gt.py: {name}: depthcue-render failed ({p.returncode}): "
                              f"{p.stderr.strip()[-400:]}")
-            rec = {"scene": name, "focus_disparity": focus, "num_disparities": ndisp}
+            rec = {"scene": name, "focus_disparity": focus, "num_disparities": ndisp,
+                   "render": args.render, "truth_render": args.truth_render or args.render}
             rec.update(compare(sgm_png, gt_png, np.isfinite(disp)))
             records.append(rec)
             print(f"{name:28s} focus {focus:6.2f}  PSNR {rec['psnr_db']:6.2f} dB  mean dE {rec['de_mean']:5.3f}"

@@ -8,7 +8,8 @@ namespace depthcue::eval {
 namespace {
 
 bool parse_int(const std::string& s, int* v) {
-  if (s.empty()) return false;
+  // Digits with an optional '-' only: no blanks, no '+'.
+  if (s.empty() || s.find_first_not_of("-0123456789") != std::string::npos) return false;
   char* end = nullptr;
   errno = 0;
   const long x = std::strtol(s.c_str(), &end, 10);
@@ -45,7 +46,7 @@ std::string set_sgm_field(stereo::SgmParams* p, const std::string& key, const st
                : key == "median"    ? &p->median
                : key == "subpixel"  ? &p->subpixel
                                     : nullptr;
-  if (flag) return parse_bool(value, flag) ? "" : key + ": must be 0 or 1, not \"" + value + "\"";
+  if (flag) return parse_bool(value, flag) ? "" : key + ": must be 0/1, true/false or on/off, not \"" + value + "\"";
   int* field = key == "p1"                                  ? &p->p1
                : key == "p2"                                ? &p->p2
                : key == "adaptive_p2_scale"                 ? &p->adaptive_p2_scale
@@ -66,7 +67,7 @@ std::string apply_sgm_overrides(const std::string& list, stereo::SgmParams* p) {
     const std::string kv = list.substr(a, b == std::string::npos ? std::string::npos : b - a);
     if (!kv.empty()) {
       const std::size_t eq = kv.find('=');
-      if (eq == std::string::npos) return "expected key=value, got \"" + kv + "\"";
+      if (eq == std::string::npos || eq == 0) return "expected key=value, got \"" + kv + "\"";
       if (std::string e = set_sgm_field(p, kv.substr(0, eq), kv.substr(eq + 1)); !e.empty()) return e;
     }
     if (b == std::string::npos) break;

@@ -4,8 +4,9 @@
 // Keys are the SgmParams field names (sdk/stereo/.../sgm_params.h), and `u` for
 // uniqueness_ratio: p1, p2, adaptive_p2 (0/1), adaptive_p2_scale, uniqueness_ratio,
 // lr_check (0/1), lr_max_diff, speckle_window, speckle_range, median (0/1),
-// subpixel (0/1), paths, census (9x7 / cs9x7). num_disparities and min_disparity are
-// not keys: the tools take them from each scene.
+// subpixel (0/1), paths, census (9x7 / cs9x7). Flags also take true/false and on/off;
+// integers are decimal digits with an optional '-'. num_disparities and min_disparity
+// are not keys: the tools take them from each scene.
 //
 // Thread-safety: pure functions.
 #pragma once

@@ -9,10 +9,15 @@ the edge band no worse than raw's, 100 % dense).
 
 VARIANT: "default" (SgmParams{}) or a --sgm list, e.g. p2=200 or p1=16,lr_max_diff=1.
 --baseline: render_against_gt.py's JSON for the code the target was set on (its
-de_mean per scene); the target is a ratio <= 0.5 on every scene of it.
+de_mean per scene); the target is a ratio <= 0.5 on every scene of it. The ratio divides
+depthcue-eval's mean dE (the pipeline's own sRGB -> CIELAB) by render_against_gt.py's
+(numpy's): the two agree to about 0.01 dE on the same renders (docs/STEREO_EVAL.md), so a
+ratio within 0.01 of 0.5 is borderline.
 Prints a Markdown table: per variant, the number of scenes meeting the target, the mean
-and the largest ratio, the mean bad-2.0 of the refined map over the 15 scenes, how many
-scenes keep the rules, and every scene's ratio.
+and the largest ratio, the mean bad-2.0 of the refined map over the scenes evaluated, how
+many of them keep the rules (density as depthcue-eval prints it, to 1e-6; a scene
+without a GT depth edge has no edge band and is judged on the other rules), and every
+scene's ratio.
 """
 import argparse
 import concurrent.futures
@@ -28,7 +33,7 @@ def run(args, variant):
         cmd += ["--sgm", variant]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
     if p.returncode != 0:
-        sys.exit(f"sgm_render_sweep.py: {variant}: depthcue-eval failed ({p.returncode}): {p.stderr.strip()[-400:]}")
+        raise RuntimeError(f"{variant}: depthcue-eval failed ({p.returncode}): {p.stderr.strip()[-400:]}")
     return json.loads(p.stdout)
 
 
@@ -42,10 +47,13 @@ def main():
     ap.add_argument("variants", nargs="+")
     args = ap.parse_args()
     base = {r["scene"]: r["de_mean"] for r in json.load(open(args.baseline))}
-    with concurrent.futures.ThreadPoolExecutor(args.jobs) as ex:
-        results = list(ex.map(lambda v: run(args, v), args.variants))
+    try:
+        with concurrent.futures.ThreadPoolExecutor(args.jobs) as ex:
+            results = list(ex.map(lambda v: run(args, v), args.variants))
+    except RuntimeError as e:
+        sys.exit(f"sgm_render_sweep.py: {e}")
     scenes = sorted(base)
-    print("| variant | met (of %d) | mean ratio | largest (scene) | mean bad-2.0 all (%%) | rules kept (of 15) | %s |"
+    print("| variant | met (of %d) | mean ratio | largest (scene) | mean bad-2.0 all (%%) | rules kept | %s |"
           % (len(scenes), " | ".join(s.split("/")[-1] for s in scenes)))
     print("|---|---:|---:|---|---:|---:|" + "---:|" * len(scenes))
     for v, recs in zip(args.variants, results):
@@ -57,8 +65,9 @@ def main():
                 continue
             raw, fill = by[(scene, "raw")], by[(scene, "filled")]
             b2.append(r["bad2_all"])
-            kept += (r["bad2_all"] < raw["bad2_all"] and r["bad2_all"] < fill["bad2_all"]
-                     and r["edge_bad2"] <= raw["edge_bad2"] and r["density"] >= 1.0)
+            edge_ok = "edge_bad2" not in raw or r.get("edge_bad2", 2.0) <= raw["edge_bad2"]
+            kept += (r["bad2_all"] < raw["bad2_all"] and r["bad2_all"] < fill["bad2_all"] and edge_ok
+                     and r["density"] >= 1.0)
             if scene in base:
                 ratios[scene] = r["render_de_mean"] / base[scene]
         missing = [s for s in scenes if s not in ratios]
@@ -66,7 +75,7 @@ def main():
             sys.exit(f"sgm_render_sweep.py: {v}: no record for {', '.join(missing)}")
         worst = max(ratios, key=ratios.get)
         print(f"| {v} | {sum(q <= 0.5 for q in ratios.values())} | {sum(ratios.values()) / len(ratios):.3f} "
-              f"| {ratios[worst]:.2f} ({worst.split('/')[-1]}) | {100 * sum(b2) / len(b2):.2f} | {kept} | "
+              f"| {ratios[worst]:.2f} ({worst.split('/')[-1]}) | {100 * sum(b2) / len(b2):.2f} | {kept} of {len(b2)} | "
               + " | ".join(f"{ratios[s]:.2f}" for s in scenes) + " |", flush=True)
 
 

@@ -24,24 +24,27 @@ mkdir -p "$OUT"
 nvidia-smi --query-gpu=name,driver_version,clocks.max.sm --format=csv,noheader
 date -u
 FAIL=0
+NEW_OK=1 OLD_OK=1
 (cmake --preset gpu-machine >/dev/null && cmake --build build-gpu --target depthcue-bench depthcue_cuda_pipeline_tests -j"$J") \
-  >"$OUT/build_new.log" 2>&1 || { echo "this tree's build FAILED (build_new.log)"; FAIL=1; }
+  >"$OUT/build_new.log" 2>&1 || { echo "this tree's build FAILED (build_new.log)"; FAIL=1; NEW_OK=0; }
 OLD="$(mktemp -d /tmp/ab-base.XXXXXX)"
+trap 'rm -rf "$OLD"' EXIT
 tar -C "$OLD" -xzf "$BASE" && cp -r .gtest-src "$OLD/"
 (cd "$OLD" && cmake --preset gpu-machine >/dev/null && cmake --build build-gpu --target depthcue-bench -j"$J") \
-  >"$OUT/build_old.log" 2>&1 || { echo "the base's build FAILED (build_old.log)"; FAIL=1; }
+  >"$OUT/build_old.log" 2>&1 || { echo "the base's build FAILED (build_old.log)"; FAIL=1; OLD_OK=0; }
 date -u
 for i in 1 2; do
   for t in new old; do
-    if [ "$t" = new ]; then B=build-gpu/tools/bench/depthcue-bench; else B="$OLD/build-gpu/tools/bench/depthcue-bench"; fi
-    [ -x "$B" ] || continue
+    # A failed build may leave an earlier call's binary behind: never time that one.
+    if [ "$t" = new ]; then B=build-gpu/tools/bench/depthcue-bench; ok=$NEW_OK; else B="$OLD/build-gpu/tools/bench/depthcue-bench"; ok=$OLD_OK; fi
+    if [ "$ok" != 1 ] || [ ! -x "$B" ]; then continue; fi
     echo "== $t, run $i"
     # shellcheck disable=SC2086  # ARGS is a list of options
     "$B" $ARGS >"$OUT/bench_${t}_$i.log" 2>&1 || { echo "$t run $i FAILED"; FAIL=1; }
     grep -E "^\[pipeline\]|fill median|end to end" "$OUT/bench_${t}_$i.log"
   done
 done
-if [ -x build-gpu/tests/cuda/depthcue_cuda_pipeline_tests ]; then
+if [ "$NEW_OK" = 1 ] && [ -x build-gpu/tests/cuda/depthcue_cuda_pipeline_tests ]; then
   build-gpu/tests/cuda/depthcue_cuda_pipeline_tests >"$OUT/pipeline_tests.log" 2>&1 || FAIL=1
   tail -1 "$OUT/pipeline_tests.log"
   compute-sanitizer --tool memcheck --error-exitcode 99 build-gpu/tests/cuda/depthcue_cuda_pipeline_tests \

@@ -50,6 +50,8 @@
 //
 // Exit 0, 1 (a scene failed or a self-check mismatched), 2 (usage).
 #include <algorithm>
+#include <cerrno>
+#include <climits>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -93,8 +95,9 @@ struct Variant {
 
 bool parse_int(const std::string& s, int* v) {
   char* end = nullptr;
+  errno = 0;
   const long x = std::strtol(s.c_str(), &end, 10);
-  if (s.empty() || *end != '\0') return false;
+  if (s.empty() || *end != '\0' || errno == ERANGE || x < INT_MIN || x > INT_MAX) return false;
   *v = static_cast<int>(x);
   return true;
 }
