@@ -239,6 +239,20 @@ TEST(SgmOverrides, SetsEveryKeyInOrder) {
   }
 }
 
+TEST(SgmOverrides, DecimalIntegersOnly) {
+  int v = 7;
+  EXPECT_TRUE(parse_decimal_int("-12", &v));
+  EXPECT_EQ(v, -12);
+  EXPECT_TRUE(parse_decimal_int("2147483647", &v));
+  EXPECT_EQ(v, 2147483647);
+  for (const char* bad : {"", " 5", "+5", "5 ", "0x10", "1e3", "2147483648", "-2147483649", "99999999999999999999",
+                          "\xff"}) {
+    v = 7;
+    EXPECT_FALSE(parse_decimal_int(bad, &v)) << bad;
+    EXPECT_EQ(v, 7) << bad;  // untouched
+  }
+}
+
 TEST(SgmOverrides, FlagsTurnOnAsWellAsOff) {
   for (const char* on : {"1", "true", "on"}) {
     stereo::SgmParams p;

@@ -5,10 +5,8 @@
 #include <cstdlib>
 
 namespace depthcue::eval {
-namespace {
 
-bool parse_int(const std::string& s, int* v) {
-  // Digits with an optional '-' only: no blanks, no '+'.
+bool parse_decimal_int(const std::string& s, int* v) {
   if (s.empty() || s.find_first_not_of("-0123456789") != std::string::npos) return false;
   char* end = nullptr;
   errno = 0;
@@ -17,6 +15,8 @@ bool parse_int(const std::string& s, int* v) {
   *v = static_cast<int>(x);
   return true;
 }
+
+namespace {
 
 bool parse_bool(const std::string& s, bool* v) {
   if (s == "1" || s == "true" || s == "on") *v = true;
@@ -57,7 +57,7 @@ std::string set_sgm_field(stereo::SgmParams* p, const std::string& key, const st
                : key == "paths"                             ? &p->paths
                                                             : nullptr;
   if (!field) return "unknown key " + key;
-  return parse_int(value, field) ? "" : key + ": not an integer: \"" + value + "\"";
+  return parse_decimal_int(value, field) ? "" : key + ": not an integer: \"" + value + "\"";
 }
 
 std::string apply_sgm_overrides(const std::string& list, stereo::SgmParams* p) {

@@ -22,6 +22,10 @@ namespace depthcue::eval {
 /// q2", "p2: not an integer: x". Range checks are stereo::validate's.
 std::string set_sgm_field(stereo::SgmParams* p, const std::string& key, const std::string& value);
 
+/// A decimal int: digits with an optional leading '-', no blanks, no '+', in int's
+/// range. False (and *v untouched) otherwise.
+bool parse_decimal_int(const std::string& s, int* v);
+
 /// The keys set_sgm_field takes, in the order above.
 const std::vector<std::string>& sgm_field_keys();
 

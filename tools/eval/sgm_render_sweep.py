@@ -1,8 +1,8 @@
 #!/usr/bin/python3
 """Runs depthcue-eval once per variant of our SGM's parameters (--sgm) and tables, per
 variant, the render fidelity of the refined map against a baseline, and whether the
-refined map keeps issue 18's rules (bad-2.0 over all pixels below raw's and the fill's,
-the edge band no worse than raw's, 100 % dense).
+refined map keeps the refinement's rules (bad-2.0 over all pixels below raw's and the
+fill's, the edge band no worse than raw's, 100 % dense).
 
   tools/eval/sgm_render_sweep.py --eval build/tools/eval/depthcue-eval --data ../shared/data/stereo \\
       --baseline old.json [--jobs 2] [--refine fill_median] VARIANT...

@@ -50,8 +50,6 @@
 //
 // Exit 0, 1 (a scene failed or a self-check mismatched), 2 (usage).
 #include <algorithm>
-#include <cerrno>
-#include <climits>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -93,15 +91,6 @@ struct Variant {
   int uniq_exclude = 1;  ///< the uniqueness test's s2 is over |k - k*| > this (the specification: 1)
 };
 
-bool parse_int(const std::string& s, int* v) {
-  char* end = nullptr;
-  errno = 0;
-  const long x = std::strtol(s.c_str(), &end, 10);
-  if (s.empty() || *end != '\0' || errno == ERANGE || x < INT_MIN || x > INT_MAX) return false;
-  *v = static_cast<int>(x);
-  return true;
-}
-
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
   std::size_t a = 0;
@@ -126,7 +115,7 @@ std::string set_field(Variant* v, const std::string& key, const std::string& val
   }
   if (key == "ndisp_add" || key == "uniq_exclude") {
     int x = 0;
-    if (!parse_int(val, &x)) return key + ": not an integer: " + val;
+    if (!parse_decimal_int(val, &x)) return key + ": not an integer: " + val;
     (key == "ndisp_add" ? v->ndisp_add : v->uniq_exclude) = x;
     return "";
   }
